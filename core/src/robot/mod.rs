@@ -1,0 +1,50 @@
+//! The robot interface: poses, and the traits through which missions drive a robot.
+//!
+//! Adapters (mock, simulator, ROS 2) implement these traits; behaviours use only these traits,
+//! so the same mission runs against any backend. Long-running operations are [`Action`]s
+//! (goal → feedback → end, cancellable); the rest are plain async calls.
+//!
+//! [`Action`]: crate::action::Action
+
+mod clock;
+mod error;
+mod navigation;
+mod perception;
+mod pose;
+mod sources;
+mod tools;
+
+pub use clock::{Clock, WallClock};
+pub use error::RobotError;
+pub use navigation::{NavError, NavFeedback, Navigator};
+pub use perception::{Detection, Detector};
+pub use pose::Pose2D;
+pub use sources::{MapSource, PoseSource};
+pub use tools::{CleanError, Cleaner, ToolChanger, ToolError};
+
+use std::sync::Arc;
+
+/// Everything a mission needs from a robot, as shared trait objects.
+#[derive(Clone)]
+pub struct Robot {
+    /// Drives to poses.
+    pub navigator: Arc<dyn Navigator>,
+    /// The static map.
+    pub map: Arc<dyn MapSource>,
+    /// Where the robot is.
+    pub pose: Arc<dyn PoseSource>,
+    /// Dirt and marker detection.
+    pub detector: Arc<dyn Detector>,
+    /// Changes the cleaning tool.
+    pub tools: Arc<dyn ToolChanger>,
+    /// Cleans at a pose.
+    pub cleaner: Arc<dyn Cleaner>,
+    /// The clock the robot lives on (simulated or wall time).
+    pub clock: Arc<dyn Clock>,
+}
+
+impl std::fmt::Debug for Robot {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Robot").finish_non_exhaustive()
+    }
+}

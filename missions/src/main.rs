@@ -1,0 +1,2 @@
+//! The `roomtour` command-line tool.
+fn main() {}
