@@ -1,8 +1,14 @@
 //! The occupancy grid: cells in image order (row 0 is the top row of the map image, rows run
 //! downwards), a resolution in metres per cell and the map-frame pose of the lower-left cell's
 //! corner (ROS map_server convention).
+//!
+//! Spatial primitives on grids, shared by map analysis and the simulator:
+//! * [`distance`]: exact Euclidean distance transform (linear time) to obstacles or any cells;
+//! * [`path`]: 8-connected shortest paths (A*, Dijkstra to all cells, a downsampled grid).
 
 mod cell;
+pub mod distance;
+pub mod path;
 mod transform;
 
 pub use cell::Cell;

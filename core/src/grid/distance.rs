@@ -1,0 +1,386 @@
+//! Exact Euclidean distance transform in linear time.
+//!
+//! For every cell, the Euclidean distance (in cells, between cell centres) to the nearest
+//! *target* cell: by default the non-free cells of an [`OccupancyGrid`], or any cells given as a
+//! mask or a predicate. The algorithm is Felzenszwalb & Huttenlocher's ("Distance Transforms of
+//! Sampled Functions", 2012): a column pass that finds the nearest target in each column with
+//! two linear scans (done row by row so memory is read in order), then, per row, the lower
+//! envelope of parabolas over those squared column distances. Both passes are O(cells).
+//!
+//! Cells outside the grid are not targets: a free cell on the border of the image is as far from
+//! an obstacle as the obstacles inside the grid say. Give the map an occupied or unknown frame
+//! if the outside should count as blocked.
+
+use thiserror::Error;
+
+use super::{Cell, OccupancyGrid};
+
+/// Errors of the distance transform.
+#[derive(Debug, Clone, Error, PartialEq, Eq)]
+pub enum DistanceError {
+    /// The mask does not hold `width × height` cells.
+    #[error("mask of {width}x{height} needs {expected} cells, got {got}")]
+    SizeMismatch {
+        /// Width in cells.
+        width: usize,
+        /// Height in cells.
+        height: usize,
+        /// `width × height`.
+        expected: usize,
+        /// Cells supplied.
+        got: usize,
+    },
+}
+
+/// Distances from every cell to its nearest target cell, in cells, in image order.
+///
+/// A target cell has distance 0; when the grid holds no target at all every distance is
+/// `f32::INFINITY`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DistanceField {
+    width: usize,
+    height: usize,
+    values: Vec<f32>,
+}
+
+impl DistanceField {
+    /// Width in cells.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Height in cells.
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// All distances (cells) in image order (row-major, row 0 at the top).
+    pub fn values(&self) -> &[f32] {
+        &self.values
+    }
+
+    /// The distances, consuming the field.
+    pub fn into_values(self) -> Vec<f32> {
+        self.values
+    }
+
+    /// Distance (cells) of cell (`col`, `row`), or `None` outside the grid.
+    pub fn get(&self, col: usize, row: usize) -> Option<f32> {
+        (col < self.width && row < self.height).then(|| self.values[row * self.width + col])
+    }
+
+    /// Distance in metres of cell (`col`, `row`) for a grid of `resolution` metres per cell.
+    pub fn get_m(&self, col: usize, row: usize, resolution: f64) -> Option<f64> {
+        self.get(col, row).map(|d| f64::from(d) * resolution)
+    }
+
+    /// All distances converted to metres.
+    pub fn to_metres(&self, resolution: f64) -> Vec<f64> {
+        self.values
+            .iter()
+            .map(|&d| f64::from(d) * resolution)
+            .collect()
+    }
+
+    /// The cell with the largest finite distance and that distance, first in image order on
+    /// ties; `None` when no distance is finite (no target, or an empty grid).
+    pub fn max(&self) -> Option<((usize, usize), f32)> {
+        let mut best: Option<(usize, f32)> = None;
+        for (i, &d) in self.values.iter().enumerate() {
+            if d.is_finite() && best.is_none_or(|(_, b)| d > b) {
+                best = Some((i, d));
+            }
+        }
+        best.map(|(i, d)| ((i % self.width, i / self.width), d))
+    }
+}
+
+/// Distances from every cell of `grid` to the nearest cell that is not [`Cell::Free`]
+/// (occupied or unknown).
+pub fn distance_to_obstacles(grid: &OccupancyGrid) -> DistanceField {
+    distance_to_cells(grid, |c| !c.is_free())
+}
+
+/// Distances from every cell of `grid` to the nearest cell for which `is_target` holds.
+pub fn distance_to_cells(grid: &OccupancyGrid, is_target: impl Fn(Cell) -> bool) -> DistanceField {
+    let cells = grid.cells();
+    transform(grid.width(), grid.height(), |i| is_target(cells[i]))
+}
+
+/// Distances from every cell to the nearest cell whose entry of `targets` (image order,
+/// `width × height` entries) is `true`.
+pub fn distance_to_mask(
+    width: usize,
+    height: usize,
+    targets: &[bool],
+) -> Result<DistanceField, DistanceError> {
+    check_len(width, height, targets.len())?;
+    Ok(transform(width, height, |i| targets[i]))
+}
+
+/// Distances from every cell to the nearest cell (`col`, `row`) for which `is_target` holds.
+pub fn distance_to_predicate(
+    width: usize,
+    height: usize,
+    is_target: impl Fn(usize, usize) -> bool,
+) -> DistanceField {
+    transform(width, height, |i| is_target(i % width, i / width))
+}
+
+fn check_len(width: usize, height: usize, got: usize) -> Result<(), DistanceError> {
+    let expected = width.checked_mul(height);
+    if expected != Some(got) {
+        return Err(DistanceError::SizeMismatch {
+            width,
+            height,
+            expected: expected.unwrap_or(usize::MAX),
+            got,
+        });
+    }
+    Ok(())
+}
+
+/// Marks "no target in this column".
+const NONE: u32 = u32::MAX;
+
+/// The transform; `is_target(i)` for `i` in `0..width*height` (image order).
+fn transform(width: usize, height: usize, is_target: impl Fn(usize) -> bool) -> DistanceField {
+    let n = width * height;
+    let mut values = vec![f32::INFINITY; n];
+    if n == 0 {
+        return DistanceField {
+            width,
+            height,
+            values,
+        };
+    }
+
+    // Column pass: vertical distance (rows) to the nearest target in the same column, scanning
+    // whole rows at a time so memory is read in order.
+    let mut column = vec![NONE; n];
+    for row in 0..height {
+        let base = row * width;
+        for col in 0..width {
+            let i = base + col;
+            column[i] = if is_target(i) {
+                0
+            } else if row > 0 && column[i - width] != NONE {
+                column[i - width] + 1
+            } else {
+                NONE
+            };
+        }
+    }
+    for row in (0..height.saturating_sub(1)).rev() {
+        let base = row * width;
+        for col in 0..width {
+            let i = base + col;
+            let below = column[i + width];
+            if below != NONE && below + 1 < column[i] {
+                column[i] = below + 1;
+            }
+        }
+    }
+
+    // Row pass: lower envelope of the parabolas (x - q)² + g(q)² over each row.
+    let mut envelope = Envelope::with_capacity(width);
+    for row in 0..height {
+        let base = row * width;
+        envelope.row(&column[base..base + width], &mut values[base..base + width]);
+    }
+    DistanceField {
+        width,
+        height,
+        values,
+    }
+}
+
+/// Scratch space of the 1D lower-envelope pass, reused across rows.
+struct Envelope {
+    /// Positions of the parabolas in the envelope.
+    vertex: Vec<usize>,
+    /// Their squared heights.
+    height: Vec<f64>,
+    /// Left boundaries of the envelope intervals (`bound[k]` starts parabola `k`).
+    bound: Vec<f64>,
+}
+
+impl Envelope {
+    fn with_capacity(width: usize) -> Self {
+        Self {
+            vertex: Vec::with_capacity(width),
+            height: Vec::with_capacity(width),
+            bound: Vec::with_capacity(width + 1),
+        }
+    }
+
+    /// Writes `sqrt(min_q (x - q)² + g(q)²)` for every x of the row; `g == NONE` is +∞.
+    fn row(&mut self, g: &[u32], out: &mut [f32]) {
+        self.vertex.clear();
+        self.height.clear();
+        self.bound.clear();
+        for (q, &gq) in g.iter().enumerate() {
+            if gq == NONE {
+                continue;
+            }
+            let fq = f64::from(gq) * f64::from(gq);
+            let qf = q as f64;
+            // Pop parabolas that the new one hides entirely.
+            let mut s = f64::NEG_INFINITY;
+            while let (Some(&v), Some(&fv)) = (self.vertex.last(), self.height.last()) {
+                let vf = v as f64;
+                s = ((fq + qf * qf) - (fv + vf * vf)) / (2.0 * (qf - vf));
+                let start = self.bound.last().copied().unwrap_or(f64::NEG_INFINITY);
+                if s <= start {
+                    self.vertex.pop();
+                    self.height.pop();
+                    self.bound.pop();
+                    s = f64::NEG_INFINITY;
+                } else {
+                    break;
+                }
+            }
+            self.vertex.push(q);
+            self.height.push(fq);
+            self.bound.push(s);
+        }
+        if self.vertex.is_empty() {
+            out.fill(f32::INFINITY);
+            return;
+        }
+        let mut k = 0;
+        for (x, o) in out.iter_mut().enumerate() {
+            let xf = x as f64;
+            while k + 1 < self.vertex.len() && self.bound[k + 1] < xf {
+                k += 1;
+            }
+            let dx = xf - self.vertex[k] as f64;
+            *o = (dx * dx + self.height[k]).sqrt() as f32;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+
+    use super::*;
+    use crate::robot::Pose2D;
+    use proptest::prelude::*;
+
+    fn brute(width: usize, height: usize, t: &[bool]) -> Vec<f32> {
+        let mut out = vec![f32::INFINITY; width * height];
+        for r in 0..height {
+            for c in 0..width {
+                let mut best = f64::INFINITY;
+                for r2 in 0..height {
+                    for c2 in 0..width {
+                        if t[r2 * width + c2] {
+                            let d = ((c as f64 - c2 as f64).powi(2)
+                                + (r as f64 - r2 as f64).powi(2))
+                            .sqrt();
+                            best = best.min(d);
+                        }
+                    }
+                }
+                out[r * width + c] = best as f32;
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn single_obstacle_gives_euclidean_distances() {
+        let mut t = vec![false; 5 * 4];
+        t[2 * 5 + 1] = true; // (col 1, row 2)
+        let f = distance_to_mask(5, 4, &t).unwrap();
+        assert_eq!(f.get(1, 2), Some(0.0));
+        assert_eq!(f.get(4, 2), Some(3.0));
+        assert!((f.get(4, 0).unwrap() - 13f32.sqrt()).abs() < 1e-6);
+        assert_eq!(f.get(5, 0), None);
+    }
+
+    #[test]
+    fn no_target_is_infinite_and_has_no_max() {
+        let f = distance_to_mask(3, 2, &[false; 6]).unwrap();
+        assert!(f.values().iter().all(|d| d.is_infinite()));
+        assert_eq!(f.max(), None);
+    }
+
+    #[test]
+    fn empty_grid_is_fine() {
+        let f = distance_to_mask(0, 7, &[]).unwrap();
+        assert!(f.values().is_empty());
+    }
+
+    #[test]
+    fn wrong_mask_size_is_an_error() {
+        assert_eq!(
+            distance_to_mask(3, 3, &[false; 8]),
+            Err(DistanceError::SizeMismatch {
+                width: 3,
+                height: 3,
+                expected: 9,
+                got: 8
+            })
+        );
+    }
+
+    #[test]
+    fn obstacles_of_a_grid_and_metres() {
+        // A 7x5 free room with an occupied frame: the middle is 2 cells from the frame.
+        let mut g = OccupancyGrid::filled(7, 5, Cell::Free, 0.05, Pose2D::default()).unwrap();
+        for c in 0..7 {
+            g.set(c, 0, Cell::Occupied);
+            g.set(c, 4, Cell::Unknown);
+        }
+        for r in 0..5 {
+            g.set(0, r, Cell::Occupied);
+            g.set(6, r, Cell::Occupied);
+        }
+        let f = distance_to_obstacles(&g);
+        assert_eq!(f.get(3, 2), Some(2.0));
+        assert!((f.get_m(3, 2, 0.05).unwrap() - 0.1).abs() < 1e-9);
+        assert_eq!(f.max(), Some(((2, 2), 2.0)), "first maximum in image order");
+        let only_occupied = distance_to_cells(&g, |c| c == Cell::Occupied);
+        assert_eq!(only_occupied.get(3, 3), Some(3.0));
+    }
+
+    #[test]
+    fn predicate_matches_mask() {
+        let t: Vec<bool> = (0..30).map(|i| i % 7 == 3).collect();
+        let a = distance_to_mask(6, 5, &t).unwrap();
+        let b = distance_to_predicate(6, 5, |c, r| t[r * 6 + c]);
+        assert_eq!(a, b);
+    }
+
+    proptest! {
+        #[test]
+        fn matches_brute_force(
+            width in 1usize..14,
+            height in 1usize..14,
+            density in 0.0f64..0.6,
+            seed in any::<u64>(),
+        ) {
+            // A small deterministic generator so the proptest shrinks over (size, density, seed).
+            let mut s = seed | 1;
+            let t: Vec<bool> = (0..width * height)
+                .map(|_| {
+                    s ^= s << 13;
+                    s ^= s >> 7;
+                    s ^= s << 17;
+                    (s % 1000) as f64 / 1000.0 < density
+                })
+                .collect();
+            let f = distance_to_mask(width, height, &t).unwrap();
+            let b = brute(width, height, &t);
+            for (got, want) in f.values().iter().zip(&b) {
+                if want.is_infinite() {
+                    prop_assert!(got.is_infinite());
+                } else {
+                    prop_assert!((got - want).abs() < 1e-5, "got {got}, want {want}");
+                }
+            }
+        }
+    }
+}

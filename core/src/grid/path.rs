@@ -1,0 +1,781 @@
+//! Shortest paths on a grid: 8-connected moves with octile costs (1 straight, √2 diagonal) and no
+//! corner cutting (a diagonal step needs both cells it squeezes between to be passable).
+//!
+//! * [`astar`]: one start, one goal.
+//! * [`dijkstra`] / [`dijkstra_to`]: distances from one source to every cell (or until some
+//!   targets are settled), with path reconstruction — one search per room centre gives a whole
+//!   row of a distance matrix instead of one A* per pair.
+//! * [`CoarseGrid`]: a downsampled passability grid (a block is passable iff all its cells are),
+//!   to search big maps quickly where cell-exact lengths are not needed.
+//!
+//! What is passable comes from a [`Passable`]: an [`OccupancyGrid`] (free cells), a
+//! [`PassMask`] over a `&[bool]`, a [`PassFn`] wrapping any predicate, or a [`CoarseGrid`].
+//! Lengths are in cells; [`GridPath::length_m`] and [`SearchTree::distance_m`] convert them.
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+use thiserror::Error;
+
+use super::OccupancyGrid;
+
+/// Something with a size and a passability per cell.
+pub trait Passable {
+    /// Width in cells.
+    fn width(&self) -> usize;
+    /// Height in cells.
+    fn height(&self) -> usize;
+    /// Whether cell (`col`, `row`) may be entered; only asked for cells inside the grid.
+    fn is_passable(&self, col: usize, row: usize) -> bool;
+}
+
+impl Passable for OccupancyGrid {
+    fn width(&self) -> usize {
+        OccupancyGrid::width(self)
+    }
+    fn height(&self) -> usize {
+        OccupancyGrid::height(self)
+    }
+    fn is_passable(&self, col: usize, row: usize) -> bool {
+        self.is_free(col, row)
+    }
+}
+
+/// A borrowed passability mask in image order (`true` = passable).
+#[derive(Debug, Clone, Copy)]
+pub struct PassMask<'a> {
+    width: usize,
+    height: usize,
+    cells: &'a [bool],
+}
+
+impl<'a> PassMask<'a> {
+    /// A mask of `width × height` cells.
+    pub fn new(width: usize, height: usize, cells: &'a [bool]) -> Result<Self, PathError> {
+        if width.checked_mul(height) != Some(cells.len()) {
+            return Err(PathError::SizeMismatch {
+                width,
+                height,
+                got: cells.len(),
+            });
+        }
+        Ok(Self {
+            width,
+            height,
+            cells,
+        })
+    }
+}
+
+impl Passable for PassMask<'_> {
+    fn width(&self) -> usize {
+        self.width
+    }
+    fn height(&self) -> usize {
+        self.height
+    }
+    fn is_passable(&self, col: usize, row: usize) -> bool {
+        self.cells[row * self.width + col]
+    }
+}
+
+/// Passability given by a predicate on (`col`, `row`).
+#[derive(Debug, Clone, Copy)]
+pub struct PassFn<F> {
+    width: usize,
+    height: usize,
+    f: F,
+}
+
+impl<F: Fn(usize, usize) -> bool> PassFn<F> {
+    /// A `width × height` grid where `f(col, row)` says whether a cell is passable.
+    pub fn new(width: usize, height: usize, f: F) -> Self {
+        Self { width, height, f }
+    }
+}
+
+impl<F: Fn(usize, usize) -> bool> Passable for PassFn<F> {
+    fn width(&self) -> usize {
+        self.width
+    }
+    fn height(&self) -> usize {
+        self.height
+    }
+    fn is_passable(&self, col: usize, row: usize) -> bool {
+        (self.f)(col, row)
+    }
+}
+
+/// Errors of the path search.
+#[derive(Debug, Clone, Error, PartialEq)]
+pub enum PathError {
+    /// The mask does not hold `width × height` cells.
+    #[error("passability mask of {width}x{height} needs width*height cells, got {got}")]
+    SizeMismatch {
+        /// Width in cells.
+        width: usize,
+        /// Height in cells.
+        height: usize,
+        /// Cells supplied.
+        got: usize,
+    },
+    /// A start or goal cell lies outside the grid.
+    #[error("{what} cell ({col}, {row}) is outside the {width}x{height} grid")]
+    OutOfGrid {
+        /// `"start"` or `"goal"`.
+        what: &'static str,
+        /// Column.
+        col: usize,
+        /// Row.
+        row: usize,
+        /// Grid width.
+        width: usize,
+        /// Grid height.
+        height: usize,
+    },
+    /// A start or goal cell is not passable.
+    #[error("{what} cell ({col}, {row}) is not passable")]
+    Blocked {
+        /// `"start"` or `"goal"`.
+        what: &'static str,
+        /// Column.
+        col: usize,
+        /// Row.
+        row: usize,
+    },
+    /// Start and goal are not connected.
+    #[error("no path from ({0}, {1}) to ({2}, {3})")]
+    NoPath(usize, usize, usize, usize),
+    /// The coarsening factor is zero.
+    #[error("coarsening factor must be at least 1")]
+    ZeroFactor,
+}
+
+/// A path of 8-adjacent cells from start to goal (both included).
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridPath {
+    /// The cells (`col`, `row`), start first.
+    pub cells: Vec<(usize, usize)>,
+    /// Length in cells (1 per straight step, √2 per diagonal step).
+    pub length: f64,
+}
+
+impl GridPath {
+    /// Length in metres for a grid of `resolution` metres per cell.
+    pub fn length_m(&self, resolution: f64) -> f64 {
+        self.length * resolution
+    }
+}
+
+/// The 8 moves: (dcol, drow, cost).
+const MOVES: [(isize, isize, f64); 8] = [
+    (1, 0, 1.0),
+    (-1, 0, 1.0),
+    (0, 1, 1.0),
+    (0, -1, 1.0),
+    (1, 1, std::f64::consts::SQRT_2),
+    (1, -1, std::f64::consts::SQRT_2),
+    (-1, 1, std::f64::consts::SQRT_2),
+    (-1, -1, std::f64::consts::SQRT_2),
+];
+
+/// Marks "no parent" in a search tree.
+const NO_PARENT: u8 = u8::MAX;
+
+/// Calls `visit(move index, neighbour index, cost)` for every legal move out of cell `i`.
+#[inline]
+fn for_each_move<P: Passable>(p: &P, i: usize, mut visit: impl FnMut(u8, usize, f64)) {
+    let w = p.width();
+    let h = p.height();
+    let (c, r) = (i % w, i / w);
+    for (m, &(dc, dr, cost)) in MOVES.iter().enumerate() {
+        let (Some(nc), Some(nr)) = (c.checked_add_signed(dc), r.checked_add_signed(dr)) else {
+            continue;
+        };
+        if nc >= w || nr >= h || !p.is_passable(nc, nr) {
+            continue;
+        }
+        // No corner cutting: both orthogonal cells of a diagonal step must be passable.
+        if dc != 0 && dr != 0 && !(p.is_passable(nc, r) && p.is_passable(c, nr)) {
+            continue;
+        }
+        visit(m as u8, nr * w + nc, cost);
+    }
+}
+
+/// Octile distance: the exact length of the shortest obstacle-free 8-connected path.
+fn octile(a: (usize, usize), b: (usize, usize)) -> f64 {
+    let dx = a.0.abs_diff(b.0) as f64;
+    let dy = a.1.abs_diff(b.1) as f64;
+    let (lo, hi) = if dx < dy { (dx, dy) } else { (dy, dx) };
+    hi + (std::f64::consts::SQRT_2 - 1.0) * lo
+}
+
+/// A heap entry ordered by smallest key first.
+#[derive(Debug, Clone, Copy)]
+struct Entry {
+    key: f64,
+    cell: usize,
+}
+
+impl PartialEq for Entry {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == Ordering::Equal
+    }
+}
+impl Eq for Entry {}
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Entry {
+    fn cmp(&self, other: &Self) -> Ordering {
+        other
+            .key
+            .total_cmp(&self.key)
+            .then_with(|| other.cell.cmp(&self.cell))
+    }
+}
+
+fn check_cell<P: Passable>(
+    p: &P,
+    what: &'static str,
+    (col, row): (usize, usize),
+) -> Result<usize, PathError> {
+    if col >= p.width() || row >= p.height() {
+        return Err(PathError::OutOfGrid {
+            what,
+            col,
+            row,
+            width: p.width(),
+            height: p.height(),
+        });
+    }
+    if !p.is_passable(col, row) {
+        return Err(PathError::Blocked { what, col, row });
+    }
+    Ok(row * p.width() + col)
+}
+
+/// Follows `parent` moves back from `goal` to the root.
+fn walk_back(width: usize, parent: &[u8], goal: usize) -> Vec<(usize, usize)> {
+    let mut cells = Vec::new();
+    let mut i = goal;
+    loop {
+        cells.push((i % width, i / width));
+        let m = parent[i];
+        if m == NO_PARENT {
+            break;
+        }
+        let (dc, dr, _) = MOVES[m as usize];
+        // The parent is the cell the move came from; it is inside the grid by construction.
+        let c = (i % width).wrapping_add_signed(-dc);
+        let r = (i / width).wrapping_add_signed(-dr);
+        i = r * width + c;
+    }
+    cells.reverse();
+    cells
+}
+
+/// The shortest path from `start` to `goal` (cells as (`col`, `row`)), by A* with the octile
+/// heuristic (consistent, so the result is optimal).
+pub fn astar<P: Passable>(
+    p: &P,
+    start: (usize, usize),
+    goal: (usize, usize),
+) -> Result<GridPath, PathError> {
+    let s = check_cell(p, "start", start)?;
+    let g = check_cell(p, "goal", goal)?;
+    let n = p.width() * p.height();
+    let mut dist = vec![f64::INFINITY; n];
+    let mut parent = vec![NO_PARENT; n];
+    let mut closed = vec![false; n];
+    let mut heap = BinaryHeap::new();
+    dist[s] = 0.0;
+    heap.push(Entry {
+        key: octile(start, goal),
+        cell: s,
+    });
+    while let Some(Entry { cell, .. }) = heap.pop() {
+        if closed[cell] {
+            continue;
+        }
+        closed[cell] = true;
+        if cell == g {
+            return Ok(GridPath {
+                cells: walk_back(p.width(), &parent, g),
+                length: dist[g],
+            });
+        }
+        let d = dist[cell];
+        let w = p.width();
+        for_each_move(p, cell, |m, next, cost| {
+            let nd = d + cost;
+            if nd < dist[next] {
+                dist[next] = nd;
+                parent[next] = m;
+                heap.push(Entry {
+                    key: nd + octile((next % w, next / w), goal),
+                    cell: next,
+                });
+            }
+        });
+    }
+    Err(PathError::NoPath(start.0, start.1, goal.0, goal.1))
+}
+
+/// Shortest-path distances from one source to cells of a grid, with the tree to rebuild paths.
+#[derive(Debug, Clone)]
+pub struct SearchTree {
+    width: usize,
+    height: usize,
+    source: (usize, usize),
+    dist: Vec<f64>,
+    parent: Vec<u8>,
+}
+
+impl SearchTree {
+    /// The source cell.
+    pub fn source(&self) -> (usize, usize) {
+        self.source
+    }
+
+    /// Width in cells.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Height in cells.
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// Path length (cells) from the source to (`col`, `row`); `None` when unreachable, outside
+    /// the grid, or not settled because the search stopped early.
+    pub fn distance(&self, col: usize, row: usize) -> Option<f64> {
+        if col >= self.width || row >= self.height {
+            return None;
+        }
+        let d = self.dist[row * self.width + col];
+        d.is_finite().then_some(d)
+    }
+
+    /// Path length in metres for a grid of `resolution` metres per cell.
+    pub fn distance_m(&self, col: usize, row: usize, resolution: f64) -> Option<f64> {
+        self.distance(col, row).map(|d| d * resolution)
+    }
+
+    /// All distances (cells) in image order; unreachable or unsettled cells are `f64::INFINITY`.
+    pub fn distances(&self) -> &[f64] {
+        &self.dist
+    }
+
+    /// The shortest path from the source to (`col`, `row`), or `None` when [`Self::distance`]
+    /// is `None`.
+    pub fn path_to(&self, col: usize, row: usize) -> Option<GridPath> {
+        let length = self.distance(col, row)?;
+        Some(GridPath {
+            cells: walk_back(self.width, &self.parent, row * self.width + col),
+            length,
+        })
+    }
+}
+
+/// Distances from `source` to every reachable cell (Dijkstra).
+pub fn dijkstra<P: Passable>(p: &P, source: (usize, usize)) -> Result<SearchTree, PathError> {
+    dijkstra_to(p, source, &[])
+}
+
+/// Dijkstra from `source` that stops as soon as every cell of `targets` is settled (or found
+/// unreachable); with no targets it settles the whole connected component. Distances of cells
+/// that were not settled when it stopped are left infinite. Targets outside the grid or not
+/// passable are ignored (they stay unreachable).
+pub fn dijkstra_to<P: Passable>(
+    p: &P,
+    source: (usize, usize),
+    targets: &[(usize, usize)],
+) -> Result<SearchTree, PathError> {
+    let s = check_cell(p, "source", source)?;
+    let (w, h) = (p.width(), p.height());
+    let n = w * h;
+    let mut dist = vec![f64::INFINITY; n];
+    let mut parent = vec![NO_PARENT; n];
+    let mut settled = vec![false; n];
+    let mut is_target = vec![false; if targets.is_empty() { 0 } else { n }];
+    let mut open_targets = 0usize;
+    for &(c, r) in targets {
+        if c < w && r < h && p.is_passable(c, r) && !is_target[r * w + c] {
+            is_target[r * w + c] = true;
+            open_targets += 1;
+        }
+    }
+    let stop_early = !targets.is_empty();
+    let mut heap = BinaryHeap::new();
+    dist[s] = 0.0;
+    heap.push(Entry { key: 0.0, cell: s });
+    while let Some(Entry { cell, key }) = heap.pop() {
+        if settled[cell] {
+            continue;
+        }
+        settled[cell] = true;
+        if stop_early && is_target[cell] {
+            open_targets -= 1;
+            if open_targets == 0 {
+                break;
+            }
+        }
+        for_each_move(p, cell, |m, next, cost| {
+            let nd = key + cost;
+            if nd < dist[next] {
+                dist[next] = nd;
+                parent[next] = m;
+                heap.push(Entry {
+                    key: nd,
+                    cell: next,
+                });
+            }
+        });
+    }
+    // Tentative distances of unsettled cells are upper bounds, not lengths: drop them.
+    for (d, &done) in dist.iter_mut().zip(&settled) {
+        if !done {
+            *d = f64::INFINITY;
+        }
+    }
+    Ok(SearchTree {
+        width: w,
+        height: h,
+        source,
+        dist,
+        parent,
+    })
+}
+
+/// A downsampled passability grid: block (`bc`, `br`) covers the `factor × factor` cells from
+/// (`bc·factor`, `br·factor`) and is passable iff all of them (inside the grid) are, so every
+/// coarse path runs through passable fine cells only. Coarse lengths × `factor` approximate
+/// fine lengths (within about `factor` cells per end, plus the coarse grid's detours).
+#[derive(Debug, Clone)]
+pub struct CoarseGrid {
+    factor: usize,
+    width: usize,
+    height: usize,
+    cells: Vec<bool>,
+}
+
+impl CoarseGrid {
+    /// Downsamples `fine` by `factor` (1 = a copy).
+    pub fn new<P: Passable>(fine: &P, factor: usize) -> Result<Self, PathError> {
+        if factor == 0 {
+            return Err(PathError::ZeroFactor);
+        }
+        let width = fine.width().div_ceil(factor);
+        let height = fine.height().div_ceil(factor);
+        let mut cells = vec![true; width * height];
+        for row in 0..fine.height() {
+            let br = row / factor;
+            for col in 0..fine.width() {
+                if !fine.is_passable(col, row) {
+                    cells[br * width + col / factor] = false;
+                }
+            }
+        }
+        Ok(Self {
+            factor,
+            width,
+            height,
+            cells,
+        })
+    }
+
+    /// The downsampling factor.
+    pub fn factor(&self) -> usize {
+        self.factor
+    }
+
+    /// The block holding fine cell (`col`, `row`).
+    pub fn to_coarse(&self, col: usize, row: usize) -> (usize, usize) {
+        (col / self.factor, row / self.factor)
+    }
+
+    /// The fine cell at the centre of block (`bc`, `br`) (it may lie outside a fine grid whose
+    /// size is not a multiple of the factor).
+    pub fn to_fine(&self, bc: usize, br: usize) -> (usize, usize) {
+        (
+            bc * self.factor + self.factor / 2,
+            br * self.factor + self.factor / 2,
+        )
+    }
+
+    /// The passable block nearest (Chebyshev rings, then Euclidean) to the block of fine cell
+    /// (`col`, `row`), at most `max_rings` blocks away; snaps points that sit in a block with
+    /// an obstacle, e.g. a room centre near a wall.
+    pub fn nearest_passable(
+        &self,
+        col: usize,
+        row: usize,
+        max_rings: usize,
+    ) -> Option<(usize, usize)> {
+        let (bc, br) = self.to_coarse(col, row);
+        for ring in 0..=max_rings {
+            let mut best: Option<((usize, usize), usize)> = None;
+            let r0 = br.saturating_sub(ring);
+            let r1 = (br + ring).min(self.height.saturating_sub(1));
+            let c0 = bc.saturating_sub(ring);
+            let c1 = (bc + ring).min(self.width.saturating_sub(1));
+            for r in r0..=r1 {
+                for c in c0..=c1 {
+                    if c.abs_diff(bc).max(r.abs_diff(br)) != ring || !self.is_passable(c, r) {
+                        continue;
+                    }
+                    let d2 = c.abs_diff(bc).pow(2) + r.abs_diff(br).pow(2);
+                    if best.is_none_or(|(_, b)| d2 < b) {
+                        best = Some(((c, r), d2));
+                    }
+                }
+            }
+            if let Some((b, _)) = best {
+                return Some(b);
+            }
+        }
+        None
+    }
+}
+
+impl Passable for CoarseGrid {
+    fn width(&self) -> usize {
+        self.width
+    }
+    fn height(&self) -> usize {
+        self.height
+    }
+    fn is_passable(&self, col: usize, row: usize) -> bool {
+        self.cells[row * self.width + col]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+
+    use super::*;
+    use proptest::prelude::*;
+
+    fn mask_from(rows: &[&str]) -> (usize, usize, Vec<bool>) {
+        let h = rows.len();
+        let w = rows[0].len();
+        let cells = rows
+            .iter()
+            .flat_map(|r| r.chars().map(|c| c == '.'))
+            .collect();
+        (w, h, cells)
+    }
+
+    fn assert_valid(p: &impl Passable, path: &GridPath) {
+        let mut len = 0.0;
+        for pair in path.cells.windows(2) {
+            let (a, b) = (pair[0], pair[1]);
+            let dc = a.0.abs_diff(b.0);
+            let dr = a.1.abs_diff(b.1);
+            assert!(
+                dc <= 1 && dr <= 1 && dc + dr > 0,
+                "{a:?} -> {b:?} not adjacent"
+            );
+            if dc == 1 && dr == 1 {
+                assert!(
+                    p.is_passable(b.0, a.1) && p.is_passable(a.0, b.1),
+                    "corner cut"
+                );
+                len += std::f64::consts::SQRT_2;
+            } else {
+                len += 1.0;
+            }
+        }
+        for &(c, r) in &path.cells {
+            assert!(p.is_passable(c, r));
+        }
+        assert!((len - path.length).abs() < 1e-9);
+    }
+
+    #[test]
+    fn open_grid_path_is_octile() {
+        let cells = vec![true; 10 * 6];
+        let m = PassMask::new(10, 6, &cells).unwrap();
+        let p = astar(&m, (0, 0), (9, 5)).unwrap();
+        assert!((p.length - (4.0 + 5.0 * std::f64::consts::SQRT_2)).abs() < 1e-9);
+        assert_eq!(p.cells.first(), Some(&(0, 0)));
+        assert_eq!(p.cells.last(), Some(&(9, 5)));
+        assert_valid(&m, &p);
+        assert!((p.length_m(0.05) - p.length * 0.05).abs() < 1e-12);
+    }
+
+    #[test]
+    fn no_corner_cutting() {
+        // The only way from top-left to bottom-right squeezes diagonally between two walls:
+        // forbidden, so there is no path.
+        let (w, h, cells) = mask_from(&[".#", "#."]);
+        let m = PassMask::new(w, h, &cells).unwrap();
+        assert_eq!(
+            astar(&m, (0, 0), (1, 1)),
+            Err(PathError::NoPath(0, 0, 1, 1))
+        );
+        // With one of the two walls open the diagonal is still forbidden (one wall is enough
+        // to block it), the path goes round through the opening.
+        let (w, h, cells) = mask_from(&["..", "#."]);
+        let m = PassMask::new(w, h, &cells).unwrap();
+        let p = astar(&m, (0, 0), (1, 1)).unwrap();
+        assert_eq!(p.cells, vec![(0, 0), (1, 0), (1, 1)]);
+        assert!((p.length - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn wall_with_a_door() {
+        let (w, h, cells) = mask_from(&[
+            ".....#.....",
+            ".....#.....",
+            "...........",
+            ".....#.....",
+            ".....#.....",
+        ]);
+        let m = PassMask::new(w, h, &cells).unwrap();
+        let a = astar(&m, (0, 0), (10, 0)).unwrap();
+        assert_valid(&m, &a);
+        assert!(a.cells.contains(&(5, 2)));
+        let t = dijkstra(&m, (0, 0)).unwrap();
+        assert!((t.distance(10, 0).unwrap() - a.length).abs() < 1e-9);
+        assert_valid(&m, &t.path_to(10, 0).unwrap());
+        assert_eq!(t.distance(5, 0), None);
+        assert_eq!(t.path_to(5, 0), None);
+    }
+
+    #[test]
+    fn bad_endpoints_are_errors() {
+        let (w, h, cells) = mask_from(&["..#"]);
+        let m = PassMask::new(w, h, &cells).unwrap();
+        assert!(matches!(
+            astar(&m, (0, 0), (2, 0)),
+            Err(PathError::Blocked { what: "goal", .. })
+        ));
+        assert!(matches!(
+            astar(&m, (3, 0), (0, 0)),
+            Err(PathError::OutOfGrid { what: "start", .. })
+        ));
+        assert!(matches!(
+            PassMask::new(2, 2, &cells),
+            Err(PathError::SizeMismatch { got: 3, .. })
+        ));
+    }
+
+    #[test]
+    fn dijkstra_to_stops_early_but_is_exact_for_targets() {
+        let cells = vec![true; 50 * 50];
+        let m = PassMask::new(50, 50, &cells).unwrap();
+        let t = dijkstra_to(&m, (0, 0), &[(3, 4)]).unwrap();
+        assert!((t.distance(3, 4).unwrap() - (1.0 + 3.0 * std::f64::consts::SQRT_2)).abs() < 1e-9);
+        assert_eq!(t.distance(49, 49), None, "far cells are not settled");
+    }
+
+    #[test]
+    fn predicate_and_occupancy_grid_are_passable() {
+        let f = PassFn::new(5, 5, |c, _r| c != 2);
+        assert!(astar(&f, (0, 0), (4, 0)).is_err());
+        let g = crate::grid::OccupancyGrid::filled(
+            4,
+            4,
+            crate::grid::Cell::Free,
+            0.1,
+            crate::robot::Pose2D::default(),
+        )
+        .unwrap();
+        assert!((astar(&g, (0, 0), (3, 0)).unwrap().length - 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn coarse_grid_blocks_and_snaps() {
+        let (w, h, cells) = mask_from(&["....##", "......", "......", "......"]);
+        let m = PassMask::new(w, h, &cells).unwrap();
+        let c = CoarseGrid::new(&m, 2).unwrap();
+        assert_eq!((c.width(), c.height()), (3, 2));
+        assert!(c.is_passable(0, 0) && c.is_passable(1, 0) && !c.is_passable(2, 0));
+        assert_eq!(c.to_coarse(5, 0), (2, 0));
+        assert_eq!(
+            c.nearest_passable(5, 0, 1),
+            Some((1, 0)),
+            "ties: first in row order"
+        );
+        assert_eq!(c.nearest_passable(1, 1, 0), Some((0, 0)));
+        assert_eq!(c.to_fine(2, 1), (5, 3));
+        assert!(matches!(CoarseGrid::new(&m, 0), Err(PathError::ZeroFactor)));
+    }
+
+    fn random_mask(w: usize, h: usize, density: f64, seed: u64) -> Vec<bool> {
+        let mut s = seed | 1;
+        (0..w * h)
+            .map(|_| {
+                s ^= s << 13;
+                s ^= s >> 7;
+                s ^= s << 17;
+                (s % 1000) as f64 / 1000.0 >= density
+            })
+            .collect()
+    }
+
+    proptest! {
+        #[test]
+        fn astar_equals_dijkstra_and_paths_are_valid(
+            w in 1usize..16,
+            h in 1usize..16,
+            density in 0.0f64..0.45,
+            seed in any::<u64>(),
+            a in (0usize..16, 0usize..16),
+            b in (0usize..16, 0usize..16),
+        ) {
+            let mut cells = random_mask(w, h, density, seed);
+            let start = (a.0 % w, a.1 % h);
+            let goal = (b.0 % w, b.1 % h);
+            cells[start.1 * w + start.0] = true;
+            cells[goal.1 * w + goal.0] = true;
+            let m = PassMask::new(w, h, &cells).unwrap();
+            let t = dijkstra(&m, start).unwrap();
+            let early = dijkstra_to(&m, start, &[goal]).unwrap();
+            prop_assert_eq!(t.distance(goal.0, goal.1), early.distance(goal.0, goal.1));
+            match astar(&m, start, goal) {
+                Ok(p) => {
+                    let d = t.distance(goal.0, goal.1).unwrap();
+                    prop_assert!((p.length - d).abs() < 1e-9);
+                    prop_assert!(p.length + 1e-9 >= octile(start, goal));
+                    assert_valid(&m, &p);
+                    assert_valid(&m, &t.path_to(goal.0, goal.1).unwrap());
+                }
+                Err(PathError::NoPath(..)) => prop_assert_eq!(t.distance(goal.0, goal.1), None),
+                Err(e) => prop_assert!(false, "unexpected {e}"),
+            }
+        }
+
+        #[test]
+        fn coarse_paths_run_through_passable_fine_cells(
+            w in 2usize..24,
+            h in 2usize..24,
+            density in 0.0f64..0.2,
+            seed in any::<u64>(),
+            factor in 1usize..4,
+        ) {
+            let cells = random_mask(w, h, density, seed);
+            let m = PassMask::new(w, h, &cells).unwrap();
+            let c = CoarseGrid::new(&m, factor).unwrap();
+            for br in 0..c.height() {
+                for bc in 0..c.width() {
+                    if !c.is_passable(bc, br) {
+                        continue;
+                    }
+                    for r in br * factor..((br + 1) * factor).min(h) {
+                        for col in bc * factor..((bc + 1) * factor).min(w) {
+                            prop_assert!(m.is_passable(col, r));
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
