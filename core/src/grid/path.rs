@@ -5,6 +5,7 @@
 //! * [`dijkstra`] / [`dijkstra_to`]: distances from one source to every cell (or until some
 //!   targets are settled), with path reconstruction — one search per room centre gives a whole
 //!   row of a distance matrix instead of one A* per pair.
+//! * [`nearest_target`]: the target nearest by path length (greedy "cheapest next").
 //! * [`CoarseGrid`]: a downsampled passability grid (a block is passable iff all its cells are),
 //!   to search big maps quickly where cell-exact lengths are not needed.
 //!
@@ -396,6 +397,41 @@ pub fn dijkstra_to<P: Passable>(
     source: (usize, usize),
     targets: &[(usize, usize)],
 ) -> Result<SearchTree, PathError> {
+    search(p, source, targets, Stop::AllTargets).map(|(tree, _)| tree)
+}
+
+/// The target nearest to `source` by path length, and the path to it: Dijkstra that stops at
+/// the first target it settles, so it only explores a disc as large as that distance. `None`
+/// when no target is reachable. The index is into `targets`.
+pub fn nearest_target<P: Passable>(
+    p: &P,
+    source: (usize, usize),
+    targets: &[(usize, usize)],
+) -> Result<Option<(usize, GridPath)>, PathError> {
+    let (tree, first) = search(p, source, targets, Stop::FirstTarget)?;
+    Ok(first.and_then(|cell| {
+        let (c, r) = (cell % tree.width, cell / tree.width);
+        let k = targets.iter().position(|&t| t == (c, r))?;
+        Some((k, tree.path_to(c, r)?))
+    }))
+}
+
+/// When a Dijkstra search may stop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Stop {
+    /// When every target is settled (never, without targets).
+    AllTargets,
+    /// At the first settled target.
+    FirstTarget,
+}
+
+/// Dijkstra; returns the tree and the first target cell settled.
+fn search<P: Passable>(
+    p: &P,
+    source: (usize, usize),
+    targets: &[(usize, usize)],
+    stop: Stop,
+) -> Result<(SearchTree, Option<usize>), PathError> {
     let s = check_cell(p, "source", source)?;
     let (w, h) = (p.width(), p.height());
     let n = w * h;
@@ -411,6 +447,20 @@ pub fn dijkstra_to<P: Passable>(
         }
     }
     let stop_early = !targets.is_empty();
+    if stop_early && open_targets == 0 {
+        // Nothing to find: only the source is settled.
+        settled[s] = true;
+        dist[s] = 0.0;
+        let tree = SearchTree {
+            width: w,
+            height: h,
+            source,
+            dist,
+            parent,
+        };
+        return Ok((tree, None));
+    }
+    let mut first = None;
     let mut heap = BinaryHeap::new();
     dist[s] = 0.0;
     heap.push(Entry { key: 0.0, cell: s });
@@ -420,8 +470,9 @@ pub fn dijkstra_to<P: Passable>(
         }
         settled[cell] = true;
         if stop_early && is_target[cell] {
+            first.get_or_insert(cell);
             open_targets -= 1;
-            if open_targets == 0 {
+            if open_targets == 0 || stop == Stop::FirstTarget {
                 break;
             }
         }
@@ -443,13 +494,14 @@ pub fn dijkstra_to<P: Passable>(
             *d = f64::INFINITY;
         }
     }
-    Ok(SearchTree {
+    let tree = SearchTree {
         width: w,
         height: h,
         source,
         dist,
         parent,
-    })
+    };
+    Ok((tree, first))
 }
 
 /// A downsampled passability grid: block (`bc`, `br`) covers the `factor × factor` cells from
@@ -674,6 +726,24 @@ mod tests {
         let t = dijkstra_to(&m, (0, 0), &[(3, 4)]).unwrap();
         assert!((t.distance(3, 4).unwrap() - (1.0 + 3.0 * std::f64::consts::SQRT_2)).abs() < 1e-9);
         assert_eq!(t.distance(49, 49), None, "far cells are not settled");
+    }
+
+    #[test]
+    fn nearest_target_by_path_not_by_air() {
+        // (4, 0) is nearer by air, but behind a wall; (0, 4) is nearer by path.
+        let (w, h, cells) = mask_from(&["..#..", "..#..", "..#..", "..#..", "....."]);
+        let m = PassMask::new(w, h, &cells).unwrap();
+        let (k, p) = nearest_target(&m, (1, 0), &[(4, 0), (0, 4)])
+            .unwrap()
+            .unwrap();
+        assert_eq!(k, 1);
+        assert_valid(&m, &p);
+        assert_eq!(nearest_target(&m, (1, 0), &[]).unwrap(), None);
+        assert_eq!(
+            nearest_target(&m, (1, 0), &[(2, 0)]).unwrap(),
+            None,
+            "blocked target"
+        );
     }
 
     #[test]
