@@ -1,0 +1,247 @@
+//! The live mission viewer: a web page served by the `roomtour` binary itself.
+//!
+//! `roomtour run MISSION --viewer [ADDR]` serves it while the mission runs; `roomtour view
+//! TRACE.jsonl` replays a recorded trace in the same page with a time slider. The page shows the
+//! mission's structure as nested boxes with the active states lit, the map with rooms, robot,
+//! path, goals, inspection poses and dirt, a live event log, progress, and pause / resume /
+//! preempt buttons.
+//!
+//! * Loopback only (`127.0.0.1:8080`) unless an address is given.
+//! * Controls need the token printed at start (or given with `--viewer-token`); everything else
+//!   is read-only.
+//! * The page's files are compiled in ([`assets`]); no file-system path is served.
+//! * A slow or closed browser never slows the mission: events are folded into the status under
+//!   a short lock, each browser pulls frames at its own pace (status frames coalesce), and log
+//!   lines a browser misses are counted as dropped frames ([`hub`]).
+//!
+//! ```no_run
+//! # async fn demo(structure: serde_json::Value) -> Result<(), roomtour_missions::viewer::ViewerError> {
+//! use roomtour_missions::viewer::{LiveMission, Viewer, ViewerOptions};
+//! let (viewer, hub) = Viewer::start_live(
+//!     ViewerOptions::default(),
+//!     LiveMission { name: "demo".into(), structure, grid: None, control: None },
+//! )
+//! .await?;
+//! println!("viewer at {} (token {})", viewer.url(), viewer.token());
+//! hub.apply(&serde_json::json!({"seq": 0, "t": 0.0, "path": "demo", "event": "started"}));
+//! viewer.shutdown().await;
+//! # Ok(()) }
+//! ```
+
+pub mod assets;
+pub mod control;
+pub mod hub;
+pub mod labels;
+pub mod replay;
+pub mod server;
+pub mod status;
+
+use std::net::{IpAddr, Ipv4Addr, SocketAddr};
+use std::sync::Arc;
+use std::time::Duration;
+
+use roomtour_core::grid::OccupancyGrid;
+use serde_json::{Value, json};
+use thiserror::Error;
+use tokio::sync::watch;
+use tokio::task::JoinHandle;
+
+pub use control::{MissionControl, Token};
+pub use hub::Hub;
+pub use replay::{Replay, TraceError};
+
+/// The default address: loopback, port 8080.
+pub const DEFAULT_ADDR: SocketAddr = SocketAddr::new(IpAddr::V4(Ipv4Addr::LOCALHOST), 8080);
+
+/// How long shutting down waits for browsers to take their last frame.
+const SHUTDOWN_GRACE: Duration = Duration::from_secs(2);
+
+/// Why the viewer could not start.
+#[derive(Debug, Error)]
+pub enum ViewerError {
+    /// The address could not be bound.
+    #[error("viewer: cannot listen on {addr}: {source}")]
+    Bind {
+        /// The address.
+        addr: SocketAddr,
+        /// The error.
+        source: std::io::Error,
+    },
+    /// The token given is not usable.
+    #[error("viewer: --viewer-token must be non-empty printable ASCII without spaces")]
+    BadToken,
+}
+
+/// Where and how to serve.
+#[derive(Debug, Clone)]
+pub struct ViewerOptions {
+    /// Address to listen on.
+    pub addr: SocketAddr,
+    /// The control token; a random one when `None`.
+    pub token: Option<String>,
+}
+
+impl Default for ViewerOptions {
+    fn default() -> Self {
+        ViewerOptions {
+            addr: DEFAULT_ADDR,
+            token: None,
+        }
+    }
+}
+
+/// Reads a `--viewer` address: `HOST:PORT`, `[V6]:PORT`, or a bare `PORT` (on loopback).
+pub fn parse_addr(text: &str) -> Result<SocketAddr, String> {
+    if let Ok(port) = text.parse::<u16>() {
+        return Ok(SocketAddr::new(IpAddr::V4(Ipv4Addr::LOCALHOST), port));
+    }
+    if let Some(port) = text.strip_prefix("localhost:") {
+        return port
+            .parse::<u16>()
+            .map(|p| SocketAddr::new(IpAddr::V4(Ipv4Addr::LOCALHOST), p))
+            .map_err(|_| format!("bad port in viewer address {text:?}"));
+    }
+    text.parse::<SocketAddr>().map_err(|_| {
+        format!("viewer address {text:?} is not HOST:PORT (e.g. 127.0.0.1:8080) or a port number")
+    })
+}
+
+/// What the viewer of a running mission needs.
+pub struct LiveMission {
+    /// The mission's name.
+    pub name: String,
+    /// The machine's structure (the JSON form of core's `StructureNode`).
+    pub structure: Value,
+    /// The static map, when known before the mission starts.
+    pub grid: Option<OccupancyGrid>,
+    /// Pause / resume / preempt (none: the buttons answer 409).
+    pub control: Option<Arc<dyn MissionControl>>,
+}
+
+/// A running viewer server.
+pub struct Viewer {
+    addr: SocketAddr,
+    token: Token,
+    closing: watch::Sender<bool>,
+    task: JoinHandle<()>,
+}
+
+impl Viewer {
+    /// Serves the page of a running mission; events go in through the returned [`Hub`]
+    /// (see [`spawn_feed`] for the executor's event stream).
+    pub async fn start_live(
+        options: ViewerOptions,
+        mission: LiveMission,
+    ) -> Result<(Viewer, Arc<Hub>), ViewerError> {
+        let hub = Hub::new(mission.grid.as_ref().map(labels::LabelRows::from_grid));
+        let info = json!({
+            "mode": "live",
+            "name": mission.name,
+            "structure": mission.structure,
+            "controls": mission.control.is_some(),
+        });
+        let viewer = Self::start(
+            options,
+            info,
+            server::Source::Live(hub.clone()),
+            mission.control,
+        )
+        .await?;
+        Ok((viewer, hub))
+    }
+
+    /// Serves the replay of a recorded trace (with the map's occupancy grid when given).
+    pub async fn start_replay(
+        options: ViewerOptions,
+        name: &str,
+        replay: Replay,
+        grid: Option<&OccupancyGrid>,
+    ) -> Result<Viewer, ViewerError> {
+        let info = json!({
+            "mode": "replay",
+            "name": name,
+            "structure": replay.structure(),
+            "controls": false,
+            "events": replay.len(),
+        });
+        let source =
+            server::Source::Replay(Arc::new(replay), grid.map(labels::LabelRows::from_grid));
+        Self::start(options, info, source, None).await
+    }
+
+    async fn start(
+        options: ViewerOptions,
+        info: Value,
+        source: server::Source,
+        control: Option<Arc<dyn MissionControl>>,
+    ) -> Result<Viewer, ViewerError> {
+        let token = match &options.token {
+            Some(text) => Token::given(text).ok_or(ViewerError::BadToken)?,
+            None => Token::random(),
+        };
+        let listener = tokio::net::TcpListener::bind(options.addr)
+            .await
+            .map_err(|source| ViewerError::Bind {
+                addr: options.addr,
+                source,
+            })?;
+        let addr = listener.local_addr().map_err(|source| ViewerError::Bind {
+            addr: options.addr,
+            source,
+        })?;
+        let (closing, closing_rx) = watch::channel(false);
+        let app = Arc::new(server::App {
+            info: info.to_string(),
+            source,
+            token: token.clone(),
+            control,
+            closing: closing_rx.clone(),
+        });
+        let router = server::router(app);
+        let mut shutdown = closing_rx;
+        let task = tokio::spawn(async move {
+            let serve = axum::serve(listener, router).with_graceful_shutdown(async move {
+                let _ = shutdown.wait_for(|c| *c).await;
+            });
+            if let Err(e) = serve.await {
+                tracing::warn!("viewer server stopped: {e}");
+            }
+        });
+        Ok(Viewer {
+            addr,
+            token,
+            closing,
+            task,
+        })
+    }
+
+    /// The address it listens on.
+    pub fn addr(&self) -> SocketAddr {
+        self.addr
+    }
+
+    /// The page's address.
+    pub fn url(&self) -> String {
+        format!("http://{}/", self.addr)
+    }
+
+    /// The control token.
+    pub fn token(&self) -> &str {
+        self.token.as_str()
+    }
+
+    /// Sends every browser its last frame, then stops (waiting at most two seconds).
+    pub async fn shutdown(self) {
+        let _ = self.closing.send(true);
+        let mut task = self.task;
+        if tokio::time::timeout(SHUTDOWN_GRACE, &mut task)
+            .await
+            .is_err()
+        {
+            task.abort();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,314 @@
+//! Server tests: tokens, static files, live frames, slow browsers.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use axum::body::Body;
+use axum::http::{Request, StatusCode};
+use http_body_util::BodyExt;
+use serde_json::json;
+use tokio::io::{AsyncReadExt, AsyncWriteExt};
+use tower::ServiceExt;
+
+use super::*;
+
+/// Records the commands it gets.
+#[derive(Default)]
+struct Recorder(Mutex<Vec<&'static str>>);
+
+impl MissionControl for Recorder {
+    fn pause(&self) {
+        self.0.lock().unwrap().push("pause");
+    }
+    fn resume(&self) {
+        self.0.lock().unwrap().push("resume");
+    }
+    fn preempt(&self) {
+        self.0.lock().unwrap().push("preempt");
+    }
+}
+
+fn app(control: Option<Arc<dyn MissionControl>>) -> (axum::Router, Arc<Hub>, watch::Sender<bool>) {
+    let hub = Hub::new(None);
+    let (closing, closing_rx) = watch::channel(false);
+    let app = Arc::new(server::App {
+        info: json!({"mode": "live"}).to_string(),
+        source: server::Source::Live(hub.clone()),
+        token: Token::given("s3cret").unwrap(),
+        control,
+        closing: closing_rx,
+    });
+    (server::router(app), hub, closing)
+}
+
+async fn call(router: &axum::Router, req: Request<Body>) -> (StatusCode, String) {
+    let resp = router.clone().oneshot(req).await.unwrap();
+    let status = resp.status();
+    let body = resp.into_body().collect().await.unwrap().to_bytes();
+    (status, String::from_utf8_lossy(&body).into_owned())
+}
+
+fn post(uri: &str, token: Option<&str>) -> Request<Body> {
+    let mut b = Request::post(uri);
+    if let Some(t) = token {
+        b = b.header("authorization", format!("Bearer {t}"));
+    }
+    b.body(Body::empty()).unwrap()
+}
+
+fn get(uri: &str) -> Request<Body> {
+    Request::get(uri).body(Body::empty()).unwrap()
+}
+
+#[tokio::test]
+async fn controls_need_the_token() {
+    let recorder = Arc::new(Recorder::default());
+    let (router, _hub, _closing) = app(Some(recorder.clone()));
+    assert_eq!(
+        call(&router, post("/api/control/preempt", None)).await.0,
+        StatusCode::UNAUTHORIZED
+    );
+    assert_eq!(
+        call(&router, post("/api/control/preempt", Some("guess")))
+            .await
+            .0,
+        StatusCode::FORBIDDEN
+    );
+    assert!(
+        recorder.0.lock().unwrap().is_empty(),
+        "refused requests reach nothing"
+    );
+    for cmd in ["pause", "resume", "preempt"] {
+        let (status, _) = call(
+            &router,
+            post(&format!("/api/control/{cmd}"), Some("s3cret")),
+        )
+        .await;
+        assert_eq!(status, StatusCode::NO_CONTENT);
+    }
+    assert_eq!(
+        *recorder.0.lock().unwrap(),
+        vec!["pause", "resume", "preempt"]
+    );
+    assert_eq!(
+        call(&router, post("/api/control/reboot", Some("s3cret")))
+            .await
+            .0,
+        StatusCode::NOT_FOUND
+    );
+    // Controls are POST only.
+    assert_eq!(
+        call(&router, get("/api/control/preempt")).await.0,
+        StatusCode::METHOD_NOT_ALLOWED
+    );
+}
+
+#[tokio::test]
+async fn without_a_mission_to_control_the_answer_is_conflict() {
+    let (router, _hub, _closing) = app(None);
+    assert_eq!(
+        call(&router, post("/api/control/pause", Some("s3cret")))
+            .await
+            .0,
+        StatusCode::CONFLICT
+    );
+    assert_eq!(
+        call(&router, post("/api/control/pause", None)).await.0,
+        StatusCode::UNAUTHORIZED
+    );
+}
+
+#[tokio::test]
+async fn only_built_in_files_are_served() {
+    let (router, _hub, _closing) = app(None);
+    let (status, body) = call(&router, get("/")).await;
+    assert_eq!(status, StatusCode::OK);
+    assert_eq!(body.as_bytes(), assets::get("index.html").unwrap().body);
+    for name in assets::names() {
+        let (status, body) = call(&router, get(&format!("/assets/{name}"))).await;
+        assert_eq!(status, StatusCode::OK, "{name}");
+        assert_eq!(body.as_bytes(), assets::get(name).unwrap().body);
+    }
+    for uri in [
+        "/assets/../Cargo.toml",
+        "/assets/..%2F..%2FCargo.toml",
+        "/assets/%2Fetc%2Fpasswd",
+        "/../../etc/passwd",
+        "/etc/passwd",
+        "/assets/",
+        "/assets/app.js/x",
+        "/missions/src/lib.rs",
+    ] {
+        let (status, body) = call(&router, get(uri)).await;
+        assert_eq!(status, StatusCode::NOT_FOUND, "{uri}");
+        assert!(!body.contains("root:"), "{uri}");
+    }
+}
+
+#[tokio::test]
+async fn status_and_map_reflect_the_events() {
+    let (router, hub, _closing) = app(None);
+    hub.apply(&json!({"seq": 0, "t": 0.0, "path": "M", "event": "enter"}));
+    hub.apply(&json!({"seq": 1, "t": 0.1, "path": "M/A", "event": "enter"}));
+    let (status, body) = call(&router, get("/api/status")).await;
+    assert_eq!(status, StatusCode::OK);
+    let v: Value = serde_json::from_str(&body).unwrap();
+    assert_eq!(v["active_leaf"], "M/A");
+    let (_, map) = call(&router, get("/api/map")).await;
+    assert_eq!(
+        serde_json::from_str::<Value>(&map).unwrap(),
+        json!({"grid": null, "labels": null})
+    );
+    assert_eq!(
+        call(&router, get("/api/replay")).await.0,
+        StatusCode::NOT_FOUND
+    );
+}
+
+#[test]
+fn addresses_default_to_loopback() {
+    assert_eq!(
+        parse_addr("9000").unwrap(),
+        "127.0.0.1:9000".parse().unwrap()
+    );
+    assert_eq!(
+        parse_addr("localhost:81").unwrap(),
+        "127.0.0.1:81".parse().unwrap()
+    );
+    assert_eq!(
+        parse_addr("0.0.0.0:80").unwrap(),
+        "0.0.0.0:80".parse().unwrap()
+    );
+    assert_eq!(parse_addr("[::1]:80").unwrap(), "[::1]:80".parse().unwrap());
+    assert!(parse_addr("example.org:80").is_err());
+    assert!(parse_addr("nonsense").is_err());
+    assert!(DEFAULT_ADDR.ip().is_loopback());
+}
+
+/// Reads one SSE frame's data from a raw HTTP response stream.
+async fn read_frame(stream: &mut tokio::net::TcpStream, buf: &mut Vec<u8>) -> Value {
+    loop {
+        let text = String::from_utf8_lossy(buf).into_owned();
+        if let Some(start) = text.find("data: ") {
+            if let Some(end) = text[start..].find('\n') {
+                let data = text[start + 6..start + end].to_string();
+                buf.drain(..(start + end).min(buf.len()));
+                return serde_json::from_str(&data).unwrap();
+            }
+        }
+        let mut chunk = [0u8; 65536];
+        let n = stream.read(&mut chunk).await.unwrap();
+        assert!(n > 0, "stream closed");
+        buf.extend_from_slice(&chunk[..n]);
+    }
+}
+
+async fn open_events(addr: SocketAddr) -> tokio::net::TcpStream {
+    let mut s = tokio::net::TcpStream::connect(addr).await.unwrap();
+    s.write_all(b"GET /api/events HTTP/1.1\r\nHost: x\r\nAccept: text/event-stream\r\n\r\n")
+        .await
+        .unwrap();
+    s
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_browser_that_never_reads_does_not_slow_the_mission() {
+    let options = ViewerOptions {
+        addr: "127.0.0.1:0".parse().unwrap(),
+        token: None,
+    };
+    let mission = LiveMission {
+        name: "m".into(),
+        structure: json!({}),
+        grid: None,
+        control: None,
+    };
+    let (viewer, hub) = Viewer::start_live(options, mission).await.unwrap();
+    assert!(viewer.addr().ip().is_loopback());
+    assert_eq!(viewer.token().len(), 32);
+
+    // A browser that connects and then never reads its socket.
+    let _stalled = open_events(viewer.addr()).await;
+    tokio::time::sleep(Duration::from_millis(200)).await;
+
+    // Large events (long log lines, big userdata previews) to fill socket buffers fast.
+    let big = "x".repeat(4000);
+    let start = Instant::now();
+    let n = 20_000u64;
+    for seq in 0..n {
+        hub.apply(&json!({"seq": seq, "t": seq as f64, "path": format!("M/{big}"), "event": "outcome", "outcome": "next"}));
+        if seq % 1000 == 0 {
+            tokio::task::yield_now().await;
+        }
+    }
+    let fed = start.elapsed();
+    assert!(fed < Duration::from_secs(10), "feeding took {fed:?}");
+
+    // A fresh browser still gets the latest status straight away.
+    let mut fresh = open_events(viewer.addr()).await;
+    let mut buf = Vec::new();
+    let frame = tokio::time::timeout(Duration::from_secs(5), read_frame(&mut fresh, &mut buf))
+        .await
+        .unwrap();
+    assert_eq!(frame["status"]["seq"], n - 1);
+    assert_eq!(frame["viewer"]["clients"], 2);
+    tokio::time::timeout(Duration::from_secs(5), viewer.shutdown())
+        .await
+        .unwrap();
+}
+
+#[tokio::test]
+async fn live_frames_follow_the_mission_and_end_on_shutdown() {
+    let options = ViewerOptions {
+        addr: "127.0.0.1:0".parse().unwrap(),
+        token: Some("tok".into()),
+    };
+    let mission = LiveMission {
+        name: "m".into(),
+        structure: json!({"name": "M"}),
+        grid: None,
+        control: None,
+    };
+    let (viewer, hub) = Viewer::start_live(options, mission).await.unwrap();
+    assert_eq!(viewer.token(), "tok");
+    let mut s = open_events(viewer.addr()).await;
+    let mut buf = Vec::new();
+    let first = read_frame(&mut s, &mut buf).await;
+    assert_eq!(first["status"]["phase"], "waiting");
+    hub.apply(&json!({"seq": 0, "t": 0.0, "path": "M", "event": "started"}));
+    hub.apply(&json!({"seq": 1, "t": 0.0, "path": "M/A", "event": "enter"}));
+    let second = read_frame(&mut s, &mut buf).await;
+    assert_eq!(second["status"]["active_leaf"], "M/A");
+    assert_eq!(second["log"].as_array().unwrap().len(), 2, "{second}");
+    let end = tokio::spawn(viewer.shutdown());
+    let last = read_frame(&mut s, &mut buf).await;
+    assert!(last["log"].as_array().unwrap().is_empty());
+    tokio::time::timeout(Duration::from_secs(5), end)
+        .await
+        .unwrap()
+        .unwrap();
+}
+
+#[test]
+fn bad_tokens_are_refused() {
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap();
+    let options = ViewerOptions {
+        addr: "127.0.0.1:0".parse().unwrap(),
+        token: Some("two words".into()),
+    };
+    let mission = LiveMission {
+        name: "m".into(),
+        structure: json!({}),
+        grid: None,
+        control: None,
+    };
+    let err = rt
+        .block_on(Viewer::start_live(options, mission))
+        .err()
+        .unwrap();
+    assert!(matches!(err, ViewerError::BadToken));
+}
