@@ -1,1 +1,5 @@
-//! placeholder
+//! roomtour-missions: the mission file format, its loader and checks, and the `roomtour`
+//! command-line tool.
+
+pub mod diagnostic;
+pub mod yaml;
