@@ -2,4 +2,6 @@
 //! command-line tool.
 
 pub mod diagnostic;
+pub mod format;
+pub mod parse;
 pub mod yaml;
