@@ -5,3 +5,5 @@ pub mod diagnostic;
 pub mod format;
 pub mod parse;
 pub mod yaml;
+pub mod journal;
+pub mod report;

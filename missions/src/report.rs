@@ -1,0 +1,159 @@
+//! The mission report (`--report OUT.json`), exactly in the shape the project promises:
+//!
+//! ```json
+//! {"outcome": "succeeded",
+//!  "rooms": [{"id": 3, "status": "inspected", "poses_planned": 9, "poses_reached": 8}],
+//!  "dirt": [{"x": 1.5, "y": 2.0, "status": "cleaned"}],
+//!  "sim": {"dirt_total": 20, "dirt_found": 20, "dirt_cleaned": 19, "coverage": 0.93,
+//!          "path_length_m": 410.2, "sim_time_s": 1802.5},
+//!  "wall_time_s": 0.8}
+//! ```
+
+use serde::{Deserialize, Serialize};
+
+/// The whole report.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Report {
+    /// The mission's final outcome (`preempted` when stopped, `error` when a state failed).
+    pub outcome: String,
+    /// Every room of the segmentation, in plan order.
+    pub rooms: Vec<RoomReport>,
+    /// Every dirt spot the mission knows of (found by detection).
+    pub dirt: Vec<DirtReport>,
+    /// Ground truth from the simulator; `null` on other backends.
+    pub sim: Option<SimReport>,
+    /// Wall-clock seconds the mission ran.
+    pub wall_time_s: f64,
+}
+
+/// What became of one room.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RoomReport {
+    /// The room's id in the segmentation.
+    pub id: u32,
+    /// `inspected` or `unreachable` (rooms the mission did not get to are `unreachable` too).
+    pub status: RoomStatus,
+    /// Inspection poses planned in the room.
+    pub poses_planned: u32,
+    /// Inspection poses the robot reached.
+    pub poses_reached: u32,
+}
+
+/// A room's final status.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RoomStatus {
+    /// All its reachable inspection poses were visited.
+    Inspected,
+    /// The robot could not get into it (or never got to it).
+    Unreachable,
+}
+
+/// What became of one dirt spot.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DirtReport {
+    /// Map-frame x, metres.
+    pub x: f64,
+    /// Map-frame y, metres.
+    pub y: f64,
+    /// `cleaned`, `failed` or `unreached`.
+    pub status: DirtStatus,
+}
+
+/// A dirt spot's final status.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DirtStatus {
+    /// Cleaned and verified clean.
+    Cleaned,
+    /// Cleaning was tried but the spot is still dirty (or cleaning failed).
+    Failed,
+    /// The robot never got to clean it.
+    Unreached,
+}
+
+/// Simulator ground truth.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimReport {
+    /// Dirt spots in the simulated world at the start.
+    pub dirt_total: u32,
+    /// Of those, how many have a merged detection within 0.3 m.
+    pub dirt_found: u32,
+    /// Of those, how many the robot removed.
+    pub dirt_cleaned: u32,
+    /// Fraction of the free cells reachable by the robot that the camera saw.
+    pub coverage: f64,
+    /// Distance driven, metres.
+    pub path_length_m: f64,
+    /// Simulated seconds.
+    pub sim_time_s: f64,
+}
+
+/// How close a merged detection must be to a true dirt spot for the spot to count as found.
+pub const FOUND_RADIUS_M: f64 = 0.3;
+
+/// How many of `truth` have one of `detections` within [`FOUND_RADIUS_M`].
+pub fn count_found(truth: &[(f64, f64)], detections: &[(f64, f64)]) -> u32 {
+    let found = truth
+        .iter()
+        .filter(|(tx, ty)| {
+            detections
+                .iter()
+                .any(|(dx, dy)| (tx - dx).hypot(ty - dy) <= FOUND_RADIUS_M)
+        })
+        .count();
+    u32::try_from(found).unwrap_or(u32::MAX)
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+
+    #[test]
+    fn json_shape_matches_the_promise() {
+        let r = Report {
+            outcome: "succeeded".into(),
+            rooms: vec![RoomReport {
+                id: 1,
+                status: RoomStatus::Inspected,
+                poses_planned: 4,
+                poses_reached: 3,
+            }],
+            dirt: vec![DirtReport {
+                x: 1.0,
+                y: 2.0,
+                status: DirtStatus::Unreached,
+            }],
+            sim: Some(SimReport {
+                dirt_total: 1,
+                dirt_found: 1,
+                dirt_cleaned: 0,
+                coverage: 0.5,
+                path_length_m: 3.0,
+                sim_time_s: 10.0,
+            }),
+            wall_time_s: 0.1,
+        };
+        let v = serde_json::to_value(&r).unwrap();
+        assert_eq!(v["rooms"][0]["status"], "inspected");
+        assert_eq!(v["dirt"][0]["status"], "unreached");
+        assert_eq!(v["sim"]["dirt_total"], 1);
+        let keys: Vec<&String> = v.as_object().unwrap().keys().collect();
+        assert_eq!(keys.len(), 5);
+        let back: Report = serde_json::from_value(v).unwrap();
+        assert_eq!(back, r);
+    }
+
+    #[test]
+    fn found_means_within_a_third_of_a_metre() {
+        let truth = [(0.0, 0.0), (5.0, 5.0)];
+        assert_eq!(count_found(&truth, &[(0.2, 0.2)]), 1);
+        assert_eq!(count_found(&truth, &[(0.3, 0.3)]), 0);
+        assert_eq!(count_found(&truth, &[(0.1, 0.0), (5.0, 4.8)]), 2);
+    }
+}
