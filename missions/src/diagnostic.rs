@@ -128,7 +128,8 @@ pub fn did_you_mean<'a>(
             best = Some((d, c));
         }
     }
-    let limit = (word.chars().count() / 3).max(1);
+    let len = word.chars().count();
+    let limit = if len < 3 { 0 } else { (len / 3).max(1) };
     best.filter(|(d, _)| *d <= limit).map(|(_, c)| c)
 }
 

@@ -7,3 +7,5 @@ pub mod parse;
 pub mod yaml;
 pub mod journal;
 pub mod report;
+pub mod check;
+// pub mod registry; (needs the core executor API)

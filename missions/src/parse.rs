@@ -316,7 +316,7 @@ impl Context<'_> {
         Some(s)
     }
 
-    fn names(&mut self, node: &Node, what: &str) -> Vec<Located<String>> {
+    fn names(&mut self, node: &Node, what: &str) -> Option<Vec<Located<String>>> {
         match &node.kind {
             NodeKind::Seq(items) => {
                 let mut seen = HashSet::new();
@@ -330,17 +330,14 @@ impl Context<'_> {
                         }
                     }
                 }
-                out
+                Some(out)
             }
             other => {
                 self.err(
                     &node.loc,
-                    format!(
-                        "{what}s must be a list of names, found {}",
-                        other.describe()
-                    ),
+                    format!("expected a list of {what}s, found {}", other.describe()),
                 );
-                Vec::new()
+                None
             }
         }
     }
@@ -480,7 +477,7 @@ impl Context<'_> {
     ) -> Option<MachineSpec> {
         let outcomes = self
             .required(entries, at, "outcomes", what)
-            .map(|n| self.names(n, "an outcome"));
+            .and_then(|n| self.names(n, "outcome"));
         let initial = self
             .required(entries, at, "initial", what)
             .and_then(|n| self.name(n, "`initial`"));
@@ -652,7 +649,7 @@ impl Context<'_> {
         let what = "the concurrence";
         let outcomes = self
             .required(entries, &node.loc, "outcomes", what)
-            .map(|n| self.names(n, "an outcome"));
+            .and_then(|n| self.names(n, "outcome"));
         let children = self
             .required(entries, &node.loc, "children", what)
             .map(|n| self.states(n, "`children`"));
@@ -733,7 +730,7 @@ impl Context<'_> {
         let continue_on = entries
             .iter()
             .find(|(k, _)| k.as_str() == Some("continue_on"))
-            .map(|(_, v)| self.names(v, "an outcome"));
+            .and_then(|(_, v)| self.names(v, "outcome"));
         let body = self.body(entries, &node.loc, what);
         Some(ForEachSpec {
             items: items?,
@@ -758,7 +755,7 @@ impl Context<'_> {
         let retry_on = entries
             .iter()
             .find(|(k, _)| k.as_str() == Some("retry_on"))
-            .map(|(_, v)| self.names(v, "an outcome"));
+            .and_then(|(_, v)| self.names(v, "outcome"));
         let body = self.body(entries, &node.loc, what);
         Some(RetrySpec {
             attempts: attempts?,

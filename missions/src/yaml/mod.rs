@@ -131,6 +131,7 @@ pub fn parse(text: &str, file: &Arc<str>) -> Result<Node, Diagnostic> {
             flow_nesting_limit: MAX_DEPTH,
         },
         alias_limits: alias_limits(),
+        strict_booleans: true,
     };
     let raw: RawNode = serde_saphyr::from_str_with_options(text, options)
         .map_err(|e| saphyr_diagnostic(&e, file))?;
