@@ -222,16 +222,16 @@ initial: STRT
 states:
   A:
     behavior: X
-    transitions: {done: B2, failed: nowhere}
-  B:
+    transitions: {done: BACKK, failed: nowhere}
+  BACK:
     behavior: Y
     transitions: {done: succeeded}
   succeeded: {behavior: Z}
 ";
         let p = problems(text);
         assert!(p.iter().any(|m| m.starts_with("m.yaml:3:10:") && m.contains("initial state `STRT`")), "{p:?}");
-        assert!(p.iter().any(|m| m.starts_with("m.yaml:7:25:") && m.contains("`B2`") && m.contains("did you mean `B`")), "{p:?}");
-        assert!(p.iter().any(|m| m.starts_with("m.yaml:7:37:") && m.contains("nowhere")), "{p:?}");
+        assert!(p.iter().any(|m| m.starts_with("m.yaml:7:25:") && m.contains("`BACKK`") && m.contains("did you mean `BACK`")), "{p:?}");
+        assert!(p.iter().any(|m| m.starts_with("m.yaml:7:40:") && m.contains("nowhere")), "{p:?}");
         assert!(p.iter().any(|m| m.starts_with("m.yaml:11:3:") && m.contains("both a state and an outcome")), "{p:?}");
         assert_eq!(p.len(), 4, "{p:?}");
     }
