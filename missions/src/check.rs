@@ -8,7 +8,9 @@
 use std::collections::{BTreeSet, VecDeque};
 
 use crate::diagnostic::{Diagnostic, Diagnostics, did_you_mean};
-use crate::format::{ConcurrenceSpec, Located, MachineSpec, MissionFile, NamedMap, StateKind, StateSpec};
+use crate::format::{
+    ConcurrenceSpec, Located, MachineSpec, MissionFile, NamedMap, StateKind, StateSpec,
+};
 
 /// Checks a parsed mission file.
 pub fn check(file: &MissionFile) -> Diagnostics {
@@ -38,7 +40,10 @@ fn machine(m: &MachineSpec, out: &mut Diagnostics) {
             out.push(
                 Diagnostic::new(
                     name.loc.clone(),
-                    format!("`{}` is both a state and an outcome of the machine", name.value),
+                    format!(
+                        "`{}` is both a state and an outcome of the machine",
+                        name.value
+                    ),
                 )
                 .with_hint("rename the state or the outcome, so that transitions are unambiguous"),
             );
@@ -151,7 +156,10 @@ fn concurrence(c: &ConcurrenceSpec, out: &mut Diagnostics) {
         if !outcomes.contains(&o.value.as_str()) {
             let d = Diagnostic::new(
                 o.loc.clone(),
-                format!("{what} `{}` is not one of the concurrence's outcomes", o.value),
+                format!(
+                    "{what} `{}` is not one of the concurrence's outcomes",
+                    o.value
+                ),
             );
             out.push(match did_you_mean(&o.value, outcomes.iter().copied()) {
                 Some(s) => d.with_hint(format!("did you mean `{s}`?")),
@@ -229,9 +237,22 @@ states:
   succeeded: {behavior: Z}
 ";
         let p = problems(text);
-        assert!(p.iter().any(|m| m.starts_with("m.yaml:3:10:") && m.contains("initial state `STRT`")), "{p:?}");
-        assert!(p.iter().any(|m| m.starts_with("m.yaml:7:25:") && m.contains("`BACKK`") && m.contains("did you mean `BACK`")), "{p:?}");
-        assert!(p.iter().any(|m| m.starts_with("m.yaml:7:40:") && m.contains("nowhere")), "{p:?}");
+        assert!(
+            p.iter()
+                .any(|m| m.starts_with("m.yaml:3:10:") && m.contains("initial state `STRT`")),
+            "{p:?}"
+        );
+        assert!(
+            p.iter().any(|m| m.starts_with("m.yaml:7:25:")
+                && m.contains("`BACKK`")
+                && m.contains("did you mean `BACK`")),
+            "{p:?}"
+        );
+        assert!(
+            p.iter()
+                .any(|m| m.starts_with("m.yaml:7:40:") && m.contains("nowhere")),
+            "{p:?}"
+        );
         assert!(p.iter().any(|m| m.starts_with("m.yaml:11:3:") && m.contains("both a state and an outcome")), "{p:?}");
         assert_eq!(p.len(), 4, "{p:?}");
     }
@@ -248,7 +269,10 @@ states:
 ";
         let p = problems(text);
         assert_eq!(p.len(), 1, "{p:?}");
-        assert!(p[0].starts_with("m.yaml:6:3:") && p[0].contains("unreachable"), "{p:?}");
+        assert!(
+            p[0].starts_with("m.yaml:6:3:") && p[0].contains("unreachable"),
+            "{p:?}"
+        );
     }
 
     #[test]

@@ -160,6 +160,10 @@ pub struct MissionFile {
     /// read the key.
     #[schemars(default)]
     pub userdata: NamedMap<Value>,
+    /// Userdata keys whose every change is appended to the journal (`--journal DIR`) and
+    /// restored by `--resume`, e.g. the room and dirt ledgers.
+    #[schemars(default)]
+    pub journal: Vec<Located<String>>,
     /// The machine's own outcomes (how the whole mission can end).
     pub outcomes: Vec<Located<String>>,
     /// The state that runs first.

@@ -250,7 +250,8 @@ mod tests {
     use serde_json::json;
 
     fn tmp(name: &str) -> PathBuf {
-        let d = std::env::temp_dir().join(format!("roomtour-journal-{name}-{}", std::process::id()));
+        let d =
+            std::env::temp_dir().join(format!("roomtour-journal-{name}-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&d);
         d
     }
@@ -289,12 +290,18 @@ mod tests {
         j.record("k", &json!(2)).unwrap();
         assert_eq!(read(&path).unwrap().values["k"], json!(2));
         std::fs::write(&path, "garbage\n{\"seq\":0,\"key\":\"k\",\"value\":1}\n").unwrap();
-        assert!(matches!(read(&path), Err(JournalError::Corrupt { line: 1, .. })));
+        assert!(matches!(
+            read(&path),
+            Err(JournalError::Corrupt { line: 1, .. })
+        ));
     }
 
     #[test]
     fn resume_without_journal_says_so() {
         let dir = tmp("missing");
-        assert!(matches!(Journal::resume(&dir), Err(JournalError::Missing { .. })));
+        assert!(matches!(
+            Journal::resume(&dir),
+            Err(JournalError::Missing { .. })
+        ));
     }
 }

@@ -23,6 +23,7 @@ const FILE_KEYS: &[&str] = &[
     "name",
     "description",
     "userdata",
+    "journal",
     "outcomes",
     "initial",
     "states",
@@ -451,12 +452,16 @@ impl Context<'_> {
                 }
             }
         }
+        let journal = get("journal")
+            .and_then(|n| self.names(n, "journaled key"))
+            .unwrap_or_default();
         let machine = self.machine_body(entries, &node.loc, "the mission file")?;
         Some(MissionFile {
             version: version.unwrap_or_else(|| Located::new(FORMAT_VERSION, node.loc.clone())),
             name,
             description,
             userdata,
+            journal,
             outcomes: machine.outcomes,
             initial: machine.initial,
             states: machine.states,

@@ -135,9 +135,8 @@ pub fn parse(text: &str, file: &Arc<str>) -> Result<Node, Diagnostic> {
     };
     let raw: RawNode = serde_saphyr::from_str_with_options(text, options)
         .map_err(|e| saphyr_diagnostic(&e, file))?;
-    Ok(raw
-        .into_node(file, 0)
-        .map_err(|loc| Diagnostic::new(loc, format!("nesting deeper than {MAX_DEPTH} levels")))?)
+    raw.into_node(file, 0)
+        .map_err(|loc| Diagnostic::new(loc, format!("nesting deeper than {MAX_DEPTH} levels")))
 }
 
 /// The error for a file over [`MAX_FILE_BYTES`].
