@@ -1,1 +1,11 @@
-//! placeholder
+//! roomtour-behaviors: map analysis and mission behaviours.
+//!
+//! * [`inflation`]: the map inflated by the robot radius, with live obstacles.
+//! * [`sequence`]: the order of the rooms (distance matrix, exact and heuristic tours).
+//! * [`inspection`]: inspection poses over a room and approach poses around a target.
+//! * [`detections`]: detections in the map frame, filtered and merged.
+
+// pub mod detections;
+pub mod inflation;
+// pub mod inspection;
+pub mod sequence;

@@ -1,0 +1,515 @@
+//! The inflated map: where the centre of a round robot may be.
+//!
+//! A cell is blocked when it is not free on the static map (occupied, and unknown unless
+//! [`InflationOptions::unknown_is_obstacle`] is off) or when the nearest such cell is closer than
+//! the robot radius — measured with the exact Euclidean distance transform, not by repeated
+//! erosion. Live obstacles (things the robot saw at run time) are discs added and cleared by id;
+//! each is stamped into a per-cell cover count over its own window only, so adding or clearing
+//! one costs O(disc area) instead of a new distance transform of the whole map.
+//!
+//! [`SharedInflatedMap`] shares one map between the mission behaviours that read it and the
+//! tasks that add obstacles: readers take a cheap [`Arc`] snapshot, writers copy on write.
+
+use std::collections::BTreeMap;
+use std::sync::{Arc, RwLock};
+
+use roomtour_core::grid::distance::distance_to_cells;
+use roomtour_core::grid::path::Passable;
+use roomtour_core::grid::{Cell, GridTransform, OccupancyGrid};
+use thiserror::Error;
+
+/// Errors building an inflated map or adding an obstacle.
+#[derive(Debug, Clone, Error, PartialEq)]
+pub enum InflationError {
+    /// The robot radius is negative or not finite.
+    #[error("robot radius must be a finite number of metres >= 0, got {0}")]
+    BadRadius(f64),
+    /// A live obstacle's radius is negative or not finite, or its centre is not finite.
+    #[error("obstacle at ({x}, {y}) with radius {radius} m is not a finite disc")]
+    BadObstacle {
+        /// Centre x (m).
+        x: f64,
+        /// Centre y (m).
+        y: f64,
+        /// Radius (m).
+        radius: f64,
+    },
+}
+
+/// How to inflate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InflationOptions {
+    /// Robot radius in metres: cells closer than this to an obstacle are blocked.
+    pub robot_radius: f64,
+    /// Whether unknown cells count as obstacles (default: yes; a robot should not plan into
+    /// the unknown).
+    pub unknown_is_obstacle: bool,
+}
+
+impl Default for InflationOptions {
+    fn default() -> Self {
+        Self {
+            robot_radius: 0.3,
+            unknown_is_obstacle: true,
+        }
+    }
+}
+
+/// Identifies a live obstacle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct ObstacleId(u64);
+
+/// A live obstacle: a disc in the map frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LiveObstacle {
+    /// Centre x (m, map frame).
+    pub x: f64,
+    /// Centre y (m, map frame).
+    pub y: f64,
+    /// Radius of the thing itself (m); the robot radius is added when it is stamped.
+    pub radius: f64,
+}
+
+/// The map inflated by the robot radius, plus live obstacles.
+#[derive(Debug, Clone)]
+pub struct InflatedMap {
+    width: usize,
+    height: usize,
+    transform: GridTransform,
+    options: InflationOptions,
+    /// Distance (cells) of every cell to the nearest static obstacle.
+    clearance: Vec<f32>,
+    /// Static inflation: blocked by the map alone.
+    static_blocked: Vec<bool>,
+    /// How many live obstacles cover each cell (empty until the first obstacle).
+    live_cover: Vec<u16>,
+    /// The combined answer: static or live.
+    blocked: Vec<bool>,
+    obstacles: BTreeMap<ObstacleId, LiveObstacle>,
+    next_id: u64,
+}
+
+impl InflatedMap {
+    /// Inflates `grid` by `options.robot_radius`.
+    pub fn new(grid: &OccupancyGrid, options: InflationOptions) -> Result<Self, InflationError> {
+        let r = options.robot_radius;
+        if !(r.is_finite() && r >= 0.0) {
+            return Err(InflationError::BadRadius(r));
+        }
+        let is_obstacle = |c: Cell| match c {
+            Cell::Free => false,
+            Cell::Occupied => true,
+            Cell::Unknown => options.unknown_is_obstacle,
+        };
+        let field = distance_to_cells(grid, is_obstacle);
+        // A clearance equal to the radius is enough; the epsilon keeps 0.3 / 0.1 = 2.999… from
+        // blocking cells exactly 3 cells away.
+        let radius_cells = r / grid.resolution() - 1e-9;
+        let clearance = field.into_values();
+        let static_blocked: Vec<bool> = clearance
+            .iter()
+            .map(|&d| d == 0.0 || f64::from(d) < radius_cells)
+            .collect();
+        Ok(Self {
+            width: grid.width(),
+            height: grid.height(),
+            transform: *grid.transform(),
+            options,
+            clearance,
+            blocked: static_blocked.clone(),
+            static_blocked,
+            live_cover: Vec::new(),
+            obstacles: BTreeMap::new(),
+            next_id: 0,
+        })
+    }
+
+    /// Width in cells.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Height in cells.
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// Metres per cell.
+    pub fn resolution(&self) -> f64 {
+        self.transform.resolution()
+    }
+
+    /// The cell ↔ map-frame transform.
+    pub fn transform(&self) -> &GridTransform {
+        &self.transform
+    }
+
+    /// The options it was inflated with.
+    pub fn options(&self) -> InflationOptions {
+        self.options
+    }
+
+    /// Every cell in image order, `true` = blocked (static inflation or a live obstacle).
+    pub fn blocked(&self) -> &[bool] {
+        &self.blocked
+    }
+
+    /// Whether (`col`, `row`) is inside the map and not blocked.
+    pub fn is_free_cell(&self, col: usize, row: usize) -> bool {
+        col < self.width && row < self.height && !self.blocked[row * self.width + col]
+    }
+
+    /// Distance in metres from (`col`, `row`) to the nearest static obstacle (live obstacles
+    /// not included); `None` outside the map, infinite on a map without obstacles.
+    pub fn clearance_m(&self, col: usize, row: usize) -> Option<f64> {
+        (col < self.width && row < self.height)
+            .then(|| f64::from(self.clearance[row * self.width + col]) * self.resolution())
+    }
+
+    /// The cell holding map-frame point (`x`, `y`), or `None` outside the map.
+    pub fn cell_at(&self, x: f64, y: f64) -> Option<(usize, usize)> {
+        let (c, r) = self.transform.world_to_cell(x, y);
+        (c >= 0 && r >= 0 && (c as usize) < self.width && (r as usize) < self.height)
+            .then_some((c as usize, r as usize))
+    }
+
+    /// Map-frame centre of cell (`col`, `row`).
+    pub fn cell_center(&self, col: usize, row: usize) -> (f64, f64) {
+        self.transform
+            .cell_to_world(col as f64 + 0.5, row as f64 + 0.5)
+    }
+
+    /// Whether the robot's centre may be at map-frame point (`x`, `y`); outside the map is
+    /// not free.
+    pub fn is_free(&self, x: f64, y: f64) -> bool {
+        self.cell_at(x, y)
+            .is_some_and(|(c, r)| !self.blocked[r * self.width + c])
+    }
+
+    /// [`Self::is_free`] for each of `points` (map frame), in order.
+    pub fn check_points(&self, points: &[(f64, f64)]) -> Vec<bool> {
+        points.iter().map(|&(x, y)| self.is_free(x, y)).collect()
+    }
+
+    /// The free cell nearest (Euclidean, between cell centres) to map-frame point (`x`, `y`)
+    /// within `max_m` metres, e.g. to move a start pose that sits in the inflation zone.
+    pub fn nearest_free_cell(&self, x: f64, y: f64, max_m: f64) -> Option<(usize, usize)> {
+        let (c0, r0) = self.transform.world_to_cell(x, y);
+        let reach = (max_m / self.resolution()).ceil().max(0.0) as i64;
+        let mut best: Option<((usize, usize), i64)> = None;
+        for dr in -reach..=reach {
+            for dc in -reach..=reach {
+                let d2 = dc * dc + dr * dr;
+                if d2 > reach * reach || best.is_some_and(|(_, b)| d2 >= b) {
+                    continue;
+                }
+                let (c, r) = (c0 + dc, r0 + dr);
+                if c >= 0 && r >= 0 && self.is_free_cell(c as usize, r as usize) {
+                    best = Some(((c as usize, r as usize), d2));
+                }
+            }
+        }
+        best.map(|(cell, _)| cell)
+    }
+
+    /// The live obstacles, by id.
+    pub fn obstacles(&self) -> impl Iterator<Item = (ObstacleId, &LiveObstacle)> {
+        self.obstacles.iter().map(|(id, o)| (*id, o))
+    }
+
+    /// Adds a live obstacle; the robot radius is added to its radius.
+    pub fn add_obstacle(&mut self, obstacle: LiveObstacle) -> Result<ObstacleId, InflationError> {
+        let LiveObstacle { x, y, radius } = obstacle;
+        if !(x.is_finite() && y.is_finite() && radius.is_finite() && radius >= 0.0) {
+            return Err(InflationError::BadObstacle { x, y, radius });
+        }
+        if self.live_cover.is_empty() {
+            self.live_cover = vec![0; self.width * self.height];
+        }
+        let id = ObstacleId(self.next_id);
+        self.next_id += 1;
+        self.obstacles.insert(id, obstacle);
+        self.stamp(&obstacle, true);
+        Ok(id)
+    }
+
+    /// Clears a live obstacle; returns it, or `None` if there is no such id.
+    pub fn clear_obstacle(&mut self, id: ObstacleId) -> Option<LiveObstacle> {
+        let o = self.obstacles.remove(&id)?;
+        self.stamp(&o, false);
+        Some(o)
+    }
+
+    /// Clears every live obstacle.
+    pub fn clear_all_obstacles(&mut self) {
+        self.obstacles.clear();
+        self.live_cover.clear();
+        self.blocked.copy_from_slice(&self.static_blocked);
+    }
+
+    /// Adds (or removes) one cover of every cell whose centre lies within the obstacle's
+    /// radius plus the robot radius, and updates `blocked` there.
+    fn stamp(&mut self, o: &LiveObstacle, add: bool) {
+        let res = self.resolution();
+        let (ci, ri) = self.transform.world_to_image(o.x, o.y);
+        let reach = (o.radius + self.options.robot_radius) / res;
+        let c0 = (ci - reach).floor().max(0.0) as usize;
+        let r0 = (ri - reach).floor().max(0.0) as usize;
+        let c1 = ((ci + reach).ceil().max(0.0) as usize).min(self.width);
+        let r1 = ((ri + reach).ceil().max(0.0) as usize).min(self.height);
+        for r in r0..r1 {
+            for c in c0..c1 {
+                let dx = c as f64 + 0.5 - ci;
+                let dy = r as f64 + 0.5 - ri;
+                if dx * dx + dy * dy > reach * reach {
+                    continue;
+                }
+                let i = r * self.width + c;
+                let n = &mut self.live_cover[i];
+                *n = if add {
+                    n.saturating_add(1)
+                } else {
+                    n.saturating_sub(1)
+                };
+                self.blocked[i] = self.static_blocked[i] || *n > 0;
+            }
+        }
+    }
+
+    /// Recomputes the blocked cells from scratch (static inflation plus every live obstacle);
+    /// the result equals the incrementally maintained one. Used to check and to measure the
+    /// local update.
+    pub fn rebuilt(&self) -> Vec<bool> {
+        let mut m = self.clone();
+        m.live_cover = vec![0; self.width * self.height];
+        m.blocked.copy_from_slice(&self.static_blocked);
+        let obstacles: Vec<LiveObstacle> = m.obstacles.values().copied().collect();
+        for o in &obstacles {
+            m.stamp(o, true);
+        }
+        m.blocked
+    }
+}
+
+impl Passable for InflatedMap {
+    fn width(&self) -> usize {
+        self.width
+    }
+    fn height(&self) -> usize {
+        self.height
+    }
+    fn is_passable(&self, col: usize, row: usize) -> bool {
+        !self.blocked[row * self.width + col]
+    }
+}
+
+/// One inflated map shared between readers (mission behaviours, planners) and writers
+/// (obstacle updates). Readers hold an immutable snapshot for as long as they like; a writer
+/// copies the map only while an older snapshot is still held (copy on write).
+#[derive(Debug, Clone)]
+pub struct SharedInflatedMap {
+    inner: Arc<RwLock<Arc<InflatedMap>>>,
+}
+
+impl SharedInflatedMap {
+    /// Shares `map`.
+    pub fn new(map: InflatedMap) -> Self {
+        Self {
+            inner: Arc::new(RwLock::new(Arc::new(map))),
+        }
+    }
+
+    /// The current map; later updates do not change the snapshot.
+    pub fn snapshot(&self) -> Arc<InflatedMap> {
+        // A poisoned lock only means a writer panicked mid-update; the Arc inside is still a
+        // whole map (updates replace it in one step), so reading it is sound.
+        match self.inner.read() {
+            Ok(g) => Arc::clone(&g),
+            Err(p) => Arc::clone(&p.into_inner()),
+        }
+    }
+
+    /// Changes the map with `f` and returns what `f` returns.
+    pub fn update<T>(&self, f: impl FnOnce(&mut InflatedMap) -> T) -> T {
+        let mut g = match self.inner.write() {
+            Ok(g) => g,
+            Err(p) => p.into_inner(),
+        };
+        f(Arc::make_mut(&mut g))
+    }
+
+    /// [`InflatedMap::check_points`] on the current map.
+    pub fn check_points(&self, points: &[(f64, f64)]) -> Vec<bool> {
+        self.snapshot().check_points(points)
+    }
+
+    /// Adds a live obstacle.
+    pub fn add_obstacle(&self, obstacle: LiveObstacle) -> Result<ObstacleId, InflationError> {
+        self.update(|m| m.add_obstacle(obstacle))
+    }
+
+    /// Clears a live obstacle.
+    pub fn clear_obstacle(&self, id: ObstacleId) -> Option<LiveObstacle> {
+        self.update(|m| m.clear_obstacle(id))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+
+    use super::*;
+    use proptest::prelude::*;
+    use roomtour_core::robot::Pose2D;
+
+    /// A 40 × 30 room (0.1 m cells) with a one-cell occupied frame and a pillar at (20, 15).
+    fn room() -> OccupancyGrid {
+        let mut g = OccupancyGrid::filled(40, 30, Cell::Free, 0.1, Pose2D::default()).unwrap();
+        for c in 0..40 {
+            g.set(c, 0, Cell::Occupied);
+            g.set(c, 29, Cell::Occupied);
+        }
+        for r in 0..30 {
+            g.set(0, r, Cell::Occupied);
+            g.set(39, r, Cell::Unknown);
+        }
+        g.set(20, 15, Cell::Occupied);
+        g
+    }
+
+    #[test]
+    fn inflation_is_euclidean() {
+        let opts = InflationOptions {
+            robot_radius: 0.3,
+            unknown_is_obstacle: true,
+        };
+        let m = InflatedMap::new(&room(), opts).unwrap();
+        // Around the pillar: cells at distance < 3 cells are blocked, at 3 free.
+        assert!(!m.is_free_cell(22, 17)); // √8 ≈ 2.83 < 3
+        assert!(m.is_free_cell(23, 15)); // 3
+        assert!(!m.is_free_cell(22, 15));
+        // Walls: column 0 occupied, columns 1-2 inflated, 3 free; the unknown column too.
+        assert!(!m.is_free_cell(2, 10) && m.is_free_cell(3, 10));
+        assert!(!m.is_free_cell(37, 10) && m.is_free_cell(36, 10));
+        assert_eq!(m.clearance_m(3, 10).map(|d| (d * 10.0).round()), Some(3.0));
+        let lenient = InflatedMap::new(
+            &room(),
+            InflationOptions {
+                unknown_is_obstacle: false,
+                ..opts
+            },
+        )
+        .unwrap();
+        assert!(lenient.is_free_cell(38, 10), "unknown is free when asked");
+    }
+
+    #[test]
+    fn zero_radius_blocks_only_obstacles_and_bad_radius_is_an_error() {
+        let m = InflatedMap::new(
+            &room(),
+            InflationOptions {
+                robot_radius: 0.0,
+                unknown_is_obstacle: true,
+            },
+        )
+        .unwrap();
+        assert!(!m.is_free_cell(20, 15) && m.is_free_cell(21, 15) && m.is_free_cell(1, 1));
+        for r in [-0.1, f64::NAN, f64::INFINITY] {
+            assert!(matches!(
+                InflatedMap::new(
+                    &room(),
+                    InflationOptions {
+                        robot_radius: r,
+                        unknown_is_obstacle: true
+                    }
+                ),
+                Err(InflationError::BadRadius(_))
+            ));
+        }
+    }
+
+    #[test]
+    fn check_points_in_map_frame() {
+        let m = InflatedMap::new(&room(), InflationOptions::default()).unwrap();
+        // Cell (10, 10) has its centre at x = 1.05, y = (30 - 10.5) * 0.1 = 1.95.
+        let pts = [(1.05, 1.95), (0.05, 1.95), (-5.0, 1.0), (2.05, 1.45)];
+        assert_eq!(m.check_points(&pts), vec![true, false, false, false]);
+        assert_eq!(m.cell_at(1.05, 1.95), Some((10, 10)));
+        let (x, y) = m.cell_center(10, 10);
+        assert!((x - 1.05).abs() < 1e-9 && (y - 1.95).abs() < 1e-9);
+    }
+
+    #[test]
+    fn live_obstacles_add_and_clear() {
+        let mut m = InflatedMap::new(&room(), InflationOptions::default()).unwrap();
+        let before = m.blocked().to_vec();
+        let (x, y) = m.cell_center(10, 10);
+        let a = m.add_obstacle(LiveObstacle { x, y, radius: 0.1 }).unwrap();
+        let b = m
+            .add_obstacle(LiveObstacle {
+                x: x + 0.2,
+                y,
+                radius: 0.1,
+            })
+            .unwrap();
+        assert!(!m.is_free(x, y));
+        assert!(!m.is_free(x - 0.3, y), "0.3 < 0.1 + 0.3");
+        assert!(m.is_free(x - 0.5, y));
+        assert_eq!(m.blocked(), m.rebuilt().as_slice());
+        assert!(m.clear_obstacle(a).is_some());
+        assert!(m.clear_obstacle(a).is_none());
+        assert!(!m.is_free(x + 0.2, y), "b still there");
+        assert!(m.is_free(x - 0.3, y), "a's side is free again");
+        assert_eq!(m.blocked(), m.rebuilt().as_slice());
+        m.clear_obstacle(b);
+        assert_eq!(m.blocked(), before.as_slice());
+        assert!(
+            m.add_obstacle(LiveObstacle {
+                x: f64::NAN,
+                y,
+                radius: 0.1
+            })
+            .is_err()
+        );
+    }
+
+    #[test]
+    fn shared_snapshots_do_not_change_under_updates() {
+        let shared =
+            SharedInflatedMap::new(InflatedMap::new(&room(), InflationOptions::default()).unwrap());
+        let old = shared.snapshot();
+        let (x, y) = old.cell_center(10, 10);
+        let id = shared
+            .add_obstacle(LiveObstacle { x, y, radius: 0.1 })
+            .unwrap();
+        assert!(old.is_free(x, y), "the old snapshot is unchanged");
+        assert_eq!(shared.check_points(&[(x, y)]), vec![false]);
+        let reader = {
+            let s = shared.clone();
+            std::thread::spawn(move || s.snapshot().is_free(x, y))
+        };
+        assert!(!reader.join().unwrap());
+        shared.clear_obstacle(id);
+        assert!(shared.snapshot().is_free(x, y));
+    }
+
+    proptest! {
+        #[test]
+        fn incremental_obstacles_equal_a_rebuild(
+            ops in proptest::collection::vec((0.0f64..4.0, 0.0f64..3.0, 0.0f64..0.5, any::<bool>()), 1..20)
+        ) {
+            let mut m = InflatedMap::new(&room(), InflationOptions::default()).unwrap();
+            let mut ids = Vec::new();
+            for (x, y, radius, clear) in ops {
+                if clear && !ids.is_empty() {
+                    let id = ids.remove(0);
+                    m.clear_obstacle(id);
+                } else {
+                    ids.push(m.add_obstacle(LiveObstacle { x, y, radius }).unwrap());
+                }
+                let rebuilt = m.rebuilt();
+                prop_assert_eq!(m.blocked(), rebuilt.as_slice());
+            }
+        }
+    }
+}

@@ -1,0 +1,142 @@
+//! A heuristic closed tour for many rooms: nearest neighbour from several first rooms, each
+//! improved by 2-opt and Or-opt (moving runs of 1–3 rooms, either way round) until neither
+//! finds a shorter tour; the best is kept. Assumes a symmetric matrix (path lengths are).
+
+use super::Tour;
+use super::matrix::DistanceMatrix;
+
+/// How many different first rooms the nearest-neighbour construction is started from (all of
+/// them when there are fewer rooms).
+pub const STARTS: usize = 24;
+
+/// Improvements smaller than this (m) are not taken, so the local search always ends.
+const EPS: f64 = 1e-9;
+
+/// A short closed tour from node 0 through every other node of `m` and back.
+pub fn solve(m: &DistanceMatrix) -> Tour {
+    let n = m.size();
+    if n <= 1 {
+        return Tour {
+            order: Vec::new(),
+            length: 0.0,
+        };
+    }
+    let mut firsts: Vec<usize> = (1..n).collect();
+    firsts.sort_by(|&a, &b| m.get(0, a).total_cmp(&m.get(0, b)));
+    firsts.truncate(STARTS);
+    let mut best: Option<Tour> = None;
+    for first in firsts {
+        let mut tour = nearest_neighbour(m, first);
+        improve(m, &mut tour);
+        let order = tour[1..].to_vec();
+        let length = m.tour_length(&order);
+        if best.as_ref().is_none_or(|b| length < b.length - EPS) {
+            best = Some(Tour { order, length });
+        }
+    }
+    best.unwrap_or(Tour {
+        order: Vec::new(),
+        length: 0.0,
+    })
+}
+
+/// The nearest-neighbour tour `[0, first, …]`.
+fn nearest_neighbour(m: &DistanceMatrix, first: usize) -> Vec<usize> {
+    let n = m.size();
+    let mut visited = vec![false; n];
+    let mut tour = vec![0, first];
+    visited[0] = true;
+    visited[first] = true;
+    let mut at = first;
+    for _ in 2..n {
+        let next = (0..n)
+            .filter(|&j| !visited[j])
+            .min_by(|&a, &b| m.get(at, a).total_cmp(&m.get(at, b)));
+        let Some(next) = next else { break };
+        visited[next] = true;
+        tour.push(next);
+        at = next;
+    }
+    tour
+}
+
+/// 2-opt and Or-opt until neither improves; `tour[0]` (the start) stays in place.
+fn improve(m: &DistanceMatrix, tour: &mut Vec<usize>) {
+    while two_opt(m, tour) | or_opt(m, tour) {}
+}
+
+/// One sweep of 2-opt moves (reverse `tour[i+1..=j]`); whether anything improved.
+fn two_opt(m: &DistanceMatrix, tour: &mut [usize]) -> bool {
+    let n = tour.len();
+    let mut improved = false;
+    for i in 0..n.saturating_sub(2) {
+        for j in i + 2..n {
+            let (a, b) = (tour[i], tour[i + 1]);
+            let (c, d) = (tour[j], tour[(j + 1) % n]);
+            if d == a {
+                continue;
+            }
+            let delta = m.get(a, c) + m.get(b, d) - m.get(a, b) - m.get(c, d);
+            if delta < -EPS {
+                tour[i + 1..=j].reverse();
+                improved = true;
+            }
+        }
+    }
+    improved
+}
+
+/// One sweep of Or-opt moves; whether anything improved.
+fn or_opt(m: &DistanceMatrix, tour: &mut Vec<usize>) -> bool {
+    let mut improved = false;
+    for len in 1..=3 {
+        let mut i = 1;
+        while i + len <= tour.len() {
+            if let Some(t) = best_move(m, tour, i, len) {
+                *tour = t;
+                improved = true;
+            }
+            i += 1;
+        }
+    }
+    improved
+}
+
+/// The tour with `tour[i..i+len]` moved to its best other place (possibly reversed), if that
+/// is shorter.
+fn best_move(m: &DistanceMatrix, tour: &[usize], i: usize, len: usize) -> Option<Vec<usize>> {
+    let n = tour.len();
+    if len + 1 >= n {
+        return None;
+    }
+    let prev = tour[i - 1];
+    let next = tour[(i + len) % n];
+    let (s0, s1) = (tour[i], tour[i + len - 1]);
+    let gain = m.get(prev, s0) + m.get(s1, next) - m.get(prev, next);
+    let rest: Vec<usize> = tour[..i].iter().chain(&tour[i + len..]).copied().collect();
+    let mut best: Option<(f64, usize, bool)> = None;
+    for k in 0..rest.len() {
+        let (a, b) = (rest[k], rest[(k + 1) % rest.len()]);
+        if a == prev && b == next {
+            continue;
+        }
+        let base = m.get(a, b);
+        for reversed in [false, true] {
+            let (first, last) = if reversed { (s1, s0) } else { (s0, s1) };
+            let cost = m.get(a, first) + m.get(last, b) - base;
+            if cost < gain - EPS && best.is_none_or(|(c, _, _)| cost < c) {
+                best = Some((cost, k, reversed));
+            }
+        }
+    }
+    let (_, k, reversed) = best?;
+    let mut seg: Vec<usize> = tour[i..i + len].to_vec();
+    if reversed {
+        seg.reverse();
+    }
+    let mut out = Vec::with_capacity(n);
+    out.extend_from_slice(&rest[..=k]);
+    out.extend(seg);
+    out.extend_from_slice(&rest[k + 1..]);
+    Some(out)
+}

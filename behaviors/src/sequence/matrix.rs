@@ -1,0 +1,204 @@
+//! Distance matrices: path lengths between the start and the room centres on the inflated map.
+
+use roomtour_core::grid::path::{CoarseGrid, Passable, dijkstra_to};
+
+use super::SequenceError;
+use crate::inflation::InflatedMap;
+
+/// A square matrix of path lengths in metres; `f64::INFINITY` = no path.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DistanceMatrix {
+    size: usize,
+    values: Vec<f64>,
+}
+
+impl DistanceMatrix {
+    /// A matrix from `size × size` values in row-major order. Values must be non-negative
+    /// (`f64::INFINITY` allowed); the diagonal is set to 0.
+    pub fn new(size: usize, mut values: Vec<f64>) -> Result<Self, SequenceError> {
+        if size.checked_mul(size) != Some(values.len()) {
+            return Err(SequenceError::MatrixSize {
+                size,
+                got: values.len(),
+            });
+        }
+        if let Some(i) = values.iter().position(|v| v.is_nan() || *v < 0.0) {
+            return Err(SequenceError::MatrixValue {
+                row: i / size,
+                col: i % size,
+                value: values[i],
+            });
+        }
+        for i in 0..size {
+            values[i * size + i] = 0.0;
+        }
+        Ok(Self { size, values })
+    }
+
+    /// A matrix with entry (i, j) = `f(i, j)` (the diagonal is 0).
+    pub fn from_fn(size: usize, f: impl Fn(usize, usize) -> f64) -> Result<Self, SequenceError> {
+        let values = (0..size * size).map(|k| f(k / size, k % size)).collect();
+        Self::new(size, values)
+    }
+
+    /// Number of nodes.
+    pub fn size(&self) -> usize {
+        self.size
+    }
+
+    /// Length from node `i` to node `j`.
+    pub fn get(&self, i: usize, j: usize) -> f64 {
+        self.values[i * self.size + j]
+    }
+
+    /// The rows, e.g. for JSON.
+    pub fn rows(&self) -> Vec<Vec<f64>> {
+        self.values
+            .chunks(self.size.max(1))
+            .map(<[f64]>::to_vec)
+            .collect()
+    }
+
+    /// The matrix of the nodes `keep` (in that order).
+    pub fn select(&self, keep: &[usize]) -> DistanceMatrix {
+        let size = keep.len();
+        let values = (0..size * size)
+            .map(|k| self.get(keep[k / size], keep[k % size]))
+            .collect();
+        DistanceMatrix { size, values }
+    }
+
+    /// Length of the closed tour 0 → `order`… → 0 (`order` without node 0).
+    pub fn tour_length(&self, order: &[usize]) -> f64 {
+        let mut len = 0.0;
+        let mut at = 0;
+        for &n in order {
+            len += self.get(at, n);
+            at = n;
+        }
+        len + self.get(at, 0)
+    }
+}
+
+/// How [`path_matrix`] searches.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MatrixOptions {
+    /// Downsampling factor of the search grid (1 = full resolution). On the coarse grid a block
+    /// is passable iff all its cells are; if a node reachable at full resolution is unreachable
+    /// on the coarse grid (a door too narrow for the blocks), the matrix is computed again at
+    /// full resolution.
+    pub coarse_factor: usize,
+    /// How far (m) a node may be moved to the nearest free cell of the inflated map (a start
+    /// in the inflation zone of a wall, a centre in a tight room).
+    pub snap_m: f64,
+}
+
+impl MatrixOptions {
+    /// Defaults for a map of `resolution` m/cell: coarse blocks of about 0.1 m (any corridor
+    /// at least 3 cells wide keeps an aligned pair of cells at factor 2), snapping up to 0.5 m.
+    pub fn for_resolution(resolution: f64) -> Self {
+        let coarse_factor = if resolution > 0.0 {
+            ((0.1 / resolution).floor() as usize).clamp(1, 4)
+        } else {
+            1
+        };
+        Self {
+            coarse_factor,
+            snap_m: 0.5,
+        }
+    }
+}
+
+/// A distance matrix between map-frame points on the inflated map.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PathMatrix {
+    /// Path lengths (m) between the points; infinite where no path exists.
+    pub matrix: DistanceMatrix,
+    /// The free cell used for each point (`None`: no free cell within the snap distance).
+    pub cells: Vec<Option<(usize, usize)>>,
+    /// The downsampling factor the lengths were computed with (1 after a fallback).
+    pub factor: usize,
+}
+
+/// Path lengths between all `points` (map frame), one Dijkstra per point (stopping once the
+/// later points are settled) instead of one A* per pair.
+pub fn path_matrix(
+    map: &InflatedMap,
+    points: &[(f64, f64)],
+    options: MatrixOptions,
+) -> Result<PathMatrix, SequenceError> {
+    let cells: Vec<Option<(usize, usize)>> = points
+        .iter()
+        .map(|&(x, y)| map.nearest_free_cell(x, y, options.snap_m))
+        .collect();
+    let factor = options.coarse_factor.max(1);
+    if factor > 1 {
+        let coarse = CoarseGrid::new(map, factor)?;
+        let coarse_cells: Vec<Option<(usize, usize)>> = cells
+            .iter()
+            .map(|c| c.and_then(|(c, r)| coarse.nearest_passable(c, r, 1)))
+            .collect();
+        let lengths = matrix_on(&coarse, &coarse_cells, map.resolution() * factor as f64)?;
+        if !needs_fine(map, &cells, &lengths)? {
+            return Ok(PathMatrix {
+                matrix: lengths,
+                cells,
+                factor,
+            });
+        }
+    }
+    let matrix = matrix_on(map, &cells, map.resolution())?;
+    Ok(PathMatrix {
+        matrix,
+        cells,
+        factor: 1,
+    })
+}
+
+/// Whether a node unreachable from node 0 on the coarse grid is reachable at full resolution.
+fn needs_fine(
+    map: &InflatedMap,
+    cells: &[Option<(usize, usize)>],
+    coarse: &DistanceMatrix,
+) -> Result<bool, SequenceError> {
+    let Some(Some(source)) = cells.first().copied() else {
+        return Ok(false);
+    };
+    let lost: Vec<(usize, usize)> = (1..cells.len())
+        .filter(|&j| coarse.get(0, j).is_infinite())
+        .filter_map(|j| cells[j])
+        .collect();
+    if lost.is_empty() {
+        return Ok(false);
+    }
+    let tree = dijkstra_to(map, source, &lost)?;
+    Ok(lost.iter().any(|&(c, r)| tree.distance(c, r).is_some()))
+}
+
+/// The symmetric matrix of path lengths between `cells` on `grid`, scaled by `scale` m/cell.
+fn matrix_on<P: Passable>(
+    grid: &P,
+    cells: &[Option<(usize, usize)>],
+    scale: f64,
+) -> Result<DistanceMatrix, SequenceError> {
+    let n = cells.len();
+    let mut values = vec![f64::INFINITY; n * n];
+    for i in 0..n {
+        values[i * n + i] = 0.0;
+        let Some(source) = cells[i] else { continue };
+        let later: Vec<(usize, usize)> = cells[i + 1..].iter().flatten().copied().collect();
+        if later.is_empty() {
+            continue;
+        }
+        let tree = dijkstra_to(grid, source, &later)?;
+        for j in i + 1..n {
+            if let Some((c, r)) = cells[j]
+                && let Some(d) = tree.distance(c, r)
+            {
+                values[i * n + j] = d * scale;
+                values[j * n + i] = d * scale;
+            }
+        }
+    }
+    DistanceMatrix::new(n, values)
+}

@@ -1,0 +1,194 @@
+//! The order of the rooms: a closed tour from the start through every reachable room centre
+//! and back, on path lengths over the inflated map.
+//!
+//! * [`matrix`]: the distance matrix (one Dijkstra per node, on a downsampled grid where that
+//!   is exact enough);
+//! * [`held_karp`]: the exact tour, used up to [`SequenceOptions::exact_limit`] rooms (13);
+//! * [`heuristic`]: nearest neighbour + 2-opt + Or-opt above that.
+//!
+//! Rooms that cannot be reached from the start (or whose centre has no free cell near it on
+//! the inflated map) are listed in [`TourPlan::unreachable`], never dropped silently.
+
+pub mod held_karp;
+pub mod heuristic;
+pub mod matrix;
+
+use roomtour_core::grid::path::{GridPath, PathError, astar};
+use thiserror::Error;
+
+use crate::inflation::InflatedMap;
+use matrix::{DistanceMatrix, MatrixOptions, path_matrix};
+
+/// Errors of sequence planning.
+#[derive(Debug, Clone, Error, PartialEq)]
+pub enum SequenceError {
+    /// A matrix does not hold `size × size` values.
+    #[error("distance matrix of size {size} needs size*size values, got {got}")]
+    MatrixSize {
+        /// Number of nodes.
+        size: usize,
+        /// Values supplied.
+        got: usize,
+    },
+    /// A matrix entry is negative or NaN.
+    #[error("distance matrix entry ({row}, {col}) is {value}; expected a length >= 0")]
+    MatrixValue {
+        /// Row.
+        row: usize,
+        /// Column.
+        col: usize,
+        /// The value.
+        value: f64,
+    },
+    /// Too many rooms for the exact solver.
+    #[error("{rooms} rooms are too many for the exact solver (at most {max})")]
+    TooManyForExact {
+        /// Rooms asked for.
+        rooms: usize,
+        /// The limit.
+        max: usize,
+    },
+    /// The start has no free cell of the inflated map near it.
+    #[error("start ({x}, {y}) has no free cell of the inflated map within {snap_m} m")]
+    StartBlocked {
+        /// Start x (m).
+        x: f64,
+        /// Start y (m).
+        y: f64,
+        /// The snap distance (m).
+        snap_m: f64,
+    },
+    /// A path search failed.
+    #[error(transparent)]
+    Path(#[from] PathError),
+}
+
+/// A closed tour: node 0 (the start), then `order`, then back to 0.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tour {
+    /// The nodes after the start, in visiting order (indices into the matrix, never 0).
+    pub order: Vec<usize>,
+    /// Length of the closed tour.
+    pub length: f64,
+}
+
+/// Which solver made a tour.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Solver {
+    /// Held-Karp: the optimum.
+    Exact,
+    /// Nearest neighbour + 2-opt + Or-opt.
+    Heuristic,
+}
+
+/// How to plan a tour.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SequenceOptions {
+    /// Up to this many reachable rooms the tour is exact (at most [`held_karp::MAX_ROOMS`]).
+    pub exact_limit: usize,
+    /// How the distance matrix is searched.
+    pub matrix: MatrixOptions,
+}
+
+impl SequenceOptions {
+    /// Defaults for a map of `resolution` m/cell.
+    pub fn for_resolution(resolution: f64) -> Self {
+        Self {
+            exact_limit: 13,
+            matrix: MatrixOptions::for_resolution(resolution),
+        }
+    }
+}
+
+/// The shortest closed tour through all nodes of `m` from node 0: exact up to `exact_limit`
+/// nodes besides the start, heuristic above.
+pub fn solve(m: &DistanceMatrix, exact_limit: usize) -> (Tour, Solver) {
+    let rooms = m.size().saturating_sub(1);
+    if rooms <= exact_limit.min(held_karp::MAX_ROOMS)
+        && let Ok(t) = held_karp::solve(m)
+    {
+        return (t, Solver::Exact);
+    }
+    (heuristic::solve(m), Solver::Heuristic)
+}
+
+/// A planned room sequence.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TourPlan {
+    /// Indices into the rooms given to [`plan_tour`], in visiting order (reachable rooms only).
+    pub order: Vec<usize>,
+    /// Length of the closed tour (m).
+    pub length_m: f64,
+    /// Indices of rooms that cannot be reached from the start.
+    pub unreachable: Vec<usize>,
+    /// Path lengths (m) between all nodes: index 0 the start, index i room i − 1; infinite
+    /// where there is no path.
+    pub matrix: DistanceMatrix,
+    /// The free cell used for each node (start first); `None` for a room without one.
+    pub cells: Vec<Option<(usize, usize)>>,
+    /// The solver that made the tour.
+    pub solver: Solver,
+    /// The downsampling factor of the distance matrix (1 = full resolution).
+    pub factor: usize,
+}
+
+impl TourPlan {
+    /// The grid paths of the closed tour, leg by leg (start → first room … last room → start),
+    /// on the full-resolution inflated map.
+    pub fn paths(&self, map: &InflatedMap) -> Result<Vec<GridPath>, SequenceError> {
+        let mut nodes: Vec<usize> = Vec::with_capacity(self.order.len() + 2);
+        nodes.push(0);
+        nodes.extend(self.order.iter().map(|r| r + 1));
+        nodes.push(0);
+        let mut out = Vec::with_capacity(nodes.len());
+        for leg in nodes.windows(2) {
+            let (Some(a), Some(b)) = (self.cells[leg[0]], self.cells[leg[1]]) else {
+                continue;
+            };
+            if leg[0] != leg[1] {
+                out.push(astar(map, a, b)?);
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// Plans the closed tour from `start` through the room centres `rooms` (map frame, metres).
+pub fn plan_tour(
+    map: &InflatedMap,
+    start: (f64, f64),
+    rooms: &[(f64, f64)],
+    options: SequenceOptions,
+) -> Result<TourPlan, SequenceError> {
+    let mut points = Vec::with_capacity(rooms.len() + 1);
+    points.push(start);
+    points.extend_from_slice(rooms);
+    let pm = path_matrix(map, &points, options.matrix)?;
+    if pm.cells[0].is_none() {
+        return Err(SequenceError::StartBlocked {
+            x: start.0,
+            y: start.1,
+            snap_m: options.matrix.snap_m,
+        });
+    }
+    let (reachable, unreachable): (Vec<usize>, Vec<usize>) =
+        (1..points.len()).partition(|&j| pm.matrix.get(0, j).is_finite());
+    let mut keep = Vec::with_capacity(reachable.len() + 1);
+    keep.push(0);
+    keep.extend_from_slice(&reachable);
+    let sub = pm.matrix.select(&keep);
+    let (tour, solver) = solve(&sub, options.exact_limit);
+    Ok(TourPlan {
+        order: tour.order.iter().map(|&k| keep[k] - 1).collect(),
+        length_m: tour.length,
+        unreachable: unreachable.iter().map(|j| j - 1).collect(),
+        matrix: pm.matrix,
+        cells: pm.cells,
+        solver,
+        factor: pm.factor,
+    })
+}
+
+#[cfg(test)]
+mod tests;
