@@ -5,7 +5,7 @@
 //! * [`inspection`]: inspection poses over a room and approach poses around a target.
 //! * [`detections`]: detections in the map frame, filtered and merged.
 
-// pub mod detections;
+pub mod detections;
 pub mod inflation;
-// pub mod inspection;
+pub mod inspection;
 pub mod sequence;
