@@ -68,12 +68,24 @@ impl Canvas {
 
     /// A wall along x from `x0` to `x1` centred on `y`.
     fn hwall(&mut self, x0: f64, x1: f64, y: f64) {
-        self.rect(x0 - WALL / 2.0, y - WALL / 2.0, x1 + WALL / 2.0, y + WALL / 2.0, OCCUPIED);
+        self.rect(
+            x0 - WALL / 2.0,
+            y - WALL / 2.0,
+            x1 + WALL / 2.0,
+            y + WALL / 2.0,
+            OCCUPIED,
+        );
     }
 
     /// A wall along y from `y0` to `y1` centred on `x`.
     fn vwall(&mut self, x: f64, y0: f64, y1: f64) {
-        self.rect(x - WALL / 2.0, y0 - WALL / 2.0, x + WALL / 2.0, y1 + WALL / 2.0, OCCUPIED);
+        self.rect(
+            x - WALL / 2.0,
+            y0 - WALL / 2.0,
+            x + WALL / 2.0,
+            y1 + WALL / 2.0,
+            OCCUPIED,
+        );
     }
 
     /// A door centred at `x` through the horizontal wall at `y`.

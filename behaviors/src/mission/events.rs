@@ -1,0 +1,211 @@
+//! Domain events: what the behaviours tell the log, trace, journal and viewer while they run
+//! (robot pose, goals, rooms, inspection poses, dirt, markers, tools).
+//!
+//! They travel on the executor's one event stream as its domain event, with
+//! [`MissionEvent::name`] as the name and the JSON form (`{"kind": "...", ...}`) as the data.
+
+use roomtour_core::robot::Pose2D;
+use serde::{Deserialize, Serialize};
+
+use super::rooms::PoseStatus;
+
+/// Why the robot drives somewhere.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GoalPurpose {
+    /// Entering a room (its centre or a random free location in it).
+    RoomEntry,
+    /// An inspection pose.
+    Inspection,
+    /// The tool wagon.
+    ToolWagon,
+    /// Approaching a dirt spot to clean it.
+    DirtApproach,
+    /// Looking at a cleaned spot again.
+    Verify,
+}
+
+/// One domain event.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum MissionEvent {
+    /// The robot's pose (from navigation feedback, thinned out).
+    RobotPose {
+        /// The pose.
+        pose: Pose2D,
+    },
+    /// A navigation goal was sent.
+    Goal {
+        /// The goal.
+        pose: Pose2D,
+        /// Why.
+        purpose: GoalPurpose,
+    },
+    /// A navigation goal ended.
+    GoalEnded {
+        /// The goal.
+        pose: Pose2D,
+        /// Whether it was reached.
+        reached: bool,
+        /// Why not, when it was not.
+        reason: Option<String>,
+    },
+    /// Map analysis finished.
+    RoomsPlanned {
+        /// Room ids in visiting order.
+        order: Vec<u32>,
+        /// Rooms the planner found no path to.
+        unreachable: Vec<u32>,
+        /// Tour length, metres.
+        tour_length_m: f64,
+    },
+    /// The robot reached a room.
+    RoomEntered {
+        /// Room id.
+        room: u32,
+        /// Where it entered.
+        pose: Pose2D,
+    },
+    /// A room could not be reached and is given up.
+    RoomUnreachable {
+        /// Room id.
+        room: u32,
+        /// Navigation attempts made.
+        attempts: u32,
+    },
+    /// A room's inspection poses were planned.
+    InspectionPlanned {
+        /// Room id.
+        room: u32,
+        /// The poses, indexed by the following events.
+        poses: Vec<Pose2D>,
+    },
+    /// An inspection pose is done: reached or skipped.
+    InspectionPose {
+        /// Room id.
+        room: u32,
+        /// Index into the planned poses.
+        index: usize,
+        /// What happened.
+        status: PoseStatus,
+    },
+    /// A room's inspection finished.
+    RoomInspected {
+        /// Room id.
+        room: u32,
+        /// Poses planned.
+        poses_planned: usize,
+        /// Poses reached.
+        poses_reached: usize,
+    },
+    /// Detection was switched on.
+    DetectionStarted,
+    /// Detection was switched off and its findings merged.
+    DetectionStopped {
+        /// Detections received while on.
+        detections: u64,
+        /// Detections lost because the collector fell behind.
+        lost: u64,
+        /// New dirt spots.
+        new_dirt: usize,
+    },
+    /// A dirt spot was seen for the first time (position in the map frame).
+    DirtFound {
+        /// Spot id within the detection session (the ledger numbers spots when detection stops).
+        id: u32,
+        /// x, metres.
+        x: f64,
+        /// y, metres.
+        y: f64,
+    },
+    /// A marker was seen for the first time.
+    MarkerFound {
+        /// Its label.
+        label: String,
+        /// Its pose in the map frame.
+        pose: Pose2D,
+    },
+    /// The tool was changed.
+    ToolChanged {
+        /// The tool now mounted.
+        tool: String,
+    },
+    /// The robot chose a dirt spot to clean next.
+    DirtTargeted {
+        /// Spot id.
+        id: u32,
+    },
+    /// A spot was cleaned.
+    DirtCleaned {
+        /// Spot id.
+        id: u32,
+        /// Whether looking again confirmed it.
+        verified: bool,
+    },
+    /// Cleaning a spot failed.
+    DirtFailed {
+        /// Spot id.
+        id: u32,
+        /// Why.
+        reason: String,
+    },
+    /// A spot could not be approached.
+    DirtUnreached {
+        /// Spot id.
+        id: u32,
+    },
+}
+
+impl MissionEvent {
+    /// The event's name (the `kind` of its JSON form).
+    pub fn name(&self) -> &'static str {
+        match self {
+            MissionEvent::RobotPose { .. } => "robot_pose",
+            MissionEvent::Goal { .. } => "goal",
+            MissionEvent::GoalEnded { .. } => "goal_ended",
+            MissionEvent::RoomsPlanned { .. } => "rooms_planned",
+            MissionEvent::RoomEntered { .. } => "room_entered",
+            MissionEvent::RoomUnreachable { .. } => "room_unreachable",
+            MissionEvent::InspectionPlanned { .. } => "inspection_planned",
+            MissionEvent::InspectionPose { .. } => "inspection_pose",
+            MissionEvent::RoomInspected { .. } => "room_inspected",
+            MissionEvent::DetectionStarted => "detection_started",
+            MissionEvent::DetectionStopped { .. } => "detection_stopped",
+            MissionEvent::DirtFound { .. } => "dirt_found",
+            MissionEvent::MarkerFound { .. } => "marker_found",
+            MissionEvent::ToolChanged { .. } => "tool_changed",
+            MissionEvent::DirtTargeted { .. } => "dirt_targeted",
+            MissionEvent::DirtCleaned { .. } => "dirt_cleaned",
+            MissionEvent::DirtFailed { .. } => "dirt_failed",
+            MissionEvent::DirtUnreached { .. } => "dirt_unreached",
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+
+    #[test]
+    fn name_matches_the_json_kind() {
+        let events = [
+            MissionEvent::RobotPose {
+                pose: Pose2D::default(),
+            },
+            MissionEvent::DetectionStarted,
+            MissionEvent::InspectionPose {
+                room: 1,
+                index: 0,
+                status: PoseStatus::SkippedBlocked,
+            },
+            MissionEvent::DirtUnreached { id: 3 },
+        ];
+        for e in events {
+            let json = serde_json::to_value(&e).unwrap();
+            assert_eq!(json["kind"], e.name());
+            let back: MissionEvent = serde_json::from_value(json).unwrap();
+            assert_eq!(back, e);
+        }
+    }
+}
