@@ -3,11 +3,13 @@
 
 pub mod dirt;
 pub mod events;
+pub mod labels;
 pub mod markers;
 pub mod rooms;
 
 pub use dirt::{DirtLedger, DirtSpot, DirtStatus, Observation};
 pub use events::{GoalPurpose, MissionEvent};
+pub use labels::RoomLabels;
 pub use markers::{Marker, MarkerList};
 pub use rooms::{
     BoxM, InspectionPose, PlannedRoom, PoseStatus, RoomLedger, RoomPlan, RoomRecord, RoomStatus,

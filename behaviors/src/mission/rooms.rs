@@ -4,6 +4,8 @@
 use roomtour_core::robot::Pose2D;
 use serde::{Deserialize, Serialize};
 
+use super::labels::RoomLabels;
+
 /// An axis-aligned box in the map frame, metres.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct BoxM {
@@ -56,6 +58,8 @@ pub struct RoomPlan {
     pub start: Pose2D,
     /// The segmentation method used.
     pub method: String,
+    /// Which room each map cell belongs to.
+    pub labels: RoomLabels,
 }
 
 impl RoomPlan {
