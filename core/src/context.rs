@@ -1,0 +1,352 @@
+//! The [`Context`] a state runs in: its view of the userdata (remapped, access-checked), its
+//! cancellation, the pause gate and the event stream.
+
+use std::fmt;
+use std::future::Future;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::Duration;
+
+use tokio::sync::Notify;
+use tokio_util::sync::CancellationToken;
+
+use crate::error::StateError;
+use crate::event::{EventBus, EventKind};
+use crate::outcome::Outcome;
+use crate::state::Child;
+use crate::userdata::{AnyValue, Key, KeySpec, Userdata, UserdataError, Value};
+
+/// What every activation of one run shares. The run's task owns it (and with it the event
+/// sender, so the stream ends with the run); controllers share only [`Control`].
+pub(crate) struct Run {
+    pub(crate) events: EventBus,
+    pub(crate) pause: Arc<PauseGate>,
+    pub(crate) cancels: Arc<CancelCount>,
+    pub(crate) preempt_deadline: Duration,
+}
+
+/// Bumped before any token of a run is cancelled, so the hot path can skip the token's mutex
+/// while nothing was ever cancelled.
+#[derive(Default)]
+pub(crate) struct CancelCount(AtomicU64);
+
+impl CancelCount {
+    pub(crate) fn cancel(&self, token: &CancellationToken) {
+        self.0.fetch_add(1, Ordering::AcqRel);
+        token.cancel();
+    }
+}
+
+impl Run {
+    #[inline]
+    pub(crate) fn is_cancelled(&self, token: &CancellationToken) -> bool {
+        self.cancels.0.load(Ordering::Acquire) != 0 && token.is_cancelled()
+    }
+
+    pub(crate) fn cancel(&self, token: &CancellationToken) {
+        self.cancels.cancel(token);
+    }
+}
+
+/// Pause flag plus a wake-up for those waiting on it.
+#[derive(Default)]
+pub(crate) struct PauseGate {
+    paused: AtomicBool,
+    notify: Notify,
+}
+
+impl PauseGate {
+    pub(crate) fn set(&self, paused: bool) -> bool {
+        let was = self.paused.swap(paused, Ordering::AcqRel);
+        if !paused {
+            self.notify.notify_waiters();
+        }
+        was != paused
+    }
+
+    #[inline]
+    pub(crate) fn is_paused(&self) -> bool {
+        self.paused.load(Ordering::Acquire)
+    }
+
+    /// Waits until not paused.
+    pub(crate) async fn wait(&self) {
+        loop {
+            let notified = self.notify.notified();
+            tokio::pin!(notified);
+            // Register before checking, so a resume in between is not lost.
+            notified.as_mut().enable();
+            if !self.is_paused() {
+                return;
+            }
+            notified.await;
+        }
+    }
+}
+
+/// A state's path, as a chain of borrowed names (formatted only when needed).
+#[derive(Clone, Copy)]
+pub(crate) struct PathRef<'a> {
+    pub(crate) name: &'a str,
+    pub(crate) parent: Option<&'a PathRef<'a>>,
+}
+
+impl fmt::Display for PathRef<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if let Some(parent) = self.parent {
+            write!(f, "{parent}/")?;
+        }
+        f.write_str(self.name)
+    }
+}
+
+/// The remapping chain from a state's key names up to the top-level names.
+#[derive(Clone, Copy)]
+pub(crate) struct Scope<'a> {
+    pub(crate) remap: &'a [(Arc<str>, Arc<str>)],
+    pub(crate) parent: Option<&'a Scope<'a>>,
+}
+
+impl Scope<'_> {
+    pub(crate) const ROOT: Scope<'static> = Scope {
+        remap: &[],
+        parent: None,
+    };
+
+    /// The top-level name of `name`.
+    fn resolve<'s>(&'s self, name: &'s str) -> &'s str {
+        let mut name = name;
+        let mut scope = Some(self);
+        while let Some(s) = scope {
+            if let Some((_, to)) = s.remap.iter().find(|(from, _)| from.as_ref() == name) {
+                name = to;
+            }
+            scope = s.parent;
+        }
+        name
+    }
+}
+
+/// A state's declared keys.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Declared {
+    pub(crate) inputs: Vec<KeySpec>,
+    pub(crate) outputs: Vec<KeySpec>,
+}
+
+impl Declared {
+    fn readable(&self, name: &str) -> bool {
+        self.inputs.iter().any(|k| k.name() == name) || self.writable(name).is_some()
+    }
+    fn writable(&self, name: &str) -> Option<&KeySpec> {
+        self.outputs.iter().find(|k| k.name() == name)
+    }
+}
+
+/// What a running state sees: its userdata (through its declared, remapped keys), its
+/// preemption, the pause gate and the event stream. Containers also run their children
+/// through it ([`Context::run_child`]).
+pub struct Context<'a> {
+    pub(crate) userdata: &'a mut Userdata,
+    pub(crate) run: &'a Run,
+    pub(crate) token: &'a CancellationToken,
+    pub(crate) path: PathRef<'a>,
+    pub(crate) scope: Scope<'a>,
+    pub(crate) declared: &'a Declared,
+}
+
+impl<'a> Context<'a> {
+    /// The full path of this state, e.g. `CLEAN_BUILDING/INSPECT_ROOM`.
+    pub fn path(&self) -> String {
+        self.path.to_string()
+    }
+
+    /// The value of `key` (an input or output key of this state), cloned.
+    pub fn get<T: Value>(&self, key: &Key<T>) -> Result<T, UserdataError> {
+        self.get_ref(key).cloned()
+    }
+
+    /// A reference to the value of `key` (an input or output key of this state).
+    pub fn get_ref<T: Value>(&self, key: &Key<T>) -> Result<&T, UserdataError> {
+        let name = self.readable(key.name())?;
+        self.userdata.get_ref(name)
+    }
+
+    /// Whether `key` (an input or output key of this state) holds a value.
+    pub fn contains(&self, name: &str) -> Result<bool, UserdataError> {
+        let name = self.readable(name)?;
+        Ok(self.userdata.contains(name))
+    }
+
+    /// The type-erased value named `name` (an input or output key of this state).
+    pub fn value(&self, name: &str) -> Result<&AnyValue, UserdataError> {
+        let resolved = self.readable(name)?;
+        self.userdata
+            .value(resolved)
+            .ok_or_else(|| UserdataError::Missing {
+                key: resolved.to_string(),
+            })
+    }
+
+    /// Writes `key`, which must be an output key of this state.
+    pub fn set<T: Value>(&mut self, key: &Key<T>, value: T) -> Result<(), UserdataError> {
+        self.set_value(key.name(), AnyValue::new(value))
+    }
+
+    /// Writes a type-erased value to `name`, which must be an output key of this state with
+    /// the value's type.
+    pub fn set_value(&mut self, name: &str, value: AnyValue) -> Result<(), UserdataError> {
+        let Some(spec) = self.declared.writable(name) else {
+            return Err(UserdataError::UndeclaredWrite {
+                state: self.path(),
+                key: name.to_string(),
+            });
+        };
+        if spec.value_type() != value.value_type() {
+            return Err(UserdataError::WriteType {
+                state: self.path(),
+                key: name.to_string(),
+                declared: spec.value_type().name(),
+                found: value.value_type().name(),
+            });
+        }
+        let resolved = self.scope.resolve(name);
+        if self.run.events.observed() {
+            let kind = EventKind::Write {
+                key: resolved.to_string(),
+                type_name: value.value_type().name().to_string(),
+                value: value.to_json().unwrap_or(serde_json::Value::Null),
+            };
+            self.run.events.emit_now(self.path(), kind);
+        }
+        self.userdata.insert_value(resolved, value);
+        Ok(())
+    }
+
+    fn readable<'n>(&'n self, name: &'n str) -> Result<&'n str, UserdataError> {
+        if !self.declared.readable(name) {
+            return Err(UserdataError::UndeclaredRead {
+                state: self.path(),
+                key: name.to_string(),
+            });
+        }
+        Ok(self.scope.resolve(name))
+    }
+
+    /// Whether this activation has been asked to stop. Long-running states should check it
+    /// (or await [`Context::preempted`]) and return [`Outcome::PREEMPTED`] soon after.
+    pub fn preempt_requested(&self) -> bool {
+        self.run.is_cancelled(self.token)
+    }
+
+    /// Completes when this activation is asked to stop.
+    pub fn preempted(&self) -> impl Future<Output = ()> + Send + 'a {
+        self.token.cancelled()
+    }
+
+    /// A token that is cancelled when this activation is preempted; hand it to actions.
+    /// Cancelling it yourself affects only what you gave it to.
+    pub fn cancel_token(&self) -> CancellationToken {
+        self.token.child_token()
+    }
+
+    /// How long a preempted state may take to return before it is dropped.
+    pub fn preempt_deadline(&self) -> Duration {
+        self.run.preempt_deadline
+    }
+
+    /// Whether the run is paused.
+    pub fn is_paused(&self) -> bool {
+        self.run.pause.is_paused()
+    }
+
+    /// Waits while the run is paused; returns early when this activation is preempted.
+    /// Containers call it between states; long-running leaves may call it too.
+    pub async fn pause_point(&self) {
+        if !self.run.pause.is_paused() {
+            return;
+        }
+        tokio::select! {
+            _ = self.run.pause.wait() => {}
+            _ = self.token.cancelled() => {}
+        }
+    }
+
+    /// Emits an event for this state; `kind` is only called when somebody listens.
+    pub fn emit(&self, kind: impl FnOnce() -> EventKind) {
+        self.run.events.emit(&self.path, kind);
+    }
+
+    /// Runs a child state (a container's step): enter event, the child's future guarded by
+    /// this activation's preemption with the deadline, outcome check, exit event.
+    pub async fn run_child(&mut self, child: &mut Child) -> Result<Outcome, StateError> {
+        let token = self.token;
+        crate::state::activate(
+            self.run,
+            &self.path,
+            &self.scope,
+            self.userdata,
+            token,
+            child,
+        )
+        .await
+    }
+
+    /// Like [`Context::run_child`], but the child is preempted through `token` (make it with
+    /// [`Context::child_token`]; cancel it with [`Context::request_preempt`]).
+    pub async fn run_child_with_token(
+        &mut self,
+        child: &mut Child,
+        token: &CancellationToken,
+    ) -> Result<Outcome, StateError> {
+        crate::state::activate(
+            self.run,
+            &self.path,
+            &self.scope,
+            self.userdata,
+            token,
+            child,
+        )
+        .await
+    }
+
+    /// Runs a child on its own userdata (for concurrent children; see
+    /// [`Context::userdata_copy`] and [`Context::merge_userdata`]).
+    pub async fn run_child_in(
+        &self,
+        child: &mut Child,
+        userdata: &mut Userdata,
+        token: &CancellationToken,
+    ) -> Result<Outcome, StateError> {
+        crate::state::activate(self.run, &self.path, &self.scope, userdata, token, child).await
+    }
+
+    /// A fresh token for one child activation: cancelled when this activation is preempted,
+    /// or on its own through [`Context::request_preempt`].
+    pub fn child_token(&self) -> CancellationToken {
+        self.token.child_token()
+    }
+
+    /// Asks the child running under `token` to stop.
+    pub fn request_preempt(&self, token: &CancellationToken) {
+        self.run.cancel(token);
+    }
+
+    /// A copy of the whole userdata that records what is written to it.
+    pub fn userdata_copy(&self) -> Userdata {
+        self.userdata.tracked_copy()
+    }
+
+    /// Copies what was written to `copy` (made by [`Context::userdata_copy`]) back.
+    pub fn merge_userdata(&mut self, copy: &mut Userdata) {
+        self.userdata.merge_written(copy);
+    }
+}
+
+impl fmt::Debug for Context<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("Context")
+            .field("path", &self.path.to_string())
+            .finish_non_exhaustive()
+    }
+}

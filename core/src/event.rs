@@ -1,0 +1,377 @@
+//! Introspection events: every enter, outcome, exit, userdata write, preempt and pause of a run
+//! is an [`Event`] on a bounded broadcast channel (slow receivers lose events, counted, and the
+//! machine never waits for them) and a `tracing` event (target `roomtour::events`).
+//!
+//! Events are built only while someone listens (a receiver exists or tracing is enabled at
+//! `DEBUG` for that target), so an unobserved machine pays nothing for them.
+
+use std::fmt;
+use std::io::Write;
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Arc, OnceLock};
+
+use serde::{Deserialize, Serialize};
+use tokio::sync::broadcast;
+use tokio::time::Instant;
+
+use crate::outcome::Outcome;
+
+/// One thing that happened during a run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Event {
+    /// Sequence number within the run, from 0, without gaps (a receiver that sees a gap lost
+    /// events).
+    pub seq: u64,
+    /// Seconds since the run started, on tokio's monotonic clock (so paused-time tests are
+    /// deterministic).
+    pub t: f64,
+    /// Milliseconds since the Unix epoch (wall clock).
+    pub wall_ms: u64,
+    /// The full path of the state it concerns, e.g. `CLEAN_BUILDING/INSPECT_ROOM`.
+    pub path: String,
+    /// What happened.
+    #[serde(flatten)]
+    pub kind: EventKind,
+}
+
+/// What happened, as the `event` field of the JSON form.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "event", rename_all = "snake_case")]
+pub enum EventKind {
+    /// The run started (path: the root).
+    Started,
+    /// A state became active.
+    Enter,
+    /// A state returned an outcome.
+    Outcome {
+        /// The outcome.
+        outcome: Outcome,
+    },
+    /// A state is no longer active (after its outcome or error, or after being dropped).
+    Exit {
+        /// The state's future was dropped (it did not return by the preempt deadline).
+        dropped: bool,
+    },
+    /// A state wrote a userdata key.
+    Write {
+        /// The key, as the top level names it (after remapping).
+        key: String,
+        /// The Rust type name of the value.
+        type_name: String,
+        /// The value as JSON (`null` when it cannot be serialised).
+        value: serde_json::Value,
+    },
+    /// Preemption was requested for this state (and everything below it).
+    PreemptRequested,
+    /// The preempted state ended.
+    PreemptDone {
+        /// Whether it had to be dropped because it did not return by the deadline.
+        dropped: bool,
+    },
+    /// The run was paused (states stop at their next pause point).
+    Paused,
+    /// The run was resumed.
+    Resumed,
+    /// An action state's goal changed status (accepted, executing, canceling, succeeded,
+    /// aborted, canceled).
+    GoalStatus {
+        /// The new status.
+        status: String,
+    },
+    /// A state failed.
+    Error {
+        /// The error message.
+        message: String,
+    },
+    /// The run ended (path: the root). No outcome when it failed.
+    Finished {
+        /// The final outcome.
+        outcome: Option<Outcome>,
+    },
+}
+
+/// The sending side, one per run.
+pub(crate) struct EventBus {
+    tx: broadcast::Sender<Arc<Event>>,
+    shared: Arc<BusShared>,
+}
+
+struct BusShared {
+    listeners: AtomicUsize,
+    seq: AtomicU64,
+    start: OnceLock<Instant>,
+}
+
+impl BusShared {
+    #[inline]
+    fn listened(&self) -> bool {
+        self.listeners.load(Ordering::Relaxed) > 0
+    }
+
+    fn build(&self, path: String, kind: EventKind) -> Event {
+        let wall_ms = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.as_millis() as u64)
+            .unwrap_or(0);
+        Event {
+            seq: self.seq.fetch_add(1, Ordering::Relaxed),
+            t: self
+                .start
+                .get()
+                .map(|s| s.elapsed().as_secs_f64())
+                .unwrap_or(0.0),
+            wall_ms,
+            path,
+            kind,
+        }
+    }
+}
+
+impl EventBus {
+    pub(crate) fn new(capacity: usize) -> Self {
+        let (tx, _) = broadcast::channel(capacity.max(1));
+        EventBus {
+            tx,
+            shared: Arc::new(BusShared {
+                listeners: AtomicUsize::new(0),
+                seq: AtomicU64::new(0),
+                start: OnceLock::new(),
+            }),
+        }
+    }
+
+    /// Starts the run's clock (the first call wins).
+    pub(crate) fn start_clock(&self) {
+        let _ = self.shared.start.set(Instant::now());
+    }
+
+    pub(crate) fn subscribe(&self) -> EventReceiver {
+        EventReceiver::new(self.tx.subscribe(), self.shared.clone())
+    }
+
+    pub(crate) fn weak(&self) -> WeakEventBus {
+        WeakEventBus {
+            tx: self.tx.downgrade(),
+            shared: self.shared.clone(),
+        }
+    }
+
+    /// Whether anybody would see an event.
+    #[inline]
+    pub(crate) fn observed(&self) -> bool {
+        self.shared.listened()
+            || tracing::enabled!(target: "roomtour::events", tracing::Level::DEBUG)
+    }
+
+    /// Emits an event; `kind` is only called when somebody listens.
+    #[inline]
+    pub(crate) fn emit(&self, path: &dyn fmt::Display, kind: impl FnOnce() -> EventKind) {
+        if !self.observed() {
+            return;
+        }
+        self.emit_now(path.to_string(), kind());
+    }
+
+    pub(crate) fn emit_now(&self, path: String, kind: EventKind) {
+        tracing::debug!(target: "roomtour::events", path = %path, event = ?kind);
+        if !self.shared.listened() {
+            return;
+        }
+        // Sending fails only when no receiver exists, which is fine.
+        let _ = self.tx.send(Arc::new(self.shared.build(path, kind)));
+    }
+}
+
+/// A run's event stream, without keeping it open: the controller's side.
+#[derive(Clone)]
+pub(crate) struct WeakEventBus {
+    tx: broadcast::WeakSender<Arc<Event>>,
+    shared: Arc<BusShared>,
+}
+
+impl WeakEventBus {
+    /// A receiver; if the run has ended it yields nothing.
+    pub(crate) fn subscribe(&self) -> EventReceiver {
+        match self.tx.upgrade() {
+            Some(tx) => EventReceiver::new(tx.subscribe(), self.shared.clone()),
+            None => {
+                let (tx, rx) = broadcast::channel(1);
+                drop(tx);
+                EventReceiver::new(rx, self.shared.clone())
+            }
+        }
+    }
+
+    /// Emits an event while the run lasts.
+    pub(crate) fn emit_now(&self, path: String, kind: EventKind) {
+        tracing::debug!(target: "roomtour::events", path = %path, event = ?kind);
+        if !self.shared.listened() {
+            return;
+        }
+        if let Some(tx) = self.tx.upgrade() {
+            let _ = tx.send(Arc::new(self.shared.build(path, kind)));
+        }
+    }
+}
+
+/// Receives a run's events. Events that arrive while this receiver is too far behind are lost
+/// (the machine never waits); [`EventReceiver::lost`] counts them.
+pub struct EventReceiver {
+    rx: broadcast::Receiver<Arc<Event>>,
+    lost: u64,
+    shared: Arc<BusShared>,
+}
+
+impl EventReceiver {
+    fn new(rx: broadcast::Receiver<Arc<Event>>, shared: Arc<BusShared>) -> Self {
+        shared.listeners.fetch_add(1, Ordering::Relaxed);
+        EventReceiver {
+            rx,
+            lost: 0,
+            shared,
+        }
+    }
+
+    /// The next event; `None` once the run has ended and every event was received.
+    pub async fn recv(&mut self) -> Option<Arc<Event>> {
+        loop {
+            match self.rx.recv().await {
+                Ok(event) => return Some(event),
+                Err(broadcast::error::RecvError::Lagged(n)) => self.lost += n,
+                Err(broadcast::error::RecvError::Closed) => return None,
+            }
+        }
+    }
+
+    /// The next event if one is waiting.
+    pub fn try_recv(&mut self) -> Option<Arc<Event>> {
+        loop {
+            match self.rx.try_recv() {
+                Ok(event) => return Some(event),
+                Err(broadcast::error::TryRecvError::Lagged(n)) => self.lost += n,
+                Err(_) => return None,
+            }
+        }
+    }
+
+    /// Receives every remaining event until the run ends.
+    pub async fn collect(mut self) -> Vec<Arc<Event>> {
+        let mut all = Vec::new();
+        while let Some(e) = self.recv().await {
+            all.push(e);
+        }
+        all
+    }
+
+    /// How many events this receiver lost because it was too slow.
+    pub fn lost(&self) -> u64 {
+        self.lost
+    }
+}
+
+impl Drop for EventReceiver {
+    fn drop(&mut self) {
+        self.shared.listeners.fetch_sub(1, Ordering::Relaxed);
+    }
+}
+
+impl fmt::Debug for EventReceiver {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("EventReceiver")
+            .field("lost", &self.lost)
+            .finish_non_exhaustive()
+    }
+}
+
+/// Writes events as JSON lines (one JSON object per line).
+#[derive(Debug)]
+pub struct JsonLinesWriter<W: Write> {
+    out: W,
+    written: u64,
+}
+
+impl<W: Write> JsonLinesWriter<W> {
+    /// A writer into `out`.
+    pub fn new(out: W) -> Self {
+        JsonLinesWriter { out, written: 0 }
+    }
+
+    /// Writes one event as one line.
+    pub fn write(&mut self, event: &Event) -> std::io::Result<()> {
+        serde_json::to_writer(&mut self.out, event)?;
+        self.out.write_all(b"\n")?;
+        self.written += 1;
+        Ok(())
+    }
+
+    /// Writes every event of `events` until the run ends, then flushes. Returns how many
+    /// events were written; the receiver's [`EventReceiver::lost`] says how many were missed.
+    pub async fn write_all(&mut self, events: &mut EventReceiver) -> std::io::Result<u64> {
+        let before = self.written;
+        while let Some(event) = events.recv().await {
+            self.write(&event)?;
+        }
+        self.out.flush()?;
+        Ok(self.written - before)
+    }
+
+    /// Events written so far.
+    pub fn written(&self) -> u64 {
+        self.written
+    }
+
+    /// The inner writer.
+    pub fn into_inner(self) -> W {
+        self.out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+
+    #[test]
+    fn json_shape_is_flat_and_round_trips() {
+        let event = Event {
+            seq: 3,
+            t: 0.5,
+            wall_ms: 1,
+            path: "A/B".into(),
+            kind: EventKind::Outcome {
+                outcome: Outcome::SUCCEEDED,
+            },
+        };
+        let json = serde_json::to_value(&event).unwrap();
+        assert_eq!(json["event"], "outcome");
+        assert_eq!(json["outcome"], "succeeded");
+        assert_eq!(json["path"], "A/B");
+        let back: Event = serde_json::from_value(json).unwrap();
+        assert_eq!(back, event);
+    }
+
+    #[tokio::test]
+    async fn slow_receiver_loses_counted_events_and_sender_never_blocks() {
+        let bus = EventBus::new(4);
+        let mut rx = bus.subscribe();
+        for _ in 0..10 {
+            bus.emit(&"X", || EventKind::Enter);
+        }
+        drop(bus);
+        let mut got = 0;
+        while rx.recv().await.is_some() {
+            got += 1;
+        }
+        assert_eq!(got, 4);
+        assert_eq!(rx.lost(), 6);
+    }
+
+    #[tokio::test]
+    async fn no_listener_no_sequence_numbers_spent() {
+        let bus = EventBus::new(4);
+        bus.emit(&"X", || EventKind::Enter);
+        let mut rx = bus.subscribe();
+        bus.emit(&"X", || EventKind::Enter);
+        assert_eq!(rx.recv().await.unwrap().seq, 0);
+    }
+}

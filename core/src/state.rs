@@ -1,0 +1,483 @@
+//! The [`State`] trait, the [`Child`] slot containers keep their children in, and
+//! [`FnState`] for quick synchronous states.
+
+use std::future::Future;
+use std::sync::Arc;
+
+use async_trait::async_trait;
+use tokio_util::sync::CancellationToken;
+use tracing::Instrument;
+
+use crate::context::{Context, Declared, PathRef, Run, Scope};
+use crate::error::{BuildError, StateError};
+use crate::event::EventKind;
+use crate::outcome::Outcome;
+use crate::structure::StructureNode;
+use crate::userdata::KeySpec;
+
+/// An async state: it runs until it returns one of its declared outcomes (or an error).
+///
+/// A state declares its outcomes and the userdata keys it reads and writes; the build-time
+/// check uses them, and at run time the [`Context`] only lets the state touch those keys
+/// (input keys are read-only). Every state may also return [`Outcome::PREEMPTED`] without
+/// declaring it. Containers are states too.
+///
+/// `execute` may be called again after it returned (or after its future was dropped): each
+/// call is a new activation and must behave as new.
+#[async_trait]
+pub trait State: Send {
+    /// The outcomes this state may return.
+    fn outcomes(&self) -> Vec<Outcome>;
+
+    /// The keys it reads (read-only), in its own names.
+    fn input_keys(&self) -> Vec<KeySpec> {
+        Vec::new()
+    }
+
+    /// The keys it writes (and may read), in its own names.
+    fn output_keys(&self) -> Vec<KeySpec> {
+        Vec::new()
+    }
+
+    /// Its structure; containers include their children. `name` is what its container calls it.
+    fn describe(&self, name: &str) -> StructureNode {
+        StructureNode::leaf(
+            name,
+            short_type_name(std::any::type_name::<Self>()),
+            &self.outcomes(),
+            &self.input_keys(),
+            &self.output_keys(),
+        )
+    }
+
+    /// Runs one activation.
+    async fn execute(&mut self, ctx: &mut Context<'_>) -> Result<Outcome, StateError>;
+}
+
+#[async_trait]
+impl State for Box<dyn State> {
+    fn outcomes(&self) -> Vec<Outcome> {
+        (**self).outcomes()
+    }
+    fn input_keys(&self) -> Vec<KeySpec> {
+        (**self).input_keys()
+    }
+    fn output_keys(&self) -> Vec<KeySpec> {
+        (**self).output_keys()
+    }
+    fn describe(&self, name: &str) -> StructureNode {
+        (**self).describe(name)
+    }
+    async fn execute(&mut self, ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
+        (**self).execute(ctx).await
+    }
+}
+
+/// `a::b::Thing<c::D>` → `Thing<D>`.
+pub(crate) fn short_type_name(full: &str) -> &str {
+    let base = full.split('<').next().unwrap_or(full);
+    match base.rfind("::") {
+        Some(i) => &full[i + 2..],
+        None => full,
+    }
+}
+
+/// A named child of a container, with its key remapping. The state's outcomes and keys are
+/// read once, when the child is made.
+pub struct Child {
+    pub(crate) name: Arc<str>,
+    pub(crate) state: Box<dyn State>,
+    pub(crate) remap: Vec<(Arc<str>, Arc<str>)>,
+    pub(crate) outcomes: Vec<Outcome>,
+    pub(crate) declared: Declared,
+}
+
+impl Child {
+    /// A child named `name`.
+    pub fn new(name: impl Into<Arc<str>>, state: Box<dyn State>) -> Self {
+        let outcomes = state.outcomes();
+        let declared = Declared {
+            inputs: state.input_keys(),
+            outputs: state.output_keys(),
+        };
+        Child {
+            name: name.into(),
+            state,
+            remap: Vec::new(),
+            outcomes,
+            declared,
+        }
+    }
+
+    /// Its key `from` is the container's key `to`.
+    pub fn remap(mut self, from: impl Into<Arc<str>>, to: impl Into<Arc<str>>) -> Self {
+        self.add_remap(from.into(), to.into());
+        self
+    }
+
+    pub(crate) fn add_remap(&mut self, from: Arc<str>, to: Arc<str>) {
+        self.remap.retain(|(f, _)| *f != from);
+        self.remap.push((from, to));
+    }
+
+    /// Its name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Its declared outcomes.
+    pub fn outcomes(&self) -> &[Outcome] {
+        &self.outcomes
+    }
+
+    /// Whether it declares `outcome`.
+    pub fn declares(&self, outcome: &str) -> bool {
+        self.outcomes.iter().any(|o| o == outcome)
+    }
+
+    fn mapped(&self, spec: &KeySpec) -> KeySpec {
+        let name = self
+            .remap
+            .iter()
+            .find(|(from, _)| from.as_ref() == spec.name())
+            .map(|(_, to)| to.clone())
+            .unwrap_or_else(|| spec.name_arc().clone());
+        let origin: Arc<str> = match spec.origin() {
+            Some(o) => format!("{}/{o}", self.name).into(),
+            None => self.name.clone(),
+        };
+        spec.renamed(name, Some(origin))
+    }
+
+    /// Its input keys in the container's names (origin: this child).
+    pub fn input_keys(&self) -> Vec<KeySpec> {
+        self.declared
+            .inputs
+            .iter()
+            .map(|k| self.mapped(k))
+            .collect()
+    }
+
+    /// Its output keys in the container's names.
+    pub fn output_keys(&self) -> Vec<KeySpec> {
+        self.declared
+            .outputs
+            .iter()
+            .map(|k| self.mapped(k))
+            .collect()
+    }
+
+    /// Its structure, with its remapping.
+    pub fn describe(&self) -> StructureNode {
+        let mut node = self.state.describe(&self.name);
+        node.remapping = self
+            .remap
+            .iter()
+            .map(|(f, t)| (f.to_string(), t.to_string()))
+            .collect();
+        node
+    }
+
+    /// Checks that every remapped key is declared by the state.
+    pub fn check_remap(&self, container: &str) -> Result<(), BuildError> {
+        for (from, _) in &self.remap {
+            let known = self
+                .declared
+                .inputs
+                .iter()
+                .chain(&self.declared.outputs)
+                .any(|k| k.name() == from.as_ref());
+            if !known {
+                return Err(BuildError::RemapUnknownKey {
+                    container: container.to_string(),
+                    state: self.name.to_string(),
+                    key: from.to_string(),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The state itself.
+    pub fn state(&self) -> &dyn State {
+        &*self.state
+    }
+}
+
+impl std::fmt::Debug for Child {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Child")
+            .field("name", &self.name)
+            .field("outcomes", &self.outcomes)
+            .finish_non_exhaustive()
+    }
+}
+
+/// Emits `Exit { dropped: true }` if the activation is dropped before it finished.
+struct ExitOnDrop<'a> {
+    run: &'a Run,
+    path: &'a PathRef<'a>,
+    armed: bool,
+}
+
+impl Drop for ExitOnDrop<'_> {
+    fn drop(&mut self) {
+        if self.armed {
+            self.run
+                .events
+                .emit(self.path, || EventKind::Exit { dropped: true });
+        }
+    }
+}
+
+/// Polls `fut` until it ends; if `token` is cancelled first, gives it the preempt deadline
+/// and drops it when the deadline passes (`None`).
+async fn guarded<F: Future>(
+    fut: F,
+    token: &CancellationToken,
+    run: &Run,
+    path: &PathRef<'_>,
+) -> Option<F::Output> {
+    tokio::pin!(fut);
+    tokio::select! {
+        biased;
+        out = &mut fut => return Some(out),
+        _ = token.cancelled() => {}
+    }
+    run.events.emit(path, || EventKind::PreemptRequested);
+    match tokio::time::timeout(run.preempt_deadline, fut).await {
+        Ok(out) => {
+            run.events
+                .emit(path, || EventKind::PreemptDone { dropped: false });
+            Some(out)
+        }
+        Err(_) => {
+            run.events
+                .emit(path, || EventKind::PreemptDone { dropped: true });
+            None
+        }
+    }
+}
+
+/// One activation of `child` inside a container.
+pub(crate) async fn activate(
+    run: &Run,
+    parent_path: &PathRef<'_>,
+    parent_scope: &Scope<'_>,
+    userdata: &mut crate::userdata::Userdata,
+    token: &CancellationToken,
+    child: &mut Child,
+) -> Result<Outcome, StateError> {
+    let Child {
+        name,
+        state,
+        remap,
+        outcomes,
+        declared,
+    } = child;
+    let slot = Slot {
+        name,
+        remap,
+        outcomes,
+        declared,
+    };
+    activate_state(
+        run,
+        Some(parent_path),
+        parent_scope,
+        userdata,
+        token,
+        &mut **state,
+        slot,
+    )
+    .await
+}
+
+/// What an activation needs to know about the state besides the state itself.
+pub(crate) struct Slot<'a> {
+    pub(crate) name: &'a str,
+    pub(crate) remap: &'a [(Arc<str>, Arc<str>)],
+    pub(crate) outcomes: &'a [Outcome],
+    pub(crate) declared: &'a Declared,
+}
+
+/// One activation of a state: the heart of the executor. At the boundary it yields to the
+/// runtime now and then and honours pause and preemption; then it emits `enter`, runs the
+/// state's future guarded by the preempt deadline, checks the outcome and emits
+/// `outcome`/`error` and `exit`.
+pub(crate) async fn activate_state(
+    run: &Run,
+    parent_path: Option<&PathRef<'_>>,
+    parent_scope: &Scope<'_>,
+    userdata: &mut crate::userdata::Userdata,
+    token: &CancellationToken,
+    state: &mut dyn State,
+    slot: Slot<'_>,
+) -> Result<Outcome, StateError> {
+    tokio::task::consume_budget().await;
+    if run.pause.is_paused() {
+        tokio::select! {
+            _ = run.pause.wait() => {}
+            _ = token.cancelled() => {}
+        }
+    }
+    if run.is_cancelled(token) {
+        return Ok(Outcome::PREEMPTED);
+    }
+    let Slot {
+        name,
+        remap,
+        outcomes,
+        declared,
+    } = slot;
+    let path = PathRef {
+        name,
+        parent: parent_path,
+    };
+    let scope = Scope {
+        remap,
+        parent: Some(parent_scope),
+    };
+    run.events.emit(&path, || EventKind::Enter);
+    let mut exit = ExitOnDrop {
+        run,
+        path: &path,
+        armed: true,
+    };
+    let span = tracing::debug_span!("state", path = %path);
+    let result = {
+        let mut ctx = Context {
+            userdata,
+            run,
+            token,
+            path,
+            scope,
+            declared,
+        };
+        guarded(state.execute(&mut ctx).instrument(span), token, run, &path).await
+    };
+    exit.armed = false;
+    let result = match result {
+        None => {
+            run.events.emit(&path, || EventKind::Exit { dropped: true });
+            return Ok(Outcome::PREEMPTED);
+        }
+        Some(Ok(outcome)) => {
+            if outcome.is_preempted() || outcomes.contains(&outcome) {
+                Ok(outcome)
+            } else {
+                Err(StateError::UndeclaredOutcome {
+                    outcome: outcome.to_string(),
+                    declared: join(outcomes),
+                })
+            }
+        }
+        Some(Err(e)) => Err(e),
+    };
+    match result {
+        Ok(outcome) => {
+            run.events.emit(&path, || EventKind::Outcome {
+                outcome: outcome.clone(),
+            });
+            run.events
+                .emit(&path, || EventKind::Exit { dropped: false });
+            Ok(outcome)
+        }
+        Err(e) => {
+            let e = match e {
+                e @ StateError::At { .. } => e,
+                e => StateError::At {
+                    path: path.to_string(),
+                    source: Box::new(e),
+                },
+            };
+            run.events.emit(&path, || EventKind::Error {
+                message: e.to_string(),
+            });
+            run.events
+                .emit(&path, || EventKind::Exit { dropped: false });
+            Err(e)
+        }
+    }
+}
+
+pub(crate) fn join(outcomes: &[Outcome]) -> String {
+    outcomes
+        .iter()
+        .map(|o| o.as_str())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// A state made of a synchronous closure: handy for decisions, bookkeeping and tests.
+///
+/// ```
+/// use roomtour_core::{FnState, Key, Outcome};
+/// const COUNT: Key<u32> = Key::new("count");
+/// let bump = FnState::new(["done"], |ctx| {
+///     let n = ctx.get(&COUNT)?;
+///     ctx.set(&COUNT, n + 1)?;
+///     Ok(Outcome::from("done"))
+/// })
+/// .output(&COUNT);
+/// # let _ = bump;
+/// ```
+pub struct FnState<F> {
+    outcomes: Vec<Outcome>,
+    inputs: Vec<KeySpec>,
+    outputs: Vec<KeySpec>,
+    run: F,
+}
+
+impl<F> FnState<F>
+where
+    F: FnMut(&mut Context<'_>) -> Result<Outcome, StateError> + Send,
+{
+    /// A state with these outcomes running `run`.
+    pub fn new<I, O>(outcomes: I, run: F) -> Self
+    where
+        I: IntoIterator<Item = O>,
+        O: Into<Outcome>,
+    {
+        FnState {
+            outcomes: crate::outcome::outcomes(outcomes),
+            inputs: Vec::new(),
+            outputs: Vec::new(),
+            run,
+        }
+    }
+
+    /// Declares an input key.
+    pub fn input(mut self, key: impl Into<KeySpec>) -> Self {
+        self.inputs.push(key.into());
+        self
+    }
+
+    /// Declares an output key.
+    pub fn output(mut self, key: impl Into<KeySpec>) -> Self {
+        self.outputs.push(key.into());
+        self
+    }
+}
+
+#[async_trait]
+impl<F> State for FnState<F>
+where
+    F: FnMut(&mut Context<'_>) -> Result<Outcome, StateError> + Send,
+{
+    fn outcomes(&self) -> Vec<Outcome> {
+        self.outcomes.clone()
+    }
+    fn input_keys(&self) -> Vec<KeySpec> {
+        self.inputs.clone()
+    }
+    fn output_keys(&self) -> Vec<KeySpec> {
+        self.outputs.clone()
+    }
+    fn describe(&self, name: &str) -> StructureNode {
+        StructureNode::leaf(name, "FnState", &self.outcomes, &self.inputs, &self.outputs)
+    }
+    async fn execute(&mut self, ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
+        (self.run)(ctx)
+    }
+}

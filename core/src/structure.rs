@@ -1,0 +1,246 @@
+//! The static structure of a machine: a serialisable tree of containers and states with their
+//! outcomes, transitions and keys. Viewers consume it as JSON; [`to_dot`] and [`to_mermaid`]
+//! draw it.
+
+use std::fmt::Write as _;
+
+use serde::{Deserialize, Serialize};
+
+use crate::userdata::KeySpec;
+
+/// One state or container in the structure tree.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StructureNode {
+    /// The name its container gives it (the root: the machine's name).
+    pub name: String,
+    /// What it is: `StateMachine`, `Concurrence`, ..., or the leaf's type name.
+    pub kind: String,
+    /// Its declared outcomes.
+    pub outcomes: Vec<String>,
+    /// Keys it reads (in its own names).
+    pub input_keys: Vec<KeyInfo>,
+    /// Keys it writes (in its own names).
+    pub output_keys: Vec<KeyInfo>,
+    /// Its key remapping in its container: (its name, the container's name).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub remapping: Vec<(String, String)>,
+    /// For containers: the child that runs first.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub initial: Option<String>,
+    /// For containers: the children.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub children: Vec<StructureNode>,
+    /// For containers: edges from a child's outcome to a sibling or to one of the container's
+    /// outcomes.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub transitions: Vec<TransitionInfo>,
+    /// Container-specific settings in words (e.g. `attempts: 3`, outcome-map rules).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
+}
+
+impl StructureNode {
+    /// A leaf node.
+    pub fn leaf(
+        name: &str,
+        kind: &str,
+        outcomes: &[crate::Outcome],
+        input_keys: &[KeySpec],
+        output_keys: &[KeySpec],
+    ) -> Self {
+        StructureNode {
+            name: name.to_string(),
+            kind: kind.to_string(),
+            outcomes: outcomes.iter().map(|o| o.to_string()).collect(),
+            input_keys: input_keys.iter().map(KeyInfo::from).collect(),
+            output_keys: output_keys.iter().map(KeyInfo::from).collect(),
+            remapping: Vec::new(),
+            initial: None,
+            children: Vec::new(),
+            transitions: Vec::new(),
+            notes: Vec::new(),
+        }
+    }
+
+    /// Whether this node has children.
+    pub fn is_container(&self) -> bool {
+        !self.children.is_empty()
+    }
+
+    /// The descendant at `path` (names separated by `/`, relative to this node).
+    pub fn find(&self, path: &str) -> Option<&StructureNode> {
+        let mut node = self;
+        for part in path.split('/').filter(|p| !p.is_empty()) {
+            node = node.children.iter().find(|c| c.name == part)?;
+        }
+        Some(node)
+    }
+}
+
+/// A key as shown in the structure.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct KeyInfo {
+    /// The key name.
+    pub name: String,
+    /// The Rust type name.
+    pub type_name: String,
+}
+
+impl From<&KeySpec> for KeyInfo {
+    fn from(spec: &KeySpec) -> Self {
+        KeyInfo {
+            name: spec.name().to_string(),
+            type_name: spec.value_type().name().to_string(),
+        }
+    }
+}
+
+/// An edge of a container.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct TransitionInfo {
+    /// The child.
+    pub from: String,
+    /// The child's outcome.
+    pub outcome: String,
+    /// A sibling's name, or one of the container's outcomes.
+    pub to: String,
+    /// Whether `to` is an outcome of the container (not a sibling).
+    pub to_outcome: bool,
+}
+
+/// Graphviz DOT for the structure (containers drawn as nested clusters).
+pub fn to_dot(root: &StructureNode) -> String {
+    let mut out =
+        String::from("digraph roomtour {\n  compound=true;\n  node [shape=box, style=rounded];\n");
+    dot_node(root, "", &mut out, 1);
+    out.push_str("}\n");
+    out
+}
+
+fn dot_id(path: &str) -> String {
+    format!("\"{}\"", path.replace('"', "'"))
+}
+
+fn dot_node(node: &StructureNode, parent: &str, out: &mut String, depth: usize) {
+    let path = join(parent, &node.name);
+    let pad = "  ".repeat(depth);
+    if !node.is_container() {
+        let _ = writeln!(
+            out,
+            "{pad}{} [label={}];",
+            dot_id(&path),
+            dot_id(&node.name)
+        );
+        return;
+    }
+    let _ = writeln!(
+        out,
+        "{pad}subgraph {} {{",
+        dot_id(&format!("cluster_{path}"))
+    );
+    let _ = writeln!(
+        out,
+        "{pad}  label={};",
+        dot_id(&format!("{} ({})", node.name, node.kind))
+    );
+    for outcome in &node.outcomes {
+        let _ = writeln!(
+            out,
+            "{pad}  {} [label={}, shape=doublecircle];",
+            dot_id(&format!("{path}:{outcome}")),
+            dot_id(outcome)
+        );
+    }
+    for child in &node.children {
+        dot_node(child, &path, out, depth + 1);
+    }
+    for t in &node.transitions {
+        let from = dot_anchor(node, &path, &t.from);
+        let to = if t.to_outcome {
+            dot_id(&format!("{path}:{}", t.to))
+        } else {
+            dot_anchor(node, &path, &t.to)
+        };
+        let _ = writeln!(out, "{pad}  {from} -> {to} [label={}];", dot_id(&t.outcome));
+    }
+    let _ = writeln!(out, "{pad}}}");
+}
+
+/// The node an edge attaches to: a leaf itself, or a container's first outcome node.
+fn dot_anchor(container: &StructureNode, path: &str, child: &str) -> String {
+    let child_path = join(path, child);
+    match container.children.iter().find(|c| c.name == child) {
+        Some(c) if c.is_container() => match c.outcomes.first() {
+            Some(o) => dot_id(&format!("{child_path}:{o}")),
+            None => dot_id(&child_path),
+        },
+        _ => dot_id(&child_path),
+    }
+}
+
+/// Mermaid `stateDiagram-v2` for the structure (containers drawn as composite states).
+pub fn to_mermaid(root: &StructureNode) -> String {
+    let mut out = String::from("stateDiagram-v2\n");
+    mermaid_node(root, "", &mut out, 1);
+    out
+}
+
+fn mermaid_id(path: &str) -> String {
+    path.chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect()
+}
+
+fn mermaid_node(node: &StructureNode, parent: &str, out: &mut String, depth: usize) {
+    let path = join(parent, &node.name);
+    let id = mermaid_id(&path);
+    let pad = "    ".repeat(depth);
+    if !node.is_container() {
+        let _ = writeln!(out, "{pad}state \"{}\" as {id}", node.name);
+        return;
+    }
+    let _ = writeln!(
+        out,
+        "{pad}state \"{} ({})\" as {id} {{",
+        node.name, node.kind
+    );
+    for child in &node.children {
+        mermaid_node(child, &path, out, depth + 1);
+    }
+    for outcome in &node.outcomes {
+        let _ = writeln!(
+            out,
+            "{pad}    state \"{outcome}\" as {}",
+            mermaid_id(&format!("{path}__out__{outcome}"))
+        );
+    }
+    if let Some(initial) = &node.initial {
+        let _ = writeln!(
+            out,
+            "{pad}    [*] --> {}",
+            mermaid_id(&join(&path, initial))
+        );
+    }
+    for t in &node.transitions {
+        let to = if t.to_outcome {
+            mermaid_id(&format!("{path}__out__{}", t.to))
+        } else {
+            mermaid_id(&join(&path, &t.to))
+        };
+        let _ = writeln!(
+            out,
+            "{pad}    {} --> {to} : {}",
+            mermaid_id(&join(&path, &t.from)),
+            t.outcome
+        );
+    }
+    let _ = writeln!(out, "{pad}}}");
+}
+
+fn join(parent: &str, name: &str) -> String {
+    if parent.is_empty() {
+        name.to_string()
+    } else {
+        format!("{parent}/{name}")
+    }
+}

@@ -1,0 +1,251 @@
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+//! StateMachine: transitions, remapping, build-time checks, events.
+
+use roomtour_core::{
+    BuildError, EventKind, Executor, FnState, Key, Outcome, StateMachine, Userdata, UserdataError,
+    to_dot, to_mermaid,
+};
+
+const COUNT: Key<u32> = Key::new("count");
+const NAME: Key<String> = Key::new("name");
+
+fn counter(
+    limit: u32,
+) -> FnState<
+    impl FnMut(&mut roomtour_core::Context<'_>) -> Result<Outcome, roomtour_core::StateError> + Send,
+> {
+    FnState::new(["again", "enough"], move |ctx| {
+        let n = ctx.get(&COUNT)? + 1;
+        ctx.set(&COUNT, n)?;
+        Ok(Outcome::from(if n < limit { "again" } else { "enough" }))
+    })
+    .output(&COUNT)
+}
+
+#[tokio::test]
+async fn loops_until_outcome_and_returns_userdata() {
+    let m = StateMachine::builder("M")
+        .outcomes(["done"])
+        .add(
+            "COUNT",
+            counter(5),
+            [("again", "COUNT"), ("enough", "done")],
+        )
+        .build()
+        .unwrap();
+    let fin = Executor::new(m)
+        .with_userdata(Userdata::new().with(&COUNT, 0))
+        .spawn()
+        .unwrap()
+        .await
+        .unwrap();
+    assert_eq!(fin.outcome.unwrap(), "done");
+    assert_eq!(fin.userdata.get(&COUNT).unwrap(), 5);
+}
+
+#[tokio::test]
+async fn remapping_renames_keys_per_state() {
+    let writer = FnState::new(["ok"], |ctx| {
+        ctx.set(&NAME, "kitchen".to_string())?;
+        Ok(Outcome::from("ok"))
+    })
+    .output(&NAME);
+    let reader = FnState::new(["ok"], |ctx| {
+        let n = ctx.get(&NAME)?;
+        ctx.set(&Key::<String>::new("out"), format!("{n}!"))?;
+        Ok(Outcome::from("ok"))
+    })
+    .input(&NAME)
+    .output(Key::<String>::new("out"));
+    let m = StateMachine::builder("M")
+        .outcomes(["done"])
+        .add("W", writer, [("ok", "R")])
+        .remap("name", "room")
+        .add("R", reader, [("ok", "done")])
+        .remap("name", "room")
+        .remap("out", "greeting")
+        .build()
+        .unwrap();
+    let fin = Executor::new(m).spawn().unwrap().await.unwrap();
+    assert_eq!(fin.outcome.unwrap(), "done");
+    assert_eq!(
+        fin.userdata.get(&Key::<String>::new("greeting")).unwrap(),
+        "kitchen!"
+    );
+    assert!(!fin.userdata.contains("name"));
+}
+
+#[tokio::test]
+async fn inputs_are_read_only() {
+    let bad = FnState::new(["ok"], |ctx| {
+        ctx.set(&COUNT, 1)?;
+        Ok(Outcome::from("ok"))
+    })
+    .input(&COUNT);
+    let m = StateMachine::builder("M")
+        .outcomes(["done"])
+        .add("BAD", bad, [("ok", "done")])
+        .build()
+        .unwrap();
+    let fin = Executor::new(m)
+        .with_userdata(Userdata::new().with(&COUNT, 0))
+        .spawn()
+        .unwrap()
+        .await
+        .unwrap();
+    let err = fin.outcome.unwrap_err();
+    assert_eq!(err.path(), Some("M/BAD"));
+    assert!(matches!(
+        err.root_cause(),
+        roomtour_core::StateError::Userdata(UserdataError::UndeclaredWrite { .. })
+    ));
+}
+
+#[test]
+fn build_errors_name_container_state_outcome() {
+    let ok = || FnState::new(["ok", "fail"], |_| Ok(Outcome::from("ok")));
+    let e = StateMachine::builder("M")
+        .outcomes(["done"])
+        .add("A", ok(), [("ok", "done")])
+        .build()
+        .unwrap_err();
+    assert_eq!(
+        e,
+        BuildError::MissingTransition {
+            container: "M".into(),
+            state: "A".into(),
+            outcome: "fail".into()
+        }
+    );
+    let e = StateMachine::builder("M")
+        .outcomes(["done"])
+        .add("A", ok(), [("ok", "done"), ("fail", "NOWHERE")])
+        .build()
+        .unwrap_err();
+    assert!(matches!(e, BuildError::UnknownTarget { ref target, .. } if target == "NOWHERE"));
+    let e = StateMachine::builder("M")
+        .outcomes(["done"])
+        .add("A", ok(), [("ok", "done"), ("fail", "done")])
+        .add("B", ok(), [("ok", "done"), ("fail", "done")])
+        .build()
+        .unwrap_err();
+    assert!(matches!(e, BuildError::Unreachable { ref state, .. } if state == "B"));
+    let e = StateMachine::builder("M")
+        .outcomes(["done"])
+        .add(
+            "A",
+            ok(),
+            [("ok", "done"), ("fail", "done"), ("oops", "done")],
+        )
+        .build()
+        .unwrap_err();
+    assert!(matches!(e, BuildError::UndeclaredOutcome { ref outcome, .. } if outcome == "oops"));
+    assert!(e.to_string().contains("'M'"), "{e}");
+}
+
+#[test]
+fn key_types_must_agree() {
+    let w = FnState::new(["ok"], |_| Ok(Outcome::from("ok"))).output(&COUNT);
+    let r = FnState::new(["ok"], |_| Ok(Outcome::from("ok"))).input(Key::<String>::new("count"));
+    let e = StateMachine::builder("M")
+        .outcomes(["done"])
+        .add("W", w, [("ok", "R")])
+        .add("R", r, [("ok", "done")])
+        .build()
+        .unwrap_err();
+    match e {
+        BuildError::KeyTypeMismatch(c) => {
+            let roomtour_core::KeyTypeConflict {
+                container,
+                key,
+                first,
+                second,
+                ..
+            } = *c;
+            assert_eq!((container.as_str(), key.as_str()), ("M", "count"));
+            assert_eq!((first.as_str(), second.as_str()), ("W", "R"));
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn read_before_write_needs_initial_userdata() {
+    let r = FnState::new(["ok"], |_| Ok(Outcome::from("ok"))).input(&COUNT);
+    let inner = StateMachine::builder("INNER")
+        .outcomes(["done"])
+        .add("READ", r, [("ok", "done")])
+        .build()
+        .unwrap();
+    let outer = StateMachine::builder("OUTER")
+        .outcomes(["done"])
+        .add("SUB", inner, [("done", "done")])
+        .build()
+        .unwrap();
+    let e = Executor::new(outer).check().unwrap_err();
+    assert_eq!(
+        e,
+        BuildError::KeyNotWritten {
+            key: "count".into(),
+            type_name: "u32",
+            state: "OUTER/SUB/READ".into()
+        }
+    );
+}
+
+#[tokio::test]
+async fn events_cover_enter_outcome_exit_write() {
+    let m = StateMachine::builder("M")
+        .outcomes(["done"])
+        .add(
+            "COUNT",
+            counter(2),
+            [("again", "COUNT"), ("enough", "done")],
+        )
+        .build()
+        .unwrap();
+    let exec = Executor::new(m).with_userdata(Userdata::new().with(&COUNT, 0));
+    let rx = exec.events();
+    let structure = exec.structure();
+    assert!(to_dot(&structure).contains("COUNT"));
+    assert!(to_mermaid(&structure).starts_with("stateDiagram-v2"));
+    let h = exec.spawn().unwrap();
+    let fin = h.await.unwrap();
+    assert_eq!(fin.outcome.unwrap(), "done");
+    let events = rx.collect().await;
+    let seqs: Vec<u64> = events.iter().map(|e| e.seq).collect();
+    assert_eq!(seqs, (0..events.len() as u64).collect::<Vec<_>>());
+    let kinds: Vec<String> = events
+        .iter()
+        .map(|e| {
+            format!(
+                "{} {}",
+                e.path,
+                serde_json::to_value(&e.kind).unwrap()["event"]
+                    .as_str()
+                    .unwrap()
+            )
+        })
+        .collect();
+    assert_eq!(
+        kinds,
+        [
+            "M started",
+            "M enter",
+            "M/COUNT enter",
+            "M/COUNT write",
+            "M/COUNT outcome",
+            "M/COUNT exit",
+            "M/COUNT enter",
+            "M/COUNT write",
+            "M/COUNT outcome",
+            "M/COUNT exit",
+            "M outcome",
+            "M exit",
+            "M finished"
+        ]
+    );
+    assert!(
+        matches!(&events[3].kind, EventKind::Write { key, value, .. } if key == "count" && *value == serde_json::json!(1))
+    );
+}
