@@ -1,5 +1,13 @@
-//! roomtour-missions: mission files, their loader, and the `roomtour` command-line tool.
+//! roomtour-missions: the mission file format, its loader and checks, and the `roomtour`
+//! command-line tool.
 //!
 //! * [`viewer`]: the live mission viewer and trace replay served to a browser.
 
+pub mod check;
+pub mod diagnostic;
+pub mod format;
+pub mod journal;
+pub mod parse;
+pub mod report;
 pub mod viewer;
+pub mod yaml;
