@@ -23,7 +23,9 @@ pub struct Call<G, O, E> {
     pub end: Option<ActionEnd<O, E>>,
 }
 
-type GoalRule<G, O, E> = (Box<dyn Fn(&G) -> bool + Send + Sync>, Reply<O, E>);
+type GoalFn<G, T> = Box<dyn Fn(&G) -> T + Send + Sync>;
+type SuccessHook<G, O> = Box<dyn Fn(&G, &O) + Send + Sync>;
+type GoalRule<G, O, E> = (GoalFn<G, bool>, Reply<O, E>);
 
 /// The script: per-goal rules first, then the queue of one-shot replies, then the default.
 struct Script<G, O, E> {
@@ -39,9 +41,9 @@ struct Script<G, O, E> {
 pub struct ScriptedAction<G, F, O, E> {
     script: Mutex<Script<G, O, E>>,
     clock: Arc<dyn Clock>,
-    output: Box<dyn Fn(&G) -> O + Send + Sync>,
-    feedback: Option<Box<dyn Fn(&G) -> F + Send + Sync>>,
-    on_success: Option<Box<dyn Fn(&G, &O) + Send + Sync>>,
+    output: GoalFn<G, O>,
+    feedback: Option<GoalFn<G, F>>,
+    on_success: Option<SuccessHook<G, O>>,
 }
 
 impl<G, F, O, E> std::fmt::Debug for ScriptedAction<G, F, O, E> {
