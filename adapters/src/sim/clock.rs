@@ -1,0 +1,158 @@
+//! The simulated clock. Simulated time only moves when the simulator advances it: as fast as
+//! the host can compute ([`SimSpeed::Max`], the default) or paced to `k ×` real time.
+
+use std::str::FromStr;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Duration;
+
+use roomtour_core::robot::Clock;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+use tokio_util::sync::CancellationToken;
+
+/// How fast simulated time runs against wall time.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub enum SimSpeed {
+    /// As fast as possible.
+    #[default]
+    Max,
+    /// `k` simulated seconds per wall second.
+    Factor(f64),
+}
+
+/// A `--speed` value that is neither `max` nor a positive number.
+#[derive(Debug, Clone, Error, PartialEq)]
+#[error("speed {0:?}: expected `max` or a positive factor of real time such as `1` or `10`")]
+pub struct SpeedParseError(pub String);
+
+impl FromStr for SimSpeed {
+    type Err = SpeedParseError;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        if s.eq_ignore_ascii_case("max") {
+            return Ok(SimSpeed::Max);
+        }
+        match s.parse::<f64>() {
+            Ok(k) if k.is_finite() && k > 0.0 => Ok(SimSpeed::Factor(k)),
+            _ => Err(SpeedParseError(s.to_string())),
+        }
+    }
+}
+
+/// The interruption of a wait by cancellation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Interrupted;
+
+/// Simulated seconds since the start of the simulation, in nanoseconds so reads are lock-free.
+#[derive(Debug)]
+pub struct SimClock {
+    nanos: AtomicU64,
+    speed: SimSpeed,
+}
+
+impl SimClock {
+    /// A clock at time zero.
+    pub fn new(speed: SimSpeed) -> Self {
+        Self {
+            nanos: AtomicU64::new(0),
+            speed,
+        }
+    }
+
+    /// How fast it runs.
+    pub fn speed(&self) -> SimSpeed {
+        self.speed
+    }
+
+    fn add(&self, seconds: f64) {
+        // Saturates: 2^64 ns is 584 years of simulated time.
+        let ns = (seconds.max(0.0) * 1e9).round() as u64;
+        self.nanos.fetch_add(ns, Ordering::SeqCst);
+    }
+
+    /// Lets `seconds` of simulated time pass. At [`SimSpeed::Max`] this only yields to the
+    /// runtime (so other tasks, e.g. a detection consumer, keep up); at a factor it sleeps the
+    /// matching wall time. A cancellation ends the wait early (the time passed so far counts).
+    pub async fn advance(&self, seconds: f64, cancel: &CancellationToken) -> Result<(), Interrupted> {
+        if cancel.is_cancelled() {
+            return Err(Interrupted);
+        }
+        match self.speed {
+            SimSpeed::Max => {
+                self.add(seconds);
+                tokio::task::yield_now().await;
+                if cancel.is_cancelled() {
+                    return Err(Interrupted);
+                }
+                Ok(())
+            }
+            SimSpeed::Factor(k) => {
+                let wall = Duration::from_secs_f64((seconds / k).max(0.0));
+                let start = tokio::time::Instant::now();
+                tokio::select! {
+                    biased;
+                    () = cancel.cancelled() => {
+                        self.add((start.elapsed().as_secs_f64() * k).min(seconds));
+                        Err(Interrupted)
+                    }
+                    () = tokio::time::sleep(wall) => {
+                        self.add(seconds);
+                        Ok(())
+                    }
+                }
+            }
+        }
+    }
+}
+
+impl Clock for SimClock {
+    fn now(&self) -> f64 {
+        self.nanos.load(Ordering::SeqCst) as f64 * 1e-9
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    #[test]
+    fn parses_speed() {
+        assert_eq!("max".parse::<SimSpeed>().unwrap(), SimSpeed::Max);
+        assert_eq!("10".parse::<SimSpeed>().unwrap(), SimSpeed::Factor(10.0));
+        assert!("0".parse::<SimSpeed>().is_err());
+        assert!("fast".parse::<SimSpeed>().is_err());
+        assert!("-2".parse::<SimSpeed>().is_err());
+    }
+
+    #[tokio::test]
+    async fn max_speed_advances_without_waiting() {
+        let clock = SimClock::new(SimSpeed::Max);
+        let cancel = CancellationToken::new();
+        let wall = std::time::Instant::now();
+        for _ in 0..1000 {
+            clock.advance(3.6, &cancel).await.unwrap();
+        }
+        assert!((clock.now() - 3600.0).abs() < 1e-6);
+        assert!(wall.elapsed() < Duration::from_secs(1));
+        cancel.cancel();
+        assert_eq!(clock.advance(1.0, &cancel).await, Err(Interrupted));
+        assert!((clock.now() - 3600.0).abs() < 1e-6);
+    }
+
+    #[tokio::test(start_paused = true)]
+    async fn factor_paces_on_wall_time_and_stops_on_cancel() {
+        let clock = SimClock::new(SimSpeed::Factor(10.0));
+        let cancel = CancellationToken::new();
+        let start = tokio::time::Instant::now();
+        clock.advance(5.0, &cancel).await.unwrap();
+        assert!((start.elapsed().as_secs_f64() - 0.5).abs() < 1e-3);
+        let c2 = cancel.clone();
+        tokio::spawn(async move {
+            tokio::time::sleep(Duration::from_millis(200)).await;
+            c2.cancel();
+        });
+        assert_eq!(clock.advance(100.0, &cancel).await, Err(Interrupted));
+        assert!((clock.now() - 7.0).abs() < 0.05, "now {}", clock.now());
+    }
+}

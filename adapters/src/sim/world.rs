@@ -1,0 +1,473 @@
+//! The simulated world: what lies on the map (dirt, fiducial markers, the tool wagon), what
+//! appears later (blocked areas), how often things fail, the robot's build, and the seed.
+//! Read from a YAML world file ([`World::load`]) or built in code; see the README section
+//! "The simulator" for the format.
+
+use std::path::Path;
+
+use roomtour_core::robot::Pose2D;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// World files larger than this are refused before parsing (a world is a few kilobytes).
+pub const MAX_WORLD_FILE_BYTES: u64 = 16 * 1024 * 1024;
+/// Most dirt spots, markers or blocked areas a world may hold (bounds memory and per-step work).
+pub const MAX_WORLD_OBJECTS: usize = 100_000;
+
+/// Why a world could not be read or is not valid.
+#[derive(Debug, Clone, Error, PartialEq)]
+pub enum WorldError {
+    /// The file could not be read.
+    #[error("{file}: cannot read world file: {message}")]
+    Read {
+        /// The world file.
+        file: String,
+        /// The I/O error.
+        message: String,
+    },
+    /// The YAML does not parse into a world (the message carries line and column).
+    #[error("{file}: {message}")]
+    Parse {
+        /// The world file (`<string>` when parsed from text).
+        file: String,
+        /// What the parser said, with its location.
+        message: String,
+    },
+    /// A field holds a value that makes no sense.
+    #[error("{file}: {field}: {message}")]
+    Invalid {
+        /// The world file (`<string>` when parsed from text).
+        file: String,
+        /// The field's path, e.g. `dirt[3].x` or `failures.navigation`.
+        field: String,
+        /// What is wrong and what was expected.
+        message: String,
+    },
+}
+
+/// A dirt spot on the floor.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DirtSpot {
+    /// Map-frame x, m.
+    pub x: f64,
+    /// Map-frame y, m.
+    pub y: f64,
+    /// Radius of the spot, m (cleaning must cover its centre).
+    #[serde(default = "default_dirt_radius")]
+    pub radius: f64,
+}
+
+fn default_dirt_radius() -> f64 {
+    0.05
+}
+
+/// A labelled fiducial marker (e.g. on a wall or a door frame).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Marker {
+    /// The label detections carry, e.g. `marker/7`.
+    pub label: String,
+    /// Map-frame x, m.
+    pub x: f64,
+    /// Map-frame y, m.
+    pub y: f64,
+    /// Height above the floor, m.
+    #[serde(default = "default_marker_z")]
+    pub z: f64,
+    /// Direction the marker faces, rad.
+    #[serde(default)]
+    pub yaw: f64,
+}
+
+fn default_marker_z() -> f64 {
+    0.5
+}
+
+/// The tool wagon: where tools are changed, and which tools it carries.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Wagon {
+    /// Map-frame x, m.
+    pub x: f64,
+    /// Map-frame y, m.
+    pub y: f64,
+    /// Heading of the wagon, rad.
+    #[serde(default)]
+    pub yaw: f64,
+    /// Tool names on the wagon.
+    #[serde(default = "default_tools")]
+    pub tools: Vec<String>,
+}
+
+fn default_tools() -> Vec<String> {
+    vec!["vacuum".to_string()]
+}
+
+impl Wagon {
+    /// The wagon's pose.
+    pub fn pose(&self) -> Pose2D {
+        Pose2D::new(self.x, self.y, self.yaw)
+    }
+}
+
+/// An axis-aligned rectangle of the map that becomes an obstacle at `at_s` simulated seconds
+/// (and stays until `until_s`, if given).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BlockedArea {
+    /// Simulated time at which the area is blocked, s.
+    #[serde(default)]
+    pub at_s: f64,
+    /// Simulated time at which it is free again, s (never when absent).
+    #[serde(default)]
+    pub until_s: Option<f64>,
+    /// Lower-left corner `[x, y]`, m.
+    pub min: [f64; 2],
+    /// Upper-right corner `[x, y]`, m.
+    pub max: [f64; 2],
+}
+
+impl BlockedArea {
+    /// Whether the area is blocked at simulated time `t`.
+    pub fn active_at(&self, t: f64) -> bool {
+        t >= self.at_s && self.until_s.is_none_or(|u| t < u)
+    }
+
+    /// Whether map-frame point (`x`, `y`) lies inside.
+    pub fn contains(&self, x: f64, y: f64) -> bool {
+        x >= self.min[0] && x <= self.max[0] && y >= self.min[1] && y <= self.max[1]
+    }
+}
+
+/// Probabilities (0–1) that an action fails, drawn once per goal from the seeded generator.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Failures {
+    /// A navigation goal is aborted part-way (`NavError::Failed`).
+    #[serde(default)]
+    pub navigation: f64,
+    /// A tool change fails.
+    #[serde(default)]
+    pub tool_change: f64,
+    /// A cleaning action fails and leaves the dirt.
+    #[serde(default)]
+    pub cleaning: f64,
+    /// A dirt spot or marker in view is missed in one camera frame.
+    #[serde(default)]
+    pub detection_miss: f64,
+}
+
+/// The simulated camera.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CameraConfig {
+    /// How far it sees, m.
+    pub range_m: f64,
+    /// Horizontal field of view, degrees.
+    pub fov_deg: f64,
+    /// Its pose on the robot (base_link frame): x, y, yaw.
+    pub mount: Pose2D,
+    /// Its height above the floor, m.
+    pub height_m: f64,
+    /// Standard deviation of the position noise of a detection, m.
+    pub noise_m: f64,
+    /// Camera frames per simulated second while the robot stands still (cleaning, changing a
+    /// tool); while driving it also takes a frame every `robot.step_m` / `robot.step_rad`.
+    pub frame_rate_hz: f64,
+}
+
+impl Default for CameraConfig {
+    fn default() -> Self {
+        Self {
+            range_m: 2.5,
+            fov_deg: 90.0,
+            mount: Pose2D::new(0.15, 0.0, 0.0),
+            height_m: 0.4,
+            noise_m: 0.03,
+            frame_rate_hz: 2.0,
+        }
+    }
+}
+
+/// The simulated robot's build and timings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RobotConfig {
+    /// Footprint radius, m: the map is inflated by this much for planning.
+    pub radius_m: f64,
+    /// Top driving speed, m/s.
+    pub max_linear_m_s: f64,
+    /// Top turning speed, rad/s.
+    pub max_angular_rad_s: f64,
+    /// Longest straight move between two simulation steps (camera frames, feedback), m.
+    pub step_m: f64,
+    /// Largest turn between two simulation steps, rad.
+    pub step_rad: f64,
+    /// How long a tool change takes, s.
+    pub tool_change_s: f64,
+    /// Farthest the robot may be from the wagon to change tools, m.
+    pub wagon_reach_m: f64,
+    /// How long one cleaning action takes, s.
+    pub clean_s: f64,
+    /// Radius of the floor disc one cleaning action cleans around its goal, m.
+    pub clean_radius_m: f64,
+    /// Farthest the cleaning goal may be from the robot, m.
+    pub clean_reach_m: f64,
+    /// The tool that cleans (any mounted tool when absent).
+    pub cleaning_tool: Option<String>,
+    /// The tool mounted at the start.
+    pub initial_tool: Option<String>,
+    /// The camera.
+    pub camera: CameraConfig,
+}
+
+impl Default for RobotConfig {
+    fn default() -> Self {
+        Self {
+            radius_m: 0.25,
+            max_linear_m_s: 0.5,
+            max_angular_rad_s: 1.0,
+            step_m: 0.25,
+            step_rad: 0.35,
+            tool_change_s: 20.0,
+            wagon_reach_m: 1.0,
+            clean_s: 10.0,
+            clean_radius_m: 0.3,
+            clean_reach_m: 1.0,
+            cleaning_tool: None,
+            initial_tool: None,
+            camera: CameraConfig::default(),
+        }
+    }
+}
+
+/// Where the robot starts (heading optional in the file).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StartPose {
+    /// Map-frame x, m.
+    pub x: f64,
+    /// Map-frame y, m.
+    pub y: f64,
+    /// Heading, rad.
+    #[serde(default)]
+    pub yaw: f64,
+}
+
+impl StartPose {
+    /// As a pose.
+    pub fn pose(&self) -> Pose2D {
+        Pose2D::new(self.x, self.y, self.yaw)
+    }
+}
+
+/// Everything the simulator puts on the map.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct World {
+    /// Seed of every random draw (noise, failures, scattering).
+    #[serde(default)]
+    pub seed: u64,
+    /// Where the robot starts; when absent, the free spot nearest the map centre.
+    #[serde(default)]
+    pub start: Option<StartPose>,
+    /// Dirt spots.
+    #[serde(default)]
+    pub dirt: Vec<DirtSpot>,
+    /// Fiducial markers.
+    #[serde(default)]
+    pub markers: Vec<Marker>,
+    /// The tool wagon (no tool changes possible without one).
+    #[serde(default)]
+    pub wagon: Option<Wagon>,
+    /// Areas that become obstacles at given times.
+    #[serde(default)]
+    pub blocked: Vec<BlockedArea>,
+    /// Failure probabilities.
+    #[serde(default)]
+    pub failures: Failures,
+    /// The robot's build, speeds, timings and camera.
+    #[serde(default)]
+    pub robot: RobotConfig,
+}
+
+impl World {
+    /// Reads and checks a world file.
+    pub fn load(path: &Path) -> Result<Self, WorldError> {
+        let file = path.display().to_string();
+        let read_error = |e: std::io::Error| WorldError::Read {
+            file: file.clone(),
+            message: e.to_string(),
+        };
+        let size = std::fs::metadata(path).map_err(read_error)?.len();
+        if size > MAX_WORLD_FILE_BYTES {
+            return Err(WorldError::Read {
+                file,
+                message: format!(
+                    "{size} bytes is larger than the {MAX_WORLD_FILE_BYTES} bytes a world file may have"
+                ),
+            });
+        }
+        let text = std::fs::read_to_string(path).map_err(read_error)?;
+        Self::parse(&text, &file)
+    }
+
+    /// Parses and checks world YAML; `file` names the source in errors.
+    pub fn parse(text: &str, file: &str) -> Result<Self, WorldError> {
+        let world: World = serde_saphyr::from_str(text).map_err(|e| WorldError::Parse {
+            file: file.to_string(),
+            message: e.to_string(),
+        })?;
+        world.validate().map_err(|(field, message)| WorldError::Invalid {
+            file: file.to_string(),
+            field,
+            message,
+        })?;
+        Ok(world)
+    }
+
+    /// Checks what can be checked without the map; the error names the field.
+    pub fn validate(&self) -> Result<(), (String, String)> {
+        let mut check = Check::default();
+        for (name, len) in [
+            ("dirt", self.dirt.len()),
+            ("markers", self.markers.len()),
+            ("blocked", self.blocked.len()),
+        ] {
+            if len > MAX_WORLD_OBJECTS {
+                return Err((
+                    name.to_string(),
+                    format!("{len} entries, at most {MAX_WORLD_OBJECTS} allowed"),
+                ));
+            }
+        }
+        if let Some(s) = &self.start {
+            check.finite("start.x", s.x);
+            check.finite("start.y", s.y);
+            check.finite("start.yaw", s.yaw);
+        }
+        for (i, d) in self.dirt.iter().enumerate() {
+            check.finite(&format!("dirt[{i}].x"), d.x);
+            check.finite(&format!("dirt[{i}].y"), d.y);
+            check.positive(&format!("dirt[{i}].radius"), d.radius);
+        }
+        for (i, m) in self.markers.iter().enumerate() {
+            if m.label.trim().is_empty() {
+                check.fail(&format!("markers[{i}].label"), "must not be empty");
+            }
+            check.finite(&format!("markers[{i}].x"), m.x);
+            check.finite(&format!("markers[{i}].y"), m.y);
+            check.finite(&format!("markers[{i}].z"), m.z);
+            check.finite(&format!("markers[{i}].yaw"), m.yaw);
+        }
+        if let Some(w) = &self.wagon {
+            check.finite("wagon.x", w.x);
+            check.finite("wagon.y", w.y);
+            check.finite("wagon.yaw", w.yaw);
+            if w.tools.is_empty() {
+                check.fail("wagon.tools", "the wagon must carry at least one tool");
+            }
+            for (i, t) in w.tools.iter().enumerate() {
+                if t.trim().is_empty() {
+                    check.fail(&format!("wagon.tools[{i}]"), "must not be empty");
+                }
+            }
+        }
+        for (i, b) in self.blocked.iter().enumerate() {
+            check.non_negative(&format!("blocked[{i}].at_s"), b.at_s);
+            if let Some(u) = b.until_s {
+                check.finite(&format!("blocked[{i}].until_s"), u);
+                if u <= b.at_s {
+                    check.fail(
+                        &format!("blocked[{i}].until_s"),
+                        &format!("{u} must be later than at_s ({})", b.at_s),
+                    );
+                }
+            }
+            for k in 0..2 {
+                check.finite(&format!("blocked[{i}].min[{k}]"), b.min[k]);
+                check.finite(&format!("blocked[{i}].max[{k}]"), b.max[k]);
+                if b.max[k] < b.min[k] {
+                    check.fail(
+                        &format!("blocked[{i}].max[{k}]"),
+                        &format!("{} is smaller than min[{k}] ({})", b.max[k], b.min[k]),
+                    );
+                }
+            }
+        }
+        let f = &self.failures;
+        check.probability("failures.navigation", f.navigation);
+        check.probability("failures.tool_change", f.tool_change);
+        check.probability("failures.cleaning", f.cleaning);
+        check.probability("failures.detection_miss", f.detection_miss);
+        let r = &self.robot;
+        check.positive("robot.radius_m", r.radius_m);
+        check.positive("robot.max_linear_m_s", r.max_linear_m_s);
+        check.positive("robot.max_angular_rad_s", r.max_angular_rad_s);
+        check.positive("robot.step_m", r.step_m);
+        check.positive("robot.step_rad", r.step_rad);
+        check.non_negative("robot.tool_change_s", r.tool_change_s);
+        check.non_negative("robot.wagon_reach_m", r.wagon_reach_m);
+        check.non_negative("robot.clean_s", r.clean_s);
+        check.positive("robot.clean_radius_m", r.clean_radius_m);
+        check.non_negative("robot.clean_reach_m", r.clean_reach_m);
+        let c = &r.camera;
+        check.positive("robot.camera.range_m", c.range_m);
+        if !(c.fov_deg > 0.0 && c.fov_deg <= 360.0) {
+            check.fail(
+                "robot.camera.fov_deg",
+                &format!("{} is not an angle in (0, 360] degrees", c.fov_deg),
+            );
+        }
+        check.finite("robot.camera.mount.x", c.mount.x);
+        check.finite("robot.camera.mount.y", c.mount.y);
+        check.finite("robot.camera.mount.yaw", c.mount.yaw);
+        check.finite("robot.camera.height_m", c.height_m);
+        check.non_negative("robot.camera.noise_m", c.noise_m);
+        check.positive("robot.camera.frame_rate_hz", c.frame_rate_hz);
+        check.result()
+    }
+}
+
+/// Collects the first invalid field.
+#[derive(Default)]
+struct Check {
+    first: Option<(String, String)>,
+}
+
+impl Check {
+    fn fail(&mut self, field: &str, message: &str) {
+        if self.first.is_none() {
+            self.first = Some((field.to_string(), message.to_string()));
+        }
+    }
+
+    fn finite(&mut self, field: &str, v: f64) {
+        if !v.is_finite() {
+            self.fail(field, &format!("{v} is not a finite number"));
+        }
+    }
+
+    fn positive(&mut self, field: &str, v: f64) {
+        if !(v.is_finite() && v > 0.0) {
+            self.fail(field, &format!("{v} is not a positive number"));
+        }
+    }
+
+    fn non_negative(&mut self, field: &str, v: f64) {
+        if !(v.is_finite() && v >= 0.0) {
+            self.fail(field, &format!("{v} is not a number ≥ 0"));
+        }
+    }
+
+    fn probability(&mut self, field: &str, v: f64) {
+        if !(0.0..=1.0).contains(&v) {
+            self.fail(field, &format!("{v} is not a probability between 0 and 1"));
+        }
+    }
+
+    fn result(self) -> Result<(), (String, String)> {
+        self.first.map_or(Ok(()), Err)
+    }
+}
