@@ -73,7 +73,11 @@ impl SimClock {
     /// Lets `seconds` of simulated time pass. At [`SimSpeed::Max`] this only yields to the
     /// runtime (so other tasks, e.g. a detection consumer, keep up); at a factor it sleeps the
     /// matching wall time. A cancellation ends the wait early (the time passed so far counts).
-    pub async fn advance(&self, seconds: f64, cancel: &CancellationToken) -> Result<(), Interrupted> {
+    pub async fn advance(
+        &self,
+        seconds: f64,
+        cancel: &CancellationToken,
+    ) -> Result<(), Interrupted> {
         if cancel.is_cancelled() {
             return Err(Interrupted);
         }

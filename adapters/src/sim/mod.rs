@@ -1,1 +1,414 @@
-//! The built-in 2D simulator.
+//! The built-in deterministic 2D simulator: a robot on an occupancy grid with a camera, a tool
+//! wagon, dirt to find and clean, markers to read and areas that get blocked, on a simulated
+//! clock.
+//!
+//! [`Simulator::new`] takes the map, a [`World`] and a [`SimConfig`]; [`Simulator::robot`] is
+//! the [`Robot`] a mission drives; [`Simulator::report`] and [`Simulator::ground_truth`] are
+//! what the mission report needs. Every random draw comes from one ChaCha8 generator seeded by
+//! the world's (or the config's) seed, so the same mission on the same world replays exactly.
+//!
+//! Only one body action (navigation, tool change, cleaning) runs at a time: a second one waits
+//! for the first, as on a real robot.
+
+mod camera;
+mod clock;
+mod detector;
+mod floor;
+mod layout;
+mod navigation;
+mod report;
+mod sources;
+mod tools;
+mod world;
+
+pub use camera::{CAMERA_FRAME, DIRT_LABEL};
+pub use clock::{Interrupted, SimClock, SimSpeed, SpeedParseError};
+pub use detector::SimDetector;
+pub use navigation::SimNavigator;
+pub use report::{ActionCounts, DirtTruth, GroundTruth, SimReport, TrajectoryPoint};
+pub use sources::{SimMapSource, SimPoseSource};
+pub use tools::{SimCleaner, SimToolChanger};
+pub use world::{
+    BlockedArea, CameraConfig, DirtSpot, Failures, MAX_WORLD_FILE_BYTES, MAX_WORLD_OBJECTS, Marker,
+    RobotConfig, StartPose, Wagon, World, WorldError,
+};
+
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use roomtour_core::grid::OccupancyGrid;
+use roomtour_core::robot::{Clock, Detection, Pose2D, Robot};
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+use tokio::sync::broadcast;
+use tokio_util::sync::CancellationToken;
+
+use camera::Camera;
+use layout::Layout;
+use report::Recorder;
+
+/// Maps larger than this many cells are refused (the simulator keeps about 16 bytes per cell).
+pub const MAX_SIM_CELLS: usize = 64 * 1024 * 1024;
+
+/// Detections a subscriber may fall behind by before it loses the oldest.
+const DETECTION_CHANNEL_CAPACITY: usize = 16 * 1024;
+
+/// How the simulator runs (the world says what is simulated).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct SimConfig {
+    /// Simulated time against wall time.
+    pub speed: SimSpeed,
+    /// Overrides the world's seed.
+    pub seed: Option<u64>,
+}
+
+/// Why a simulator could not be built.
+#[derive(Debug, Clone, Error, PartialEq)]
+pub enum SimError {
+    /// The map has too many cells.
+    #[error("map of {width}x{height} cells is larger than the simulator's {max} cells")]
+    MapTooLarge {
+        /// Width in cells.
+        width: usize,
+        /// Height in cells.
+        height: usize,
+        /// The limit.
+        max: usize,
+    },
+    /// The world is invalid (map-independent checks).
+    #[error("world: {field}: {message}")]
+    World {
+        /// The offending field, e.g. `dirt[3]`.
+        field: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The map has no place for the robot.
+    #[error("no place for the robot: no free cell is {radius_m} m away from every obstacle")]
+    NoFreeSpace {
+        /// The robot radius.
+        radius_m: f64,
+    },
+}
+
+/// The simulation's mutable state, behind one lock that is never held across an `await`.
+pub(crate) struct SimState {
+    layout: Layout,
+    camera: Camera,
+    dirt: Vec<DirtTruth>,
+    markers: Vec<world::Marker>,
+    pose: Pose2D,
+    mounted: Option<String>,
+    detector_on: bool,
+    rng: ChaCha8Rng,
+    recorder: Recorder,
+}
+
+/// What every part of the simulated robot shares.
+pub(crate) struct Shared {
+    state: Mutex<SimState>,
+    clock: Arc<SimClock>,
+    /// Held by the body action running now.
+    body: tokio::sync::Mutex<()>,
+    detections: broadcast::Sender<Detection>,
+    robot: RobotConfig,
+    failures: Failures,
+    wagon: Option<Wagon>,
+}
+
+impl Shared {
+    fn lock(&self) -> MutexGuard<'_, SimState> {
+        // Every update keeps the state consistent before it can panic, so a poisoned lock
+        // still guards valid state.
+        self.state.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+
+    /// Waits for the body to be free (or cancellation).
+    async fn take_body(
+        &self,
+        cancel: &CancellationToken,
+    ) -> Result<tokio::sync::MutexGuard<'_, ()>, Interrupted> {
+        tokio::select! {
+            biased;
+            () = cancel.cancelled() => Err(Interrupted),
+            guard = self.body.lock() => Ok(guard),
+        }
+    }
+
+    /// Lets `dt` simulated seconds pass while the robot moves to `pose`, then records the
+    /// pose, updates the blocked areas and takes a camera frame if detection is on. Returns
+    /// whether the map changed.
+    async fn step(
+        &self,
+        dt: f64,
+        pose: Pose2D,
+        cancel: &CancellationToken,
+    ) -> Result<bool, Interrupted> {
+        self.clock.advance(dt, cancel).await?;
+        let t = self.clock.now();
+        let mut state = self.lock();
+        state.pose = pose;
+        state.recorder.record(t, pose);
+        let changed = state.layout.update(t);
+        if state.detector_on {
+            self.take_frame(&mut state, t);
+        }
+        Ok(changed)
+    }
+
+    /// Stands still for `seconds`, taking camera frames at the camera's frame rate.
+    async fn stand(&self, seconds: f64, cancel: &CancellationToken) -> Result<(), Interrupted> {
+        let period = 1.0 / self.robot.camera.frame_rate_hz;
+        let mut left = seconds;
+        while left > 0.0 {
+            let dt = left.min(period);
+            let pose = self.lock().pose;
+            self.step(dt, pose, cancel).await?;
+            left -= dt;
+        }
+        Ok(())
+    }
+
+    fn take_frame(&self, state: &mut SimState, t: f64) {
+        let SimState {
+            layout,
+            camera,
+            dirt,
+            markers,
+            pose,
+            rng,
+            recorder,
+            ..
+        } = state;
+        let found = camera.frame(
+            layout.grid(),
+            *pose,
+            t,
+            dirt,
+            markers,
+            self.failures.detection_miss,
+            rng,
+        );
+        recorder.camera_frames += 1;
+        recorder.detections += found.len() as u64;
+        for d in found {
+            // No subscriber is fine: nobody is listening.
+            let _ = self.detections.send(d);
+        }
+    }
+}
+
+/// The simulator. Cheap to clone handles to it come from [`Simulator::robot`].
+#[derive(Clone)]
+pub struct Simulator {
+    shared: Arc<Shared>,
+    world: Arc<World>,
+}
+
+impl std::fmt::Debug for Simulator {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Simulator")
+            .field("sim_time_s", &self.shared.clock.now())
+            .finish_non_exhaustive()
+    }
+}
+
+impl Simulator {
+    /// A simulator of `world` on `map`, at simulated time zero.
+    pub fn new(map: OccupancyGrid, world: World, config: SimConfig) -> Result<Self, SimError> {
+        let (w, h) = (map.width(), map.height());
+        if w.saturating_mul(h) > MAX_SIM_CELLS {
+            return Err(SimError::MapTooLarge {
+                width: w,
+                height: h,
+                max: MAX_SIM_CELLS,
+            });
+        }
+        world
+            .validate()
+            .map_err(|(field, message)| SimError::World { field, message })?;
+        check_on_map(&map, &world)?;
+        let robot = world.robot.clone();
+        let floor = floor::Floor::compute(&map, world.start.map(|s| s.pose()), robot.radius_m)
+            .ok_or(SimError::NoFreeSpace {
+                radius_m: robot.radius_m,
+            })?;
+        let start = floor.start;
+
+        let dirt: Vec<DirtTruth> = world
+            .dirt
+            .iter()
+            .map(|d| DirtTruth {
+                x: d.x,
+                y: d.y,
+                radius: d.radius,
+                detections: 0,
+                cleaned_at_s: None,
+            })
+            .collect();
+        let camera = Camera::new(robot.camera, &map, floor.floor, &dirt, &world.markers);
+        let layout = Layout::new(map, world.blocked.clone(), robot.radius_m);
+        let mut recorder = Recorder::default();
+        recorder.record(0.0, start);
+        let state = SimState {
+            layout,
+            camera,
+            dirt,
+            markers: world.markers.clone(),
+            pose: start,
+            mounted: robot.initial_tool.clone(),
+            detector_on: false,
+            rng: ChaCha8Rng::seed_from_u64(config.seed.unwrap_or(world.seed)),
+            recorder,
+        };
+        let shared = Shared {
+            state: Mutex::new(state),
+            clock: Arc::new(SimClock::new(config.speed)),
+            body: tokio::sync::Mutex::new(()),
+            detections: broadcast::channel(DETECTION_CHANNEL_CAPACITY).0,
+            robot,
+            failures: world.failures,
+            wagon: world.wagon.clone(),
+        };
+        Ok(Self {
+            shared: Arc::new(shared),
+            world: Arc::new(world),
+        })
+    }
+
+    /// The robot a mission drives.
+    pub fn robot(&self) -> Robot {
+        Robot {
+            navigator: Arc::new(self.navigator()),
+            map: Arc::new(SimMapSource::new(self.shared.clone())),
+            pose: Arc::new(SimPoseSource::new(self.shared.clone())),
+            detector: Arc::new(self.detector()),
+            tools: Arc::new(SimToolChanger::new(self.shared.clone())),
+            cleaner: Arc::new(SimCleaner::new(self.shared.clone())),
+            clock: self.shared.clock.clone(),
+        }
+    }
+
+    /// The navigator alone.
+    pub fn navigator(&self) -> SimNavigator {
+        SimNavigator::new(self.shared.clone())
+    }
+
+    /// The detector alone.
+    pub fn detector(&self) -> SimDetector {
+        SimDetector::new(self.shared.clone())
+    }
+
+    /// The simulated clock.
+    pub fn clock(&self) -> Arc<SimClock> {
+        self.shared.clock.clone()
+    }
+
+    /// The world as given.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// The robot's true pose.
+    pub fn pose(&self) -> Pose2D {
+        self.shared.lock().pose
+    }
+
+    /// The map as it is now (static map plus the blocked areas active now).
+    pub fn current_map(&self) -> OccupancyGrid {
+        self.shared.lock().layout.grid().clone()
+    }
+
+    /// The static map.
+    pub fn static_map(&self) -> OccupancyGrid {
+        self.shared.lock().layout.static_map().clone()
+    }
+
+    /// Cells the camera has seen, and the reachable floor coverage is measured against
+    /// (both in image order), e.g. to draw them.
+    pub fn seen_cells(&self) -> (Vec<bool>, Vec<bool>) {
+        let state = self.shared.lock();
+        (state.camera.seen().to_vec(), state.camera.floor().to_vec())
+    }
+
+    /// The true state of dirt, markers, wagon, robot and tool.
+    pub fn ground_truth(&self) -> GroundTruth {
+        let state = self.shared.lock();
+        GroundTruth {
+            dirt: state.dirt.clone(),
+            markers: state.markers.clone(),
+            wagon: self.shared.wagon.clone(),
+            pose: state.pose,
+            mounted_tool: state.mounted.clone(),
+        }
+    }
+
+    /// What happened so far.
+    pub fn report(&self) -> SimReport {
+        let state = self.shared.lock();
+        let (floor_cells_seen, floor_cells) = state.camera.floor_counts();
+        let r = &state.recorder;
+        SimReport {
+            sim_time_s: self.shared.clock.now(),
+            path_length_m: r.path_length_m,
+            coverage: state.camera.coverage(),
+            floor_cells_seen,
+            floor_cells,
+            camera_frames: r.camera_frames,
+            detections: r.detections,
+            dirt_total: state.dirt.len(),
+            dirt_detected: state.dirt.iter().filter(|d| d.detections > 0).count(),
+            dirt_cleaned: state
+                .dirt
+                .iter()
+                .filter(|d| d.cleaned_at_s.is_some())
+                .count(),
+            navigation: r.navigation,
+            tool_changes: r.tool_changes,
+            cleaning: r.cleaning,
+            trajectory: r.trajectory.clone(),
+        }
+    }
+}
+
+/// Checks that what the world places lies on the map.
+fn check_on_map(map: &OccupancyGrid, world: &World) -> Result<(), SimError> {
+    let err = |field: String, message: String| Err(SimError::World { field, message });
+    let outside = |x: f64, y: f64| format!("({x:.2}, {y:.2}) is outside the map");
+    for (i, d) in world.dirt.iter().enumerate() {
+        match map.cell_at(d.x, d.y) {
+            None => return err(format!("dirt[{i}]"), outside(d.x, d.y)),
+            Some((c, r)) if !map.is_free(c, r) => {
+                return err(
+                    format!("dirt[{i}]"),
+                    format!("({:.2}, {:.2}) is not on a free cell of the map", d.x, d.y),
+                );
+            }
+            Some(_) => {}
+        }
+    }
+    for (i, m) in world.markers.iter().enumerate() {
+        if map.cell_at(m.x, m.y).is_none() {
+            return err(format!("markers[{i}]"), outside(m.x, m.y));
+        }
+    }
+    if let Some(w) = &world.wagon
+        && map.cell_at(w.x, w.y).is_none()
+    {
+        return err("wagon".into(), outside(w.x, w.y));
+    }
+    if let Some(s) = &world.start {
+        match map.cell_at(s.x, s.y) {
+            None => return err("start".into(), outside(s.x, s.y)),
+            Some((c, r)) if !map.is_free(c, r) => {
+                return err(
+                    "start".into(),
+                    format!("({:.2}, {:.2}) is not on a free cell of the map", s.x, s.y),
+                );
+            }
+            Some(_) => {}
+        }
+    }
+    Ok(())
+}

@@ -5,9 +5,16 @@
 
 use std::path::Path;
 
+use rand::seq::SliceRandom;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use roomtour_core::grid::OccupancyGrid;
+use roomtour_core::grid::distance::distance_to_obstacles;
 use roomtour_core::robot::Pose2D;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
+
+use super::floor::Floor;
 
 /// World files larger than this are refused before parsing (a world is a few kilobytes).
 pub const MAX_WORLD_FILE_BYTES: u64 = 16 * 1024 * 1024;
@@ -319,11 +326,13 @@ impl World {
             file: file.to_string(),
             message: e.to_string(),
         })?;
-        world.validate().map_err(|(field, message)| WorldError::Invalid {
-            file: file.to_string(),
-            field,
-            message,
-        })?;
+        world
+            .validate()
+            .map_err(|(field, message)| WorldError::Invalid {
+                file: file.to_string(),
+                field,
+                message,
+            })?;
         Ok(world)
     }
 
@@ -429,6 +438,61 @@ impl World {
         check.result()
     }
 }
+
+impl World {
+    /// Adds `n` dirt spots scattered over the floor the robot can reach (at least
+    /// [`SCATTER_CLEARANCE_M`] from obstacles), drawn from the world's seed; what `--dirt N`
+    /// does without a world file.
+    pub fn scatter_dirt(&mut self, map: &OccupancyGrid, n: usize) -> Result<(), WorldError> {
+        let invalid = |message: String| WorldError::Invalid {
+            file: "<scattered dirt>".to_string(),
+            field: "dirt".to_string(),
+            message,
+        };
+        if self.dirt.len().saturating_add(n) > MAX_WORLD_OBJECTS {
+            return Err(invalid(format!(
+                "{n} more spots would exceed the {MAX_WORLD_OBJECTS} a world may hold"
+            )));
+        }
+        let Some(floor) = Floor::compute(map, self.start.map(|s| s.pose()), self.robot.radius_m)
+        else {
+            return Err(invalid(
+                "the map has no floor the robot can reach".to_string(),
+            ));
+        };
+        let clearance = distance_to_obstacles(map);
+        let min_cells = (SCATTER_CLEARANCE_M / map.resolution()) as f32;
+        let mut candidates: Vec<usize> = (0..floor.floor.len())
+            .filter(|&i| floor.floor[i] && clearance.values()[i] >= min_cells)
+            .collect();
+        if candidates.len() < n {
+            return Err(invalid(format!(
+                "{n} spots asked for, but the reachable floor has only {} cells for them",
+                candidates.len()
+            )));
+        }
+        // A stream of its own, so scattering does not shift the simulation's draws.
+        let mut rng = ChaCha8Rng::seed_from_u64(self.seed ^ SCATTER_STREAM);
+        let (chosen, _) = candidates.partial_shuffle(&mut rng, n);
+        let res = map.resolution();
+        for &i in chosen.iter() {
+            let (col, row) = (i % map.width(), i / map.width());
+            let (x, y) = map.cell_center(col, row);
+            self.dirt.push(DirtSpot {
+                x: x + rng.gen_range(-0.4..0.4) * res,
+                y: y + rng.gen_range(-0.4..0.4) * res,
+                radius: default_dirt_radius(),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Scattered dirt keeps at least this distance from obstacles, m.
+pub const SCATTER_CLEARANCE_M: f64 = 0.1;
+
+/// Mixed into the seed for scattering.
+const SCATTER_STREAM: u64 = 0x5ca7_7e12_d127_0000;
 
 /// Collects the first invalid field.
 #[derive(Default)]

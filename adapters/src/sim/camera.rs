@@ -1,0 +1,308 @@
+//! The simulated camera: which cells it sees from a pose (ray casting on the grid with rays
+//! precomputed once as cell offsets), which of those are floor the robot can reach (coverage),
+//! and noisy detections of the dirt and markers in view, expressed in the camera frame.
+//!
+//! The camera frame follows REP 103 body axes: x forward along the optical axis, y left, z up.
+
+use std::collections::HashMap;
+use std::f64::consts::{PI, TAU};
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use roomtour_core::grid::OccupancyGrid;
+use roomtour_core::robot::{Detection, Pose2D};
+
+use super::report::DirtTruth;
+use super::world::{CameraConfig, Marker};
+
+/// The label of dirt detections.
+pub const DIRT_LABEL: &str = "dirt";
+/// The frame id of detections.
+pub const CAMERA_FRAME: &str = "camera";
+
+/// One precomputed ray: the cell offsets (dcol, drow) it passes, nearest first.
+struct Ray {
+    cells: Vec<(i32, i32)>,
+}
+
+/// What can be seen, indexed by square buckets one camera range wide.
+enum Thing {
+    Dirt(usize),
+    Marker(usize),
+}
+
+pub(crate) struct Camera {
+    config: CameraConfig,
+    fov: f64,
+    /// Map-frame angle of the grid's +col axis (the map origin's yaw).
+    grid_yaw: f64,
+    rays: Vec<Ray>,
+    /// Frame number in which each cell was last seen (0 = never), to test objects against.
+    stamp: Vec<u32>,
+    frame: u32,
+    seen: Vec<bool>,
+    floor: Vec<bool>,
+    floor_total: usize,
+    floor_seen: usize,
+    buckets: HashMap<(i64, i64), Vec<Thing>>,
+    bucket_m: f64,
+}
+
+impl Camera {
+    /// A camera for `grid`; `floor` marks the cells coverage counts.
+    pub(crate) fn new(
+        config: CameraConfig,
+        grid: &OccupancyGrid,
+        floor: Vec<bool>,
+        dirt: &[DirtTruth],
+        markers: &[Marker],
+    ) -> Self {
+        let res = grid.resolution();
+        let range_cells = config.range_m / res;
+        // About one ray per cell on the outer rim, so every cell in range is crossed by a ray.
+        let n_rays = ((TAU * range_cells * 1.25).ceil() as usize).clamp(8, 1 << 16);
+        let rays = (0..n_rays)
+            .map(|i| ray(TAU * i as f64 / n_rays as f64, range_cells))
+            .collect();
+        let bucket_m = config.range_m.max(res);
+        let mut buckets: HashMap<(i64, i64), Vec<Thing>> = HashMap::new();
+        let key = |x: f64, y: f64| ((x / bucket_m).floor() as i64, (y / bucket_m).floor() as i64);
+        for (i, d) in dirt.iter().enumerate() {
+            buckets
+                .entry(key(d.x, d.y))
+                .or_default()
+                .push(Thing::Dirt(i));
+        }
+        for (i, m) in markers.iter().enumerate() {
+            buckets
+                .entry(key(m.x, m.y))
+                .or_default()
+                .push(Thing::Marker(i));
+        }
+        let floor_total = floor.iter().filter(|f| **f).count();
+        Self {
+            fov: config.fov_deg.to_radians(),
+            config,
+            grid_yaw: grid.origin().yaw,
+            rays,
+            stamp: vec![0; grid.cells().len()],
+            frame: 0,
+            seen: vec![false; grid.cells().len()],
+            floor,
+            floor_total,
+            floor_seen: 0,
+            buckets,
+            bucket_m,
+        }
+    }
+
+    /// The camera's pose in the map frame for robot pose `robot`.
+    pub(crate) fn pose_in_map(&self, robot: Pose2D) -> Pose2D {
+        let m = self.config.mount;
+        let (s, c) = robot.yaw.sin_cos();
+        Pose2D::new(
+            robot.x + c * m.x - s * m.y,
+            robot.y + s * m.x + c * m.y,
+            robot.yaw + m.yaw,
+        )
+    }
+
+    /// base_link ← camera.
+    fn mount_iso(&self) -> Isometry3<f64> {
+        let m = self.config.mount;
+        Isometry3::from_parts(
+            Translation3::new(m.x, m.y, self.config.height_m),
+            UnitQuaternion::from_euler_angles(0.0, 0.0, m.yaw),
+        )
+    }
+
+    /// Takes one frame from robot pose `robot` at time `stamp`: marks what it sees and returns
+    /// the detections (each object in view, unless missed with probability `miss`).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn frame(
+        &mut self,
+        grid: &OccupancyGrid,
+        robot: Pose2D,
+        stamp: f64,
+        dirt: &mut [DirtTruth],
+        markers: &[Marker],
+        miss: f64,
+        rng: &mut ChaCha8Rng,
+    ) -> Vec<Detection> {
+        let cam = self.pose_in_map(robot);
+        let Some((cc, cr)) = grid.cell_at(cam.x, cam.y) else {
+            return Vec::new();
+        };
+        self.frame = self.frame.wrapping_add(1).max(1);
+        self.cast(grid, cam, cc, cr);
+
+        let to_map = vec![robot.to_isometry3(), self.mount_iso()];
+        let camera_from_map = (to_map[0] * to_map[1]).inverse();
+        let mut out = Vec::new();
+        let (bx, by) = (
+            (cam.x / self.bucket_m).floor() as i64,
+            (cam.y / self.bucket_m).floor() as i64,
+        );
+        for dy in -1..=1 {
+            for dx in -1..=1 {
+                let Some(things) = self.buckets.get(&(bx + dx, by + dy)) else {
+                    continue;
+                };
+                for thing in things {
+                    let (label, x, y, z, yaw, own_cell_only) = match *thing {
+                        Thing::Dirt(i) if dirt[i].cleaned_at_s.is_none() => {
+                            let d = &dirt[i];
+                            (DIRT_LABEL.to_string(), d.x, d.y, 0.0, 0.0, true)
+                        }
+                        Thing::Dirt(_) => continue,
+                        Thing::Marker(i) => {
+                            let m = &markers[i];
+                            (m.label.clone(), m.x, m.y, m.z, m.yaw, false)
+                        }
+                    };
+                    if !self.in_view(grid, cam, x, y, own_cell_only) {
+                        continue;
+                    }
+                    if miss > 0.0 && rng.gen_bool(miss) {
+                        continue;
+                    }
+                    let (nx, ny) = (gaussian(rng), gaussian(rng));
+                    let sigma = self.config.noise_m;
+                    let in_map = Isometry3::from_parts(
+                        Translation3::new(x + sigma * nx, y + sigma * ny, z),
+                        UnitQuaternion::from_euler_angles(0.0, 0.0, yaw),
+                    );
+                    if let Thing::Dirt(i) = *thing {
+                        dirt[i].detections += 1;
+                    }
+                    out.push(Detection {
+                        label,
+                        pose: camera_from_map * in_map,
+                        frame_id: CAMERA_FRAME.to_string(),
+                        stamp,
+                        to_map: to_map.clone(),
+                    });
+                }
+            }
+        }
+        out
+    }
+
+    /// Casts the rays of the field of view from cell (`cc`, `cr`), stamping every cell they
+    /// reach (up to and including the first obstacle) and counting newly seen floor.
+    fn cast(&mut self, grid: &OccupancyGrid, cam: Pose2D, cc: usize, cr: usize) {
+        let n = self.rays.len();
+        let heading = (cam.yaw - self.grid_yaw).rem_euclid(TAU);
+        let half = (self.fov / 2.0).min(PI);
+        let first = ((heading - half) / TAU * n as f64).floor() as i64;
+        let last = ((heading + half) / TAU * n as f64).ceil() as i64;
+        let count = ((last - first) as usize).min(n);
+        let (w, h) = (grid.width() as i64, grid.height() as i64);
+        let cells = grid.cells();
+        for k in 0..count as i64 {
+            let ray = &self.rays[(first + k).rem_euclid(n as i64) as usize];
+            for &(dc, dr) in &ray.cells {
+                let (c, r) = (cc as i64 + i64::from(dc), cr as i64 + i64::from(dr));
+                if c < 0 || r < 0 || c >= w || r >= h {
+                    break;
+                }
+                let i = (r * w + c) as usize;
+                self.stamp[i] = self.frame;
+                if !cells[i].is_free() {
+                    break;
+                }
+                if !self.seen[i] {
+                    self.seen[i] = true;
+                    if self.floor[i] {
+                        self.floor_seen += 1;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Whether map point (`x`, `y`) is in range, in the field of view and on a cell this frame
+    /// reached (or, for markers, which may sit on a wall, next to one).
+    fn in_view(
+        &self,
+        grid: &OccupancyGrid,
+        cam: Pose2D,
+        x: f64,
+        y: f64,
+        own_cell_only: bool,
+    ) -> bool {
+        let (dx, dy) = (x - cam.x, y - cam.y);
+        if dx.hypot(dy) > self.config.range_m {
+            return false;
+        }
+        let bearing = (dy.atan2(dx) - cam.yaw + PI).rem_euclid(TAU) - PI;
+        if bearing.abs() > self.fov / 2.0 {
+            return false;
+        }
+        let Some((c, r)) = grid.cell_at(x, y) else {
+            return false;
+        };
+        let reached = |c: usize, r: usize| {
+            c < grid.width() && r < grid.height() && self.stamp[grid.index(c, r)] == self.frame
+        };
+        if own_cell_only {
+            return reached(c, r);
+        }
+        (-1i64..=1).any(|dr| {
+            (-1i64..=1).any(|dc| {
+                let (nc, nr) = (c as i64 + dc, r as i64 + dr);
+                nc >= 0 && nr >= 0 && reached(nc as usize, nr as usize)
+            })
+        })
+    }
+
+    /// Fraction of the reachable floor seen so far (1 when there is no floor).
+    pub(crate) fn coverage(&self) -> f64 {
+        if self.floor_total == 0 {
+            1.0
+        } else {
+            self.floor_seen as f64 / self.floor_total as f64
+        }
+    }
+
+    /// Reachable floor cells seen, and their total.
+    pub(crate) fn floor_counts(&self) -> (usize, usize) {
+        (self.floor_seen, self.floor_total)
+    }
+
+    /// Every cell seen so far (image order).
+    pub(crate) fn seen(&self) -> &[bool] {
+        &self.seen
+    }
+
+    /// The floor cells coverage counts (image order).
+    pub(crate) fn floor(&self) -> &[bool] {
+        &self.floor
+    }
+}
+
+/// The cells a ray at grid angle `angle` (radians from +col, counter-clockwise as seen on the
+/// map, i.e. with rows growing downwards) crosses out to `range` cells, from the centre of the
+/// camera's cell, without repeats; the camera's own cell comes first.
+fn ray(angle: f64, range: f64) -> Ray {
+    let (s, c) = angle.sin_cos();
+    let mut cells: Vec<(i32, i32)> = vec![(0, 0)];
+    let step = 0.25;
+    let mut t = step;
+    while t <= range {
+        let cell = ((0.5 + c * t).floor() as i32, (0.5 - s * t).floor() as i32);
+        if cells.last() != Some(&cell) {
+            cells.push(cell);
+        }
+        t += step;
+    }
+    Ray { cells }
+}
+
+/// A standard normal draw (Box–Muller).
+fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
+    let u: f64 = rng.gen_range(f64::EPSILON..1.0);
+    let v: f64 = rng.gen_range(0.0..1.0);
+    (-2.0 * u.ln()).sqrt() * (TAU * v).cos()
+}

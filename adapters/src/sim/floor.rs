@@ -1,0 +1,201 @@
+//! Where the robot can be: the inflated map (cells whose centre keeps the robot's footprint off
+//! every obstacle), the part of it connected to the start, and the floor that part lets the
+//! robot's footprint cover (what coverage is measured against).
+
+use roomtour_core::grid::OccupancyGrid;
+use roomtour_core::grid::distance::{distance_to_mask, distance_to_obstacles};
+use roomtour_core::grid::path::{PassMask, dijkstra};
+use roomtour_core::robot::Pose2D;
+
+/// Cells where the robot's centre may be: free and at least `radius_m` from anything that is
+/// not free (the map inflated by the robot radius).
+pub(crate) fn passable_mask(grid: &OccupancyGrid, radius_m: f64) -> Vec<bool> {
+    let clearance = distance_to_obstacles(grid);
+    let radius_cells = (radius_m / grid.resolution()) as f32;
+    clearance
+        .values()
+        .iter()
+        .zip(grid.cells())
+        .map(|(&d, c)| c.is_free() && d >= radius_cells)
+        .collect()
+}
+
+/// Cells of `passable` connected to `start` (all `false` if `start` is not passable).
+pub(crate) fn reachable_from(
+    width: usize,
+    height: usize,
+    passable: &[bool],
+    start: (usize, usize),
+) -> Vec<bool> {
+    let Ok(mask) = PassMask::new(width, height, passable) else {
+        return vec![false; passable.len()];
+    };
+    match dijkstra(&mask, start) {
+        Ok(tree) => tree.distances().iter().map(|d| d.is_finite()).collect(),
+        Err(_) => vec![false; passable.len()],
+    }
+}
+
+/// Free cells the footprint of a robot whose centre visits `reachable` cells can cover: free
+/// cells within `radius_m` (plus half a cell) of a reachable cell.
+pub(crate) fn reachable_floor(
+    grid: &OccupancyGrid,
+    reachable: &[bool],
+    radius_m: f64,
+) -> Vec<bool> {
+    let Ok(near) = distance_to_mask(grid.width(), grid.height(), reachable) else {
+        return vec![false; reachable.len()];
+    };
+    let limit = (radius_m / grid.resolution()) as f32 + 0.5;
+    near.values()
+        .iter()
+        .zip(grid.cells())
+        .map(|(&d, c)| c.is_free() && d <= limit)
+        .collect()
+}
+
+/// The passable cell of the largest 4-connected passable region nearest to the grid centre.
+pub(crate) fn default_start(grid: &OccupancyGrid, passable: &[bool]) -> Option<(usize, usize)> {
+    let (w, h) = (grid.width(), grid.height());
+    let mut label = vec![u32::MAX; passable.len()];
+    let mut best: Option<(u32, usize)> = None;
+    let mut stack = Vec::new();
+    let mut next = 0u32;
+    for seed in 0..passable.len() {
+        if !passable[seed] || label[seed] != u32::MAX {
+            continue;
+        }
+        let mut size = 0usize;
+        label[seed] = next;
+        stack.push(seed);
+        while let Some(i) = stack.pop() {
+            size += 1;
+            let (c, r) = (i % w, i / w);
+            let mut visit = |j: usize| {
+                if passable[j] && label[j] == u32::MAX {
+                    label[j] = next;
+                    stack.push(j);
+                }
+            };
+            if c > 0 {
+                visit(i - 1);
+            }
+            if c + 1 < w {
+                visit(i + 1);
+            }
+            if r > 0 {
+                visit(i - w);
+            }
+            if r + 1 < h {
+                visit(i + w);
+            }
+        }
+        if best.is_none_or(|(_, s)| size > s) {
+            best = Some((next, size));
+        }
+        next += 1;
+    }
+    let (region, _) = best?;
+    let (cc, cr) = (w as f64 / 2.0, h as f64 / 2.0);
+    label
+        .iter()
+        .enumerate()
+        .filter(|&(_, &l)| l == region)
+        .map(|(i, _)| (i % w, i / w))
+        .min_by(|a, b| {
+            let da = (a.0 as f64 + 0.5 - cc).powi(2) + (a.1 as f64 + 0.5 - cr).powi(2);
+            let db = (b.0 as f64 + 0.5 - cc).powi(2) + (b.1 as f64 + 0.5 - cr).powi(2);
+            da.total_cmp(&db)
+        })
+}
+
+/// The passable cell nearest to `from` by a breadth-first walk over free cells, at most
+/// `max_steps` cells away: how a robot standing in the inflated zone (or on a cell that just
+/// became blocked) gets back to where it may plan from. Returns the walk, `from` first.
+pub(crate) fn escape_route(
+    grid: &OccupancyGrid,
+    passable: &[bool],
+    from: (usize, usize),
+    max_steps: usize,
+) -> Option<Vec<(usize, usize)>> {
+    let (w, h) = (grid.width(), grid.height());
+    let start = from.1 * w + from.0;
+    if passable[start] {
+        return Some(vec![from]);
+    }
+    let mut parent = std::collections::HashMap::new();
+    let mut frontier = vec![start];
+    parent.insert(start, usize::MAX);
+    for _ in 0..max_steps {
+        let mut next = Vec::new();
+        for &i in &frontier {
+            let (c, r) = (i % w, i / w);
+            let neighbours = [
+                (c > 0).then(|| i - 1),
+                (c + 1 < w).then(|| i + 1),
+                (r > 0).then(|| i - w),
+                (r + 1 < h).then(|| i + w),
+            ];
+            for j in neighbours.into_iter().flatten() {
+                if parent.contains_key(&j) || !grid.cells()[j].is_free() {
+                    continue;
+                }
+                parent.insert(j, i);
+                if passable[j] {
+                    let mut route = vec![(j % w, j / w)];
+                    let mut k = i;
+                    while k != usize::MAX {
+                        route.push((k % w, k / w));
+                        k = parent.get(&k).copied().unwrap_or(usize::MAX);
+                    }
+                    route.reverse();
+                    return Some(route);
+                }
+                next.push(j);
+            }
+        }
+        if next.is_empty() {
+            return None;
+        }
+        frontier = next;
+    }
+    None
+}
+
+/// Where the robot starts and what floor it can reach from there.
+pub(crate) struct Floor {
+    /// The start pose.
+    pub(crate) start: Pose2D,
+    /// Free cells the robot's footprint can cover (image order).
+    pub(crate) floor: Vec<bool>,
+}
+
+impl Floor {
+    /// The floor reachable from `start` (or, without one, from the free spot nearest the map
+    /// centre); `None` when no start is given and the map has no passable cell.
+    pub(crate) fn compute(
+        map: &OccupancyGrid,
+        start: Option<Pose2D>,
+        radius_m: f64,
+    ) -> Option<Self> {
+        let passable = passable_mask(map, radius_m);
+        let (start, start_cell) = match start {
+            Some(p) => (p, map.cell_at(p.x, p.y)),
+            None => {
+                let cell = default_start(map, &passable)?;
+                let (x, y) = map.cell_center(cell.0, cell.1);
+                (Pose2D::new(x, y, 0.0), Some(cell))
+            }
+        };
+        let max_steps = (4.0 * radius_m / map.resolution()).ceil() as usize + 4;
+        let entry = start_cell
+            .and_then(|cell| escape_route(map, &passable, cell, max_steps))
+            .and_then(|route| route.last().copied());
+        let reachable = match entry {
+            Some(cell) => reachable_from(map.width(), map.height(), &passable, cell),
+            None => vec![false; passable.len()],
+        };
+        let floor = reachable_floor(map, &reachable, radius_m);
+        Some(Self { start, floor })
+    }
+}

@@ -1,0 +1,130 @@
+//! The map as it is at the current simulated time: the static map plus the blocked areas that
+//! are active now, and that map inflated by the robot radius. Recomputed only when a blocked
+//! area appears or clears.
+
+use roomtour_core::grid::{Cell, OccupancyGrid};
+
+use super::floor::passable_mask;
+use super::world::BlockedArea;
+
+pub(crate) struct Layout {
+    static_map: OccupancyGrid,
+    areas: Vec<BlockedArea>,
+    /// Simulated times at which some area appears or clears, ascending.
+    events: Vec<f64>,
+    next_event: usize,
+    active: Vec<bool>,
+    grid: OccupancyGrid,
+    passable: Vec<bool>,
+    radius_m: f64,
+}
+
+impl Layout {
+    /// The layout at time zero.
+    pub(crate) fn new(static_map: OccupancyGrid, areas: Vec<BlockedArea>, radius_m: f64) -> Self {
+        let mut events: Vec<f64> = areas
+            .iter()
+            .flat_map(|a| std::iter::once(a.at_s).chain(a.until_s))
+            .collect();
+        events.sort_by(f64::total_cmp);
+        events.dedup();
+        let passable = passable_mask(&static_map, radius_m);
+        let mut layout = Self {
+            grid: static_map.clone(),
+            static_map,
+            active: vec![false; areas.len()],
+            areas,
+            events,
+            next_event: 0,
+            passable,
+            radius_m,
+        };
+        layout.update(0.0);
+        layout
+    }
+
+    /// Brings the layout to time `t`; returns whether the map changed.
+    pub(crate) fn update(&mut self, t: f64) -> bool {
+        if self.events.get(self.next_event).is_none_or(|&e| e > t) {
+            return false;
+        }
+        while self.events.get(self.next_event).is_some_and(|&e| e <= t) {
+            self.next_event += 1;
+        }
+        let active: Vec<bool> = self.areas.iter().map(|a| a.active_at(t)).collect();
+        if active == self.active {
+            return false;
+        }
+        self.active = active;
+        self.rebuild();
+        true
+    }
+
+    fn rebuild(&mut self) {
+        let mut grid = self.static_map.clone();
+        for (area, _) in self.areas.iter().zip(&self.active).filter(|(_, on)| **on) {
+            for (col, row) in cells_in(&grid, area) {
+                grid.set(col, row, Cell::Occupied);
+            }
+        }
+        self.passable = passable_mask(&grid, self.radius_m);
+        self.grid = grid;
+    }
+
+    /// The robot radius the map is inflated by, m.
+    pub(crate) fn radius_m(&self) -> f64 {
+        self.radius_m
+    }
+
+    /// The static map.
+    pub(crate) fn static_map(&self) -> &OccupancyGrid {
+        &self.static_map
+    }
+
+    /// The map now (static map plus active blocked areas, which are occupied).
+    pub(crate) fn grid(&self) -> &OccupancyGrid {
+        &self.grid
+    }
+
+    /// Where the robot's centre may be now (the current map inflated by the robot radius).
+    pub(crate) fn passable(&self) -> &[bool] {
+        &self.passable
+    }
+
+    /// Whether cell (`col`, `row`) is passable now.
+    pub(crate) fn is_passable(&self, col: usize, row: usize) -> bool {
+        col < self.grid.width()
+            && row < self.grid.height()
+            && self.passable[self.grid.index(col, row)]
+    }
+}
+
+/// The cells of `grid` whose centre lies in `area`.
+fn cells_in(grid: &OccupancyGrid, area: &BlockedArea) -> Vec<(usize, usize)> {
+    let t = grid.transform();
+    let corners = [
+        t.world_to_cell(area.min[0], area.min[1]),
+        t.world_to_cell(area.min[0], area.max[1]),
+        t.world_to_cell(area.max[0], area.min[1]),
+        t.world_to_cell(area.max[0], area.max[1]),
+    ];
+    let clamp = |v: i64, n: usize| v.clamp(0, n as i64 - 1) as usize;
+    let (w, h) = (grid.width(), grid.height());
+    if w == 0 || h == 0 {
+        return Vec::new();
+    }
+    let c0 = clamp(corners.iter().map(|c| c.0).min().unwrap_or(0), w);
+    let c1 = clamp(corners.iter().map(|c| c.0).max().unwrap_or(0), w);
+    let r0 = clamp(corners.iter().map(|c| c.1).min().unwrap_or(0), h);
+    let r1 = clamp(corners.iter().map(|c| c.1).max().unwrap_or(0), h);
+    let mut cells = Vec::new();
+    for row in r0..=r1 {
+        for col in c0..=c1 {
+            let (x, y) = grid.cell_center(col, row);
+            if area.contains(x, y) {
+                cells.push((col, row));
+            }
+        }
+    }
+    cells
+}
