@@ -1,10 +1,23 @@
 //! roomtour-missions: the mission file format, its loader and checks, and the `roomtour`
 //! command-line tool.
+//!
+//! Loading is three steps, each with its own errors, all reported together as
+//! `FILE:LINE:COLUMN: message`: [`parse`] (YAML → [`format`] types, includes resolved),
+//! [`check`] (structure: targets, reachability, names) and [`build`] (behaviours from the
+//! [`registry`], transitions for every outcome, the core's containers and key checks).
+//! [`load::load`] does all three.
 
+pub mod build;
+pub mod catalog;
 pub mod check;
+pub mod cli;
 pub mod diagnostic;
 pub mod format;
 pub mod journal;
+pub mod journaled;
+pub mod load;
 pub mod parse;
+pub mod registry;
 pub mod report;
+pub mod schema;
 pub mod yaml;

@@ -1,2 +1,50 @@
-//! The `roomtour` command-line tool.
-fn main() {}
+//! The `roomtour` command-line tool: a thin dispatcher; each subcommand lives in `cli/`.
+//!
+//! Exit status: 0 the command (or mission) succeeded, 1 the mission ended in failure (or an
+//! output could not be written), 2 invalid input (bad mission file, map, world or option).
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use roomtour_missions::cli;
+
+/// Room-by-room robot missions: segment maps into rooms, plan tours, run missions.
+#[derive(Debug, Parser)]
+#[command(name = "roomtour", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Commands,
+}
+
+#[derive(Debug, Subcommand)]
+enum Commands {
+    /// Load a mission file and report every problem, without running it.
+    Check(cli::check::Args),
+    /// Print a mission's structure as a DOT or Mermaid graph.
+    Graph(cli::graph::Args),
+    /// Print the JSON Schema of mission files.
+    Schema(cli::schema::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            // clap's own exit codes: 0 for --help/--version, 2 for bad arguments.
+            return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
+        }
+    };
+    let result = match cli.command {
+        Commands::Check(args) => cli::check::run(&args),
+        Commands::Graph(args) => cli::graph::run(&args),
+        Commands::Schema(args) => cli::schema::run(&args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("roomtour: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}

@@ -71,13 +71,16 @@ impl Registry {
         F: Fn(P, &Env) -> BoxedState + Send + Sync + 'static,
     {
         let params_schema = schemars::schema_for!(P);
-        let param_names = params_schema
-            .get("properties")
-            .and_then(|p| p.as_object())
-            .map(|p| p.keys().cloned().collect::<Vec<_>>())
-            .filter(|_| {
-                params_schema.get("additionalProperties") == Some(&serde_json::Value::Bool(false))
-            });
+        // Only a closed parameter type (`deny_unknown_fields`) has a fixed set of names.
+        let closed =
+            params_schema.get("additionalProperties") == Some(&serde_json::Value::Bool(false));
+        let param_names = closed.then(|| {
+            params_schema
+                .get("properties")
+                .and_then(|p| p.as_object())
+                .map(|p| p.keys().cloned().collect::<Vec<_>>())
+                .unwrap_or_default()
+        });
         let required = params_schema
             .get("required")
             .and_then(|r| r.as_array())
@@ -129,7 +132,10 @@ impl Registry {
             );
             d = match did_you_mean(&name.value, self.types.keys().map(String::as_str)) {
                 Some(s) => d.with_hint(format!("did you mean `{s}`?")),
-                None => d.with_hint("`roomtour schema` lists the behaviours; known: ".to_string() + &self.types.keys().cloned().collect::<Vec<_>>().join(", ")),
+                None => d.with_hint(
+                    "`roomtour schema` lists the behaviours; known: ".to_string()
+                        + &self.types.keys().cloned().collect::<Vec<_>>().join(", "),
+                ),
             };
             return Err(vec![d]);
         };
@@ -155,18 +161,18 @@ impl Registry {
         if let (Some(names), Some(entries)) = (&ty.param_names, node.as_map()) {
             for (k, _) in entries {
                 let key = k.key_text();
-                if !names.iter().any(|n| *n == key) {
+                if !names.contains(&key) {
                     let d = Diagnostic::new(
                         k.loc.clone(),
                         format!("behaviour `{}` has no parameter `{key}`", ty.name),
                     );
-                    errors.push(
-                        match did_you_mean(&key, names.iter().map(String::as_str)) {
-                            Some(s) => d.with_hint(format!("did you mean `{s}`?")),
-                            None if names.is_empty() => d.with_hint(format!("`{}` takes no parameters", ty.name)),
-                            None => d.with_hint(format!("its parameters: {}", names.join(", "))),
-                        },
-                    );
+                    errors.push(match did_you_mean(&key, names.iter().map(String::as_str)) {
+                        Some(s) => d.with_hint(format!("did you mean `{s}`?")),
+                        None if names.is_empty() => {
+                            d.with_hint(format!("`{}` takes no parameters", ty.name))
+                        }
+                        None => d.with_hint(format!("its parameters: {}", names.join(", "))),
+                    });
                 }
             }
         }
@@ -174,7 +180,9 @@ impl Registry {
             for r in &ty.required {
                 if !entries.iter().any(|(k, _)| k.as_str() == Some(r)) {
                     errors.push(Diagnostic::new(
-                        params.map(|p| p.loc.clone()).unwrap_or_else(|| name.loc.clone()),
+                        params
+                            .map(|p| p.loc.clone())
+                            .unwrap_or_else(|| name.loc.clone()),
                         format!("behaviour `{}` needs parameter `{r}`", ty.name),
                     ));
                 }
