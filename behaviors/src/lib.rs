@@ -4,8 +4,11 @@
 //! * [`sequence`]: the order of the rooms (distance matrix, exact and heuristic tours).
 //! * [`inspection`]: inspection poses over a room and approach poses around a target.
 //! * [`detections`]: detections in the map frame, filtered and merged.
+//! * [`mission`]: the mission's domain model (room plan, room and dirt ledgers, markers) and
+//!   domain events.
 
 pub mod detections;
 pub mod inflation;
 pub mod inspection;
+pub mod mission;
 pub mod sequence;
