@@ -18,7 +18,11 @@ use roomtour_core::robot::{Detection, Pose2D};
 use tokio_util::sync::CancellationToken;
 
 fn to_map(d: &Detection) -> (f64, f64) {
-    let iso = d.to_map.iter().fold(nalgebra::Isometry3::identity(), |a, b| a * b) * d.pose;
+    let iso = d
+        .to_map
+        .iter()
+        .fold(nalgebra::Isometry3::identity(), |a, b| a * b)
+        * d.pose;
     (iso.translation.x, iso.translation.y)
 }
 
@@ -36,7 +40,11 @@ async fn main() {
     let (sx, sy) = (centres[0].0, centres[0].1);
     let mut world = World {
         seed: 42,
-        start: Some(StartPose { x: sx, y: sy, yaw: 0.0 }),
+        start: Some(StartPose {
+            x: sx,
+            y: sy,
+            yaw: 0.0,
+        }),
         wagon: Some(Wagon {
             x: sx + 1.5,
             y: sy - 1.5,
@@ -103,18 +111,26 @@ async fn main() {
     go(Pose2D::new(wagon.x - 0.6, wagon.y, 0.0)).await;
     let tool = robot
         .tools
-        .run("vacuum".into(), FeedbackSender::discard(), CancellationToken::new())
+        .run(
+            "vacuum".into(),
+            FeedbackSender::discard(),
+            CancellationToken::new(),
+        )
         .await;
     let mut cleaned_ok = 0;
     for &(x, y) in &found {
         goals += 1;
         // Approach from the free side: try four sides 0.5 m away, facing the spot.
         for (dx, dy) in [(0.5, 0.0), (-0.5, 0.0), (0.0, 0.5), (0.0, -0.5)] {
-            let yaw = (-dy as f64).atan2(-dx as f64);
+            let yaw = f64::atan2(-dy, -dx);
             if let ActionEnd::Succeeded(_) = go(Pose2D::new(x + dx, y + dy, yaw)).await {
                 let end = robot
                     .cleaner
-                    .run(Pose2D::new(x, y, 0.0), FeedbackSender::discard(), CancellationToken::new())
+                    .run(
+                        Pose2D::new(x, y, 0.0),
+                        FeedbackSender::discard(),
+                        CancellationToken::new(),
+                    )
                     .await;
                 if end.is_succeeded() {
                     cleaned_ok += 1;

@@ -61,7 +61,10 @@ pub fn building(cols: usize, rows: usize, room_m: f64) -> (OccupancyGrid, Vec<(f
     let width_m = rooms_x1 + shaft + wall;
     let band = 2.0 * room_m + corridor;
     let height_m = pairs as f64 * band + wall;
-    let (w, h) = ((width_m / res).ceil() as usize, (height_m / res).ceil() as usize);
+    let (w, h) = (
+        (width_m / res).ceil() as usize,
+        (height_m / res).ceil() as usize,
+    );
     let mut g = OccupancyGrid::filled(w, h, Cell::Occupied, res, Pose2D::default()).unwrap();
     let mut centres = Vec::new();
     for p in 0..pairs {
@@ -85,14 +88,28 @@ pub fn building(cols: usize, rows: usize, room_m: f64) -> (OccupancyGrid, Vec<(f
                 let (dy0, dy1) = if side == 0 { (ry1, cy0) } else { (cy1, ry0) };
                 paint(&mut g, dx - 0.45, dy0, dx + 0.45, dy1, Cell::Free);
                 let (tx, ty) = (rx0 + room_m * 0.3, ry0 + room_m * 0.3);
-                paint(&mut g, tx - 0.4, ty - 0.3, tx + 0.4, ty + 0.3, Cell::Occupied);
+                paint(
+                    &mut g,
+                    tx - 0.4,
+                    ty - 0.3,
+                    tx + 0.4,
+                    ty + 0.3,
+                    Cell::Occupied,
+                );
                 centres.push(((rx0 + rx1) / 2.0, (ry0 + ry1) / 2.0));
             }
         }
     }
     let first = wall + room_m;
     let last = wall + (pairs - 1) as f64 * band + room_m + corridor - wall;
-    paint(&mut g, rooms_x1 + wall, first, width_m - wall, last, Cell::Free);
+    paint(
+        &mut g,
+        rooms_x1 + wall,
+        first,
+        width_m - wall,
+        last,
+        Cell::Free,
+    );
     (g, centres)
 }
 
