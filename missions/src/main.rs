@@ -24,6 +24,8 @@ enum Commands {
     Graph(cli::graph::Args),
     /// Print the JSON Schema of mission files.
     Schema(cli::schema::Args),
+    /// Replay a recorded trace in the viewer's page, with a time slider.
+    View(cli::view::Args),
 }
 
 fn main() -> ExitCode {
@@ -39,6 +41,7 @@ fn main() -> ExitCode {
         Commands::Check(args) => cli::check::run(&args),
         Commands::Graph(args) => cli::graph::run(&args),
         Commands::Schema(args) => cli::schema::run(&args),
+        Commands::View(args) => cli::view::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

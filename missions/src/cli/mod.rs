@@ -3,6 +3,7 @@
 pub mod check;
 pub mod graph;
 pub mod schema;
+pub mod view;
 
 use thiserror::Error;
 

@@ -19,6 +19,18 @@ pub trait MissionControl: Send + Sync {
     fn preempt(&self);
 }
 
+impl MissionControl for roomtour_core::Controller {
+    fn pause(&self) {
+        roomtour_core::Controller::pause(self);
+    }
+    fn resume(&self) {
+        roomtour_core::Controller::resume(self);
+    }
+    fn preempt(&self) {
+        roomtour_core::Controller::preempt(self);
+    }
+}
+
 /// One control request.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Command {

@@ -40,7 +40,11 @@ use std::net::{IpAddr, Ipv4Addr, SocketAddr};
 use std::sync::Arc;
 use std::time::Duration;
 
+use std::sync::atomic::Ordering;
+
+use roomtour_core::EventReceiver;
 use roomtour_core::grid::OccupancyGrid;
+use roomtour_core::robot::Clock;
 use serde_json::{Value, json};
 use thiserror::Error;
 use tokio::sync::watch;
@@ -240,6 +244,105 @@ impl Viewer {
         {
             task.abort();
         }
+    }
+}
+
+/// How often the feed samples the robot's clock for the simulated time shown.
+const CLOCK_SAMPLE: Duration = Duration::from_millis(200);
+
+/// Folds the executor's event stream into `hub` until the run ends; samples `clock` (the
+/// robot's clock, simulated in the simulator) for the progress bar. The receiver is the
+/// viewer's own: when it falls behind, the executor does not wait, and the events it lost are
+/// counted in the hub.
+pub fn spawn_feed(
+    hub: Arc<Hub>,
+    mut events: EventReceiver,
+    clock: Option<Arc<dyn Clock>>,
+) -> JoinHandle<()> {
+    tokio::spawn(async move {
+        let mut tick = tokio::time::interval(CLOCK_SAMPLE);
+        tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+        loop {
+            tokio::select! {
+                event = events.recv() => {
+                    let Some(event) = event else { break };
+                    match serde_json::to_value(&*event) {
+                        Ok(json) => hub.apply(&json),
+                        Err(e) => tracing::warn!("viewer: event not serialisable: {e}"),
+                    }
+                    let lost = events.lost();
+                    if lost != hub.counters.events_lost.load(Ordering::Relaxed) {
+                        hub.counters.events_lost.store(lost, Ordering::Relaxed);
+                    }
+                }
+                _ = tick.tick() => {
+                    if let Some(clock) = &clock {
+                        hub.set_sim_time(clock.now());
+                    }
+                }
+            }
+        }
+        if let Some(clock) = &clock {
+            hub.set_sim_time(clock.now());
+        }
+        hub.counters
+            .events_lost
+            .store(events.lost(), Ordering::Relaxed);
+        hub.touch();
+    })
+}
+
+/// A viewer following one run of the executor: the server plus the task feeding it.
+pub struct LiveViewer {
+    viewer: Viewer,
+    hub: Arc<Hub>,
+    feed: JoinHandle<()>,
+}
+
+impl LiveViewer {
+    /// Serves the page for a run whose events come from `events` (subscribe it before the run
+    /// starts to see every event), with `control` for the buttons.
+    pub async fn start(
+        options: ViewerOptions,
+        mission: LiveMission,
+        events: EventReceiver,
+        clock: Option<Arc<dyn Clock>>,
+    ) -> Result<Self, ViewerError> {
+        let (viewer, hub) = Viewer::start_live(options, mission).await?;
+        let feed = spawn_feed(hub.clone(), events, clock);
+        Ok(LiveViewer { viewer, hub, feed })
+    }
+
+    /// The server.
+    pub fn viewer(&self) -> &Viewer {
+        &self.viewer
+    }
+
+    /// The hub (current status).
+    pub fn hub(&self) -> &Arc<Hub> {
+        &self.hub
+    }
+
+    /// The line to print at start: where the page is and the control token.
+    pub fn banner(&self) -> String {
+        let url = self.viewer.url();
+        let token = self.viewer.token();
+        format!(
+            "viewer: {url}  (control token {token}; {url}#token={token} opens it with controls)"
+        )
+    }
+
+    /// After the run ended: lets the feed take the last events, sends every browser its last
+    /// frame and stops the server.
+    pub async fn finish(self) {
+        let mut feed = self.feed;
+        if tokio::time::timeout(SHUTDOWN_GRACE, &mut feed)
+            .await
+            .is_err()
+        {
+            feed.abort();
+        }
+        self.viewer.shutdown().await;
     }
 }
 

@@ -195,6 +195,12 @@ impl Replay {
         self.events.is_empty()
     }
 
+    /// The replay with `structure` as the machine's structure (instead of the trace's).
+    pub fn with_structure(mut self, structure: Value) -> Self {
+        self.structure = Some(structure);
+        self
+    }
+
     /// The structure recorded in the trace, if any.
     pub fn structure(&self) -> Option<&Value> {
         self.structure.as_ref()

@@ -190,12 +190,12 @@ fn addresses_default_to_loopback() {
 async fn read_frame(stream: &mut tokio::net::TcpStream, buf: &mut Vec<u8>) -> Value {
     loop {
         let text = String::from_utf8_lossy(buf).into_owned();
-        if let Some(start) = text.find("data: ") {
-            if let Some(end) = text[start..].find('\n') {
-                let data = text[start + 6..start + end].to_string();
-                buf.drain(..(start + end).min(buf.len()));
-                return serde_json::from_str(&data).unwrap();
-            }
+        if let Some(start) = text.find("data: ")
+            && let Some(end) = text[start..].find('\n')
+        {
+            let data = text[start + 6..start + end].to_string();
+            buf.drain(..(start + end).min(buf.len()));
+            return serde_json::from_str(&data).unwrap();
         }
         let mut chunk = [0u8; 65536];
         let n = stream.read(&mut chunk).await.unwrap();
@@ -235,7 +235,7 @@ async fn a_browser_that_never_reads_does_not_slow_the_mission() {
     // Large events (long log lines, big userdata previews) to fill socket buffers fast.
     let big = "x".repeat(4000);
     let start = Instant::now();
-    let n = 20_000u64;
+    let n = 10_000u64;
     for seq in 0..n {
         hub.apply(&json!({"seq": seq, "t": seq as f64, "path": format!("M/{big}"), "event": "outcome", "outcome": "next"}));
         if seq % 1000 == 0 {

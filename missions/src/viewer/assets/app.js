@@ -275,7 +275,9 @@ function setupReplay(info) {
   fetch("/api/replay?i=999999999999&path_from=0").then((r) => r.json()).then((f) => {
     state.replay.tEnd = f.t_end;
     slider.max = f.t_end;
-    fetchReplay("i=0");
+    // `#at=SECONDS` or `#at=end` in the address opens the replay there.
+    const at = new URLSearchParams(location.hash.slice(1)).get("at");
+    fetchReplay(at === "end" ? `i=${f.count - 1}` : at ? `t=${Number(at) || 0}` : "i=0");
   });
   text("conn", `replaying ${info.events} events`);
 }

@@ -5,7 +5,7 @@
 "use strict";
 
 const G = {
-  leafH: 30, headH: 24, pad: 10, gap: 30, lane: 12, labelW: 64, pillH: 18, font: 12,
+  leafH: 28, headH: 24, pad: 10, gap: 26, lane: 12, pillH: 18, font: 12, small: 10.5,
 };
 
 const measureCtx = document.createElement("canvas").getContext("2d");
@@ -68,8 +68,12 @@ function layout(node, path) {
       else node.jumps.push({ a, b, labels: [t.outcome], from: t.from });
     }
   }
-  const left = node.outLanes.length ? node.outLanes.length * G.lane + G.labelW : 0;
-  const right = node.jumps.length ? node.jumps.length * G.lane + G.labelW : 0;
+  // Room for the labels next to the lanes: the widest label on each side.
+  const widest = (labels) => Math.max(0, ...labels.map((l) => textW(l, G.small))) + 10;
+  node.leftLabelW = widest(trans.filter((t) => t.to_outcome).map((t) => t.outcome));
+  node.rightLabelW = widest(node.jumps.map((j) => j.labels.join(" | ")));
+  const left = node.outLanes.length ? node.outLanes.length * G.lane + node.leftLabelW : 0;
+  const right = node.jumps.length ? node.jumps.length * G.lane + node.rightLabelW : 0;
   const colW = Math.max(...order.map((c) => c.w));
   const title = `${node.name}  ${node.kind}`;
   let y = G.headH + G.pad;
@@ -147,7 +151,7 @@ class GraphView {
     g.addEventListener("click", (e) => { e.stopPropagation(); this.onSelect(node); });
     this.boxes.set(node.path, box);
     if (leaf) {
-      const t = svgEl("text", { x: node.w / 2, y: 19, class: "state-name", "text-anchor": "middle" }, g);
+      const t = svgEl("text", { x: node.w / 2, y: 18, class: "state-name", "text-anchor": "middle" }, g);
       t.textContent = node.name;
       return;
     }
@@ -168,13 +172,17 @@ class GraphView {
     }
     // Jumps on the right.
     const rightX = node.colX + node.colW;
+    const fromSame = new Map();
     node.jumps.forEach((j, k) => {
       const a = node.order[j.a], b = node.order[j.b];
-      const lx = rightX + G.labelW + (k + 0.5) * G.lane;
-      const ya = a.y + a.h / 2 + 5, yb = b.y + b.h / 2 - 5;
+      const nth = fromSame.get(j.a) || 0;
+      fromSame.set(j.a, nth + 1);
+      const lx = rightX + node.rightLabelW + (k + 0.5) * G.lane;
+      // Out low, in high, the label under the outgoing stub.
+      const ya = a.y + a.h / 2 + 6, yb = b.y + b.h / 2 - 6;
       const ax = a.x + a.w, bx = b.x + b.w;
       this.edge(edgesG, `M${ax},${ya}H${lx}V${yb}H${bx + 1}`, a.path, j.labels,
-        [ax + 4, ya - 3], j.labels.join(" | "));
+        [ax + 4, ya + 11 + 11 * nth], j.labels.join(" | "));
     });
     // Exits to the container's outcomes on the left, ending in pills.
     const pillTop = node.bodyBottom;
@@ -196,7 +204,7 @@ class GraphView {
       for (const [from, labels] of byChild) {
         const c = node.order.find((ch) => ch.name === from);
         if (!c) continue;
-        const y = c.y + c.h / 2 + (k - (node.outLanes.length - 1) / 2) * 6;
+        const y = c.y + c.h / 2 + (k - (node.outLanes.length - 1) / 2) * 11;
         this.edge(edgesG, `M${c.x},${y}H${lx}V${py - 1}`, c.path, labels,
           [c.x - 4, y - 3], labels.join(" | "), "end");
       }

@@ -29,9 +29,9 @@ function roomRgb(id, status) {
   const h = roomHue(id);
   switch (status) {
     case "unreachable": return [205, 205, 205];
-    case "inspected": return hslToRgb(h, 55, 72);
-    case "visiting": return hslToRgb(h, 80, 62);
-    default: return hslToRgb(h, 45, 86);
+    case "inspected": return hslToRgb(h, 50, 78);
+    case "visiting": return hslToRgb(h, 75, 70);
+    default: return hslToRgb(h, 35, 90);
   }
 }
 

@@ -1,0 +1,108 @@
+//! `roomtour view TRACE.jsonl [--viewer ADDR]`: replay a recorded trace (`roomtour run
+//! --trace`) in the viewer's page, with a time slider, until Ctrl-C.
+//!
+//! Also home of the `--viewer [ADDR]` / `--viewer-token` options that `roomtour run` takes.
+
+use std::net::SocketAddr;
+use std::path::PathBuf;
+
+use super::CliError;
+use crate::viewer::{self, Replay, Viewer, ViewerOptions};
+
+/// Arguments of `roomtour view`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The trace (JSON lines, as written by `roomtour run --trace`).
+    pub trace: PathBuf,
+    /// Address to serve the page on (loopback unless you give another).
+    #[arg(long, value_name = "ADDR", default_value = "127.0.0.1:8080", value_parser = viewer::parse_addr)]
+    pub viewer: SocketAddr,
+    /// The mission file the trace was recorded from, to draw its structure when the trace
+    /// does not carry it.
+    #[arg(long)]
+    pub mission: Option<PathBuf>,
+}
+
+/// The viewer options of `roomtour run`.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct RunViewerArgs {
+    /// Serve the live viewer while the mission runs, on ADDR (default 127.0.0.1:8080;
+    /// loopback unless you give another address).
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:8080", value_parser = viewer::parse_addr)]
+    pub viewer: Option<SocketAddr>,
+    /// The token the viewer's pause / resume / preempt buttons need (default: a random one,
+    /// printed at start).
+    #[arg(long, value_name = "TOKEN", requires = "viewer")]
+    pub viewer_token: Option<String>,
+}
+
+impl RunViewerArgs {
+    /// The viewer's options, when `--viewer` was given.
+    pub fn options(&self) -> Option<ViewerOptions> {
+        self.viewer.map(|addr| ViewerOptions {
+            addr,
+            token: self.viewer_token.clone(),
+        })
+    }
+}
+
+/// Runs `roomtour view`.
+pub fn run(args: &Args) -> Result<(), CliError> {
+    let replay = Replay::load(&args.trace).map_err(|e| CliError::Input(e.to_string()))?;
+    let structure = match (replay.structure(), &args.mission) {
+        (_, Some(mission)) => Some(mission_structure(mission)?),
+        (Some(_), None) => None,
+        (None, None) => {
+            eprintln!(
+                "note: {} carries no structure; give --mission MISSION.yaml to draw the mission graph",
+                args.trace.display()
+            );
+            None
+        }
+    };
+    let replay = match structure {
+        Some(s) => replay.with_structure(s),
+        None => replay,
+    };
+    let name = args
+        .trace
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .map_err(|e| CliError::Failed(format!("cannot start the runtime: {e}")))?;
+    runtime.block_on(async {
+        let events = replay.len();
+        let options = ViewerOptions {
+            addr: args.viewer,
+            token: None,
+        };
+        let viewer = Viewer::start_replay(options, &name, replay, None)
+            .await
+            .map_err(|e| CliError::Input(e.to_string()))?;
+        println!(
+            "replaying {events} events of {} at {} (Ctrl-C to stop)",
+            args.trace.display(),
+            viewer.url()
+        );
+        tokio::signal::ctrl_c()
+            .await
+            .map_err(|e| CliError::Failed(format!("cannot wait for Ctrl-C: {e}")))?;
+        viewer.shutdown().await;
+        Ok(())
+    })
+}
+
+/// The structure of a mission file, as JSON.
+fn mission_structure(path: &std::path::Path) -> Result<serde_json::Value, CliError> {
+    let registry = crate::catalog::standard();
+    let env = crate::catalog::offline_env();
+    let (_, built) = crate::load::load(path, &registry, &env, None)
+        .map_err(|d| super::invalid_mission(path, &d))?;
+    let structure = roomtour_core::State::describe(&built.root, &built.name);
+    serde_json::to_value(&structure)
+        .map_err(|e| CliError::Failed(format!("cannot serialise the structure: {e}")))
+}
