@@ -1,0 +1,179 @@
+//! `ChangeTool`: drive to the tool wagon and change to a named tool.
+
+use std::sync::Arc;
+
+use async_trait::async_trait;
+use roomtour_core::action::{ActionEnd, FeedbackSender};
+use roomtour_core::{Context, KeySpec, Outcome, State, StateError};
+use schemars::JsonSchema;
+use serde::Deserialize;
+
+use super::approach::{Approach, ApproachEnd, approach};
+use super::context::MissionContext;
+use super::drive::DriveEnd;
+use super::go_to_next_dirt::check_approach;
+use super::{ParamError, emit, keys};
+use crate::mission::{GoalPurpose, MissionEvent};
+
+/// Parameters of `ChangeTool`.
+#[derive(Debug, Clone, PartialEq, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ChangeToolParams {
+    /// The tool to mount (e.g. `vacuum`).
+    pub tool: String,
+    /// Label of the fiducial marker on the tool wagon; its merged pose from the `markers`
+    /// userdata locates the wagon.
+    #[serde(default)]
+    pub wagon_marker: Option<String>,
+    /// The wagon's position `[x, y]` in the map frame, metres: used when no `wagon_marker` is
+    /// given or the marker was not seen.
+    #[serde(default)]
+    pub wagon: Option<[f64; 2]>,
+    /// Distance from the wagon at which the robot stops, facing it, metres.
+    #[serde(default = "default_wagon_radius")]
+    pub approach_radius_m: f64,
+    /// Candidate poses on the circle around the wagon.
+    #[serde(default = "default_candidates")]
+    pub candidates: u32,
+    /// Free candidates tried before giving up.
+    #[serde(default = "default_attempts")]
+    pub attempts: u32,
+}
+
+fn default_wagon_radius() -> f64 {
+    0.7
+}
+
+fn default_candidates() -> u32 {
+    16
+}
+
+fn default_attempts() -> u32 {
+    4
+}
+
+/// Drives to a pose facing the tool wagon (located by its marker or given) at
+/// `approach_radius_m` and changes to `tool`.
+///
+/// Reads `markers` (only when `wagon_marker` is given); writes `tool`.
+///
+/// Outcomes: `succeeded`, `aborted` (wagon unknown or unreachable, tool change failed, or the
+/// navigation server is gone).
+pub struct ChangeTool {
+    params: ChangeToolParams,
+    approach: Approach,
+    mission: Arc<MissionContext>,
+}
+
+impl ChangeTool {
+    /// The behaviour with `params`.
+    pub fn new(params: ChangeToolParams, mission: Arc<MissionContext>) -> Result<Self, ParamError> {
+        if params.tool.trim().is_empty() {
+            return Err(ParamError::new("tool", "must name a tool"));
+        }
+        if params.wagon_marker.is_none() && params.wagon.is_none() {
+            return Err(ParamError::new(
+                "wagon",
+                "give the wagon's position `wagon: [x, y]` or its marker `wagon_marker: LABEL`",
+            ));
+        }
+        if let Some([x, y]) = params.wagon
+            && !(x.is_finite() && y.is_finite())
+        {
+            return Err(ParamError::new("wagon", "must be finite coordinates"));
+        }
+        let approach = check_approach(params.approach_radius_m, params.candidates, params.attempts)?;
+        Ok(Self {
+            params,
+            approach,
+            mission,
+        })
+    }
+}
+
+#[async_trait]
+impl State for ChangeTool {
+    fn outcomes(&self) -> Vec<Outcome> {
+        vec![Outcome::SUCCEEDED, Outcome::ABORTED]
+    }
+
+    fn input_keys(&self) -> Vec<KeySpec> {
+        match self.params.wagon_marker {
+            Some(_) => vec![keys::MARKERS.spec()],
+            None => Vec::new(),
+        }
+    }
+
+    fn output_keys(&self) -> Vec<KeySpec> {
+        vec![keys::TOOL.spec()]
+    }
+
+    async fn execute(&mut self, ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
+        let from_marker = match &self.params.wagon_marker {
+            Some(label) if ctx.contains(keys::MARKERS.name())? => ctx
+                .get_ref(&keys::MARKERS)?
+                .find(label)
+                .map(|m| [m.pose.x, m.pose.y]),
+            Some(_) => None,
+            None => None,
+        };
+        let Some([x, y]) = from_marker.or(self.params.wagon) else {
+            tracing::warn!(
+                path = %ctx.path(),
+                "the tool wagon's marker {:?} was never seen and no wagon position is given",
+                self.params.wagon_marker
+            );
+            return Ok(Outcome::ABORTED);
+        };
+        let map = self
+            .mission
+            .inflated()
+            .await
+            .map_err(|e| StateError::failed(e.to_string()))?;
+        let snapshot = map.snapshot();
+        let end = approach(
+            &self.mission,
+            ctx,
+            &snapshot,
+            (x, y),
+            self.approach,
+            GoalPurpose::ToolWagon,
+        )
+        .await;
+        drop(snapshot);
+        match end {
+            ApproachEnd::Reached(_) => {}
+            ApproachEnd::Stopped(DriveEnd::Preempted) => return Ok(Outcome::PREEMPTED),
+            other => {
+                tracing::warn!(path = %ctx.path(), "cannot reach the tool wagon at ({x:.2}, {y:.2}): {other:?}");
+                return Ok(Outcome::ABORTED);
+            }
+        }
+        let end = self
+            .mission
+            .robot()
+            .tools
+            .run(
+                self.params.tool.clone(),
+                FeedbackSender::discard(),
+                ctx.cancel_token(),
+            )
+            .await;
+        match end {
+            ActionEnd::Succeeded(tool) => {
+                emit(ctx, MissionEvent::ToolChanged { tool: tool.clone() });
+                ctx.set(&keys::TOOL, tool)?;
+                Ok(Outcome::SUCCEEDED)
+            }
+            ActionEnd::Canceled if ctx.preempt_requested() => Ok(Outcome::PREEMPTED),
+            ActionEnd::Aborted(e) => {
+                tracing::warn!(path = %ctx.path(), "tool change failed: {e}");
+                Ok(Outcome::ABORTED)
+            }
+            ActionEnd::Canceled => {
+                tracing::warn!(path = %ctx.path(), "tool change canceled by the robot");
+                Ok(Outcome::ABORTED)
+            }
+        }
+    }
+}

@@ -1,0 +1,132 @@
+//! The shared mission context every behaviour is built with: the robot, mission-wide settings,
+//! the static and the live inflated map, and the running detection session.
+
+use std::sync::Arc;
+
+use roomtour_core::grid::OccupancyGrid;
+use roomtour_core::robot::{Robot, RobotError};
+use thiserror::Error;
+use tokio::sync::OnceCell;
+
+use super::detection::DetectionSession;
+use crate::inflation::{InflatedMap, InflationError, InflationOptions, SharedInflatedMap};
+
+/// Mission-wide settings shared by the behaviours.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MissionSettings {
+    /// Robot footprint radius, metres: the map is inflated by this much for every reachability
+    /// check (inspection poses, approach poses, random room locations).
+    pub robot_radius_m: f64,
+    /// Seed of every random choice the behaviours make (random room locations), so a mission
+    /// replays exactly.
+    pub seed: u64,
+}
+
+impl Default for MissionSettings {
+    fn default() -> Self {
+        Self {
+            robot_radius_m: 0.25,
+            seed: 0,
+        }
+    }
+}
+
+/// Why the context could not provide a map.
+#[derive(Debug, Clone, Error, PartialEq)]
+pub enum ContextError {
+    /// The robot's map source failed.
+    #[error("cannot get the map from the robot: {0}")]
+    Map(#[from] RobotError),
+    /// The map could not be inflated.
+    #[error("cannot inflate the map: {0}")]
+    Inflation(#[from] InflationError),
+}
+
+/// What all behaviours of one mission share. Build one per mission run and hand it (in an
+/// [`Arc`]) to every behaviour's constructor.
+pub struct MissionContext {
+    robot: Robot,
+    settings: MissionSettings,
+    map: OnceCell<Arc<OccupancyGrid>>,
+    inflated: OnceCell<SharedInflatedMap>,
+    detection: DetectionSession,
+}
+
+impl MissionContext {
+    /// A context for `robot`.
+    pub fn new(robot: Robot, settings: MissionSettings) -> Arc<Self> {
+        Arc::new(Self {
+            robot,
+            settings,
+            map: OnceCell::new(),
+            inflated: OnceCell::new(),
+            detection: DetectionSession::default(),
+        })
+    }
+
+    /// A context whose live inflated map is `inflated` (shared with whoever adds live obstacles
+    /// to it); `map` is the static map it was made from.
+    pub fn with_maps(
+        robot: Robot,
+        settings: MissionSettings,
+        map: Arc<OccupancyGrid>,
+        inflated: SharedInflatedMap,
+    ) -> Arc<Self> {
+        Arc::new(Self {
+            robot,
+            settings,
+            map: OnceCell::new_with(Some(map)),
+            inflated: OnceCell::new_with(Some(inflated)),
+            detection: DetectionSession::default(),
+        })
+    }
+
+    /// The robot.
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+
+    /// The mission-wide settings.
+    pub fn settings(&self) -> &MissionSettings {
+        &self.settings
+    }
+
+    /// The static map, fetched from the robot's map source on first use.
+    pub async fn map(&self) -> Result<Arc<OccupancyGrid>, ContextError> {
+        self.map
+            .get_or_try_init(|| async { self.robot.map.map().await.map(Arc::new) })
+            .await
+            .cloned()
+            .map_err(ContextError::from)
+    }
+
+    /// The live inflated map (static map inflated by the robot radius, plus live obstacles),
+    /// made on first use.
+    pub async fn inflated(&self) -> Result<SharedInflatedMap, ContextError> {
+        let map = self.map().await?;
+        self.inflated
+            .get_or_try_init(|| async {
+                let options = InflationOptions {
+                    robot_radius: self.settings.robot_radius_m,
+                    ..InflationOptions::default()
+                };
+                InflatedMap::new(&map, options).map(SharedInflatedMap::new)
+            })
+            .await
+            .cloned()
+            .map_err(ContextError::from)
+    }
+
+    /// The detection session (switched by `DetectionOn` / `DetectionOff`).
+    pub fn detection(&self) -> &DetectionSession {
+        &self.detection
+    }
+}
+
+impl std::fmt::Debug for MissionContext {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("MissionContext")
+            .field("settings", &self.settings)
+            .finish_non_exhaustive()
+    }
+}

@@ -1,0 +1,319 @@
+//! `InspectRoom`: visit the current room's inspection poses, cheapest next.
+
+use std::sync::Arc;
+
+use async_trait::async_trait;
+use roomtour_core::grid::path::nearest_target;
+use roomtour_core::robot::Pose2D;
+use roomtour_core::{Context, KeySpec, Outcome, State, StateError};
+use schemars::JsonSchema;
+use serde::Deserialize;
+
+use super::context::MissionContext;
+use super::drive::{DriveEnd, drive, robot_pose};
+use super::{ParamError, announce_finds, emit, keys};
+use crate::inflation::InflatedMap;
+use crate::inspection::{InspectionOptions, inspection_points, order_cheapest_next, room_bbox};
+use crate::mission::{
+    GoalPurpose, InspectionPose, MissionEvent, PoseStatus, RoomLedger, RoomPlan, RoomStatus,
+};
+
+/// Parameters of `InspectRoom`.
+#[derive(Debug, Clone, PartialEq, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct InspectRoomParams {
+    /// Spacing of the grid of inspection poses over the room, metres.
+    pub step_m: f64,
+    /// Least distance from an inspection pose to the nearest static obstacle, metres.
+    pub clearance_m: f64,
+    /// How often a pose whose navigation failed is tried again before it is skipped.
+    pub retries: u32,
+    /// Most poses planned in one room (the rest of the grid is left out).
+    pub max_poses: u32,
+}
+
+impl Default for InspectRoomParams {
+    fn default() -> Self {
+        Self {
+            step_m: 1.5,
+            clearance_m: 0.4,
+            retries: 1,
+            max_poses: 400,
+        }
+    }
+}
+
+/// Visits the inspection poses of `current_room`: a grid every `step_m` over the room, kept
+/// where the label is the room's and the clearance is at least `clearance_m`. The next pose is
+/// always the one with the shortest path from where the robot is; a pose the live inflated map
+/// shows blocked is skipped (`skipped_blocked`), one navigation cannot reach after `retries`
+/// more tries is skipped (`skipped_unreachable`). The room is inspected when no pose is left.
+/// A room whose inspection was interrupted (preempted, resumed from a journal) carries on with
+/// the poses still to do.
+///
+/// Reads `room_plan` and `current_room`; reads and writes `rooms` (the room's poses and status).
+///
+/// Outcomes: `succeeded` (the room is inspected), `aborted` (the navigation server is gone).
+pub struct InspectRoom {
+    params: InspectRoomParams,
+    mission: Arc<MissionContext>,
+}
+
+impl InspectRoom {
+    /// The behaviour with `params`.
+    pub fn new(params: InspectRoomParams, mission: Arc<MissionContext>) -> Result<Self, ParamError> {
+        ParamError::positive("step_m", params.step_m)?;
+        if params.step_m < 0.1 {
+            return Err(ParamError::new(
+                "step_m",
+                format!("{} m is finer than the 0.1 m a pose grid may have", params.step_m),
+            ));
+        }
+        ParamError::non_negative("clearance_m", params.clearance_m)?;
+        if params.retries > 100 {
+            return Err(ParamError::new("retries", "at most 100 retries"));
+        }
+        Ok(Self { params, mission })
+    }
+
+    /// The room's poses in planned (cheapest-next) order from `from`, and the points no path
+    /// reaches.
+    fn plan_poses(
+        &self,
+        map: &InflatedMap,
+        plan: &RoomPlan,
+        room: u32,
+        from: Pose2D,
+    ) -> Result<Vec<InspectionPose>, StateError> {
+        let labels = plan.labels.as_slice();
+        if plan.labels.width() != map.width() || plan.labels.height() != map.height() {
+            return Err(StateError::failed(format!(
+                "room labels are {}x{} but the map is {}x{}",
+                plan.labels.width(),
+                plan.labels.height(),
+                map.width(),
+                map.height()
+            )));
+        }
+        let Some(bbox) = room_bbox(labels, map.width(), room) else {
+            return Ok(Vec::new());
+        };
+        let options = InspectionOptions {
+            step_m: self.params.step_m,
+            min_clearance_m: self.params.clearance_m,
+        };
+        let mut points = inspection_points(map, labels, room, bbox, options)
+            .map_err(|e| StateError::failed(e.to_string()))?;
+        points.truncate(self.params.max_poses as usize);
+        let route = order_cheapest_next(map, from, &points)
+            .map_err(|e| StateError::failed(e.to_string()))?;
+        let mut poses: Vec<InspectionPose> = route
+            .poses
+            .into_iter()
+            .map(|pose| InspectionPose {
+                pose,
+                status: PoseStatus::Todo,
+            })
+            .collect();
+        poses.extend(route.unreachable.into_iter().map(|(x, y)| InspectionPose {
+            pose: Pose2D::new(x, y, from.yaw),
+            status: PoseStatus::SkippedUnreachable,
+        }));
+        Ok(poses)
+    }
+}
+
+/// The index (into `poses`) of the pose still to do nearest to `from` by path on `map`, with the
+/// heading the robot arrives with; `None` when no such pose can be reached.
+fn cheapest_next(map: &InflatedMap, from: Pose2D, poses: &[InspectionPose]) -> Option<(usize, f64)> {
+    let start = map.nearest_free_cell(from.x, from.y, 0.5)?;
+    let todo: Vec<(usize, (usize, usize))> = poses
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| p.status == PoseStatus::Todo)
+        .filter_map(|(i, p)| map.cell_at(p.pose.x, p.pose.y).map(|c| (i, c)))
+        .collect();
+    let cells: Vec<(usize, usize)> = todo.iter().map(|(_, c)| *c).collect();
+    let (k, path) = nearest_target(map, start, &cells).ok().flatten()?;
+    let yaw = match path.cells.as_slice() {
+        [.., a, b] => {
+            (a.1 as f64 - b.1 as f64).atan2(b.0 as f64 - a.0 as f64) + map.transform().origin().yaw
+        }
+        _ => poses[todo[k].0].pose.yaw,
+    };
+    Some((todo[k].0, yaw))
+}
+
+#[async_trait]
+impl State for InspectRoom {
+    fn outcomes(&self) -> Vec<Outcome> {
+        vec![Outcome::SUCCEEDED, Outcome::ABORTED]
+    }
+
+    fn input_keys(&self) -> Vec<KeySpec> {
+        vec![keys::ROOM_PLAN.spec(), keys::CURRENT_ROOM.spec()]
+    }
+
+    fn output_keys(&self) -> Vec<KeySpec> {
+        vec![keys::ROOMS.spec()]
+    }
+
+    async fn execute(&mut self, ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
+        let room = ctx.get(&keys::CURRENT_ROOM)?;
+        let mut ledger: RoomLedger = ctx.get(&keys::ROOMS)?;
+        let map = self
+            .mission
+            .inflated()
+            .await
+            .map_err(|e| StateError::failed(e.to_string()))?;
+        let mut at = match robot_pose(&self.mission).await {
+            Some(p) => p,
+            None => ledger
+                .get(room)
+                .and_then(|r| r.entered_at)
+                .unwrap_or_default(),
+        };
+        let Some(record) = ledger.get(room) else {
+            return Err(StateError::failed(format!(
+                "current room {room} is not in the `rooms` ledger"
+            )));
+        };
+        if record.poses.is_empty() {
+            let poses = {
+                let plan = ctx.get_ref(&keys::ROOM_PLAN)?;
+                self.plan_poses(&map.snapshot(), plan, room, at)?
+            };
+            emit(
+                ctx,
+                MissionEvent::InspectionPlanned {
+                    room,
+                    poses: poses.iter().map(|p| p.pose).collect(),
+                },
+            );
+            for (index, p) in poses.iter().enumerate() {
+                if p.status != PoseStatus::Todo {
+                    emit(
+                        ctx,
+                        MissionEvent::InspectionPose {
+                            room,
+                            index,
+                            status: p.status,
+                        },
+                    );
+                }
+            }
+            if let Some(r) = ledger.get_mut(room) {
+                r.poses = poses;
+                r.status = RoomStatus::Visiting;
+            }
+        }
+        let mut poses = ledger.get(room).map(|r| r.poses.clone()).unwrap_or_default();
+        let finish = |ctx: &mut Context<'_>,
+                      mut ledger: RoomLedger,
+                      poses: Vec<InspectionPose>,
+                      done: bool|
+         -> Result<(), StateError> {
+            if let Some(r) = ledger.get_mut(room) {
+                r.poses = poses;
+                if done {
+                    r.status = RoomStatus::Inspected;
+                }
+            }
+            ctx.set(&keys::ROOMS, ledger)?;
+            Ok(())
+        };
+        let mut failures = vec![0u32; poses.len()];
+        loop {
+            ctx.pause_point().await;
+            announce_finds(ctx, &self.mission);
+            if ctx.preempt_requested() {
+                finish(ctx, ledger, poses, false)?;
+                return Ok(Outcome::PREEMPTED);
+            }
+            let snapshot = map.snapshot();
+            // Poses the live map shows blocked now are skipped (a path search would only see
+            // them as unreachable).
+            for (index, p) in poses.iter_mut().enumerate() {
+                if p.status == PoseStatus::Todo && !snapshot.is_free(p.pose.x, p.pose.y) {
+                    p.status = PoseStatus::SkippedBlocked;
+                    emit(
+                        ctx,
+                        MissionEvent::InspectionPose {
+                            room,
+                            index,
+                            status: p.status,
+                        },
+                    );
+                }
+            }
+            let Some((i, yaw)) = cheapest_next(&snapshot, at, &poses) else {
+                // Whatever is left has no path from here on the live map.
+                for (index, p) in poses.iter_mut().enumerate() {
+                    if p.status == PoseStatus::Todo {
+                        p.status = PoseStatus::SkippedUnreachable;
+                        emit(
+                            ctx,
+                            MissionEvent::InspectionPose {
+                                room,
+                                index,
+                                status: p.status,
+                            },
+                        );
+                    }
+                }
+                break;
+            };
+            drop(snapshot);
+            let target = Pose2D::new(poses[i].pose.x, poses[i].pose.y, yaw);
+            let status = match drive(&self.mission, ctx, target, GoalPurpose::Inspection).await {
+                DriveEnd::Reached(p) => {
+                    at = p;
+                    Some(PoseStatus::Reached)
+                }
+                DriveEnd::Preempted => {
+                    finish(ctx, ledger, poses, false)?;
+                    return Ok(Outcome::PREEMPTED);
+                }
+                end if end.is_fatal() => {
+                    tracing::warn!(path = %ctx.path(), "navigation lost: {end:?}");
+                    finish(ctx, ledger, poses, false)?;
+                    return Ok(Outcome::ABORTED);
+                }
+                DriveEnd::Failed(_) => {
+                    if let Some(p) = robot_pose(&self.mission).await {
+                        at = p;
+                    }
+                    failures[i] += 1;
+                    (failures[i] > self.params.retries).then_some(PoseStatus::SkippedUnreachable)
+                }
+            };
+            if let Some(status) = status {
+                poses[i].status = status;
+                poses[i].pose.yaw = yaw;
+                emit(
+                    ctx,
+                    MissionEvent::InspectionPose {
+                        room,
+                        index: i,
+                        status,
+                    },
+                );
+            }
+        }
+        let reached = poses
+            .iter()
+            .filter(|p| p.status == PoseStatus::Reached)
+            .count();
+        let planned = poses.len();
+        finish(ctx, ledger, poses, true)?;
+        emit(
+            ctx,
+            MissionEvent::RoomInspected {
+                room,
+                poses_planned: planned,
+                poses_reached: reached,
+            },
+        );
+        Ok(Outcome::SUCCEEDED)
+    }
+}

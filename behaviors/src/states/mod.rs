@@ -1,0 +1,105 @@
+//! The mission behaviours: executor states that drive the robot through the adapter traits.
+//!
+//! | behaviour | does | outcomes |
+//! | --- | --- | --- |
+//! | [`AnalyzeMap`] | segments the map, plans the room sequence | `succeeded`, `aborted` |
+//! | [`GoToNextUnprocessedRoom`] | drives into the next room not done (centre, then random free spots) | `succeeded`, `no_rooms_left`, `aborted` |
+//! | [`InspectRoom`] | visits the room's inspection poses, cheapest next | `succeeded`, `aborted` |
+//! | [`DetectionOn`] / [`DetectionOff`] | switch detection, collect dirt and markers | `succeeded`, `aborted` |
+//! | [`ChangeTool`] | drives to the tool wagon, changes the tool | `succeeded`, `aborted` |
+//! | [`GoToNextUnprocessedDirt`] | approaches the nearest dirt spot not done | `succeeded`, `no_dirt_left`, `aborted` |
+//! | [`Clean`] | cleans the current spot | `succeeded`, `aborted` |
+//! | [`GoToInspectLocation`] | looks at the spot again: cleaned or still dirty | `cleaned`, `dirty`, `aborted` |
+//!
+//! Every behaviour is built from its `Params` (serde, `deny_unknown_fields`, JSON schema) and the
+//! shared [`MissionContext`]; parameters are checked by the constructor ([`ParamError`]). All may
+//! also end `preempted`: a preempt cancels the robot action in flight through its token. The
+//! userdata keys they use are in [`keys`]; what they tell the viewer and the log travels as
+//! [`MissionEvent`]s on the executor's event stream.
+
+mod analyze_map;
+mod approach;
+mod change_tool;
+mod clean;
+mod context;
+mod detection;
+mod drive;
+mod go_to_inspect_location;
+mod go_to_next_dirt;
+mod go_to_next_room;
+mod inspect_room;
+pub mod keys;
+
+pub use analyze_map::{AnalyzeMap, AnalyzeMapParams};
+pub use change_tool::{ChangeTool, ChangeToolParams};
+pub use clean::{Clean, CleanParams};
+pub use context::{ContextError, MissionContext, MissionSettings};
+pub use detection::{
+    Collected, DetectionOff, DetectionOffParams, DetectionOn, DetectionOnParams, DetectionSession,
+    to_map_frame,
+};
+pub use go_to_inspect_location::{GoToInspectLocation, GoToInspectLocationParams};
+pub use go_to_next_dirt::{GoToNextUnprocessedDirt, GoToNextUnprocessedDirtParams};
+pub use go_to_next_room::{GoToNextUnprocessedRoom, GoToNextUnprocessedRoomParams};
+pub use inspect_room::{InspectRoom, InspectRoomParams};
+
+use roomtour_core::{Context, EventKind};
+use thiserror::Error;
+
+use crate::mission::MissionEvent;
+
+/// A behaviour parameter with a value that makes no sense.
+#[derive(Debug, Clone, Error, PartialEq)]
+#[error("parameter `{field}`: {message}")]
+pub struct ParamError {
+    /// The parameter's name.
+    pub field: String,
+    /// What is wrong and what was expected.
+    pub message: String,
+}
+
+impl ParamError {
+    /// An error for `field`.
+    pub fn new(field: &str, message: impl Into<String>) -> Self {
+        Self {
+            field: field.to_owned(),
+            message: message.into(),
+        }
+    }
+
+    /// Checks that `value` is a positive finite number.
+    pub fn positive(field: &str, value: f64) -> Result<(), Self> {
+        if value.is_finite() && value > 0.0 {
+            Ok(())
+        } else {
+            Err(Self::new(
+                field,
+                format!("{value} is not a positive number of metres"),
+            ))
+        }
+    }
+
+    /// Checks that `value` is a finite number ≥ 0.
+    pub fn non_negative(field: &str, value: f64) -> Result<(), Self> {
+        if value.is_finite() && value >= 0.0 {
+            Ok(())
+        } else {
+            Err(Self::new(field, format!("{value} is not a number ≥ 0")))
+        }
+    }
+}
+
+/// Emits a domain event on the executor's event stream (only built when somebody listens).
+pub(crate) fn emit(ctx: &Context<'_>, event: MissionEvent) {
+    ctx.emit(|| EventKind::Domain {
+        name: event.name().to_owned(),
+        data: serde_json::to_value(&event).unwrap_or(serde_json::Value::Null),
+    });
+}
+
+/// Announces what the detection collector found since the last call.
+pub(crate) fn announce_finds(ctx: &Context<'_>, mission: &MissionContext) {
+    for event in mission.detection().take_announcements() {
+        emit(ctx, event);
+    }
+}
