@@ -11,7 +11,6 @@
 use std::sync::{Arc, Mutex};
 
 use async_trait::async_trait;
-use nalgebra::Isometry3;
 use roomtour_core::robot::{Detection, Pose2D};
 use roomtour_core::{Context, Key, KeySpec, Outcome, State, StateError};
 use schemars::JsonSchema;
@@ -22,7 +21,10 @@ use tokio_util::sync::CancellationToken;
 
 use super::context::MissionContext;
 use super::{ParamError, emit, keys};
-use crate::mission::{DirtLedger, MarkerList, MissionEvent, RoomLabels};
+use crate::detections::{DetectionMerger, LabelFilter, MergedDetection};
+use crate::mission::{
+    DirtLedger, DirtSpot, DirtStatus, Marker, MarkerList, MissionEvent, RoomLabels,
+};
 
 /// Parameters of `DetectionOn`.
 #[derive(Debug, Clone, PartialEq, Deserialize, JsonSchema)]
@@ -63,16 +65,57 @@ impl DetectionOnParams {
 /// What one detection session collected.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Collected {
-    /// Dirt spots, merged within the session.
-    pub dirt: DirtLedger,
-    /// Markers, merged within the session.
-    pub markers: MarkerList,
+    /// Dirt detections, merged within the session (map frame).
+    pub dirt: Vec<MergedDetection>,
+    /// Marker detections, merged within the session by label (map frame).
+    pub markers: Vec<MergedDetection>,
     /// Detections received.
     pub received: u64,
     /// Detections lost because the collector fell behind the detector's channel.
     pub lost: u64,
-    /// Detections with a label that is neither dirt nor a marker.
+    /// Detections with a label that is neither dirt nor a marker, or with a pose that is not
+    /// finite in the map frame.
     pub ignored: u64,
+}
+
+impl Collected {
+    /// The session's dirt as a ledger (every spot unprocessed), tagged with rooms by `labels`.
+    pub fn dirt_ledger(&self, labels: Option<&RoomLabels>) -> DirtLedger {
+        let spots = self
+            .dirt
+            .iter()
+            .zip(1..)
+            .map(|(m, id)| {
+                let (x, y) = (m.pose.translation.x, m.pose.translation.y);
+                DirtSpot {
+                    id,
+                    x,
+                    y,
+                    detections: m.count,
+                    room: labels.map(|l| l.at(x, y)).filter(|r| *r != 0),
+                    status: DirtStatus::Unprocessed,
+                    attempts: 0,
+                    verified: false,
+                }
+            })
+            .collect();
+        DirtLedger { spots }
+    }
+
+    /// The session's markers as a marker list.
+    pub fn marker_list(&self) -> MarkerList {
+        MarkerList {
+            markers: self
+                .markers
+                .iter()
+                .map(|m| Marker {
+                    label: m.label.clone(),
+                    pose: Pose2D::from_isometry3(&m.pose),
+                    detections: m.count,
+                })
+                .collect(),
+        }
+    }
 }
 
 struct Running {
@@ -88,7 +131,7 @@ pub struct DetectionSession {
     /// Finds not yet announced on the event stream (the collector has no event handle; the
     /// running behaviours announce them).
     announcements: Arc<Mutex<Vec<MissionEvent>>>,
-    /// The room labels, once map analysis has run, to tag dirt with its room.
+    /// The room labels, once map analysis has run, to tag dirt with the room it lies in.
     labels: Mutex<Option<RoomLabels>>,
 }
 
@@ -98,9 +141,13 @@ impl DetectionSession {
         lock(&self.running).is_some()
     }
 
-    /// Lets the collector tag dirt with the room it lies in.
+    /// Lets `DetectionOff` tag dirt with the room it lies in.
     pub fn set_labels(&self, labels: RoomLabels) {
         *lock(&self.labels) = Some(labels);
+    }
+
+    fn labels(&self) -> Option<RoomLabels> {
+        lock(&self.labels).clone()
     }
 
     /// Takes the finds not yet announced.
@@ -121,12 +168,10 @@ impl DetectionSession {
             return false;
         }
         let stop = cancel;
-        let labels = lock(&self.labels).clone();
         let task = tokio::spawn(collect(
             rx,
             stop.clone(),
             params.clone(),
-            labels,
             Arc::clone(&self.announcements),
         ));
         *running = Some(Running { stop, task, params });
@@ -162,42 +207,78 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|p| p.into_inner())
 }
 
-/// The detection's pose in the map frame: `to_map[0] * to_map[1] * … * pose`.
-pub fn to_map_frame(d: &Detection) -> Pose2D {
-    let chain = d
-        .to_map
-        .iter()
-        .fold(Isometry3::identity(), |acc, t| acc * t);
-    Pose2D::from_isometry3(&(chain * d.pose))
+/// The merger of one label filter, announcing every new object.
+struct Gatherer {
+    merger: DetectionMerger,
+}
+
+impl Gatherer {
+    fn new(filter: LabelFilter, merge_m: f64) -> Option<Self> {
+        DetectionMerger::new(filter, merge_m)
+            .ok()
+            .map(|merger| Self { merger })
+    }
+
+    /// Adds `d`; `Some(Ok(index))` when it is the first detection of a new object,
+    /// `Some(Err(()))` when its pose is unusable, `None` otherwise.
+    fn add(&mut self, d: &Detection) -> Option<Result<usize, ()>> {
+        match self.merger.add(d) {
+            Ok(Some(i)) if self.merger.merged()[i].count == 1 => Some(Ok(i)),
+            Ok(_) => None,
+            Err(_) => Some(Err(())),
+        }
+    }
 }
 
 async fn collect(
     mut rx: broadcast::Receiver<Detection>,
     stop: CancellationToken,
     params: DetectionOnParams,
-    labels: Option<RoomLabels>,
     announcements: Arc<Mutex<Vec<MissionEvent>>>,
 ) -> Collected {
     let mut c = Collected::default();
+    // Both distances were checked when the behaviour was built, so the mergers exist.
+    let (Some(mut dirt), Some(mut markers)) = (
+        Gatherer::new(
+            LabelFilter::Exact(vec![params.dirt_label.clone()]),
+            params.dirt_merge_m,
+        ),
+        Gatherer::new(
+            LabelFilter::Prefix(params.marker_prefix.clone()),
+            params.marker_merge_m,
+        ),
+    ) else {
+        return c;
+    };
     let mut take = |d: Detection, c: &mut Collected| {
         c.received += 1;
-        let p = to_map_frame(&d);
-        if d.label == params.dirt_label {
-            let room = labels.as_ref().map(|l| l.at(p.x, p.y)).filter(|r| *r != 0);
-            if let crate::mission::Observation::New(id) =
-                c.dirt.observe(p.x, p.y, room, params.dirt_merge_m)
-            {
-                lock(&announcements).push(MissionEvent::DirtFound { id, x: p.x, y: p.y });
-            }
+        let (gatherer, is_dirt) = if d.label == params.dirt_label {
+            (&mut dirt, true)
         } else if d.label.starts_with(&params.marker_prefix) {
-            if c.markers.observe(&d.label, p, 1, params.marker_merge_m) {
-                lock(&announcements).push(MissionEvent::MarkerFound {
-                    label: d.label,
-                    pose: p,
-                });
-            }
+            (&mut markers, false)
         } else {
             c.ignored += 1;
+            return;
+        };
+        match gatherer.add(&d) {
+            Some(Ok(i)) => {
+                let m = &gatherer.merger.merged()[i];
+                let event = if is_dirt {
+                    MissionEvent::DirtFound {
+                        id: i as u32 + 1,
+                        x: m.pose.translation.x,
+                        y: m.pose.translation.y,
+                    }
+                } else {
+                    MissionEvent::MarkerFound {
+                        label: m.label.clone(),
+                        pose: Pose2D::from_isometry3(&m.pose),
+                    }
+                };
+                lock(&announcements).push(event);
+            }
+            Some(Err(())) => c.ignored += 1,
+            None => {}
         }
     };
     loop {
@@ -206,19 +287,24 @@ async fn collect(
             r = rx.recv() => match r {
                 Ok(d) => take(d, &mut c),
                 Err(broadcast::error::RecvError::Lagged(n)) => c.lost += n,
-                Err(broadcast::error::RecvError::Closed) => return c,
+                Err(broadcast::error::RecvError::Closed) => break,
             },
-            _ = stop.cancelled() => break,
+            _ = stop.cancelled() => {
+                // Everything sent before the stop is already in the channel: drain it.
+                loop {
+                    match rx.try_recv() {
+                        Ok(d) => take(d, &mut c),
+                        Err(broadcast::error::TryRecvError::Lagged(n)) => c.lost += n,
+                        Err(_) => break,
+                    }
+                }
+                break;
+            }
         }
     }
-    // Everything sent before the stop is already in the channel: drain it.
-    loop {
-        match rx.try_recv() {
-            Ok(d) => take(d, &mut c),
-            Err(broadcast::error::TryRecvError::Lagged(n)) => c.lost += n,
-            Err(_) => return c,
-        }
-    }
+    c.dirt = dirt.merger.into_merged();
+    c.markers = markers.merger.into_merged();
+    c
 }
 
 /// Switches detection on and starts collecting (see the module docs).
@@ -306,10 +392,11 @@ impl State for DetectionOff {
         for e in session.take_announcements() {
             emit(ctx, e);
         }
-        let mut dirt = read_or_default(ctx, &keys::DIRT)?;
-        let new = dirt.absorb(&collected.dirt, params.dirt_merge_m);
-        let mut markers = read_or_default(ctx, &keys::MARKERS)?;
-        markers.absorb(&collected.markers, params.marker_merge_m);
+        let mut dirt: DirtLedger = read_or_default(ctx, &keys::DIRT)?;
+        let session_dirt = collected.dirt_ledger(session.labels().as_ref());
+        let new = dirt.absorb(&session_dirt, params.dirt_merge_m);
+        let mut markers: MarkerList = read_or_default(ctx, &keys::MARKERS)?;
+        markers.absorb(&collected.marker_list(), params.marker_merge_m);
         ctx.set(&keys::DIRT, dirt)?;
         ctx.set(&keys::MARKERS, markers)?;
         if collected.lost > 0 {

@@ -11,7 +11,7 @@ use tokio::sync::broadcast;
 
 use super::approach::{ApproachEnd, approach};
 use super::context::MissionContext;
-use super::detection::to_map_frame;
+use crate::detections::to_map;
 use super::drive::DriveEnd;
 use super::go_to_next_dirt::check_approach;
 use super::{ParamError, emit, keys};
@@ -99,7 +99,7 @@ fn still_seen(rx: &mut broadcast::Receiver<Detection>, label: &str, x: f64, y: f
     loop {
         match rx.try_recv() {
             Ok(d) if d.label == label => {
-                let p = to_map_frame(&d);
+                let p = to_map(&d).translation;
                 seen |= (p.x - x).hypot(p.y - y) < match_m;
             }
             Ok(_) | Err(broadcast::error::TryRecvError::Lagged(_)) => {}

@@ -36,7 +36,6 @@ pub use clean::{Clean, CleanParams};
 pub use context::{ContextError, MissionContext, MissionSettings};
 pub use detection::{
     Collected, DetectionOff, DetectionOffParams, DetectionOn, DetectionOnParams, DetectionSession,
-    to_map_frame,
 };
 pub use go_to_inspect_location::{GoToInspectLocation, GoToInspectLocationParams};
 pub use go_to_next_dirt::{GoToNextUnprocessedDirt, GoToNextUnprocessedDirtParams};

@@ -1,0 +1,191 @@
+//! `AnalyzeMap`: segment the robot's map into rooms and plan the order to visit them.
+
+use std::sync::Arc;
+
+use async_trait::async_trait;
+use roomtour_core::{Context, KeySpec, Outcome, State, StateError};
+use schemars::JsonSchema;
+use serde::Deserialize;
+
+use super::context::MissionContext;
+use super::detection::read_or_default;
+use super::drive::robot_pose;
+use super::{ParamError, emit, keys};
+use crate::mission::{BoxM, MissionEvent, PlannedRoom, RoomLabels, RoomLedger, RoomPlan};
+use crate::segmentation::{Method, segment};
+use crate::sequence::{SequenceOptions, plan_tour};
+
+/// Parameters of `AnalyzeMap`.
+#[derive(Debug, Clone, PartialEq, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct AnalyzeMapParams {
+    /// Segmentation method (`distance-tree`, the default, or `morphological`).
+    pub method: String,
+    /// Where the tour starts `[x, y]` (map frame, metres); the robot's pose when absent.
+    pub start: Option<[f64; 2]>,
+    /// Up to this many reachable rooms the sequence is exact (Held-Karp), above it heuristic.
+    pub exact_limit: u32,
+}
+
+impl Default for AnalyzeMapParams {
+    fn default() -> Self {
+        Self {
+            method: Method::default().name().to_owned(),
+            start: None,
+            exact_limit: 13,
+        }
+    }
+}
+
+/// Segments the robot's static map into rooms and plans the closed tour from the start through
+/// every room centre on the inflated map. Rooms no path reaches stay in the plan, after the
+/// others, and are listed as unreachable. An existing `rooms` ledger (a resumed mission) is
+/// reconciled with the plan: finished rooms stay finished.
+///
+/// Writes `room_plan` and `rooms`.
+///
+/// Outcomes: `succeeded`, `aborted` (no map from the robot, the start is blocked, or the map
+/// holds no room).
+pub struct AnalyzeMap {
+    method: Method,
+    params: AnalyzeMapParams,
+    mission: Arc<MissionContext>,
+}
+
+impl AnalyzeMap {
+    /// The behaviour with `params`.
+    pub fn new(params: AnalyzeMapParams, mission: Arc<MissionContext>) -> Result<Self, ParamError> {
+        let method: Method = params
+            .method
+            .parse()
+            .map_err(|e: String| ParamError::new("method", e))?;
+        if let Some([x, y]) = params.start
+            && !(x.is_finite() && y.is_finite())
+        {
+            return Err(ParamError::new("start", "must be finite coordinates"));
+        }
+        if params.exact_limit > 16 {
+            return Err(ParamError::new(
+                "exact_limit",
+                format!("{} rooms is more than the exact solver's 16", params.exact_limit),
+            ));
+        }
+        Ok(Self {
+            method,
+            params,
+            mission,
+        })
+    }
+}
+
+#[async_trait]
+impl State for AnalyzeMap {
+    fn outcomes(&self) -> Vec<Outcome> {
+        vec![Outcome::SUCCEEDED, Outcome::ABORTED]
+    }
+
+    fn output_keys(&self) -> Vec<KeySpec> {
+        vec![keys::ROOM_PLAN.spec(), keys::ROOMS.spec()]
+    }
+
+    async fn execute(&mut self, ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
+        let (grid, inflated) = match (self.mission.map().await, self.mission.inflated().await) {
+            (Ok(g), Ok(i)) => (g, i),
+            (Err(e), _) | (_, Err(e)) => {
+                tracing::warn!(path = %ctx.path(), "{e}");
+                return Ok(Outcome::ABORTED);
+            }
+        };
+        let start = match self.params.start {
+            Some([x, y]) => (x, y, 0.0),
+            None => match robot_pose(&self.mission).await {
+                Some(p) => (p.x, p.y, p.yaw),
+                None => {
+                    tracing::warn!(path = %ctx.path(), "the robot's pose is unknown and no `start` is given");
+                    return Ok(Outcome::ABORTED);
+                }
+            },
+        };
+        let method = self.method;
+        let exact_limit = self.params.exact_limit as usize;
+        // Segmentation and the distance matrix are CPU work: keep them off the async workers.
+        let snapshot = inflated.snapshot();
+        let analysis = tokio::task::spawn_blocking(move || {
+            let seg = segment(&grid, method);
+            let centres: Vec<(f64, f64)> = seg.rooms.iter().map(|r| (r.centre[0], r.centre[1])).collect();
+            let mut options = SequenceOptions::for_resolution(grid.resolution());
+            options.exact_limit = exact_limit;
+            let tour = plan_tour(&snapshot, (start.0, start.1), &centres, options);
+            (grid, seg, tour)
+        });
+        let (grid, seg, tour) = tokio::select! {
+            r = analysis => r.map_err(|e| StateError::failed(format!("map analysis failed: {e}")))?,
+            _ = ctx.preempted() => return Ok(Outcome::PREEMPTED),
+        };
+        if seg.rooms.is_empty() {
+            tracing::warn!(path = %ctx.path(), "the map holds no room");
+            return Ok(Outcome::ABORTED);
+        }
+        let tour = match tour {
+            Ok(t) => t,
+            Err(e) => {
+                tracing::warn!(path = %ctx.path(), "cannot plan the room sequence: {e}");
+                return Ok(Outcome::ABORTED);
+            }
+        };
+        let Some(labels) = RoomLabels::new(
+            seg.width,
+            seg.height,
+            *grid.transform(),
+            seg.labels.clone(),
+        ) else {
+            return Err(StateError::failed("segmentation labels do not match the map size"));
+        };
+        let planned = |i: usize| {
+            let r = &seg.rooms[i];
+            PlannedRoom {
+                id: r.id,
+                centre: (r.centre[0], r.centre[1]),
+                area_m2: r.area_m2,
+                bbox: BoxM {
+                    min_x: r.bbox_m.min_x,
+                    min_y: r.bbox_m.min_y,
+                    max_x: r.bbox_m.max_x,
+                    max_y: r.bbox_m.max_y,
+                },
+                neighbours: r.neighbours.clone(),
+            }
+        };
+        let plan = RoomPlan {
+            rooms: tour
+                .order
+                .iter()
+                .chain(&tour.unreachable)
+                .map(|&i| planned(i))
+                .collect(),
+            unreachable: tour.unreachable.iter().map(|&i| seg.rooms[i].id).collect(),
+            tour_length_m: tour.length_m,
+            start: roomtour_core::robot::Pose2D::new(start.0, start.1, start.2),
+            method: method.name().to_owned(),
+            labels,
+        };
+        let mut ledger: RoomLedger = read_or_default(ctx, &keys::ROOMS)?;
+        if ledger.rooms.is_empty() {
+            ledger = RoomLedger::from_plan(&plan);
+        } else {
+            ledger.reconcile(&plan);
+        }
+        self.mission.detection().set_labels(plan.labels.clone());
+        emit(
+            ctx,
+            MissionEvent::RoomsPlanned {
+                order: plan.rooms.iter().map(|r| r.id).collect(),
+                unreachable: plan.unreachable.clone(),
+                tour_length_m: plan.tour_length_m,
+            },
+        );
+        ctx.set(&keys::ROOM_PLAN, plan)?;
+        ctx.set(&keys::ROOMS, ledger)?;
+        Ok(Outcome::SUCCEEDED)
+    }
+}
