@@ -6,9 +6,11 @@
 //! * [`detections`]: detections in the map frame, filtered and merged.
 //! * [`mission`]: the mission's domain model (room plan, room and dirt ledgers, markers) and
 //!   domain events.
+//! * [`states`]: the mission behaviours (executor states driving the robot).
 
 pub mod detections;
 pub mod inflation;
 pub mod inspection;
 pub mod mission;
 pub mod sequence;
+pub mod states;

@@ -83,6 +83,15 @@ pub enum EventKind {
         /// The error message.
         message: String,
     },
+    /// A domain event: something a state reports about the world it works on (for roomtour's
+    /// behaviours: robot pose, goals, rooms, inspection poses, dirt, markers), so that logs,
+    /// traces, journals and viewers follow the mission from the same stream.
+    Domain {
+        /// What happened, e.g. `robot_pose` or `room_inspected`.
+        name: String,
+        /// The details, as JSON.
+        data: serde_json::Value,
+    },
     /// The run ended (path: the root). No outcome when it failed.
     Finished {
         /// The final outcome.

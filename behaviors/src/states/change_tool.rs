@@ -82,7 +82,8 @@ impl ChangeTool {
         {
             return Err(ParamError::new("wagon", "must be finite coordinates"));
         }
-        let approach = check_approach(params.approach_radius_m, params.candidates, params.attempts)?;
+        let approach =
+            check_approach(params.approach_radius_m, params.candidates, params.attempts)?;
         Ok(Self {
             params,
             approach,

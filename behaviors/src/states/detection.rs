@@ -317,7 +317,10 @@ pub struct DetectionOn {
 
 impl DetectionOn {
     /// The behaviour with `params`.
-    pub fn new(params: DetectionOnParams, mission: Arc<MissionContext>) -> Result<Self, ParamError> {
+    pub fn new(
+        params: DetectionOnParams,
+        mission: Arc<MissionContext>,
+    ) -> Result<Self, ParamError> {
         params.check()?;
         Ok(Self { params, mission })
     }
@@ -363,7 +366,10 @@ pub struct DetectionOff {
 
 impl DetectionOff {
     /// The behaviour.
-    pub fn new(_params: DetectionOffParams, mission: Arc<MissionContext>) -> Result<Self, ParamError> {
+    pub fn new(
+        _params: DetectionOffParams,
+        mission: Arc<MissionContext>,
+    ) -> Result<Self, ParamError> {
         Ok(Self { mission })
     }
 }

@@ -11,10 +11,10 @@ use tokio::sync::broadcast;
 
 use super::approach::{ApproachEnd, approach};
 use super::context::MissionContext;
-use crate::detections::to_map;
 use super::drive::DriveEnd;
 use super::go_to_next_dirt::check_approach;
 use super::{ParamError, emit, keys};
+use crate::detections::to_map;
 use crate::mission::{DirtLedger, DirtStatus, GoalPurpose, MissionEvent};
 
 /// The outcome when the spot is not seen any more (or could not be looked at).
@@ -78,9 +78,9 @@ impl GoToInspectLocation {
     ) -> Result<Self, ParamError> {
         let approach = check_approach(params.look_distance_m, params.candidates, params.attempts)
             .map_err(|e| match e.field.as_str() {
-                "approach_radius_m" => ParamError::new("look_distance_m", e.message),
-                _ => e,
-            })?;
+            "approach_radius_m" => ParamError::new("look_distance_m", e.message),
+            _ => e,
+        })?;
         ParamError::positive("match_m", params.match_m)?;
         if params.max_attempts == 0 {
             return Err(ParamError::new("max_attempts", "must be at least 1"));
@@ -94,7 +94,13 @@ impl GoToInspectLocation {
 }
 
 /// Whether any dirt detection waiting in `rx` lies within `match_m` of (`x`, `y`).
-fn still_seen(rx: &mut broadcast::Receiver<Detection>, label: &str, x: f64, y: f64, match_m: f64) -> bool {
+fn still_seen(
+    rx: &mut broadcast::Receiver<Detection>,
+    label: &str,
+    x: f64,
+    y: f64,
+    match_m: f64,
+) -> bool {
     let mut seen = false;
     loop {
         match rx.try_recv() {
@@ -170,7 +176,13 @@ impl State for GoToInspectLocation {
                 // Could not look: keep what cleaning said, unverified.
                 spot.verified = false;
                 if spot.status == DirtStatus::Cleaned {
-                    emit(ctx, MissionEvent::DirtCleaned { id, verified: false });
+                    emit(
+                        ctx,
+                        MissionEvent::DirtCleaned {
+                            id,
+                            verified: false,
+                        },
+                    );
                     CLEANED
                 } else {
                     DIRTY

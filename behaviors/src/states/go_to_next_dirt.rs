@@ -88,17 +88,19 @@ impl GoToNextUnprocessedDirt {
         params: GoToNextUnprocessedDirtParams,
         mission: Arc<MissionContext>,
     ) -> Result<Self, ParamError> {
-        let approach = check_approach(
-            params.approach_radius_m,
-            params.candidates,
-            params.attempts,
-        )?;
+        let approach =
+            check_approach(params.approach_radius_m, params.candidates, params.attempts)?;
         Ok(Self { approach, mission })
     }
 }
 
 /// The id of the unprocessed spot nearest to `from`.
-fn nearest_spot(map: &InflatedMap, from: Option<Pose2D>, dirt: &DirtLedger, reach: f64) -> Option<u32> {
+fn nearest_spot(
+    map: &InflatedMap,
+    from: Option<Pose2D>,
+    dirt: &DirtLedger,
+    reach: f64,
+) -> Option<u32> {
     let spots: Vec<_> = dirt.unprocessed().collect();
     let from = from?;
     // Spots lie on the floor, often closer to furniture than the robot may come: search for the
@@ -108,10 +110,12 @@ fn nearest_spot(map: &InflatedMap, from: Option<Pose2D>, dirt: &DirtLedger, reac
         .enumerate()
         .filter_map(|(i, s)| map.nearest_free_cell(s.x, s.y, reach).map(|c| (i, c)))
         .collect();
-    let by_path = map.nearest_free_cell(from.x, from.y, 0.5).and_then(|start| {
-        let targets: Vec<(usize, usize)> = cells.iter().map(|(_, c)| *c).collect();
-        nearest_target(map, start, &targets).ok().flatten()
-    });
+    let by_path = map
+        .nearest_free_cell(from.x, from.y, 0.5)
+        .and_then(|start| {
+            let targets: Vec<(usize, usize)> = cells.iter().map(|(_, c)| *c).collect();
+            nearest_target(map, start, &targets).ok().flatten()
+        });
     match by_path {
         Some((k, _)) => Some(spots[cells[k].0].id),
         None => spots

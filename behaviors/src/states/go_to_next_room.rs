@@ -4,8 +4,8 @@
 use std::sync::Arc;
 
 use async_trait::async_trait;
-use rand::seq::index::sample;
 use rand::SeedableRng;
+use rand::seq::index::sample;
 use rand_chacha::ChaCha8Rng;
 use roomtour_core::robot::Pose2D;
 use roomtour_core::{Context, KeySpec, Outcome, State, StateError};
@@ -177,8 +177,13 @@ impl State for GoToNextUnprocessedRoom {
                 if let Some(rec) = ledger.get_mut(id) {
                     rec.entry_attempts += 1;
                 }
-                match drive(&self.mission, ctx, Pose2D::new(x, y, yaw), GoalPurpose::RoomEntry)
-                    .await
+                match drive(
+                    &self.mission,
+                    ctx,
+                    Pose2D::new(x, y, yaw),
+                    GoalPurpose::RoomEntry,
+                )
+                .await
                 {
                     DriveEnd::Reached(p) => {
                         entered = Some(p);

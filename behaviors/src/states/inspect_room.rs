@@ -61,12 +61,18 @@ pub struct InspectRoom {
 
 impl InspectRoom {
     /// The behaviour with `params`.
-    pub fn new(params: InspectRoomParams, mission: Arc<MissionContext>) -> Result<Self, ParamError> {
+    pub fn new(
+        params: InspectRoomParams,
+        mission: Arc<MissionContext>,
+    ) -> Result<Self, ParamError> {
         ParamError::positive("step_m", params.step_m)?;
         if params.step_m < 0.1 {
             return Err(ParamError::new(
                 "step_m",
-                format!("{} m is finer than the 0.1 m a pose grid may have", params.step_m),
+                format!(
+                    "{} m is finer than the 0.1 m a pose grid may have",
+                    params.step_m
+                ),
             ));
         }
         ParamError::non_negative("clearance_m", params.clearance_m)?;
@@ -125,7 +131,11 @@ impl InspectRoom {
 
 /// The index (into `poses`) of the pose still to do nearest to `from` by path on `map`, with the
 /// heading the robot arrives with; `None` when no such pose can be reached.
-fn cheapest_next(map: &InflatedMap, from: Pose2D, poses: &[InspectionPose]) -> Option<(usize, f64)> {
+fn cheapest_next(
+    map: &InflatedMap,
+    from: Pose2D,
+    poses: &[InspectionPose],
+) -> Option<(usize, f64)> {
     let start = map.nearest_free_cell(from.x, from.y, 0.5)?;
     let todo: Vec<(usize, (usize, usize))> = poses
         .iter()
@@ -207,7 +217,10 @@ impl State for InspectRoom {
                 r.status = RoomStatus::Visiting;
             }
         }
-        let mut poses = ledger.get(room).map(|r| r.poses.clone()).unwrap_or_default();
+        let mut poses = ledger
+            .get(room)
+            .map(|r| r.poses.clone())
+            .unwrap_or_default();
         let finish = |ctx: &mut Context<'_>,
                       mut ledger: RoomLedger,
                       poses: Vec<InspectionPose>,
