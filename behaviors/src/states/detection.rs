@@ -122,6 +122,20 @@ struct Running {
     stop: CancellationToken,
     task: JoinHandle<Collected>,
     params: DetectionOnParams,
+    /// What an earlier collector gathered before it was cancelled (not yet merged by a
+    /// `DetectionOff`).
+    carried: Collected,
+}
+
+impl Collected {
+    /// Appends what `other` collected (merging into the ledgers happens in `DetectionOff`).
+    fn extend(&mut self, other: Collected) {
+        self.dirt.extend(other.dirt);
+        self.markers.extend(other.markers);
+        self.received += other.received;
+        self.lost += other.lost;
+        self.ignored += other.ignored;
+    }
 }
 
 /// The detection session of a mission: at most one collector runs at a time.
@@ -136,9 +150,12 @@ pub struct DetectionSession {
 }
 
 impl DetectionSession {
-    /// Whether a collector is running.
+    /// Whether a collector is running (started by `DetectionOn`, not yet stopped by
+    /// `DetectionOff` nor ended by the preemption of the machine around `DetectionOn`).
     pub fn is_running(&self) -> bool {
-        lock(&self.running).is_some()
+        lock(&self.running)
+            .as_ref()
+            .is_some_and(|r| !r.task.is_finished())
     }
 
     /// Lets `DetectionOff` tag dirt with the room it lies in.
@@ -155,41 +172,56 @@ impl DetectionSession {
         std::mem::take(&mut *lock(&self.announcements))
     }
 
-    /// Starts a collector on `rx`; `cancel` also ends it. Returns false (and leaves the running
-    /// collector alone) when one already runs.
-    fn start(
+    /// Starts a collector on `rx`; `cancel` also ends it. Does nothing when one runs already.
+    /// What an ended, unmerged collector gathered is carried over to the new one.
+    async fn start(
         &self,
         rx: broadcast::Receiver<Detection>,
         params: DetectionOnParams,
         cancel: CancellationToken,
-    ) -> bool {
-        let mut running = lock(&self.running);
-        if running.is_some() {
-            return false;
+    ) {
+        let ended = {
+            let mut running = lock(&self.running);
+            if running.as_ref().is_some_and(|r| !r.task.is_finished()) {
+                return;
+            }
+            running.take()
+        };
+        let mut carried = Collected::default();
+        if let Some(old) = ended {
+            carried.extend(old.carried);
+            // A collector that panicked leaves nothing to carry.
+            carried.extend(old.task.await.unwrap_or_default());
         }
-        let stop = cancel;
         let task = tokio::spawn(collect(
             rx,
-            stop.clone(),
+            cancel.clone(),
             params.clone(),
             Arc::clone(&self.announcements),
         ));
-        *running = Some(Running { stop, task, params });
-        true
+        *lock(&self.running) = Some(Running {
+            stop: cancel,
+            task,
+            params,
+            carried,
+        });
     }
 
     /// Stops the collector and returns what it collected with the parameters it ran with;
-    /// `None` when none was running.
+    /// `None` when none was started.
     async fn stop(&self) -> Option<Result<(Collected, DetectionOnParams), StateError>> {
         let running = lock(&self.running).take()?;
         running.stop.cancel();
-        Some(
-            running
-                .task
-                .await
-                .map(|c| (c, running.params))
-                .map_err(|e| StateError::failed(format!("detection collector failed: {e}"))),
-        )
+        let mut all = running.carried;
+        Some(match running.task.await {
+            Ok(c) => {
+                all.extend(c);
+                Ok((all, running.params))
+            }
+            Err(e) => Err(StateError::failed(format!(
+                "detection collector failed: {e}"
+            ))),
+        })
     }
 }
 
@@ -344,7 +376,9 @@ impl State for DetectionOn {
             tracing::warn!(path = %ctx.path(), "cannot switch detection on: {e}");
             return Ok(Outcome::ABORTED);
         }
-        session.start(rx, self.params.clone(), ctx.cancel_token());
+        session
+            .start(rx, self.params.clone(), ctx.cancel_token())
+            .await;
         emit(ctx, MissionEvent::DetectionStarted);
         Ok(Outcome::SUCCEEDED)
     }
