@@ -10,7 +10,7 @@ use schemars::JsonSchema;
 use serde::Deserialize;
 
 use super::context::MissionContext;
-use super::drive::{DriveEnd, drive, robot_pose};
+use super::drive::{DriveEnd, drive, heading, robot_pose};
 use super::{ParamError, announce_finds, emit, keys};
 use crate::inflation::InflatedMap;
 use crate::inspection::{InspectionOptions, inspection_points, order_cheapest_next, room_bbox};
@@ -111,8 +111,17 @@ impl InspectRoom {
         let mut points = inspection_points(map, labels, room, bbox, options)
             .map_err(|e| StateError::failed(e.to_string()))?;
         points.truncate(self.params.max_poses as usize);
-        let route = order_cheapest_next(map, from, &points)
-            .map_err(|e| StateError::failed(e.to_string()))?;
+        let Ok(route) = order_cheapest_next(map, from, &points) else {
+            // The robot stands where the inflated map is blocked: keep the grid order; the
+            // visiting order is decided pose by pose anyway.
+            return Ok(points
+                .into_iter()
+                .map(|(x, y)| InspectionPose {
+                    pose: Pose2D::new(x, y, from.yaw),
+                    status: PoseStatus::Todo,
+                })
+                .collect());
+        };
         let mut poses: Vec<InspectionPose> = route
             .poses
             .into_iter()
@@ -130,28 +139,50 @@ impl InspectRoom {
 }
 
 /// The index (into `poses`) of the pose still to do nearest to `from` by path on `map`, with the
-/// heading the robot arrives with; `None` when no such pose can be reached.
+/// heading the robot arrives with. When no path leads to any (the robot may stand where the
+/// inflated map is blocked, or the map may be wrong), the straight-line nearest, so that
+/// navigation has the last word. `None` when no pose is left.
 fn cheapest_next(
     map: &InflatedMap,
     from: Pose2D,
     poses: &[InspectionPose],
 ) -> Option<(usize, f64)> {
-    let start = map.nearest_free_cell(from.x, from.y, 0.5)?;
-    let todo: Vec<(usize, (usize, usize))> = poses
+    let todo: Vec<usize> = poses
         .iter()
         .enumerate()
         .filter(|(_, p)| p.status == PoseStatus::Todo)
-        .filter_map(|(i, p)| map.cell_at(p.pose.x, p.pose.y).map(|c| (i, c)))
+        .map(|(i, _)| i)
         .collect();
-    let cells: Vec<(usize, usize)> = todo.iter().map(|(_, c)| *c).collect();
-    let (k, path) = nearest_target(map, start, &cells).ok().flatten()?;
-    let yaw = match path.cells.as_slice() {
-        [.., a, b] => {
-            (a.1 as f64 - b.1 as f64).atan2(b.0 as f64 - a.0 as f64) + map.transform().origin().yaw
-        }
-        _ => poses[todo[k].0].pose.yaw,
-    };
-    Some((todo[k].0, yaw))
+    let by_path = map
+        .nearest_free_cell(from.x, from.y, 0.5)
+        .and_then(|start| {
+            let (idx, cells): (Vec<usize>, Vec<(usize, usize)>) = todo
+                .iter()
+                .filter_map(|&i| {
+                    map.cell_at(poses[i].pose.x, poses[i].pose.y)
+                        .map(|c| (i, c))
+                })
+                .unzip();
+            let (k, path) = nearest_target(map, start, &cells).ok().flatten()?;
+            let yaw = match path.cells.as_slice() {
+                [.., a, b] => {
+                    (a.1 as f64 - b.1 as f64).atan2(b.0 as f64 - a.0 as f64)
+                        + map.transform().origin().yaw
+                }
+                _ => poses[idx[k]].pose.yaw,
+            };
+            Some((idx[k], yaw))
+        });
+    by_path.or_else(|| {
+        let i = *todo.iter().min_by(|&&a, &&b| {
+            poses[a]
+                .pose
+                .distance(&from)
+                .total_cmp(&poses[b].pose.distance(&from))
+        })?;
+        let p = poses[i].pose;
+        Some((i, heading(from.x, from.y, p.x, p.y)))
+    })
 }
 
 #[async_trait]
@@ -189,10 +220,15 @@ impl State for InspectRoom {
             )));
         };
         if record.poses.is_empty() {
+            // Planned on the static inflated map, so that what live obstacles cover now is
+            // planned and reported as skipped rather than silently left out.
+            let mut static_map = InflatedMap::clone(&map.snapshot());
+            static_map.clear_all_obstacles();
             let poses = {
                 let plan = ctx.get_ref(&keys::ROOM_PLAN)?;
-                self.plan_poses(&map.snapshot(), plan, room, at)?
+                self.plan_poses(&static_map, plan, room, at)?
             };
+            drop(static_map);
             emit(
                 ctx,
                 MissionEvent::InspectionPlanned {
@@ -260,20 +296,6 @@ impl State for InspectRoom {
                 }
             }
             let Some((i, yaw)) = cheapest_next(&snapshot, at, &poses) else {
-                // Whatever is left has no path from here on the live map.
-                for (index, p) in poses.iter_mut().enumerate() {
-                    if p.status == PoseStatus::Todo {
-                        p.status = PoseStatus::SkippedUnreachable;
-                        emit(
-                            ctx,
-                            MissionEvent::InspectionPose {
-                                room,
-                                index,
-                                status: p.status,
-                            },
-                        );
-                    }
-                }
                 break;
             };
             drop(snapshot);
