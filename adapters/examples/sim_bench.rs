@@ -56,6 +56,7 @@ async fn main() {
     world.failures.navigation = 0.05;
     world.scatter_dirt(&map, 60).unwrap();
     let cells = map.width() * map.height();
+    let t_new = Instant::now();
     let sim = Simulator::new(
         map,
         world,
@@ -65,6 +66,7 @@ async fn main() {
         },
     )
     .unwrap();
+    let new_s = t_new.elapsed().as_secs_f64();
     let build_s = t_build.elapsed().as_secs_f64();
     let robot = sim.robot();
     let mut rx = robot.detector.subscribe();
@@ -147,6 +149,7 @@ async fn main() {
             "map_cells": cells,
             "rooms": centres.len(),
             "setup_s": build_s,
+            "simulator_new_s": new_s,
             "goals": goals,
             "room_goals_reached": reached,
             "tool_change_ok": tool.is_succeeded(),

@@ -9,6 +9,37 @@
 //!
 //! Only one body action (navigation, tool change, cleaning) runs at a time: a second one waits
 //! for the first, as on a real robot.
+//!
+//! ```
+//! # #![allow(clippy::unwrap_used)]
+//! use roomtour_adapters::sim::{SimConfig, Simulator, World};
+//! use roomtour_core::action::{FeedbackSender};
+//! use roomtour_core::grid::{Cell, OccupancyGrid};
+//! use roomtour_core::robot::{Clock, Pose2D};
+//! use tokio_util::sync::CancellationToken;
+//!
+//! # tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap().block_on(async {
+//! // A 6 m × 4 m room with a 0.1 m wall all round.
+//! let mut map = OccupancyGrid::filled(120, 80, Cell::Free, 0.05, Pose2D::default()).unwrap();
+//! for (c, r) in (0..120).flat_map(|c| (0..80).map(move |r| (c, r))) {
+//!     if c < 2 || r < 2 || c >= 118 || r >= 78 {
+//!         map.set(c, r, Cell::Occupied);
+//!     }
+//! }
+//! let world = World::parse("start: {x: 1.0, y: 2.0}\ndirt: [{x: 4.0, y: 2.5}]\n", "world.yaml").unwrap();
+//! let sim = Simulator::new(map, world, SimConfig::default()).unwrap();
+//! let robot = sim.robot();
+//! let mut detections = robot.detector.subscribe();
+//! robot.detector.set_enabled(true).await.unwrap();
+//! let end = robot.navigator.run(Pose2D::new(3.0, 2.0, 0.0), FeedbackSender::discard(), CancellationToken::new()).await;
+//! assert!(end.is_succeeded());
+//! assert!((robot.clock.now() - 4.0).abs() < 1e-6); // 2 m at 0.5 m/s, simulated
+//! let seen = detections.try_recv().unwrap();
+//! assert_eq!((seen.label.as_str(), seen.frame_id.as_str()), ("dirt", "camera"));
+//! let report = sim.report();
+//! assert!(report.coverage > 0.0 && (report.path_length_m - 2.0).abs() < 1e-6);
+//! # });
+//! ```
 
 mod camera;
 mod clock;
