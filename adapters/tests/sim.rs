@@ -819,3 +819,40 @@ fn huge_maps_are_refused() {
         Err(SimError::MapTooLarge { .. })
     ));
 }
+
+#[test]
+fn hostile_world_files_are_refused() {
+    // An alias bomb: each level references the previous one ten times.
+    let mut bomb = String::from("a0: &a0 [x, x, x, x, x, x, x, x, x, x]\n");
+    for i in 1..12 {
+        let refs = vec![format!("*a{}", i - 1); 10].join(", ");
+        bomb.push_str(&format!("a{i}: &a{i} [{refs}]\n"));
+    }
+    assert!(World::parse(&bomb, "bomb.yaml").is_err());
+    let deep = format!("dirt: {}{}\n", "[".repeat(100_000), "]".repeat(100_000));
+    assert!(World::parse(&deep, "deep.yaml").is_err());
+    // Too many objects for the simulator (checked on the parsed world).
+    let world = World {
+        dirt: vec![
+            DirtSpot {
+                x: 1.0,
+                y: 1.0,
+                radius: 0.05
+            };
+            roomtour_adapters::sim::MAX_WORLD_OBJECTS + 1
+        ],
+        ..World::default()
+    };
+    let (field, message) = world.validate().unwrap_err();
+    assert_eq!(field, "dirt");
+    assert!(message.contains("at most"), "{message}");
+}
+
+#[test]
+fn the_readme_shows_the_example_world_file() {
+    let readme = include_str!("../../README.md");
+    assert!(
+        readme.contains(EXAMPLE_WORLD),
+        "README section \"The simulator\" must show adapters/tests/data/world.yaml verbatim"
+    );
+}
