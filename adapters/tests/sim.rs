@@ -856,3 +856,20 @@ fn the_readme_shows_the_example_world_file() {
         "README section \"The simulator\" must show adapters/tests/data/world.yaml verbatim"
     );
 }
+
+#[tokio::test]
+async fn a_resumed_mission_restores_pose_and_cleaned_dirt() {
+    let s = sim(common::room(10.0, 6.0), tool_world());
+    assert!(!s.restore_pose(Pose2D::new(0.02, 3.0, 0.0)));
+    assert!(s.restore_pose(Pose2D::new(5.0, 3.0, 1.0)));
+    assert_eq!(
+        s.robot().pose.pose().await.unwrap(),
+        Pose2D::new(5.0, 3.0, 1.0)
+    );
+    assert_eq!(s.report().path_length_m, 0.0);
+    assert_eq!(s.restore_cleaned(6.1, 3.0), 2);
+    assert_eq!(s.report().dirt_cleaned, 2);
+    // Navigation goes on from the restored pose.
+    assert!(go(&s.robot(), 5.0, 1.0, 0.0).await.is_succeeded());
+    assert!((s.report().path_length_m - 2.0).abs() < 1e-6);
+}

@@ -375,6 +375,45 @@ impl Simulator {
         }
     }
 
+    /// Puts the robot at `pose` without time passing or a trajectory segment, e.g. where a
+    /// resumed mission's journal says it was. Refused (returns `false`) outside free space.
+    pub fn restore_pose(&self, pose: Pose2D) -> bool {
+        let mut state = self.shared.lock();
+        let free = pose.yaw.is_finite()
+            && state
+                .layout
+                .grid()
+                .cell_at(pose.x, pose.y)
+                .is_some_and(|(c, r)| state.layout.grid().is_free(c, r));
+        if free {
+            state.pose = pose;
+            let t = self.shared.clock.now();
+            state.recorder.trajectory.push(report::TrajectoryPoint {
+                t,
+                x: pose.x,
+                y: pose.y,
+                yaw: pose.yaw,
+            });
+        }
+        free
+    }
+
+    /// Marks the dirt a cleaning at (`x`, `y`) would remove as cleaned, without time passing,
+    /// e.g. the spots a resumed mission's journal says were cleaned. Returns how many it marked.
+    pub fn restore_cleaned(&self, x: f64, y: f64) -> usize {
+        let now = self.shared.clock.now();
+        let radius = self.shared.robot.clean_radius_m;
+        let mut state = self.shared.lock();
+        let mut marked = 0;
+        for spot in state.dirt.iter_mut().filter(|d| d.cleaned_at_s.is_none()) {
+            if (spot.x - x).hypot(spot.y - y) <= radius {
+                spot.cleaned_at_s = Some(now);
+                marked += 1;
+            }
+        }
+        marked
+    }
+
     /// What happened so far.
     pub fn report(&self) -> SimReport {
         let state = self.shared.lock();
