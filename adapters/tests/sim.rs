@@ -110,18 +110,11 @@ async fn path_goes_around_obstacles_and_keeps_clear_of_walls() {
     let top = report.trajectory.iter().map(|p| p.y).fold(0.0, f64::max);
     assert!(top > 4.5 && top < 5.5, "{top}");
     // Every pose keeps the robot radius (0.25 m) off the walls, give or take a cell.
+    let clearance = roomtour_core::grid::distance::distance_to_obstacles(&map);
     for p in &report.trajectory {
-        for r in 0..map.height() {
-            for c in 0..map.width() {
-                if !map.is_free(c, r) {
-                    let (x, y) = map.cell_center(c, r);
-                    assert!(
-                        (x - p.x).hypot(y - p.y) > 0.25 - 0.05,
-                        "{p:?} near ({x}, {y})"
-                    );
-                }
-            }
-        }
+        let (c, r) = map.cell_at(p.x, p.y).unwrap();
+        let d = clearance.get_m(c, r, map.resolution()).unwrap();
+        assert!(d >= 0.25 - 0.05, "{p:?} is {d} m from a wall");
     }
 }
 
