@@ -1,0 +1,119 @@
+// Drives headless Chromium through the live viewer of a running mission (see run.sh).
+// Env: VIEWER_URL, VIEWER_TOKEN, SHOT (PNG path), RESULT (JSON path), CHROMIUM.
+// Checks: the active state changes over time; the map shows the rooms; preempt without the
+// token is refused (the mission goes on) and with it the mission stops.
+import { chromium } from "playwright-core";
+import { writeFileSync } from "node:fs";
+import { mkdtempSync } from "node:fs";
+import { tmpdir } from "node:os";
+import { join } from "node:path";
+
+const url = process.env.VIEWER_URL;
+const token = process.env.VIEWER_TOKEN;
+const shot = process.env.SHOT;
+const resultPath = process.env.RESULT;
+const deadline = Date.now() + Number(process.env.BUDGET_S || 120) * 1000;
+
+function fail(msg) {
+  console.error(`viewer test: FAIL: ${msg}`);
+  process.exit(1);
+}
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+
+const profile = mkdtempSync(join(tmpdir(), "roomtour-chromium-"));
+const browser = await chromium.launch({
+  executablePath: process.env.CHROMIUM || "/usr/bin/chromium",
+  headless: true,
+  args: [
+    "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+    "--disable-background-networking", "--disable-component-update", "--disable-sync",
+    `--user-data-dir=${profile}`,
+  ],
+});
+const result = { checks: [] };
+const check = (name, ok, detail) => {
+  result.checks.push({ name, ok, detail });
+  console.log(`viewer test: ${ok ? "ok  " : "FAIL"} ${name}${detail ? ` (${detail})` : ""}`);
+  if (!ok) { writeFileSync(resultPath, JSON.stringify(result, null, 2)); fail(name); }
+};
+
+try {
+  const page = await browser.newPage({ viewport: { width: 1600, height: 1000 }, deviceScaleFactor: 1 });
+  const errors = [];
+  page.on("pageerror", (e) => errors.push(String(e)));
+  page.on("console", (m) => { if (m.type() === "error") errors.push(m.text()); });
+  await page.goto(url, { waitUntil: "domcontentloaded" });
+
+  const active = page.getByTestId("active-state");
+  const progress = page.getByTestId("progress");
+
+  // The active state changes over time.
+  const seen = new Set();
+  let samples = 0;
+  while (Date.now() < deadline && (seen.size < 4 || samples < 20)) {
+    const text = (await active.textContent()).trim();
+    if (text && text !== "—") seen.add(text);
+    samples++;
+    await sleep(250);
+  }
+  check("active state changes over time", seen.size >= 3, [...seen].slice(0, 6).join(", "));
+  result.active_states = [...seen];
+
+  // The map shows the rooms once map analysis has run.
+  let rooms = 0;
+  let total = 0;
+  while (Date.now() < deadline) {
+    rooms = await page.locator('[data-testid="room"]').count();
+    total = Number((await progress.textContent()).split("/")[1]);
+    if (rooms > 0 && total > 0) break;
+    await sleep(250);
+  }
+  const ids = await page.locator('[data-testid="room"]').evaluateAll((els) => els.map((e) => Number(e.dataset.roomId)));
+  check("map shows one element per room", rooms > 0 && rooms === total && new Set(ids).size === rooms, `${rooms} rooms, progress total ${total}`);
+  result.rooms_on_page = rooms;
+  result.room_ids = ids.sort((a, b) => a - b);
+  const canvasPainted = await page.evaluate(() => {
+    const c = document.getElementById("map-canvas");
+    return c.width > 1 && c.height > 1;
+  });
+  check("map canvas painted", canvasPainted);
+
+  // Let the robot get going before the picture: a room done, or 25 s.
+  const pictureBy = Math.min(deadline, Date.now() + 25000);
+  while (Date.now() < pictureBy) {
+    const [done] = (await progress.textContent()).split("/").map(Number);
+    if (done >= 2) break;
+    await sleep(300);
+  }
+  result.progress_at_screenshot = (await progress.textContent()).trim();
+  await page.screenshot({ path: shot, fullPage: false });
+  console.log(`viewer test: screenshot ${shot} at progress ${result.progress_at_screenshot}`);
+
+  // Preempt without the token: refused, and the mission goes on.
+  await page.fill("#token", "");
+  await page.click("#preempt");
+  await page.waitForFunction(() => document.getElementById("control-msg").textContent.length > 0);
+  const refusedMsg = await page.textContent("#control-msg");
+  const wrong = await page.evaluate(async () => (await fetch("/api/control/preempt", { method: "POST", headers: { Authorization: "Bearer not-the-token" } })).status);
+  const missing = await page.evaluate(async () => (await fetch("/api/control/preempt", { method: "POST" })).status);
+  check("preempt without the token is refused", refusedMsg.includes("token needed") && missing === 401 && wrong === 403, `button: "${refusedMsg}", no token ${missing}, wrong token ${wrong}`);
+  const before = await page.evaluate(async () => (await (await fetch("/api/status")).json()).seq);
+  await sleep(1500);
+  const after = await page.evaluate(async () => (await (await fetch("/api/status")).json()));
+  check("mission still running after refused preempts", after.phase === "running" && after.seq > before, `phase ${after.phase}, events ${before} → ${after.seq}`);
+
+  // Preempt with the token: the mission stops.
+  await page.fill("#token", token);
+  await page.click("#preempt");
+  await page.waitForFunction(() => document.getElementById("control-msg").textContent === "preempt sent", null, { timeout: 5000 });
+  await page.waitForFunction(() => {
+    const p = document.getElementById("phase").textContent;
+    return p.includes("preempted") || document.body.classList.contains("ended");
+  }, null, { timeout: 20000 });
+  const phase = (await page.textContent("#phase")).trim();
+  check("preempt with the token stops the mission", phase.includes("preempted"), `phase "${phase}"`);
+  check("no script errors on the page", errors.length === 0, errors.slice(0, 3).join(" | "));
+} finally {
+  writeFileSync(resultPath, JSON.stringify(result, null, 2));
+  await browser.close();
+}

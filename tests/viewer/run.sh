@@ -1,0 +1,98 @@
+#!/usr/bin/env bash
+# End-to-end test of the live viewer in a real headless Chromium (Debian's package).
+#
+# Starts the cleaning mission in the simulator with the viewer at a speed a person could
+# follow, drives the page through the DevTools protocol (playwright-core, no browser download),
+# checks that the active state changes, that the map shows as many rooms as the mission's
+# segmentation found (the report's rooms), that preempt without the token is refused and with
+# it stops the mission, and saves a screenshot to docs/viewer.png.
+#
+# Installs what it needs itself (CI runs as root on a fresh machine): chromium from apt unless
+# /usr/bin/chromium exists, playwright-core from npm unless it is installed already.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+ROOT=$PWD
+HERE=$ROOT/tests/viewer
+SPEED=${VIEWER_TEST_SPEED:-8}
+PORT=${VIEWER_TEST_PORT:-18765}
+TOKEN=viewer-test-$RANDOM$RANDOM
+
+if [ ! -x /usr/bin/chromium ]; then
+  echo "viewer test: installing chromium (apt)"
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y -qq chromium >/dev/null
+fi
+if [ ! -f "$HERE/node_modules/playwright-core/package.json" ]; then
+  echo "viewer test: installing playwright-core (npm)"
+  (cd "$HERE" && npm ci --no-audit --no-fund --loglevel=error)
+fi
+
+cargo build -q -p roomtour-missions --bin roomtour
+BIN=$ROOT/target/debug/roomtour
+
+WORK=$(mktemp -d)
+RUN_PID=
+cleanup() {
+  if [ -n "$RUN_PID" ] && kill -0 "$RUN_PID" 2>/dev/null; then kill "$RUN_PID" 2>/dev/null || true; fi
+  rm -rf "$WORK"
+}
+trap cleanup EXIT
+
+"$BIN" run missions/clean-building.yaml --speed "$SPEED" \
+  --viewer "127.0.0.1:$PORT" --viewer-token "$TOKEN" \
+  --report "$WORK/report.json" --trace "$WORK/trace.jsonl" >"$WORK/run.out" 2>"$WORK/run.err" &
+RUN_PID=$!
+
+# The server is up when /api/info answers.
+for _ in $(seq 100); do
+  if curl -fs "http://127.0.0.1:$PORT/api/info" >/dev/null 2>&1; then break; fi
+  if ! kill -0 "$RUN_PID" 2>/dev/null; then cat "$WORK/run.err"; echo "viewer test: FAIL: run exited early"; exit 1; fi
+  sleep 0.1
+done
+
+mkdir -p docs
+status=0
+VIEWER_URL="http://127.0.0.1:$PORT/" VIEWER_TOKEN="$TOKEN" SHOT="$ROOT/docs/viewer.png" \
+  RESULT="$WORK/result.json" BUDGET_S=120 node "$HERE/drive.mjs" || status=$?
+if [ $status -ne 0 ]; then
+  echo "--- run stderr"; tail -20 "$WORK/run.err"
+  echo "viewer test: 0 passed, 1 failed"
+  exit 1
+fi
+
+# The preempted mission ends by itself, with exit status 1 (not succeeded).
+for _ in $(seq 150); do kill -0 "$RUN_PID" 2>/dev/null || break; sleep 0.1; done
+if kill -0 "$RUN_PID" 2>/dev/null; then echo "viewer test: FAIL: mission still running after preempt"; exit 1; fi
+set +e; wait "$RUN_PID"; code=$?; set -e
+RUN_PID=
+grep -q "mission outcome: preempted" "$WORK/run.out" || { cat "$WORK/run.out"; echo "viewer test: FAIL: outcome is not preempted"; exit 1; }
+[ "$code" = 1 ] || { echo "viewer test: FAIL: exit status $code, expected 1"; exit 1; }
+grep -q "control token" "$WORK/run.err" "$WORK/run.out" || { echo "viewer test: FAIL: token not printed at start"; exit 1; }
+
+# As many rooms on the page as the mission's segmentation found (the report lists them all).
+python3 - "$WORK/report.json" "$WORK/result.json" <<'EOF'
+import json, sys
+report = json.load(open(sys.argv[1]))
+result = json.load(open(sys.argv[2]))
+ids = sorted(r["id"] for r in report["rooms"])
+assert ids == result["room_ids"], f"page rooms {result['room_ids']} != report rooms {ids}"
+print(f"viewer test: ok   page rooms = report rooms ({len(ids)})")
+EOF
+
+# The recorded trace replays: `roomtour view` serves it with the same rooms.
+"$BIN" view "$WORK/trace.jsonl" --viewer "127.0.0.1:$((PORT + 1))" --mission missions/clean-building.yaml >"$WORK/view.out" 2>&1 &
+VIEW_PID=$!
+for _ in $(seq 100); do curl -fs "http://127.0.0.1:$((PORT + 1))/api/info" >/dev/null 2>&1 && break; sleep 0.1; done
+curl -fs "http://127.0.0.1:$((PORT + 1))/api/status" >"$WORK/replay.json"
+kill "$VIEW_PID"; wait "$VIEW_PID" 2>/dev/null || true
+python3 - "$WORK/replay.json" "$WORK/result.json" <<'EOF'
+import json, sys
+replay = json.load(open(sys.argv[1]))
+result = json.load(open(sys.argv[2]))
+ids = sorted(r["id"] for r in replay["status"]["rooms"])
+assert ids == result["room_ids"], f"replayed rooms {ids} != live rooms {result['room_ids']}"
+assert replay["status"]["outcome"] == "preempted", replay["status"]["outcome"]
+print(f"viewer test: ok   replay of the trace: {replay['count']} events, {len(ids)} rooms, outcome preempted")
+EOF
+echo "viewer test: 1 passed, 0 failed"
