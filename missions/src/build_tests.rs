@@ -5,6 +5,7 @@ use schemars::JsonSchema;
 use serde::Deserialize;
 
 use super::*;
+use crate::registry::ParamProblem;
 use crate::catalog::offline_env;
 use crate::check::check;
 use crate::parse::load_str;
@@ -33,16 +34,22 @@ struct NoParams {}
 pub(crate) fn test_registry() -> Registry {
     let mut r = Registry::new();
     r.register("Init", "count = 0", |_: NoParams, _| {
-        Box::new(
+        Ok(Box::new(
             FnState::new(["done"], |ctx| {
                 ctx.set(&COUNT, 0)?;
                 Ok(Outcome::from("done"))
             })
             .output(&COUNT),
-        )
+        ))
     });
     r.register("Count", "count += by until limit", |p: CountParams, _| {
-        Box::new(
+        if p.by == 0 {
+            return Err(ParamProblem {
+                field: "by".into(),
+                message: "must be at least 1".into(),
+            });
+        }
+        Ok(Box::new(
             FnState::new(["more", "done"], move |ctx| {
                 let n = ctx.get(&COUNT)? + p.by;
                 ctx.set(&COUNT, n)?;
@@ -50,16 +57,16 @@ pub(crate) fn test_registry() -> Registry {
             })
             .input(&COUNT)
             .output(&COUNT),
-        )
+        ))
     });
     r.register("Label", "reads a label", |_: NoParams, _| {
-        Box::new(
+        Ok(Box::new(
             FnState::new(["done"], |ctx| {
                 ctx.get(&LABEL)?;
                 Ok(Outcome::from("done"))
             })
             .input(&LABEL),
-        )
+        ))
     });
     r
 }
@@ -123,7 +130,8 @@ states:
   A: {behavior: Init, params: {speed: 3}, transitions: {done: B}}
   B: {behavior: Cuont, transitions: {done: C}}
   C: {behavior: Count, params: {limit: many}, transitions: {done: D, more: C}}
-  D: {behavior: Count, params: {by: 2}, transitions: {done: succeeded, more: D}}
+  D: {behavior: Count, params: {by: 2}, transitions: {done: E, more: D}}
+  E: {behavior: Count, params: {limit: 1, by: 0}, transitions: {done: succeeded, more: E}}
 ";
     let e = errors(text);
     let has = |at: &str, what: &str| e.iter().any(|m| m.starts_with(at) && m.contains(what));
@@ -132,7 +140,8 @@ states:
     assert!(has("m.yaml:6:17:", "did you mean `Count`"), "{e:#?}");
     assert!(has("m.yaml:7:40:", "parameter of `Count`"), "{e:#?}");
     assert!(has("m.yaml:8:", "needs parameter `limit`"), "{e:#?}");
-    assert_eq!(e.len(), 4, "{e:#?}");
+    assert!(has("m.yaml:9:47:", "`by`: must be at least 1"), "{e:#?}");
+    assert_eq!(e.len(), 5, "{e:#?}");
 }
 
 #[test]

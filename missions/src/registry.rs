@@ -19,14 +19,49 @@ use crate::yaml::{Node, NodeDeserializer, NodeError, NodeKind};
 /// A made state, as the executor takes it.
 pub type BoxedState = Box<dyn roomtour_core::State>;
 
-/// What behaviours are made with: the robot they drive.
-#[derive(Debug, Clone)]
+/// What behaviours are made with: the robot they drive and what the mission's behaviours
+/// share (maps, detection session, settings).
+#[derive(Clone)]
 pub struct Env {
     /// The robot (simulator, mock or ROS 2).
     pub robot: roomtour_core::robot::Robot,
+    /// The shared mission context of roomtour-behaviors.
+    pub mission: Arc<roomtour_behaviors::states::MissionContext>,
+}
+
+impl std::fmt::Debug for Env {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Env").finish_non_exhaustive()
+    }
+}
+
+/// A parameter value that has the right type but makes no sense (e.g. a negative distance).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParamProblem {
+    /// The parameter's name.
+    pub field: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl From<roomtour_behaviors::states::ParamError> for ParamProblem {
+    fn from(e: roomtour_behaviors::states::ParamError) -> Self {
+        Self {
+            field: e.field,
+            message: e.message,
+        }
+    }
 }
 
 type Make = Arc<dyn Fn(&Node, &Env) -> Result<BoxedState, NodeError> + Send + Sync>;
+
+/// Where a parameter is written: its key's location, else the parameters' mapping.
+fn param_loc(node: &Node, field: &str) -> Loc {
+    node.as_map()
+        .and_then(|m| m.iter().find(|(k, _)| k.as_str() == Some(field)))
+        .map(|(_, v)| v.loc.clone())
+        .unwrap_or_else(|| node.loc.clone())
+}
 
 /// One behaviour type.
 #[derive(Clone)]
@@ -64,11 +99,12 @@ impl Registry {
         Self::default()
     }
 
-    /// Registers behaviour `name` with parameter type `P`, made by `make`.
+    /// Registers behaviour `name` with parameter type `P`, made by `make` (which may refuse
+    /// parameter values that make no sense).
     pub fn register<P, F>(&mut self, name: &str, summary: &str, make: F)
     where
         P: DeserializeOwned + JsonSchema + 'static,
-        F: Fn(P, &Env) -> BoxedState + Send + Sync + 'static,
+        F: Fn(P, &Env) -> Result<BoxedState, ParamProblem> + Send + Sync + 'static,
     {
         let params_schema = schemars::schema_for!(P);
         // Only a closed parameter type (`deny_unknown_fields`) has a fixed set of names.
@@ -92,7 +128,10 @@ impl Registry {
             .unwrap_or_default();
         let make: Make = Arc::new(move |node: &Node, env: &Env| {
             let params: P = NodeDeserializer::read(node)?;
-            Ok(make(params, env))
+            make(params, env).map_err(|p| NodeError {
+                loc: Some(param_loc(node, &p.field)),
+                message: format!("`{}`: {}", p.field, p.message),
+            })
         });
         self.types.insert(
             name.to_string(),
