@@ -1,0 +1,76 @@
+//! Why a map could not be loaded.
+
+use std::io;
+use std::path::PathBuf;
+
+use thiserror::Error;
+
+/// A map file that could not be turned into an occupancy grid. Every variant names the file.
+#[derive(Debug, Error)]
+pub enum MapError {
+    /// The file is missing or cannot be read.
+    #[error("{}: cannot read the file: {source}", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// What the operating system said.
+        #[source]
+        source: io::Error,
+    },
+    /// The YAML is not well formed (the message carries line and column).
+    #[error("{}: invalid YAML: {message}", path.display())]
+    Yaml {
+        /// The YAML file.
+        path: PathBuf,
+        /// The parser's located message.
+        message: String,
+    },
+    /// A field of the map YAML is missing or has a wrong value.
+    #[error("{}{}: field `{field}`: {message}", path.display(), line.map(|l| format!(":{l}")).unwrap_or_default())]
+    Field {
+        /// The YAML file.
+        path: PathBuf,
+        /// 1-based line of the value, when known.
+        line: Option<u64>,
+        /// The field's name.
+        field: &'static str,
+        /// What was expected.
+        message: String,
+    },
+    /// The resolution is zero, negative or not a number.
+    #[error("{}: resolution must be a positive number of metres per cell, got {value}", path.display())]
+    Resolution {
+        /// The file the resolution belongs to.
+        path: PathBuf,
+        /// The rejected value.
+        value: f64,
+    },
+    /// The file is not a PNG, PGM (P5/P2) or map YAML.
+    #[error("{}: unsupported map format: {detail}", path.display())]
+    Unsupported {
+        /// The file.
+        path: PathBuf,
+        /// What was found instead.
+        detail: String,
+    },
+    /// The image header announces more cells than the configured limit.
+    #[error("{}: image of {width} x {height} cells exceeds the limit of {limit} cells", path.display())]
+    TooLarge {
+        /// The image file.
+        path: PathBuf,
+        /// Width from the header.
+        width: u64,
+        /// Height from the header.
+        height: u64,
+        /// The configured cell limit.
+        limit: u64,
+    },
+    /// The image data is broken (bad header, truncated pixel data, decoder error).
+    #[error("{}: corrupt image: {detail}", path.display())]
+    Corrupt {
+        /// The image file.
+        path: PathBuf,
+        /// What is wrong.
+        detail: String,
+    },
+}

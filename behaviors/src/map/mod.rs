@@ -1,0 +1,143 @@
+//! Loading occupancy maps: ROS map_server YAML files (with a PGM or PNG image) and bare images
+//! (PNG or PGM; grey, grey+alpha, RGB, RGBA) with a given resolution.
+//!
+//! Bare images follow the segmentation benchmark's rule: a grey value of 250 or more is free,
+//! darker than 90 (map_server's default occupied threshold, 0.65) is occupied, anything between
+//! (unknown areas, furniture drawn in grey) is unknown. Map YAML images follow map_server
+//! (`negate`, `occupied_thresh`, `free_thresh`, `mode`).
+//!
+//! Every image is checked against a cell limit from its header before a pixel buffer exists.
+
+mod error;
+mod raster;
+pub mod synthetic;
+mod yaml;
+
+use std::path::Path;
+
+use roomtour_core::grid::{Cell, OccupancyGrid};
+use roomtour_core::robot::Pose2D;
+
+pub use error::MapError;
+pub use raster::{GreyRule, Raster, read_raster};
+pub use yaml::{MapYaml, Mode, parse_map_yaml};
+
+/// The default cell limit: 100 million cells (a 10 km² building at 0.05 m per cell would be
+/// 4 billion; real buildings stay far below).
+pub const DEFAULT_MAX_CELLS: u64 = 100_000_000;
+
+/// Grey value from which a pixel of a bare image is free.
+pub const BARE_FREE_GREY: u8 = 250;
+
+/// Grey value below which a pixel of a bare image is occupied (map_server's 0.65 threshold).
+pub const BARE_OCCUPIED_GREY: u8 = 90;
+
+/// Options for [`load_map`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoadOptions {
+    /// Metres per cell for bare images (a map YAML brings its own).
+    pub resolution: f64,
+    /// Largest accepted image, in cells.
+    pub max_cells: u64,
+}
+
+impl Default for LoadOptions {
+    fn default() -> Self {
+        Self {
+            resolution: 0.05,
+            max_cells: DEFAULT_MAX_CELLS,
+        }
+    }
+}
+
+/// Loads a map: a `.yaml`/`.yml` file is read as a map_server description, anything else as a
+/// bare PNG/PGM image with `options.resolution` and the origin at (0, 0).
+pub fn load_map(path: &Path, options: &LoadOptions) -> Result<OccupancyGrid, MapError> {
+    let is_yaml = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("yaml") || e.eq_ignore_ascii_case("yml"));
+    if is_yaml {
+        let text = std::fs::read_to_string(path).map_err(|source| MapError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let desc = parse_map_yaml(path, &text)?;
+        let raster = read_raster(&desc.image, options.max_cells, GreyRule::Mean)?;
+        let cells = ros_cells(&raster, &desc);
+        grid(path, raster, cells, desc.resolution, desc.origin)
+    } else {
+        if !(options.resolution.is_finite() && options.resolution > 0.0) {
+            return Err(MapError::Resolution {
+                path: path.to_path_buf(),
+                value: options.resolution,
+            });
+        }
+        let raster = read_raster(path, options.max_cells, GreyRule::Luma)?;
+        let cells = bare_cells(&raster);
+        grid(path, raster, cells, options.resolution, Pose2D::default())
+    }
+}
+
+fn grid(
+    path: &Path,
+    raster: Raster,
+    cells: Vec<Cell>,
+    resolution: f64,
+    origin: Pose2D,
+) -> Result<OccupancyGrid, MapError> {
+    OccupancyGrid::from_cells(raster.width, raster.height, cells, resolution, origin).map_err(|e| {
+        MapError::Corrupt {
+            path: path.to_path_buf(),
+            detail: e.to_string(),
+        }
+    })
+}
+
+/// Cells of a bare image by the benchmark rule (alpha is ignored: the grey channel decides).
+pub fn bare_cells(raster: &Raster) -> Vec<Cell> {
+    raster
+        .grey
+        .iter()
+        .map(|&g| {
+            if g >= BARE_FREE_GREY {
+                Cell::Free
+            } else if g < BARE_OCCUPIED_GREY {
+                Cell::Occupied
+            } else {
+                Cell::Unknown
+            }
+        })
+        .collect()
+}
+
+/// Cells of a map_server image, as map_server computes them (alpha never changes the outcome
+/// on a three-valued grid).
+pub fn ros_cells(raster: &Raster, desc: &MapYaml) -> Vec<Cell> {
+    raster
+        .grey
+        .iter()
+        .map(|&g| {
+            let g = if desc.negate { 255 - g } else { g };
+            if desc.mode == Mode::Raw {
+                // The value is the occupancy in percent; 255 (-1 as a signed byte) is unknown.
+                return match g {
+                    255 => Cell::Unknown,
+                    v if f64::from(v) >= desc.occupied_thresh * 100.0 => Cell::Occupied,
+                    v if f64::from(v) <= desc.free_thresh * 100.0 => Cell::Free,
+                    _ => Cell::Unknown,
+                };
+            }
+            let occ = (255.0 - f64::from(g)) / 255.0;
+            if occ > desc.occupied_thresh {
+                Cell::Occupied
+            } else if occ < desc.free_thresh {
+                Cell::Free
+            } else {
+                // Trinary: unknown. Scale: a graded value (map_server also makes transparent
+                // pixels unknown) that the three-valued grid can only hold as unknown.
+                Cell::Unknown
+            }
+        })
+        .collect()
+}

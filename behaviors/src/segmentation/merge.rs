@@ -1,0 +1,123 @@
+//! Merging regions of a label grid: too-small regions join the neighbour they share most
+//! border with, and regions joined by a long common border (a wide opening, or several
+//! openings around furniture) become one room.
+
+use std::collections::HashMap;
+
+/// Merge rules, in cells.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct MergeRules {
+    /// Regions with fewer cells join a neighbour.
+    pub min_cells: u64,
+    /// Two regions sharing more border cells than this become one.
+    pub max_shared_border: u64,
+}
+
+/// Applies `rules` to `labels` (1..=count, 0 = none); returns the new labels' count (labels are
+/// renumbered 1.. in order of first appearance).
+pub(crate) fn merge_regions(
+    width: usize,
+    height: usize,
+    labels: &mut [u32],
+    count: u32,
+    rules: MergeRules,
+) -> u32 {
+    let k = count as usize + 1;
+    let mut area = vec![0u64; k];
+    let mut border: Vec<HashMap<u32, u64>> = vec![HashMap::new(); k];
+    for r in 0..height {
+        for c in 0..width {
+            let i = r * width + c;
+            let a = labels[i];
+            if a == 0 {
+                continue;
+            }
+            area[a as usize] += 1;
+            let mut pair = |j: usize| {
+                let b = labels[j];
+                if b != 0 && b != a {
+                    *border[a as usize].entry(b).or_insert(0) += 1;
+                    *border[b as usize].entry(a).or_insert(0) += 1;
+                }
+            };
+            if c + 1 < width {
+                pair(i + 1);
+            }
+            if r + 1 < height {
+                pair(i + width);
+            }
+        }
+    }
+    // Each pair was counted from both cells' sides once; border lengths are in cell edges.
+    let mut into: Vec<u32> = (0..k as u32).collect();
+    let find = |into: &mut Vec<u32>, mut x: u32| {
+        while into[x as usize] != x {
+            let p = into[into[x as usize] as usize];
+            into[x as usize] = p;
+            x = p;
+        }
+        x
+    };
+    let absorb = |into: &mut Vec<u32>,
+                  area: &mut Vec<u64>,
+                  border: &mut Vec<HashMap<u32, u64>>,
+                  keep: u32,
+                  gone: u32| {
+        into[gone as usize] = keep;
+        area[keep as usize] += area[gone as usize];
+        let moved = std::mem::take(&mut border[gone as usize]);
+        border[keep as usize].remove(&gone);
+        for (nb, len) in moved {
+            if nb == keep {
+                continue;
+            }
+            *border[keep as usize].entry(nb).or_insert(0) += len;
+            let back = &mut border[nb as usize];
+            if let Some(l) = back.remove(&gone) {
+                *back.entry(keep).or_insert(0) += l;
+            }
+        }
+    };
+    loop {
+        let mut changed = false;
+        // Smallest first, so that slivers join before their neighbours are judged.
+        let mut alive: Vec<u32> = (1..k as u32).filter(|&x| find(&mut into, x) == x).collect();
+        alive.sort_unstable_by_key(|&x| (area[x as usize], x));
+        for x in alive {
+            if find(&mut into, x) != x {
+                continue;
+            }
+            let best = border[x as usize]
+                .iter()
+                .max_by_key(|(nb, len)| (**len, std::cmp::Reverse(**nb)))
+                .map(|(nb, len)| (*nb, *len));
+            let Some((nb, len)) = best else { continue };
+            if area[x as usize] < rules.min_cells || len > rules.max_shared_border {
+                let (keep, gone) = if area[nb as usize] >= area[x as usize] {
+                    (nb, x)
+                } else {
+                    (x, nb)
+                };
+                absorb(&mut into, &mut area, &mut border, keep, gone);
+                changed = true;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    let mut renumber = vec![0u32; k];
+    let mut next = 0;
+    for l in labels.iter_mut() {
+        if *l == 0 {
+            continue;
+        }
+        let root = find(&mut into, *l) as usize;
+        if renumber[root] == 0 {
+            next += 1;
+            renumber[root] = next;
+        }
+        *l = renumber[root];
+    }
+    next
+}

@@ -1,0 +1,194 @@
+//! Segmentation files: the label image (16-bit grey PNG, pixel = room id) and a picture for
+//! people (rooms in distinct colours, their ids and centres).
+
+use std::path::{Path, PathBuf};
+
+use image::{ImageBuffer, Luma, Rgb, RgbImage};
+use roomtour_core::grid::{Cell, OccupancyGrid};
+use thiserror::Error;
+
+use super::Segmentation;
+
+/// A segmentation file that could not be written.
+#[derive(Debug, Error)]
+pub enum OutputError {
+    /// More rooms than a 16-bit label image can hold.
+    #[error("{}: {rooms} rooms do not fit a 16-bit label image (at most 65535)", path.display())]
+    TooManyRooms {
+        /// The output file.
+        path: PathBuf,
+        /// Number of rooms.
+        rooms: usize,
+    },
+    /// Encoding or writing failed.
+    #[error("{}: cannot write: {source}", path.display())]
+    Write {
+        /// The output file.
+        path: PathBuf,
+        /// The encoder's or the file system's error.
+        #[source]
+        source: image::ImageError,
+    },
+}
+
+/// Writes the label image: 16-bit grey PNG of the map's size, pixel value = room id, 0 = none.
+pub fn write_labels_png(seg: &Segmentation, path: &Path) -> Result<(), OutputError> {
+    if seg.rooms.len() > usize::from(u16::MAX) {
+        return Err(OutputError::TooManyRooms {
+            path: path.to_path_buf(),
+            rooms: seg.rooms.len(),
+        });
+    }
+    let data: Vec<u16> = seg.labels.iter().map(|&l| l as u16).collect();
+    let img: ImageBuffer<Luma<u16>, Vec<u16>> =
+        ImageBuffer::from_raw(seg.width as u32, seg.height as u32, data).ok_or_else(|| {
+            OutputError::Write {
+                path: path.to_path_buf(),
+                source: image::ImageError::Parameter(image::error::ParameterError::from_kind(
+                    image::error::ParameterErrorKind::DimensionMismatch,
+                )),
+            }
+        })?;
+    img.save_with_format(path, image::ImageFormat::Png)
+        .map_err(|source| OutputError::Write {
+            path: path.to_path_buf(),
+            source,
+        })
+}
+
+/// Writes [`picture_png`] to `path`.
+pub fn write_picture_png(
+    grid: &OccupancyGrid,
+    seg: &Segmentation,
+    path: &Path,
+) -> Result<(), OutputError> {
+    picture_png(grid, seg)
+        .save_with_format(path, image::ImageFormat::Png)
+        .map_err(|source| OutputError::Write {
+            path: path.to_path_buf(),
+            source,
+        })
+}
+
+/// A distinct, light colour for room `id` (golden-angle hue steps).
+fn colour(id: u32) -> [u8; 3] {
+    let hue = (f64::from(id) * 137.507_764) % 360.0;
+    let (s, v) = if id % 2 == 0 {
+        (0.45, 0.95)
+    } else {
+        (0.6, 0.85)
+    };
+    let c = v * s;
+    let x = c * (1.0 - ((hue / 60.0) % 2.0 - 1.0).abs());
+    let (r, g, b) = match (hue / 60.0) as u32 {
+        0 => (c, x, 0.0),
+        1 => (x, c, 0.0),
+        2 => (0.0, c, x),
+        3 => (0.0, x, c),
+        4 => (x, 0.0, c),
+        _ => (c, 0.0, x),
+    };
+    let m = v - c;
+    [r, g, b].map(|ch| ((ch + m) * 255.0).round() as u8)
+}
+
+/// The picture: rooms in distinct colours, walls black, unknown grey, unlabelled free space
+/// white, and for each room its centre (a dot) and its id (digits) beside it.
+pub fn picture_png(grid: &OccupancyGrid, seg: &Segmentation) -> RgbImage {
+    let (w, h) = (seg.width, seg.height);
+    let mut img = RgbImage::new(w as u32, h as u32);
+    for (i, px) in img.pixels_mut().enumerate() {
+        let l = seg.labels[i];
+        let cell = grid.cells()[i];
+        *px = Rgb(if l != 0 {
+            let c = colour(l);
+            if cell.is_free() { c } else { c.map(|v| v / 2) }
+        } else {
+            match cell {
+                Cell::Free => [255, 255, 255],
+                Cell::Occupied => [0, 0, 0],
+                Cell::Unknown => [150, 150, 150],
+            }
+        });
+    }
+    // Text scale: digits about 1 % of the picture's smaller side, at least 5 pixels high.
+    let scale = ((w.min(h) as f64 / 100.0 / 5.0).round() as usize).max(1);
+    for room in &seg.rooms {
+        let [cc, cr] = room.centre_cell;
+        let dot = scale + 1;
+        fill_rect(
+            &mut img,
+            cc as i64 - dot as i64,
+            cr as i64 - dot as i64,
+            2 * dot + 1,
+            2 * dot + 1,
+            [0, 0, 0],
+        );
+        fill_rect(
+            &mut img,
+            cc as i64 - (dot as i64 - 1),
+            cr as i64 - (dot as i64 - 1),
+            2 * dot - 1,
+            2 * dot - 1,
+            [255, 255, 255],
+        );
+        let text = room.id.to_string();
+        let tx = cc as i64 + dot as i64 + scale as i64;
+        let ty = cr as i64 - (5 * scale / 2) as i64;
+        draw_text(&mut img, tx, ty, &text, scale);
+    }
+    img
+}
+
+fn fill_rect(img: &mut RgbImage, x: i64, y: i64, w: usize, h: usize, rgb: [u8; 3]) {
+    for yy in y..y + h as i64 {
+        for xx in x..x + w as i64 {
+            if xx >= 0 && yy >= 0 && (xx as u32) < img.width() && (yy as u32) < img.height() {
+                img.put_pixel(xx as u32, yy as u32, Rgb(rgb));
+            }
+        }
+    }
+}
+
+/// 3×5 bitmaps of the digits 0–9, one row per entry (bit 2 = left column).
+const DIGITS: [[u8; 5]; 10] = [
+    [0b111, 0b101, 0b101, 0b101, 0b111],
+    [0b010, 0b110, 0b010, 0b010, 0b111],
+    [0b111, 0b001, 0b111, 0b100, 0b111],
+    [0b111, 0b001, 0b111, 0b001, 0b111],
+    [0b101, 0b101, 0b111, 0b001, 0b001],
+    [0b111, 0b100, 0b111, 0b001, 0b111],
+    [0b111, 0b100, 0b111, 0b101, 0b111],
+    [0b111, 0b001, 0b010, 0b010, 0b010],
+    [0b111, 0b101, 0b111, 0b101, 0b111],
+    [0b111, 0b101, 0b111, 0b001, 0b111],
+];
+
+/// Black digits on a white box, top-left at (`x`, `y`), each font pixel `scale` pixels.
+fn draw_text(img: &mut RgbImage, x: i64, y: i64, text: &str, scale: usize) {
+    let digits: Vec<usize> = text
+        .bytes()
+        .filter(u8::is_ascii_digit)
+        .map(|b| usize::from(b - b'0'))
+        .collect();
+    let s = scale as i64;
+    let width = (digits.len() * 4 + 1) * scale;
+    fill_rect(img, x - s, y - s, width, 7 * scale, [255, 255, 255]);
+    for (k, &d) in digits.iter().enumerate() {
+        let x0 = x + (k as i64) * 4 * s;
+        for (row, bits) in DIGITS[d].iter().enumerate() {
+            for col in 0..3 {
+                if bits & (0b100 >> col) != 0 {
+                    fill_rect(
+                        img,
+                        x0 + col * s,
+                        y + row as i64 * s,
+                        scale,
+                        scale,
+                        [0, 0, 0],
+                    );
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,169 @@
+//! Room facts derived from a label grid: area, centroid, a free centre deep inside the room,
+//! bounding box and neighbours.
+
+use roomtour_core::grid::OccupancyGrid;
+use serde::{Deserialize, Serialize};
+
+use super::edt;
+use super::wavefront::for_neighbours;
+
+/// Inclusive bounding box in cells (image coordinates, row 0 at the top).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct PixelBox {
+    /// Leftmost column.
+    pub min_col: usize,
+    /// Topmost row.
+    pub min_row: usize,
+    /// Rightmost column.
+    pub max_col: usize,
+    /// Bottom row.
+    pub max_row: usize,
+}
+
+/// Axis-aligned bounding box in the map frame (metres).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MetricBox {
+    /// Smallest x.
+    pub min_x: f64,
+    /// Smallest y.
+    pub min_y: f64,
+    /// Largest x.
+    pub max_x: f64,
+    /// Largest y.
+    pub max_y: f64,
+}
+
+/// One room of a segmentation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Room {
+    /// Label of the room's cells (1..=N).
+    pub id: u32,
+    /// Area of the room's cells in m².
+    pub area_m2: f64,
+    /// Mean position of the room's cells (map frame, metres); may lie outside a non-convex room.
+    pub centroid: [f64; 2],
+    /// A free cell of the room farthest from the room's border and from obstacles (map frame,
+    /// metres, cell centre): where a robot goes to "enter" the room.
+    pub centre: [f64; 2],
+    /// The cell of [`Room::centre`] as (column, row).
+    pub centre_cell: [usize; 2],
+    /// Clearance of the centre: distance to the nearest obstacle or other room, metres.
+    pub centre_clearance_m: f64,
+    /// Bounding box in cells.
+    pub bbox_px: PixelBox,
+    /// Bounding box in the map frame.
+    pub bbox_m: MetricBox,
+    /// Ids of rooms whose cells touch this room's cells (8-neighbourhood), ascending.
+    pub neighbours: Vec<u32>,
+}
+
+/// Computes the room list of a label grid whose labels are 1..=`count` (0 = no room).
+pub(crate) fn describe(grid: &OccupancyGrid, labels: &[u32], count: u32) -> Vec<Room> {
+    let (w, h) = (grid.width(), grid.height());
+    let res = grid.resolution();
+    let k = count as usize + 1;
+    let mut cells = vec![0u64; k];
+    let mut sum_c = vec![0f64; k];
+    let mut sum_r = vec![0f64; k];
+    let mut bbox = vec![[usize::MAX, usize::MAX, 0usize, 0usize]; k];
+    let mut touching: Vec<Vec<u32>> = vec![Vec::new(); k];
+    // A cell is "inside" if it is free, labelled, and all its 4-neighbours share its label.
+    let mut blocked = vec![true; w * h];
+    let free = grid.cells();
+    for r in 0..h {
+        for c in 0..w {
+            let i = r * w + c;
+            let l = labels[i] as usize;
+            if l == 0 {
+                continue;
+            }
+            cells[l] += 1;
+            sum_c[l] += c as f64 + 0.5;
+            sum_r[l] += r as f64 + 0.5;
+            let b = &mut bbox[l];
+            b[0] = b[0].min(c);
+            b[1] = b[1].min(r);
+            b[2] = b[2].max(c);
+            b[3] = b[3].max(r);
+            let mut interior = free[i].is_free();
+            for_neighbours(w, h, r, c, |j| {
+                let m = labels[j];
+                if m != labels[i] {
+                    if j / w == r || j % w == c {
+                        interior = false;
+                    }
+                    if m != 0 && !touching[l].contains(&m) {
+                        touching[l].push(m);
+                    }
+                }
+            });
+            blocked[i] = !interior;
+        }
+    }
+    let dist = edt::squared_distance(w, h, &blocked);
+    // Deepest free cell per room; when the room has no interior cell, its first free cell
+    // (or, for a room without free cells, its first cell).
+    let mut best: Vec<Option<(u32, usize)>> = vec![None; k];
+    let mut fallback: Vec<Option<usize>> = vec![None; k];
+    for i in 0..w * h {
+        let l = labels[i] as usize;
+        if l == 0 {
+            continue;
+        }
+        if free[i].is_free() {
+            if fallback[l].is_none() {
+                fallback[l] = Some(i);
+            }
+            if !blocked[i] && best[l].is_none_or(|(d, _)| dist[i] > d) {
+                best[l] = Some((dist[i], i));
+            }
+        }
+    }
+    (1..k)
+        .map(|l| {
+            let area_m2 = cells[l] as f64 * res * res;
+            let n = cells[l].max(1) as f64;
+            let centroid = grid.transform().cell_to_world(sum_c[l] / n, sum_r[l] / n);
+            let (clear, ci) = match best[l] {
+                Some((d, i)) => (f64::from(d).sqrt() * res, i),
+                None => (0.0, fallback[l].unwrap_or(0)),
+            };
+            let (cc, cr) = (ci % w, ci / w);
+            let centre = grid.cell_center(cc, cr);
+            let b = bbox[l];
+            let corners = [
+                (b[0] as f64, b[1] as f64),
+                (b[2] as f64 + 1.0, b[1] as f64),
+                (b[0] as f64, b[3] as f64 + 1.0),
+                (b[2] as f64 + 1.0, b[3] as f64 + 1.0),
+            ]
+            .map(|(c, r)| grid.transform().cell_to_world(c, r));
+            let fold = |f: fn(f64, f64) -> f64, pick: fn(&(f64, f64)) -> f64| {
+                corners.iter().map(pick).reduce(f).unwrap_or(0.0)
+            };
+            let mut neighbours = touching[l].clone();
+            neighbours.sort_unstable();
+            Room {
+                id: l as u32,
+                area_m2,
+                centroid: [centroid.0, centroid.1],
+                centre: [centre.0, centre.1],
+                centre_cell: [cc, cr],
+                centre_clearance_m: clear,
+                bbox_px: PixelBox {
+                    min_col: b[0],
+                    min_row: b[1],
+                    max_col: b[2],
+                    max_row: b[3],
+                },
+                bbox_m: MetricBox {
+                    min_x: fold(f64::min, |p| p.0),
+                    min_y: fold(f64::min, |p| p.1),
+                    max_x: fold(f64::max, |p| p.0),
+                    max_y: fold(f64::max, |p| p.1),
+                },
+                neighbours,
+            }
+        })
+        .collect()
+}
