@@ -24,6 +24,8 @@ enum Commands {
     Graph(cli::graph::Args),
     /// Print the JSON Schema of mission files.
     Schema(cli::schema::Args),
+    /// Split a map into rooms and write labels, a picture and room facts.
+    Segment(cli::segment::Args),
 }
 
 fn main() -> ExitCode {
@@ -39,6 +41,7 @@ fn main() -> ExitCode {
         Commands::Check(args) => cli::check::run(&args),
         Commands::Graph(args) => cli::graph::run(&args),
         Commands::Schema(args) => cli::schema::run(&args),
+        Commands::Segment(args) => cli::segment::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

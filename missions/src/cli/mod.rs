@@ -3,6 +3,7 @@
 pub mod check;
 pub mod graph;
 pub mod schema;
+pub mod segment;
 
 use thiserror::Error;
 
