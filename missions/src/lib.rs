@@ -17,6 +17,7 @@ pub mod journal;
 pub mod journaled;
 pub mod load;
 pub mod parse;
+pub mod picture;
 pub mod registry;
 pub mod report;
 pub mod schema;

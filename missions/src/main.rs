@@ -22,6 +22,8 @@ enum Commands {
     Check(cli::check::Args),
     /// Print a mission's structure as a DOT or Mermaid graph.
     Graph(cli::graph::Args),
+    /// Run a mission (default: in the simulator on the built-in building).
+    Run(cli::run::Args),
     /// Print the JSON Schema of mission files.
     Schema(cli::schema::Args),
     /// Split a map into rooms and write labels, a picture and room facts.
@@ -40,6 +42,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Commands::Check(args) => cli::check::run(&args),
         Commands::Graph(args) => cli::graph::run(&args),
+        Commands::Run(args) => cli::run::run(&args),
         Commands::Schema(args) => cli::schema::run(&args),
         Commands::Segment(args) => cli::segment::run(&args),
     };

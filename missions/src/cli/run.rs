@@ -1,0 +1,541 @@
+//! `roomtour run MISSION`: load a mission, run it against the simulator (default), the mock or
+//! ROS 2, show progress, and write the report, trace, picture and journal.
+//!
+//! The run is split so that other front ends (the live viewer) can hook in: [`prepare`] makes
+//! a [`Session`] (backend, mission, journal, initial userdata), [`Session::spawn`] starts the
+//! executor and returns its handle (events, preempt, pause), and [`Session::finish`] turns the
+//! final userdata into the report.
+
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use roomtour_adapters::mock::MockRobot;
+use roomtour_adapters::sim::{SimConfig, SimSpeed, Simulator, World};
+use roomtour_behaviors::map::{LoadOptions, load_map};
+use roomtour_behaviors::mission::{DirtLedger, RoomLedger};
+use roomtour_behaviors::states::MissionSettings;
+use roomtour_core::grid::OccupancyGrid;
+use roomtour_core::{EventKind, ExecutionHandle, Executor, StateMachine, Userdata};
+
+use super::CliError;
+use crate::build::BuiltMission;
+use crate::catalog;
+use crate::journal::{Journal, Recovered};
+use crate::load::load;
+use crate::report::{
+    DirtReport, DirtStatus, FOUND_RADIUS_M, Report, RoomReport, RoomStatus, SimReport, count_found,
+};
+
+/// The built-in default building (map) shipped with roomtour.
+pub const DEFAULT_MAP: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/maps/default-building.yaml");
+/// The simulator world of the default building.
+pub const DEFAULT_WORLD: &str =
+    concat!(env!("CARGO_MANIFEST_DIR"), "/worlds/default-building.yaml");
+/// Dirt spots scattered on a map given without a world.
+pub const DEFAULT_DIRT: usize = 20;
+
+/// Where the robot is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Nav {
+    /// The built-in 2D simulator.
+    Sim,
+    /// A scripted mock whose every action succeeds at once (for scripted tests).
+    Mock,
+    /// A ROS 2 robot running Nav2.
+    Ros2,
+}
+
+/// Arguments of `roomtour run`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Args {
+    /// The mission file.
+    pub mission: PathBuf,
+    /// The map (ROS map_server YAML, PGM or PNG); default: the built-in default building.
+    #[arg(long)]
+    pub map: Option<PathBuf>,
+    /// The simulator's world file (dirt, markers, tool wagon, failures); default: the default
+    /// building's world with the default map, none otherwise.
+    #[arg(long)]
+    pub world: Option<PathBuf>,
+    /// Scatter N dirt spots on free cells (replaces the world's dirt).
+    #[arg(long)]
+    pub dirt: Option<usize>,
+    /// The robot backend.
+    #[arg(long, value_enum, default_value = "sim")]
+    pub nav: Nav,
+    /// Seed of the simulator and of the behaviours' random choices.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Simulated time: `max` (as fast as possible) or a factor of real time.
+    #[arg(long, default_value = "max")]
+    pub speed: SimSpeed,
+    /// Probability that a navigation goal fails part-way in the simulator (0..1).
+    #[arg(long)]
+    pub nav_failure_rate: Option<f64>,
+    /// Write the mission report (JSON) here.
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+    /// Write every executor event (JSON lines) here.
+    #[arg(long)]
+    pub trace: Option<PathBuf>,
+    /// Draw the map, rooms, path and dirt to this PNG.
+    #[arg(long)]
+    pub picture: Option<PathBuf>,
+    /// Journal the mission's progress in this directory (synced after every finished room and
+    /// cleaned spot).
+    #[arg(long)]
+    pub journal: Option<PathBuf>,
+    /// Go on from the journal in `--journal DIR` instead of starting afresh.
+    #[arg(long, requires = "journal")]
+    pub resume: bool,
+    /// Print only the summary (no progress, no log lines).
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// The robot the mission runs against.
+pub enum Backend {
+    /// The simulator (ground truth for the report).
+    Sim(Simulator),
+    /// The mock.
+    Mock(MockRobot),
+}
+
+/// A mission ready to start.
+pub struct Session {
+    /// The arguments it was made from.
+    pub args: Args,
+    /// The backend.
+    pub backend: Backend,
+    /// The static map.
+    pub map: Arc<OccupancyGrid>,
+    /// The built mission.
+    pub mission: BuiltMission,
+    /// What a resumed journal recorded.
+    pub recovered: Option<Recovered>,
+}
+
+fn input(e: impl std::fmt::Display) -> CliError {
+    CliError::Input(e.to_string())
+}
+
+fn load_world(args: &Args, map: &OccupancyGrid) -> Result<World, CliError> {
+    let path = match (&args.world, &args.map) {
+        (Some(w), _) => Some(w.clone()),
+        (None, None) => Some(PathBuf::from(DEFAULT_WORLD)),
+        (None, Some(_)) => None,
+    };
+    let mut world = match &path {
+        Some(p) => World::load(p).map_err(input)?,
+        None => World::default(),
+    };
+    let scatter = match (args.dirt, &path) {
+        (Some(n), _) => Some(n),
+        (None, None) => Some(DEFAULT_DIRT),
+        (None, Some(_)) => None,
+    };
+    if let Some(n) = scatter {
+        if let Some(seed) = args.seed {
+            world.seed = seed;
+        }
+        world.dirt.clear();
+        world.scatter_dirt(map, n).map_err(input)?;
+    }
+    if let Some(rate) = args.nav_failure_rate {
+        if !(0.0..=1.0).contains(&rate) {
+            return Err(CliError::Input(format!(
+                "--nav-failure-rate {rate}: expected a probability between 0 and 1"
+            )));
+        }
+        world.failures.navigation = rate;
+    }
+    Ok(world)
+}
+
+/// Loads everything `run` needs; any problem is invalid input (exit status 2).
+pub fn prepare(args: &Args) -> Result<Session, CliError> {
+    let map_path = args.map.clone().unwrap_or_else(|| PathBuf::from(DEFAULT_MAP));
+    let map = load_map(&map_path, &LoadOptions::default()).map_err(input)?;
+    let (journal, recovered) = match (&args.journal, args.resume) {
+        (Some(dir), true) => {
+            let (j, r) = Journal::resume(dir).map_err(input)?;
+            (Some(j), Some(r))
+        }
+        (Some(dir), false) => (Some(Journal::create(dir).map_err(input)?), None),
+        (None, _) => (None, None),
+    };
+    let seed = args.seed.unwrap_or(0);
+    let (backend, robot, radius) = match args.nav {
+        Nav::Sim => {
+            let mut world = load_world(args, &map)?;
+            if let Some(r) = &recovered {
+                forget_cleaned_dirt(&mut world, r);
+            }
+            let radius = world.robot.radius_m;
+            let sim = Simulator::new(
+                map.clone(),
+                world,
+                SimConfig {
+                    speed: args.speed,
+                    seed: args.seed,
+                },
+            )
+            .map_err(input)?;
+            let robot = sim.robot();
+            (Backend::Sim(sim), robot, radius)
+        }
+        Nav::Mock => {
+            let mock = MockRobot::new(map.clone());
+            let robot = mock.robot();
+            (Backend::Mock(mock), robot, MissionSettings::default().robot_radius_m)
+        }
+        Nav::Ros2 => {
+            return Err(CliError::Input(
+                "--nav ros2: the ROS 2 backend is not wired into `roomtour run` in this build"
+                    .into(),
+            ));
+        }
+    };
+    let env = catalog::env_for(
+        robot,
+        MissionSettings {
+            robot_radius_m: radius,
+            seed,
+        },
+    );
+    let sink = journal.map(|j| Arc::new(Mutex::new(j)));
+    let registry = catalog::standard();
+    let (_, mut mission) = load(&args.mission, &registry, &env, sink)
+        .map_err(|d| super::invalid_mission(&args.mission, &d))?;
+    if let Some(r) = &recovered {
+        restore(&mut mission, r)?;
+    }
+    Ok(Session {
+        args: args.clone(),
+        backend,
+        map: Arc::new(map),
+        mission,
+        recovered,
+    })
+}
+
+/// The simulated world of a resumed mission: the spots the journal says were cleaned are
+/// gone already.
+fn forget_cleaned_dirt(world: &mut World, recovered: &Recovered) {
+    let Some(dirt) = recovered
+        .values
+        .get("dirt")
+        .and_then(|v| serde_json::from_value::<DirtLedger>(v.clone()).ok())
+    else {
+        return;
+    };
+    let cleaned: Vec<(f64, f64)> = dirt
+        .spots
+        .iter()
+        .filter(|s| s.status == roomtour_behaviors::mission::DirtStatus::Cleaned)
+        .map(|s| (s.x, s.y))
+        .collect();
+    world.dirt.retain(|d| {
+        !cleaned
+            .iter()
+            .any(|(x, y)| (d.x - x).hypot(d.y - y) <= FOUND_RADIUS_M)
+    });
+}
+
+/// Puts the journaled values into the initial userdata, typed by the mission's keys.
+fn restore(mission: &mut BuiltMission, recovered: &Recovered) -> Result<(), CliError> {
+    for (key, value) in &recovered.values {
+        let Some(spec) = mission.keys.iter().find(|k| k.name() == key) else {
+            return Err(CliError::Input(format!(
+                "the journal holds key `{key}`, which this mission does not use: was it written by another mission?"
+            )));
+        };
+        mission
+            .userdata
+            .insert_json(spec, value.clone())
+            .map_err(|e| CliError::Input(format!("journal: {e}")))?;
+    }
+    Ok(())
+}
+
+impl Session {
+    /// Starts the mission on the current tokio runtime.
+    pub fn spawn(&mut self) -> Result<ExecutionHandle<StateMachine>, CliError> {
+        let root = std::mem::replace(
+            &mut self.mission.root,
+            // Never run: the real root is moved into the executor.
+            placeholder_machine()?,
+        );
+        Executor::new(root)
+            .with_name(self.mission.name.clone())
+            .with_userdata(std::mem::take(&mut self.mission.userdata))
+            .with_event_capacity(64 * 1024)
+            .spawn()
+            .map_err(|e| CliError::Input(format!("{}: {e}", self.args.mission.display())))
+    }
+
+    /// The report of a finished mission.
+    pub fn report(&self, outcome: &str, userdata: &Userdata, wall_time_s: f64) -> Report {
+        let rooms: RoomLedger = userdata
+            .get_ref::<RoomLedger>("rooms")
+            .cloned()
+            .unwrap_or_default();
+        let dirt: DirtLedger = userdata
+            .get_ref::<DirtLedger>("dirt")
+            .cloned()
+            .unwrap_or_default();
+        let rooms_report = rooms
+            .rooms
+            .iter()
+            .map(|r| RoomReport {
+                id: r.id,
+                status: if r.status == roomtour_behaviors::mission::RoomStatus::Inspected {
+                    RoomStatus::Inspected
+                } else {
+                    RoomStatus::Unreachable
+                },
+                poses_planned: u32::try_from(r.poses_planned()).unwrap_or(u32::MAX),
+                poses_reached: u32::try_from(r.poses_reached()).unwrap_or(u32::MAX),
+            })
+            .collect();
+        use roomtour_behaviors::mission::DirtStatus as D;
+        let dirt_report = dirt
+            .spots
+            .iter()
+            .map(|s| DirtReport {
+                x: s.x,
+                y: s.y,
+                status: match s.status {
+                    D::Cleaned => DirtStatus::Cleaned,
+                    D::Failed => DirtStatus::Failed,
+                    D::Unreached | D::Unprocessed => DirtStatus::Unreached,
+                },
+            })
+            .collect();
+        let sim = match &self.backend {
+            Backend::Sim(sim) => {
+                let truth = sim.ground_truth();
+                let r = sim.report();
+                let true_spots: Vec<(f64, f64)> = truth.dirt.iter().map(|d| (d.x, d.y)).collect();
+                let seen: Vec<(f64, f64)> = dirt.spots.iter().map(|s| (s.x, s.y)).collect();
+                Some(SimReport {
+                    dirt_total: u32::try_from(r.dirt_total).unwrap_or(u32::MAX),
+                    dirt_found: count_found(&true_spots, &seen),
+                    dirt_cleaned: u32::try_from(r.dirt_cleaned).unwrap_or(u32::MAX),
+                    coverage: r.coverage,
+                    path_length_m: r.path_length_m,
+                    sim_time_s: r.sim_time_s,
+                })
+            }
+            Backend::Mock(_) => None,
+        };
+        Report {
+            outcome: outcome.to_string(),
+            rooms: rooms_report,
+            dirt: dirt_report,
+            sim,
+            wall_time_s,
+        }
+    }
+}
+
+/// A one-state machine that stands in for the root once the executor owns it.
+fn placeholder_machine() -> Result<StateMachine, CliError> {
+    StateMachine::builder("none")
+        .outcomes(["done"])
+        .add(
+            "NONE",
+            roomtour_core::FnState::new(["done"], |_| Ok(roomtour_core::Outcome::from("done"))),
+            [("done", "done")],
+        )
+        .build()
+        .map_err(|e| CliError::Failed(e.to_string()))
+}
+
+/// Runs `roomtour run`.
+pub fn run(args: &Args) -> Result<(), CliError> {
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .map_err(|e| CliError::Failed(format!("cannot start the runtime: {e}")))?;
+    runtime.block_on(run_async(args))
+}
+
+async fn run_async(args: &Args) -> Result<(), CliError> {
+    let started = Instant::now();
+    let mut session = prepare(args)?;
+    if let Some(r) = &session.recovered
+        && !args.quiet
+    {
+        eprintln!(
+            "resuming from {} journal entries",
+            r.entries
+        );
+    }
+    let handle = session.spawn()?;
+    let events = handle.events();
+    let trace = match &args.trace {
+        Some(p) => Some(std::fs::File::create(p).map_err(|e| {
+            CliError::Failed(format!("cannot write trace {}: {e}", p.display()))
+        })?),
+        None => None,
+    };
+    let progress = tokio::spawn(follow(events, trace, args.quiet));
+    let finished = handle
+        .await
+        .map_err(|e| CliError::Failed(format!("mission aborted: {e}")))?;
+    let follow_result = progress.await;
+    let outcome = match &finished.outcome {
+        Ok(o) => o.to_string(),
+        Err(e) => {
+            eprintln!("roomtour: the mission failed: {e}");
+            "error".to_string()
+        }
+    };
+    let wall = started.elapsed().as_secs_f64();
+    let report = session.report(&outcome, &finished.userdata, wall);
+    if let Ok(Err(e)) = follow_result {
+        eprintln!("roomtour: trace: {e}");
+    }
+    print_summary(&report);
+    if let Some(p) = &args.report {
+        write_json(p, &report)?;
+    }
+    if let Some(p) = &args.picture {
+        let sim = match &session.backend {
+            Backend::Sim(s) => Some(s),
+            Backend::Mock(_) => None,
+        };
+        crate::picture::draw(p, &session.map, &finished.userdata, sim)
+            .map_err(|e| CliError::Failed(format!("picture {}: {e}", p.display())))?;
+    }
+    if outcome == "succeeded" {
+        Ok(())
+    } else {
+        Err(CliError::Failed(format!("mission ended with outcome `{outcome}`")))
+    }
+}
+
+fn write_json(path: &Path, report: &Report) -> Result<(), CliError> {
+    let text = serde_json::to_string_pretty(report)
+        .map_err(|e| CliError::Failed(format!("report: {e}")))?;
+    std::fs::write(path, text + "\n")
+        .map_err(|e| CliError::Failed(format!("cannot write report {}: {e}", path.display())))
+}
+
+fn print_summary(r: &Report) {
+    let inspected = r
+        .rooms
+        .iter()
+        .filter(|x| x.status == RoomStatus::Inspected)
+        .count();
+    let unreachable: Vec<String> = r
+        .rooms
+        .iter()
+        .filter(|x| x.status == RoomStatus::Unreachable)
+        .map(|x| x.id.to_string())
+        .collect();
+    let cleaned = r
+        .dirt
+        .iter()
+        .filter(|d| d.status == DirtStatus::Cleaned)
+        .count();
+    println!("mission outcome: {}", r.outcome);
+    println!(
+        "rooms: {inspected} of {} inspected{}",
+        r.rooms.len(),
+        if unreachable.is_empty() {
+            String::new()
+        } else {
+            format!(", unreachable: {}", unreachable.join(", "))
+        }
+    );
+    println!("dirt: {} spots found, {cleaned} cleaned", r.dirt.len());
+    if let Some(s) = &r.sim {
+        println!(
+            "simulator: {}/{} dirt found, {} cleaned, coverage {:.0} %, path {:.1} m, {:.0} s simulated",
+            s.dirt_found,
+            s.dirt_total,
+            s.dirt_cleaned,
+            s.coverage * 100.0,
+            s.path_length_m,
+            s.sim_time_s
+        );
+    }
+    println!("wall time: {:.2} s", r.wall_time_s);
+}
+
+/// Follows the event stream: writes the trace, shows progress (a bar on a terminal, plain
+/// log lines otherwise).
+async fn follow(
+    mut events: roomtour_core::EventReceiver,
+    trace: Option<std::fs::File>,
+    quiet: bool,
+) -> std::io::Result<()> {
+    let mut writer = trace.map(|f| roomtour_core::JsonLinesWriter::new(std::io::BufWriter::new(f)));
+    let tty = std::io::stderr().is_terminal();
+    let mut rooms_done = 0usize;
+    let mut rooms_total = 0usize;
+    let mut dirt_cleaned = 0usize;
+    let mut dirt_total = 0usize;
+    while let Some(ev) = events.recv().await {
+        if let Some(w) = &mut writer {
+            w.write(&ev)?;
+        }
+        if quiet {
+            continue;
+        }
+        if let EventKind::Write { key, value, .. } = &ev.kind {
+            match key.as_str() {
+                "rooms" => {
+                    if let Ok(l) = serde_json::from_value::<RoomLedger>(value.clone()) {
+                        let done = l.done_count();
+                        if done != rooms_done && !tty {
+                            eprintln!("rooms done: {done}/{}", l.rooms.len());
+                        }
+                        rooms_done = done;
+                        rooms_total = l.rooms.len();
+                    }
+                }
+                "dirt" => {
+                    if let Ok(l) = serde_json::from_value::<DirtLedger>(value.clone()) {
+                        let cleaned = l.count(roomtour_behaviors::mission::DirtStatus::Cleaned);
+                        if cleaned != dirt_cleaned && !tty {
+                            eprintln!("dirt cleaned: {cleaned}/{}", l.spots.len());
+                        }
+                        dirt_cleaned = cleaned;
+                        dirt_total = l.spots.len();
+                    }
+                }
+                _ => {}
+            }
+            if tty {
+                let width = 30usize;
+                let filled = if rooms_total == 0 {
+                    0
+                } else {
+                    rooms_done * width / rooms_total
+                };
+                eprint!(
+                    "\r[{}{}] rooms {rooms_done}/{rooms_total}  dirt cleaned {dirt_cleaned}/{dirt_total}   ",
+                    "#".repeat(filled),
+                    "-".repeat(width - filled)
+                );
+                let _ = std::io::stderr().flush();
+            }
+        }
+    }
+    if tty && !quiet {
+        eprintln!();
+    }
+    if let Some(w) = writer {
+        w.into_inner().flush()?;
+    }
+    if events.lost() > 0 && !quiet {
+        eprintln!("note: {} events were dropped by the progress display", events.lost());
+    }
+    Ok(())
+}
