@@ -31,8 +31,7 @@ mod go_to_next_room {
     use super::*;
 
     fn state(ctx: &std::sync::Arc<MissionContext>) -> GoToNextUnprocessedRoom {
-        GoToNextUnprocessedRoom::new(GoToNextUnprocessedRoomParams::default(), ctx.clone())
-            .unwrap()
+        GoToNextUnprocessedRoom::new(GoToNextUnprocessedRoomParams::default(), ctx.clone()).unwrap()
     }
 
     #[tokio::test]
@@ -70,7 +69,8 @@ mod go_to_next_room {
     async fn tries_five_random_free_locations_inside_then_marks_unreachable() {
         let (mock, ctx) = setup();
         // Nothing in room 2 (x > 5) can be reached.
-        mock.navigator.on_goal(|g| g.x > 5.0, Reply::fail(nav_fail()));
+        mock.navigator
+            .on_goal(|g| g.x > 5.0, Reply::fail(nav_fail()));
         let ran = run(state(&ctx), planned_userdata()).await;
         assert_eq!(ran.outcome, "succeeded");
         assert_eq!(ran.userdata.get(&keys::CURRENT_ROOM).unwrap(), 1);
@@ -193,7 +193,10 @@ mod inspect_room {
                 .iter()
                 .map(|p| p.distance(&at))
                 .fold(f64::INFINITY, f64::min);
-            assert!(g.distance(&at) <= nearest + 0.15, "{g:?} is a nearest pose from {at:?}");
+            assert!(
+                g.distance(&at) <= nearest + 0.15,
+                "{g:?} is a nearest pose from {at:?}"
+            );
             left.retain(|p| p.distance(g) > 1e-9);
             at = *g;
         }
@@ -244,17 +247,13 @@ mod inspect_room {
     #[tokio::test]
     async fn skips_poses_navigation_cannot_reach_after_retrying() {
         let (mock, ctx) = setup();
-        mock.navigator.on_goal(|g| g.y > 4.0, Reply::fail(nav_fail()));
+        mock.navigator
+            .on_goal(|g| g.y > 4.0, Reply::fail(nav_fail()));
         let ran = run(state(&ctx), in_room(1)).await;
         let rec = ledger(&ran).get(1).unwrap().clone();
         let skipped = rec.count(PoseStatus::SkippedUnreachable);
         assert!(skipped >= 3, "the northern row is skipped ({skipped})");
-        let failed = mock
-            .navigator
-            .goals()
-            .iter()
-            .filter(|g| g.y > 4.0)
-            .count();
+        let failed = mock.navigator.goals().iter().filter(|g| g.y > 4.0).count();
         assert_eq!(failed, 2 * skipped, "one retry each (default retries: 1)");
         assert_eq!(rec.poses_reached() + skipped, rec.poses_planned());
         assert_eq!(rec.status, RoomStatus::Inspected);
@@ -342,7 +341,11 @@ mod detection {
         assert_eq!(dirt.spots.len(), 2);
         assert_eq!(dirt.spots[0].detections + dirt.spots[1].detections, 600);
         assert!((dirt.spots[0].x - 3.04).abs() < 1e-9);
-        assert!(dirt.spots.iter().all(|s| s.status == DirtStatus::Unprocessed));
+        assert!(
+            dirt.spots
+                .iter()
+                .all(|s| s.status == DirtStatus::Unprocessed)
+        );
         let markers: MarkerList = ran.userdata.get(&keys::MARKERS).unwrap();
         let wagon = markers.find("marker/wagon").unwrap();
         assert_eq!(wagon.detections, 300);
@@ -395,7 +398,11 @@ mod detection {
         // DETECT then GO (which hangs): preempting the machine ends the collector as well.
         let machine = roomtour_core::StateMachine::builder("M")
             .outcomes(["done"])
-            .add("DETECT", on(&ctx), [("succeeded", "GO"), ("aborted", "done")])
+            .add(
+                "DETECT",
+                on(&ctx),
+                [("succeeded", "GO"), ("aborted", "done")],
+            )
             .add(
                 "GO",
                 GoToNextUnprocessedRoom::new(Default::default(), ctx.clone()).unwrap(),
@@ -430,7 +437,10 @@ mod detection {
         let ran = run(off(&ctx), Userdata::new()).await;
         assert_eq!(ran.outcome, "succeeded");
         let dirt: DirtLedger = ran.userdata.get(&keys::DIRT).unwrap();
-        assert!(dirt.spots.is_empty(), "nothing is collected after the preempt");
+        assert!(
+            dirt.spots.is_empty(),
+            "nothing is collected after the preempt"
+        );
     }
 }
 
@@ -462,11 +472,18 @@ mod dirt {
     async fn approaches_the_nearest_spot_facing_it() {
         let (mock, ctx) = setup();
         // The robot is at (2, 3); spot 2 is nearer by path than spot 1 behind the wall.
-        let ran = run(go(&ctx), with_dirt(vec![spot(1, 6.0, 3.0), spot(2, 1.0, 1.5)])).await;
+        let ran = run(
+            go(&ctx),
+            with_dirt(vec![spot(1, 6.0, 3.0), spot(2, 1.0, 1.5)]),
+        )
+        .await;
         assert_eq!(ran.outcome, "succeeded");
         assert_eq!(ran.userdata.get(&keys::CURRENT_DIRT).unwrap(), 2);
         let g = mock.navigator.goals()[0];
-        assert!(((g.x - 1.0).hypot(g.y - 1.5) - 0.6).abs() < 1e-6, "on the 0.6 m circle");
+        assert!(
+            ((g.x - 1.0).hypot(g.y - 1.5) - 0.6).abs() < 1e-6,
+            "on the 0.6 m circle"
+        );
         let facing = (1.5 - g.y).atan2(1.0 - g.x);
         assert!((facing - g.yaw).abs() < 1e-6, "facing the spot");
     }
@@ -476,7 +493,11 @@ mod dirt {
         let (mock, ctx) = setup();
         mock.navigator
             .on_goal(|g| g.x < 2.0, Reply::fail(nav_fail()));
-        let ran = run(go(&ctx), with_dirt(vec![spot(1, 6.0, 3.0), spot(2, 1.0, 1.5)])).await;
+        let ran = run(
+            go(&ctx),
+            with_dirt(vec![spot(1, 6.0, 3.0), spot(2, 1.0, 1.5)]),
+        )
+        .await;
         assert_eq!(ran.outcome, "succeeded");
         assert_eq!(ran.userdata.get(&keys::CURRENT_DIRT).unwrap(), 1);
         let dirt: DirtLedger = ran.userdata.get(&keys::DIRT).unwrap();

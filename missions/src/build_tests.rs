@@ -5,10 +5,10 @@ use schemars::JsonSchema;
 use serde::Deserialize;
 
 use super::*;
-use crate::registry::ParamProblem;
 use crate::catalog::offline_env;
 use crate::check::check;
 use crate::parse::load_str;
+use crate::registry::ParamProblem;
 
 const COUNT: Key<u32> = Key::new("count");
 const LABEL: Key<String> = Key::new("label");

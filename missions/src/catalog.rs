@@ -5,9 +5,8 @@ use std::sync::Arc;
 
 use roomtour_adapters::mock::MockRobot;
 use roomtour_behaviors::states::{
-    ChangeTool, Clean, DetectionOff, DetectionOn, GoToInspectLocation,
-    GoToNextUnprocessedDirt, GoToNextUnprocessedRoom, InspectRoom, MissionContext,
-    MissionSettings,
+    AnalyzeMap, ChangeTool, Clean, DetectionOff, DetectionOn, GoToInspectLocation,
+    GoToNextUnprocessedDirt, GoToNextUnprocessedRoom, InspectRoom, MissionContext, MissionSettings,
 };
 use roomtour_core::grid::{Cell, OccupancyGrid};
 use roomtour_core::robot::{Pose2D, Robot};
@@ -24,6 +23,11 @@ fn boxed<S: roomtour_core::State + 'static, E: Into<ParamProblem>>(
 /// The registry of every standard behaviour.
 pub fn standard() -> Registry {
     let mut r = Registry::new();
+    r.register(
+        "AnalyzeMap",
+        "Segment the robot's map into rooms and plan the order to visit them (writes room_plan, rooms).",
+        |p, env: &Env| boxed(AnalyzeMap::new(p, env.mission.clone())),
+    );
     r.register(
         "GoToNextUnprocessedRoom",
         "Drive into the next room not done yet: its centre, else random free spots in it; marks unreachable rooms (outcome no_rooms_left at the end).",
@@ -54,11 +58,9 @@ pub fn standard() -> Registry {
         "Approach the nearest dirt spot not done yet, on a perimeter pose facing it (outcome no_dirt_left at the end).",
         |p, env: &Env| boxed(GoToNextUnprocessedDirt::new(p, env.mission.clone())),
     );
-    r.register(
-        "Clean",
-        "Clean the current dirt spot.",
-        |p, env: &Env| boxed(Clean::new(p, env.mission.clone())),
-    );
+    r.register("Clean", "Clean the current dirt spot.", |p, env: &Env| {
+        boxed(Clean::new(p, env.mission.clone()))
+    });
     r.register(
         "GoToInspectLocation",
         "Look at the current spot again from a perimeter pose: outcome cleaned or dirty.",

@@ -61,7 +61,11 @@ pub fn draw(
             let c = match map.get(col, row) {
                 Some(Cell::Free) => {
                     let id = plan.map_or(0, |p| p.labels.at_cell(col, row));
-                    if id == 0 { Rgb([250, 250, 250]) } else { room_colour(id) }
+                    if id == 0 {
+                        Rgb([250, 250, 250])
+                    } else {
+                        room_colour(id)
+                    }
                 }
                 Some(Cell::Occupied) => Rgb([40, 40, 40]),
                 _ => Rgb([170, 170, 170]),
@@ -101,8 +105,18 @@ pub fn draw(
                 if !found {
                     let (cx, cy) = to_px(d.x, d.y);
                     let k = dot_r * 1.5;
-                    line(&mut img, (cx - k, cy - k), (cx + k, cy + k), Rgb([220, 0, 220]));
-                    line(&mut img, (cx - k, cy + k), (cx + k, cy - k), Rgb([220, 0, 220]));
+                    line(
+                        &mut img,
+                        (cx - k, cy - k),
+                        (cx + k, cy + k),
+                        Rgb([220, 0, 220]),
+                    );
+                    line(
+                        &mut img,
+                        (cx - k, cy + k),
+                        (cx + k, cy - k),
+                        Rgb([220, 0, 220]),
+                    );
                 }
             }
         }

@@ -67,7 +67,10 @@ impl AnalyzeMap {
         if params.exact_limit > 16 {
             return Err(ParamError::new(
                 "exact_limit",
-                format!("{} rooms is more than the exact solver's 16", params.exact_limit),
+                format!(
+                    "{} rooms is more than the exact solver's 16",
+                    params.exact_limit
+                ),
             ));
         }
         Ok(Self {
@@ -112,7 +115,11 @@ impl State for AnalyzeMap {
         let snapshot = inflated.snapshot();
         let analysis = tokio::task::spawn_blocking(move || {
             let seg = segment(&grid, method);
-            let centres: Vec<(f64, f64)> = seg.rooms.iter().map(|r| (r.centre[0], r.centre[1])).collect();
+            let centres: Vec<(f64, f64)> = seg
+                .rooms
+                .iter()
+                .map(|r| (r.centre[0], r.centre[1]))
+                .collect();
             let mut options = SequenceOptions::for_resolution(grid.resolution());
             options.exact_limit = exact_limit;
             let tour = plan_tour(&snapshot, (start.0, start.1), &centres, options);
@@ -133,13 +140,12 @@ impl State for AnalyzeMap {
                 return Ok(Outcome::ABORTED);
             }
         };
-        let Some(labels) = RoomLabels::new(
-            seg.width,
-            seg.height,
-            *grid.transform(),
-            seg.labels.clone(),
-        ) else {
-            return Err(StateError::failed("segmentation labels do not match the map size"));
+        let Some(labels) =
+            RoomLabels::new(seg.width, seg.height, *grid.transform(), seg.labels.clone())
+        else {
+            return Err(StateError::failed(
+                "segmentation labels do not match the map size",
+            ));
         };
         let planned = |i: usize| {
             let r = &seg.rooms[i];

@@ -17,6 +17,7 @@
 //! userdata keys they use are in [`keys`]; what they tell the viewer and the log travels as
 //! [`MissionEvent`]s on the executor's event stream.
 
+mod analyze_map;
 mod approach;
 mod change_tool;
 mod clean;
@@ -29,6 +30,7 @@ mod go_to_next_room;
 mod inspect_room;
 pub mod keys;
 
+pub use analyze_map::{AnalyzeMap, AnalyzeMapParams};
 pub use change_tool::{ChangeTool, ChangeToolParams};
 pub use clean::{Clean, CleanParams};
 pub use context::{ContextError, MissionContext, MissionSettings};

@@ -156,7 +156,10 @@ fn load_world(args: &Args, map: &OccupancyGrid) -> Result<World, CliError> {
 
 /// Loads everything `run` needs; any problem is invalid input (exit status 2).
 pub fn prepare(args: &Args) -> Result<Session, CliError> {
-    let map_path = args.map.clone().unwrap_or_else(|| PathBuf::from(DEFAULT_MAP));
+    let map_path = args
+        .map
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(DEFAULT_MAP));
     let map = load_map(&map_path, &LoadOptions::default()).map_err(input)?;
     let (journal, recovered) = match (&args.journal, args.resume) {
         (Some(dir), true) => {
@@ -189,7 +192,11 @@ pub fn prepare(args: &Args) -> Result<Session, CliError> {
         Nav::Mock => {
             let mock = MockRobot::new(map.clone());
             let robot = mock.robot();
-            (Backend::Mock(mock), robot, MissionSettings::default().robot_radius_m)
+            (
+                Backend::Mock(mock),
+                robot,
+                MissionSettings::default().robot_radius_m,
+            )
         }
         Nav::Ros2 => {
             return Err(CliError::Input(
@@ -370,19 +377,17 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
     if let Some(r) = &session.recovered
         && !args.quiet
     {
-        eprintln!(
-            "resuming from {} journal entries",
-            r.entries
-        );
+        eprintln!("resuming from {} journal entries", r.entries);
     }
     let handle = session.spawn()?;
     let events = handle.events();
-    let trace = match &args.trace {
-        Some(p) => Some(std::fs::File::create(p).map_err(|e| {
-            CliError::Failed(format!("cannot write trace {}: {e}", p.display()))
-        })?),
-        None => None,
-    };
+    let trace =
+        match &args.trace {
+            Some(p) => Some(std::fs::File::create(p).map_err(|e| {
+                CliError::Failed(format!("cannot write trace {}: {e}", p.display()))
+            })?),
+            None => None,
+        };
     let progress = tokio::spawn(follow(events, trace, args.quiet));
     let finished = handle
         .await
@@ -415,7 +420,9 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
     if outcome == "succeeded" {
         Ok(())
     } else {
-        Err(CliError::Failed(format!("mission ended with outcome `{outcome}`")))
+        Err(CliError::Failed(format!(
+            "mission ended with outcome `{outcome}`"
+        )))
     }
 }
 
@@ -535,7 +542,10 @@ async fn follow(
         w.into_inner().flush()?;
     }
     if events.lost() > 0 && !quiet {
-        eprintln!("note: {} events were dropped by the progress display", events.lost());
+        eprintln!(
+            "note: {} events were dropped by the progress display",
+            events.lost()
+        );
     }
     Ok(())
 }

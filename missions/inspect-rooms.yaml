@@ -1,0 +1,16 @@
+# Visit every room and look for dirt and markers, without cleaning.
+#
+#   cargo run --release -- run missions/inspect-rooms.yaml --report inspect.json
+version: 1
+name: INSPECT_ROOMS
+description: Analyse the map, then go into every room and inspect it with detection on.
+journal: [rooms, dirt, markers]
+outcomes: [succeeded, failed]
+initial: ANALYZE_MAP
+states:
+  ANALYZE_MAP:
+    behavior: AnalyzeMap
+    transitions: {succeeded: ROOMS, aborted: failed}
+  ROOMS:
+    include: include/inspect-each-room.yaml
+    transitions: {succeeded: succeeded, failed: failed}
