@@ -16,7 +16,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-METHODS = ["distance-tree", "morphological"]
+METHODS = ["distance-tree", "distance", "morphological"]
 DEFAULT = "distance-tree"
 
 

@@ -14,7 +14,6 @@
 //! small obstacles (furniture) are ignored when looking for doors.
 
 use super::components::DisjointSets;
-use super::wavefront::for_neighbours;
 
 /// Parameters of the distance-tree method.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -42,30 +41,37 @@ impl Default for DistanceTreeParams {
 
 const BUCKETS_PER_CELL: f64 = 4.0;
 
-/// Basin labels 1.. for every cell where `free` is true (0 elsewhere), given the squared
-/// distance map `d2` of `free`.
+/// Basin labels 1.. for every cell where `free` is true (0 elsewhere) in a padded frame with
+/// neighbour offsets `nb`, given the squared distance map `d2` of `free`.
 pub(crate) fn basins(
-    width: usize,
-    height: usize,
+    nb: &[isize; 8],
     free: &[bool],
     d2: &[u32],
     resolution: f64,
     params: &DistanceTreeParams,
 ) -> Vec<u32> {
-    let n = width * height;
-    let key = |i: usize| -> usize { (f64::from(d2[i]).sqrt() * BUCKETS_PER_CELL) as usize };
-    let mut max_key = 0;
+    let n = free.len();
+    // Compact numbering of the free cells (in scan order): the union-find and the per-cell
+    // state only cover free cells, which are a fraction of the frame.
+    const NOT_FREE: u32 = u32::MAX;
+    let mut compact = vec![NOT_FREE; n];
+    let mut cell_of: Vec<u32> = Vec::new();
     for i in 0..n {
         if free[i] {
-            max_key = max_key.max(key(i));
+            compact[i] = cell_of.len() as u32;
+            cell_of.push(i as u32);
         }
     }
-    // Counting sort of the free cells, deepest first.
+    let m = cell_of.len();
+    // Bucket of each free cell; counting sort, deepest first (stable: scan order in a bucket).
+    let keys: Vec<u32> = cell_of
+        .iter()
+        .map(|&i| (f64::from(d2[i as usize]).sqrt() * BUCKETS_PER_CELL) as u32)
+        .collect();
+    let max_key = keys.iter().copied().max().unwrap_or(0) as usize;
     let mut count = vec![0usize; max_key + 2];
-    for i in 0..n {
-        if free[i] {
-            count[max_key - key(i)] += 1;
-        }
+    for &k in &keys {
+        count[max_key - k as usize] += 1;
     }
     let mut start = 0;
     for c in count.iter_mut() {
@@ -73,42 +79,43 @@ pub(crate) fn basins(
         *c = start;
         start += k;
     }
-    let mut order = vec![0u32; start];
-    for i in 0..n {
-        if free[i] {
-            let b = max_key - key(i);
-            order[count[b]] = i as u32;
-            count[b] += 1;
-        }
+    let mut order = vec![0u32; m];
+    for (ci, &k) in keys.iter().enumerate() {
+        let b = max_key - k as usize;
+        order[count[b]] = ci as u32;
+        count[b] += 1;
     }
+    drop(keys);
 
     let max_half_door = params.max_door_width_m / resolution / 2.0;
     let min_gain = params.min_depth_gain_m / resolution;
     let min_cells = (params.min_basin_m2 / (resolution * resolution)) as u32;
-    let mut sets = DisjointSets::new(n);
-    let mut peak = vec![0f32; n];
-    let mut added = vec![false; n];
-    // Basins kept apart by a door: pairs of representatives, checked after every union.
+    let mut sets = DisjointSets::new(m);
+    let mut peak = vec![0f32; m];
+    let mut added = vec![false; m];
     let mut roots: Vec<u32> = Vec::with_capacity(8);
     let mut sig: Vec<bool> = Vec::with_capacity(8);
     for &p in &order {
-        let pu = p as usize;
-        let t = f64::from(d2[pu]).sqrt();
+        let pu = cell_of[p as usize] as usize;
+        let dp = d2[pu];
+        let t = f64::from(dp).sqrt();
         roots.clear();
         // The neighbour the flood comes from: the deepest one already flooded.
         let mut steepest: Option<(u32, u32)> = None;
-        let (r, c) = (pu / width, pu % width);
-        for_neighbours(width, height, r, c, |j| {
-            if added[j] {
-                roots.push(j as u32);
+        // Free cells are never on the padding, so every neighbour is inside the frame.
+        for &o in nb {
+            let j = pu.wrapping_add_signed(o);
+            let cj = compact[j];
+            if cj != NOT_FREE && added[cj as usize] {
+                roots.push(cj);
                 if steepest.is_none_or(|(d, _)| d2[j] > d) {
-                    steepest = Some((d2[j], j as u32));
+                    steepest = Some((d2[j], cj));
                 }
             }
-        });
-        added[pu] = true;
+        }
+        added[p as usize] = true;
         let Some((_, from)) = steepest else {
-            peak[pu] = t as f32;
+            peak[p as usize] = t as f32;
             continue;
         };
         for x in roots.iter_mut() {
@@ -146,17 +153,15 @@ pub(crate) fn basins(
     }
     // Every flooded cell belongs to the basin of its set.
     let mut labels = vec![0u32; n];
-    let mut id_of_root = vec![0u32; n];
+    let mut id_of_root = vec![0u32; m];
     let mut next = 0;
-    for i in 0..n {
-        if free[i] {
-            let root = sets.find(i as u32) as usize;
-            if id_of_root[root] == 0 {
-                next += 1;
-                id_of_root[root] = next;
-            }
-            labels[i] = id_of_root[root];
+    for (ci, &cell) in cell_of.iter().enumerate() {
+        let root = sets.find(ci as u32) as usize;
+        if id_of_root[root] == 0 {
+            next += 1;
+            id_of_root[root] = next;
         }
+        labels[cell as usize] = id_of_root[root];
     }
     labels
 }

@@ -10,8 +10,11 @@
 //! [`Room`] per label.
 
 mod components;
+pub mod distance_threshold;
 pub mod distance_tree;
 mod edt;
+mod frame;
+mod level_tree;
 mod merge;
 pub mod morphological;
 mod output;
@@ -24,6 +27,9 @@ use std::str::FromStr;
 use roomtour_core::grid::OccupancyGrid;
 use serde::{Deserialize, Serialize};
 
+use frame::Frame;
+
+pub use distance_threshold::DistanceThresholdParams;
 pub use distance_tree::DistanceTreeParams;
 pub use morphological::MorphologicalParams;
 pub use output::{OutputError, picture_png, write_labels_png, write_picture_png};
@@ -38,17 +44,25 @@ pub enum Method {
     /// Door-aware watershed of the distance map (roomtour's default).
     #[default]
     DistanceTree,
+    /// ipa_room_segmentation's distance method (best single distance threshold), with
+    /// roomtour's furniture handling and merging.
+    Distance,
 }
 
 impl Method {
     /// Every method, default first.
-    pub const ALL: [Method; 2] = [Method::DistanceTree, Method::Morphological];
+    pub const ALL: [Method; 3] = [
+        Method::DistanceTree,
+        Method::Distance,
+        Method::Morphological,
+    ];
 
     /// The method's name on the command line and in JSON.
     pub fn name(self) -> &'static str {
         match self {
             Method::Morphological => "morphological",
             Method::DistanceTree => "distance-tree",
+            Method::Distance => "distance",
         }
     }
 }
@@ -83,6 +97,8 @@ pub struct Params {
     pub morphological: MorphologicalParams,
     /// Distance-tree method.
     pub distance_tree: DistanceTreeParams,
+    /// Distance-threshold method.
+    pub distance: DistanceThresholdParams,
     /// Obstacle islands (not touching the image border) whose bounding box is at most this
     /// long on both sides count as furniture: ignored when looking for doors (m).
     pub furniture_extent_m: f64,
@@ -97,6 +113,7 @@ impl Default for Params {
         Self {
             morphological: MorphologicalParams::default(),
             distance_tree: DistanceTreeParams::default(),
+            distance: DistanceThresholdParams::default(),
             furniture_extent_m: 1.0,
             min_room_m2: 1.0,
             max_shared_border_m: 2.0,
@@ -144,50 +161,94 @@ pub fn segment(grid: &OccupancyGrid, method: Method) -> Segmentation {
 
 /// Segments `grid` with `method` and `params`.
 pub fn segment_with(grid: &OccupancyGrid, method: Method, params: &Params) -> Segmentation {
-    let (w, h) = (grid.width(), grid.height());
+    let (gw, gh) = (grid.width(), grid.height());
     let res = grid.resolution();
-    let free: Vec<bool> = grid.cells().iter().map(|c| c.is_free()).collect();
+    let empty = Segmentation {
+        method,
+        width: gw,
+        height: gh,
+        resolution: res,
+        labels: vec![0; gw * gh],
+        rooms: Vec::new(),
+    };
+    let Some(frame) = Frame::new(grid) else {
+        return empty;
+    };
     let cells_of = |m2: f64| (m2 / (res * res)).ceil() as u64;
     let (labels, count) = match method {
         Method::Morphological => {
-            let mut labels = morphological::seeds(w, h, &free, res, &params.morphological);
-            wavefront::grow(w, h, &free, &mut labels);
-            let count = pockets_to_rooms(
-                w,
-                h,
-                &free,
-                &mut labels,
-                params.morphological.lower_m2 / (res * res),
-            );
+            let mut labels = morphological::seeds(&frame, res, &params.morphological);
+            wavefront::grow(&frame.nb, &frame.free, &mut labels);
+            let min_pocket = params.morphological.lower_m2 / (res * res);
+            let count = pockets_to_rooms(frame.w, frame.h, &frame.free, &mut labels, min_pocket);
             (labels, count)
         }
-        Method::DistanceTree => {
-            let furniture = furniture_islands(w, h, &free, params.furniture_extent_m / res);
-            let open: Vec<bool> = free.iter().zip(&furniture).map(|(f, i)| *f || *i).collect();
-            let blocked: Vec<bool> = open.iter().map(|o| !o).collect();
-            let d2 = edt::squared_distance(w, h, &blocked);
-            let mut labels = distance_tree::basins(w, h, &open, &d2, res, &params.distance_tree);
-            let count = labels.iter().copied().max().unwrap_or(0);
-            let rules = merge::MergeRules {
-                min_cells: cells_of(params.min_room_m2),
-                max_shared_border: (params.max_shared_border_m / res).round() as u64,
-            };
-            let mut count = merge::merge_regions(w, h, &mut labels, count, rules);
-            absorb_enclosed_obstacles(w, h, &open, &mut labels);
-            // Regions that are only furniture (islands with no free cell) cannot be rooms.
-            count = drop_rooms_without_free_cells(&free, &mut labels, count);
-            (labels, count)
+        Method::DistanceTree | Method::Distance => {
+            distance_labels(&frame, method, res, params, cells_of)
         }
     };
-    let rooms = rooms::describe(grid, &labels, count);
+    let rooms = rooms::describe(grid, &frame, &labels, count);
     Segmentation {
-        method,
-        width: w,
-        height: h,
-        resolution: res,
-        labels,
+        labels: frame.paste(&labels, gw, gh),
         rooms,
+        ..empty
     }
+}
+
+/// The distance-based methods: furniture islands opened, distance map, regions, merging,
+/// enclosed obstacles absorbed.
+fn distance_labels(
+    frame: &Frame,
+    method: Method,
+    res: f64,
+    params: &Params,
+    cells_of: impl Fn(f64) -> u64,
+) -> (Vec<u32>, u32) {
+    let (w, h) = (frame.w, frame.h);
+    let blocked: Vec<bool> = frame.free.iter().map(|f| !f).collect();
+    let islands = components::islands(w, h, &blocked);
+    // Furniture: islands whose bounding box is small on both sides.
+    let extent = params.furniture_extent_m / res;
+    let furniture: Vec<bool> = islands
+        .bbox
+        .iter()
+        .enumerate()
+        .map(|(k, b)| {
+            k != 0 && ((b[2] - b[0] + 1) as f64) <= extent && ((b[3] - b[1] + 1) as f64) <= extent
+        })
+        .collect();
+    let open: Vec<bool> = frame
+        .free
+        .iter()
+        .zip(&islands.id)
+        .map(|(f, &id)| *f || furniture[id as usize])
+        .collect();
+    let closed: Vec<bool> = open.iter().map(|o| !o).collect();
+    let d2 = edt::squared_distance(w, h, &closed);
+    let mut labels = if method == Method::Distance {
+        let mut seeds = distance_threshold::seeds(frame, &open, &d2, res, &params.distance);
+        wavefront::grow(&frame.nb, &open, &mut seeds);
+        seeds
+    } else {
+        distance_tree::basins(&frame.nb, &open, &d2, res, &params.distance_tree)
+    };
+    let min_pocket = params.min_room_m2 / (res * res);
+    let count = pockets_to_rooms(frame.w, frame.h, &open, &mut labels, min_pocket);
+    let rules = merge::MergeRules {
+        min_cells: cells_of(params.min_room_m2),
+        // Only the distance tree puts boundaries into doors; a wavefront boundary between
+        // two seeds may cross open floor, so its length says nothing.
+        max_shared_border: if method == Method::DistanceTree {
+            (params.max_shared_border_m / res).round() as u64
+        } else {
+            u64::MAX
+        },
+    };
+    let count = merge::merge_regions(w, h, &mut labels, count, rules);
+    absorb_enclosed_obstacles(frame, &islands, &open, &d2, &mut labels, count);
+    // Regions that are only furniture (islands with no free cell) cannot be rooms.
+    let count = drop_rooms_without_free_cells(&frame.free, &mut labels, count);
+    (labels, count)
 }
 
 /// Labels the free pockets that no room reached: each 8-connected pocket of more than
@@ -199,11 +260,13 @@ fn pockets_to_rooms(w: usize, h: usize, free: &[bool], labels: &mut [u32], min_c
         .zip(labels.iter())
         .map(|(f, l)| *f && *l == 0)
         .collect();
-    let (pockets, sizes) = components::label_components(w, h, &pocket);
-    let base = labels.iter().copied().max().unwrap_or(0);
-    for (l, p) in labels.iter_mut().zip(&pockets) {
-        if *p != 0 && f64::from(sizes[*p as usize]) > min_cells {
-            *l = base + *p;
+    if pocket.iter().any(|&p| p) {
+        let (pockets, sizes) = components::label_components(w, h, &pocket);
+        let base = labels.iter().copied().max().unwrap_or(0);
+        for (l, p) in labels.iter_mut().zip(&pockets) {
+            if *p != 0 && f64::from(sizes[*p as usize]) > min_cells {
+                *l = base + *p;
+            }
         }
     }
     renumber(labels)
@@ -226,76 +289,44 @@ fn renumber(labels: &mut [u32]) -> u32 {
     next
 }
 
-/// Non-free 8-connected islands that do not touch the image border and whose bounding box is
-/// at most `extent` cells on both sides.
-fn furniture_islands(w: usize, h: usize, free: &[bool], extent: f64) -> Vec<bool> {
-    let blocked: Vec<bool> = free.iter().map(|f| !f).collect();
-    let (comp, sizes) = components::label_components(w, h, &blocked);
-    let k = sizes.len();
-    let mut bbox = vec![[usize::MAX, usize::MAX, 0, 0]; k];
-    let mut border = vec![false; k];
-    for r in 0..h {
-        for c in 0..w {
-            let l = comp[r * w + c] as usize;
-            if l == 0 {
-                continue;
-            }
-            let b = &mut bbox[l];
-            b[0] = b[0].min(c);
-            b[1] = b[1].min(r);
-            b[2] = b[2].max(c);
-            b[3] = b[3].max(r);
-            if r == 0 || c == 0 || r + 1 == h || c + 1 == w {
-                border[l] = true;
-            }
-        }
-    }
-    let small: Vec<bool> = (0..k)
-        .map(|l| {
-            l != 0
-                && !border[l]
-                && ((bbox[l][2] - bbox[l][0] + 1) as f64) <= extent
-                && ((bbox[l][3] - bbox[l][1] + 1) as f64) <= extent
-        })
-        .collect();
-    comp.iter().map(|&l| small[l as usize]).collect()
-}
-
-/// Gives each non-free island that is enclosed by exactly one room (it touches no other room,
-/// no unlabelled free cell and not the image border) that room's label: furniture, pillars
-/// and similar obstacles belong to the room around them.
-fn absorb_enclosed_obstacles(w: usize, h: usize, open: &[bool], labels: &mut [u32]) {
-    let blocked: Vec<bool> = (0..w * h).map(|i| !open[i] && labels[i] == 0).collect();
-    let (comp, sizes) = components::label_components(w, h, &blocked);
+/// Gives each obstacle island that is enclosed by exactly one room (every open cell next to
+/// it has that room's label) that room's label: furniture, pillars and similar obstacles
+/// belong to the room around them. Islands are never on the frame's outer ring.
+fn absorb_enclosed_obstacles(
+    frame: &Frame,
+    islands: &components::Islands,
+    open: &[bool],
+    d2: &[u32],
+    labels: &mut [u32],
+    count: u32,
+) {
     const MIXED: u32 = u32::MAX;
-    let mut around = vec![0u32; sizes.len()];
-    for r in 0..h {
-        for c in 0..w {
-            let i = r * w + c;
-            let l = comp[i] as usize;
-            if l == 0 {
-                continue;
+    let k = islands.bbox.len();
+    if k <= 1 || count == 0 {
+        return;
+    }
+    let mut around = vec![0u32; k];
+    for i in 0..open.len() {
+        // Only open cells next to a closed cell (squared distance 1 or 2) touch an island.
+        if !open[i] || d2[i] > 2 {
+            continue;
+        }
+        let m = if labels[i] == 0 { MIXED } else { labels[i] };
+        for &o in &frame.nb {
+            let id = islands.id[i.wrapping_add_signed(o)] as usize;
+            if id != 0 && !open[i.wrapping_add_signed(o)] {
+                around[id] = match around[id] {
+                    0 => m,
+                    x if x == m => x,
+                    _ => MIXED,
+                };
             }
-            if r == 0 || c == 0 || r + 1 == h || c + 1 == w {
-                around[l] = MIXED;
-                continue;
-            }
-            wavefront::for_neighbours(w, h, r, c, |j| {
-                if comp[j] == 0 {
-                    let m = if labels[j] == 0 { MIXED } else { labels[j] };
-                    around[l] = match around[l] {
-                        0 => m,
-                        x if x == m => x,
-                        _ => MIXED,
-                    };
-                }
-            });
         }
     }
-    for i in 0..w * h {
-        let l = comp[i] as usize;
-        if l != 0 && around[l] != 0 && around[l] != MIXED {
-            labels[i] = around[l];
+    for (i, &id) in islands.id.iter().enumerate() {
+        let a = around[id as usize];
+        if id != 0 && !open[i] && a != 0 && a != MIXED {
+            labels[i] = a;
         }
     }
 }

@@ -21,8 +21,8 @@
 //!   `lower`; smaller ones stay unlabelled (the original leaves them as one value outside the
 //!   room list).
 
-use super::components::DisjointSets;
-use super::wavefront;
+use super::frame::Frame;
+use super::level_tree::{LevelTree, NONE};
 
 /// Parameters of the morphological method.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -45,18 +45,23 @@ impl Default for MorphologicalParams {
     }
 }
 
-/// Chessboard distance from each cell to the nearest non-free cell of the image, capped at
-/// `cap`; the outside of the image counts as free (an erosion does not eat the image edge).
-pub(crate) fn chessboard_distance(
-    width: usize,
-    height: usize,
-    free: &[bool],
-    cap: u32,
-) -> Vec<u32> {
-    let mut d: Vec<u32> = free.iter().map(|&f| if f { cap } else { 0 }).collect();
-    for r in 0..height {
-        for c in 0..width {
-            let i = r * width + c;
+/// Chessboard distance from each cell of a padded frame to the nearest obstacle (a non-free
+/// cell that is not padding), capped at `cap`: the padding counts as free, as the outside of
+/// the image does for OpenCV's erosion (the image edge does not erode).
+pub(crate) fn chessboard_distance(frame: &Frame, cap: u32) -> Vec<u32> {
+    let (w, h) = (frame.w, frame.h);
+    let mut d: Vec<u32> = (0..w * h)
+        .map(|i| {
+            if frame.free[i] || frame.pad[i] {
+                cap
+            } else {
+                0
+            }
+        })
+        .collect();
+    for r in 0..h {
+        for c in 0..w {
+            let i = r * w + c;
             if d[i] == 0 {
                 continue;
             }
@@ -65,35 +70,35 @@ pub(crate) fn chessboard_distance(
                 m = m.min(d[i - 1] + 1);
             }
             if r > 0 {
-                let up = i - width;
+                let up = i - w;
                 m = m.min(d[up] + 1);
                 if c > 0 {
                     m = m.min(d[up - 1] + 1);
                 }
-                if c + 1 < width {
+                if c + 1 < w {
                     m = m.min(d[up + 1] + 1);
                 }
             }
             d[i] = m;
         }
     }
-    for r in (0..height).rev() {
-        for c in (0..width).rev() {
-            let i = r * width + c;
+    for r in (0..h).rev() {
+        for c in (0..w).rev() {
+            let i = r * w + c;
             if d[i] == 0 {
                 continue;
             }
             let mut m = d[i];
-            if c + 1 < width {
+            if c + 1 < w {
                 m = m.min(d[i + 1] + 1);
             }
-            if r + 1 < height {
-                let down = i + width;
+            if r + 1 < h {
+                let down = i + w;
                 m = m.min(d[down] + 1);
                 if c > 0 {
                     m = m.min(d[down - 1] + 1);
                 }
-                if c + 1 < width {
+                if c + 1 < w {
                     m = m.min(d[down + 1] + 1);
                 }
             }
@@ -103,101 +108,30 @@ pub(crate) fn chessboard_distance(
     d
 }
 
-/// One region of one pass.
-struct Node {
-    area: u32,
-    parent: u32,
-}
-
-const NONE: u32 = u32::MAX;
-
-/// Seeds of the morphological method: the saved regions labelled 1, 2, …, 0 elsewhere.
-pub(crate) fn seeds(
-    width: usize,
-    height: usize,
-    free: &[bool],
-    resolution: f64,
-    params: &MorphologicalParams,
-) -> Vec<u32> {
-    let n = width * height;
+/// Seeds of the morphological method in a padded frame: the saved regions labelled 1, 2, …,
+/// 0 elsewhere.
+pub(crate) fn seeds(frame: &Frame, resolution: f64, params: &MorphologicalParams) -> Vec<u32> {
     let passes = params.passes.max(1);
     let cell_area = resolution * resolution;
-    let cd = chessboard_distance(width, height, free, passes + 1);
-    // Level of a cell: the last pass it survives (0: eroded by the first pass).
-    let level = |i: usize| cd[i].saturating_sub(1).min(passes);
-
-    // Counting sort of the cells by level, highest first.
-    let mut count = vec![0usize; passes as usize + 2];
-    for i in 0..n {
-        count[level(i) as usize] += 1;
-    }
-    let mut start = vec![0usize; passes as usize + 2];
-    let mut acc = 0;
-    for k in (1..=passes as usize).rev() {
-        start[k] = acc;
-        acc += count[k];
-    }
-    let mut order = vec![0u32; acc];
-    let mut fill = start.clone();
-    for i in 0..n {
-        let k = level(i) as usize;
-        if k >= 1 {
-            order[fill[k]] = i as u32;
-            fill[k] += 1;
-        }
-    }
-
-    let mut sets = DisjointSets::new(n);
-    let mut added = vec![false; n];
-    let mut roots: Vec<u32> = Vec::new();
-    let mut node_of_root = vec![NONE; n];
-    let mut entry = vec![NONE; n];
-    let mut nodes: Vec<Node> = Vec::new();
-    let mut prev_level_nodes: Vec<(u32, u32)> = Vec::new(); // (node, representative cell)
-    let mut this_level_nodes: Vec<(u32, u32)> = Vec::new();
-    for k in (1..=passes as usize).rev() {
-        let cells = &order[start[k]..start[k] + count[k]];
-        for &p in cells {
-            let p_us = p as usize;
-            added[p_us] = true;
-            roots.push(p);
-            let (r, c) = (p_us / width, p_us % width);
-            wavefront::for_neighbours(width, height, r, c, |j| {
-                if added[j] {
-                    sets.union(p, j as u32);
-                }
-            });
-        }
-        // The regions of pass k are the current sets.
-        roots.retain(|&r| sets.find(r) == r);
-        this_level_nodes.clear();
-        for &r in &roots {
-            let id = nodes.len() as u32;
-            nodes.push(Node {
-                area: sets.size_of_root(r),
-                parent: NONE,
-            });
-            node_of_root[r as usize] = id;
-            this_level_nodes.push((id, r));
-        }
-        for &(child, rep) in &prev_level_nodes {
-            let root = sets.find(rep);
-            nodes[child as usize].parent = node_of_root[root as usize];
-        }
-        for &p in cells {
-            let root = sets.find(p);
-            entry[p as usize] = node_of_root[root as usize];
-        }
-        std::mem::swap(&mut prev_level_nodes, &mut this_level_nodes);
-    }
-
+    let cd = chessboard_distance(frame, passes + 1);
+    // Level of a free cell: the last pass it survives (0: eroded by the first pass).
+    let levels: Vec<u32> = (0..frame.w * frame.h)
+        .map(|i| {
+            if frame.free[i] {
+                cd[i].saturating_sub(1).min(passes)
+            } else {
+                0
+            }
+        })
+        .collect();
+    let tree = LevelTree::new(&frame.nb, &levels, passes);
     // Top-down (pass 1 first): a region is saved if in range and no ancestor was saved.
     // Parents are created after their children, so walking the nodes backwards visits every
     // parent first. `owner` holds the seed id of the region or of its saved ancestor.
-    let mut owner = vec![0u32; nodes.len()];
+    let mut owner = vec![0u32; tree.nodes.len()];
     let mut next_id = 0u32;
-    for id in (0..nodes.len()).rev() {
-        let node = &nodes[id];
+    for id in (0..tree.nodes.len()).rev() {
+        let node = &tree.nodes[id];
         let inherited = if node.parent == NONE {
             0
         } else {
@@ -213,11 +147,5 @@ pub(crate) fn seeds(
             owner[id] = next_id;
         }
     }
-    let mut labels = vec![0u32; n];
-    for i in 0..n {
-        if entry[i] != NONE {
-            labels[i] = owner[entry[i] as usize];
-        }
-    }
-    labels
+    tree.paint(&owner)
 }

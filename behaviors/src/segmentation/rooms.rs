@@ -5,7 +5,7 @@ use roomtour_core::grid::OccupancyGrid;
 use serde::{Deserialize, Serialize};
 
 use super::edt;
-use super::wavefront::for_neighbours;
+use super::frame::Frame;
 
 /// Inclusive bounding box in cells (image coordinates, row 0 at the top).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -57,78 +57,80 @@ pub struct Room {
     pub neighbours: Vec<u32>,
 }
 
-/// Computes the room list of a label grid whose labels are 1..=`count` (0 = no room).
-pub(crate) fn describe(grid: &OccupancyGrid, labels: &[u32], count: u32) -> Vec<Room> {
-    let (w, h) = (grid.width(), grid.height());
+/// Computes the room list of a frame's label grid whose labels are 1..=`count` (0 = no room).
+pub(crate) fn describe(
+    grid: &OccupancyGrid,
+    frame: &Frame,
+    labels: &[u32],
+    count: u32,
+) -> Vec<Room> {
     let res = grid.resolution();
     let k = count as usize + 1;
+    let n = frame.w * frame.h;
     let mut cells = vec![0u64; k];
     let mut sum_c = vec![0f64; k];
     let mut sum_r = vec![0f64; k];
     let mut bbox = vec![[usize::MAX, usize::MAX, 0usize, 0usize]; k];
     let mut touching: Vec<Vec<u32>> = vec![Vec::new(); k];
-    // A cell is "inside" if it is free, labelled, and all its 4-neighbours share its label.
-    let mut blocked = vec![true; w * h];
-    let free = grid.cells();
-    for r in 0..h {
-        for c in 0..w {
-            let i = r * w + c;
-            let l = labels[i] as usize;
-            if l == 0 {
-                continue;
-            }
-            cells[l] += 1;
-            sum_c[l] += c as f64 + 0.5;
-            sum_r[l] += r as f64 + 0.5;
-            let b = &mut bbox[l];
-            b[0] = b[0].min(c);
-            b[1] = b[1].min(r);
-            b[2] = b[2].max(c);
-            b[3] = b[3].max(r);
-            let mut interior = free[i].is_free();
-            for_neighbours(w, h, r, c, |j| {
-                let m = labels[j];
-                if m != labels[i] {
-                    if j / w == r || j % w == c {
-                        interior = false;
-                    }
-                    if m != 0 && !touching[l].contains(&m) {
-                        touching[l].push(m);
-                    }
-                }
-            });
-            blocked[i] = !interior;
-        }
-    }
-    let dist = edt::squared_distance(w, h, &blocked);
-    // Deepest free cell per room; when the room has no interior cell, its first free cell
-    // (or, for a room without free cells, its first cell).
-    let mut best: Vec<Option<(u32, usize)>> = vec![None; k];
-    let mut fallback: Vec<Option<usize>> = vec![None; k];
-    for i in 0..w * h {
+    // A cell is "inside" if it is free, labelled, and its 4-neighbours share its label.
+    let mut blocked = vec![true; n];
+    let (up, down) = (frame.nb[1], frame.nb[6]);
+    for i in 0..n {
         let l = labels[i] as usize;
         if l == 0 {
             continue;
         }
-        if free[i].is_free() {
-            if fallback[l].is_none() {
-                fallback[l] = Some(i);
+        // Labelled cells are never on the padding: all neighbours are inside the frame.
+        let (c, r) = frame.image_cell(i);
+        cells[l] += 1;
+        sum_c[l] += c as f64 + 0.5;
+        sum_r[l] += r as f64 + 0.5;
+        let b = &mut bbox[l];
+        b[0] = b[0].min(c);
+        b[1] = b[1].min(r);
+        b[2] = b[2].max(c);
+        b[3] = b[3].max(r);
+        let mut interior = frame.free[i];
+        for &o in &frame.nb {
+            let m = labels[i.wrapping_add_signed(o)];
+            if m as usize != l {
+                if o == up || o == down || o == -1 || o == 1 {
+                    interior = false;
+                }
+                if m != 0 && !touching[l].contains(&m) {
+                    touching[l].push(m);
+                }
             }
-            if !blocked[i] && best[l].is_none_or(|(d, _)| dist[i] > d) {
-                best[l] = Some((dist[i], i));
-            }
+        }
+        blocked[i] = !interior;
+    }
+    let dist = edt::squared_distance(frame.w, frame.h, &blocked);
+    // Deepest interior free cell per room; a room without one falls back to its first free
+    // cell (every room has free cells: labels only spread from free cells).
+    let mut best: Vec<Option<(u32, usize)>> = vec![None; k];
+    let mut fallback: Vec<Option<usize>> = vec![None; k];
+    for i in 0..n {
+        let l = labels[i] as usize;
+        if l == 0 || !frame.free[i] {
+            continue;
+        }
+        if fallback[l].is_none() {
+            fallback[l] = Some(i);
+        }
+        if !blocked[i] && best[l].is_none_or(|(d, _)| dist[i] > d) {
+            best[l] = Some((dist[i], i));
         }
     }
     (1..k)
         .map(|l| {
             let area_m2 = cells[l] as f64 * res * res;
-            let n = cells[l].max(1) as f64;
-            let centroid = grid.transform().cell_to_world(sum_c[l] / n, sum_r[l] / n);
+            let cn = cells[l].max(1) as f64;
+            let centroid = grid.transform().cell_to_world(sum_c[l] / cn, sum_r[l] / cn);
             let (clear, ci) = match best[l] {
-                Some((d, i)) => (f64::from(d).sqrt() * res, i),
-                None => (0.0, fallback[l].unwrap_or(0)),
+                Some((d, i)) => (f64::from(d).sqrt() * res, Some(i)),
+                None => (0.0, fallback[l]),
             };
-            let (cc, cr) = (ci % w, ci / w);
+            let (cc, cr) = ci.map(|i| frame.image_cell(i)).unwrap_or((0, 0));
             let centre = grid.cell_center(cc, cr);
             let b = bbox[l];
             let corners = [

@@ -6,69 +6,55 @@
 //! (0,-1), (0,1), (1,-1), (1,0), (1,1) (row, column). Unlike ipa's sweep, the one-cell image
 //! border is grown as well.
 
-/// Grows `labels` (0 = unlabelled) over the cells where `free` is true. Cells that no label
-/// reaches keep 0.
-pub(crate) fn grow(width: usize, height: usize, free: &[bool], labels: &mut [u32]) {
-    let n = width * height;
+/// Grows `labels` (0 = unlabelled) over the cells where `free` is true, in a padded frame
+/// (no free cell on the outer ring) with neighbour offsets `nb`. Cells that no label reaches
+/// keep 0.
+pub(crate) fn grow(nb: &[isize; 8], free: &[bool], labels: &mut [u32]) {
+    let n = free.len();
     let mut queued = vec![false; n];
-    let mut frontier: Vec<usize> = Vec::new();
+    let mut frontier: Vec<u32> = Vec::new();
     for i in 0..n {
         if labels[i] != 0 {
             queued[i] = true;
-            frontier.push(i);
+            // Only seeds with an unlabelled free neighbour can spread.
+            if free[i]
+                && nb.iter().any(|&o| {
+                    let j = i.wrapping_add_signed(o);
+                    free[j] && labels[j] == 0
+                })
+            {
+                frontier.push(i as u32);
+            }
         }
     }
-    let mut next: Vec<usize> = Vec::new();
+    let mut next: Vec<u32> = Vec::new();
     let mut picks: Vec<u32> = Vec::new();
     while !frontier.is_empty() {
         next.clear();
         for &i in &frontier {
-            let (r, c) = (i / width, i % width);
-            for_neighbours(width, height, r, c, |j| {
+            for &o in nb {
+                let j = (i as usize).wrapping_add_signed(o);
                 if free[j] && !queued[j] {
                     queued[j] = true;
-                    next.push(j);
+                    next.push(j as u32);
                 }
-            });
+            }
         }
         // Pick first, assign after: no cell of this layer may read another of the same layer.
         picks.clear();
         for &j in &next {
-            let (r, c) = (j / width, j % width);
-            let mut pick = 0;
-            for_neighbours(width, height, r, c, |k| {
-                if pick == 0 {
-                    pick = labels[k];
-                }
-            });
+            let j = j as usize;
+            let pick = nb
+                .iter()
+                .map(|&o| labels[j.wrapping_add_signed(o)])
+                .find(|&l| l != 0)
+                .unwrap_or(0);
             picks.push(pick);
         }
         for (&j, &pick) in next.iter().zip(&picks) {
-            labels[j] = pick;
+            labels[j as usize] = pick;
         }
         std::mem::swap(&mut frontier, &mut next);
-    }
-}
-
-/// Calls `f` with the index of each in-image 8-neighbour of (`r`, `c`), in ipa's order.
-#[inline]
-pub(crate) fn for_neighbours(
-    width: usize,
-    height: usize,
-    r: usize,
-    c: usize,
-    mut f: impl FnMut(usize),
-) {
-    let r0 = r.saturating_sub(1);
-    let r1 = (r + 1).min(height - 1);
-    let c0 = c.saturating_sub(1);
-    let c1 = (c + 1).min(width - 1);
-    for rr in r0..=r1 {
-        for cc in c0..=c1 {
-            if rr != r || cc != c {
-                f(rr * width + cc);
-            }
-        }
     }
 }
 
@@ -77,25 +63,21 @@ mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
     use super::*;
 
-    /// ipa's Jacobi sweep, including its tie rule (but also over the border).
-    fn sweep(width: usize, height: usize, free: &[bool], labels: &mut [u32]) {
+    /// ipa's Jacobi sweep with its tie rule, over every cell inside the padding.
+    fn sweep(w: usize, nb: &[isize; 8], free: &[bool], labels: &mut [u32]) {
         loop {
             let prev = labels.to_vec();
             let mut changed = false;
-            for r in 0..height {
-                for c in 0..width {
-                    let i = r * width + c;
-                    if free[i] && prev[i] == 0 {
-                        let mut pick = 0;
-                        for_neighbours(width, height, r, c, |k| {
-                            if pick == 0 {
-                                pick = prev[k];
-                            }
-                        });
-                        if pick != 0 {
-                            labels[i] = pick;
-                            changed = true;
-                        }
+            for i in w + 1..free.len() - w - 1 {
+                if free[i] && prev[i] == 0 {
+                    let pick = nb
+                        .iter()
+                        .map(|&o| prev[i.wrapping_add_signed(o)])
+                        .find(|&l| l != 0)
+                        .unwrap_or(0);
+                    if pick != 0 {
+                        labels[i] = pick;
+                        changed = true;
                     }
                 }
             }
@@ -108,6 +90,8 @@ mod tests {
     #[test]
     fn matches_the_sweep_on_random_maps() {
         let (w, h) = (37, 23);
+        let wi = w as isize;
+        let nb = [-wi - 1, -wi, -wi + 1, -1, 1, wi - 1, wi, wi + 1];
         let mut state = 12345u64;
         let mut rnd = || {
             state = state
@@ -116,7 +100,12 @@ mod tests {
             (state >> 33) as u32
         };
         for _ in 0..20 {
-            let free: Vec<bool> = (0..w * h).map(|_| rnd() % 5 != 0).collect();
+            let free: Vec<bool> = (0..w * h)
+                .map(|i| {
+                    let (r, c) = (i / w, i % w);
+                    r > 0 && c > 0 && r + 1 < h && c + 1 < w && rnd() % 5 != 0
+                })
+                .collect();
             let mut a: Vec<u32> = (0..w * h)
                 .map(|i| {
                     if free[i] && rnd() % 60 == 0 {
@@ -127,8 +116,8 @@ mod tests {
                 })
                 .collect();
             let mut b = a.clone();
-            grow(w, h, &free, &mut a);
-            sweep(w, h, &free, &mut b);
+            grow(&nb, &free, &mut a);
+            sweep(w, &nb, &free, &mut b);
             assert_eq!(a, b);
         }
     }
