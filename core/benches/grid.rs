@@ -7,7 +7,7 @@
 use std::time::Instant;
 
 use roomtour_core::grid::distance::{distance_to_mask, distance_to_obstacles};
-use roomtour_core::grid::path::{CoarseGrid, PassMask, astar, dijkstra};
+use roomtour_core::grid::path::{CoarseGrid, PassMask, SearchGrid, astar, dijkstra};
 use roomtour_core::grid::{Cell, OccupancyGrid};
 use roomtour_core::robot::Pose2D;
 
@@ -28,50 +28,69 @@ fn building(w: usize, h: usize) -> OccupancyGrid {
     g
 }
 
+/// CPU time of this thread (ns), from the scheduler: unlike wall time it does not grow when
+/// other processes share the cores (the build machine runs several builds at once).
+fn cpu_ns() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    s.split_whitespace().next()?.parse().ok()
+}
+
+/// Runs `f` `runs` times after one warm-up; prints the mean CPU time and the fastest wall time.
 fn time<T>(label: &str, runs: usize, mut f: impl FnMut() -> T) -> T {
     let mut out = f();
-    let t = Instant::now();
+    let mut best_wall = f64::INFINITY;
+    let cpu0 = cpu_ns();
     for _ in 0..runs {
+        let t = Instant::now();
         out = f();
+        best_wall = best_wall.min(t.elapsed().as_secs_f64() * 1000.0);
     }
-    let ms = t.elapsed().as_secs_f64() * 1000.0 / runs as f64;
-    println!("{label:<44} {ms:>9.1} ms");
+    let cpu = match (cpu0, cpu_ns()) {
+        (Some(a), Some(b)) => format!("{:>9.1}", (b - a) as f64 / 1e6 / runs as f64),
+        _ => "        -".to_string(),
+    };
+    println!("| {label:<40} | {cpu} | {best_wall:>9.1} |");
     out
 }
 
 fn main() {
     let (w, h) = (2050, 2314);
     let g = building(w, h);
-    println!("grid {w}x{h} = {} cells, {} free", w * h, g.free_count());
+    println!("grid {w}x{h} = {} cells, {} free\n", w * h, g.free_count());
+    println!("| step | CPU ms | best wall ms |");
+    println!("| --- | --- | --- |");
     let field = time("distance_to_obstacles", 10, || distance_to_obstacles(&g));
     let mask: Vec<bool> = field.values().iter().map(|&d| d > 6.0).collect();
     time("distance_to_mask", 10, || {
         distance_to_mask(w, h, &mask).unwrap()
     });
     let m = PassMask::new(w, h, &mask).unwrap();
-    let tree = time("dijkstra (all cells, inflated)", 3, || {
-        dijkstra(&m, (130, 130)).unwrap()
-    });
+    let start = (130, 130);
     let far = (w - 130, h - 130);
-    println!(
-        "  path length {:.1} cells",
-        tree.distance(far.0, far.1).unwrap()
-    );
-    time("astar across the building", 3, || {
-        astar(&m, (130, 130), far).unwrap()
+    let tree = time("dijkstra (all cells)", 3, || dijkstra(&m, start).unwrap());
+    let sg = time("SearchGrid::new", 3, || SearchGrid::new(&m));
+    time("dijkstra on a prepared SearchGrid", 3, || {
+        sg.dijkstra(start).unwrap()
     });
+    time("astar across the building", 3, || {
+        astar(&m, start, far).unwrap()
+    });
+    time("astar on a prepared SearchGrid", 3, || {
+        sg.astar(start, far).unwrap()
+    });
+    let exact = tree.distance(far.0, far.1).unwrap();
+    println!("\nfull-resolution path length corner to corner: {exact:.1} cells");
     for factor in [2, 4] {
-        let c = time(&format!("CoarseGrid::new factor {factor}"), 3, || {
-            CoarseGrid::new(&m, factor).unwrap()
-        });
-        let s = c.to_coarse(130, 130);
-        let t = time(&format!("dijkstra on coarse (factor {factor})"), 3, || {
-            dijkstra(&c, s).unwrap()
-        });
+        let label = format!("CoarseGrid::new (factor {factor})");
+        let c = time(&label, 3, || CoarseGrid::new(&m, factor).unwrap());
+        let s = c.to_coarse(start.0, start.1);
+        let label = format!("dijkstra on coarse (factor {factor})");
+        let t = time(&label, 3, || dijkstra(&c, s).unwrap());
         let (fc, fr) = c.to_coarse(far.0, far.1);
+        let len = t.distance(fc, fr).unwrap() * factor as f64;
         println!(
-            "  coarse length × factor {:.1} cells",
-            t.distance(fc, fr).unwrap() * factor as f64
+            "factor {factor}: length × factor {len:.1} cells ({:+.2} %)",
+            (len / exact - 1.0) * 100.0
         );
     }
 }

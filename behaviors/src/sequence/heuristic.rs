@@ -1,6 +1,8 @@
 //! A heuristic closed tour for many rooms: nearest neighbour from several first rooms, each
 //! improved by 2-opt and Or-opt (moving runs of 1–3 rooms, either way round) until neither
-//! finds a shorter tour; the best is kept. Assumes a symmetric matrix (path lengths are).
+//! finds a shorter tour; then the best is kicked [`KICKS`] times (a random double bridge,
+//! which 2-opt and Or-opt cannot undo in one move) and improved again, keeping any better
+//! tour (iterated local search, deterministic). Assumes a symmetric matrix (path lengths are).
 
 use super::Tour;
 use super::matrix::DistanceMatrix;
@@ -8,6 +10,9 @@ use super::matrix::DistanceMatrix;
 /// How many different first rooms the nearest-neighbour construction is started from (all of
 /// them when there are fewer rooms).
 pub const STARTS: usize = 24;
+
+/// How many double-bridge kicks the best tour gets.
+pub const KICKS: usize = 100;
 
 /// Improvements smaller than this (m) are not taken, so the local search always ends.
 const EPS: f64 = 1e-9;

@@ -1,6 +1,6 @@
 //! Distance matrices: path lengths between the start and the room centres on the inflated map.
 
-use roomtour_core::grid::path::{CoarseGrid, Passable, dijkstra_to};
+use roomtour_core::grid::path::{CoarseGrid, Passable, SearchGrid, dijkstra_to};
 
 use super::SequenceError;
 use crate::inflation::InflatedMap;
@@ -181,6 +181,7 @@ fn matrix_on<P: Passable>(
     cells: &[Option<(usize, usize)>],
     scale: f64,
 ) -> Result<DistanceMatrix, SequenceError> {
+    let grid = SearchGrid::new(grid);
     let n = cells.len();
     let mut values = vec![f64::INFINITY; n * n];
     for i in 0..n {
@@ -190,7 +191,7 @@ fn matrix_on<P: Passable>(
         if later.is_empty() {
             continue;
         }
-        let tree = dijkstra_to(grid, source, &later)?;
+        let tree = grid.dijkstra_to(source, &later)?;
         for j in i + 1..n {
             if let Some((c, r)) = cells[j]
                 && let Some(d) = tree.distance(c, r)

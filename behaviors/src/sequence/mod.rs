@@ -13,7 +13,7 @@ pub mod held_karp;
 pub mod heuristic;
 pub mod matrix;
 
-use roomtour_core::grid::path::{GridPath, PathError, astar};
+use roomtour_core::grid::path::{GridPath, PathError, SearchGrid};
 use thiserror::Error;
 
 use crate::inflation::InflatedMap;
@@ -141,13 +141,14 @@ impl TourPlan {
         nodes.push(0);
         nodes.extend(self.order.iter().map(|r| r + 1));
         nodes.push(0);
+        let grid = SearchGrid::new(map);
         let mut out = Vec::with_capacity(nodes.len());
         for leg in nodes.windows(2) {
             let (Some(a), Some(b)) = (self.cells[leg[0]], self.cells[leg[1]]) else {
                 continue;
             };
             if leg[0] != leg[1] {
-                out.push(astar(map, a, b)?);
+                out.push(grid.astar(a, b)?);
             }
         }
         Ok(out)

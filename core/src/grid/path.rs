@@ -6,6 +6,8 @@
 //!   targets are settled), with path reconstruction — one search per room centre gives a whole
 //!   row of a distance matrix instead of one A* per pair.
 //! * [`nearest_target`]: the target nearest by path length (greedy "cheapest next").
+//! * [`SearchGrid`]: a grid prepared once for many searches (the functions above build one per
+//!   call);
 //! * [`CoarseGrid`]: a downsampled passability grid (a block is passable iff all its cells are),
 //!   to search big maps quickly where cell-exact lengths are not needed.
 //!
@@ -183,27 +185,6 @@ const MOVES: [(isize, isize, f64); 8] = [
 /// Marks "no parent" in a search tree.
 const NO_PARENT: u8 = u8::MAX;
 
-/// Calls `visit(move index, neighbour index, cost)` for every legal move out of cell `i`.
-#[inline]
-fn for_each_move<P: Passable>(p: &P, i: usize, mut visit: impl FnMut(u8, usize, f64)) {
-    let w = p.width();
-    let h = p.height();
-    let (c, r) = (i % w, i / w);
-    for (m, &(dc, dr, cost)) in MOVES.iter().enumerate() {
-        let (Some(nc), Some(nr)) = (c.checked_add_signed(dc), r.checked_add_signed(dr)) else {
-            continue;
-        };
-        if nc >= w || nr >= h || !p.is_passable(nc, nr) {
-            continue;
-        }
-        // No corner cutting: both orthogonal cells of a diagonal step must be passable.
-        if dc != 0 && dr != 0 && !(p.is_passable(nc, r) && p.is_passable(c, nr)) {
-            continue;
-        }
-        visit(m as u8, nr * w + nc, cost);
-    }
-}
-
 /// Octile distance: the exact length of the shortest obstacle-free 8-connected path.
 fn octile(a: (usize, usize), b: (usize, usize)) -> f64 {
     let dx = a.0.abs_diff(b.0) as f64;
@@ -239,26 +220,6 @@ impl Ord for Entry {
     }
 }
 
-fn check_cell<P: Passable>(
-    p: &P,
-    what: &'static str,
-    (col, row): (usize, usize),
-) -> Result<usize, PathError> {
-    if col >= p.width() || row >= p.height() {
-        return Err(PathError::OutOfGrid {
-            what,
-            col,
-            row,
-            width: p.width(),
-            height: p.height(),
-        });
-    }
-    if !p.is_passable(col, row) {
-        return Err(PathError::Blocked { what, col, row });
-    }
-    Ok(row * p.width() + col)
-}
-
 /// Follows `parent` moves back from `goal` to the root.
 fn walk_back(width: usize, parent: &[u8], goal: usize) -> Vec<(usize, usize)> {
     let mut cells = Vec::new();
@@ -279,6 +240,272 @@ fn walk_back(width: usize, parent: &[u8], goal: usize) -> Vec<(usize, usize)> {
     cells
 }
 
+/// A passability grid prepared for repeated searches: for every cell the set of legal moves
+/// (inside the grid, onto a passable cell, no corner cutting) as one byte, so a search never
+/// asks the [`Passable`] again nor divides to find a cell's neighbours. Build it once and run
+/// many searches on it (e.g. one per row of a distance matrix). The free functions
+/// ([`astar`], [`dijkstra`], …) build one per call.
+#[derive(Debug, Clone)]
+pub struct SearchGrid {
+    width: usize,
+    height: usize,
+    passable: Vec<bool>,
+    /// Bit `m` set: move `MOVES[m]` is legal from this cell.
+    moves: Vec<u8>,
+    /// Index offset of each move.
+    offsets: [isize; 8],
+}
+
+impl SearchGrid {
+    /// Prepares `p` for searching.
+    pub fn new<P: Passable>(p: &P) -> Self {
+        let (w, h) = (p.width(), p.height());
+        let mut passable = vec![false; w * h];
+        for r in 0..h {
+            for c in 0..w {
+                passable[r * w + c] = p.is_passable(c, r);
+            }
+        }
+        let mut moves = vec![0u8; w * h];
+        let ok = |c: usize, r: usize, dc: isize, dr: isize| -> bool {
+            match (c.checked_add_signed(dc), r.checked_add_signed(dr)) {
+                (Some(nc), Some(nr)) => nc < w && nr < h && passable[nr * w + nc],
+                _ => false,
+            }
+        };
+        for r in 0..h {
+            for c in 0..w {
+                if !passable[r * w + c] {
+                    continue;
+                }
+                let mut bits = 0u8;
+                for (m, &(dc, dr, _)) in MOVES.iter().enumerate() {
+                    // No corner cutting: a diagonal step needs both orthogonal cells.
+                    let legal = ok(c, r, dc, dr)
+                        && (dc == 0 || dr == 0 || (ok(c, r, dc, 0) && ok(c, r, 0, dr)));
+                    if legal {
+                        bits |= 1 << m;
+                    }
+                }
+                moves[r * w + c] = bits;
+            }
+        }
+        let wi = w as isize;
+        let offsets = MOVES.map(|(dc, dr, _)| dr * wi + dc);
+        Self {
+            width: w,
+            height: h,
+            passable,
+            moves,
+            offsets,
+        }
+    }
+
+    /// Calls `visit(move, neighbour, cost)` for every legal move out of cell index `i`.
+    #[inline]
+    fn each_move(&self, i: usize, mut visit: impl FnMut(u8, usize, f64)) {
+        let mut bits = self.moves[i];
+        while bits != 0 {
+            let m = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            // Legal moves stay inside the grid, so the offset lands on a valid index.
+            visit(m as u8, i.wrapping_add_signed(self.offsets[m]), MOVES[m].2);
+        }
+    }
+
+    fn check_cell(
+        &self,
+        what: &'static str,
+        (col, row): (usize, usize),
+    ) -> Result<usize, PathError> {
+        if col >= self.width || row >= self.height {
+            return Err(PathError::OutOfGrid {
+                what,
+                col,
+                row,
+                width: self.width,
+                height: self.height,
+            });
+        }
+        if !self.passable[row * self.width + col] {
+            return Err(PathError::Blocked { what, col, row });
+        }
+        Ok(row * self.width + col)
+    }
+
+    /// The shortest path from `start` to `goal` (cells as (`col`, `row`)), by A* with the
+    /// octile heuristic (consistent, so the result is optimal).
+    pub fn astar(
+        &self,
+        start: (usize, usize),
+        goal: (usize, usize),
+    ) -> Result<GridPath, PathError> {
+        let s = self.check_cell("start", start)?;
+        let g = self.check_cell("goal", goal)?;
+        let w = self.width;
+        let n = w * self.height;
+        let mut dist = vec![f64::INFINITY; n];
+        let mut parent = vec![NO_PARENT; n];
+        let mut closed = vec![false; n];
+        let mut heap = BinaryHeap::new();
+        dist[s] = 0.0;
+        heap.push(Entry {
+            key: octile(start, goal),
+            cell: s,
+        });
+        while let Some(Entry { cell, .. }) = heap.pop() {
+            if closed[cell] {
+                continue;
+            }
+            closed[cell] = true;
+            if cell == g {
+                return Ok(GridPath {
+                    cells: walk_back(w, &parent, g),
+                    length: dist[g],
+                });
+            }
+            let d = dist[cell];
+            self.each_move(cell, |m, next, cost| {
+                let nd = d + cost;
+                if nd < dist[next] && !closed[next] {
+                    dist[next] = nd;
+                    parent[next] = m;
+                    heap.push(Entry {
+                        key: nd + octile((next % w, next / w), goal),
+                        cell: next,
+                    });
+                }
+            });
+        }
+        Err(PathError::NoPath(start.0, start.1, goal.0, goal.1))
+    }
+
+    /// Distances from `source` to every reachable cell.
+    pub fn dijkstra(&self, source: (usize, usize)) -> Result<SearchTree, PathError> {
+        self.search(source, &[], Stop::AllTargets).map(|(t, _)| t)
+    }
+
+    /// See [`dijkstra_to`].
+    pub fn dijkstra_to(
+        &self,
+        source: (usize, usize),
+        targets: &[(usize, usize)],
+    ) -> Result<SearchTree, PathError> {
+        self.search(source, targets, Stop::AllTargets)
+            .map(|(t, _)| t)
+    }
+
+    /// See [`nearest_target`].
+    pub fn nearest_target(
+        &self,
+        source: (usize, usize),
+        targets: &[(usize, usize)],
+    ) -> Result<Option<(usize, GridPath)>, PathError> {
+        let (tree, first) = self.search(source, targets, Stop::FirstTarget)?;
+        Ok(first.and_then(|cell| {
+            let (c, r) = (cell % tree.width, cell / tree.width);
+            let k = targets.iter().position(|&t| t == (c, r))?;
+            Some((k, tree.path_to(c, r)?))
+        }))
+    }
+
+    /// Dijkstra with a bucket queue: every move costs 1 or √2 ≥ 1, so all cells whose
+    /// distance lies in [k, k + 1) are final once bucket k is reached (none of them can improve
+    /// another by a move), and can be settled in any order. Three buckets suffice (moves reach
+    /// at most 2 buckets ahead), and each queue operation is O(1).
+    ///
+    /// Returns the tree and, for [`Stop::FirstTarget`], the nearest target cell.
+    fn search(
+        &self,
+        source: (usize, usize),
+        targets: &[(usize, usize)],
+        stop: Stop,
+    ) -> Result<(SearchTree, Option<usize>), PathError> {
+        let s = self.check_cell("source", source)?;
+        let (w, h) = (self.width, self.height);
+        let n = w * h;
+        let mut dist = vec![f64::INFINITY; n];
+        let mut parent = vec![NO_PARENT; n];
+        let mut settled = vec![false; n];
+        let mut is_target = vec![false; if targets.is_empty() { 0 } else { n }];
+        let mut open_targets = 0usize;
+        for &(c, r) in targets {
+            if c < w && r < h && self.passable[r * w + c] && !is_target[r * w + c] {
+                is_target[r * w + c] = true;
+                open_targets += 1;
+            }
+        }
+        let stop_early = !targets.is_empty();
+        dist[s] = 0.0;
+        let mut first: Option<usize> = None;
+        if !(stop_early && open_targets == 0) {
+            let mut buckets: [Vec<usize>; 3] = [vec![s], Vec::new(), Vec::new()];
+            let mut k = 0usize;
+            let mut current = Vec::new();
+            'outer: while buckets.iter().any(|b| !b.is_empty()) {
+                std::mem::swap(&mut current, &mut buckets[k % 3]);
+                for &cell in &current {
+                    if settled[cell] {
+                        continue;
+                    }
+                    settled[cell] = true;
+                    if stop_early && is_target[cell] {
+                        open_targets -= 1;
+                        if first.is_none_or(|f| dist[cell] < dist[f]) {
+                            first = Some(cell);
+                        }
+                        if open_targets == 0 {
+                            break 'outer;
+                        }
+                    }
+                    let d = dist[cell];
+                    self.each_move(cell, |m, next, cost| {
+                        let nd = d + cost;
+                        if nd < dist[next] {
+                            dist[next] = nd;
+                            parent[next] = m;
+                            buckets[(nd as usize) % 3].push(next);
+                        }
+                    });
+                }
+                current.clear();
+                // The nearest target is known once its whole bucket is settled.
+                if stop == Stop::FirstTarget && first.is_some() {
+                    break;
+                }
+                k += 1;
+            }
+        }
+        // Tentative distances of unsettled cells are upper bounds, not lengths: drop them.
+        for (d, &done) in dist.iter_mut().zip(&settled) {
+            if !done {
+                *d = f64::INFINITY;
+            }
+        }
+        dist[s] = 0.0;
+        let tree = SearchTree {
+            width: w,
+            height: h,
+            source,
+            dist,
+            parent,
+        };
+        Ok((tree, first))
+    }
+}
+
+impl Passable for SearchGrid {
+    fn width(&self) -> usize {
+        self.width
+    }
+    fn height(&self) -> usize {
+        self.height
+    }
+    fn is_passable(&self, col: usize, row: usize) -> bool {
+        self.passable[row * self.width + col]
+    }
+}
+
 /// The shortest path from `start` to `goal` (cells as (`col`, `row`)), by A* with the octile
 /// heuristic (consistent, so the result is optimal).
 pub fn astar<P: Passable>(
@@ -286,44 +513,7 @@ pub fn astar<P: Passable>(
     start: (usize, usize),
     goal: (usize, usize),
 ) -> Result<GridPath, PathError> {
-    let s = check_cell(p, "start", start)?;
-    let g = check_cell(p, "goal", goal)?;
-    let n = p.width() * p.height();
-    let mut dist = vec![f64::INFINITY; n];
-    let mut parent = vec![NO_PARENT; n];
-    let mut closed = vec![false; n];
-    let mut heap = BinaryHeap::new();
-    dist[s] = 0.0;
-    heap.push(Entry {
-        key: octile(start, goal),
-        cell: s,
-    });
-    while let Some(Entry { cell, .. }) = heap.pop() {
-        if closed[cell] {
-            continue;
-        }
-        closed[cell] = true;
-        if cell == g {
-            return Ok(GridPath {
-                cells: walk_back(p.width(), &parent, g),
-                length: dist[g],
-            });
-        }
-        let d = dist[cell];
-        let w = p.width();
-        for_each_move(p, cell, |m, next, cost| {
-            let nd = d + cost;
-            if nd < dist[next] {
-                dist[next] = nd;
-                parent[next] = m;
-                heap.push(Entry {
-                    key: nd + octile((next % w, next / w), goal),
-                    cell: next,
-                });
-            }
-        });
-    }
-    Err(PathError::NoPath(start.0, start.1, goal.0, goal.1))
+    SearchGrid::new(p).astar(start, goal)
 }
 
 /// Shortest-path distances from one source to cells of a grid, with the tree to rebuild paths.
@@ -385,7 +575,7 @@ impl SearchTree {
 
 /// Distances from `source` to every reachable cell (Dijkstra).
 pub fn dijkstra<P: Passable>(p: &P, source: (usize, usize)) -> Result<SearchTree, PathError> {
-    dijkstra_to(p, source, &[])
+    SearchGrid::new(p).dijkstra(source)
 }
 
 /// Dijkstra from `source` that stops as soon as every cell of `targets` is settled (or found
@@ -397,23 +587,18 @@ pub fn dijkstra_to<P: Passable>(
     source: (usize, usize),
     targets: &[(usize, usize)],
 ) -> Result<SearchTree, PathError> {
-    search(p, source, targets, Stop::AllTargets).map(|(tree, _)| tree)
+    SearchGrid::new(p).dijkstra_to(source, targets)
 }
 
-/// The target nearest to `source` by path length, and the path to it: Dijkstra that stops at
-/// the first target it settles, so it only explores a disc as large as that distance. `None`
-/// when no target is reachable. The index is into `targets`.
+/// The target nearest to `source` by path length, and the path to it: Dijkstra that stops
+/// once the nearest target is settled, so it only explores a disc about as large as that
+/// distance. `None` when no target is reachable. The index is into `targets`.
 pub fn nearest_target<P: Passable>(
     p: &P,
     source: (usize, usize),
     targets: &[(usize, usize)],
 ) -> Result<Option<(usize, GridPath)>, PathError> {
-    let (tree, first) = search(p, source, targets, Stop::FirstTarget)?;
-    Ok(first.and_then(|cell| {
-        let (c, r) = (cell % tree.width, cell / tree.width);
-        let k = targets.iter().position(|&t| t == (c, r))?;
-        Some((k, tree.path_to(c, r)?))
-    }))
+    SearchGrid::new(p).nearest_target(source, targets)
 }
 
 /// When a Dijkstra search may stop.
@@ -421,87 +606,8 @@ pub fn nearest_target<P: Passable>(
 enum Stop {
     /// When every target is settled (never, without targets).
     AllTargets,
-    /// At the first settled target.
+    /// Once the nearest target is settled.
     FirstTarget,
-}
-
-/// Dijkstra; returns the tree and the first target cell settled.
-fn search<P: Passable>(
-    p: &P,
-    source: (usize, usize),
-    targets: &[(usize, usize)],
-    stop: Stop,
-) -> Result<(SearchTree, Option<usize>), PathError> {
-    let s = check_cell(p, "source", source)?;
-    let (w, h) = (p.width(), p.height());
-    let n = w * h;
-    let mut dist = vec![f64::INFINITY; n];
-    let mut parent = vec![NO_PARENT; n];
-    let mut settled = vec![false; n];
-    let mut is_target = vec![false; if targets.is_empty() { 0 } else { n }];
-    let mut open_targets = 0usize;
-    for &(c, r) in targets {
-        if c < w && r < h && p.is_passable(c, r) && !is_target[r * w + c] {
-            is_target[r * w + c] = true;
-            open_targets += 1;
-        }
-    }
-    let stop_early = !targets.is_empty();
-    if stop_early && open_targets == 0 {
-        // Nothing to find: only the source is settled.
-        settled[s] = true;
-        dist[s] = 0.0;
-        let tree = SearchTree {
-            width: w,
-            height: h,
-            source,
-            dist,
-            parent,
-        };
-        return Ok((tree, None));
-    }
-    let mut first = None;
-    let mut heap = BinaryHeap::new();
-    dist[s] = 0.0;
-    heap.push(Entry { key: 0.0, cell: s });
-    while let Some(Entry { cell, key }) = heap.pop() {
-        if settled[cell] {
-            continue;
-        }
-        settled[cell] = true;
-        if stop_early && is_target[cell] {
-            first.get_or_insert(cell);
-            open_targets -= 1;
-            if open_targets == 0 || stop == Stop::FirstTarget {
-                break;
-            }
-        }
-        for_each_move(p, cell, |m, next, cost| {
-            let nd = key + cost;
-            if nd < dist[next] {
-                dist[next] = nd;
-                parent[next] = m;
-                heap.push(Entry {
-                    key: nd,
-                    cell: next,
-                });
-            }
-        });
-    }
-    // Tentative distances of unsettled cells are upper bounds, not lengths: drop them.
-    for (d, &done) in dist.iter_mut().zip(&settled) {
-        if !done {
-            *d = f64::INFINITY;
-        }
-    }
-    let tree = SearchTree {
-        width: w,
-        height: h,
-        source,
-        dist,
-        parent,
-    };
-    Ok((tree, first))
 }
 
 /// A downsampled passability grid: block (`bc`, `br`) covers the `factor × factor` cells from
@@ -820,6 +926,35 @@ mod tests {
                 }
                 Err(PathError::NoPath(..)) => prop_assert_eq!(t.distance(goal.0, goal.1), None),
                 Err(e) => prop_assert!(false, "unexpected {e}"),
+            }
+        }
+
+        #[test]
+        fn nearest_target_is_the_minimum_over_targets(
+            w in 1usize..16,
+            h in 1usize..16,
+            density in 0.0f64..0.4,
+            seed in any::<u64>(),
+            src in (0usize..16, 0usize..16),
+            targets in proptest::collection::vec((0usize..16, 0usize..16), 0..6),
+        ) {
+            let mut cells = random_mask(w, h, density, seed);
+            let start = (src.0 % w, src.1 % h);
+            cells[start.1 * w + start.0] = true;
+            let targets: Vec<(usize, usize)> = targets.iter().map(|t| (t.0 % w, t.1 % h)).collect();
+            let m = PassMask::new(w, h, &cells).unwrap();
+            let t = dijkstra(&m, start).unwrap();
+            let best = targets
+                .iter()
+                .filter_map(|&(c, r)| t.distance(c, r))
+                .fold(f64::INFINITY, f64::min);
+            match nearest_target(&m, start, &targets).unwrap() {
+                Some((k, p)) => {
+                    prop_assert!((p.length - best).abs() < 1e-9);
+                    prop_assert_eq!(p.cells.last(), Some(&targets[k]));
+                    assert_valid(&m, &p);
+                }
+                None => prop_assert!(best.is_infinite()),
             }
         }
 
