@@ -329,7 +329,13 @@ fn speed() {
             opts.matrix.coarse_factor = factor;
             let (matrix, pm) = timed(|| path_matrix(&map, &points, opts.matrix).unwrap());
             assert_eq!(pm.factor, factor);
-            let (tour, _) = timed(|| solve(&pm.matrix, opts.exact_limit));
+            // The scheduler's CPU clock ticks coarsely: time 10 solves.
+            let (tour, _) = timed(|| {
+                for _ in 0..10 {
+                    std::hint::black_box(solve(&pm.matrix, opts.exact_limit));
+                }
+            });
+            let tour = tour / 10.0;
             let plan = plan_tour(&map, start, &rooms, opts).unwrap();
             assert!(plan.unreachable.is_empty());
             let (paths, legs) = timed(|| plan.paths(&map).unwrap());

@@ -12,7 +12,7 @@ use super::matrix::DistanceMatrix;
 pub const STARTS: usize = 24;
 
 /// How many double-bridge kicks the best tour gets.
-pub const KICKS: usize = 100;
+pub const KICKS: usize = 1000;
 
 /// Improvements smaller than this (m) are not taken, so the local search always ends.
 const EPS: f64 = 1e-9;
@@ -20,29 +20,73 @@ const EPS: f64 = 1e-9;
 /// A short closed tour from node 0 through every other node of `m` and back.
 pub fn solve(m: &DistanceMatrix) -> Tour {
     let n = m.size();
-    if n <= 1 {
+    let mut firsts: Vec<usize> = (1..n).collect();
+    firsts.sort_by(|&a, &b| m.get(0, a).total_cmp(&m.get(0, b)));
+    firsts.truncate(STARTS);
+    let mut best: Option<(Vec<usize>, f64)> = None;
+    for first in firsts {
+        let mut tour = nearest_neighbour(m, first);
+        improve(m, &mut tour);
+        let length = m.tour_length(&tour[1..]);
+        if best.as_ref().is_none_or(|b| length < b.1 - EPS) {
+            best = Some((tour, length));
+        }
+    }
+    let Some((mut tour, mut length)) = best else {
+        // No rooms: the empty tour.
         return Tour {
             order: Vec::new(),
             length: 0.0,
         };
-    }
-    let mut firsts: Vec<usize> = (1..n).collect();
-    firsts.sort_by(|&a, &b| m.get(0, a).total_cmp(&m.get(0, b)));
-    firsts.truncate(STARTS);
-    let mut best: Option<Tour> = None;
-    for first in firsts {
-        let mut tour = nearest_neighbour(m, first);
-        improve(m, &mut tour);
-        let order = tour[1..].to_vec();
-        let length = m.tour_length(&order);
-        if best.as_ref().is_none_or(|b| length < b.length - EPS) {
-            best = Some(Tour { order, length });
+    };
+    if tour.len() >= 4 {
+        let mut rng = SplitMix(0x5EED ^ tour.len() as u64);
+        for _ in 0..KICKS {
+            let mut t = double_bridge(&tour, &mut rng);
+            improve(m, &mut t);
+            let l = m.tour_length(&t[1..]);
+            if l < length - EPS {
+                (tour, length) = (t, l);
+            }
         }
     }
-    best.unwrap_or(Tour {
-        order: Vec::new(),
-        length: 0.0,
-    })
+    Tour {
+        order: tour[1..].to_vec(),
+        length,
+    }
+}
+
+/// A small deterministic generator for the kicks (SplitMix64).
+struct SplitMix(u64);
+
+impl SplitMix {
+    /// A number in `0..n` (`n > 0`).
+    fn below(&mut self, n: usize) -> usize {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) % n as u64) as usize
+    }
+}
+
+/// `tour` cut at three random places with the two middle segments swapped:
+/// `[..a] [b..c] [a..b] [c..]`; node 0 stays first. Needs at least 4 nodes.
+fn double_bridge(tour: &[usize], rng: &mut SplitMix) -> Vec<usize> {
+    let n = tour.len();
+    let mut cuts = [
+        1 + rng.below(n - 1),
+        1 + rng.below(n - 1),
+        1 + rng.below(n - 1),
+    ];
+    cuts.sort_unstable();
+    let [a, b, c] = cuts;
+    let mut out = Vec::with_capacity(n);
+    out.extend_from_slice(&tour[..a]);
+    out.extend_from_slice(&tour[b..c]);
+    out.extend_from_slice(&tour[a..b]);
+    out.extend_from_slice(&tour[c..]);
+    out
 }
 
 /// The nearest-neighbour tour `[0, first, …]`.
