@@ -1,6 +1,6 @@
 //! A heuristic closed tour for many rooms: nearest neighbour from several first rooms, each
 //! improved by 2-opt and Or-opt (moving runs of 1–3 rooms, either way round) until neither
-//! finds a shorter tour; then the best is kicked [`KICKS`] times (a random double bridge,
+//! finds a shorter tour; then the best is kicked up to [`KICKS`] times (a random double bridge,
 //! which 2-opt and Or-opt cannot undo in one move) and improved again, keeping any better
 //! tour (iterated local search, deterministic). Assumes a symmetric matrix (path lengths are).
 
@@ -11,8 +11,11 @@ use super::matrix::DistanceMatrix;
 /// them when there are fewer rooms).
 pub const STARTS: usize = 24;
 
-/// How many double-bridge kicks the best tour gets.
+/// At most this many double-bridge kicks of the best tour…
 pub const KICKS: usize = 1000;
+
+/// … stopping after this many in a row that found nothing shorter.
+pub const STALL: usize = 300;
 
 /// Improvements smaller than this (m) are not taken, so the local search always ends.
 const EPS: f64 = 1e-9;
@@ -41,12 +44,19 @@ pub fn solve(m: &DistanceMatrix) -> Tour {
     };
     if tour.len() >= 4 {
         let mut rng = SplitMix(0x5EED ^ tour.len() as u64);
+        let mut stall = 0;
         for _ in 0..KICKS {
             let mut t = double_bridge(&tour, &mut rng);
             improve(m, &mut t);
             let l = m.tour_length(&t[1..]);
             if l < length - EPS {
                 (tour, length) = (t, l);
+                stall = 0;
+            } else {
+                stall += 1;
+                if stall >= STALL {
+                    break;
+                }
             }
         }
     }

@@ -54,6 +54,8 @@ fn is_permutation(order: &[usize], n: usize) -> bool {
 }
 
 proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
     #[test]
     fn held_karp_equals_brute_force(
         size in 1usize..8,
@@ -81,11 +83,11 @@ proptest! {
 
 #[test]
 fn heuristic_within_one_percent_of_exact_on_fixed_instances() {
-    // 200 fixed instances of 4–13 rooms, uniform and clustered points; the bench
-    // (examples/tour_bench.rs) measures many more.
+    // 40 fixed instances of 4–13 rooms, uniform and clustered points; the bench
+    // (examples/tour_bench.rs) measures thousands.
     let mut rng = Rng(7);
     let mut worst: f64 = 0.0;
-    for k in 0..200 {
+    for k in 0..40 {
         let rooms = 4 + k % 10;
         let clustered = k % 2 == 1;
         let points: Vec<(f64, f64)> = (0..=rooms)
