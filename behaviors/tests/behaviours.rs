@@ -260,6 +260,29 @@ mod inspect_room {
     }
 
     #[tokio::test]
+    async fn a_goal_the_robot_finds_blocked_becomes_a_live_obstacle() {
+        let (mock, ctx) = setup();
+        // The robot says the pose nearest the north-west corner is blocked.
+        mock.navigator.on_goal(
+            |g| g.x < 2.0 && g.y > 4.0,
+            Reply::fail(NavError::GoalBlocked { x: 1.05, y: 4.45 }),
+        );
+        let ran = run(state(&ctx), in_room(1)).await;
+        let rec = ledger(&ran).get(1).unwrap().clone();
+        assert_eq!(rec.count(PoseStatus::SkippedBlocked), 1);
+        assert_eq!(rec.count(PoseStatus::SkippedUnreachable), 0);
+        let sent = mock
+            .navigator
+            .goals()
+            .iter()
+            .filter(|g| g.x < 2.0 && g.y > 4.0)
+            .count();
+        assert_eq!(sent, 1, "not tried again once the map knows");
+        let map = ctx.inflated().await.unwrap();
+        assert!(!map.snapshot().is_free(1.05, 4.45));
+    }
+
+    #[tokio::test]
     async fn preempt_mid_goal_keeps_progress_and_a_rerun_carries_on() {
         let (mock, ctx) = setup();
         // Three poses succeed, the fourth hangs.

@@ -55,7 +55,8 @@ fn default_attempts() -> u32 {
 /// Drives to a pose facing the tool wagon (located by its marker or given) at
 /// `approach_radius_m` and changes to `tool`.
 ///
-/// Reads `markers` (only when `wagon_marker` is given); writes `tool`.
+/// Reads `markers` when `wagon_marker` is given and something wrote it (declared as an output
+/// so that it is optional); writes `tool`.
 ///
 /// Outcomes: `succeeded`, `aborted` (wagon unknown or unreachable, tool change failed, or the
 /// navigation server is gone).
@@ -98,15 +99,15 @@ impl State for ChangeTool {
         vec![Outcome::SUCCEEDED, Outcome::ABORTED]
     }
 
-    fn input_keys(&self) -> Vec<KeySpec> {
-        match self.params.wagon_marker {
-            Some(_) => vec![keys::MARKERS.spec()],
-            None => Vec::new(),
-        }
-    }
-
     fn output_keys(&self) -> Vec<KeySpec> {
-        vec![keys::TOOL.spec()]
+        // `markers` is read when present, never written: declaring it an output makes it
+        // optional for the build-time key check (a mission may reach the wagon before any
+        // detection ran, and then uses `wagon`).
+        let mut keys = vec![keys::TOOL.spec()];
+        if self.params.wagon_marker.is_some() {
+            keys.push(keys::MARKERS.spec());
+        }
+        keys
     }
 
     async fn execute(&mut self, ctx: &mut Context<'_>) -> Result<Outcome, StateError> {

@@ -44,7 +44,7 @@ impl State for Clean {
     }
 
     fn input_keys(&self) -> Vec<KeySpec> {
-        vec![keys::CURRENT_DIRT.spec()]
+        vec![keys::CURRENT_DIRT.spec(), keys::DIRT.spec()]
     }
 
     fn output_keys(&self) -> Vec<KeySpec> {

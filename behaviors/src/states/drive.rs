@@ -8,6 +8,7 @@ use tokio::sync::mpsc;
 
 use super::context::MissionContext;
 use super::{announce_finds, emit};
+use crate::inflation::LiveObstacle;
 use crate::mission::{GoalPurpose, MissionEvent};
 
 /// Robot poses closer than this to the last one sent (metres, or radians of heading) are not
@@ -112,7 +113,12 @@ pub(crate) async fn drive(
             trail.offer(ctx, pose);
             (true, None, DriveEnd::Reached(pose))
         }
-        ActionEnd::Aborted(e) => (false, Some(e.to_string()), DriveEnd::Failed(e)),
+        ActionEnd::Aborted(e) => {
+            if let NavError::GoalBlocked { x, y } = e {
+                learn_blocked(mission, x, y).await;
+            }
+            (false, Some(e.to_string()), DriveEnd::Failed(e))
+        }
         ActionEnd::Canceled if ctx.preempt_requested() => {
             (false, Some("canceled".into()), DriveEnd::Preempted)
         }
@@ -134,6 +140,16 @@ pub(crate) async fn drive(
         },
     );
     result
+}
+
+/// The robot found (`x`, `y`) blocked: put a live obstacle there, so that later checks (e.g.
+/// inspection poses close by) skip it instead of driving there again.
+async fn learn_blocked(mission: &MissionContext, x: f64, y: f64) {
+    if let Ok(map) = mission.inflated().await
+        && let Err(e) = map.add_obstacle(LiveObstacle { x, y, radius: 0.0 })
+    {
+        tracing::debug!("cannot mark ({x:.2}, {y:.2}) blocked: {e}");
+    }
 }
 
 /// The robot's pose from its pose source, if it answers.

@@ -121,7 +121,7 @@ impl State for GoToInspectLocation {
     }
 
     fn input_keys(&self) -> Vec<KeySpec> {
-        vec![keys::CURRENT_DIRT.spec()]
+        vec![keys::CURRENT_DIRT.spec(), keys::DIRT.spec()]
     }
 
     fn output_keys(&self) -> Vec<KeySpec> {

@@ -192,7 +192,11 @@ impl State for InspectRoom {
     }
 
     fn input_keys(&self) -> Vec<KeySpec> {
-        vec![keys::ROOM_PLAN.spec(), keys::CURRENT_ROOM.spec()]
+        vec![
+            keys::ROOM_PLAN.spec(),
+            keys::CURRENT_ROOM.spec(),
+            keys::ROOMS.spec(),
+        ]
     }
 
     fn output_keys(&self) -> Vec<KeySpec> {
