@@ -1,0 +1,477 @@
+//! `DetectionOn` / `DetectionOff`: switch the robot's detector and collect what it sees.
+//!
+//! `DetectionOn` subscribes to the detector *before* switching it on and starts a background
+//! collector task, so no detection is lost between the two. The collector transforms every
+//! detection to the map frame and merges it at once (dirt by position, markers by label,
+//! position and heading), while the mission goes on (e.g. `InspectRoom`). `DetectionOff` switches
+//! the detector off, lets the collector drain everything already sent, and merges the session
+//! into the `dirt` and `markers` userdata. The collector also ends when the machine around
+//! `DetectionOn` is preempted, or when the mission context is dropped.
+
+use std::sync::{Arc, Mutex};
+
+use async_trait::async_trait;
+use roomtour_core::robot::{Detection, Pose2D};
+use roomtour_core::{Context, Key, KeySpec, Outcome, State, StateError};
+use schemars::JsonSchema;
+use serde::Deserialize;
+use tokio::sync::broadcast;
+use tokio::task::JoinHandle;
+use tokio_util::sync::CancellationToken;
+
+use super::context::MissionContext;
+use super::{ParamError, emit, keys};
+use crate::detections::{DetectionMerger, LabelFilter, MergedDetection};
+use crate::mission::{
+    DirtLedger, DirtSpot, DirtStatus, Marker, MarkerList, MissionEvent, RoomLabels,
+};
+
+/// Parameters of `DetectionOn`.
+#[derive(Debug, Clone, PartialEq, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct DetectionOnParams {
+    /// Detection label of dirt.
+    pub dirt_label: String,
+    /// Labels starting with this are fiducial markers (e.g. `marker/7`).
+    pub marker_prefix: String,
+    /// Dirt detections closer than this (metres) to a known spot are merged into it.
+    pub dirt_merge_m: f64,
+    /// Marker detections with the same label closer than this (metres) are merged.
+    pub marker_merge_m: f64,
+}
+
+impl Default for DetectionOnParams {
+    fn default() -> Self {
+        Self {
+            dirt_label: "dirt".into(),
+            marker_prefix: "marker/".into(),
+            dirt_merge_m: 0.4,
+            marker_merge_m: 0.5,
+        }
+    }
+}
+
+impl DetectionOnParams {
+    fn check(&self) -> Result<(), ParamError> {
+        ParamError::positive("dirt_merge_m", self.dirt_merge_m)?;
+        ParamError::positive("marker_merge_m", self.marker_merge_m)?;
+        if self.dirt_label.is_empty() {
+            return Err(ParamError::new("dirt_label", "must not be empty"));
+        }
+        Ok(())
+    }
+}
+
+/// What one detection session collected.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Collected {
+    /// Dirt detections, merged within the session (map frame).
+    pub dirt: Vec<MergedDetection>,
+    /// Marker detections, merged within the session by label (map frame).
+    pub markers: Vec<MergedDetection>,
+    /// Detections received.
+    pub received: u64,
+    /// Detections lost because the collector fell behind the detector's channel.
+    pub lost: u64,
+    /// Detections with a label that is neither dirt nor a marker, or with a pose that is not
+    /// finite in the map frame.
+    pub ignored: u64,
+}
+
+impl Collected {
+    /// The session's dirt as a ledger (every spot unprocessed), tagged with rooms by `labels`.
+    pub fn dirt_ledger(&self, labels: Option<&RoomLabels>) -> DirtLedger {
+        let spots = self
+            .dirt
+            .iter()
+            .zip(1..)
+            .map(|(m, id)| {
+                let (x, y) = (m.pose.translation.x, m.pose.translation.y);
+                DirtSpot {
+                    id,
+                    x,
+                    y,
+                    detections: m.count,
+                    room: labels.map(|l| l.at(x, y)).filter(|r| *r != 0),
+                    status: DirtStatus::Unprocessed,
+                    attempts: 0,
+                    verified: false,
+                }
+            })
+            .collect();
+        DirtLedger { spots }
+    }
+
+    /// The session's markers as a marker list.
+    pub fn marker_list(&self) -> MarkerList {
+        MarkerList {
+            markers: self
+                .markers
+                .iter()
+                .map(|m| Marker {
+                    label: m.label.clone(),
+                    pose: Pose2D::from_isometry3(&m.pose),
+                    detections: m.count,
+                })
+                .collect(),
+        }
+    }
+}
+
+struct Running {
+    stop: CancellationToken,
+    task: JoinHandle<Collected>,
+    params: DetectionOnParams,
+    /// What an earlier collector gathered before it was cancelled (not yet merged by a
+    /// `DetectionOff`).
+    carried: Collected,
+}
+
+impl Collected {
+    /// Appends what `other` collected (merging into the ledgers happens in `DetectionOff`).
+    fn extend(&mut self, other: Collected) {
+        self.dirt.extend(other.dirt);
+        self.markers.extend(other.markers);
+        self.received += other.received;
+        self.lost += other.lost;
+        self.ignored += other.ignored;
+    }
+}
+
+/// The detection session of a mission: at most one collector runs at a time.
+#[derive(Default)]
+pub struct DetectionSession {
+    running: Mutex<Option<Running>>,
+    /// Finds not yet announced on the event stream (the collector has no event handle; the
+    /// running behaviours announce them).
+    announcements: Arc<Mutex<Vec<MissionEvent>>>,
+    /// The room labels, once map analysis has run, to tag dirt with the room it lies in.
+    labels: Mutex<Option<RoomLabels>>,
+}
+
+impl DetectionSession {
+    /// Whether a collector is running (started by `DetectionOn`, not yet stopped by
+    /// `DetectionOff` nor ended by the preemption of the machine around `DetectionOn`).
+    pub fn is_running(&self) -> bool {
+        lock(&self.running)
+            .as_ref()
+            .is_some_and(|r| !r.task.is_finished())
+    }
+
+    /// Lets `DetectionOff` tag dirt with the room it lies in.
+    pub fn set_labels(&self, labels: RoomLabels) {
+        *lock(&self.labels) = Some(labels);
+    }
+
+    fn labels(&self) -> Option<RoomLabels> {
+        lock(&self.labels).clone()
+    }
+
+    /// Takes the finds not yet announced.
+    pub fn take_announcements(&self) -> Vec<MissionEvent> {
+        std::mem::take(&mut *lock(&self.announcements))
+    }
+
+    /// Starts a collector on `rx`; `cancel` also ends it. Does nothing when one runs already.
+    /// What an ended, unmerged collector gathered is carried over to the new one.
+    async fn start(
+        &self,
+        rx: broadcast::Receiver<Detection>,
+        params: DetectionOnParams,
+        cancel: CancellationToken,
+    ) {
+        let ended = {
+            let mut running = lock(&self.running);
+            if running.as_ref().is_some_and(|r| !r.task.is_finished()) {
+                return;
+            }
+            running.take()
+        };
+        let mut carried = Collected::default();
+        if let Some(old) = ended {
+            carried.extend(old.carried);
+            // A collector that panicked leaves nothing to carry.
+            carried.extend(old.task.await.unwrap_or_default());
+        }
+        let task = tokio::spawn(collect(
+            rx,
+            cancel.clone(),
+            params.clone(),
+            Arc::clone(&self.announcements),
+        ));
+        *lock(&self.running) = Some(Running {
+            stop: cancel,
+            task,
+            params,
+            carried,
+        });
+    }
+
+    /// Stops the collector and returns what it collected with the parameters it ran with;
+    /// `None` when none was started.
+    async fn stop(&self) -> Option<Result<(Collected, DetectionOnParams), StateError>> {
+        let running = lock(&self.running).take()?;
+        running.stop.cancel();
+        let mut all = running.carried;
+        Some(match running.task.await {
+            Ok(c) => {
+                all.extend(c);
+                Ok((all, running.params))
+            }
+            Err(e) => Err(StateError::failed(format!(
+                "detection collector failed: {e}"
+            ))),
+        })
+    }
+}
+
+impl Drop for DetectionSession {
+    fn drop(&mut self) {
+        if let Some(running) = lock(&self.running).take() {
+            running.stop.cancel();
+        }
+    }
+}
+
+/// Locks a mutex; a poisoned lock only means a holder panicked, the data is still whole
+/// (every critical section here is a single assignment or push).
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// The merger of one label filter, announcing every new object.
+struct Gatherer {
+    merger: DetectionMerger,
+}
+
+impl Gatherer {
+    fn new(filter: LabelFilter, merge_m: f64) -> Option<Self> {
+        DetectionMerger::new(filter, merge_m)
+            .ok()
+            .map(|merger| Self { merger })
+    }
+
+    /// Adds `d`; `Some(Ok(index))` when it is the first detection of a new object,
+    /// `Some(Err(()))` when its pose is unusable, `None` otherwise.
+    fn add(&mut self, d: &Detection) -> Option<Result<usize, ()>> {
+        match self.merger.add(d) {
+            Ok(Some(i)) if self.merger.merged()[i].count == 1 => Some(Ok(i)),
+            Ok(_) => None,
+            Err(_) => Some(Err(())),
+        }
+    }
+}
+
+async fn collect(
+    mut rx: broadcast::Receiver<Detection>,
+    stop: CancellationToken,
+    params: DetectionOnParams,
+    announcements: Arc<Mutex<Vec<MissionEvent>>>,
+) -> Collected {
+    let mut c = Collected::default();
+    // Both distances were checked when the behaviour was built, so the mergers exist.
+    let (Some(mut dirt), Some(mut markers)) = (
+        Gatherer::new(
+            LabelFilter::Exact(vec![params.dirt_label.clone()]),
+            params.dirt_merge_m,
+        ),
+        Gatherer::new(
+            LabelFilter::Prefix(params.marker_prefix.clone()),
+            params.marker_merge_m,
+        ),
+    ) else {
+        return c;
+    };
+    let mut take = |d: Detection, c: &mut Collected| {
+        c.received += 1;
+        let (gatherer, is_dirt) = if d.label == params.dirt_label {
+            (&mut dirt, true)
+        } else if d.label.starts_with(&params.marker_prefix) {
+            (&mut markers, false)
+        } else {
+            c.ignored += 1;
+            return;
+        };
+        match gatherer.add(&d) {
+            Some(Ok(i)) => {
+                let m = &gatherer.merger.merged()[i];
+                let event = if is_dirt {
+                    MissionEvent::DirtFound {
+                        id: i as u32 + 1,
+                        x: m.pose.translation.x,
+                        y: m.pose.translation.y,
+                    }
+                } else {
+                    MissionEvent::MarkerFound {
+                        label: m.label.clone(),
+                        pose: Pose2D::from_isometry3(&m.pose),
+                    }
+                };
+                lock(&announcements).push(event);
+            }
+            Some(Err(())) => c.ignored += 1,
+            None => {}
+        }
+    };
+    loop {
+        tokio::select! {
+            biased;
+            r = rx.recv() => match r {
+                Ok(d) => take(d, &mut c),
+                Err(broadcast::error::RecvError::Lagged(n)) => c.lost += n,
+                Err(broadcast::error::RecvError::Closed) => break,
+            },
+            _ = stop.cancelled() => {
+                // Everything sent before the stop is already in the channel: drain it.
+                loop {
+                    match rx.try_recv() {
+                        Ok(d) => take(d, &mut c),
+                        Err(broadcast::error::TryRecvError::Lagged(n)) => c.lost += n,
+                        Err(_) => break,
+                    }
+                }
+                break;
+            }
+        }
+    }
+    c.dirt = dirt.merger.into_merged();
+    c.markers = markers.merger.into_merged();
+    c
+}
+
+/// Switches detection on and starts collecting (see the module docs).
+///
+/// Outcomes: `succeeded`; `aborted` when the detector cannot be switched on.
+pub struct DetectionOn {
+    params: DetectionOnParams,
+    mission: Arc<MissionContext>,
+}
+
+impl DetectionOn {
+    /// The behaviour with `params`.
+    pub fn new(
+        params: DetectionOnParams,
+        mission: Arc<MissionContext>,
+    ) -> Result<Self, ParamError> {
+        params.check()?;
+        Ok(Self { params, mission })
+    }
+}
+
+#[async_trait]
+impl State for DetectionOn {
+    fn outcomes(&self) -> Vec<Outcome> {
+        vec![Outcome::SUCCEEDED, Outcome::ABORTED]
+    }
+
+    async fn execute(&mut self, ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
+        let session = self.mission.detection();
+        if session.is_running() {
+            return Ok(Outcome::SUCCEEDED);
+        }
+        let detector = &self.mission.robot().detector;
+        // Subscribe first: nothing detected after switching on can be missed.
+        let rx = detector.subscribe();
+        if let Err(e) = detector.set_enabled(true).await {
+            tracing::warn!(path = %ctx.path(), "cannot switch detection on: {e}");
+            return Ok(Outcome::ABORTED);
+        }
+        session
+            .start(rx, self.params.clone(), ctx.cancel_token())
+            .await;
+        emit(ctx, MissionEvent::DetectionStarted);
+        Ok(Outcome::SUCCEEDED)
+    }
+}
+
+/// Parameters of `DetectionOff` (none).
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct DetectionOffParams {}
+
+/// Switches detection off and merges what the session collected into the `dirt` and `markers`
+/// userdata (created when absent).
+///
+/// Outcomes: `succeeded`; `aborted` when the detector cannot be switched off (what was collected
+/// is merged all the same).
+pub struct DetectionOff {
+    mission: Arc<MissionContext>,
+}
+
+impl DetectionOff {
+    /// The behaviour.
+    pub fn new(
+        _params: DetectionOffParams,
+        mission: Arc<MissionContext>,
+    ) -> Result<Self, ParamError> {
+        Ok(Self { mission })
+    }
+}
+
+#[async_trait]
+impl State for DetectionOff {
+    fn outcomes(&self) -> Vec<Outcome> {
+        vec![Outcome::SUCCEEDED, Outcome::ABORTED]
+    }
+
+    fn output_keys(&self) -> Vec<KeySpec> {
+        vec![keys::DIRT.spec(), keys::MARKERS.spec()]
+    }
+
+    async fn execute(&mut self, ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
+        let switched_off = self.mission.robot().detector.set_enabled(false).await;
+        let session = self.mission.detection();
+        let Some(stopped) = session.stop().await else {
+            return Ok(if switched_off.is_ok() {
+                Outcome::SUCCEEDED
+            } else {
+                Outcome::ABORTED
+            });
+        };
+        let (collected, params) = stopped?;
+        for e in session.take_announcements() {
+            emit(ctx, e);
+        }
+        let mut dirt: DirtLedger = read_or_default(ctx, &keys::DIRT)?;
+        let session_dirt = collected.dirt_ledger(session.labels().as_ref());
+        let new = dirt.absorb(&session_dirt, params.dirt_merge_m);
+        let mut markers: MarkerList = read_or_default(ctx, &keys::MARKERS)?;
+        markers.absorb(&collected.marker_list(), params.marker_merge_m);
+        ctx.set(&keys::DIRT, dirt)?;
+        ctx.set(&keys::MARKERS, markers)?;
+        if collected.lost > 0 {
+            tracing::warn!(
+                path = %ctx.path(),
+                "detection collector fell behind and lost {} detections",
+                collected.lost
+            );
+        }
+        emit(
+            ctx,
+            MissionEvent::DetectionStopped {
+                detections: collected.received,
+                lost: collected.lost,
+                new_dirt: new.len(),
+            },
+        );
+        match switched_off {
+            Ok(()) => Ok(Outcome::SUCCEEDED),
+            Err(e) => {
+                tracing::warn!(path = %ctx.path(), "cannot switch detection off: {e}");
+                Ok(Outcome::ABORTED)
+            }
+        }
+    }
+}
+
+/// The value of an output key, or the default when nothing has written it yet.
+pub(crate) fn read_or_default<T>(ctx: &Context<'_>, key: &Key<T>) -> Result<T, StateError>
+where
+    T: roomtour_core::Value + Default,
+{
+    if ctx.contains(key.name())? {
+        Ok(ctx.get(key)?)
+    } else {
+        Ok(T::default())
+    }
+}
