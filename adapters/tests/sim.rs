@@ -110,18 +110,11 @@ async fn path_goes_around_obstacles_and_keeps_clear_of_walls() {
     let top = report.trajectory.iter().map(|p| p.y).fold(0.0, f64::max);
     assert!(top > 4.5 && top < 5.5, "{top}");
     // Every pose keeps the robot radius (0.25 m) off the walls, give or take a cell.
+    let clearance = roomtour_core::grid::distance::distance_to_obstacles(&map);
     for p in &report.trajectory {
-        for r in 0..map.height() {
-            for c in 0..map.width() {
-                if !map.is_free(c, r) {
-                    let (x, y) = map.cell_center(c, r);
-                    assert!(
-                        (x - p.x).hypot(y - p.y) > 0.25 - 0.05,
-                        "{p:?} near ({x}, {y})"
-                    );
-                }
-            }
-        }
+        let (c, r) = map.cell_at(p.x, p.y).unwrap();
+        let d = clearance.get_m(c, r, map.resolution()).unwrap();
+        assert!(d >= 0.25 - 0.05, "{p:?} is {d} m from a wall");
     }
 }
 
@@ -818,4 +811,58 @@ fn huge_maps_are_refused() {
         Simulator::new(map, World::default(), SimConfig::default()),
         Err(SimError::MapTooLarge { .. })
     ));
+}
+
+#[test]
+fn hostile_world_files_are_refused() {
+    // An alias bomb: each level references the previous one ten times.
+    let mut bomb = String::from("a0: &a0 [x, x, x, x, x, x, x, x, x, x]\n");
+    for i in 1..12 {
+        let refs = vec![format!("*a{}", i - 1); 10].join(", ");
+        bomb.push_str(&format!("a{i}: &a{i} [{refs}]\n"));
+    }
+    assert!(World::parse(&bomb, "bomb.yaml").is_err());
+    let deep = format!("dirt: {}{}\n", "[".repeat(100_000), "]".repeat(100_000));
+    assert!(World::parse(&deep, "deep.yaml").is_err());
+    // Too many objects for the simulator (checked on the parsed world).
+    let world = World {
+        dirt: vec![
+            DirtSpot {
+                x: 1.0,
+                y: 1.0,
+                radius: 0.05
+            };
+            roomtour_adapters::sim::MAX_WORLD_OBJECTS + 1
+        ],
+        ..World::default()
+    };
+    let (field, message) = world.validate().unwrap_err();
+    assert_eq!(field, "dirt");
+    assert!(message.contains("at most"), "{message}");
+}
+
+#[test]
+fn the_readme_shows_the_example_world_file() {
+    let readme = include_str!("../../README.md");
+    assert!(
+        readme.contains(EXAMPLE_WORLD),
+        "README section \"The simulator\" must show adapters/tests/data/world.yaml verbatim"
+    );
+}
+
+#[tokio::test]
+async fn a_resumed_mission_restores_pose_and_cleaned_dirt() {
+    let s = sim(common::room(10.0, 6.0), tool_world());
+    assert!(!s.restore_pose(Pose2D::new(0.02, 3.0, 0.0)));
+    assert!(s.restore_pose(Pose2D::new(5.0, 3.0, 1.0)));
+    assert_eq!(
+        s.robot().pose.pose().await.unwrap(),
+        Pose2D::new(5.0, 3.0, 1.0)
+    );
+    assert_eq!(s.report().path_length_m, 0.0);
+    assert_eq!(s.restore_cleaned(6.1, 3.0), 2);
+    assert_eq!(s.report().dirt_cleaned, 2);
+    // Navigation goes on from the restored pose.
+    assert!(go(&s.robot(), 5.0, 1.0, 0.0).await.is_succeeded());
+    assert!((s.report().path_length_m - 2.0).abs() < 1e-6);
 }

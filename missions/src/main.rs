@@ -28,6 +28,8 @@ enum Commands {
     Schema(cli::schema::Args),
     /// Split a map into rooms and write labels, a picture and room facts.
     Segment(cli::segment::Args),
+    /// Replay a recorded trace in the viewer's page, with a time slider.
+    View(cli::view::Args),
 }
 
 fn main() -> ExitCode {
@@ -45,6 +47,7 @@ fn main() -> ExitCode {
         Commands::Run(args) => cli::run::run(&args),
         Commands::Schema(args) => cli::schema::run(&args),
         Commands::Segment(args) => cli::segment::run(&args),
+        Commands::View(args) => cli::view::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -5,6 +5,7 @@ pub mod graph;
 pub mod run;
 pub mod schema;
 pub mod segment;
+pub mod view;
 
 use thiserror::Error;
 
