@@ -146,6 +146,7 @@ pub(crate) fn islands(w: usize, h: usize, blocked: &[bool]) -> Islands {
     let mut bbox = vec![[0usize; 4]];
     let mut id = vec![0u32; w * h];
     for r in 0..h {
+        #[allow(clippy::needless_range_loop)] // k is also the union-find element id
         for k in row_start[r]..row_start[r + 1] {
             let root = sets.find(k as u32);
             if root == outer {

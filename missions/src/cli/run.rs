@@ -521,11 +521,7 @@ async fn follow(
             }
             if tty {
                 let width = 30usize;
-                let filled = if rooms_total == 0 {
-                    0
-                } else {
-                    rooms_done * width / rooms_total
-                };
+                let filled = (rooms_done * width).checked_div(rooms_total).unwrap_or(0);
                 eprint!(
                     "\r[{}{}] rooms {rooms_done}/{rooms_total}  dirt cleaned {dirt_cleaned}/{dirt_total}   ",
                     "#".repeat(filled),
