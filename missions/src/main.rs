@@ -22,8 +22,12 @@ enum Commands {
     Check(cli::check::Args),
     /// Print a mission's structure as a DOT or Mermaid graph.
     Graph(cli::graph::Args),
+    /// Run a mission (default: in the simulator on the built-in building).
+    Run(cli::run::Args),
     /// Print the JSON Schema of mission files.
     Schema(cli::schema::Args),
+    /// Split a map into rooms and write labels, a picture and room facts.
+    Segment(cli::segment::Args),
     /// Replay a recorded trace in the viewer's page, with a time slider.
     View(cli::view::Args),
 }
@@ -40,7 +44,9 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Commands::Check(args) => cli::check::run(&args),
         Commands::Graph(args) => cli::graph::run(&args),
+        Commands::Run(args) => cli::run::run(&args),
         Commands::Schema(args) => cli::schema::run(&args),
+        Commands::Segment(args) => cli::segment::run(&args),
         Commands::View(args) => cli::view::run(&args),
     };
     match result {

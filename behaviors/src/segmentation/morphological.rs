@@ -1,0 +1,151 @@
+//! The morphological segmentation of ipa_room_segmentation (the seed's method), in linear time.
+//!
+//! The original erodes the free space with a 3×3 square once per pass (up to 73 passes), and
+//! after each pass saves every 8-connected region whose area lies strictly within
+//! (`lower`, `upper`), blanking it so that later passes do not see it again; the saved regions
+//! then grow over the remaining free space (wavefront, 8-neighbourhood).
+//!
+//! Here the k-th erosion is the set of cells whose chessboard distance to a non-free cell is
+//! more than k (computed once, two passes), and the regions of all passes come from one
+//! union-find over the cells in decreasing distance, which builds the tree of regions of all
+//! passes at once. A region is saved when its area is in range and no region containing it was
+//! saved at an earlier pass — exactly the regions the pass-by-pass original saves.
+//!
+//! Deliberate differences from the original (documented in the README):
+//! * area = number of cells × resolution², not the polygon area through the boundary cell
+//!   centres (which is smaller by about half the perimeter);
+//! * a saved region is filled without its holes. The original fills the outer contour, so a
+//!   ring-shaped corridor saved late paints over the rooms saved inside it; those are lost.
+//! * the image border is grown too (the original's sweep skips the 1-cell border);
+//! * free pockets that no seed reaches become rooms of their own when they are larger than
+//!   `lower`; smaller ones stay unlabelled (the original leaves them as one value outside the
+//!   room list).
+
+use super::frame::Frame;
+use super::level_tree::{LevelTree, NONE};
+
+/// Parameters of the morphological method.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MorphologicalParams {
+    /// Smallest room area (m², exclusive) measured on the eroded region.
+    pub lower_m2: f64,
+    /// Largest room area (m², exclusive) measured on the eroded region.
+    pub upper_m2: f64,
+    /// Number of erosion passes.
+    pub passes: u32,
+}
+
+impl Default for MorphologicalParams {
+    fn default() -> Self {
+        Self {
+            lower_m2: 0.8,
+            upper_m2: 47.0,
+            passes: 73,
+        }
+    }
+}
+
+/// Chessboard distance from each cell of a padded frame to the nearest obstacle (a non-free
+/// cell that is not padding), capped at `cap`: the padding counts as free, as the outside of
+/// the image does for OpenCV's erosion (the image edge does not erode).
+pub(crate) fn chessboard_distance(frame: &Frame, cap: u32) -> Vec<u32> {
+    let (w, h) = (frame.w, frame.h);
+    let mut d: Vec<u32> = (0..w * h)
+        .map(|i| {
+            if frame.free[i] || frame.pad[i] {
+                cap
+            } else {
+                0
+            }
+        })
+        .collect();
+    for r in 0..h {
+        for c in 0..w {
+            let i = r * w + c;
+            if d[i] == 0 {
+                continue;
+            }
+            let mut m = d[i];
+            if c > 0 {
+                m = m.min(d[i - 1] + 1);
+            }
+            if r > 0 {
+                let up = i - w;
+                m = m.min(d[up] + 1);
+                if c > 0 {
+                    m = m.min(d[up - 1] + 1);
+                }
+                if c + 1 < w {
+                    m = m.min(d[up + 1] + 1);
+                }
+            }
+            d[i] = m;
+        }
+    }
+    for r in (0..h).rev() {
+        for c in (0..w).rev() {
+            let i = r * w + c;
+            if d[i] == 0 {
+                continue;
+            }
+            let mut m = d[i];
+            if c + 1 < w {
+                m = m.min(d[i + 1] + 1);
+            }
+            if r + 1 < h {
+                let down = i + w;
+                m = m.min(d[down] + 1);
+                if c > 0 {
+                    m = m.min(d[down - 1] + 1);
+                }
+                if c + 1 < w {
+                    m = m.min(d[down + 1] + 1);
+                }
+            }
+            d[i] = m;
+        }
+    }
+    d
+}
+
+/// Seeds of the morphological method in a padded frame: the saved regions labelled 1, 2, …,
+/// 0 elsewhere.
+pub(crate) fn seeds(frame: &Frame, resolution: f64, params: &MorphologicalParams) -> Vec<u32> {
+    let passes = params.passes.max(1);
+    let cell_area = resolution * resolution;
+    let cd = chessboard_distance(frame, passes + 1);
+    // Level of a free cell: the last pass it survives (0: eroded by the first pass).
+    let levels: Vec<u32> = (0..frame.w * frame.h)
+        .map(|i| {
+            if frame.free[i] {
+                cd[i].saturating_sub(1).min(passes)
+            } else {
+                0
+            }
+        })
+        .collect();
+    let tree = LevelTree::new(&frame.nb, &levels, passes);
+    // Top-down (pass 1 first): a region is saved if in range and no ancestor was saved.
+    // Parents are created after their children, so walking the nodes backwards visits every
+    // parent first. `owner` holds the seed id of the region or of its saved ancestor.
+    let mut owner = vec![0u32; tree.nodes.len()];
+    let mut next_id = 0u32;
+    for id in (0..tree.nodes.len()).rev() {
+        let node = &tree.nodes[id];
+        let inherited = if node.parent == NONE {
+            0
+        } else {
+            owner[node.parent as usize]
+        };
+        if inherited != 0 {
+            owner[id] = inherited;
+            continue;
+        }
+        let area = f64::from(node.area) * cell_area;
+        if params.lower_m2 < area && area < params.upper_m2 {
+            next_id += 1;
+            owner[id] = next_id;
+        }
+    }
+    tree.paint(&owner)
+}
