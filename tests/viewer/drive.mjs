@@ -3,8 +3,7 @@
 // Checks: the active state changes over time; the map shows the rooms; preempt without the
 // token is refused (the mission goes on) and with it the mission stops.
 import { chromium } from "playwright-core";
-import { writeFileSync } from "node:fs";
-import { mkdtempSync } from "node:fs";
+import { mkdtempSync, rmSync, writeFileSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
 
@@ -21,13 +20,15 @@ function fail(msg) {
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 
 const profile = mkdtempSync(join(tmpdir(), "roomtour-chromium-"));
-const browser = await chromium.launch({
+// A fresh profile of our own (playwright passes it as --user-data-dir).
+const browser = await chromium.launchPersistentContext(profile, {
   executablePath: process.env.CHROMIUM || "/usr/bin/chromium",
   headless: true,
+  viewport: { width: 1600, height: 1000 },
+  deviceScaleFactor: 1,
   args: [
     "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
     "--disable-background-networking", "--disable-component-update", "--disable-sync",
-    `--user-data-dir=${profile}`,
   ],
 });
 const result = { checks: [] };
@@ -38,34 +39,42 @@ const check = (name, ok, detail) => {
 };
 
 try {
-  const page = await browser.newPage({ viewport: { width: 1600, height: 1000 }, deviceScaleFactor: 1 });
+  const page = browser.pages()[0] || (await browser.newPage());
   const errors = [];
   page.on("pageerror", (e) => errors.push(String(e)));
-  page.on("console", (m) => { if (m.type() === "error") errors.push(m.text()); });
+  // The refused control requests below log their 401/403 as console errors: expected.
+  page.on("console", (m) => {
+    if (m.type() === "error" && !/status of 40[13]/.test(m.text())) errors.push(m.text());
+  });
   await page.goto(url, { waitUntil: "domcontentloaded" });
 
   const active = page.getByTestId("active-state");
   const progress = page.getByTestId("progress");
 
-  // The active state changes over time.
+  // The active state changes over time: at least three changes seen (sampling every 100 ms).
   const seen = new Set();
-  let samples = 0;
-  while (Date.now() < deadline && (seen.size < 4 || samples < 20)) {
+  let changes = 0;
+  let last = null;
+  const watchUntil = Math.min(deadline, Date.now() + 60000);
+  while (Date.now() < watchUntil && changes < 3) {
     const text = (await active.textContent()).trim();
-    if (text && text !== "—") seen.add(text);
-    samples++;
-    await sleep(250);
+    if (text && text !== "—") {
+      seen.add(text);
+      if (last !== null && text !== last) changes++;
+      last = text;
+    }
+    await sleep(100);
   }
-  check("active state changes over time", seen.size >= 3, [...seen].slice(0, 6).join(", "));
+  check("active state changes over time", changes >= 3 && seen.size >= 2, `${changes} changes: ${[...seen].slice(0, 6).join(", ")}`);
   result.active_states = [...seen];
 
   // The map shows the rooms once map analysis has run.
   let rooms = 0;
   let total = 0;
-  while (Date.now() < deadline) {
+  for (;;) {
     rooms = await page.locator('[data-testid="room"]').count();
     total = Number((await progress.textContent()).split("/")[1]);
-    if (rooms > 0 && total > 0) break;
+    if ((rooms > 0 && total > 0) || Date.now() > deadline) break;
     await sleep(250);
   }
   const ids = await page.locator('[data-testid="room"]').evaluateAll((els) => els.map((e) => Number(e.dataset.roomId)));
@@ -116,4 +125,5 @@ try {
 } finally {
   writeFileSync(resultPath, JSON.stringify(result, null, 2));
   await browser.close();
+  rmSync(profile, { recursive: true, force: true });
 }

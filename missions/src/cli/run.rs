@@ -93,6 +93,9 @@ pub struct Args {
     /// Print only the summary (no progress, no log lines).
     #[arg(long, short)]
     pub quiet: bool,
+    /// The live viewer (`--viewer [ADDR]`, `--viewer-token TOKEN`).
+    #[command(flatten)]
+    pub viewer: super::view::RunViewerArgs,
 }
 
 /// The robot the mission runs against.
@@ -270,17 +273,35 @@ fn restore(mission: &mut BuiltMission, recovered: &Recovered) -> Result<(), CliE
 impl Session {
     /// Starts the mission on the current tokio runtime.
     pub fn spawn(&mut self) -> Result<ExecutionHandle<StateMachine>, CliError> {
+        Ok(self.spawn_with_events(0)?.0)
+    }
+
+    /// Starts the mission with `receivers` event receivers subscribed before it starts (so
+    /// they see every event, `started` included).
+    pub fn spawn_with_events(
+        &mut self,
+        receivers: usize,
+    ) -> Result<
+        (
+            ExecutionHandle<StateMachine>,
+            Vec<roomtour_core::EventReceiver>,
+        ),
+        CliError,
+    > {
         let root = std::mem::replace(
             &mut self.mission.root,
             // Never run: the real root is moved into the executor.
             placeholder_machine()?,
         );
-        Executor::new(root)
+        let executor = Executor::new(root)
             .with_name(self.mission.name.clone())
             .with_userdata(std::mem::take(&mut self.mission.userdata))
-            .with_event_capacity(64 * 1024)
+            .with_event_capacity(64 * 1024);
+        let events = (0..receivers).map(|_| executor.events()).collect();
+        let handle = executor
             .spawn()
-            .map_err(|e| CliError::Input(format!("{}: {e}", self.args.mission.display())))
+            .map_err(|e| CliError::Input(format!("{}: {e}", self.args.mission.display())))?;
+        Ok((handle, events))
     }
 
     /// The report of a finished mission.
@@ -379,8 +400,30 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
     {
         eprintln!("resuming from {} journal entries", r.entries);
     }
-    let handle = session.spawn()?;
-    let events = handle.events();
+    let viewer_options = args.viewer.options();
+    let (handle, mut receivers) =
+        session.spawn_with_events(1 + usize::from(viewer_options.is_some()))?;
+    let events = receivers.remove(0);
+    let viewer = match (viewer_options, receivers.pop()) {
+        (Some(options), Some(rx)) => {
+            let clock = match &session.backend {
+                Backend::Sim(sim) => Some(sim.clock() as Arc<dyn roomtour_core::robot::Clock>),
+                Backend::Mock(_) => None,
+            };
+            let live = super::view::start_live(options, &handle, rx, &session.map, clock).await;
+            match live {
+                Ok(v) => {
+                    eprintln!("{}", v.banner());
+                    Some(v)
+                }
+                Err(e) => {
+                    handle.preempt();
+                    return Err(e);
+                }
+            }
+        }
+        _ => None,
+    };
     let trace =
         match &args.trace {
             Some(p) => Some(std::fs::File::create(p).map_err(|e| {
@@ -393,6 +436,9 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
         .await
         .map_err(|e| CliError::Failed(format!("mission aborted: {e}")))?;
     let follow_result = progress.await;
+    if let Some(v) = viewer {
+        v.finish().await;
+    }
     let outcome = match &finished.outcome {
         Ok(o) => o.to_string(),
         Err(e) => {

@@ -7,7 +7,7 @@ use std::net::SocketAddr;
 use std::path::PathBuf;
 
 use super::CliError;
-use crate::viewer::{self, Replay, Viewer, ViewerOptions};
+use crate::viewer::{self, LiveMission, LiveViewer, Replay, Viewer, ViewerOptions};
 
 /// Arguments of `roomtour view`.
 #[derive(Debug, clap::Args)]
@@ -44,6 +44,28 @@ impl RunViewerArgs {
             token: self.viewer_token.clone(),
         })
     }
+}
+
+/// Starts the live viewer of a run that `roomtour run` just spawned: `events` must have been
+/// subscribed before the run started.
+pub async fn start_live(
+    options: ViewerOptions,
+    handle: &roomtour_core::ExecutionHandle<roomtour_core::StateMachine>,
+    events: roomtour_core::EventReceiver,
+    map: &roomtour_core::grid::OccupancyGrid,
+    clock: Option<std::sync::Arc<dyn roomtour_core::robot::Clock>>,
+) -> Result<LiveViewer, CliError> {
+    let structure = handle.structure();
+    let mission = LiveMission {
+        name: structure.name.clone(),
+        structure: serde_json::to_value(structure)
+            .map_err(|e| CliError::Failed(format!("cannot serialise the structure: {e}")))?,
+        grid: Some(map.clone()),
+        control: Some(std::sync::Arc::new(handle.controller())),
+    };
+    LiveViewer::start(options, mission, events, clock)
+        .await
+        .map_err(|e| CliError::Input(e.to_string()))
 }
 
 /// Runs `roomtour view`.
