@@ -48,6 +48,39 @@ impl Run {
     }
 }
 
+/// Preempts one child activation: its token (pass it to [`Context::run_child_with_token`] or
+/// [`Context::run_child_in`]) and the way to cancel it.
+#[derive(Clone)]
+pub struct PreemptHandle {
+    token: CancellationToken,
+    cancels: Arc<CancelCount>,
+}
+
+impl PreemptHandle {
+    /// The child's token.
+    pub fn token(&self) -> &CancellationToken {
+        &self.token
+    }
+
+    /// Asks the child to stop (it gets the preempt deadline, then it is dropped).
+    pub fn preempt(&self) {
+        self.cancels.cancel(&self.token);
+    }
+
+    /// Whether it was asked to stop (directly or through its parents).
+    pub fn is_preempted(&self) -> bool {
+        self.token.is_cancelled()
+    }
+}
+
+impl fmt::Debug for PreemptHandle {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("PreemptHandle")
+            .field("preempted", &self.is_preempted())
+            .finish()
+    }
+}
+
 /// Pause flag plus a wake-up for those waiting on it.
 #[derive(Default)]
 pub(crate) struct PauseGate {
@@ -330,6 +363,15 @@ impl<'a> Context<'a> {
     /// Asks the child running under `token` to stop.
     pub fn request_preempt(&self, token: &CancellationToken) {
         self.run.cancel(token);
+    }
+
+    /// A fresh child token with the means to preempt it later, even while the child's future
+    /// holds this context (as `Timeout` and `Concurrence` need).
+    pub fn preempt_handle(&self) -> PreemptHandle {
+        PreemptHandle {
+            token: self.token.child_token(),
+            cancels: self.run.cancels.clone(),
+        }
     }
 
     /// A copy of the whole userdata that records what is written to it.

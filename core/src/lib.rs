@@ -70,6 +70,7 @@
 
 pub mod action;
 mod action_state;
+mod containers;
 mod context;
 mod error;
 mod event;
@@ -85,7 +86,10 @@ mod structure;
 mod userdata;
 
 pub use action_state::{ActionState, GoalSource};
-pub use context::Context;
+pub use containers::{
+    Concurrence, ConcurrenceBuilder, Fallback, ForEach, Retry, Rule, Sequence, Timeout,
+};
+pub use context::{Context, PreemptHandle};
 pub use error::{BuildError, ExecError, KeyTypeConflict, StateError};
 pub use event::{Event, EventKind, EventReceiver, JsonLinesWriter};
 pub use executor::{

@@ -1,0 +1,272 @@
+//! [`ForEach`]: run a body once per item of a list key (e.g. once per room).
+
+use std::sync::Arc;
+
+use async_trait::async_trait;
+
+use super::{check_children, require_outcome, union};
+use crate::context::Context;
+use crate::error::{BuildError, StateError};
+use crate::keyflow::{KeyTypes, push_unique};
+use crate::outcome::Outcome;
+use crate::state::{Child, State};
+use crate::structure::{StructureNode, TransitionInfo};
+use crate::userdata::{AnyValue, Key, KeySpec, UserdataError, Value};
+
+type Split = fn(&AnyValue, &KeySpec) -> Result<Vec<AnyValue>, UserdataError>;
+
+fn split_typed<T: Value>(list: &AnyValue, _item: &KeySpec) -> Result<Vec<AnyValue>, UserdataError> {
+    let items = list
+        .downcast_ref::<Vec<T>>()
+        .ok_or_else(|| UserdataError::WrongType {
+            key: String::new(),
+            expected: std::any::type_name::<Vec<T>>(),
+            found: list.value_type().name(),
+        })?;
+    Ok(items.iter().cloned().map(AnyValue::new).collect())
+}
+
+/// For lists whose types are known only at run time: through JSON.
+fn split_json(list: &AnyValue, item: &KeySpec) -> Result<Vec<AnyValue>, UserdataError> {
+    let json_error = |message: String| UserdataError::Json {
+        key: item.name().to_string(),
+        expected: item.value_type().name(),
+        message,
+    };
+    let json = list.to_json().map_err(|e| json_error(e.to_string()))?;
+    let serde_json::Value::Array(values) = json else {
+        return Err(json_error(format!(
+            "the list key holds a {}, which is not a JSON array",
+            list.value_type().name()
+        )));
+    };
+    values
+        .into_iter()
+        .map(|v| {
+            item.value_type()
+                .from_json(v)
+                .map_err(|e| json_error(e.to_string()))
+        })
+        .collect()
+}
+
+/// Runs its body once per item of the list key, in order, writing each item to the item key
+/// (and its index to the optional index key) first. A body outcome in `continue_on` (default
+/// `succeeded`) goes on to the next item; any other ends the loop with that outcome. When the
+/// list is exhausted the loop ends with the exhausted outcome (default `succeeded`).
+pub struct ForEach {
+    name: Arc<str>,
+    list: KeySpec,
+    item: KeySpec,
+    index: Option<Key<usize>>,
+    split: Split,
+    body: Child,
+    continue_on: Vec<Outcome>,
+    exhausted: Outcome,
+    outcomes: Vec<Outcome>,
+    inputs: Vec<KeySpec>,
+    outputs: Vec<KeySpec>,
+}
+
+impl ForEach {
+    /// Runs `body` (child name `body_name`) for each item of `list`, written to `item`.
+    pub fn new<T: Value>(
+        name: impl Into<Arc<str>>,
+        list: Key<Vec<T>>,
+        item: Key<T>,
+        body_name: impl Into<Arc<str>>,
+        body: impl State + 'static,
+    ) -> ForEachBuilder {
+        ForEachBuilder {
+            name: name.into(),
+            list: list.spec(),
+            item: item.spec(),
+            index: None,
+            split: split_typed::<T>,
+            body: Child::new(body_name, Box::new(body)),
+            continue_on: vec![Outcome::SUCCEEDED],
+            exhausted: Outcome::SUCCEEDED,
+        }
+    }
+
+    /// Like [`ForEach::new`] with key types known only at run time (for loaders): the list
+    /// value must serialise to a JSON array whose elements read as the item type.
+    pub fn dynamic(
+        name: impl Into<Arc<str>>,
+        list: KeySpec,
+        item: KeySpec,
+        body: Child,
+    ) -> ForEachBuilder {
+        ForEachBuilder {
+            name: name.into(),
+            list,
+            item,
+            index: None,
+            split: split_json,
+            body,
+            continue_on: vec![Outcome::SUCCEEDED],
+            exhausted: Outcome::SUCCEEDED,
+        }
+    }
+}
+
+/// Builds a [`ForEach`].
+pub struct ForEachBuilder {
+    name: Arc<str>,
+    list: KeySpec,
+    item: KeySpec,
+    index: Option<Key<usize>>,
+    split: Split,
+    body: Child,
+    continue_on: Vec<Outcome>,
+    exhausted: Outcome,
+}
+
+impl ForEachBuilder {
+    /// Body outcomes that go on to the next item (default `succeeded`).
+    pub fn continue_on<I, O>(mut self, outcomes: I) -> Self
+    where
+        I: IntoIterator<Item = O>,
+        O: Into<Outcome>,
+    {
+        self.continue_on = crate::outcome::outcomes(outcomes);
+        self
+    }
+
+    /// The outcome when every item was done (default `succeeded`).
+    pub fn exhausted(mut self, outcome: impl Into<Outcome>) -> Self {
+        self.exhausted = outcome.into();
+        self
+    }
+
+    /// Writes the item's index (from 0) to `key` too.
+    pub fn index_key(mut self, key: Key<usize>) -> Self {
+        self.index = Some(key);
+        self
+    }
+
+    /// Remaps a key of the body.
+    pub fn remap(mut self, from: impl Into<Arc<str>>, to: impl Into<Arc<str>>) -> Self {
+        self.body.add_remap(from.into(), to.into());
+        self
+    }
+
+    /// Checks and builds.
+    pub fn build(self) -> Result<ForEach, BuildError> {
+        let name = self.name.as_ref();
+        check_children(name, std::slice::from_ref(&self.body))?;
+        for o in &self.continue_on {
+            require_outcome(name, &self.body, o)?;
+        }
+        let mut outcomes = vec![self.exhausted.clone()];
+        let rest: Vec<Outcome> = self
+            .body
+            .outcomes()
+            .iter()
+            .filter(|o| !self.continue_on.contains(o))
+            .cloned()
+            .collect();
+        union(&mut outcomes, &rest);
+
+        let mut types = KeyTypes::default();
+        types.add(name, "list", &self.list)?;
+        types.add(name, "item", &self.item)?;
+        let index_spec = self.index.as_ref().map(Key::spec);
+        if let Some(ix) = &index_spec {
+            types.add(name, "index", ix)?;
+        }
+        let (r, w) = (self.body.input_keys(), self.body.output_keys());
+        types.add_all(name, self.body.name(), &r)?;
+        types.add_all(name, self.body.name(), &w)?;
+        let mut inputs = vec![self.list.clone()];
+        let provided = |k: &KeySpec| {
+            k.name() == self.item.name() || index_spec.as_ref().is_some_and(|i| i.name() == k.name())
+        };
+        for k in r {
+            if !provided(&k) {
+                push_unique(&mut inputs, k);
+            }
+        }
+        let mut outputs = vec![self.item.clone()];
+        if let Some(ix) = index_spec {
+            push_unique(&mut outputs, ix);
+        }
+        w.into_iter().for_each(|k| push_unique(&mut outputs, k));
+        Ok(ForEach {
+            name: self.name,
+            list: self.list,
+            item: self.item,
+            index: self.index,
+            split: self.split,
+            body: self.body,
+            continue_on: self.continue_on,
+            exhausted: self.exhausted,
+            outcomes,
+            inputs,
+            outputs,
+        })
+    }
+}
+
+#[async_trait]
+impl State for ForEach {
+    fn outcomes(&self) -> Vec<Outcome> {
+        self.outcomes.clone()
+    }
+    fn input_keys(&self) -> Vec<KeySpec> {
+        self.inputs.clone()
+    }
+    fn output_keys(&self) -> Vec<KeySpec> {
+        self.outputs.clone()
+    }
+    fn describe(&self, name: &str) -> StructureNode {
+        let name = if name.is_empty() { &self.name } else { name };
+        let mut node =
+            StructureNode::leaf(name, "ForEach", &self.outcomes, &self.inputs, &self.outputs);
+        node.initial = Some(self.body.name().to_string());
+        node.children = vec![self.body.describe()];
+        for o in self.body.outcomes() {
+            let next = self.continue_on.contains(o);
+            node.transitions.push(TransitionInfo {
+                from: self.body.name().to_string(),
+                outcome: o.to_string(),
+                to: if next { self.body.name().to_string() } else { o.to_string() },
+                to_outcome: !next,
+            });
+        }
+        node.notes.push(format!(
+            "for each {} in {} (exhausted: {})",
+            self.item.name(),
+            self.list.name(),
+            self.exhausted
+        ));
+        node
+    }
+    async fn execute(&mut self, ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
+        let list = ctx.value(self.list.name())?.clone();
+        let items = (self.split)(&list, &self.item).map_err(|e| match e {
+            UserdataError::WrongType {
+                expected, found, ..
+            } => UserdataError::WrongType {
+                key: self.list.name().to_string(),
+                expected,
+                found,
+            },
+            e => e,
+        })?;
+        for (i, item) in items.into_iter().enumerate() {
+            ctx.set_value(self.item.name(), item)?;
+            if let Some(k) = &self.index {
+                ctx.set(k, i)?;
+            }
+            let outcome = ctx.run_child(&mut self.body).await?;
+            if ctx.preempt_requested() || outcome.is_preempted() {
+                return Ok(Outcome::PREEMPTED);
+            }
+            if !self.continue_on.contains(&outcome) {
+                return Ok(outcome);
+            }
+        }
+        Ok(self.exhausted.clone())
+    }
+}

@@ -1,0 +1,63 @@
+//! Containers besides [`StateMachine`](crate::StateMachine): all are states and nest freely.
+//! Behaviour-tree style composition ([`Sequence`], [`Fallback`], [`Retry`], [`Timeout`],
+//! [`Concurrence`]) lives inside the same typed machines.
+
+mod concurrence;
+mod fallback;
+mod for_each;
+mod retry;
+mod sequence;
+mod timeout;
+
+pub use concurrence::{Concurrence, ConcurrenceBuilder, Rule};
+pub use fallback::Fallback;
+pub use for_each::ForEach;
+pub use retry::Retry;
+pub use sequence::Sequence;
+pub use timeout::Timeout;
+
+use crate::error::BuildError;
+use crate::outcome::Outcome;
+use crate::state::{Child, join};
+
+/// Adds the outcomes of `more` to `all`, without duplicates.
+fn union(all: &mut Vec<Outcome>, more: &[Outcome]) {
+    for o in more {
+        if !all.contains(o) {
+            all.push(o.clone());
+        }
+    }
+}
+
+/// Checks that `child` declares `outcome`, which the container relies on.
+fn require_outcome(container: &str, child: &Child, outcome: &Outcome) -> Result<(), BuildError> {
+    if child.declares(outcome.as_str()) {
+        Ok(())
+    } else {
+        Err(BuildError::UndeclaredOutcome {
+            container: container.to_string(),
+            state: child.name().to_string(),
+            outcome: outcome.to_string(),
+            declared: join(child.outcomes()),
+        })
+    }
+}
+
+/// Checks the children's names are unique and their remappings valid.
+fn check_children(container: &str, children: &[Child]) -> Result<(), BuildError> {
+    if children.is_empty() {
+        return Err(BuildError::Empty {
+            container: container.to_string(),
+        });
+    }
+    for (i, c) in children.iter().enumerate() {
+        if children[..i].iter().any(|d| d.name() == c.name()) {
+            return Err(BuildError::DuplicateState {
+                container: container.to_string(),
+                state: c.name().to_string(),
+            });
+        }
+        c.check_remap(container)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,174 @@
+//! [`Retry`]: run a child again while it fails, up to N attempts.
+
+use std::sync::Arc;
+use std::time::Duration;
+
+use async_trait::async_trait;
+
+use super::{check_children, require_outcome};
+use crate::context::Context;
+use crate::error::{BuildError, StateError};
+use crate::keyflow::push_unique;
+use crate::outcome::Outcome;
+use crate::state::{Child, State};
+use crate::structure::{StructureNode, TransitionInfo};
+use crate::userdata::{Key, KeySpec};
+
+/// Runs its child up to `attempts` times in all: again after each outcome in `retry_on`
+/// (default `aborted`), optionally after a delay. It ends with the child's first other
+/// outcome, or with the last attempt's outcome. The attempt number (1, 2, ...) can be written
+/// to a key before each attempt.
+pub struct Retry {
+    name: Arc<str>,
+    child: Child,
+    attempts: u32,
+    retry_on: Vec<Outcome>,
+    delay: Duration,
+    attempt_key: Option<Key<u32>>,
+}
+
+impl Retry {
+    /// Retries `state` (its child name: `name`) up to `attempts` times in all.
+    pub fn new(name: impl Into<Arc<str>>, state: impl State + 'static, attempts: u32) -> RetryBuilder {
+        Self::with_child(Child::new(name, Box::new(state)), attempts)
+    }
+
+    /// Retries a prepared child.
+    pub fn with_child(child: Child, attempts: u32) -> RetryBuilder {
+        RetryBuilder {
+            name: format!("RETRY_{}", child.name()).into(),
+            child,
+            attempts,
+            retry_on: vec![Outcome::ABORTED],
+            delay: Duration::ZERO,
+            attempt_key: None,
+        }
+    }
+}
+
+/// Builds a [`Retry`].
+pub struct RetryBuilder {
+    name: Arc<str>,
+    child: Child,
+    attempts: u32,
+    retry_on: Vec<Outcome>,
+    delay: Duration,
+    attempt_key: Option<Key<u32>>,
+}
+
+impl RetryBuilder {
+    /// The container's own name (default `RETRY_<child>`), used in errors and structure.
+    pub fn named(mut self, name: impl Into<Arc<str>>) -> Self {
+        self.name = name.into();
+        self
+    }
+
+    /// The outcomes that cause another attempt.
+    pub fn retry_on<I, O>(mut self, outcomes: I) -> Self
+    where
+        I: IntoIterator<Item = O>,
+        O: Into<Outcome>,
+    {
+        self.retry_on = crate::outcome::outcomes(outcomes);
+        self
+    }
+
+    /// Waits this long before each new attempt (preemptable).
+    pub fn delay(mut self, delay: Duration) -> Self {
+        self.delay = delay;
+        self
+    }
+
+    /// Writes the attempt number to `key` before each attempt.
+    pub fn attempt_key(mut self, key: Key<u32>) -> Self {
+        self.attempt_key = Some(key);
+        self
+    }
+
+    /// Checks and builds.
+    pub fn build(self) -> Result<Retry, BuildError> {
+        check_children(&self.name, std::slice::from_ref(&self.child))?;
+        if self.attempts == 0 {
+            return Err(BuildError::Invalid {
+                container: self.name.to_string(),
+                message: "attempts must be at least 1".into(),
+            });
+        }
+        for o in &self.retry_on {
+            require_outcome(&self.name, &self.child, o)?;
+        }
+        Ok(Retry {
+            name: self.name,
+            child: self.child,
+            attempts: self.attempts,
+            retry_on: self.retry_on,
+            delay: self.delay,
+            attempt_key: self.attempt_key,
+        })
+    }
+}
+
+#[async_trait]
+impl State for Retry {
+    fn outcomes(&self) -> Vec<Outcome> {
+        self.child.outcomes().to_vec()
+    }
+    fn input_keys(&self) -> Vec<KeySpec> {
+        self.child.input_keys()
+    }
+    fn output_keys(&self) -> Vec<KeySpec> {
+        let mut out = self.child.output_keys();
+        if let Some(k) = &self.attempt_key {
+            push_unique(&mut out, k.spec());
+        }
+        out
+    }
+    fn describe(&self, name: &str) -> StructureNode {
+        let name = if name.is_empty() { &self.name } else { name };
+        let mut node = StructureNode::leaf(
+            name,
+            "Retry",
+            &self.outcomes(),
+            &self.input_keys(),
+            &self.output_keys(),
+        );
+        node.initial = Some(self.child.name().to_string());
+        node.children = vec![self.child.describe()];
+        for o in self.child.outcomes() {
+            let again = self.retry_on.contains(o);
+            node.transitions.push(TransitionInfo {
+                from: self.child.name().to_string(),
+                outcome: o.to_string(),
+                to: if again { self.child.name().to_string() } else { o.to_string() },
+                to_outcome: !again,
+            });
+        }
+        node.notes.push(format!("attempts: {}", self.attempts));
+        if !self.delay.is_zero() {
+            node.notes.push(format!("delay: {:.3}s", self.delay.as_secs_f64()));
+        }
+        node
+    }
+    async fn execute(&mut self, ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
+        let mut attempt = 1;
+        loop {
+            if let Some(k) = &self.attempt_key {
+                ctx.set(k, attempt)?;
+            }
+            let outcome = ctx.run_child(&mut self.child).await?;
+            if ctx.preempt_requested() || outcome.is_preempted() {
+                return Ok(Outcome::PREEMPTED);
+            }
+            if attempt >= self.attempts || !self.retry_on.contains(&outcome) {
+                return Ok(outcome);
+            }
+            attempt += 1;
+            if !self.delay.is_zero() {
+                tokio::select! {
+                    _ = tokio::time::sleep(self.delay) => {}
+                    _ = ctx.preempted() => return Ok(Outcome::PREEMPTED),
+                }
+            }
+        }
+    }
+}

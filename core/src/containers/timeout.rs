@@ -1,0 +1,117 @@
+//! [`Timeout`]: a child that must finish within a duration.
+
+use std::sync::Arc;
+use std::time::Duration;
+
+use async_trait::async_trait;
+
+use super::{check_children, union};
+use crate::context::Context;
+use crate::error::{BuildError, StateError};
+use crate::outcome::Outcome;
+use crate::state::{Child, State};
+use crate::structure::{StructureNode, TransitionInfo};
+use crate::userdata::KeySpec;
+
+/// Runs its child; if the child has not ended after `limit`, the child is preempted (it gets
+/// the preempt deadline, then it is dropped) and the timeout ends with `timed_out`.
+pub struct Timeout {
+    name: Arc<str>,
+    child: Child,
+    limit: Duration,
+    outcomes: Vec<Outcome>,
+}
+
+impl Timeout {
+    /// `state` (its child name: `name`) must end within `limit`.
+    pub fn new(
+        name: impl Into<Arc<str>>,
+        state: impl State + 'static,
+        limit: Duration,
+    ) -> Result<Self, BuildError> {
+        Self::with_child(Child::new(name, Box::new(state)), limit)
+    }
+
+    /// A prepared child must end within `limit`.
+    pub fn with_child(child: Child, limit: Duration) -> Result<Self, BuildError> {
+        let name: Arc<str> = format!("TIMEOUT_{}", child.name()).into();
+        check_children(&name, std::slice::from_ref(&child))?;
+        let mut outcomes = child.outcomes().to_vec();
+        union(&mut outcomes, &[Outcome::TIMED_OUT]);
+        Ok(Timeout {
+            name,
+            child,
+            limit,
+            outcomes,
+        })
+    }
+
+    /// The container's own name (default `TIMEOUT_<child>`).
+    pub fn named(mut self, name: impl Into<Arc<str>>) -> Self {
+        self.name = name.into();
+        self
+    }
+}
+
+#[async_trait]
+impl State for Timeout {
+    fn outcomes(&self) -> Vec<Outcome> {
+        self.outcomes.clone()
+    }
+    fn input_keys(&self) -> Vec<KeySpec> {
+        self.child.input_keys()
+    }
+    fn output_keys(&self) -> Vec<KeySpec> {
+        self.child.output_keys()
+    }
+    fn describe(&self, name: &str) -> StructureNode {
+        let name = if name.is_empty() { &self.name } else { name };
+        let mut node = StructureNode::leaf(
+            name,
+            "Timeout",
+            &self.outcomes,
+            &self.input_keys(),
+            &self.output_keys(),
+        );
+        node.initial = Some(self.child.name().to_string());
+        node.children = vec![self.child.describe()];
+        for o in self.child.outcomes() {
+            node.transitions.push(TransitionInfo {
+                from: self.child.name().to_string(),
+                outcome: o.to_string(),
+                to: o.to_string(),
+                to_outcome: true,
+            });
+        }
+        node.notes
+            .push(format!("limit: {:.3}s", self.limit.as_secs_f64()));
+        node
+    }
+    async fn execute(&mut self, ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
+        let handle = ctx.preempt_handle();
+        let deadline = tokio::time::sleep(self.limit);
+        tokio::pin!(deadline);
+        let mut timed_out = false;
+        let outcome = {
+            let run = ctx.run_child_with_token(&mut self.child, handle.token());
+            tokio::pin!(run);
+            loop {
+                tokio::select! {
+                    biased;
+                    outcome = &mut run => break outcome?,
+                    _ = &mut deadline, if !timed_out => {
+                        timed_out = true;
+                        handle.preempt();
+                    }
+                }
+            }
+        };
+        if ctx.preempt_requested() {
+            return Ok(Outcome::PREEMPTED);
+        }
+        if timed_out {
+            return Ok(Outcome::TIMED_OUT);
+        }
+        Ok(outcome)
+    }
+}

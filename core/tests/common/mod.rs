@@ -1,0 +1,99 @@
+//! Test states shared by the integration tests.
+#![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::time::Duration;
+
+use roomtour_core::{Context, Outcome, State, StateError, async_trait, outcomes};
+
+/// Counts how many states are running now and how many activations happened.
+#[derive(Default, Debug)]
+pub struct Tally {
+    pub live: AtomicU32,
+    pub runs: AtomicU32,
+}
+
+impl Tally {
+    pub fn new() -> Arc<Self> {
+        Arc::new(Self::default())
+    }
+    pub fn live(&self) -> u32 {
+        self.live.load(Ordering::SeqCst)
+    }
+    pub fn runs(&self) -> u32 {
+        self.runs.load(Ordering::SeqCst)
+    }
+}
+
+/// Decrements `live` when dropped, so dropped futures count as ended.
+pub struct LiveGuard(Arc<Tally>);
+
+impl LiveGuard {
+    pub fn enter(tally: &Arc<Tally>) -> Self {
+        tally.live.fetch_add(1, Ordering::SeqCst);
+        tally.runs.fetch_add(1, Ordering::SeqCst);
+        LiveGuard(tally.clone())
+    }
+}
+
+impl Drop for LiveGuard {
+    fn drop(&mut self) {
+        self.0.live.fetch_sub(1, Ordering::SeqCst);
+    }
+}
+
+/// Returns the outcomes of `script` in turn (cycling), after sleeping `delay` (obediently:
+/// a preempt ends the sleep with `preempted`, unless `stubborn`).
+pub struct Scripted {
+    pub declared: Vec<Outcome>,
+    pub script: Vec<Outcome>,
+    pub next: usize,
+    pub delay: Duration,
+    pub stubborn: bool,
+    pub tally: Arc<Tally>,
+}
+
+impl Scripted {
+    pub fn new(declared: &[&'static str], script: &[&'static str], tally: &Arc<Tally>) -> Self {
+        Scripted {
+            declared: outcomes(declared.iter().copied()),
+            script: outcomes(script.iter().copied()),
+            next: 0,
+            delay: Duration::ZERO,
+            stubborn: false,
+            tally: tally.clone(),
+        }
+    }
+    pub fn delay(mut self, d: Duration) -> Self {
+        self.delay = d;
+        self
+    }
+    pub fn stubborn(mut self) -> Self {
+        self.stubborn = true;
+        self
+    }
+}
+
+#[async_trait]
+impl State for Scripted {
+    fn outcomes(&self) -> Vec<Outcome> {
+        self.declared.clone()
+    }
+    async fn execute(&mut self, ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
+        let _live = LiveGuard::enter(&self.tally);
+        if !self.delay.is_zero() {
+            if self.stubborn {
+                tokio::time::sleep(self.delay).await;
+            } else {
+                tokio::select! {
+                    _ = tokio::time::sleep(self.delay) => {}
+                    _ = ctx.preempted() => return Ok(Outcome::PREEMPTED),
+                }
+            }
+        }
+        let o = self.script[self.next % self.script.len()].clone();
+        self.next += 1;
+        Ok(o)
+    }
+}
