@@ -231,7 +231,9 @@ impl Drop for ExitOnDrop<'_> {
 }
 
 /// Polls `fut` until it ends; if `token` is cancelled first, gives it the preempt deadline
-/// and drops it when the deadline passes (`None`).
+/// and drops it when the deadline passes (`None`). Emits `preempt_requested` when it sees the
+/// request while the state is still running, and `preempt_done` when a preempted state ends
+/// (also when the state noticed the request itself).
 async fn guarded<F: Future>(
     fut: F,
     token: &CancellationToken,
@@ -241,7 +243,13 @@ async fn guarded<F: Future>(
     tokio::pin!(fut);
     tokio::select! {
         biased;
-        out = &mut fut => return Some(out),
+        out = &mut fut => {
+            if run.is_cancelled(token) {
+                run.events.emit(path, || EventKind::PreemptRequested);
+                run.events.emit(path, || EventKind::PreemptDone { dropped: false });
+            }
+            return Some(out);
+        }
         _ = token.cancelled() => {}
     }
     run.events.emit(path, || EventKind::PreemptRequested);
