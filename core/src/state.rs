@@ -2,6 +2,7 @@
 //! [`FnState`] for quick synchronous states.
 
 use std::future::Future;
+use std::task::Poll;
 use std::sync::Arc;
 
 use async_trait::async_trait;
@@ -240,17 +241,27 @@ async fn guarded<F: Future>(
     run: &Run,
     path: &PathRef<'_>,
 ) -> Option<F::Output> {
-    tokio::pin!(fut);
-    tokio::select! {
-        biased;
-        out = &mut fut => {
-            if run.is_cancelled(token) {
-                run.events.emit(path, || EventKind::PreemptRequested);
-                run.events.emit(path, || EventKind::PreemptDone { dropped: false });
+    let mut fut = std::pin::pin!(fut);
+    // Fast path: most quick states finish on their first poll; only a state that is still
+    // running needs to be raced against the preempt request.
+    let first = std::future::poll_fn(|cx| Poll::Ready(fut.as_mut().poll(cx))).await;
+    let out = match first {
+        Poll::Ready(out) => Some(out),
+        Poll::Pending => {
+            tokio::select! {
+                biased;
+                out = &mut fut => Some(out),
+                _ = token.cancelled() => None,
             }
-            return Some(out);
         }
-        _ = token.cancelled() => {}
+    };
+    if let Some(out) = out {
+        if run.is_cancelled(token) {
+            run.events.emit(path, || EventKind::PreemptRequested);
+            run.events
+                .emit(path, || EventKind::PreemptDone { dropped: false });
+        }
+        return Some(out);
     }
     run.events.emit(path, || EventKind::PreemptRequested);
     match tokio::time::timeout(run.preempt_deadline, fut).await {
@@ -362,7 +373,11 @@ pub(crate) async fn activate_state(
             scope,
             declared,
         };
-        guarded(state.execute(&mut ctx).instrument(span), token, run, &path).await
+        if span.is_disabled() {
+            guarded(state.execute(&mut ctx), token, run, &path).await
+        } else {
+            guarded(state.execute(&mut ctx).instrument(span), token, run, &path).await
+        }
     };
     exit.armed = false;
     let result = match result {

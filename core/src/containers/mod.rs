@@ -20,10 +20,11 @@ use crate::error::BuildError;
 use crate::outcome::Outcome;
 use crate::state::{Child, join};
 
-/// Adds the outcomes of `more` to `all`, without duplicates.
+/// Adds the outcomes of `more` to `all`, without duplicates and without `preempted` (which
+/// every state may return without declaring it).
 fn union(all: &mut Vec<Outcome>, more: &[Outcome]) {
     for o in more {
-        if !all.contains(o) {
+        if !o.is_preempted() && !all.contains(o) {
             all.push(o.clone());
         }
     }

@@ -1,0 +1,243 @@
+//! Transition throughput of the executor against the same two-state ping-pong machine written
+//! by hand with statig, in the same process, plus the heap size of one built machine.
+//!
+//! `cargo run --release -p roomtour-core --example executor_bench` prints one JSON line:
+//! `{"transitions_per_sec": N, "statig_transitions_per_sec": M, "ratio": M/N, "bytes_per_machine": B}`.
+//! Details (allocations per transition, statig's blocking API) go to stderr.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
+
+use std::time::Instant;
+
+use roomtour_core::{Context, Executor, Outcome, State, StateError, StateMachine, async_trait};
+
+/// Resident memory of this process, bytes (Linux).
+fn resident_bytes() -> Option<u64> {
+    let statm = std::fs::read_to_string("/proc/self/statm").ok()?;
+    let pages: u64 = statm.split_whitespace().nth(1)?.parse().ok()?;
+    Some(pages * 4096)
+}
+
+/// Transitions per measured run (at least 1,000,000 unless `EXECUTOR_BENCH_TRANSITIONS` says
+/// otherwise, e.g. for a quick look under a profiler).
+fn transitions() -> u64 {
+    std::env::var("EXECUTOR_BENCH_TRANSITIONS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(4_000_000)
+}
+const ROUNDS: usize = 5;
+
+/// PING: counts down and hands over to PONG, or ends the machine.
+struct Ping {
+    remaining: u64,
+    budget: u64,
+}
+
+#[async_trait]
+impl State for Ping {
+    fn outcomes(&self) -> Vec<Outcome> {
+        vec![Outcome::from("pong"), Outcome::from("done")]
+    }
+    async fn execute(&mut self, _ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
+        if self.remaining == 0 {
+            // Ready for the next run.
+            self.remaining = self.budget;
+            return Ok(Outcome::from("done"));
+        }
+        self.remaining -= 1;
+        Ok(Outcome::from("pong"))
+    }
+}
+
+/// PONG: hands back to PING.
+struct Pong;
+
+#[async_trait]
+impl State for Pong {
+    fn outcomes(&self) -> Vec<Outcome> {
+        vec![Outcome::from("ping")]
+    }
+    async fn execute(&mut self, _ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
+        Ok(Outcome::from("ping"))
+    }
+}
+
+fn ping_pong(transitions: u64) -> StateMachine {
+    // PING runs transitions/2 + 1 times, PONG transitions/2 times.
+    let half = transitions / 2;
+    StateMachine::builder("PING_PONG")
+        .outcomes(["done"])
+        .add(
+            "PING",
+            Ping {
+                remaining: half,
+                budget: half,
+            },
+            [("pong", "PONG"), ("done", "done")],
+        )
+        .add("PONG", Pong, [("ping", "PING")])
+        .build()
+        .unwrap()
+}
+
+mod by_hand {
+    //! The same machine with statig (async handlers, as roomtour's states are async).
+    #![allow(missing_docs)]
+    use statig::prelude::*;
+
+    pub struct PingPong {
+        pub remaining: u64,
+        pub transitions: u64,
+    }
+
+    pub enum Event {
+        Step,
+    }
+
+    #[state_machine(initial = "State::ping()")]
+    impl PingPong {
+        #[state]
+        async fn ping(&mut self, event: &Event) -> Outcome<State> {
+            let Event::Step = event;
+            self.transitions += 1;
+            if self.remaining == 0 {
+                return Handled;
+            }
+            self.remaining -= 1;
+            Transition(State::pong())
+        }
+
+        #[state]
+        async fn pong(&mut self, event: &Event) -> Outcome<State> {
+            let Event::Step = event;
+            self.transitions += 1;
+            Transition(State::ping())
+        }
+    }
+}
+
+mod by_hand_blocking {
+    //! And with statig's blocking API, for reference.
+    #![allow(missing_docs)]
+    use statig::prelude::*;
+
+    pub struct PingPong {
+        pub remaining: u64,
+        pub transitions: u64,
+    }
+
+    pub enum Event {
+        Step,
+    }
+
+    #[state_machine(initial = "State::ping()")]
+    impl PingPong {
+        #[state]
+        fn ping(&mut self, event: &Event) -> Outcome<State> {
+            let Event::Step = event;
+            self.transitions += 1;
+            if self.remaining == 0 {
+                return Handled;
+            }
+            self.remaining -= 1;
+            Transition(State::pong())
+        }
+
+        #[state]
+        fn pong(&mut self, event: &Event) -> Outcome<State> {
+            let Event::Step = event;
+            self.transitions += 1;
+            Transition(State::ping())
+        }
+    }
+}
+
+async fn roomtour_rate(machine: StateMachine) -> (f64, StateMachine) {
+    let start = Instant::now();
+    let fin = Executor::new(machine).run().await.unwrap();
+    let secs = start.elapsed().as_secs_f64();
+    assert_eq!(fin.outcome.unwrap(), "done");
+    // Every activation of PING or PONG is one transition.
+    ((transitions() + 1) as f64 / secs, fin.root)
+}
+
+async fn statig_rate() -> f64 {
+    use statig::awaitable::IntoStateMachineExt as _;
+    let mut sm = by_hand::PingPong {
+        remaining: transitions() / 2,
+        transitions: 0,
+    }
+    .state_machine();
+    let start = Instant::now();
+    loop {
+        sm.handle(&by_hand::Event::Step).await;
+        if sm.inner().remaining == 0 && matches!(sm.state(), by_hand::State::Ping {}) {
+            sm.handle(&by_hand::Event::Step).await;
+            break;
+        }
+    }
+    let secs = start.elapsed().as_secs_f64();
+    assert_eq!(sm.inner().transitions, transitions() + 1);
+    (transitions() + 1) as f64 / secs
+}
+
+fn statig_blocking_rate() -> f64 {
+    use statig::blocking::IntoStateMachineExt as _;
+    let mut sm = by_hand_blocking::PingPong {
+        remaining: transitions() / 2,
+        transitions: 0,
+    }
+    .state_machine();
+    let start = Instant::now();
+    loop {
+        sm.handle(&by_hand_blocking::Event::Step);
+        if sm.inner().remaining == 0 && matches!(sm.state(), by_hand_blocking::State::Ping {}) {
+            sm.handle(&by_hand_blocking::Event::Step);
+            break;
+        }
+    }
+    let secs = start.elapsed().as_secs_f64();
+    assert_eq!(std::hint::black_box(sm.inner().transitions), transitions() + 1);
+    (transitions() + 1) as f64 / secs
+}
+
+fn main() {
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap();
+
+    // Memory of one built machine: resident growth over many machines, so allocator overhead
+    // counts too (no counting allocator, which would slow the hot path it measures).
+    const MACHINES: usize = 100_000;
+    let before = resident_bytes().unwrap_or(0);
+    let n = transitions();
+    let machines: Vec<StateMachine> = (0..MACHINES).map(|_| ping_pong(n)).collect();
+    let after = resident_bytes().unwrap_or(0);
+    let bytes_per_machine = after.saturating_sub(before) as f64 / MACHINES as f64;
+    drop(machines);
+
+    let (mut best, mut best_statig, mut best_blocking) = (0f64, 0f64, 0f64);
+    let mut machine = ping_pong(transitions());
+    for _ in 0..ROUNDS {
+        let (rate, m) = rt.block_on(roomtour_rate(machine));
+        machine = m;
+        best = best.max(rate);
+        best_statig = best_statig.max(rt.block_on(statig_rate()));
+        best_blocking = best_blocking.max(statig_blocking_rate());
+    }
+    eprintln!(
+        "roomtour {best:.0}/s, statig async {best_statig:.0}/s, statig blocking {best_blocking:.0}/s, \
+         {bytes_per_machine:.0} bytes per machine"
+    );
+    println!(
+        "{}",
+        serde_json::json!({
+            "transitions_per_sec": best.round() as u64,
+            "statig_transitions_per_sec": best_statig.round() as u64,
+            "ratio": (best_statig / best * 1000.0).round() / 1000.0,
+            "bytes_per_machine": bytes_per_machine.round() as u64,
+        })
+    );
+}
