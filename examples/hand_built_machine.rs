@@ -80,7 +80,11 @@ impl State for Clean {
             self.brush_stuck_once = true;
             return Ok(Outcome::ABORTED);
         }
-        let done = if ctx.contains(CLEANED.name())? { ctx.get(&CLEANED)? } else { 0 };
+        let done = if ctx.contains(CLEANED.name())? {
+            ctx.get(&CLEANED)?
+        } else {
+            0
+        };
         ctx.set(&CLEANED, done + 1)?;
         Ok(Outcome::SUCCEEDED)
     }
@@ -111,12 +115,12 @@ fn mission() -> Result<StateMachine, roomtour_core::BuildError> {
     let clean = Clean {
         brush_stuck_once: false,
     };
-    let clean = Retry::new("CLEAN", clean, 2).build()?;
-    let visit = Sequence::new("VISIT")
+    let clean = Retry::builder("CLEAN", clean, 2).build()?;
+    let visit = Sequence::builder("VISIT")
         .then("GO_TO_ROOM", drive)
         .then("CLEAN_ROOM", clean)
         .build()?;
-    let rooms = ForEach::new("ROOMS", ROOMS, ROOM, "VISIT", visit)
+    let rooms = ForEach::builder("ROOMS", ROOMS, ROOM, "VISIT", visit)
         .exhausted("all_clean")
         .build()?;
     let work = Concurrence::builder("WORK")
@@ -133,7 +137,11 @@ fn mission() -> Result<StateMachine, roomtour_core::BuildError> {
             "CHECK_ROOMS",
             FnState::new(["some", "none"], |ctx| {
                 let rooms = ctx.get(&ROOMS)?;
-                Ok(Outcome::from(if rooms.is_empty() { "none" } else { "some" }))
+                Ok(Outcome::from(if rooms.is_empty() {
+                    "none"
+                } else {
+                    "some"
+                }))
             })
             .input(&ROOMS),
             [("some", "WORK"), ("none", "finished")],
@@ -167,6 +175,9 @@ async fn main() -> Result<(), Box<dyn std::error::Error>> {
     let finished = exec.spawn()?.await?;
     journal.await??;
     println!("outcome: {}", finished.outcome?);
-    println!("userdata: {}", serde_json::Value::Object(finished.userdata.to_json()));
+    println!(
+        "userdata: {}",
+        serde_json::Value::Object(finished.userdata.to_json())
+    );
     Ok(())
 }

@@ -137,7 +137,12 @@ fn fan_out(c: &mut Criterion) {
                 );
                 all.push((name, "succeeded"));
             }
-            let mut par = Some(builder.outcome_map("succeeded", Rule::all(all)).build().unwrap());
+            let mut par = Some(
+                builder
+                    .outcome_map("succeeded", Rule::all(all))
+                    .build()
+                    .unwrap(),
+            );
             b.iter(|| {
                 let fin = rt
                     .block_on(Executor::new(par.take().unwrap()).run())

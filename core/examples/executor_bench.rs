@@ -198,7 +198,10 @@ fn statig_blocking_rate() -> f64 {
         }
     }
     let secs = start.elapsed().as_secs_f64();
-    assert_eq!(std::hint::black_box(sm.inner().transitions), transitions() + 1);
+    assert_eq!(
+        std::hint::black_box(sm.inner().transitions),
+        transitions() + 1
+    );
     (transitions() + 1) as f64 / secs
 }
 

@@ -87,7 +87,8 @@ mod userdata;
 
 pub use action_state::{ActionState, GoalSource};
 pub use containers::{
-    Concurrence, ConcurrenceBuilder, Fallback, ForEach, Retry, Rule, Sequence, Timeout,
+    Concurrence, ConcurrenceBuilder, Fallback, FallbackBuilder, ForEach, ForEachBuilder, Retry,
+    RetryBuilder, Rule, Sequence, SequenceBuilder, Timeout,
 };
 pub use context::{Context, PreemptHandle};
 pub use error::{BuildError, ExecError, KeyTypeConflict, StateError};
@@ -102,6 +103,11 @@ pub use outcome::{Outcome, outcomes};
 pub use state::{Child, FnState, State};
 pub use structure::{KeyInfo, StructureNode, TransitionInfo, to_dot, to_mermaid};
 pub use userdata::{AnyValue, Key, KeySpec, Userdata, UserdataError, Value, ValueType};
+
+/// The README's code blocks, compiled and run as doc tests.
+#[cfg(doctest)]
+#[doc = include_str!("../../README.md")]
+mod readme {}
 
 /// Re-exported so states need no direct dependency to implement [`State`].
 pub use async_trait::async_trait;

@@ -2,8 +2,8 @@
 //! [`FnState`] for quick synchronous states.
 
 use std::future::Future;
-use std::task::Poll;
 use std::sync::Arc;
+use std::task::Poll;
 
 use async_trait::async_trait;
 use tokio_util::sync::CancellationToken;

@@ -187,10 +187,7 @@ fn deep(probe: &Arc<Probe>, tally: &Arc<Tally>) -> StateMachine {
         }),
         3,
     );
-    let l2 = sm(
-        "L2",
-        vec![("ACT", Box::new(action)), ("L3", Box::new(l3))],
-    );
+    let l2 = sm("L2", vec![("ACT", Box::new(action)), ("L3", Box::new(l3))]);
     sm(
         "L1",
         vec![

@@ -34,9 +34,15 @@ async fn run(state: impl roomtour_core::State + 'static, ud: Userdata) -> (Outco
 #[tokio::test]
 async fn sequence_stops_at_first_failure() {
     let t = Tally::new();
-    let seq = Sequence::new("SEQ")
-        .then("A", Scripted::new(&["succeeded", "aborted"], &["succeeded"], &t))
-        .then("B", Scripted::new(&["succeeded", "aborted"], &["aborted"], &t))
+    let seq = Sequence::builder("SEQ")
+        .then(
+            "A",
+            Scripted::new(&["succeeded", "aborted"], &["succeeded"], &t),
+        )
+        .then(
+            "B",
+            Scripted::new(&["succeeded", "aborted"], &["aborted"], &t),
+        )
         .then("C", Scripted::new(&["succeeded"], &["succeeded"], &t))
         .build()
         .unwrap();
@@ -47,7 +53,7 @@ async fn sequence_stops_at_first_failure() {
 #[tokio::test]
 async fn sequence_requires_success_outcome_and_flows_keys() {
     let t = Tally::new();
-    let e = Sequence::new("SEQ")
+    let e = Sequence::builder("SEQ")
         .then("A", Scripted::new(&["done"], &["done"], &t))
         .build()
         .err()
@@ -66,7 +72,11 @@ async fn sequence_requires_success_outcome_and_flows_keys() {
     })
     .input(&ROOM)
     .output(&VISITED);
-    let seq = Sequence::new("SEQ").then("W", w).then("R", r).build().unwrap();
+    let seq = Sequence::builder("SEQ")
+        .then("W", w)
+        .then("R", r)
+        .build()
+        .unwrap();
     use roomtour_core::State;
     assert!(seq.input_keys().is_empty());
     let (o, ud) = run(seq, Userdata::new()).await;
@@ -77,18 +87,30 @@ async fn sequence_requires_success_outcome_and_flows_keys() {
 #[tokio::test]
 async fn fallback_tries_until_success() {
     let t = Tally::new();
-    let fb = Fallback::new("FB")
-        .or("A", Scripted::new(&["succeeded", "aborted"], &["aborted"], &t))
-        .or("B", Scripted::new(&["succeeded", "aborted"], &["succeeded"], &t))
+    let fb = Fallback::builder("FB")
+        .or(
+            "A",
+            Scripted::new(&["succeeded", "aborted"], &["aborted"], &t),
+        )
+        .or(
+            "B",
+            Scripted::new(&["succeeded", "aborted"], &["succeeded"], &t),
+        )
         .or("C", Scripted::new(&["succeeded"], &["succeeded"], &t))
         .build()
         .unwrap();
     assert_eq!(run(fb, Userdata::new()).await.0, "succeeded");
     assert_eq!(t.runs(), 2);
     let t = Tally::new();
-    let fb = Fallback::new("FB")
-        .or("A", Scripted::new(&["succeeded", "aborted"], &["aborted"], &t))
-        .or("B", Scripted::new(&["succeeded", "blocked"], &["blocked"], &t))
+    let fb = Fallback::builder("FB")
+        .or(
+            "A",
+            Scripted::new(&["succeeded", "aborted"], &["aborted"], &t),
+        )
+        .or(
+            "B",
+            Scripted::new(&["succeeded", "blocked"], &["blocked"], &t),
+        )
         .build()
         .unwrap();
     assert_eq!(run(fb, Userdata::new()).await.0, "blocked");
@@ -104,7 +126,7 @@ async fn retry_counts_attempts_exactly() {
         (vec!["aborted", "blocked"], "blocked", 2),
     ] {
         let t = Tally::new();
-        let retry = Retry::new(
+        let retry = Retry::builder(
             "TRY",
             Scripted::new(&["succeeded", "aborted", "blocked"], &script, &t),
             3,
@@ -121,7 +143,7 @@ async fn retry_counts_attempts_exactly() {
         assert_eq!(start.elapsed(), ms(100) * (expect_runs - 1));
     }
     let t = Tally::new();
-    let zero = Retry::new("X", Scripted::new(&["aborted"], &["aborted"], &t), 0).build();
+    let zero = Retry::builder("X", Scripted::new(&["aborted"], &["aborted"], &t), 0).build();
     assert!(matches!(zero, Err(BuildError::Invalid { .. })));
 }
 
@@ -176,7 +198,7 @@ fn visit() -> impl roomtour_core::State {
 
 #[tokio::test]
 async fn for_each_visits_every_item_in_order() {
-    let fe = ForEach::new("ROOMS", ROOMS, ROOM, "VISIT", visit())
+    let fe = ForEach::builder("ROOMS", ROOMS, ROOM, "VISIT", visit())
         .build()
         .unwrap();
     use roomtour_core::State;
@@ -191,12 +213,20 @@ async fn for_each_visits_every_item_in_order() {
 #[tokio::test]
 async fn for_each_breaks_on_other_outcome_and_works_dynamically() {
     let body = Child::new("VISIT", Box::new(visit()));
-    let fe = ForEach::dynamic("ROOMS", KeySpec::of::<Vec<String>>("rooms"), ROOM.spec(), body)
-        .exhausted("all_done")
-        .build()
-        .unwrap();
+    let fe = ForEach::dynamic(
+        "ROOMS",
+        KeySpec::of::<Vec<String>>("rooms"),
+        ROOM.spec(),
+        body,
+    )
+    .exhausted("all_done")
+    .build()
+    .unwrap();
     use roomtour_core::State;
-    assert_eq!(fe.outcomes(), vec![Outcome::from("all_done"), "blocked".into()]);
+    assert_eq!(
+        fe.outcomes(),
+        vec![Outcome::from("all_done"), "blocked".into()]
+    );
     let rooms = vec!["a".to_string(), "locked".into(), "c".into()];
     let (o, ud) = run(fe, Userdata::new().with(&ROOMS, rooms)).await;
     assert_eq!(o, "blocked");
@@ -287,7 +317,13 @@ fn concurrence_rejects_shared_writes_and_bad_maps() {
         .build()
         .err()
         .unwrap();
-    assert!(matches!(e, BuildError::ConcurrentKey { conflict: "written/read", .. }));
+    assert!(matches!(
+        e,
+        BuildError::ConcurrentKey {
+            conflict: "written/read",
+            ..
+        }
+    ));
     let e = Concurrence::builder("PAR")
         .outcomes(["succeeded"])
         .default_outcome("succeeded")

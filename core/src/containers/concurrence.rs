@@ -32,7 +32,12 @@ impl Rule {
         C: Into<String>,
         O: Into<Outcome>,
     {
-        Rule::All(pairs.into_iter().map(|(c, o)| (c.into(), o.into())).collect())
+        Rule::All(
+            pairs
+                .into_iter()
+                .map(|(c, o)| (c.into(), o.into()))
+                .collect(),
+        )
     }
 
     /// One `(child, outcome)` pair has happened.
@@ -42,7 +47,12 @@ impl Rule {
         C: Into<String>,
         O: Into<Outcome>,
     {
-        Rule::Any(pairs.into_iter().map(|(c, o)| (c.into(), o.into())).collect())
+        Rule::Any(
+            pairs
+                .into_iter()
+                .map(|(c, o)| (c.into(), o.into()))
+                .collect(),
+        )
     }
 
     fn pairs(&self) -> &[(String, Outcome)] {
@@ -219,8 +229,14 @@ impl ConcurrenceBuilder {
                 }
             }
         }
-        reads.into_iter().flatten().for_each(|k| push_unique(&mut inputs, k));
-        writes.into_iter().flatten().for_each(|k| push_unique(&mut outputs, k));
+        reads
+            .into_iter()
+            .flatten()
+            .for_each(|k| push_unique(&mut inputs, k));
+        writes
+            .into_iter()
+            .flatten()
+            .for_each(|k| push_unique(&mut outputs, k));
         Ok(Concurrence {
             name: self.name,
             children: self.children,
@@ -237,10 +253,10 @@ type Rules = [(Outcome, Rule, Vec<usize>)];
 
 /// The outcome of the first rule that holds.
 fn decide(rules: &Rules, results: &[Option<Outcome>]) -> Option<Outcome> {
-        rules
-            .iter()
-            .find(|(_, rule, index)| rule.holds(index, results))
-            .map(|(o, _, _)| o.clone())
+    rules
+        .iter()
+        .find(|(_, rule, index)| rule.holds(index, results))
+        .map(|(o, _, _)| o.clone())
 }
 
 #[async_trait]
@@ -256,8 +272,13 @@ impl State for Concurrence {
     }
     fn describe(&self, name: &str) -> StructureNode {
         let name = if name.is_empty() { &self.name } else { name };
-        let mut node =
-            StructureNode::leaf(name, "Concurrence", &self.outcomes, &self.inputs, &self.outputs);
+        let mut node = StructureNode::leaf(
+            name,
+            "Concurrence",
+            &self.outcomes,
+            &self.inputs,
+            &self.outputs,
+        );
         node.children = self.children.iter().map(Child::describe).collect();
         for (outcome, rule, _) in &self.rules {
             let (word, pairs) = match rule {

@@ -27,7 +27,7 @@ pub struct Fallback {
 
 impl Fallback {
     /// An empty fallback called `name` (add children with [`FallbackBuilder::or`]).
-    pub fn new(name: impl Into<Arc<str>>) -> FallbackBuilder {
+    pub fn builder(name: impl Into<Arc<str>>) -> FallbackBuilder {
         FallbackBuilder {
             name: name.into(),
             success: Outcome::SUCCEEDED,
@@ -112,8 +112,13 @@ impl State for Fallback {
     }
     fn describe(&self, name: &str) -> StructureNode {
         let name = if name.is_empty() { &self.name } else { name };
-        let mut node =
-            StructureNode::leaf(name, "Fallback", &self.outcomes, &self.inputs, &self.outputs);
+        let mut node = StructureNode::leaf(
+            name,
+            "Fallback",
+            &self.outcomes,
+            &self.inputs,
+            &self.outputs,
+        );
         node.children = self.children.iter().map(Child::describe).collect();
         node.initial = self.children.first().map(|c| c.name().to_string());
         for (i, c) in self.children.iter().enumerate() {

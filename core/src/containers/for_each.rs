@@ -70,7 +70,7 @@ pub struct ForEach {
 
 impl ForEach {
     /// Runs `body` (child name `body_name`) for each item of `list`, written to `item`.
-    pub fn new<T: Value>(
+    pub fn builder<T: Value>(
         name: impl Into<Arc<str>>,
         list: Key<Vec<T>>,
         item: Key<T>,
@@ -89,7 +89,7 @@ impl ForEach {
         }
     }
 
-    /// Like [`ForEach::new`] with key types known only at run time (for loaders): the list
+    /// Like [`ForEach::builder`] with key types known only at run time (for loaders): the list
     /// value must serialise to a JSON array whose elements read as the item type.
     pub fn dynamic(
         name: impl Into<Arc<str>>,
@@ -180,7 +180,8 @@ impl ForEachBuilder {
         types.add_all(name, self.body.name(), &w)?;
         let mut inputs = vec![self.list.clone()];
         let provided = |k: &KeySpec| {
-            k.name() == self.item.name() || index_spec.as_ref().is_some_and(|i| i.name() == k.name())
+            k.name() == self.item.name()
+                || index_spec.as_ref().is_some_and(|i| i.name() == k.name())
         };
         for k in r {
             if !provided(&k) {
@@ -230,7 +231,11 @@ impl State for ForEach {
             node.transitions.push(TransitionInfo {
                 from: self.body.name().to_string(),
                 outcome: o.to_string(),
-                to: if next { self.body.name().to_string() } else { o.to_string() },
+                to: if next {
+                    self.body.name().to_string()
+                } else {
+                    o.to_string()
+                },
                 to_outcome: !next,
             });
         }

@@ -10,10 +10,10 @@ mod sequence;
 mod timeout;
 
 pub use concurrence::{Concurrence, ConcurrenceBuilder, Rule};
-pub use fallback::Fallback;
-pub use for_each::ForEach;
-pub use retry::Retry;
-pub use sequence::Sequence;
+pub use fallback::{Fallback, FallbackBuilder};
+pub use for_each::{ForEach, ForEachBuilder};
+pub use retry::{Retry, RetryBuilder};
+pub use sequence::{Sequence, SequenceBuilder};
 pub use timeout::Timeout;
 
 use crate::error::BuildError;

@@ -29,7 +29,11 @@ pub struct Retry {
 
 impl Retry {
     /// Retries `state` (its child name: `name`) up to `attempts` times in all.
-    pub fn new(name: impl Into<Arc<str>>, state: impl State + 'static, attempts: u32) -> RetryBuilder {
+    pub fn builder(
+        name: impl Into<Arc<str>>,
+        state: impl State + 'static,
+        attempts: u32,
+    ) -> RetryBuilder {
         Self::with_child(Child::new(name, Box::new(state)), attempts)
     }
 
@@ -139,13 +143,18 @@ impl State for Retry {
             node.transitions.push(TransitionInfo {
                 from: self.child.name().to_string(),
                 outcome: o.to_string(),
-                to: if again { self.child.name().to_string() } else { o.to_string() },
+                to: if again {
+                    self.child.name().to_string()
+                } else {
+                    o.to_string()
+                },
                 to_outcome: !again,
             });
         }
         node.notes.push(format!("attempts: {}", self.attempts));
         if !self.delay.is_zero() {
-            node.notes.push(format!("delay: {:.3}s", self.delay.as_secs_f64()));
+            node.notes
+                .push(format!("delay: {:.3}s", self.delay.as_secs_f64()));
         }
         node
     }

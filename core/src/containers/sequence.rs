@@ -27,8 +27,8 @@ pub struct Sequence {
 }
 
 impl Sequence {
-    /// An empty sequence called `name` (add children with [`Sequence::then`]).
-    pub fn new(name: impl Into<Arc<str>>) -> SequenceBuilder {
+    /// An empty sequence called `name` (add children with [`SequenceBuilder::then`]).
+    pub fn builder(name: impl Into<Arc<str>>) -> SequenceBuilder {
         SequenceBuilder {
             name: name.into(),
             success: Outcome::SUCCEEDED,
@@ -115,8 +115,13 @@ impl State for Sequence {
     }
     fn describe(&self, name: &str) -> StructureNode {
         let name = if name.is_empty() { &self.name } else { name };
-        let mut node =
-            StructureNode::leaf(name, "Sequence", &self.outcomes, &self.inputs, &self.outputs);
+        let mut node = StructureNode::leaf(
+            name,
+            "Sequence",
+            &self.outcomes,
+            &self.inputs,
+            &self.outputs,
+        );
         node.children = self.children.iter().map(Child::describe).collect();
         node.initial = self.children.first().map(|c| c.name().to_string());
         for (i, c) in self.children.iter().enumerate() {
