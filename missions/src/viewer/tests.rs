@@ -312,3 +312,120 @@ fn bad_tokens_are_refused() {
         .unwrap();
     assert!(matches!(err, ViewerError::BadToken));
 }
+
+/// A state that reports the robot moving until it is preempted.
+struct Patrol;
+
+#[roomtour_core::async_trait]
+impl roomtour_core::State for Patrol {
+    fn outcomes(&self) -> Vec<roomtour_core::Outcome> {
+        vec![roomtour_core::Outcome::SUCCEEDED]
+    }
+
+    async fn execute(
+        &mut self,
+        ctx: &mut roomtour_core::Context<'_>,
+    ) -> Result<roomtour_core::Outcome, roomtour_core::StateError> {
+        for i in 0..10_000 {
+            ctx.emit(|| roomtour_core::EventKind::Domain {
+                name: "robot_pose".into(),
+                data: json!({"kind": "robot_pose", "pose": {"x": f64::from(i) * 0.1, "y": 1.0, "yaw": 0.0}}),
+            });
+            tokio::select! {
+                _ = ctx.preempted() => return Ok(roomtour_core::Outcome::PREEMPTED),
+                _ = tokio::time::sleep(Duration::from_millis(5)) => {}
+            }
+        }
+        Ok(roomtour_core::Outcome::SUCCEEDED)
+    }
+}
+
+fn patrol_machine() -> roomtour_core::StateMachine {
+    use roomtour_core::{FnState, Outcome, StateMachine};
+    StateMachine::builder("MISSION")
+        .outcomes(["done"])
+        .add(
+            "START",
+            FnState::new(["go"], |_| Ok(Outcome::from("go"))),
+            [("go", "PATROL")],
+        )
+        .add("PATROL", Patrol, [("succeeded", "done")])
+        .build()
+        .unwrap()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_page_preempts_a_real_run_with_the_token_only() {
+    let executor = roomtour_core::Executor::new(patrol_machine()).with_name("MISSION");
+    let events = executor.events();
+    let handle = executor.spawn().unwrap();
+    let mission = LiveMission {
+        name: "MISSION".into(),
+        structure: serde_json::to_value(handle.structure()).unwrap(),
+        grid: None,
+        control: Some(Arc::new(handle.controller())),
+    };
+    let options = ViewerOptions {
+        addr: "127.0.0.1:0".parse().unwrap(),
+        token: Some("let-me".into()),
+    };
+    let live = LiveViewer::start(options, mission, events, None)
+        .await
+        .unwrap();
+    let addr = live.viewer().addr();
+
+    // Wait until the patrol runs and the robot has moved.
+    let start = Instant::now();
+    loop {
+        let s = live.hub().status();
+        if s.active_leaf.as_deref() == Some("MISSION/PATROL") && s.path_len > 3 {
+            break;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(10),
+            "patrol never showed: {s:?}"
+        );
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    assert_eq!(live.hub().status().last_outcomes["MISSION/START"], "go");
+
+    let post = |token: Option<&'static str>| async move {
+        let mut s = tokio::net::TcpStream::connect(addr).await.unwrap();
+        let auth = token
+            .map(|t| format!("Authorization: Bearer {t}\r\n"))
+            .unwrap_or_default();
+        let req = format!(
+            "POST /api/control/preempt HTTP/1.1\r\nHost: x\r\n{auth}Content-Length: 0\r\nConnection: close\r\n\r\n"
+        );
+        s.write_all(req.as_bytes()).await.unwrap();
+        let mut out = String::new();
+        s.read_to_string(&mut out).await.unwrap();
+        out.split(' ').nth(1).unwrap().to_string()
+    };
+    assert_eq!(post(None).await, "401");
+    assert_eq!(post(Some("nope")).await, "403");
+    tokio::time::sleep(Duration::from_millis(100)).await;
+    assert!(
+        !handle.is_finished(),
+        "refused requests must not stop the run"
+    );
+    assert_eq!(post(Some("let-me")).await, "204");
+
+    let finished = tokio::time::timeout(Duration::from_secs(10), handle)
+        .await
+        .unwrap()
+        .unwrap();
+    assert_eq!(finished.outcome.unwrap(), roomtour_core::Outcome::PREEMPTED);
+    let hub = live.hub().clone();
+    live.finish().await;
+    let s = hub.status();
+    assert_eq!(s.phase, status::RunPhase::Finished);
+    assert_eq!(s.outcome.as_deref(), Some("preempted"));
+    assert!(s.active.is_empty());
+    assert_eq!(
+        hub.counters
+            .events_lost
+            .load(std::sync::atomic::Ordering::Relaxed),
+        0
+    );
+}
