@@ -32,6 +32,7 @@ pub mod assets;
 pub mod control;
 pub mod hub;
 pub mod labels;
+pub mod publish;
 pub mod replay;
 pub mod server;
 pub mod status;
