@@ -16,8 +16,11 @@ fn events() -> Vec<Value> {
     let mut out = Vec::new();
     let mut seq = 0u64;
     let mut push = |path: &str, event: &str, extra: Value| {
-        let mut v = json!({"seq": seq, "t": seq as f64 * 0.01, "wall_ms": 0, "path": path, "event": event});
-        v.as_object_mut().unwrap().extend(extra.as_object().unwrap().clone());
+        let mut v =
+            json!({"seq": seq, "t": seq as f64 * 0.01, "wall_ms": 0, "path": path, "event": event});
+        v.as_object_mut()
+            .unwrap()
+            .extend(extra.as_object().unwrap().clone());
         out.push(v);
         seq += 1;
     };
@@ -25,28 +28,54 @@ fn events() -> Vec<Value> {
     let rooms: Vec<Value> = (1..=14)
         .map(|id| json!({"id": id, "centre": [id as f64 * 3.0, 5.0], "area_m2": 20.0}))
         .collect();
-    push("M/ANALYZE", "write", json!({"key": "room_plan", "type_name": "RoomPlan", "value": {"rooms": rooms, "unreachable": [], "labels": null}}));
+    push(
+        "M/ANALYZE",
+        "write",
+        json!({"key": "room_plan", "type_name": "RoomPlan", "value": {"rooms": rooms, "unreachable": [], "labels": null}}),
+    );
     let mut ledger: Vec<Value> = (1..=14)
         .map(|id| json!({"id": id, "status": "pending", "poses": []}))
         .collect();
     let (mut x, mut y) = (0.0f64, 0.0f64);
     for room in 0..14usize {
         push("M/ROOMS/GO", "enter", json!({}));
-        push("M/ROOMS/GO", "domain", json!({"name": "room_entered", "data": {"kind": "room_entered", "room": room + 1, "pose": {"x": x, "y": y, "yaw": 0.0}}}));
+        push(
+            "M/ROOMS/GO",
+            "domain",
+            json!({"name": "room_entered", "data": {"kind": "room_entered", "room": room + 1, "pose": {"x": x, "y": y, "yaw": 0.0}}}),
+        );
         push("M/ROOMS/GO", "exit", json!({"dropped": false}));
         push("M/ROOMS/INSPECT", "enter", json!({}));
-        let poses: Vec<Value> = (0..12).map(|i| json!({"x": f64::from(i), "y": 1.0, "yaw": 0.0})).collect();
-        push("M/ROOMS/INSPECT", "domain", json!({"name": "inspection_planned", "data": {"kind": "inspection_planned", "room": room + 1, "poses": poses}}));
+        let poses: Vec<Value> = (0..12)
+            .map(|i| json!({"x": f64::from(i), "y": 1.0, "yaw": 0.0}))
+            .collect();
+        push(
+            "M/ROOMS/INSPECT",
+            "domain",
+            json!({"name": "inspection_planned", "data": {"kind": "inspection_planned", "room": room + 1, "poses": poses}}),
+        );
         for pose in 0..12 {
             for _ in 0..60 {
                 x += 0.05;
                 y = (x * 0.3).sin() * 4.0;
-                push("M/ROOMS/INSPECT", "domain", json!({"name": "robot_pose", "data": {"kind": "robot_pose", "pose": {"x": x, "y": y, "yaw": 0.3}}}));
+                push(
+                    "M/ROOMS/INSPECT",
+                    "domain",
+                    json!({"name": "robot_pose", "data": {"kind": "robot_pose", "pose": {"x": x, "y": y, "yaw": 0.3}}}),
+                );
             }
-            push("M/ROOMS/INSPECT", "domain", json!({"name": "inspection_pose", "data": {"kind": "inspection_pose", "room": room + 1, "index": pose, "status": "reached"}}));
+            push(
+                "M/ROOMS/INSPECT",
+                "domain",
+                json!({"name": "inspection_pose", "data": {"kind": "inspection_pose", "room": room + 1, "index": pose, "status": "reached"}}),
+            );
             ledger[room]["status"] = json!("visiting");
             ledger[room]["poses"] = json!((0..=pose).map(|i| json!({"pose": {"x": f64::from(i), "y": 1.0, "yaw": 0.0}, "status": "reached"})).collect::<Vec<_>>());
-            push("M/ROOMS/INSPECT", "write", json!({"key": "rooms", "type_name": "RoomLedger", "value": {"rooms": ledger.clone()}}));
+            push(
+                "M/ROOMS/INSPECT",
+                "write",
+                json!({"key": "rooms", "type_name": "RoomLedger", "value": {"rooms": ledger.clone()}}),
+            );
         }
         push("M/ROOMS/INSPECT", "exit", json!({"dropped": false}));
     }

@@ -71,6 +71,12 @@ pub async fn start_live(
 /// Runs `roomtour view`.
 pub fn run(args: &Args) -> Result<(), CliError> {
     let replay = Replay::load(&args.trace).map_err(|e| CliError::Input(e.to_string()))?;
+    if replay.torn_tail() {
+        eprintln!(
+            "note: the last line of {} was cut off (the run was killed?); replaying the events before it",
+            args.trace.display()
+        );
+    }
     let structure = match (replay.structure(), &args.mission) {
         (_, Some(mission)) => Some(mission_structure(mission)?),
         (Some(_), None) => None,

@@ -202,7 +202,7 @@ impl Viewer {
             control,
             closing: closing_rx.clone(),
         });
-        let router = server::router(app);
+        let router = server::router(app, addr.ip().is_loopback());
         let mut shutdown = closing_rx;
         let task = tokio::spawn(async move {
             let serve = axum::serve(listener, router).with_graceful_shutdown(async move {

@@ -82,6 +82,8 @@ pub struct Replay {
     labels: Option<LabelRows>,
     /// The structure, when the trace carries one (a `structure` line).
     structure: Option<Value>,
+    /// Whether the last line was cut off (and left out).
+    torn_tail: bool,
     cursor: Mutex<Cursor>,
 }
 
@@ -123,6 +125,7 @@ impl Replay {
         let mut structure = None;
         let mut line = Vec::new();
         let mut number = 0;
+        let mut torn_tail = false;
         loop {
             line.clear();
             number += 1;
@@ -145,11 +148,22 @@ impl Replay {
             if line.iter().all(u8::is_ascii_whitespace) {
                 continue;
             }
-            let value: Value = serde_json::from_slice(&line).map_err(|e| TraceError::BadLine {
-                path: path.to_path_buf(),
-                line: number,
-                message: format!("not JSON: {e}"),
-            })?;
+            let value: Value = match serde_json::from_slice(&line) {
+                Ok(v) => v,
+                // A last line without its newline was cut off (the run was killed while
+                // writing): replay what came before it.
+                Err(_) if !line.ends_with(b"\n") => {
+                    torn_tail = true;
+                    break;
+                }
+                Err(e) => {
+                    return Err(TraceError::BadLine {
+                        path: path.to_path_buf(),
+                        line: number,
+                        message: format!("not JSON: {e}"),
+                    });
+                }
+            };
             if let Some(s) = value.get("structure") {
                 structure = Some(s.clone());
                 continue;
@@ -181,8 +195,15 @@ impl Replay {
             times,
             labels: whole.labels,
             structure,
+            torn_tail,
             cursor: Mutex::new(Cursor::new()),
         })
+    }
+
+    /// Whether the trace's last line was cut off (the run was killed while writing it); the
+    /// events before it replay.
+    pub fn torn_tail(&self) -> bool {
+        self.torn_tail
     }
 
     /// Number of events.
@@ -307,6 +328,14 @@ mod tests {
             .err()
             .unwrap();
         assert!(err.to_string().starts_with("t.jsonl:2: not JSON"), "{err}");
+        let torn = format!(
+            "{}{}",
+            text.lines().next().unwrap(),
+            "\n{\"seq\":1,\"t\":0,\"pa"
+        );
+        let r = Replay::read(torn.as_bytes(), Path::new("t.jsonl")).unwrap();
+        assert!(r.torn_tail());
+        assert_eq!(r.len(), 1);
         let err = Replay::read("[1]\n".as_bytes(), Path::new("t.jsonl"))
             .err()
             .unwrap();

@@ -56,8 +56,49 @@ pub struct App {
     pub closing: watch::Receiver<bool>,
 }
 
-/// The router over `app`.
-pub fn router(app: Arc<App>) -> Router {
+/// The router over `app`. When `loopback_only` (the server listens on a loopback address),
+/// requests must name a loopback host in their `Host` header, so that a web site cannot read
+/// the status through DNS rebinding.
+pub fn router(app: Arc<App>, loopback_only: bool) -> Router {
+    let router = routes(app);
+    if loopback_only {
+        router.layer(axum::middleware::from_fn(loopback_host))
+    } else {
+        router
+    }
+}
+
+/// Whether a `Host` header names this machine's loopback interface.
+pub fn is_loopback_host(host: &str) -> bool {
+    let name = match host.rsplit_once(':') {
+        Some((name, port)) if port.bytes().all(|b| b.is_ascii_digit()) => name,
+        _ => host,
+    };
+    let name = name.trim_start_matches('[').trim_end_matches(']');
+    name.eq_ignore_ascii_case("localhost")
+        || name
+            .parse::<std::net::IpAddr>()
+            .is_ok_and(|ip| ip.is_loopback())
+}
+
+async fn loopback_host(req: axum::extract::Request, next: axum::middleware::Next) -> Response {
+    let ok = req
+        .headers()
+        .get(header::HOST)
+        .and_then(|h| h.to_str().ok())
+        .is_some_and(is_loopback_host);
+    if ok {
+        next.run(req).await
+    } else {
+        (
+            StatusCode::MISDIRECTED_REQUEST,
+            "this viewer answers only to a loopback host name\n",
+        )
+            .into_response()
+    }
+}
+
+fn routes(app: Arc<App>) -> Router {
     Router::new()
         .route("/", get(index))
         .route("/assets/{name}", get(asset))

@@ -93,7 +93,7 @@ pub struct RoomView {
 /// One dirt spot.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct DirtView {
-    /// Spot id.
+    /// Spot id (0 until the dirt ledger numbers a spot found during detection).
     pub id: u32,
     /// x, metres.
     pub x: f64,
@@ -646,15 +646,16 @@ impl StatusFold {
                 self.status.detecting = false;
                 format!("detection off: {detections} detections, {new_dirt} new dirt spots")
             }
-            DomainJson::DirtFound { id, x, y } => {
-                if self.dirt_mut(id).is_none() {
-                    self.status.dirt.push(DirtView {
-                        id,
-                        x,
-                        y,
-                        status: "found".into(),
-                    });
-                }
+            DomainJson::DirtFound { x, y } => {
+                // Ids of spots found during a detection session are the session's own; the
+                // ledger written when detection stops numbers them for good. Until then they
+                // are shown with id 0, which no later dirt event names.
+                self.status.dirt.push(DirtView {
+                    id: 0,
+                    x,
+                    y,
+                    status: "found".into(),
+                });
                 format!("dirt at ({x:.2}, {y:.2})")
             }
             DomainJson::MarkerFound { label, pose } => {
@@ -821,7 +822,6 @@ enum DomainJson {
         new_dirt: usize,
     },
     DirtFound {
-        id: u32,
         x: f64,
         y: f64,
     },
@@ -953,6 +953,11 @@ mod tests {
             "points closer than the step are thinned out"
         );
 
+        f.apply(&dom(
+            9,
+            json!({"kind": "dirt_found", "id": 1, "x": 1.0, "y": 2.0}),
+        ));
+        assert_eq!(f.status.dirt[0].id, 0, "not numbered before the ledger");
         let ledger = json!({"spots": [
             {"id": 1, "x": 1.0, "y": 2.0, "detections": 3, "room": 2, "status": "unprocessed", "attempts": 0, "verified": false},
             {"id": 2, "x": 2.0, "y": 2.0, "detections": 1, "room": 2, "status": "unprocessed", "attempts": 0, "verified": false}

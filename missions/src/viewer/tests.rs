@@ -39,7 +39,7 @@ fn app(control: Option<Arc<dyn MissionControl>>) -> (axum::Router, Arc<Hub>, wat
         control,
         closing: closing_rx,
     });
-    (server::router(app), hub, closing)
+    (server::router(app, true), hub, closing)
 }
 
 async fn call(router: &axum::Router, req: Request<Body>) -> (StatusCode, String) {
@@ -50,7 +50,7 @@ async fn call(router: &axum::Router, req: Request<Body>) -> (StatusCode, String)
 }
 
 fn post(uri: &str, token: Option<&str>) -> Request<Body> {
-    let mut b = Request::post(uri);
+    let mut b = Request::post(uri).header("host", "localhost:8080");
     if let Some(t) = token {
         b = b.header("authorization", format!("Bearer {t}"));
     }
@@ -58,7 +58,42 @@ fn post(uri: &str, token: Option<&str>) -> Request<Body> {
 }
 
 fn get(uri: &str) -> Request<Body> {
-    Request::get(uri).body(Body::empty()).unwrap()
+    Request::get(uri)
+        .header("host", "127.0.0.1:8080")
+        .body(Body::empty())
+        .unwrap()
+}
+
+#[tokio::test]
+async fn only_loopback_host_names_are_answered() {
+    let (router, _hub, _closing) = app(None);
+    for host in [
+        "evil.example:8080",
+        "192.168.1.2:8080",
+        "localhost.evil.example",
+    ] {
+        let req = Request::get("/api/status")
+            .header("host", host)
+            .body(Body::empty())
+            .unwrap();
+        assert_eq!(
+            call(&router, req).await.0,
+            StatusCode::MISDIRECTED_REQUEST,
+            "{host}"
+        );
+    }
+    for host in [
+        "127.0.0.1:8080",
+        "localhost:8080",
+        "[::1]:8080",
+        "localhost",
+    ] {
+        let req = Request::get("/api/status")
+            .header("host", host)
+            .body(Body::empty())
+            .unwrap();
+        assert_eq!(call(&router, req).await.0, StatusCode::OK, "{host}");
+    }
 }
 
 #[tokio::test]
@@ -206,9 +241,11 @@ async fn read_frame(stream: &mut tokio::net::TcpStream, buf: &mut Vec<u8>) -> Va
 
 async fn open_events(addr: SocketAddr) -> tokio::net::TcpStream {
     let mut s = tokio::net::TcpStream::connect(addr).await.unwrap();
-    s.write_all(b"GET /api/events HTTP/1.1\r\nHost: x\r\nAccept: text/event-stream\r\n\r\n")
-        .await
-        .unwrap();
+    s.write_all(
+        b"GET /api/events HTTP/1.1\r\nHost: 127.0.0.1\r\nAccept: text/event-stream\r\n\r\n",
+    )
+    .await
+    .unwrap();
     s
 }
 
@@ -395,7 +432,7 @@ async fn the_page_preempts_a_real_run_with_the_token_only() {
             .map(|t| format!("Authorization: Bearer {t}\r\n"))
             .unwrap_or_default();
         let req = format!(
-            "POST /api/control/preempt HTTP/1.1\r\nHost: x\r\n{auth}Content-Length: 0\r\nConnection: close\r\n\r\n"
+            "POST /api/control/preempt HTTP/1.1\r\nHost: 127.0.0.1\r\n{auth}Content-Length: 0\r\nConnection: close\r\n\r\n"
         );
         s.write_all(req.as_bytes()).await.unwrap();
         let mut out = String::new();

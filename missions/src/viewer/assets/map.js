@@ -246,7 +246,7 @@ class MapView {
         "stroke-width": (1.2 * r).toFixed(2),
       }, L.dirt);
       const title = svgEl("title", {}, el);
-      title.textContent = `dirt ${d.id}: ${d.status}`;
+      title.textContent = `${d.id ? `dirt ${d.id}` : "dirt (numbered when detection stops)"}: ${d.status}`;
     }
 
     // Markers.
