@@ -164,7 +164,11 @@ fn saphyr_diagnostic(e: &serde_saphyr::Error, file: &Arc<str>) -> Diagnostic {
         .unwrap_or((1, 1));
     let text = e.without_snippet().to_string();
     // serde-saphyr appends its own "at line X column Y"; we print the location up front.
-    let message = strip_location_suffix(&text);
+    let mut message = strip_location_suffix(&text);
+    // serde-saphyr's advice is for programmers embedding it, not for mission authors.
+    if let Some(i) = message.find(", set DuplicateKeyPolicy") {
+        message.truncate(i);
+    }
     let lower = message.to_lowercase();
     let hint = if lower.contains("alias") || lower.contains("budget") || lower.contains("depth") {
         Some(

@@ -1,0 +1,63 @@
+//! Every file in tests/data/broken/ is refused with exit status 2 and a located error; its
+//! first line says where (`# expect: LINE:COLUMN words`).
+
+use super::{roomtour, text};
+
+#[test]
+fn every_broken_mission_is_refused_with_a_located_error() {
+    let dir = super::repo().join("tests/data/broken");
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "yaml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 20, "only {} broken files", files.len());
+    for file in files {
+        let first = std::fs::read_to_string(&file).unwrap();
+        let expect = first
+            .lines()
+            .next()
+            .and_then(|l| l.strip_prefix("# expect: "))
+            .unwrap_or_else(|| panic!("{} has no `# expect:` line", file.display()));
+        let (at, words) = expect.split_once(' ').unwrap();
+        let rel = format!("tests/data/broken/{}", file.file_name().unwrap().to_string_lossy());
+        for command in ["check", "run"] {
+            let mut cmd = roomtour();
+            cmd.arg(command).arg(&rel);
+            if command == "run" {
+                cmd.args(["--nav", "mock", "--quiet"]);
+            }
+            let out = cmd.output().unwrap();
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(2), "{rel} ({command}): {}", text(&out));
+            assert!(!err.contains("panicked"), "{rel}: {}", text(&out));
+            let located = format!("{rel}:{at}");
+            assert!(
+                err.lines().any(|l| l.starts_with(&located) && l.contains(words)),
+                "{rel} ({command}): expected `{located}: … {words}`\n{}",
+                text(&out)
+            );
+        }
+    }
+}
+
+#[test]
+fn a_huge_file_is_refused_without_reading_it_all() {
+    let dir = super::scratch("huge");
+    let path = dir.join("huge.yaml");
+    let line = "# padding padding padding padding padding padding padding padding\n";
+    std::fs::write(&path, line.repeat(40_000)).unwrap();
+    let out = roomtour().arg("check").arg(&path).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains(":1:1: error: file is") && err.contains("at most"), "{}", text(&out));
+}
+
+#[test]
+fn bad_arguments_are_invalid_input() {
+    let out = roomtour().args(["run", "missions/clean-building.yaml", "--speed", "fast"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    let out = roomtour().args(["check", "no/such/mission.yaml"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+}

@@ -1,0 +1,40 @@
+//! End-to-end tests of the `roomtour` binary (registered as a test of roomtour-missions so
+//! that Cargo builds the binary and names it in `CARGO_BIN_EXE_roomtour`).
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod broken;
+mod missions;
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+/// The binary under test.
+pub fn roomtour() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_roomtour"));
+    c.current_dir(repo());
+    c
+}
+
+/// The repository root.
+pub fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// A fresh scratch directory for one test.
+pub fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("roomtour-e2e-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// stdout and stderr of a run, for messages.
+pub fn text(o: &Output) -> String {
+    format!(
+        "status {:?}\n--- stdout\n{}\n--- stderr\n{}",
+        o.status.code(),
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
