@@ -29,7 +29,11 @@ fn the_default_building_is_inspected_and_cleaned() {
         .unwrap();
     assert_eq!(out.status.code(), Some(0), "{}", text(&out));
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(stdout.contains("mission outcome: succeeded"), "{}", text(&out));
+    assert!(
+        stdout.contains("mission outcome: succeeded"),
+        "{}",
+        text(&out)
+    );
     let r = read_report(&report);
     assert_eq!(r.outcome, "succeeded");
     assert!(r.rooms.len() >= 12, "{} rooms", r.rooms.len());
@@ -40,11 +44,25 @@ fn the_default_building_is_inspected_and_cleaned() {
     }
     let sim = r.sim.as_ref().unwrap();
     let need = (f64::from(sim.dirt_total) * 0.95).ceil() as u32;
-    assert!(sim.dirt_found >= need, "found {} of {}", sim.dirt_found, sim.dirt_total);
-    assert!(sim.dirt_cleaned >= need, "cleaned {} of {}", sim.dirt_cleaned, sim.dirt_total);
+    assert!(
+        sim.dirt_found >= need,
+        "found {} of {}",
+        sim.dirt_found,
+        sim.dirt_total
+    );
+    assert!(
+        sim.dirt_cleaned >= need,
+        "cleaned {} of {}",
+        sim.dirt_cleaned,
+        sim.dirt_total
+    );
     assert!(sim.coverage > 0.5 && sim.coverage <= 1.0);
     assert!(sim.path_length_m > 0.0 && sim.sim_time_s > 0.0);
-    let cleaned = r.dirt.iter().filter(|d| d.status == DirtStatus::Cleaned).count();
+    let cleaned = r
+        .dirt
+        .iter()
+        .filter(|d| d.status == DirtStatus::Cleaned)
+        .count();
     assert!(cleaned as u32 >= need);
     let png = std::fs::read(&picture).unwrap();
     assert_eq!(&png[1..4], b"PNG");
@@ -86,7 +104,11 @@ fn navigation_failures_do_not_stop_the_mission() {
         .collect();
     let stdout = String::from_utf8_lossy(&out.stdout);
     for id in &unreachable {
-        assert!(stdout.contains("unreachable:"), "room {id} not listed: {}", text(&out));
+        assert!(
+            stdout.contains("unreachable:"),
+            "room {id} not listed: {}",
+            text(&out)
+        );
     }
 }
 
@@ -125,7 +147,14 @@ fn a_killed_mission_resumes_without_redoing_rooms() {
     let dir = scratch("resume");
     let journal_dir = dir.join("journal");
     let mut child = roomtour()
-        .args(["run", "missions/clean-building.yaml", "--quiet", "--speed", "300", "--journal"])
+        .args([
+            "run",
+            "missions/clean-building.yaml",
+            "--quiet",
+            "--speed",
+            "300",
+            "--journal",
+        ])
         .arg(&journal_dir)
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
@@ -138,17 +167,29 @@ fn a_killed_mission_resumes_without_redoing_rooms() {
             break done;
         }
         assert!(Instant::now() < deadline, "no room finished in time");
-        assert!(child.try_wait().unwrap().is_none(), "mission ended before it was killed");
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "mission ended before it was killed"
+        );
         std::thread::sleep(Duration::from_millis(20));
     };
     child.kill().unwrap(); // SIGKILL
     child.wait().unwrap();
     // Whatever was synced before the kill is in the journal (maybe more than we saw).
-    let done_at_kill: BTreeSet<u32> = done_at_kill.union(&finished_rooms(&journal_dir)).copied().collect();
+    let done_at_kill: BTreeSet<u32> = done_at_kill
+        .union(&finished_rooms(&journal_dir))
+        .copied()
+        .collect();
     let trace = dir.join("trace.jsonl");
     let report = dir.join("report.json");
     let out = roomtour()
-        .args(["run", "missions/clean-building.yaml", "--quiet", "--resume", "--journal"])
+        .args([
+            "run",
+            "missions/clean-building.yaml",
+            "--quiet",
+            "--resume",
+            "--journal",
+        ])
         .arg(&journal_dir)
         .arg("--trace")
         .arg(&trace)
@@ -160,7 +201,10 @@ fn a_killed_mission_resumes_without_redoing_rooms() {
     let entered = entered_rooms(&trace);
     assert!(!entered.is_empty(), "the resumed run entered no room");
     for room in &entered {
-        assert!(!done_at_kill.contains(room), "room {room} was inspected again after resume");
+        assert!(
+            !done_at_kill.contains(room),
+            "room {room} was inspected again after resume"
+        );
     }
     let mut seen = BTreeSet::new();
     for room in &entered {
@@ -171,7 +215,13 @@ fn a_killed_mission_resumes_without_redoing_rooms() {
     let sim = r.sim.unwrap();
     // Dirt found before the kill was journaled; dirt cleaned before it is gone from the world.
     assert!(r.dirt.len() as u32 + (sim.dirt_total) >= sim.dirt_total);
-    assert!(r.dirt.iter().filter(|d| d.status == DirtStatus::Cleaned).count() >= 20);
+    assert!(
+        r.dirt
+            .iter()
+            .filter(|d| d.status == DirtStatus::Cleaned)
+            .count()
+            >= 20
+    );
 }
 
 #[test]
@@ -179,7 +229,14 @@ fn the_mock_backend_runs_a_mission() {
     let dir = scratch("mock");
     let report = dir.join("report.json");
     let out = roomtour()
-        .args(["run", "missions/clean-building.yaml", "--nav", "mock", "--quiet", "--report"])
+        .args([
+            "run",
+            "missions/clean-building.yaml",
+            "--nav",
+            "mock",
+            "--quiet",
+            "--report",
+        ])
         .arg(&report)
         .output()
         .unwrap();
