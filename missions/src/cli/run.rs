@@ -190,7 +190,12 @@ pub fn prepare(args: &Args) -> Result<Session, CliError> {
             (Backend::Sim(sim), robot, radius)
         }
         Nav::Mock => {
-            let mock = MockRobot::new(map.clone());
+            // The mock starts where the world says the robot starts (else at the origin).
+            let start = load_world(args, &map)?
+                .start
+                .map(|s| s.pose())
+                .unwrap_or_default();
+            let mock = MockRobot::at(map.clone(), start);
             let robot = mock.robot();
             (
                 Backend::Mock(mock),
