@@ -1,0 +1,139 @@
+//! Settings of the ROS 2 adapter: node identity, DDS domain, names of the Nav2 endpoints, frames
+//! and the deadlines that turn a silent peer into a typed error.
+
+use std::time::Duration;
+
+use nalgebra::Isometry3;
+pub use ros2_client::ServiceMapping;
+
+/// Everything the ROS 2 adapter needs to know about the robot's ROS graph.
+#[derive(Debug, Clone)]
+pub struct Ros2Config {
+    /// Node name of the adapter (`roomtour`).
+    pub node_name: String,
+    /// Node namespace (`/`); relative names in [`Topics`] resolve inside it, like in Nav2.
+    pub namespace: String,
+    /// DDS domain id (0). ros2-client does not read `ROS_DOMAIN_ID`; set it here.
+    pub domain_id: u16,
+    /// How services are mapped onto DDS topics: `Enhanced` for rmw_fastrtps (ROS 2's default
+    /// RMW), `Cyclone` for rmw_cyclonedds.
+    pub service_mapping: ServiceMapping,
+    /// The global frame of goals and the map (`map`).
+    pub map_frame: String,
+    /// The robot's base frame (`base_link`); detections in it are placed with the AMCL pose.
+    pub base_frame: String,
+    /// Fixed mounts of sensor frames on the base: detections in such a frame are placed with
+    /// the AMCL pose and this offset.
+    pub sensor_frames: Vec<SensorFrame>,
+    /// Behaviour tree for `NavigateToPose` goals; empty uses the server's default.
+    pub behavior_tree: String,
+    /// Topic and action names.
+    pub topics: Topics,
+    /// One `geometry_msgs/PoseArray` topic per detection label.
+    pub detections: Vec<DetectionTopic>,
+    /// How long to wait for peers.
+    pub deadlines: Deadlines,
+}
+
+impl Default for Ros2Config {
+    fn default() -> Self {
+        Self {
+            node_name: "roomtour".into(),
+            namespace: "/".into(),
+            domain_id: 0,
+            service_mapping: ServiceMapping::Enhanced,
+            map_frame: "map".into(),
+            base_frame: "base_link".into(),
+            sensor_frames: Vec::new(),
+            behavior_tree: String::new(),
+            topics: Topics::default(),
+            detections: Vec::new(),
+            deadlines: Deadlines::default(),
+        }
+    }
+}
+
+/// Names of the ROS endpoints; relative names resolve in [`Ros2Config::namespace`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Topics {
+    /// The `nav2_msgs/action/NavigateToPose` action (`navigate_to_pose`).
+    pub navigate_to_pose: String,
+    /// The static map, `nav_msgs/OccupancyGrid` (`map`).
+    pub map: String,
+    /// The localised pose, `geometry_msgs/PoseWithCovarianceStamped` (`amcl_pose`).
+    pub amcl_pose: String,
+    /// roomtour's mission status, `std_msgs/String` holding JSON (`roomtour/status`).
+    pub status: String,
+}
+
+impl Default for Topics {
+    fn default() -> Self {
+        Self {
+            navigate_to_pose: "navigate_to_pose".into(),
+            map: "map".into(),
+            amcl_pose: "amcl_pose".into(),
+            status: "roomtour/status".into(),
+        }
+    }
+}
+
+/// A detection topic: every pose of each `geometry_msgs/PoseArray` on `topic` is one detection
+/// labelled `label`, in the message header's frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DetectionTopic {
+    /// Label of the detections (`dirt`, `marker/7`, …).
+    pub label: String,
+    /// The PoseArray topic (e.g. `roomtour/detections/dirt`).
+    pub topic: String,
+}
+
+impl DetectionTopic {
+    /// A label and its topic.
+    pub fn new(label: impl Into<String>, topic: impl Into<String>) -> Self {
+        Self {
+            label: label.into(),
+            topic: topic.into(),
+        }
+    }
+}
+
+/// A sensor frame rigidly mounted on the robot's base.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensorFrame {
+    /// The frame id detections carry in their header (e.g. `camera`).
+    pub frame_id: String,
+    /// The sensor's pose in the base frame (base ← sensor).
+    pub base_from_sensor: Isometry3<f64>,
+}
+
+/// Deadlines that bound every wait on a peer.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Deadlines {
+    /// Wait for the `navigate_to_pose` server to be discovered before a goal (10 s).
+    pub discovery: Duration,
+    /// Wait for the server's answer to a goal or cancel request (5 s).
+    pub response: Duration,
+    /// A running goal whose server sends neither feedback nor status for this long is given up
+    /// as [`NavError::ServerLost`](roomtour_core::robot::NavError::ServerLost) (5 s). Nav2
+    /// publishes feedback on every behaviour-tree tick, many times a second.
+    pub server_silence: Duration,
+    /// After a cancel request, wait this long for the server to confirm the end (5 s).
+    pub cancel: Duration,
+    /// Wait for the first map (10 s).
+    pub map: Duration,
+    /// Wait for the first pose (5 s).
+    pub pose: Duration,
+}
+
+impl Default for Deadlines {
+    fn default() -> Self {
+        Self {
+            discovery: Duration::from_secs(10),
+            response: Duration::from_secs(5),
+            server_silence: Duration::from_secs(5),
+            cancel: Duration::from_secs(5),
+            map: Duration::from_secs(10),
+            pose: Duration::from_secs(5),
+        }
+    }
+}

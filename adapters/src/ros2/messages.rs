@@ -1,0 +1,280 @@
+//! Hand-written ROS 2 message types, laid out field by field like their `.msg` / `.action`
+//! definitions. CDR is positional and not self-describing, so the field order and widths here are
+//! the wire format: change them only together with the ROS distro they target (Jazzy/Kilted).
+
+use ros2_client::{Message, MessageTypeName};
+use serde::{Deserialize, Serialize};
+
+/// `builtin_interfaces/msg/Time`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Time {
+    /// Seconds.
+    pub sec: i32,
+    /// Nanoseconds within the second.
+    pub nanosec: u32,
+}
+
+impl Time {
+    /// The time in seconds.
+    pub fn as_secs_f64(&self) -> f64 {
+        f64::from(self.sec) + f64::from(self.nanosec) * 1e-9
+    }
+}
+
+/// `builtin_interfaces/msg/Duration` (same layout as [`Time`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Duration {
+    /// Seconds (may be negative).
+    pub sec: i32,
+    /// Nanoseconds within the second.
+    pub nanosec: u32,
+}
+
+impl Duration {
+    /// The duration in seconds.
+    pub fn as_secs_f64(&self) -> f64 {
+        f64::from(self.sec) + f64::from(self.nanosec) * 1e-9
+    }
+}
+
+/// `std_msgs/msg/Header`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Header {
+    /// When the data was taken.
+    pub stamp: Time,
+    /// The frame the data is expressed in.
+    pub frame_id: String,
+}
+
+/// `geometry_msgs/msg/Point`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Point {
+    /// x.
+    pub x: f64,
+    /// y.
+    pub y: f64,
+    /// z.
+    pub z: f64,
+}
+
+/// `geometry_msgs/msg/Quaternion`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Quaternion {
+    /// x.
+    pub x: f64,
+    /// y.
+    pub y: f64,
+    /// z.
+    pub z: f64,
+    /// w.
+    pub w: f64,
+}
+
+impl Default for Quaternion {
+    /// The identity rotation (as in the `.msg` default `w = 1`).
+    fn default() -> Self {
+        Self {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+            w: 1.0,
+        }
+    }
+}
+
+/// `geometry_msgs/msg/Pose`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Pose {
+    /// Position.
+    pub position: Point,
+    /// Orientation.
+    pub orientation: Quaternion,
+}
+
+/// `geometry_msgs/msg/PoseStamped`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct PoseStamped {
+    /// Frame and time.
+    pub header: Header,
+    /// The pose.
+    pub pose: Pose,
+}
+
+/// `geometry_msgs/msg/PoseWithCovariance`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct PoseWithCovariance {
+    /// The pose.
+    pub pose: Pose,
+    /// Row-major 6×6 covariance of (x, y, z, roll, pitch, yaw).
+    pub covariance: Covariance,
+}
+
+/// A `float64[36]` fixed-size array: serde derives arrays only up to 32 elements, and CDR writes
+/// a fixed-size array as its elements without a length, which is what a serde tuple is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Covariance(pub [f64; 36]);
+
+impl Default for Covariance {
+    fn default() -> Self {
+        Self([0.0; 36])
+    }
+}
+
+impl Serialize for Covariance {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeTuple;
+        let mut tuple = serializer.serialize_tuple(36)?;
+        for v in &self.0 {
+            tuple.serialize_element(v)?;
+        }
+        tuple.end()
+    }
+}
+
+impl<'de> Deserialize<'de> for Covariance {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Visit;
+        impl<'de> serde::de::Visitor<'de> for Visit {
+            type Value = Covariance;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("36 float64 covariance values")
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<Covariance, A::Error> {
+                let mut out = [0.0; 36];
+                for (i, slot) in out.iter_mut().enumerate() {
+                    *slot = seq
+                        .next_element()?
+                        .ok_or_else(|| serde::de::Error::invalid_length(i, &self))?;
+                }
+                Ok(Covariance(out))
+            }
+        }
+        deserializer.deserialize_tuple(36, Visit)
+    }
+}
+
+/// `geometry_msgs/msg/PoseWithCovarianceStamped` (what AMCL publishes on `amcl_pose`).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct PoseWithCovarianceStamped {
+    /// Frame and time.
+    pub header: Header,
+    /// The pose and its covariance.
+    pub pose: PoseWithCovariance,
+}
+
+/// `geometry_msgs/msg/PoseArray`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct PoseArray {
+    /// Frame and time of all poses.
+    pub header: Header,
+    /// The poses.
+    pub poses: Vec<Pose>,
+}
+
+/// `nav_msgs/msg/MapMetaData`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct MapMetaData {
+    /// When the map was loaded.
+    pub map_load_time: Time,
+    /// Metres per cell.
+    pub resolution: f32,
+    /// Cells per row.
+    pub width: u32,
+    /// Rows.
+    pub height: u32,
+    /// Pose of cell (0, 0)'s outer corner (the lower-left corner of the map) in the map frame.
+    pub origin: Pose,
+}
+
+/// `nav_msgs/msg/OccupancyGrid`: `data[x + y * width]`, row `y = 0` at the origin (the bottom).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct OccupancyGridMsg {
+    /// Frame and time.
+    pub header: Header,
+    /// Size, resolution and origin.
+    pub info: MapMetaData,
+    /// Occupancy per cell: 0 free, 100 occupied, -1 unknown (Nav2's values).
+    pub data: Vec<i8>,
+}
+
+/// `std_msgs/msg/String`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct StringMsg {
+    /// The text.
+    pub data: String,
+}
+
+/// Goal of `nav2_msgs/action/NavigateToPose`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct NavigateToPoseGoal {
+    /// Where to go.
+    pub pose: PoseStamped,
+    /// Behaviour tree XML file to use; empty for the server's default.
+    pub behavior_tree: String,
+}
+
+/// Result of `nav2_msgs/action/NavigateToPose` (Jazzy/Kilted: `error_code` + `error_msg`).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct NavigateToPoseResult {
+    /// 0 (`NONE`) on success; e.g. 9000 `UNKNOWN`, 9001 `FAILED_TO_LOAD_BEHAVIOR_TREE`,
+    /// 9002 `TF_ERROR`, 9003 `TIMEOUT`, or a code of the failing Nav2 server.
+    pub error_code: u16,
+    /// Human-readable reason.
+    pub error_msg: String,
+}
+
+/// Feedback of `nav2_msgs/action/NavigateToPose` (Jazzy/Kilted layout).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct NavigateToPoseFeedback {
+    /// Where the robot is now.
+    pub current_pose: PoseStamped,
+    /// Time since the goal started.
+    pub navigation_time: Duration,
+    /// Estimated time to arrival.
+    pub estimated_time_remaining: Duration,
+    /// Recoveries run so far.
+    pub number_of_recoveries: i16,
+    /// Path length still to go, metres.
+    pub distance_remaining: f32,
+}
+
+impl Message for Time {}
+impl Message for Duration {}
+impl Message for Header {}
+impl Message for Pose {}
+impl Message for PoseStamped {}
+impl Message for PoseWithCovarianceStamped {}
+impl Message for PoseArray {}
+impl Message for OccupancyGridMsg {}
+impl Message for StringMsg {}
+impl Message for NavigateToPoseGoal {}
+impl Message for NavigateToPoseResult {}
+impl Message for NavigateToPoseFeedback {}
+
+/// ROS type names of the messages above, as the DDS type names are derived from them.
+pub mod type_names {
+    use super::MessageTypeName;
+
+    /// `nav_msgs/msg/OccupancyGrid`.
+    pub fn occupancy_grid() -> MessageTypeName {
+        MessageTypeName::new("nav_msgs", "OccupancyGrid")
+    }
+
+    /// `geometry_msgs/msg/PoseWithCovarianceStamped`.
+    pub fn pose_with_covariance_stamped() -> MessageTypeName {
+        MessageTypeName::new("geometry_msgs", "PoseWithCovarianceStamped")
+    }
+
+    /// `geometry_msgs/msg/PoseArray`.
+    pub fn pose_array() -> MessageTypeName {
+        MessageTypeName::new("geometry_msgs", "PoseArray")
+    }
+
+    /// `std_msgs/msg/String`.
+    pub fn string() -> MessageTypeName {
+        MessageTypeName::new("std_msgs", "String")
+    }
+}

@@ -1,0 +1,273 @@
+//! Connecting to the robot's ROS graph: one node with the Nav2 action client and the map, pose,
+//! detection and status endpoints, all running on the caller's tokio runtime.
+
+use std::pin::pin;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use futures::StreamExt;
+use roomtour_core::robot::{Cleaner, Clock, Robot, ToolChanger};
+use ros2_client::{
+    ActionTypeName, Context, ContextOptions, Message, Name, Node, NodeName, NodeOptions,
+    QosProfile, Subscription,
+};
+use tokio::runtime::Handle;
+use tokio::sync::{broadcast, watch};
+use tokio::task::JoinHandle;
+use tracing::warn;
+
+use super::config::Ros2Config;
+use super::detector::{KnownFrames, Ros2Detector, detections_from_msg};
+use super::error::Ros2Error;
+use super::map::{LatestMap, Ros2MapSource, grid_from_msg};
+use super::messages::{OccupancyGridMsg, PoseArray, PoseWithCovarianceStamped, type_names};
+use super::navigator::Ros2Navigator;
+use super::node::NodeHandle;
+use super::pose::{LatestPose, Ros2PoseSource, pose_from_msg};
+use super::qos;
+use super::status::StatusPublisher;
+
+/// How many detections a slow subscriber may lag behind before it misses some.
+const DETECTION_BUFFER: usize = 256;
+
+/// The ROS 2 side of a robot: every part roomtour drives over ROS 2.
+#[derive(Debug, Clone)]
+pub struct Ros2Robot {
+    /// Nav2's `navigate_to_pose`.
+    pub navigator: Arc<Ros2Navigator>,
+    /// The static map on `map`.
+    pub map: Arc<Ros2MapSource>,
+    /// The AMCL pose on `amcl_pose`.
+    pub pose: Arc<Ros2PoseSource>,
+    /// Detections from the PoseArray topics.
+    pub detector: Arc<Ros2Detector>,
+    /// The status publisher on `roomtour/status`.
+    pub status: Arc<StatusPublisher>,
+}
+
+fn parse_name(field: &str, name: &str) -> Result<Name, Ros2Error> {
+    Name::parse(name).map_err(|e| Ros2Error::BadName {
+        field: field.to_owned(),
+        name: name.to_owned(),
+        reason: e.to_string(),
+    })
+}
+
+fn subscribe<M: Message + 'static>(
+    node: &mut Node,
+    field: &str,
+    name: &str,
+    type_name: ros2_client::MessageTypeName,
+    qos: &QosProfile,
+) -> Result<Subscription<M>, Ros2Error> {
+    let topic = node
+        .create_topic(&parse_name(field, name)?, type_name, qos)
+        .map_err(|e| Ros2Error::create(format!("topic {name}"), e))?;
+    node.create_subscription::<M>(&topic, None)
+        .map_err(|e| Ros2Error::create(format!("subscription to {name}"), e))
+}
+
+/// Runs `on_message` for every message of `sub` until the task is aborted.
+fn spawn_reader<M, F>(
+    rt: &Handle,
+    sub: Subscription<M>,
+    topic: String,
+    mut on_message: F,
+) -> JoinHandle<()>
+where
+    M: Message + Send + Sync + 'static,
+    F: FnMut(M) + Send + 'static,
+{
+    rt.spawn(async move {
+        let mut stream = pin!(sub.async_stream());
+        while let Some(item) = stream.next().await {
+            match item {
+                Ok((msg, _info)) => on_message(msg),
+                Err(e) => warn!(%topic, error = %e, "unreadable message"),
+            }
+        }
+    })
+}
+
+impl Ros2Robot {
+    /// Creates the node and all endpoints. Does not wait for any peer: the parts wait (with
+    /// their deadlines) when used. Must be called inside a tokio runtime.
+    pub fn connect(config: &Ros2Config) -> Result<Self, Ros2Error> {
+        let rt = Handle::try_current().map_err(|_| Ros2Error::NoRuntime)?;
+        let context = Context::with_options(ContextOptions::new().domain_id(config.domain_id))
+            .map_err(|e| Ros2Error::create("the DDS participant", e))?;
+        let node_name = NodeName::new(&config.namespace, &config.node_name).map_err(|e| {
+            Ros2Error::BadName {
+                field: "namespace/node_name".into(),
+                name: format!("{}/{}", config.namespace, config.node_name),
+                reason: e.to_string(),
+            }
+        })?;
+        let mut node = context
+            .new_node(
+                node_name,
+                NodeOptions::new().start_parameter_services(false),
+            )
+            .map_err(|e| Ros2Error::create("the ROS node", e))?;
+        let spinner = node
+            .spinner()
+            .map_err(|e| Ros2Error::create("the node's spinner", e))?;
+        let mut tasks = vec![rt.spawn(async move {
+            if let Err(e) = spinner.spin().await {
+                warn!(error = %e, "ROS 2 discovery spinner stopped");
+            }
+        })];
+
+        let topics = &config.topics;
+        let client = node
+            .create_action_client(
+                config.service_mapping,
+                &parse_name("topics.navigate_to_pose", &topics.navigate_to_pose)?,
+                &ActionTypeName::new("nav2_msgs", "NavigateToPose"),
+                qos::action_client(),
+            )
+            .map_err(|e| {
+                Ros2Error::create(format!("action client {}", topics.navigate_to_pose), e)
+            })?;
+
+        let map_sub = subscribe::<OccupancyGridMsg>(
+            &mut node,
+            "topics.map",
+            &topics.map,
+            type_names::occupancy_grid(),
+            &qos::latched(),
+        )?;
+        let (map_tx, map_rx) = watch::channel::<LatestMap>(None);
+        tasks.push(spawn_reader(&rt, map_sub, topics.map.clone(), move |msg| {
+            map_tx.send_replace(Some(grid_from_msg(&msg).map(Arc::new)));
+        }));
+
+        let pose_sub = subscribe::<PoseWithCovarianceStamped>(
+            &mut node,
+            "topics.amcl_pose",
+            &topics.amcl_pose,
+            type_names::pose_with_covariance_stamped(),
+            &qos::latched(),
+        )?;
+        let (pose_tx, pose_rx) = watch::channel::<LatestPose>(None);
+        let map_frame = config.map_frame.clone();
+        tasks.push(spawn_reader(
+            &rt,
+            pose_sub,
+            topics.amcl_pose.clone(),
+            move |msg| {
+                pose_tx.send_replace(Some(pose_from_msg(&msg, &map_frame)));
+            },
+        ));
+
+        let enabled = Arc::new(AtomicBool::new(false));
+        let (det_tx, _) = broadcast::channel(DETECTION_BUFFER);
+        let frames = Arc::new(KnownFrames {
+            map_frame: config.map_frame.clone(),
+            base_frame: config.base_frame.clone(),
+            sensors: config.sensor_frames.clone(),
+        });
+        for (i, d) in config.detections.iter().enumerate() {
+            let sub = subscribe::<PoseArray>(
+                &mut node,
+                &format!("detections[{i}].topic"),
+                &d.topic,
+                type_names::pose_array(),
+                &qos::detections(),
+            )?;
+            let (enabled, tx, frames, pose) = (
+                enabled.clone(),
+                det_tx.clone(),
+                frames.clone(),
+                pose_rx.clone(),
+            );
+            let (label, topic) = (d.label.clone(), d.topic.clone());
+            tasks.push(spawn_reader(
+                &rt,
+                sub,
+                d.topic.clone(),
+                move |msg: PoseArray| {
+                    if !enabled.load(Ordering::SeqCst) {
+                        return;
+                    }
+                    let robot = pose
+                        .borrow()
+                        .as_ref()
+                        .and_then(|p| p.as_ref().ok())
+                        .map(|p| p.pose);
+                    match detections_from_msg(&msg, &label, &frames, robot) {
+                        // No receivers is fine: nobody is listening right now.
+                        Ok(ds) => ds.into_iter().for_each(|d| drop(tx.send(d))),
+                        Err(why) => warn!(%topic, %why, "detections dropped"),
+                    }
+                },
+            ));
+        }
+
+        let status_topic = node
+            .create_topic(
+                &parse_name("topics.status", &topics.status)?,
+                type_names::string(),
+                &qos::latched(),
+            )
+            .map_err(|e| Ros2Error::create(format!("topic {}", topics.status), e))?;
+        let status_pub = node
+            .create_publisher(&status_topic, None)
+            .map_err(|e| Ros2Error::create(format!("publisher on {}", topics.status), e))?;
+
+        let handle = Arc::new(NodeHandle { node, tasks });
+        Ok(Self {
+            navigator: Arc::new(Ros2Navigator {
+                client,
+                action_name: topics.navigate_to_pose.clone(),
+                map_frame: config.map_frame.clone(),
+                behavior_tree: config.behavior_tree.clone(),
+                deadlines: config.deadlines.clone(),
+                one_goal: tokio::sync::Mutex::new(()),
+                node: handle.clone(),
+            }),
+            map: Arc::new(Ros2MapSource {
+                latest: map_rx,
+                topic: topics.map.clone(),
+                deadline: config.deadlines.map,
+                _node: handle.clone(),
+            }),
+            pose: Arc::new(Ros2PoseSource {
+                latest: pose_rx,
+                topic: topics.amcl_pose.clone(),
+                deadline: config.deadlines.pose,
+                _node: handle.clone(),
+            }),
+            detector: Arc::new(Ros2Detector {
+                enabled,
+                tx: det_tx,
+                labels: config.detections.iter().map(|d| d.label.clone()).collect(),
+                _node: handle.clone(),
+            }),
+            status: Arc::new(StatusPublisher {
+                publisher: status_pub,
+                topic: topics.status.clone(),
+                node: handle,
+            }),
+        })
+    }
+
+    /// A [`Robot`] whose navigation, map, pose and detection run over ROS 2, with the tool
+    /// changer, cleaner and clock given (ROS 2 has no standard interface for those).
+    pub fn into_robot(
+        self,
+        tools: Arc<dyn ToolChanger>,
+        cleaner: Arc<dyn Cleaner>,
+        clock: Arc<dyn Clock>,
+    ) -> Robot {
+        Robot {
+            navigator: self.navigator,
+            map: self.map,
+            pose: self.pose,
+            detector: self.detector,
+            tools,
+            cleaner,
+            clock,
+        }
+    }
+}
