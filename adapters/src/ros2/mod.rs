@@ -31,5 +31,5 @@ pub use map::{FREE_MAX, MAX_MAP_CELLS, OCCUPIED_MIN, Ros2MapSource, grid_from_ms
 pub use navigator::{Ros2Navigator, feedback_from_msg, goal_msg};
 pub use node::NodeHandle;
 pub use pose::{Ros2PoseSource, StampedPose, pose_from_msg};
-pub use robot::Ros2Robot;
+pub use robot::{Ros2Robot, resolve_name};
 pub use status::StatusPublisher;

@@ -11,7 +11,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use async_trait::async_trait;
-use futures::StreamExt;
+use futures::{FutureExt, StreamExt};
 use roomtour_core::action::{Action, ActionEnd, FeedbackSender};
 use roomtour_core::robot::{NavError, NavFeedback, Pose2D};
 use ros2_client::action::{
@@ -36,6 +36,14 @@ pub(crate) type NavClient =
 
 /// How often a running goal checks the server's liveness.
 const WATCH_PERIOD: Duration = Duration::from_millis(200);
+/// How long one discovery wait lasts before the match table is looked at again.
+const DISCOVERY_SLICE: Duration = Duration::from_millis(250);
+/// How long to wait for the answer to one goal request before sending it again: just after
+/// discovery the server may not have matched our request writer yet and never see the first.
+const GOAL_RETRY: Duration = Duration::from_secs(1);
+/// After the server reported the goal's end, how long to wait for the result before asking
+/// again (the first result request can be lost the same way).
+const RESULT_RETRY: Duration = Duration::from_secs(1);
 
 /// Drives the robot through Nav2's `navigate_to_pose`.
 pub struct Ros2Navigator {
@@ -97,22 +105,35 @@ impl Ros2Navigator {
     /// fails with "no navigate_to_pose server after N s".
     pub async fn wait_for_server(&self) -> Result<(), NavError> {
         let node = &self.node.node;
-        let all = async {
-            futures::join!(
-                self.client.goal_client().wait_for_service(node),
-                self.client.result_client().wait_for_service(node),
-                self.client.cancel_client().wait_for_service(node),
-            )
+        let deadline = Instant::now() + self.deadlines.discovery;
+        let lost = || {
+            NavError::ServerLost(format!(
+                "no {} server after {} s",
+                self.action_name,
+                self.deadlines.discovery.as_secs_f64()
+            ))
         };
-        tokio::time::timeout(self.deadlines.discovery, all)
-            .await
-            .map_err(|_| {
-                NavError::ServerLost(format!(
-                    "no {} server after {} s",
-                    self.action_name,
-                    self.deadlines.discovery.as_secs_f64()
-                ))
-            })?;
+        // ros2-client's wait_for_service only wakes on discovery events, which it drops when
+        // many arrive at once; a fresh call looks at the match table first, so retry in slices.
+        let wait_one = |which: usize| match which {
+            0 => self.client.goal_client().wait_for_service(node).boxed(),
+            1 => self.client.result_client().wait_for_service(node).boxed(),
+            _ => self.client.cancel_client().wait_for_service(node).boxed(),
+        };
+        for which in 0..3 {
+            loop {
+                let left = deadline.saturating_duration_since(Instant::now());
+                if left.is_zero() {
+                    return Err(lost());
+                }
+                if tokio::time::timeout(left.min(DISCOVERY_SLICE), wait_one(which))
+                    .await
+                    .is_ok()
+                {
+                    break;
+                }
+            }
+        }
         Ok(())
     }
 
@@ -150,50 +171,80 @@ impl Ros2Navigator {
         }
     }
 
-    /// Sends the goal and waits for the server to accept or reject it.
+    /// Sends the goal and waits for the server to accept or reject it; returns the id of the
+    /// accepted goal. An unanswered request is sent again under a new id (the old id is
+    /// canceled in case the server did take it) until the response deadline.
     async fn send_goal(
         &self,
-        goal_id: GoalId,
         goal: &Pose2D,
         cancel: &CancellationToken,
-    ) -> Result<(), ActionEnd<Pose2D, NavError>> {
-        let request = SendGoalRequest {
-            goal_id,
-            goal: goal_msg(goal, &self.map_frame, &self.behavior_tree),
-        };
-        let call = self.client.goal_client().async_call_service(request);
-        let answer = tokio::select! {
-            answer = tokio::time::timeout(self.deadlines.response, call) => answer,
-            () = cancel.cancelled() => {
-                // The server may still accept the goal we gave up on: cancel it by id.
-                self.request_cancel(goal_id).await;
-                return Err(ActionEnd::Canceled);
+    ) -> Result<GoalId, ActionEnd<Pose2D, NavError>> {
+        let msg = goal_msg(goal, &self.map_frame, &self.behavior_tree);
+        let deadline = Instant::now() + self.deadlines.response;
+        let mut unanswered = Vec::new();
+        loop {
+            let goal_id = GoalId::new_random();
+            let call = self
+                .client
+                .goal_client()
+                .async_call_service(SendGoalRequest {
+                    goal_id,
+                    goal: msg.clone(),
+                });
+            let slice = deadline
+                .saturating_duration_since(Instant::now())
+                .min(GOAL_RETRY);
+            let answer = tokio::select! {
+                answer = tokio::time::timeout(slice, call) => answer,
+                () = cancel.cancelled() => {
+                    unanswered.push(goal_id);
+                    self.forget_goals(&unanswered);
+                    return Err(ActionEnd::Canceled);
+                }
+            };
+            match answer {
+                Err(_) => {
+                    unanswered.push(goal_id);
+                    if Instant::now() >= deadline {
+                        self.forget_goals(&unanswered);
+                        return Err(ActionEnd::Aborted(NavError::ServerLost(format!(
+                            "{} did not answer the goal request within {} s",
+                            self.action_name,
+                            self.deadlines.response.as_secs_f64()
+                        ))));
+                    }
+                    debug!(action = %self.action_name, "no answer to the goal request yet, sending it again");
+                }
+                Ok(Err(e)) => {
+                    self.forget_goals(&unanswered);
+                    return Err(ActionEnd::Aborted(NavError::ServerLost(format!(
+                        "sending the goal to {} failed: {}",
+                        self.action_name,
+                        call_error(e)
+                    ))));
+                }
+                Ok(Ok(response)) => {
+                    self.forget_goals(&unanswered);
+                    return if response.accepted {
+                        Ok(goal_id)
+                    } else {
+                        Err(ActionEnd::Aborted(NavError::Rejected(format!(
+                            "{} rejected the goal ({:.2}, {:.2}, yaw {:.2})",
+                            self.action_name, goal.x, goal.y, goal.yaw
+                        ))))
+                    };
+                }
             }
-        };
-        let response = match answer {
-            Err(_) => {
-                return Err(ActionEnd::Aborted(NavError::ServerLost(format!(
-                    "{} did not answer the goal request within {} s",
-                    self.action_name,
-                    self.deadlines.response.as_secs_f64()
-                ))));
+        }
+    }
+
+    /// Sends cancel requests for goals whose acceptance we never heard of, without waiting for
+    /// the answers (the server may have accepted them; nobody follows them).
+    fn forget_goals(&self, ids: &[GoalId]) {
+        for id in ids {
+            if let Err(e) = self.client.cancel_goal(*id) {
+                warn!(action = %self.action_name, error = %e, "cannot cancel an unanswered goal");
             }
-            Ok(Err(e)) => {
-                return Err(ActionEnd::Aborted(NavError::ServerLost(format!(
-                    "sending the goal to {} failed: {}",
-                    self.action_name,
-                    call_error(e)
-                ))));
-            }
-            Ok(Ok(response)) => response,
-        };
-        if response.accepted {
-            Ok(())
-        } else {
-            Err(ActionEnd::Aborted(NavError::Rejected(format!(
-                "{} rejected the goal ({:.2}, {:.2}, yaw {:.2})",
-                self.action_name, goal.x, goal.y, goal.yaw
-            ))))
         }
     }
 
@@ -206,7 +257,10 @@ impl Ros2Navigator {
         cancel: CancellationToken,
     ) -> ActionEnd<Pose2D, NavError> {
         // Ask for the result at once (Nav2 forgets results some time after the end).
-        let mut result = pin!(self.client.async_request_result(goal_id));
+        let mut result = self.client.async_request_result(goal_id).boxed();
+        // The end the server reported (status, when), and when the result was last asked for.
+        let mut ended: Option<(GoalStatusEnum, Instant)> = None;
+        let mut asked = Instant::now();
         let mut feedback_stream = pin!(self.client.feedback_stream(goal_id));
         let mut status_stream = pin!(self.client.status_stream(goal_id));
         let mut watch = tokio::time::interval(WATCH_PERIOD);
@@ -215,27 +269,44 @@ impl Ros2Navigator {
         let mut writers_seen = self.server_writers_matched();
         loop {
             tokio::select! {
-                r = &mut result => return self.finish(r, goal, last_pose),
-                Some(fb) = feedback_stream.next() => match fb {
-                    Ok(msg) => {
-                        last_heard = Instant::now();
-                        match feedback_from_msg(&msg) {
-                            Some(f) => {
-                                last_pose = Some(f.pose);
-                                feedback.send(f);
-                            }
-                            None => warn!(action = %self.action_name, "feedback with a non-finite pose ignored"),
-                        }
+                r = &mut result => {
+                    // Feedback and result travel on different topics: pass on feedback that
+                    // arrived alongside the result, so the end pose is the latest known.
+                    while let Some(Some(fb)) = feedback_stream.next().now_or_never() {
+                        self.on_feedback(fb, &feedback, &mut last_pose);
                     }
-                    Err(e) => warn!(action = %self.action_name, error = %e, "unreadable feedback"),
-                },
+                    return self.finish(r, goal, last_pose);
+                }
+                Some(fb) = feedback_stream.next() => {
+                    last_heard = Instant::now();
+                    self.on_feedback(fb, &feedback, &mut last_pose);
+                }
                 Some(status) = status_stream.next() => {
                     last_heard = Instant::now();
                     if let Ok(s) = status {
                         debug!(action = %self.action_name, status = ?s.status, "goal status");
+                        let terminal = matches!(
+                            s.status,
+                            GoalStatusEnum::Succeeded | GoalStatusEnum::Aborted | GoalStatusEnum::Canceled
+                        );
+                        if terminal && ended.is_none() {
+                            ended = Some((s.status, Instant::now()));
+                        }
                     }
                 }
                 _ = watch.tick() => {
+                    if let Some((status, at)) = ended {
+                        if at.elapsed() > self.deadlines.response {
+                            return self.end_without_result(status, goal, last_pose);
+                        }
+                        if asked.elapsed() > RESULT_RETRY {
+                            // The result request may have been lost: ask again (the server keeps
+                            // results for a while and answers every request).
+                            asked = Instant::now();
+                            result = self.client.async_request_result(goal_id).boxed();
+                        }
+                        continue;
+                    }
                     let matched = self.server_writers_matched();
                     if writers_seen && !matched {
                         return ActionEnd::Aborted(NavError::ServerLost(format!(
@@ -263,6 +334,44 @@ impl Ros2Navigator {
                     return ActionEnd::Canceled;
                 }
             }
+        }
+    }
+
+    /// Converts and forwards one feedback message, remembering its pose.
+    fn on_feedback(
+        &self,
+        fb: Result<NavigateToPoseFeedback, ros2_client::ReadError>,
+        feedback: &FeedbackSender<NavFeedback>,
+        last_pose: &mut Option<Pose2D>,
+    ) {
+        match fb.map(|msg| feedback_from_msg(&msg)) {
+            Ok(Some(f)) => {
+                *last_pose = Some(f.pose);
+                feedback.send(f);
+            }
+            Ok(None) => {
+                warn!(action = %self.action_name, "feedback with a non-finite pose ignored")
+            }
+            Err(e) => warn!(action = %self.action_name, error = %e, "unreadable feedback"),
+        }
+    }
+
+    /// The end of a goal whose final status arrived but whose result never did.
+    fn end_without_result(
+        &self,
+        status: GoalStatusEnum,
+        goal: Pose2D,
+        last_pose: Option<Pose2D>,
+    ) -> ActionEnd<Pose2D, NavError> {
+        match status {
+            GoalStatusEnum::Succeeded => ActionEnd::Succeeded(last_pose.unwrap_or(goal)),
+            other => ActionEnd::Aborted(NavError::Failed {
+                code: 0,
+                message: format!(
+                    "{} ended the goal as {other:?}, but its result never arrived",
+                    self.action_name
+                ),
+            }),
         }
     }
 
@@ -303,8 +412,9 @@ impl Action for Ros2Navigator {
     type Output = Pose2D;
     type Error = NavError;
 
-    /// Navigates to `goal` (in the map frame). Succeeds with the last pose Nav2 reported (the
-    /// goal itself if it reported none).
+    /// Navigates to `goal` (in the map frame). Succeeds with the latest pose Nav2 reported by
+    /// the time the result came (the goal itself if it reported none); Nav2 may send its last
+    /// feedback after the result, so this can trail the true end pose slightly.
     async fn run(
         &self,
         goal: Pose2D,
@@ -323,11 +433,10 @@ impl Action for Ros2Navigator {
             }
             () = cancel.cancelled() => return ActionEnd::Canceled,
         }
-        let goal_id = GoalId::new_random();
-        if let Err(end) = self.send_goal(goal_id, &goal, &cancel).await {
-            return end;
+        match self.send_goal(&goal, &cancel).await {
+            Ok(goal_id) => self.follow(goal_id, goal, feedback, cancel).await,
+            Err(end) => end,
         }
-        self.follow(goal_id, goal, feedback, cancel).await
     }
 }
 

@@ -45,8 +45,19 @@ pub struct Ros2Robot {
     pub status: Arc<StatusPublisher>,
 }
 
-fn parse_name(field: &str, name: &str) -> Result<Name, Ros2Error> {
-    Name::parse(name).map_err(|e| Ros2Error::BadName {
+/// `name` resolved in `namespace` as ROS does: absolute names stay, relative ones go inside the
+/// namespace. (Done here because ros2-client 0.12 turns a relative name in the root namespace
+/// into `rt//name`, which no ROS peer matches.)
+pub fn resolve_name(namespace: &str, name: &str) -> String {
+    if name.starts_with('/') {
+        name.to_owned()
+    } else {
+        format!("{}/{name}", namespace.trim_end_matches('/'))
+    }
+}
+
+fn parse_name(namespace: &str, field: &str, name: &str) -> Result<Name, Ros2Error> {
+    Name::parse(&resolve_name(namespace, name)).map_err(|e| Ros2Error::BadName {
         field: field.to_owned(),
         name: name.to_owned(),
         reason: e.to_string(),
@@ -55,13 +66,14 @@ fn parse_name(field: &str, name: &str) -> Result<Name, Ros2Error> {
 
 fn subscribe<M: Message + 'static>(
     node: &mut Node,
+    namespace: &str,
     field: &str,
     name: &str,
     type_name: ros2_client::MessageTypeName,
     qos: &QosProfile,
 ) -> Result<Subscription<M>, Ros2Error> {
     let topic = node
-        .create_topic(&parse_name(field, name)?, type_name, qos)
+        .create_topic(&parse_name(namespace, field, name)?, type_name, qos)
         .map_err(|e| Ros2Error::create(format!("topic {name}"), e))?;
     node.create_subscription::<M>(&topic, None)
         .map_err(|e| Ros2Error::create(format!("subscription to {name}"), e))
@@ -122,7 +134,11 @@ impl Ros2Robot {
         let client = node
             .create_action_client(
                 config.service_mapping,
-                &parse_name("topics.navigate_to_pose", &topics.navigate_to_pose)?,
+                &parse_name(
+                    &config.namespace,
+                    "topics.navigate_to_pose",
+                    &topics.navigate_to_pose,
+                )?,
                 &ActionTypeName::new("nav2_msgs", "NavigateToPose"),
                 qos::action_client(),
             )
@@ -132,6 +148,7 @@ impl Ros2Robot {
 
         let map_sub = subscribe::<OccupancyGridMsg>(
             &mut node,
+            &config.namespace,
             "topics.map",
             &topics.map,
             type_names::occupancy_grid(),
@@ -144,6 +161,7 @@ impl Ros2Robot {
 
         let pose_sub = subscribe::<PoseWithCovarianceStamped>(
             &mut node,
+            &config.namespace,
             "topics.amcl_pose",
             &topics.amcl_pose,
             type_names::pose_with_covariance_stamped(),
@@ -170,6 +188,7 @@ impl Ros2Robot {
         for (i, d) in config.detections.iter().enumerate() {
             let sub = subscribe::<PoseArray>(
                 &mut node,
+                &config.namespace,
                 &format!("detections[{i}].topic"),
                 &d.topic,
                 type_names::pose_array(),
@@ -206,7 +225,7 @@ impl Ros2Robot {
 
         let status_topic = node
             .create_topic(
-                &parse_name("topics.status", &topics.status)?,
+                &parse_name(&config.namespace, "topics.status", &topics.status)?,
                 type_names::string(),
                 &qos::latched(),
             )
@@ -269,5 +288,18 @@ impl Ros2Robot {
             cleaner,
             clock,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::resolve_name;
+
+    #[test]
+    fn names_resolve_like_ros() {
+        assert_eq!(resolve_name("/", "map"), "/map");
+        assert_eq!(resolve_name("/robot1", "map"), "/robot1/map");
+        assert_eq!(resolve_name("/robot1/", "a/b"), "/robot1/a/b");
+        assert_eq!(resolve_name("/robot1", "/map"), "/map");
     }
 }

@@ -1,0 +1,76 @@
+#!/usr/bin/env bash
+# Runs inside the private network namespace made by run.sh: brings up loopback only, starts the
+# rclpy peers, runs the ignored Rust peer tests and the ros2_navigate example, prints a summary.
+# Expects DOMAIN, LOGS, TEST_BIN and EXAMPLE_BIN in the environment.
+set -euo pipefail
+HERE=$(cd "$(dirname "$0")" && pwd)
+PY="$HERE/.venv/bin/python"
+
+ip link set lo up
+ip link set lo multicast on
+ip route add 224.0.0.0/4 dev lo
+if ip -o link show | grep -qv ': lo:'; then
+  echo "ros2: refusing to run: the namespace has interfaces besides lo" >&2
+  ip -o link show >&2
+  exit 1
+fi
+
+export ROS_DOMAIN_ID="$DOMAIN" ROS_LOG_DIR="$LOGS/ros" ROS_DISTRO=jazzy
+# UDP only: Fast DDS's shared-memory transport would go through /dev/shm, outside the namespace.
+export FASTDDS_BUILTIN_TRANSPORTS=UDPv4
+export PYTHONUNBUFFERED=1
+
+PIDS=()
+cleanup() {
+  for pid in "${PIDS[@]}"; do kill "$pid" 2>/dev/null || true; done
+  wait 2>/dev/null || true
+}
+trap cleanup EXIT
+
+peer() { # peer LOGNAME SCRIPT [ARGS...]; sets PEER_PID
+  local name=$1; shift
+  "$PY" "$HERE/peers/$1" "${@:2}" > "$LOGS/$name.log" 2>&1 &
+  PEER_PID=$!
+  PIDS+=("$PEER_PID")
+}
+peer nav2 fake_nav2.py navigate_to_pose
+peer nav2_crash fake_nav2.py crash/navigate_to_pose; CRASH_PID=$PEER_PID
+peer nav2_stop fake_nav2.py stop/navigate_to_pose; STOP_PID=$PEER_PID
+peer map map_publisher.py
+peer pose pose_publisher.py
+peer detections detection_publisher.py
+peer status status_listener.py "$LOGS/status.txt"
+NAMES=(nav2 nav2_crash nav2_stop map pose detections status)
+
+for _ in $(seq 300); do
+  ready=0
+  for n in "${NAMES[@]}"; do grep -q '^READY' "$LOGS/$n.log" 2>/dev/null && ready=$((ready + 1)); done
+  [ "$ready" = "${#NAMES[@]}" ] && break
+  for i in "${!PIDS[@]}"; do
+    if ! kill -0 "${PIDS[$i]}" 2>/dev/null; then
+      echo "ros2: peer ${NAMES[$i]} died on start:" >&2; cat "$LOGS/${NAMES[$i]}.log" >&2; exit 1
+    fi
+  done
+  sleep 0.1
+done
+[ "$ready" = "${#NAMES[@]}" ] || { echo "ros2: peers not ready after 30 s (logs in $LOGS)" >&2; exit 1; }
+echo "ros2: ${#NAMES[@]} rclpy peers up on domain $DOMAIN (loopback-only namespace)"
+
+tests_ok=0
+ROOMTOUR_ROS_DOMAIN="$DOMAIN" ROOMTOUR_CRASH_PID="$CRASH_PID" ROOMTOUR_STOP_PID="$STOP_PID" \
+ROOMTOUR_NAV2_LOG="$LOGS/nav2.log" ROOMTOUR_STATUS_FILE="$LOGS/status.txt" \
+  "$TEST_BIN" --ignored --test-threads=4 2>&1 | tee "$LOGS/tests.log" || true
+grep -q '^test result: ok' "$LOGS/tests.log" && tests_ok=1
+
+example_ok=0
+"$EXAMPLE_BIN" 1.0 0.5 0.0 --domain "$DOMAIN" > "$LOGS/example.log" 2>&1 || true
+cat "$LOGS/example.log"
+feedbacks=$(grep -c '^feedback:' "$LOGS/example.log" || true)
+grep -q '^succeeded at (' "$LOGS/example.log" && [ "$feedbacks" -ge 1 ] && example_ok=1
+
+passed=$(sed -n 's/^test result: .* \([0-9]*\) passed; \([0-9]*\) failed.*/\1/p' "$LOGS/tests.log")
+failed=$(sed -n 's/^test result: .* \([0-9]*\) passed; \([0-9]*\) failed.*/\2/p' "$LOGS/tests.log")
+passed=$(( ${passed:-0} + example_ok )); failed=$(( ${failed:-1} + 1 - example_ok ))
+echo "ros2: Rust peer tests $([ $tests_ok = 1 ] && echo ok || echo FAILED), ros2_navigate example $([ $example_ok = 1 ] && echo "ok ($feedbacks feedback)" || echo FAILED)"
+echo "ros2: $passed passed, $failed failed"
+[ $tests_ok = 1 ] && [ $example_ok = 1 ]

@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# The ROS 2 peer tests, in one command: the Rust ROS 2 adapter against real rclpy (ROS 2 Jazzy,
+# Fast DDS) peers — a fake Nav2 navigate_to_pose server, map, pose and detection publishers and a
+# status listener.
+#   1. builds tests/ros2/.venv from PyPI (rclpy wheels + generated nav2_msgs), or reuses it;
+#   2. builds the Rust test binary and the ros2_navigate example (needs crates.io);
+#   3. runs peers, tests and the example inside a private network namespace with only loopback
+#      (in_namespace.sh), so no DDS packet can leave this machine.
+set -euo pipefail
+HERE=$(cd "$(dirname "$0")" && pwd)
+ROOT=$(cd "$HERE/../.." && pwd)
+export PATH="$PATH:/usr/sbin:/sbin"
+now() { date +%s.%N; }
+T0=$(now)
+
+"$HERE/setup_venv.sh"
+T1=$(now)
+
+cd "$ROOT"
+artifact() { # prints the executable of the cargo JSON artifact named $1
+  python3 -c 'import json, sys
+for line in sys.stdin:
+    m = json.loads(line)
+    if m.get("reason") == "compiler-artifact" and m.get("executable") and m["target"]["name"] == sys.argv[1]:
+        print(m["executable"])' "$1"
+}
+TEST_BIN=$(cargo test -q -p roomtour-adapters --test ros2_peer --no-run --message-format=json | artifact ros2_peer)
+EXAMPLE_BIN=$(cargo build -q -p roomtour-adapters --example ros2_navigate --message-format=json | artifact ros2_navigate)
+[ -x "$TEST_BIN" ] && [ -x "$EXAMPLE_BIN" ] || { echo "ros2: build produced no binaries" >&2; exit 1; }
+T2=$(now)
+
+# A fresh domain per run on top of the private namespace, so nothing can cross between runs.
+DOMAIN=$(( 10 + RANDOM % 200 ))
+LOGS=$(mktemp -d /tmp/roomtour-ros2.XXXXXX)
+if [ "$(id -u)" = 0 ]; then UNSHARE=(unshare -n); else UNSHARE=(unshare -r -n); fi
+status=0
+"${UNSHARE[@]}" env DOMAIN="$DOMAIN" LOGS="$LOGS" TEST_BIN="$TEST_BIN" EXAMPLE_BIN="$EXAMPLE_BIN" \
+  bash "$HERE/in_namespace.sh" || status=$?
+T3=$(now)
+
+secs() { python3 -c "print(f'{$2 - $1:.0f}')"; }
+echo "ros2: times: venv $(secs "$T0" "$T1") s, build $(secs "$T1" "$T2") s, peers+tests $(secs "$T2" "$T3") s, total $(secs "$T0" "$T3") s (logs: $LOGS)"
+exit $status
