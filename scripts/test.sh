@@ -5,3 +5,5 @@ cd "$(dirname "$0")/.."
 cargo fmt --all --check
 cargo clippy --workspace --all-targets -- -D warnings
 cargo test --workspace
+# ROS 2 adapter against real rclpy peers, inside a loopback-only network namespace.
+tests/ros2/run.sh

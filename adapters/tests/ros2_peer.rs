@@ -33,7 +33,6 @@ fn config(test: &str) -> Ros2Config {
         ..Ros2Config::default()
     };
     c.deadlines.server_silence = Duration::from_millis(1500);
-    c.deadlines.response = Duration::from_secs(15); // EXPERIMENT
     c
 }
 

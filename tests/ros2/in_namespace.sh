@@ -56,10 +56,13 @@ done
 [ "$ready" = "${#NAMES[@]}" ] || { echo "ros2: peers not ready after 30 s (logs in $LOGS)" >&2; exit 1; }
 echo "ros2: ${#NAMES[@]} rclpy peers up on domain $DOMAIN (loopback-only namespace)"
 
+# One test at a time: when many RustDDS participants join at once, a Fast DDS peer now and
+# then never matches one of them (seen with ros2-client 0.12.1 / RustDDS 0.15.1 against
+# Fast DDS 2.14); joined one by one they always matched.
 tests_ok=0
 ROOMTOUR_ROS_DOMAIN="$DOMAIN" ROOMTOUR_CRASH_PID="$CRASH_PID" ROOMTOUR_STOP_PID="$STOP_PID" \
 ROOMTOUR_NAV2_LOG="$LOGS/nav2.log" ROOMTOUR_STATUS_FILE="$LOGS/status.txt" \
-  "$TEST_BIN" --ignored --test-threads=4 2>&1 | tee "$LOGS/tests.log" || true
+  "$TEST_BIN" --ignored --test-threads=${ROOMTOUR_TEST_THREADS:-1} 2>&1 | tee "$LOGS/tests.log" || true
 grep -q '^test result: ok' "$LOGS/tests.log" && tests_ok=1
 
 example_ok=0
