@@ -291,6 +291,7 @@ impl Ros2Navigator {
                         );
                         if terminal && ended.is_none() {
                             ended = Some((s.status, Instant::now()));
+                            asked = Instant::now();
                         }
                     }
                 }
