@@ -24,8 +24,9 @@ for line in sys.stdin:
     if m.get("reason") == "compiler-artifact" and m.get("executable") and m["target"]["name"] == sys.argv[1]:
         print(m["executable"])' "$1"
 }
-TEST_BIN=$(cargo test -q -p roomtour-adapters --test ros2_peer --no-run --message-format=json | artifact ros2_peer)
-EXAMPLE_BIN=$(cargo build -q -p roomtour-adapters --example ros2_navigate --message-format=json | artifact ros2_navigate)
+# --workspace: the same feature set as scripts/test.sh's `cargo test --workspace`, so CI reuses that build.
+TEST_BIN=$(cargo test -q --workspace --test ros2_peer --no-run --message-format=json | artifact ros2_peer)
+EXAMPLE_BIN=$(cargo build -q --workspace --example ros2_navigate --message-format=json | artifact ros2_navigate)
 [ -x "$TEST_BIN" ] && [ -x "$EXAMPLE_BIN" ] || { echo "ros2: build produced no binaries" >&2; exit 1; }
 T2=$(now)
 
