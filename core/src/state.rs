@@ -3,6 +3,7 @@
 
 use std::future::Future;
 use std::sync::Arc;
+use std::task::Poll;
 
 use async_trait::async_trait;
 use tokio_util::sync::CancellationToken;
@@ -231,18 +232,36 @@ impl Drop for ExitOnDrop<'_> {
 }
 
 /// Polls `fut` until it ends; if `token` is cancelled first, gives it the preempt deadline
-/// and drops it when the deadline passes (`None`).
+/// and drops it when the deadline passes (`None`). Emits `preempt_requested` when it sees the
+/// request while the state is still running, and `preempt_done` when a preempted state ends
+/// (also when the state noticed the request itself).
 async fn guarded<F: Future>(
     fut: F,
     token: &CancellationToken,
     run: &Run,
     path: &PathRef<'_>,
 ) -> Option<F::Output> {
-    tokio::pin!(fut);
-    tokio::select! {
-        biased;
-        out = &mut fut => return Some(out),
-        _ = token.cancelled() => {}
+    let mut fut = std::pin::pin!(fut);
+    // Fast path: most quick states finish on their first poll; only a state that is still
+    // running needs to be raced against the preempt request.
+    let first = std::future::poll_fn(|cx| Poll::Ready(fut.as_mut().poll(cx))).await;
+    let out = match first {
+        Poll::Ready(out) => Some(out),
+        Poll::Pending => {
+            tokio::select! {
+                biased;
+                out = &mut fut => Some(out),
+                _ = token.cancelled() => None,
+            }
+        }
+    };
+    if let Some(out) = out {
+        if run.is_cancelled(token) {
+            run.events.emit(path, || EventKind::PreemptRequested);
+            run.events
+                .emit(path, || EventKind::PreemptDone { dropped: false });
+        }
+        return Some(out);
     }
     run.events.emit(path, || EventKind::PreemptRequested);
     match tokio::time::timeout(run.preempt_deadline, fut).await {
@@ -354,7 +373,11 @@ pub(crate) async fn activate_state(
             scope,
             declared,
         };
-        guarded(state.execute(&mut ctx).instrument(span), token, run, &path).await
+        if span.is_disabled() {
+            guarded(state.execute(&mut ctx), token, run, &path).await
+        } else {
+            guarded(state.execute(&mut ctx).instrument(span), token, run, &path).await
+        }
     };
     exit.armed = false;
     let result = match result {

@@ -2,7 +2,9 @@
 
 pub mod check;
 pub mod graph;
+pub mod run;
 pub mod schema;
+pub mod segment;
 pub mod view;
 
 use thiserror::Error;

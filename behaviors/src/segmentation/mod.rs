@@ -1,0 +1,348 @@
+//! Room segmentation: splitting an occupancy grid's free space into rooms.
+//!
+//! Methods ([`Method`]):
+//! * [`Method::Morphological`]: the seed's method (ipa_room_segmentation's morphological
+//!   segmentation), exact but in linear time; see [`morphological`].
+//! * [`Method::DistanceTree`] (the default): a door-aware watershed of the Euclidean distance
+//!   map with small-room merging and furniture handling; see [`distance_tree`].
+//!
+//! Every method returns a [`Segmentation`]: a label per cell (0 = no room, 1..=N) and a
+//! [`Room`] per label.
+
+mod components;
+pub mod distance_threshold;
+pub mod distance_tree;
+mod edt;
+mod frame;
+mod level_tree;
+mod merge;
+pub mod morphological;
+mod output;
+mod rooms;
+mod wavefront;
+
+use std::fmt;
+use std::str::FromStr;
+
+use roomtour_core::grid::OccupancyGrid;
+use serde::{Deserialize, Serialize};
+
+use frame::Frame;
+
+pub use distance_threshold::DistanceThresholdParams;
+pub use distance_tree::DistanceTreeParams;
+pub use morphological::MorphologicalParams;
+pub use output::{OutputError, picture_png, write_labels_png, write_picture_png};
+pub use rooms::{MetricBox, PixelBox, Room};
+
+/// A segmentation method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// ipa_room_segmentation's morphological method (the seed's).
+    Morphological,
+    /// Door-aware watershed of the distance map (roomtour's default).
+    #[default]
+    DistanceTree,
+    /// ipa_room_segmentation's distance method (best single distance threshold), with
+    /// roomtour's furniture handling and merging.
+    Distance,
+}
+
+impl Method {
+    /// Every method, default first.
+    pub const ALL: [Method; 3] = [
+        Method::DistanceTree,
+        Method::Distance,
+        Method::Morphological,
+    ];
+
+    /// The method's name on the command line and in JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Morphological => "morphological",
+            Method::DistanceTree => "distance-tree",
+            Method::Distance => "distance",
+        }
+    }
+}
+
+impl fmt::Display for Method {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Method {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Method::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| {
+                let names: Vec<_> = Method::ALL.iter().map(|m| m.name()).collect();
+                format!(
+                    "unknown method `{s}` (expected one of: {})",
+                    names.join(", ")
+                )
+            })
+    }
+}
+
+/// Parameters of all methods (only the chosen method's are used).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Params {
+    /// Morphological method.
+    pub morphological: MorphologicalParams,
+    /// Distance-tree method.
+    pub distance_tree: DistanceTreeParams,
+    /// Distance-threshold method.
+    pub distance: DistanceThresholdParams,
+    /// Obstacle islands (not touching the image border) whose bounding box is at most this
+    /// long on both sides count as furniture: ignored when looking for doors (m).
+    pub furniture_extent_m: f64,
+    /// Rooms smaller than this join the neighbour they share most border with (m²).
+    pub min_room_m2: f64,
+    /// Rooms sharing a border longer than this become one room (m): wider than any door.
+    pub max_shared_border_m: f64,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Self {
+            morphological: MorphologicalParams::default(),
+            distance_tree: DistanceTreeParams::default(),
+            distance: DistanceThresholdParams::default(),
+            furniture_extent_m: 1.0,
+            min_room_m2: 1.0,
+            max_shared_border_m: 2.0,
+        }
+    }
+}
+
+/// The rooms of a map.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Segmentation {
+    /// The method that made it.
+    pub method: Method,
+    /// Grid width in cells.
+    pub width: usize,
+    /// Grid height in cells.
+    pub height: usize,
+    /// Metres per cell.
+    pub resolution: f64,
+    /// Room id per cell in image order (row 0 at the top); 0 = no room.
+    pub labels: Vec<u32>,
+    /// One entry per room id, in id order (`rooms[i].id == i + 1`).
+    pub rooms: Vec<Room>,
+}
+
+impl Segmentation {
+    /// The room id of cell (`col`, `row`); 0 outside any room or outside the grid.
+    pub fn label(&self, col: usize, row: usize) -> u32 {
+        if col < self.width && row < self.height {
+            self.labels[row * self.width + col]
+        } else {
+            0
+        }
+    }
+
+    /// The room with id `id`.
+    pub fn room(&self, id: u32) -> Option<&Room> {
+        id.checked_sub(1).and_then(|i| self.rooms.get(i as usize))
+    }
+}
+
+/// Segments `grid` with `method` and the default parameters.
+pub fn segment(grid: &OccupancyGrid, method: Method) -> Segmentation {
+    segment_with(grid, method, &Params::default())
+}
+
+/// Segments `grid` with `method` and `params`.
+pub fn segment_with(grid: &OccupancyGrid, method: Method, params: &Params) -> Segmentation {
+    let (gw, gh) = (grid.width(), grid.height());
+    let res = grid.resolution();
+    let empty = Segmentation {
+        method,
+        width: gw,
+        height: gh,
+        resolution: res,
+        labels: vec![0; gw * gh],
+        rooms: Vec::new(),
+    };
+    let Some(frame) = Frame::new(grid) else {
+        return empty;
+    };
+    let cells_of = |m2: f64| (m2 / (res * res)).ceil() as u64;
+    let (labels, count) = match method {
+        Method::Morphological => {
+            let mut labels = morphological::seeds(&frame, res, &params.morphological);
+            wavefront::grow(&frame.nb, &frame.free, &mut labels);
+            let min_pocket = params.morphological.lower_m2 / (res * res);
+            let count = pockets_to_rooms(frame.w, frame.h, &frame.free, &mut labels, min_pocket);
+            (labels, count)
+        }
+        Method::DistanceTree | Method::Distance => {
+            distance_labels(&frame, method, res, params, cells_of)
+        }
+    };
+    let rooms = rooms::describe(grid, &frame, &labels, count);
+    Segmentation {
+        labels: frame.paste(&labels, gw, gh),
+        rooms,
+        ..empty
+    }
+}
+
+/// The distance-based methods: furniture islands opened, distance map, regions, merging,
+/// enclosed obstacles absorbed.
+fn distance_labels(
+    frame: &Frame,
+    method: Method,
+    res: f64,
+    params: &Params,
+    cells_of: impl Fn(f64) -> u64,
+) -> (Vec<u32>, u32) {
+    let (w, h) = (frame.w, frame.h);
+    let blocked: Vec<bool> = frame.free.iter().map(|f| !f).collect();
+    let islands = components::islands(w, h, &blocked);
+    // Furniture: islands whose bounding box is small on both sides.
+    let extent = params.furniture_extent_m / res;
+    let furniture: Vec<bool> = islands
+        .bbox
+        .iter()
+        .enumerate()
+        .map(|(k, b)| {
+            k != 0 && ((b[2] - b[0] + 1) as f64) <= extent && ((b[3] - b[1] + 1) as f64) <= extent
+        })
+        .collect();
+    let open: Vec<bool> = frame
+        .free
+        .iter()
+        .zip(&islands.id)
+        .map(|(f, &id)| *f || furniture[id as usize])
+        .collect();
+    let closed: Vec<bool> = open.iter().map(|o| !o).collect();
+    let d2 = edt::squared_distance(w, h, &closed);
+    let mut labels = if method == Method::Distance {
+        let mut seeds = distance_threshold::seeds(frame, &open, &d2, res, &params.distance);
+        wavefront::grow(&frame.nb, &open, &mut seeds);
+        seeds
+    } else {
+        distance_tree::basins(&frame.nb, &open, &d2, res, &params.distance_tree)
+    };
+    let min_pocket = params.min_room_m2 / (res * res);
+    let count = pockets_to_rooms(frame.w, frame.h, &open, &mut labels, min_pocket);
+    let rules = merge::MergeRules {
+        min_cells: cells_of(params.min_room_m2),
+        // Only the distance tree puts boundaries into doors; a wavefront boundary between
+        // two seeds may cross open floor, so its length says nothing.
+        max_shared_border: if method == Method::DistanceTree {
+            (params.max_shared_border_m / res).round() as u64
+        } else {
+            u64::MAX
+        },
+    };
+    let count = merge::merge_regions(w, h, &mut labels, count, rules);
+    absorb_enclosed_obstacles(frame, &islands, &open, &d2, &mut labels, count);
+    // Regions that are only furniture (islands with no free cell) cannot be rooms.
+    let count = drop_rooms_without_free_cells(&frame.free, &mut labels, count);
+    (labels, count)
+}
+
+/// Labels the free pockets that no room reached: each 8-connected pocket of more than
+/// `min_cells` cells becomes a room, smaller ones stay 0. Returns the number of labels, after
+/// renumbering all labels 1.. in order of first appearance.
+fn pockets_to_rooms(w: usize, h: usize, free: &[bool], labels: &mut [u32], min_cells: f64) -> u32 {
+    let pocket: Vec<bool> = free
+        .iter()
+        .zip(labels.iter())
+        .map(|(f, l)| *f && *l == 0)
+        .collect();
+    if pocket.iter().any(|&p| p) {
+        let (pockets, sizes) = components::label_components(w, h, &pocket);
+        let base = labels.iter().copied().max().unwrap_or(0);
+        for (l, p) in labels.iter_mut().zip(&pockets) {
+            if *p != 0 && f64::from(sizes[*p as usize]) > min_cells {
+                *l = base + *p;
+            }
+        }
+    }
+    renumber(labels)
+}
+
+/// Renumbers labels 1.. in order of first appearance; returns the count.
+fn renumber(labels: &mut [u32]) -> u32 {
+    let max = labels.iter().copied().max().unwrap_or(0) as usize;
+    let mut map = vec![0u32; max + 1];
+    let mut next = 0;
+    for l in labels.iter_mut() {
+        if *l != 0 {
+            if map[*l as usize] == 0 {
+                next += 1;
+                map[*l as usize] = next;
+            }
+            *l = map[*l as usize];
+        }
+    }
+    next
+}
+
+/// Gives each obstacle island that is enclosed by exactly one room (every open cell next to
+/// it has that room's label) that room's label: furniture, pillars and similar obstacles
+/// belong to the room around them. Islands are never on the frame's outer ring.
+fn absorb_enclosed_obstacles(
+    frame: &Frame,
+    islands: &components::Islands,
+    open: &[bool],
+    d2: &[u32],
+    labels: &mut [u32],
+    count: u32,
+) {
+    const MIXED: u32 = u32::MAX;
+    let k = islands.bbox.len();
+    if k <= 1 || count == 0 {
+        return;
+    }
+    let mut around = vec![0u32; k];
+    for i in 0..open.len() {
+        // Only open cells next to a closed cell (squared distance 1 or 2) touch an island.
+        if !open[i] || d2[i] > 2 {
+            continue;
+        }
+        let m = if labels[i] == 0 { MIXED } else { labels[i] };
+        for &o in &frame.nb {
+            let id = islands.id[i.wrapping_add_signed(o)] as usize;
+            if id != 0 && !open[i.wrapping_add_signed(o)] {
+                around[id] = match around[id] {
+                    0 => m,
+                    x if x == m => x,
+                    _ => MIXED,
+                };
+            }
+        }
+    }
+    for (i, &id) in islands.id.iter().enumerate() {
+        let a = around[id as usize];
+        if id != 0 && !open[i] && a != 0 && a != MIXED {
+            labels[i] = a;
+        }
+    }
+}
+
+/// Clears labels that cover no free cell and renumbers; returns the count.
+fn drop_rooms_without_free_cells(free: &[bool], labels: &mut [u32], count: u32) -> u32 {
+    let mut has_free = vec![false; count as usize + 1];
+    for (l, f) in labels.iter().zip(free) {
+        if *f {
+            has_free[*l as usize] = true;
+        }
+    }
+    for l in labels.iter_mut() {
+        if !has_free[*l as usize] {
+            *l = 0;
+        }
+    }
+    renumber(labels)
+}
