@@ -74,6 +74,35 @@ impl<'a> StatusDocument<'a> {
     }
 }
 
+/// Follows a run without a page: folds `events` (subscribed before the run started) into a
+/// hub of its own and sends the status JSON to `sink` (e.g. the ROS 2 `/roomtour/status`
+/// publisher) at most once per `period`. Ends after the run's last status was sent.
+pub fn follow_run<F>(
+    events: roomtour_core::EventReceiver,
+    clock: Option<Arc<dyn roomtour_core::robot::Clock>>,
+    period: Duration,
+    sink: F,
+) -> JoinHandle<()>
+where
+    F: FnMut(String) + Send + 'static,
+{
+    let hub = Hub::new(None);
+    let feed = super::spawn_feed(hub.clone(), events, clock);
+    let publish = spawn_status_sink(hub, period, sink);
+    tokio::spawn(async move {
+        let _ = feed.await;
+        // The sink ends by itself on the final status; if the run's end was lost, give it two
+        // periods to send what is there.
+        let mut publish = publish;
+        if tokio::time::timeout(period * 2, &mut publish)
+            .await
+            .is_err()
+        {
+            publish.abort();
+        }
+    })
+}
+
 /// Sends the status JSON to `sink` whenever it changed, at most once per `period`, until the
 /// hub is dropped; the last status is always sent.
 pub fn spawn_status_sink<F>(hub: Arc<Hub>, period: Duration, mut sink: F) -> JoinHandle<()>
