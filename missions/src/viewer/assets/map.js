@@ -102,7 +102,7 @@ class MapView {
 
   buildLayers() {
     this.svg.replaceChildren();
-    for (const name of ["sequence", "path", "poses", "dirt", "markers", "goal", "rooms", "robot"]) {
+    for (const name of ["sequence", "path", "poses", "dirt", "markers", "rooms", "goal", "robot"]) {
       this.layers[name] = svgEl("g", { class: `layer-${name}` }, this.svg);
     }
     this.pathEl = svgEl("polyline", { class: "robot-path", points: "" }, this.layers.path);
