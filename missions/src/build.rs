@@ -6,7 +6,12 @@
 use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
 
-use roomtour_core::{BuildError, Child, KeySpec, Outcome, State, StateMachine, Userdata};
+use std::time::Duration;
+
+use roomtour_core::{
+    BuildError, Child, Concurrence, Fallback, ForEach, KeySpec, Outcome, Retry, Rule, Sequence,
+    State, StateMachine, Timeout, Userdata, ValueType,
+};
 
 use crate::diagnostic::{Diagnostic, Diagnostics, Loc, did_you_mean};
 use crate::format::{Located, MachineSpec, MissionFile, NamedMap, StateKind, StateSpec};
@@ -426,20 +431,216 @@ impl Builder<'_> {
         }
     }
 
-    /// Makes a container other than a machine.
+    /// Makes a container other than a machine: its children first, then the core container.
     fn container(
         &mut self,
-        _kind: StateKind<'_>,
-        _short: &str,
+        kind: StateKind<'_>,
+        short: &str,
         path: &str,
-        _scopes: &Scopes<'_>,
+        scopes: &Scopes<'_>,
     ) -> Option<BoxedState> {
         let loc = self.locations.get(path).cloned()?;
-        self.diags.push(Diagnostic::new(
-            loc,
-            "this container kind is not available yet in this build",
-        ));
-        None
+        let built: Result<BoxedState, BuildError> = match kind {
+            StateKind::Concurrence(c) => {
+                let mut children = Vec::new();
+                for (name, spec) in c.children.iter() {
+                    children.push(self.child(
+                        &name.value,
+                        Some(name.loc.clone()),
+                        spec,
+                        path,
+                        scopes,
+                    ));
+                }
+                let children: Vec<Child> = children.into_iter().collect::<Option<_>>()?;
+                let mut b = Concurrence::builder(short)
+                    .outcomes(c.outcomes.iter().map(|o| o.value.clone()))
+                    .default_outcome(c.default_outcome.value.clone());
+                for child in children {
+                    b = b.add_child(child);
+                }
+                for rule in &c.outcome_map {
+                    let pairs = |m: &NamedMap<Located<String>>| -> Vec<(String, String)> {
+                        m.iter()
+                            .map(|(c, o)| (c.value.clone(), o.value.clone()))
+                            .collect()
+                    };
+                    let r = match (&rule.all, &rule.any) {
+                        (Some(all), None) => Rule::all(pairs(all)),
+                        (None, Some(any)) => Rule::any(pairs(any)),
+                        _ => {
+                            self.diags.push(
+                                Diagnostic::new(
+                                    rule.outcome.loc.clone(),
+                                    "an outcome rule needs exactly one of `all` and `any`",
+                                )
+                                .with_hint("e.g. `{outcome: done, all: {A: succeeded}}`"),
+                            );
+                            return None;
+                        }
+                    };
+                    b = b.outcome_map(rule.outcome.value.clone(), r);
+                }
+                b.build().map(|s| Box::new(s) as BoxedState)
+            }
+            StateKind::ForEach(f) => {
+                let body = self.child("BODY", f.body.loc.clone(), &f.body, path, scopes)?;
+                let item_name = f.item.value.as_str();
+                let Some(item) = body
+                    .input_keys()
+                    .into_iter()
+                    .chain(body.output_keys())
+                    .find(|k| k.name() == item_name)
+                else {
+                    let keys: Vec<KeySpec> = body
+                        .input_keys()
+                        .into_iter()
+                        .chain(body.output_keys())
+                        .collect();
+                    let d = Diagnostic::new(
+                        f.item.loc.clone(),
+                        format!(
+                            "the for_each body uses no key `{item_name}`, so the item has no type"
+                        ),
+                    );
+                    self.diags.push(hint_key(d, item_name, &keys));
+                    return None;
+                };
+                let Some(list_type) = list_type(&item.value_type()) else {
+                    self.diags.push(
+                        Diagnostic::new(
+                            f.item.loc.clone(),
+                            format!(
+                                "for_each cannot iterate over items of type {}",
+                                short_type(item.value_type().name())
+                            ),
+                        )
+                        .with_hint(format!("item types it can iterate over: {LIST_ITEM_TYPES}")),
+                    );
+                    return None;
+                };
+                let list = KeySpec::new(f.items.value.as_str(), list_type);
+                let item = KeySpec::new(item_name, item.value_type());
+                let mut b = ForEach::dynamic(short, list, item, body);
+                if let Some(c) = &f.continue_on {
+                    b = b.continue_on(c.iter().map(|o| o.value.clone()));
+                }
+                b.build().map(|s| Box::new(s) as BoxedState)
+            }
+            StateKind::Retry(r) => {
+                let body = self.child("BODY", r.body.loc.clone(), &r.body, path, scopes)?;
+                let mut b = Retry::with_child(body, r.attempts.value).named(short);
+                if let Some(on) = &r.retry_on {
+                    b = b.retry_on(on.iter().map(|o| o.value.clone()));
+                }
+                b.build().map(|s| Box::new(s) as BoxedState)
+            }
+            StateKind::Timeout(t) => {
+                let secs = t.seconds.value;
+                if !(secs.is_finite() && secs > 0.0 && secs <= MAX_TIMEOUT_S) {
+                    self.diags.push(
+                        Diagnostic::new(
+                            t.seconds.loc.clone(),
+                            format!("timeout of {secs} s: expected a number of seconds above 0 and at most {MAX_TIMEOUT_S}"),
+                        ),
+                    );
+                    return None;
+                }
+                let body = self.child("BODY", t.body.loc.clone(), &t.body, path, scopes)?;
+                Timeout::with_child(body, Duration::from_secs_f64(secs))
+                    .map(|s| Box::new(s.named(short)) as BoxedState)
+            }
+            StateKind::Sequence(list) | StateKind::Fallback(list) => {
+                let mut children = Vec::new();
+                for (i, spec) in list.iter().enumerate() {
+                    let name = format!("{}_{}", i + 1, kind_label(spec));
+                    children.push(self.child(&name, spec.loc.clone(), spec, path, scopes));
+                }
+                let children: Vec<Child> = children.into_iter().collect::<Option<_>>()?;
+                if matches!(kind, StateKind::Sequence(_)) {
+                    let mut b = Sequence::builder(short);
+                    for c in children {
+                        b = b.then_child(c);
+                    }
+                    b.build().map(|s| Box::new(s) as BoxedState)
+                } else {
+                    let mut b = Fallback::builder(short);
+                    for c in children {
+                        b = b.or_child(c);
+                    }
+                    b.build().map(|s| Box::new(s) as BoxedState)
+                }
+            }
+            StateKind::Behavior(..) | StateKind::Machine(_) => return None,
+        };
+        match built {
+            Ok(s) => Some(s),
+            Err(e) => {
+                let d = self.locate_in_container(&e, path, loc);
+                self.diags.push(d);
+                None
+            }
+        }
+    }
+
+    /// Makes the child `name` of the container at `path` (a body or a concurrent child),
+    /// with its remapping.
+    fn child(
+        &mut self,
+        name: &str,
+        loc: Option<Loc>,
+        spec: &StateSpec,
+        path: &str,
+        scopes: &Scopes<'_>,
+    ) -> Option<Child> {
+        let child_path = join_path(path, name);
+        let loc = loc.or_else(|| self.locations.get(path).cloned())?;
+        self.locations.insert(child_path.clone(), loc.clone());
+        let mut inner: Vec<&NamedMap<Located<String>>> = vec![&spec.remap];
+        inner.extend_from_slice(scopes);
+        let state = self.state(spec, &child_path, &inner)?;
+        self.check_remap(&Located::new(name.to_string(), loc), spec, state.as_ref());
+        let mut child = Child::new(name, state);
+        for (from, to) in spec.remap.iter() {
+            child = child.remap(from.value.as_str(), to.value.as_str());
+        }
+        Some(child)
+    }
+
+    /// Maps a core build error of the container at `path` (written at `loc`) to the place
+    /// in the file: the child it names when it names one, else the container.
+    fn locate_in_container(&self, e: &BuildError, path: &str, loc: Loc) -> Diagnostic {
+        let child = match e {
+            BuildError::DuplicateState { state, .. }
+            | BuildError::RemapUnknownKey { state, .. }
+            | BuildError::UndeclaredOutcome { state, .. } => Some(state.as_str()),
+            BuildError::ConcurrentKey { second, .. } => Some(second.as_str()),
+            BuildError::KeyTypeMismatch(c) => c.second.split('/').next(),
+            _ => None,
+        };
+        let at = child
+            .and_then(|c| self.locations.get(&join_path(path, c)).cloned())
+            .unwrap_or(loc);
+        let message = match e {
+            BuildError::KeyTypeMismatch(c) => format!(
+                "key `{}` is a {} for `{}` but a {} for `{}`",
+                c.key,
+                short_type(c.first_type),
+                c.first,
+                short_type(c.second_type),
+                c.second
+            ),
+            BuildError::UndeclaredOutcome {
+                state,
+                outcome,
+                declared,
+                ..
+            } => format!(
+                "`{state}` has no outcome `{outcome}`, which the container relies on (its outcomes: {declared})"
+            ),
+            other => other.to_string(),
+        };
+        Diagnostic::new(at, message)
     }
 
     fn journal_wrap(&self, s: BoxedState, scopes: &Scopes<'_>) -> BoxedState {
@@ -455,6 +656,41 @@ impl Builder<'_> {
         } else {
             Box::new(Journaled::new(s, keys, sink.clone()))
         }
+    }
+}
+
+/// The longest `timeout:` accepted (a day), so a typo cannot make a deadline that never comes.
+const MAX_TIMEOUT_S: f64 = 86_400.0;
+
+/// The item types `for_each` can iterate over, for the hint.
+const LIST_ITEM_TYPES: &str = "String, u32, u64, i32, i64, usize, f64, bool";
+
+/// The list type whose items are `item`. The core's dynamic [`ForEach`] needs the list key's
+/// Rust type, which only a known item type gives.
+fn list_type(item: &ValueType) -> Option<ValueType> {
+    macro_rules! lists {
+        ($($t:ty),*) => {
+            $(if *item == ValueType::of::<$t>() {
+                return Some(ValueType::of::<Vec<$t>>());
+            })*
+        };
+    }
+    lists!(String, u32, u64, i32, i64, usize, f64, bool);
+    None
+}
+
+/// A readable name for an anonymous child of a sequence or fallback.
+fn kind_label(spec: &StateSpec) -> String {
+    match spec.kind() {
+        Some(StateKind::Behavior(b, _)) => b.value.clone(),
+        Some(StateKind::Machine(_)) => "machine".into(),
+        Some(StateKind::Concurrence(_)) => "concurrence".into(),
+        Some(StateKind::ForEach(_)) => "for_each".into(),
+        Some(StateKind::Retry(_)) => "retry".into(),
+        Some(StateKind::Timeout(_)) => "timeout".into(),
+        Some(StateKind::Sequence(_)) => "sequence".into(),
+        Some(StateKind::Fallback(_)) => "fallback".into(),
+        None => "state".into(),
     }
 }
 

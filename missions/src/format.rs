@@ -270,7 +270,7 @@ pub struct ForEachSpec {
 pub struct RetrySpec {
     /// How many times the body may run in all (at least 1).
     pub attempts: Located<u32>,
-    /// The body's outcomes that cause another attempt (default: `[failed]`).
+    /// The body's outcomes that cause another attempt (default: `[aborted]`).
     pub retry_on: Option<Vec<Located<String>>>,
     /// The body.
     pub body: Box<StateSpec>,
@@ -281,7 +281,7 @@ pub struct RetrySpec {
 #[derive(Debug, Clone, PartialEq, JsonSchema)]
 #[schemars(deny_unknown_fields)]
 pub struct TimeoutSpec {
-    /// The deadline in seconds of the robot's clock.
+    /// The deadline in wall-clock seconds.
     pub seconds: Located<f64>,
     /// The body.
     pub body: Box<StateSpec>,
