@@ -13,7 +13,7 @@
 
 use std::time::Instant;
 
-use roomtour_behaviors::inflation::{InflatedMap, InflationOptions};
+use roomtour_behaviors::inflation::{InflatedMap, InflationOptions, LiveObstacle};
 use roomtour_behaviors::sequence::matrix::{DistanceMatrix, MatrixOptions, path_matrix};
 use roomtour_behaviors::sequence::{SequenceOptions, held_karp, heuristic, plan_tour, solve};
 use roomtour_core::grid::{Cell, OccupancyGrid};
@@ -355,6 +355,49 @@ fn speed() {
     }
 }
 
+/// Live obstacles: local stamping against a full re-inflation with the distance transform.
+fn obstacles() {
+    println!("\n## Live obstacles on the office_g-sized building (CPU time)\n");
+    println!("| step | ms |");
+    println!("| --- | --- |");
+    let g = building(5, 3, 405, 330, 60);
+    let (full, mut map) = timed(|| InflatedMap::new(&g, InflationOptions::default()).unwrap());
+    let mut rng = Rng(9);
+    let spots: Vec<(f64, f64)> = (0..1000)
+        .map(|_| g.cell_center(10 + rng.below(2000), 10 + rng.below(2100)))
+        .collect();
+    let (add, ids) = timed(|| {
+        spots
+            .iter()
+            .map(|&(x, y)| {
+                map.add_obstacle(LiveObstacle { x, y, radius: 0.3 })
+                    .unwrap()
+            })
+            .collect::<Vec<_>>()
+    });
+    assert!(map.check_points(&spots).iter().all(|f| !f));
+    let (check, _) = timed(|| {
+        for _ in 0..1000 {
+            std::hint::black_box(map.check_points(&spots));
+        }
+    });
+    let (clear, _) = timed(|| {
+        for id in ids {
+            map.clear_obstacle(id);
+        }
+    });
+    println!(
+        "| full inflation (distance transform of 4.5 M cells) | {:.1} |",
+        full * 1000.0
+    );
+    println!("| add one 0.3 m obstacle (mean of 1000) | {:.4} |", add);
+    println!("| clear one obstacle (mean of 1000) | {:.4} |", clear);
+    println!(
+        "| check_points, 1000 points (mean of 1000 calls) | {:.4} |",
+        check
+    );
+}
+
 fn main() {
     let per_size = std::env::args()
         .nth(1)
@@ -362,4 +405,5 @@ fn main() {
         .unwrap_or(200);
     quality(per_size);
     speed();
+    obstacles();
 }
