@@ -139,7 +139,7 @@ impl Gaps {
         let optimal = self.gaps.iter().filter(|g| **g < 1e-9).count() as f64 / n * 100.0;
         let within = self.gaps.iter().filter(|g| **g <= 0.01).count() as f64 / n * 100.0;
         println!(
-            "| {label} | {} | {mean:.4} | {max:.3} | {optimal:.1} | {within:.1} | {:.3} | {:.3} |",
+            "| {label} | {} | {mean:.4} | {max:.3} | {optimal:.2} | {within:.2} | {:.3} | {:.3} |",
             self.gaps.len(),
             self.exact_s * 1000.0 / n,
             self.heur_s * 1000.0 / n,
