@@ -6,6 +6,8 @@
 //! [`check`] (structure: targets, reachability, names) and [`build`] (behaviours from the
 //! [`registry`], transitions for every outcome, the core's containers and key checks).
 //! [`load::load`] does all three.
+//!
+//! * [`viewer`]: the live mission viewer and trace replay served to a browser.
 
 pub mod build;
 pub mod catalog;
@@ -20,4 +22,5 @@ pub mod parse;
 pub mod registry;
 pub mod report;
 pub mod schema;
+pub mod viewer;
 pub mod yaml;
