@@ -166,8 +166,12 @@ impl InflatedMap {
             .then(|| f64::from(self.clearance[row * self.width + col]) * self.resolution())
     }
 
-    /// The cell holding map-frame point (`x`, `y`), or `None` outside the map.
+    /// The cell holding map-frame point (`x`, `y`), or `None` outside the map (or for a
+    /// non-finite point).
     pub fn cell_at(&self, x: f64, y: f64) -> Option<(usize, usize)> {
+        if !(x.is_finite() && y.is_finite()) {
+            return None;
+        }
         let (c, r) = self.transform.world_to_cell(x, y);
         (c >= 0 && r >= 0 && (c as usize) < self.width && (r as usize) < self.height)
             .then_some((c as usize, r as usize))
@@ -194,8 +198,13 @@ impl InflatedMap {
     /// The free cell nearest (Euclidean, between cell centres) to map-frame point (`x`, `y`)
     /// within `max_m` metres, e.g. to move a start pose that sits in the inflation zone.
     pub fn nearest_free_cell(&self, x: f64, y: f64, max_m: f64) -> Option<(usize, usize)> {
+        if !(x.is_finite() && y.is_finite()) {
+            return None;
+        }
         let (c0, r0) = self.transform.world_to_cell(x, y);
-        let reach = (max_m / self.resolution()).ceil().max(0.0) as i64;
+        // No farther than the map is large (NaN becomes 0).
+        let limit = self.width.max(self.height) as f64;
+        let reach = (max_m / self.resolution()).ceil().clamp(0.0, limit) as i64;
         let mut best: Option<((usize, usize), i64)> = None;
         for dr in -reach..=reach {
             for dc in -reach..=reach {
@@ -434,6 +443,10 @@ mod tests {
         // Cell (10, 10) has its centre at x = 1.05, y = (30 - 10.5) * 0.1 = 1.95.
         let pts = [(1.05, 1.95), (0.05, 1.95), (-5.0, 1.0), (2.05, 1.45)];
         assert_eq!(m.check_points(&pts), vec![true, false, false, false]);
+        assert!(!m.is_free(f64::NAN, 1.0) && m.cell_at(1.0, f64::INFINITY).is_none());
+        assert_eq!(m.nearest_free_cell(f64::NAN, 1.0, 1.0), None);
+        // A huge snap distance is bounded by the map.
+        assert_eq!(m.nearest_free_cell(0.05, 1.95, 1e12), Some((3, 10)));
         assert_eq!(m.cell_at(1.05, 1.95), Some((10, 10)));
         let (x, y) = m.cell_center(10, 10);
         assert!((x - 1.05).abs() < 1e-9 && (y - 1.95).abs() < 1e-9);
