@@ -22,6 +22,8 @@ enum Commands {
     Check(cli::check::Args),
     /// Print a mission's structure as a DOT or Mermaid graph.
     Graph(cli::graph::Args),
+    /// Segment a map and plan the closed tour through its rooms.
+    Plan(cli::plan::Args),
     /// Run a mission (default: in the simulator on the built-in building).
     Run(cli::run::Args),
     /// Print the JSON Schema of mission files.
@@ -44,6 +46,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Commands::Check(args) => cli::check::run(&args),
         Commands::Graph(args) => cli::graph::run(&args),
+        Commands::Plan(args) => cli::plan::run(&args),
         Commands::Run(args) => cli::run::run(&args),
         Commands::Schema(args) => cli::schema::run(&args),
         Commands::Segment(args) => cli::segment::run(&args),

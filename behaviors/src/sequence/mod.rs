@@ -17,6 +17,7 @@ use roomtour_core::grid::path::{GridPath, PathError, SearchGrid};
 use thiserror::Error;
 
 use crate::inflation::InflatedMap;
+use crate::segmentation::Room;
 use matrix::{DistanceMatrix, MatrixOptions, path_matrix};
 
 /// Errors of sequence planning.
@@ -189,6 +190,18 @@ pub fn plan_tour(
         solver,
         factor: pm.factor,
     })
+}
+
+/// [`plan_tour`] through the centres of segmented `rooms`; indices in the plan are into
+/// `rooms` (room `rooms[i]` has id `rooms[i].id`).
+pub fn plan_rooms(
+    map: &InflatedMap,
+    start: (f64, f64),
+    rooms: &[Room],
+    options: SequenceOptions,
+) -> Result<TourPlan, SequenceError> {
+    let centres: Vec<(f64, f64)> = rooms.iter().map(|r| (r.centre[0], r.centre[1])).collect();
+    plan_tour(map, start, &centres, options)
 }
 
 #[cfg(test)]

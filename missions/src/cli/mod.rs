@@ -2,6 +2,7 @@
 
 pub mod check;
 pub mod graph;
+pub mod plan;
 pub mod run;
 pub mod schema;
 pub mod segment;
