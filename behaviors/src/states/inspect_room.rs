@@ -226,8 +226,14 @@ impl State for InspectRoom {
         if record.poses.is_empty() {
             // Planned on the static inflated map, so that what live obstacles cover now is
             // planned and reported as skipped rather than silently left out.
-            let mut static_map = InflatedMap::clone(&map.snapshot());
-            static_map.clear_all_obstacles();
+            let snapshot = map.snapshot();
+            let static_map = if snapshot.obstacles().next().is_none() {
+                snapshot
+            } else {
+                let mut copy = InflatedMap::clone(&snapshot);
+                copy.clear_all_obstacles();
+                Arc::new(copy)
+            };
             let poses = {
                 let plan = ctx.get_ref(&keys::ROOM_PLAN)?;
                 self.plan_poses(&static_map, plan, room, at)?
