@@ -13,7 +13,8 @@
 //!
 //! Every behaviour is built from its `Params` (serde, `deny_unknown_fields`, JSON schema) and the
 //! shared [`MissionContext`]; parameters are checked by the constructor ([`ParamError`]). All may
-//! also end `preempted`: a preempt cancels the robot action in flight through its token. The
+//! also end `preempted`: a preempt cancels the robot action in flight through its token. A pause
+//! takes effect between robot goals (the goal in flight is finished first). The
 //! userdata keys they use are in [`keys`]; what they tell the viewer and the log travels as
 //! [`MissionEvent`]s on the executor's event stream.
 
