@@ -1,5 +1,8 @@
-//! roomtour-behaviors: map analysis and mission behaviours.
+//! roomtour-behaviors: everything roomtour derives from a building's occupancy map, and the
+//! mission behaviours built on it.
 //!
+//! * [`map`]: loading maps (ROS map_server YAML + PGM/PNG, bare images) and synthetic buildings.
+//! * [`segmentation`]: splitting a map into rooms (morphological, distance-tree, Voronoi).
 //! * [`inflation`]: the map inflated by the robot radius, with live obstacles.
 //! * [`sequence`]: the order of the rooms (distance matrix, exact and heuristic tours).
 //! * [`inspection`]: inspection poses over a room and approach poses around a target.
@@ -11,6 +14,8 @@
 pub mod detections;
 pub mod inflation;
 pub mod inspection;
+pub mod map;
 pub mod mission;
+pub mod segmentation;
 pub mod sequence;
 pub mod states;

@@ -6,6 +6,8 @@
 //! [`check`] (structure: targets, reachability, names) and [`build`] (behaviours from the
 //! [`registry`], transitions for every outcome, the core's containers and key checks).
 //! [`load::load`] does all three.
+//!
+//! * [`viewer`]: the live mission viewer and trace replay served to a browser.
 
 pub mod build;
 pub mod catalog;
@@ -17,7 +19,9 @@ pub mod journal;
 pub mod journaled;
 pub mod load;
 pub mod parse;
+pub mod picture;
 pub mod registry;
 pub mod report;
 pub mod schema;
+pub mod viewer;
 pub mod yaml;
