@@ -142,8 +142,9 @@ fn draw_building(c: &mut Canvas) {
         c.hdoor((pair[0] + pair[1]) / 2.0, 17.0);
     }
 
-    // Middle row: four rooms and the lobby (x 18..23), which is open to both corridors and
-    // links them. Rooms have doors to corridor A; the two end rooms also to corridor B.
+    // Middle row: five rooms and the lobby (x 18..23), which is open to both corridors and
+    // links them. Rooms have one door each, to corridor A (the two westmost rooms also share a
+    // door): a room with doors to both corridors would be a passage, not a room.
     let middle = [0.0, 6.0, 12.0, 18.0, 23.0, 31.0, 40.0];
     for x in &middle[1..6] {
         c.vwall(*x, 8.0, 14.5);
@@ -153,8 +154,6 @@ fn draw_building(c: &mut Canvas) {
     c.hdoor(15.0, 14.5);
     c.hdoor(27.0, 14.5);
     c.hdoor(35.5, 14.5);
-    c.hdoor(3.0, 8.0);
-    c.hdoor(35.5, 8.0);
     // Lobby: wide openings to both corridors.
     c.rect(19.0, 14.5 - WALL, 22.0, 14.5 + WALL, FREE);
     c.rect(19.0, 8.0 - WALL, 22.0, 8.0 + WALL, FREE);
