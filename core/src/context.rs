@@ -312,7 +312,10 @@ impl<'a> Context<'a> {
 
     /// Runs a child state (a container's step): enter event, the child's future guarded by
     /// this activation's preemption with the deadline, outcome check, exit event.
-    pub async fn run_child(&mut self, child: &mut Child) -> Result<Outcome, StateError> {
+    pub fn run_child<'s>(
+        &'s mut self,
+        child: &'s mut Child,
+    ) -> impl Future<Output = Result<Outcome, StateError>> + Send + 's {
         let token = self.token;
         crate::state::activate(
             self.run,
@@ -322,16 +325,15 @@ impl<'a> Context<'a> {
             token,
             child,
         )
-        .await
     }
 
     /// Like [`Context::run_child`], but the child is preempted through `token` (make it with
     /// [`Context::child_token`]; cancel it with [`Context::request_preempt`]).
-    pub async fn run_child_with_token(
-        &mut self,
-        child: &mut Child,
-        token: &CancellationToken,
-    ) -> Result<Outcome, StateError> {
+    pub fn run_child_with_token<'s>(
+        &'s mut self,
+        child: &'s mut Child,
+        token: &'s CancellationToken,
+    ) -> impl Future<Output = Result<Outcome, StateError>> + Send + 's {
         crate::state::activate(
             self.run,
             &self.path,
@@ -340,18 +342,17 @@ impl<'a> Context<'a> {
             token,
             child,
         )
-        .await
     }
 
     /// Runs a child on its own userdata (for concurrent children; see
     /// [`Context::userdata_copy`] and [`Context::merge_userdata`]).
-    pub async fn run_child_in(
-        &self,
-        child: &mut Child,
-        userdata: &mut Userdata,
-        token: &CancellationToken,
-    ) -> Result<Outcome, StateError> {
-        crate::state::activate(self.run, &self.path, &self.scope, userdata, token, child).await
+    pub fn run_child_in<'s>(
+        &'s self,
+        child: &'s mut Child,
+        userdata: &'s mut Userdata,
+        token: &'s CancellationToken,
+    ) -> impl Future<Output = Result<Outcome, StateError>> + Send + 's {
+        crate::state::activate(self.run, &self.path, &self.scope, userdata, token, child)
     }
 
     /// A fresh token for one child activation: cancelled when this activation is preempted,

@@ -279,14 +279,15 @@ async fn guarded<F: Future>(
 }
 
 /// One activation of `child` inside a container.
-pub(crate) async fn activate(
-    run: &Run,
-    parent_path: &PathRef<'_>,
-    parent_scope: &Scope<'_>,
-    userdata: &mut crate::userdata::Userdata,
-    token: &CancellationToken,
-    child: &mut Child,
-) -> Result<Outcome, StateError> {
+pub(crate) fn activate<'a>(
+    run: &'a Run,
+    parent_path: &'a PathRef<'a>,
+    parent_scope: &'a Scope<'a>,
+    userdata: &'a mut crate::userdata::Userdata,
+    token: &'a CancellationToken,
+    child: &'a mut Child,
+) -> impl Future<Output = Result<Outcome, StateError>> + Send + 'a {
+    // Not an async fn itself: one generator less on the hot path.
     let Child {
         name,
         state,
@@ -309,7 +310,6 @@ pub(crate) async fn activate(
         &mut **state,
         slot,
     )
-    .await
 }
 
 /// What an activation needs to know about the state besides the state itself.

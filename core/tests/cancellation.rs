@@ -344,3 +344,45 @@ async fn preempt_while_paused_ends_preempted() {
     assert_eq!(fin.outcome.unwrap(), "preempted");
     assert_eq!(tally.live(), 0);
 }
+
+#[tokio::test(start_paused = true)]
+async fn preempt_before_the_first_poll_enters_nothing() {
+    let tally = Tally::new();
+    let (probe, _rx) = Probe::new(u32::MAX);
+    let exec = Executor::new(deep(&probe, &tally));
+    let events = exec.events();
+    let handle = exec.spawn().unwrap();
+    handle.preempt();
+    let fin = handle.await.unwrap();
+    assert_eq!(fin.outcome.unwrap(), "preempted");
+    assert_eq!(tally.runs(), 0);
+    let entered: Vec<_> = events
+        .collect()
+        .await
+        .into_iter()
+        .filter(|e| e.kind == EventKind::Enter)
+        .collect();
+    assert!(entered.is_empty(), "{entered:?}");
+}
+
+#[tokio::test(start_paused = true)]
+async fn the_same_machine_can_be_preempted_again_and_again() {
+    // SMACH #88 / YASMIN #102: a second preempt must work as the first did.
+    let tally = Tally::new();
+    let (probe, _rx) = Probe::new(u32::MAX);
+    let mut machine = deep(&probe, &tally);
+    for wait_ms in [5, 25, 45, 65] {
+        let handle = Executor::new(machine)
+            .with_preempt_deadline(DEADLINE)
+            .spawn()
+            .unwrap();
+        tokio::time::sleep(Duration::from_millis(wait_ms)).await;
+        handle.preempt();
+        let fin = handle.await.unwrap();
+        assert_eq!(fin.outcome.unwrap(), "preempted", "after {wait_ms} ms");
+        assert_eq!(tally.live(), 0);
+        machine = fin.root;
+    }
+    let fin = Executor::new(machine).spawn().unwrap().await.unwrap();
+    assert_eq!(fin.outcome.unwrap(), "done");
+}
