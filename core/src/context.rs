@@ -4,7 +4,7 @@
 use std::fmt;
 use std::future::Future;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
 use std::time::Duration;
 
 use tokio::sync::Notify;
@@ -23,7 +23,12 @@ pub(crate) struct Run {
     pub(crate) pause: Arc<PauseGate>,
     pub(crate) cancels: Arc<CancelCount>,
     pub(crate) preempt_deadline: Duration,
+    /// Activations so far (approximately: all of a run's activations share one task).
+    pub(crate) steps: AtomicU32,
 }
+
+/// A run yields to the runtime once per this many activations.
+const YIELD_EVERY: u32 = 128;
 
 /// Bumped before any token of a run is cancelled, so the hot path can skip the token's mutex
 /// while nothing was ever cancelled.
@@ -38,6 +43,15 @@ impl CancelCount {
 }
 
 impl Run {
+    /// Counts an activation; true when it is time to yield to the runtime.
+    #[inline]
+    pub(crate) fn tick(&self) -> bool {
+        // A load and a store, not an atomic add: the count need not be exact.
+        let n = self.steps.load(Ordering::Relaxed).wrapping_add(1);
+        self.steps.store(n, Ordering::Relaxed);
+        n % YIELD_EVERY == 0
+    }
+
     #[inline]
     pub(crate) fn is_cancelled(&self, token: &CancellationToken) -> bool {
         self.cancels.0.load(Ordering::Acquire) != 0 && token.is_cancelled()

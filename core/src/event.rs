@@ -2,8 +2,9 @@
 //! is an [`Event`] on a bounded broadcast channel (slow receivers lose events, counted, and the
 //! machine never waits for them) and a `tracing` event (target `roomtour::events`).
 //!
-//! Events are built only while someone listens (a receiver exists or tracing is enabled at
-//! `DEBUG` for that target), so an unobserved machine pays nothing for them.
+//! Events are built only while someone listens (a receiver exists, or tracing was enabled at
+//! `DEBUG` for that target when the run started), so an unobserved machine pays nothing for
+//! them. States run inside `state` spans (field `path`) under the same condition.
 
 use std::fmt;
 use std::io::Write;
@@ -103,6 +104,9 @@ pub enum EventKind {
 pub(crate) struct EventBus {
     tx: broadcast::Sender<Arc<Event>>,
     shared: Arc<BusShared>,
+    /// Whether `tracing` wanted these events when the run started (asked once: asking on
+    /// every event costs more than the rest of a transition).
+    trace: bool,
 }
 
 struct BusShared {
@@ -141,6 +145,7 @@ impl EventBus {
         let (tx, _) = broadcast::channel(capacity.max(1));
         EventBus {
             tx,
+            trace: false,
             shared: Arc::new(BusShared {
                 listeners: AtomicUsize::new(0),
                 seq: AtomicU64::new(0),
@@ -149,9 +154,17 @@ impl EventBus {
         }
     }
 
-    /// Starts the run's clock (the first call wins).
-    pub(crate) fn start_clock(&self) {
+    /// Starts the run's clock (the first call wins) and asks `tracing` whether it wants the
+    /// events.
+    pub(crate) fn start(&mut self) {
         let _ = self.shared.start.set(Instant::now());
+        self.trace = tracing::enabled!(target: "roomtour::events", tracing::Level::DEBUG);
+    }
+
+    /// Whether `tracing` wants events and spans.
+    #[inline]
+    pub(crate) fn tracing(&self) -> bool {
+        self.trace
     }
 
     pub(crate) fn subscribe(&self) -> EventReceiver {
@@ -168,8 +181,7 @@ impl EventBus {
     /// Whether anybody would see an event.
     #[inline]
     pub(crate) fn observed(&self) -> bool {
-        self.shared.listened()
-            || tracing::enabled!(target: "roomtour::events", tracing::Level::DEBUG)
+        self.trace || self.shared.listened()
     }
 
     /// Emits an event; `kind` is only called when somebody listens.
@@ -182,7 +194,9 @@ impl EventBus {
     }
 
     pub(crate) fn emit_now(&self, path: String, kind: EventKind) {
-        tracing::debug!(target: "roomtour::events", path = %path, event = ?kind);
+        if self.trace {
+            tracing::debug!(target: "roomtour::events", path = %path, event = ?kind);
+        }
         if !self.shared.listened() {
             return;
         }

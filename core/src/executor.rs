@@ -4,6 +4,7 @@
 use std::future::Future;
 use std::pin::Pin;
 use std::sync::Arc;
+use std::sync::atomic::AtomicU32;
 use std::task::{Context as TaskContext, Poll};
 use std::time::Duration;
 
@@ -144,6 +145,7 @@ impl<S: State + 'static> Executor<S> {
             pause,
             cancels,
             preempt_deadline: self.preempt_deadline,
+            steps: AtomicU32::new(0),
         };
         let prepared = Prepared {
             root: self.root,
@@ -188,7 +190,7 @@ struct Prepared<S> {
 
 impl<S: State> Prepared<S> {
     async fn run(mut self) -> Finished<S> {
-        self.run.events.start_clock();
+        self.run.events.start();
         self.run
             .events
             .emit_now(self.name.to_string(), EventKind::Started);

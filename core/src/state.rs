@@ -333,7 +333,10 @@ pub(crate) async fn activate_state(
     state: &mut dyn State,
     slot: Slot<'_>,
 ) -> Result<Outcome, StateError> {
-    tokio::task::consume_budget().await;
+    if run.tick() {
+        // Instant states could otherwise loop without ever giving the runtime back.
+        tokio::task::yield_now().await;
+    }
     if run.pause.is_paused() {
         tokio::select! {
             _ = run.pause.wait() => {}
@@ -363,7 +366,11 @@ pub(crate) async fn activate_state(
         path: &path,
         armed: true,
     };
-    let span = tracing::debug_span!("state", path = %path);
+    let span = if run.events.tracing() {
+        tracing::debug_span!("state", path = %path)
+    } else {
+        tracing::Span::none()
+    };
     let result = {
         let mut ctx = Context {
             userdata,
