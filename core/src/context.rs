@@ -49,7 +49,7 @@ impl Run {
         // A load and a store, not an atomic add: the count need not be exact.
         let n = self.steps.load(Ordering::Relaxed).wrapping_add(1);
         self.steps.store(n, Ordering::Relaxed);
-        n % YIELD_EVERY == 0
+        n.is_multiple_of(YIELD_EVERY)
     }
 
     #[inline]
