@@ -9,7 +9,7 @@
 use std::fmt;
 use std::io::Write;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
-use std::sync::{Arc, OnceLock};
+use std::sync::{Arc, Mutex, OnceLock};
 
 use serde::{Deserialize, Serialize};
 use tokio::sync::broadcast;
@@ -100,9 +100,9 @@ pub enum EventKind {
     },
 }
 
-/// The sending side, one per run.
+/// The sending side, one per run. The channel is made when the first receiver subscribes
+/// (an unobserved run allocates nothing for events) and closed when the run ends.
 pub(crate) struct EventBus {
-    tx: broadcast::Sender<Arc<Event>>,
     shared: Arc<BusShared>,
     /// Whether `tracing` wanted these events when the run started (asked once: asking on
     /// every event costs more than the rest of a transition).
@@ -110,9 +110,19 @@ pub(crate) struct EventBus {
 }
 
 struct BusShared {
+    capacity: usize,
     listeners: AtomicUsize,
     seq: AtomicU64,
     start: OnceLock<Instant>,
+    channel: Mutex<Channel>,
+}
+
+enum Channel {
+    /// Nobody subscribed yet.
+    None,
+    Open(broadcast::Sender<Arc<Event>>),
+    /// The run has ended.
+    Closed,
 }
 
 impl BusShared {
@@ -138,18 +148,54 @@ impl BusShared {
             kind,
         }
     }
+
+    fn channel(&self) -> std::sync::MutexGuard<'_, Channel> {
+        // A panic while holding this lock cannot leave the channel half-changed.
+        self.channel.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    fn subscribe(self: &Arc<Self>) -> EventReceiver {
+        let rx = {
+            let mut channel = self.channel();
+            match &*channel {
+                Channel::Open(tx) => tx.subscribe(),
+                Channel::None => {
+                    let (tx, rx) = broadcast::channel(self.capacity);
+                    *channel = Channel::Open(tx);
+                    rx
+                }
+                Channel::Closed => {
+                    let (tx, rx) = broadcast::channel(1);
+                    drop(tx);
+                    rx
+                }
+            }
+        };
+        EventReceiver::new(rx, self.clone())
+    }
+
+    fn send(&self, path: String, kind: EventKind) {
+        if !self.listened() {
+            return;
+        }
+        let event = Arc::new(self.build(path, kind));
+        if let Channel::Open(tx) = &*self.channel() {
+            // Sending fails only when no receiver exists, which is fine.
+            let _ = tx.send(event);
+        }
+    }
 }
 
 impl EventBus {
     pub(crate) fn new(capacity: usize) -> Self {
-        let (tx, _) = broadcast::channel(capacity.max(1));
         EventBus {
-            tx,
             trace: false,
             shared: Arc::new(BusShared {
+                capacity: capacity.max(1),
                 listeners: AtomicUsize::new(0),
                 seq: AtomicU64::new(0),
                 start: OnceLock::new(),
+                channel: Mutex::new(Channel::None),
             }),
         }
     }
@@ -168,12 +214,11 @@ impl EventBus {
     }
 
     pub(crate) fn subscribe(&self) -> EventReceiver {
-        EventReceiver::new(self.tx.subscribe(), self.shared.clone())
+        self.shared.subscribe()
     }
 
     pub(crate) fn weak(&self) -> WeakEventBus {
         WeakEventBus {
-            tx: self.tx.downgrade(),
             shared: self.shared.clone(),
         }
     }
@@ -197,43 +242,34 @@ impl EventBus {
         if self.trace {
             tracing::debug!(target: "roomtour::events", path = %path, event = ?kind);
         }
-        if !self.shared.listened() {
-            return;
-        }
-        // Sending fails only when no receiver exists, which is fine.
-        let _ = self.tx.send(Arc::new(self.shared.build(path, kind)));
+        self.shared.send(path, kind);
     }
 }
 
-/// A run's event stream, without keeping it open: the controller's side.
+impl Drop for EventBus {
+    /// The run has ended: receivers get what is left, then `None`.
+    fn drop(&mut self) {
+        *self.shared.channel() = Channel::Closed;
+    }
+}
+
+/// A run's event stream as controllers see it: subscribing works while the run lasts, and
+/// holding it does not keep the stream open.
 #[derive(Clone)]
 pub(crate) struct WeakEventBus {
-    tx: broadcast::WeakSender<Arc<Event>>,
     shared: Arc<BusShared>,
 }
 
 impl WeakEventBus {
     /// A receiver; if the run has ended it yields nothing.
     pub(crate) fn subscribe(&self) -> EventReceiver {
-        match self.tx.upgrade() {
-            Some(tx) => EventReceiver::new(tx.subscribe(), self.shared.clone()),
-            None => {
-                let (tx, rx) = broadcast::channel(1);
-                drop(tx);
-                EventReceiver::new(rx, self.shared.clone())
-            }
-        }
+        self.shared.subscribe()
     }
 
     /// Emits an event while the run lasts.
     pub(crate) fn emit_now(&self, path: String, kind: EventKind) {
         tracing::debug!(target: "roomtour::events", path = %path, event = ?kind);
-        if !self.shared.listened() {
-            return;
-        }
-        if let Some(tx) = self.tx.upgrade() {
-            let _ = tx.send(Arc::new(self.shared.build(path, kind)));
-        }
+        self.shared.send(path, kind);
     }
 }
 

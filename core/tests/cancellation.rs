@@ -386,3 +386,39 @@ async fn the_same_machine_can_be_preempted_again_and_again() {
     let fin = Executor::new(machine).spawn().unwrap().await.unwrap();
     assert_eq!(fin.outcome.unwrap(), "done");
 }
+
+#[tokio::test(start_paused = true)]
+async fn late_subscribers_see_the_rest_of_the_run() {
+    let tally = Tally::new();
+    let step = || Scripted::new(&["done"], &["done"], &tally).delay(Duration::from_millis(10));
+    let m = StateMachine::builder("M")
+        .outcomes(["done"])
+        .add("A", step(), [("done", "B")])
+        .add("B", step(), [("done", "done")])
+        .build()
+        .unwrap();
+    let handle = Executor::new(m).spawn().unwrap();
+    tokio::time::sleep(Duration::from_millis(15)).await;
+    let late = handle.events();
+    let controller = handle.controller();
+    let fin = handle.await.unwrap();
+    assert_eq!(fin.outcome.unwrap(), "done");
+    let events = late.collect().await;
+    let paths: Vec<(&str, &EventKind)> =
+        events.iter().map(|e| (e.path.as_str(), &e.kind)).collect();
+    assert_eq!(
+        paths.first(),
+        Some(&(
+            "M/B",
+            &EventKind::Outcome {
+                outcome: "done".into()
+            }
+        ))
+    );
+    assert!(matches!(
+        paths.last(),
+        Some((_, EventKind::Finished { .. }))
+    ));
+    // After the run, subscribing yields an empty stream.
+    assert!(controller.events().collect().await.is_empty());
+}
