@@ -1,0 +1,124 @@
+//! Wavefront region growing: every unlabelled free cell takes the label of the seed it reaches
+//! first in 8-connected steps, in linear time (a layered breadth-first search).
+//!
+//! Ties follow ipa_room_segmentation's sweep exactly: a cell reached in the same step from
+//! several labels takes the first labelled neighbour in the order (-1,-1), (-1,0), (-1,1),
+//! (0,-1), (0,1), (1,-1), (1,0), (1,1) (row, column). Unlike ipa's sweep, the one-cell image
+//! border is grown as well.
+
+/// Grows `labels` (0 = unlabelled) over the cells where `free` is true, in a padded frame
+/// (no free cell on the outer ring) with neighbour offsets `nb`. Cells that no label reaches
+/// keep 0.
+pub(crate) fn grow(nb: &[isize; 8], free: &[bool], labels: &mut [u32]) {
+    let n = free.len();
+    let mut queued = vec![false; n];
+    let mut frontier: Vec<u32> = Vec::new();
+    for i in 0..n {
+        if labels[i] != 0 {
+            queued[i] = true;
+            // Only seeds with an unlabelled free neighbour can spread.
+            if free[i]
+                && nb.iter().any(|&o| {
+                    let j = i.wrapping_add_signed(o);
+                    free[j] && labels[j] == 0
+                })
+            {
+                frontier.push(i as u32);
+            }
+        }
+    }
+    let mut next: Vec<u32> = Vec::new();
+    let mut picks: Vec<u32> = Vec::new();
+    while !frontier.is_empty() {
+        next.clear();
+        for &i in &frontier {
+            for &o in nb {
+                let j = (i as usize).wrapping_add_signed(o);
+                if free[j] && !queued[j] {
+                    queued[j] = true;
+                    next.push(j as u32);
+                }
+            }
+        }
+        // Pick first, assign after: no cell of this layer may read another of the same layer.
+        picks.clear();
+        for &j in &next {
+            let j = j as usize;
+            let pick = nb
+                .iter()
+                .map(|&o| labels[j.wrapping_add_signed(o)])
+                .find(|&l| l != 0)
+                .unwrap_or(0);
+            picks.push(pick);
+        }
+        for (&j, &pick) in next.iter().zip(&picks) {
+            labels[j as usize] = pick;
+        }
+        std::mem::swap(&mut frontier, &mut next);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+
+    /// ipa's Jacobi sweep with its tie rule, over every cell inside the padding.
+    fn sweep(w: usize, nb: &[isize; 8], free: &[bool], labels: &mut [u32]) {
+        loop {
+            let prev = labels.to_vec();
+            let mut changed = false;
+            for i in w + 1..free.len() - w - 1 {
+                if free[i] && prev[i] == 0 {
+                    let pick = nb
+                        .iter()
+                        .map(|&o| prev[i.wrapping_add_signed(o)])
+                        .find(|&l| l != 0)
+                        .unwrap_or(0);
+                    if pick != 0 {
+                        labels[i] = pick;
+                        changed = true;
+                    }
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+    }
+
+    #[test]
+    fn matches_the_sweep_on_random_maps() {
+        let (w, h) = (37, 23);
+        let wi = w as isize;
+        let nb = [-wi - 1, -wi, -wi + 1, -1, 1, wi - 1, wi, wi + 1];
+        let mut state = 12345u64;
+        let mut rnd = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 33) as u32
+        };
+        for _ in 0..20 {
+            let free: Vec<bool> = (0..w * h)
+                .map(|i| {
+                    let (r, c) = (i / w, i % w);
+                    r > 0 && c > 0 && r + 1 < h && c + 1 < w && rnd() % 5 != 0
+                })
+                .collect();
+            let mut a: Vec<u32> = (0..w * h)
+                .map(|i| {
+                    if free[i] && rnd() % 60 == 0 {
+                        1 + rnd() % 4
+                    } else {
+                        0
+                    }
+                })
+                .collect();
+            let mut b = a.clone();
+            grow(&nb, &free, &mut a);
+            sweep(w, &nb, &free, &mut b);
+            assert_eq!(a, b);
+        }
+    }
+}
