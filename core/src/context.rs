@@ -4,7 +4,7 @@
 use std::fmt;
 use std::future::Future;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
 use std::time::Duration;
 
 use tokio::sync::Notify;
@@ -23,7 +23,12 @@ pub(crate) struct Run {
     pub(crate) pause: Arc<PauseGate>,
     pub(crate) cancels: Arc<CancelCount>,
     pub(crate) preempt_deadline: Duration,
+    /// Activations so far (approximately: all of a run's activations share one task).
+    pub(crate) steps: AtomicU32,
 }
+
+/// A run yields to the runtime once per this many activations.
+const YIELD_EVERY: u32 = 128;
 
 /// Bumped before any token of a run is cancelled, so the hot path can skip the token's mutex
 /// while nothing was ever cancelled.
@@ -38,6 +43,15 @@ impl CancelCount {
 }
 
 impl Run {
+    /// Counts an activation; true when it is time to yield to the runtime.
+    #[inline]
+    pub(crate) fn tick(&self) -> bool {
+        // A load and a store, not an atomic add: the count need not be exact.
+        let n = self.steps.load(Ordering::Relaxed).wrapping_add(1);
+        self.steps.store(n, Ordering::Relaxed);
+        n.is_multiple_of(YIELD_EVERY)
+    }
+
     #[inline]
     pub(crate) fn is_cancelled(&self, token: &CancellationToken) -> bool {
         self.cancels.0.load(Ordering::Acquire) != 0 && token.is_cancelled()
@@ -312,7 +326,10 @@ impl<'a> Context<'a> {
 
     /// Runs a child state (a container's step): enter event, the child's future guarded by
     /// this activation's preemption with the deadline, outcome check, exit event.
-    pub async fn run_child(&mut self, child: &mut Child) -> Result<Outcome, StateError> {
+    pub fn run_child<'s>(
+        &'s mut self,
+        child: &'s mut Child,
+    ) -> impl Future<Output = Result<Outcome, StateError>> + Send + 's {
         let token = self.token;
         crate::state::activate(
             self.run,
@@ -322,16 +339,15 @@ impl<'a> Context<'a> {
             token,
             child,
         )
-        .await
     }
 
     /// Like [`Context::run_child`], but the child is preempted through `token` (make it with
     /// [`Context::child_token`]; cancel it with [`Context::request_preempt`]).
-    pub async fn run_child_with_token(
-        &mut self,
-        child: &mut Child,
-        token: &CancellationToken,
-    ) -> Result<Outcome, StateError> {
+    pub fn run_child_with_token<'s>(
+        &'s mut self,
+        child: &'s mut Child,
+        token: &'s CancellationToken,
+    ) -> impl Future<Output = Result<Outcome, StateError>> + Send + 's {
         crate::state::activate(
             self.run,
             &self.path,
@@ -340,18 +356,17 @@ impl<'a> Context<'a> {
             token,
             child,
         )
-        .await
     }
 
     /// Runs a child on its own userdata (for concurrent children; see
     /// [`Context::userdata_copy`] and [`Context::merge_userdata`]).
-    pub async fn run_child_in(
-        &self,
-        child: &mut Child,
-        userdata: &mut Userdata,
-        token: &CancellationToken,
-    ) -> Result<Outcome, StateError> {
-        crate::state::activate(self.run, &self.path, &self.scope, userdata, token, child).await
+    pub fn run_child_in<'s>(
+        &'s self,
+        child: &'s mut Child,
+        userdata: &'s mut Userdata,
+        token: &'s CancellationToken,
+    ) -> impl Future<Output = Result<Outcome, StateError>> + Send + 's {
+        crate::state::activate(self.run, &self.path, &self.scope, userdata, token, child)
     }
 
     /// A fresh token for one child activation: cancelled when this activation is preempted,
