@@ -19,7 +19,7 @@ use roomtour_core::grid::{Cell, OccupancyGrid};
 use roomtour_core::robot::Pose2D;
 
 pub use error::MapError;
-pub use raster::{GreyRule, Raster, read_raster};
+pub use raster::{GreyRule, Raster, read_raster, read_raster_bytes};
 pub use yaml::{MapYaml, Mode, parse_map_yaml};
 
 /// The default cell limit: 100 million cells (a 10 km² building at 0.05 m per cell would be
@@ -77,6 +77,21 @@ pub fn load_map(path: &Path, options: &LoadOptions) -> Result<OccupancyGrid, Map
         let cells = bare_cells(&raster);
         grid(path, raster, cells, options.resolution, Pose2D::default())
     }
+}
+
+/// Loads a map_server map held in memory (e.g. built into the binary): the YAML text and the
+/// bytes of its PNG/PGM image. `path` names the YAML in errors; its `image:` field is only
+/// parsed (the image is `image`). Same checks and errors as [`load_map`].
+pub fn load_map_bytes(
+    path: &Path,
+    yaml: &str,
+    image: &[u8],
+    options: &LoadOptions,
+) -> Result<OccupancyGrid, MapError> {
+    let desc = parse_map_yaml(path, yaml)?;
+    let raster = read_raster_bytes(&desc.image, image, options.max_cells, GreyRule::Mean)?;
+    let cells = ros_cells(&raster, &desc);
+    grid(path, raster, cells, desc.resolution, desc.origin)
 }
 
 fn grid(
@@ -140,4 +155,45 @@ pub fn ros_cells(raster: &Raster, desc: &MapYaml) -> Vec<Cell> {
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+
+    const YAML: &str = "image: room.pgm\nresolution: 0.1\norigin: [1.0, 2.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
+
+    #[test]
+    fn a_map_in_memory_loads_like_the_file() {
+        // 3 x 1 image: occupied, unknown, free.
+        let mut pgm = b"P5\n3 1\n255\n".to_vec();
+        pgm.extend([0u8, 205, 254]);
+        let g =
+            load_map_bytes(Path::new("room.yaml"), YAML, &pgm, &LoadOptions::default()).unwrap();
+        assert_eq!(g.width(), 3);
+        assert_eq!(g.cells(), &[Cell::Occupied, Cell::Unknown, Cell::Free]);
+        assert!((g.resolution() - 0.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_broken_image_in_memory_is_a_typed_error_naming_it() {
+        let e = load_map_bytes(
+            Path::new("room.yaml"),
+            YAML,
+            b"P5\n3 1\n255\n\x00",
+            &LoadOptions::default(),
+        )
+        .unwrap_err();
+        assert!(matches!(e, MapError::Corrupt { .. }), "{e:?}");
+        assert!(e.to_string().contains("room.pgm"), "{e}");
+        let e = load_map_bytes(
+            Path::new("room.yaml"),
+            YAML,
+            b"GIF89a",
+            &LoadOptions::default(),
+        )
+        .unwrap_err();
+        assert!(matches!(e, MapError::Unsupported { .. }), "{e:?}");
+    }
 }

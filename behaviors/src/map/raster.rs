@@ -2,7 +2,7 @@
 //! values, checking the cell limit from the header before any pixel buffer is allocated.
 
 use std::fs::File;
-use std::io::{BufRead, BufReader, Read};
+use std::io::{BufRead, BufReader, Cursor, Seek};
 use std::path::Path;
 
 use image::ImageDecoder;
@@ -38,7 +38,26 @@ pub fn read_raster(path: &Path, max_cells: u64, rule: GreyRule) -> Result<Raster
         path: path.to_path_buf(),
         source,
     })?;
-    let mut reader = BufReader::new(file);
+    read_raster_from(path, BufReader::new(file), max_cells, rule)
+}
+
+/// Like [`read_raster`], from an image already in memory (e.g. one built into the binary);
+/// `path` only names it in errors.
+pub fn read_raster_bytes(
+    path: &Path,
+    bytes: &[u8],
+    max_cells: u64,
+    rule: GreyRule,
+) -> Result<Raster, MapError> {
+    read_raster_from(path, Cursor::new(bytes), max_cells, rule)
+}
+
+fn read_raster_from<R: BufRead + Seek>(
+    path: &Path,
+    mut reader: R,
+    max_cells: u64,
+    rule: GreyRule,
+) -> Result<Raster, MapError> {
     let magic = reader
         .fill_buf()
         .map_err(|source| MapError::Read {
@@ -86,9 +105,9 @@ fn check_limit(path: &Path, width: u64, height: u64, max_cells: u64) -> Result<(
     Ok(())
 }
 
-fn read_png(
+fn read_png<R: BufRead + Seek>(
     path: &Path,
-    reader: BufReader<File>,
+    reader: R,
     max_cells: u64,
     rule: GreyRule,
 ) -> Result<Raster, MapError> {
@@ -209,7 +228,7 @@ impl<R: BufRead> PgmHeader<'_, R> {
     }
 }
 
-fn read_pgm(path: &Path, mut reader: BufReader<File>, max_cells: u64) -> Result<Raster, MapError> {
+fn read_pgm<R: BufRead>(path: &Path, mut reader: R, max_cells: u64) -> Result<Raster, MapError> {
     let corrupt = |detail: String| MapError::Corrupt {
         path: path.to_path_buf(),
         detail,

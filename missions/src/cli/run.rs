@@ -13,7 +13,7 @@ use std::time::Instant;
 
 use roomtour_adapters::mock::MockRobot;
 use roomtour_adapters::sim::{SimConfig, SimSpeed, Simulator, World};
-use roomtour_behaviors::map::{LoadOptions, load_map};
+use roomtour_behaviors::map::{LoadOptions, load_map, load_map_bytes};
 use roomtour_behaviors::mission::{DirtLedger, RoomLedger};
 use roomtour_behaviors::states::MissionSettings;
 use roomtour_core::grid::OccupancyGrid;
@@ -29,10 +29,15 @@ use crate::report::{
 };
 
 /// The built-in default building (map) shipped with roomtour.
-pub const DEFAULT_MAP: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/maps/default-building.yaml");
+pub const DEFAULT_MAP: &str = "default-building.yaml (built in)";
+/// The default building's map YAML, built into the binary so the default run works anywhere.
+const DEFAULT_MAP_YAML: &str = include_str!("../../maps/default-building.yaml");
+/// The default building's map image.
+const DEFAULT_MAP_IMAGE: &[u8] = include_bytes!("../../maps/default-building.pgm");
+/// The default building's world file, built in.
+const DEFAULT_WORLD_YAML: &str = include_str!("../../worlds/default-building.yaml");
 /// The simulator world of the default building.
-pub const DEFAULT_WORLD: &str =
-    concat!(env!("CARGO_MANIFEST_DIR"), "/worlds/default-building.yaml");
+pub const DEFAULT_WORLD: &str = "default-building world (built in)";
 /// Dirt spots scattered on a map given without a world.
 pub const DEFAULT_DIRT: usize = 20;
 
@@ -125,19 +130,17 @@ fn input(e: impl std::fmt::Display) -> CliError {
 }
 
 fn load_world(args: &Args, map: &OccupancyGrid) -> Result<World, CliError> {
-    let path = match (&args.world, &args.map) {
-        (Some(w), _) => Some(w.clone()),
-        (None, None) => Some(PathBuf::from(DEFAULT_WORLD)),
-        (None, Some(_)) => None,
-    };
+    let builtin = args.world.is_none() && args.map.is_none();
+    let path = args.world.clone();
     let mut world = match &path {
         Some(p) => World::load(p).map_err(input)?,
+        None if builtin => World::parse(DEFAULT_WORLD_YAML, DEFAULT_WORLD).map_err(input)?,
         None => World::default(),
     };
-    let scatter = match (args.dirt, &path) {
+    let scatter = match (args.dirt, path.is_some() || builtin) {
         (Some(n), _) => Some(n),
-        (None, None) => Some(DEFAULT_DIRT),
-        (None, Some(_)) => None,
+        (None, false) => Some(DEFAULT_DIRT),
+        (None, true) => None,
     };
     if let Some(n) = scatter {
         if let Some(seed) = args.seed {
@@ -159,11 +162,16 @@ fn load_world(args: &Args, map: &OccupancyGrid) -> Result<World, CliError> {
 
 /// Loads everything `run` needs; any problem is invalid input (exit status 2).
 pub fn prepare(args: &Args) -> Result<Session, CliError> {
-    let map_path = args
-        .map
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(DEFAULT_MAP));
-    let map = load_map(&map_path, &LoadOptions::default()).map_err(input)?;
+    let map = match &args.map {
+        Some(path) => load_map(path, &LoadOptions::default()),
+        None => load_map_bytes(
+            Path::new(DEFAULT_MAP),
+            DEFAULT_MAP_YAML,
+            DEFAULT_MAP_IMAGE,
+            &LoadOptions::default(),
+        ),
+    }
+    .map_err(input)?;
     let (journal, recovered) = match (&args.journal, args.resume) {
         (Some(dir), true) => {
             let (j, r) = Journal::resume(dir).map_err(input)?;
