@@ -50,22 +50,17 @@ pub struct Executor<S> {
 impl<S: State + 'static> Executor<S> {
     /// An executor for `root`, with empty userdata.
     pub fn new(root: S) -> Self {
-        let described = root.describe("");
-        let name = if described.name.is_empty() {
-            "ROOT".to_string()
-        } else {
-            described.name
-        };
+        let name: Arc<str> = root.name().unwrap_or("ROOT").into();
         Executor {
             root,
-            name: name.into(),
+            name,
             userdata: Userdata::new(),
             events: EventBus::new(DEFAULT_EVENT_CAPACITY),
             preempt_deadline: DEFAULT_PREEMPT_DEADLINE,
         }
     }
 
-    /// The root's name in state paths (default: the machine's name).
+    /// The root's name in state paths (default: the root's [`State::name`], else `ROOT`).
     pub fn with_name(mut self, name: impl Into<Arc<str>>) -> Self {
         self.name = name.into();
         self
@@ -128,8 +123,7 @@ impl<S: State + 'static> Executor<S> {
         Ok(())
     }
 
-    fn prepare(self) -> (Prepared<S>, Controller, StructureNode) {
-        let structure = self.structure();
+    fn prepare(self) -> (Prepared<S>, Controller) {
         let pause = Arc::new(PauseGate::default());
         let cancels = Arc::new(CancelCount::default());
         let token = CancellationToken::new();
@@ -154,13 +148,13 @@ impl<S: State + 'static> Executor<S> {
             run,
             token,
         };
-        (prepared, controller, structure)
+        (prepared, controller)
     }
 
     /// Checks the inputs and runs the root in the current task, to its end.
     pub async fn run(self) -> Result<Finished<S>, BuildError> {
         self.check()?;
-        let (prepared, _controller, _) = self.prepare();
+        let (prepared, _controller) = self.prepare();
         Ok(prepared.run().await)
     }
 }
@@ -170,7 +164,8 @@ impl<S: State + Send + 'static> Executor<S> {
     /// multi-thread).
     pub fn spawn(self) -> Result<ExecutionHandle<S>, BuildError> {
         self.check()?;
-        let (prepared, controller, structure) = self.prepare();
+        let structure = self.structure();
+        let (prepared, controller) = self.prepare();
         let join = tokio::spawn(prepared.run());
         Ok(ExecutionHandle {
             join,

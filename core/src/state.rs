@@ -40,6 +40,11 @@ pub trait State: Send {
         Vec::new()
     }
 
+    /// Its own name, if it has one (containers do); the executor names the root by it.
+    fn name(&self) -> Option<&str> {
+        None
+    }
+
     /// Its structure; containers include their children. `name` is what its container calls it.
     fn describe(&self, name: &str) -> StructureNode {
         StructureNode::leaf(
@@ -65,6 +70,9 @@ impl State for Box<dyn State> {
     }
     fn output_keys(&self) -> Vec<KeySpec> {
         (**self).output_keys()
+    }
+    fn name(&self) -> Option<&str> {
+        (**self).name()
     }
     fn describe(&self, name: &str) -> StructureNode {
         (**self).describe(name)

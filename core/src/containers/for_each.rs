@@ -220,6 +220,10 @@ impl State for ForEach {
     fn output_keys(&self) -> Vec<KeySpec> {
         self.outputs.clone()
     }
+    fn name(&self) -> Option<&str> {
+        Some(&self.name)
+    }
+
     fn describe(&self, name: &str) -> StructureNode {
         let name = if name.is_empty() { &self.name } else { name };
         let mut node =

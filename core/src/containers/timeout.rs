@@ -64,6 +64,10 @@ impl State for Timeout {
     fn output_keys(&self) -> Vec<KeySpec> {
         self.child.output_keys()
     }
+    fn name(&self) -> Option<&str> {
+        Some(&self.name)
+    }
+
     fn describe(&self, name: &str) -> StructureNode {
         let name = if name.is_empty() { &self.name } else { name };
         let mut node = StructureNode::leaf(
