@@ -508,6 +508,44 @@ mod tests {
 
     proptest! {
         #[test]
+        fn inflation_equals_brute_force(
+            cells in proptest::collection::vec(0u8..10, 12 * 9),
+            radius in 0.0f64..0.5,
+        ) {
+            // 12 × 9 cells of 0.1 m; about 1 in 10 occupied, 1 in 10 unknown.
+            let cells: Vec<Cell> = cells
+                .iter()
+                .map(|v| match v {
+                    0 => Cell::Occupied,
+                    1 => Cell::Unknown,
+                    _ => Cell::Free,
+                })
+                .collect();
+            let g = OccupancyGrid::from_cells(12, 9, cells.clone(), 0.1, Pose2D::default()).unwrap();
+            let m = InflatedMap::new(&g, InflationOptions { robot_radius: radius, unknown_is_obstacle: true }).unwrap();
+            for r in 0..9usize {
+                for c in 0..12usize {
+                    let near = (0..9usize).any(|r2| {
+                        (0..12usize).any(|c2| {
+                            let d = ((c as f64 - c2 as f64).powi(2) + (r as f64 - r2 as f64).powi(2)).sqrt() * 0.1;
+                            !cells[r2 * 12 + c2].is_free() && (d < radius - 1e-6 || d == 0.0)
+                        })
+                    });
+                    // Exactly at the radius (within float noise) either answer is right.
+                    let borderline = (0..9usize).any(|r2| {
+                        (0..12usize).any(|c2| {
+                            let d = ((c as f64 - c2 as f64).powi(2) + (r as f64 - r2 as f64).powi(2)).sqrt() * 0.1;
+                            !cells[r2 * 12 + c2].is_free() && (d - radius).abs() <= 1e-6
+                        })
+                    });
+                    if !borderline {
+                        prop_assert_eq!(!m.is_free_cell(c, r), near, "cell ({}, {})", c, r);
+                    }
+                }
+            }
+        }
+
+        #[test]
         fn incremental_obstacles_equal_a_rebuild(
             ops in proptest::collection::vec((0.0f64..4.0, 0.0f64..3.0, 0.0f64..0.5, any::<bool>()), 1..20)
         ) {

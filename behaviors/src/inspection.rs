@@ -478,6 +478,28 @@ mod tests {
 
     proptest! {
         #[test]
+        fn inspection_points_are_in_the_room_free_and_clear(
+            step in 0.05f64..1.5,
+            clearance in 0.0f64..0.8,
+            room in 1u32..3,
+        ) {
+            let (g, labels) = two_rooms();
+            let map = map_of(&g);
+            let bbox = room_bbox(&labels, g.width(), room).unwrap();
+            let opts = InspectionOptions { step_m: step, min_clearance_m: clearance };
+            let pts = inspection_points(&map, &labels, room, bbox, opts).unwrap();
+            for &(x, y) in &pts {
+                let (c, r) = map.cell_at(x, y).unwrap();
+                prop_assert_eq!(labels[r * g.width() + c], room);
+                prop_assert!(map.is_free(x, y));
+                prop_assert!(map.clearance_m(c, r).unwrap() + 1e-9 >= clearance);
+            }
+            // A coarse step over a wide room keeps some points unless the clearance is more
+            // than the room allows (rooms are 2.4+ m wide, so 0.8 m clearance fits).
+            prop_assert!(!pts.is_empty());
+        }
+
+        #[test]
         fn perimeter_poses_face_the_target(
             tx in 1.5f64..8.0, ty in -1.5f64..2.5, radius in 0.1f64..2.0, count in 1usize..24,
             fx in -5.0f64..15.0, fy in -5.0f64..5.0,
