@@ -198,9 +198,11 @@ fn transform(width: usize, height: usize, is_target: impl Fn(usize) -> bool) -> 
 /// Scratch space of the 1D lower-envelope pass, reused across rows.
 struct Envelope {
     /// Positions of the parabolas in the envelope.
-    vertex: Vec<usize>,
-    /// Their squared heights.
+    vertex: Vec<f64>,
+    /// Their squared heights g(q)².
     height: Vec<f64>,
+    /// g(q)² + q², the part of the intersection formula that depends on one parabola only.
+    key: Vec<f64>,
     /// Left boundaries of the envelope intervals (`bound[k]` starts parabola `k`).
     bound: Vec<f64>,
 }
@@ -210,7 +212,8 @@ impl Envelope {
         Self {
             vertex: Vec::with_capacity(width),
             height: Vec::with_capacity(width),
-            bound: Vec::with_capacity(width + 1),
+            key: Vec::with_capacity(width),
+            bound: Vec::with_capacity(width),
         }
     }
 
@@ -218,30 +221,36 @@ impl Envelope {
     fn row(&mut self, g: &[u32], out: &mut [f32]) {
         self.vertex.clear();
         self.height.clear();
+        self.key.clear();
         self.bound.clear();
         for (q, &gq) in g.iter().enumerate() {
             if gq == NONE {
                 continue;
             }
-            let fq = f64::from(gq) * f64::from(gq);
             let qf = q as f64;
-            // Pop parabolas that the new one hides entirely.
+            let fq = f64::from(gq) * f64::from(gq);
+            let kq = fq + qf * qf;
+            // Pop parabolas that the new one hides entirely. The intersection with the top
+            // parabola v is num / den with den = 2 (q − v) > 0, so `s <= start` is compared as
+            // `num <= start · den` and only the kept intersection costs a division.
             let mut s = f64::NEG_INFINITY;
-            while let (Some(&v), Some(&fv)) = (self.vertex.last(), self.height.last()) {
-                let vf = v as f64;
-                s = ((fq + qf * qf) - (fv + vf * vf)) / (2.0 * (qf - vf));
-                let start = self.bound.last().copied().unwrap_or(f64::NEG_INFINITY);
-                if s <= start {
+            while let Some(&v) = self.vertex.last() {
+                let top = self.vertex.len() - 1;
+                let num = kq - self.key[top];
+                let den = 2.0 * (qf - v);
+                if num <= self.bound[top] * den {
                     self.vertex.pop();
                     self.height.pop();
+                    self.key.pop();
                     self.bound.pop();
-                    s = f64::NEG_INFINITY;
                 } else {
+                    s = num / den;
                     break;
                 }
             }
-            self.vertex.push(q);
+            self.vertex.push(qf);
             self.height.push(fq);
+            self.key.push(kq);
             self.bound.push(s);
         }
         if self.vertex.is_empty() {
@@ -249,13 +258,14 @@ impl Envelope {
             return;
         }
         let mut k = 0;
+        let last = self.vertex.len() - 1;
         for (x, o) in out.iter_mut().enumerate() {
             let xf = x as f64;
-            while k + 1 < self.vertex.len() && self.bound[k + 1] < xf {
+            while k < last && self.bound[k + 1] < xf {
                 k += 1;
             }
-            let dx = xf - self.vertex[k] as f64;
-            *o = (dx * dx + self.height[k]).sqrt() as f32;
+            let dx = xf - self.vertex[k];
+            *o = ((dx * dx + self.height[k]) as f32).sqrt();
         }
     }
 }
