@@ -279,14 +279,15 @@ async fn guarded<F: Future>(
 }
 
 /// One activation of `child` inside a container.
-pub(crate) async fn activate(
-    run: &Run,
-    parent_path: &PathRef<'_>,
-    parent_scope: &Scope<'_>,
-    userdata: &mut crate::userdata::Userdata,
-    token: &CancellationToken,
-    child: &mut Child,
-) -> Result<Outcome, StateError> {
+pub(crate) fn activate<'a>(
+    run: &'a Run,
+    parent_path: &'a PathRef<'a>,
+    parent_scope: &'a Scope<'a>,
+    userdata: &'a mut crate::userdata::Userdata,
+    token: &'a CancellationToken,
+    child: &'a mut Child,
+) -> impl Future<Output = Result<Outcome, StateError>> + Send + 'a {
+    // Not an async fn itself: one generator less on the hot path.
     let Child {
         name,
         state,
@@ -309,7 +310,6 @@ pub(crate) async fn activate(
         &mut **state,
         slot,
     )
-    .await
 }
 
 /// What an activation needs to know about the state besides the state itself.
@@ -333,7 +333,10 @@ pub(crate) async fn activate_state(
     state: &mut dyn State,
     slot: Slot<'_>,
 ) -> Result<Outcome, StateError> {
-    tokio::task::consume_budget().await;
+    if run.tick() {
+        // Instant states could otherwise loop without ever giving the runtime back.
+        tokio::task::yield_now().await;
+    }
     if run.pause.is_paused() {
         tokio::select! {
             _ = run.pause.wait() => {}
@@ -363,7 +366,11 @@ pub(crate) async fn activate_state(
         path: &path,
         armed: true,
     };
-    let span = tracing::debug_span!("state", path = %path);
+    let span = if run.events.tracing() {
+        tracing::debug_span!("state", path = %path)
+    } else {
+        tracing::Span::none()
+    };
     let result = {
         let mut ctx = Context {
             userdata,
