@@ -32,6 +32,7 @@ pub mod assets;
 pub mod control;
 pub mod hub;
 pub mod labels;
+pub mod publish;
 pub mod replay;
 pub mod server;
 pub mod status;
@@ -201,7 +202,7 @@ impl Viewer {
             control,
             closing: closing_rx.clone(),
         });
-        let router = server::router(app);
+        let router = server::router(app, addr.ip().is_loopback());
         let mut shutdown = closing_rx;
         let task = tokio::spawn(async move {
             let serve = axum::serve(listener, router).with_graceful_shutdown(async move {

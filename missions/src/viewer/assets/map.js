@@ -102,7 +102,7 @@ class MapView {
 
   buildLayers() {
     this.svg.replaceChildren();
-    for (const name of ["sequence", "path", "poses", "dirt", "markers", "goal", "rooms", "robot"]) {
+    for (const name of ["sequence", "path", "poses", "dirt", "markers", "rooms", "goal", "robot"]) {
       this.layers[name] = svgEl("g", { class: `layer-${name}` }, this.svg);
     }
     this.pathEl = svgEl("polyline", { class: "robot-path", points: "" }, this.layers.path);
@@ -246,7 +246,7 @@ class MapView {
         "stroke-width": (1.2 * r).toFixed(2),
       }, L.dirt);
       const title = svgEl("title", {}, el);
-      title.textContent = `dirt ${d.id}: ${d.status}`;
+      title.textContent = `${d.id ? `dirt ${d.id}` : "dirt (numbered when detection stops)"}: ${d.status}`;
     }
 
     // Markers.
