@@ -45,9 +45,10 @@ pub fn read_raster(path: &Path, max_cells: u64, rule: GreyRule) -> Result<Raster
             path: path.to_path_buf(),
             source,
         })?
-        .get(..8)
-        .map(<[u8]>::to_vec)
-        .unwrap_or_default();
+        .iter()
+        .take(8)
+        .copied()
+        .collect::<Vec<u8>>();
     if magic.starts_with(b"\x89PNG\r\n\x1a\n") {
         read_png(path, reader, max_cells, rule)
     } else if magic.starts_with(b"P5") || magic.starts_with(b"P2") {

@@ -146,7 +146,12 @@ pub(crate) fn islands(w: usize, h: usize, blocked: &[bool]) -> Islands {
     let mut bbox = vec![[0usize; 4]];
     let mut id = vec![0u32; w * h];
     for r in 0..h {
-        for k in row_start[r]..row_start[r + 1] {
+        for (k, &(s, e)) in runs
+            .iter()
+            .enumerate()
+            .take(row_start[r + 1])
+            .skip(row_start[r])
+        {
             let root = sets.find(k as u32);
             if root == outer {
                 continue;
@@ -156,7 +161,7 @@ pub(crate) fn islands(w: usize, h: usize, blocked: &[bool]) -> Islands {
                 bbox.push([usize::MAX, usize::MAX, 0, 0]);
             }
             let l = id_of_root[root as usize];
-            let (s, e) = (runs[k].0 as usize, runs[k].1 as usize);
+            let (s, e) = (s as usize, e as usize);
             let b = &mut bbox[l as usize];
             b[0] = b[0].min(s);
             b[1] = b[1].min(r);

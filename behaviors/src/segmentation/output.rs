@@ -73,7 +73,7 @@ pub fn write_picture_png(
 /// A distinct, light colour for room `id` (golden-angle hue steps).
 fn colour(id: u32) -> [u8; 3] {
     let hue = (f64::from(id) * 137.507_764) % 360.0;
-    let (s, v) = if id % 2 == 0 {
+    let (s, v) = if id.is_multiple_of(2) {
         (0.45, 0.95)
     } else {
         (0.6, 0.85)

@@ -1,0 +1,115 @@
+//! `roomtour segment` through the binary: outputs, JSON shape, and exit code 2 on bad input.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn shipped_map() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../behaviors/tests/data/two_rooms.yaml")
+}
+
+fn roomtour() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_roomtour"))
+}
+
+#[test]
+fn segment_writes_labels_picture_and_json() {
+    let dir = std::env::temp_dir().join(format!("roomtour-cli-seg-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (labels, picture, json) = (dir.join("l.png"), dir.join("p.png"), dir.join("r.json"));
+    let out = roomtour()
+        .arg("segment")
+        .arg(shipped_map())
+        .args(["--method", "distance-tree", "--labels"])
+        .arg(&labels)
+        .arg("--picture")
+        .arg(&picture)
+        .arg("--json")
+        .arg(&json)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(report["method"], "distance-tree");
+    assert_eq!(report["resolution"], 0.1);
+    assert!(report["timing_ms"]["segment"].as_f64().unwrap() >= 0.0);
+    let rooms = report["rooms"].as_array().unwrap();
+    assert_eq!(rooms.len(), 2);
+    for (i, room) in rooms.iter().enumerate() {
+        assert_eq!(room["id"], i + 1);
+        for key in [
+            "area_m2",
+            "centroid",
+            "centre",
+            "bbox_px",
+            "bbox_m",
+            "neighbours",
+        ] {
+            assert!(!room[key].is_null(), "missing {key}");
+        }
+    }
+    let l = image::open(&labels).unwrap();
+    assert_eq!(
+        (l.width(), l.height(), l.color()),
+        (48, 24, image::ColorType::L16)
+    );
+    let p = image::open(&picture).unwrap();
+    assert_eq!((p.width(), p.height()), (48, 24));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn every_method_runs() {
+    for m in ["distance-tree", "distance", "morphological"] {
+        let out = roomtour()
+            .arg("segment")
+            .arg(shipped_map())
+            .args(["--method", m])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{m}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+}
+
+#[test]
+fn invalid_input_exits_with_2_and_a_clear_message() {
+    let dir = std::env::temp_dir().join(format!("roomtour-cli-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad_yaml = dir.join("bad.yaml");
+    std::fs::write(&bad_yaml, "image: x.pgm\nresolution: -1\n").unwrap();
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        (
+            vec!["segment".into(), dir.join("none.png").display().to_string()],
+            "none.png",
+        ),
+        (
+            vec!["segment".into(), bad_yaml.display().to_string()],
+            "resolution",
+        ),
+        (
+            vec![
+                "segment".into(),
+                shipped_map().display().to_string(),
+                "--method".into(),
+                "magic".into(),
+            ],
+            "magic",
+        ),
+    ];
+    for (args, needle) in cases {
+        let out = roomtour().args(&args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
