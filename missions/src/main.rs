@@ -1,4 +1,7 @@
 //! The `roomtour` command-line tool: a thin dispatcher; each subcommand lives in `cli/`.
+//!
+//! Exit status: 0 the command (or mission) succeeded, 1 the mission ended in failure (or an
+//! output could not be written), 2 invalid input (bad mission file, map, world or option).
 
 use std::process::ExitCode;
 
@@ -15,14 +18,33 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Commands {
+    /// Load a mission file and report every problem, without running it.
+    Check(cli::check::Args),
+    /// Print a mission's structure as a DOT or Mermaid graph.
+    Graph(cli::graph::Args),
     /// Split a map into rooms and write labels, a picture and room facts.
     Segment(cli::segment::Args),
+    /// Print the JSON Schema of mission files.
+    Schema(cli::schema::Args),
+    /// Replay a recorded trace in the viewer's page, with a time slider.
+    View(cli::view::Args),
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            // clap's own exit codes: 0 for --help/--version, 2 for bad arguments.
+            return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
+        }
+    };
     let result = match cli.command {
+        Commands::Check(args) => cli::check::run(&args),
+        Commands::Graph(args) => cli::graph::run(&args),
         Commands::Segment(args) => cli::segment::run(&args),
+        Commands::Schema(args) => cli::schema::run(&args),
+        Commands::View(args) => cli::view::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,6 +1,10 @@
 //! The subcommands of the `roomtour` binary, one module each.
 
+pub mod check;
+pub mod graph;
+pub mod schema;
 pub mod segment;
+pub mod view;
 
 use thiserror::Error;
 
@@ -23,4 +27,17 @@ impl CliError {
             CliError::Failed(_) => 1,
         }
     }
+}
+
+/// The error for a mission file with problems: prints them (to stderr) and says how many.
+pub fn invalid_mission(path: &std::path::Path, diags: &crate::diagnostic::Diagnostics) -> CliError {
+    for d in diags.iter() {
+        eprintln!("{d}");
+    }
+    let n = diags.len();
+    CliError::Input(format!(
+        "{}: {n} error{} found; nothing was run",
+        path.display(),
+        if n == 1 { "" } else { "s" }
+    ))
 }
