@@ -66,6 +66,7 @@ def main():
     segeval = load_segeval(args.shared)
     work = args.work or Path(tempfile.mkdtemp(prefix="roomtour-eval-"))
     work.mkdir(parents=True, exist_ok=True)
+    load_before = os.getloadavg()[0]
     names = sorted(p.name[: -len("_gt_segmentation.png")] for p in maps_dir.glob("*_gt_segmentation.png"))
     columns = METHODS + ([] if args.quick else ["baseline"])
     results = {}  # (variant, name, column) -> (p, r, ms, segments)
@@ -95,6 +96,7 @@ def main():
     office_g = maps_dir / "office_g.png"
     memory = {m: peak_memory(args.roomtour, office_g, m) for m in METHODS} if office_g.exists() else {}
 
+    load_after = os.getloadavg()[0]
     lines = ["# Segmentation benchmarks", "",
              "Made by `scripts/eval-segmentation.sh` (do not edit by hand). Maps: the ten ipa-dev maps of the",
              "room segmentation benchmark of Bormann et al. (ICRA 2016), 0.05 m/px, scored with `segeval.py`",
@@ -103,7 +105,8 @@ def main():
              "segmentation alone (no file I/O): for roomtour the fastest of "
              f"{args.repeat} runs of the release binary (`timing_ms.segment` of `--json`), for the baseline",
              "the time `morph_ref.py` (OpenCV + numpy port of the morphological method) prints. Machine: "
-             f"{os.cpu_count()} cores.", ""]
+             f"{os.cpu_count()} cores, load average {load_before:.1f} at the start and {load_after:.1f} at the end",
+             "(other builds running on the same cores inflate every wall-clock figure, the baseline's too).", ""]
     summary = {}
     for variant, title in [("", "Without furniture"), ("_furnitures", "With furniture")]:
         lines += [f"## {title}", ""]
