@@ -1,8 +1,7 @@
-//! roomtour-behaviors: everything roomtour derives from a building's occupancy map, and the
-//! mission behaviours built on it.
+//! roomtour-behaviors: map analysis and mission behaviours.
 //!
 //! * [`map`]: loading maps (ROS map_server YAML + PGM/PNG, bare images) and synthetic buildings.
-//! * [`segmentation`]: splitting a map into rooms (morphological, distance-tree, Voronoi).
+//! * [`segmentation`]: splitting a map into rooms (distance tree, distance, morphological).
 //! * [`inflation`]: the map inflated by the robot radius, with live obstacles.
 //! * [`sequence`]: the order of the rooms (distance matrix, exact and heuristic tours).
 //! * [`inspection`]: inspection poses over a room and approach poses around a target.

@@ -64,9 +64,10 @@ fn read_raster_from<R: BufRead + Seek>(
             path: path.to_path_buf(),
             source,
         })?
-        .get(..8)
-        .map(<[u8]>::to_vec)
-        .unwrap_or_default();
+        .iter()
+        .take(8)
+        .copied()
+        .collect::<Vec<u8>>();
     if magic.starts_with(b"\x89PNG\r\n\x1a\n") {
         read_png(path, reader, max_cells, rule)
     } else if magic.starts_with(b"P5") || magic.starts_with(b"P2") {

@@ -111,8 +111,8 @@ pub fn picture_png(grid: &OccupancyGrid, seg: &Segmentation) -> RgbImage {
             }
         });
     }
-    // Text scale: digits about 1 % of the picture's smaller side, at least 5 pixels high.
-    let scale = ((w.min(h) as f64 / 100.0 / 5.0).round() as usize).max(1);
+    // Text scale: digits about 2 % of the picture's smaller side, at least 5 pixels high.
+    let scale = ((w.min(h) as f64 / 250.0).round() as usize).max(1);
     for room in &seg.rooms {
         let [cc, cr] = room.centre_cell;
         let dot = scale + 1;
@@ -133,7 +133,7 @@ pub fn picture_png(grid: &OccupancyGrid, seg: &Segmentation) -> RgbImage {
             [255, 255, 255],
         );
         let text = room.id.to_string();
-        let tx = cc as i64 + dot as i64 + scale as i64;
+        let tx = cc as i64 + dot as i64 + 2 * scale as i64;
         let ty = cr as i64 - (5 * scale / 2) as i64;
         draw_text(&mut img, tx, ty, &text, scale);
     }
