@@ -4,6 +4,7 @@
 use std::future::Future;
 use std::pin::Pin;
 use std::sync::Arc;
+use std::sync::atomic::AtomicU32;
 use std::task::{Context as TaskContext, Poll};
 use std::time::Duration;
 
@@ -49,22 +50,17 @@ pub struct Executor<S> {
 impl<S: State + 'static> Executor<S> {
     /// An executor for `root`, with empty userdata.
     pub fn new(root: S) -> Self {
-        let described = root.describe("");
-        let name = if described.name.is_empty() {
-            "ROOT".to_string()
-        } else {
-            described.name
-        };
+        let name: Arc<str> = root.name().unwrap_or("ROOT").into();
         Executor {
             root,
-            name: name.into(),
+            name,
             userdata: Userdata::new(),
             events: EventBus::new(DEFAULT_EVENT_CAPACITY),
             preempt_deadline: DEFAULT_PREEMPT_DEADLINE,
         }
     }
 
-    /// The root's name in state paths (default: the machine's name).
+    /// The root's name in state paths (default: the root's [`State::name`], else `ROOT`).
     pub fn with_name(mut self, name: impl Into<Arc<str>>) -> Self {
         self.name = name.into();
         self
@@ -127,8 +123,7 @@ impl<S: State + 'static> Executor<S> {
         Ok(())
     }
 
-    fn prepare(self) -> (Prepared<S>, Controller, StructureNode) {
-        let structure = self.structure();
+    fn prepare(self) -> (Prepared<S>, Controller) {
         let pause = Arc::new(PauseGate::default());
         let cancels = Arc::new(CancelCount::default());
         let token = CancellationToken::new();
@@ -144,6 +139,7 @@ impl<S: State + 'static> Executor<S> {
             pause,
             cancels,
             preempt_deadline: self.preempt_deadline,
+            steps: AtomicU32::new(0),
         };
         let prepared = Prepared {
             root: self.root,
@@ -152,13 +148,13 @@ impl<S: State + 'static> Executor<S> {
             run,
             token,
         };
-        (prepared, controller, structure)
+        (prepared, controller)
     }
 
     /// Checks the inputs and runs the root in the current task, to its end.
     pub async fn run(self) -> Result<Finished<S>, BuildError> {
         self.check()?;
-        let (prepared, _controller, _) = self.prepare();
+        let (prepared, _controller) = self.prepare();
         Ok(prepared.run().await)
     }
 }
@@ -168,7 +164,8 @@ impl<S: State + Send + 'static> Executor<S> {
     /// multi-thread).
     pub fn spawn(self) -> Result<ExecutionHandle<S>, BuildError> {
         self.check()?;
-        let (prepared, controller, structure) = self.prepare();
+        let structure = self.structure();
+        let (prepared, controller) = self.prepare();
         let join = tokio::spawn(prepared.run());
         Ok(ExecutionHandle {
             join,
@@ -188,7 +185,7 @@ struct Prepared<S> {
 
 impl<S: State> Prepared<S> {
     async fn run(mut self) -> Finished<S> {
-        self.run.events.start_clock();
+        self.run.events.start();
         self.run
             .events
             .emit_now(self.name.to_string(), EventKind::Started);
