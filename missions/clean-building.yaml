@@ -36,11 +36,11 @@ states:
       states:
         GO_TO_DIRT:
           behavior: GoToNextUnprocessedDirt
-          transitions: {succeeded: CLEAN, no_dirt_left: done, aborted: GO_TO_DIRT}
+          transitions: {succeeded: CLEAN, no_dirt_left: done, aborted: failed}
         CLEAN:
           behavior: Clean
           transitions: {succeeded: VERIFY, aborted: VERIFY}
         VERIFY:
           behavior: GoToInspectLocation
-          transitions: {cleaned: GO_TO_DIRT, dirty: GO_TO_DIRT, aborted: GO_TO_DIRT}
+          transitions: {cleaned: GO_TO_DIRT, dirty: GO_TO_DIRT, aborted: failed}
     transitions: {done: succeeded, failed: failed}

@@ -9,7 +9,7 @@ states:
   NEXT_ROOM:
     behavior: GoToNextUnprocessedRoom
     params: {random_attempts: 5}
-    transitions: {succeeded: DETECTION_ON, no_rooms_left: succeeded, aborted: NEXT_ROOM}
+    transitions: {succeeded: DETECTION_ON, no_rooms_left: succeeded, aborted: failed}
   DETECTION_ON:
     behavior: DetectionOn
     transitions: {succeeded: INSPECT, aborted: failed}
