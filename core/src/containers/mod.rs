@@ -19,6 +19,8 @@ pub use timeout::Timeout;
 use crate::error::BuildError;
 use crate::outcome::Outcome;
 use crate::state::{Child, join};
+use crate::structure::{StructureNode, TransitionInfo};
+use crate::userdata::KeySpec;
 
 /// Adds the outcomes of `more` to `all`, without duplicates and without `preempted` (which
 /// every state may return without declaring it).
@@ -61,4 +63,35 @@ fn check_children(container: &str, children: &[Child]) -> Result<(), BuildError>
         c.check_remap(container)?;
     }
     Ok(())
+}
+
+/// The structure of a container that runs `children` in order, moving on to the next child
+/// when `moves_on` holds for a child's outcome and ending with that outcome otherwise
+/// (Sequence moves on after success, Fallback after anything else).
+fn describe_chain(
+    name: &str,
+    kind: &str,
+    outcomes: &[Outcome],
+    keys: (&[KeySpec], &[KeySpec]),
+    children: &[Child],
+    moves_on: impl Fn(&Outcome) -> bool,
+) -> StructureNode {
+    let mut node = StructureNode::leaf(name, kind, outcomes, keys.0, keys.1);
+    node.children = children.iter().map(Child::describe).collect();
+    node.initial = children.first().map(|c| c.name().to_string());
+    for (i, c) in children.iter().enumerate() {
+        for o in c.outcomes() {
+            let (to, to_outcome) = match (moves_on(o), children.get(i + 1)) {
+                (true, Some(next)) => (next.name().to_string(), false),
+                _ => (o.to_string(), true),
+            };
+            node.transitions.push(TransitionInfo {
+                from: c.name().to_string(),
+                outcome: o.to_string(),
+                to,
+                to_outcome,
+            });
+        }
+    }
+    node
 }

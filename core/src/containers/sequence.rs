@@ -5,13 +5,13 @@ use std::sync::Arc;
 
 use async_trait::async_trait;
 
-use super::{check_children, require_outcome, union};
+use super::{check_children, describe_chain, require_outcome, union};
 use crate::context::Context;
 use crate::error::{BuildError, StateError};
 use crate::keyflow::{KeyTypes, needed, push_unique};
 use crate::outcome::Outcome;
 use crate::state::{Child, State};
-use crate::structure::{StructureNode, TransitionInfo};
+use crate::structure::StructureNode;
 use crate::userdata::KeySpec;
 
 /// Runs its children in order; the first outcome that is not the success outcome (default
@@ -119,30 +119,14 @@ impl State for Sequence {
 
     fn describe(&self, name: &str) -> StructureNode {
         let name = if name.is_empty() { &self.name } else { name };
-        let mut node = StructureNode::leaf(
+        describe_chain(
             name,
             "Sequence",
             &self.outcomes,
-            &self.inputs,
-            &self.outputs,
-        );
-        node.children = self.children.iter().map(Child::describe).collect();
-        node.initial = self.children.first().map(|c| c.name().to_string());
-        for (i, c) in self.children.iter().enumerate() {
-            for o in c.outcomes() {
-                let (to, to_outcome) = match (o == &self.success, self.children.get(i + 1)) {
-                    (true, Some(next)) => (next.name().to_string(), false),
-                    _ => (o.to_string(), true),
-                };
-                node.transitions.push(TransitionInfo {
-                    from: c.name().to_string(),
-                    outcome: o.to_string(),
-                    to,
-                    to_outcome,
-                });
-            }
-        }
-        node
+            (&self.inputs, &self.outputs),
+            &self.children,
+            |o| o == &self.success,
+        )
     }
     async fn execute(&mut self, ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
         for child in &mut self.children {
