@@ -3,11 +3,14 @@
 //!
 //! `cargo run --release -p roomtour-core --example executor_bench` prints one JSON line:
 //! `{"transitions_per_sec": N, "statig_transitions_per_sec": M, "ratio": M/N, "bytes_per_machine": B}`.
-//! Details (allocations per transition, statig's blocking API) go to stderr.
+//! The states of the machine decide without awaiting, so they finish in `State::execute_now`;
+//! `async_only_transitions_per_sec` / `async_only_ratio` are the same machine with the states
+//! seen only through their async `execute` (one boxed future per activation), as states that
+//! await something are. statig's blocking API goes to stderr, for reference.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
-use std::time::Instant;
+use std::time::Instant as Clock;
 
 use roomtour_core::{Context, Executor, Outcome, State, StateError, StateMachine, async_trait};
 
@@ -28,55 +31,92 @@ fn transitions() -> u64 {
 }
 const ROUNDS: usize = 5;
 
+/// What the two states do; both decide without awaiting.
+trait Step: Send {
+    fn outcomes(&self) -> Vec<Outcome>;
+    fn step(&mut self) -> Outcome;
+}
+
 /// PING: counts down and hands over to PONG, or ends the machine.
 struct Ping {
     remaining: u64,
     budget: u64,
 }
 
-#[async_trait]
-impl State for Ping {
+impl Step for Ping {
     fn outcomes(&self) -> Vec<Outcome> {
         vec![Outcome::from("pong"), Outcome::from("done")]
     }
-    async fn execute(&mut self, _ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
+    fn step(&mut self) -> Outcome {
         if self.remaining == 0 {
             // Ready for the next run.
             self.remaining = self.budget;
-            return Ok(Outcome::from("done"));
+            return Outcome::from("done");
         }
         self.remaining -= 1;
-        Ok(Outcome::from("pong"))
+        Outcome::from("pong")
     }
 }
 
 /// PONG: hands back to PING.
 struct Pong;
 
-#[async_trait]
-impl State for Pong {
+impl Step for Pong {
     fn outcomes(&self) -> Vec<Outcome> {
         vec![Outcome::from("ping")]
     }
-    async fn execute(&mut self, _ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
-        Ok(Outcome::from("ping"))
+    fn step(&mut self) -> Outcome {
+        Outcome::from("ping")
     }
 }
 
-fn ping_pong(transitions: u64) -> StateMachine {
+/// A state that finishes in `execute_now`, as states that do not await should.
+struct Instant<S>(S);
+
+#[async_trait]
+impl<S: Step> State for Instant<S> {
+    fn outcomes(&self) -> Vec<Outcome> {
+        self.0.outcomes()
+    }
+    fn execute_now(&mut self, _ctx: &mut Context<'_>) -> Option<Result<Outcome, StateError>> {
+        Some(Ok(self.0.step()))
+    }
+    async fn execute(&mut self, _ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
+        Ok(self.0.step())
+    }
+}
+
+/// The same state with only an async `execute`, as states that await something have: each
+/// activation pays for `async_trait`'s boxed future.
+struct AsyncOnly<S>(S);
+
+#[async_trait]
+impl<S: Step> State for AsyncOnly<S> {
+    fn outcomes(&self) -> Vec<Outcome> {
+        self.0.outcomes()
+    }
+    async fn execute(&mut self, _ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
+        Ok(self.0.step())
+    }
+}
+
+/// The ping-pong machine; `async_only` hides the states' `execute_now`.
+fn ping_pong(transitions: u64, async_only: bool) -> StateMachine {
     // PING runs transitions/2 + 1 times, PONG transitions/2 times.
     let half = transitions / 2;
+    let ping = Ping {
+        remaining: half,
+        budget: half,
+    };
+    let (ping, pong): (Box<dyn State>, Box<dyn State>) = if async_only {
+        (Box::new(AsyncOnly(ping)), Box::new(AsyncOnly(Pong)))
+    } else {
+        (Box::new(Instant(ping)), Box::new(Instant(Pong)))
+    };
     StateMachine::builder("PING_PONG")
         .outcomes(["done"])
-        .add(
-            "PING",
-            Ping {
-                remaining: half,
-                budget: half,
-            },
-            [("pong", "PONG"), ("done", "done")],
-        )
-        .add("PONG", Pong, [("ping", "PING")])
+        .add_boxed("PING", ping, [("pong", "PONG"), ("done", "done")])
+        .add_boxed("PONG", pong, [("ping", "PING")])
         .build()
         .unwrap()
 }
@@ -154,7 +194,7 @@ mod by_hand_blocking {
 }
 
 async fn roomtour_rate(machine: StateMachine) -> (f64, StateMachine) {
-    let start = Instant::now();
+    let start = Clock::now();
     let fin = Executor::new(machine).run().await.unwrap();
     let secs = start.elapsed().as_secs_f64();
     assert_eq!(fin.outcome.unwrap(), "done");
@@ -169,7 +209,7 @@ async fn statig_rate() -> f64 {
         transitions: 0,
     }
     .state_machine();
-    let start = Instant::now();
+    let start = Clock::now();
     loop {
         sm.handle(&by_hand::Event::Step).await;
         if sm.inner().remaining == 0 && matches!(sm.state(), by_hand::State::Ping {}) {
@@ -189,7 +229,7 @@ fn statig_blocking_rate() -> f64 {
         transitions: 0,
     }
     .state_machine();
-    let start = Instant::now();
+    let start = Clock::now();
     loop {
         sm.handle(&by_hand_blocking::Event::Step);
         if sm.inner().remaining == 0 && matches!(sm.state(), by_hand_blocking::State::Ping {}) {
@@ -205,42 +245,68 @@ fn statig_blocking_rate() -> f64 {
     (transitions() + 1) as f64 / secs
 }
 
+// The measured runs are separate functions that are never inlined, so that a profiler can
+// count each on its own, e.g. `valgrind --tool=callgrind --toggle-collect='executor_bench::instant_run'`.
+
+#[inline(never)]
+fn instant_run(rt: &tokio::runtime::Runtime, machine: StateMachine) -> (f64, StateMachine) {
+    rt.block_on(roomtour_rate(machine))
+}
+
+#[inline(never)]
+fn async_only_run(rt: &tokio::runtime::Runtime, machine: StateMachine) -> (f64, StateMachine) {
+    rt.block_on(roomtour_rate(machine))
+}
+
+#[inline(never)]
+fn statig_run(rt: &tokio::runtime::Runtime) -> f64 {
+    rt.block_on(statig_rate())
+}
+
 fn main() {
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
         .unwrap();
 
+    let (mut best, mut best_async, mut best_statig, mut best_blocking) = (0f64, 0f64, 0f64, 0f64);
+    let n = transitions();
+    let mut machine = ping_pong(n, false);
+    let mut async_machine = ping_pong(n, true);
+    for _ in 0..ROUNDS {
+        let (rate, m) = instant_run(&rt, machine);
+        machine = m;
+        best = best.max(rate);
+        let (rate, m) = async_only_run(&rt, async_machine);
+        async_machine = m;
+        best_async = best_async.max(rate);
+        best_statig = best_statig.max(statig_run(&rt));
+        best_blocking = best_blocking.max(statig_blocking_rate());
+    }
     // Memory of one built machine: resident growth over many machines, so allocator overhead
     // counts too (no counting allocator, which would slow the hot path it measures).
     const MACHINES: usize = 100_000;
     let before = resident_bytes().unwrap_or(0);
-    let n = transitions();
-    let machines: Vec<StateMachine> = (0..MACHINES).map(|_| ping_pong(n)).collect();
+    let machines: Vec<StateMachine> = (0..MACHINES).map(|_| ping_pong(n, false)).collect();
     let after = resident_bytes().unwrap_or(0);
     let bytes_per_machine = after.saturating_sub(before) as f64 / MACHINES as f64;
     drop(machines);
 
-    let (mut best, mut best_statig, mut best_blocking) = (0f64, 0f64, 0f64);
-    let mut machine = ping_pong(transitions());
-    for _ in 0..ROUNDS {
-        let (rate, m) = rt.block_on(roomtour_rate(machine));
-        machine = m;
-        best = best.max(rate);
-        best_statig = best_statig.max(rt.block_on(statig_rate()));
-        best_blocking = best_blocking.max(statig_blocking_rate());
-    }
     eprintln!(
-        "roomtour {best:.0}/s, statig async {best_statig:.0}/s, statig blocking {best_blocking:.0}/s, \
-         {bytes_per_machine:.0} bytes per machine"
+        "roomtour {best:.0}/s (states finishing in execute_now), {best_async:.0}/s (the same \
+         states through async execute only), statig async {best_statig:.0}/s, statig blocking \
+         {best_blocking:.0}/s, {bytes_per_machine:.0} bytes per machine"
     );
+    let ratio = |rate: f64| (best_statig / rate * 1000.0).round() / 1000.0;
     println!(
         "{}",
         serde_json::json!({
             "transitions_per_sec": best.round() as u64,
             "statig_transitions_per_sec": best_statig.round() as u64,
-            "ratio": (best_statig / best * 1000.0).round() / 1000.0,
+            "ratio": ratio(best),
             "bytes_per_machine": bytes_per_machine.round() as u64,
+            "async_only_transitions_per_sec": best_async.round() as u64,
+            "async_only_ratio": ratio(best_async),
         })
     );
 }

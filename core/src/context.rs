@@ -13,7 +13,7 @@ use tokio_util::sync::CancellationToken;
 use crate::error::StateError;
 use crate::event::{EventBus, EventKind};
 use crate::outcome::Outcome;
-use crate::state::Child;
+use crate::state::{Activation, Child, Later, Now};
 use crate::userdata::{AnyValue, Key, KeySpec, Userdata, UserdataError, Value};
 
 /// What every activation of one run shares. The run's task owns it (and with it the event
@@ -50,6 +50,15 @@ impl Run {
         let n = self.steps.load(Ordering::Relaxed).wrapping_add(1);
         self.steps.store(n, Ordering::Relaxed);
         n.is_multiple_of(YIELD_EVERY)
+    }
+
+    /// Whether the next [`Run::tick`] will ask to yield.
+    #[inline]
+    pub(crate) fn tick_would_yield(&self) -> bool {
+        self.steps
+            .load(Ordering::Relaxed)
+            .wrapping_add(1)
+            .is_multiple_of(YIELD_EVERY)
     }
 
     #[inline]
@@ -330,14 +339,42 @@ impl<'a> Context<'a> {
         &'s mut self,
         child: &'s mut Child,
     ) -> impl Future<Output = Result<Outcome, StateError>> + Send + 's {
+        self.run_child_later(child, Later::NotStarted)
+    }
+
+    /// Runs a child without awaiting if it can (see [`crate::state::activate_now`]); on
+    /// [`Now::Later`], continue with [`Context::run_child_later`]. The `run_child!` macro of
+    /// the containers does both.
+    #[inline]
+    pub(crate) fn run_child_now(&mut self, child: &mut Child) -> Now {
         let token = self.token;
-        crate::state::activate(
+        crate::state::activate_now(&mut Activation::of_child(
             self.run,
             &self.path,
             &self.scope,
             self.userdata,
             token,
             child,
+        ))
+    }
+
+    /// Runs (the rest of) a child's activation from where [`Context::run_child_now`] left it.
+    pub(crate) fn run_child_later<'s>(
+        &'s mut self,
+        child: &'s mut Child,
+        from: Later,
+    ) -> impl Future<Output = Result<Outcome, StateError>> + Send + 's {
+        let token = self.token;
+        crate::state::activate_state(
+            Activation::of_child(
+                self.run,
+                &self.path,
+                &self.scope,
+                self.userdata,
+                token,
+                child,
+            ),
+            from,
         )
     }
 
@@ -348,13 +385,16 @@ impl<'a> Context<'a> {
         child: &'s mut Child,
         token: &'s CancellationToken,
     ) -> impl Future<Output = Result<Outcome, StateError>> + Send + 's {
-        crate::state::activate(
-            self.run,
-            &self.path,
-            &self.scope,
-            self.userdata,
-            token,
-            child,
+        crate::state::activate_state(
+            Activation::of_child(
+                self.run,
+                &self.path,
+                &self.scope,
+                self.userdata,
+                token,
+                child,
+            ),
+            Later::NotStarted,
         )
     }
 
@@ -366,7 +406,10 @@ impl<'a> Context<'a> {
         userdata: &'s mut Userdata,
         token: &'s CancellationToken,
     ) -> impl Future<Output = Result<Outcome, StateError>> + Send + 's {
-        crate::state::activate(self.run, &self.path, &self.scope, userdata, token, child)
+        crate::state::activate_state(
+            Activation::of_child(self.run, &self.path, &self.scope, userdata, token, child),
+            Later::NotStarted,
+        )
     }
 
     /// A fresh token for one child activation: cancelled when this activation is preempted,

@@ -10,15 +10,10 @@ use crate::userdata::UserdataError;
 pub enum StateError {
     /// A userdata access failed.
     #[error(transparent)]
-    Userdata(#[from] UserdataError),
+    Userdata(Box<UserdataError>),
     /// The state returned an outcome it does not declare.
-    #[error("returned outcome '{outcome}', which it does not declare (declared: {declared})")]
-    UndeclaredOutcome {
-        /// The outcome returned.
-        outcome: String,
-        /// The declared outcomes, comma separated.
-        declared: String,
-    },
+    #[error(transparent)]
+    UndeclaredOutcome(Box<UndeclaredOutcome>),
     /// The state failed for its own reason.
     #[error("{0}")]
     Failed(String),
@@ -33,6 +28,24 @@ pub enum StateError {
         /// What went wrong.
         source: Box<StateError>,
     },
+}
+
+// The large variants are boxed: a `Result<Outcome, StateError>` stays four words, which
+// matters because one is moved up through every activation.
+impl From<UserdataError> for StateError {
+    fn from(e: UserdataError) -> Self {
+        StateError::Userdata(Box::new(e))
+    }
+}
+
+/// A state returned an outcome it does not declare.
+#[derive(Debug, Error)]
+#[error("returned outcome '{outcome}', which it does not declare (declared: {declared})")]
+pub struct UndeclaredOutcome {
+    /// The outcome returned.
+    pub outcome: String,
+    /// The declared outcomes, comma separated.
+    pub declared: String,
 }
 
 impl StateError {

@@ -15,7 +15,7 @@ use crate::context::{CancelCount, Declared, PauseGate, Run, Scope};
 use crate::error::{BuildError, ExecError, KeyTypeConflict, StateError};
 use crate::event::{EventBus, EventKind, EventReceiver, WeakEventBus};
 use crate::outcome::Outcome;
-use crate::state::{Slot, State, activate_state};
+use crate::state::{Activation, Later, Slot, State, activate_state};
 use crate::structure::StructureNode;
 use crate::userdata::Userdata;
 
@@ -200,16 +200,16 @@ impl<S: State> Prepared<S> {
             outcomes: &outcomes,
             declared: &declared,
         };
-        let outcome = activate_state(
-            &self.run,
-            None,
-            &Scope::ROOT,
-            &mut self.userdata,
-            &self.token,
-            &mut self.root,
+        let activation = Activation {
+            run: &self.run,
+            parent_path: None,
+            parent_scope: &Scope::ROOT,
+            userdata: &mut self.userdata,
+            token: &self.token,
+            state: &mut self.root,
             slot,
-        )
-        .await;
+        };
+        let outcome = activate_state(activation, Later::NotStarted).await;
         self.run.events.emit_now(
             self.name.to_string(),
             EventKind::Finished {

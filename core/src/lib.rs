@@ -68,6 +68,19 @@
 //! # Ok(()) }
 //! ```
 
+/// Runs a child of a container (`ctx.run_child(child).await`, as a `Result`): without
+/// awaiting when the child can finish at once, so that an instant child costs no future.
+macro_rules! run_child {
+    ($ctx:expr, $child:expr) => {{
+        let ctx: &mut $crate::Context<'_> = $ctx;
+        let child: &mut $crate::state::Child = $child;
+        match ctx.run_child_now(&mut *child) {
+            $crate::state::Now::Done(result) => result,
+            $crate::state::Now::Later(from) => ctx.run_child_later(child, from).await,
+        }
+    }};
+}
+
 pub mod action;
 mod action_state;
 mod containers;
@@ -91,7 +104,7 @@ pub use containers::{
     RetryBuilder, Rule, Sequence, SequenceBuilder, Timeout,
 };
 pub use context::{Context, PreemptHandle};
-pub use error::{BuildError, ExecError, KeyTypeConflict, StateError};
+pub use error::{BuildError, ExecError, KeyTypeConflict, StateError, UndeclaredOutcome};
 pub use event::{Event, EventKind, EventReceiver, JsonLinesWriter};
 pub use executor::{
     Controller, DEFAULT_EVENT_CAPACITY, DEFAULT_PREEMPT_DEADLINE, ExecutionHandle, Executor,

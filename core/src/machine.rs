@@ -434,7 +434,7 @@ impl State for StateMachine {
     async fn execute(&mut self, ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
         let mut current = self.initial;
         loop {
-            let outcome = ctx.run_child(&mut self.children[current]).await?;
+            let outcome = run_child!(ctx, &mut self.children[current])?;
             if ctx.preempt_requested() {
                 return Ok(Outcome::PREEMPTED);
             }

@@ -43,6 +43,7 @@ impl Outcome {
     }
 
     /// The label.
+    #[inline]
     pub fn as_str(&self) -> &str {
         match &self.0 {
             Repr::Static(s) => s,
@@ -81,6 +82,7 @@ impl From<Arc<str>> for Outcome {
 }
 
 impl PartialEq for Outcome {
+    #[inline]
     fn eq(&self, other: &Self) -> bool {
         // Same static pointer is the common case on the hot path.
         if let (Repr::Static(a), Repr::Static(b)) = (&self.0, &other.0)

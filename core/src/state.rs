@@ -56,6 +56,22 @@ pub trait State: Send {
         )
     }
 
+    /// Runs one activation synchronously, if this state can finish it without waiting.
+    ///
+    /// The executor calls it first at every activation. `Some(result)` ends the activation
+    /// with that result and [`State::execute`] is not called; `None` (the default) means this
+    /// activation needs `execute`, which the executor then awaits, so a state that returns
+    /// `None` must not have changed anything yet.
+    ///
+    /// States that decide or do bookkeeping without awaiting (such as [`FnState`]) implement
+    /// it to skip the boxed future of [`State::execute`]: an instant activation then costs no
+    /// allocation. Such a state cannot be preempted part-way (it has no await point); as for
+    /// any state, a preempt request is honoured at the boundary before it starts.
+    fn execute_now(&mut self, ctx: &mut Context<'_>) -> Option<Result<Outcome, StateError>> {
+        let _ = ctx;
+        None
+    }
+
     /// Runs one activation.
     async fn execute(&mut self, ctx: &mut Context<'_>) -> Result<Outcome, StateError>;
 }
@@ -76,6 +92,9 @@ impl State for Box<dyn State> {
     }
     fn describe(&self, name: &str) -> StructureNode {
         (**self).describe(name)
+    }
+    fn execute_now(&mut self, ctx: &mut Context<'_>) -> Option<Result<Outcome, StateError>> {
+        (**self).execute_now(ctx)
     }
     async fn execute(&mut self, ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
         (**self).execute(ctx).await
@@ -286,38 +305,69 @@ async fn guarded<F: Future>(
     }
 }
 
-/// One activation of `child` inside a container.
-pub(crate) fn activate<'a>(
-    run: &'a Run,
-    parent_path: &'a PathRef<'a>,
-    parent_scope: &'a Scope<'a>,
-    userdata: &'a mut crate::userdata::Userdata,
-    token: &'a CancellationToken,
-    child: &'a mut Child,
-) -> impl Future<Output = Result<Outcome, StateError>> + Send + 'a {
-    // Not an async fn itself: one generator less on the hot path.
-    let Child {
-        name,
-        state,
-        remap,
-        outcomes,
-        declared,
-    } = child;
-    let slot = Slot {
-        name,
-        remap,
-        outcomes,
-        declared,
-    };
-    activate_state(
-        run,
-        Some(parent_path),
-        parent_scope,
-        userdata,
-        token,
-        &mut **state,
-        slot,
-    )
+/// What [`activate_now`] could not finish: the activation then continues in
+/// [`activate_state`] from there.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Later {
+    /// Nothing happened yet (it is time to yield, the run is paused, or tracing wants a span
+    /// around the whole activation).
+    NotStarted,
+    /// `enter` was emitted and the state's `execute_now` returned `None`: `execute` is next.
+    Entered,
+}
+
+/// The result of trying to run an activation without awaiting.
+pub(crate) enum Now {
+    /// The activation ended (its events are emitted).
+    Done(Result<Outcome, StateError>),
+    /// It needs [`activate_state`], from this point.
+    Later(Later),
+}
+
+/// The borrowed things one activation of a state runs with.
+pub(crate) struct Activation<'a> {
+    pub(crate) run: &'a Run,
+    pub(crate) parent_path: Option<&'a PathRef<'a>>,
+    pub(crate) parent_scope: &'a Scope<'a>,
+    pub(crate) userdata: &'a mut crate::userdata::Userdata,
+    pub(crate) token: &'a CancellationToken,
+    pub(crate) state: &'a mut dyn State,
+    pub(crate) slot: Slot<'a>,
+}
+
+impl<'a> Activation<'a> {
+    /// The activation of `child` inside a container.
+    #[inline]
+    pub(crate) fn of_child(
+        run: &'a Run,
+        parent_path: &'a PathRef<'a>,
+        parent_scope: &'a Scope<'a>,
+        userdata: &'a mut crate::userdata::Userdata,
+        token: &'a CancellationToken,
+        child: &'a mut Child,
+    ) -> Self {
+        let Child {
+            name,
+            state,
+            remap,
+            outcomes,
+            declared,
+        } = child;
+        Activation {
+            run,
+            parent_path: Some(parent_path),
+            parent_scope,
+            userdata,
+            token,
+            state: &mut **state,
+            slot: Slot {
+                name,
+                remap,
+                outcomes,
+                declared,
+            },
+        }
+    }
 }
 
 /// What an activation needs to know about the state besides the state itself.
@@ -328,31 +378,94 @@ pub(crate) struct Slot<'a> {
     pub(crate) declared: &'a Declared,
 }
 
+/// Runs an activation without awaiting, as far as it can: the whole of it when the state
+/// finishes in [`State::execute_now`] and nothing at the boundary needs to wait. Containers
+/// that run children one after another call it first, so that an instant child costs neither
+/// a boxed future nor the activation's own future; if it returns [`Now::Later`] they await
+/// [`activate_state`] from there.
+#[inline]
+pub(crate) fn activate_now(act: &mut Activation<'_>) -> Now {
+    let run = act.run;
+    if run.tick_would_yield() || run.pause.is_paused() || run.events.tracing() {
+        return Now::Later(Later::NotStarted);
+    }
+    run.tick();
+    if run.is_cancelled(act.token) {
+        return Now::Done(Ok(Outcome::PREEMPTED));
+    }
+    let path = PathRef {
+        name: act.slot.name,
+        parent: act.parent_path,
+    };
+    run.events.emit(&path, || EventKind::Enter);
+    let now = {
+        let mut ctx = Context {
+            userdata: act.userdata,
+            run,
+            token: act.token,
+            path,
+            scope: Scope {
+                remap: act.slot.remap,
+                parent: Some(act.parent_scope),
+            },
+            declared: act.slot.declared,
+        };
+        act.state.execute_now(&mut ctx)
+    };
+    match now {
+        Some(out) => {
+            noticed_preempt(run, act.token, &path);
+            Now::Done(finish(run, &path, act.slot.outcomes, Some(out)))
+        }
+        None => Now::Later(Later::Entered),
+    }
+}
+
+/// An instant activation has no await point, so a preempt request can only have come in
+/// while it ran: report it as seen and done.
+#[inline]
+fn noticed_preempt(run: &Run, token: &CancellationToken, path: &PathRef<'_>) {
+    if run.is_cancelled(token) {
+        preempt_seen(run, path);
+    }
+}
+
+#[cold]
+fn preempt_seen(run: &Run, path: &PathRef<'_>) {
+    run.events.emit(path, || EventKind::PreemptRequested);
+    run.events
+        .emit(path, || EventKind::PreemptDone { dropped: false });
+}
+
 /// One activation of a state: the heart of the executor. At the boundary it yields to the
 /// runtime now and then and honours pause and preemption; then it emits `enter`, runs the
-/// state's future guarded by the preempt deadline, checks the outcome and emits
-/// `outcome`/`error` and `exit`.
-pub(crate) async fn activate_state(
-    run: &Run,
-    parent_path: Option<&PathRef<'_>>,
-    parent_scope: &Scope<'_>,
-    userdata: &mut crate::userdata::Userdata,
-    token: &CancellationToken,
-    state: &mut dyn State,
-    slot: Slot<'_>,
-) -> Result<Outcome, StateError> {
-    if run.tick() {
-        // Instant states could otherwise loop without ever giving the runtime back.
-        tokio::task::yield_now().await;
-    }
-    if run.pause.is_paused() {
-        tokio::select! {
-            _ = run.pause.wait() => {}
-            _ = token.cancelled() => {}
+/// state (its `execute_now`, else its future guarded by the preempt deadline), checks the
+/// outcome and emits `outcome`/`error` and `exit`. `from` says where [`activate_now`] left
+/// off ([`Later::NotStarted`] when it was not called).
+pub(crate) async fn activate_state(act: Activation<'_>, from: Later) -> Result<Outcome, StateError> {
+    let Activation {
+        run,
+        parent_path,
+        parent_scope,
+        userdata,
+        token,
+        state,
+        slot,
+    } = act;
+    if from == Later::NotStarted {
+        if run.tick() {
+            // Instant states could otherwise loop without ever giving the runtime back.
+            tokio::task::yield_now().await;
         }
-    }
-    if run.is_cancelled(token) {
-        return Ok(Outcome::PREEMPTED);
+        if run.pause.is_paused() {
+            tokio::select! {
+                _ = run.pause.wait() => {}
+                _ = token.cancelled() => {}
+            }
+        }
+        if run.is_cancelled(token) {
+            return Ok(Outcome::PREEMPTED);
+        }
     }
     let Slot {
         name,
@@ -368,7 +481,9 @@ pub(crate) async fn activate_state(
         remap,
         parent: Some(parent_scope),
     };
-    run.events.emit(&path, || EventKind::Enter);
+    if from == Later::NotStarted {
+        run.events.emit(&path, || EventKind::Enter);
+    }
     let mut exit = ExitOnDrop {
         run,
         path: &path,
@@ -388,37 +503,88 @@ pub(crate) async fn activate_state(
             scope,
             declared,
         };
-        if span.is_disabled() {
-            guarded(state.execute(&mut ctx), token, run, &path).await
-        } else {
-            guarded(state.execute(&mut ctx).instrument(span), token, run, &path).await
+        let now = match from {
+            Later::Entered => None,
+            Later::NotStarted if span.is_disabled() => state.execute_now(&mut ctx),
+            Later::NotStarted => {
+                let _entered = span.enter();
+                state.execute_now(&mut ctx)
+            }
+        };
+        match now {
+            Some(out) => {
+                noticed_preempt(run, token, &path);
+                Some(out)
+            }
+            None if span.is_disabled() => {
+                guarded(state.execute(&mut ctx), token, run, &path).await
+            }
+            None => guarded(state.execute(&mut ctx).instrument(span), token, run, &path).await,
         }
     };
     exit.armed = false;
+    finish(run, &path, outcomes, result)
+}
+
+/// The end of an activation: checks the outcome and emits `outcome`/`error` and `exit`.
+/// `None`: the state's future was dropped at the preempt deadline.
+#[inline(always)]
+fn finish(
+    run: &Run,
+    path: &PathRef<'_>,
+    outcomes: &[Outcome],
+    result: Option<Result<Outcome, StateError>>,
+) -> Result<Outcome, StateError> {
+    match result {
+        // The usual end, kept small: a declared outcome, maybe nobody listening.
+        Some(Ok(outcome)) if outcomes.contains(&outcome) => {
+            if run.events.observed() {
+                emit_outcome(run, path, &outcome);
+            }
+            Ok(outcome)
+        }
+        other => finish_unusual(run, path, outcomes, other),
+    }
+}
+
+fn emit_outcome(run: &Run, path: &PathRef<'_>, outcome: &Outcome) {
+    run.events.emit(path, || EventKind::Outcome {
+        outcome: outcome.clone(),
+    });
+    run.events.emit(path, || EventKind::Exit { dropped: false });
+}
+
+/// [`finish`] for a dropped future, `preempted`, an undeclared outcome or an error.
+#[cold]
+#[inline(never)]
+fn finish_unusual(
+    run: &Run,
+    path: &PathRef<'_>,
+    outcomes: &[Outcome],
+    result: Option<Result<Outcome, StateError>>,
+) -> Result<Outcome, StateError> {
     let result = match result {
         None => {
-            run.events.emit(&path, || EventKind::Exit { dropped: true });
+            run.events.emit(path, || EventKind::Exit { dropped: true });
             return Ok(Outcome::PREEMPTED);
         }
         Some(Ok(outcome)) => {
-            if outcome.is_preempted() || outcomes.contains(&outcome) {
+            if outcomes.contains(&outcome) || outcome.is_preempted() {
                 Ok(outcome)
             } else {
-                Err(StateError::UndeclaredOutcome {
-                    outcome: outcome.to_string(),
-                    declared: join(outcomes),
-                })
+                Err(StateError::UndeclaredOutcome(Box::new(
+                    crate::error::UndeclaredOutcome {
+                        outcome: outcome.to_string(),
+                        declared: join(outcomes),
+                    },
+                )))
             }
         }
         Some(Err(e)) => Err(e),
     };
     match result {
         Ok(outcome) => {
-            run.events.emit(&path, || EventKind::Outcome {
-                outcome: outcome.clone(),
-            });
-            run.events
-                .emit(&path, || EventKind::Exit { dropped: false });
+            emit_outcome(run, path, &outcome);
             Ok(outcome)
         }
         Err(e) => {
@@ -429,11 +595,10 @@ pub(crate) async fn activate_state(
                     source: Box::new(e),
                 },
             };
-            run.events.emit(&path, || EventKind::Error {
+            run.events.emit(path, || EventKind::Error {
                 message: e.to_string(),
             });
-            run.events
-                .emit(&path, || EventKind::Exit { dropped: false });
+            run.events.emit(path, || EventKind::Exit { dropped: false });
             Err(e)
         }
     }
@@ -448,6 +613,8 @@ pub(crate) fn join(outcomes: &[Outcome]) -> String {
 }
 
 /// A state made of a synchronous closure: handy for decisions, bookkeeping and tests.
+///
+/// It runs through [`State::execute_now`], so an activation costs no allocation.
 ///
 /// ```
 /// use roomtour_core::{FnState, Key, Outcome};
@@ -514,6 +681,9 @@ where
     }
     fn describe(&self, name: &str) -> StructureNode {
         StructureNode::leaf(name, "FnState", &self.outcomes, &self.inputs, &self.outputs)
+    }
+    fn execute_now(&mut self, ctx: &mut Context<'_>) -> Option<Result<Outcome, StateError>> {
+        Some((self.run)(ctx))
     }
     async fn execute(&mut self, ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
         (self.run)(ctx)

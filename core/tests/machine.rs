@@ -97,7 +97,7 @@ async fn inputs_are_read_only() {
     assert_eq!(err.path(), Some("M/BAD"));
     assert!(matches!(
         err.root_cause(),
-        roomtour_core::StateError::Userdata(UserdataError::UndeclaredWrite { .. })
+        roomtour_core::StateError::Userdata(e) if matches!(**e, UserdataError::UndeclaredWrite { .. })
     ));
 }
 

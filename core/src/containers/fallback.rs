@@ -128,7 +128,7 @@ impl State for Fallback {
     async fn execute(&mut self, ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
         let mut last = Outcome::ABORTED;
         for child in &mut self.children {
-            let outcome = ctx.run_child(child).await?;
+            let outcome = run_child!(ctx, child)?;
             if ctx.preempt_requested() || outcome.is_preempted() {
                 return Ok(Outcome::PREEMPTED);
             }

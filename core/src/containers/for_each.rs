@@ -268,7 +268,7 @@ impl State for ForEach {
             if let Some(k) = &self.index {
                 ctx.set(k, i)?;
             }
-            let outcome = ctx.run_child(&mut self.body).await?;
+            let outcome = run_child!(ctx, &mut self.body)?;
             if ctx.preempt_requested() || outcome.is_preempted() {
                 return Ok(Outcome::PREEMPTED);
             }

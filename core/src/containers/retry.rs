@@ -168,7 +168,7 @@ impl State for Retry {
             if let Some(k) = &self.attempt_key {
                 ctx.set(k, attempt)?;
             }
-            let outcome = ctx.run_child(&mut self.child).await?;
+            let outcome = run_child!(ctx, &mut self.child)?;
             if ctx.preempt_requested() || outcome.is_preempted() {
                 return Ok(Outcome::PREEMPTED);
             }

@@ -130,7 +130,7 @@ impl State for Sequence {
     }
     async fn execute(&mut self, ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
         for child in &mut self.children {
-            let outcome = ctx.run_child(child).await?;
+            let outcome = run_child!(ctx, child)?;
             if ctx.preempt_requested() || outcome.is_preempted() {
                 return Ok(Outcome::PREEMPTED);
             }
