@@ -27,8 +27,10 @@ pub(crate) struct Run {
     pub(crate) steps: AtomicU32,
 }
 
-/// A run yields to the runtime once per this many activations.
-const YIELD_EVERY: u32 = 128;
+/// A run yields to the runtime once per this many activations (states that await yield
+/// anyway). A yield is a trip through the scheduler and its I/O driver (a system call), so
+/// not every few activations: 512 instant activations take some 30 µs.
+const YIELD_EVERY: u32 = 512;
 
 /// Bumped before any token of a run is cancelled, so the hot path can skip the token's mutex
 /// while nothing was ever cancelled.
@@ -52,13 +54,16 @@ impl Run {
         n.is_multiple_of(YIELD_EVERY)
     }
 
-    /// Whether the next [`Run::tick`] will ask to yield.
+    /// Counts an activation unless it is time to yield to the runtime (then false, and the
+    /// activation is left for [`Run::tick`]).
     #[inline]
-    pub(crate) fn tick_would_yield(&self) -> bool {
-        self.steps
-            .load(Ordering::Relaxed)
-            .wrapping_add(1)
-            .is_multiple_of(YIELD_EVERY)
+    pub(crate) fn tick_unless_yield(&self) -> bool {
+        let n = self.steps.load(Ordering::Relaxed).wrapping_add(1);
+        if n.is_multiple_of(YIELD_EVERY) {
+            return false;
+        }
+        self.steps.store(n, Ordering::Relaxed);
+        true
     }
 
     #[inline]

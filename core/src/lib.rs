@@ -75,7 +75,7 @@ macro_rules! run_child {
         let ctx: &mut $crate::Context<'_> = $ctx;
         let child: &mut $crate::state::Child = $child;
         match ctx.run_child_now(&mut *child) {
-            $crate::state::Now::Done(result) => result,
+            $crate::state::Now::Done(result, _) => result,
             $crate::state::Now::Later(from) => ctx.run_child_later(child, from).await,
         }
     }};

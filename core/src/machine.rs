@@ -10,7 +10,7 @@ use crate::context::Context;
 use crate::error::{BuildError, StateError};
 use crate::keyflow::{KeyTypes, names, needed, push_unique};
 use crate::outcome::Outcome;
-use crate::state::{Child, State, join};
+use crate::state::{Child, Later, Now, State, join};
 use crate::structure::{StructureNode, TransitionInfo};
 use crate::userdata::KeySpec;
 
@@ -36,6 +36,9 @@ pub struct StateMachine {
     outcomes: Vec<Outcome>,
     children: Vec<Child>,
     transitions: Vec<Vec<(Outcome, Target)>>,
+    /// `by_position[i][k]`: where outcome `k` of child `i` (in its declared order) leads;
+    /// `None` only for a declared `preempted` without a transition.
+    by_position: Vec<Vec<Option<Target>>>,
     initial: usize,
     inputs: Vec<KeySpec>,
     outputs: Vec<KeySpec>,
@@ -280,6 +283,17 @@ impl StateMachineBuilder {
         }
 
         let children: Vec<Child> = self.children.into_iter().map(|(c, _)| c).collect();
+        let by_position = children
+            .iter()
+            .zip(&transitions)
+            .map(|(child, ts)| {
+                child
+                    .outcomes()
+                    .iter()
+                    .map(|o| ts.iter().find(|(t, _)| t == o).map(|(_, t)| t.clone()))
+                    .collect()
+            })
+            .collect();
         let (inputs, outputs) =
             key_flow(container, &self.inputs, &children, &transitions, initial)?;
         Ok(StateMachine {
@@ -287,6 +301,7 @@ impl StateMachineBuilder {
             outcomes: self.outcomes,
             children,
             transitions,
+            by_position,
             initial,
             inputs,
             outputs,
@@ -434,19 +449,87 @@ impl State for StateMachine {
     async fn execute(&mut self, ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
         let mut current = self.initial;
         loop {
-            let outcome = run_child!(ctx, &mut self.children[current])?;
-            if ctx.preempt_requested() {
-                return Ok(Outcome::PREEMPTED);
+            let from = match self.run_instant(ctx, &mut current) {
+                Chain::End(result) => return result,
+                Chain::Later(from) => from,
+            };
+            let outcome = ctx
+                .run_child_later(&mut self.children[current], from)
+                .await?;
+            match self.follow(ctx, current, &outcome, None) {
+                Step::To(next) => current = next,
+                Step::End(outcome) => return Ok(outcome),
             }
-            match self.transitions[current]
-                .iter()
-                .find(|(o, _)| *o == outcome)
-            {
-                Some((_, Target::State(next))) => current = *next,
-                Some((_, Target::Outcome(o))) => return Ok(o.clone()),
-                // Only `preempted` can lack a transition (outcomes were checked on the way).
-                None => return Ok(Outcome::PREEMPTED),
+        }
+    }
+}
+
+impl StateMachine {
+    #[inline(never)]
+    fn find_transition(&self, current: usize, outcome: &Outcome) -> Option<&Target> {
+        self.transitions[current]
+            .iter()
+            .find(|(o, _)| o == outcome)
+            .map(|(_, t)| t)
+    }
+}
+
+/// Where [`StateMachine::run_instant`] stopped.
+enum Chain {
+    /// The machine ended.
+    End(Result<Outcome, StateError>),
+    /// The current state needs awaiting, from here.
+    Later(Later),
+}
+
+/// Where a transition leads.
+enum Step {
+    To(usize),
+    End(Outcome),
+}
+
+impl StateMachine {
+    /// Runs states one after another for as long as each finishes without awaiting (see
+    /// [`State::execute_now`]), in a plain loop rather than through the machine's future.
+    fn run_instant(&mut self, ctx: &mut Context<'_>, current: &mut usize) -> Chain {
+        loop {
+            let (result, position) = match ctx.run_child_now(&mut self.children[*current]) {
+                Now::Done(result, position) => (result, position),
+                Now::Later(from) => return Chain::Later(from),
+            };
+            let outcome = match result {
+                Ok(outcome) => outcome,
+                Err(e) => return Chain::End(Err(e)),
+            };
+            match self.follow(ctx, *current, &outcome, position) {
+                Step::To(next) => *current = next,
+                Step::End(outcome) => return Chain::End(Ok(outcome)),
             }
+        }
+    }
+
+    /// The transition of state `current` for `outcome` (at `position` among its declared
+    /// outcomes, when known).
+    #[inline(always)]
+    fn follow(
+        &self,
+        ctx: &Context<'_>,
+        current: usize,
+        outcome: &Outcome,
+        position: Option<usize>,
+    ) -> Step {
+        if ctx.preempt_requested() {
+            return Step::End(Outcome::PREEMPTED);
+        }
+        let target = match position {
+            Some(k) => self.by_position[current][k].as_ref(),
+            None => self.find_transition(current, outcome),
+        };
+        match target {
+            Some(Target::State(next)) => Step::To(*next),
+            Some(Target::Outcome(o)) => Step::End(o.clone()),
+            // Only `preempted` can lack a transition (outcomes were checked on the way).
+            None => Step::End(Outcome::PREEMPTED),
         }
     }
 }

@@ -318,8 +318,9 @@ pub(crate) enum Later {
 
 /// The result of trying to run an activation without awaiting.
 pub(crate) enum Now {
-    /// The activation ended (its events are emitted).
-    Done(Result<Outcome, StateError>),
+    /// The activation ended (its events are emitted); with the position of the outcome among
+    /// the state's declared outcomes (`None` for an undeclared `preempted`).
+    Done(Result<Outcome, StateError>, Option<usize>),
     /// It needs [`activate_state`], from this point.
     Later(Later),
 }
@@ -386,18 +387,21 @@ pub(crate) struct Slot<'a> {
 #[inline]
 pub(crate) fn activate_now(act: &mut Activation<'_>) -> Now {
     let run = act.run;
-    if run.tick_would_yield() || run.pause.is_paused() || run.events.tracing() {
+    if run.pause.is_paused() || run.events.tracing() || !run.tick_unless_yield() {
         return Now::Later(Later::NotStarted);
     }
-    run.tick();
     if run.is_cancelled(act.token) {
-        return Now::Done(Ok(Outcome::PREEMPTED));
+        return Now::Done(Ok(Outcome::PREEMPTED), None);
     }
     let path = PathRef {
         name: act.slot.name,
         parent: act.parent_path,
     };
-    run.events.emit(&path, || EventKind::Enter);
+    // Asked once for the whole activation.
+    let observed = run.events.observed();
+    if observed {
+        run.events.emit_now(path.to_string(), EventKind::Enter);
+    }
     let now = {
         let mut ctx = Context {
             userdata: act.userdata,
@@ -415,7 +419,8 @@ pub(crate) fn activate_now(act: &mut Activation<'_>) -> Now {
     match now {
         Some(out) => {
             noticed_preempt(run, act.token, &path);
-            Now::Done(finish(run, &path, act.slot.outcomes, Some(out)))
+            let (result, position) = finish(run, &path, act.slot.outcomes, Some(out), observed);
+            Now::Done(result, position)
         }
         None => Now::Later(Later::Entered),
     }
@@ -523,27 +528,32 @@ pub(crate) async fn activate_state(act: Activation<'_>, from: Later) -> Result<O
         }
     };
     exit.armed = false;
-    finish(run, &path, outcomes, result)
+    finish(run, &path, outcomes, result, run.events.observed()).0
 }
 
 /// The end of an activation: checks the outcome and emits `outcome`/`error` and `exit`.
-/// `None`: the state's future was dropped at the preempt deadline.
+/// `None`: the state's future was dropped at the preempt deadline. Also gives the position of
+/// the outcome among the declared ones. `observed`: whether events are wanted.
 #[inline(always)]
 fn finish(
     run: &Run,
     path: &PathRef<'_>,
     outcomes: &[Outcome],
     result: Option<Result<Outcome, StateError>>,
-) -> Result<Outcome, StateError> {
+    observed: bool,
+) -> (Result<Outcome, StateError>, Option<usize>) {
     match result {
         // The usual end, kept small: a declared outcome, maybe nobody listening.
-        Some(Ok(outcome)) if outcomes.contains(&outcome) => {
-            if run.events.observed() {
-                emit_outcome(run, path, &outcome);
+        Some(Ok(outcome)) => match outcomes.iter().position(|o| *o == outcome) {
+            Some(i) => {
+                if observed {
+                    emit_outcome(run, path, &outcome);
+                }
+                (Ok(outcome), Some(i))
             }
-            Ok(outcome)
-        }
-        other => finish_unusual(run, path, outcomes, other),
+            None => (finish_unusual(run, path, outcomes, Some(Ok(outcome))), None),
+        },
+        other => (finish_unusual(run, path, outcomes, other), None),
     }
 }
 
