@@ -7,6 +7,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
 use std::time::Duration;
 
+use futures::FutureExt as _;
 use tokio::sync::Notify;
 use tokio_util::sync::CancellationToken;
 
@@ -345,6 +346,7 @@ impl<'a> Context<'a> {
         child: &'s mut Child,
     ) -> impl Future<Output = Result<Outcome, StateError>> + Send + 's {
         self.run_child_later(child, Later::NotStarted)
+            .map(|(result, _)| result)
     }
 
     /// Runs a child without awaiting if it can (see [`crate::state::activate_now`]); on
@@ -363,12 +365,13 @@ impl<'a> Context<'a> {
         ))
     }
 
-    /// Runs (the rest of) a child's activation from where [`Context::run_child_now`] left it.
+    /// Runs (the rest of) a child's activation from where [`Context::run_child_now`] left it;
+    /// also gives the position of the outcome among the child's declared outcomes.
     pub(crate) fn run_child_later<'s>(
         &'s mut self,
         child: &'s mut Child,
         from: Later,
-    ) -> impl Future<Output = Result<Outcome, StateError>> + Send + 's {
+    ) -> impl Future<Output = (Result<Outcome, StateError>, Option<usize>)> + Send + 's {
         let token = self.token;
         crate::state::activate_state(
             Activation::of_child(
@@ -401,6 +404,7 @@ impl<'a> Context<'a> {
             ),
             Later::NotStarted,
         )
+        .map(|(result, _)| result)
     }
 
     /// Runs a child on its own userdata (for concurrent children; see
@@ -415,6 +419,7 @@ impl<'a> Context<'a> {
             Activation::of_child(self.run, &self.path, &self.scope, userdata, token, child),
             Later::NotStarted,
         )
+        .map(|(result, _)| result)
     }
 
     /// A fresh token for one child activation: cancelled when this activation is preempted,

@@ -199,6 +199,7 @@ impl<S: State> Prepared<S> {
             remap: &[],
             outcomes: &outcomes,
             declared: &declared,
+            awaits: None,
         };
         let activation = Activation {
             run: &self.run,
@@ -209,7 +210,7 @@ impl<S: State> Prepared<S> {
             state: &mut self.root,
             slot,
         };
-        let outcome = activate_state(activation, Later::NotStarted).await;
+        let (outcome, _) = activate_state(activation, Later::NotStarted).await;
         self.run.events.emit_now(
             self.name.to_string(),
             EventKind::Finished {

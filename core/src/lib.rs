@@ -76,7 +76,7 @@ macro_rules! run_child {
         let child: &mut $crate::state::Child = $child;
         match ctx.run_child_now(&mut *child) {
             $crate::state::Now::Done(result, _) => result,
-            $crate::state::Now::Later(from) => ctx.run_child_later(child, from).await,
+            $crate::state::Now::Later(from) => ctx.run_child_later(child, from).await.0,
         }
     }};
 }

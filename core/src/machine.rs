@@ -453,10 +453,10 @@ impl State for StateMachine {
                 Chain::End(result) => return result,
                 Chain::Later(from) => from,
             };
-            let outcome = ctx
+            let (result, position) = ctx
                 .run_child_later(&mut self.children[current], from)
-                .await?;
-            match self.follow(ctx, current, &outcome, None) {
+                .await;
+            match self.follow(ctx, current, &result?, position) {
                 Step::To(next) => current = next,
                 Step::End(outcome) => return Ok(outcome),
             }

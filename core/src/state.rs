@@ -118,6 +118,9 @@ pub struct Child {
     pub(crate) remap: Vec<(Arc<str>, Arc<str>)>,
     pub(crate) outcomes: Vec<Outcome>,
     pub(crate) declared: Declared,
+    /// Its last activation needed `execute`: the next one goes straight to the async path
+    /// (which still tries `execute_now` first), without a synchronous attempt before it.
+    pub(crate) awaits: bool,
 }
 
 impl Child {
@@ -134,6 +137,7 @@ impl Child {
             remap: Vec::new(),
             outcomes,
             declared,
+            awaits: false,
         }
     }
 
@@ -353,6 +357,7 @@ impl<'a> Activation<'a> {
             remap,
             outcomes,
             declared,
+            awaits,
         } = child;
         Activation {
             run,
@@ -366,6 +371,7 @@ impl<'a> Activation<'a> {
                 remap,
                 outcomes,
                 declared,
+                awaits: Some(awaits),
             },
         }
     }
@@ -377,6 +383,8 @@ pub(crate) struct Slot<'a> {
     pub(crate) remap: &'a [(Arc<str>, Arc<str>)],
     pub(crate) outcomes: &'a [Outcome],
     pub(crate) declared: &'a Declared,
+    /// The container's note that this state's last activation awaited (none for the root).
+    pub(crate) awaits: Option<&'a mut bool>,
 }
 
 /// Runs an activation without awaiting, as far as it can: the whole of it when the state
@@ -387,7 +395,11 @@ pub(crate) struct Slot<'a> {
 #[inline]
 pub(crate) fn activate_now(act: &mut Activation<'_>) -> Now {
     let run = act.run;
-    if run.pause.is_paused() || run.events.tracing() || !run.tick_unless_yield() {
+    if act.slot.awaits.as_deref() == Some(&true)
+        || run.pause.is_paused()
+        || run.events.tracing()
+        || !run.tick_unless_yield()
+    {
         return Now::Later(Later::NotStarted);
     }
     if run.is_cancelled(act.token) {
@@ -422,7 +434,12 @@ pub(crate) fn activate_now(act: &mut Activation<'_>) -> Now {
             let (result, position) = finish(run, &path, act.slot.outcomes, Some(out), observed);
             Now::Done(result, position)
         }
-        None => Now::Later(Later::Entered),
+        None => {
+            if let Some(awaits) = act.slot.awaits.as_deref_mut() {
+                *awaits = true;
+            }
+            Now::Later(Later::Entered)
+        }
     }
 }
 
@@ -446,8 +463,12 @@ fn preempt_seen(run: &Run, path: &PathRef<'_>) {
 /// runtime now and then and honours pause and preemption; then it emits `enter`, runs the
 /// state (its `execute_now`, else its future guarded by the preempt deadline), checks the
 /// outcome and emits `outcome`/`error` and `exit`. `from` says where [`activate_now`] left
-/// off ([`Later::NotStarted`] when it was not called).
-pub(crate) async fn activate_state(act: Activation<'_>, from: Later) -> Result<Outcome, StateError> {
+/// off ([`Later::NotStarted`] when it was not called). Also gives the position of the outcome
+/// among the state's declared outcomes.
+pub(crate) async fn activate_state(
+    act: Activation<'_>,
+    from: Later,
+) -> (Result<Outcome, StateError>, Option<usize>) {
     let Activation {
         run,
         parent_path,
@@ -469,7 +490,7 @@ pub(crate) async fn activate_state(act: Activation<'_>, from: Later) -> Result<O
             }
         }
         if run.is_cancelled(token) {
-            return Ok(Outcome::PREEMPTED);
+            return (Ok(Outcome::PREEMPTED), None);
         }
     }
     let Slot {
@@ -477,6 +498,7 @@ pub(crate) async fn activate_state(act: Activation<'_>, from: Later) -> Result<O
         remap,
         outcomes,
         declared,
+        awaits,
     } = slot;
     let path = PathRef {
         name,
@@ -516,6 +538,9 @@ pub(crate) async fn activate_state(act: Activation<'_>, from: Later) -> Result<O
                 state.execute_now(&mut ctx)
             }
         };
+        if let Some(awaits) = awaits {
+            *awaits = now.is_none();
+        }
         match now {
             Some(out) => {
                 noticed_preempt(run, token, &path);
@@ -528,7 +553,7 @@ pub(crate) async fn activate_state(act: Activation<'_>, from: Later) -> Result<O
         }
     };
     exit.armed = false;
-    finish(run, &path, outcomes, result, run.events.observed()).0
+    finish(run, &path, outcomes, result, run.events.observed())
 }
 
 /// The end of an activation: checks the outcome and emits `outcome`/`error` and `exit`.
