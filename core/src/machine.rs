@@ -453,9 +453,7 @@ impl State for StateMachine {
                 Chain::End(result) => return result,
                 Chain::Later(from) => from,
             };
-            let (result, position) = ctx
-                .run_child_later(&mut self.children[current], from)
-                .await;
+            let (result, position) = ctx.run_child_later(&mut self.children[current], from).await;
             match self.follow(ctx, current, &result?, position) {
                 Step::To(next) => current = next,
                 Step::End(outcome) => return Ok(outcome),

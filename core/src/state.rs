@@ -546,9 +546,7 @@ pub(crate) async fn activate_state(
                 noticed_preempt(run, token, &path);
                 Some(out)
             }
-            None if span.is_disabled() => {
-                guarded(state.execute(&mut ctx), token, run, &path).await
-            }
+            None if span.is_disabled() => guarded(state.execute(&mut ctx), token, run, &path).await,
             None => guarded(state.execute(&mut ctx).instrument(span), token, run, &path).await,
         }
     };
