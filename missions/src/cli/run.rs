@@ -417,13 +417,14 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
     let (handle, mut receivers) =
         session.spawn_with_events(1 + usize::from(viewer_options.is_some()))?;
     let events = receivers.remove(0);
+    let clock = match &session.backend {
+        Backend::Sim(sim) => Some(sim.clock() as Arc<dyn roomtour_core::robot::Clock>),
+        Backend::Mock(_) => None,
+    };
     let viewer = match (viewer_options, receivers.pop()) {
         (Some(options), Some(rx)) => {
-            let clock = match &session.backend {
-                Backend::Sim(sim) => Some(sim.clock() as Arc<dyn roomtour_core::robot::Clock>),
-                Backend::Mock(_) => None,
-            };
-            let live = super::view::start_live(options, &handle, rx, &session.map, clock).await;
+            let live =
+                super::view::start_live(options, &handle, rx, &session.map, clock.clone()).await;
             match live {
                 Ok(v) => {
                     eprintln!("{}", v.banner());
@@ -437,14 +438,17 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
         }
         _ => None,
     };
-    let trace =
-        match &args.trace {
-            Some(p) => Some(std::fs::File::create(p).map_err(|e| {
-                CliError::Failed(format!("cannot write trace {}: {e}", p.display()))
-            })?),
-            None => None,
-        };
-    let progress = tokio::spawn(follow(events, trace, args.quiet));
+    let trace = match &args.trace {
+        Some(p) => match super::view::create_trace(p, &handle, args, &session.map) {
+            Ok(w) => Some(w),
+            Err(e) => {
+                handle.preempt();
+                return Err(e);
+            }
+        },
+        None => None,
+    };
+    let progress = tokio::spawn(follow(events, trace, clock, args.quiet));
     let finished = handle
         .await
         .map_err(|e| CliError::Failed(format!("mission aborted: {e}")))?;
@@ -538,10 +542,10 @@ fn print_summary(r: &Report) {
 /// log lines otherwise).
 async fn follow(
     mut events: roomtour_core::EventReceiver,
-    trace: Option<std::fs::File>,
+    mut writer: Option<crate::viewer::TraceWriter<std::io::BufWriter<std::fs::File>>>,
+    clock: Option<Arc<dyn roomtour_core::robot::Clock>>,
     quiet: bool,
 ) -> std::io::Result<()> {
-    let mut writer = trace.map(|f| roomtour_core::JsonLinesWriter::new(std::io::BufWriter::new(f)));
     let tty = std::io::stderr().is_terminal();
     let mut rooms_done = 0usize;
     let mut rooms_total = 0usize;
@@ -549,7 +553,7 @@ async fn follow(
     let mut dirt_total = 0usize;
     while let Some(ev) = events.recv().await {
         if let Some(w) = &mut writer {
-            w.write(&ev)?;
+            w.write(&ev, clock.as_ref().map(|c| c.now()))?;
         }
         if quiet {
             continue;
@@ -594,7 +598,7 @@ async fn follow(
         eprintln!();
     }
     if let Some(w) = writer {
-        w.into_inner().flush()?;
+        w.finish()?;
     }
     if events.lost() > 0 && !quiet {
         eprintln!(

@@ -7,7 +7,9 @@ use std::net::SocketAddr;
 use std::path::PathBuf;
 
 use super::CliError;
-use crate::viewer::{self, LiveMission, LiveViewer, Replay, Viewer, ViewerOptions};
+use crate::viewer::{
+    self, LiveMission, LiveViewer, Replay, TraceHeader, TraceWriter, Viewer, ViewerOptions,
+};
 
 /// Arguments of `roomtour view`.
 #[derive(Debug, clap::Args)]
@@ -17,10 +19,14 @@ pub struct Args {
     /// Address to serve the page on (loopback unless you give another).
     #[arg(long, value_name = "ADDR", default_value = "127.0.0.1:8080", value_parser = viewer::parse_addr)]
     pub viewer: SocketAddr,
-    /// The mission file the trace was recorded from, to draw its structure when the trace
-    /// does not carry it.
+    /// The mission file the trace was recorded from, to draw its structure (traces written by
+    /// `roomtour run --trace` carry it; older ones do not).
     #[arg(long)]
     pub mission: Option<PathBuf>,
+    /// The map the trace was recorded on, to draw its walls (traces written by `roomtour run
+    /// --trace` carry it; older ones do not).
+    #[arg(long)]
+    pub map: Option<PathBuf>,
 }
 
 /// The viewer options of `roomtour run`.
@@ -68,15 +74,57 @@ pub async fn start_live(
         .map_err(|e| CliError::Input(e.to_string()))
 }
 
+/// Creates the trace file of `roomtour run --trace PATH` and writes its header: the mission's
+/// name and structure and the map, so that `roomtour view PATH` needs nothing else.
+pub fn create_trace(
+    path: &std::path::Path,
+    handle: &roomtour_core::ExecutionHandle<roomtour_core::StateMachine>,
+    args: &super::run::Args,
+    map: &roomtour_core::grid::OccupancyGrid,
+) -> Result<TraceWriter<std::io::BufWriter<std::fs::File>>, CliError> {
+    let failed = |e: &dyn std::fmt::Display| {
+        CliError::Failed(format!("cannot write trace {}: {e}", path.display()))
+    };
+    let structure = handle.structure();
+    let mut header = TraceHeader::new(
+        &structure.name,
+        serde_json::to_value(structure).map_err(|e| failed(&e))?,
+        Some(map),
+    );
+    header.mission_file = Some(args.mission.display().to_string());
+    header.map_file = args.map.as_ref().map(|p| p.display().to_string());
+    let file = std::fs::File::create(path).map_err(|e| failed(&e))?;
+    TraceWriter::new(std::io::BufWriter::new(file), &header).map_err(|e| failed(&e))
+}
+
 /// Runs `roomtour view`.
 pub fn run(args: &Args) -> Result<(), CliError> {
     let replay = Replay::load(&args.trace).map_err(|e| CliError::Input(e.to_string()))?;
-    if replay.torn_tail() {
+    if let Some(line) = replay.torn_line() {
         eprintln!(
-            "note: the last line of {} was cut off (the run was killed?); replaying the events before it",
-            args.trace.display()
+            "note: {}:{line}: the last line is cut off (the run was killed?); replaying the {} events before it",
+            args.trace.display(),
+            replay.len()
         );
     }
+    let grid = match &args.map {
+        Some(path) => Some(
+            roomtour_behaviors::map::load_map(
+                path,
+                &roomtour_behaviors::map::LoadOptions::default(),
+            )
+            .map_err(|e| CliError::Input(e.to_string()))?,
+        ),
+        None => {
+            if replay.grid().is_none() {
+                eprintln!(
+                    "note: {} carries no map; give --map MAP.yaml to draw the walls",
+                    args.trace.display()
+                );
+            }
+            None
+        }
+    };
     let structure = match (replay.structure(), &args.mission) {
         (_, Some(mission)) => Some(mission_structure(mission)?),
         (Some(_), None) => None,
@@ -92,11 +140,14 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         Some(s) => replay.with_structure(s),
         None => replay,
     };
-    let name = args
-        .trace
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let name = match replay.name() {
+        Some(n) => n.to_string(),
+        None => args
+            .trace
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+    };
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
@@ -108,7 +159,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             addr: args.viewer,
             token: None,
         };
-        let viewer = Viewer::start_replay(options, &name, replay, None)
+        let viewer = Viewer::start_replay(options, &name, replay, grid.as_ref())
             .await
             .map_err(|e| CliError::Input(e.to_string()))?;
         println!(

@@ -36,6 +36,7 @@ pub mod publish;
 pub mod replay;
 pub mod server;
 pub mod status;
+pub mod trace;
 
 use std::net::{IpAddr, Ipv4Addr, SocketAddr};
 use std::sync::Arc;
@@ -54,6 +55,7 @@ use tokio::task::JoinHandle;
 pub use control::{MissionControl, Token};
 pub use hub::Hub;
 pub use replay::{Replay, TraceError};
+pub use trace::{TraceHeader, TraceWriter};
 
 /// The default address: loopback, port 8080.
 pub const DEFAULT_ADDR: SocketAddr = SocketAddr::new(IpAddr::V4(Ipv4Addr::LOCALHOST), 8080);
@@ -155,13 +157,18 @@ impl Viewer {
         Ok((viewer, hub))
     }
 
-    /// Serves the replay of a recorded trace (with the map's occupancy grid when given).
+    /// Serves the replay of a recorded trace (with the map's occupancy grid `grid` when given,
+    /// else the one the trace carries).
     pub async fn start_replay(
         options: ViewerOptions,
         name: &str,
         replay: Replay,
         grid: Option<&OccupancyGrid>,
     ) -> Result<Viewer, ViewerError> {
+        let replay = match grid {
+            Some(g) => replay.with_grid(labels::LabelRows::from_grid(g)),
+            None => replay,
+        };
         let info = json!({
             "mode": "replay",
             "name": name,
@@ -169,8 +176,7 @@ impl Viewer {
             "controls": false,
             "events": replay.len(),
         });
-        let source =
-            server::Source::Replay(Arc::new(replay), grid.map(labels::LabelRows::from_grid));
+        let source = server::Source::Replay(Arc::new(replay));
         Self::start(options, info, source, None).await
     }
 

@@ -6,12 +6,13 @@ use std::io::BufRead;
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, MutexGuard};
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use thiserror::Error;
 
 use super::labels::LabelRows;
 use super::status::{LogEntry, MissionStatus, StatusFold};
+use super::trace::TraceHeader;
 
 /// Largest trace file read, bytes.
 pub const MAX_TRACE_BYTES: u64 = 2 * 1024 * 1024 * 1024;
@@ -77,14 +78,66 @@ impl Cursor {
 /// A recorded run.
 pub struct Replay {
     events: Vec<Value>,
+    /// The time of each event on the replay's timeline (never decreasing).
     times: Vec<f64>,
+    /// Which clock the timeline is.
+    clock: Clock,
     /// The label grid at the end of the run (rooms are drawn from the start of the replay).
     labels: Option<LabelRows>,
-    /// The structure, when the trace carries one (a `structure` line).
+    /// The structure, when the trace carries one (its header, or an old `structure` line).
     structure: Option<Value>,
-    /// Whether the last line was cut off (and left out).
-    torn_tail: bool,
+    /// The mission's name, from the header.
+    name: Option<String>,
+    /// The occupancy grid, from the header.
+    grid: Option<LabelRows>,
+    /// The number of the last line, when it was cut off (and left out).
+    torn_line: Option<usize>,
     cursor: Mutex<Cursor>,
+}
+
+/// The clock a replay's time slider runs on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Clock {
+    /// The robot's (simulated) time: every event of the trace carries `sim_time`.
+    Sim,
+    /// Seconds since the run started (the events' `t`), for traces without `sim_time`.
+    Run,
+}
+
+/// The replay's timeline: the robot's time when every event has it, else the run's own time;
+/// made non-decreasing so that seeking by time is a binary search.
+fn timeline(events: &[Value]) -> (Vec<f64>, Clock) {
+    let field = |name: &str| -> Option<Vec<f64>> {
+        events
+            .iter()
+            .map(|e| {
+                e.get(name)
+                    .and_then(Value::as_f64)
+                    .filter(|x| x.is_finite())
+            })
+            .collect()
+    };
+    let (mut times, clock) = match field("sim_time") {
+        Some(sim) => (sim, Clock::Sim),
+        None => (
+            events
+                .iter()
+                .map(|e| e.get("t").and_then(Value::as_f64).unwrap_or(0.0))
+                .collect(),
+            Clock::Run,
+        ),
+    };
+    let mut latest = 0.0f64;
+    for t in &mut times {
+        latest = if t.is_finite() {
+            latest.max(*t)
+        } else {
+            latest
+        };
+        *t = latest;
+    }
+    (times, clock)
 }
 
 /// The status at one point of a replay.
@@ -92,6 +145,7 @@ pub struct Replay {
 struct ReplayFrame<'a> {
     index: usize,
     count: usize,
+    clock: Clock,
     t: f64,
     t_end: f64,
     status: &'a MissionStatus,
@@ -101,8 +155,9 @@ struct ReplayFrame<'a> {
 }
 
 impl Replay {
-    /// Reads a trace file: one JSON event per line; blank lines are skipped; a line holding
-    /// `{"structure": {...}}` gives the machine's structure.
+    /// Reads a trace file: a [`TraceHeader`] line, then one JSON event per line; blank lines
+    /// are skipped. Traces without a header replay too (an old `{"structure": {...}}` line
+    /// gives the structure).
     pub fn load(path: &Path) -> Result<Self, TraceError> {
         let io = |source| TraceError::Io {
             path: path.to_path_buf(),
@@ -123,9 +178,10 @@ impl Replay {
     pub fn read(mut reader: impl BufRead, path: &Path) -> Result<Self, TraceError> {
         let mut events = Vec::new();
         let mut structure = None;
+        let mut header: Option<TraceHeader> = None;
         let mut line = Vec::new();
         let mut number = 0;
-        let mut torn_tail = false;
+        let mut torn_line = None;
         loop {
             line.clear();
             number += 1;
@@ -153,7 +209,7 @@ impl Replay {
                 // A last line without its newline was cut off (the run was killed while
                 // writing): replay what came before it.
                 Err(_) if !line.ends_with(b"\n") => {
-                    torn_tail = true;
+                    torn_line = Some(number);
                     break;
                 }
                 Err(e) => {
@@ -164,7 +220,24 @@ impl Replay {
                     });
                 }
             };
-            if let Some(s) = value.get("structure") {
+            let bad = |message: String| TraceError::BadLine {
+                path: path.to_path_buf(),
+                line: number,
+                message,
+            };
+            if value.get("event").is_none() && value.get("roomtour_trace").is_some() {
+                if header.is_some() {
+                    return Err(bad("a second trace header (two traces joined?)".into()));
+                }
+                let h = TraceHeader::deserialize(value)
+                    .map_err(|e| bad(format!("bad trace header: {e}")))?;
+                structure = h.structure.clone().or(structure);
+                header = Some(h);
+                continue;
+            }
+            if value.get("event").is_none()
+                && let Some(s) = value.get("structure")
+            {
                 structure = Some(s.clone());
                 continue;
             }
@@ -178,14 +251,20 @@ impl Replay {
             events.push(value);
         }
         if events.is_empty() {
+            if let Some(line) = torn_line {
+                return Err(TraceError::BadLine {
+                    path: path.to_path_buf(),
+                    line,
+                    message: "the file ends inside this line (cut off?) and no complete event \
+                              comes before it"
+                        .into(),
+                });
+            }
             return Err(TraceError::Empty {
                 path: path.to_path_buf(),
             });
         }
-        let times = events
-            .iter()
-            .map(|e| e.get("t").and_then(Value::as_f64).unwrap_or(0.0))
-            .collect();
+        let (times, clock) = timeline(&events);
         let mut whole = StatusFold::new();
         for e in &events {
             whole.apply(e);
@@ -193,9 +272,15 @@ impl Replay {
         Ok(Replay {
             events,
             times,
+            clock,
             labels: whole.labels,
             structure,
-            torn_tail,
+            name: header
+                .as_ref()
+                .map(|h| h.mission.clone())
+                .filter(|n| !n.is_empty()),
+            grid: header.and_then(|h| h.grid),
+            torn_line,
             cursor: Mutex::new(Cursor::new()),
         })
     }
@@ -203,7 +288,28 @@ impl Replay {
     /// Whether the trace's last line was cut off (the run was killed while writing it); the
     /// events before it replay.
     pub fn torn_tail(&self) -> bool {
-        self.torn_tail
+        self.torn_line.is_some()
+    }
+
+    /// The number of the trace's last line when it was cut off (and left out).
+    pub fn torn_line(&self) -> Option<usize> {
+        self.torn_line
+    }
+
+    /// The mission's name, when the trace has a header.
+    pub fn name(&self) -> Option<&str> {
+        self.name.as_deref()
+    }
+
+    /// The map's occupancy grid, when the trace's header carries it.
+    pub fn grid(&self) -> Option<&LabelRows> {
+        self.grid.as_ref()
+    }
+
+    /// The replay with `grid` as the map's occupancy grid (instead of the trace's).
+    pub fn with_grid(mut self, grid: LabelRows) -> Self {
+        self.grid = Some(grid);
+        self
     }
 
     /// Number of events.
@@ -227,12 +333,18 @@ impl Replay {
         self.structure.as_ref()
     }
 
-    /// The map document (room labels only: a trace holds no occupancy grid).
-    pub fn map_json(&self, grid: Option<&LabelRows>) -> String {
-        super::hub::map_json(grid, self.labels.as_ref())
+    /// The map document: the occupancy grid (from the header) and the room labels of the
+    /// run's last room plan.
+    pub fn map_json(&self) -> String {
+        super::hub::map_json(self.grid.as_ref(), self.labels.as_ref())
     }
 
-    /// The index of the last event at or before `t` seconds.
+    /// The clock of the time slider.
+    pub fn clock(&self) -> Clock {
+        self.clock
+    }
+
+    /// The index of the last event at or before `t` seconds (on the [`Replay::clock`]).
     pub fn index_at(&self, t: f64) -> usize {
         self.times.partition_point(|&x| x <= t).saturating_sub(1)
     }
@@ -271,6 +383,7 @@ impl Replay {
         let frame = ReplayFrame {
             index,
             count: self.events.len(),
+            clock: self.clock,
             t: self.times[index],
             t_end: self.times.last().copied().unwrap_or(0.0),
             status: &cur.fold.status,
@@ -322,6 +435,34 @@ mod tests {
     }
 
     #[test]
+    fn the_slider_runs_on_the_robot_clock_when_every_event_has_it() {
+        let sim = concat!(
+            r#"{"seq":0,"t":0.0,"sim_time":0.0,"path":"M","event":"started"}"#,
+            "\n",
+            r#"{"seq":1,"t":0.1,"sim_time":30.0,"path":"M/A","event":"enter"}"#,
+            "\n",
+            r#"{"seq":2,"t":0.2,"sim_time":29.0,"path":"M/B","event":"enter"}"#,
+            "\n",
+        );
+        let r = Replay::read(sim.as_bytes(), Path::new("t")).unwrap();
+        assert_eq!(r.clock(), Clock::Sim);
+        assert_eq!(r.index_at(30.0), 2, "a clock going back is held");
+        assert_eq!(r.index_at(29.5), 0);
+        assert_eq!(r.index_at(10.0), 0);
+        let end: Value = serde_json::from_str(&r.frame_json(9, 0)).unwrap();
+        assert_eq!(
+            (end["clock"].as_str(), end["t_end"].as_f64()),
+            (Some("sim"), Some(30.0))
+        );
+        assert_eq!(end["status"]["sim_time"], 29.0);
+        // One event without the robot's time: the run's own time.
+        let mixed = sim.replace(r#","sim_time":30.0"#, "");
+        let r = Replay::read(mixed.as_bytes(), Path::new("t")).unwrap();
+        assert_eq!(r.clock(), Clock::Run);
+        assert_eq!(r.index_at(0.15), 1);
+    }
+
+    #[test]
     fn bad_lines_are_located() {
         let text = "{\"seq\":0,\"t\":0,\"path\":\"M\",\"event\":\"started\"}\n{oops\n";
         let err = Replay::read(text.as_bytes(), Path::new("t.jsonl"))
@@ -347,5 +488,62 @@ mod tests {
             .err()
             .unwrap();
         assert!(matches!(err, TraceError::Empty { .. }));
+    }
+
+    #[test]
+    fn headers_are_checked_and_located() {
+        let event = r#"{"seq":0,"t":0,"path":"M","event":"started"}"#;
+        let header = r#"{"roomtour_trace":1,"mission":"M","structure":{"name":"M"},"grid":{"width":2,"height":1,"transform":null,"rows":[[[0,1],[1,1]]]}}"#;
+        let r = Replay::read(format!("{header}\n{event}\n").as_bytes(), Path::new("t")).unwrap();
+        assert_eq!(r.name(), Some("M"));
+        assert_eq!(r.grid().unwrap().width, 2);
+        assert_eq!(r.structure().unwrap()["name"], "M");
+        let map: Value = serde_json::from_str(&r.map_json()).unwrap();
+        assert_eq!(map["grid"]["rows"][0][1][0], 1);
+
+        // A grid whose runs do not add up to its width: the header line is named.
+        let bad = header.replace("[1,1]]]", "[1,5]]]");
+        let err = Replay::read(format!("{bad}\n{event}\n").as_bytes(), Path::new("t"))
+            .err()
+            .unwrap();
+        let text = err.to_string();
+        assert!(
+            text.starts_with("t:1: bad trace header") && text.contains("row 0"),
+            "{text}"
+        );
+        // Two traces glued together.
+        let twice = format!("{header}\n{event}\n{header}\n{event}\n");
+        let err = Replay::read(twice.as_bytes(), Path::new("t"))
+            .err()
+            .unwrap();
+        assert!(
+            err.to_string().starts_with("t:3: a second trace header"),
+            "{err}"
+        );
+        // Cut off inside the header: no event to replay, and the line is named.
+        let err = Replay::read(&header.as_bytes()[..40], Path::new("t"))
+            .err()
+            .unwrap();
+        assert!(
+            err.to_string().starts_with("t:1: the file ends inside"),
+            "{err}"
+        );
+        // Cut off after some events: they replay, the torn line is reported.
+        let torn = format!("{header}\n{event}\n{}", &event[..20]);
+        let r = Replay::read(torn.as_bytes(), Path::new("t")).unwrap();
+        assert_eq!((r.len(), r.torn_line()), (1, Some(3)));
+        // Garbage of any kind is an error, never a panic.
+        for junk in [
+            "\u{0}\u{1}\n",
+            "{\"roomtour_trace\":\"x\"}\n",
+            "null\n",
+            "[[[[[[\n",
+            "{\"event\":7}\n",
+        ] {
+            assert!(
+                Replay::read(junk.as_bytes(), Path::new("t")).is_err(),
+                "{junk:?}"
+            );
+        }
     }
 }

@@ -28,7 +28,6 @@ use tokio::sync::watch;
 use super::assets;
 use super::control::{Access, Command, MissionControl, Token};
 use super::hub::{Cursor, Hub};
-use super::labels::LabelRows;
 use super::replay::Replay;
 
 /// Shortest time between two frames to one browser.
@@ -38,8 +37,8 @@ pub const FRAME_INTERVAL: Duration = Duration::from_millis(100);
 pub enum Source {
     /// A running mission.
     Live(Arc<Hub>),
-    /// A recorded trace, with the occupancy grid when one was given.
-    Replay(Arc<Replay>, Option<LabelRows>),
+    /// A recorded trace.
+    Replay(Arc<Replay>),
 }
 
 /// The server's shared state.
@@ -169,7 +168,7 @@ async fn info(State(app): State<Arc<App>>) -> Response {
 async fn map(State(app): State<Arc<App>>) -> Response {
     match &app.source {
         Source::Live(hub) => json(hub.map_json()),
-        Source::Replay(replay, grid) => json(replay.map_json(grid.as_ref())),
+        Source::Replay(replay) => json(replay.map_json()),
     }
 }
 
@@ -189,7 +188,7 @@ async fn status(State(app): State<Arc<App>>) -> Response {
             }
             json(status.to_string())
         }
-        Source::Replay(replay, _) => json(replay.frame_json(usize::MAX, usize::MAX)),
+        Source::Replay(replay) => json(replay.frame_json(usize::MAX, usize::MAX)),
     }
 }
 
@@ -268,7 +267,7 @@ struct ReplayQuery {
 }
 
 async fn replay(State(app): State<Arc<App>>, Query(q): Query<ReplayQuery>) -> Response {
-    let Source::Replay(replay, _) = &app.source else {
+    let Source::Replay(replay) = &app.source else {
         return (StatusCode::NOT_FOUND, "live mission: use /api/events\n").into_response();
     };
     let index = match (q.i, q.t) {
