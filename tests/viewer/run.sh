@@ -1,11 +1,16 @@
 #!/usr/bin/env bash
-# End-to-end test of the live viewer in a real headless Chromium (Debian's package).
+# End-to-end tests of the viewer in a real headless Chromium (Debian's package), driven through
+# the DevTools protocol (playwright-core, no browser download).
 #
-# Starts the cleaning mission in the simulator with the viewer at a speed a person could
-# follow, drives the page through the DevTools protocol (playwright-core, no browser download),
-# checks that the active state changes, that the map shows as many rooms as the mission's
-# segmentation found (the report's rooms), that preempt without the token is refused and with
-# it stops the mission, and saves a screenshot to docs/viewer.png.
+# 1. Live (drive.mjs): starts the cleaning mission in the simulator with the viewer, checks that
+#    the active state changes, that the map shows as many rooms as the mission's segmentation
+#    found (the report's rooms), that preempt without the token is refused and with it stops the
+#    mission, and saves a screenshot to docs/viewer.png.
+# 2. Replay (replay.mjs): records a whole mission with --trace, serves it with `roomtour view
+#    TRACE` alone (no --mission, no --map), moves the time slider (set, clicked, keys, Play) and
+#    checks that the active state, the progress and the rooms and dirt on the map are what the
+#    trace says at that time (expect.py reads the trace on its own), and saves
+#    docs/viewer-replay.png.
 #
 # Installs what it needs itself (CI runs as root on a fresh machine): chromium from apt unless
 # /usr/bin/chromium exists, playwright-core from npm unless it is installed already.
@@ -13,7 +18,7 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 ROOT=$PWD
 HERE=$ROOT/tests/viewer
-SPEED=${VIEWER_TEST_SPEED:-8}
+SPEED=${VIEWER_TEST_SPEED:-25}
 PORT=${VIEWER_TEST_PORT:-18765}
 TOKEN=viewer-test-$RANDOM$RANDOM
 
@@ -33,11 +38,18 @@ BIN=$ROOT/target/debug/roomtour
 
 WORK=$(mktemp -d)
 RUN_PID=
+VIEW_PID=
 cleanup() {
-  if [ -n "$RUN_PID" ] && kill -0 "$RUN_PID" 2>/dev/null; then kill "$RUN_PID" 2>/dev/null || true; fi
+  for pid in $RUN_PID $VIEW_PID; do
+    if kill -0 "$pid" 2>/dev/null; then kill "$pid" 2>/dev/null || true; fi
+  done
   rm -rf "$WORK"
 }
 trap cleanup EXIT
+
+# A whole mission as fast as the simulator goes, recorded for the replay test.
+"$BIN" run missions/clean-building.yaml --quiet --trace "$WORK/full.jsonl" >"$WORK/full.out"
+grep -q "mission outcome: succeeded" "$WORK/full.out" || { cat "$WORK/full.out"; echo "viewer test: FAIL: the recorded mission did not succeed"; exit 1; }
 
 "$BIN" run missions/clean-building.yaml --speed "$SPEED" \
   --viewer "127.0.0.1:$PORT" --viewer-token "$TOKEN" \
@@ -57,7 +69,7 @@ VIEWER_URL="http://127.0.0.1:$PORT/" VIEWER_TOKEN="$TOKEN" SHOT="$ROOT/docs/view
   RESULT="$WORK/result.json" BUDGET_S=120 node "$HERE/drive.mjs" || status=$?
 if [ $status -ne 0 ]; then
   echo "--- run stderr"; tail -20 "$WORK/run.err"
-  echo "viewer test: 0 passed, 1 failed"
+  echo "viewer test: 0 passed, 2 failed"
   exit 1
 fi
 
@@ -95,4 +107,16 @@ assert ids == result["room_ids"], f"replayed rooms {ids} != live rooms {result['
 assert replay["status"]["outcome"] == "preempted", replay["status"]["outcome"]
 print(f"viewer test: ok   replay of the trace: {replay['count']} events, {len(ids)} rooms, outcome preempted")
 EOF
-echo "viewer test: 1 passed, 0 failed"
+
+# The whole recorded mission, replayed from the trace alone, the slider moved in Chromium.
+python3 "$HERE/expect.py" "$WORK/full.jsonl" "$WORK/expect.json"
+"$BIN" view "$WORK/full.jsonl" --viewer "127.0.0.1:$((PORT + 2))" >"$WORK/view2.out" 2>&1 &
+VIEW_PID=$!
+for _ in $(seq 100); do curl -fs "http://127.0.0.1:$((PORT + 2))/api/info" >/dev/null 2>&1 && break; sleep 0.1; done
+status=0
+VIEWER_URL="http://127.0.0.1:$((PORT + 2))/" EXPECT="$WORK/expect.json" SHOT="$ROOT/docs/viewer-replay.png" \
+  node "$HERE/replay.mjs" || status=$?
+kill "$VIEW_PID"; wait "$VIEW_PID" 2>/dev/null || true
+if grep -q "note:" "$WORK/view2.out"; then cat "$WORK/view2.out"; echo "viewer test: FAIL: the trace is not self-contained"; status=1; fi
+if [ $status -ne 0 ]; then echo "viewer test: 1 passed, 1 failed"; exit 1; fi
+echo "viewer test: 2 passed, 0 failed"

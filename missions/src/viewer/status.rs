@@ -145,6 +145,8 @@ pub struct LogEntry {
     pub seq: u64,
     /// Seconds since the run started.
     pub t: f64,
+    /// The robot's (simulated) time, when known.
+    pub sim_time: Option<f64>,
     /// `debug`, `info`, `warn` or `error`.
     pub level: &'static str,
     /// The event name (`enter`, `outcome`, `dirt_found`, ...).
@@ -262,10 +264,12 @@ impl StatusFold {
             }
         };
         let bool_field = |name: &str| raw.rest.get(name).and_then(Value::as_bool).unwrap_or(false);
+        let sim_time = s.sim_time;
         let log = |level: &'static str, text: String| {
             Some(LogEntry {
                 seq: raw.seq,
                 t: raw.t,
+                sim_time,
                 level,
                 kind: raw.event.clone(),
                 path: raw.path.clone(),
@@ -383,6 +387,7 @@ impl StatusFold {
                 Some(LogEntry {
                     seq: raw.seq,
                     t: raw.t,
+                    sim_time: self.status.sim_time,
                     level,
                     kind,
                     path: raw.path,

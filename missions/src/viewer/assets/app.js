@@ -24,6 +24,13 @@ function fmtTime(s) {
   return `${m} min ${(s - m * 60).toFixed(0).padStart(2, "0")} s`;
 }
 
+// Robot time as m:ss.s (h:mm:ss past an hour), for the log.
+function clockTime(s) {
+  const h = Math.floor(s / 3600), m = Math.floor((s % 3600) / 60), sec = s % 60;
+  const ss = sec.toFixed(1).padStart(4, "0");
+  return h ? `${h}:${String(m).padStart(2, "0")}:${ss}` : `${m}:${ss}`;
+}
+
 function text(id, value) {
   const el = $(id);
   if (el.textContent !== String(value)) el.textContent = value;
@@ -52,6 +59,7 @@ function resolveKey(path, key) {
 let selected = null;
 function showState(node) {
   selected = node;
+  graph.select(node.path);
   renderDetail();
 }
 
@@ -67,7 +75,8 @@ function renderDetail() {
     const top = resolveKey(selected.path, k.name);
     const v = ud[top];
     rows.push(`<tr><td class="dir">${dir}</td><td><code>${esc(k.name)}</code>${top !== k.name ? ` → <code>${esc(top)}</code>` : ""}</td>` +
-      `<td class="type">${esc(k.type_name)}</td><td class="val">${v ? esc(v.preview) : "<i>not written yet</i>"}</td></tr>`);
+      `<td class="type" title="${esc(k.type_name)}">${esc(shortType(k.type_name))}</td>` +
+      `<td class="val"${v ? ` title="written by ${esc(v.by)} at ${v.t.toFixed(2)} s"` : ""}>${v ? `<div class="clip">${esc(v.preview)}</div>` : "<i>not written yet</i>"}</td></tr>`);
   };
   (selected.input_keys || []).forEach((k) => keyRow("in", k));
   (selected.output_keys || []).forEach((k) => keyRow("out", k));
@@ -77,7 +86,12 @@ function renderDetail() {
     `<div>outcomes: ${selected.outcomes.map((o) => `<span class="chip${o === last ? " hot" : ""}">${esc(o)}</span>`).join(" ")}</div>` +
     ((selected.notes || []).length ? `<div class="notes">${selected.notes.map(esc).join("; ")}</div>` : "") +
     (rows.length ? `<table class="keys">${rows.join("")}</table>` : `<div class="notes">no userdata keys</div>`);
-  box.querySelector(".close").onclick = () => { selected = null; renderDetail(); };
+  box.querySelector(".close").onclick = () => { selected = null; graph.select(null); renderDetail(); };
+}
+
+// `a::b::Ledger<c::D>` → `Ledger<D>`: the module paths say little to a user (the title has them).
+function shortType(name) {
+  return String(name).replace(/[A-Za-z_][A-Za-z0-9_]*::/g, "");
 }
 
 function esc(s) {
@@ -143,13 +157,20 @@ function addLog(entries, replace) {
     const row = document.createElement("div");
     row.className = `log-row lv-${e.level}`;
     const short = e.path.split("/").slice(-2).join("/");
-    row.innerHTML = `<span class="t">${e.t.toFixed(2)}</span><span class="k">${esc(e.kind)}</span>` +
+    // The robot's time when known (what the progress strip and the replay show), else the run's.
+    const t = e.sim_time === null || e.sim_time === undefined ? `${e.t.toFixed(2)} s` : clockTime(e.sim_time);
+    row.innerHTML = `<span class="t" title="${e.t.toFixed(3)} s since the run started">${t}</span><span class="k">${esc(e.kind)}</span>` +
       `<span class="p" title="${esc(e.path)}">${esc(short)}</span><span class="m">${esc(e.text)}</span>`;
     frag.prepend(row);
   }
   log.prepend(frag);
   while (log.childElementCount > MAX_LOG_ROWS) log.lastElementChild.remove();
 }
+
+$("graph-fit").onclick = () => {
+  const fit = $("graph-wrap").classList.toggle("fit");
+  $("graph-fit").textContent = fit ? "full size" : "fit";
+};
 
 $("show-debug").onchange = (e) => $("log").classList.toggle("show-debug", e.target.checked);
 
@@ -229,16 +250,20 @@ function setupControls() {
 
 // --- replay ---------------------------------------------------------------------------------
 
+// The replay's position is `state.replay.t`, on the trace's clock; the slider and the play
+// timer move it, and the page shows the status after the last event at or before it. (It is
+// not taken back from the server's answer: that is the last event's time, and playing from
+// there would never get past a gap between events longer than one tick.)
 async function fetchReplay(query) {
   const rp = state.replay;
   if (rp.inFlight) { rp.pending = query; return; }
   rp.inFlight = true;
   try {
     const f = await (await fetch(`/api/replay?${query}&path_from=${map.path.length}`)).json();
-    rp.t = f.t;
     rp.index = f.index;
-    $("slider").value = f.t;
-    text("replay-time", `${f.t.toFixed(1)} / ${f.t_end.toFixed(1)} s · event ${f.index + 1}/${f.count}`);
+    if (query.startsWith("i=")) { rp.t = f.t; $("slider").value = f.t; }
+    const clock = f.clock === "sim" ? "sim time" : "run time";
+    text("replay-time", `${clock} ${fmtTime(Math.min(rp.t, f.t_end))} / ${fmtTime(f.t_end)} · event ${f.index + 1}/${f.count}`);
     maybeReloadMap(f.status);
     renderStatus(f.status);
     if (f.path_start === 0) map.setPath(f.path); else map.extendPath(f.path_start, f.path);
@@ -252,32 +277,37 @@ async function fetchReplay(query) {
 function setupReplay(info) {
   $("replay-bar").hidden = false;
   document.body.classList.add("replay");
-  state.replay = { t: 0, tEnd: 0, playing: false, inFlight: false, pending: null };
+  state.replay = { t: 0, tEnd: 0, inFlight: false, pending: null };
+  const rp = state.replay;
   const slider = $("slider");
-  slider.oninput = () => fetchReplay(`t=${slider.value}`);
+  const seek = (t) => { rp.t = t; fetchReplay(`t=${t}`); };
+  slider.oninput = () => seek(Number(slider.value));
   const play = $("play");
   let timer = null;
   const stop = () => { clearInterval(timer); timer = null; play.textContent = "▶ Play"; };
   play.onclick = () => {
     if (timer) return stop();
     play.textContent = "❚❚ Pause";
-    if (state.replay.t >= state.replay.tEnd) state.replay.t = 0;
+    if (rp.t >= rp.tEnd) rp.t = 0;
     let last = performance.now();
     timer = setInterval(() => {
       const now = performance.now();
-      const t = state.replay.t + ((now - last) / 1000) * Number($("speed").value);
+      const t = Math.min(rp.t + ((now - last) / 1000) * Number($("speed").value), rp.tEnd);
       last = now;
-      if (t >= state.replay.tEnd) { stop(); fetchReplay(`t=${state.replay.tEnd}`); return; }
-      state.replay.t = t;
-      fetchReplay(`t=${t}`);
+      slider.value = t;
+      seek(t);
+      if (t >= rp.tEnd) stop();
     }, 100);
   };
   fetch("/api/replay?i=999999999999&path_from=0").then((r) => r.json()).then((f) => {
-    state.replay.tEnd = f.t_end;
+    rp.tEnd = f.t_end;
     slider.max = f.t_end;
+    slider.title = f.clock === "sim" ? "the robot's (simulated) time" : "seconds since the run started";
     // `#at=SECONDS` or `#at=end` in the address opens the replay there.
     const at = new URLSearchParams(location.hash.slice(1)).get("at");
-    fetchReplay(at === "end" ? `i=${f.count - 1}` : at ? `t=${Number(at) || 0}` : "i=0");
+    if (at === "end") fetchReplay(`i=${f.count - 1}`);
+    else if (at) { slider.value = Number(at) || 0; seek(Number(slider.value)); }
+    else fetchReplay("i=0");
   });
   text("conn", `replaying ${info.events} events`);
 }

@@ -204,11 +204,16 @@ class GraphView {
       for (const [from, labels] of byChild) {
         const c = node.order.find((ch) => ch.name === from);
         if (!c) continue;
-        const y = c.y + c.h / 2 + (k - (node.outLanes.length - 1) / 2) * 11;
+        const y = c.y + c.h / 2 + (k - (node.outLanes.length - 1) / 2) * 13;
         this.edge(edgesG, `M${c.x},${y}H${lx}V${py - 1}`, c.path, labels,
           [c.x - 4, y - 3], labels.join(" | "), "end");
       }
     });
+  }
+
+  // Marks the state whose details are shown (none: `null`).
+  select(path) {
+    for (const [p, box] of this.boxes) box.classList.toggle("selected", p === path);
   }
 
   // Lights the active states and the transitions their last outcomes took.

@@ -202,7 +202,8 @@ class MapView {
         class: `room room-${room.status}${s.current_room === room.id ? " room-current" : ""}`,
         transform: `translate(${cx.toFixed(1)},${cy.toFixed(1)})`,
       }, L.rooms);
-      svgEl("circle", { r: (11 * r).toFixed(2), fill: roomCss(room.id), "stroke-width": (2 * r).toFixed(2) }, g);
+      const ring = s.current_room === room.id ? 3.5 : 2;
+      svgEl("circle", { r: (11 * r).toFixed(2), fill: roomCss(room.id), "stroke-width": (ring * r).toFixed(2) }, g);
       const t = svgEl("text", { "font-size": (11 * r).toFixed(2), dy: (4 * r).toFixed(2) }, g);
       t.textContent = room.id;
       if (room.order !== null) {
@@ -242,6 +243,8 @@ class MapView {
       const k = 5 * r;
       const el = svgEl("path", {
         class: `dirt dirt-${d.status}`,
+        "data-testid": "dirt",
+        "data-status": d.status,
         d: `M${x},${y - k}L${x + k},${y}L${x},${y + k}L${x - k},${y}Z`,
         "stroke-width": (1.2 * r).toFixed(2),
       }, L.dirt);
