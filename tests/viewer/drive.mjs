@@ -121,6 +121,9 @@ try {
   }, null, { timeout: 20000 });
   const phase = (await page.textContent("#phase")).trim();
   check("preempt with the token stops the mission", phase.includes("preempted"), `phase "${phase}"`);
+  // What the viewer could not deliver is shown, not hidden.
+  const counters = (await page.textContent("#counters")).trim();
+  check("dropped frames and lost events are shown", /events lost \d+ · frames dropped \d+ · browsers \d+/.test(counters), counters);
   check("no script errors on the page", errors.length === 0, errors.slice(0, 3).join(" | "));
 } finally {
   writeFileSync(resultPath, JSON.stringify(result, null, 2));

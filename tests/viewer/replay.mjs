@@ -120,7 +120,7 @@ try {
   check("Play moves the time on at the speed chosen", t > 300, `at ${t.toFixed(1)} s after 1.5 s at 500×`);
   compare("after Play", indexAt(t), await shown(indexAt(t)));
 
-  await slider.fill(String(want.times[Math.floor(n * 0.45)]));
+  await slider.fill(String(want.times[Math.floor(n * 0.8)]));
   await page.waitForTimeout(500);
   if (process.env.SHOT) {
     await page.screenshot({ path: process.env.SHOT });

@@ -185,3 +185,52 @@ fn mission_structure(path: &std::path::Path) -> Result<serde_json::Value, CliErr
     serde_json::to_value(&structure)
         .map_err(|e| CliError::Failed(format!("cannot serialise the structure: {e}")))
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Debug, Parser)]
+    struct Run {
+        #[command(flatten)]
+        viewer: RunViewerArgs,
+    }
+
+    #[derive(Debug, Parser)]
+    struct View {
+        #[command(flatten)]
+        args: Args,
+    }
+
+    fn run(argv: &[&str]) -> Result<Option<ViewerOptions>, clap::Error> {
+        Run::try_parse_from(std::iter::once("run").chain(argv.iter().copied()))
+            .map(|r| r.viewer.options())
+    }
+
+    #[test]
+    fn the_viewer_listens_on_loopback_unless_told_otherwise() {
+        assert!(run(&[]).unwrap().is_none(), "no viewer without --viewer");
+        let bare = run(&["--viewer"]).unwrap().unwrap();
+        assert_eq!(bare.addr, viewer::DEFAULT_ADDR);
+        assert!(bare.addr.ip().is_loopback() && bare.token.is_none());
+        let port = run(&["--viewer", "9001"]).unwrap().unwrap();
+        assert_eq!(port.addr, "127.0.0.1:9001".parse().unwrap());
+        let open = run(&["--viewer", "0.0.0.0:9001"]).unwrap().unwrap();
+        assert!(
+            !open.addr.ip().is_loopback(),
+            "an explicit address is taken as given"
+        );
+        let token = run(&["--viewer", "--viewer-token", "abc"])
+            .unwrap()
+            .unwrap();
+        assert_eq!(token.token.as_deref(), Some("abc"));
+        assert!(
+            run(&["--viewer-token", "abc"]).is_err(),
+            "a token without a viewer is a mistake"
+        );
+        let view = View::try_parse_from(["view", "t.jsonl"]).unwrap();
+        assert_eq!(view.args.viewer, viewer::DEFAULT_ADDR);
+    }
+}

@@ -14,8 +14,9 @@ use super::labels::LabelRows;
 use super::status::{LogEntry, MissionStatus, StatusFold};
 use super::trace::TraceHeader;
 
-/// Largest trace file read, bytes.
-pub const MAX_TRACE_BYTES: u64 = 2 * 1024 * 1024 * 1024;
+/// Largest trace file read, bytes: the events are held in memory as JSON values (a few times
+/// their text size); a whole simulated building is about 2.5 MB.
+pub const MAX_TRACE_BYTES: u64 = 512 * 1024 * 1024;
 /// Longest trace line read, bytes.
 pub const MAX_LINE_BYTES: usize = 64 * 1024 * 1024;
 /// Log lines sent with a replayed status.

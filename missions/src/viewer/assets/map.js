@@ -225,10 +225,10 @@ class MapView {
         const [x, y] = T(p.pose.x, p.pose.y);
         const cls = `pose pose-${p.status}`;
         if (p.status.startsWith("skipped")) {
-          const d = 3 * r;
+          const d = 4 * r;
           svgEl("path", {
             class: cls, d: `M${x - d},${y - d}L${x + d},${y + d}M${x - d},${y + d}L${x + d},${y - d}`,
-            "stroke-width": (1.6 * r).toFixed(2),
+            "stroke-width": (2.2 * r).toFixed(2),
           }, L.poses);
         } else {
           svgEl("circle", { class: cls, cx: x.toFixed(1), cy: y.toFixed(1), r: (3 * r).toFixed(2), "stroke-width": (1.2 * r).toFixed(2) }, L.poses);
