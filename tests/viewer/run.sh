@@ -108,6 +108,17 @@ assert replay["status"]["outcome"] == "preempted", replay["status"]["outcome"]
 print(f"viewer test: ok   replay of the trace: {replay['count']} events, {len(ids)} rooms, outcome preempted")
 EOF
 
+# Broken traces are refused with the line that is wrong (and nothing is served).
+head -c 30000 "$WORK/full.jsonl" >"$WORK/cut.jsonl"
+sed '100s/.*/{"seq": 99, "event": "enter", oops/' "$WORK/full.jsonl" >"$WORK/bad.jsonl"
+for case in "cut.jsonl:1: the file ends inside this line" "bad.jsonl:100: not JSON"; do
+  file=${case%%:*}
+  set +e; "$BIN" view "$WORK/$file" --viewer "127.0.0.1:$((PORT + 3))" >"$WORK/broken.out" 2>&1; code=$?; set -e
+  grep -qF "$case" "$WORK/broken.out" && [ "$code" = 2 ] \
+    || { cat "$WORK/broken.out"; echo "viewer test: FAIL: $file: expected exit 2 and \"$case\""; exit 1; }
+  echo "viewer test: ok   broken trace refused: $(head -1 "$WORK/broken.out" | cut -c1-110)"
+done
+
 # The whole recorded mission, replayed from the trace alone, the slider moved in Chromium.
 python3 "$HERE/expect.py" "$WORK/full.jsonl" "$WORK/expect.json"
 "$BIN" view "$WORK/full.jsonl" --viewer "127.0.0.1:$((PORT + 2))" >"$WORK/view2.out" 2>&1 &

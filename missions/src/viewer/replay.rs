@@ -96,6 +96,16 @@ pub struct Replay {
     cursor: Mutex<Cursor>,
 }
 
+/// What is wrong with a line that is not JSON, located by column (serde's own text says
+/// "line 1", which is the line's own first line, not the file's).
+fn not_json(e: &serde_json::Error) -> String {
+    let text = e.to_string();
+    let what = text
+        .rsplit_once(" at line ")
+        .map_or(text.as_str(), |(w, _)| w);
+    format!("not JSON at column {}: {what}", e.column())
+}
+
 /// The clock a replay's time slider runs on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -217,7 +227,7 @@ impl Replay {
                     return Err(TraceError::BadLine {
                         path: path.to_path_buf(),
                         line: number,
-                        message: format!("not JSON: {e}"),
+                        message: not_json(&e),
                     });
                 }
             };
@@ -469,7 +479,10 @@ mod tests {
         let err = Replay::read(text.as_bytes(), Path::new("t.jsonl"))
             .err()
             .unwrap();
-        assert!(err.to_string().starts_with("t.jsonl:2: not JSON"), "{err}");
+        assert_eq!(
+            err.to_string(),
+            "t.jsonl:2: not JSON at column 2: key must be a string"
+        );
         let torn = format!(
             "{}{}",
             text.lines().next().unwrap(),
