@@ -92,21 +92,36 @@ assert ids == result["room_ids"], f"page rooms {result['room_ids']} != report ro
 print(f"viewer test: ok   page rooms = report rooms ({len(ids)})")
 EOF
 
-# The recorded trace replays: `roomtour view` serves it with the same rooms.
-"$BIN" view "$WORK/trace.jsonl" --viewer "127.0.0.1:$((PORT + 1))" --mission missions/clean-building.yaml >"$WORK/view.out" 2>&1 &
-VIEW_PID=$!
-for _ in $(seq 100); do curl -fs "http://127.0.0.1:$((PORT + 1))/api/info" >/dev/null 2>&1 && break; sleep 0.1; done
-curl -fs "http://127.0.0.1:$((PORT + 1))/api/status" >"$WORK/replay.json"
-kill "$VIEW_PID"; wait "$VIEW_PID" 2>/dev/null || true
-python3 - "$WORK/replay.json" "$WORK/result.json" <<'EOF'
+# The recorded trace replays with the same rooms; without its header (as traces of older
+# builds are) it needs --mission and --map, and draws the same graph and walls with them.
+tail -n +2 "$WORK/trace.jsonl" >"$WORK/old.jsonl"
+for trace in trace old; do
+  if [ $trace = old ]; then extra="--mission missions/clean-building.yaml --map missions/maps/default-building.yaml"; else extra=; fi
+  # shellcheck disable=SC2086
+  "$BIN" view "$WORK/$trace.jsonl" --viewer "127.0.0.1:$((PORT + 1))" $extra >"$WORK/view.out" 2>&1 &
+  VIEW_PID=$!
+  for _ in $(seq 100); do curl -fs "http://127.0.0.1:$((PORT + 1))/api/info" >/dev/null 2>&1 && break; sleep 0.1; done
+  curl -fs "http://127.0.0.1:$((PORT + 1))/api/status" >"$WORK/replay.json"
+  curl -fs "http://127.0.0.1:$((PORT + 1))/api/info" >"$WORK/info.json"
+  curl -fs "http://127.0.0.1:$((PORT + 1))/api/map" >"$WORK/map.json"
+  kill "$VIEW_PID"; wait "$VIEW_PID" 2>/dev/null || true
+  VIEW_PID=
+  python3 - "$trace" "$WORK" <<'EOF'
 import json, sys
-replay = json.load(open(sys.argv[1]))
-result = json.load(open(sys.argv[2]))
+trace, work = sys.argv[1], sys.argv[2]
+replay = json.load(open(f"{work}/replay.json"))
+result = json.load(open(f"{work}/result.json"))
+info = json.load(open(f"{work}/info.json"))
+grid = json.load(open(f"{work}/map.json"))["grid"]
 ids = sorted(r["id"] for r in replay["status"]["rooms"])
 assert ids == result["room_ids"], f"replayed rooms {ids} != live rooms {result['room_ids']}"
 assert replay["status"]["outcome"] == "preempted", replay["status"]["outcome"]
-print(f"viewer test: ok   replay of the trace: {replay['count']} events, {len(ids)} rooms, outcome preempted")
+assert info["structure"]["name"] == "CLEAN_BUILDING", info["structure"]
+assert grid and grid["width"] > 100, "no map grid"
+what = "the trace alone" if trace == "trace" else "a trace without header, with --mission and --map"
+print(f"viewer test: ok   replay of {what}: {replay['count']} events, {len(ids)} rooms, outcome preempted, graph and walls")
 EOF
+done
 
 # Broken traces are refused with the line that is wrong (and nothing is served).
 head -c 30000 "$WORK/full.jsonl" >"$WORK/cut.jsonl"
