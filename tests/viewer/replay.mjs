@@ -50,6 +50,17 @@ try {
     && (await page.locator("#graph rect.state").count()) > 5,
     `mission ${info.name}, ${await page.locator("#graph rect.state").count()} states drawn, grid ${map.grid && map.grid.width}x${map.grid && map.grid.height}`);
 
+  // The walls are drawn: the canvas holds the occupancy grid's occupied cells.
+  await page.waitForFunction(() => document.getElementById("map-canvas").width > 1);
+  const walls = await page.evaluate(() => {
+    const c = document.getElementById("map-canvas");
+    const d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
+    let dark = 0;
+    for (let i = 0; i < d.length; i += 4) if (d[i] < 80 && d[i + 1] < 80 && d[i + 2] < 90) dark++;
+    return { dark, cells: c.width * c.height };
+  });
+  check("the map canvas shows the walls", walls.dark > walls.cells * 0.01, `${walls.dark} of ${walls.cells} cells drawn as walls`);
+
   // What the page shows now, once it shows event `index`.
   async function shown(index) {
     try {
