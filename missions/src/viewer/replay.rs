@@ -59,6 +59,12 @@ pub enum TraceError {
     },
 }
 
+/// Snapshots of the fold kept for seeking back (besides the start): at most this many.
+const MAX_MARKS: usize = 32;
+/// Fewest events between two snapshots.
+const MIN_MARK_STRIDE: usize = 2_000;
+
+#[derive(Clone)]
 struct Cursor {
     /// Events folded so far.
     next: usize,
@@ -74,6 +80,14 @@ impl Cursor {
             log: std::collections::VecDeque::with_capacity(LOG_TAIL),
         }
     }
+}
+
+/// Where the replay stands, and snapshots to seek back from without folding from the start.
+struct Seeker {
+    cur: Cursor,
+    /// `marks[k]` is the fold after `(k + 1) * stride` events; taken on the way forward.
+    marks: Vec<Cursor>,
+    stride: usize,
 }
 
 /// A recorded run.
@@ -93,7 +107,7 @@ pub struct Replay {
     grid: Option<LabelRows>,
     /// The number of the last line, when it was cut off (and left out).
     torn_line: Option<usize>,
-    cursor: Mutex<Cursor>,
+    cursor: Mutex<Seeker>,
 }
 
 /// What is wrong with a line that is not JSON, located by column (serde's own text says
@@ -276,6 +290,7 @@ impl Replay {
             });
         }
         let (times, clock) = timeline(&events);
+        let count = events.len();
         let mut whole = StatusFold::new();
         for e in &events {
             whole.apply(e);
@@ -292,7 +307,11 @@ impl Replay {
                 .filter(|n| !n.is_empty()),
             grid: header.and_then(|h| h.grid),
             torn_line,
-            cursor: Mutex::new(Cursor::new()),
+            cursor: Mutex::new(Seeker {
+                cur: Cursor::new(),
+                marks: Vec::new(),
+                stride: (count / MAX_MARKS + 1).max(MIN_MARK_STRIDE),
+            }),
         })
     }
 
@@ -360,7 +379,7 @@ impl Replay {
         self.times.partition_point(|&x| x <= t).saturating_sub(1)
     }
 
-    fn lock(&self) -> MutexGuard<'_, Cursor> {
+    fn lock(&self) -> MutexGuard<'_, Seeker> {
         self.cursor
             .lock()
             .unwrap_or_else(std::sync::PoisonError::into_inner)
@@ -370,9 +389,19 @@ impl Replay {
     /// (all of them if `path_from` is past the path at that point).
     pub fn frame_json(&self, index: usize, path_from: usize) -> String {
         let index = index.min(self.events.len().saturating_sub(1));
-        let mut cur = self.lock();
+        let mut seeker = self.lock();
+        let Seeker { cur, marks, stride } = &mut *seeker;
+        let stride = *stride;
         if cur.next > index + 1 {
-            *cur = Cursor::new();
+            // Back: from the last snapshot at or before the point asked for.
+            *cur = match ((index + 1) / stride).checked_sub(1) {
+                Some(k) if k < marks.len() => marks[k].clone(),
+                _ => marks
+                    .last()
+                    .filter(|m| m.next <= index + 1)
+                    .cloned()
+                    .unwrap_or_else(Cursor::new),
+            };
         }
         while cur.next <= index {
             let next = cur.next;
@@ -384,6 +413,9 @@ impl Replay {
                 cur.log.push_back(line);
             }
             cur.next += 1;
+            if cur.next % stride == 0 && marks.len() + 1 == cur.next / stride {
+                marks.push(cur.clone());
+            }
         }
         let path = &cur.fold.path;
         let path_start = if path_from <= path.len() {
@@ -471,6 +503,41 @@ mod tests {
         let r = Replay::read(mixed.as_bytes(), Path::new("t")).unwrap();
         assert_eq!(r.clock(), Clock::Run);
         assert_eq!(r.index_at(0.15), 1);
+    }
+
+    #[test]
+    fn seeking_back_from_snapshots_gives_what_a_fresh_fold_gives() {
+        let mut text = String::from(r#"{"seq":0,"t":0,"path":"M","event":"started"}"#);
+        text.push('\n');
+        for i in 1..9_000u32 {
+            let line = match i % 3 {
+                0 => format!(
+                    r#"{{"seq":{i},"t":{i},"path":"M/S{}","event":"enter"}}"#,
+                    i % 7
+                ),
+                1 => format!(
+                    r#"{{"seq":{i},"t":{i},"path":"M","event":"domain","data":{{"kind":"robot_pose","pose":{{"x":{},"y":0.0}}}}}}"#,
+                    f64::from(i) * 0.1
+                ),
+                _ => format!(
+                    r#"{{"seq":{i},"t":{i},"path":"M/S{}","event":"outcome","outcome":"o{i}"}}"#,
+                    (i - 2) % 7
+                ),
+            };
+            text.push_str(&line);
+            text.push('\n');
+        }
+        let r = Replay::read(text.as_bytes(), Path::new("t")).unwrap();
+        r.frame_json(8_999, 0);
+        assert!(!r.lock().marks.is_empty(), "snapshots taken on the way");
+        for (index, path_from) in [(4_500, 0), (8_000, 100), (1_999, 0), (2_000, 5), (10, 0)] {
+            let fresh = Replay::read(text.as_bytes(), Path::new("t")).unwrap();
+            assert_eq!(
+                r.frame_json(index, path_from),
+                fresh.frame_json(index, path_from),
+                "{index}"
+            );
+        }
     }
 
     #[test]
