@@ -3,6 +3,9 @@
 //!
 //! `cargo run --release -p roomtour-core --example executor_bench` prints one JSON line:
 //! `{"transitions_per_sec": N, "statig_transitions_per_sec": M, "ratio": M/N, "bytes_per_machine": B}`.
+//! Rates are the best of 5 rounds by wall time; `cpu_ratio` (and `async_only_cpu_ratio`) use
+//! the thread's CPU time instead, which time spent waiting for a CPU on a loaded machine does
+//! not inflate.
 //! The states of the machine decide without awaiting, so they finish in `State::execute_now`;
 //! `async_only_transitions_per_sec` / `async_only_ratio` are the same machine with the states
 //! seen only through their async `execute` (one boxed future per activation), as states that
@@ -19,6 +22,55 @@ fn resident_bytes() -> Option<u64> {
     let statm = std::fs::read_to_string("/proc/self/statm").ok()?;
     let pages: u64 = statm.split_whitespace().nth(1)?.parse().ok()?;
     Some(pages * 4096)
+}
+
+/// Time this thread spent on a CPU, from the scheduler's own accounting (Linux), in ns.
+fn thread_cpu_ns() -> Option<u64> {
+    let stat = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    stat.split_whitespace().next()?.parse().ok()
+}
+
+/// Wall and CPU time of one measured run.
+struct Stopwatch {
+    wall: Clock,
+    cpu: Option<u64>,
+}
+
+/// Transitions per second of one run, by wall time and by the thread's CPU time (the fairer
+/// figure on a loaded machine: waiting for a CPU does not count).
+#[derive(Clone, Copy, Default)]
+struct Rate {
+    wall: f64,
+    cpu: f64,
+}
+
+impl Rate {
+    fn best(self, other: Rate) -> Rate {
+        Rate {
+            wall: self.wall.max(other.wall),
+            cpu: self.cpu.max(other.cpu),
+        }
+    }
+}
+
+impl Stopwatch {
+    fn start() -> Self {
+        Stopwatch {
+            cpu: thread_cpu_ns(),
+            wall: Clock::now(),
+        }
+    }
+    fn rate(&self, transitions: u64) -> Rate {
+        let wall = self.wall.elapsed().as_secs_f64();
+        let cpu = match (self.cpu, thread_cpu_ns()) {
+            (Some(a), Some(b)) if b > a => (b - a) as f64 * 1e-9,
+            _ => wall,
+        };
+        Rate {
+            wall: transitions as f64 / wall,
+            cpu: transitions as f64 / cpu,
+        }
+    }
 }
 
 /// Transitions per measured run (at least 1,000,000 unless `EXECUTOR_BENCH_TRANSITIONS` says
@@ -193,23 +245,23 @@ mod by_hand_blocking {
     }
 }
 
-async fn roomtour_rate(machine: StateMachine) -> (f64, StateMachine) {
-    let start = Clock::now();
+async fn roomtour_rate(machine: StateMachine) -> (Rate, StateMachine) {
+    let watch = Stopwatch::start();
     let fin = Executor::new(machine).run().await.unwrap();
-    let secs = start.elapsed().as_secs_f64();
+    let rate = watch.rate(transitions() + 1);
     assert_eq!(fin.outcome.unwrap(), "done");
     // Every activation of PING or PONG is one transition.
-    ((transitions() + 1) as f64 / secs, fin.root)
+    (rate, fin.root)
 }
 
-async fn statig_rate() -> f64 {
+async fn statig_rate() -> Rate {
     use statig::awaitable::IntoStateMachineExt as _;
     let mut sm = by_hand::PingPong {
         remaining: transitions() / 2,
         transitions: 0,
     }
     .state_machine();
-    let start = Clock::now();
+    let watch = Stopwatch::start();
     loop {
         sm.handle(&by_hand::Event::Step).await;
         if sm.inner().remaining == 0 && matches!(sm.state(), by_hand::State::Ping {}) {
@@ -217,9 +269,9 @@ async fn statig_rate() -> f64 {
             break;
         }
     }
-    let secs = start.elapsed().as_secs_f64();
+    let rate = watch.rate(transitions() + 1);
     assert_eq!(sm.inner().transitions, transitions() + 1);
-    (transitions() + 1) as f64 / secs
+    rate
 }
 
 fn statig_blocking_rate() -> f64 {
@@ -249,17 +301,17 @@ fn statig_blocking_rate() -> f64 {
 // count each on its own, e.g. `valgrind --tool=callgrind --toggle-collect='executor_bench::instant_run'`.
 
 #[inline(never)]
-fn instant_run(rt: &tokio::runtime::Runtime, machine: StateMachine) -> (f64, StateMachine) {
+fn instant_run(rt: &tokio::runtime::Runtime, machine: StateMachine) -> (Rate, StateMachine) {
     rt.block_on(roomtour_rate(machine))
 }
 
 #[inline(never)]
-fn async_only_run(rt: &tokio::runtime::Runtime, machine: StateMachine) -> (f64, StateMachine) {
+fn async_only_run(rt: &tokio::runtime::Runtime, machine: StateMachine) -> (Rate, StateMachine) {
     rt.block_on(roomtour_rate(machine))
 }
 
 #[inline(never)]
-fn statig_run(rt: &tokio::runtime::Runtime) -> f64 {
+fn statig_run(rt: &tokio::runtime::Runtime) -> Rate {
     rt.block_on(statig_rate())
 }
 
@@ -269,18 +321,20 @@ fn main() {
         .build()
         .unwrap();
 
-    let (mut best, mut best_async, mut best_statig, mut best_blocking) = (0f64, 0f64, 0f64, 0f64);
+    let (mut best, mut best_async, mut best_statig) =
+        (Rate::default(), Rate::default(), Rate::default());
+    let mut best_blocking = 0f64;
     let n = transitions();
     let mut machine = ping_pong(n, false);
     let mut async_machine = ping_pong(n, true);
     for _ in 0..ROUNDS {
         let (rate, m) = instant_run(&rt, machine);
         machine = m;
-        best = best.max(rate);
+        best = best.best(rate);
         let (rate, m) = async_only_run(&rt, async_machine);
         async_machine = m;
-        best_async = best_async.max(rate);
-        best_statig = best_statig.max(statig_run(&rt));
+        best_async = best_async.best(rate);
+        best_statig = best_statig.best(statig_run(&rt));
         best_blocking = best_blocking.max(statig_blocking_rate());
     }
     // Memory of one built machine: resident growth over many machines, so allocator overhead
@@ -293,20 +347,23 @@ fn main() {
     drop(machines);
 
     eprintln!(
-        "roomtour {best:.0}/s (states finishing in execute_now), {best_async:.0}/s (the same \
-         states through async execute only), statig async {best_statig:.0}/s, statig blocking \
-         {best_blocking:.0}/s, {bytes_per_machine:.0} bytes per machine"
+        "wall: roomtour {:.0}/s (states finishing in execute_now), {:.0}/s (the same states \
+         through async execute only), statig async {:.0}/s, statig blocking {best_blocking:.0}/s; \
+         cpu: {:.0}/s, {:.0}/s, statig async {:.0}/s; {bytes_per_machine:.0} bytes per machine",
+        best.wall, best_async.wall, best_statig.wall, best.cpu, best_async.cpu, best_statig.cpu
     );
-    let ratio = |rate: f64| (best_statig / rate * 1000.0).round() / 1000.0;
+    let ratio = |statig: f64, rate: f64| (statig / rate * 1000.0).round() / 1000.0;
     println!(
         "{}",
         serde_json::json!({
-            "transitions_per_sec": best.round() as u64,
-            "statig_transitions_per_sec": best_statig.round() as u64,
-            "ratio": ratio(best),
+            "transitions_per_sec": best.wall.round() as u64,
+            "statig_transitions_per_sec": best_statig.wall.round() as u64,
+            "ratio": ratio(best_statig.wall, best.wall),
             "bytes_per_machine": bytes_per_machine.round() as u64,
-            "async_only_transitions_per_sec": best_async.round() as u64,
-            "async_only_ratio": ratio(best_async),
+            "cpu_ratio": ratio(best_statig.cpu, best.cpu),
+            "async_only_transitions_per_sec": best_async.wall.round() as u64,
+            "async_only_ratio": ratio(best_statig.wall, best_async.wall),
+            "async_only_cpu_ratio": ratio(best_statig.cpu, best_async.cpu),
         })
     );
 }
