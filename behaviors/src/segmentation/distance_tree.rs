@@ -13,8 +13,6 @@
 //! one room), the boundary between two rooms runs through the narrowest part of the door, and
 //! small obstacles (furniture) are ignored when looking for doors.
 
-use super::components::DisjointSets;
-
 /// Parameters of the distance-tree method.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DistanceTreeParams {
@@ -51,17 +49,9 @@ pub(crate) fn basins(
     params: &DistanceTreeParams,
 ) -> Vec<u32> {
     let n = free.len();
-    // Compact numbering of the free cells (in scan order): the union-find and the per-cell
-    // state only cover free cells, which are a fraction of the frame.
-    const NOT_FREE: u32 = u32::MAX;
-    let mut compact = vec![NOT_FREE; n];
+    // The free cells in scan order; a cell's index here is its compact index.
     let mut cell_of: Vec<u32> = Vec::new();
-    for i in 0..n {
-        if free[i] {
-            compact[i] = cell_of.len() as u32;
-            cell_of.push(i as u32);
-        }
-    }
+    cell_of.extend((0..n as u32).filter(|&i| free[i as usize]));
     let m = cell_of.len();
     // Bucket of each free cell; counting sort, deepest first (stable: scan order in a bucket).
     let keys: Vec<u32> = cell_of
@@ -90,78 +80,144 @@ pub(crate) fn basins(
     let max_half_door = params.max_door_width_m / resolution / 2.0;
     let min_gain = params.min_depth_gain_m / resolution;
     let min_cells = (params.min_basin_m2 / (resolution * resolution)) as u32;
-    let mut sets = DisjointSets::new(m);
-    let mut peak = vec![0f32; m];
-    let mut added = vec![false; m];
-    let mut roots: Vec<u32> = Vec::with_capacity(8);
-    let mut sig: Vec<bool> = Vec::with_capacity(8);
+    // Per cell its basin + 1 (0: not flooded yet); the basins (a few per room) have their own
+    // small union-find, so the per-cell state is this one array.
+    let mut labels = vec![0u32; n];
+    let mut basins = Basins::default();
+    let mut roots = [0u32; 8];
     for &p in &order {
         let pu = cell_of[p as usize] as usize;
         let dp = d2[pu];
         let t = f64::from(dp).sqrt();
-        roots.clear();
-        // The neighbour the flood comes from: the deepest one already flooded.
-        let mut steepest: Option<(u32, u32)> = None;
+        // The flooded neighbours; the flood comes from the deepest one (the first of them in
+        // neighbour order on ties).
+        let mut nr = 0;
+        let (mut from, mut from_d) = (0u32, 0u32);
         // Free cells are never on the padding, so every neighbour is inside the frame.
         for &o in nb {
             let j = pu.wrapping_add_signed(o);
-            let cj = compact[j];
-            if cj != NOT_FREE && added[cj as usize] {
-                roots.push(cj);
-                if steepest.is_none_or(|(d, _)| d2[j] > d) {
-                    steepest = Some((d2[j], cj));
+            let l = labels[j];
+            if l != 0 {
+                if from == 0 || d2[j] > from_d {
+                    (from, from_d) = (l, d2[j]);
                 }
+                roots[nr] = l - 1;
+                nr += 1;
             }
         }
-        added[p as usize] = true;
-        let Some((_, from)) = steepest else {
-            peak[p as usize] = t as f32;
+        if from == 0 {
+            labels[pu] = basins.add(p, t as f32) + 1;
             continue;
-        };
+        }
+        let roots = &mut roots[..nr];
+        let first = basins.find(roots[0]);
+        let mut several = false;
         for x in roots.iter_mut() {
-            *x = sets.find(*x);
+            *x = basins.find(*x);
+            several |= *x != first;
         }
-        roots.sort_unstable();
-        roots.dedup();
-        if roots.len() > 1 {
-            // Basins meet here. Deep-enough basins meeting through a door-wide opening stay
-            // apart; every other basin merges into the deepest of them.
-            roots.sort_unstable_by(|a, b| peak[*b as usize].total_cmp(&peak[*a as usize]));
-            let door = t <= max_half_door;
-            let significant = |root: u32| {
-                let depth = f64::from(peak[root as usize]);
-                door && depth >= params.depth_ratio * t
-                    && depth - t >= min_gain
-                    && sets.size_of_root(root) >= min_cells
-            };
-            sig.clear();
-            sig.extend(roots.iter().map(|&x| significant(x)));
-            let target = sig.iter().position(|&s| s).unwrap_or(0);
-            let keep = peak[roots[target] as usize];
-            let mut root = roots[target];
-            for (k, &other) in roots.iter().enumerate() {
-                if k != target && !sig[k] {
-                    root = sets.union(root, other);
-                    peak[root as usize] = keep;
-                }
-            }
+        if several {
+            basins.meet(roots, t, max_half_door, params.depth_ratio, min_gain, min_cells);
         }
-        let basin = sets.find(from);
-        let keep = peak[basin as usize];
-        let root = sets.union(basin, p);
-        peak[root as usize] = keep;
+        let basin = basins.find(from - 1);
+        basins.size[basin as usize] += 1;
+        labels[pu] = basin + 1;
     }
-    // Every flooded cell belongs to the basin of its set.
-    let mut labels = vec![0u32; n];
-    let mut id_of_root = vec![0u32; m];
+    // Every flooded cell belongs to the basin of its set; ids 1.. in scan order.
+    let mut id_of_root = vec![0u32; basins.parent.len()];
     let mut next = 0;
-    for (ci, &cell) in cell_of.iter().enumerate() {
-        let root = sets.find(ci as u32) as usize;
+    for &cell in &cell_of {
+        let l = &mut labels[cell as usize];
+        let root = basins.find(*l - 1) as usize;
         if id_of_root[root] == 0 {
             next += 1;
             id_of_root[root] = next;
         }
-        labels[cell as usize] = id_of_root[root];
+        *l = id_of_root[root];
     }
     labels
+}
+
+/// The basins of the flood: a union-find over basins with, at each root, the basin's cell
+/// count, depth, and the representative cell (compact index) that a union-find over cells
+/// with union by size would have, which orders basins of equal depth as the cell-level
+/// union-find of earlier versions did (so results do not depend on this bookkeeping).
+#[derive(Default)]
+struct Basins {
+    parent: Vec<u32>,
+    size: Vec<u32>,
+    peak: Vec<f32>,
+    rep: Vec<u32>,
+    /// Scratch: the distinct meeting basins and whether each is significant.
+    meeting: Vec<(u32, bool)>,
+}
+
+impl Basins {
+    /// A new basin of one cell (compact index `cell`) at depth `peak`; returns its index.
+    fn add(&mut self, cell: u32, peak: f32) -> u32 {
+        let b = self.parent.len() as u32;
+        self.parent.push(b);
+        self.size.push(1);
+        self.peak.push(peak);
+        self.rep.push(cell);
+        b
+    }
+
+    fn find(&mut self, mut b: u32) -> u32 {
+        while self.parent[b as usize] != b {
+            let p = self.parent[b as usize];
+            self.parent[b as usize] = self.parent[p as usize];
+            b = self.parent[b as usize];
+        }
+        b
+    }
+
+    /// Joins root `other` into root `root` (the merged basin keeps `root`'s depth).
+    fn join(&mut self, root: u32, other: u32) {
+        let (r, o) = (root as usize, other as usize);
+        if self.size[o] > self.size[r] {
+            self.rep[r] = self.rep[o];
+        }
+        self.size[r] += self.size[o];
+        self.parent[o] = root;
+    }
+
+    /// Basins `roots` (several distinct roots) meet at depth `t`. Deep-enough basins meeting
+    /// through a door-wide opening stay apart; every other basin merges into the deepest of
+    /// them.
+    fn meet(
+        &mut self,
+        roots: &mut [u32],
+        t: f64,
+        max_half_door: f64,
+        ratio: f64,
+        min_gain: f64,
+        min_cells: u32,
+    ) {
+        roots.sort_unstable_by_key(|&r| self.rep[r as usize]);
+        let mut meeting = std::mem::take(&mut self.meeting);
+        meeting.clear();
+        let door = t <= max_half_door;
+        for (k, &r) in roots.iter().enumerate() {
+            if k > 0 && roots[k - 1] == r {
+                continue;
+            }
+            let depth = f64::from(self.peak[r as usize]);
+            let significant = door
+                && depth >= ratio * t
+                && depth - t >= min_gain
+                && self.size[r as usize] >= min_cells;
+            meeting.push((r, significant));
+        }
+        // Deepest first; equal depths by representative (a stable sort of the sorted list).
+        meeting.sort_by(|a, b| self.peak[b.0 as usize].total_cmp(&self.peak[a.0 as usize]));
+        let target = meeting.iter().position(|m| m.1).unwrap_or(0);
+        let root = meeting[target].0;
+        for (k, &(other, significant)) in meeting.iter().enumerate() {
+            if k != target && !significant {
+                self.join(root, other);
+            }
+        }
+        self.meeting = meeting;
+    }
 }

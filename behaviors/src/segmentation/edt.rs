@@ -1,46 +1,122 @@
-//! Squared Euclidean distances for segmentation, from the shared exact transform in
-//! [`roomtour_core::grid::distance`] (whole squared cell distances compare exactly).
+//! Exact squared Euclidean distance transform for segmentation, in whole cells² (which compare
+//! exactly), in linear time: a column pass (rows to the nearest closed cell in the same column)
+//! and, per row, the lower envelope of parabolas (Meijster, Roerdink & Hesselink 2000) in
+//! integer arithmetic.
+//!
+//! The row pass works run by run: for a cell in a run of open cells, no column beyond the closed
+//! cells that end the run can be nearer than those closed cells themselves, so each run is an
+//! envelope problem of its own and closed cells cost nothing but the column pass.
 
-use roomtour_core::grid::distance::distance_to_mask;
-
-/// Squared Euclidean distance (in cells²) from every cell to the nearest cell where `blocked`
-/// is true; cells outside the image count as blocked.
-///
-/// The shared transform treats the outside as open, so the mask is framed by one blocked cell
-/// when any free cell lies on the image edge (segmentation frames are already padded).
-pub(crate) fn squared_distance(width: usize, height: usize, blocked: &[bool]) -> Vec<u32> {
-    let edge_free = (0..width).any(|c| !blocked[c] || !blocked[(height - 1) * width + c])
-        || (0..height).any(|r| !blocked[r * width] || !blocked[r * width + width - 1]);
-    let (w, h, framed);
-    let mask: &[bool] = if edge_free {
-        (w, h) = (width + 2, height + 2);
-        let mut m = vec![true; w * h];
-        for r in 0..height {
-            m[(r + 1) * w + 1..(r + 1) * w + 1 + width]
-                .copy_from_slice(&blocked[r * width..(r + 1) * width]);
+/// Squared Euclidean distance (in cells²) from every cell to the nearest cell where `open` is
+/// false (0 on those cells); cells outside the image count as closed.
+pub(crate) fn squared_distance(width: usize, height: usize, open: &[bool]) -> Vec<u32> {
+    let n = width * height;
+    let mut out = vec![0u32; n];
+    if n == 0 || open.len() != n {
+        return out;
+    }
+    // Column pass, downwards then upwards: rows to the nearest closed cell (or the outside).
+    for (o, &f) in out[..width].iter_mut().zip(&open[..width]) {
+        *o = u32::from(f);
+    }
+    for r in 1..height {
+        let (prev, cur) = out[(r - 1) * width..(r + 1) * width].split_at_mut(width);
+        for ((o, &p), &f) in cur.iter_mut().zip(prev.iter()).zip(&open[r * width..]) {
+            *o = (p + 1) * u32::from(f);
         }
-        framed = m;
-        &framed
-    } else {
-        (w, h) = (width, height);
-        blocked
-    };
-    let Ok(field) = distance_to_mask(w, h, mask) else {
-        // The mask has exactly w × h cells by construction.
-        return vec![0; width * height];
-    };
-    let values = field.values();
-    let mut out = Vec::with_capacity(width * height);
-    let (dx, dy) = if edge_free { (1, 1) } else { (0, 0) };
-    for r in 0..height {
-        let row = &values[(r + dy) * w + dx..(r + dy) * w + dx + width];
-        // Distances are square roots of whole numbers; squaring and rounding restores them.
-        out.extend(row.iter().map(|&d| {
-            let d = f64::from(d);
-            (d * d).round().min(f64::from(u32::MAX)) as u32
-        }));
+    }
+    for o in &mut out[(height - 1) * width..] {
+        *o = (*o).min(1);
+    }
+    for r in (0..height - 1).rev() {
+        let (cur, next) = out[r * width..(r + 2) * width].split_at_mut(width);
+        for (o, &nx) in cur.iter_mut().zip(next.iter()) {
+            *o = (*o).min(nx + 1);
+        }
+    }
+    // Row pass, one run of open cells at a time.
+    let mut env = Envelope::default();
+    for row in out.chunks_exact_mut(width) {
+        let mut c = 0;
+        while c < width {
+            if row[c] == 0 {
+                c += 1;
+                continue;
+            }
+            let start = c;
+            while c < width && row[c] != 0 {
+                c += 1;
+            }
+            env.run(&mut row[start..c]);
+        }
     }
     out
+}
+
+/// Scratch space of the row pass.
+#[derive(Default)]
+struct Envelope {
+    /// g² per position of the run framed by its two closed cells (0 at both ends).
+    f: Vec<i64>,
+    /// Positions of the parabolas of the envelope.
+    site: Vec<usize>,
+    /// First position where each parabola of the envelope is the lowest.
+    from: Vec<usize>,
+}
+
+impl Envelope {
+    /// Replaces the column distances `g` of one run of open cells (closed or outside cells on
+    /// both sides) with the squared Euclidean distances.
+    fn run(&mut self, g: &mut [u32]) {
+        let m = g.len() + 2;
+        self.f.clear();
+        self.f.push(0);
+        self.f.extend(g.iter().map(|&x| i64::from(x) * i64::from(x)));
+        self.f.push(0);
+        let f = &self.f;
+        let at = |x: usize, i: usize| {
+            let d = x as i64 - i as i64;
+            d * d + f[i]
+        };
+        self.site.clear();
+        self.from.clear();
+        self.site.push(0);
+        self.from.push(0);
+        for u in 1..m {
+            while let (Some(&s), Some(&t)) = (self.site.last(), self.from.last()) {
+                if at(t, s) > at(t, u) {
+                    self.site.pop();
+                    self.from.pop();
+                } else {
+                    break;
+                }
+            }
+            match self.site.last() {
+                None => {
+                    self.site.push(u);
+                    self.from.push(0);
+                }
+                Some(&s) => {
+                    // First position where parabola u is strictly lower than parabola s.
+                    let (si, ui) = (s as i64, u as i64);
+                    let num = ui * ui - si * si + f[u] - f[s];
+                    let w = 1 + num.div_euclid(2 * (ui - si));
+                    if w < m as i64 {
+                        self.site.push(u);
+                        self.from.push(w as usize);
+                    }
+                }
+            }
+        }
+        // Positions 1..m-1 are the run's cells; walk the envelope from the right.
+        let mut k = self.site.len() - 1;
+        for x in (1..m - 1).rev() {
+            while self.from[k] > x {
+                k -= 1;
+            }
+            g[x - 1] = u32::try_from(at(x, self.site[k])).unwrap_or(u32::MAX);
+        }
+    }
 }
 
 #[cfg(test)]
@@ -49,7 +125,7 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
-    fn brute(width: usize, height: usize, blocked: &[bool]) -> Vec<u32> {
+    fn brute(width: usize, height: usize, open: &[bool]) -> Vec<u32> {
         let mut out = vec![0; width * height];
         for r in 0..height {
             for c in 0..width {
@@ -61,7 +137,7 @@ mod tests {
                 let mut best = b * b;
                 for r2 in 0..height {
                     for c2 in 0..width {
-                        if blocked[r2 * width + c2] {
+                        if !open[r2 * width + c2] {
                             let (dr, dc) = (ri - r2 as i64, ci - c2 as i64);
                             best = best.min(dr * dr + dc * dc);
                         }
@@ -76,8 +152,8 @@ mod tests {
     proptest! {
         #[test]
         fn matches_brute_force(w in 1usize..14, h in 1usize..14, bits in proptest::collection::vec(any::<u8>(), 196)) {
-            let blocked: Vec<bool> = (0..w * h).map(|i| bits[i] < 40).collect();
-            prop_assert_eq!(squared_distance(w, h, &blocked), brute(w, h, &blocked));
+            let open: Vec<bool> = (0..w * h).map(|i| bits[i] >= 40).collect();
+            prop_assert_eq!(squared_distance(w, h, &open), brute(w, h, &open));
         }
     }
 }

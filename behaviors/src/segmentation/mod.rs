@@ -18,6 +18,7 @@ mod level_tree;
 mod merge;
 pub mod morphological;
 mod output;
+mod phases;
 mod rooms;
 mod wavefront;
 
@@ -28,11 +29,13 @@ use roomtour_core::grid::OccupancyGrid;
 use serde::{Deserialize, Serialize};
 
 use frame::Frame;
+use phases::Laps;
 
 pub use distance_threshold::DistanceThresholdParams;
 pub use distance_tree::DistanceTreeParams;
 pub use morphological::MorphologicalParams;
 pub use output::{OutputError, picture_png, write_labels_png, write_picture_png};
+pub use phases::PhaseTimes;
 pub use rooms::{MetricBox, PixelBox, Room};
 
 /// A segmentation method.
@@ -161,6 +164,16 @@ pub fn segment(grid: &OccupancyGrid, method: Method) -> Segmentation {
 
 /// Segments `grid` with `method` and `params`.
 pub fn segment_with(grid: &OccupancyGrid, method: Method, params: &Params) -> Segmentation {
+    segment_timed(grid, method, params).0
+}
+
+/// Segments `grid` with `method` and `params`, and says how long each phase took.
+pub fn segment_timed(
+    grid: &OccupancyGrid,
+    method: Method,
+    params: &Params,
+) -> (Segmentation, PhaseTimes) {
+    let mut laps = Laps::start();
     let (gw, gh) = (grid.width(), grid.height());
     let res = grid.resolution();
     let empty = Segmentation {
@@ -172,27 +185,35 @@ pub fn segment_with(grid: &OccupancyGrid, method: Method, params: &Params) -> Se
         rooms: Vec::new(),
     };
     let Some(frame) = Frame::new(grid) else {
-        return empty;
+        return (empty, laps.finish());
     };
+    laps.lap("frame");
     let cells_of = |m2: f64| (m2 / (res * res)).ceil() as u64;
     let (labels, count) = match method {
         Method::Morphological => {
             let mut labels = morphological::seeds(&frame, res, &params.morphological);
+            laps.lap("seeds");
             wavefront::grow(&frame.nb, &frame.free, &mut labels);
+            laps.lap("grow");
             let min_pocket = params.morphological.lower_m2 / (res * res);
             let count = pockets_to_rooms(frame.w, frame.h, &frame.free, &mut labels, min_pocket);
             (labels, count)
         }
         Method::DistanceTree | Method::Distance => {
-            distance_labels(&frame, method, res, params, cells_of)
+            distance_labels(&frame, method, res, params, cells_of, &mut laps)
         }
     };
+    laps.lap("labels");
     let rooms = rooms::describe(grid, &frame, &labels, count);
-    Segmentation {
-        labels: frame.paste(&labels, gw, gh),
+    laps.lap("rooms");
+    let labels = frame.paste(&labels, gw, gh);
+    laps.lap("paste");
+    let seg = Segmentation {
+        labels,
         rooms,
         ..empty
-    }
+    };
+    (seg, laps.finish())
 }
 
 /// The distance-based methods: furniture islands opened, distance map, regions, merging,
@@ -203,6 +224,7 @@ fn distance_labels(
     res: f64,
     params: &Params,
     cells_of: impl Fn(f64) -> u64,
+    laps: &mut Laps,
 ) -> (Vec<u32>, u32) {
     let (w, h) = (frame.w, frame.h);
     let blocked: Vec<bool> = frame.free.iter().map(|f| !f).collect();
@@ -223,8 +245,9 @@ fn distance_labels(
         .zip(&islands.id)
         .map(|(f, &id)| *f || furniture[id as usize])
         .collect();
-    let closed: Vec<bool> = open.iter().map(|o| !o).collect();
-    let d2 = edt::squared_distance(w, h, &closed);
+    laps.lap("furniture");
+    let d2 = edt::squared_distance(w, h, &open);
+    laps.lap("edt");
     let mut labels = if method == Method::Distance {
         let mut seeds = distance_threshold::seeds(frame, &open, &d2, res, &params.distance);
         wavefront::grow(&frame.nb, &open, &mut seeds);
@@ -232,6 +255,7 @@ fn distance_labels(
     } else {
         distance_tree::basins(&frame.nb, &open, &d2, res, &params.distance_tree)
     };
+    laps.lap("regions");
     let min_pocket = params.min_room_m2 / (res * res);
     let count = pockets_to_rooms(frame.w, frame.h, &open, &mut labels, min_pocket);
     let rules = merge::MergeRules {
@@ -244,7 +268,9 @@ fn distance_labels(
             u64::MAX
         },
     };
+    laps.lap("pockets");
     let count = merge::merge_regions(w, h, &mut labels, count, rules);
+    laps.lap("merge");
     absorb_enclosed_obstacles(frame, &islands, &open, &d2, &mut labels, count);
     // Regions that are only furniture (islands with no free cell) cannot be rooms.
     let count = drop_rooms_without_free_cells(&frame.free, &mut labels, count);

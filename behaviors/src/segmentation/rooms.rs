@@ -66,71 +66,89 @@ pub(crate) fn describe(
 ) -> Vec<Room> {
     let res = grid.resolution();
     let k = count as usize + 1;
-    let n = frame.w * frame.h;
+    let (w, h) = (frame.w, frame.h);
+    let n = w * h;
+    const NONE: usize = usize::MAX;
     let mut cells = vec![0u64; k];
-    let mut sum_c = vec![0f64; k];
-    let mut sum_r = vec![0f64; k];
+    let mut sum_c = vec![0u64; k];
+    let mut sum_r = vec![0u64; k];
     let mut bbox = vec![[usize::MAX, usize::MAX, 0usize, 0usize]; k];
+    let mut first_free = vec![NONE; k];
     let mut touching: Vec<Vec<u32>> = vec![Vec::new(); k];
     // A cell is "inside" if it is free, labelled, and its 4-neighbours share its label.
-    let mut blocked = vec![true; n];
-    let (up, down) = (frame.nb[1], frame.nb[6]);
-    for i in 0..n {
-        let l = labels[i] as usize;
-        if l == 0 {
-            continue;
-        }
-        // Labelled cells are never on the padding: all neighbours are inside the frame.
-        let (c, r) = frame.image_cell(i);
-        cells[l] += 1;
-        sum_c[l] += c as f64 + 0.5;
-        sum_r[l] += r as f64 + 0.5;
-        let b = &mut bbox[l];
-        b[0] = b[0].min(c);
-        b[1] = b[1].min(r);
-        b[2] = b[2].max(c);
-        b[3] = b[3].max(r);
-        let mut interior = frame.free[i];
-        for &o in &frame.nb {
-            let m = labels[i.wrapping_add_signed(o)];
-            if m as usize != l {
-                if o == up || o == down || o == -1 || o == 1 {
-                    interior = false;
-                }
-                if m != 0 && !touching[l].contains(&m) {
-                    touching[l].push(m);
+    let mut inside = vec![false; n];
+    let mut last_pair = (0u32, 0u32);
+    // Labelled cells are never on the padding, so the padding rows and columns are skipped and
+    // every neighbour of a visited cell is inside the frame.
+    for fr in 1..h.saturating_sub(1) {
+        let r = fr - 1 + frame.row0;
+        for fc in 1..w - 1 {
+            let i = fr * w + fc;
+            let l = labels[i];
+            if l == 0 {
+                continue;
+            }
+            let li = l as usize;
+            let c = fc - 1 + frame.col0;
+            cells[li] += 1;
+            sum_c[li] += c as u64;
+            sum_r[li] += r as u64;
+            let b = &mut bbox[li];
+            b[0] = b[0].min(c);
+            b[1] = b[1].min(r);
+            b[2] = b[2].max(c);
+            b[3] = b[3].max(r);
+            let free = frame.free[i];
+            if free && first_free[li] == NONE {
+                first_free[li] = i;
+            }
+            let (left, right, up, down) = (labels[i - 1], labels[i + 1], labels[i - w], labels[i + w]);
+            inside[i] = free && left == l && right == l && up == l && down == l;
+            // Each touching pair of cells is seen once, from its first cell in scan order.
+            for m in [right, labels[i + w - 1], down, labels[i + w + 1]] {
+                if m != l && m != 0 && (l, m) != last_pair {
+                    last_pair = (l, m);
+                    if !touching[li].contains(&m) {
+                        touching[li].push(m);
+                        touching[m as usize].push(l);
+                    }
                 }
             }
         }
-        blocked[i] = !interior;
     }
-    let dist = edt::squared_distance(frame.w, frame.h, &blocked);
-    // Deepest interior free cell per room; a room without one falls back to its first free
-    // cell (every room has free cells: labels only spread from free cells).
-    let mut best: Vec<Option<(u32, usize)>> = vec![None; k];
-    let mut fallback: Vec<Option<usize>> = vec![None; k];
-    for i in 0..n {
-        let l = labels[i] as usize;
-        if l == 0 || !frame.free[i] {
-            continue;
-        }
-        if fallback[l].is_none() {
-            fallback[l] = Some(i);
-        }
-        if !blocked[i] && best[l].is_none_or(|(d, _)| dist[i] > d) {
-            best[l] = Some((dist[i], i));
+    let dist = edt::squared_distance(w, h, &inside);
+    // Deepest inside cell per room (first in scan order on ties); a room without one falls
+    // back to its first free cell (every room has free cells: labels only spread from free
+    // cells).
+    let mut best: Vec<(u32, usize)> = vec![(0, NONE); k];
+    for (i, &d) in dist.iter().enumerate() {
+        if d > 0 {
+            let l = labels[i] as usize;
+            if d > best[l].0 {
+                best[l] = (d, i);
+            }
         }
     }
+    drop(dist);
+    drop(inside);
     (1..k)
         .map(|l| {
             let area_m2 = cells[l] as f64 * res * res;
             let cn = cells[l].max(1) as f64;
-            let centroid = grid.transform().cell_to_world(sum_c[l] / cn, sum_r[l] / cn);
+            // Cell centres are at +0.5; the sums of c + 0.5 are exact in f64, as before.
+            let centroid = grid.transform().cell_to_world(
+                (sum_c[l] as f64 + 0.5 * cn) / cn,
+                (sum_r[l] as f64 + 0.5 * cn) / cn,
+            );
             let (clear, ci) = match best[l] {
-                Some((d, i)) => (f64::from(d).sqrt() * res, Some(i)),
-                None => (0.0, fallback[l]),
+                (d, i) if i != NONE => (f64::from(d).sqrt() * res, i),
+                _ => (0.0, first_free[l]),
             };
-            let (cc, cr) = ci.map(|i| frame.image_cell(i)).unwrap_or((0, 0));
+            let (cc, cr) = if ci == NONE {
+                (0, 0)
+            } else {
+                frame.image_cell(ci)
+            };
             let centre = grid.cell_center(cc, cr);
             let b = bbox[l];
             let corners = [
