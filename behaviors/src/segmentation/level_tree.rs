@@ -3,8 +3,6 @@
 //! cells in decreasing level, so all levels cost about as much as one connected-components
 //! labelling.
 
-use super::components::DisjointSets;
-
 /// No node.
 pub(crate) const NONE: u32 = u32::MAX;
 
@@ -28,9 +26,14 @@ pub(crate) struct LevelTree {
 impl LevelTree {
     /// Builds the tree of `levels` (a padded frame: cells with level > 0 are never on the outer
     /// ring) with 8-neighbour offsets `nb`.
+    ///
+    /// The union-find runs over components, not cells: a component is born at the first cell
+    /// that has no flooded neighbour, and every cell keeps one slot: its component while its
+    /// own level is being flooded, its region (node) afterwards.
     pub(crate) fn new(nb: &[isize; 8], levels: &[u32], max_level: u32) -> LevelTree {
         let n = levels.len();
         let top = max_level as usize;
+        let level_of = |i: usize| (levels[i] as usize).min(top);
         let mut count = vec![0usize; top + 2];
         for &l in levels {
             count[(l as usize).min(top)] += 1;
@@ -50,59 +53,117 @@ impl LevelTree {
                 fill[k] += 1;
             }
         }
-        let mut sets = DisjointSets::new(n);
-        let mut added = vec![false; n];
-        let mut roots: Vec<u32> = Vec::new();
-        let mut node_of_root = vec![NONE; n];
-        let mut entry = vec![NONE; n];
+        drop(fill);
+        let mut slot = vec![NONE; n];
+        let mut comps = Components::default();
+        // Per node, a component it belongs to (to find its region one level lower).
+        let mut node_comp: Vec<u32> = Vec::new();
+        let mut node_of_root: Vec<u32> = Vec::new();
+        let mut live: Vec<u32> = Vec::new();
         let mut nodes: Vec<Node> = Vec::new();
-        let mut prev_level: Vec<(u32, u32)> = Vec::new(); // (node, representative cell)
-        let mut this_level: Vec<(u32, u32)> = Vec::new();
+        let mut prev_level: Vec<u32> = Vec::new(); // nodes of the level above
         for k in (1..=top).rev() {
             let cells = &order[start[k]..start[k] + count[k]];
             for &p in cells {
                 let pu = p as usize;
-                added[pu] = true;
-                roots.push(p);
+                let mut root = NONE;
                 for &o in nb {
                     let j = pu.wrapping_add_signed(o);
-                    if added[j] {
-                        sets.union(p, j as u32);
+                    let s = slot[j];
+                    if s == NONE {
+                        continue;
                     }
+                    let comp = if level_of(j) == k {
+                        s
+                    } else {
+                        node_comp[s as usize]
+                    };
+                    let r = comps.find(comp);
+                    root = if root == NONE { r } else { comps.union(root, r) };
                 }
+                if root == NONE {
+                    root = comps.add();
+                    node_of_root.push(NONE);
+                    live.push(root);
+                } else {
+                    comps.size[root as usize] += 1;
+                }
+                slot[pu] = root;
             }
             if cells.is_empty() && prev_level.is_empty() {
                 continue;
             }
-            roots.retain(|&r| sets.find(r) == r);
-            this_level.clear();
-            for &r in &roots {
-                let id = nodes.len() as u32;
+            live.retain(|&r| comps.parent[r as usize] == r);
+            let first = nodes.len() as u32;
+            for &r in &live {
+                node_of_root[r as usize] = nodes.len() as u32;
                 nodes.push(Node {
-                    area: sets.size_of_root(r),
+                    area: comps.size[r as usize],
                     parent: NONE,
                 });
-                node_of_root[r as usize] = id;
-                this_level.push((id, r));
+                node_comp.push(r);
             }
-            for &(child, rep) in &prev_level {
-                let root = sets.find(rep);
+            for &child in &prev_level {
+                let root = comps.find(node_comp[child as usize]);
                 nodes[child as usize].parent = node_of_root[root as usize];
             }
             for &p in cells {
-                let root = sets.find(p);
-                entry[p as usize] = node_of_root[root as usize];
+                let root = comps.find(slot[p as usize]);
+                slot[p as usize] = node_of_root[root as usize];
             }
-            std::mem::swap(&mut prev_level, &mut this_level);
+            prev_level.clear();
+            prev_level.extend(first..nodes.len() as u32);
         }
-        LevelTree { nodes, entry }
+        LevelTree { nodes, entry: slot }
     }
 
     /// Labels every cell with `owner` of its entry region (0 where it has none).
-    pub(crate) fn paint(&self, owner: &[u32]) -> Vec<u32> {
-        self.entry
-            .iter()
-            .map(|&e| if e == NONE { 0 } else { owner[e as usize] })
-            .collect()
+    pub(crate) fn paint(self, owner: &[u32]) -> Vec<u32> {
+        let mut labels = self.entry;
+        for e in &mut labels {
+            *e = if *e == NONE { 0 } else { owner[*e as usize] };
+        }
+        labels
+    }
+}
+
+/// Union-find over components with union by size; `size` is the cell count at a root.
+#[derive(Default)]
+struct Components {
+    parent: Vec<u32>,
+    size: Vec<u32>,
+}
+
+impl Components {
+    /// A new component of one cell.
+    fn add(&mut self) -> u32 {
+        let c = self.parent.len() as u32;
+        self.parent.push(c);
+        self.size.push(1);
+        c
+    }
+
+    fn find(&mut self, mut c: u32) -> u32 {
+        while self.parent[c as usize] != c {
+            let p = self.parent[c as usize];
+            self.parent[c as usize] = self.parent[p as usize];
+            c = self.parent[c as usize];
+        }
+        c
+    }
+
+    /// Joins two roots; returns the new root.
+    fn union(&mut self, a: u32, b: u32) -> u32 {
+        if a == b {
+            return a;
+        }
+        let (big, small) = if self.size[a as usize] >= self.size[b as usize] {
+            (a, b)
+        } else {
+            (b, a)
+        };
+        self.parent[small as usize] = big;
+        self.size[big as usize] += self.size[small as usize];
+        big
     }
 }

@@ -48,61 +48,41 @@ impl Default for MorphologicalParams {
 /// Chessboard distance from each cell of a padded frame to the nearest obstacle (a non-free
 /// cell that is not padding), capped at `cap`: the padding counts as free, as the outside of
 /// the image does for OpenCV's erosion (the image edge does not erode).
+///
+/// Two chamfer sweeps with unit steps, which are exact for the chessboard metric on a
+/// rectangle. The padding ring itself keeps `cap`: a shortest chessboard path between two cells
+/// inside the ring never needs to leave the rectangle they span.
 pub(crate) fn chessboard_distance(frame: &Frame, cap: u32) -> Vec<u32> {
     let (w, h) = (frame.w, frame.h);
-    let mut d: Vec<u32> = (0..w * h)
-        .map(|i| {
-            if frame.free[i] || frame.pad[i] {
-                cap
-            } else {
-                0
-            }
-        })
+    let mut d: Vec<u32> = frame
+        .free
+        .iter()
+        .zip(&frame.pad)
+        .map(|(&f, &p)| if f || p { cap } else { 0 })
         .collect();
-    for r in 0..h {
-        for c in 0..w {
-            let i = r * w + c;
-            if d[i] == 0 {
-                continue;
-            }
-            let mut m = d[i];
-            if c > 0 {
-                m = m.min(d[i - 1] + 1);
-            }
-            if r > 0 {
-                let up = i - w;
-                m = m.min(d[up] + 1);
-                if c > 0 {
-                    m = m.min(d[up - 1] + 1);
-                }
-                if c + 1 < w {
-                    m = m.min(d[up + 1] + 1);
-                }
-            }
-            d[i] = m;
+    if w < 3 || h < 3 {
+        return d;
+    }
+    // Per row: the smallest of the three cells above (or below) plus one, then the sweep along
+    // the row. Obstacles stay 0 because every step only lowers values.
+    let mut near = vec![0u32; w];
+    for r in 1..h - 1 {
+        let (above, rest) = d[(r - 1) * w..(r + 1) * w].split_at_mut(w);
+        for c in 1..w - 1 {
+            near[c] = above[c - 1].min(above[c]).min(above[c + 1]).saturating_add(1);
+        }
+        let row = rest;
+        for c in 1..w - 1 {
+            row[c] = row[c].min(near[c]).min(row[c - 1].saturating_add(1));
         }
     }
-    for r in (0..h).rev() {
-        for c in (0..w).rev() {
-            let i = r * w + c;
-            if d[i] == 0 {
-                continue;
-            }
-            let mut m = d[i];
-            if c + 1 < w {
-                m = m.min(d[i + 1] + 1);
-            }
-            if r + 1 < h {
-                let down = i + w;
-                m = m.min(d[down] + 1);
-                if c > 0 {
-                    m = m.min(d[down - 1] + 1);
-                }
-                if c + 1 < w {
-                    m = m.min(d[down + 1] + 1);
-                }
-            }
-            d[i] = m;
+    for r in (1..h - 1).rev() {
+        let (row, below) = d[r * w..(r + 2) * w].split_at_mut(w);
+        for c in 1..w - 1 {
+            near[c] = below[c - 1].min(below[c]).min(below[c + 1]).saturating_add(1);
+        }
+        for c in (1..w - 1).rev() {
+            row[c] = row[c].min(near[c]).min(row[c + 1].saturating_add(1));
         }
     }
     d
@@ -113,18 +93,13 @@ pub(crate) fn chessboard_distance(frame: &Frame, cap: u32) -> Vec<u32> {
 pub(crate) fn seeds(frame: &Frame, resolution: f64, params: &MorphologicalParams) -> Vec<u32> {
     let passes = params.passes.max(1);
     let cell_area = resolution * resolution;
-    let cd = chessboard_distance(frame, passes + 1);
+    let mut levels = chessboard_distance(frame, passes.saturating_add(1));
     // Level of a free cell: the last pass it survives (0: eroded by the first pass).
-    let levels: Vec<u32> = (0..frame.w * frame.h)
-        .map(|i| {
-            if frame.free[i] {
-                cd[i].saturating_sub(1).min(passes)
-            } else {
-                0
-            }
-        })
-        .collect();
+    for (l, &f) in levels.iter_mut().zip(&frame.free) {
+        *l = if f { l.saturating_sub(1).min(passes) } else { 0 };
+    }
     let tree = LevelTree::new(&frame.nb, &levels, passes);
+    drop(levels);
     // Top-down (pass 1 first): a region is saved if in range and no ancestor was saved.
     // Parents are created after their children, so walking the nodes backwards visits every
     // parent first. `owner` holds the seed id of the region or of its saved ancestor.
