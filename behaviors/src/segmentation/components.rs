@@ -42,12 +42,6 @@ impl DisjointSets {
         self.size[big as usize] += self.size[small as usize];
         big
     }
-
-    /// Number of elements in the set whose representative is `root`.
-    #[inline]
-    pub(crate) fn size_of_root(&self, root: u32) -> u32 {
-        self.size[root as usize]
-    }
 }
 
 /// Labels the 8-connected components of the cells where `mask` is true with 1, 2, … in scan

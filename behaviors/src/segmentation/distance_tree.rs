@@ -117,7 +117,14 @@ pub(crate) fn basins(
             several |= *x != first;
         }
         if several {
-            basins.meet(roots, t, max_half_door, params.depth_ratio, min_gain, min_cells);
+            basins.meet(
+                roots,
+                t,
+                max_half_door,
+                params.depth_ratio,
+                min_gain,
+                min_cells,
+            );
         }
         let basin = basins.find(from - 1);
         basins.size[basin as usize] += 1;

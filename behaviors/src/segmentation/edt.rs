@@ -71,7 +71,8 @@ impl Envelope {
         let m = g.len() + 2;
         self.f.clear();
         self.f.push(0);
-        self.f.extend(g.iter().map(|&x| i64::from(x) * i64::from(x)));
+        self.f
+            .extend(g.iter().map(|&x| i64::from(x) * i64::from(x)));
         self.f.push(0);
         let f = &self.f;
         let at = |x: usize, i: usize| {

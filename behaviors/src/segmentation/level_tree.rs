@@ -79,7 +79,11 @@ impl LevelTree {
                         node_comp[s as usize]
                     };
                     let r = comps.find(comp);
-                    root = if root == NONE { r } else { comps.union(root, r) };
+                    root = if root == NONE {
+                        r
+                    } else {
+                        comps.union(root, r)
+                    };
                 }
                 if root == NONE {
                     root = comps.add();

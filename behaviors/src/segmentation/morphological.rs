@@ -69,7 +69,10 @@ pub(crate) fn chessboard_distance(frame: &Frame, cap: u32) -> Vec<u32> {
     for r in 1..h - 1 {
         let (above, rest) = d[(r - 1) * w..(r + 1) * w].split_at_mut(w);
         for c in 1..w - 1 {
-            near[c] = above[c - 1].min(above[c]).min(above[c + 1]).saturating_add(1);
+            near[c] = above[c - 1]
+                .min(above[c])
+                .min(above[c + 1])
+                .saturating_add(1);
         }
         let row = rest;
         for c in 1..w - 1 {
@@ -79,7 +82,10 @@ pub(crate) fn chessboard_distance(frame: &Frame, cap: u32) -> Vec<u32> {
     for r in (1..h - 1).rev() {
         let (row, below) = d[r * w..(r + 2) * w].split_at_mut(w);
         for c in 1..w - 1 {
-            near[c] = below[c - 1].min(below[c]).min(below[c + 1]).saturating_add(1);
+            near[c] = below[c - 1]
+                .min(below[c])
+                .min(below[c + 1])
+                .saturating_add(1);
         }
         for c in (1..w - 1).rev() {
             row[c] = row[c].min(near[c]).min(row[c + 1].saturating_add(1));
@@ -96,7 +102,11 @@ pub(crate) fn seeds(frame: &Frame, resolution: f64, params: &MorphologicalParams
     let mut levels = chessboard_distance(frame, passes.saturating_add(1));
     // Level of a free cell: the last pass it survives (0: eroded by the first pass).
     for (l, &f) in levels.iter_mut().zip(&frame.free) {
-        *l = if f { l.saturating_sub(1).min(passes) } else { 0 };
+        *l = if f {
+            l.saturating_sub(1).min(passes)
+        } else {
+            0
+        };
     }
     let tree = LevelTree::new(&frame.nb, &levels, passes);
     drop(levels);

@@ -102,7 +102,8 @@ pub(crate) fn describe(
             if free && first_free[li] == NONE {
                 first_free[li] = i;
             }
-            let (left, right, up, down) = (labels[i - 1], labels[i + 1], labels[i - w], labels[i + w]);
+            let (left, right, up, down) =
+                (labels[i - 1], labels[i + 1], labels[i - w], labels[i + w]);
             inside[i] = free && left == l && right == l && up == l && down == l;
             // Each touching pair of cells is seen once, from its first cell in scan order.
             for m in [right, labels[i + w - 1], down, labels[i + w + 1]] {
