@@ -4,6 +4,7 @@ pub mod check;
 pub mod graph;
 pub mod plan;
 pub mod run;
+pub mod run_ros2;
 pub mod schema;
 pub mod segment;
 pub mod view;

@@ -101,6 +101,9 @@ pub struct Args {
     /// The live viewer (`--viewer [ADDR]`, `--viewer-token TOKEN`).
     #[command(flatten)]
     pub viewer: super::view::RunViewerArgs,
+    /// The ROS 2 robot (`--nav ros2`): domain, namespace, timeout, detection topics.
+    #[command(flatten, next_help_heading = "ROS 2 (--nav ros2)")]
+    pub ros2: super::run_ros2::Ros2Args,
 }
 
 /// The robot the mission runs against.
@@ -109,6 +112,8 @@ pub enum Backend {
     Sim(Simulator),
     /// The mock.
     Mock(MockRobot),
+    /// A ROS 2 robot running Nav2.
+    Ros2(super::run_ros2::Ros2Backend),
 }
 
 /// A mission ready to start.
@@ -160,11 +165,21 @@ fn load_world(args: &Args, map: &OccupancyGrid) -> Result<World, CliError> {
     Ok(world)
 }
 
-/// Loads everything `run` needs; any problem is invalid input (exit status 2).
+/// Loads everything `run` needs; any problem is invalid input (exit status 2). For `--nav
+/// ros2`, connect first ([`super::run_ros2::connect`]) and use [`prepare_with`].
 pub fn prepare(args: &Args) -> Result<Session, CliError> {
-    let map = match &args.map {
-        Some(path) => load_map(path, &LoadOptions::default()),
-        None => load_map_bytes(
+    prepare_with(args, None)
+}
+
+/// [`prepare`] with the ROS 2 robot already connected (`--nav ros2`).
+pub fn prepare_with(
+    args: &Args,
+    mut ros2: Option<super::run_ros2::Connection>,
+) -> Result<Session, CliError> {
+    let map = match (&ros2, &args.map) {
+        (Some(c), _) => Ok(c.map.clone()),
+        (None, Some(path)) => load_map(path, &LoadOptions::default()),
+        (None, None) => load_map_bytes(
             Path::new(DEFAULT_MAP),
             DEFAULT_MAP_YAML,
             DEFAULT_MAP_IMAGE,
@@ -215,10 +230,16 @@ pub fn prepare(args: &Args) -> Result<Session, CliError> {
             )
         }
         Nav::Ros2 => {
-            return Err(CliError::Input(
-                "--nav ros2: the ROS 2 backend is not wired into `roomtour run` in this build"
-                    .into(),
-            ));
+            let Some(c) = ros2.take() else {
+                return Err(CliError::Input(
+                    "--nav ros2: connect to the robot first (run_ros2::connect)".into(),
+                ));
+            };
+            (
+                Backend::Ros2(c.backend),
+                c.robot,
+                MissionSettings::default().robot_radius_m,
+            )
         }
     };
     let env = catalog::env_for(
@@ -232,6 +253,9 @@ pub fn prepare(args: &Args) -> Result<Session, CliError> {
     let registry = catalog::standard();
     let (_, mut mission) = load(&args.mission, &registry, &env, sink)
         .map_err(|d| super::invalid_mission(&args.mission, &d))?;
+    if args.nav == Nav::Ros2 {
+        super::run_ros2::check_supported(&args.mission, &mission)?;
+    }
     if let Some(r) = &recovered {
         restore(&mut mission, r)?;
     }
@@ -370,7 +394,7 @@ impl Session {
                     sim_time_s: r.sim_time_s,
                 })
             }
-            Backend::Mock(_) => None,
+            Backend::Mock(_) | Backend::Ros2(_) => None,
         };
         Report {
             outcome: outcome.to_string(),
@@ -407,21 +431,34 @@ pub fn run(args: &Args) -> Result<(), CliError> {
 
 async fn run_async(args: &Args) -> Result<(), CliError> {
     let started = Instant::now();
-    let mut session = prepare(args)?;
+    let ros2 = match args.nav {
+        Nav::Ros2 => Some(super::run_ros2::connect(args).await?),
+        _ => None,
+    };
+    let mut session = prepare_with(args, ros2)?;
     if let Some(r) = &session.recovered
         && !args.quiet
     {
         eprintln!("resuming from {} journal entries", r.entries);
     }
     let viewer_options = args.viewer.options();
-    let (handle, mut receivers) =
-        session.spawn_with_events(1 + usize::from(viewer_options.is_some()))?;
+    let ros2_status = matches!(session.backend, Backend::Ros2(_));
+    let (handle, mut receivers) = session.spawn_with_events(
+        1 + usize::from(viewer_options.is_some()) + usize::from(ros2_status),
+    )?;
     let events = receivers.remove(0);
+    let status = match &session.backend {
+        Backend::Ros2(b) => receivers
+            .pop()
+            .map(|rx| super::run_ros2::publish_status(b, rx)),
+        _ => None,
+    };
     let viewer = match (viewer_options, receivers.pop()) {
         (Some(options), Some(rx)) => {
             let clock = match &session.backend {
                 Backend::Sim(sim) => Some(sim.clock() as Arc<dyn roomtour_core::robot::Clock>),
                 Backend::Mock(_) => None,
+                Backend::Ros2(_) => Some(super::run_ros2::clock()),
             };
             let live = super::view::start_live(options, &handle, rx, &session.map, clock).await;
             match live {
@@ -452,6 +489,9 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
     if let Some(v) = viewer {
         v.finish().await;
     }
+    if let Some(s) = status {
+        s.finish().await;
+    }
     let outcome = match &finished.outcome {
         Ok(o) => o.to_string(),
         Err(e) => {
@@ -471,10 +511,13 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
     if let Some(p) = &args.picture {
         let sim = match &session.backend {
             Backend::Sim(s) => Some(s),
-            Backend::Mock(_) => None,
+            Backend::Mock(_) | Backend::Ros2(_) => None,
         };
         crate::picture::draw(p, &session.map, &finished.userdata, sim)
             .map_err(|e| CliError::Failed(format!("picture {}: {e}", p.display())))?;
+    }
+    if let (Backend::Ros2(b), false) = (&session.backend, outcome == "succeeded") {
+        b.explain_failure();
     }
     if outcome == "succeeded" {
         Ok(())
