@@ -5,6 +5,7 @@
 
 mod broken;
 mod missions;
+mod ros2_options;
 
 use std::path::PathBuf;
 use std::process::{Command, Output};

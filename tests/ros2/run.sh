@@ -3,7 +3,8 @@
 # Fast DDS) peers — a fake Nav2 navigate_to_pose server, map, pose and detection publishers and a
 # status listener.
 #   1. builds tests/ros2/.venv from PyPI (rclpy wheels + generated nav2_msgs), or reuses it;
-#   2. builds the Rust test binary and the ros2_navigate example (needs crates.io);
+#   2. builds the Rust test binaries (adapter tests; `roomtour run --nav ros2` through the
+#      binary) and the ros2_navigate example (needs crates.io);
 #   3. runs peers, tests and the example inside a private network namespace with only loopback
 #      (in_namespace.sh), so no DDS packet can leave this machine.
 set -euo pipefail
@@ -27,7 +28,9 @@ for line in sys.stdin:
 # --workspace: the same feature set as scripts/test.sh's `cargo test --workspace`, so CI reuses that build.
 TEST_BIN=$(cargo test -q --workspace --test ros2_peer --no-run --message-format=json | artifact ros2_peer)
 EXAMPLE_BIN=$(cargo build -q --workspace --example ros2_navigate --message-format=json | artifact ros2_navigate)
-[ -x "$TEST_BIN" ] && [ -x "$EXAMPLE_BIN" ] || { echo "ros2: build produced no binaries" >&2; exit 1; }
+# `roomtour run --nav ros2` through the binary (the test target builds the binary too).
+RUN_BIN=$(cargo test -q --workspace --test ros2_run --no-run --message-format=json | artifact ros2_run)
+[ -x "$TEST_BIN" ] && [ -x "$EXAMPLE_BIN" ] && [ -x "$RUN_BIN" ] || { echo "ros2: build produced no binaries" >&2; exit 1; }
 T2=$(now)
 
 # A fresh domain per run on top of the private namespace, so nothing can cross between runs.
@@ -35,7 +38,7 @@ DOMAIN=$(( 10 + RANDOM % 200 ))
 LOGS=$(mktemp -d /tmp/roomtour-ros2.XXXXXX)
 if [ "$(id -u)" = 0 ]; then UNSHARE=(unshare -n); else UNSHARE=(unshare -r -n); fi
 status=0
-"${UNSHARE[@]}" env DOMAIN="$DOMAIN" LOGS="$LOGS" TEST_BIN="$TEST_BIN" EXAMPLE_BIN="$EXAMPLE_BIN" \
+"${UNSHARE[@]}" env DOMAIN="$DOMAIN" LOGS="$LOGS" TEST_BIN="$TEST_BIN" EXAMPLE_BIN="$EXAMPLE_BIN" RUN_BIN="$RUN_BIN" \
   bash "$HERE/in_namespace.sh" || status=$?
 T3=$(now)
 

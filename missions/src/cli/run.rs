@@ -253,9 +253,6 @@ pub fn prepare_with(
     let registry = catalog::standard();
     let (_, mut mission) = load(&args.mission, &registry, &env, sink)
         .map_err(|d| super::invalid_mission(&args.mission, &d))?;
-    if args.nav == Nav::Ros2 {
-        super::run_ros2::check_supported(&args.mission, &mission)?;
-    }
     if let Some(r) = &recovered {
         restore(&mut mission, r)?;
     }

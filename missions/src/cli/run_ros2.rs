@@ -9,7 +9,7 @@
 //! slow DDS never blocks the mission.
 //!
 //! Tool changing and cleaning have no Nav2 (or other standard ROS 2) interface: a mission that
-//! uses `ChangeTool` or `Clean` is refused before anything runs (exit status 2). Programs that
+//! uses `ChangeTool` or `Clean` is refused before any DDS socket opens (exit status 2). Programs that
 //! embed roomtour give their own [`ToolChanger`] / [`Cleaner`] to `Ros2Robot::into_robot`.
 
 use std::collections::BTreeSet;
@@ -172,6 +172,12 @@ fn refuse_sim_options(args: &Args) -> Result<(), CliError> {
 /// (unless `--map` is given) and its first pose. Must run inside the tokio runtime.
 pub async fn connect(args: &Args) -> Result<Connection, CliError> {
     refuse_sim_options(args)?;
+    // The mission is checked before any DDS socket opens: a broken or unsupported mission
+    // never waits for a robot.
+    let env = crate::catalog::offline_env();
+    let (_, mission) = crate::load::load(&args.mission, &crate::catalog::standard(), &env, None)
+        .map_err(|d| super::invalid_mission(&args.mission, &d))?;
+    check_supported(&args.mission, &mission)?;
     let config = config(&args.ros2)?;
     let file_map = match &args.map {
         Some(path) => Some(load_map(path, &LoadOptions::default()).map_err(input)?),
@@ -195,8 +201,14 @@ pub async fn connect(args: &Args) -> Result<Connection, CliError> {
         ros.pose.stamped_pose(),
     );
     let mut missing = Vec::new();
-    if let Err(e) = &server {
-        missing.push(format!("Nav2: {e}"));
+    match &server {
+        Err(NavError::ServerLost(_)) => missing.push(format!(
+            "Nav2: no {} action server after {} s",
+            name(&config.topics.navigate_to_pose),
+            config.deadlines.discovery.as_secs_f64()
+        )),
+        Err(e) => missing.push(format!("Nav2: {e}")),
+        Ok(()) => {}
     }
     let map = match map {
         Ok(m) => m,

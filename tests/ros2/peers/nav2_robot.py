@@ -1,0 +1,191 @@
+"""A fake Nav2 robot for `roomtour run --nav ros2` tests, in one rclpy process:
+  * `map`: the map of a map_server YAML (+ PGM P5 image), once, transient local, like map_server;
+  * `amcl_pose`: the robot's pose, transient local, republished whenever it moves;
+  * `navigate_to_pose` (nav2_msgs/action/NavigateToPose): drives the pose to the goal in 3 steps
+    0.1 s apart with feedback, then SUCCEEDED;
+  * `roomtour/detections/dirt`: the dirt spots within 2.5 m of the robot, PoseArray in `map`,
+    every 0.2 s.
+Usage: nav2_robot.py MAP.yaml [--abort-every N] [--die-after N] [--ros-args -r __ns:=/NS]
+  --abort-every N: every Nth goal is aborted half-way (error_code 9100, 'no path');
+  --die-after N:   the process exits at once (no clean shutdown) on the Nth goal.
+Prints one line per goal (GOAL n x y, SUCCEED/ABORT/DIE) for the test to count.
+"""
+import argparse
+import math
+import os
+import threading
+import time
+
+import yaml
+import rclpy
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.executors import MultiThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from geometry_msgs.msg import Pose, PoseArray, PoseWithCovarianceStamped
+from nav_msgs.msg import OccupancyGrid
+from nav2_msgs.action import NavigateToPose
+
+from common import ready, spin
+
+DIRT = [(1.0, 1.0), (4.0, 3.5), (7.0, 1.0)]
+START = (0.5, 2.0, 0.0)
+STEPS = 3
+PERIOD = 0.1
+SEE_M = 2.5
+ERROR_NO_PATH = 9100
+
+
+def read_pgm(path):
+    """(width, height, pixels) of a binary PGM (P5, maxval 255)."""
+    data = open(path, "rb").read()
+    fields, pos = [], 0
+    while len(fields) < 4:
+        while data[pos:pos + 1].isspace():
+            pos += 1
+        if data[pos:pos + 1] == b"#":
+            pos = data.index(b"\n", pos) + 1
+            continue
+        end = pos
+        while not data[end:end + 1].isspace():
+            end += 1
+        fields.append(data[pos:end])
+        pos = end
+    assert fields[0] == b"P5" and fields[3] == b"255", "expected a P5 PGM with maxval 255"
+    w, h = int(fields[1]), int(fields[2])
+    return w, h, data[pos + 1:pos + 1 + w * h]
+
+
+def load_map(yaml_path):
+    """The map as nav_msgs/OccupancyGrid, thresholded like Nav2's map_server (trinary)."""
+    meta = yaml.safe_load(open(yaml_path))
+    w, h, px = read_pgm(os.path.join(os.path.dirname(yaml_path), meta["image"]))
+    msg = OccupancyGrid()
+    msg.header.frame_id = "map"
+    msg.info.resolution = float(meta["resolution"])
+    msg.info.width, msg.info.height = w, h
+    msg.info.origin.position.x, msg.info.origin.position.y = map(float, meta["origin"][:2])
+    msg.info.origin.orientation.w = 1.0
+    data = []
+    for y in range(h):           # ROS row 0 is the bottom row of the image
+        row = px[(h - 1 - y) * w:(h - y) * w]
+        for p in row:
+            occ = (255 - p) / 255.0
+            data.append(100 if occ > meta["occupied_thresh"] else (0 if occ < meta["free_thresh"] else -1))
+    msg.data = data
+    return msg
+
+
+def yaw_of(q):
+    return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+
+
+class Robot(Node):
+    def __init__(self, args):
+        super().__init__("fake_nav2_robot")
+        self.args = args
+        latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                             reliability=ReliabilityPolicy.RELIABLE)
+        self.map_pub = self.create_publisher(OccupancyGrid, "map", latched)
+        m = load_map(args.map)
+        m.header.stamp = self.get_clock().now().to_msg()
+        self.map_pub.publish(m)
+        self.pose_pub = self.create_publisher(PoseWithCovarianceStamped, "amcl_pose", latched)
+        self.dirt_pub = self.create_publisher(PoseArray, "roomtour/detections/dirt",
+                                              QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+        self.lock = threading.Lock()
+        self.pose = START
+        self.goals = 0
+        self.publish_pose()
+        self.create_timer(0.2, self.detect)
+        self._server = ActionServer(
+            self, NavigateToPose, "navigate_to_pose",
+            execute_callback=self.execute,
+            goal_callback=lambda _g: GoalResponse.ACCEPT,
+            cancel_callback=lambda _g: CancelResponse.ACCEPT,
+            callback_group=ReentrantCallbackGroup())
+
+    def publish_pose(self):
+        x, y, yaw = self.pose
+        msg = PoseWithCovarianceStamped()
+        msg.header.frame_id = "map"
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.pose.pose.position.x, msg.pose.pose.position.y = x, y
+        msg.pose.pose.orientation.z, msg.pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+        self.pose_pub.publish(msg)
+
+    def detect(self):
+        x, y, _ = self.pose
+        msg = PoseArray()
+        msg.header.frame_id = "map"
+        msg.header.stamp = self.get_clock().now().to_msg()
+        for dx, dy in DIRT:
+            if math.hypot(dx - x, dy - y) <= SEE_M:
+                p = Pose()
+                p.position.x, p.position.y = dx, dy
+                p.orientation.w = 1.0
+                msg.poses.append(p)
+        if msg.poses:
+            self.dirt_pub.publish(msg)
+
+    def execute(self, handle):
+        goal = handle.request.pose.pose
+        gx, gy, gyaw = goal.position.x, goal.position.y, yaw_of(goal.orientation)
+        with self.lock:
+            self.goals += 1
+            n = self.goals
+        print(f"GOAL {n} {gx:.2f} {gy:.2f}", flush=True)
+        if self.args.die_after and n >= self.args.die_after:
+            print("DIE", flush=True)
+            os._exit(3)
+        abort = self.args.abort_every and n % self.args.abort_every == 0
+        result = NavigateToPose.Result()
+        x0, y0, _ = self.pose
+        started = time.monotonic()
+        steps = 1 if abort else STEPS
+        for i in range(steps):
+            if handle.is_cancel_requested:
+                handle.canceled()
+                print("CANCELED", flush=True)
+                return result
+            f = (i + 1) / STEPS
+            self.pose = (x0 + (gx - x0) * f, y0 + (gy - y0) * f, gyaw)
+            self.publish_pose()
+            fb = NavigateToPose.Feedback()
+            fb.current_pose.header.frame_id = "map"
+            fb.current_pose.header.stamp = self.get_clock().now().to_msg()
+            fb.current_pose.pose.position.x, fb.current_pose.pose.position.y = self.pose[:2]
+            fb.current_pose.pose.orientation.z = math.sin(gyaw / 2)
+            fb.current_pose.pose.orientation.w = math.cos(gyaw / 2)
+            el = time.monotonic() - started
+            fb.navigation_time.sec, fb.navigation_time.nanosec = int(el), int((el % 1) * 1e9)
+            fb.distance_remaining = float(math.hypot(gx - self.pose[0], gy - self.pose[1]))
+            handle.publish_feedback(fb)
+            time.sleep(PERIOD)
+        if abort:
+            result.error_code = ERROR_NO_PATH
+            result.error_msg = f"fake nav2: no path to ({gx:.2f}, {gy:.2f})"
+            print("ABORT", flush=True)
+            handle.abort()
+            return result
+        print("SUCCEED", flush=True)
+        handle.succeed()
+        return result
+
+
+def main():
+    rclpy.init()  # reads --ros-args (e.g. -r __ns:=/tour) from sys.argv
+    argv = rclpy.utilities.remove_ros_args()[1:]
+    p = argparse.ArgumentParser()
+    p.add_argument("map")
+    p.add_argument("--abort-every", type=int, default=0)
+    p.add_argument("--die-after", type=int, default=0)
+    args = p.parse_args(argv)
+    node = Robot(args)
+    ready(f"nav2_robot {node.get_namespace()}")
+    spin(node, MultiThreadedExecutor(num_threads=4))
+
+
+if __name__ == "__main__":
+    main()

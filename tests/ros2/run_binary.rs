@@ -1,0 +1,305 @@
+//! `roomtour run --nav ros2` through the binary, against a fake Nav2 robot in rclpy
+//! (`tests/ros2/peers/nav2_robot.py`: map, AMCL pose, navigate_to_pose, dirt detections) and an
+//! rclpy listener on `roomtour/status`. Each test starts its own peers in a namespace of its
+//! own. These open DDS sockets, so they are ignored by plain `cargo test`; `tests/ros2/run.sh`
+//! runs them with `--ignored` inside a private network namespace with only loopback.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+fn env(name: &str) -> String {
+    std::env::var(name).unwrap_or_else(|_| panic!("{name} is not set: run tests/ros2/run.sh"))
+}
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("roomtour-ros2run-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// An rclpy peer, killed when dropped.
+struct Peer {
+    child: Child,
+    log: PathBuf,
+}
+
+impl Peer {
+    /// Starts `script ARGS --ros-args -r __ns:=NS` and waits for its READY line.
+    fn start(dir: &Path, name: &str, script: &str, args: &[&str], ns: &str) -> Peer {
+        let log = dir.join(format!("{name}.log"));
+        let out = std::fs::File::create(&log).unwrap();
+        let child = Command::new(env("ROOMTOUR_ROS_PY"))
+            .arg(Path::new(&env("ROOMTOUR_ROS_PEERS")).join(script))
+            .args(args)
+            .args(["--ros-args", "-r", &format!("__ns:={ns}")])
+            .current_dir(repo())
+            .stdout(out.try_clone().unwrap())
+            .stderr(out)
+            .spawn()
+            .unwrap();
+        let mut peer = Peer { child, log };
+        let start = Instant::now();
+        while !peer.text().lines().any(|l| l.starts_with("READY")) {
+            assert!(
+                peer.child.try_wait().unwrap().is_none(),
+                "{name} died: {}",
+                peer.text()
+            );
+            assert!(start.elapsed() < Duration::from_secs(30), "{name} not ready");
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        peer
+    }
+
+    fn text(&self) -> String {
+        std::fs::read_to_string(&self.log).unwrap_or_default()
+    }
+}
+
+impl Drop for Peer {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// `roomtour run MISSION --nav ros2` on the test's domain and namespace, plus `extra`.
+fn run(mission: &str, ns: &str, extra: &[&str]) -> (Output, Duration) {
+    let started = Instant::now();
+    let out = Command::new(env!("CARGO_BIN_EXE_roomtour"))
+        .current_dir(repo())
+        .args(["run", mission, "--nav", "ros2", "--ros-namespace", ns])
+        .args(["--ros-domain", &env("ROOMTOUR_ROS_DOMAIN")])
+        .args(extra)
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    (out, started.elapsed())
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "status {:?}\n--- stdout\n{}\n--- stderr\n{}",
+        o.status.code(),
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+fn json(path: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// The status documents the listener recorded (one JSON document per line).
+fn statuses(path: &Path) -> Vec<Value> {
+    std::fs::read_to_string(path)
+        .unwrap_or_default()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
+/// The listener writes asynchronously: wait until the final status arrived.
+fn final_status(path: &Path) -> Vec<Value> {
+    let start = Instant::now();
+    loop {
+        let docs = statuses(path);
+        let done = docs
+            .last()
+            .is_some_and(|d| d["phase"] == "finished" || d["phase"] == "failed");
+        if done || start.elapsed() > Duration::from_secs(5) {
+            return docs;
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+#[test]
+#[ignore = "needs the rclpy peers: run tests/ros2/run.sh"]
+fn inspect_rooms_runs_on_a_nav2_robot_and_publishes_its_status() {
+    let dir = scratch("inspect");
+    let map = repo().join("tests/ros2/maps/three-rooms.yaml");
+    let robot = Peer::start(
+        &dir,
+        "robot",
+        "nav2_robot.py",
+        &[map.to_str().unwrap()],
+        "/tour",
+    );
+    let status_file = dir.join("status.jsonl");
+    let _listener = Peer::start(
+        &dir,
+        "status",
+        "status_listener.py",
+        &[status_file.to_str().unwrap()],
+        "/tour",
+    );
+    let (report, trace, journal) = (
+        dir.join("report.json"),
+        dir.join("trace.jsonl"),
+        dir.join("journal"),
+    );
+    let (out, took) = run(
+        "missions/inspect-rooms.yaml",
+        "/tour",
+        &[
+            "--report",
+            report.to_str().unwrap(),
+            "--trace",
+            trace.to_str().unwrap(),
+            "--journal",
+            journal.to_str().unwrap(),
+            "--picture",
+            dir.join("tour.png").to_str().unwrap(),
+            "--viewer",
+            "127.0.0.1:0",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(0), "{}\n{}", text(&out), robot.text());
+    eprintln!("mission took {took:?}");
+
+    // The report: the three rooms inspected, goals reached, dirt seen; no simulator figures.
+    let r = json(&report);
+    assert_eq!(r["outcome"], "succeeded");
+    let rooms = r["rooms"].as_array().unwrap();
+    assert_eq!(rooms.len(), 3, "{r}");
+    for room in rooms {
+        assert_eq!(room["status"], "inspected", "{r}");
+        assert!(room["poses_reached"].as_u64().unwrap() >= 1, "{r}");
+    }
+    assert!(r["sim"].is_null(), "{r}");
+    let dirt = r["dirt"].as_array().unwrap();
+    assert!(
+        (1..=3).contains(&dirt.len()),
+        "the robot sees three spots: {r}"
+    );
+    let goals = robot.text().lines().filter(|l| l.starts_with("GOAL")).count();
+    assert!(goals >= 6, "{goals} goals reached the fake Nav2");
+
+    // Trace, journal and progress lines as with the simulator.
+    let trace = std::fs::read_to_string(&trace).unwrap();
+    assert!(trace.lines().count() > 20);
+    assert!(trace.contains("\"goal\""), "trace without goals");
+    assert!(std::fs::read_dir(&journal).unwrap().count() >= 1);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("rooms done: 3/3"), "{}", text(&out));
+    assert!(stderr.contains("viewer: http://127.0.0.1:"), "{}", text(&out));
+
+    // The status topic: the mission's active state and progress while it ran, then the end.
+    let docs = final_status(&status_file);
+    assert!(docs.len() >= 3, "only {} status documents", docs.len());
+    let inspecting = docs.iter().find(|d| {
+        d["phase"] == "running"
+            && d["active_state"]
+                .as_str()
+                .is_some_and(|s| s.starts_with("INSPECT_ROOMS/ROOMS/"))
+    });
+    assert!(inspecting.is_some(), "no running status inside ROOMS");
+    assert!(
+        docs.iter()
+            .any(|d| d["progress"]["rooms_total"] == 3 && d["progress"]["rooms_done"] == 1),
+        "no status with progress 1/3"
+    );
+    assert!(docs.iter().any(|d| d["robot"].is_object()), "no robot pose");
+    let last = docs.last().unwrap();
+    assert_eq!(last["phase"], "finished", "{last}");
+    assert_eq!(last["outcome"], "succeeded", "{last}");
+    assert_eq!(last["progress"]["rooms_done"], 3, "{last}");
+}
+
+#[test]
+#[ignore = "needs the rclpy peers: run tests/ros2/run.sh"]
+fn aborted_goals_are_retried_or_skipped_and_the_mission_still_ends() {
+    let dir = scratch("abort");
+    let map = repo().join("tests/ros2/maps/three-rooms.yaml");
+    let robot = Peer::start(
+        &dir,
+        "robot",
+        "nav2_robot.py",
+        &[map.to_str().unwrap(), "--abort-every", "3"],
+        "/aborting",
+    );
+    let report = dir.join("report.json");
+    let (out, _) = run(
+        "missions/inspect-rooms.yaml",
+        "/aborting",
+        &["--report", report.to_str().unwrap(), "-q"],
+    );
+    assert_eq!(out.status.code(), Some(0), "{}\n{}", text(&out), robot.text());
+    let aborted = robot.text().lines().filter(|l| *l == "ABORT").count();
+    assert!(aborted >= 2, "{}", robot.text());
+    let r = json(&report);
+    assert_eq!(r["outcome"], "succeeded");
+    let rooms = r["rooms"].as_array().unwrap();
+    assert_eq!(rooms.len(), 3);
+    let planned: u64 = rooms.iter().map(|x| x["poses_planned"].as_u64().unwrap()).sum();
+    let reached: u64 = rooms.iter().map(|x| x["poses_reached"].as_u64().unwrap()).sum();
+    assert!(reached < planned, "aborted inspection poses count as not reached: {r}");
+}
+
+#[test]
+#[ignore = "needs the rclpy peers: run tests/ros2/run.sh"]
+fn a_nav2_server_that_dies_mid_mission_fails_it_in_bounded_time() {
+    let dir = scratch("dies");
+    let map = repo().join("tests/ros2/maps/three-rooms.yaml");
+    let robot = Peer::start(
+        &dir,
+        "robot",
+        "nav2_robot.py",
+        &[map.to_str().unwrap(), "--die-after", "3"],
+        "/dying",
+    );
+    let report = dir.join("report.json");
+    let (out, took) = run(
+        "missions/inspect-rooms.yaml",
+        "/dying",
+        &["--report", report.to_str().unwrap(), "--ros-timeout", "3"],
+    );
+    assert_eq!(out.status.code(), Some(1), "{}\n{}", text(&out), robot.text());
+    assert!(robot.text().contains("DIE"));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("Nav2 (ROS domain") && stderr.contains("navigation server lost"),
+        "{}",
+        text(&out)
+    );
+    assert!(took < Duration::from_secs(30), "took {took:?}");
+    assert_eq!(json(&report)["outcome"], "failed");
+}
+
+#[test]
+#[ignore = "needs the rclpy peers: run tests/ros2/run.sh"]
+fn no_robot_fails_with_a_clear_error_in_bounded_time() {
+    // Only the Nav2 server and the pose are missing (the map comes from --map).
+    let (out, took) = run(
+        "missions/inspect-rooms.yaml",
+        "/nobody",
+        &[
+            "--map",
+            "tests/ros2/maps/three-rooms.yaml",
+            "--ros-timeout",
+            "2",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    for needle in [
+        "the robot is not ready",
+        "no /nobody/navigate_to_pose action server after 2 s",
+        "nothing on /nobody/amcl_pose after 2 s",
+    ] {
+        assert!(stderr.contains(needle), "{needle:?} missing: {}", text(&out));
+    }
+    assert!(!stderr.contains("/nobody/map"), "--map replaces /map: {}", text(&out));
+    assert!(took < Duration::from_secs(10), "took {took:?}");
+}
