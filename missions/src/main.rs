@@ -16,6 +16,8 @@ struct Cli {
     command: Commands,
 }
 
+// Made once per process: the size of the largest variant (`run`'s options) does not matter.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Subcommand)]
 enum Commands {
     /// Load a mission file and report every problem, without running it.

@@ -23,7 +23,11 @@ fn cleaning_missions_are_refused_on_ros2_before_connecting() {
         "{}",
         text(&out)
     );
-    assert!(!err.contains("not ready"), "it must not wait for a robot: {}", text(&out));
+    assert!(
+        !err.contains("not ready"),
+        "it must not wait for a robot: {}",
+        text(&out)
+    );
 }
 
 #[test]

@@ -55,7 +55,10 @@ impl Peer {
                 "{name} died: {}",
                 peer.text()
             );
-            assert!(start.elapsed() < Duration::from_secs(30), "{name} not ready");
+            assert!(
+                start.elapsed() < Duration::from_secs(30),
+                "{name} not ready"
+            );
             std::thread::sleep(Duration::from_millis(100));
         }
         peer
@@ -165,7 +168,13 @@ fn inspect_rooms_runs_on_a_nav2_robot_and_publishes_its_status() {
             "127.0.0.1:0",
         ],
     );
-    assert_eq!(out.status.code(), Some(0), "{}\n{}", text(&out), robot.text());
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}\n{}",
+        text(&out),
+        robot.text()
+    );
     eprintln!("mission took {took:?}");
 
     // The report: the three rooms inspected, goals reached, dirt seen; no simulator figures.
@@ -183,7 +192,11 @@ fn inspect_rooms_runs_on_a_nav2_robot_and_publishes_its_status() {
         (1..=3).contains(&dirt.len()),
         "the robot sees three spots: {r}"
     );
-    let goals = robot.text().lines().filter(|l| l.starts_with("GOAL")).count();
+    let goals = robot
+        .text()
+        .lines()
+        .filter(|l| l.starts_with("GOAL"))
+        .count();
     assert!(goals >= 6, "{goals} goals reached the fake Nav2");
 
     // Trace, journal and progress lines as with the simulator.
@@ -193,7 +206,11 @@ fn inspect_rooms_runs_on_a_nav2_robot_and_publishes_its_status() {
     assert!(std::fs::read_dir(&journal).unwrap().count() >= 1);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("rooms done: 3/3"), "{}", text(&out));
-    assert!(stderr.contains("viewer: http://127.0.0.1:"), "{}", text(&out));
+    assert!(
+        stderr.contains("viewer: http://127.0.0.1:"),
+        "{}",
+        text(&out)
+    );
 
     // The status topic: the mission's active state and progress while it ran, then the end.
     let docs = final_status(&status_file);
@@ -235,16 +252,31 @@ fn aborted_goals_are_retried_or_skipped_and_the_mission_still_ends() {
         "/aborting",
         &["--report", report.to_str().unwrap(), "-q"],
     );
-    assert_eq!(out.status.code(), Some(0), "{}\n{}", text(&out), robot.text());
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}\n{}",
+        text(&out),
+        robot.text()
+    );
     let aborted = robot.text().lines().filter(|l| *l == "ABORT").count();
     assert!(aborted >= 2, "{}", robot.text());
     let r = json(&report);
     assert_eq!(r["outcome"], "succeeded");
     let rooms = r["rooms"].as_array().unwrap();
     assert_eq!(rooms.len(), 3);
-    let planned: u64 = rooms.iter().map(|x| x["poses_planned"].as_u64().unwrap()).sum();
-    let reached: u64 = rooms.iter().map(|x| x["poses_reached"].as_u64().unwrap()).sum();
-    assert!(reached < planned, "aborted inspection poses count as not reached: {r}");
+    let planned: u64 = rooms
+        .iter()
+        .map(|x| x["poses_planned"].as_u64().unwrap())
+        .sum();
+    let reached: u64 = rooms
+        .iter()
+        .map(|x| x["poses_reached"].as_u64().unwrap())
+        .sum();
+    assert!(
+        reached < planned,
+        "aborted inspection poses count as not reached: {r}"
+    );
 }
 
 #[test]
@@ -265,7 +297,13 @@ fn a_nav2_server_that_dies_mid_mission_fails_it_in_bounded_time() {
         "/dying",
         &["--report", report.to_str().unwrap(), "--ros-timeout", "3"],
     );
-    assert_eq!(out.status.code(), Some(1), "{}\n{}", text(&out), robot.text());
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}\n{}",
+        text(&out),
+        robot.text()
+    );
     assert!(robot.text().contains("DIE"));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
@@ -298,8 +336,16 @@ fn no_robot_fails_with_a_clear_error_in_bounded_time() {
         "no /nobody/navigate_to_pose action server after 2 s",
         "nothing on /nobody/amcl_pose after 2 s",
     ] {
-        assert!(stderr.contains(needle), "{needle:?} missing: {}", text(&out));
+        assert!(
+            stderr.contains(needle),
+            "{needle:?} missing: {}",
+            text(&out)
+        );
     }
-    assert!(!stderr.contains("/nobody/map"), "--map replaces /map: {}", text(&out));
+    assert!(
+        !stderr.contains("/nobody/map"),
+        "--map replaces /map: {}",
+        text(&out)
+    );
     assert!(took < Duration::from_secs(10), "took {took:?}");
 }

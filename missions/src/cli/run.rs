@@ -440,9 +440,8 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
     }
     let viewer_options = args.viewer.options();
     let ros2_status = matches!(session.backend, Backend::Ros2(_));
-    let (handle, mut receivers) = session.spawn_with_events(
-        1 + usize::from(viewer_options.is_some()) + usize::from(ros2_status),
-    )?;
+    let (handle, mut receivers) = session
+        .spawn_with_events(1 + usize::from(viewer_options.is_some()) + usize::from(ros2_status))?;
     let events = receivers.remove(0);
     let status = match &session.backend {
         Backend::Ros2(b) => receivers

@@ -133,8 +133,10 @@ pub fn config(args: &Ros2Args) -> Result<Ros2Config, CliError> {
     c.deadlines.pose = timeout;
     c.deadlines.server_silence = timeout.min(c.deadlines.server_silence);
     if args.ros_detections.is_empty() {
-        c.detections
-            .push(DetectionTopic::new(DEFAULT_DETECTION.0, DEFAULT_DETECTION.1));
+        c.detections.push(DetectionTopic::new(
+            DEFAULT_DETECTION.0,
+            DEFAULT_DETECTION.1,
+        ));
     }
     for d in &args.ros_detections {
         let (label, topic) = d
@@ -187,8 +189,8 @@ pub async fn connect(args: &Args) -> Result<Connection, CliError> {
         "ROS domain {}, namespace {}",
         config.domain_id, config.namespace
     );
-    let ros = Ros2Robot::connect(&config)
-        .map_err(|e| CliError::Failed(format!("--nav ros2: {e}")))?;
+    let ros =
+        Ros2Robot::connect(&config).map_err(|e| CliError::Failed(format!("--nav ros2: {e}")))?;
     let name = |n: &str| resolve_name(&config.namespace, n);
     let (server, map, pose) = tokio::join!(
         ros.navigator.wait_for_server(),
@@ -327,9 +329,10 @@ pub fn publish_status(backend: &Ros2Backend, events: EventReceiver) -> StatusTas
             let _ = done_tx.send(failures);
         });
     let outbox = mailbox.clone();
-    let follow = crate::viewer::publish::follow_run(events, Some(clock()), STATUS_PERIOD, move |j| {
-        outbox.put(j)
-    });
+    let follow =
+        crate::viewer::publish::follow_run(events, Some(clock()), STATUS_PERIOD, move |j| {
+            outbox.put(j)
+        });
     StatusTask {
         follow,
         mailbox,
@@ -527,7 +530,11 @@ mod tests {
         assert_eq!(c.deadlines.discovery, Duration::from_secs_f64(2.5));
         assert_eq!(c.deadlines.map, Duration::from_secs_f64(2.5));
         assert_eq!(c.deadlines.server_silence, Duration::from_secs_f64(2.5));
-        let d: Vec<_> = c.detections.iter().map(|d| (&*d.label, &*d.topic)).collect();
+        let d: Vec<_> = c
+            .detections
+            .iter()
+            .map(|d| (&*d.label, &*d.topic))
+            .collect();
         assert_eq!(d, [("marker/7", "tags/seven"), ("dirt", "/dirt")]);
         let c = config(&args(|_| {})).unwrap();
         assert_eq!(c.detections[0].topic, DEFAULT_DETECTION.1);
@@ -543,12 +550,22 @@ mod tests {
 
     #[test]
     fn missions_with_tools_or_cleaning_are_refused_before_they_run() {
-        let e = check_supported(Path::new("clean-building.yaml"), &built("clean-building.yaml"))
-            .unwrap_err();
+        let e = check_supported(
+            Path::new("clean-building.yaml"),
+            &built("clean-building.yaml"),
+        )
+        .unwrap_err();
         assert!(matches!(e, CliError::Input(_)));
         let text = e.to_string();
-        assert!(text.contains("(ChangeTool)") && text.contains("(Clean)"), "{text}");
-        check_supported(Path::new("inspect-rooms.yaml"), &built("inspect-rooms.yaml")).unwrap();
+        assert!(
+            text.contains("(ChangeTool)") && text.contains("(Clean)"),
+            "{text}"
+        );
+        check_supported(
+            Path::new("inspect-rooms.yaml"),
+            &built("inspect-rooms.yaml"),
+        )
+        .unwrap();
     }
 
     #[test]
