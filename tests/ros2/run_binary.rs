@@ -42,6 +42,7 @@ impl Peer {
             .arg(Path::new(&env("ROOMTOUR_ROS_PEERS")).join(script))
             .args(args)
             .args(["--ros-args", "-r", &format!("__ns:={ns}")])
+            .env("ROS_DOMAIN_ID", env("ROOMTOUR_ROS_DOMAIN"))
             .current_dir(repo())
             .stdout(out.try_clone().unwrap())
             .stderr(out)
@@ -236,14 +237,22 @@ fn inspect_rooms_runs_on_a_nav2_robot_and_publishes_its_status() {
 
 #[test]
 #[ignore = "needs the rclpy peers: run tests/ros2/run.sh"]
-fn aborted_goals_are_retried_or_skipped_and_the_mission_still_ends() {
+fn aborted_goals_are_retried_and_an_unreachable_room_is_listed() {
+    // Every third goal aborts (the behaviours try again), and every goal in the right-hand
+    // room (x > 5.9 m) aborts: that room ends unreachable, the mission still succeeds.
     let dir = scratch("abort");
     let map = repo().join("tests/ros2/maps/three-rooms.yaml");
     let robot = Peer::start(
         &dir,
         "robot",
         "nav2_robot.py",
-        &[map.to_str().unwrap(), "--abort-every", "3"],
+        &[
+            map.to_str().unwrap(),
+            "--abort-every",
+            "3",
+            "--abort-beyond-x",
+            "5.9",
+        ],
         "/aborting",
     );
     let report = dir.join("report.json");
@@ -259,23 +268,28 @@ fn aborted_goals_are_retried_or_skipped_and_the_mission_still_ends() {
         text(&out),
         robot.text()
     );
-    let aborted = robot.text().lines().filter(|l| *l == "ABORT").count();
-    assert!(aborted >= 2, "{}", robot.text());
+    let log = robot.text();
+    let aborted = log.lines().filter(|l| *l == "ABORT").count();
+    assert!(
+        aborted >= 6,
+        "centre + 5 random locations of the far room: {log}"
+    );
     let r = json(&report);
     assert_eq!(r["outcome"], "succeeded");
     let rooms = r["rooms"].as_array().unwrap();
-    assert_eq!(rooms.len(), 3);
-    let planned: u64 = rooms
+    assert_eq!(rooms.len(), 3, "{r}");
+    let unreachable: Vec<&Value> = rooms
         .iter()
-        .map(|x| x["poses_planned"].as_u64().unwrap())
-        .sum();
-    let reached: u64 = rooms
-        .iter()
-        .map(|x| x["poses_reached"].as_u64().unwrap())
-        .sum();
+        .filter(|x| x["status"] == "unreachable")
+        .collect();
+    assert_eq!(unreachable.len(), 1, "{r}");
+    assert_eq!(unreachable[0]["poses_reached"], 0, "{r}");
+    let inspected = rooms.iter().filter(|x| x["status"] == "inspected").count();
+    assert_eq!(inspected, 2, "{r}");
     assert!(
-        reached < planned,
-        "aborted inspection poses count as not reached: {r}"
+        String::from_utf8_lossy(&out.stdout).contains("unreachable: "),
+        "{}",
+        text(&out)
     );
 }
 
@@ -295,7 +309,7 @@ fn a_nav2_server_that_dies_mid_mission_fails_it_in_bounded_time() {
     let (out, took) = run(
         "missions/inspect-rooms.yaml",
         "/dying",
-        &["--report", report.to_str().unwrap(), "--ros-timeout", "3"],
+        &["--report", report.to_str().unwrap(), "--ros-timeout", "6"],
     );
     assert_eq!(
         out.status.code(),
@@ -304,7 +318,12 @@ fn a_nav2_server_that_dies_mid_mission_fails_it_in_bounded_time() {
         text(&out),
         robot.text()
     );
-    assert!(robot.text().contains("DIE"));
+    assert!(
+        robot.text().contains("DIE"),
+        "{}\n{}",
+        text(&out),
+        robot.text()
+    );
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
         stderr.contains("Nav2 (ROS domain") && stderr.contains("navigation server lost"),

@@ -5,8 +5,10 @@
     0.1 s apart with feedback, then SUCCEEDED;
   * `roomtour/detections/dirt`: the dirt spots within 2.5 m of the robot, PoseArray in `map`,
     every 0.2 s.
-Usage: nav2_robot.py MAP.yaml [--abort-every N] [--die-after N] [--ros-args -r __ns:=/NS]
-  --abort-every N: every Nth goal is aborted half-way (error_code 9100, 'no path');
+Usage: nav2_robot.py MAP.yaml [--abort-every N] [--abort-beyond-x X] [--die-after N]
+                      [--ros-args -r __ns:=/NS]
+  --abort-every N:     every Nth goal is aborted after one step (error_code 9100, 'no path');
+  --abort-beyond-x X:  so is every goal with x > X (a part of the map Nav2 cannot reach);
   --die-after N:   the process exits at once (no clean shutdown) on the Nth goal.
 Prints one line per goal (GOAL n x y, SUCCEED/ABORT/DIE) for the test to count.
 """
@@ -139,7 +141,8 @@ class Robot(Node):
         if self.args.die_after and n >= self.args.die_after:
             print("DIE", flush=True)
             os._exit(3)
-        abort = self.args.abort_every and n % self.args.abort_every == 0
+        abort = (self.args.abort_every and n % self.args.abort_every == 0) or \
+            (self.args.abort_beyond_x is not None and gx > self.args.abort_beyond_x)
         result = NavigateToPose.Result()
         x0, y0, _ = self.pose
         started = time.monotonic()
@@ -180,6 +183,7 @@ def main():
     p = argparse.ArgumentParser()
     p.add_argument("map")
     p.add_argument("--abort-every", type=int, default=0)
+    p.add_argument("--abort-beyond-x", type=float, default=None)
     p.add_argument("--die-after", type=int, default=0)
     args = p.parse_args(argv)
     node = Robot(args)
