@@ -1,6 +1,7 @@
 //! Merging regions of a label grid: too-small regions join the neighbour they share most
-//! border with, and regions joined by a long common border (a wide opening, or several
-//! openings around furniture) become one room.
+//! border with, regions joined by a long common border (a wide opening, or several
+//! openings around furniture) become one room, and (optionally) regions sharing a large part
+//! of their outline with one neighbour join it.
 
 use std::collections::HashMap;
 
@@ -11,6 +12,10 @@ pub(crate) struct MergeRules {
     pub min_cells: u64,
     /// Two regions sharing more border cells than this become one.
     pub max_shared_border: u64,
+    /// A region whose longest border with one neighbour is more than this fraction of its
+    /// outline (edges to other regions, obstacles and unlabelled cells) joins that neighbour;
+    /// `f64::INFINITY` turns the rule off.
+    pub max_border_share: f64,
 }
 
 /// Applies `rules` to `labels` (1..=count, 0 = none); returns the new labels' count (labels are
@@ -24,6 +29,7 @@ pub(crate) fn merge_regions(
 ) -> u32 {
     let k = count as usize + 1;
     let mut area = vec![0u64; k];
+    let mut outline = vec![0u64; k];
     let mut border: Vec<HashMap<u32, u64>> = vec![HashMap::new(); k];
     for r in 0..height {
         for c in 0..width {
@@ -33,6 +39,12 @@ pub(crate) fn merge_regions(
                 continue;
             }
             area[a as usize] += 1;
+            // Edges to cells of another label (or none, or outside the grid).
+            let other = |j: Option<usize>| u64::from(j.is_none_or(|j| labels[j] != a));
+            outline[a as usize] += other((c > 0).then(|| i - 1))
+                + other((c + 1 < width).then_some(i + 1))
+                + other((r > 0).then(|| i - width))
+                + other((r + 1 < height).then_some(i + width));
             let mut pair = |j: usize| {
                 let b = labels[j];
                 if b != 0 && b != a {
@@ -60,11 +72,15 @@ pub(crate) fn merge_regions(
     };
     let absorb = |into: &mut Vec<u32>,
                   area: &mut Vec<u64>,
+                  outline: &mut Vec<u64>,
                   border: &mut Vec<HashMap<u32, u64>>,
                   keep: u32,
                   gone: u32| {
         into[gone as usize] = keep;
         area[keep as usize] += area[gone as usize];
+        let shared = border[keep as usize].get(&gone).copied().unwrap_or(0);
+        outline[keep as usize] = (outline[keep as usize] + outline[gone as usize])
+            .saturating_sub(2 * shared);
         let moved = std::mem::take(&mut border[gone as usize]);
         border[keep as usize].remove(&gone);
         for (nb, len) in moved {
@@ -92,13 +108,14 @@ pub(crate) fn merge_regions(
                 .max_by_key(|(nb, len)| (**len, std::cmp::Reverse(**nb)))
                 .map(|(nb, len)| (*nb, *len));
             let Some((nb, len)) = best else { continue };
-            if area[x as usize] < rules.min_cells || len > rules.max_shared_border {
+            let ill_shaped = len as f64 > rules.max_border_share * outline[x as usize] as f64;
+            if area[x as usize] < rules.min_cells || len > rules.max_shared_border || ill_shaped {
                 let (keep, gone) = if area[nb as usize] >= area[x as usize] {
                     (nb, x)
                 } else {
                     (x, nb)
                 };
-                absorb(&mut into, &mut area, &mut border, keep, gone);
+                absorb(&mut into, &mut area, &mut outline, &mut border, keep, gone);
                 changed = true;
             }
         }

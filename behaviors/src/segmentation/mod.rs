@@ -5,6 +5,8 @@
 //!   segmentation), exact but in linear time; see [`morphological`].
 //! * [`Method::DistanceTree`] (the default): a door-aware watershed of the Euclidean distance
 //!   map with small-room merging and furniture handling; see [`distance_tree`].
+//! * [`Method::Voronoi`]: cuts along the narrow passages of the generalized Voronoi diagram
+//!   (ipa_room_segmentation's Voronoi method); see [`voronoi`].
 //!
 //! Every method returns a [`Segmentation`]: a label per cell (0 = no room, 1..=N) and a
 //! [`Room`] per label.
@@ -19,6 +21,7 @@ mod merge;
 pub mod morphological;
 mod output;
 mod rooms;
+pub mod voronoi;
 mod wavefront;
 
 use std::fmt;
@@ -34,6 +37,7 @@ pub use distance_tree::DistanceTreeParams;
 pub use morphological::MorphologicalParams;
 pub use output::{OutputError, picture_png, write_labels_png, write_picture_png};
 pub use rooms::{MetricBox, PixelBox, Room};
+pub use voronoi::VoronoiParams;
 
 /// A segmentation method.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
@@ -47,12 +51,16 @@ pub enum Method {
     /// ipa_room_segmentation's distance method (best single distance threshold), with
     /// roomtour's furniture handling and merging.
     Distance,
+    /// Cuts at the critical points of the generalized Voronoi diagram (after
+    /// ipa_room_segmentation's Voronoi method), with merging and furniture handling.
+    Voronoi,
 }
 
 impl Method {
     /// Every method, default first.
-    pub const ALL: [Method; 3] = [
+    pub const ALL: [Method; 4] = [
         Method::DistanceTree,
+        Method::Voronoi,
         Method::Distance,
         Method::Morphological,
     ];
@@ -63,6 +71,7 @@ impl Method {
             Method::Morphological => "morphological",
             Method::DistanceTree => "distance-tree",
             Method::Distance => "distance",
+            Method::Voronoi => "voronoi",
         }
     }
 }
@@ -99,6 +108,8 @@ pub struct Params {
     pub distance_tree: DistanceTreeParams,
     /// Distance-threshold method.
     pub distance: DistanceThresholdParams,
+    /// Voronoi method.
+    pub voronoi: VoronoiParams,
     /// Obstacle islands (not touching the image border) whose bounding box is at most this
     /// long on both sides count as furniture: ignored when looking for doors (m).
     pub furniture_extent_m: f64,
@@ -114,6 +125,7 @@ impl Default for Params {
             morphological: MorphologicalParams::default(),
             distance_tree: DistanceTreeParams::default(),
             distance: DistanceThresholdParams::default(),
+            voronoi: VoronoiParams::default(),
             furniture_extent_m: 1.0,
             min_room_m2: 1.0,
             max_shared_border_m: 2.0,
@@ -183,7 +195,7 @@ pub fn segment_with(grid: &OccupancyGrid, method: Method, params: &Params) -> Se
             let count = pockets_to_rooms(frame.w, frame.h, &frame.free, &mut labels, min_pocket);
             (labels, count)
         }
-        Method::DistanceTree | Method::Distance => {
+        Method::DistanceTree | Method::Distance | Method::Voronoi => {
             distance_labels(&frame, method, res, params, cells_of)
         }
     };
@@ -225,23 +237,30 @@ fn distance_labels(
         .collect();
     let closed: Vec<bool> = open.iter().map(|o| !o).collect();
     let d2 = edt::squared_distance(w, h, &closed);
-    let mut labels = if method == Method::Distance {
-        let mut seeds = distance_threshold::seeds(frame, &open, &d2, res, &params.distance);
-        wavefront::grow(&frame.nb, &open, &mut seeds);
-        seeds
-    } else {
-        distance_tree::basins(&frame.nb, &open, &d2, res, &params.distance_tree)
+    let mut labels = match method {
+        Method::Distance => {
+            let mut seeds = distance_threshold::seeds(frame, &open, &d2, res, &params.distance);
+            wavefront::grow(&frame.nb, &open, &mut seeds);
+            seeds
+        }
+        Method::Voronoi => voronoi::regions(frame, &open, &d2, res, &params.voronoi),
+        _ => distance_tree::basins(&frame.nb, &open, &d2, res, &params.distance_tree),
     };
     let min_pocket = params.min_room_m2 / (res * res);
     let count = pockets_to_rooms(frame.w, frame.h, &open, &mut labels, min_pocket);
     let rules = merge::MergeRules {
         min_cells: cells_of(params.min_room_m2),
-        // Only the distance tree puts boundaries into doors; a wavefront boundary between
-        // two seeds may cross open floor, so its length says nothing.
-        max_shared_border: if method == Method::DistanceTree {
-            (params.max_shared_border_m / res).round() as u64
-        } else {
+        // Only the distance tree and the Voronoi cuts put boundaries into doors; a wavefront
+        // boundary between two seeds may cross open floor, so its length says nothing.
+        max_shared_border: if method == Method::Distance {
             u64::MAX
+        } else {
+            (params.max_shared_border_m / res).round() as u64
+        },
+        max_border_share: if method == Method::Voronoi {
+            params.voronoi.max_border_share
+        } else {
+            f64::INFINITY
         },
     };
     let count = merge::merge_regions(w, h, &mut labels, count, rules);
