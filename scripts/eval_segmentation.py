@@ -16,7 +16,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-METHODS = ["distance-tree", "distance", "morphological"]
+METHODS = ["distance-tree", "voronoi", "distance", "morphological"]
 DEFAULT = "distance-tree"
 
 
@@ -59,7 +59,9 @@ def main():
     ap.add_argument("--work", type=Path)
     ap.add_argument("--repeat", type=int, default=3, help="runs per roomtour method and map (fastest counts)")
     ap.add_argument("--quick", action="store_true", help="development: one run, no baseline, no file written")
+    ap.add_argument("--methods", help="development (with --quick): comma-separated methods to run")
     args = ap.parse_args()
+    methods = args.methods.split(",") if args.quick and args.methods else METHODS
     if args.quick:
         args.repeat = 1
     maps_dir = args.shared / "maps" / "ipa-dev"
@@ -68,7 +70,7 @@ def main():
     work.mkdir(parents=True, exist_ok=True)
     load_before = os.getloadavg()[0]
     names = sorted(p.name[: -len("_gt_segmentation.png")] for p in maps_dir.glob("*_gt_segmentation.png"))
-    columns = METHODS + ([] if args.quick else ["baseline"])
+    columns = methods + ([] if args.quick else ["baseline"])
     results = {}  # (variant, name, column) -> (p, r, ms, segments)
     for variant in ["", "_furnitures"]:
         for name in names:

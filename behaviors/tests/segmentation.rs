@@ -115,7 +115,7 @@ fn every_method_finds_the_rooms_of_the_default_building() {
 }
 
 #[test]
-fn the_default_method_survives_furniture_and_other_layouts() {
+fn the_default_and_voronoi_methods_survive_furniture_and_other_layouts() {
     for (seed, corridors, per_side) in [(1, 2, 4), (7, 1, 6), (42, 3, 3)] {
         let spec = BuildingSpec {
             furniture: true,
@@ -126,10 +126,12 @@ fn the_default_method_survives_furniture_and_other_layouts() {
         };
         let b = building(&spec).unwrap();
         assert_eq!(b.rooms.len(), corridors * per_side * 2 + 1);
-        let seg = segment(&b.grid, Method::default());
-        // Furniture cells enclosed by a room belong to it; cabinets against walls do not.
-        assert_matches(&b, &seg, 0.93, 0.06);
-        assert_room_facts(&b.grid, &seg);
+        for method in [Method::default(), Method::Voronoi] {
+            let seg = segment(&b.grid, method);
+            // Furniture cells enclosed by a room belong to it; cabinets against walls do not.
+            assert_matches(&b, &seg, 0.93, 0.06);
+            assert_room_facts(&b.grid, &seg);
+        }
     }
 }
 

@@ -65,7 +65,7 @@ fn segment_writes_labels_picture_and_json() {
 
 #[test]
 fn every_method_runs() {
-    for m in ["distance-tree", "distance", "morphological"] {
+    for m in ["distance-tree", "voronoi", "distance", "morphological"] {
         let out = roomtour()
             .arg("segment")
             .arg(shipped_map())

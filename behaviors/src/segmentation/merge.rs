@@ -19,7 +19,8 @@ pub(crate) struct MergeRules {
 }
 
 /// Applies `rules` to `labels` (1..=count, 0 = none); returns the new labels' count (labels are
-/// renumbered 1.. in order of first appearance).
+/// renumbered 1.. in order of first appearance). Regions under `min_cells` without any
+/// neighbour are cleared to 0.
 pub(crate) fn merge_regions(
     width: usize,
     height: usize,
@@ -79,8 +80,8 @@ pub(crate) fn merge_regions(
         into[gone as usize] = keep;
         area[keep as usize] += area[gone as usize];
         let shared = border[keep as usize].get(&gone).copied().unwrap_or(0);
-        outline[keep as usize] = (outline[keep as usize] + outline[gone as usize])
-            .saturating_sub(2 * shared);
+        outline[keep as usize] =
+            (outline[keep as usize] + outline[gone as usize]).saturating_sub(2 * shared);
         let moved = std::mem::take(&mut border[gone as usize]);
         border[keep as usize].remove(&gone);
         for (nb, len) in moved {
@@ -130,6 +131,12 @@ pub(crate) fn merge_regions(
             continue;
         }
         let root = find(&mut into, *l) as usize;
+        // A region too small to be a room that touches no other region (a free speck inside a
+        // wall) is no room.
+        if area[root] < rules.min_cells && border[root].is_empty() {
+            *l = 0;
+            continue;
+        }
         if renumber[root] == 0 {
             next += 1;
             renumber[root] = next;

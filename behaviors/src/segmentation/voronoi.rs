@@ -78,3 +78,92 @@ pub(crate) fn regions(
     wavefront::grow(&frame.nb, open, &mut labels);
     labels
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use roomtour_core::grid::{Cell, OccupancyGrid};
+    use roomtour_core::robot::Pose2D;
+
+    use crate::segmentation::{Method, segment};
+
+    const RES: f64 = 0.05;
+
+    /// A map of `w × h` cells, occupied except the free rectangles (col0, row0, col1, row1
+    /// inclusive), minus the occupied ones.
+    fn map(w: usize, h: usize, free: &[[usize; 4]], walls: &[[usize; 4]]) -> OccupancyGrid {
+        let mut cells = vec![Cell::Occupied; w * h];
+        for (rects, cell) in [(free, Cell::Free), (walls, Cell::Occupied)] {
+            for &[c0, r0, c1, r1] in rects {
+                for r in r0..=r1 {
+                    for c in c0..=c1 {
+                        cells[r * w + c] = cell;
+                    }
+                }
+            }
+        }
+        OccupancyGrid::from_cells(w, h, cells, RES, Pose2D::default()).unwrap()
+    }
+
+    #[test]
+    fn two_rooms_are_cut_straight_through_their_door() {
+        // Two 4 m × 3 m rooms side by side, a 0.25 m wall at columns 81..=85 with a 0.9 m door
+        // (rows 31..=48).
+        let grid = map(
+            168,
+            62,
+            &[[1, 1, 166, 60]],
+            &[[81, 1, 85, 30], [81, 49, 85, 60]],
+        );
+        let seg = segment(&grid, Method::Voronoi);
+        assert_eq!(seg.rooms.len(), 2);
+        let (left, right) = (seg.label(40, 30), seg.label(125, 30));
+        assert!(left != 0 && right != 0 && left != right);
+        // Everything left of the door belongs to the left room, everything right of it to the
+        // right room; the cut lies inside the door.
+        for r in 1..=60 {
+            for c in 1..=166 {
+                if grid.is_free(c, r) && !(81..=85).contains(&c) {
+                    let want = if c < 81 { left } else { right };
+                    assert_eq!(seg.label(c, r), want, "cell ({c}, {r})");
+                }
+            }
+        }
+        let area = |id: u32| seg.room(id).unwrap().area_m2;
+        assert!((area(left) - 80.0 * 60.0 * RES * RES).abs() <= 5.0 * 18.0 * RES * RES);
+        assert_eq!(seg.room(left).unwrap().neighbours, vec![right]);
+    }
+
+    #[test]
+    fn a_corridor_narrowing_slightly_is_not_a_door() {
+        // A 10 m corridor 1.5 m wide that narrows to 1.2 m for 0.5 m in its middle: both sides
+        // are only 1.25 times wider than the narrow part, so it stays one room.
+        let grid = map(
+            202,
+            32,
+            &[[1, 1, 200, 30]],
+            &[[95, 1, 104, 3], [95, 28, 104, 30]],
+        );
+        let seg = segment(&grid, Method::Voronoi);
+        assert_eq!(seg.rooms.len(), 1);
+    }
+
+    #[test]
+    fn a_gap_beside_a_pillar_does_not_split_a_hall() {
+        // A 6 m × 5 m hall with a 1 m square pillar 0.5 m from one wall: the gap between them is
+        // door-like, but the hall stays connected around the pillar's other side.
+        let grid = map(122, 102, &[[1, 1, 120, 100]], &[[51, 11, 70, 30]]);
+        let seg = segment(&grid, Method::Voronoi);
+        assert_eq!(seg.rooms.len(), 1);
+        assert!((seg.rooms[0].area_m2 - 120.0 * 100.0 * RES * RES).abs() < 1e-9);
+    }
+
+    #[test]
+    fn free_specks_inside_walls_are_no_rooms() {
+        // A 3 m × 3 m room and a single free cell inside its 0.5 m thick right wall.
+        let grid = map(80, 62, &[[1, 1, 60, 60], [70, 30, 70, 30]], &[]);
+        let seg = segment(&grid, Method::Voronoi);
+        assert_eq!(seg.rooms.len(), 1);
+        assert_eq!(seg.label(70, 30), 0);
+    }
+}

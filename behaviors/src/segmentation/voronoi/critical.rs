@@ -21,7 +21,10 @@ pub(super) fn separation_cells(
     let n = open.len();
     let min_half = params.min_door_width_m / resolution / 2.0;
     let max_half = params.max_door_width_m / resolution / 2.0;
-    let (lo, hi) = ((min_half * min_half).ceil() as u32, (max_half * max_half) as u32);
+    let (lo, hi) = (
+        (min_half * min_half).ceil() as u32,
+        (max_half * max_half) as u32,
+    );
     // Candidates: ridge cells of door-like clearance that are a local minimum of clearance
     // among their ridge neighbours (plateaus give several; overlapping ones are dropped below).
     let mut candidates: Vec<u32> = (0..n)
@@ -266,14 +269,23 @@ mod tests {
 
     #[test]
     fn lines_are_four_connected_and_end_at_both_points() {
-        for (a, b) in [((0, 0), (7, 3)), ((5, 9), (0, 0)), ((3, 3), (3, 8)), ((2, 6), (9, 6))] {
+        for (a, b) in [
+            ((0, 0), (7, 3)),
+            ((5, 9), (0, 0)),
+            ((3, 3), (3, 8)),
+            ((2, 6), (9, 6)),
+        ] {
             let mut cells = Vec::new();
             line4(a, b, |c, r| cells.push((c as isize, r as isize)));
             assert_eq!(cells[0], (a.0 as isize, a.1 as isize));
             assert_eq!(*cells.last().unwrap(), (b.0 as isize, b.1 as isize));
             for k in 1..cells.len() {
                 let (p, q) = (cells[k - 1], cells[k]);
-                assert_eq!((p.0 - q.0).abs() + (p.1 - q.1).abs(), 1, "{a:?} -> {b:?}: {cells:?}");
+                assert_eq!(
+                    (p.0 - q.0).abs() + (p.1 - q.1).abs(),
+                    1,
+                    "{a:?} -> {b:?}: {cells:?}"
+                );
             }
         }
     }
