@@ -7,9 +7,17 @@
 //! cells that end the run can be nearer than those closed cells themselves, so each run is an
 //! envelope problem of its own and closed cells cost nothing but the column pass.
 
+/// Squared Euclidean distance (in cells²) from every cell to the nearest cell where `blocked`
+/// is true; cells outside the image count as blocked.
+#[cfg(test)]
+pub(crate) fn squared_distance(width: usize, height: usize, blocked: &[bool]) -> Vec<u32> {
+    let open: Vec<bool> = blocked.iter().map(|b| !b).collect();
+    squared_distance_open(width, height, &open)
+}
+
 /// Squared Euclidean distance (in cells²) from every cell to the nearest cell where `open` is
 /// false (0 on those cells); cells outside the image count as closed.
-pub(crate) fn squared_distance(width: usize, height: usize, open: &[bool]) -> Vec<u32> {
+pub(crate) fn squared_distance_open(width: usize, height: usize, open: &[bool]) -> Vec<u32> {
     let n = width * height;
     let mut out = vec![0u32; n];
     if n == 0 || open.len() != n {
@@ -154,7 +162,9 @@ mod tests {
         #[test]
         fn matches_brute_force(w in 1usize..14, h in 1usize..14, bits in proptest::collection::vec(any::<u8>(), 196)) {
             let open: Vec<bool> = (0..w * h).map(|i| bits[i] >= 40).collect();
-            prop_assert_eq!(squared_distance(w, h, &open), brute(w, h, &open));
+            let blocked: Vec<bool> = open.iter().map(|o| !o).collect();
+            prop_assert_eq!(squared_distance_open(w, h, &open), brute(w, h, &open));
+            prop_assert_eq!(squared_distance(w, h, &blocked), brute(w, h, &open));
         }
     }
 }

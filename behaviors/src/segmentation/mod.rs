@@ -258,7 +258,7 @@ fn distance_labels(
         .map(|(f, &id)| *f || furniture[id as usize])
         .collect();
     laps.lap("furniture");
-    let d2 = edt::squared_distance(w, h, &open);
+    let d2 = edt::squared_distance_open(w, h, &open);
     laps.lap("edt");
     let mut labels = match method {
         Method::Distance => {

@@ -117,7 +117,7 @@ pub(crate) fn describe(
             }
         }
     }
-    let dist = edt::squared_distance(w, h, &inside);
+    let dist = edt::squared_distance_open(w, h, &inside);
     // Deepest inside cell per room (first in scan order on ties); a room without one falls
     // back to its first free cell (every room has free cells: labels only spread from free
     // cells).
