@@ -336,6 +336,66 @@ fn a_nav2_server_that_dies_mid_mission_fails_it_in_bounded_time() {
 
 #[test]
 #[ignore = "needs the rclpy peers: run tests/ros2/run.sh"]
+fn ctrl_c_cancels_the_running_nav2_goal_and_ends_the_mission() {
+    let dir = scratch("ctrl-c");
+    let map = repo().join("tests/ros2/maps/three-rooms.yaml");
+    // Slow goals (3 s each), so the Ctrl-C lands while one runs.
+    let robot = Peer::start(
+        &dir,
+        "robot",
+        "nav2_robot.py",
+        &[map.to_str().unwrap(), "--step-s", "1.0"],
+        "/stopping",
+    );
+    let report = dir.join("report.json");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_roomtour"))
+        .current_dir(repo())
+        .args(["run", "missions/inspect-rooms.yaml", "--nav", "ros2"])
+        .args(["--ros-namespace", "/stopping"])
+        .args(["--ros-domain", &env("ROOMTOUR_ROS_DOMAIN")])
+        .args(["--report", report.to_str().unwrap()])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(dir.join("roomtour.err")).unwrap())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while !robot.text().contains("GOAL 2 ") {
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "{}",
+            robot.text()
+        );
+        assert!(child.try_wait().unwrap().is_none(), "roomtour ended early");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let signalled = Instant::now();
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(
+            signalled.elapsed() < Duration::from_secs(15),
+            "roomtour did not stop after Ctrl-C"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    let err = std::fs::read_to_string(dir.join("roomtour.err")).unwrap();
+    assert_eq!(status.code(), Some(1), "{err}");
+    assert!(err.contains("Ctrl-C: stopping the mission"), "{err}");
+    let log = robot.text();
+    assert!(log.contains("CANCELED"), "the goal was not canceled: {log}");
+    assert!(!log.contains("GOAL 3 "), "a goal after Ctrl-C: {log}");
+    assert_eq!(json(&report)["outcome"], "preempted", "{err}");
+}
+
+#[test]
+#[ignore = "needs the rclpy peers: run tests/ros2/run.sh"]
 fn no_robot_fails_with_a_clear_error_in_bounded_time() {
     // Only the Nav2 server and the pose are missing (the map comes from --map).
     let (out, took) = run(

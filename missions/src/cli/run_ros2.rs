@@ -54,7 +54,7 @@ pub struct Ros2Args {
     #[arg(long, value_name = "NS")]
     pub ros_namespace: Option<String>,
     /// Seconds to wait for the Nav2 server, the map and the first pose before giving up; also
-    /// how long a goal waits for a server that went quiet.
+    /// how long (at most 5 s) a goal waits for a server that went quiet.
     #[arg(long, value_name = "SECONDS", default_value_t = 10.0)]
     pub ros_timeout: f64,
     /// A detection topic `LABEL=TOPIC` (`geometry_msgs/PoseArray`), repeatable; default
@@ -301,6 +301,24 @@ pub fn check_supported(path: &Path, mission: &BuiltMission) -> Result<(), CliErr
         path.display(),
         found.into_iter().collect::<Vec<_>>().join(", ")
     )))
+}
+
+/// On a real robot Ctrl-C must stop the robot, not only roomtour: the first Ctrl-C preempts
+/// the mission (the running Nav2 goal is canceled, the report and trace are still written), a
+/// second one exits at once (status 130).
+pub fn stop_on_ctrl_c(controller: roomtour_core::Controller) -> tokio::task::JoinHandle<()> {
+    tokio::spawn(async move {
+        if tokio::signal::ctrl_c().await.is_err() {
+            return;
+        }
+        eprintln!(
+            "roomtour: Ctrl-C: stopping the mission and canceling the Nav2 goal (Ctrl-C again to quit at once)"
+        );
+        controller.preempt();
+        if tokio::signal::ctrl_c().await.is_ok() {
+            std::process::exit(130);
+        }
+    })
 }
 
 /// The robot's clock for the viewer and the status.

@@ -9,7 +9,8 @@ Usage: nav2_robot.py MAP.yaml [--abort-every N] [--abort-beyond-x X] [--die-afte
                       [--ros-args -r __ns:=/NS]
   --abort-every N:     every Nth goal is aborted after one step (error_code 9100, 'no path');
   --abort-beyond-x X:  so is every goal with x > X (a part of the map Nav2 cannot reach);
-  --die-after N:   the process exits at once (no clean shutdown) on the Nth goal.
+  --die-after N:       the process exits at once (no clean shutdown) on the Nth goal;
+  --step-s S:          seconds per driving step (0.1; 3 steps per goal).
 Prints one line per goal (GOAL n x y, SUCCEED/ABORT/DIE) for the test to count.
 """
 import argparse
@@ -165,7 +166,7 @@ class Robot(Node):
             fb.navigation_time.sec, fb.navigation_time.nanosec = int(el), int((el % 1) * 1e9)
             fb.distance_remaining = float(math.hypot(gx - self.pose[0], gy - self.pose[1]))
             handle.publish_feedback(fb)
-            time.sleep(PERIOD)
+            time.sleep(self.args.step_s)
         if abort:
             result.error_code = ERROR_NO_PATH
             result.error_msg = f"fake nav2: no path to ({gx:.2f}, {gy:.2f})"
@@ -185,6 +186,7 @@ def main():
     p.add_argument("--abort-every", type=int, default=0)
     p.add_argument("--abort-beyond-x", type=float, default=None)
     p.add_argument("--die-after", type=int, default=0)
+    p.add_argument("--step-s", type=float, default=PERIOD)
     args = p.parse_args(argv)
     node = Robot(args)
     ready(f"nav2_robot {node.get_namespace()}")
