@@ -4,7 +4,8 @@
 #
 # Analyse the map; for each room go there, switch detection on, inspect, switch detection off;
 # then fetch the cleaning tool; for each dirt spot go there, clean, look at it again from an
-# inspection location and verify; finally report.
+# inspection location and verify; finally return to the start pose (a failed return fails the
+# mission).
 version: 1
 name: CLEAN_BUILDING
 description: Inspect every room of the building for dirt, then clean and verify every spot.
@@ -43,4 +44,9 @@ states:
         VERIFY:
           behavior: GoToInspectLocation
           transitions: {cleaned: GO_TO_DIRT, dirty: GO_TO_DIRT, aborted: failed}
-    transitions: {done: succeeded, failed: failed}
+    transitions: {done: RETURN, failed: failed}
+
+  RETURN:
+    behavior: GoToStart
+    params: {tolerance_m: 0.5, attempts: 3}
+    transitions: {succeeded: succeeded, aborted: failed}

@@ -1,9 +1,9 @@
-# Visit every room and look for dirt and markers, without cleaning.
+# Visit every room and look for dirt and markers, without cleaning; then return to the start.
 #
 #   cargo run --release -- run missions/inspect-rooms.yaml --report inspect.json
 version: 1
 name: INSPECT_ROOMS
-description: Analyse the map, then go into every room and inspect it with detection on.
+description: Analyse the map, go into every room and inspect it with detection on, then return to the start.
 journal: [rooms, dirt, markers]
 outcomes: [succeeded, failed]
 initial: ANALYZE_MAP
@@ -13,4 +13,7 @@ states:
     transitions: {succeeded: ROOMS, aborted: failed}
   ROOMS:
     include: include/inspect-each-room.yaml
-    transitions: {succeeded: succeeded, failed: failed}
+    transitions: {succeeded: RETURN, failed: failed}
+  RETURN:
+    behavior: GoToStart
+    transitions: {succeeded: succeeded, aborted: failed}

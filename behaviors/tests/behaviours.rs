@@ -727,3 +727,90 @@ mod change_tool {
         assert!(e.to_string().contains("unknown field `speed`"), "{e}");
     }
 }
+
+mod go_to_start {
+    use super::*;
+    use roomtour_core::State;
+
+    fn state(ctx: &std::sync::Arc<MissionContext>, params: GoToStartParams) -> GoToStart {
+        GoToStart::new(params, ctx.clone()).unwrap()
+    }
+
+    #[tokio::test]
+    async fn drives_back_to_the_plans_start_pose() {
+        let (mock, ctx) = setup();
+        let ran = run(state(&ctx, GoToStartParams::default()), planned_userdata()).await;
+        assert_eq!(ran.outcome, "succeeded");
+        let goals = mock.navigator.goals();
+        assert_eq!(goals.len(), 1);
+        assert_eq!((goals[0].x, goals[0].y), (2.0, 3.0), "room_plan's start");
+        assert_eq!(ran.count("returned"), 1);
+        assert_eq!(ran.count("return_failed"), 0);
+    }
+
+    #[tokio::test]
+    async fn tries_poses_next_to_the_start_then_reports_the_failure() {
+        let (mock, ctx) = setup();
+        // The start itself is taken; a spot next to it is fine.
+        mock.navigator.on_goal(
+            |g| (g.x - 2.0).hypot(g.y - 3.0) < 1e-6,
+            Reply::fail(nav_fail()),
+        );
+        let ran = run(state(&ctx, GoToStartParams::default()), planned_userdata()).await;
+        assert_eq!(ran.outcome, "succeeded");
+        let goals = mock.navigator.goals();
+        assert_eq!(goals.len(), 2);
+        assert!(((goals[1].x - 2.0).hypot(goals[1].y - 3.0) - 0.5).abs() < 1e-6);
+
+        // Nothing around the given pose can be reached: aborted, and said so.
+        let (mock, ctx) = setup();
+        mock.navigator.set_default(Reply::fail(nav_fail()));
+        let params = GoToStartParams {
+            pose: Some([7.0, 2.0, 0.0]),
+            attempts: 2,
+            ..GoToStartParams::default()
+        };
+        let ran = run(state(&ctx, params), Userdata::new()).await;
+        assert_eq!(ran.outcome, "aborted");
+        assert_eq!(
+            mock.navigator.call_count(),
+            3,
+            "the pose and two next to it"
+        );
+        assert_eq!(ran.count("return_failed"), 1);
+        assert_eq!(ran.count("returned"), 0);
+    }
+
+    #[test]
+    fn parameters_are_checked() {
+        let (_, ctx) = setup();
+        let bad = GoToStartParams {
+            tolerance_m: 0.0,
+            ..GoToStartParams::default()
+        };
+        assert_eq!(
+            GoToStart::new(bad, ctx.clone()).err().unwrap().field,
+            "tolerance_m"
+        );
+        let bad = GoToStartParams {
+            pose: Some([f64::NAN, 0.0, 0.0]),
+            ..GoToStartParams::default()
+        };
+        assert_eq!(
+            GoToStart::new(bad, ctx.clone()).err().unwrap().field,
+            "pose"
+        );
+        let given = GoToStartParams {
+            pose: Some([1.0, 2.0, 0.0]),
+            ..GoToStartParams::default()
+        };
+        assert!(
+            GoToStart::new(given, ctx.clone())
+                .unwrap()
+                .input_keys()
+                .is_empty()
+        );
+        let default = GoToStart::new(GoToStartParams::default(), ctx).unwrap();
+        assert_eq!(default.input_keys()[0].name(), "room_plan");
+    }
+}

@@ -177,6 +177,74 @@ async fn timeout_preempts_child_at_exact_time() {
     assert_eq!(run(to, Userdata::new()).await.0, "succeeded");
 }
 
+/// A clock that jumps: only `advance` moves it (like a simulator at full speed).
+struct JumpClock {
+    ticks: std::sync::atomic::AtomicU64,
+    moved: tokio::sync::Notify,
+}
+
+impl JumpClock {
+    fn advance(&self) {
+        self.ticks.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+        self.moved.notify_waiters();
+    }
+}
+
+impl roomtour_core::robot::Clock for JumpClock {
+    fn now(&self) -> f64 {
+        self.ticks.load(std::sync::atomic::Ordering::SeqCst) as f64
+    }
+    fn sleep_until(&self, t: f64) -> futures::future::BoxFuture<'_, ()> {
+        Box::pin(async move {
+            loop {
+                let moved = self.moved.notified();
+                tokio::pin!(moved);
+                moved.as_mut().enable();
+                if self.now() >= t {
+                    return;
+                }
+                moved.await;
+            }
+        })
+    }
+}
+
+/// Moves `clock` one second per millisecond of tokio time until preempted.
+struct Ticker(std::sync::Arc<JumpClock>);
+
+#[async_trait::async_trait]
+impl roomtour_core::State for Ticker {
+    fn outcomes(&self) -> Vec<Outcome> {
+        vec![Outcome::SUCCEEDED]
+    }
+    async fn execute(
+        &mut self,
+        ctx: &mut roomtour_core::Context<'_>,
+    ) -> Result<Outcome, roomtour_core::StateError> {
+        while !ctx.preempt_requested() {
+            self.0.advance();
+            tokio::time::sleep(ms(1)).await;
+        }
+        Ok(Outcome::PREEMPTED)
+    }
+}
+
+#[tokio::test(start_paused = true)]
+async fn timeout_on_a_clock_counts_that_clocks_time() {
+    let clock = std::sync::Arc::new(JumpClock {
+        ticks: 0.into(),
+        moved: tokio::sync::Notify::new(),
+    });
+    let to = Timeout::new("TICK", Ticker(clock.clone()), Duration::from_secs(50))
+        .unwrap()
+        .with_clock(clock.clone());
+    let start = Instant::now();
+    assert_eq!(run(to, Userdata::new()).await.0, "timed_out");
+    // 50 clock seconds are 50 ms of tokio time, not 50 s.
+    assert_eq!(clock.now(), 50.0);
+    assert!(start.elapsed() < ms(60), "{:?}", start.elapsed());
+}
+
 fn visit() -> impl roomtour_core::State {
     FnState::new(["succeeded", "blocked"], |ctx| {
         let room = ctx.get(&ROOM)?;

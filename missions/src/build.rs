@@ -547,8 +547,10 @@ impl Builder<'_> {
                     return None;
                 }
                 let body = self.child("BODY", t.body.loc.clone(), &t.body, path, scopes)?;
-                Timeout::with_child(body, Duration::from_secs_f64(secs))
-                    .map(|s| Box::new(s.named(short)) as BoxedState)
+                // The robot's clock: simulated seconds in the simulator, whatever its speed.
+                Timeout::with_child(body, Duration::from_secs_f64(secs)).map(|s| {
+                    Box::new(s.with_clock(self.env.robot.clock.clone()).named(short)) as BoxedState
+                })
             }
             StateKind::Sequence(list) | StateKind::Fallback(list) => {
                 let mut children = Vec::new();

@@ -6,7 +6,8 @@ use std::sync::Arc;
 use roomtour_adapters::mock::MockRobot;
 use roomtour_behaviors::states::{
     AnalyzeMap, ChangeTool, Clean, DetectionOff, DetectionOn, GoToInspectLocation,
-    GoToNextUnprocessedDirt, GoToNextUnprocessedRoom, InspectRoom, MissionContext, MissionSettings,
+    GoToNextUnprocessedDirt, GoToNextUnprocessedRoom, GoToStart, InspectRoom, MissionContext,
+    MissionSettings,
 };
 use roomtour_core::grid::{Cell, OccupancyGrid};
 use roomtour_core::robot::{Pose2D, Robot};
@@ -65,6 +66,11 @@ pub fn standard() -> Registry {
         "GoToInspectLocation",
         "Look at the current spot again from a perimeter pose: outcome cleaned or dirty.",
         |p, env: &Env| boxed(GoToInspectLocation::new(p, env.mission.clone())),
+    );
+    r.register(
+        "GoToStart",
+        "Return to the start pose (room_plan's, or `pose`), else to a free pose next to it; aborted when neither is reached.",
+        |p, env: &Env| boxed(GoToStart::new(p, env.mission.clone())),
     );
     r
 }

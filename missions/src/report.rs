@@ -9,10 +9,11 @@
 //!  "wall_time_s": 0.8}
 //! ```
 
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// The whole report.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Report {
     /// The mission's final outcome (`preempted` when stopped, `error` when a state failed).
@@ -28,12 +29,13 @@ pub struct Report {
 }
 
 /// What became of one room.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RoomReport {
     /// The room's id in the segmentation.
     pub id: u32,
-    /// `inspected` or `unreachable` (rooms the mission did not get to are `unreachable` too).
+    /// `inspected`, `unreachable`, `incomplete` (entered, inspection cut short) or
+    /// `not_attempted` (the mission ended before it tried the room).
     pub status: RoomStatus,
     /// Inspection poses planned in the room.
     pub poses_planned: u32,
@@ -42,17 +44,49 @@ pub struct RoomReport {
 }
 
 /// A room's final status.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum RoomStatus {
     /// All its reachable inspection poses were visited.
     Inspected,
-    /// The robot could not get into it (or never got to it).
+    /// The robot tried and could not get into it (centre and random free spots failed).
     Unreachable,
+    /// The robot got into it but the mission ended before its inspection finished.
+    Incomplete,
+    /// The mission ended (failed or preempted) before it tried to go there.
+    NotAttempted,
+}
+
+impl RoomStatus {
+    /// The report status of a room with ledger status `status`.
+    pub fn of(status: roomtour_behaviors::mission::RoomStatus) -> Self {
+        use roomtour_behaviors::mission::RoomStatus as L;
+        match status {
+            L::Inspected => RoomStatus::Inspected,
+            L::Unreachable => RoomStatus::Unreachable,
+            L::Visiting => RoomStatus::Incomplete,
+            L::Pending => RoomStatus::NotAttempted,
+        }
+    }
+
+    /// The status as written in the report.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RoomStatus::Inspected => "inspected",
+            RoomStatus::Unreachable => "unreachable",
+            RoomStatus::Incomplete => "incomplete",
+            RoomStatus::NotAttempted => "not_attempted",
+        }
+    }
+}
+
+/// The JSON Schema of the report (`roomtour schema --report`).
+pub fn report_schema() -> schemars::Schema {
+    schemars::schema_for!(Report)
 }
 
 /// What became of one dirt spot.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DirtReport {
     /// Map-frame x, metres.
@@ -64,7 +98,7 @@ pub struct DirtReport {
 }
 
 /// A dirt spot's final status.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum DirtStatus {
     /// Cleaned and verified clean.
@@ -76,7 +110,7 @@ pub enum DirtStatus {
 }
 
 /// Simulator ground truth.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SimReport {
     /// Dirt spots in the simulated world at the start.
@@ -147,6 +181,25 @@ mod tests {
         assert_eq!(keys.len(), 5);
         let back: Report = serde_json::from_value(v).unwrap();
         assert_eq!(back, r);
+    }
+
+    #[test]
+    fn room_statuses_say_what_happened() {
+        use roomtour_behaviors::mission::RoomStatus as L;
+        for (ledger, report) in [
+            (L::Inspected, "inspected"),
+            (L::Unreachable, "unreachable"),
+            (L::Visiting, "incomplete"),
+            (L::Pending, "not_attempted"),
+        ] {
+            let s = RoomStatus::of(ledger);
+            assert_eq!(s.as_str(), report);
+            assert_eq!(serde_json::to_value(s).unwrap(), report);
+        }
+        let schema = serde_json::to_string(&report_schema()).unwrap();
+        for word in ["not_attempted", "incomplete", "unreached", "sim_time_s"] {
+            assert!(schema.contains(word), "{word} missing from the schema");
+        }
     }
 
     #[test]

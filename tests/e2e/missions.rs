@@ -4,9 +4,9 @@
 use std::collections::BTreeSet;
 use std::time::{Duration, Instant};
 
-use roomtour_behaviors::mission::RoomLedger;
+use roomtour_behaviors::mission::{DirtLedger, RoomLedger};
 use roomtour_missions::journal;
-use roomtour_missions::report::{DirtStatus, Report, RoomStatus};
+use roomtour_missions::report::{DirtStatus, FOUND_RADIUS_M, Report, RoomStatus};
 
 use super::{roomtour, scratch, text};
 
@@ -112,74 +112,137 @@ fn navigation_failures_do_not_stop_the_mission() {
     }
 }
 
-/// Rooms the journal says are finished.
-fn finished_rooms(journal_dir: &std::path::Path) -> BTreeSet<u32> {
-    let path = journal::Journal::path_in(journal_dir);
-    let Ok(r) = journal::read(&path) else {
-        return BTreeSet::new();
+/// The room ledger and dirt ledger the journal in `dir` holds (empty when there is none yet).
+fn journaled(dir: &std::path::Path) -> (RoomLedger, DirtLedger) {
+    let Ok(r) = journal::read(&journal::Journal::path_in(dir)) else {
+        return Default::default();
     };
-    r.values
-        .get("rooms")
-        .and_then(|v| serde_json::from_value::<RoomLedger>(v.clone()).ok())
-        .map(|l| {
-            l.rooms
-                .iter()
-                .filter(|x| x.status.is_done())
-                .map(|x| x.id)
-                .collect()
-        })
-        .unwrap_or_default()
+    let get = |key: &str| r.values.get(key).cloned().unwrap_or_default();
+    (
+        serde_json::from_value(get("rooms")).unwrap_or_default(),
+        serde_json::from_value(get("dirt")).unwrap_or_default(),
+    )
 }
 
-/// Rooms entered according to a trace.
-fn entered_rooms(trace: &std::path::Path) -> Vec<u32> {
-    let text = std::fs::read_to_string(trace).unwrap_or_default();
-    text.lines()
-        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
-        .filter(|e| e["data"]["kind"] == "room_entered")
-        .filter_map(|e| e["data"]["room"].as_u64())
-        .map(|r| r as u32)
+fn done_rooms(l: &RoomLedger) -> BTreeSet<u32> {
+    l.rooms
+        .iter()
+        .filter(|x| x.status.is_done())
+        .map(|x| x.id)
         .collect()
 }
 
-#[test]
-fn a_killed_mission_resumes_without_redoing_rooms() {
-    let dir = scratch("resume");
-    let journal_dir = dir.join("journal");
-    let mut child = roomtour()
-        .args([
-            "run",
-            "missions/clean-building.yaml",
-            "--quiet",
-            "--speed",
-            "300",
-            "--journal",
-        ])
-        .arg(&journal_dir)
+fn cleaned_spots(d: &DirtLedger) -> BTreeSet<u32> {
+    d.spots
+        .iter()
+        .filter(|s| s.status == roomtour_behaviors::mission::DirtStatus::Cleaned)
+        .map(|s| s.id)
+        .collect()
+}
+
+/// The `data` of the domain events called `name` in a trace.
+fn domain_events(trace: &std::path::Path, name: &str) -> Vec<serde_json::Value> {
+    let text = std::fs::read_to_string(trace).unwrap_or_default();
+    text.lines()
+        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+        .filter(|e| e["event"] == "domain" && e["name"] == name)
+        .map(|e| e["data"].clone())
+        .collect()
+}
+
+fn ids(events: &[serde_json::Value], field: &str) -> Vec<u32> {
+    events
+        .iter()
+        .filter_map(|d| d[field].as_u64())
+        .map(|i| i as u32)
+        .collect()
+}
+
+/// Runs the cleaning mission on `journal_dir` (resuming when asked) and SIGKILLs it as soon
+/// as the journal satisfies `until`; returns the journal as it was left.
+fn run_until_killed(
+    journal_dir: &std::path::Path,
+    resume: bool,
+    until: impl Fn(&RoomLedger, &DirtLedger) -> bool,
+) -> (RoomLedger, DirtLedger) {
+    use std::os::unix::process::ExitStatusExt;
+    let mut cmd = roomtour();
+    cmd.args([
+        "run",
+        "missions/clean-building.yaml",
+        "--quiet",
+        "--speed",
+        "500",
+    ]);
+    if resume {
+        cmd.arg("--resume");
+    }
+    let mut child = cmd
+        .arg("--journal")
+        .arg(journal_dir)
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();
-    let deadline = Instant::now() + Duration::from_secs(120);
-    let done_at_kill = loop {
-        let done = finished_rooms(&journal_dir);
-        if done.len() >= 3 {
-            break done;
+    let deadline = Instant::now() + Duration::from_secs(180);
+    loop {
+        let (rooms, dirt) = journaled(journal_dir);
+        if until(&rooms, &dirt) {
+            break;
         }
-        assert!(Instant::now() < deadline, "no room finished in time");
+        assert!(Instant::now() < deadline, "the mission got nowhere in time");
         assert!(
             child.try_wait().unwrap().is_none(),
-            "mission ended before it was killed"
+            "the mission ended before it was killed"
         );
-        std::thread::sleep(Duration::from_millis(20));
-    };
-    child.kill().unwrap(); // SIGKILL
-    child.wait().unwrap();
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    child.kill().unwrap(); // SIGKILL on Unix: no chance to flush or clean up
+    let status = child.wait().unwrap();
+    assert_eq!(
+        status.signal(),
+        Some(9),
+        "not killed by SIGKILL: {status:?}"
+    );
     // Whatever was synced before the kill is in the journal (maybe more than we saw).
-    let done_at_kill: BTreeSet<u32> = done_at_kill
-        .union(&finished_rooms(&journal_dir))
-        .copied()
-        .collect();
+    journaled(journal_dir)
+}
+
+/// Every spot of `before` is in `after` under the same id at the same place.
+fn assert_no_detection_lost(before: &DirtLedger, after: &DirtLedger, when: &str) {
+    for s in &before.spots {
+        let kept = after
+            .get(s.id)
+            .unwrap_or_else(|| panic!("{when}: spot {} lost", s.id));
+        assert!(
+            (kept.x - s.x).hypot(kept.y - s.y) <= FOUND_RADIUS_M,
+            "{when}: spot {} moved",
+            s.id
+        );
+    }
+    assert!(
+        after.spots.len() >= before.spots.len(),
+        "{when}: spots lost"
+    );
+}
+
+#[test]
+fn a_killed_mission_resumes_without_redoing_or_losing_anything() {
+    let dir = scratch("resume");
+    let journal_dir = dir.join("journal");
+    // Killed while inspecting rooms …
+    let (rooms_a, dirt_a) = run_until_killed(&journal_dir, false, |rooms, _| {
+        let done = done_rooms(rooms).len();
+        done >= 3 && done < rooms.rooms.len()
+    });
+    let done_a = done_rooms(&rooms_a);
+    assert!(done_a.len() < rooms_a.rooms.len(), "killed too late");
+    // … resumed, and killed again while cleaning …
+    let (rooms_b, dirt_b) =
+        run_until_killed(&journal_dir, true, |_, dirt| cleaned_spots(dirt).len() >= 3);
+    let cleaned_b = cleaned_spots(&dirt_b);
+    assert!(cleaned_b.len() < dirt_b.spots.len(), "killed too late");
+    // … resumed to the end.
     let trace = dir.join("trace.jsonl");
     let report = dir.join("report.json");
     let out = roomtour()
@@ -198,30 +261,112 @@ fn a_killed_mission_resumes_without_redoing_rooms() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(0), "{}", text(&out));
-    let entered = entered_rooms(&trace);
-    assert!(!entered.is_empty(), "the resumed run entered no room");
-    for room in &entered {
+    let (rooms_c, dirt_c) = journaled(&journal_dir);
+    let r = read_report(&report);
+    assert_eq!(r.outcome, "succeeded");
+
+    // No room inspected twice: the records of rooms finished before a kill never change
+    // again (a second inspection would count entry attempts and poses anew), and the last run
+    // enters no room finished before it, and none twice.
+    for rec in rooms_a.rooms.iter().filter(|x| done_a.contains(&x.id)) {
+        assert_eq!(rooms_b.get(rec.id), Some(rec), "room {} redone", rec.id);
+        assert_eq!(rooms_c.get(rec.id), Some(rec), "room {} redone", rec.id);
+    }
+    let done_b = done_rooms(&rooms_b);
+    assert_eq!(
+        done_b.len(),
+        rooms_b.rooms.len(),
+        "rooms left while cleaning"
+    );
+    let entered = ids(&domain_events(&trace, "room_entered"), "room");
+    assert!(
+        entered.is_empty(),
+        "rooms entered after the rooms were done: {entered:?}"
+    );
+
+    // Every spot cleaned once: spots cleaned before the second kill are not approached,
+    // cleaned or changed again; together with those cleaned afterwards they are all spots.
+    let targeted = ids(&domain_events(&trace, "dirt_targeted"), "id");
+    let cleaned_c = ids(&domain_events(&trace, "dirt_cleaned"), "id");
+    assert!(!targeted.is_empty(), "the last run cleaned nothing");
+    for id in targeted.iter().chain(&cleaned_c) {
         assert!(
-            !done_at_kill.contains(room),
-            "room {room} was inspected again after resume"
+            !cleaned_b.contains(id),
+            "spot {id} cleaned again after resume"
         );
     }
-    let mut seen = BTreeSet::new();
-    for room in &entered {
-        assert!(seen.insert(*room), "room {room} entered twice after resume");
-    }
-    let r = read_report(&report);
-    assert!(r.rooms.iter().all(|x| x.status == RoomStatus::Inspected));
-    let sim = r.sim.unwrap();
-    // Dirt found before the kill was journaled; dirt cleaned before it is gone from the world.
-    assert!(r.dirt.len() as u32 + (sim.dirt_total) >= sim.dirt_total);
-    assert!(
-        r.dirt
-            .iter()
-            .filter(|d| d.status == DirtStatus::Cleaned)
-            .count()
-            >= 20
+    let unique: BTreeSet<u32> = cleaned_c.iter().copied().collect();
+    assert_eq!(
+        unique.len(),
+        cleaned_c.len(),
+        "a spot cleaned twice: {cleaned_c:?}"
     );
+    for id in &cleaned_b {
+        assert_eq!(
+            dirt_c.get(*id),
+            dirt_b.get(*id),
+            "spot {id} changed after resume"
+        );
+    }
+    let cleaned_all: BTreeSet<u32> = cleaned_b.union(&unique).copied().collect();
+    assert_eq!(cleaned_all, cleaned_spots(&dirt_c));
+
+    // No detection lost: every spot found before a kill is still known after it.
+    assert_no_detection_lost(&dirt_a, &dirt_b, "first kill");
+    assert_no_detection_lost(&dirt_b, &dirt_c, "second kill");
+    assert_eq!(r.dirt.len(), dirt_c.spots.len());
+
+    // The mission finished: every room inspected, (almost) every spot cleaned.
+    assert!(r.rooms.iter().all(|x| x.status == RoomStatus::Inspected));
+    let cleaned = r
+        .dirt
+        .iter()
+        .filter(|d| d.status == DirtStatus::Cleaned)
+        .count();
+    assert_eq!(cleaned, cleaned_all.len());
+    // The built-in world has 25 spots; the resumed world no longer holds the cleaned ones.
+    let sim = r.sim.unwrap();
+    assert_eq!(sim.dirt_total as usize + cleaned_b.len(), 25);
+    assert!(
+        cleaned >= 24,
+        "only {cleaned} of 25 spots cleaned: {sim:?}\n{:?}",
+        dirt_c.spots
+    );
+}
+
+/// A `timeout:` counts the robot's clock: 60 simulated seconds, whatever the speed.
+#[test]
+fn a_timeout_counts_simulated_seconds_at_any_speed() {
+    let dir = scratch("timeout");
+    for speed in ["max", "50"] {
+        let report = dir.join(format!("report-{speed}.json"));
+        let out = roomtour()
+            .args([
+                "run",
+                "tests/data/missions/rooms-for-a-minute.yaml",
+                "--quiet",
+                "--speed",
+                speed,
+                "--report",
+            ])
+            .arg(&report)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+        let r = read_report(&report);
+        assert_eq!(r.outcome, "late", "speed {speed}");
+        let sim = r.sim.unwrap().sim_time_s;
+        // Fired at 60 s, give or take the last simulation step.
+        assert!(
+            (60.0..61.5).contains(&sim),
+            "speed {speed}: {sim} s simulated"
+        );
+        // The rooms the mission never got to are said to be so, not `unreachable`.
+        assert!(r.rooms.iter().all(|x| x.status != RoomStatus::Unreachable));
+        assert!(r.rooms.iter().any(|x| x.status == RoomStatus::NotAttempted));
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(stdout.contains("not attempted: "), "{}", text(&out));
+    }
 }
 
 #[test]

@@ -48,6 +48,8 @@ pub struct Interrupted;
 pub struct SimClock {
     nanos: AtomicU64,
     speed: SimSpeed,
+    /// Woken whenever the time moves, for [`Clock::sleep_until`].
+    moved: tokio::sync::Notify,
 }
 
 impl SimClock {
@@ -56,6 +58,7 @@ impl SimClock {
         Self {
             nanos: AtomicU64::new(0),
             speed,
+            moved: tokio::sync::Notify::new(),
         }
     }
 
@@ -68,6 +71,7 @@ impl SimClock {
         // Saturates: 2^64 ns is 584 years of simulated time.
         let ns = (seconds.max(0.0) * 1e9).round() as u64;
         self.nanos.fetch_add(ns, Ordering::SeqCst);
+        self.moved.notify_waiters();
     }
 
     /// Lets `seconds` of simulated time pass. At [`SimSpeed::Max`] this only yields to the
@@ -113,6 +117,22 @@ impl Clock for SimClock {
     fn now(&self) -> f64 {
         self.nanos.load(Ordering::SeqCst) as f64 * 1e-9
     }
+
+    /// Wakes when simulated time passes `t`, at whatever speed it runs.
+    fn sleep_until(&self, t: f64) -> futures::future::BoxFuture<'_, ()> {
+        Box::pin(async move {
+            loop {
+                // Registered before reading the time, so an advance in between is not missed.
+                let moved = self.moved.notified();
+                tokio::pin!(moved);
+                moved.as_mut().enable();
+                if t.is_nan() || self.now() >= t {
+                    return;
+                }
+                moved.await;
+            }
+        })
+    }
 }
 
 #[cfg(test)]
@@ -142,6 +162,23 @@ mod tests {
         cancel.cancel();
         assert_eq!(clock.advance(1.0, &cancel).await, Err(Interrupted));
         assert!((clock.now() - 3600.0).abs() < 1e-6);
+    }
+
+    #[tokio::test]
+    async fn sleep_until_wakes_when_simulated_time_passes() {
+        let clock = std::sync::Arc::new(SimClock::new(SimSpeed::Max));
+        let c = clock.clone();
+        let sleeper = tokio::spawn(async move {
+            c.sleep_until(10.0).await;
+            c.now()
+        });
+        let cancel = CancellationToken::new();
+        while !sleeper.is_finished() {
+            clock.advance(0.5, &cancel).await.unwrap();
+            assert!(clock.now() <= 1000.0, "the sleeper never woke");
+        }
+        let woke_at = sleeper.await.unwrap();
+        assert!((10.0..=10.5 + 1e-9).contains(&woke_at), "woke at {woke_at}");
     }
 
     #[tokio::test(start_paused = true)]

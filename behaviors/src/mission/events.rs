@@ -23,6 +23,8 @@ pub enum GoalPurpose {
     DirtApproach,
     /// Looking at a cleaned spot again.
     Verify,
+    /// Returning to the start pose at the end of the mission.
+    Return,
 }
 
 /// One domain event.
@@ -154,6 +156,22 @@ pub enum MissionEvent {
         /// Spot id.
         id: u32,
     },
+    /// The robot is back at the start (or next to it).
+    Returned {
+        /// Where it stopped.
+        pose: Pose2D,
+        /// Goals sent.
+        attempts: u32,
+    },
+    /// The robot could not return to the start.
+    ReturnFailed {
+        /// The start pose.
+        pose: Pose2D,
+        /// Goals sent.
+        attempts: u32,
+        /// The last navigation error.
+        reason: String,
+    },
 }
 
 impl MissionEvent {
@@ -178,6 +196,8 @@ impl MissionEvent {
             MissionEvent::DirtCleaned { .. } => "dirt_cleaned",
             MissionEvent::DirtFailed { .. } => "dirt_failed",
             MissionEvent::DirtUnreached { .. } => "dirt_unreached",
+            MissionEvent::Returned { .. } => "returned",
+            MissionEvent::ReturnFailed { .. } => "return_failed",
         }
     }
 }

@@ -176,13 +176,24 @@ impl RoomLedger {
     /// Brings the ledger in line with `plan` and keeps what is known: records of rooms in the
     /// plan keep their state (a resumed mission does not redo finished rooms), records of rooms
     /// no longer in the plan are dropped, new rooms are added as pending; the plan's order wins.
+    ///
+    /// A room whose inspection was cut short (`visiting`) starts over as pending with no poses:
+    /// what the camera saw there was still in memory (detections are merged into the dirt list
+    /// when the room's detection stops), so looking again is the only way not to lose it.
     pub fn reconcile(&mut self, plan: &RoomPlan) {
         let mut old = std::mem::take(&mut self.rooms);
         self.rooms = plan
             .rooms
             .iter()
             .map(|r| match old.iter().position(|rec| rec.id == r.id) {
-                Some(i) => old.swap_remove(i),
+                Some(i) => {
+                    let mut rec = old.swap_remove(i);
+                    if rec.status == RoomStatus::Visiting {
+                        rec.status = RoomStatus::Pending;
+                        rec.poses.clear();
+                    }
+                    rec
+                }
                 None => RoomRecord::new(r.id),
             })
             .collect();
@@ -259,6 +270,23 @@ mod tests {
         assert_eq!(ledger.get(2).unwrap().status, RoomStatus::Inspected);
         assert_eq!(ledger.get(4).unwrap().status, RoomStatus::Pending);
         assert!(ledger.get(3).is_none());
+    }
+
+    #[test]
+    fn reconcile_starts_a_half_inspected_room_over() {
+        let mut ledger = RoomLedger::from_plan(&plan(&[1, 2]));
+        let rec = ledger.get_mut(1).unwrap();
+        rec.status = RoomStatus::Visiting;
+        rec.entry_attempts = 2;
+        rec.poses.push(InspectionPose {
+            pose: Pose2D::default(),
+            status: PoseStatus::Reached,
+        });
+        ledger.reconcile(&plan(&[1, 2]));
+        let rec = ledger.get(1).unwrap();
+        assert_eq!(rec.status, RoomStatus::Pending);
+        assert!(rec.poses.is_empty());
+        assert_eq!(rec.entry_attempts, 2, "the attempts made are kept");
     }
 
     #[test]

@@ -10,6 +10,7 @@
 //! | [`GoToNextUnprocessedDirt`] | approaches the nearest dirt spot not done | `succeeded`, `no_dirt_left`, `aborted` |
 //! | [`Clean`] | cleans the current spot | `succeeded`, `aborted` |
 //! | [`GoToInspectLocation`] | looks at the spot again: cleaned or still dirty | `cleaned`, `dirty`, `aborted` |
+//! | [`GoToStart`] | the return leg: back to the start pose (or next to it) | `succeeded`, `aborted` |
 //!
 //! Every behaviour is built from its `Params` (serde, `deny_unknown_fields`, JSON schema) and the
 //! shared [`MissionContext`]; parameters are checked by the constructor ([`ParamError`]). All may
@@ -28,6 +29,7 @@ mod drive;
 mod go_to_inspect_location;
 mod go_to_next_dirt;
 mod go_to_next_room;
+mod go_to_start;
 mod inspect_room;
 pub mod keys;
 
@@ -41,6 +43,7 @@ pub use detection::{
 pub use go_to_inspect_location::{GoToInspectLocation, GoToInspectLocationParams};
 pub use go_to_next_dirt::{GoToNextUnprocessedDirt, GoToNextUnprocessedDirtParams};
 pub use go_to_next_room::{GoToNextUnprocessedRoom, GoToNextUnprocessedRoomParams};
+pub use go_to_start::{GoToStart, GoToStartParams};
 pub use inspect_room::{InspectRoom, InspectRoomParams};
 
 use roomtour_core::{Context, EventKind};

@@ -9,16 +9,22 @@ use super::{check_children, union};
 use crate::context::Context;
 use crate::error::{BuildError, StateError};
 use crate::outcome::Outcome;
+use crate::robot::Clock;
 use crate::state::{Child, State};
 use crate::structure::{StructureNode, TransitionInfo};
 use crate::userdata::KeySpec;
 
 /// Runs its child; if the child has not ended after `limit`, the child is preempted (it gets
 /// the preempt deadline, then it is dropped) and the timeout ends with `timed_out`.
+///
+/// The limit is wall-clock (tokio) time unless a [`Clock`] is given ([`Timeout::with_clock`]):
+/// with the robot's clock, a simulator running faster than real time times out after the
+/// same simulated time as a real robot would.
 pub struct Timeout {
     name: Arc<str>,
     child: Child,
     limit: Duration,
+    clock: Option<Arc<dyn Clock>>,
     outcomes: Vec<Outcome>,
 }
 
@@ -42,8 +48,15 @@ impl Timeout {
             name,
             child,
             limit,
+            clock: None,
             outcomes,
         })
+    }
+
+    /// Measures the limit on `clock` (e.g. the robot's, simulated time) instead of wall time.
+    pub fn with_clock(mut self, clock: Arc<dyn Clock>) -> Self {
+        self.clock = Some(clock);
+        self
     }
 
     /// The container's own name (default `TIMEOUT_<child>`).
@@ -93,8 +106,11 @@ impl State for Timeout {
     }
     async fn execute(&mut self, ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
         let handle = ctx.preempt_handle();
-        let deadline = tokio::time::sleep(self.limit);
-        tokio::pin!(deadline);
+        let clock = self.clock.clone();
+        let mut deadline = match &clock {
+            Some(c) => c.sleep_until(c.now() + self.limit.as_secs_f64()),
+            None => Box::pin(tokio::time::sleep(self.limit)),
+        };
         let mut timed_out = false;
         let outcome = {
             let run = ctx.run_child_with_token(&mut self.child, handle.token());

@@ -1,12 +1,33 @@
 //! The clock that stamps detections and times robot work: wall time on a robot, simulated time
 //! in the simulator, so the same mission replays exactly.
 
-use std::time::Instant;
+use std::time::{Duration, Instant};
+
+use futures::future::BoxFuture;
+
+/// The longest single sleep of [`Clock::sleep_until`]'s default (then it reads the clock again).
+const MAX_SLEEP: Duration = Duration::from_secs(3600);
 
 /// A source of time in seconds.
 pub trait Clock: Send + Sync {
     /// Seconds since the clock's epoch.
     fn now(&self) -> f64;
+
+    /// Ends once [`Clock::now`] has reached `t`. The default sleeps on tokio time and reads
+    /// the clock again, which is right for clocks that run at wall-clock (or tokio) speed; a
+    /// clock that jumps (simulated time) overrides it to wake when it passes `t`.
+    fn sleep_until(&self, t: f64) -> BoxFuture<'_, ()> {
+        Box::pin(async move {
+            loop {
+                let left = t - self.now();
+                // Also ends on NaN: a deadline that cannot be compared never comes otherwise.
+                if left.is_nan() || left <= 0.0 {
+                    return;
+                }
+                tokio::time::sleep(Duration::from_secs_f64(left).min(MAX_SLEEP)).await;
+            }
+        })
+    }
 }
 
 /// Wall-clock time since the clock was made.
@@ -33,5 +54,30 @@ impl Default for WallClock {
 impl Clock for WallClock {
     fn now(&self) -> f64 {
         self.start.elapsed().as_secs_f64()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    /// A clock that reads tokio time, so a paused runtime makes the test exact.
+    struct TokioClock(tokio::time::Instant);
+
+    impl Clock for TokioClock {
+        fn now(&self) -> f64 {
+            self.0.elapsed().as_secs_f64()
+        }
+    }
+
+    #[tokio::test(start_paused = true)]
+    async fn default_sleep_until_waits_for_the_clock() {
+        let clock = TokioClock(tokio::time::Instant::now());
+        clock.sleep_until(2.5).await;
+        assert!((clock.now() - 2.5).abs() < 1e-3, "{}", clock.now());
+        // A time already past ends at once.
+        clock.sleep_until(1.0).await;
+        assert!((clock.now() - 2.5).abs() < 1e-3);
     }
 }

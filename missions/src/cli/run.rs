@@ -332,11 +332,7 @@ impl Session {
             .iter()
             .map(|r| RoomReport {
                 id: r.id,
-                status: if r.status == roomtour_behaviors::mission::RoomStatus::Inspected {
-                    RoomStatus::Inspected
-                } else {
-                    RoomStatus::Unreachable
-                },
+                status: RoomStatus::of(r.status),
                 poses_planned: u32::try_from(r.poses_planned()).unwrap_or(u32::MAX),
                 poses_reached: u32::try_from(r.poses_reached()).unwrap_or(u32::MAX),
             })
@@ -461,10 +457,15 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
     };
     let wall = started.elapsed().as_secs_f64();
     let report = session.report(&outcome, &finished.userdata, wall);
-    if let Ok(Err(e)) = follow_result {
-        eprintln!("roomtour: trace: {e}");
-    }
-    print_summary(&report);
+    let followed = match follow_result {
+        Ok(Ok(f)) => f,
+        Ok(Err(e)) => {
+            eprintln!("roomtour: trace: {e}");
+            Followed::default()
+        }
+        Err(_) => Followed::default(),
+    };
+    print_summary(&report, &followed);
     if let Some(p) = &args.report {
         write_json(p, &report)?;
     }
@@ -492,33 +493,39 @@ fn write_json(path: &Path, report: &Report) -> Result<(), CliError> {
         .map_err(|e| CliError::Failed(format!("cannot write report {}: {e}", path.display())))
 }
 
-fn print_summary(r: &Report) {
+fn print_summary(r: &Report, followed: &Followed) {
     let inspected = r
         .rooms
         .iter()
         .filter(|x| x.status == RoomStatus::Inspected)
         .count();
-    let unreachable: Vec<String> = r
-        .rooms
-        .iter()
-        .filter(|x| x.status == RoomStatus::Unreachable)
-        .map(|x| x.id.to_string())
-        .collect();
+    let mut others = String::new();
+    for status in [
+        RoomStatus::Unreachable,
+        RoomStatus::Incomplete,
+        RoomStatus::NotAttempted,
+    ] {
+        let ids: Vec<String> = r
+            .rooms
+            .iter()
+            .filter(|x| x.status == status)
+            .map(|x| x.id.to_string())
+            .collect();
+        if !ids.is_empty() {
+            others.push_str(&format!(
+                ", {}: {}",
+                status.as_str().replace('_', " "),
+                ids.join(", ")
+            ));
+        }
+    }
     let cleaned = r
         .dirt
         .iter()
         .filter(|d| d.status == DirtStatus::Cleaned)
         .count();
     println!("mission outcome: {}", r.outcome);
-    println!(
-        "rooms: {inspected} of {} inspected{}",
-        r.rooms.len(),
-        if unreachable.is_empty() {
-            String::new()
-        } else {
-            format!(", unreachable: {}", unreachable.join(", "))
-        }
-    );
+    println!("rooms: {inspected} of {} inspected{others}", r.rooms.len());
     println!("dirt: {} spots found, {cleaned} cleaned", r.dirt.len());
     if let Some(s) = &r.sim {
         println!(
@@ -531,6 +538,11 @@ fn print_summary(r: &Report) {
             s.sim_time_s
         );
     }
+    match &followed.returned {
+        Some(Ok(())) => println!("return to the start: done"),
+        Some(Err(reason)) => println!("return to the start: FAILED ({reason})"),
+        None => {}
+    }
     println!("wall time: {:.2} s", r.wall_time_s);
 }
 
@@ -540,7 +552,8 @@ async fn follow(
     mut events: roomtour_core::EventReceiver,
     trace: Option<std::fs::File>,
     quiet: bool,
-) -> std::io::Result<()> {
+) -> std::io::Result<Followed> {
+    let mut followed = Followed::default();
     let mut writer = trace.map(|f| roomtour_core::JsonLinesWriter::new(std::io::BufWriter::new(f)));
     let tty = std::io::stderr().is_terminal();
     let mut rooms_done = 0usize;
@@ -550,6 +563,16 @@ async fn follow(
     while let Some(ev) = events.recv().await {
         if let Some(w) = &mut writer {
             w.write(&ev)?;
+        }
+        if let EventKind::Domain { name, data } = &ev.kind {
+            match name.as_str() {
+                "returned" => followed.returned = Some(Ok(())),
+                "return_failed" => {
+                    let reason = data["reason"].as_str().unwrap_or("unknown").to_string();
+                    followed.returned = Some(Err(reason));
+                }
+                _ => {}
+            }
         }
         if quiet {
             continue;
@@ -602,5 +625,12 @@ async fn follow(
             events.lost()
         );
     }
-    Ok(())
+    Ok(followed)
+}
+
+/// What the event stream told that the report does not hold.
+#[derive(Debug, Default)]
+struct Followed {
+    /// How the return to the start ended, when the mission has a return leg.
+    returned: Option<Result<(), String>>,
 }
