@@ -10,8 +10,9 @@ version: 1
 name: CLEAN_BUILDING
 description: Inspect every room of the building for dirt, then clean and verify every spot.
 
-# Synced to the journal after every state that changes them (`--journal DIR`, `--resume`).
-journal: [rooms, dirt, markers]
+# Synced to the journal after every state that changes them (`--journal DIR`, `--resume`), in
+# this order: a room is journaled as done only after the dirt and markers seen in it.
+journal: [dirt, markers, rooms]
 
 outcomes: [succeeded, failed]
 initial: ANALYZE_MAP

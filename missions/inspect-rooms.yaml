@@ -4,7 +4,7 @@
 version: 1
 name: INSPECT_ROOMS
 description: Analyse the map, go into every room and inspect it with detection on, then return to the start.
-journal: [rooms, dirt, markers]
+journal: [dirt, markers, rooms]
 outcomes: [succeeded, failed]
 initial: ANALYZE_MAP
 states:

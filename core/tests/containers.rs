@@ -241,7 +241,7 @@ async fn timeout_on_a_clock_counts_that_clocks_time() {
     let start = Instant::now();
     assert_eq!(run(to, Userdata::new()).await.0, "timed_out");
     // 50 clock seconds are 50 ms of tokio time, not 50 s.
-    assert_eq!(clock.now(), 50.0);
+    assert_eq!(roomtour_core::robot::Clock::now(&*clock), 50.0);
     assert!(start.elapsed() < ms(60), "{:?}", start.elapsed());
 }
 

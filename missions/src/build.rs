@@ -653,6 +653,10 @@ impl Builder<'_> {
             .map(|k| (k.name().to_string(), top_name(k.name(), scopes)))
             .filter(|(_, top)| self.journaled.contains(top))
             .collect();
+        // Synced in the order of the file's `journal:` list, so that a key recording progress
+        // (listed last) never reaches the disk before what it depends on.
+        let mut keys = keys;
+        keys.sort_by_key(|(_, top)| self.journaled.iter().position(|j| j == top));
         if keys.is_empty() {
             s
         } else {

@@ -7,6 +7,10 @@
 //! the detector off, lets the collector drain everything already sent, and merges the session
 //! into the `dirt` and `markers` userdata. The collector also ends when the machine around
 //! `DetectionOn` is preempted, or when the mission context is dropped.
+//!
+//! `InspectRoom` merges what the running collector gathered so far when it finishes a room
+//! ([`DetectionSession::checkpoint`]), so that a room is never recorded as inspected (and
+//! journaled) while its detections still exist only in memory.
 
 use std::sync::{Arc, Mutex};
 
@@ -15,7 +19,7 @@ use roomtour_core::robot::{Detection, Pose2D};
 use roomtour_core::{Context, Key, KeySpec, Outcome, State, StateError};
 use schemars::JsonSchema;
 use serde::Deserialize;
-use tokio::sync::broadcast;
+use tokio::sync::{broadcast, mpsc, oneshot};
 use tokio::task::JoinHandle;
 use tokio_util::sync::CancellationToken;
 
@@ -121,6 +125,8 @@ impl Collected {
 struct Running {
     stop: CancellationToken,
     task: JoinHandle<Collected>,
+    /// Asks the collector for what it gathered so far (it starts afresh).
+    checkpoints: mpsc::Sender<oneshot::Sender<Collected>>,
     params: DetectionOnParams,
     /// What an earlier collector gathered before it was cancelled (not yet merged by a
     /// `DetectionOff`).
@@ -193,18 +199,42 @@ impl DetectionSession {
             // A collector that panicked leaves nothing to carry.
             carried.extend(old.task.await.unwrap_or_default());
         }
+        let (checkpoints, requests) = mpsc::channel(1);
         let task = tokio::spawn(collect(
             rx,
             cancel.clone(),
+            requests,
             params.clone(),
             Arc::clone(&self.announcements),
         ));
         *lock(&self.running) = Some(Running {
             stop: cancel,
             task,
+            checkpoints,
             params,
             carried,
         });
+    }
+
+    /// Takes what the running collector gathered so far (it goes on collecting afresh), with
+    /// the parameters it runs with; `None` when no collector runs.
+    pub(crate) async fn checkpoint(&self) -> Option<(Collected, DetectionOnParams)> {
+        let (sender, params, mut all) = {
+            let mut running = lock(&self.running);
+            let r = running.as_mut().filter(|r| !r.task.is_finished())?;
+            (
+                r.checkpoints.clone(),
+                r.params.clone(),
+                std::mem::take(&mut r.carried),
+            )
+        };
+        let (reply, answer) = oneshot::channel();
+        if sender.send(reply).await.is_ok()
+            && let Ok(c) = answer.await
+        {
+            all.extend(c);
+        }
+        Some((all, params))
     }
 
     /// Stops the collector and returns what it collected with the parameters it ran with;
@@ -265,29 +295,71 @@ impl Gatherer {
 async fn collect(
     mut rx: broadcast::Receiver<Detection>,
     stop: CancellationToken,
+    mut checkpoints: mpsc::Receiver<oneshot::Sender<Collected>>,
     params: DetectionOnParams,
     announcements: Arc<Mutex<Vec<MissionEvent>>>,
 ) -> Collected {
-    let mut c = Collected::default();
     // Both distances were checked when the behaviour was built, so the mergers exist.
-    let (Some(mut dirt), Some(mut markers)) = (
-        Gatherer::new(
-            LabelFilter::Exact(vec![params.dirt_label.clone()]),
-            params.dirt_merge_m,
-        ),
-        Gatherer::new(
-            LabelFilter::Prefix(params.marker_prefix.clone()),
-            params.marker_merge_m,
-        ),
-    ) else {
-        return c;
+    let Some(mut g) = Gatherers::new(&params) else {
+        return Collected::default();
     };
-    let mut take = |d: Detection, c: &mut Collected| {
+    let mut c = Collected::default();
+    loop {
+        tokio::select! {
+            biased;
+            r = rx.recv() => match r {
+                Ok(d) => g.take(d, &mut c, &params, &announcements),
+                Err(broadcast::error::RecvError::Lagged(n)) => c.lost += n,
+                Err(broadcast::error::RecvError::Closed) => break,
+            },
+            Some(reply) = checkpoints.recv() => {
+                g.drain(&mut rx, &mut c, &params, &announcements);
+                let Some(fresh) = Gatherers::new(&params) else { break };
+                let done = std::mem::replace(&mut g, fresh);
+                let _ = reply.send(done.finish(std::mem::take(&mut c)));
+            }
+            _ = stop.cancelled() => {
+                g.drain(&mut rx, &mut c, &params, &announcements);
+                break;
+            }
+        }
+    }
+    g.finish(c)
+}
+
+/// The dirt and marker mergers of one collector.
+struct Gatherers {
+    dirt: Gatherer,
+    markers: Gatherer,
+}
+
+impl Gatherers {
+    fn new(params: &DetectionOnParams) -> Option<Self> {
+        Some(Self {
+            dirt: Gatherer::new(
+                LabelFilter::Exact(vec![params.dirt_label.clone()]),
+                params.dirt_merge_m,
+            )?,
+            markers: Gatherer::new(
+                LabelFilter::Prefix(params.marker_prefix.clone()),
+                params.marker_merge_m,
+            )?,
+        })
+    }
+
+    /// Merges `d`, announcing a new object.
+    fn take(
+        &mut self,
+        d: Detection,
+        c: &mut Collected,
+        params: &DetectionOnParams,
+        announcements: &Mutex<Vec<MissionEvent>>,
+    ) {
         c.received += 1;
         let (gatherer, is_dirt) = if d.label == params.dirt_label {
-            (&mut dirt, true)
+            (&mut self.dirt, true)
         } else if d.label.starts_with(&params.marker_prefix) {
-            (&mut markers, false)
+            (&mut self.markers, false)
         } else {
             c.ignored += 1;
             return;
@@ -307,36 +379,35 @@ async fn collect(
                         pose: Pose2D::from_isometry3(&m.pose),
                     }
                 };
-                lock(&announcements).push(event);
+                lock(announcements).push(event);
             }
             Some(Err(())) => c.ignored += 1,
             None => {}
         }
-    };
-    loop {
-        tokio::select! {
-            biased;
-            r = rx.recv() => match r {
-                Ok(d) => take(d, &mut c),
-                Err(broadcast::error::RecvError::Lagged(n)) => c.lost += n,
-                Err(broadcast::error::RecvError::Closed) => break,
-            },
-            _ = stop.cancelled() => {
-                // Everything sent before the stop is already in the channel: drain it.
-                loop {
-                    match rx.try_recv() {
-                        Ok(d) => take(d, &mut c),
-                        Err(broadcast::error::TryRecvError::Lagged(n)) => c.lost += n,
-                        Err(_) => break,
-                    }
-                }
-                break;
+    }
+
+    /// Takes everything already in the channel.
+    fn drain(
+        &mut self,
+        rx: &mut broadcast::Receiver<Detection>,
+        c: &mut Collected,
+        params: &DetectionOnParams,
+        announcements: &Mutex<Vec<MissionEvent>>,
+    ) {
+        loop {
+            match rx.try_recv() {
+                Ok(d) => self.take(d, c, params, announcements),
+                Err(broadcast::error::TryRecvError::Lagged(n)) => c.lost += n,
+                Err(_) => break,
             }
         }
     }
-    c.dirt = dirt.merger.into_merged();
-    c.markers = markers.merger.into_merged();
-    c
+
+    fn finish(self, mut c: Collected) -> Collected {
+        c.dirt = self.dirt.merger.into_merged();
+        c.markers = self.markers.merger.into_merged();
+        c
+    }
 }
 
 /// Switches detection on and starts collecting (see the module docs).
@@ -429,29 +500,13 @@ impl State for DetectionOff {
             });
         };
         let (collected, params) = stopped?;
-        for e in session.take_announcements() {
-            emit(ctx, e);
-        }
-        let mut dirt: DirtLedger = read_or_default(ctx, &keys::DIRT)?;
-        let session_dirt = collected.dirt_ledger(session.labels().as_ref());
-        let new = dirt.absorb(&session_dirt, params.dirt_merge_m);
-        let mut markers: MarkerList = read_or_default(ctx, &keys::MARKERS)?;
-        markers.absorb(&collected.marker_list(), params.marker_merge_m);
-        ctx.set(&keys::DIRT, dirt)?;
-        ctx.set(&keys::MARKERS, markers)?;
-        if collected.lost > 0 {
-            tracing::warn!(
-                path = %ctx.path(),
-                "detection collector fell behind and lost {} detections",
-                collected.lost
-            );
-        }
+        let new = merge_collected(ctx, session, &collected, &params)?;
         emit(
             ctx,
             MissionEvent::DetectionStopped {
                 detections: collected.received,
                 lost: collected.lost,
-                new_dirt: new.len(),
+                new_dirt: new,
             },
         );
         match switched_off {
@@ -465,6 +520,34 @@ impl State for DetectionOff {
 }
 
 /// The value of an output key, or the default when nothing has written it yet.
+/// Merges what a collector gathered into the `dirt` and `markers` userdata; the number of
+/// new dirt spots.
+pub(crate) fn merge_collected(
+    ctx: &mut Context<'_>,
+    session: &DetectionSession,
+    collected: &Collected,
+    params: &DetectionOnParams,
+) -> Result<usize, StateError> {
+    for e in session.take_announcements() {
+        emit(ctx, e);
+    }
+    let mut dirt: DirtLedger = read_or_default(ctx, &keys::DIRT)?;
+    let session_dirt = collected.dirt_ledger(session.labels().as_ref());
+    let new = dirt.absorb(&session_dirt, params.dirt_merge_m);
+    let mut markers: MarkerList = read_or_default(ctx, &keys::MARKERS)?;
+    markers.absorb(&collected.marker_list(), params.marker_merge_m);
+    ctx.set(&keys::DIRT, dirt)?;
+    ctx.set(&keys::MARKERS, markers)?;
+    if collected.lost > 0 {
+        tracing::warn!(
+            path = %ctx.path(),
+            "detection collector fell behind and lost {} detections",
+            collected.lost
+        );
+    }
+    Ok(new.len())
+}
+
 pub(crate) fn read_or_default<T>(ctx: &Context<'_>, key: &Key<T>) -> Result<T, StateError>
 where
     T: roomtour_core::Value + Default,

@@ -10,6 +10,7 @@ use schemars::JsonSchema;
 use serde::Deserialize;
 
 use super::context::MissionContext;
+use super::detection::merge_collected;
 use super::drive::{DriveEnd, drive, heading, robot_pose};
 use super::{ParamError, announce_finds, emit, keys};
 use crate::inflation::InflatedMap;
@@ -200,10 +201,25 @@ impl State for InspectRoom {
     }
 
     fn output_keys(&self) -> Vec<KeySpec> {
-        vec![keys::ROOMS.spec()]
+        // `dirt` and `markers`: what the running detection collected in the room is merged
+        // when the room ends (see `execute`).
+        vec![keys::ROOMS.spec(), keys::DIRT.spec(), keys::MARKERS.spec()]
     }
 
     async fn execute(&mut self, ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
+        let result = self.inspect(ctx).await;
+        // The room is recorded as inspected together with what was seen in it, never before
+        // (a journal synced in between would lose those detections on a crash).
+        let session = self.mission.detection();
+        if let Some((collected, params)) = session.checkpoint().await {
+            merge_collected(ctx, session, &collected, &params)?;
+        }
+        result
+    }
+}
+
+impl InspectRoom {
+    async fn inspect(&mut self, ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
         let room = ctx.get(&keys::CURRENT_ROOM)?;
         let mut ledger: RoomLedger = ctx.get(&keys::ROOMS)?;
         let map = self
