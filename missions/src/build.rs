@@ -547,8 +547,10 @@ impl Builder<'_> {
                     return None;
                 }
                 let body = self.child("BODY", t.body.loc.clone(), &t.body, path, scopes)?;
-                Timeout::with_child(body, Duration::from_secs_f64(secs))
-                    .map(|s| Box::new(s.named(short)) as BoxedState)
+                // The robot's clock: simulated seconds in the simulator, whatever its speed.
+                Timeout::with_child(body, Duration::from_secs_f64(secs)).map(|s| {
+                    Box::new(s.with_clock(self.env.robot.clock.clone()).named(short)) as BoxedState
+                })
             }
             StateKind::Sequence(list) | StateKind::Fallback(list) => {
                 let mut children = Vec::new();
@@ -651,6 +653,10 @@ impl Builder<'_> {
             .map(|k| (k.name().to_string(), top_name(k.name(), scopes)))
             .filter(|(_, top)| self.journaled.contains(top))
             .collect();
+        // Synced in the order of the file's `journal:` list, so that a key recording progress
+        // (listed last) never reaches the disk before what it depends on.
+        let mut keys = keys;
+        keys.sort_by_key(|(_, top)| self.journaled.iter().position(|j| j == top));
         if keys.is_empty() {
             s
         } else {
