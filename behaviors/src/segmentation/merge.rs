@@ -10,6 +10,8 @@ use std::collections::HashMap;
 pub(crate) struct MergeRules {
     /// Regions with fewer cells join a neighbour.
     pub min_cells: u64,
+    /// Regions with fewer cells and no neighbour are no rooms.
+    pub min_isolated_cells: u64,
     /// Two regions sharing more border cells than this become one.
     pub max_shared_border: u64,
     /// A region whose longest border with one neighbour is more than this fraction of its
@@ -19,8 +21,8 @@ pub(crate) struct MergeRules {
 }
 
 /// Applies `rules` to `labels` (1..=count, 0 = none); returns the new labels' count (labels are
-/// renumbered 1.. in order of first appearance). Regions under `min_cells` without any
-/// neighbour are cleared to 0.
+/// renumbered 1.. in order of first appearance). Regions under `min_isolated_cells` without
+/// any neighbour are cleared to 0.
 pub(crate) fn merge_regions(
     width: usize,
     height: usize,
@@ -131,9 +133,8 @@ pub(crate) fn merge_regions(
             continue;
         }
         let root = find(&mut into, *l) as usize;
-        // A region too small to be a room that touches no other region (a free speck inside a
-        // wall) is no room.
-        if area[root] < rules.min_cells && border[root].is_empty() {
+        // A tiny region that touches no other region (a free speck inside a wall) is no room.
+        if area[root] < rules.min_isolated_cells && border[root].is_empty() {
             *l = 0;
             continue;
         }
@@ -144,4 +145,55 @@ pub(crate) fn merge_regions(
         *l = renumber[root];
     }
     next
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+
+    const OFF: MergeRules = MergeRules {
+        min_cells: 0,
+        min_isolated_cells: 0,
+        max_shared_border: u64::MAX,
+        max_border_share: f64::INFINITY,
+    };
+
+    /// A 10 × 4 grid: region 1 in columns 0..=7, region 2 (8 cells, outline 12 edges of which
+    /// 4 are shared with region 1) in columns 8..=9.
+    fn two_regions() -> Vec<u32> {
+        (0..40).map(|i| if i % 10 < 8 { 1 } else { 2 }).collect()
+    }
+
+    #[test]
+    fn ill_shaped_regions_join_the_neighbour_they_share_their_outline_with() {
+        let mut labels = two_regions();
+        assert_eq!(merge_regions(10, 4, &mut labels, 2, OFF), 2);
+        let mut labels = two_regions();
+        let rules = MergeRules {
+            max_border_share: 0.3,
+            ..OFF
+        };
+        assert_eq!(merge_regions(10, 4, &mut labels, 2, rules), 1);
+        assert!(labels.iter().all(|&l| l == 1));
+        // 4 of 12 edges is a third: not more than 0.34.
+        let mut labels = two_regions();
+        let rules = MergeRules {
+            max_border_share: 0.34,
+            ..OFF
+        };
+        assert_eq!(merge_regions(10, 4, &mut labels, 2, rules), 2);
+    }
+
+    #[test]
+    fn tiny_regions_without_neighbours_are_cleared() {
+        // Region 1: 6 cells; region 2: one isolated cell.
+        let mut labels = vec![1, 1, 1, 0, 0, 1, 1, 1, 0, 2];
+        let rules = MergeRules {
+            min_isolated_cells: 2,
+            ..OFF
+        };
+        assert_eq!(merge_regions(5, 2, &mut labels, 2, rules), 1);
+        assert_eq!(labels, vec![1, 1, 1, 0, 0, 1, 1, 1, 0, 0]);
+    }
 }

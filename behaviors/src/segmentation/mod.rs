@@ -115,6 +115,9 @@ pub struct Params {
     pub furniture_extent_m: f64,
     /// Rooms smaller than this join the neighbour they share most border with (m²).
     pub min_room_m2: f64,
+    /// A free area smaller than this that touches no room (a speck inside a wall) is no room
+    /// (m²): less than a robot's footprint.
+    pub min_isolated_m2: f64,
     /// Rooms sharing a border longer than this become one room (m): wider than any door.
     pub max_shared_border_m: f64,
 }
@@ -128,6 +131,7 @@ impl Default for Params {
             voronoi: VoronoiParams::default(),
             furniture_extent_m: 1.0,
             min_room_m2: 1.0,
+            min_isolated_m2: 0.2,
             max_shared_border_m: 2.0,
         }
     }
@@ -250,6 +254,7 @@ fn distance_labels(
     let count = pockets_to_rooms(frame.w, frame.h, &open, &mut labels, min_pocket);
     let rules = merge::MergeRules {
         min_cells: cells_of(params.min_room_m2),
+        min_isolated_cells: cells_of(params.min_isolated_m2),
         // Only the distance tree and the Voronoi cuts put boundaries into doors; a wavefront
         // boundary between two seeds may cross open floor, so its length says nothing.
         max_shared_border: if method == Method::Distance {
