@@ -101,6 +101,9 @@ pub struct Args {
     /// The live viewer (`--viewer [ADDR]`, `--viewer-token TOKEN`).
     #[command(flatten)]
     pub viewer: super::view::RunViewerArgs,
+    /// The ROS 2 robot (`--nav ros2`): domain, namespace, timeout, detection topics.
+    #[command(flatten, next_help_heading = "ROS 2 (--nav ros2)")]
+    pub ros2: super::run_ros2::Ros2Args,
 }
 
 /// The robot the mission runs against.
@@ -109,6 +112,8 @@ pub enum Backend {
     Sim(Simulator),
     /// The mock.
     Mock(MockRobot),
+    /// A ROS 2 robot running Nav2.
+    Ros2(super::run_ros2::Ros2Backend),
 }
 
 /// A mission ready to start.
@@ -160,11 +165,21 @@ fn load_world(args: &Args, map: &OccupancyGrid) -> Result<World, CliError> {
     Ok(world)
 }
 
-/// Loads everything `run` needs; any problem is invalid input (exit status 2).
+/// Loads everything `run` needs; any problem is invalid input (exit status 2). For `--nav
+/// ros2`, connect first ([`super::run_ros2::connect`]) and use [`prepare_with`].
 pub fn prepare(args: &Args) -> Result<Session, CliError> {
-    let map = match &args.map {
-        Some(path) => load_map(path, &LoadOptions::default()),
-        None => load_map_bytes(
+    prepare_with(args, None)
+}
+
+/// [`prepare`] with the ROS 2 robot already connected (`--nav ros2`).
+pub fn prepare_with(
+    args: &Args,
+    mut ros2: Option<super::run_ros2::Connection>,
+) -> Result<Session, CliError> {
+    let map = match (&ros2, &args.map) {
+        (Some(c), _) => Ok(c.map.clone()),
+        (None, Some(path)) => load_map(path, &LoadOptions::default()),
+        (None, None) => load_map_bytes(
             Path::new(DEFAULT_MAP),
             DEFAULT_MAP_YAML,
             DEFAULT_MAP_IMAGE,
@@ -215,10 +230,16 @@ pub fn prepare(args: &Args) -> Result<Session, CliError> {
             )
         }
         Nav::Ros2 => {
-            return Err(CliError::Input(
-                "--nav ros2: the ROS 2 backend is not wired into `roomtour run` in this build"
-                    .into(),
-            ));
+            let Some(c) = ros2.take() else {
+                return Err(CliError::Input(
+                    "--nav ros2: connect to the robot first (run_ros2::connect)".into(),
+                ));
+            };
+            (
+                Backend::Ros2(c.backend),
+                c.robot,
+                MissionSettings::default().robot_radius_m,
+            )
         }
     };
     let env = catalog::env_for(
@@ -332,11 +353,7 @@ impl Session {
             .iter()
             .map(|r| RoomReport {
                 id: r.id,
-                status: if r.status == roomtour_behaviors::mission::RoomStatus::Inspected {
-                    RoomStatus::Inspected
-                } else {
-                    RoomStatus::Unreachable
-                },
+                status: RoomStatus::of(r.status),
                 poses_planned: u32::try_from(r.poses_planned()).unwrap_or(u32::MAX),
                 poses_reached: u32::try_from(r.poses_reached()).unwrap_or(u32::MAX),
             })
@@ -370,7 +387,7 @@ impl Session {
                     sim_time_s: r.sim_time_s,
                 })
             }
-            Backend::Mock(_) => None,
+            Backend::Mock(_) | Backend::Ros2(_) => None,
         };
         Report {
             outcome: outcome.to_string(),
@@ -407,19 +424,34 @@ pub fn run(args: &Args) -> Result<(), CliError> {
 
 async fn run_async(args: &Args) -> Result<(), CliError> {
     let started = Instant::now();
-    let mut session = prepare(args)?;
+    let ros2 = match args.nav {
+        Nav::Ros2 => Some(super::run_ros2::connect(args).await?),
+        _ => None,
+    };
+    let mut session = prepare_with(args, ros2)?;
     if let Some(r) = &session.recovered
         && !args.quiet
     {
         eprintln!("resuming from {} journal entries", r.entries);
     }
     let viewer_options = args.viewer.options();
-    let (handle, mut receivers) =
-        session.spawn_with_events(1 + usize::from(viewer_options.is_some()))?;
+    let ros2_status = matches!(session.backend, Backend::Ros2(_));
+    let (handle, mut receivers) = session
+        .spawn_with_events(1 + usize::from(viewer_options.is_some()) + usize::from(ros2_status))?;
     let events = receivers.remove(0);
+    if ros2_status {
+        super::run_ros2::stop_on_ctrl_c(handle.controller());
+    }
+    let status = match &session.backend {
+        Backend::Ros2(b) => receivers
+            .pop()
+            .map(|rx| super::run_ros2::publish_status(b, rx)),
+        _ => None,
+    };
     let clock = match &session.backend {
         Backend::Sim(sim) => Some(sim.clock() as Arc<dyn roomtour_core::robot::Clock>),
         Backend::Mock(_) => None,
+        Backend::Ros2(_) => Some(super::run_ros2::clock()),
     };
     let viewer = match (viewer_options, receivers.pop()) {
         (Some(options), Some(rx)) => {
@@ -456,6 +488,9 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
     if let Some(v) = viewer {
         v.finish().await;
     }
+    if let Some(s) = status {
+        s.finish().await;
+    }
     let outcome = match &finished.outcome {
         Ok(o) => o.to_string(),
         Err(e) => {
@@ -465,20 +500,28 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
     };
     let wall = started.elapsed().as_secs_f64();
     let report = session.report(&outcome, &finished.userdata, wall);
-    if let Ok(Err(e)) = follow_result {
-        eprintln!("roomtour: trace: {e}");
-    }
-    print_summary(&report);
+    let followed = match follow_result {
+        Ok(Ok(f)) => f,
+        Ok(Err(e)) => {
+            eprintln!("roomtour: trace: {e}");
+            Followed::default()
+        }
+        Err(_) => Followed::default(),
+    };
+    print_summary(&report, &followed);
     if let Some(p) = &args.report {
         write_json(p, &report)?;
     }
     if let Some(p) = &args.picture {
         let sim = match &session.backend {
             Backend::Sim(s) => Some(s),
-            Backend::Mock(_) => None,
+            Backend::Mock(_) | Backend::Ros2(_) => None,
         };
         crate::picture::draw(p, &session.map, &finished.userdata, sim)
             .map_err(|e| CliError::Failed(format!("picture {}: {e}", p.display())))?;
+    }
+    if let (Backend::Ros2(b), false) = (&session.backend, outcome == "succeeded") {
+        b.explain_failure();
     }
     if outcome == "succeeded" {
         Ok(())
@@ -496,33 +539,39 @@ fn write_json(path: &Path, report: &Report) -> Result<(), CliError> {
         .map_err(|e| CliError::Failed(format!("cannot write report {}: {e}", path.display())))
 }
 
-fn print_summary(r: &Report) {
+fn print_summary(r: &Report, followed: &Followed) {
     let inspected = r
         .rooms
         .iter()
         .filter(|x| x.status == RoomStatus::Inspected)
         .count();
-    let unreachable: Vec<String> = r
-        .rooms
-        .iter()
-        .filter(|x| x.status == RoomStatus::Unreachable)
-        .map(|x| x.id.to_string())
-        .collect();
+    let mut others = String::new();
+    for status in [
+        RoomStatus::Unreachable,
+        RoomStatus::Incomplete,
+        RoomStatus::NotAttempted,
+    ] {
+        let ids: Vec<String> = r
+            .rooms
+            .iter()
+            .filter(|x| x.status == status)
+            .map(|x| x.id.to_string())
+            .collect();
+        if !ids.is_empty() {
+            others.push_str(&format!(
+                ", {}: {}",
+                status.as_str().replace('_', " "),
+                ids.join(", ")
+            ));
+        }
+    }
     let cleaned = r
         .dirt
         .iter()
         .filter(|d| d.status == DirtStatus::Cleaned)
         .count();
     println!("mission outcome: {}", r.outcome);
-    println!(
-        "rooms: {inspected} of {} inspected{}",
-        r.rooms.len(),
-        if unreachable.is_empty() {
-            String::new()
-        } else {
-            format!(", unreachable: {}", unreachable.join(", "))
-        }
-    );
+    println!("rooms: {inspected} of {} inspected{others}", r.rooms.len());
     println!("dirt: {} spots found, {cleaned} cleaned", r.dirt.len());
     if let Some(s) = &r.sim {
         println!(
@@ -535,6 +584,11 @@ fn print_summary(r: &Report) {
             s.sim_time_s
         );
     }
+    match &followed.returned {
+        Some(Ok(())) => println!("return to the start: done"),
+        Some(Err(reason)) => println!("return to the start: FAILED ({reason})"),
+        None => {}
+    }
     println!("wall time: {:.2} s", r.wall_time_s);
 }
 
@@ -545,7 +599,8 @@ async fn follow(
     mut writer: Option<crate::viewer::TraceWriter<std::io::BufWriter<std::fs::File>>>,
     clock: Option<Arc<dyn roomtour_core::robot::Clock>>,
     quiet: bool,
-) -> std::io::Result<()> {
+) -> std::io::Result<Followed> {
+    let mut followed = Followed::default();
     let tty = std::io::stderr().is_terminal();
     let mut rooms_done = 0usize;
     let mut rooms_total = 0usize;
@@ -554,6 +609,16 @@ async fn follow(
     while let Some(ev) = events.recv().await {
         if let Some(w) = &mut writer {
             w.write(&ev, clock.as_ref().map(|c| c.now()))?;
+        }
+        if let EventKind::Domain { name, data } = &ev.kind {
+            match name.as_str() {
+                "returned" => followed.returned = Some(Ok(())),
+                "return_failed" => {
+                    let reason = data["reason"].as_str().unwrap_or("unknown").to_string();
+                    followed.returned = Some(Err(reason));
+                }
+                _ => {}
+            }
         }
         if quiet {
             continue;
@@ -606,5 +671,12 @@ async fn follow(
             events.lost()
         );
     }
-    Ok(())
+    Ok(followed)
+}
+
+/// What the event stream told that the report does not hold.
+#[derive(Debug, Default)]
+struct Followed {
+    /// How the return to the start ended, when the mission has a return leg.
+    returned: Option<Result<(), String>>,
 }
