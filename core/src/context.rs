@@ -200,7 +200,7 @@ impl Declared {
     fn readable(&self, name: &str) -> bool {
         self.inputs.iter().any(|k| k.name() == name) || self.writable(name).is_some()
     }
-    fn writable(&self, name: &str) -> Option<&KeySpec> {
+    pub(crate) fn writable(&self, name: &str) -> Option<&KeySpec> {
         self.outputs.iter().find(|k| k.name() == name)
     }
 }

@@ -173,6 +173,20 @@ pub enum BuildError {
         /// The key.
         key: String,
     },
+    /// A state says it writes a key on an outcome that is not one of its output keys.
+    #[error(
+        "container '{container}': state '{state}' says it writes key '{key}' on outcome '{outcome}', but '{key}' is not one of its output keys"
+    )]
+    WrittenKeyNotOutput {
+        /// The container.
+        container: String,
+        /// The state.
+        state: String,
+        /// The outcome.
+        outcome: String,
+        /// The key.
+        key: String,
+    },
     /// A remapping was given before any state was added.
     #[error("container '{container}': remap('{key}') given before any state was added")]
     RemapWithoutState {

@@ -42,6 +42,8 @@ pub struct StateMachine {
     initial: usize,
     inputs: Vec<KeySpec>,
     outputs: Vec<KeySpec>,
+    /// Per machine outcome: the keys surely written (or given) when the machine ends with it.
+    written_on: Vec<(Outcome, Vec<Arc<str>>)>,
 }
 
 impl StateMachine {
@@ -294,7 +296,7 @@ impl StateMachineBuilder {
                     .collect()
             })
             .collect();
-        let (inputs, outputs) =
+        let (inputs, outputs, written_on) =
             key_flow(container, &self.inputs, &children, &transitions, initial)?;
         Ok(StateMachine {
             name: self.name.into(),
@@ -305,6 +307,7 @@ impl StateMachineBuilder {
             initial,
             inputs,
             outputs,
+            written_on,
         })
     }
 }
@@ -326,15 +329,20 @@ fn reachable(initial: usize, transitions: &[Vec<(Outcome, Target)>]) -> Vec<bool
     seen
 }
 
+/// What [`key_flow`] finds: the machine's input keys, its output keys and, per outcome of the
+/// machine, the keys surely written when it ends with it.
+type KeyFlow = (Vec<KeySpec>, Vec<KeySpec>, Vec<(Outcome, Vec<Arc<str>>)>);
+
 /// Types every key, then finds which keys are surely written before each state runs (a
-/// "must" data-flow analysis over the transitions). Reads not surely written become inputs.
+/// "must" data-flow analysis over the transitions, following what each state writes on each
+/// outcome, see [`State::written_on`]). Reads not surely written become inputs.
 fn key_flow(
     container: &str,
     declared_inputs: &[KeySpec],
     children: &[Child],
     transitions: &[Vec<(Outcome, Target)>],
     initial: usize,
-) -> Result<(Vec<KeySpec>, Vec<KeySpec>), BuildError> {
+) -> Result<KeyFlow, BuildError> {
     let mut types = KeyTypes::default();
     types.add_all(container, "inputs", declared_inputs)?;
     let reads: Vec<Vec<KeySpec>> = children.iter().map(Child::input_keys).collect();
@@ -350,6 +358,15 @@ fn key_flow(
         .cloned()
         .chain(writes.iter().flatten().map(|k| k.name_arc().clone()))
         .collect();
+    // What state p surely writes when it ends with outcome o (container names).
+    let written_by = |p: usize, o: &Outcome| -> Vec<Arc<str>> {
+        children[p]
+            .written_on(o)
+            .unwrap_or_else(|| writes[p].iter().map(|k| k.name_arc().clone()).collect())
+    };
+    let after = |before: &BTreeSet<Arc<str>>, p: usize, o: &Outcome| -> BTreeSet<Arc<str>> {
+        before.iter().cloned().chain(written_by(p, o)).collect()
+    };
     let n = children.len();
     // written_before[i]: keys surely written whenever state i starts.
     let mut written_before: Vec<BTreeSet<Arc<str>>> = vec![universe; n];
@@ -364,15 +381,11 @@ fn key_flow(
                 None
             };
             for (p, ts) in transitions.iter().enumerate() {
-                if ts
-                    .iter()
-                    .any(|(_, t)| matches!(t, Target::State(x) if *x == j))
-                {
-                    let out: BTreeSet<Arc<str>> = written_before[p]
-                        .iter()
-                        .cloned()
-                        .chain(writes[p].iter().map(|k| k.name_arc().clone()))
-                        .collect();
+                for (o, t) in ts {
+                    if !matches!(t, Target::State(x) if *x == j) {
+                        continue;
+                    }
+                    let out = after(&written_before[p], p, o);
                     incoming = Some(match incoming {
                         Some(acc) => acc.intersection(&out).cloned().collect(),
                         None => out,
@@ -391,13 +404,37 @@ fn key_flow(
     for (i, r) in reads.iter().enumerate() {
         needed(r, &written_before[i], &mut inputs);
     }
-    let mut outputs = Vec::new();
-    for w in writes {
-        for k in w {
-            push_unique(&mut outputs, k);
+    // Per outcome of the machine: what every path ending with it surely wrote.
+    let mut written_on: Vec<(Outcome, BTreeSet<Arc<str>>)> = Vec::new();
+    for (p, ts) in transitions.iter().enumerate() {
+        for (o, t) in ts {
+            let Target::Outcome(end) = t else { continue };
+            let out = after(&written_before[p], p, o);
+            match written_on.iter_mut().find(|(e, _)| e == end) {
+                Some((_, acc)) => *acc = acc.intersection(&out).cloned().collect(),
+                None => written_on.push((end.clone(), out)),
+            }
         }
     }
-    Ok((inputs, outputs))
+    let mut outputs = Vec::new();
+    for w in &writes {
+        for k in w {
+            push_unique(&mut outputs, k.clone());
+        }
+    }
+    // Only output keys count as written (a given input the machine does not write is not
+    // one of its outputs).
+    let written_on = written_on
+        .into_iter()
+        .map(|(o, keys)| {
+            let keys = keys
+                .into_iter()
+                .filter(|k| outputs.iter().any(|s| s.name() == k.as_ref()))
+                .collect();
+            (o, keys)
+        })
+        .collect();
+    Ok((inputs, outputs, written_on))
 }
 
 #[async_trait]
@@ -416,6 +453,13 @@ impl State for StateMachine {
 
     fn name(&self) -> Option<&str> {
         Some(&self.name)
+    }
+
+    fn written_on(&self, outcome: &Outcome) -> Option<Vec<Arc<str>>> {
+        self.written_on
+            .iter()
+            .find(|(o, _)| o == outcome)
+            .map(|(_, keys)| keys.clone())
     }
 
     fn describe(&self, name: &str) -> StructureNode {

@@ -45,6 +45,16 @@ pub trait State: Send {
         None
     }
 
+    /// The output keys (in its own names) it surely writes when it ends with `outcome`;
+    /// `None` (the default) means all of its output keys. A [`StateMachine`](crate::StateMachine)
+    /// follows it when it checks that every key is written before a state reads it: a key
+    /// written on some outcomes only must come from elsewhere (another state, or the initial
+    /// userdata) on the others. Other containers take all output keys as written.
+    fn written_on(&self, outcome: &Outcome) -> Option<Vec<Arc<str>>> {
+        let _ = outcome;
+        None
+    }
+
     /// Its structure; containers include their children. `name` is what its container calls it.
     fn describe(&self, name: &str) -> StructureNode {
         StructureNode::leaf(
@@ -90,6 +100,9 @@ impl State for Box<dyn State> {
     fn name(&self) -> Option<&str> {
         (**self).name()
     }
+    fn written_on(&self, outcome: &Outcome) -> Option<Vec<Arc<str>>> {
+        (**self).written_on(outcome)
+    }
     fn describe(&self, name: &str) -> StructureNode {
         (**self).describe(name)
     }
@@ -118,6 +131,9 @@ pub struct Child {
     pub(crate) remap: Vec<(Arc<str>, Arc<str>)>,
     pub(crate) outcomes: Vec<Outcome>,
     pub(crate) declared: Declared,
+    /// Per declared outcome (same order): the output keys surely written, in its own names
+    /// (`None`: all).
+    written: Vec<Option<Vec<Arc<str>>>>,
     /// Its last activation needed `execute`: the next one goes straight to the async path
     /// (which still tries `execute_now` first), without a synchronous attempt before it.
     pub(crate) awaits: bool,
@@ -127,6 +143,7 @@ impl Child {
     /// A child named `name`.
     pub fn new(name: impl Into<Arc<str>>, state: Box<dyn State>) -> Self {
         let outcomes = state.outcomes();
+        let written = outcomes.iter().map(|o| state.written_on(o)).collect();
         let declared = Declared {
             inputs: state.input_keys(),
             outputs: state.output_keys(),
@@ -137,6 +154,7 @@ impl Child {
             remap: Vec::new(),
             outcomes,
             declared,
+            written,
             awaits: false,
         }
     }
@@ -167,13 +185,25 @@ impl Child {
         self.outcomes.iter().any(|o| o == outcome)
     }
 
-    fn mapped(&self, spec: &KeySpec) -> KeySpec {
-        let name = self
-            .remap
+    /// The container's name for its key `own`.
+    fn container_name(&self, own: &Arc<str>) -> Arc<str> {
+        self.remap
             .iter()
-            .find(|(from, _)| from.as_ref() == spec.name())
+            .find(|(from, _)| from == own)
             .map(|(_, to)| to.clone())
-            .unwrap_or_else(|| spec.name_arc().clone());
+            .unwrap_or_else(|| own.clone())
+    }
+
+    /// The output keys it surely writes when it ends with `outcome`, in the container's names
+    /// (`None`: all of them, see [`State::written_on`]).
+    pub fn written_on(&self, outcome: &Outcome) -> Option<Vec<Arc<str>>> {
+        let i = self.outcomes.iter().position(|o| o == outcome)?;
+        let own = self.written[i].as_ref()?;
+        Some(own.iter().map(|k| self.container_name(k)).collect())
+    }
+
+    fn mapped(&self, spec: &KeySpec) -> KeySpec {
+        let name = self.container_name(spec.name_arc());
         let origin: Arc<str> = match spec.origin() {
             Some(o) => format!("{}/{o}", self.name).into(),
             None => self.name.clone(),
@@ -210,8 +240,21 @@ impl Child {
         node
     }
 
-    /// Checks that every remapped key is declared by the state.
+    /// Checks that every remapped key is declared by the state, and that the keys it says it
+    /// writes on an outcome are output keys.
     pub fn check_remap(&self, container: &str) -> Result<(), BuildError> {
+        for (outcome, written) in self.outcomes.iter().zip(&self.written) {
+            for key in written.iter().flatten() {
+                if self.declared.writable(key).is_none() {
+                    return Err(BuildError::WrittenKeyNotOutput {
+                        container: container.to_string(),
+                        state: self.name.to_string(),
+                        outcome: outcome.to_string(),
+                        key: key.to_string(),
+                    });
+                }
+            }
+        }
         for (from, _) in &self.remap {
             let known = self
                 .declared
@@ -358,6 +401,7 @@ impl<'a> Activation<'a> {
             outcomes,
             declared,
             awaits,
+            written: _,
         } = child;
         Activation {
             run,
@@ -664,6 +708,7 @@ pub struct FnState<F> {
     outcomes: Vec<Outcome>,
     inputs: Vec<KeySpec>,
     outputs: Vec<KeySpec>,
+    written_on: Vec<(Outcome, Vec<Arc<str>>)>,
     run: F,
 }
 
@@ -681,6 +726,7 @@ where
             outcomes: crate::outcome::outcomes(outcomes),
             inputs: Vec::new(),
             outputs: Vec::new(),
+            written_on: Vec::new(),
             run,
         }
     }
@@ -694,6 +740,23 @@ where
     /// Declares an output key.
     pub fn output(mut self, key: impl Into<KeySpec>) -> Self {
         self.outputs.push(key.into());
+        self
+    }
+
+    /// Says that on `outcome` it surely writes only these output keys (see
+    /// [`State::written_on`]; by default every output key counts as written on every outcome).
+    pub fn writes_on<I, K>(mut self, outcome: impl Into<Outcome>, keys: I) -> Self
+    where
+        I: IntoIterator<Item = K>,
+        K: Into<KeySpec>,
+    {
+        let outcome = outcome.into();
+        let keys = keys
+            .into_iter()
+            .map(|k| k.into().name_arc().clone())
+            .collect();
+        self.written_on.retain(|(o, _)| *o != outcome);
+        self.written_on.push((outcome, keys));
         self
     }
 }
@@ -711,6 +774,12 @@ where
     }
     fn output_keys(&self) -> Vec<KeySpec> {
         self.outputs.clone()
+    }
+    fn written_on(&self, outcome: &Outcome) -> Option<Vec<Arc<str>>> {
+        self.written_on
+            .iter()
+            .find(|(o, _)| o == outcome)
+            .map(|(_, keys)| keys.clone())
     }
     fn describe(&self, name: &str) -> StructureNode {
         StructureNode::leaf(name, "FnState", &self.outcomes, &self.inputs, &self.outputs)

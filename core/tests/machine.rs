@@ -2,8 +2,8 @@
 //! StateMachine: transitions, remapping, build-time checks, events.
 
 use roomtour_core::{
-    BuildError, EventKind, Executor, FnState, Key, Outcome, StateMachine, Userdata, UserdataError,
-    to_dot, to_mermaid,
+    BuildError, EventKind, Executor, FnState, Key, KeySpec, Outcome, State, StateMachine, Userdata,
+    UserdataError, to_dot, to_mermaid,
 };
 
 const COUNT: Key<u32> = Key::new("count");
@@ -248,4 +248,161 @@ async fn events_cover_enter_outcome_exit_write() {
     assert!(
         matches!(&events[3].kind, EventKind::Write { key, value, .. } if key == "count" && *value == serde_json::json!(1))
     );
+}
+
+/// FIND writes FOUND only on `found`; USE reads it.
+fn find_then_use(declare_partial: bool) -> StateMachine {
+    const FOUND: Key<u32> = Key::new("found");
+    let mut find = FnState::new(["found", "missing"], |ctx| {
+        let n = ctx.get(&COUNT)?;
+        if n > 0 {
+            ctx.set(&FOUND, n)?;
+            return Ok(Outcome::from("found"));
+        }
+        Ok(Outcome::from("missing"))
+    })
+    .input(&COUNT)
+    .output(&FOUND);
+    if declare_partial {
+        find = find
+            .writes_on("found", [&FOUND])
+            .writes_on("missing", Vec::<KeySpec>::new());
+    }
+    StateMachine::builder("M")
+        .outcomes(["done"])
+        .add("FIND", find, [("found", "USE"), ("missing", "USE")])
+        .add(
+            "USE",
+            FnState::new(["ok"], |ctx| {
+                ctx.get(&FOUND)?;
+                Ok(Outcome::from("ok"))
+            })
+            .input(&FOUND),
+            [("ok", "done")],
+        )
+        .build()
+        .unwrap()
+}
+
+#[tokio::test]
+async fn keys_written_on_some_outcomes_only_must_come_from_elsewhere() {
+    // By default every output counts as written on every outcome: no input needed...
+    let optimistic = find_then_use(false);
+    let names: Vec<String> = optimistic
+        .input_keys()
+        .iter()
+        .map(|k| k.name().to_string())
+        .collect();
+    assert_eq!(names, ["count"]);
+    // ...and the missing path fails only when it runs.
+    let fin = Executor::new(optimistic)
+        .with_userdata(Userdata::new().with(&COUNT, 0))
+        .run()
+        .await
+        .unwrap();
+    assert!(fin.outcome.is_err());
+
+    // Declared per outcome, the check sees that USE may read `found` unwritten.
+    let precise = find_then_use(true);
+    let names: Vec<String> = precise
+        .input_keys()
+        .iter()
+        .map(|k| k.name().to_string())
+        .collect();
+    assert_eq!(names, ["count", "found"]);
+    let err = Executor::new(precise)
+        .with_userdata(Userdata::new().with(&COUNT, 0))
+        .check()
+        .unwrap_err();
+    assert!(
+        matches!(err, BuildError::KeyNotWritten { ref key, ref state, .. } if key == "found" && state == "M/USE")
+    );
+}
+
+#[test]
+fn nested_machines_report_what_each_outcome_wrote() {
+    const A: Key<u32> = Key::new("a");
+    const B: Key<u32> = Key::new("b");
+    let inner = StateMachine::builder("INNER")
+        .outcomes(["with_b", "without_b"])
+        .add(
+            "WRITE_A",
+            FnState::new(["more", "stop"], |_| Ok(Outcome::from("stop"))).output(&A),
+            [("more", "WRITE_B"), ("stop", "without_b")],
+        )
+        .add(
+            "WRITE_B",
+            FnState::new(["ok"], |_| Ok(Outcome::from("ok"))).output(&B),
+            [("ok", "with_b")],
+        )
+        .build()
+        .unwrap();
+    let mut on_with: Vec<String> = inner
+        .written_on(&Outcome::from("with_b"))
+        .unwrap()
+        .iter()
+        .map(|k| k.to_string())
+        .collect();
+    on_with.sort();
+    assert_eq!(on_with, ["a", "b"]);
+    let on_without: Vec<String> = inner
+        .written_on(&Outcome::from("without_b"))
+        .unwrap()
+        .iter()
+        .map(|k| k.to_string())
+        .collect();
+    assert_eq!(on_without, ["a"]);
+}
+
+#[test]
+fn written_keys_must_be_outputs() {
+    const OTHER: Key<u32> = Key::new("other");
+    let e = StateMachine::builder("M")
+        .outcomes(["done"])
+        .add(
+            "S",
+            FnState::new(["ok"], |_| Ok(Outcome::from("ok")))
+                .output(&COUNT)
+                .writes_on("ok", [&OTHER]),
+            [("ok", "done")],
+        )
+        .build()
+        .unwrap_err();
+    assert!(
+        matches!(e, BuildError::WrittenKeyNotOutput { ref state, ref key, ref outcome, .. } if state == "S" && key == "other" && outcome == "ok")
+    );
+}
+
+#[test]
+fn written_keys_follow_remapping() {
+    const FOUND: Key<u32> = Key::new("found");
+    let child = roomtour_core::Child::new(
+        "FIND",
+        Box::new(
+            FnState::new(["found", "missing"], |_| Ok(Outcome::from("missing")))
+                .output(&FOUND)
+                .writes_on("missing", Vec::<KeySpec>::new()),
+        ),
+    )
+    .remap("found", "hit");
+    // `found` has no declaration: `None`, all outputs.
+    assert!(child.written_on(&Outcome::from("found")).is_none());
+    assert_eq!(child.written_on(&Outcome::from("missing")), Some(vec![]));
+
+    let child = roomtour_core::Child::new(
+        "FIND",
+        Box::new(
+            FnState::new(["found"], |_| Ok(Outcome::from("found")))
+                .output(&FOUND)
+                .writes_on("found", [&FOUND]),
+        ),
+    )
+    .remap("found", "hit");
+    let names: Vec<String> = child
+        .written_on(&Outcome::from("found"))
+        .unwrap()
+        .iter()
+        .map(|k| k.to_string())
+        .collect();
+    assert_eq!(names, ["hit"]);
 }
