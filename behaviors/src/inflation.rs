@@ -11,10 +11,10 @@
 //! tasks that add obstacles: readers take a cheap [`Arc`] snapshot, writers copy on write.
 
 use std::collections::BTreeMap;
-use std::sync::{Arc, RwLock};
+use std::sync::{Arc, OnceLock, RwLock};
 
 use roomtour_core::grid::distance::distance_to_cells;
-use roomtour_core::grid::path::Passable;
+use roomtour_core::grid::path::{Passable, SearchGrid};
 use roomtour_core::grid::{Cell, GridTransform, OccupancyGrid};
 use thiserror::Error;
 
@@ -87,6 +87,9 @@ pub struct InflatedMap {
     blocked: Vec<bool>,
     obstacles: BTreeMap<ObstacleId, LiveObstacle>,
     next_id: u64,
+    /// The passable cells prepared for path search, made on first use and dropped when the
+    /// live obstacles change (preparing costs more than a typical search).
+    search: OnceLock<Arc<SearchGrid>>,
 }
 
 impl InflatedMap {
@@ -121,6 +124,7 @@ impl InflatedMap {
             live_cover: Vec::new(),
             obstacles: BTreeMap::new(),
             next_id: 0,
+            search: OnceLock::new(),
         })
     }
 
@@ -239,6 +243,7 @@ impl InflatedMap {
         self.next_id += 1;
         self.obstacles.insert(id, obstacle);
         self.stamp(&obstacle, true);
+        self.search = OnceLock::new();
         Ok(id)
     }
 
@@ -246,6 +251,7 @@ impl InflatedMap {
     pub fn clear_obstacle(&mut self, id: ObstacleId) -> Option<LiveObstacle> {
         let o = self.obstacles.remove(&id)?;
         self.stamp(&o, false);
+        self.search = OnceLock::new();
         Some(o)
     }
 
@@ -254,6 +260,13 @@ impl InflatedMap {
         self.obstacles.clear();
         self.live_cover.clear();
         self.blocked.copy_from_slice(&self.static_blocked);
+        self.search = OnceLock::new();
+    }
+
+    /// The map's passable cells prepared for path search ([`SearchGrid`]): the same answers
+    /// as searching the map itself, without preparing the grid again for every search.
+    pub fn search_grid(&self) -> Arc<SearchGrid> {
+        Arc::clone(self.search.get_or_init(|| Arc::new(SearchGrid::new(self))))
     }
 
     /// Adds (or removes) one cover of every cell whose centre lies within the obstacle's

@@ -1,6 +1,7 @@
 //! The mission picture (`--picture OUT.png`): the map with the rooms coloured, the robot's
-//! path, and the dirt spots (cleaned green, failed red, found but not cleaned orange; true
-//! spots the robot never found as magenta crosses).
+//! path, the start (a black ring with a white centre), and the dirt spots (cleaned green,
+//! failed red, found but not cleaned orange; true spots the robot never found as magenta
+//! crosses).
 
 use std::path::Path;
 
@@ -87,6 +88,11 @@ pub fn draw(
         }
     }
     let dot_r = (0.15 / map.resolution()).max(2.0);
+    if let Some(p) = plan {
+        let at = to_px(p.start.x, p.start.y);
+        disc(&mut img, at, dot_r * 2.5, Rgb([0, 0, 0]));
+        disc(&mut img, at, dot_r * 1.2, Rgb([255, 255, 255]));
+    }
     if let Ok(dirt) = userdata.get_ref::<DirtLedger>("dirt") {
         for s in &dirt.spots {
             let colour = match s.status {

@@ -72,6 +72,7 @@ fn the_default_building_is_inspected_and_cleaned() {
 fn navigation_failures_do_not_stop_the_mission() {
     let dir = scratch("failures");
     let report = dir.join("report.json");
+    let trace = dir.join("trace.jsonl");
     let out = roomtour()
         .args([
             "run",
@@ -84,12 +85,25 @@ fn navigation_failures_do_not_stop_the_mission() {
             "--report",
         ])
         .arg(&report)
+        .arg("--trace")
+        .arg(&trace)
         .output()
         .unwrap();
     // The mission ends (either way) and says what became of every room.
     assert!(matches!(out.status.code(), Some(0 | 1)), "{}", text(&out));
     let r = read_report(&report);
+    assert!(
+        r.outcome == "succeeded" || r.outcome == "failed",
+        "{}",
+        r.outcome
+    );
     assert!(r.rooms.len() >= 12);
+    // The failures did happen: some goals were given up on the way.
+    let failed_goals = domain_events(&trace, "goal_ended")
+        .iter()
+        .filter(|g| g["reached"] == false)
+        .count();
+    assert!(failed_goals >= 5, "only {failed_goals} goals failed");
     let listed: usize = r
         .rooms
         .iter()
@@ -389,4 +403,42 @@ fn the_mock_backend_runs_a_mission() {
     let r = read_report(&report);
     assert!(r.sim.is_none());
     assert!(!r.rooms.is_empty());
+}
+
+/// Off a terminal, progress is plain log lines on stderr; `--quiet` leaves only the summary.
+#[test]
+fn progress_is_plain_lines_off_a_terminal_and_quiet_silences_it() {
+    let run = |quiet: bool| {
+        let mut c = roomtour();
+        c.args(["run", "missions/inspect-rooms.yaml", "--nav", "mock"]);
+        if quiet {
+            c.arg("--quiet");
+        }
+        c.output().unwrap()
+    };
+    let out = run(false);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+    let err = String::from_utf8_lossy(&out.stderr);
+    let lines: Vec<&str> = err
+        .lines()
+        .filter(|l| l.starts_with("rooms done: "))
+        .collect();
+    assert!(lines.len() >= 12, "{}", text(&out));
+    assert!(!err.contains('\r'), "a progress bar off a terminal");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("mission outcome: succeeded"),
+        "{}",
+        text(&out)
+    );
+    assert!(
+        stdout.contains("return to the start: done"),
+        "{}",
+        text(&out)
+    );
+
+    let out = run(true);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+    assert_eq!(String::from_utf8_lossy(&out.stderr), "", "{}", text(&out));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("mission outcome: succeeded"));
 }

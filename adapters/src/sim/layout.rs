@@ -2,6 +2,7 @@
 //! are active now, and that map inflated by the robot radius. Recomputed only when a blocked
 //! area appears or clears.
 
+use roomtour_core::grid::path::{PassMask, SearchGrid};
 use roomtour_core::grid::{Cell, OccupancyGrid};
 
 use super::floor::passable_mask;
@@ -16,6 +17,9 @@ pub(crate) struct Layout {
     active: Vec<bool>,
     grid: OccupancyGrid,
     passable: Vec<bool>,
+    /// `passable` prepared for path search, made once per layout change rather than per goal
+    /// (preparing it costs more than most searches).
+    search: SearchGrid,
     radius_m: f64,
 }
 
@@ -29,6 +33,7 @@ impl Layout {
         events.sort_by(f64::total_cmp);
         events.dedup();
         let passable = passable_mask(&static_map, radius_m);
+        let search = search_grid(&static_map, &passable);
         let mut layout = Self {
             grid: static_map.clone(),
             static_map,
@@ -37,6 +42,7 @@ impl Layout {
             events,
             next_event: 0,
             passable,
+            search,
             radius_m,
         };
         layout.update(0.0);
@@ -68,6 +74,7 @@ impl Layout {
             }
         }
         self.passable = passable_mask(&grid, self.radius_m);
+        self.search = search_grid(&grid, &self.passable);
         self.grid = grid;
     }
 
@@ -89,6 +96,11 @@ impl Layout {
     /// Where the robot's centre may be now (the current map inflated by the robot radius).
     pub(crate) fn passable(&self) -> &[bool] {
         &self.passable
+    }
+
+    /// The passable cells prepared for path search.
+    pub(crate) fn search(&self) -> &SearchGrid {
+        &self.search
     }
 
     /// Whether cell (`col`, `row`) is passable now.
@@ -127,4 +139,18 @@ fn cells_in(grid: &OccupancyGrid, area: &BlockedArea) -> Vec<(usize, usize)> {
         }
     }
     cells
+}
+
+/// `passable` (one flag per cell of `grid`) prepared for path search.
+fn search_grid(grid: &OccupancyGrid, passable: &[bool]) -> SearchGrid {
+    match PassMask::new(grid.width(), grid.height(), passable) {
+        Ok(mask) => SearchGrid::new(&mask),
+        // `passable_mask` makes one flag per cell, so the sizes always match; an empty
+        // search grid (nothing passable) would be the safe answer otherwise.
+        Err(_) => SearchGrid::new(&roomtour_core::grid::path::PassFn::new(
+            grid.width(),
+            grid.height(),
+            |_, _| false,
+        )),
+    }
 }

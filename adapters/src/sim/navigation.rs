@@ -11,7 +11,7 @@ use std::sync::Arc;
 use async_trait::async_trait;
 use rand::Rng;
 use roomtour_core::action::{Action, ActionEnd, FeedbackSender};
-use roomtour_core::grid::path::{PassMask, PathError, astar};
+use roomtour_core::grid::path::PathError;
 use roomtour_core::robot::{NavError, NavFeedback, Pose2D};
 use tokio_util::sync::CancellationToken;
 
@@ -222,9 +222,7 @@ fn plan(state: &SimState, goal: Pose2D) -> Result<Route, NavError> {
         return Err(unreachable);
     };
     let entry = escape.last().copied().unwrap_or(start_cell);
-    let mask = PassMask::new(grid.width(), grid.height(), layout.passable())
-        .map_err(|e| NavError::Rejected(e.to_string()))?;
-    let path = match astar(&mask, entry, goal_cell) {
+    let path = match layout.search().astar(entry, goal_cell) {
         Ok(path) => path,
         Err(PathError::NoPath(..)) => return Err(unreachable),
         Err(e) => return Err(NavError::Rejected(e.to_string())),

@@ -3,7 +3,6 @@
 use std::sync::Arc;
 
 use async_trait::async_trait;
-use roomtour_core::grid::path::nearest_target;
 use roomtour_core::robot::Pose2D;
 use roomtour_core::{Context, KeySpec, Outcome, State, StateError};
 use schemars::JsonSchema;
@@ -114,7 +113,10 @@ fn nearest_spot(
         .nearest_free_cell(from.x, from.y, 0.5)
         .and_then(|start| {
             let targets: Vec<(usize, usize)> = cells.iter().map(|(_, c)| *c).collect();
-            nearest_target(map, start, &targets).ok().flatten()
+            map.search_grid()
+                .nearest_target(start, &targets)
+                .ok()
+                .flatten()
         });
     match by_path {
         Some((k, _)) => Some(spots[cells[k].0].id),

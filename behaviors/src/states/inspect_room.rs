@@ -3,7 +3,6 @@
 use std::sync::Arc;
 
 use async_trait::async_trait;
-use roomtour_core::grid::path::nearest_target;
 use roomtour_core::robot::Pose2D;
 use roomtour_core::{Context, KeySpec, Outcome, State, StateError};
 use schemars::JsonSchema;
@@ -164,7 +163,11 @@ fn cheapest_next(
                         .map(|c| (i, c))
                 })
                 .unzip();
-            let (k, path) = nearest_target(map, start, &cells).ok().flatten()?;
+            let (k, path) = map
+                .search_grid()
+                .nearest_target(start, &cells)
+                .ok()
+                .flatten()?;
             let yaw = match path.cells.as_slice() {
                 [.., a, b] => {
                     (a.1 as f64 - b.1 as f64).atan2(b.0 as f64 - a.0 as f64)
