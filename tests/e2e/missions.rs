@@ -442,3 +442,42 @@ fn progress_is_plain_lines_off_a_terminal_and_quiet_silences_it() {
     assert_eq!(String::from_utf8_lossy(&out.stderr), "", "{}", text(&out));
     assert!(String::from_utf8_lossy(&out.stdout).contains("mission outcome: succeeded"));
 }
+
+/// A robot that cannot get back to the start says so and the mission fails (exit status 1).
+#[test]
+fn a_failed_return_to_the_start_fails_the_mission() {
+    let dir = scratch("return");
+    let report = dir.join("report.json");
+    let trace = dir.join("trace.jsonl");
+    let out = roomtour()
+        .args([
+            "run",
+            "missions/inspect-rooms.yaml",
+            "--world",
+            "tests/data/missions/start-blocked-world.yaml",
+            "--quiet",
+            "--report",
+        ])
+        .arg(&report)
+        .arg("--trace")
+        .arg(&trace)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("return to the start: FAILED"),
+        "{}",
+        text(&out)
+    );
+    let r = read_report(&report);
+    assert_eq!(r.outcome, "failed");
+    // Every room was done before the return was tried: the failure is the return's.
+    assert!(r.rooms.iter().all(|x| x.status == RoomStatus::Inspected));
+    let failed = domain_events(&trace, "return_failed");
+    assert_eq!(failed.len(), 1);
+    assert_eq!(
+        failed[0]["attempts"], 4,
+        "the start and three poses next to it"
+    );
+}
