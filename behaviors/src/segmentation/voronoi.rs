@@ -9,8 +9,9 @@
 //!    a local minimum and that look like a door: the clearance lies between half the narrowest
 //!    and half the widest door, the two nearest obstacle points lie on roughly opposite sides,
 //!    and on both sides of the passage the free space widens to `depth_ratio` times the
-//!    clearance (and by `min_depth_gain_m`) within `side_reach_m`. Of critical points whose
-//!    clearance discs overlap (the same passage) only the narrowest is kept.
+//!    clearance (and by `min_depth_gain_m`) within `side_reach_m`. A critical point closer to
+//!    a narrower one than the larger of their clearances is the same passage and is dropped
+//!    (the gaps of a dashed wall stay separate critical points).
 //! 3. Each critical point is joined to its two nearest obstacle points by straight separation
 //!    lines; the connected parts of the free space left between the lines are the regions, and
 //!    the line cells go to the region they touch first (wavefront growth).

@@ -26,7 +26,7 @@ pub(super) fn separation_cells(
         (max_half * max_half) as u32,
     );
     // Candidates: ridge cells of door-like clearance that are a local minimum of clearance
-    // among their ridge neighbours (plateaus give several; overlapping ones are dropped below).
+    // among their ridge neighbours (plateaus give several; all but one are dropped below).
     let mut candidates: Vec<u32> = (0..n)
         .filter(|&i| {
             ridge[i]
@@ -42,7 +42,8 @@ pub(super) fn separation_cells(
 
     let mut search = Search::new(frame.w, frame.h, open, d2, resolution, params);
     let mut cut = vec![false; n];
-    // Accepted critical points in buckets of the widest door's size, to find overlaps quickly.
+    // Accepted critical points in buckets of the widest door's size, to find the same passage
+    // quickly: a candidate closer to an accepted point than the larger of their clearances.
     let bucket = (2.0 * max_half).ceil().max(1.0) as usize;
     let bw = frame.w / bucket + 1;
     let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); bw * (frame.h / bucket + 1)];
@@ -61,7 +62,7 @@ pub(super) fn separation_cells(
                             (q / frame.w) as f64 - pr as f64,
                         );
                         let tq = f64::from(d2[q]).sqrt();
-                        dc * dc + dr * dr < (tp + tq) * (tp + tq)
+                        dc * dc + dr * dr < tp.max(tq) * tp.max(tq)
                     })
                 })
             })
