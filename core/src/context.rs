@@ -7,13 +7,14 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
 use std::time::Duration;
 
+use futures::FutureExt as _;
 use tokio::sync::Notify;
 use tokio_util::sync::CancellationToken;
 
 use crate::error::StateError;
 use crate::event::{EventBus, EventKind};
 use crate::outcome::Outcome;
-use crate::state::Child;
+use crate::state::{Activation, Child, Later, Now};
 use crate::userdata::{AnyValue, Key, KeySpec, Userdata, UserdataError, Value};
 
 /// What every activation of one run shares. The run's task owns it (and with it the event
@@ -27,8 +28,10 @@ pub(crate) struct Run {
     pub(crate) steps: AtomicU32,
 }
 
-/// A run yields to the runtime once per this many activations.
-const YIELD_EVERY: u32 = 128;
+/// A run yields to the runtime once per this many activations (states that await yield
+/// anyway). A yield is a trip through the scheduler and its I/O driver (a system call), so
+/// not every few activations: 512 instant activations take some 30 µs.
+const YIELD_EVERY: u32 = 512;
 
 /// Bumped before any token of a run is cancelled, so the hot path can skip the token's mutex
 /// while nothing was ever cancelled.
@@ -50,6 +53,18 @@ impl Run {
         let n = self.steps.load(Ordering::Relaxed).wrapping_add(1);
         self.steps.store(n, Ordering::Relaxed);
         n.is_multiple_of(YIELD_EVERY)
+    }
+
+    /// Counts an activation unless it is time to yield to the runtime (then false, and the
+    /// activation is left for [`Run::tick`]).
+    #[inline]
+    pub(crate) fn tick_unless_yield(&self) -> bool {
+        let n = self.steps.load(Ordering::Relaxed).wrapping_add(1);
+        if n.is_multiple_of(YIELD_EVERY) {
+            return false;
+        }
+        self.steps.store(n, Ordering::Relaxed);
+        true
     }
 
     #[inline]
@@ -330,14 +345,44 @@ impl<'a> Context<'a> {
         &'s mut self,
         child: &'s mut Child,
     ) -> impl Future<Output = Result<Outcome, StateError>> + Send + 's {
+        self.run_child_later(child, Later::NotStarted)
+            .map(|(result, _)| result)
+    }
+
+    /// Runs a child without awaiting if it can (see [`crate::state::activate_now`]); on
+    /// [`Now::Later`], continue with [`Context::run_child_later`]. The `run_child!` macro of
+    /// the containers does both.
+    #[inline]
+    pub(crate) fn run_child_now(&mut self, child: &mut Child) -> Now {
         let token = self.token;
-        crate::state::activate(
+        crate::state::activate_now(&mut Activation::of_child(
             self.run,
             &self.path,
             &self.scope,
             self.userdata,
             token,
             child,
+        ))
+    }
+
+    /// Runs (the rest of) a child's activation from where [`Context::run_child_now`] left it;
+    /// also gives the position of the outcome among the child's declared outcomes.
+    pub(crate) fn run_child_later<'s>(
+        &'s mut self,
+        child: &'s mut Child,
+        from: Later,
+    ) -> impl Future<Output = (Result<Outcome, StateError>, Option<usize>)> + Send + 's {
+        let token = self.token;
+        crate::state::activate_state(
+            Activation::of_child(
+                self.run,
+                &self.path,
+                &self.scope,
+                self.userdata,
+                token,
+                child,
+            ),
+            from,
         )
     }
 
@@ -348,14 +393,18 @@ impl<'a> Context<'a> {
         child: &'s mut Child,
         token: &'s CancellationToken,
     ) -> impl Future<Output = Result<Outcome, StateError>> + Send + 's {
-        crate::state::activate(
-            self.run,
-            &self.path,
-            &self.scope,
-            self.userdata,
-            token,
-            child,
+        crate::state::activate_state(
+            Activation::of_child(
+                self.run,
+                &self.path,
+                &self.scope,
+                self.userdata,
+                token,
+                child,
+            ),
+            Later::NotStarted,
         )
+        .map(|(result, _)| result)
     }
 
     /// Runs a child on its own userdata (for concurrent children; see
@@ -366,7 +415,11 @@ impl<'a> Context<'a> {
         userdata: &'s mut Userdata,
         token: &'s CancellationToken,
     ) -> impl Future<Output = Result<Outcome, StateError>> + Send + 's {
-        crate::state::activate(self.run, &self.path, &self.scope, userdata, token, child)
+        crate::state::activate_state(
+            Activation::of_child(self.run, &self.path, &self.scope, userdata, token, child),
+            Later::NotStarted,
+        )
+        .map(|(result, _)| result)
     }
 
     /// A fresh token for one child activation: cancelled when this activation is preempted,
