@@ -1,13 +1,18 @@
-//! The mission picture (`--picture OUT.png`): the map with the rooms coloured, the robot's
-//! path, the start (a black ring with a white centre), and the dirt spots (cleaned green,
-//! failed red, found but not cleaned orange; true spots the robot never found as magenta
-//! crosses).
+//! The mission picture (`--picture OUT.png`): the map with the rooms coloured and numbered,
+//! the robot's path, the start, the dirt spots, and below the map a legend naming every mark:
+//! the path (dark blue line), the start (black ring, white centre), dirt cleaned (green dot),
+//! cleaning failed (red dot), found but not cleaned (orange dot), never found (magenta cross),
+//! rooms the mission could not reach (hatched), rooms not inspected to the end (grey), walls and
+//! furniture (dark), unknown space (mid grey).
 
+use std::collections::HashMap;
 use std::path::Path;
 
 use image::{Rgb, RgbImage};
 use roomtour_adapters::sim::Simulator;
-use roomtour_behaviors::mission::{DirtLedger, DirtStatus, RoomPlan};
+use roomtour_behaviors::mission::{DirtLedger, DirtStatus, RoomLedger, RoomPlan, RoomStatus};
+use roomtour_behaviors::segmentation::font::{draw_text, fill_rect, text_height, text_width};
+use roomtour_behaviors::segmentation::{draw_room_label, label_scale, room_colour};
 use roomtour_core::Userdata;
 use roomtour_core::grid::{Cell, OccupancyGrid};
 
@@ -25,23 +30,45 @@ pub enum PictureError {
 /// Largest map drawn, cells.
 const MAX_CELLS: usize = 40_000_000;
 
-/// A pleasant colour for room `id` (golden-angle hues).
-fn room_colour(id: u32) -> Rgb<u8> {
-    let h = (f64::from(id) * 137.508) % 360.0;
-    let (s, v) = (0.45, 0.95);
-    let c = v * s;
-    let x = c * (1.0 - ((h / 60.0) % 2.0 - 1.0).abs());
-    let (r, g, b) = match (h / 60.0) as u32 {
-        0 => (c, x, 0.0),
-        1 => (x, c, 0.0),
-        2 => (0.0, c, x),
-        3 => (0.0, x, c),
-        4 => (x, 0.0, c),
-        _ => (c, 0.0, x),
-    };
-    let m = v - c;
-    let to = |f: f64| ((f + m) * 255.0).round().clamp(0.0, 255.0) as u8;
-    Rgb([to(r), to(g), to(b)])
+const PATH: Rgb<u8> = Rgb([10, 20, 110]);
+const CLEANED: Rgb<u8> = Rgb([0, 160, 0]);
+const FAILED: Rgb<u8> = Rgb([220, 0, 0]);
+const NOT_CLEANED: Rgb<u8> = Rgb([255, 140, 0]);
+const NOT_FOUND: Rgb<u8> = Rgb([220, 0, 220]);
+const WALL: [u8; 3] = [40, 40, 40];
+const UNKNOWN: [u8; 3] = [170, 170, 170];
+/// Stripes of an unreachable room.
+const HATCH: [u8; 3] = [80, 80, 80];
+/// Fill of a room the mission did not finish (pending or cut short).
+const UNFINISHED: [u8; 3] = [215, 215, 215];
+
+/// How a room is filled, from its status in the ledger.
+#[derive(Clone, Copy)]
+enum Fill {
+    Colour(u32),
+    Hatched(u32),
+    Unfinished,
+}
+
+impl Fill {
+    /// The colour of pixel (`x`, `y`) of a room filled this way.
+    fn at(self, x: usize, y: usize) -> [u8; 3] {
+        match self {
+            Fill::Colour(id) => pale(room_colour(id)),
+            // Diagonal stripes, 2 of every 6 pixels: visible at any zoom, the room colour shows.
+            Fill::Hatched(_) if (x + y) % 6 < 2 => HATCH,
+            // Id 0 is the legend's sample: stripes on white, no room's colour.
+            Fill::Hatched(0) => [250, 250, 250],
+            Fill::Hatched(id) => pale(room_colour(id)),
+            Fill::Unfinished => UNFINISHED,
+        }
+    }
+}
+
+/// The segmentation picture's room colour, halfway to white: the dark path must stand out on
+/// every room.
+fn pale(c: [u8; 3]) -> [u8; 3] {
+    c.map(|v| ((u16::from(v) + 255) / 2) as u8)
 }
 
 /// Draws the picture of a finished mission to `path`.
@@ -51,56 +78,80 @@ pub fn draw(
     userdata: &Userdata,
     sim: Option<&Simulator>,
 ) -> Result<(), PictureError> {
+    render(map, userdata, sim)?.save(path)?;
+    Ok(())
+}
+
+/// The picture of a finished mission: the map (its size in pixels, one cell per pixel) with the
+/// legend strip below it (the picture is widened if the map is too narrow for the legend).
+pub fn render(
+    map: &OccupancyGrid,
+    userdata: &Userdata,
+    sim: Option<&Simulator>,
+) -> Result<RgbImage, PictureError> {
     let (w, h) = (map.width(), map.height());
     if w.saturating_mul(h) > MAX_CELLS || w == 0 || h == 0 {
         return Err(PictureError::TooLarge(w, h));
     }
     let plan = userdata.get_ref::<RoomPlan>("room_plan").ok();
-    let mut img = RgbImage::new(w as u32, h as u32);
+    let ledger = userdata.get_ref::<RoomLedger>("rooms").ok();
+    let statuses: HashMap<u32, RoomStatus> = ledger
+        .map(|l| l.rooms.iter().map(|r| (r.id, r.status)).collect())
+        .unwrap_or_default();
+    let fill = |id: u32| match statuses.get(&id) {
+        Some(RoomStatus::Unreachable) => Fill::Hatched(id),
+        Some(RoomStatus::Pending | RoomStatus::Visiting) => Fill::Unfinished,
+        _ => Fill::Colour(id),
+    };
+    let scale = label_scale(w, h).max(2);
+    let legend = Legend::new(scale);
+    let (lw, lh) = legend.size(w);
+    let width = w.max(lw);
+    let mut img = RgbImage::from_pixel(width as u32, (h + lh) as u32, Rgb([255, 255, 255]));
     for row in 0..h {
         for col in 0..w {
             let c = match map.get(col, row) {
                 Some(Cell::Free) => {
                     let id = plan.map_or(0, |p| p.labels.at_cell(col, row));
                     if id == 0 {
-                        Rgb([250, 250, 250])
+                        [250, 250, 250]
                     } else {
-                        room_colour(id)
+                        fill(id).at(col, row)
                     }
                 }
-                Some(Cell::Occupied) => Rgb([40, 40, 40]),
-                _ => Rgb([170, 170, 170]),
+                Some(Cell::Occupied) => WALL,
+                _ => UNKNOWN,
             };
-            img.put_pixel(col as u32, row as u32, c);
+            img.put_pixel(col as u32, row as u32, Rgb(c));
         }
     }
     let t = map.transform();
-    let to_px = |x: f64, y: f64| {
-        let (c, r) = t.world_to_image(x, y);
-        (c, r)
-    };
+    let to_px = |x: f64, y: f64| t.world_to_image(x, y);
     if let Some(sim) = sim {
         let traj = sim.report().trajectory;
         for pair in traj.windows(2) {
             let a = to_px(pair[0].x, pair[0].y);
             let b = to_px(pair[1].x, pair[1].y);
-            line(&mut img, a, b, Rgb([20, 60, 200]));
+            line(&mut img, a, b, PATH);
         }
     }
-    let dot_r = (0.15 / map.resolution()).max(2.0);
+    // Ids over the path (they must stay readable), under the dirt and the start.
     if let Some(p) = plan {
-        let at = to_px(p.start.x, p.start.y);
-        disc(&mut img, at, dot_r * 2.5, Rgb([0, 0, 0]));
-        disc(&mut img, at, dot_r * 1.2, Rgb([255, 255, 255]));
+        let label = label_scale(w, h);
+        for room in &p.rooms {
+            let (cx, cy) = to_px(room.centre.0, room.centre.1);
+            if cx >= 0.0 && cy >= 0.0 && (cx as usize) < w && (cy as usize) < h {
+                draw_room_label(&mut img, [cx as usize, cy as usize], room.id, label);
+            }
+        }
+    }
+    let dot_r = (0.2 / map.resolution()).max(2.0);
+    if let Some(p) = plan {
+        start_mark(&mut img, to_px(p.start.x, p.start.y), dot_r);
     }
     if let Ok(dirt) = userdata.get_ref::<DirtLedger>("dirt") {
         for s in &dirt.spots {
-            let colour = match s.status {
-                DirtStatus::Cleaned => Rgb([0, 170, 0]),
-                DirtStatus::Failed => Rgb([220, 0, 0]),
-                _ => Rgb([255, 140, 0]),
-            };
-            disc(&mut img, to_px(s.x, s.y), dot_r, colour);
+            disc(&mut img, to_px(s.x, s.y), dot_r, dirt_colour(s.status));
         }
         if let Some(sim) = sim {
             for d in sim.ground_truth().dirt {
@@ -109,26 +160,179 @@ pub fn draw(
                     .iter()
                     .any(|s| (s.x - d.x).hypot(s.y - d.y) <= crate::report::FOUND_RADIUS_M);
                 if !found {
-                    let (cx, cy) = to_px(d.x, d.y);
-                    let k = dot_r * 1.5;
-                    line(
-                        &mut img,
-                        (cx - k, cy - k),
-                        (cx + k, cy + k),
-                        Rgb([220, 0, 220]),
-                    );
-                    line(
-                        &mut img,
-                        (cx - k, cy + k),
-                        (cx + k, cy - k),
-                        Rgb([220, 0, 220]),
-                    );
+                    cross(&mut img, to_px(d.x, d.y), dot_r * 1.5, NOT_FOUND);
                 }
             }
         }
     }
-    img.save(path)?;
-    Ok(())
+    legend.draw(&mut img, h, width, dot_r.min(3.0 * scale as f64));
+    Ok(img)
+}
+
+fn dirt_colour(status: DirtStatus) -> Rgb<u8> {
+    match status {
+        DirtStatus::Cleaned => CLEANED,
+        DirtStatus::Failed => FAILED,
+        DirtStatus::Unprocessed | DirtStatus::Unreached => NOT_CLEANED,
+    }
+}
+
+/// One mark the legend explains.
+#[derive(Clone, Copy)]
+enum Mark {
+    Path,
+    Start,
+    Dot(Rgb<u8>),
+    Cross,
+    RoomId,
+    Swatch(Fill),
+    Solid([u8; 3]),
+}
+
+/// The legend strip: rows of (mark, words), wrapped to the picture's width.
+struct Legend {
+    scale: usize,
+    entries: Vec<(Mark, &'static str)>,
+}
+
+impl Legend {
+    fn new(scale: usize) -> Self {
+        Self {
+            scale,
+            entries: vec![
+                (Mark::RoomId, "room id"),
+                (Mark::Path, "robot path"),
+                (Mark::Start, "start"),
+                (Mark::Dot(CLEANED), "dirt cleaned"),
+                (Mark::Dot(FAILED), "dirt: cleaning failed"),
+                (Mark::Dot(NOT_CLEANED), "dirt found, not cleaned"),
+                (Mark::Cross, "dirt never found"),
+                (Mark::Swatch(Fill::Hatched(0)), "room unreachable"),
+                (Mark::Swatch(Fill::Unfinished), "room not inspected"),
+                (Mark::Solid(WALL), "wall, furniture"),
+                (Mark::Solid(UNKNOWN), "unknown"),
+            ],
+        }
+    }
+
+    /// Side of a mark's square, pixels.
+    fn icon(&self) -> usize {
+        7 * self.scale
+    }
+
+    fn gap(&self) -> usize {
+        4 * self.scale
+    }
+
+    fn entry_width(&self, text: &str) -> usize {
+        self.icon() + self.scale * 2 + text_width(text, self.scale)
+    }
+
+    fn row_height(&self) -> usize {
+        self.icon() + 2 * self.scale
+    }
+
+    /// Top-left corners of the entries (relative to the strip) for a strip `width` wide.
+    fn layout(&self, width: usize) -> Vec<(usize, usize)> {
+        let (mut x, mut y) = (self.gap(), self.gap());
+        let mut at = Vec::new();
+        for (_, text) in &self.entries {
+            let ew = self.entry_width(text);
+            if x > self.gap() && x + ew + self.gap() > width {
+                x = self.gap();
+                y += self.row_height();
+            }
+            at.push((x, y));
+            x += ew + 2 * self.gap();
+        }
+        at
+    }
+
+    /// (least width, height) of the strip under a map `map_width` wide.
+    fn size(&self, map_width: usize) -> (usize, usize) {
+        let widest = self
+            .entries
+            .iter()
+            .map(|(_, t)| self.entry_width(t))
+            .max()
+            .unwrap_or(0);
+        let width = map_width.max(widest + 2 * self.gap());
+        let rows_end = self
+            .layout(width)
+            .last()
+            .map_or(0, |&(_, y)| y + self.row_height());
+        (width, rows_end + self.gap())
+    }
+
+    /// Draws the strip from row `top` down, `width` wide; dirt dots of radius `dot_r`.
+    fn draw(&self, img: &mut RgbImage, top: usize, width: usize, dot_r: f64) {
+        fill_rect(img, 0, top as i64, width, self.scale.max(1) / 2 + 1, WALL);
+        let icon = self.icon();
+        for ((mark, text), (x, y)) in self.entries.iter().zip(self.layout(width)) {
+            let (x, y) = (x, top + y);
+            let centre = ((x + icon / 2) as f64, (y + icon / 2) as f64);
+            match *mark {
+                Mark::Path => {
+                    for k in 0..2 {
+                        let yy = centre.1 + k as f64;
+                        line(img, (x as f64, yy), ((x + icon) as f64, yy), PATH);
+                    }
+                }
+                Mark::Start => start_mark(img, centre, icon as f64 / 5.0),
+                Mark::Dot(c) => disc(img, centre, dot_r.max(icon as f64 / 4.0), c),
+                Mark::Cross => cross(img, centre, icon as f64 / 3.0, NOT_FOUND),
+                Mark::RoomId => {
+                    // A sample id in a framed box, at the legend's text scale.
+                    let s = self.scale as i64;
+                    fill_rect(img, x as i64, y as i64, icon, icon, [255, 255, 255]);
+                    draw_text(
+                        img,
+                        x as i64 + 2 * s,
+                        y as i64 + s,
+                        "7",
+                        self.scale,
+                    );
+                    frame(img, x, y, icon, [0, 0, 0]);
+                }
+                Mark::Swatch(f) => {
+                    for yy in y..y + icon {
+                        for xx in x..x + icon {
+                            put(img, xx as f64, yy as f64, Rgb(f.at(xx, yy)));
+                        }
+                    }
+                    frame(img, x, y, icon, WALL);
+                }
+                Mark::Solid(c) => {
+                    fill_rect(img, x as i64, y as i64, icon, icon, c);
+                    frame(img, x, y, icon, WALL);
+                }
+            }
+            let tx = x + icon + 2 * self.scale;
+            let ty = y + (icon - text_height(self.scale)) / 2;
+            draw_text(img, tx as i64, ty as i64, text, self.scale);
+        }
+    }
+}
+
+/// A one-pixel square outline.
+fn frame(img: &mut RgbImage, x: usize, y: usize, side: usize, c: [u8; 3]) {
+    let (x, y) = (x as i64, y as i64);
+    fill_rect(img, x, y, side, 1, c);
+    fill_rect(img, x, y + side as i64 - 1, side, 1, c);
+    fill_rect(img, x, y, 1, side, c);
+    fill_rect(img, x + side as i64 - 1, y, 1, side, c);
+}
+
+fn start_mark(img: &mut RgbImage, at: (f64, f64), r: f64) {
+    disc(img, at, r * 2.5, Rgb([0, 0, 0]));
+    disc(img, at, r * 1.2, Rgb([255, 255, 255]));
+}
+
+fn cross(img: &mut RgbImage, (cx, cy): (f64, f64), k: f64, c: Rgb<u8>) {
+    for d in [0.0, 1.0] {
+        line(img, (cx - k + d, cy - k), (cx + k + d, cy + k), c);
+        line(img, (cx - k + d, cy + k), (cx + k + d, cy - k), c);
+    }
 }
 
 fn put(img: &mut RgbImage, x: f64, y: f64, c: Rgb<u8>) {

@@ -8,6 +8,7 @@ use roomtour_core::grid::{Cell, OccupancyGrid};
 use thiserror::Error;
 
 use super::Segmentation;
+use super::font::{draw_text, fill_rect};
 
 /// A segmentation file that could not be written.
 #[derive(Debug, Error)]
@@ -71,7 +72,7 @@ pub fn write_picture_png(
 }
 
 /// A distinct, light colour for room `id` (golden-angle hue steps).
-fn colour(id: u32) -> [u8; 3] {
+pub fn room_colour(id: u32) -> [u8; 3] {
     let hue = (f64::from(id) * 137.507_764) % 360.0;
     let (s, v) = if id.is_multiple_of(2) {
         (0.45, 0.95)
@@ -101,7 +102,7 @@ pub fn picture_png(grid: &OccupancyGrid, seg: &Segmentation) -> RgbImage {
         let l = seg.labels[i];
         let cell = grid.cells()[i];
         *px = Rgb(if l != 0 {
-            let c = colour(l);
+            let c = room_colour(l);
             if cell.is_free() { c } else { c.map(|v| v / 2) }
         } else {
             match cell {
@@ -111,84 +112,40 @@ pub fn picture_png(grid: &OccupancyGrid, seg: &Segmentation) -> RgbImage {
             }
         });
     }
-    // Text scale: digits about 2 % of the picture's smaller side, at least 5 pixels high.
-    let scale = ((w.min(h) as f64 / 250.0).round() as usize).max(1);
+    let scale = label_scale(w, h);
     for room in &seg.rooms {
-        let [cc, cr] = room.centre_cell;
-        let dot = scale + 1;
-        fill_rect(
-            &mut img,
-            cc as i64 - dot as i64,
-            cr as i64 - dot as i64,
-            2 * dot + 1,
-            2 * dot + 1,
-            [0, 0, 0],
-        );
-        fill_rect(
-            &mut img,
-            cc as i64 - (dot as i64 - 1),
-            cr as i64 - (dot as i64 - 1),
-            2 * dot - 1,
-            2 * dot - 1,
-            [255, 255, 255],
-        );
-        let text = room.id.to_string();
-        let tx = cc as i64 + dot as i64 + 2 * scale as i64;
-        let ty = cr as i64 - (5 * scale / 2) as i64;
-        draw_text(&mut img, tx, ty, &text, scale);
+        draw_room_label(&mut img, room.centre_cell, room.id, scale);
     }
     img
 }
 
-fn fill_rect(img: &mut RgbImage, x: i64, y: i64, w: usize, h: usize, rgb: [u8; 3]) {
-    for yy in y..y + h as i64 {
-        for xx in x..x + w as i64 {
-            if xx >= 0 && yy >= 0 && (xx as u32) < img.width() && (yy as u32) < img.height() {
-                img.put_pixel(xx as u32, yy as u32, Rgb(rgb));
-            }
-        }
-    }
+/// Text scale of the room labels for a `w`×`h` picture: digits about 2 % of the smaller side,
+/// at least 5 pixels high.
+pub fn label_scale(w: usize, h: usize) -> usize {
+    ((w.min(h) as f64 / 250.0).round() as usize).max(1)
 }
 
-/// 3×5 bitmaps of the digits 0–9, one row per entry (bit 2 = left column).
-const DIGITS: [[u8; 5]; 10] = [
-    [0b111, 0b101, 0b101, 0b101, 0b111],
-    [0b010, 0b110, 0b010, 0b010, 0b111],
-    [0b111, 0b001, 0b111, 0b100, 0b111],
-    [0b111, 0b001, 0b111, 0b001, 0b111],
-    [0b101, 0b101, 0b111, 0b001, 0b001],
-    [0b111, 0b100, 0b111, 0b001, 0b111],
-    [0b111, 0b100, 0b111, 0b101, 0b111],
-    [0b111, 0b001, 0b010, 0b010, 0b010],
-    [0b111, 0b101, 0b111, 0b101, 0b111],
-    [0b111, 0b101, 0b111, 0b001, 0b111],
-];
-
-/// Black digits on a white box, top-left at (`x`, `y`), each font pixel `scale` pixels.
-fn draw_text(img: &mut RgbImage, x: i64, y: i64, text: &str, scale: usize) {
-    let digits: Vec<usize> = text
-        .bytes()
-        .filter(u8::is_ascii_digit)
-        .map(|b| usize::from(b - b'0'))
-        .collect();
-    let s = scale as i64;
-    let width = (digits.len() * 4 + 1) * scale;
-    fill_rect(img, x - s, y - s, width, 7 * scale, [255, 255, 255]);
-    for (k, &d) in digits.iter().enumerate() {
-        let x0 = x + (k as i64) * 4 * s;
-        for (row, bits) in DIGITS[d].iter().enumerate() {
-            for col in 0..3 {
-                if bits & (0b100 >> col) != 0 {
-                    fill_rect(
-                        img,
-                        x0 + col * s,
-                        y + row as i64 * s,
-                        scale,
-                        scale,
-                        [0, 0, 0],
-                    );
-                }
-            }
-        }
-    }
+/// Marks a room's centre (`[column, row]`) with a white square in a black frame and writes its
+/// `id` beside it, at text `scale` (see [`label_scale`]).
+pub fn draw_room_label(img: &mut RgbImage, [cc, cr]: [usize; 2], id: u32, scale: usize) {
+    let dot = scale + 1;
+    fill_rect(
+        img,
+        cc as i64 - dot as i64,
+        cr as i64 - dot as i64,
+        2 * dot + 1,
+        2 * dot + 1,
+        [0, 0, 0],
+    );
+    fill_rect(
+        img,
+        cc as i64 - (dot as i64 - 1),
+        cr as i64 - (dot as i64 - 1),
+        2 * dot - 1,
+        2 * dot - 1,
+        [255, 255, 255],
+    );
+    let tx = cc as i64 + dot as i64 + 2 * scale as i64;
+    let ty = cr as i64 - (5 * scale / 2) as i64;
+    draw_text(img, tx, ty, &id.to_string(), scale);
 }
