@@ -285,13 +285,7 @@ impl Legend {
                     // A sample id in a framed box, at the legend's text scale.
                     let s = self.scale as i64;
                     fill_rect(img, x as i64, y as i64, icon, icon, [255, 255, 255]);
-                    draw_text(
-                        img,
-                        x as i64 + 2 * s,
-                        y as i64 + s,
-                        "7",
-                        self.scale,
-                    );
+                    draw_text(img, x as i64 + 2 * s, y as i64 + s, "7", self.scale);
                     frame(img, x, y, icon, [0, 0, 0]);
                 }
                 Mark::Swatch(f) => {
@@ -357,5 +351,148 @@ fn disc(img: &mut RgbImage, (cx, cy): (f64, f64), r: f64, c: Rgb<u8>) {
                 put(img, cx + dx as f64, cy + dy as f64, c);
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+    use roomtour_behaviors::mission::{BoxM, PlannedRoom, RoomLabels, RoomRecord};
+    use roomtour_behaviors::states::keys::{DIRT, ROOM_PLAN, ROOMS};
+    use roomtour_core::robot::Pose2D;
+
+    const W: usize = 60;
+    const H: usize = 40;
+
+    /// A 3 m × 2 m box, walls around, room 1 on the left half and room 2 on the right.
+    fn fixture(room2: RoomStatus) -> (OccupancyGrid, Userdata) {
+        let cells: Vec<Cell> = (0..W * H)
+            .map(|i| {
+                let (c, r) = (i % W, i / W);
+                if c == 0 || r == 0 || c == W - 1 || r == H - 1 {
+                    Cell::Occupied
+                } else {
+                    Cell::Free
+                }
+            })
+            .collect();
+        let map = OccupancyGrid::from_cells(W, H, cells, 0.05, Pose2D::new(0.0, 0.0, 0.0)).unwrap();
+        let labels: Vec<u32> = (0..W * H)
+            .map(|i| if i % W < W / 2 { 1 } else { 2 })
+            .collect();
+        let room = |id: u32, x: f64| PlannedRoom {
+            id,
+            centre: (x, 1.0),
+            area_m2: 3.0,
+            bbox: BoxM {
+                min_x: x - 0.7,
+                min_y: 0.0,
+                max_x: x + 0.7,
+                max_y: 2.0,
+            },
+            neighbours: vec![3 - id],
+        };
+        let plan = RoomPlan {
+            rooms: vec![room(1, 0.75), room(2, 2.25)],
+            start: Pose2D::new(1.5, 1.0, 0.0),
+            labels: RoomLabels::new(W, H, *map.transform(), labels).unwrap(),
+            ..RoomPlan::default()
+        };
+        let mut ledger = RoomLedger::from_plan(&plan);
+        ledger.rooms = vec![
+            RoomRecord {
+                status: RoomStatus::Inspected,
+                ..RoomRecord::new(1)
+            },
+            RoomRecord {
+                status: room2,
+                ..RoomRecord::new(2)
+            },
+        ];
+        let mut dirt = DirtLedger::default();
+        dirt.observe(0.5, 0.5, Some(1), 0.3);
+        dirt.spots[0].status = DirtStatus::Cleaned;
+        let ud = Userdata::new()
+            .with(&ROOM_PLAN, plan)
+            .with(&ROOMS, ledger)
+            .with(&DIRT, dirt);
+        (map, ud)
+    }
+
+    fn count(
+        img: &RgbImage,
+        rows: std::ops::Range<u32>,
+        cols: std::ops::Range<u32>,
+        c: [u8; 3],
+    ) -> usize {
+        rows.flat_map(|r| cols.clone().map(move |col| (col, r)))
+            .filter(|&(col, r)| img.get_pixel(col, r).0 == c)
+            .count()
+    }
+
+    #[test]
+    fn picture_has_ids_a_legend_and_hatched_unreachable_rooms() {
+        let (map, ud) = fixture(RoomStatus::Unreachable);
+        let img = render(&map, &ud, None).unwrap();
+        // The legend strip lies below the map; the tiny map is widened to fit the legend.
+        assert!(
+            img.height() as usize > H + 20,
+            "{}x{}",
+            img.width(),
+            img.height()
+        );
+        assert!(img.width() as usize > W);
+        let (w, h) = (W as u32, H as u32);
+        // Room 2 (right half) is hatched, room 1 is not.
+        assert!(count(&img, 1..h - 1, w / 2..w - 1, HATCH) > 100);
+        assert_eq!(count(&img, 1..h - 1, 1..w / 2, HATCH), 0);
+        // Room 1's id is written beside its centre (15, 20): black digit pixels on white.
+        assert!(count(&img, 14..26, 16..w / 2, [0, 0, 0]) >= 5);
+        // The cleaned spot is drawn on the map.
+        assert!(count(&img, 0..h, 0..w, CLEANED.0) > 5);
+        // The legend shows every mark and its words (black text).
+        let strip = h..img.height();
+        let all = 0..img.width();
+        for c in [
+            PATH.0,
+            CLEANED.0,
+            FAILED.0,
+            NOT_CLEANED.0,
+            NOT_FOUND.0,
+            HATCH,
+            UNFINISHED,
+        ] {
+            assert!(
+                count(&img, strip.clone(), all.clone(), c) > 3,
+                "{c:?} missing"
+            );
+        }
+        assert!(count(&img, strip, all, [0, 0, 0]) > 500);
+    }
+
+    #[test]
+    fn unfinished_rooms_are_grey_and_not_hatched() {
+        let (map, ud) = fixture(RoomStatus::Pending);
+        let img = render(&map, &ud, None).unwrap();
+        let (w, h) = (W as u32, H as u32);
+        assert_eq!(count(&img, 1..h - 1, 1..w - 1, HATCH), 0);
+        assert!(count(&img, 1..h - 1, w / 2..w - 1, UNFINISHED) > 400);
+    }
+
+    #[test]
+    fn a_huge_map_is_refused() {
+        let map = OccupancyGrid::from_cells(
+            MAX_CELLS / 1000 + 1,
+            1000,
+            vec![Cell::Unknown; (MAX_CELLS / 1000 + 1) * 1000],
+            0.05,
+            Pose2D::new(0.0, 0.0, 0.0),
+        )
+        .unwrap();
+        assert!(matches!(
+            render(&map, &Userdata::new(), None),
+            Err(PictureError::TooLarge(..))
+        ));
     }
 }
