@@ -79,14 +79,14 @@ impl Frame {
     /// Copies frame labels into a full-size label grid of `gw × gh` cells.
     pub(crate) fn paste(&self, labels: &[u32], gw: usize, gh: usize) -> Vec<u32> {
         let mut out = vec![0u32; gw * gh];
+        let cw = (self.w - 2).min(gw.saturating_sub(self.col0));
         for fr in 1..self.h - 1 {
             let r = fr - 1 + self.row0;
-            for fc in 1..self.w - 1 {
-                let c = fc - 1 + self.col0;
-                if r < gh && c < gw {
-                    out[r * gw + c] = labels[fr * self.w + fc];
-                }
+            if r >= gh {
+                break;
             }
+            let src = &labels[fr * self.w + 1..fr * self.w + 1 + cw];
+            out[r * gw + self.col0..r * gw + self.col0 + cw].copy_from_slice(src);
         }
         out
     }

@@ -6,6 +6,9 @@
 /// No node.
 pub(crate) const NONE: u32 = u32::MAX;
 
+/// Marks a slot that holds a component (its cell's level is being flooded), not a node.
+const FLOODING: u32 = 1 << 31;
+
 /// One region of one level.
 pub(crate) struct Node {
     /// Cells with a level of at least `level` in the region.
@@ -33,7 +36,6 @@ impl LevelTree {
     pub(crate) fn new(nb: &[isize; 8], levels: &[u32], max_level: u32) -> LevelTree {
         let n = levels.len();
         let top = max_level as usize;
-        let level_of = |i: usize| (levels[i] as usize).min(top);
         let mut count = vec![0usize; top + 2];
         for &l in levels {
             count[(l as usize).min(top)] += 1;
@@ -73,8 +75,8 @@ impl LevelTree {
                     if s == NONE {
                         continue;
                     }
-                    let comp = if level_of(j) == k {
-                        s
+                    let comp = if s & FLOODING != 0 {
+                        s & !FLOODING
                     } else {
                         node_comp[s as usize]
                     };
@@ -92,7 +94,7 @@ impl LevelTree {
                 } else {
                     comps.size[root as usize] += 1;
                 }
-                slot[pu] = root;
+                slot[pu] = root | FLOODING;
             }
             if cells.is_empty() && prev_level.is_empty() {
                 continue;
@@ -112,7 +114,7 @@ impl LevelTree {
                 nodes[child as usize].parent = node_of_root[root as usize];
             }
             for &p in cells {
-                let root = comps.find(slot[p as usize]);
+                let root = comps.find(slot[p as usize] & !FLOODING);
                 slot[p as usize] = node_of_root[root as usize];
             }
             prev_level.clear();

@@ -193,11 +193,12 @@ pub fn segment_timed(
         width: gw,
         height: gh,
         resolution: res,
-        labels: vec![0; gw * gh],
+        labels: Vec::new(),
         rooms: Vec::new(),
     };
     let Some(frame) = Frame::new(grid) else {
-        return (empty, laps.finish());
+        let labels = vec![0; gw * gh];
+        return (Segmentation { labels, ..empty }, laps.finish());
     };
     laps.lap("frame");
     let cells_of = |m2: f64| (m2 / (res * res)).ceil() as u64;
@@ -300,12 +301,12 @@ fn distance_labels(
 /// `min_cells` cells becomes a room, smaller ones stay 0. Returns the number of labels, after
 /// renumbering all labels 1.. in order of first appearance.
 fn pockets_to_rooms(w: usize, h: usize, free: &[bool], labels: &mut [u32], min_cells: f64) -> u32 {
-    let pocket: Vec<bool> = free
-        .iter()
-        .zip(labels.iter())
-        .map(|(f, l)| *f && *l == 0)
-        .collect();
-    if pocket.iter().any(|&p| p) {
+    if free.iter().zip(labels.iter()).any(|(f, l)| *f && *l == 0) {
+        let pocket: Vec<bool> = free
+            .iter()
+            .zip(labels.iter())
+            .map(|(f, l)| *f && *l == 0)
+            .collect();
         let (pockets, sizes) = components::label_components(w, h, &pocket);
         let base = labels.iter().copied().max().unwrap_or(0);
         for (l, p) in labels.iter_mut().zip(&pockets) {

@@ -79,40 +79,67 @@ pub(crate) fn describe(
     let mut inside = vec![false; n];
     let mut last_pair = (0u32, 0u32);
     // Labelled cells are never on the padding, so the padding rows and columns are skipped and
-    // every neighbour of a visited cell is inside the frame.
+    // every neighbour of a visited cell is inside the frame. Rows are handled in runs of one
+    // label; the per-cell work is the inside test, which vectorises.
     for fr in 1..h.saturating_sub(1) {
         let r = fr - 1 + frame.row0;
-        for fc in 1..w - 1 {
-            let i = fr * w + fc;
-            let l = labels[i];
+        let row = &labels[fr * w..(fr + 1) * w];
+        let up = &labels[(fr - 1) * w..fr * w];
+        let down = &labels[(fr + 1) * w..(fr + 2) * w];
+        let free = &frame.free[fr * w..(fr + 1) * w];
+        let ins = &mut inside[fr * w..(fr + 1) * w];
+        for c in 1..w - 1 {
+            let l = row[c];
+            ins[c] = free[c]
+                & (l != 0)
+                & (row[c - 1] == l)
+                & (row[c + 1] == l)
+                & (up[c] == l)
+                & (down[c] == l);
+        }
+        let mut c = 1;
+        while c < w - 1 {
+            let l = row[c];
+            let s = c;
+            while c < w - 1 && row[c] == l {
+                c += 1;
+            }
             if l == 0 {
                 continue;
             }
+            // The run is frame columns s..c, image columns s - 1 + col0 ..= c - 2 + col0.
             let li = l as usize;
-            let c = fc - 1 + frame.col0;
-            cells[li] += 1;
-            sum_c[li] += c as u64;
-            sum_r[li] += r as u64;
+            let len = (c - s) as u64;
+            let (c_min, c_max) = (s - 1 + frame.col0, c - 2 + frame.col0);
+            cells[li] += len;
+            sum_c[li] += (c_min + c_max) as u64 * len / 2;
+            sum_r[li] += r as u64 * len;
             let b = &mut bbox[li];
-            b[0] = b[0].min(c);
+            b[0] = b[0].min(c_min);
             b[1] = b[1].min(r);
-            b[2] = b[2].max(c);
+            b[2] = b[2].max(c_max);
             b[3] = b[3].max(r);
-            let free = frame.free[i];
-            if free && first_free[li] == NONE {
-                first_free[li] = i;
+            if first_free[li] == NONE
+                && let Some(k) = free[s..c].iter().position(|&f| f)
+            {
+                first_free[li] = fr * w + s + k;
             }
-            let (left, right, up, down) =
-                (labels[i - 1], labels[i + 1], labels[i - w], labels[i + w]);
-            inside[i] = free && left == l && right == l && up == l && down == l;
-            // Each touching pair of cells is seen once, from its first cell in scan order.
-            for m in [right, labels[i + w - 1], down, labels[i + w + 1]] {
+            // Each touching pair of cells is seen once, from its first cell in scan order:
+            // the cell right of the run, and the cells below it (diagonals included).
+            let mut pair = |m: u32| {
                 if m != l && m != 0 && (l, m) != last_pair {
                     last_pair = (l, m);
                     if !touching[li].contains(&m) {
                         touching[li].push(m);
                         touching[m as usize].push(l);
                     }
+                }
+            };
+            pair(row[c]);
+            let below = &down[s - 1..=c];
+            if below.iter().any(|&m| m != l && m != 0) {
+                for &m in below {
+                    pair(m);
                 }
             }
         }
