@@ -87,20 +87,20 @@ pub(crate) struct Islands {
     pub bbox: Vec<[usize; 4]>,
 }
 
-/// Finds the islands of `blocked` (a `w × h` frame whose outer ring is blocked) from runs of
-/// blocked cells, so the cost is one scan plus the number of runs.
-pub(crate) fn islands(w: usize, h: usize, blocked: &[bool]) -> Islands {
+/// Finds the islands of the cells where `free` is false (a `w × h` frame whose outer ring is
+/// not free) from runs of blocked cells, so the cost is one scan plus the number of runs.
+pub(crate) fn islands(w: usize, h: usize, free: &[bool]) -> Islands {
     // Runs of blocked cells per row: (start col, end col inclusive).
     let mut runs: Vec<(u32, u32)> = Vec::new();
     let mut row_start = Vec::with_capacity(h + 1);
     for r in 0..h {
         row_start.push(runs.len());
-        let row = &blocked[r * w..(r + 1) * w];
+        let row = &free[r * w..(r + 1) * w];
         let mut c = 0;
         while c < w {
-            if row[c] {
+            if !row[c] {
                 let s = c;
-                while c < w && row[c] {
+                while c < w && !row[c] {
                     c += 1;
                 }
                 runs.push((s as u32, (c - 1) as u32));

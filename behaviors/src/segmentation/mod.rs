@@ -240,8 +240,7 @@ fn distance_labels(
     laps: &mut Laps,
 ) -> (Vec<u32>, u32) {
     let (w, h) = (frame.w, frame.h);
-    let blocked: Vec<bool> = frame.free.iter().map(|f| !f).collect();
-    let islands = components::islands(w, h, &blocked);
+    let islands = components::islands(w, h, &frame.free);
     // Furniture: islands whose bounding box is small on both sides.
     let extent = params.furniture_extent_m / res;
     let furniture: Vec<bool> = islands
@@ -369,6 +368,10 @@ fn absorb_enclosed_obstacles(
             }
         }
     }
+    // Only islands with one room around them change; most maps have few or none.
+    if around.iter().all(|&a| a == 0 || a == MIXED) {
+        return;
+    }
     for (i, &id) in islands.id.iter().enumerate() {
         let a = around[id as usize];
         if id != 0 && !open[i] && a != 0 && a != MIXED {
@@ -384,6 +387,11 @@ fn drop_rooms_without_free_cells(free: &[bool], labels: &mut [u32], count: u32) 
         if *f {
             has_free[*l as usize] = true;
         }
+    }
+    // Labels are already 1..=count in order of first appearance (merging renumbers them and
+    // an absorbed island comes after the room cell above it): nothing to do if no room goes.
+    if has_free[1..].iter().all(|&f| f) {
+        return count;
     }
     for l in labels.iter_mut() {
         if !has_free[*l as usize] {
