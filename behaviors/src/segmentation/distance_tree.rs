@@ -87,12 +87,11 @@ pub(crate) fn basins(
     let mut roots = [0u32; 8];
     for &p in &order {
         let pu = cell_of[p as usize] as usize;
-        let dp = d2[pu];
-        let t = f64::from(dp).sqrt();
         // The flooded neighbours; the flood comes from the deepest one (the first of them in
         // neighbour order on ties).
         let mut nr = 0;
         let (mut from, mut from_d) = (0u32, 0u32);
+        let mut mixed = false;
         // Free cells are never on the padding, so every neighbour is inside the frame.
         for &o in nb {
             let j = pu.wrapping_add_signed(o);
@@ -101,30 +100,36 @@ pub(crate) fn basins(
                 if from == 0 || d2[j] > from_d {
                     (from, from_d) = (l, d2[j]);
                 }
+                mixed |= nr > 0 && roots[0] != l - 1;
                 roots[nr] = l - 1;
                 nr += 1;
             }
         }
         if from == 0 {
+            let t = f64::from(d2[pu]).sqrt();
             labels[pu] = basins.add(p, t as f32) + 1;
             continue;
         }
-        let roots = &mut roots[..nr];
-        let first = basins.find(roots[0]);
-        let mut several = false;
-        for x in roots.iter_mut() {
-            *x = basins.find(*x);
-            several |= *x != first;
-        }
-        if several {
-            basins.meet(
-                roots,
-                t,
-                max_half_door,
-                params.depth_ratio,
-                min_gain,
-                min_cells,
-            );
+        // Usually every flooded neighbour carries the same basin label: nothing meets here.
+        if mixed {
+            let roots = &mut roots[..nr];
+            let first = basins.find(roots[0]);
+            let mut several = false;
+            for x in roots.iter_mut() {
+                *x = basins.find(*x);
+                several |= *x != first;
+            }
+            if several {
+                let t = f64::from(d2[pu]).sqrt();
+                basins.meet(
+                    roots,
+                    t,
+                    max_half_door,
+                    params.depth_ratio,
+                    min_gain,
+                    min_cells,
+                );
+            }
         }
         let basin = basins.find(from - 1);
         basins.size[basin as usize] += 1;

@@ -69,12 +69,15 @@ impl LevelTree {
             for &p in cells {
                 let pu = p as usize;
                 let mut root = NONE;
+                let mut seen = NONE;
                 for &o in nb {
                     let j = pu.wrapping_add_signed(o);
                     let s = slot[j];
-                    if s == NONE {
+                    // Neighbours usually share one slot value: one find for all of them.
+                    if s == NONE || s == seen {
                         continue;
                     }
+                    seen = s;
                     let comp = if s & FLOODING != 0 {
                         s & !FLOODING
                     } else {
