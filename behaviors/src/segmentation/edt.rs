@@ -66,10 +66,10 @@ pub(crate) fn squared_distance_open(width: usize, height: usize, open: &[bool]) 
 struct Envelope {
     /// g² per position of the run framed by its two closed cells (0 at both ends).
     f: Vec<i64>,
-    /// Positions of the parabolas of the envelope.
-    site: Vec<usize>,
+    /// Positions of the parabolas of the envelope (a stack of `len` entries).
+    site: Vec<i64>,
     /// First position where each parabola of the envelope is the lowest.
-    from: Vec<usize>,
+    from: Vec<i64>,
 }
 
 impl Envelope {
@@ -79,51 +79,55 @@ impl Envelope {
         let m = g.len() + 2;
         self.f.clear();
         self.f.push(0);
-        self.f
-            .extend(g.iter().map(|&x| i64::from(x) * i64::from(x)));
+        self.f.extend(g.iter().map(|&x| i64::from(x) * i64::from(x)));
         self.f.push(0);
-        let f = &self.f;
-        let at = |x: usize, i: usize| {
-            let d = x as i64 - i as i64;
-            d * d + f[i]
-        };
-        self.site.clear();
-        self.from.clear();
-        self.site.push(0);
-        self.from.push(0);
-        for u in 1..m {
-            while let (Some(&s), Some(&t)) = (self.site.last(), self.from.last()) {
-                if at(t, s) > at(t, u) {
-                    self.site.pop();
-                    self.from.pop();
+        self.site.resize(m, 0);
+        self.from.resize(m, 0);
+        let f = &self.f[..m];
+        let (site, from) = (&mut self.site[..m], &mut self.from[..m]);
+        let mi = m as i64;
+        // The stack holds `len` parabolas; position 0 (a closed cell) starts it.
+        site[0] = 0;
+        from[0] = 0;
+        let mut len = 1usize;
+        for (u, &fu) in f.iter().enumerate().skip(1) {
+            let ui = u as i64;
+            // Pop the parabolas that parabola u is lower than where they start.
+            while len > 0 {
+                let (s, t) = (site[len - 1], from[len - 1]);
+                let (ds, du) = (t - s, t - ui);
+                if ds * ds + f[s as usize] > du * du + fu {
+                    len -= 1;
                 } else {
                     break;
                 }
             }
-            match self.site.last() {
-                None => {
-                    self.site.push(u);
-                    self.from.push(0);
-                }
-                Some(&s) => {
-                    // First position where parabola u is strictly lower than parabola s.
-                    let (si, ui) = (s as i64, u as i64);
-                    let num = ui * ui - si * si + f[u] - f[s];
-                    let w = 1 + num.div_euclid(2 * (ui - si));
-                    if w < m as i64 {
-                        self.site.push(u);
-                        self.from.push(w as usize);
-                    }
+            if len == 0 {
+                site[0] = ui;
+                from[0] = 0;
+                len = 1;
+            } else {
+                // First position where parabola u is strictly lower than the top parabola s.
+                let s = site[len - 1];
+                let num = ui * ui - s * s + fu - f[s as usize];
+                let w = 1 + num.div_euclid(2 * (ui - s));
+                if w < mi {
+                    site[len] = ui;
+                    from[len] = w;
+                    len += 1;
                 }
             }
         }
         // Positions 1..m-1 are the run's cells; walk the envelope from the right.
-        let mut k = self.site.len() - 1;
+        let mut k = len - 1;
         for x in (1..m - 1).rev() {
-            while self.from[k] > x {
+            let xi = x as i64;
+            while from[k] > xi {
                 k -= 1;
             }
-            g[x - 1] = u32::try_from(at(x, self.site[k])).unwrap_or(u32::MAX);
+            let s = site[k];
+            let d = xi - s;
+            g[x - 1] = u32::try_from(d * d + f[s as usize]).unwrap_or(u32::MAX);
         }
     }
 }
