@@ -79,7 +79,8 @@ impl Envelope {
         let m = g.len() + 2;
         self.f.clear();
         self.f.push(0);
-        self.f.extend(g.iter().map(|&x| i64::from(x) * i64::from(x)));
+        self.f
+            .extend(g.iter().map(|&x| i64::from(x) * i64::from(x)));
         self.f.push(0);
         self.site.resize(m, 0);
         self.from.resize(m, 0);
