@@ -38,6 +38,10 @@ fn simulator_and_bad_ros_options_are_input_errors() {
             "--dirt only apply to the simulator",
         ),
         (
+            &["missions/inspect-rooms.yaml", "--speed", "10"][..],
+            "--speed only apply to the simulator",
+        ),
+        (
             &["missions/inspect-rooms.yaml", "--ros-detection", "dirt"][..],
             "expected LABEL=TOPIC",
         ),

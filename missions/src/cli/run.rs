@@ -73,9 +73,9 @@ pub struct Args {
     /// Seed of the simulator and of the behaviours' random choices.
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Simulated time: `max` (as fast as possible) or a factor of real time.
-    #[arg(long, default_value = "max")]
-    pub speed: SimSpeed,
+    /// Simulated time: `max` (as fast as possible, the default) or a factor of real time.
+    #[arg(long)]
+    pub speed: Option<SimSpeed>,
     /// Probability that a navigation goal fails part-way in the simulator (0..1).
     #[arg(long)]
     pub nav_failure_rate: Option<f64>,
@@ -207,7 +207,7 @@ pub fn prepare_with(
                 map.clone(),
                 world,
                 SimConfig {
-                    speed: args.speed,
+                    speed: args.speed.unwrap_or_default(),
                     seed: args.seed,
                 },
             )

@@ -158,6 +158,7 @@ fn refuse_sim_options(args: &Args) -> Result<(), CliError> {
         ("--world", args.world.is_some()),
         ("--dirt", args.dirt.is_some()),
         ("--nav-failure-rate", args.nav_failure_rate.is_some()),
+        ("--speed", args.speed.is_some()),
     ];
     let bad: Vec<&str> = given.iter().filter(|g| g.1).map(|g| g.0).collect();
     if bad.is_empty() {
