@@ -424,14 +424,15 @@ fn key_flow(
     }
     // Only output keys count as written (a given input the machine does not write is not
     // one of its outputs).
+    // An outcome that wrote every output needs no entry (that is the default).
     let written_on = written_on
         .into_iter()
-        .map(|(o, keys)| {
-            let keys = keys
+        .filter_map(|(o, keys)| {
+            let keys: Vec<Arc<str>> = keys
                 .into_iter()
                 .filter(|k| outputs.iter().any(|s| s.name() == k.as_ref()))
                 .collect();
-            (o, keys)
+            (keys.len() < outputs.len()).then_some((o, keys))
         })
         .collect();
     Ok((inputs, outputs, written_on))

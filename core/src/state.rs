@@ -132,7 +132,7 @@ pub struct Child {
     pub(crate) outcomes: Vec<Outcome>,
     pub(crate) declared: Declared,
     /// Per declared outcome (same order): the output keys surely written, in its own names
-    /// (`None`: all).
+    /// (`None`: all); empty when it declares nothing of the kind (the usual case).
     written: Vec<Option<Vec<Arc<str>>>>,
     /// Its last activation needed `execute`: the next one goes straight to the async path
     /// (which still tries `execute_now` first), without a synchronous attempt before it.
@@ -143,7 +143,11 @@ impl Child {
     /// A child named `name`.
     pub fn new(name: impl Into<Arc<str>>, state: Box<dyn State>) -> Self {
         let outcomes = state.outcomes();
-        let written = outcomes.iter().map(|o| state.written_on(o)).collect();
+        let mut written: Vec<Option<Vec<Arc<str>>>> =
+            outcomes.iter().map(|o| state.written_on(o)).collect();
+        if written.iter().all(Option::is_none) {
+            written = Vec::new();
+        }
         let declared = Declared {
             inputs: state.input_keys(),
             outputs: state.output_keys(),
@@ -198,7 +202,7 @@ impl Child {
     /// (`None`: all of them, see [`State::written_on`]).
     pub fn written_on(&self, outcome: &Outcome) -> Option<Vec<Arc<str>>> {
         let i = self.outcomes.iter().position(|o| o == outcome)?;
-        let own = self.written[i].as_ref()?;
+        let own = self.written.get(i)?.as_ref()?;
         Some(own.iter().map(|k| self.container_name(k)).collect())
     }
 

@@ -337,14 +337,8 @@ fn nested_machines_report_what_each_outcome_wrote() {
         )
         .build()
         .unwrap();
-    let mut on_with: Vec<String> = inner
-        .written_on(&Outcome::from("with_b"))
-        .unwrap()
-        .iter()
-        .map(|k| k.to_string())
-        .collect();
-    on_with.sort();
-    assert_eq!(on_with, ["a", "b"]);
+    // Both outputs on `with_b`: `None`, i.e. all of them.
+    assert_eq!(inner.written_on(&Outcome::from("with_b")), None);
     let on_without: Vec<String> = inner
         .written_on(&Outcome::from("without_b"))
         .unwrap()
