@@ -197,11 +197,12 @@ pub fn segment_timed(
         width: gw,
         height: gh,
         resolution: res,
-        labels: vec![0; gw * gh],
+        labels: Vec::new(),
         rooms: Vec::new(),
     };
     let Some(frame) = Frame::new(grid) else {
-        return (empty, laps.finish());
+        let labels = vec![0; gw * gh];
+        return (Segmentation { labels, ..empty }, laps.finish());
     };
     laps.lap("frame");
     let cells_of = |m2: f64| (m2 / (res * res)).ceil() as u64;
@@ -243,8 +244,7 @@ fn distance_labels(
     laps: &mut Laps,
 ) -> (Vec<u32>, u32) {
     let (w, h) = (frame.w, frame.h);
-    let blocked: Vec<bool> = frame.free.iter().map(|f| !f).collect();
-    let islands = components::islands(w, h, &blocked);
+    let islands = components::islands(w, h, &frame.free);
     // Furniture: islands whose bounding box is small on both sides.
     let extent = params.furniture_extent_m / res;
     let furniture: Vec<bool> = islands
@@ -305,12 +305,12 @@ fn distance_labels(
 /// `min_cells` cells becomes a room, smaller ones stay 0. Returns the number of labels, after
 /// renumbering all labels 1.. in order of first appearance.
 fn pockets_to_rooms(w: usize, h: usize, free: &[bool], labels: &mut [u32], min_cells: f64) -> u32 {
-    let pocket: Vec<bool> = free
-        .iter()
-        .zip(labels.iter())
-        .map(|(f, l)| *f && *l == 0)
-        .collect();
-    if pocket.iter().any(|&p| p) {
+    if free.iter().zip(labels.iter()).any(|(f, l)| *f && *l == 0) {
+        let pocket: Vec<bool> = free
+            .iter()
+            .zip(labels.iter())
+            .map(|(f, l)| *f && *l == 0)
+            .collect();
         let (pockets, sizes) = components::label_components(w, h, &pocket);
         let base = labels.iter().copied().max().unwrap_or(0);
         for (l, p) in labels.iter_mut().zip(&pockets) {
@@ -373,6 +373,10 @@ fn absorb_enclosed_obstacles(
             }
         }
     }
+    // Only islands with one room around them change; most maps have few or none.
+    if around.iter().all(|&a| a == 0 || a == MIXED) {
+        return;
+    }
     for (i, &id) in islands.id.iter().enumerate() {
         let a = around[id as usize];
         if id != 0 && !open[i] && a != 0 && a != MIXED {
@@ -388,6 +392,11 @@ fn drop_rooms_without_free_cells(free: &[bool], labels: &mut [u32], count: u32) 
         if *f {
             has_free[*l as usize] = true;
         }
+    }
+    // Labels are already 1..=count in order of first appearance (merging renumbers them and
+    // an absorbed island comes after the room cell above it): nothing to do if no room goes.
+    if has_free[1..].iter().all(|&f| f) {
+        return count;
     }
     for l in labels.iter_mut() {
         if !has_free[*l as usize] {
