@@ -19,7 +19,7 @@ use crate::sequence::{SequenceOptions, plan_tour};
 #[derive(Debug, Clone, PartialEq, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct AnalyzeMapParams {
-    /// Segmentation method (`distance-tree`, the default, or `morphological`).
+    /// Segmentation method (`distance-tree`, the default, `voronoi`, `distance` or `morphological`).
     pub method: String,
     /// Where the tour starts `[x, y]` (map frame, metres); the robot's pose when absent.
     pub start: Option<[f64; 2]>,
