@@ -355,14 +355,7 @@ impl<'a> Context<'a> {
     #[inline]
     pub(crate) fn run_child_now(&mut self, child: &mut Child) -> Now {
         let token = self.token;
-        crate::state::activate_now(&mut Activation::of_child(
-            self.run,
-            &self.path,
-            &self.scope,
-            self.userdata,
-            token,
-            child,
-        ))
+        crate::state::activate_now(&mut self.child_activation(child, token))
     }
 
     /// Runs (the rest of) a child's activation from where [`Context::run_child_now`] left it;
@@ -373,17 +366,7 @@ impl<'a> Context<'a> {
         from: Later,
     ) -> impl Future<Output = (Result<Outcome, StateError>, Option<usize>)> + Send + 's {
         let token = self.token;
-        crate::state::activate_state(
-            Activation::of_child(
-                self.run,
-                &self.path,
-                &self.scope,
-                self.userdata,
-                token,
-                child,
-            ),
-            from,
-        )
+        crate::state::activate_state(self.child_activation(child, token), from)
     }
 
     /// Like [`Context::run_child`], but the child is preempted through `token` (make it with
@@ -393,18 +376,25 @@ impl<'a> Context<'a> {
         child: &'s mut Child,
         token: &'s CancellationToken,
     ) -> impl Future<Output = Result<Outcome, StateError>> + Send + 's {
-        crate::state::activate_state(
-            Activation::of_child(
-                self.run,
-                &self.path,
-                &self.scope,
-                self.userdata,
-                token,
-                child,
-            ),
-            Later::NotStarted,
+        crate::state::activate_state(self.child_activation(child, token), Later::NotStarted)
+            .map(|(result, _)| result)
+    }
+
+    /// One activation of `child` under this one, on this activation's userdata.
+    #[inline]
+    fn child_activation<'s>(
+        &'s mut self,
+        child: &'s mut Child,
+        token: &'s CancellationToken,
+    ) -> Activation<'s> {
+        Activation::of_child(
+            self.run,
+            &self.path,
+            &self.scope,
+            self.userdata,
+            token,
+            child,
         )
-        .map(|(result, _)| result)
     }
 
     /// Runs a child on its own userdata (for concurrent children; see
