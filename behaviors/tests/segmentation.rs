@@ -6,7 +6,9 @@ use std::path::Path;
 
 use roomtour_behaviors::map::synthetic::{Building, BuildingSpec, RoomKind, building};
 use roomtour_behaviors::map::{LoadOptions, load_map};
-use roomtour_behaviors::segmentation::{Method, Segmentation, segment, write_labels_png};
+use roomtour_behaviors::segmentation::{
+    Method, Params, Segmentation, segment, segment_with, write_labels_png,
+};
 use roomtour_core::grid::{Cell, OccupancyGrid};
 
 /// Checks that every true room is one segment (at least `min_share` of its floor cells carry
@@ -91,6 +93,69 @@ fn assert_room_facts(grid: &OccupancyGrid, seg: &Segmentation) {
     let total: usize = seg.labels.iter().filter(|&&l| l != 0).count();
     let areas: f64 = seg.rooms.iter().map(|r| r.area_m2).sum();
     assert!((areas - total as f64 * grid.resolution().powi(2)).abs() < 1e-6);
+    assert_facts_match_labels(grid, seg);
+}
+
+/// Recounts every room's area, bounding box, centroid and neighbours from the label grid cell
+/// by cell and compares them with the reported ones.
+fn assert_facts_match_labels(grid: &OccupancyGrid, seg: &Segmentation) {
+    let k = seg.rooms.len() + 1;
+    let (w, h) = (seg.width, seg.height);
+    let mut cells = vec![0usize; k];
+    let mut sums = vec![(0.0f64, 0.0f64); k];
+    let mut bbox = vec![[usize::MAX, usize::MAX, 0, 0]; k];
+    let mut touching = vec![std::collections::BTreeSet::new(); k];
+    for r in 0..h {
+        for c in 0..w {
+            let l = seg.label(c, r) as usize;
+            if l == 0 {
+                continue;
+            }
+            cells[l] += 1;
+            sums[l].0 += c as f64 + 0.5;
+            sums[l].1 += r as f64 + 0.5;
+            let b = &mut bbox[l];
+            *b = [b[0].min(c), b[1].min(r), b[2].max(c), b[3].max(r)];
+            for (dc, dr) in [
+                (-1, -1),
+                (0, -1),
+                (1, -1),
+                (-1, 0),
+                (1, 0),
+                (-1, 1),
+                (0, 1),
+                (1, 1),
+            ] {
+                let (cc, rr) = (c as i64 + dc, r as i64 + dr);
+                if cc >= 0 && rr >= 0 {
+                    let m = seg.label(cc as usize, rr as usize);
+                    if m != 0 && m as usize != l {
+                        touching[l].insert(m);
+                    }
+                }
+            }
+        }
+    }
+    let res2 = grid.resolution().powi(2);
+    for room in &seg.rooms {
+        let l = room.id as usize;
+        assert!(cells[l] > 0, "room {l} has no cells");
+        assert!(
+            (room.area_m2 - cells[l] as f64 * res2).abs() < 1e-9,
+            "area of room {l}"
+        );
+        let b = room.bbox_px;
+        assert_eq!(
+            [b.min_col, b.min_row, b.max_col, b.max_row],
+            bbox[l],
+            "bbox of room {l}"
+        );
+        let n = cells[l] as f64;
+        let (x, y) = grid.transform().cell_to_world(sums[l].0 / n, sums[l].1 / n);
+        assert!((room.centroid[0] - x).abs() < 1e-6 && (room.centroid[1] - y).abs() < 1e-6);
+        let nb: Vec<u32> = touching[l].iter().copied().collect();
+        assert_eq!(room.neighbours, nb, "neighbours of room {l}");
+    }
 }
 
 #[test]
@@ -201,4 +266,127 @@ fn label_png_holds_the_room_ids() {
         (seg.width, seg.height)
     );
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A 10 m × 5 m map at 0.05 m split by a one-cell wall at column `wall` with a 0.8 m door.
+fn two_halls(wall: usize) -> OccupancyGrid {
+    let (w, h) = (200, 100);
+    let mut cells = vec![Cell::Free; w * h];
+    for r in 0..h {
+        for c in 0..w {
+            let border = r < 2 || c < 2 || r >= h - 2 || c >= w - 2;
+            let door = (40..56).contains(&r);
+            if border || (c == wall && !door) {
+                cells[r * w + c] = Cell::Occupied;
+            }
+        }
+    }
+    OccupancyGrid::from_cells(w, h, cells, 0.05, Default::default()).unwrap()
+}
+
+#[test]
+fn one_cell_walls_survive_pooling_wherever_they_fall() {
+    let unpooled = Params {
+        work_cell_m: 0.0,
+        ..Params::default()
+    };
+    assert_eq!(Params::default().work_factor(0.05), 2);
+    assert_eq!(unpooled.work_factor(0.05), 1);
+    // An even and an odd column: the wall falls at the start or the end of a 2 × 2 block.
+    for wall in [100, 101] {
+        let grid = two_halls(wall);
+        for method in [Method::DistanceTree, Method::Voronoi, Method::Distance] {
+            for params in [Params::default(), unpooled] {
+                let seg = segment_with(&grid, method, &params);
+                assert_eq!(seg.rooms.len(), 2, "{method} wall {wall} {params:?}");
+                assert_room_facts(&grid, &seg);
+                // Every free cell belongs to a room, on both sides of the wall.
+                for r in 0..grid.height() {
+                    for c in 0..grid.width() {
+                        if grid.is_free(c, r) {
+                            assert_ne!(seg.label(c, r), 0, "{method}: ({c}, {r}) unlabelled");
+                        }
+                    }
+                }
+                assert_ne!(seg.label(wall - 1, 20), seg.label(wall + 1, 20));
+            }
+        }
+    }
+}
+
+#[test]
+fn pooled_segmentation_finds_the_rooms_of_unpooled_segmentation() {
+    let b = building(&BuildingSpec {
+        furniture: true,
+        ..Default::default()
+    })
+    .unwrap();
+    let unpooled = Params {
+        work_cell_m: 0.0,
+        ..Params::default()
+    };
+    for method in [Method::DistanceTree, Method::Voronoi] {
+        let fine = segment_with(&b.grid, method, &unpooled);
+        let pooled = segment(&b.grid, method);
+        assert_eq!(fine.rooms.len(), pooled.rooms.len(), "{method}");
+        // Rooms correspond one to one, and agree on almost every cell.
+        let differ = fine
+            .labels
+            .iter()
+            .zip(&pooled.labels)
+            .filter(|(a, b)| a != b)
+            .count();
+        let mut pairs = std::collections::HashMap::new();
+        for (a, p) in fine.labels.iter().zip(&pooled.labels) {
+            if *a != 0 && *p != 0 {
+                *pairs.entry((*a, *p)).or_insert(0usize) += 1;
+            }
+        }
+        for room in &fine.rooms {
+            let (best, n) = pairs
+                .iter()
+                .filter(|((a, _), _)| *a == room.id)
+                .map(|((_, p), n)| (*p, *n))
+                .max_by_key(|(_, n)| *n)
+                .unwrap();
+            let cells = (room.area_m2 / 0.0025).round() as usize;
+            assert!(
+                n as f64 >= 0.97 * cells as f64,
+                "{method}: room {} → {best}",
+                room.id
+            );
+        }
+        let labelled = fine.labels.iter().filter(|&&l| l != 0).count();
+        assert!(
+            differ as f64 <= 0.02 * labelled as f64,
+            "{method}: {differ} cells differ"
+        );
+    }
+}
+
+#[test]
+fn free_slivers_that_pooling_closes_are_still_rooms() {
+    // A diagonal free strip two cells wide (no free 2 × 2 block anywhere) of 2 × 70 cells =
+    // 0.35 m², isolated by walls: pooling closes all of it.
+    let (w, h) = (90, 90);
+    let mut cells = vec![Cell::Occupied; w * h];
+    for i in 0..70 {
+        cells[(i + 10) * w + i + 10] = Cell::Free;
+        cells[(i + 10) * w + i + 11] = Cell::Free;
+    }
+    let grid = OccupancyGrid::from_cells(w, h, cells, 0.05, Default::default()).unwrap();
+    for method in [Method::DistanceTree, Method::Voronoi, Method::Distance] {
+        let seg = segment(&grid, method);
+        assert_eq!(seg.rooms.len(), 1, "{method}");
+        assert!((seg.rooms[0].area_m2 - 0.35).abs() < 1e-9);
+        assert_room_facts(&grid, &seg);
+    }
+    // Smaller than `min_isolated_m2` (0.2 m²): no room, as on the map's own cells.
+    let mut cells = vec![Cell::Occupied; w * h];
+    for i in 0..30 {
+        cells[(i + 10) * w + i + 10] = Cell::Free;
+        cells[(i + 10) * w + i + 11] = Cell::Free;
+    }
+    let grid = OccupancyGrid::from_cells(w, h, cells, 0.05, Default::default()).unwrap();
+    assert!(segment(&grid, Method::DistanceTree).rooms.is_empty());
 }

@@ -1,22 +1,32 @@
-//! The working frame of a segmentation: the grid cropped to the bounding box of its free cells
-//! and padded with a one-cell frame of non-free cells, so that every free cell has all eight
-//! neighbours inside the frame (no bounds checks in the inner loops) and maps with large
-//! unknown margins cost only their building's extent.
+//! The working frame of a segmentation: the grid cropped to the bounding box of its free cells,
+//! optionally pooled into coarser work cells, and padded with a one-cell frame of non-free
+//! cells, so that every free cell has all eight neighbours inside the frame (no bounds checks
+//! in the inner loops) and maps with large unknown margins cost only their building's extent.
+//!
+//! Pooling (`factor` > 1) makes each work cell a `factor × factor` block of map cells that is
+//! free only if every map cell of the block is: walls never get thinner and doors never wider,
+//! so a pooled frame has the same rooms and doors as the map, with a quarter (at factor 2) of
+//! the cells to visit. [`Frame::to_image`] carries the labels back to the map's cells.
 
 use roomtour_core::grid::OccupancyGrid;
 
-/// A cropped, padded copy of a grid's free space.
+/// A cropped, padded (and possibly pooled) copy of a grid's free space.
 pub(crate) struct Frame {
-    /// Padded width.
+    /// Padded width in work cells.
     pub w: usize,
-    /// Padded height.
+    /// Padded height in work cells.
     pub h: usize,
-    /// Image column of frame column 1 (frame column 0 is padding).
+    /// Map cells per work cell along each axis (1: work cells are map cells).
+    pub factor: usize,
+    /// Image column of the first map cell of frame column 1 (frame column 0 is padding).
     pub col0: usize,
-    /// Image row of frame row 1.
+    /// Image row of the first map cell of frame row 1.
     pub row0: usize,
     /// Free cells; the padding is never free.
     pub free: Vec<bool>,
+    /// Non-free work cells with free map cells (pooling closed them); never set without
+    /// pooling.
+    pub partial: Vec<bool>,
     /// Whether each cell lies on the padding (outside the crop).
     pub pad: Vec<bool>,
     /// Index offsets of the 8 neighbours in ipa's order (-1,-1) (-1,0) (-1,1) (0,-1) (0,1)
@@ -25,8 +35,10 @@ pub(crate) struct Frame {
 }
 
 impl Frame {
-    /// The frame of `grid`; `None` if the grid has no free cell.
-    pub(crate) fn new(grid: &OccupancyGrid) -> Option<Frame> {
+    /// The frame of `grid` with work cells of `factor × factor` map cells (`factor` ≥ 1);
+    /// `None` if the grid has no free cell.
+    pub(crate) fn new(grid: &OccupancyGrid, factor: usize) -> Option<Frame> {
+        let factor = factor.max(1);
         let (gw, gh) = (grid.width(), grid.height());
         let cells = grid.cells();
         let (mut c0, mut r0, mut c1, mut r1) = (usize::MAX, usize::MAX, 0, 0);
@@ -48,14 +60,39 @@ impl Frame {
         // One non-free margin cell of the image where there is one, then the padding.
         let (c0, r0) = (c0.saturating_sub(1), r0.saturating_sub(1));
         let (c1, r1) = ((c1 + 1).min(gw - 1), (r1 + 1).min(gh - 1));
-        let (w, h) = (c1 - c0 + 3, r1 - r0 + 3);
+        // Work cells covering the crop; blocks reaching past the image are not free.
+        let (cw, ch) = ((c1 - c0) / factor + 1, (r1 - r0) / factor + 1);
+        let (w, h) = (cw + 2, ch + 2);
         let mut free = vec![false; w * h];
+        let mut partial = vec![false; w * h];
         let mut pad = vec![true; w * h];
-        for r in r0..=r1 {
-            let src = &cells[r * gw + c0..=r * gw + c1];
-            let base = (r - r0 + 1) * w + 1;
-            for (k, c) in src.iter().enumerate() {
-                free[base + k] = c.is_free();
+        // Per image column of the crop: whether the block's rows so far are all free there,
+        // and whether any is.
+        let span = cw * factor;
+        let inside = span.min(gw - c0);
+        let mut all_free = vec![false; span];
+        let mut any_free = vec![false; span];
+        for fr in 0..ch {
+            let top = r0 + fr * factor;
+            all_free[..inside].fill(top + factor <= gh);
+            all_free[inside..].fill(false);
+            any_free.fill(false);
+            for r in top..(top + factor).min(gh) {
+                let row = &cells[r * gw + c0..r * gw + c0 + inside];
+                for ((a, o), c) in all_free.iter_mut().zip(any_free.iter_mut()).zip(row) {
+                    let f = c.is_free();
+                    *a &= f;
+                    *o |= f;
+                }
+            }
+            let base = (fr + 1) * w + 1;
+            let blocks = all_free
+                .chunks_exact(factor)
+                .zip(any_free.chunks_exact(factor));
+            for (k, (all, any)) in blocks.enumerate() {
+                let f = all.iter().all(|&f| f);
+                free[base + k] = f;
+                partial[base + k] = !f && any.iter().any(|&f| f);
                 pad[base + k] = false;
             }
         }
@@ -63,31 +100,187 @@ impl Frame {
         Some(Frame {
             w,
             h,
+            factor,
             col0: c0,
             row0: r0,
             free,
+            partial,
             pad,
             nb: [-wi - 1, -wi, -wi + 1, -1, 1, wi - 1, wi, wi + 1],
         })
     }
 
-    /// Image (column, row) of frame cell `i` (which must not be padding).
+    /// A map cell (column, row) of frame cell `i` (which must not be padding): the middle of
+    /// its block, which lies inside the image when the work cell is free.
     pub(crate) fn image_cell(&self, i: usize) -> (usize, usize) {
-        (i % self.w - 1 + self.col0, i / self.w - 1 + self.row0)
+        let half = self.factor / 2;
+        (
+            (i % self.w - 1) * self.factor + half + self.col0,
+            (i / self.w - 1) * self.factor + half + self.row0,
+        )
     }
 
-    /// Copies frame labels into a full-size label grid of `gw × gh` cells.
-    pub(crate) fn paste(&self, labels: &[u32], gw: usize, gh: usize) -> Vec<u32> {
+    /// The label of every map cell of `grid` (whose frame this is) from the frame's `labels`:
+    /// each map cell takes its work cell's label. With pooling, free map cells under a
+    /// non-free or unlabelled work cell (the map's free rim along walls that pooling closed) take
+    /// the label of a labelled 8-neighbour, layer by layer, as the rooms' wavefront would
+    /// have reached them. Rim cells that no label reaches (free slivers that pooling closed
+    /// entirely) are rooms of their own where an 8-connected sliver has at least `min_cells`
+    /// cells, as an isolated free area of that size is on the map's cells; smaller ones stay 0.
+    /// `count` is the number of labels in `labels`.
+    pub(crate) fn to_image(
+        &self,
+        grid: &OccupancyGrid,
+        labels: &[u32],
+        count: u32,
+        min_cells: u64,
+    ) -> Image {
+        let (gw, gh) = (grid.width(), grid.height());
+        let f = self.factor;
         let mut out = vec![0u32; gw * gh];
-        let cw = (self.w - 2).min(gw.saturating_sub(self.col0));
+        let cells = grid.cells();
+        // Free map cells still to label (pooling only).
+        let mut rim: Vec<u32> = Vec::new();
+        // Frame columns 1..=cols have map cells (every block starts inside the image).
+        let cols = (self.w - 2).min((gw - self.col0).div_ceil(f));
         for fr in 1..self.h - 1 {
-            let r = fr - 1 + self.row0;
-            if r >= gh {
+            let top = (fr - 1) * f + self.row0;
+            if top >= gh {
                 break;
             }
-            let src = &labels[fr * self.w + 1..fr * self.w + 1 + cw];
-            out[r * gw + self.col0..r * gw + self.col0 + cw].copy_from_slice(src);
+            let work = &labels[fr * self.w + 1..fr * self.w + 1 + cols];
+            // The block row's first map row, then copies of it.
+            let first = &mut out[top * gw + self.col0..(top + 1) * gw];
+            let mut blocks = first.chunks_mut(f);
+            for (&l, block) in work.iter().zip(&mut blocks) {
+                block.fill(l);
+            }
+            for r in top + 1..(top + f).min(gh) {
+                out.copy_within(top * gw + self.col0..(top + 1) * gw, r * gw + self.col0);
+            }
+            if f == 1 {
+                continue;
+            }
+            // Unlabelled work cells with free map cells: closed by pooling, or free but given
+            // no room (too small at the work cells' size).
+            let range = fr * self.w + 1..fr * self.w + 1 + cols;
+            let open = self.partial[range.clone()].iter().zip(&self.free[range]);
+            for (k, _) in open
+                .enumerate()
+                .filter(|(k, (p, f))| (**p || **f) && work[*k] == 0)
+            {
+                let left = k * f + self.col0;
+                let right = (left + f).min(gw);
+                for r in top..(top + f).min(gh) {
+                    rim.extend(
+                        (left..right)
+                            .filter(|&c| cells[r * gw + c].is_free())
+                            .map(|c| (r * gw + c) as u32),
+                    );
+                }
+            }
         }
-        out
+        let (mut reached, left) = grow_rim(gw, gh, &mut out, rim);
+        let count = slivers_to_rooms(gw, gh, &mut out, left, count, min_cells, &mut reached);
+        Image {
+            labels: out,
+            rim: reached,
+            count,
+        }
     }
+}
+
+/// The labels of a segmentation on the map's cells.
+pub(crate) struct Image {
+    /// Label per map cell, image order.
+    pub labels: Vec<u32>,
+    /// The labelled map cells (image indices) whose work cell carries no label.
+    pub rim: Vec<u32>,
+    /// Number of labels (1..=count).
+    pub count: u32,
+}
+
+/// Labels the `rim` cells of an image-sized label grid from their labelled 8-neighbours, in
+/// layers (each layer reads only the labels of earlier layers), neighbours in ipa's order.
+/// Returns the rim cells that got a label and those that did not.
+fn grow_rim(gw: usize, gh: usize, labels: &mut [u32], mut rim: Vec<u32>) -> (Vec<u32>, Vec<u32>) {
+    let mut picks: Vec<(u32, u32)> = Vec::new();
+    let mut done: Vec<u32> = Vec::new();
+    while !rim.is_empty() {
+        picks.clear();
+        rim.retain(|&i| {
+            let (c, r) = (i as usize % gw, i as usize / gw);
+            let mut pick = 0;
+            'search: for rr in r.saturating_sub(1)..=(r + 1).min(gh - 1) {
+                for cc in c.saturating_sub(1)..=(c + 1).min(gw - 1) {
+                    let l = labels[rr * gw + cc];
+                    if l != 0 {
+                        pick = l;
+                        break 'search;
+                    }
+                }
+            }
+            if pick != 0 {
+                picks.push((i, pick));
+            }
+            pick == 0
+        });
+        if picks.is_empty() {
+            break;
+        }
+        for &(i, l) in &picks {
+            labels[i as usize] = l;
+            done.push(i);
+        }
+    }
+    (done, rim)
+}
+
+/// Gives each 8-connected group of the unlabelled `cells` (image indices) with at least
+/// `min_cells` cells a new label after `count`, adding its cells to `labelled`; returns the
+/// new count.
+fn slivers_to_rooms(
+    gw: usize,
+    gh: usize,
+    labels: &mut [u32],
+    mut cells: Vec<u32>,
+    mut count: u32,
+    min_cells: u64,
+    labelled: &mut Vec<u32>,
+) -> u32 {
+    cells.sort_unstable();
+    // Group id per cell of `cells` (by position), found by a flood over the sorted list.
+    let mut group = vec![u32::MAX; cells.len()];
+    let mut stack = Vec::new();
+    let mut members = Vec::new();
+    for start in 0..cells.len() {
+        if group[start] != u32::MAX {
+            continue;
+        }
+        group[start] = start as u32;
+        stack.push(start);
+        members.clear();
+        while let Some(k) = stack.pop() {
+            members.push(cells[k]);
+            let (c, r) = (cells[k] as usize % gw, cells[k] as usize / gw);
+            for rr in r.saturating_sub(1)..=(r + 1).min(gh - 1) {
+                for cc in c.saturating_sub(1)..=(c + 1).min(gw - 1) {
+                    if let Ok(j) = cells.binary_search(&((rr * gw + cc) as u32))
+                        && group[j] == u32::MAX
+                    {
+                        group[j] = start as u32;
+                        stack.push(j);
+                    }
+                }
+            }
+        }
+        if members.len() as u64 >= min_cells.max(1) {
+            count += 1;
+            for &i in &members {
+                labels[i as usize] = count;
+            }
+            labelled.extend_from_slice(&members);
+        }
+    }
+    count
 }

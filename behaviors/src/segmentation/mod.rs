@@ -127,6 +127,26 @@ pub struct Params {
     pub min_isolated_m2: f64,
     /// Rooms sharing a border longer than this become one room (m): wider than any door.
     pub max_shared_border_m: f64,
+    /// The distance-based methods work on cells about this long (m): a finer map is pooled
+    /// by the largest whole factor that keeps work cells at most this long, a work cell being
+    /// free only if all its map cells are, and the labels are carried back to the map's cells.
+    /// Rooms and doors are metres wide, so 0.1 m cells find the same rooms at a quarter of
+    /// the cost of 0.05 m cells; 0 works on the map's cells. The morphological method always
+    /// works on the map's cells, as the seed's method does.
+    pub work_cell_m: f64,
+}
+
+impl Params {
+    /// Map cells per work cell along each axis for a map of `resolution` m per cell (≥ 1).
+    pub fn work_factor(&self, resolution: f64) -> usize {
+        // The small slack keeps 0.1 / 0.05 at 2 whatever the rounding of either value.
+        let f = (self.work_cell_m / resolution + 1e-6).floor();
+        if f.is_finite() && f >= 1.0 {
+            f.min(64.0) as usize
+        } else {
+            1
+        }
+    }
 }
 
 impl Default for Params {
@@ -140,6 +160,7 @@ impl Default for Params {
             min_room_m2: 1.0,
             min_isolated_m2: 0.2,
             max_shared_border_m: 2.0,
+            work_cell_m: 0.1,
         }
     }
 }
@@ -204,12 +225,17 @@ pub fn segment_timed(
         labels: Vec::new(),
         rooms: Vec::new(),
     };
-    let Some(frame) = Frame::new(grid) else {
+    let factor = match method {
+        Method::Morphological => 1,
+        _ => params.work_factor(res),
+    };
+    let Some(frame) = Frame::new(grid, factor) else {
         let labels = vec![0; gw * gh];
         return (Segmentation { labels, ..empty }, laps.finish());
     };
     laps.lap("frame");
-    let cells_of = |m2: f64| (m2 / (res * res)).ceil() as u64;
+    let work_res = res * factor as f64;
+    let cells_of = |m2: f64| (m2 / (work_res * work_res)).ceil() as u64;
     let (labels, count) = match method {
         Method::Morphological => {
             let mut labels = morphological::seeds(&frame, res, &params.morphological);
@@ -221,14 +247,21 @@ pub fn segment_timed(
             (labels, count)
         }
         Method::DistanceTree | Method::Distance | Method::Voronoi => {
-            distance_labels(&frame, method, res, params, cells_of, &mut laps)
+            distance_labels(&frame, method, work_res, params, cells_of, &mut laps)
         }
     };
     laps.lap("labels");
-    let rooms = rooms::describe(grid, &frame, &labels, count);
+    // Slivers of free map cells that pooling closed are rooms on the same terms as isolated
+    // free areas on the map's cells.
+    let min_sliver = match method {
+        Method::Morphological => u64::MAX,
+        _ => (params.min_isolated_m2 / (res * res)).ceil() as u64,
+    };
+    let image = frame.to_image(grid, &labels, count, min_sliver);
+    laps.lap("to_image");
+    let rooms = rooms::describe(grid, &frame, &labels, &image);
     laps.lap("rooms");
-    let labels = frame.paste(&labels, gw, gh);
-    laps.lap("paste");
+    let labels = image.labels;
     let seg = Segmentation {
         labels,
         rooms,
@@ -249,8 +282,10 @@ fn distance_labels(
 ) -> (Vec<u32>, u32) {
     let (w, h) = (frame.w, frame.h);
     let islands = components::islands(w, h, &frame.free);
-    // Furniture: islands whose bounding box is small on both sides.
-    let extent = params.furniture_extent_m / res;
+    // Furniture: islands whose bounding box is small on both sides. Pooling can make an
+    // island up to one work cell longer (a block that it only partly covers at each end).
+    let slack = if frame.factor > 1 { 1.0 } else { 0.0 };
+    let extent = params.furniture_extent_m / res + slack;
     let furniture: Vec<bool> = islands
         .bbox
         .iter()

@@ -5,7 +5,7 @@ use roomtour_core::grid::OccupancyGrid;
 use serde::{Deserialize, Serialize};
 
 use super::edt;
-use super::frame::Frame;
+use super::frame::{Frame, Image};
 
 /// Inclusive bounding box in cells (image coordinates, row 0 at the top).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -47,7 +47,9 @@ pub struct Room {
     pub centre: [f64; 2],
     /// The cell of [`Room::centre`] as (column, row).
     pub centre_cell: [usize; 2],
-    /// Clearance of the centre: distance to the nearest obstacle or other room, metres.
+    /// Clearance of the centre: distance to the nearest obstacle or other room, metres, in
+    /// work cells (see [`super::Params::work_cell_m`]); one map cell for a room too narrow to
+    /// have a cell whose four neighbours are all in it.
     pub centre_clearance_m: f64,
     /// Bounding box in cells.
     pub bbox_px: PixelBox,
@@ -57,108 +59,29 @@ pub struct Room {
     pub neighbours: Vec<u32>,
 }
 
-/// Computes the room list of a frame's label grid whose labels are 1..=`count` (0 = no room).
+/// Computes the room list of a segmentation whose labels are 1..=`count` (0 = no room):
+/// `labels` holds the labels of the frame's work cells, `image` the label of every map cell of
+/// `grid` as [`Frame::to_image`] made it. Area, centroid, bounding box and neighbours count map cells; the centre is the
+/// deepest work cell (a work cell is free only where all its map cells are).
 pub(crate) fn describe(
     grid: &OccupancyGrid,
     frame: &Frame,
     labels: &[u32],
-    count: u32,
+    image: &Image,
 ) -> Vec<Room> {
     let res = grid.resolution();
-    let k = count as usize + 1;
-    let (w, h) = (frame.w, frame.h);
-    let n = w * h;
+    let k = image.count as usize + 1;
     const NONE: usize = usize::MAX;
-    let mut cells = vec![0u64; k];
-    let mut sum_c = vec![0u64; k];
-    let mut sum_r = vec![0u64; k];
-    let mut bbox = vec![[usize::MAX, usize::MAX, 0usize, 0usize]; k];
-    let mut first_free = vec![NONE; k];
-    let mut touching: Vec<Vec<u32>> = vec![Vec::new(); k];
-    // A cell is "inside" if it is free, labelled, and its 4-neighbours share its label.
-    let mut inside = vec![false; n];
-    let mut last_pair = (0u32, 0u32);
-    // Labelled cells are never on the padding, so the padding rows and columns are skipped and
-    // every neighbour of a visited cell is inside the frame. Rows are handled in runs of one
-    // label; the per-cell work is the inside test, which vectorises.
-    for fr in 1..h.saturating_sub(1) {
-        let r = fr - 1 + frame.row0;
-        let row = &labels[fr * w..(fr + 1) * w];
-        let up = &labels[(fr - 1) * w..fr * w];
-        let down = &labels[(fr + 1) * w..(fr + 2) * w];
-        let free = &frame.free[fr * w..(fr + 1) * w];
-        let ins = &mut inside[fr * w..(fr + 1) * w];
-        for c in 1..w - 1 {
-            let l = row[c];
-            ins[c] = free[c]
-                & (l != 0)
-                & (row[c - 1] == l)
-                & (row[c + 1] == l)
-                & (up[c] == l)
-                & (down[c] == l);
-        }
-        let mut c = 1;
-        while c < w - 1 {
-            let l = row[c];
-            let s = c;
-            while c < w - 1 && row[c] == l {
-                c += 1;
-            }
-            if l == 0 {
-                continue;
-            }
-            // The run is frame columns s..c, image columns s - 1 + col0 ..= c - 2 + col0.
-            let li = l as usize;
-            let len = (c - s) as u64;
-            let (c_min, c_max) = (s - 1 + frame.col0, c - 2 + frame.col0);
-            cells[li] += len;
-            sum_c[li] += (c_min + c_max) as u64 * len / 2;
-            sum_r[li] += r as u64 * len;
-            let b = &mut bbox[li];
-            b[0] = b[0].min(c_min);
-            b[1] = b[1].min(r);
-            b[2] = b[2].max(c_max);
-            b[3] = b[3].max(r);
-            if first_free[li] == NONE
-                && let Some(k) = free[s..c].iter().position(|&f| f)
-            {
-                first_free[li] = fr * w + s + k;
-            }
-            // Each touching pair of cells is seen once, from its first cell in scan order:
-            // the cell right of the run, and the cells below it (diagonals included).
-            let mut pair = |m: u32| {
-                if m != l && m != 0 && (l, m) != last_pair {
-                    last_pair = (l, m);
-                    if !touching[li].contains(&m) {
-                        touching[li].push(m);
-                        touching[m as usize].push(l);
-                    }
-                }
-            };
-            pair(row[c]);
-            let below = &down[s - 1..=c];
-            if below.iter().any(|&m| m != l && m != 0) {
-                for &m in below {
-                    pair(m);
-                }
-            }
-        }
-    }
-    let dist = edt::squared_distance_open(w, h, &inside);
-    // Deepest inside cell per room (first in scan order on ties); a room without one falls
-    // back to its first free cell (every room has free cells: labels only spread from free
-    // cells).
-    let mut best: Vec<(u32, usize)> = vec![(0, NONE); k];
-    for (i, &d) in dist.iter().enumerate() {
-        if d > 0 {
-            let l = labels[i] as usize;
-            if d > best[l].0 {
-                best[l] = (d, i);
-            }
-        }
-    }
-    drop(dist);
-    drop(inside);
+    let Tally {
+        cells,
+        sum_c,
+        sum_r,
+        bbox,
+        touching,
+        ..
+    } = tally(frame, labels, &image.labels, &image.rim, grid.width(), k);
+    let (centre_of, first_free) = centres(frame, labels, k);
+    let work_res = res * frame.factor as f64;
     (1..k)
         .map(|l| {
             let area_m2 = cells[l] as f64 * res * res;
@@ -168,14 +91,22 @@ pub(crate) fn describe(
                 (sum_c[l] as f64 + 0.5 * cn) / cn,
                 (sum_r[l] as f64 + 0.5 * cn) / cn,
             );
-            let (clear, ci) = match best[l] {
-                (d, i) if i != NONE => (f64::from(d).sqrt() * res, i),
-                _ => (0.0, first_free[l]),
+            let (clear, ci) = match centre_of[l] {
+                (d, i) if i != NONE => (f64::from(d).sqrt() * work_res, i),
+                // No cell of the room is inside it: it is a cell or two wide.
+                _ => (res, first_free[l]),
             };
-            let (cc, cr) = if ci == NONE {
-                (0, 0)
-            } else {
+            let (cc, cr) = if ci != NONE {
                 frame.image_cell(ci)
+            } else if let Some(&i) = image
+                .rim
+                .iter()
+                .find(|&&i| image.labels[i as usize] == l as u32)
+            {
+                // A sliver room has map cells only: its first one.
+                (i as usize % grid.width(), i as usize / grid.width())
+            } else {
+                (0, 0)
             };
             let centre = grid.cell_center(cc, cr);
             let b = bbox[l];
@@ -214,4 +145,152 @@ pub(crate) fn describe(
             }
         })
         .collect()
+}
+
+/// Per label `0..k` of an image-sized label grid: cell count, sums of columns and rows, bounding
+/// box [min_col, min_row, max_col, max_row], and the labels touching it (8-neighbourhood).
+struct Tally {
+    cells: Vec<u64>,
+    sum_c: Vec<u64>,
+    sum_r: Vec<u64>,
+    bbox: Vec<[usize; 4]>,
+    touching: Vec<Vec<u32>>,
+    /// The last pair added to `touching` (most pairs repeat along a border).
+    last_pair: (u32, u32),
+}
+
+impl Tally {
+    fn new(k: usize) -> Self {
+        Tally {
+            cells: vec![0; k],
+            sum_c: vec![0; k],
+            sum_r: vec![0; k],
+            bbox: vec![[usize::MAX, usize::MAX, 0, 0]; k],
+            touching: vec![Vec::new(); k],
+            last_pair: (0, 0),
+        }
+    }
+
+    /// Adds the map cells of columns `c0..c1` and rows `r0..r1` to label `l`.
+    fn rect(&mut self, l: usize, (c0, c1): (usize, usize), (r0, r1): (usize, usize)) {
+        let (w, h) = ((c1 - c0) as u64, (r1 - r0) as u64);
+        self.cells[l] += w * h;
+        // Sums of arithmetic sequences: (first + last) × count / 2 is a whole number.
+        self.sum_c[l] += (c0 + c1 - 1) as u64 * w / 2 * h;
+        self.sum_r[l] += (r0 + r1 - 1) as u64 * h / 2 * w;
+        let b = &mut self.bbox[l];
+        b[0] = b[0].min(c0);
+        b[1] = b[1].min(r0);
+        b[2] = b[2].max(c1 - 1);
+        b[3] = b[3].max(r1 - 1);
+    }
+
+    /// Notes that labels `l` and `m` touch (nothing if `m` is 0 or `l`).
+    fn pair(&mut self, l: u32, m: u32) {
+        if m != l && m != 0 && l != 0 && (l, m) != self.last_pair {
+            self.last_pair = (l, m);
+            if !self.touching[l as usize].contains(&m) {
+                self.touching[l as usize].push(m);
+                self.touching[m as usize].push(l);
+            }
+        }
+    }
+}
+
+/// The per-label sums of the map cells' labels, from the frame's work cells (every map cell of
+/// a labelled work cell carries its label; blocks are clipped to the image) and the labelled
+/// `rim` cells of `image` (`gw × gh`), the only other labelled map cells.
+fn tally(frame: &Frame, labels: &[u32], image: &[u32], rim: &[u32], gw: usize, k: usize) -> Tally {
+    let mut t = Tally::new(k);
+    let (w, f) = (frame.w, frame.factor);
+    let gh = image.len() / gw.max(1);
+    // Labelled cells are never on the padding, so every neighbour of a visited cell is inside
+    // the frame. Work-cell blocks touch exactly where their work cells are 8-neighbours.
+    for fr in 1..frame.h.saturating_sub(1) {
+        let row = &labels[fr * w..(fr + 1) * w];
+        let down = &labels[(fr + 1) * w..(fr + 2) * w];
+        let top = (fr - 1) * f + frame.row0;
+        let rows = (top, (top + f).min(gh));
+        let mut c = 1;
+        while c < w - 1 {
+            let l = row[c];
+            let s = c;
+            while c < w - 1 && row[c] == l {
+                c += 1;
+            }
+            if l == 0 {
+                continue;
+            }
+            // The run is frame columns s..c: map columns from s's block to c - 1's.
+            let left = (s - 1) * f + frame.col0;
+            let right = ((c - 1) * f + frame.col0).min(gw);
+            t.rect(l as usize, (left, right), rows);
+            // Each touching pair is seen from its first cell in scan order: the cell right of
+            // the run, and the cells below it (diagonals included).
+            t.pair(l, row[c]);
+            let below = &down[s - 1..=c];
+            if below.iter().any(|&m| m != l && m != 0) {
+                for &m in below {
+                    t.pair(l, m);
+                }
+            }
+        }
+    }
+    for &i in rim {
+        let i = i as usize;
+        let (c, r) = (i % gw, i / gw);
+        let l = image[i];
+        t.rect(l as usize, (c, c + 1), (r, r + 1));
+        for rr in r.saturating_sub(1)..=(r + 1).min(gh - 1) {
+            for cc in c.saturating_sub(1)..=(c + 1).min(gw - 1) {
+                t.pair(l, image[rr * gw + cc]);
+            }
+        }
+    }
+    t
+}
+
+/// Per label `0..k` of the frame's work-cell `labels`: the deepest "inside" cell (free,
+/// labelled, its 4-neighbours share its label) with its squared distance (in work cells²) to
+/// the nearest cell that is not inside (first in scan order on ties; `usize::MAX` if the room
+/// has none), and the room's first free cell (`usize::MAX` if none).
+fn centres(frame: &Frame, labels: &[u32], k: usize) -> (Vec<(u32, usize)>, Vec<usize>) {
+    const NONE: usize = usize::MAX;
+    let (w, h) = (frame.w, frame.h);
+    let mut inside = vec![false; w * h];
+    let mut first_free = vec![NONE; k];
+    // Labelled cells are never on the padding: the padding rows and columns are skipped and
+    // every neighbour of a visited cell is inside the frame. The inside test vectorises.
+    for fr in 1..h.saturating_sub(1) {
+        let row = &labels[fr * w..(fr + 1) * w];
+        let up = &labels[(fr - 1) * w..fr * w];
+        let down = &labels[(fr + 1) * w..(fr + 2) * w];
+        let free = &frame.free[fr * w..(fr + 1) * w];
+        let ins = &mut inside[fr * w..(fr + 1) * w];
+        for c in 1..w - 1 {
+            let l = row[c];
+            ins[c] = free[c]
+                & (l != 0)
+                & (row[c - 1] == l)
+                & (row[c + 1] == l)
+                & (up[c] == l)
+                & (down[c] == l);
+            if free[c] && first_free[l as usize] == NONE {
+                first_free[l as usize] = fr * w + c;
+            }
+        }
+    }
+    let dist = edt::squared_distance_open(w, h, &inside);
+    // Every room has free cells (labels only spread from free cells), so a room without an
+    // inside cell falls back to its first free cell.
+    let mut best: Vec<(u32, usize)> = vec![(0, NONE); k];
+    for (i, &d) in dist.iter().enumerate() {
+        if d > 0 {
+            let l = labels[i] as usize;
+            if d > best[l].0 {
+                best[l] = (d, i);
+            }
+        }
+    }
+    (best, first_free)
 }
