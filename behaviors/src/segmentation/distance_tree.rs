@@ -49,19 +49,16 @@ pub(crate) fn basins(
     params: &DistanceTreeParams,
 ) -> Vec<u32> {
     let n = free.len();
-    // The free cells in scan order; a cell's index here is its compact index.
-    let mut cell_of: Vec<u32> = Vec::new();
-    cell_of.extend((0..n as u32).filter(|&i| free[i as usize]));
-    let m = cell_of.len();
-    // Bucket of each free cell; counting sort, deepest first (stable: scan order in a bucket).
-    let keys: Vec<u32> = cell_of
-        .iter()
-        .map(|&i| (f64::from(d2[i as usize]).sqrt() * BUCKETS_PER_CELL) as u32)
-        .collect();
-    let max_key = keys.iter().copied().max().unwrap_or(0) as usize;
+    // Bucket of a free cell; counting sort of the free cells, deepest first (stable: scan order
+    // in a bucket). Keys are recomputed rather than stored: a square root is cheaper than
+    // another array of the map's size.
+    let key = |i: usize| (f64::from(d2[i]).sqrt() * BUCKETS_PER_CELL) as usize;
+    let max_key = (0..n).filter(|&i| free[i]).map(key).max().unwrap_or(0);
     let mut count = vec![0usize; max_key + 2];
-    for &k in &keys {
-        count[max_key - k as usize] += 1;
+    let mut m = 0;
+    for i in (0..n).filter(|&i| free[i]) {
+        count[max_key - key(i)] += 1;
+        m += 1;
     }
     let mut start = 0;
     for c in count.iter_mut() {
@@ -70,12 +67,12 @@ pub(crate) fn basins(
         start += k;
     }
     let mut order = vec![0u32; m];
-    for (ci, &k) in keys.iter().enumerate() {
-        let b = max_key - k as usize;
-        order[count[b]] = ci as u32;
+    for i in (0..n).filter(|&i| free[i]) {
+        let b = max_key - key(i);
+        order[count[b]] = i as u32;
         count[b] += 1;
     }
-    drop(keys);
+    drop(count);
 
     let max_half_door = params.max_door_width_m / resolution / 2.0;
     let min_gain = params.min_depth_gain_m / resolution;
@@ -86,7 +83,7 @@ pub(crate) fn basins(
     let mut basins = Basins::default();
     let mut roots = [0u32; 8];
     for &p in &order {
-        let pu = cell_of[p as usize] as usize;
+        let pu = p as usize;
         // The flooded neighbours; the flood comes from the deepest one (the first of them in
         // neighbour order on ties).
         let mut nr = 0;
@@ -138,8 +135,7 @@ pub(crate) fn basins(
     // Every flooded cell belongs to the basin of its set; ids 1.. in scan order.
     let mut id_of_root = vec![0u32; basins.parent.len()];
     let mut next = 0;
-    for &cell in &cell_of {
-        let l = &mut labels[cell as usize];
+    for l in labels.iter_mut().filter(|l| **l != 0) {
         let root = basins.find(*l - 1) as usize;
         if id_of_root[root] == 0 {
             next += 1;
@@ -151,7 +147,7 @@ pub(crate) fn basins(
 }
 
 /// The basins of the flood: a union-find over basins with, at each root, the basin's cell
-/// count, depth, and the representative cell (compact index) that a union-find over cells
+/// count, depth, and the representative cell (frame index) that a union-find over cells
 /// with union by size would have, which orders basins of equal depth as the cell-level
 /// union-find of earlier versions did (so results do not depend on this bookkeeping).
 #[derive(Default)]
@@ -165,7 +161,7 @@ struct Basins {
 }
 
 impl Basins {
-    /// A new basin of one cell (compact index `cell`) at depth `peak`; returns its index.
+    /// A new basin of one cell (frame index `cell`) at depth `peak`; returns its index.
     fn add(&mut self, cell: u32, peak: f32) -> u32 {
         let b = self.parent.len() as u32;
         self.parent.push(b);
