@@ -6,6 +6,11 @@
 //! The row pass works run by run: for a cell in a run of open cells, no column beyond the closed
 //! cells that end the run can be nearer than those closed cells themselves, so each run is an
 //! envelope problem of its own and closed cells cost nothing but the column pass.
+//!
+//! Columns are independent in the column pass and rows in the row pass: large grids split
+//! both across the cores.
+
+use super::bands;
 
 /// Squared Euclidean distance (in cells²) from every cell to the nearest cell where `blocked`
 /// is true; cells outside the image count as blocked.
@@ -18,46 +23,79 @@ pub(crate) fn squared_distance(width: usize, height: usize, blocked: &[bool]) ->
 /// Squared Euclidean distance (in cells²) from every cell to the nearest cell where `open` is
 /// false (0 on those cells); cells outside the image count as closed.
 pub(crate) fn squared_distance_open(width: usize, height: usize, open: &[bool]) -> Vec<u32> {
+    squared_distance_into(width, height, open, Vec::new())
+}
+
+/// [`squared_distance_open`] into `buffer`'s memory (a buffer that the caller no longer needs:
+/// memory in use costs no page faults).
+pub(crate) fn squared_distance_into(
+    width: usize,
+    height: usize,
+    open: &[bool],
+    buffer: Vec<u32>,
+) -> Vec<u32> {
+    squared_distance_on(width, height, open, bands::threads(width * height), buffer)
+}
+
+/// [`squared_distance_into`] on `threads` threads.
+fn squared_distance_on(
+    width: usize,
+    height: usize,
+    open: &[bool],
+    threads: usize,
+    mut out: Vec<u32>,
+) -> Vec<u32> {
     let n = width * height;
-    let mut out = vec![0u32; n];
+    // Every cell is written by the column pass; the zeros only matter for bad input.
+    out.clear();
+    out.resize(n, 0);
     if n == 0 || open.len() != n {
         return out;
     }
     // Column pass, downwards then upwards: rows to the nearest closed cell (or the outside).
-    for (o, &f) in out[..width].iter_mut().zip(&open[..width]) {
-        *o = u32::from(f);
-    }
-    for r in 1..height {
-        let (prev, cur) = out[(r - 1) * width..(r + 1) * width].split_at_mut(width);
-        for ((o, &p), &f) in cur.iter_mut().zip(prev.iter()).zip(&open[r * width..]) {
-            *o = (p + 1) * u32::from(f);
+    bands::columns(&mut out, width, threads, |c0, strip| {
+        let Some(first) = strip.first_mut() else {
+            return;
+        };
+        let cols = first.len();
+        for (k, o) in first.iter_mut().enumerate() {
+            *o = u32::from(open[c0 + k]);
         }
-    }
-    for o in &mut out[(height - 1) * width..] {
-        *o = (*o).min(1);
-    }
-    for r in (0..height - 1).rev() {
-        let (cur, next) = out[r * width..(r + 2) * width].split_at_mut(width);
-        for (o, &nx) in cur.iter_mut().zip(next.iter()) {
-            *o = (*o).min(nx + 1);
+        for r in 1..height {
+            let (prev, cur) = strip[r - 1..=r].split_at_mut(1);
+            let f = &open[r * width + c0..r * width + c0 + cols];
+            for ((o, &p), &f) in cur[0].iter_mut().zip(prev[0].iter()).zip(f) {
+                *o = (p + 1) * u32::from(f);
+            }
         }
-    }
+        for o in strip[height - 1].iter_mut() {
+            *o = (*o).min(1);
+        }
+        for r in (0..height - 1).rev() {
+            let (cur, next) = strip[r..=r + 1].split_at_mut(1);
+            for (o, &nx) in cur[0].iter_mut().zip(next[0].iter()) {
+                *o = (*o).min(nx + 1);
+            }
+        }
+    });
     // Row pass, one run of open cells at a time.
-    let mut env = Envelope::default();
-    for row in out.chunks_exact_mut(width) {
-        let mut c = 0;
-        while c < width {
-            if row[c] == 0 {
-                c += 1;
-                continue;
+    bands::rows(&mut out, width, threads, |_, band| {
+        let mut env = Envelope::default();
+        for row in band.chunks_exact_mut(width) {
+            let mut c = 0;
+            while c < width {
+                if row[c] == 0 {
+                    c += 1;
+                    continue;
+                }
+                let start = c;
+                while c < width && row[c] != 0 {
+                    c += 1;
+                }
+                env.run(&mut row[start..c]);
             }
-            let start = c;
-            while c < width && row[c] != 0 {
-                c += 1;
-            }
-            env.run(&mut row[start..c]);
         }
-    }
+    });
     out
 }
 
@@ -161,6 +199,24 @@ mod tests {
             }
         }
         out
+    }
+
+    #[test]
+    fn threads_do_not_change_the_result() {
+        let (w, h) = (301, 207);
+        let mut state = 7u64;
+        let open: Vec<bool> = (0..w * h)
+            .map(|_| {
+                state = state.wrapping_mul(6364136223846793005).wrapping_add(1);
+                !(state >> 33).is_multiple_of(13)
+            })
+            .collect();
+        let one = squared_distance_on(w, h, &open, 1, Vec::new());
+        for threads in 2..5 {
+            // A used buffer of the wrong size changes nothing either.
+            let buffer = vec![7; threads * 1000];
+            assert_eq!(squared_distance_on(w, h, &open, threads, buffer), one);
+        }
     }
 
     proptest! {

@@ -8,7 +8,11 @@
 //! so a pooled frame has the same rooms and doors as the map, with a quarter (at factor 2) of
 //! the cells to visit. [`Frame::to_image`] carries the labels back to the map's cells.
 
+use std::sync::Mutex;
+
 use roomtour_core::grid::OccupancyGrid;
+
+use super::bands;
 
 /// A cropped, padded (and possibly pooled) copy of a grid's free space.
 pub(crate) struct Frame {
@@ -27,8 +31,6 @@ pub(crate) struct Frame {
     /// Non-free work cells with free map cells (pooling closed them); never set without
     /// pooling.
     pub partial: Vec<bool>,
-    /// Whether each cell lies on the padding (outside the crop).
-    pub pad: Vec<bool>,
     /// Index offsets of the 8 neighbours in ipa's order (-1,-1) (-1,0) (-1,1) (0,-1) (0,1)
     /// (1,-1) (1,0) (1,1) (row, column).
     pub nb: [isize; 8],
@@ -65,37 +67,48 @@ impl Frame {
         let (w, h) = (cw + 2, ch + 2);
         let mut free = vec![false; w * h];
         let mut partial = vec![false; w * h];
-        let mut pad = vec![true; w * h];
-        // Per image column of the crop: whether the block's rows so far are all free there,
-        // and whether any is.
-        let span = cw * factor;
-        let inside = span.min(gw - c0);
-        let mut all_free = vec![false; span];
-        let mut any_free = vec![false; span];
-        for fr in 0..ch {
-            let top = r0 + fr * factor;
-            all_free[..inside].fill(top + factor <= gh);
-            all_free[inside..].fill(false);
-            any_free.fill(false);
-            for r in top..(top + factor).min(gh) {
-                let row = &cells[r * gw + c0..r * gw + c0 + inside];
-                for ((a, o), c) in all_free.iter_mut().zip(any_free.iter_mut()).zip(row) {
-                    let f = c.is_free();
-                    *a &= f;
-                    *o |= f;
+        // Frame rows 1..=ch in bands; the padding rows stay closed.
+        let inner = w..(ch + 1) * w;
+        let threads = bands::threads(cw * ch * factor * factor);
+        let (free_rows, partial_rows) = (&mut free[inner.clone()], &mut partial[inner]);
+        bands::rows2(
+            free_rows,
+            partial_rows,
+            w,
+            threads,
+            |first, free, partial| {
+                // Per image column of the crop: whether the block's rows so far are all free
+                // there, and whether any is.
+                let span = cw * factor;
+                let inside = span.min(gw - c0);
+                let mut all_free = vec![false; span];
+                let mut any_free = vec![false; span];
+                let band_rows = free.len() / w;
+                for j in 0..band_rows {
+                    let top = r0 + (first + j) * factor;
+                    all_free[..inside].fill(top + factor <= gh);
+                    all_free[inside..].fill(false);
+                    any_free.fill(false);
+                    for r in top..(top + factor).min(gh) {
+                        let row = &cells[r * gw + c0..r * gw + c0 + inside];
+                        for ((a, o), c) in all_free.iter_mut().zip(any_free.iter_mut()).zip(row) {
+                            let f = c.is_free();
+                            *a &= f;
+                            *o |= f;
+                        }
+                    }
+                    let (free, partial) = (&mut free[j * w + 1..], &mut partial[j * w + 1..]);
+                    let blocks = all_free
+                        .chunks_exact(factor)
+                        .zip(any_free.chunks_exact(factor));
+                    for (k, (all, any)) in blocks.enumerate() {
+                        let f = all.iter().all(|&f| f);
+                        free[k] = f;
+                        partial[k] = !f && any.iter().any(|&f| f);
+                    }
                 }
-            }
-            let base = (fr + 1) * w + 1;
-            let blocks = all_free
-                .chunks_exact(factor)
-                .zip(any_free.chunks_exact(factor));
-            for (k, (all, any)) in blocks.enumerate() {
-                let f = all.iter().all(|&f| f);
-                free[base + k] = f;
-                partial[base + k] = !f && any.iter().any(|&f| f);
-                pad[base + k] = false;
-            }
-        }
+            },
+        );
         let wi = w as isize;
         Some(Frame {
             w,
@@ -105,7 +118,6 @@ impl Frame {
             row0: r0,
             free,
             partial,
-            pad,
             nb: [-wi - 1, -wi, -wi + 1, -1, 1, wi - 1, wi, wi + 1],
         })
     }
@@ -139,47 +151,61 @@ impl Frame {
         let f = self.factor;
         let mut out = vec![0u32; gw * gh];
         let cells = grid.cells();
-        // Free map cells still to label (pooling only).
-        let mut rim: Vec<u32> = Vec::new();
+        // Free map cells still to label (pooling only), gathered band by band.
+        let rim = Mutex::new(Vec::new());
         // Frame columns 1..=cols have map cells (every block starts inside the image).
         let cols = (self.w - 2).min((gw - self.col0).div_ceil(f));
-        for fr in 1..self.h - 1 {
-            let top = (fr - 1) * f + self.row0;
-            if top >= gh {
-                break;
-            }
-            let work = &labels[fr * self.w + 1..fr * self.w + 1 + cols];
-            // The block row's first map row, then copies of it.
-            let first = &mut out[top * gw + self.col0..(top + 1) * gw];
-            let mut blocks = first.chunks_mut(f);
-            for (&l, block) in work.iter().zip(&mut blocks) {
-                block.fill(l);
-            }
-            for r in top + 1..(top + f).min(gh) {
-                out.copy_within(top * gw + self.col0..(top + 1) * gw, r * gw + self.col0);
-            }
-            if f == 1 {
-                continue;
-            }
-            // Unlabelled work cells with free map cells: closed by pooling, or free but given
-            // no room (too small at the work cells' size).
-            let range = fr * self.w + 1..fr * self.w + 1 + cols;
-            let open = self.partial[range.clone()].iter().zip(&self.free[range]);
-            for (k, _) in open
-                .enumerate()
-                .filter(|(k, (p, f))| (**p || **f) && work[*k] == 0)
-            {
-                let left = k * f + self.col0;
-                let right = (left + f).min(gw);
-                for r in top..(top + f).min(gh) {
-                    rim.extend(
-                        (left..right)
-                            .filter(|&c| cells[r * gw + c].is_free())
-                            .map(|c| (r * gw + c) as u32),
-                    );
+        // Bands of whole block rows (f map rows, the last one possibly cut by the image).
+        let blocks = &mut out[self.row0 * gw..];
+        let threads = bands::threads(blocks.len());
+        bands::rows(blocks, f * gw, threads, |first_block, band| {
+            let mut found: Vec<u32> = Vec::new();
+            for (j, rows) in band.chunks_mut(f * gw).enumerate() {
+                let fr = first_block + j + 1;
+                if fr >= self.h - 1 {
+                    break;
+                }
+                let top = (fr - 1) * f + self.row0;
+                let work = &labels[fr * self.w + 1..fr * self.w + 1 + cols];
+                // The block row's first map row, then copies of it.
+                let (first, rest) = rows.split_at_mut(gw);
+                for (&l, block) in work.iter().zip(first[self.col0..].chunks_mut(f)) {
+                    block.fill(l);
+                }
+                for copy in rest.chunks_exact_mut(gw) {
+                    copy[self.col0..].copy_from_slice(&first[self.col0..]);
+                }
+                if f == 1 {
+                    continue;
+                }
+                // Unlabelled work cells with free map cells: closed by pooling, or free but
+                // given no room (too small at the work cells' size).
+                let range = fr * self.w + 1..fr * self.w + 1 + cols;
+                let open = self.partial[range.clone()].iter().zip(&self.free[range]);
+                for (k, _) in open
+                    .enumerate()
+                    .filter(|(k, (p, f))| (**p || **f) && work[*k] == 0)
+                {
+                    let left = k * f + self.col0;
+                    let right = (left + f).min(gw);
+                    for r in top..(top + f).min(gh) {
+                        found.extend(
+                            (left..right)
+                                .filter(|&c| cells[r * gw + c].is_free())
+                                .map(|c| (r * gw + c) as u32),
+                        );
+                    }
                 }
             }
-        }
+            // A poisoned lock means another band panicked, which the scope re-raises anyway.
+            if let Ok(mut rim) = rim.lock() {
+                rim.append(&mut found);
+            }
+        });
+        let mut rim = rim.into_inner().unwrap_or_default();
+        // Bands finish in any order; the rim's order decides which cell a sliver room's
+        // centre is.
+        rim.sort_unstable();
         let (mut reached, left) = grow_rim(gw, gh, &mut out, rim);
         let count = slivers_to_rooms(gw, gh, &mut out, left, count, min_cells, &mut reached);
         Image {

@@ -11,6 +11,7 @@
 //! Every method returns a [`Segmentation`]: a label per cell (0 = no room, 1..=N) and a
 //! [`Room`] per label.
 
+mod bands;
 mod components;
 pub mod distance_threshold;
 pub mod distance_tree;
@@ -236,7 +237,7 @@ pub fn segment_timed(
     laps.lap("frame");
     let work_res = res * factor as f64;
     let cells_of = |m2: f64| (m2 / (work_res * work_res)).ceil() as u64;
-    let (labels, count) = match method {
+    let (labels, count, spare) = match method {
         Method::Morphological => {
             let mut labels = morphological::seeds(&frame, res, &params.morphological);
             laps.lap("seeds");
@@ -244,7 +245,7 @@ pub fn segment_timed(
             laps.lap("grow");
             let min_pocket = params.morphological.lower_m2 / (res * res);
             let count = pockets_to_rooms(frame.w, frame.h, &frame.free, &mut labels, min_pocket);
-            (labels, count)
+            (labels, count, Spare::default())
         }
         Method::DistanceTree | Method::Distance | Method::Voronoi => {
             distance_labels(&frame, method, work_res, params, cells_of, &mut laps)
@@ -259,7 +260,7 @@ pub fn segment_timed(
     };
     let image = frame.to_image(grid, &labels, count, min_sliver);
     laps.lap("to_image");
-    let rooms = rooms::describe(grid, &frame, &labels, &image);
+    let rooms = rooms::describe(grid, &frame, &labels, &image, spare);
     laps.lap("rooms");
     let labels = image.labels;
     let seg = Segmentation {
@@ -268,6 +269,17 @@ pub fn segment_timed(
         ..empty
     };
     (seg, laps.finish())
+}
+
+/// Buffers of the frame's size that a segmentation method no longer needs, for the room facts
+/// to reuse (memory already in use costs no page faults; a large part of a segmentation's time
+/// in a new process is the kernel handing out fresh pages).
+#[derive(Default)]
+pub(crate) struct Spare {
+    /// A `u32` per cell, any values.
+    pub u32s: Vec<u32>,
+    /// A `bool` per cell, any values.
+    pub bools: Vec<bool>,
 }
 
 /// The distance-based methods: furniture islands opened, distance map, regions, merging,
@@ -279,7 +291,7 @@ fn distance_labels(
     params: &Params,
     cells_of: impl Fn(f64) -> u64,
     laps: &mut Laps,
-) -> (Vec<u32>, u32) {
+) -> (Vec<u32>, u32, Spare) {
     let (w, h) = (frame.w, frame.h);
     let islands = components::islands(w, h, &frame.free);
     // Furniture: islands whose bounding box is small on both sides. Pooling can make an
@@ -337,7 +349,14 @@ fn distance_labels(
     absorb_enclosed_obstacles(frame, &islands, &open, &d2, &mut labels, count);
     // Regions that are only furniture (islands with no free cell) cannot be rooms.
     let count = drop_rooms_without_free_cells(&frame.free, &mut labels, count);
-    (labels, count)
+    (
+        labels,
+        count,
+        Spare {
+            u32s: d2,
+            bools: open,
+        },
+    )
 }
 
 /// Labels the free pockets that no room reached: each 8-connected pocket of more than

@@ -54,11 +54,16 @@ impl Default for MorphologicalParams {
 /// inside the ring never needs to leave the rectangle they span.
 pub(crate) fn chessboard_distance(frame: &Frame, cap: u32) -> Vec<u32> {
     let (w, h) = (frame.w, frame.h);
+    // Free cells and the padding ring start at `cap`, obstacles at 0.
     let mut d: Vec<u32> = frame
         .free
         .iter()
-        .zip(&frame.pad)
-        .map(|(&f, &p)| if f || p { cap } else { 0 })
+        .enumerate()
+        .map(|(i, &f)| {
+            let (r, c) = (i / w, i % w);
+            let ring = r == 0 || c == 0 || r + 1 == h || c + 1 == w;
+            if f || ring { cap } else { 0 }
+        })
         .collect();
     if w < 3 || h < 3 {
         return d;

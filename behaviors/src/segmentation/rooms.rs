@@ -4,6 +4,7 @@
 use roomtour_core::grid::OccupancyGrid;
 use serde::{Deserialize, Serialize};
 
+use super::Spare;
 use super::edt;
 use super::frame::{Frame, Image};
 
@@ -68,6 +69,7 @@ pub(crate) fn describe(
     frame: &Frame,
     labels: &[u32],
     image: &Image,
+    spare: Spare,
 ) -> Vec<Room> {
     let res = grid.resolution();
     let k = image.count as usize + 1;
@@ -80,7 +82,7 @@ pub(crate) fn describe(
         touching,
         ..
     } = tally(frame, labels, &image.labels, &image.rim, grid.width(), k);
-    let (centre_of, first_free) = centres(frame, labels, k);
+    let (centre_of, first_free) = centres(frame, labels, k, spare);
     let work_res = res * frame.factor as f64;
     (1..k)
         .map(|l| {
@@ -254,11 +256,17 @@ fn tally(frame: &Frame, labels: &[u32], image: &[u32], rim: &[u32], gw: usize, k
 /// labelled, its 4-neighbours share its label) with its squared distance (in work cells²) to
 /// the nearest cell that is not inside (first in scan order on ties; `usize::MAX` if the room
 /// has none), and the room's first free cell (`usize::MAX` if none).
-fn centres(frame: &Frame, labels: &[u32], k: usize) -> (Vec<(u32, usize)>, Vec<usize>) {
+fn centres(
+    frame: &Frame,
+    labels: &[u32],
+    k: usize,
+    spare: Spare,
+) -> (Vec<(u32, usize)>, Vec<usize>) {
     const NONE: usize = usize::MAX;
     let (w, h) = (frame.w, frame.h);
-    let mut inside = vec![false; w * h];
-    let mut first_free = vec![NONE; k];
+    let mut inside = spare.bools;
+    inside.clear();
+    inside.resize(w * h, false);
     // Labelled cells are never on the padding: the padding rows and columns are skipped and
     // every neighbour of a visited cell is inside the frame. The inside test vectorises.
     for fr in 1..h.saturating_sub(1) {
@@ -275,20 +283,25 @@ fn centres(frame: &Frame, labels: &[u32], k: usize) -> (Vec<(u32, usize)>, Vec<u
                 & (row[c + 1] == l)
                 & (up[c] == l)
                 & (down[c] == l);
-            if free[c] && first_free[l as usize] == NONE {
-                first_free[l as usize] = fr * w + c;
-            }
         }
     }
-    let dist = edt::squared_distance_open(w, h, &inside);
-    // Every room has free cells (labels only spread from free cells), so a room without an
-    // inside cell falls back to its first free cell.
+    let dist = edt::squared_distance_into(w, h, &inside, spare.u32s);
     let mut best: Vec<(u32, usize)> = vec![(0, NONE); k];
     for (i, &d) in dist.iter().enumerate() {
         if d > 0 {
             let l = labels[i] as usize;
             if d > best[l].0 {
                 best[l] = (d, i);
+            }
+        }
+    }
+    // Every room has free cells (labels only spread from free cells), so a room without an
+    // inside cell (rare: a room one or two cells wide) falls back to its first free cell.
+    let mut first_free = vec![NONE; k];
+    if best[1..].iter().any(|b| b.1 == NONE) {
+        for (i, (&l, &f)) in labels.iter().zip(&frame.free).enumerate() {
+            if f && best[l as usize].1 == NONE && first_free[l as usize] == NONE {
+                first_free[l as usize] = i;
             }
         }
     }

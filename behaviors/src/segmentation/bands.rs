@@ -1,0 +1,145 @@
+//! Passes over large grids split across the machine's cores: bands of whole rows, or strips of
+//! whole columns, each handled by one scoped thread. Small grids run on the calling thread, as
+//! a thread costs more than the pass.
+
+use std::sync::OnceLock;
+
+/// Grids with fewer cells run on one thread.
+const MIN_PARALLEL_CELLS: usize = 1 << 18;
+
+/// Threads for a pass over `cells` cells: one per core (at most 4: the passes are memory
+/// bound), or 1 for small grids.
+pub(crate) fn threads(cells: usize) -> usize {
+    static CORES: OnceLock<usize> = OnceLock::new();
+    if cells < MIN_PARALLEL_CELLS {
+        return 1;
+    }
+    *CORES.get_or_init(|| std::thread::available_parallelism().map_or(1, |n| n.get().min(4)))
+}
+
+/// Calls `f(first_row, band)` for bands of whole rows of `data` (rows of `width` cells) on
+/// `threads` threads; the bands cover `data` in order.
+pub(crate) fn rows<T: Send>(
+    data: &mut [T],
+    width: usize,
+    threads: usize,
+    f: impl Fn(usize, &mut [T]) + Sync,
+) {
+    let rows = data.len() / width.max(1);
+    if threads <= 1 || rows < 2 {
+        f(0, data);
+        return;
+    }
+    let per = rows.div_ceil(threads);
+    std::thread::scope(|s| {
+        let mut bands = data.chunks_mut(per * width).enumerate();
+        let first = bands.next();
+        for (k, band) in bands {
+            let f = &f;
+            s.spawn(move || f(k * per, band));
+        }
+        if let Some((_, band)) = first {
+            f(0, band);
+        }
+    });
+}
+
+/// Like [`rows`] over two grids of the same shape at once: `f(first_row, band_a, band_b)`.
+pub(crate) fn rows2<A: Send, B: Send>(
+    a: &mut [A],
+    b: &mut [B],
+    width: usize,
+    threads: usize,
+    f: impl Fn(usize, &mut [A], &mut [B]) + Sync,
+) {
+    let rows = a.len().min(b.len()) / width.max(1);
+    if threads <= 1 || rows < 2 {
+        f(0, a, b);
+        return;
+    }
+    let per = rows.div_ceil(threads) * width.max(1);
+    std::thread::scope(|s| {
+        let mut bands = a.chunks_mut(per).zip(b.chunks_mut(per)).enumerate();
+        let first = bands.next();
+        for (k, (band_a, band_b)) in bands {
+            let f = &f;
+            s.spawn(move || f(k * per / width.max(1), band_a, band_b));
+        }
+        if let Some((_, (band_a, band_b))) = first {
+            f(0, band_a, band_b);
+        }
+    });
+}
+
+/// Calls `f(first_column, strip)` for strips of whole columns of `data` (rows of `width`
+/// cells) on `threads` threads; `strip` holds the strip's part of every row, top to bottom.
+pub(crate) fn columns<T: Send>(
+    data: &mut [T],
+    width: usize,
+    threads: usize,
+    f: impl Fn(usize, &mut [&mut [T]]) + Sync,
+) {
+    let threads = threads.clamp(1, width.max(1));
+    let per = width.max(1).div_ceil(threads);
+    let mut strips: Vec<Vec<&mut [T]>> = (0..threads).map(|_| Vec::new()).collect();
+    for row in data.chunks_exact_mut(width.max(1)) {
+        for (strip, part) in strips.iter_mut().zip(row.chunks_mut(per)) {
+            strip.push(part);
+        }
+    }
+    if threads == 1 {
+        if let Some(strip) = strips.first_mut() {
+            f(0, strip);
+        }
+        return;
+    }
+    std::thread::scope(|s| {
+        let mut all = strips.iter_mut().enumerate();
+        let first = all.next();
+        for (k, strip) in all {
+            let f = &f;
+            s.spawn(move || f(k * per, strip));
+        }
+        if let Some((_, strip)) = first {
+            f(0, strip);
+        }
+    });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bands_and_strips_cover_every_cell_once_with_its_coordinates() {
+        for threads in 1..5 {
+            for (w, h) in [(1, 1), (7, 5), (3, 10), (10, 3)] {
+                let mut by_rows = vec![usize::MAX; w * h];
+                rows(&mut by_rows, w, threads, |r0, band| {
+                    for (k, x) in band.iter_mut().enumerate() {
+                        *x = r0 * w + k;
+                    }
+                });
+                assert!(by_rows.iter().enumerate().all(|(i, &x)| x == i));
+                let (mut a, mut b) = (vec![usize::MAX; w * h], vec![0u8; w * h]);
+                rows2(&mut a, &mut b, w, threads, |r0, band_a, band_b| {
+                    for (k, (x, y)) in band_a.iter_mut().zip(band_b.iter_mut()).enumerate() {
+                        *x = r0 * w + k;
+                        *y += 1;
+                    }
+                });
+                assert!(a.iter().enumerate().all(|(i, &x)| x == i));
+                assert!(b.iter().all(|&y| y == 1));
+                let mut by_cols = vec![usize::MAX; w * h];
+                columns(&mut by_cols, w, threads, |c0, strip| {
+                    for (r, part) in strip.iter_mut().enumerate() {
+                        for (k, x) in part.iter_mut().enumerate() {
+                            *x = r * w + c0 + k;
+                        }
+                    }
+                });
+                assert!(by_cols.iter().enumerate().all(|(i, &x)| x == i));
+            }
+        }
+    }
+}
