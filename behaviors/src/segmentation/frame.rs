@@ -10,7 +10,7 @@
 
 use std::sync::Mutex;
 
-use roomtour_core::grid::OccupancyGrid;
+use roomtour_core::grid::{Cell, OccupancyGrid};
 
 use super::bands;
 
@@ -46,11 +46,11 @@ impl Frame {
         let (mut c0, mut r0, mut c1, mut r1) = (usize::MAX, usize::MAX, 0, 0);
         for r in 0..gh {
             let row = &cells[r * gw..(r + 1) * gw];
-            let Some(first) = row.iter().position(|c| c.is_free()) else {
+            let Some(first) = first_free(row) else {
                 continue;
             };
             // A row with a first free cell also has a last one.
-            let last = row.iter().rposition(|c| c.is_free()).unwrap_or(first);
+            let last = last_free(row).unwrap_or(first);
             c0 = c0.min(first);
             c1 = c1.max(last);
             r0 = r0.min(r);
@@ -226,6 +226,34 @@ pub(crate) struct Image {
     pub count: u32,
 }
 
+/// Cells tested at once when looking for a row's first or last free cell (a test without an
+/// early exit vectorises).
+const SCAN: usize = 64;
+
+/// The index of the first free cell of `row`.
+fn first_free(row: &[Cell]) -> Option<usize> {
+    let mut base = 0;
+    for chunk in row.chunks(SCAN) {
+        if chunk.iter().fold(false, |any, c| any | c.is_free()) {
+            return chunk.iter().position(|c| c.is_free()).map(|k| base + k);
+        }
+        base += chunk.len();
+    }
+    None
+}
+
+/// The index of the last free cell of `row`.
+fn last_free(row: &[Cell]) -> Option<usize> {
+    let mut end = row.len();
+    for chunk in row.rchunks(SCAN) {
+        end -= chunk.len();
+        if chunk.iter().fold(false, |any, c| any | c.is_free()) {
+            return chunk.iter().rposition(|c| c.is_free()).map(|k| end + k);
+        }
+    }
+    None
+}
+
 /// Labels the `rim` cells of an image-sized label grid from their labelled 8-neighbours, in
 /// layers (each layer reads only the labels of earlier layers), neighbours in ipa's order.
 /// Returns the rim cells that got a label and those that did not.
@@ -309,4 +337,81 @@ fn slivers_to_rooms(
         }
     }
     count
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+
+    fn grid(w: usize, h: usize, free: impl Fn(usize, usize) -> bool) -> OccupancyGrid {
+        let cells = (0..w * h)
+            .map(|i| {
+                if free(i % w, i / w) {
+                    Cell::Free
+                } else {
+                    Cell::Occupied
+                }
+            })
+            .collect();
+        OccupancyGrid::from_cells(w, h, cells, 0.05, Default::default()).unwrap()
+    }
+
+    #[test]
+    fn first_and_last_free_cells_of_rows_of_any_length() {
+        for len in [0, 1, 63, 64, 65, 200] {
+            for at in 0..len {
+                let mut row = vec![Cell::Occupied; len];
+                row[at] = Cell::Free;
+                assert_eq!(first_free(&row), Some(at));
+                assert_eq!(last_free(&row), Some(at));
+            }
+            let row = vec![Cell::Unknown; len];
+            assert_eq!((first_free(&row), last_free(&row)), (None, None));
+        }
+    }
+
+    #[test]
+    fn a_work_cell_is_free_only_if_all_its_map_cells_are() {
+        // Free everywhere inside a one-cell border, but for map cell (5, 4).
+        let g = grid(12, 9, |c, r| {
+            c > 0 && r > 0 && c < 11 && r < 8 && (c, r) != (5, 4)
+        });
+        let f = Frame::new(&g, 2).unwrap();
+        // The crop is columns 0..=11 and rows 0..=8 (the one-cell margin is kept): 6 × 5
+        // work cells and the padding.
+        assert_eq!((f.w, f.h, f.col0, f.row0), (8, 7, 0, 0));
+        let at = |c: usize, r: usize| (r + 1) * f.w + c + 1;
+        // Work cell (1, 1) covers map cells 2..=3 × 2..=3: all free.
+        assert!(f.free[at(1, 1)]);
+        // Work cell (2, 2) covers (4..=5, 4..=5), with the blocked (5, 4).
+        assert!(!f.free[at(2, 2)] && f.partial[at(2, 2)]);
+        // Work cell (0, 0) covers the border's corner and one free cell.
+        assert!(!f.free[at(0, 0)] && f.partial[at(0, 0)]);
+        // Row 8 is the last map row: work row 4 covers rows 8..=9, and row 9 is off the image.
+        assert!((0..6).all(|c| !f.free[at(c, 4)]));
+        assert_eq!(f.image_cell(at(1, 1)), (3, 3));
+    }
+
+    #[test]
+    fn labels_reach_every_free_map_cell_next_to_a_room() {
+        let g = grid(12, 9, |c, r| {
+            c > 0 && r > 0 && c < 11 && r < 8 && (c, r) != (5, 4)
+        });
+        let f = Frame::new(&g, 2).unwrap();
+        let labels: Vec<u32> = f.free.iter().map(|&free| u32::from(free)).collect();
+        let image = f.to_image(&g, &labels, 1, 1);
+        assert_eq!(image.count, 1);
+        for r in 0..9 {
+            for c in 0..12 {
+                let want = u32::from(g.is_free(c, r));
+                assert_eq!(image.labels[r * 12 + c], want, "({c}, {r})");
+            }
+        }
+        // The rim: free map cells of the work cells that are not free.
+        let mut rim = image.rim.clone();
+        rim.sort_unstable();
+        assert!(rim.contains(&(12 + 1)) && rim.contains(&(4 * 12 + 4)));
+        assert!(!rim.contains(&(2 * 12 + 2)));
+    }
 }

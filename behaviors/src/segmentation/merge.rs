@@ -34,32 +34,47 @@ pub(crate) fn merge_regions(
     let mut area = vec![0u64; k];
     let mut outline = vec![0u64; k];
     let mut border: Vec<HashMap<u32, u64>> = vec![HashMap::new(); k];
+    // Row by row in runs of one label: a run's two ends are outline edges (the grid's edge or
+    // another label), and each of its cells adds the edges to unlike cells above and below.
+    let row_of = |r: usize| &labels[r * width..(r + 1) * width];
     for r in 0..height {
-        for c in 0..width {
-            let i = r * width + c;
-            let a = labels[i];
+        let row = row_of(r);
+        let up = (r > 0).then(|| row_of(r - 1));
+        let down = (r + 1 < height).then(|| row_of(r + 1));
+        let mut c = 0;
+        while c < width {
+            let a = row[c];
+            let s = c;
+            while c < width && row[c] == a {
+                c += 1;
+            }
             if a == 0 {
                 continue;
             }
-            area[a as usize] += 1;
-            // Edges to cells of another label (or none, or outside the grid).
-            let other = |j: Option<usize>| u64::from(j.is_none_or(|j| labels[j] != a));
-            outline[a as usize] += other((c > 0).then(|| i - 1))
-                + other((c + 1 < width).then_some(i + 1))
-                + other((r > 0).then(|| i - width))
-                + other((r + 1 < height).then_some(i + width));
-            let mut pair = |j: usize| {
-                let b = labels[j];
+            let ai = a as usize;
+            area[ai] += (c - s) as u64;
+            let unlike = |other: Option<&[u32]>| {
+                other.map_or((c - s) as u64, |o| {
+                    o[s..c].iter().filter(|&&b| b != a).count() as u64
+                })
+            };
+            outline[ai] += 2 + unlike(up) + unlike(down);
+            // Shared edges with other regions, each counted once: to the right and below.
+            let mut pair = |b: u32| {
                 if b != 0 && b != a {
-                    *border[a as usize].entry(b).or_insert(0) += 1;
+                    *border[ai].entry(b).or_insert(0) += 1;
                     *border[b as usize].entry(a).or_insert(0) += 1;
                 }
             };
-            if c + 1 < width {
-                pair(i + 1);
+            if c < width {
+                pair(row[c]);
             }
-            if r + 1 < height {
-                pair(i + width);
+            if let Some(down) = down
+                && down[s..c].iter().any(|&b| b != a && b != 0)
+            {
+                for &b in &down[s..c] {
+                    pair(b);
+                }
             }
         }
     }
