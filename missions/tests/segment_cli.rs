@@ -37,6 +37,8 @@ fn segment_writes_labels_picture_and_json() {
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(report["method"], "distance-tree");
     assert_eq!(report["resolution"], 0.1);
+    // The shipped map's 0.1 m cells are the default work cells already.
+    assert_eq!(report["work_cell_m"], 0.1);
     assert!(report["timing_ms"]["segment"].as_f64().unwrap() >= 0.0);
     let rooms = report["rooms"].as_array().unwrap();
     assert_eq!(rooms.len(), 2);
@@ -104,12 +106,46 @@ fn invalid_input_exits_with_2_and_a_clear_message() {
             ],
             "magic",
         ),
+        (
+            vec![
+                "segment".into(),
+                shipped_map().display().to_string(),
+                "--work-cell=-1".into(),
+            ],
+            "work-cell",
+        ),
     ];
     for (args, needle) in cases {
         let out = roomtour().args(&args).output().unwrap();
         assert_eq!(out.status.code(), Some(2), "{args:?}");
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(err.contains(needle), "{args:?}: {err}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn segment_pools_to_the_work_cell_size_asked_for() {
+    let dir = std::env::temp_dir().join(format!("roomtour-cli-work-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (work, want, rooms) in [("0.2", 0.2, 2), ("0", 0.1, 2)] {
+        let json = dir.join(format!("w{work}.json"));
+        let out = roomtour()
+            .arg("segment")
+            .arg(shipped_map())
+            .args(["--work-cell", work, "--json"])
+            .arg(&json)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let report: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        assert_eq!(report["work_cell_m"], want);
+        assert_eq!(report["rooms"].as_array().unwrap().len(), rooms, "{work}");
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -45,62 +45,61 @@ impl DisjointSets {
 }
 
 /// Labels the 8-connected components of the cells where `mask` is true with 1, 2, … in scan
-/// order; returns the labels (0 outside the mask) and the size of each component (index =
-/// label, entry 0 unused).
+/// order of their first cell; returns the labels (0 outside the mask) and the size of each
+/// component (index = label, entry 0 unused). Works on runs of mask cells: one scan plus a
+/// union-find over the runs.
 pub(crate) fn label_components(width: usize, height: usize, mask: &[bool]) -> (Vec<u32>, Vec<u32>) {
     let n = width * height;
     let mut labels = vec![0u32; n];
     let mut sizes = vec![0u32];
-    let mut stack = Vec::new();
-    for start in 0..n {
-        if !mask[start] || labels[start] != 0 {
-            continue;
-        }
-        let id = sizes.len() as u32;
-        let mut count = 0u32;
-        labels[start] = id;
-        stack.push(start);
-        while let Some(i) = stack.pop() {
-            count += 1;
-            let (r, c) = (i / width, i % width);
-            for rr in r.saturating_sub(1)..=(r + 1).min(height - 1) {
-                for cc in c.saturating_sub(1)..=(c + 1).min(width - 1) {
-                    let j = rr * width + cc;
-                    if mask[j] && labels[j] == 0 {
-                        labels[j] = id;
-                        stack.push(j);
-                    }
-                }
+    if n == 0 || mask.len() != n {
+        return (labels, sizes);
+    }
+    let (runs, row_start, mut sets) = connected_runs(width, height, |i| mask[i]);
+    // Ids in scan order of each component's first run, which holds its first cell.
+    let mut id_of_root = vec![0u32; runs.len()];
+    for r in 0..height {
+        for (k, &(s, e)) in runs
+            .iter()
+            .enumerate()
+            .take(row_start[r + 1])
+            .skip(row_start[r])
+        {
+            let root = sets.find(k as u32) as usize;
+            if id_of_root[root] == 0 {
+                id_of_root[root] = sizes.len() as u32;
+                sizes.push(0);
             }
+            let id = id_of_root[root];
+            let (s, e) = (s as usize, e as usize);
+            sizes[id as usize] += (e - s + 1) as u32;
+            labels[r * width + s..=r * width + e].fill(id);
         }
-        sizes.push(count);
     }
     (labels, sizes)
 }
 
-/// The blocked islands of a padded frame: 8-connected components of blocked cells that do not
-/// touch the frame's outer ring (which is blocked and so joins everything outside).
-pub(crate) struct Islands {
-    /// Island id per cell (1..=count), 0 for free cells and the outer blocked component.
-    pub id: Vec<u32>,
-    /// Bounding box per island id as [min_col, min_row, max_col, max_row] (index 0 unused).
-    pub bbox: Vec<[usize; 4]>,
-}
+/// Runs of cells of one row: (start column, end column inclusive).
+pub(crate) type Run = (u32, u32);
 
-/// Finds the islands of the cells where `free` is false (a `w × h` frame whose outer ring is
-/// not free) from runs of blocked cells, so the cost is one scan plus the number of runs.
-pub(crate) fn islands(w: usize, h: usize, free: &[bool]) -> Islands {
-    // Runs of blocked cells per row: (start col, end col inclusive).
-    let mut runs: Vec<(u32, u32)> = Vec::new();
+/// The runs of cells where `inside` is true, row by row ((start column, end column
+/// inclusive)), the index of each row's first run (and one past the last row's), and the
+/// union-find over runs that joins 8-connected runs of neighbouring rows.
+pub(crate) fn connected_runs(
+    w: usize,
+    h: usize,
+    inside: impl Fn(usize) -> bool,
+) -> (Vec<Run>, Vec<usize>, DisjointSets) {
+    let mut runs: Vec<Run> = Vec::new();
     let mut row_start = Vec::with_capacity(h + 1);
     for r in 0..h {
         row_start.push(runs.len());
-        let row = &free[r * w..(r + 1) * w];
+        let base = r * w;
         let mut c = 0;
         while c < w {
-            if !row[c] {
+            if inside(base + c) {
                 let s = c;
-                while c < w && !row[c] {
+                while c < w && inside(base + c) {
                     c += 1;
                 }
                 runs.push((s as u32, (c - 1) as u32));
@@ -130,6 +129,22 @@ pub(crate) fn islands(w: usize, h: usize, free: &[bool]) -> Islands {
             }
         }
     }
+    (runs, row_start, sets)
+}
+
+/// The blocked islands of a padded frame: 8-connected components of blocked cells that do not
+/// touch the frame's outer ring (which is blocked and so joins everything outside).
+pub(crate) struct Islands {
+    /// Island id per cell (1..=count), 0 for free cells and the outer blocked component.
+    pub id: Vec<u32>,
+    /// Bounding box per island id as [min_col, min_row, max_col, max_row] (index 0 unused).
+    pub bbox: Vec<[usize; 4]>,
+}
+
+/// Finds the islands of the cells where `free` is false (a `w × h` frame whose outer ring is
+/// not free) from runs of blocked cells, so the cost is one scan plus the number of runs.
+pub(crate) fn islands(w: usize, h: usize, free: &[bool]) -> Islands {
+    let (runs, row_start, mut sets) = connected_runs(w, h, |i| !free[i]);
     // The first run of row 0 is the outer ring.
     let outer = if runs.is_empty() {
         u32::MAX
@@ -165,4 +180,65 @@ pub(crate) fn islands(w: usize, h: usize, free: &[bool]) -> Islands {
         }
     }
     Islands { id, bbox }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+
+    /// Flood fill from each unlabelled mask cell in scan order.
+    fn flood(w: usize, h: usize, mask: &[bool]) -> (Vec<u32>, Vec<u32>) {
+        let mut labels = vec![0u32; w * h];
+        let mut sizes = vec![0u32];
+        for start in 0..w * h {
+            if !mask[start] || labels[start] != 0 {
+                continue;
+            }
+            let id = sizes.len() as u32;
+            sizes.push(0);
+            let mut stack = vec![start];
+            labels[start] = id;
+            while let Some(i) = stack.pop() {
+                sizes[id as usize] += 1;
+                let (r, c) = ((i / w) as i64, (i % w) as i64);
+                for (dr, dc) in [
+                    (-1, -1),
+                    (-1, 0),
+                    (-1, 1),
+                    (0, -1),
+                    (0, 1),
+                    (1, -1),
+                    (1, 0),
+                    (1, 1),
+                ] {
+                    let (rr, cc) = (r + dr, c + dc);
+                    if rr >= 0 && cc >= 0 && rr < h as i64 && cc < w as i64 {
+                        let j = rr as usize * w + cc as usize;
+                        if mask[j] && labels[j] == 0 {
+                            labels[j] = id;
+                            stack.push(j);
+                        }
+                    }
+                }
+            }
+        }
+        (labels, sizes)
+    }
+
+    #[test]
+    fn components_match_a_flood_fill() {
+        let mut state = 99u64;
+        for (w, h) in [(1, 1), (5, 1), (1, 5), (17, 13), (40, 31)] {
+            for density in [2, 5, 9] {
+                let mask: Vec<bool> = (0..w * h)
+                    .map(|_| {
+                        state = state.wrapping_mul(6364136223846793005).wrapping_add(3);
+                        (state >> 33) % 10 < density
+                    })
+                    .collect();
+                assert_eq!(label_components(w, h, &mask), flood(w, h, &mask));
+            }
+        }
+    }
 }

@@ -177,6 +177,9 @@ pub struct Segmentation {
     pub height: usize,
     /// Metres per cell.
     pub resolution: f64,
+    /// Metres per work cell: the cell size the method segmented on (see
+    /// [`Params::work_cell_m`]); `resolution` where the method worked on the map's cells.
+    pub work_resolution: f64,
     /// Room id per cell in image order (row 0 at the top); 0 = no room.
     pub labels: Vec<u32>,
     /// One entry per room id, in id order (`rooms[i].id == i + 1`).
@@ -218,34 +221,35 @@ pub fn segment_timed(
     let mut laps = Laps::start();
     let (gw, gh) = (grid.width(), grid.height());
     let res = grid.resolution();
+    let factor = match method {
+        Method::Morphological => 1,
+        _ => params.work_factor(res),
+    };
+    let work_res = res * factor as f64;
     let empty = Segmentation {
         method,
         width: gw,
         height: gh,
         resolution: res,
+        work_resolution: work_res,
         labels: Vec::new(),
         rooms: Vec::new(),
-    };
-    let factor = match method {
-        Method::Morphological => 1,
-        _ => params.work_factor(res),
     };
     let Some(frame) = Frame::new(grid, factor) else {
         let labels = vec![0; gw * gh];
         return (Segmentation { labels, ..empty }, laps.finish());
     };
     laps.lap("frame");
-    let work_res = res * factor as f64;
     let cells_of = |m2: f64| (m2 / (work_res * work_res)).ceil() as u64;
     let (labels, count, spare) = match method {
         Method::Morphological => {
-            let mut labels = morphological::seeds(&frame, res, &params.morphological);
+            let (mut labels, u32s) = morphological::seeds(&frame, res, &params.morphological);
             laps.lap("seeds");
-            wavefront::grow(&frame.nb, &frame.free, &mut labels);
+            let bools = wavefront::grow(&frame.nb, &frame.free, &mut labels);
             laps.lap("grow");
             let min_pocket = params.morphological.lower_m2 / (res * res);
             let count = pockets_to_rooms(frame.w, frame.h, &frame.free, &mut labels, min_pocket);
-            (labels, count, Spare::default())
+            (labels, count, Spare { u32s, bools })
         }
         Method::DistanceTree | Method::Distance | Method::Voronoi => {
             distance_labels(&frame, method, work_res, params, cells_of, &mut laps)
@@ -363,17 +367,35 @@ fn distance_labels(
 /// `min_cells` cells becomes a room, smaller ones stay 0. Returns the number of labels, after
 /// renumbering all labels 1.. in order of first appearance.
 fn pockets_to_rooms(w: usize, h: usize, free: &[bool], labels: &mut [u32], min_cells: f64) -> u32 {
-    if free.iter().zip(labels.iter()).any(|(f, l)| *f && *l == 0) {
-        let pocket: Vec<bool> = free
-            .iter()
-            .zip(labels.iter())
-            .map(|(f, l)| *f && *l == 0)
-            .collect();
-        let (pockets, sizes) = components::label_components(w, h, &pocket);
-        let base = labels.iter().copied().max().unwrap_or(0);
-        for (l, p) in labels.iter_mut().zip(&pockets) {
-            if *p != 0 && f64::from(sizes[*p as usize]) > min_cells {
-                *l = base + *p;
+    // The pockets' runs, found without a mask of their own.
+    let (runs, row_start, mut sets) =
+        components::connected_runs(w, h, |i| free[i] && labels[i] == 0);
+    if !runs.is_empty() {
+        let mut size = vec![0u64; runs.len()];
+        for (k, &(s, e)) in runs.iter().enumerate() {
+            size[sets.find(k as u32) as usize] += u64::from(e - s + 1);
+        }
+        // New labels above the existing ones, in scan order of each pocket's first run.
+        let mut next = labels.iter().copied().max().unwrap_or(0);
+        let mut id_of_root = vec![0u32; runs.len()];
+        for r in 0..h {
+            let row_runs = row_start[r]..row_start[r + 1];
+            for (k, &(s, e)) in runs
+                .iter()
+                .enumerate()
+                .take(row_runs.end)
+                .skip(row_runs.start)
+            {
+                let root = sets.find(k as u32) as usize;
+                if size[root] as f64 <= min_cells {
+                    continue;
+                }
+                if id_of_root[root] == 0 {
+                    next += 1;
+                    id_of_root[root] = next;
+                }
+                let (s, e) = (s as usize, e as usize);
+                labels[r * w + s..=r * w + e].fill(id_of_root[root]);
             }
         }
     }

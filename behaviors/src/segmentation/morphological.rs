@@ -100,8 +100,12 @@ pub(crate) fn chessboard_distance(frame: &Frame, cap: u32) -> Vec<u32> {
 }
 
 /// Seeds of the morphological method in a padded frame: the saved regions labelled 1, 2, …,
-/// 0 elsewhere.
-pub(crate) fn seeds(frame: &Frame, resolution: f64, params: &MorphologicalParams) -> Vec<u32> {
+/// 0 elsewhere; and a buffer of a `u32` per cell that is no longer needed.
+pub(crate) fn seeds(
+    frame: &Frame,
+    resolution: f64,
+    params: &MorphologicalParams,
+) -> (Vec<u32>, Vec<u32>) {
     let passes = params.passes.max(1);
     let cell_area = resolution * resolution;
     let mut levels = chessboard_distance(frame, passes.saturating_add(1));
@@ -114,7 +118,6 @@ pub(crate) fn seeds(frame: &Frame, resolution: f64, params: &MorphologicalParams
         };
     }
     let tree = LevelTree::new(&frame.nb, &levels, passes);
-    drop(levels);
     // Top-down (pass 1 first): a region is saved if in range and no ancestor was saved.
     // Parents are created after their children, so walking the nodes backwards visits every
     // parent first. `owner` holds the seed id of the region or of its saved ancestor.
@@ -137,5 +140,5 @@ pub(crate) fn seeds(frame: &Frame, resolution: f64, params: &MorphologicalParams
             owner[id] = next_id;
         }
     }
-    tree.paint(&owner)
+    (tree.paint(&owner), levels)
 }

@@ -8,8 +8,8 @@
 
 /// Grows `labels` (0 = unlabelled) over the cells where `free` is true, in a padded frame
 /// (no free cell on the outer ring) with neighbour offsets `nb`. Cells that no label reaches
-/// keep 0.
-pub(crate) fn grow(nb: &[isize; 8], free: &[bool], labels: &mut [u32]) {
+/// keep 0. Returns its scratch buffer (a `bool` per cell), for reuse.
+pub(crate) fn grow(nb: &[isize; 8], free: &[bool], labels: &mut [u32]) -> Vec<bool> {
     let n = free.len();
     let mut queued = vec![false; n];
     let mut frontier: Vec<u32> = Vec::new();
@@ -56,6 +56,7 @@ pub(crate) fn grow(nb: &[isize; 8], free: &[bool], labels: &mut [u32]) {
         }
         std::mem::swap(&mut frontier, &mut next);
     }
+    queued
 }
 
 #[cfg(test)]

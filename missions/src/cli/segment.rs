@@ -14,9 +14,13 @@ use super::CliError;
 pub struct Args {
     /// The map: a ROS map_server YAML (with its PGM/PNG image) or a bare PNG/PGM image.
     pub map: PathBuf,
-    /// Segmentation method: distance-tree (default) or morphological.
+    /// Segmentation method: distance-tree (default), voronoi, distance or morphological.
     #[arg(long, default_value = "distance-tree", value_parser = parse_method)]
     pub method: Method,
+    /// Work-cell size of the distance-based methods in metres: finer maps are pooled to cells
+    /// about this long (0 = the map's own cells; morphological always uses them).
+    #[arg(long, default_value_t = 0.1, value_name = "M", value_parser = parse_work_cell)]
+    pub work_cell: f64,
     /// Metres per pixel of a bare image (a map YAML brings its own).
     #[arg(long, default_value_t = 0.05)]
     pub resolution: f64,
@@ -38,11 +42,22 @@ fn parse_method(s: &str) -> Result<Method, String> {
     s.parse()
 }
 
+fn parse_work_cell(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(m) if m.is_finite() && m >= 0.0 => Ok(m),
+        _ => Err(format!(
+            "`{s}` is not a work-cell size (expected metres ≥ 0, e.g. 0.1)"
+        )),
+    }
+}
+
 #[derive(Serialize)]
 struct Report<'a> {
     method: &'static str,
     map: String,
     resolution: f64,
+    /// The size of the cells the method worked on (m).
+    work_cell_m: f64,
     width: usize,
     height: usize,
     rooms: &'a [segmentation::Room],
@@ -61,8 +76,12 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         max_cells: args.max_cells,
     };
     let grid = load_map(&args.map, &options).map_err(|e| CliError::Input(e.to_string()))?;
+    let params = segmentation::Params {
+        work_cell_m: args.work_cell,
+        ..Default::default()
+    };
     let started = Instant::now();
-    let seg = segmentation::segment(&grid, args.method);
+    let seg = segmentation::segment_with(&grid, args.method, &params);
     let segment_ms = started.elapsed().as_secs_f64() * 1000.0;
 
     if let Some(path) = &args.labels {
@@ -76,6 +95,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         method: args.method.name(),
         map: args.map.display().to_string(),
         resolution: grid.resolution(),
+        work_cell_m: seg.work_resolution,
         width: grid.width(),
         height: grid.height(),
         rooms: &seg.rooms,
