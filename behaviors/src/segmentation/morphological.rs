@@ -55,18 +55,16 @@ impl Default for MorphologicalParams {
 pub(crate) fn chessboard_distance(frame: &Frame, cap: u32) -> Vec<u32> {
     let (w, h) = (frame.w, frame.h);
     // Free cells and the padding ring start at `cap`, obstacles at 0.
-    let mut d: Vec<u32> = frame
-        .free
-        .iter()
-        .enumerate()
-        .map(|(i, &f)| {
-            let (r, c) = (i / w, i % w);
-            let ring = r == 0 || c == 0 || r + 1 == h || c + 1 == w;
-            if f || ring { cap } else { 0 }
-        })
-        .collect();
+    let mut d: Vec<u32> = frame.free.iter().map(|&f| if f { cap } else { 0 }).collect();
     if w < 3 || h < 3 {
+        d.fill(cap);
         return d;
+    }
+    d[..w].fill(cap);
+    d[(h - 1) * w..].fill(cap);
+    for row in d.chunks_exact_mut(w) {
+        row[0] = cap;
+        row[w - 1] = cap;
     }
     // Per row: the smallest of the three cells above (or below) plus one, then the sweep along
     // the row. Obstacles stay 0 because every step only lowers values.
