@@ -55,7 +55,11 @@ impl Default for MorphologicalParams {
 pub(crate) fn chessboard_distance(frame: &Frame, cap: u32) -> Vec<u32> {
     let (w, h) = (frame.w, frame.h);
     // Free cells and the padding ring start at `cap`, obstacles at 0.
-    let mut d: Vec<u32> = frame.free.iter().map(|&f| if f { cap } else { 0 }).collect();
+    let mut d: Vec<u32> = frame
+        .free
+        .iter()
+        .map(|&f| if f { cap } else { 0 })
+        .collect();
     if w < 3 || h < 3 {
         d.fill(cap);
         return d;
@@ -77,10 +81,7 @@ pub(crate) fn chessboard_distance(frame: &Frame, cap: u32) -> Vec<u32> {
                 .min(above[c + 1])
                 .saturating_add(1);
         }
-        let row = rest;
-        for c in 1..w - 1 {
-            row[c] = row[c].min(near[c]).min(row[c - 1].saturating_add(1));
-        }
+        sweep_right(&mut rest[..w - 1], &near[..w - 1]);
     }
     for r in (1..h - 1).rev() {
         let (row, below) = d[r * w..(r + 2) * w].split_at_mut(w);
@@ -90,11 +91,37 @@ pub(crate) fn chessboard_distance(frame: &Frame, cap: u32) -> Vec<u32> {
                 .min(below[c + 1])
                 .saturating_add(1);
         }
-        for c in (1..w - 1).rev() {
-            row[c] = row[c].min(near[c]).min(row[c + 1].saturating_add(1));
-        }
+        sweep_left(&mut row[1..], &near[1..]);
     }
     d
+}
+
+/// `row[c] = min(row[c], near[c], row[c - 1] + 1)` for c = 1.. in order: as `c + min over
+/// c' ≤ c of (min(row[c'], near[c']) - c')`, a running minimum, whose one-operation chain
+/// runs about three times faster than the three-operation one.
+fn sweep_right(row: &mut [u32], near: &[u32]) {
+    let Some(&first) = row.first() else {
+        return;
+    };
+    let mut best = i64::from(first);
+    for (c, (x, &n)) in row.iter_mut().zip(near).enumerate().skip(1) {
+        let c = c as i64;
+        best = best.min(i64::from((*x).min(n)) - c);
+        *x = (best + c) as u32;
+    }
+}
+
+/// `row[c] = min(row[c], near[c], row[c + 1] + 1)` for c from the second-to-last down to 0.
+fn sweep_left(row: &mut [u32], near: &[u32]) {
+    let Some(&last) = row.last() else {
+        return;
+    };
+    let mut best = i64::from(last);
+    for (k, (x, &n)) in row.iter_mut().zip(near).rev().enumerate().skip(1) {
+        let k = k as i64;
+        best = best.min(i64::from((*x).min(n)) - k);
+        *x = (best + k) as u32;
+    }
 }
 
 /// Seeds of the morphological method in a padded frame: the saved regions labelled 1, 2, …,
@@ -139,4 +166,73 @@ pub(crate) fn seeds(
         }
     }
     (tree.paint(&owner), levels)
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn sweeps_match_their_recurrences(
+            row in proptest::collection::vec(0u32..80, 1..40),
+            near in proptest::collection::vec(0u32..80, 40),
+        ) {
+            let near = &near[..row.len()];
+            let mut want = row.clone();
+            for c in 1..want.len() {
+                want[c] = want[c].min(near[c]).min(want[c - 1] + 1);
+            }
+            let mut got = row.clone();
+            sweep_right(&mut got, near);
+            prop_assert_eq!(&got, &want);
+            let mut want = row.clone();
+            for c in (0..want.len().saturating_sub(1)).rev() {
+                want[c] = want[c].min(near[c]).min(want[c + 1] + 1);
+            }
+            let mut got = row.clone();
+            sweep_left(&mut got, near);
+            prop_assert_eq!(got, want);
+        }
+    }
+
+    #[test]
+    fn chessboard_distance_matches_brute_force() {
+        let g = {
+            let (w, h) = (23, 17);
+            let cells = (0..w * h)
+                .map(|i| {
+                    let (c, r) = (i % w, i / w);
+                    if (c * 7 + r * 3) % 11 == 0 || (c, r) == (5, 5) {
+                        roomtour_core::grid::Cell::Occupied
+                    } else {
+                        roomtour_core::grid::Cell::Free
+                    }
+                })
+                .collect();
+            roomtour_core::grid::OccupancyGrid::from_cells(w, h, cells, 0.05, Default::default())
+                .unwrap()
+        };
+        let frame = Frame::new(&g, 1).unwrap();
+        let cap = 9;
+        let d = chessboard_distance(&frame, cap);
+        let (w, h) = (frame.w, frame.h);
+        for r in 1..h - 1 {
+            for c in 1..w - 1 {
+                // Obstacles are the non-free cells inside the ring.
+                let mut best = cap;
+                for rr in 1..h - 1 {
+                    for cc in 1..w - 1 {
+                        if !frame.free[rr * w + cc] {
+                            let k = r.abs_diff(rr).max(c.abs_diff(cc)) as u32;
+                            best = best.min(k);
+                        }
+                    }
+                }
+                assert_eq!(d[r * w + c], best, "({c}, {r})");
+            }
+        }
+    }
 }
