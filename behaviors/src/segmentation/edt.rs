@@ -10,6 +10,8 @@
 //! Columns are independent in the column pass and rows in the row pass: large grids split
 //! both across the cores.
 
+use std::sync::Mutex;
+
 use super::bands;
 
 /// Squared Euclidean distance (in cells²) from every cell to the nearest cell where `blocked`
@@ -52,8 +54,33 @@ fn squared_distance_on(
     if n == 0 || open.len() != n {
         return out;
     }
+    column_pass(&mut out, width, height, open, threads);
+    // Row pass, one run of open cells at a time.
+    bands::rows(&mut out, width, threads, |_, band| {
+        let mut env = Envelope::default();
+        for row in band.chunks_exact_mut(width) {
+            let mut c = 0;
+            while c < width {
+                if row[c] == 0 {
+                    c += 1;
+                    continue;
+                }
+                let start = c;
+                while c < width && row[c] != 0 {
+                    c += 1;
+                }
+                env.run(&mut row[start..c]);
+            }
+        }
+    });
+    out
+}
+
+/// The column pass: rows from every cell to the nearest closed cell (or the outside) in its
+/// column, downwards then upwards; every cell of `out` (`width × height`) is written.
+fn column_pass(out: &mut [u32], width: usize, height: usize, open: &[bool], threads: usize) {
     // Column pass, downwards then upwards: rows to the nearest closed cell (or the outside).
-    bands::columns(&mut out, width, threads, |c0, strip| {
+    bands::columns(out, width, threads, |c0, strip| {
         let Some(first) = strip.first_mut() else {
             return;
         };
@@ -78,10 +105,52 @@ fn squared_distance_on(
             }
         }
     });
-    // Row pass, one run of open cells at a time.
-    bands::rows(&mut out, width, threads, |_, band| {
+}
+
+/// Per label `0..k` of `labels`: the cell where `open` is true that is farthest from every
+/// closed cell (or the outside), with its squared distance in cells² (first in scan order on
+/// ties; `(0, usize::MAX)` for a label without open cells). Every run of open cells must carry
+/// one label. Like the maximum of [`squared_distance_open`] per label, but a run is skipped
+/// when no cell of it can beat its label's best so far (the column distances and the run's
+/// length bound it), which skips most of a room once its middle is passed. `buffer` is reused.
+pub(crate) fn deepest(
+    width: usize,
+    height: usize,
+    open: &[bool],
+    labels: &[u32],
+    k: usize,
+    buffer: Vec<u32>,
+) -> Vec<(u32, usize)> {
+    const NONE: usize = usize::MAX;
+    let n = width * height;
+    let mut out = buffer;
+    out.clear();
+    out.resize(n, 0);
+    if n == 0 || open.len() != n || labels.len() != n {
+        return vec![(0, NONE); k];
+    }
+    deepest_on(width, height, open, labels, k, out, bands::threads(n))
+}
+
+/// [`deepest`] on `threads` threads.
+fn deepest_on(
+    width: usize,
+    height: usize,
+    open: &[bool],
+    labels: &[u32],
+    k: usize,
+    mut out: Vec<u32>,
+    threads: usize,
+) -> Vec<(u32, usize)> {
+    const NONE: usize = usize::MAX;
+    column_pass(&mut out, width, height, open, threads);
+    // Band by band, merged in band order so that ties keep the first cell in scan order.
+    let found = Mutex::new(Vec::new());
+    bands::rows(&mut out, width, threads, |first, band| {
         let mut env = Envelope::default();
-        for row in band.chunks_exact_mut(width) {
+        let mut best: Vec<(u32, usize)> = vec![(0, NONE); k];
+        for (j, row) in band.chunks_exact_mut(width).enumerate() {
+            let base = (first + j) * width;
             let mut c = 0;
             while c < width {
                 if row[c] == 0 {
@@ -89,14 +158,44 @@ fn squared_distance_on(
                     continue;
                 }
                 let start = c;
+                let mut tallest = 0;
                 while c < width && row[c] != 0 {
+                    tallest = tallest.max(row[c]);
                     c += 1;
                 }
-                env.run(&mut row[start..c]);
+                let l = labels[base + start] as usize;
+                // No cell is farther than its column distance, nor than half the run (plus
+                // one: the closed cells at both ends).
+                let half = (c - start + 1) as u64 / 2;
+                let bound = u64::from(tallest).min(half).pow(2);
+                if bound <= u64::from(best[l].0) {
+                    continue;
+                }
+                let run = &mut row[start..c];
+                env.run(run);
+                for (x, &d) in run.iter().enumerate() {
+                    if d > best[l].0 {
+                        best[l] = (d, base + start + x);
+                    }
+                }
             }
         }
+        // A poisoned lock means another band panicked, which the scope re-raises anyway.
+        if let Ok(mut found) = found.lock() {
+            found.push((first, best));
+        }
     });
-    out
+    let mut found = found.into_inner().unwrap_or_default();
+    found.sort_unstable_by_key(|(first, _)| *first);
+    let mut best = vec![(0, NONE); k];
+    for (_, band) in found {
+        for (b, x) in best.iter_mut().zip(band) {
+            if x.0 > b.0 {
+                *b = x;
+            }
+        }
+    }
+    best
 }
 
 /// Scratch space of the row pass.
@@ -216,6 +315,37 @@ mod tests {
             // A used buffer of the wrong size changes nothing either.
             let buffer = vec![7; threads * 1000];
             assert_eq!(squared_distance_on(w, h, &open, threads, buffer), one);
+        }
+    }
+
+    #[test]
+    fn deepest_cells_are_the_distance_maxima_per_label() {
+        let (w, h) = (97, 61);
+        let mut state = 11u64;
+        let mut rnd = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(5);
+            (state >> 33) as usize
+        };
+        for _ in 0..20 {
+            // Rectangles of three labels with obstacles; open runs never mix labels because
+            // label borders are closed.
+            let labels: Vec<u32> = (0..w * h).map(|i| 1 + ((i % w) / 33) as u32).collect();
+            let open: Vec<bool> = (0..w * h)
+                .map(|i| (i % w) % 33 != 0 && rnd() % 17 != 0)
+                .collect();
+            let d = squared_distance_on(w, h, &open, 1, Vec::new());
+            let mut want = vec![(0u32, usize::MAX); 5];
+            for (i, &x) in d.iter().enumerate() {
+                let l = labels[i] as usize;
+                if open[i] && x > want[l].0 {
+                    want[l] = (x, i);
+                }
+            }
+            assert_eq!(deepest(w, h, &open, &labels, 5, Vec::new()), want);
+            for threads in 2..5 {
+                let got = deepest_on(w, h, &open, &labels, 5, vec![0; w * h], threads);
+                assert_eq!(got, want);
+            }
         }
     }
 

@@ -4,9 +4,9 @@
 use roomtour_core::grid::OccupancyGrid;
 use serde::{Deserialize, Serialize};
 
-use super::Spare;
 use super::edt;
 use super::frame::{Frame, Image};
+use super::{Spare, bands};
 
 /// Inclusive bounding box in cells (image coordinates, row 0 at the top).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -267,34 +267,31 @@ fn centres(
     let mut inside = spare.bools;
     inside.clear();
     inside.resize(w * h, false);
+    let threads = bands::threads(w * h);
     // Labelled cells are never on the padding: the padding rows and columns are skipped and
     // every neighbour of a visited cell is inside the frame. The inside test vectorises.
-    for fr in 1..h.saturating_sub(1) {
-        let row = &labels[fr * w..(fr + 1) * w];
-        let up = &labels[(fr - 1) * w..fr * w];
-        let down = &labels[(fr + 1) * w..(fr + 2) * w];
-        let free = &frame.free[fr * w..(fr + 1) * w];
-        let ins = &mut inside[fr * w..(fr + 1) * w];
-        for c in 1..w - 1 {
-            let l = row[c];
-            ins[c] = free[c]
-                & (l != 0)
-                & (row[c - 1] == l)
-                & (row[c + 1] == l)
-                & (up[c] == l)
-                & (down[c] == l);
-        }
-    }
-    let dist = edt::squared_distance_into(w, h, &inside, spare.u32s);
-    let mut best: Vec<(u32, usize)> = vec![(0, NONE); k];
-    for (i, &d) in dist.iter().enumerate() {
-        if d > 0 {
-            let l = labels[i] as usize;
-            if d > best[l].0 {
-                best[l] = (d, i);
+    bands::rows(&mut inside, w, threads, |first, band| {
+        for (j, ins) in band.chunks_exact_mut(w).enumerate() {
+            let fr = first + j;
+            if fr == 0 || fr + 1 >= h {
+                continue;
+            }
+            let row = &labels[fr * w..(fr + 1) * w];
+            let up = &labels[(fr - 1) * w..fr * w];
+            let down = &labels[(fr + 1) * w..(fr + 2) * w];
+            let free = &frame.free[fr * w..(fr + 1) * w];
+            for c in 1..w - 1 {
+                let l = row[c];
+                ins[c] = free[c]
+                    & (l != 0)
+                    & (row[c - 1] == l)
+                    & (row[c + 1] == l)
+                    & (up[c] == l)
+                    & (down[c] == l);
             }
         }
-    }
+    });
+    let best = edt::deepest(w, h, &inside, labels, k, spare.u32s);
     // Every room has free cells (labels only spread from free cells), so a room without an
     // inside cell (rare: a room one or two cells wide) falls back to its first free cell.
     let mut first_free = vec![NONE; k];
