@@ -47,7 +47,7 @@ pub(crate) fn seeds(
     if top == 0 {
         return vec![0; levels.len()];
     }
-    let tree = LevelTree::new(&frame.nb, &levels, top);
+    let tree = LevelTree::new(&frame.nb, levels, top);
     let cell_area = resolution * resolution;
     let in_range = |area: u32| {
         let a = f64::from(area) * cell_area;
@@ -86,5 +86,5 @@ pub(crate) fn seeds(
             0
         };
     }
-    tree.paint(&owner)
+    tree.paint(&owner).0
 }

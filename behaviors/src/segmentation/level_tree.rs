@@ -24,20 +24,23 @@ pub(crate) struct LevelTree {
     pub nodes: Vec<Node>,
     /// Per cell, the region of the cell's own level (`NONE` for level 0).
     pub entry: Vec<u32>,
+    /// A buffer with room for a `u32` per cell that the tree no longer needs.
+    pub spare: Vec<u32>,
 }
 
 impl LevelTree {
     /// Builds the tree of `levels` (a padded frame: cells with level > 0 are never on the outer
-    /// ring) with 8-neighbour offsets `nb`.
+    /// ring) with 8-neighbour offsets `nb`. The levels' memory becomes [`LevelTree::entry`]:
+    /// a new process pays for every fresh page, so buffers are reused where they can be.
     ///
     /// The union-find runs over components, not cells: a component is born at the first cell
     /// that has no flooded neighbour, and every cell keeps one slot: its component while its
     /// own level is being flooded, its region (node) afterwards.
-    pub(crate) fn new(nb: &[isize; 8], levels: &[u32], max_level: u32) -> LevelTree {
+    pub(crate) fn new(nb: &[isize; 8], levels: Vec<u32>, max_level: u32) -> LevelTree {
         let n = levels.len();
         let top = max_level as usize;
         let mut count = vec![0usize; top + 2];
-        for &l in levels {
+        for &l in &levels {
             count[(l as usize).min(top)] += 1;
         }
         let mut start = vec![0usize; top + 2];
@@ -46,7 +49,10 @@ impl LevelTree {
             start[k] = acc;
             acc += count[k];
         }
-        let mut order = vec![0u32; acc];
+        // Room for a `u32` per cell, so that it can be handed on as `spare`; only the first
+        // `acc` entries are touched here.
+        let mut order = Vec::with_capacity(n);
+        order.resize(acc, 0u32);
         let mut fill = start.clone();
         for (i, &l) in levels.iter().enumerate() {
             let k = (l as usize).min(top);
@@ -56,7 +62,9 @@ impl LevelTree {
             }
         }
         drop(fill);
-        let mut slot = vec![NONE; n];
+        // The levels are no longer read: their memory holds the slots.
+        let mut slot = levels;
+        slot.fill(NONE);
         let mut comps = Components::default();
         // Per node, a component it belongs to (to find its region one level lower).
         let mut node_comp: Vec<u32> = Vec::new();
@@ -123,16 +131,21 @@ impl LevelTree {
             prev_level.clear();
             prev_level.extend(first..nodes.len() as u32);
         }
-        LevelTree { nodes, entry: slot }
+        LevelTree {
+            nodes,
+            entry: slot,
+            spare: order,
+        }
     }
 
-    /// Labels every cell with `owner` of its entry region (0 where it has none).
-    pub(crate) fn paint(self, owner: &[u32]) -> Vec<u32> {
+    /// Labels every cell with `owner` of its entry region (0 where it has none); also returns
+    /// the spare buffer.
+    pub(crate) fn paint(self, owner: &[u32]) -> (Vec<u32>, Vec<u32>) {
         let mut labels = self.entry;
         for e in &mut labels {
             *e = if *e == NONE { 0 } else { owner[*e as usize] };
         }
-        labels
+        (labels, self.spare)
     }
 }
 

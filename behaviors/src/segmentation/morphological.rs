@@ -125,7 +125,7 @@ fn sweep_left(row: &mut [u32], near: &[u32]) {
 }
 
 /// Seeds of the morphological method in a padded frame: the saved regions labelled 1, 2, …,
-/// 0 elsewhere; and a buffer of a `u32` per cell that is no longer needed.
+/// 0 elsewhere; and a buffer with room for a `u32` per cell that is no longer needed.
 pub(crate) fn seeds(
     frame: &Frame,
     resolution: f64,
@@ -142,7 +142,7 @@ pub(crate) fn seeds(
             0
         };
     }
-    let tree = LevelTree::new(&frame.nb, &levels, passes);
+    let tree = LevelTree::new(&frame.nb, levels, passes);
     // Top-down (pass 1 first): a region is saved if in range and no ancestor was saved.
     // Parents are created after their children, so walking the nodes backwards visits every
     // parent first. `owner` holds the seed id of the region or of its saved ancestor.
@@ -165,7 +165,7 @@ pub(crate) fn seeds(
             owner[id] = next_id;
         }
     }
-    (tree.paint(&owner), levels)
+    tree.paint(&owner)
 }
 
 #[cfg(test)]
