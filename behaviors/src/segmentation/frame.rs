@@ -226,6 +226,42 @@ pub(crate) struct Image {
     pub count: u32,
 }
 
+impl Frame {
+    /// The labels of the map's `gw × gh` cells from the frame's `labels` when work cells are
+    /// map cells (`factor` 1), in the same memory: rows move to their image place (a row moves
+    /// forwards only onto memory whose contents already moved, backwards likewise), then
+    /// everything outside the crop is cleared.
+    pub(crate) fn unpad(&self, mut labels: Vec<u32>, gw: usize, gh: usize) -> Vec<u32> {
+        debug_assert_eq!(self.factor, 1);
+        let (w, cw, ch) = (self.w, self.w - 2, self.h - 2);
+        if labels.len() < gw * gh {
+            labels.resize(gw * gh, 0);
+        }
+        let src = |k: usize| (k + 1) * w + 1;
+        let dst = |k: usize| (self.row0 + k) * gw + self.col0;
+        // Rows moving towards the start first, in order; then the others, in reverse order.
+        for k in (0..ch).filter(|&k| dst(k) <= src(k)) {
+            labels.copy_within(src(k)..src(k) + cw, dst(k));
+        }
+        for k in (0..ch).rev().filter(|&k| dst(k) > src(k)) {
+            labels.copy_within(src(k)..src(k) + cw, dst(k));
+        }
+        labels.truncate(gw * gh);
+        // Clear around the crop.
+        labels[..self.row0 * gw + self.col0].fill(0);
+        for k in 0..ch {
+            let end = dst(k) + cw;
+            let next = if k + 1 < ch {
+                dst(k + 1)
+            } else {
+                gw * gh
+            };
+            labels[end..next].fill(0);
+        }
+        labels
+    }
+}
+
 /// Cells tested at once when looking for a row's first or last free cell (a test without an
 /// early exit vectorises).
 const SCAN: usize = 64;
@@ -402,6 +438,18 @@ mod tests {
         let labels: Vec<u32> = f.free.iter().map(|&free| u32::from(free)).collect();
         let image = f.to_image(&g, &labels, 1, 1);
         assert_eq!(image.count, 1);
+        // Without pooling, the frame's own memory becomes the image.
+        for (margin, (gw, gh)) in [(0, (12, 9)), (3, (20, 15))] {
+            let g = grid(gw, gh, |c, r| {
+                c > margin && r > margin && c + margin + 1 < gw && r + margin + 1 < gh
+            });
+            let f = Frame::new(&g, 1).unwrap();
+            let labels: Vec<u32> = (0..f.w * f.h)
+                .map(|i| if f.free[i] { i as u32 } else { 0 })
+                .collect();
+            let want = f.to_image(&g, &labels, 0, 1).labels;
+            assert_eq!(f.unpad(labels, gw, gh), want, "margin {margin}");
+        }
         for r in 0..9 {
             for c in 0..12 {
                 let want = u32::from(g.is_free(c, r));

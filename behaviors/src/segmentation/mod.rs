@@ -262,11 +262,26 @@ pub fn segment_timed(
         Method::Morphological => u64::MAX,
         _ => (params.min_isolated_m2 / (res * res)).ceil() as u64,
     };
-    let image = frame.to_image(grid, &labels, count, min_sliver);
-    laps.lap("to_image");
-    let rooms = rooms::describe(grid, &frame, &labels, &image, spare);
-    laps.lap("rooms");
-    let labels = image.labels;
+    let (rooms, labels) = if frame.factor == 1 {
+        // Work cells are map cells: the facts need only the frame's labels, whose memory
+        // then becomes the image's (no second image-sized buffer).
+        let image = frame::Image {
+            labels: Vec::new(),
+            rim: Vec::new(),
+            count,
+        };
+        let rooms = rooms::describe(grid, &frame, &labels, &image, spare);
+        laps.lap("rooms");
+        let labels = frame.unpad(labels, gw, gh);
+        laps.lap("to_image");
+        (rooms, labels)
+    } else {
+        let image = frame.to_image(grid, &labels, count, min_sliver);
+        laps.lap("to_image");
+        let rooms = rooms::describe(grid, &frame, &labels, &image, spare);
+        laps.lap("rooms");
+        (rooms, image.labels)
+    };
     let seg = Segmentation {
         labels,
         rooms,

@@ -81,7 +81,7 @@ pub(crate) fn describe(
         bbox,
         touching,
         ..
-    } = tally(frame, labels, &image.labels, &image.rim, grid.width(), k);
+    } = tally(frame, labels, image, (grid.width(), grid.height()), k);
     let (centre_of, first_free) = centres(frame, labels, k, spare);
     let work_res = res * frame.factor as f64;
     (1..k)
@@ -200,12 +200,11 @@ impl Tally {
 }
 
 /// The per-label sums of the map cells' labels, from the frame's work cells (every map cell of
-/// a labelled work cell carries its label; blocks are clipped to the image) and the labelled
-/// `rim` cells of `image` (`gw × gh`), the only other labelled map cells.
-fn tally(frame: &Frame, labels: &[u32], image: &[u32], rim: &[u32], gw: usize, k: usize) -> Tally {
+/// a labelled work cell carries its label; blocks are clipped to the `gw × gh` image) and the
+/// labelled rim cells of `image`, the only other labelled map cells.
+fn tally(frame: &Frame, labels: &[u32], image: &Image, (gw, gh): (usize, usize), k: usize) -> Tally {
     let mut t = Tally::new(k);
     let (w, f) = (frame.w, frame.factor);
-    let gh = image.len() / gw.max(1);
     // Labelled cells are never on the padding, so every neighbour of a visited cell is inside
     // the frame. Work-cell blocks touch exactly where their work cells are 8-neighbours.
     for fr in 1..frame.h.saturating_sub(1) {
@@ -238,9 +237,10 @@ fn tally(frame: &Frame, labels: &[u32], image: &[u32], rim: &[u32], gw: usize, k
             }
         }
     }
-    for &i in rim {
+    for &i in &image.rim {
         let i = i as usize;
         let (c, r) = (i % gw, i / gw);
+        let image = &image.labels;
         let l = image[i];
         t.rect(l as usize, (c, c + 1), (r, r + 1));
         for rr in r.saturating_sub(1)..=(r + 1).min(gh - 1) {
