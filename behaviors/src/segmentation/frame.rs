@@ -20,6 +20,8 @@ pub(crate) struct Frame {
     pub w: usize,
     /// Padded height in work cells.
     pub h: usize,
+    /// Cells of the whole map image.
+    pub image_cells: usize,
     /// Map cells per work cell along each axis (1: work cells are map cells).
     pub factor: usize,
     /// Image column of the first map cell of frame column 1 (frame column 0 is padding).
@@ -113,6 +115,7 @@ impl Frame {
         Some(Frame {
             w,
             h,
+            image_cells: gw * gh,
             factor,
             col0: c0,
             row0: r0,
@@ -251,11 +254,7 @@ impl Frame {
         labels[..self.row0 * gw + self.col0].fill(0);
         for k in 0..ch {
             let end = dst(k) + cw;
-            let next = if k + 1 < ch {
-                dst(k + 1)
-            } else {
-                gw * gh
-            };
+            let next = if k + 1 < ch { dst(k + 1) } else { gw * gh };
             labels[end..next].fill(0);
         }
         labels

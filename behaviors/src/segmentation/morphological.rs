@@ -55,11 +55,9 @@ impl Default for MorphologicalParams {
 pub(crate) fn chessboard_distance(frame: &Frame, cap: u32) -> Vec<u32> {
     let (w, h) = (frame.w, frame.h);
     // Free cells and the padding ring start at `cap`, obstacles at 0.
-    let mut d: Vec<u32> = frame
-        .free
-        .iter()
-        .map(|&f| if f { cap } else { 0 })
-        .collect();
+    // Room for the image's labels: this memory ends up holding them (see `Frame::unpad`).
+    let mut d: Vec<u32> = Vec::with_capacity((w * h).max(frame.image_cells));
+    d.extend(frame.free.iter().map(|&f| if f { cap } else { 0 }));
     if w < 3 || h < 3 {
         d.fill(cap);
         return d;

@@ -202,7 +202,13 @@ impl Tally {
 /// The per-label sums of the map cells' labels, from the frame's work cells (every map cell of
 /// a labelled work cell carries its label; blocks are clipped to the `gw × gh` image) and the
 /// labelled rim cells of `image`, the only other labelled map cells.
-fn tally(frame: &Frame, labels: &[u32], image: &Image, (gw, gh): (usize, usize), k: usize) -> Tally {
+fn tally(
+    frame: &Frame,
+    labels: &[u32],
+    image: &Image,
+    (gw, gh): (usize, usize),
+    k: usize,
+) -> Tally {
     let mut t = Tally::new(k);
     let (w, f) = (frame.w, frame.factor);
     // Labelled cells are never on the padding, so every neighbour of a visited cell is inside
