@@ -10,21 +10,17 @@
 /// (no free cell on the outer ring) with neighbour offsets `nb`. Cells that no label reaches
 /// keep 0. Returns its scratch buffer (a `bool` per cell), for reuse.
 pub(crate) fn grow(nb: &[isize; 8], free: &[bool], labels: &mut [u32]) -> Vec<bool> {
-    let n = free.len();
-    let mut queued = vec![false; n];
+    // Free cells that no label has and no layer holds yet: one array to test per neighbour.
+    let mut open: Vec<bool> = free
+        .iter()
+        .zip(labels.iter())
+        .map(|(&f, &l)| f & (l == 0))
+        .collect();
     let mut frontier: Vec<u32> = Vec::new();
-    for i in 0..n {
-        if labels[i] != 0 {
-            queued[i] = true;
-            // Only seeds with an unlabelled free neighbour can spread.
-            if free[i]
-                && nb.iter().any(|&o| {
-                    let j = i.wrapping_add_signed(o);
-                    free[j] && labels[j] == 0
-                })
-            {
-                frontier.push(i as u32);
-            }
+    for (i, (&l, &f)) in labels.iter().zip(free).enumerate() {
+        // Only labelled free cells with an open neighbour can spread.
+        if l != 0 && f && nb.iter().any(|&o| open[i.wrapping_add_signed(o)]) {
+            frontier.push(i as u32);
         }
     }
     let mut next: Vec<u32> = Vec::new();
@@ -34,8 +30,8 @@ pub(crate) fn grow(nb: &[isize; 8], free: &[bool], labels: &mut [u32]) -> Vec<bo
         for &i in &frontier {
             for &o in nb {
                 let j = (i as usize).wrapping_add_signed(o);
-                if free[j] && !queued[j] {
-                    queued[j] = true;
+                if open[j] {
+                    open[j] = false;
                     next.push(j as u32);
                 }
             }
@@ -56,7 +52,7 @@ pub(crate) fn grow(nb: &[isize; 8], free: &[bool], labels: &mut [u32]) -> Vec<bo
         }
         std::mem::swap(&mut frontier, &mut next);
     }
-    queued
+    open
 }
 
 #[cfg(test)]
