@@ -86,6 +86,18 @@ impl Frame {
                 let mut all_free = vec![false; span];
                 let mut any_free = vec![false; span];
                 let band_rows = free.len() / w;
+                if factor == 1 {
+                    // Work cells are map cells: a copy (`partial` stays all false).
+                    for j in 0..band_rows {
+                        let r = r0 + first + j;
+                        let row = &cells[r * gw + c0..r * gw + c0 + cw];
+                        let out = &mut free[j * w + 1..j * w + 1 + cw];
+                        for (f, c) in out.iter_mut().zip(row) {
+                            *f = c.is_free();
+                        }
+                    }
+                    return;
+                }
                 for j in 0..band_rows {
                     let top = r0 + (first + j) * factor;
                     all_free[..inside].fill(top + factor <= gh);
