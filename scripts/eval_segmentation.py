@@ -79,7 +79,9 @@ def main():
             for col in columns:
                 labels = work / f"{name}{variant}.{col}.png"
                 if col == "baseline":
-                    ms, _ = run_baseline(args.shared, map_png, labels)
+                    # The same treatment as roomtour's: the fastest of the runs (the baseline's
+                    # own time varies by a third from one run to the next).
+                    ms = min(run_baseline(args.shared, map_png, labels)[0] for _ in range(args.repeat))
                 else:
                     runs = [run_roomtour(args.roomtour, map_png, col, labels, work / f"{name}{variant}.{col}.json")
                             for _ in range(args.repeat)]
@@ -106,7 +108,7 @@ def main():
              "furnished maps are scored against the same unfurnished ground truth). `ms` is the time of the",
              "segmentation alone (no file I/O): for roomtour the fastest of "
              f"{args.repeat} runs of the release binary (`timing_ms.segment` of `--json`), for the baseline",
-             "the time `morph_ref.py` (OpenCV + numpy port of the morphological method) prints. Machine: "
+             f"the fastest of {args.repeat} times `morph_ref.py` (OpenCV + numpy port of the morphological method) prints. Machine: "
              f"{os.cpu_count()} cores, load average {load_before:.1f} at the start and {load_after:.1f} at the end",
              "(other builds running on the same cores inflate every wall-clock figure, the baseline's too).", ""]
     summary = {}
