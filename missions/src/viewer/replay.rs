@@ -375,7 +375,11 @@ impl Replay {
     }
 
     /// The index of the last event at or before `t` seconds (on the [`Replay::clock`]).
+    /// Times within a billionth of `t` count as reached: a browser's slider hands back its
+    /// value with fewer digits than the trace's times have, and the slider's end must still
+    /// reach the last event.
     pub fn index_at(&self, t: f64) -> usize {
+        let t = t + t.abs().max(1.0) * 1e-9;
         self.times.partition_point(|&x| x <= t).saturating_sub(1)
     }
 
@@ -473,6 +477,8 @@ mod tests {
         assert_eq!(at(99)["index"], 4);
         assert_eq!(at(3)["status"]["last_outcomes"]["M/A"], "next");
         assert_eq!(r.index_at(1.2), 3);
+        // Events at 1.0 are reached from a time that lost its last digits.
+        assert_eq!(r.index_at(1.0 - 1e-12), 3);
         assert_eq!(r.index_at(-1.0), 0);
         assert_eq!(r.index_at(10.0), 4);
     }
