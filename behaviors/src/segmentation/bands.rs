@@ -18,30 +18,41 @@ pub(crate) fn threads(cells: usize) -> usize {
 }
 
 /// Calls `f(first_row, band)` for bands of whole rows of `data` (rows of `width` cells) on
-/// `threads` threads; the bands cover `data` in order.
-pub(crate) fn rows<T: Send>(
+/// `threads` threads; the bands cover `data` in order, and their results come back in that
+/// order. A panic in a band is raised again here.
+pub(crate) fn rows<T: Send, R: Send>(
     data: &mut [T],
     width: usize,
     threads: usize,
-    f: impl Fn(usize, &mut [T]) + Sync,
-) {
+    f: impl Fn(usize, &mut [T]) -> R + Sync,
+) -> Vec<R> {
     let rows = data.len() / width.max(1);
     if threads <= 1 || rows < 2 {
-        f(0, data);
-        return;
+        return vec![f(0, data)];
     }
     let per = rows.div_ceil(threads);
     std::thread::scope(|s| {
         let mut bands = data.chunks_mut(per * width).enumerate();
         let first = bands.next();
-        for (k, band) in bands {
-            let f = &f;
-            s.spawn(move || f(k * per, band));
-        }
+        let others: Vec<_> = bands
+            .map(|(k, band)| {
+                let f = &f;
+                s.spawn(move || f(k * per, band))
+            })
+            .collect();
+        let mut results = Vec::with_capacity(others.len() + 1);
         if let Some((_, band)) = first {
-            f(0, band);
+            results.push(f(0, band));
         }
-    });
+        for handle in others {
+            results.push(
+                handle
+                    .join()
+                    .unwrap_or_else(|e| std::panic::resume_unwind(e)),
+            );
+        }
+        results
+    })
 }
 
 /// Like [`rows`] over two grids of the same shape at once: `f(first_row, band_a, band_b)`.

@@ -10,8 +10,6 @@
 //! Columns are independent in the column pass and rows in the row pass: large grids split
 //! both across the cores.
 
-use std::sync::Mutex;
-
 use super::bands;
 
 /// Squared Euclidean distance (in cells²) from every cell to the nearest cell where `blocked`
@@ -145,8 +143,7 @@ fn deepest_on(
     const NONE: usize = usize::MAX;
     column_pass(&mut out, width, height, open, threads);
     // Band by band, merged in band order so that ties keep the first cell in scan order.
-    let found = Mutex::new(Vec::new());
-    bands::rows(&mut out, width, threads, |first, band| {
+    let found = bands::rows(&mut out, width, threads, |first, band| {
         let mut env = Envelope::default();
         let mut best: Vec<(u32, usize)> = vec![(0, NONE); k];
         for (j, row) in band.chunks_exact_mut(width).enumerate() {
@@ -180,15 +177,10 @@ fn deepest_on(
                 }
             }
         }
-        // A poisoned lock means another band panicked, which the scope re-raises anyway.
-        if let Ok(mut found) = found.lock() {
-            found.push((first, best));
-        }
+        best
     });
-    let mut found = found.into_inner().unwrap_or_default();
-    found.sort_unstable_by_key(|(first, _)| *first);
     let mut best = vec![(0, NONE); k];
-    for (_, band) in found {
+    for band in found {
         for (b, x) in best.iter_mut().zip(band) {
             if x.0 > b.0 {
                 *b = x;

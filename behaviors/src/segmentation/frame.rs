@@ -8,8 +8,6 @@
 //! so a pooled frame has the same rooms and doors as the map, with a quarter (at factor 2) of
 //! the cells to visit. [`Frame::to_image`] carries the labels back to the map's cells.
 
-use std::sync::Mutex;
-
 use roomtour_core::grid::{Cell, OccupancyGrid};
 
 use super::bands;
@@ -167,13 +165,12 @@ impl Frame {
         let mut out = vec![0u32; gw * gh];
         let cells = grid.cells();
         // Free map cells still to label (pooling only), gathered band by band.
-        let rim = Mutex::new(Vec::new());
         // Frame columns 1..=cols have map cells (every block starts inside the image).
         let cols = (self.w - 2).min((gw - self.col0).div_ceil(f));
         // Bands of whole block rows (f map rows, the last one possibly cut by the image).
         let blocks = &mut out[self.row0 * gw..];
         let threads = bands::threads(blocks.len());
-        bands::rows(blocks, f * gw, threads, |first_block, band| {
+        let per_band = bands::rows(blocks, f * gw, threads, |first_block, band| {
             let mut found: Vec<u32> = Vec::new();
             for (j, rows) in band.chunks_mut(f * gw).enumerate() {
                 let fr = first_block + j + 1;
@@ -212,14 +209,10 @@ impl Frame {
                     }
                 }
             }
-            // A poisoned lock means another band panicked, which the scope re-raises anyway.
-            if let Ok(mut rim) = rim.lock() {
-                rim.append(&mut found);
-            }
+            found
         });
-        let mut rim = rim.into_inner().unwrap_or_default();
-        // Bands finish in any order; the rim's order decides which cell a sliver room's
-        // centre is.
+        let mut rim = per_band.concat();
+        // Scan order: the rim's order decides which cell a sliver room's centre is.
         rim.sort_unstable();
         let (mut reached, left) = grow_rim(gw, gh, &mut out, rim);
         let count = slivers_to_rooms(gw, gh, &mut out, left, count, min_cells, &mut reached);

@@ -256,12 +256,6 @@ pub fn segment_timed(
         }
     };
     laps.lap("labels");
-    // Slivers of free map cells that pooling closed are rooms on the same terms as isolated
-    // free areas on the map's cells.
-    let min_sliver = match method {
-        Method::Morphological => u64::MAX,
-        _ => (params.min_isolated_m2 / (res * res)).ceil() as u64,
-    };
     let (rooms, labels) = if frame.factor == 1 {
         // Work cells are map cells: the facts need only the frame's labels, whose memory
         // then becomes the image's (no second image-sized buffer).
@@ -276,6 +270,9 @@ pub fn segment_timed(
         laps.lap("to_image");
         (rooms, labels)
     } else {
+        // Slivers of free map cells that pooling closed are rooms on the same terms as
+        // isolated free areas on the map's cells.
+        let min_sliver = (params.min_isolated_m2 / (res * res)).ceil() as u64;
         let image = frame.to_image(grid, &labels, count, min_sliver);
         laps.lap("to_image");
         let rooms = rooms::describe(grid, &frame, &labels, &image, spare);
