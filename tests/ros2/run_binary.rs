@@ -78,17 +78,28 @@ impl Drop for Peer {
 }
 
 /// `roomtour run MISSION --nav ros2` on the test's domain and namespace, plus `extra`.
-fn run(mission: &str, ns: &str, extra: &[&str]) -> (Output, Duration) {
-    let started = Instant::now();
-    let out = Command::new(env!("CARGO_BIN_EXE_roomtour"))
-        .current_dir(repo())
+/// `roomtour run MISSION --nav ros2` in namespace `ns` on the test's ROS domain.
+fn roomtour_ros2(mission: &str, ns: &str) -> Command {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_roomtour"));
+    cmd.current_dir(repo())
         .args(["run", mission, "--nav", "ros2", "--ros-namespace", ns])
         .args(["--ros-domain", &env("ROOMTOUR_ROS_DOMAIN")])
-        .args(extra)
-        .stdin(Stdio::null())
-        .output()
-        .unwrap();
+        .stdin(Stdio::null());
+    cmd
+}
+
+fn run(mission: &str, ns: &str, extra: &[&str]) -> (Output, Duration) {
+    let started = Instant::now();
+    let out = roomtour_ros2(mission, ns).args(extra).output().unwrap();
     (out, started.elapsed())
+}
+
+/// The rclpy Nav2 robot on the shipped three-room map in namespace `ns`, with `extra` options.
+fn nav2_robot(dir: &Path, ns: &str, extra: &[&str]) -> Peer {
+    let map = repo().join("tests/ros2/maps/three-rooms.yaml");
+    let mut args = vec![map.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    Peer::start(dir, "robot", "nav2_robot.py", &args, ns)
 }
 
 fn text(o: &Output) -> String {
@@ -132,14 +143,7 @@ fn final_status(path: &Path) -> Vec<Value> {
 #[ignore = "needs the rclpy peers: run tests/ros2/run.sh"]
 fn inspect_rooms_runs_on_a_nav2_robot_and_publishes_its_status() {
     let dir = scratch("inspect");
-    let map = repo().join("tests/ros2/maps/three-rooms.yaml");
-    let robot = Peer::start(
-        &dir,
-        "robot",
-        "nav2_robot.py",
-        &[map.to_str().unwrap()],
-        "/tour",
-    );
+    let robot = nav2_robot(&dir, "/tour", &[]);
     let status_file = dir.join("status.jsonl");
     let _listener = Peer::start(
         &dir,
@@ -241,19 +245,10 @@ fn aborted_goals_are_retried_and_an_unreachable_room_is_listed() {
     // Every third goal aborts (the behaviours try again), and every goal in the right-hand
     // room (x > 5.9 m) aborts: that room ends unreachable, the mission still succeeds.
     let dir = scratch("abort");
-    let map = repo().join("tests/ros2/maps/three-rooms.yaml");
-    let robot = Peer::start(
+    let robot = nav2_robot(
         &dir,
-        "robot",
-        "nav2_robot.py",
-        &[
-            map.to_str().unwrap(),
-            "--abort-every",
-            "3",
-            "--abort-beyond-x",
-            "5.9",
-        ],
         "/aborting",
+        &["--abort-every", "3", "--abort-beyond-x", "5.9"],
     );
     let report = dir.join("report.json");
     let (out, _) = run(
@@ -297,14 +292,7 @@ fn aborted_goals_are_retried_and_an_unreachable_room_is_listed() {
 #[ignore = "needs the rclpy peers: run tests/ros2/run.sh"]
 fn a_nav2_server_that_dies_mid_mission_fails_it_in_bounded_time() {
     let dir = scratch("dies");
-    let map = repo().join("tests/ros2/maps/three-rooms.yaml");
-    let robot = Peer::start(
-        &dir,
-        "robot",
-        "nav2_robot.py",
-        &[map.to_str().unwrap(), "--die-after", "3"],
-        "/dying",
-    );
+    let robot = nav2_robot(&dir, "/dying", &["--die-after", "3"]);
     let report = dir.join("report.json");
     let (out, took) = run(
         "missions/inspect-rooms.yaml",
@@ -338,23 +326,11 @@ fn a_nav2_server_that_dies_mid_mission_fails_it_in_bounded_time() {
 #[ignore = "needs the rclpy peers: run tests/ros2/run.sh"]
 fn ctrl_c_cancels_the_running_nav2_goal_and_ends_the_mission() {
     let dir = scratch("ctrl-c");
-    let map = repo().join("tests/ros2/maps/three-rooms.yaml");
     // Slow goals (3 s each), so the Ctrl-C lands while one runs.
-    let robot = Peer::start(
-        &dir,
-        "robot",
-        "nav2_robot.py",
-        &[map.to_str().unwrap(), "--step-s", "1.0"],
-        "/stopping",
-    );
+    let robot = nav2_robot(&dir, "/stopping", &["--step-s", "1.0"]);
     let report = dir.join("report.json");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_roomtour"))
-        .current_dir(repo())
-        .args(["run", "missions/inspect-rooms.yaml", "--nav", "ros2"])
-        .args(["--ros-namespace", "/stopping"])
-        .args(["--ros-domain", &env("ROOMTOUR_ROS_DOMAIN")])
+    let mut child = roomtour_ros2("missions/inspect-rooms.yaml", "/stopping")
         .args(["--report", report.to_str().unwrap()])
-        .stdin(Stdio::null())
         .stdout(Stdio::null())
         .stderr(std::fs::File::create(dir.join("roomtour.err")).unwrap())
         .spawn()
