@@ -22,17 +22,48 @@ export FASTDDS_BUILTIN_TRANSPORTS=UDPv4
 export PYTHONUNBUFFERED=1
 
 PIDS=()
+NAMES=()
+# Stops the peers: SIGTERM, then SIGKILL for any still there after 10 s. An rclpy peer can hang
+# in its DDS teardown, and an unbounded `wait` on it once held a CI run until its time limit.
 cleanup() {
+  local pid i
   for pid in "${PIDS[@]}"; do kill "$pid" 2>/dev/null || true; done
-  wait 2>/dev/null || true
+  for _ in $(seq 100); do
+    local alive=0
+    for pid in "${PIDS[@]}"; do kill -0 "$pid" 2>/dev/null && alive=1; done
+    [ "$alive" = 0 ] && break
+    sleep 0.1
+  done
+  for i in "${!PIDS[@]}"; do
+    if kill -0 "${PIDS[$i]}" 2>/dev/null; then
+      echo "ros2: peer ${NAMES[$i]:-?} still running 10 s after SIGTERM: killed" >&2
+      kill -9 "${PIDS[$i]}" 2>/dev/null || true
+    fi
+  done
+  for pid in "${PIDS[@]}"; do wait "$pid" 2>/dev/null || true; done
 }
 trap cleanup EXIT
+
+# Each test binary gets a hard limit, so a hang is a named failure, not a stuck CI run.
+LIMIT_S=${ROOMTOUR_ROS_TEST_LIMIT_S:-600}
+limited() { # limited LOG CMD...: runs CMD, output to the terminal and LOG, killed after LIMIT_S
+  local log=$1 code; shift
+  set +e
+  timeout -k 10 "$LIMIT_S" "$@" 2>&1 | tee "$log"
+  code=${PIPESTATUS[0]}
+  set -e
+  if [ "$code" = 124 ] || [ "$code" = 137 ]; then
+    echo "ros2: $(basename "$1") did not finish within $LIMIT_S s: killed" | tee -a "$log" >&2
+  fi
+  return 0
+}
 
 peer() { # peer LOGNAME SCRIPT [ARGS...]; sets PEER_PID
   local name=$1; shift
   "$PY" "$HERE/peers/$1" "${@:2}" > "$LOGS/$name.log" 2>&1 &
   PEER_PID=$!
   PIDS+=("$PEER_PID")
+  NAMES+=("$name")
 }
 peer nav2 fake_nav2.py navigate_to_pose
 peer nav2_crash fake_nav2.py crash/navigate_to_pose; CRASH_PID=$PEER_PID
@@ -41,7 +72,6 @@ peer map map_publisher.py
 peer pose pose_publisher.py
 peer detections detection_publisher.py
 peer status status_listener.py "$LOGS/status.txt"
-NAMES=(nav2 nav2_crash nav2_stop map pose detections status)
 
 for _ in $(seq 300); do
   ready=0
@@ -63,11 +93,11 @@ echo "ros2: ${#NAMES[@]} rclpy peers up on domain $DOMAIN (loopback-only namespa
 tests_ok=0
 ROOMTOUR_ROS_DOMAIN="$DOMAIN" ROOMTOUR_CRASH_PID="$CRASH_PID" ROOMTOUR_STOP_PID="$STOP_PID" \
 ROOMTOUR_NAV2_LOG="$LOGS/nav2.log" ROOMTOUR_STATUS_FILE="$LOGS/status.txt" \
-  "$TEST_BIN" --ignored --test-threads=${ROOMTOUR_TEST_THREADS:-1} 2>&1 | tee "$LOGS/tests.log" || true
+  limited "$LOGS/tests.log" "$TEST_BIN" --ignored --test-threads="${ROOMTOUR_TEST_THREADS:-1}"
 grep -q '^test result: ok' "$LOGS/tests.log" && tests_ok=1
 
 example_ok=0
-"$EXAMPLE_BIN" 1.0 0.5 0.0 --domain "$DOMAIN" > "$LOGS/example.log" 2>&1 || true
+timeout -k 10 60 "$EXAMPLE_BIN" 1.0 0.5 0.0 --domain "$DOMAIN" > "$LOGS/example.log" 2>&1 || true
 cat "$LOGS/example.log"
 feedbacks=$(grep -c '^feedback:' "$LOGS/example.log" || true)
 grep -q '^succeeded at (' "$LOGS/example.log" && [ "$feedbacks" -ge 1 ] && example_ok=1
@@ -76,9 +106,10 @@ grep -q '^succeeded at (' "$LOGS/example.log" && [ "$feedbacks" -ge 1 ] && examp
 # the adapter tests' peers are stopped first, so fewer participants share discovery.
 cleanup
 PIDS=()
+NAMES=()
 run_ok=0
 ROOMTOUR_ROS_DOMAIN="$DOMAIN" ROOMTOUR_ROS_PY="$PY" ROOMTOUR_ROS_PEERS="$HERE/peers" \
-  "$RUN_BIN" --ignored --test-threads=1 2>&1 | tee "$LOGS/run-tests.log" || true
+  limited "$LOGS/run-tests.log" "$RUN_BIN" --ignored --test-threads=1
 grep -q '^test result: ok' "$LOGS/run-tests.log" && run_ok=1
 
 count() { # count N LOG DEFAULT: field N (1 passed, 2 failed) of LOG's test result line

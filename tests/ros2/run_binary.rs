@@ -77,7 +77,16 @@ impl Drop for Peer {
     }
 }
 
-/// `roomtour run MISSION --nav ros2` on the test's domain and namespace, plus `extra`.
+/// A started roomtour, killed if the test fails before it ends.
+struct Running(Child);
+
+impl Drop for Running {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
 /// `roomtour run MISSION --nav ros2` in namespace `ns` on the test's ROS domain.
 fn roomtour_ros2(mission: &str, ns: &str) -> Command {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_roomtour"));
@@ -88,9 +97,52 @@ fn roomtour_ros2(mission: &str, ns: &str) -> Command {
     cmd
 }
 
+/// No run here takes a minute; a hung one fails the test instead of the whole CI run.
+const RUN_LIMIT: Duration = Duration::from_secs(120);
+
+/// Runs `roomtour_ros2(mission, ns)` plus `extra` to its end, killed after [`RUN_LIMIT`].
 fn run(mission: &str, ns: &str, extra: &[&str]) -> (Output, Duration) {
     let started = Instant::now();
-    let out = roomtour_ros2(mission, ns).args(extra).output().unwrap();
+    let mut child = roomtour_ros2(mission, ns)
+        .args(extra)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Drained on threads so a full pipe cannot stall roomtour.
+    let drain = |mut r: Box<dyn std::io::Read + Send>| {
+        std::thread::spawn(move || {
+            let mut buf = Vec::new();
+            let _ = r.read_to_end(&mut buf);
+            buf
+        })
+    };
+    let stdout = drain(Box::new(child.stdout.take().unwrap()));
+    let stderr = drain(Box::new(child.stderr.take().unwrap()));
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if started.elapsed() > RUN_LIMIT {
+            let _ = child.kill();
+            let status = child.wait().unwrap();
+            let out = Output {
+                status,
+                stdout: stdout.join().unwrap(),
+                stderr: stderr.join().unwrap(),
+            };
+            panic!(
+                "roomtour still running after {RUN_LIMIT:?}: killed\n{}",
+                text(&out)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let out = Output {
+        status,
+        stdout: stdout.join().unwrap(),
+        stderr: stderr.join().unwrap(),
+    };
     (out, started.elapsed())
 }
 
@@ -329,12 +381,15 @@ fn ctrl_c_cancels_the_running_nav2_goal_and_ends_the_mission() {
     // Slow goals (3 s each), so the Ctrl-C lands while one runs.
     let robot = nav2_robot(&dir, "/stopping", &["--step-s", "1.0"]);
     let report = dir.join("report.json");
-    let mut child = roomtour_ros2("missions/inspect-rooms.yaml", "/stopping")
-        .args(["--report", report.to_str().unwrap()])
-        .stdout(Stdio::null())
-        .stderr(std::fs::File::create(dir.join("roomtour.err")).unwrap())
-        .spawn()
-        .unwrap();
+    let mut child = Running(
+        roomtour_ros2("missions/inspect-rooms.yaml", "/stopping")
+            .args(["--report", report.to_str().unwrap()])
+            .stdout(Stdio::null())
+            .stderr(std::fs::File::create(dir.join("roomtour.err")).unwrap())
+            .spawn()
+            .unwrap(),
+    );
+    let child = &mut child.0;
     let start = Instant::now();
     while !robot.text().contains("GOAL 2 ") {
         assert!(
