@@ -55,7 +55,7 @@ pub(crate) fn label_components(width: usize, height: usize, mask: &[bool]) -> (V
     if n == 0 || mask.len() != n {
         return (labels, sizes);
     }
-    let (runs, row_start, mut sets) = connected_runs(width, height, |i| mask[i]);
+    let (runs, row_start, mut sets) = connected_runs(width, height, |_| (0, width), |i| mask[i]);
     // Ids in scan order of each component's first run, which holds its first cell.
     let mut id_of_root = vec![0u32; runs.len()];
     for r in 0..height {
@@ -84,10 +84,12 @@ pub(crate) type Run = (u32, u32);
 
 /// The runs of cells where `inside` is true, row by row ((start column, end column
 /// inclusive)), the index of each row's first run (and one past the last row's), and the
-/// union-find over runs that joins 8-connected runs of neighbouring rows.
+/// union-find over runs that joins 8-connected runs of neighbouring rows. Only columns
+/// `cols(row)` (start, end exclusive) of each row are looked at.
 pub(crate) fn connected_runs(
     w: usize,
     h: usize,
+    cols: impl Fn(usize) -> (usize, usize),
     inside: impl Fn(usize) -> bool,
 ) -> (Vec<Run>, Vec<usize>, DisjointSets) {
     let mut runs: Vec<Run> = Vec::new();
@@ -95,7 +97,7 @@ pub(crate) fn connected_runs(
     for r in 0..h {
         row_start.push(runs.len());
         let base = r * w;
-        let mut c = 0;
+        let (mut c, w) = cols(r);
         while c < w {
             if inside(base + c) {
                 let s = c;
@@ -144,7 +146,7 @@ pub(crate) struct Islands {
 /// Finds the islands of the cells where `free` is false (a `w × h` frame whose outer ring is
 /// not free) from runs of blocked cells, so the cost is one scan plus the number of runs.
 pub(crate) fn islands(w: usize, h: usize, free: &[bool]) -> Islands {
-    let (runs, row_start, mut sets) = connected_runs(w, h, |i| !free[i]);
+    let (runs, row_start, mut sets) = connected_runs(w, h, |_| (0, w), |i| !free[i]);
     // The first run of row 0 is the outer ring.
     let outer = if runs.is_empty() {
         u32::MAX

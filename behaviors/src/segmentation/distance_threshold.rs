@@ -47,7 +47,11 @@ pub(crate) fn seeds(
     if top == 0 {
         return vec![0; levels.len()];
     }
-    let tree = LevelTree::new(&frame.nb, levels, top);
+    let mut count = vec![0usize; top as usize + 1];
+    for &l in &levels {
+        count[l as usize] += 1;
+    }
+    let tree = LevelTree::new(&frame.nb, levels, &count, &frame.spans);
     let cell_area = resolution * resolution;
     let in_range = |area: u32| {
         let a = f64::from(area) * cell_area;

@@ -31,6 +31,10 @@ pub(crate) struct Frame {
     /// Non-free work cells with free map cells (pooling closed them); never set without
     /// pooling.
     pub partial: Vec<bool>,
+    /// Per frame row, the columns `lo..hi` that hold all its free cells (`lo == hi` for rows
+    /// without any). Most of a large frame can be walls and unknown outside: passes that only
+    /// concern free cells and their neighbours skip what lies outside the spans.
+    pub spans: Vec<(usize, usize)>,
     /// Index offsets of the 8 neighbours in ipa's order (-1,-1) (-1,0) (-1,1) (0,-1) (0,1)
     /// (1,-1) (1,0) (1,1) (row, column).
     pub nb: [isize; 8],
@@ -121,6 +125,14 @@ impl Frame {
                 }
             },
         );
+        let spans = free
+            .chunks_exact(w)
+            .map(|row| match row.iter().position(|&f| f) {
+                // A row with a first free cell also has a last one.
+                Some(lo) => (lo, row.iter().rposition(|&f| f).unwrap_or(lo) + 1),
+                None => (0, 0),
+            })
+            .collect();
         let wi = w as isize;
         Some(Frame {
             w,
@@ -131,8 +143,18 @@ impl Frame {
             row0: r0,
             free,
             partial,
+            spans,
             nb: [-wi - 1, -wi, -wi + 1, -1, 1, wi - 1, wi, wi + 1],
         })
+    }
+
+    /// The cell index ranges of the rows' spans, in order: every free cell lies in one.
+    pub(crate) fn span_ranges(&self) -> impl Iterator<Item = std::ops::Range<usize>> + Clone + '_ {
+        let w = self.w;
+        self.spans
+            .iter()
+            .enumerate()
+            .map(move |(r, &(lo, hi))| r * w + lo..r * w + hi)
     }
 
     /// A map cell (column, row) of frame cell `i` (which must not be padding): the middle of

@@ -6,6 +6,11 @@
 /// No node.
 pub(crate) const NONE: u32 = u32::MAX;
 
+/// Slots at or above this hold a node (`BASE + node`); below it, a cell's own level (not
+/// flooded yet, or level 0). Nodes and cells stay below `BASE`: frames are limited to far
+/// fewer than 2^30 cells.
+const BASE: u32 = 1 << 30;
+
 /// Marks a slot that holds a component (its cell's level is being flooded), not a node.
 const FLOODING: u32 = 1 << 31;
 
@@ -22,27 +27,35 @@ pub(crate) struct Node {
 pub(crate) struct LevelTree {
     /// All regions.
     pub nodes: Vec<Node>,
-    /// Per cell, the region of the cell's own level (`NONE` for level 0).
-    pub entry: Vec<u32>,
+    /// Per cell, `BASE +` the region of the cell's own level, or 0 for level 0 (read it
+    /// through [`LevelTree::paint`]).
+    entry: Vec<u32>,
     /// A buffer with room for a `u32` per cell that the tree no longer needs.
     pub spare: Vec<u32>,
+    /// The rows' spans of cells with a level.
+    spans: Vec<(usize, usize)>,
 }
 
 impl LevelTree {
     /// Builds the tree of `levels` (a padded frame: cells with level > 0 are never on the outer
-    /// ring) with 8-neighbour offsets `nb`. The levels' memory becomes [`LevelTree::entry`]:
-    /// a new process pays for every fresh page, so buffers are reused where they can be.
+    /// ring, and lie inside their row's span of `spans`, columns `lo..hi` per row) with
+    /// 8-neighbour offsets `nb`; `count[l]` is the number of cells of level `l` ≥ 1, and the
+    /// highest level is `count.len() - 1`. The levels' memory becomes the tree's entries: a
+    /// new process pays for every fresh page, so buffers are reused where they can be.
     ///
     /// The union-find runs over components, not cells: a component is born at the first cell
-    /// that has no flooded neighbour, and every cell keeps one slot: its component while its
-    /// own level is being flooded, its region (node) afterwards.
-    pub(crate) fn new(nb: &[isize; 8], levels: Vec<u32>, max_level: u32) -> LevelTree {
+    /// that has no flooded neighbour, and every cell keeps one slot: its level until it is
+    /// flooded, its component while its own level is being flooded, its region (node)
+    /// afterwards. Levels are below [`BASE`], so no pass has to clear the slots first.
+    pub(crate) fn new(
+        nb: &[isize; 8],
+        levels: Vec<u32>,
+        count: &[usize],
+        spans: &[(usize, usize)],
+    ) -> LevelTree {
         let n = levels.len();
-        let top = max_level as usize;
-        let mut count = vec![0usize; top + 2];
-        for &l in &levels {
-            count[(l as usize).min(top)] += 1;
-        }
+        let top = count.len().saturating_sub(1);
+        let w = n / spans.len().max(1);
         let mut start = vec![0usize; top + 2];
         let mut acc = 0;
         for k in (1..=top).rev() {
@@ -54,17 +67,19 @@ impl LevelTree {
         let mut order = Vec::with_capacity(n);
         order.resize(acc, 0u32);
         let mut fill = start.clone();
-        for (i, &l) in levels.iter().enumerate() {
-            let k = (l as usize).min(top);
-            if k >= 1 {
-                order[fill[k]] = i as u32;
-                fill[k] += 1;
+        for (r, &(lo, hi)) in spans.iter().enumerate() {
+            for i in r * w + lo..r * w + hi {
+                let k = levels[i] as usize;
+                if k != 0 {
+                    order[fill[k]] = i as u32;
+                    fill[k] += 1;
+                }
             }
         }
         drop(fill);
-        // The levels are no longer read: their memory holds the slots.
+        // From here on a level is only read as "not flooded yet": the levels' memory holds
+        // the slots.
         let mut slot = levels;
-        slot.fill(NONE);
         let mut comps = Components::default();
         // Per node, a component it belongs to (to find its region one level lower).
         let mut node_comp: Vec<u32> = Vec::new();
@@ -72,24 +87,35 @@ impl LevelTree {
         let mut live: Vec<u32> = Vec::new();
         let mut nodes: Vec<Node> = Vec::new();
         let mut prev_level: Vec<u32> = Vec::new(); // nodes of the level above
+        // The neighbours a cell has that its left neighbour does not: (-1,1), (0,1), (1,1).
+        debug_assert_eq!(nb[4], 1, "neighbours in ipa's order");
+        let fresh = [nb[2], nb[4], nb[7]];
         for k in (1..=top).rev() {
             let cells = &order[start[k]..start[k] + count[k]];
+            // The previous cell of this level and its component's root.
+            let mut prev = (usize::MAX, NONE);
             for &p in cells {
                 let pu = p as usize;
-                let mut root = NONE;
+                // A cell right after the previous one (a run along a row) is in its component,
+                // which already holds every neighbour they share: only the fresh ones remain.
+                let (mut root, offsets) = if prev.0.wrapping_add(1) == pu {
+                    (prev.1, &fresh[..])
+                } else {
+                    (NONE, &nb[..])
+                };
                 let mut seen = NONE;
-                for &o in nb {
+                for &o in offsets {
                     let j = pu.wrapping_add_signed(o);
                     let s = slot[j];
                     // Neighbours usually share one slot value: one find for all of them.
-                    if s == NONE || s == seen {
+                    if s < BASE || s == seen {
                         continue;
                     }
                     seen = s;
                     let comp = if s & FLOODING != 0 {
                         s & !FLOODING
                     } else {
-                        node_comp[s as usize]
+                        node_comp[(s - BASE) as usize]
                     };
                     let r = comps.find(comp);
                     root = if root == NONE {
@@ -106,6 +132,7 @@ impl LevelTree {
                     comps.size[root as usize] += 1;
                 }
                 slot[pu] = root | FLOODING;
+                prev = (pu, root);
             }
             if cells.is_empty() && prev_level.is_empty() {
                 continue;
@@ -126,7 +153,7 @@ impl LevelTree {
             }
             for &p in cells {
                 let root = comps.find(slot[p as usize] & !FLOODING);
-                slot[p as usize] = node_of_root[root as usize];
+                slot[p as usize] = BASE + node_of_root[root as usize];
             }
             prev_level.clear();
             prev_level.extend(first..nodes.len() as u32);
@@ -135,6 +162,7 @@ impl LevelTree {
             nodes,
             entry: slot,
             spare: order,
+            spans: spans.to_vec(),
         }
     }
 
@@ -142,8 +170,16 @@ impl LevelTree {
     /// the spare buffer.
     pub(crate) fn paint(self, owner: &[u32]) -> (Vec<u32>, Vec<u32>) {
         let mut labels = self.entry;
-        for e in &mut labels {
-            *e = if *e == NONE { 0 } else { owner[*e as usize] };
+        // Outside the spans every slot holds level 0, which is already the label 0.
+        let w = labels.len() / self.spans.len().max(1);
+        for (r, &(lo, hi)) in self.spans.iter().enumerate() {
+            for e in &mut labels[r * w + lo..r * w + hi] {
+                *e = if *e < BASE {
+                    0
+                } else {
+                    owner[(*e - BASE) as usize]
+                };
+            }
         }
         (labels, self.spare)
     }

@@ -243,12 +243,13 @@ pub fn segment_timed(
     let cells_of = |m2: f64| (m2 / (work_res * work_res)).ceil() as u64;
     let (labels, count, spare) = match method {
         Method::Morphological => {
-            let (mut labels, u32s) = morphological::seeds(&frame, res, &params.morphological);
-            laps.lap("seeds");
-            let bools = wavefront::grow(&frame.nb, &frame.free, &mut labels);
+            let (mut labels, u32s) =
+                morphological::seeds(&frame, res, &params.morphological, &mut laps);
+            laps.lap("paint");
+            let bools = wavefront::grow(&frame.nb, frame.span_ranges(), &frame.free, &mut labels);
             laps.lap("grow");
             let min_pocket = params.morphological.lower_m2 / (res * res);
-            let count = pockets_to_rooms(frame.w, frame.h, &frame.free, &mut labels, min_pocket);
+            let count = pockets_to_rooms(&frame, &frame.free, &mut labels, min_pocket);
             (labels, count, Spare { u32s, bools })
         }
         Method::DistanceTree | Method::Distance | Method::Voronoi => {
@@ -334,7 +335,7 @@ fn distance_labels(
     let mut labels = match method {
         Method::Distance => {
             let mut seeds = distance_threshold::seeds(frame, &open, &d2, res, &params.distance);
-            wavefront::grow(&frame.nb, &open, &mut seeds);
+            wavefront::grow(&frame.nb, frame.span_ranges(), &open, &mut seeds);
             seeds
         }
         Method::Voronoi => voronoi::regions(frame, &open, &d2, res, &params.voronoi),
@@ -342,7 +343,7 @@ fn distance_labels(
     };
     laps.lap("regions");
     let min_pocket = params.min_room_m2 / (res * res);
-    let count = pockets_to_rooms(frame.w, frame.h, &open, &mut labels, min_pocket);
+    let count = pockets_to_rooms(frame, &open, &mut labels, min_pocket);
     let rules = merge::MergeRules {
         min_cells: cells_of(params.min_room_m2),
         min_isolated_cells: cells_of(params.min_isolated_m2),
@@ -364,7 +365,7 @@ fn distance_labels(
     laps.lap("merge");
     absorb_enclosed_obstacles(frame, &islands, &open, &d2, &mut labels, count);
     // Regions that are only furniture (islands with no free cell) cannot be rooms.
-    let count = drop_rooms_without_free_cells(&frame.free, &mut labels, count);
+    let count = drop_rooms_without_free_cells(frame, &mut labels, count);
     (
         labels,
         count,
@@ -375,20 +376,26 @@ fn distance_labels(
     )
 }
 
-/// Labels the free pockets that no room reached: each 8-connected pocket of more than
-/// `min_cells` cells becomes a room, smaller ones stay 0. Returns the number of labels, after
-/// renumbering all labels 1.. in order of first appearance.
-fn pockets_to_rooms(w: usize, h: usize, free: &[bool], labels: &mut [u32], min_cells: f64) -> u32 {
+/// Labels the pockets of `open` cells (all inside the frame's spans) that no room reached:
+/// each 8-connected pocket of more than `min_cells` cells becomes a room, smaller ones stay 0.
+/// Returns the number of labels, after renumbering all labels 1.. in order of first
+/// appearance.
+fn pockets_to_rooms(frame: &Frame, open: &[bool], labels: &mut [u32], min_cells: f64) -> u32 {
+    let (w, h) = (frame.w, frame.h);
     // The pockets' runs, found without a mask of their own.
     let (runs, row_start, mut sets) =
-        components::connected_runs(w, h, |i| free[i] && labels[i] == 0);
+        components::connected_runs(w, h, |r| frame.spans[r], |i| open[i] && labels[i] == 0);
     if !runs.is_empty() {
         let mut size = vec![0u64; runs.len()];
         for (k, &(s, e)) in runs.iter().enumerate() {
             size[sets.find(k as u32) as usize] += u64::from(e - s + 1);
         }
         // New labels above the existing ones, in scan order of each pocket's first run.
-        let mut next = labels.iter().copied().max().unwrap_or(0);
+        let mut next = frame
+            .span_ranges()
+            .filter_map(|cells| labels[cells].iter().copied().max())
+            .max()
+            .unwrap_or(0);
         let mut id_of_root = vec![0u32; runs.len()];
         for r in 0..h {
             let row_runs = row_start[r]..row_start[r + 1];
@@ -411,21 +418,28 @@ fn pockets_to_rooms(w: usize, h: usize, free: &[bool], labels: &mut [u32], min_c
             }
         }
     }
-    renumber(labels)
+    renumber(frame, labels)
 }
 
-/// Renumbers labels 1.. in order of first appearance; returns the count.
-fn renumber(labels: &mut [u32]) -> u32 {
-    let max = labels.iter().copied().max().unwrap_or(0) as usize;
+/// Renumbers labels (all inside the frame's spans) 1.. in order of first appearance; returns
+/// the count.
+fn renumber(frame: &Frame, labels: &mut [u32]) -> u32 {
+    let max = frame
+        .span_ranges()
+        .filter_map(|cells| labels[cells].iter().copied().max())
+        .max()
+        .unwrap_or(0) as usize;
     let mut map = vec![0u32; max + 1];
     let mut next = 0;
-    for l in labels.iter_mut() {
-        if *l != 0 {
-            if map[*l as usize] == 0 {
-                next += 1;
-                map[*l as usize] = next;
+    for cells in frame.span_ranges() {
+        for l in &mut labels[cells] {
+            if *l != 0 {
+                if map[*l as usize] == 0 {
+                    next += 1;
+                    map[*l as usize] = next;
+                }
+                *l = map[*l as usize];
             }
-            *l = map[*l as usize];
         }
     }
     next
@@ -478,9 +492,9 @@ fn absorb_enclosed_obstacles(
 }
 
 /// Clears labels that cover no free cell and renumbers; returns the count.
-fn drop_rooms_without_free_cells(free: &[bool], labels: &mut [u32], count: u32) -> u32 {
+fn drop_rooms_without_free_cells(frame: &Frame, labels: &mut [u32], count: u32) -> u32 {
     let mut has_free = vec![false; count as usize + 1];
-    for (l, f) in labels.iter().zip(free) {
+    for (l, f) in labels.iter().zip(&frame.free) {
         if *f {
             has_free[*l as usize] = true;
         }
@@ -495,5 +509,5 @@ fn drop_rooms_without_free_cells(free: &[bool], labels: &mut [u32], count: u32) 
             *l = 0;
         }
     }
-    renumber(labels)
+    renumber(frame, labels)
 }

@@ -23,6 +23,7 @@
 
 use super::frame::Frame;
 use super::level_tree::{LevelTree, NONE};
+use super::phases::Laps;
 
 /// Parameters of the morphological method.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -45,53 +46,94 @@ impl Default for MorphologicalParams {
     }
 }
 
-/// Chessboard distance from each cell of a padded frame to the nearest obstacle (a non-free
-/// cell that is not padding), capped at `cap`: the padding counts as free, as the outside of
-/// the image does for OpenCV's erosion (the image edge does not erode).
+/// The erosion levels of a padded frame: per free cell, the number of 3×3 erosion passes it
+/// survives (its chessboard distance to the nearest obstacle minus one), capped at `passes`;
+/// 0 on every other cell. Also the number of cells per level (index 0 unused). The padding
+/// counts as free, as the outside of the image does for OpenCV's erosion (the image edge does
+/// not erode).
 ///
 /// Two chamfer sweeps with unit steps, which are exact for the chessboard metric on a
-/// rectangle. The padding ring itself keeps `cap`: a shortest chessboard path between two cells
-/// inside the ring never needs to leave the rectangle they span.
-pub(crate) fn chessboard_distance(frame: &Frame, cap: u32) -> Vec<u32> {
+/// rectangle, each row swept only over its span of free cells: outside it every cell is an
+/// obstacle (0) or the padding ring, which keeps the cap during the sweeps — a shortest
+/// chessboard path between two cells inside the ring never needs to leave the rectangle they
+/// span. A row's levels are taken from its distances as soon as the backward sweep no longer
+/// reads them (one row later), while the row is still in cache.
+pub(crate) fn erosion_levels(frame: &Frame, passes: u32) -> (Vec<u32>, Vec<usize>) {
     let (w, h) = (frame.w, frame.h);
-    // Free cells and the padding ring start at `cap`, obstacles at 0.
-    // Room for the image's labels: this memory ends up holding them (see `Frame::unpad`).
-    let mut d: Vec<u32> = Vec::with_capacity((w * h).max(frame.image_cells));
-    d.extend(frame.free.iter().map(|&f| if f { cap } else { 0 }));
+    let cap = passes.saturating_add(1);
+    let mut count = vec![0usize; passes as usize + 1];
+    // Zeroed: the obstacles' distance, and pages outside the spans are never touched. Room for
+    // the image's labels: this memory ends up holding them (see `Frame::unpad`).
+    let mut d = vec![0u32; (w * h).max(frame.image_cells)];
+    d.truncate(w * h);
     if w < 3 || h < 3 {
-        d.fill(cap);
-        return d;
+        return (d, count);
     }
+    // Free cells and the padding ring start at `cap`.
     d[..w].fill(cap);
     d[(h - 1) * w..].fill(cap);
-    for row in d.chunks_exact_mut(w) {
+    for (r, row) in d.chunks_exact_mut(w).enumerate() {
         row[0] = cap;
         row[w - 1] = cap;
+        let (lo, hi) = frame.spans[r];
+        for (x, &f) in row[lo..hi]
+            .iter_mut()
+            .zip(&frame.free[r * w + lo..r * w + hi])
+        {
+            if f {
+                *x = cap;
+            }
+        }
     }
     // Per row: the smallest of the three cells above (or below) plus one, then the sweep along
-    // the row. Obstacles stay 0 because every step only lowers values.
+    // the span, starting from the obstacle or ring cell before it. Obstacles stay 0 because
+    // every step only lowers values.
     let mut near = vec![0u32; w];
     for r in 1..h - 1 {
+        let (lo, hi) = frame.spans[r];
+        if lo == hi {
+            continue;
+        }
         let (above, rest) = d[(r - 1) * w..(r + 1) * w].split_at_mut(w);
-        for c in 1..w - 1 {
+        for c in lo..hi {
             near[c] = above[c - 1]
                 .min(above[c])
                 .min(above[c + 1])
                 .saturating_add(1);
         }
-        sweep_right(&mut rest[..w - 1], &near[..w - 1]);
+        sweep_right(&mut rest[lo - 1..hi], &near[lo - 1..hi]);
     }
-    for r in (1..h - 1).rev() {
-        let (row, below) = d[r * w..(r + 2) * w].split_at_mut(w);
-        for c in 1..w - 1 {
-            near[c] = below[c - 1]
-                .min(below[c])
-                .min(below[c + 1])
-                .saturating_add(1);
+    // The ring's levels are 0; its cap is only read by the sweeps.
+    let mut take_levels = |row: &mut [u32], (lo, hi): (usize, usize)| {
+        for x in &mut row[lo..hi] {
+            *x = x.saturating_sub(1);
+            if *x != 0 {
+                count[*x as usize] += 1;
+            }
         }
-        sweep_left(&mut row[1..], &near[1..]);
+    };
+    for r in (1..h - 1).rev() {
+        let (lo, hi) = frame.spans[r];
+        let (row, below) = d[r * w..(r + 2) * w].split_at_mut(w);
+        if lo < hi {
+            for c in lo..hi {
+                near[c] = below[c - 1]
+                    .min(below[c])
+                    .min(below[c + 1])
+                    .saturating_add(1);
+            }
+            sweep_left(&mut row[lo..=hi], &near[lo..=hi]);
+        }
+        take_levels(below, frame.spans[r + 1]);
     }
-    d
+    take_levels(&mut d[w..2 * w], frame.spans[1]);
+    d[..w].fill(0);
+    d[(h - 1) * w..].fill(0);
+    for row in d.chunks_exact_mut(w) {
+        row[0] = 0;
+        row[w - 1] = 0;
+    }
+    (d, count)
 }
 
 /// `row[c] = min(row[c], near[c], row[c - 1] + 1)` for c = 1.. in order: as `c + min over
@@ -128,19 +170,14 @@ pub(crate) fn seeds(
     frame: &Frame,
     resolution: f64,
     params: &MorphologicalParams,
+    laps: &mut Laps,
 ) -> (Vec<u32>, Vec<u32>) {
     let passes = params.passes.max(1);
     let cell_area = resolution * resolution;
-    let mut levels = chessboard_distance(frame, passes.saturating_add(1));
-    // Level of a free cell: the last pass it survives (0: eroded by the first pass).
-    for (l, &f) in levels.iter_mut().zip(&frame.free) {
-        *l = if f {
-            l.saturating_sub(1).min(passes)
-        } else {
-            0
-        };
-    }
-    let tree = LevelTree::new(&frame.nb, levels, passes);
+    let (levels, count) = erosion_levels(frame, passes);
+    laps.lap("chessboard");
+    let tree = LevelTree::new(&frame.nb, levels, &count, &frame.spans);
+    laps.lap("tree");
     // Top-down (pass 1 first): a region is saved if in range and no ancestor was saved.
     // Parents are created after their children, so walking the nodes backwards visits every
     // parent first. `owner` holds the seed id of the region or of its saved ancestor.
@@ -171,6 +208,7 @@ mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
     use super::*;
     use proptest::prelude::*;
+    use roomtour_core::grid::{Cell, OccupancyGrid};
 
     proptest! {
         #[test]
@@ -196,40 +234,62 @@ mod tests {
         }
     }
 
-    #[test]
-    fn chessboard_distance_matches_brute_force() {
-        let g = {
-            let (w, h) = (23, 17);
-            let cells = (0..w * h)
-                .map(|i| {
-                    let (c, r) = (i % w, i / w);
-                    if (c * 7 + r * 3) % 11 == 0 || (c, r) == (5, 5) {
-                        roomtour_core::grid::Cell::Occupied
-                    } else {
-                        roomtour_core::grid::Cell::Free
-                    }
-                })
-                .collect();
-            roomtour_core::grid::OccupancyGrid::from_cells(w, h, cells, 0.05, Default::default())
-                .unwrap()
-        };
-        let frame = Frame::new(&g, 1).unwrap();
-        let cap = 9;
-        let d = chessboard_distance(&frame, cap);
+    /// A `w × h` grid whose cell (column, row) is free where `free` says so.
+    fn grid(w: usize, h: usize, free: impl Fn(usize, usize) -> bool) -> OccupancyGrid {
+        let cells = (0..w * h)
+            .map(|i| {
+                if free(i % w, i / w) {
+                    Cell::Free
+                } else {
+                    Cell::Occupied
+                }
+            })
+            .collect();
+        OccupancyGrid::from_cells(w, h, cells, 0.05, Default::default()).unwrap()
+    }
+
+    /// The levels by brute force: the chessboard distance of each free cell to the nearest
+    /// non-free cell inside the padding ring, capped at `passes + 1`, minus one.
+    fn brute_levels(frame: &Frame, passes: u32) -> Vec<u32> {
         let (w, h) = (frame.w, frame.h);
+        let mut want = vec![0u32; w * h];
         for r in 1..h - 1 {
             for c in 1..w - 1 {
-                // Obstacles are the non-free cells inside the ring.
-                let mut best = cap;
+                if !frame.free[r * w + c] {
+                    continue;
+                }
+                let mut best = passes + 1;
                 for rr in 1..h - 1 {
                     for cc in 1..w - 1 {
                         if !frame.free[rr * w + cc] {
-                            let k = r.abs_diff(rr).max(c.abs_diff(cc)) as u32;
-                            best = best.min(k);
+                            best = best.min(r.abs_diff(rr).max(c.abs_diff(cc)) as u32);
                         }
                     }
                 }
-                assert_eq!(d[r * w + c], best, "({c}, {r})");
+                want[r * w + c] = best - 1;
+            }
+        }
+        want
+    }
+
+    #[test]
+    fn erosion_levels_match_brute_force() {
+        let scattered = grid(23, 17, |c, r| (c * 7 + r * 3) % 11 != 0 && (c, r) != (5, 5));
+        // An L-shaped building in a large non-free margin: rows with short spans, rows with
+        // none, and free cells on the image edge (the edge does not erode).
+        let l_shape = grid(40, 30, |c, r| {
+            (c < 12 && r > 3) || (r > 20 && r < 27 && c < 35) || (c == 30 && r == 2)
+        });
+        for g in [scattered, l_shape] {
+            let frame = Frame::new(&g, 1).unwrap();
+            for passes in [1, 3, 8, 73] {
+                let (levels, count) = erosion_levels(&frame, passes);
+                let want = brute_levels(&frame, passes);
+                assert_eq!(levels, want, "passes {passes}");
+                for (l, &n) in count.iter().enumerate().skip(1) {
+                    let k = want.iter().filter(|&&x| x as usize == l).count();
+                    assert_eq!(n, k, "level {l} of {passes}");
+                }
             }
         }
     }

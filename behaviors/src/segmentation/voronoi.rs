@@ -76,7 +76,7 @@ pub(crate) fn regions(
     let cut = critical::separation_cells(frame, open, d2, &ridge, resolution, params);
     let mask: Vec<bool> = open.iter().zip(&cut).map(|(&o, &c)| o && !c).collect();
     let (mut labels, _) = components::label_components(frame.w, frame.h, &mask);
-    wavefront::grow(&frame.nb, open, &mut labels);
+    wavefront::grow(&frame.nb, frame.span_ranges(), open, &mut labels);
     labels
 }
 

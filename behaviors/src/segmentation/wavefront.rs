@@ -6,20 +6,32 @@
 //! (0,-1), (0,1), (1,-1), (1,0), (1,1) (row, column). Unlike ipa's sweep, the one-cell image
 //! border is grown as well.
 
+use std::ops::Range;
+
 /// Grows `labels` (0 = unlabelled) over the cells where `free` is true, in a padded frame
-/// (no free cell on the outer ring) with neighbour offsets `nb`. Cells that no label reaches
-/// keep 0. Returns its scratch buffer (a `bool` per cell), for reuse.
-pub(crate) fn grow(nb: &[isize; 8], free: &[bool], labels: &mut [u32]) -> Vec<bool> {
+/// (no free cell on the outer ring) with neighbour offsets `nb`; every free cell lies in one
+/// of the index ranges `spans`. Cells that no label reaches keep 0. Returns its scratch buffer
+/// (a `bool` per cell), for reuse.
+pub(crate) fn grow<S>(nb: &[isize; 8], spans: S, free: &[bool], labels: &mut [u32]) -> Vec<bool>
+where
+    S: Iterator<Item = Range<usize>> + Clone,
+{
     // Free cells that no label has and no layer holds yet: one array to test per neighbour.
-    let mut open: Vec<bool> = free
-        .iter()
-        .zip(labels.iter())
-        .map(|(&f, &l)| f & (l == 0))
-        .collect();
+    let mut open = vec![false; free.len()];
+    for cells in spans.clone() {
+        let (open, free, labels) = (
+            &mut open[cells.clone()],
+            &free[cells.clone()],
+            &labels[cells],
+        );
+        for ((o, &f), &l) in open.iter_mut().zip(free).zip(labels) {
+            *o = f & (l == 0);
+        }
+    }
     let mut frontier: Vec<u32> = Vec::new();
-    for (i, (&l, &f)) in labels.iter().zip(free).enumerate() {
+    for i in spans.flatten() {
         // Only labelled free cells with an open neighbour can spread.
-        if l != 0 && f && nb.iter().any(|&o| open[i.wrapping_add_signed(o)]) {
+        if labels[i] != 0 && free[i] && nb.iter().any(|&o| open[i.wrapping_add_signed(o)]) {
             frontier.push(i as u32);
         }
     }
@@ -113,7 +125,7 @@ mod tests {
                 })
                 .collect();
             let mut b = a.clone();
-            grow(&nb, &free, &mut a);
+            grow(&nb, std::iter::once(0..free.len()), &free, &mut a);
             sweep(w, &nb, &free, &mut b);
             assert_eq!(a, b);
         }
