@@ -68,8 +68,9 @@ impl LevelTree {
         order.resize(acc, 0u32);
         let mut fill = start.clone();
         for (r, &(lo, hi)) in spans.iter().enumerate() {
-            for i in r * w + lo..r * w + hi {
-                let k = levels[i] as usize;
+            let row = r * w + lo..r * w + hi;
+            for (i, &l) in row.clone().zip(&levels[row]) {
+                let k = l as usize;
                 if k != 0 {
                     order[fill[k]] = i as u32;
                     fill[k] += 1;
