@@ -110,10 +110,11 @@ fn column_pass(out: &mut [u32], width: usize, height: usize, open: &[bool], thre
 /// ties; `(0, usize::MAX)` for a label without open cells). Every run of open cells must carry
 /// one label. Like the maximum of [`squared_distance_open`] per label, but a run is skipped
 /// when no cell of it can beat its label's best so far (the column distances and the run's
-/// length bound it), which skips most of a room once its middle is passed. `buffer` is reused.
+/// length bound it), which skips most of a room once its middle is passed. Only the columns
+/// `spans[row]` (start, end exclusive) of each row can hold open cells. `buffer` is reused.
 pub(crate) fn deepest(
-    width: usize,
-    height: usize,
+    (width, height): (usize, usize),
+    spans: &[(usize, usize)],
     open: &[bool],
     labels: &[u32],
     k: usize,
@@ -124,16 +125,16 @@ pub(crate) fn deepest(
     let mut out = buffer;
     out.clear();
     out.resize(n, 0);
-    if n == 0 || open.len() != n || labels.len() != n {
+    if n == 0 || open.len() != n || labels.len() != n || spans.len() != height {
         return vec![(0, NONE); k];
     }
-    deepest_on(width, height, open, labels, k, out, bands::threads(n))
+    deepest_on((width, height), spans, open, labels, k, out, bands::threads(n))
 }
 
 /// [`deepest`] on `threads` threads.
 fn deepest_on(
-    width: usize,
-    height: usize,
+    (width, height): (usize, usize),
+    spans: &[(usize, usize)],
     open: &[bool],
     labels: &[u32],
     k: usize,
@@ -148,15 +149,15 @@ fn deepest_on(
         let mut best: Vec<(u32, usize)> = vec![(0, NONE); k];
         for (j, row) in band.chunks_exact_mut(width).enumerate() {
             let base = (first + j) * width;
-            let mut c = 0;
-            while c < width {
+            let (mut c, end) = spans[first + j];
+            while c < end {
                 if row[c] == 0 {
                     c += 1;
                     continue;
                 }
                 let start = c;
                 let mut tallest = 0;
-                while c < width && row[c] != 0 {
+                while c < end && row[c] != 0 {
                     tallest = tallest.max(row[c]);
                     c += 1;
                 }
@@ -333,10 +334,22 @@ mod tests {
                     want[l] = (x, i);
                 }
             }
-            assert_eq!(deepest(w, h, &open, &labels, 5, Vec::new()), want);
-            for threads in 2..5 {
-                let got = deepest_on(w, h, &open, &labels, 5, vec![0; w * h], threads);
-                assert_eq!(got, want);
+            // Rows' spans: all columns, or only those with open cells.
+            let all = vec![(0, w); h];
+            let tight: Vec<(usize, usize)> = open
+                .chunks_exact(w)
+                .map(|row| match row.iter().position(|&o| o) {
+                    Some(lo) => (lo, row.iter().rposition(|&o| o).unwrap_or(lo) + 1),
+                    None => (0, 0),
+                })
+                .collect();
+            for spans in [&all, &tight] {
+                assert_eq!(deepest((w, h), spans, &open, &labels, 5, Vec::new()), want);
+                for threads in 2..5 {
+                    let got =
+                        deepest_on((w, h), spans, &open, &labels, 5, vec![0; w * h], threads);
+                    assert_eq!(got, want);
+                }
             }
         }
     }

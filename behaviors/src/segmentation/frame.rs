@@ -127,9 +127,9 @@ impl Frame {
         );
         let spans = free
             .chunks_exact(w)
-            .map(|row| match row.iter().position(|&f| f) {
+            .map(|row| match first_where(row, |&f| f) {
                 // A row with a first free cell also has a last one.
-                Some(lo) => (lo, row.iter().rposition(|&f| f).unwrap_or(lo) + 1),
+                Some(lo) => (lo, last_where(row, |&f| f).unwrap_or(lo) + 1),
                 None => (0, 0),
             })
             .collect();
@@ -294,23 +294,33 @@ const SCAN: usize = 64;
 
 /// The index of the first free cell of `row`.
 fn first_free(row: &[Cell]) -> Option<usize> {
+    first_where(row, |c| c.is_free())
+}
+
+/// The index of the last free cell of `row`.
+fn last_free(row: &[Cell]) -> Option<usize> {
+    last_where(row, |c| c.is_free())
+}
+
+/// The index of the first element of `row` where `is` holds.
+fn first_where<T>(row: &[T], is: impl Fn(&T) -> bool + Copy) -> Option<usize> {
     let mut base = 0;
     for chunk in row.chunks(SCAN) {
-        if chunk.iter().fold(false, |any, c| any | c.is_free()) {
-            return chunk.iter().position(|c| c.is_free()).map(|k| base + k);
+        if chunk.iter().fold(false, |any, c| any | is(c)) {
+            return chunk.iter().position(is).map(|k| base + k);
         }
         base += chunk.len();
     }
     None
 }
 
-/// The index of the last free cell of `row`.
-fn last_free(row: &[Cell]) -> Option<usize> {
+/// The index of the last element of `row` where `is` holds.
+fn last_where<T>(row: &[T], is: impl Fn(&T) -> bool + Copy) -> Option<usize> {
     let mut end = row.len();
     for chunk in row.rchunks(SCAN) {
         end -= chunk.len();
-        if chunk.iter().fold(false, |any, c| any | c.is_free()) {
-            return chunk.iter().rposition(|c| c.is_free()).map(|k| end + k);
+        if chunk.iter().fold(false, |any, c| any | is(c)) {
+            return chunk.iter().rposition(is).map(|k| end + k);
         }
     }
     None

@@ -218,11 +218,12 @@ fn tally(
         let down = &labels[(fr + 1) * w..(fr + 2) * w];
         let top = (fr - 1) * f + frame.row0;
         let rows = (top, (top + f).min(gh));
-        let mut c = 1;
-        while c < w - 1 {
+        // Labels lie inside the row's span (free cells, and obstacles enclosed by them).
+        let (mut c, end) = frame.spans[fr];
+        while c < end {
             let l = row[c];
             let s = c;
-            while c < w - 1 && row[c] == l {
+            while c < end && row[c] == l {
                 c += 1;
             }
             if l == 0 {
@@ -286,7 +287,8 @@ fn centres(
             let up = &labels[(fr - 1) * w..fr * w];
             let down = &labels[(fr + 1) * w..(fr + 2) * w];
             let free = &frame.free[fr * w..(fr + 1) * w];
-            for c in 1..w - 1 {
+            let (lo, hi) = frame.spans[fr];
+            for c in lo..hi {
                 let l = row[c];
                 ins[c] = free[c]
                     & (l != 0)
@@ -297,7 +299,7 @@ fn centres(
             }
         }
     });
-    let best = edt::deepest(w, h, &inside, labels, k, spare.u32s);
+    let best = edt::deepest((w, h), &frame.spans, &inside, labels, k, spare.u32s);
     // Every room has free cells (labels only spread from free cells), so a room without an
     // inside cell (rare: a room one or two cells wide) falls back to its first free cell.
     let mut first_free = vec![NONE; k];
