@@ -46,8 +46,9 @@ fn squared_distance_on(
     mut out: Vec<u32>,
 ) -> Vec<u32> {
     let n = width * height;
-    // Every cell is written by the column pass; the zeros only matter for bad input.
-    out.clear();
+    // Every cell is written by the column pass: the buffer's old values can stay (no pass to
+    // clear them); the zeros of a grown buffer only matter for bad input.
+    out.truncate(n);
     out.resize(n, 0);
     if n == 0 || open.len() != n {
         return out;
@@ -123,12 +124,21 @@ pub(crate) fn deepest(
     const NONE: usize = usize::MAX;
     let n = width * height;
     let mut out = buffer;
-    out.clear();
+    // As in `squared_distance_on`: the column pass writes every cell.
+    out.truncate(n);
     out.resize(n, 0);
     if n == 0 || open.len() != n || labels.len() != n || spans.len() != height {
         return vec![(0, NONE); k];
     }
-    deepest_on((width, height), spans, open, labels, k, out, bands::threads(n))
+    deepest_on(
+        (width, height),
+        spans,
+        open,
+        labels,
+        k,
+        out,
+        bands::threads(n),
+    )
 }
 
 /// [`deepest`] on `threads` threads.
@@ -346,8 +356,7 @@ mod tests {
             for spans in [&all, &tight] {
                 assert_eq!(deepest((w, h), spans, &open, &labels, 5, Vec::new()), want);
                 for threads in 2..5 {
-                    let got =
-                        deepest_on((w, h), spans, &open, &labels, 5, vec![0; w * h], threads);
+                    let got = deepest_on((w, h), spans, &open, &labels, 5, vec![0; w * h], threads);
                     assert_eq!(got, want);
                 }
             }

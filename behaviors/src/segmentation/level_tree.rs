@@ -88,6 +88,9 @@ impl LevelTree {
         let mut live: Vec<u32> = Vec::new();
         let mut nodes: Vec<Node> = Vec::new();
         let mut prev_level: Vec<u32> = Vec::new(); // nodes of the level above
+        // The component root each cell of the level joined, in the level's order.
+        let mut roots: Vec<u32> =
+            Vec::with_capacity(count.iter().skip(1).copied().max().unwrap_or(0));
         // The neighbours a cell has that its left neighbour does not: (-1,1), (0,1), (1,1).
         debug_assert_eq!(nb[4], 1, "neighbours in ipa's order");
         let fresh = [nb[2], nb[4], nb[7]];
@@ -95,6 +98,7 @@ impl LevelTree {
             let cells = &order[start[k]..start[k] + count[k]];
             // The previous cell of this level and its component's root.
             let mut prev = (usize::MAX, NONE);
+            roots.clear();
             for &p in cells {
                 let pu = p as usize;
                 // A cell right after the previous one (a run along a row) is in its component,
@@ -133,6 +137,7 @@ impl LevelTree {
                     comps.size[root as usize] += 1;
                 }
                 slot[pu] = root | FLOODING;
+                roots.push(root);
                 prev = (pu, root);
             }
             if cells.is_empty() && prev_level.is_empty() {
@@ -152,8 +157,9 @@ impl LevelTree {
                 let root = comps.find(node_comp[child as usize]);
                 nodes[child as usize].parent = node_of_root[root as usize];
             }
-            for &p in cells {
-                let root = comps.find(slot[p as usize] & !FLOODING);
+            // From the cells' roots in order rather than from their slots: no scattered reads.
+            for (&p, &r) in cells.iter().zip(&roots) {
+                let root = comps.find(r);
                 slot[p as usize] = BASE + node_of_root[root as usize];
             }
             prev_level.clear();
