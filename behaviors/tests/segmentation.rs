@@ -242,6 +242,61 @@ fn free_space_touching_the_image_edge_is_segmented() {
     }
 }
 
+/// Checks that the labels of `whole` in the rectangle at (`ox`, `oy`) and those of `part`
+/// are the same partition: one-to-one, 0 to 0.
+fn assert_same_partition(whole: &Segmentation, (ox, oy): (usize, usize), part: &Segmentation) {
+    let mut there = std::collections::HashMap::new();
+    let mut back = std::collections::HashMap::new();
+    for r in 0..part.height {
+        for c in 0..part.width {
+            let (a, b) = (whole.label(c + ox, r + oy), part.label(c, r));
+            assert_eq!(
+                *there.entry(a).or_insert(b),
+                b,
+                "{:?} at ({c}, {r}) of the copy at ({ox}, {oy})",
+                part.method
+            );
+            assert_eq!(
+                *back.entry(b).or_insert(a),
+                a,
+                "{:?} at ({c}, {r}) of the copy at ({ox}, {oy})",
+                part.method
+            );
+        }
+    }
+    assert_eq!(there.get(&0).copied().unwrap_or(0), 0, "{:?}", part.method);
+}
+
+#[test]
+fn buildings_in_a_large_unknown_map_segment_as_on_their_own() {
+    // Two copies of the default building on the diagonal of a mostly unknown map: each row's
+    // free cells lie in one copy, and most of the map is outside every row's free span.
+    let b = building(&BuildingSpec::default()).unwrap();
+    let (bw, bh) = (b.grid.width(), b.grid.height());
+    // Even offsets between the copies: both fall on the work cells' 2 × 2 blocks alike.
+    let even = |x: usize| x + x % 2;
+    let corners = [(30, 12), (30 + even(bw + 60), 12 + even(bh + 28))];
+    let (w, h) = (2 * bw + 130, 2 * bh + 60);
+    let mut cells = vec![Cell::Unknown; w * h];
+    for &(ox, oy) in &corners {
+        for r in 0..bh {
+            for c in 0..bw {
+                cells[(r + oy) * w + c + ox] = b.grid.get(c, r).unwrap();
+            }
+        }
+    }
+    let grid = OccupancyGrid::from_cells(w, h, cells, 0.05, Default::default()).unwrap();
+    for method in Method::ALL {
+        let alone = segment(&b.grid, method);
+        let seg = segment(&grid, method);
+        assert_eq!(seg.rooms.len(), 2 * alone.rooms.len(), "{method:?}");
+        for &corner in &corners {
+            assert_same_partition(&seg, corner, &alone);
+        }
+        assert_room_facts(&grid, &seg);
+    }
+}
+
 #[test]
 fn label_png_holds_the_room_ids() {
     let b = building(&BuildingSpec::default()).unwrap();

@@ -444,6 +444,37 @@ mod tests {
     }
 
     #[test]
+    fn spans_are_the_tight_column_ranges_of_each_rows_free_cells() {
+        // Rows with one free cell, with free cells at both ends of a gap, and without any
+        // (padding rows, and a wall row across the building).
+        let g = grid(90, 40, |c, r| {
+            r != 20 && ((c > 3 && c < 9) || (r % 7 == 0 && c > 60 && c < 80) || (c, r) == (70, 3))
+        });
+        for factor in [1, 2, 3] {
+            let frame = Frame::new(&g, factor).unwrap();
+            assert_eq!(frame.spans.len(), frame.h);
+            for (r, &(lo, hi)) in frame.spans.iter().enumerate() {
+                let row = &frame.free[r * frame.w..(r + 1) * frame.w];
+                let want = match row.iter().position(|&f| f) {
+                    Some(first) => (first, row.iter().rposition(|&f| f).unwrap() + 1),
+                    None => (0, 0),
+                };
+                assert_eq!((lo, hi), want, "row {r} at factor {factor}");
+            }
+            let ranges: Vec<_> = frame.span_ranges().collect();
+            let inside: usize = ranges.iter().map(|r| r.len()).sum();
+            let free = frame.free.iter().filter(|&&f| f).count();
+            assert!(
+                free <= inside
+                    && ranges
+                        .iter()
+                        .flat_map(|r| r.clone())
+                        .all(|i| i % frame.w != 0)
+            );
+        }
+    }
+
+    #[test]
     fn a_work_cell_is_free_only_if_all_its_map_cells_are() {
         // Free everywhere inside a one-cell border, but for map cell (5, 4).
         let g = grid(12, 9, |c, r| {
