@@ -7,8 +7,8 @@
 pub(crate) const NONE: u32 = u32::MAX;
 
 /// Slots at or above this hold a node (`BASE + node`); below it, a cell's own level (not
-/// flooded yet, or level 0). Nodes and cells stay below `BASE`: frames are limited to far
-/// fewer than 2^30 cells.
+/// flooded yet, or level 0). Nodes and levels stay below `BASE` because a frame has fewer
+/// than 2^30 cells (the limit the segmentation module documents).
 const BASE: u32 = 1 << 30;
 
 /// Marks a slot that holds a component (its cell's level is being flooded), not a node.

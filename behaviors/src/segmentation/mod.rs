@@ -10,6 +10,10 @@
 //!
 //! Every method returns a [`Segmentation`]: a label per cell (0 = no room, 1..=N) and a
 //! [`Room`] per label.
+//!
+//! Cells are indexed with `u32` inside, and the level tree tags its slots in the top two bits:
+//! grids of up to 2^30 cells (a 32768 × 32768 map, ten times the map loaders' default limit of
+//! 100 million cells) are supported.
 
 mod bands;
 mod components;
@@ -391,11 +395,7 @@ fn pockets_to_rooms(frame: &Frame, open: &[bool], labels: &mut [u32], min_cells:
             size[sets.find(k as u32) as usize] += u64::from(e - s + 1);
         }
         // New labels above the existing ones, in scan order of each pocket's first run.
-        let mut next = frame
-            .span_ranges()
-            .filter_map(|cells| labels[cells].iter().copied().max())
-            .max()
-            .unwrap_or(0);
+        let mut next = max_label(frame, labels);
         let mut id_of_root = vec![0u32; runs.len()];
         for r in 0..h {
             let row_runs = row_start[r]..row_start[r + 1];
@@ -421,14 +421,19 @@ fn pockets_to_rooms(frame: &Frame, open: &[bool], labels: &mut [u32], min_cells:
     renumber(frame, labels)
 }
 
-/// Renumbers labels (all inside the frame's spans) 1.. in order of first appearance; returns
-/// the count.
-fn renumber(frame: &Frame, labels: &mut [u32]) -> u32 {
-    let max = frame
+/// The largest label (0 if none) of `labels`, all of which lie inside the frame's spans.
+fn max_label(frame: &Frame, labels: &[u32]) -> u32 {
+    frame
         .span_ranges()
         .filter_map(|cells| labels[cells].iter().copied().max())
         .max()
-        .unwrap_or(0) as usize;
+        .unwrap_or(0)
+}
+
+/// Renumbers labels (all inside the frame's spans) 1.. in order of first appearance; returns
+/// the count.
+fn renumber(frame: &Frame, labels: &mut [u32]) -> u32 {
+    let max = max_label(frame, labels) as usize;
     let mut map = vec![0u32; max + 1];
     let mut next = 0;
     for cells in frame.span_ranges() {
