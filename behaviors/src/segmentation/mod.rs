@@ -250,10 +250,11 @@ pub fn segment_timed(
             let (mut labels, u32s) =
                 morphological::seeds(&frame, res, &params.morphological, &mut laps);
             laps.lap("paint");
-            let bools = wavefront::grow(&frame.nb, frame.span_ranges(), &frame.free, &mut labels);
+            wavefront::grow(&frame.nb, frame.span_ranges(), &frame.free, &mut labels);
             laps.lap("grow");
             let min_pocket = params.morphological.lower_m2 / (res * res);
             let count = pockets_to_rooms(&frame, &frame.free, &mut labels, min_pocket);
+            let bools = Vec::new();
             (labels, count, Spare { u32s, bools })
         }
         Method::DistanceTree | Method::Distance | Method::Voronoi => {

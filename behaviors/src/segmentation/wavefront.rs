@@ -8,63 +8,72 @@
 
 use std::ops::Range;
 
+/// A cell that is not free, or already labelled before the current layer.
+const CLOSED: u8 = 0;
+/// A free cell that no label has reached yet.
+const OPEN: u8 = 1;
+/// `REACHED + k`: reached in the current layer, its best pick so far being the frontier cell
+/// at offset `nb[7 - k]` (the `k` of the offset that led from that cell to it).
+const REACHED: u8 = 2;
+
 /// Grows `labels` (0 = unlabelled) over the cells where `free` is true, in a padded frame
-/// (no free cell on the outer ring) with neighbour offsets `nb`; every free cell lies in one
-/// of the index ranges `spans`. Cells that no label reaches keep 0. Returns its scratch buffer
-/// (a `bool` per cell), for reuse.
-pub(crate) fn grow<S>(nb: &[isize; 8], spans: S, free: &[bool], labels: &mut [u32]) -> Vec<bool>
+/// (no free cell on the outer ring) with neighbour offsets `nb` in ipa's order; every free
+/// cell lies in one of the index ranges `spans`, and every labelled cell is free. Cells that
+/// no label reaches keep 0.
+///
+/// A cell reached in a layer has only frontier cells (the previous layer) as labelled
+/// neighbours: a labelled neighbour from an earlier layer would have reached it earlier. So its
+/// pick, the first labelled neighbour in `nb`'s order, is the frontier cell that reaches it
+/// through the largest offset index (`nb[k] = -nb[7 - k]`): the pick is made while the layer
+/// is found, with no second look at the neighbours.
+pub(crate) fn grow<S>(nb: &[isize; 8], spans: S, free: &[bool], labels: &mut [u32])
 where
     S: Iterator<Item = Range<usize>> + Clone,
 {
-    // Free cells that no label has and no layer holds yet: one array to test per neighbour.
-    let mut open = vec![false; free.len()];
+    let mut state = vec![CLOSED; free.len()];
     for cells in spans.clone() {
-        let (open, free, labels) = (
-            &mut open[cells.clone()],
+        let (state, free, labels) = (
+            &mut state[cells.clone()],
             &free[cells.clone()],
             &labels[cells],
         );
-        for ((o, &f), &l) in open.iter_mut().zip(free).zip(labels) {
-            *o = f & (l == 0);
+        for ((s, &f), &l) in state.iter_mut().zip(free).zip(labels) {
+            *s = u8::from(f & (l == 0));
         }
     }
     let mut frontier: Vec<u32> = Vec::new();
     for i in spans.flatten() {
         // Only labelled free cells with an open neighbour can spread.
-        if labels[i] != 0 && free[i] && nb.iter().any(|&o| open[i.wrapping_add_signed(o)]) {
+        if labels[i] != 0 && free[i] && nb.iter().any(|&o| state[i.wrapping_add_signed(o)] == OPEN)
+        {
             frontier.push(i as u32);
         }
     }
     let mut next: Vec<u32> = Vec::new();
-    let mut picks: Vec<u32> = Vec::new();
     while !frontier.is_empty() {
         next.clear();
         for &i in &frontier {
-            for &o in nb {
+            let label = labels[i as usize];
+            for (k, &o) in (0u8..).zip(nb) {
                 let j = (i as usize).wrapping_add_signed(o);
-                if open[j] {
-                    open[j] = false;
-                    next.push(j as u32);
+                let s = state[j];
+                if s == CLOSED {
+                    continue;
                 }
+                if s == OPEN {
+                    next.push(j as u32);
+                } else if s >= REACHED + k {
+                    continue;
+                }
+                state[j] = REACHED + k;
+                labels[j] = label;
             }
         }
-        // Pick first, assign after: no cell of this layer may read another of the same layer.
-        picks.clear();
         for &j in &next {
-            let j = j as usize;
-            let pick = nb
-                .iter()
-                .map(|&o| labels[j.wrapping_add_signed(o)])
-                .find(|&l| l != 0)
-                .unwrap_or(0);
-            picks.push(pick);
-        }
-        for (&j, &pick) in next.iter().zip(&picks) {
-            labels[j as usize] = pick;
+            state[j as usize] = CLOSED;
         }
         std::mem::swap(&mut frontier, &mut next);
     }
-    open
 }
 
 #[cfg(test)]
