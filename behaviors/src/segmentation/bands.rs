@@ -55,6 +55,33 @@ pub(crate) fn rows<T: Send, R: Send>(
     })
 }
 
+/// Calls `f` on every item, each on a thread of its own (the first on the calling thread);
+/// the results come back in the items' order. A panic in one is raised again here.
+pub(crate) fn each<I: Send, R: Send>(items: Vec<I>, f: impl Fn(I) -> R + Sync) -> Vec<R> {
+    if items.len() <= 1 {
+        return items.into_iter().map(f).collect();
+    }
+    std::thread::scope(|s| {
+        let mut all = items.into_iter();
+        let first = all.next();
+        let others: Vec<_> = all
+            .map(|item| {
+                let f = &f;
+                s.spawn(move || f(item))
+            })
+            .collect();
+        let mut results: Vec<R> = first.map(&f).into_iter().collect();
+        for handle in others {
+            results.push(
+                handle
+                    .join()
+                    .unwrap_or_else(|e| std::panic::resume_unwind(e)),
+            );
+        }
+        results
+    })
+}
+
 /// Like [`rows`] over two grids of the same shape at once: `f(first_row, band_a, band_b)`.
 pub(crate) fn rows2<A: Send, B: Send>(
     a: &mut [A],
@@ -120,6 +147,15 @@ pub(crate) fn columns<T: Send>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn each_returns_the_results_in_the_items_order() {
+        for n in 0..6 {
+            let items: Vec<usize> = (0..n).collect();
+            let got = each(items, |i| i * 10);
+            assert_eq!(got, (0..n).map(|i| i * 10).collect::<Vec<_>>());
+        }
+    }
 
     #[test]
     fn bands_and_strips_cover_every_cell_once_with_its_coordinates() {

@@ -111,8 +111,11 @@ fn column_pass(out: &mut [u32], width: usize, height: usize, open: &[bool], thre
 /// ties; `(0, usize::MAX)` for a label without open cells). Every run of open cells must carry
 /// one label. Like the maximum of [`squared_distance_open`] per label, but a run is skipped
 /// when no cell of it can beat its label's best so far (the column distances and the run's
-/// length bound it), which skips most of a room once its middle is passed. Only the columns
-/// `spans[row]` (start, end exclusive) of each row can hold open cells. `buffer` is reused.
+/// length bound it), which skips most of a room once its middle is passed.
+///
+/// Only the columns `spans[row]` (start, end exclusive) of each row can hold open cells, and
+/// only they are stored: the distances live in `buffer`'s memory as the rows' spans one after
+/// another, so the cells outside them cost neither a pass nor a page.
 pub(crate) fn deepest(
     (width, height): (usize, usize),
     spans: &[(usize, usize)],
@@ -123,27 +126,19 @@ pub(crate) fn deepest(
 ) -> Vec<(u32, usize)> {
     const NONE: usize = usize::MAX;
     let n = width * height;
-    let mut out = buffer;
-    // As in `squared_distance_on`: the column pass writes every cell.
-    out.truncate(n);
-    out.resize(n, 0);
-    if n == 0 || open.len() != n || labels.len() != n || spans.len() != height {
+    let valid = spans.iter().all(|&(lo, hi)| lo <= hi && hi <= width);
+    if n == 0 || open.len() != n || labels.len() != n || spans.len() != height || !valid {
         return vec![(0, NONE); k];
     }
-    deepest_on(
-        (width, height),
-        spans,
-        open,
-        labels,
-        k,
-        out,
-        bands::threads(n),
-    )
+    deepest_on(width, spans, open, labels, k, buffer, bands::threads(n))
 }
+
+/// One row's part of the packed span distances: its first column and its cells.
+type Piece<'a> = (usize, &'a mut [u32]);
 
 /// [`deepest`] on `threads` threads.
 fn deepest_on(
-    (width, height): (usize, usize),
+    width: usize,
     spans: &[(usize, usize)],
     open: &[bool],
     labels: &[u32],
@@ -152,43 +147,25 @@ fn deepest_on(
     threads: usize,
 ) -> Vec<(u32, usize)> {
     const NONE: usize = usize::MAX;
-    column_pass(&mut out, width, height, open, threads);
-    // Band by band, merged in band order so that ties keep the first cell in scan order.
-    let found = bands::rows(&mut out, width, threads, |first, band| {
-        let mut env = Envelope::default();
-        let mut best: Vec<(u32, usize)> = vec![(0, NONE); k];
-        for (j, row) in band.chunks_exact_mut(width).enumerate() {
-            let base = (first + j) * width;
-            let (mut c, end) = spans[first + j];
-            while c < end {
-                if row[c] == 0 {
-                    c += 1;
-                    continue;
-                }
-                let start = c;
-                let mut tallest = 0;
-                while c < end && row[c] != 0 {
-                    tallest = tallest.max(row[c]);
-                    c += 1;
-                }
-                let l = labels[base + start] as usize;
-                // No cell is farther than its column distance, nor than half the run (plus
-                // one: the closed cells at both ends).
-                let half = (c - start + 1) as u64 / 2;
-                let bound = u64::from(tallest).min(half).pow(2);
-                if bound <= u64::from(best[l].0) {
-                    continue;
-                }
-                let run = &mut row[start..c];
-                env.run(run);
-                for (x, &d) in run.iter().enumerate() {
-                    if d > best[l].0 {
-                        best[l] = (d, base + start + x);
-                    }
-                }
-            }
-        }
-        best
+    let total: usize = spans.iter().map(|&(lo, hi)| hi - lo).sum();
+    // The column pass writes every packed cell: old values can stay.
+    out.truncate(total);
+    out.resize(total, 0);
+    let threads = threads.clamp(1, width.max(1));
+    let strips = packed_strips(&mut out, spans, width.div_ceil(threads), threads);
+    bands::each(strips, |mut pieces| {
+        packed_column_pass(&mut pieces, width, open);
+    });
+    // Merged in band order, so that ties keep the first cell in scan order.
+    let found = bands::each(packed_bands(&mut out, spans, threads), |(first, rows)| {
+        deepest_in_rows(
+            &spans[first..first + rows.len()],
+            first,
+            rows,
+            width,
+            labels,
+            k,
+        )
     });
     let mut best = vec![(0, NONE); k];
     for band in found {
@@ -199,6 +176,160 @@ fn deepest_on(
         }
     }
     best
+}
+
+/// The packed span cells `out` cut into `threads` strips of `per` whole columns, each with its
+/// piece of every row's span (possibly empty), top to bottom.
+fn packed_strips<'a>(
+    out: &'a mut [u32],
+    spans: &[(usize, usize)],
+    per: usize,
+    threads: usize,
+) -> Vec<Vec<Piece<'a>>> {
+    let mut strips: Vec<Vec<Piece>> = (0..threads)
+        .map(|_| Vec::with_capacity(spans.len()))
+        .collect();
+    let mut rest = out;
+    for &(lo, hi) in spans {
+        let (mut row, tail) = std::mem::take(&mut rest).split_at_mut(hi - lo);
+        rest = tail;
+        for (t, strip) in strips.iter_mut().enumerate() {
+            let (c0, c1) = ((t * per).clamp(lo, hi), ((t + 1) * per).clamp(lo, hi));
+            let (piece, after) = std::mem::take(&mut row).split_at_mut(c1 - c0);
+            row = after;
+            strip.push((c0, piece));
+        }
+    }
+    strips
+}
+
+/// The packed span cells `out` cut into up to `threads` bands of whole rows with about equal
+/// numbers of cells: per band, its first row and each row's cells.
+fn packed_bands<'a>(
+    out: &'a mut [u32],
+    spans: &[(usize, usize)],
+    threads: usize,
+) -> Vec<(usize, Vec<&'a mut [u32]>)> {
+    let share = out.len().div_ceil(threads.max(1)).max(1);
+    let mut bands: Vec<(usize, Vec<&mut [u32]>)> = Vec::with_capacity(threads);
+    let mut rest = out;
+    let mut cells = 0;
+    for (r, &(lo, hi)) in spans.iter().enumerate() {
+        if bands.is_empty() || (cells >= share && bands.len() < threads) {
+            bands.push((r, Vec::new()));
+            cells = 0;
+        }
+        let (row, tail) = std::mem::take(&mut rest).split_at_mut(hi - lo);
+        rest = tail;
+        cells += row.len();
+        if let Some((_, rows)) = bands.last_mut() {
+            rows.push(row);
+        }
+    }
+    bands
+}
+
+/// The deepest open cell per label `0..k` in `rows`, the packed span cells (column distances)
+/// of the rows from `first` on, whose spans are `spans`.
+fn deepest_in_rows(
+    spans: &[(usize, usize)],
+    first: usize,
+    rows: Vec<&mut [u32]>,
+    width: usize,
+    labels: &[u32],
+    k: usize,
+) -> Vec<(u32, usize)> {
+    const NONE: usize = usize::MAX;
+    let mut env = Envelope::default();
+    let mut best: Vec<(u32, usize)> = vec![(0, NONE); k];
+    for (j, (row, &(lo, _))) in rows.into_iter().zip(spans).enumerate() {
+        let base = (first + j) * width + lo;
+        let mut c = 0;
+        while c < row.len() {
+            if row[c] == 0 {
+                c += 1;
+                continue;
+            }
+            let start = c;
+            let mut tallest = 0;
+            while c < row.len() && row[c] != 0 {
+                tallest = tallest.max(row[c]);
+                c += 1;
+            }
+            let l = labels[base + start] as usize;
+            // No cell is farther than its column distance, nor than half the run (plus one:
+            // the closed cells at both ends; outside the span every cell is closed).
+            let half = (c - start + 1) as u64 / 2;
+            let bound = u64::from(tallest).min(half).pow(2);
+            if bound <= u64::from(best[l].0) {
+                continue;
+            }
+            let run = &mut row[start..c];
+            env.run(run);
+            for (x, &d) in run.iter().enumerate() {
+                if d > best[l].0 {
+                    best[l] = (d, base + start + x);
+                }
+            }
+        }
+    }
+    best
+}
+
+/// The columns that a piece starting at column `a` with `len` cells shares with the piece
+/// `other` starting at column `b`: their range in the first piece's positions, and the shared
+/// cells of `other` (an empty range where they share none).
+fn shared(a: usize, len: usize, b: usize, other: &[u32]) -> (usize, usize, &[u32]) {
+    let (lo, hi) = (a.max(b), (a + len).min(b + other.len()));
+    if lo >= hi {
+        return (0, 0, &[]);
+    }
+    (lo - a, hi - a, &other[lo - b..hi - b])
+}
+
+/// [`column_pass`] over one strip's pieces of the rows' spans (one piece per row, its first
+/// column and cells): rows to the nearest closed cell in the column, downwards then upwards.
+/// A cell outside the span of the row above or below is closed, as every cell outside the
+/// spans is.
+fn packed_column_pass(pieces: &mut [Piece], width: usize, open: &[bool]) {
+    for r in 0..pieces.len() {
+        let (before, rest) = pieces.split_at_mut(r);
+        let (a, cur) = &mut rest[0];
+        let (a, len) = (*a, cur.len());
+        let f = &open[r * width + a..r * width + a + len];
+        // The columns shared with the row above, in this row's own positions.
+        let (lo, hi, prev) = match before.last() {
+            Some((pa, prev)) => shared(a, len, *pa, prev),
+            None => (0, 0, &[][..]),
+        };
+        for (o, &f) in cur[..lo].iter_mut().zip(&f[..lo]) {
+            *o = u32::from(f);
+        }
+        for ((o, &p), &f) in cur[lo..hi].iter_mut().zip(prev).zip(&f[lo..hi]) {
+            *o = (p + 1) * u32::from(f);
+        }
+        for (o, &f) in cur[hi..].iter_mut().zip(&f[hi..]) {
+            *o = u32::from(f);
+        }
+    }
+    for r in (0..pieces.len()).rev() {
+        let (head, after) = pieces.split_at_mut(r + 1);
+        let (a, cur) = &mut head[r];
+        let (a, len) = (*a, cur.len());
+        let (lo, hi, next) = match after.first() {
+            Some((na, next)) => shared(a, len, *na, next),
+            None => (0, 0, &[][..]),
+        };
+        for o in cur[..lo].iter_mut() {
+            *o = (*o).min(1);
+        }
+        for (o, &nx) in cur[lo..hi].iter_mut().zip(next) {
+            *o = (*o).min(nx + 1);
+        }
+        for o in cur[hi..].iter_mut() {
+            *o = (*o).min(1);
+        }
+    }
 }
 
 /// Scratch space of the row pass.
@@ -329,12 +460,17 @@ mod tests {
             state = state.wrapping_mul(6364136223846793005).wrapping_add(5);
             (state >> 33) as usize
         };
-        for _ in 0..20 {
+        for round in 0..40 {
             // Rectangles of three labels with obstacles; open runs never mix labels because
-            // label borders are closed.
+            // label borders are closed. Every other round only a slanted band is open, so the
+            // rows' spans shift and shrink from row to row.
             let labels: Vec<u32> = (0..w * h).map(|i| 1 + ((i % w) / 33) as u32).collect();
+            let band = |i: usize| {
+                let (c, r) = (i % w, i / w);
+                round % 2 == 0 || (c + 10 >= r + r / 2 && c < 20 + r + (r * r) % 23)
+            };
             let open: Vec<bool> = (0..w * h)
-                .map(|i| (i % w) % 33 != 0 && rnd() % 17 != 0)
+                .map(|i| (i % w) % 33 != 0 && rnd() % 17 != 0 && band(i))
                 .collect();
             let d = squared_distance_on(w, h, &open, 1, Vec::new());
             let mut want = vec![(0u32, usize::MAX); 5];
@@ -356,7 +492,8 @@ mod tests {
             for spans in [&all, &tight] {
                 assert_eq!(deepest((w, h), spans, &open, &labels, 5, Vec::new()), want);
                 for threads in 2..5 {
-                    let got = deepest_on((w, h), spans, &open, &labels, 5, vec![0; w * h], threads);
+                    let got =
+                        deepest_on(w, spans, &open, &labels, 5, vec![7; threads * 100], threads);
                     assert_eq!(got, want);
                 }
             }
