@@ -254,6 +254,7 @@ pub fn segment_timed(
             laps.lap("grow");
             let min_pocket = params.morphological.lower_m2 / (res * res);
             let count = pockets_to_rooms(&frame, &frame.free, &mut labels, min_pocket);
+            // The wavefront's scratch is bytes, not flags: no bool buffer to hand on.
             let bools = Vec::new();
             (labels, count, Spare { u32s, bools })
         }
@@ -298,9 +299,9 @@ pub fn segment_timed(
 /// in a new process is the kernel handing out fresh pages).
 #[derive(Default)]
 pub(crate) struct Spare {
-    /// A `u32` per cell, any values.
+    /// Room for `u32`s, any length and values.
     pub u32s: Vec<u32>,
-    /// A `bool` per cell, any values.
+    /// Room for `bool`s, any length and values (possibly none).
     pub bools: Vec<bool>,
 }
 
