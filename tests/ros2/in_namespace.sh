@@ -24,7 +24,7 @@ export PYTHONUNBUFFERED=1
 PIDS=()
 NAMES=()
 # Stops the peers: SIGTERM, then SIGKILL for any still there after 10 s. An rclpy peer can hang
-# in its DDS teardown, and an unbounded `wait` on it once held a CI run until its time limit.
+# in its DDS teardown, and an unbounded `wait` on it would hold a CI run until its time limit.
 cleanup() {
   local pid i
   for pid in "${PIDS[@]}"; do kill "$pid" 2>/dev/null || true; done

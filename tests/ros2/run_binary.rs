@@ -119,22 +119,13 @@ fn run(mission: &str, ns: &str, extra: &[&str]) -> (Output, Duration) {
     };
     let stdout = drain(Box::new(child.stdout.take().unwrap()));
     let stderr = drain(Box::new(child.stderr.take().unwrap()));
-    let status = loop {
+    let (status, hung) = loop {
         if let Some(s) = child.try_wait().unwrap() {
-            break s;
+            break (s, false);
         }
         if started.elapsed() > RUN_LIMIT {
             let _ = child.kill();
-            let status = child.wait().unwrap();
-            let out = Output {
-                status,
-                stdout: stdout.join().unwrap(),
-                stderr: stderr.join().unwrap(),
-            };
-            panic!(
-                "roomtour still running after {RUN_LIMIT:?}: killed\n{}",
-                text(&out)
-            );
+            break (child.wait().unwrap(), true);
         }
         std::thread::sleep(Duration::from_millis(50));
     };
@@ -143,6 +134,11 @@ fn run(mission: &str, ns: &str, extra: &[&str]) -> (Output, Duration) {
         stdout: stdout.join().unwrap(),
         stderr: stderr.join().unwrap(),
     };
+    assert!(
+        !hung,
+        "roomtour still running after {RUN_LIMIT:?}: killed\n{}",
+        text(&out)
+    );
     (out, started.elapsed())
 }
 

@@ -31,28 +31,8 @@ pub(crate) fn rows<T: Send, R: Send>(
         return vec![f(0, data)];
     }
     let per = rows.div_ceil(threads);
-    std::thread::scope(|s| {
-        let mut bands = data.chunks_mut(per * width).enumerate();
-        let first = bands.next();
-        let others: Vec<_> = bands
-            .map(|(k, band)| {
-                let f = &f;
-                s.spawn(move || f(k * per, band))
-            })
-            .collect();
-        let mut results = Vec::with_capacity(others.len() + 1);
-        if let Some((_, band)) = first {
-            results.push(f(0, band));
-        }
-        for handle in others {
-            results.push(
-                handle
-                    .join()
-                    .unwrap_or_else(|e| std::panic::resume_unwind(e)),
-            );
-        }
-        results
-    })
+    let bands = data.chunks_mut(per * width).enumerate().collect();
+    each(bands, |(k, band)| f(k * per, band))
 }
 
 /// Calls `f` on every item, each on a thread of its own (the first on the calling thread);
@@ -96,16 +76,13 @@ pub(crate) fn rows2<A: Send, B: Send>(
         return;
     }
     let per = rows.div_ceil(threads) * width.max(1);
-    std::thread::scope(|s| {
-        let mut bands = a.chunks_mut(per).zip(b.chunks_mut(per)).enumerate();
-        let first = bands.next();
-        for (k, (band_a, band_b)) in bands {
-            let f = &f;
-            s.spawn(move || f(k * per / width.max(1), band_a, band_b));
-        }
-        if let Some((_, (band_a, band_b))) = first {
-            f(0, band_a, band_b);
-        }
+    let bands = a
+        .chunks_mut(per)
+        .zip(b.chunks_mut(per))
+        .enumerate()
+        .collect();
+    each(bands, |(k, (band_a, band_b))| {
+        f(k * per / width.max(1), band_a, band_b)
     });
 }
 
@@ -125,23 +102,8 @@ pub(crate) fn columns<T: Send>(
             strip.push(part);
         }
     }
-    if threads == 1 {
-        if let Some(strip) = strips.first_mut() {
-            f(0, strip);
-        }
-        return;
-    }
-    std::thread::scope(|s| {
-        let mut all = strips.iter_mut().enumerate();
-        let first = all.next();
-        for (k, strip) in all {
-            let f = &f;
-            s.spawn(move || f(k * per, strip));
-        }
-        if let Some((_, strip)) = first {
-            f(0, strip);
-        }
-    });
+    let strips = strips.into_iter().enumerate().collect();
+    each(strips, |(k, mut strip)| f(k * per, &mut strip));
 }
 
 #[cfg(test)]

@@ -90,5 +90,5 @@ pub(crate) fn seeds(
             0
         };
     }
-    tree.paint(&owner).0
+    tree.paint(&owner, &frame.spans).0
 }

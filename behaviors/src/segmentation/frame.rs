@@ -412,11 +412,13 @@ fn slivers_to_rooms(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
     use super::*;
 
-    fn grid(w: usize, h: usize, free: impl Fn(usize, usize) -> bool) -> OccupancyGrid {
+    /// A `w × h` grid whose cell (column, row) is free where `free` says so, occupied
+    /// elsewhere.
+    pub(crate) fn grid(w: usize, h: usize, free: impl Fn(usize, usize) -> bool) -> OccupancyGrid {
         let cells = (0..w * h)
             .map(|i| {
                 if free(i % w, i / w) {

@@ -32,8 +32,6 @@ pub(crate) struct LevelTree {
     entry: Vec<u32>,
     /// A buffer with room for a `u32` per cell that the tree no longer needs.
     pub spare: Vec<u32>,
-    /// The rows' spans of cells with a level.
-    spans: Vec<(usize, usize)>,
 }
 
 impl LevelTree {
@@ -169,17 +167,16 @@ impl LevelTree {
             nodes,
             entry: slot,
             spare: order,
-            spans: spans.to_vec(),
         }
     }
 
     /// Labels every cell with `owner` of its entry region (0 where it has none); also returns
-    /// the spare buffer.
-    pub(crate) fn paint(self, owner: &[u32]) -> (Vec<u32>, Vec<u32>) {
+    /// the spare buffer. `spans` are those the tree was built with.
+    pub(crate) fn paint(self, owner: &[u32], spans: &[(usize, usize)]) -> (Vec<u32>, Vec<u32>) {
         let mut labels = self.entry;
         // Outside the spans every slot holds level 0, which is already the label 0.
-        let w = labels.len() / self.spans.len().max(1);
-        for (r, &(lo, hi)) in self.spans.iter().enumerate() {
+        let w = labels.len() / spans.len().max(1);
+        for (r, &(lo, hi)) in spans.iter().enumerate() {
             for e in &mut labels[r * w + lo..r * w + hi] {
                 *e = if *e < BASE {
                     0

@@ -200,15 +200,15 @@ pub(crate) fn seeds(
             owner[id] = next_id;
         }
     }
-    tree.paint(&owner)
+    tree.paint(&owner, &frame.spans)
 }
 
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
     use super::*;
+    use crate::segmentation::frame::tests::grid;
     use proptest::prelude::*;
-    use roomtour_core::grid::{Cell, OccupancyGrid};
 
     proptest! {
         #[test]
@@ -232,20 +232,6 @@ mod tests {
             sweep_left(&mut got, near);
             prop_assert_eq!(got, want);
         }
-    }
-
-    /// A `w × h` grid whose cell (column, row) is free where `free` says so.
-    fn grid(w: usize, h: usize, free: impl Fn(usize, usize) -> bool) -> OccupancyGrid {
-        let cells = (0..w * h)
-            .map(|i| {
-                if free(i % w, i / w) {
-                    Cell::Free
-                } else {
-                    Cell::Occupied
-                }
-            })
-            .collect();
-        OccupancyGrid::from_cells(w, h, cells, 0.05, Default::default()).unwrap()
     }
 
     /// The levels by brute force: the chessboard distance of each free cell to the nearest
