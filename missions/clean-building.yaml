@@ -19,7 +19,6 @@ initial: ANALYZE_MAP
 states:
   ANALYZE_MAP:
     behavior: AnalyzeMap
-    params: {method: distance-tree}
     transitions: {succeeded: INSPECT_ROOMS, aborted: failed}
 
   INSPECT_ROOMS:

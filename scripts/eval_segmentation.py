@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Scores every roomtour segmentation method and the OpenCV baseline (morph_ref.py) on the
-ipa-dev maps, with and without furniture, and writes docs/benchmarks.md.
+ipa-dev maps, with and without furniture, and writes its section of docs/benchmarks.md.
 
 Usage: eval_segmentation.py --roomtour BIN --shared DIR --out FILE [--work DIR]
 The shared folder holds maps/ipa-dev and tools/{segeval,morph_ref}.py.
@@ -16,8 +16,11 @@ import sys
 import tempfile
 from pathlib import Path
 
-METHODS = ["distance-tree", "voronoi", "distance", "morphological"]
-DEFAULT = "distance-tree"
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from docsection import replace_section  # noqa: E402
+
+METHODS = ["voronoi", "distance-tree", "distance", "morphological"]
+DEFAULT = "voronoi"
 
 
 def load_segeval(shared):
@@ -101,7 +104,7 @@ def main():
     memory = {m: peak_memory(args.roomtour, office_g, m) for m in METHODS} if office_g.exists() else {}
 
     load_after = os.getloadavg()[0]
-    lines = ["# Segmentation benchmarks", "",
+    lines = ["## Segmentation", "",
              "Made by `scripts/eval-segmentation.sh` (do not edit by hand). Maps: the ten ipa-dev maps of the",
              "room segmentation benchmark of Bormann et al. (ICRA 2016), 0.05 m/px, scored with `segeval.py`",
              "(precision P and recall R, per-segment / per-room averages against the ground truth; the",
@@ -113,7 +116,7 @@ def main():
              "(other builds running on the same cores inflate every wall-clock figure, the baseline's too).", ""]
     summary = {}
     for variant, title in [("", "Without furniture"), ("_furnitures", "With furniture")]:
-        lines += [f"## {title}", ""]
+        lines += [f"### {title}", ""]
         head = "| map | " + " | ".join(f"{c} P | {c} R | {c} ms" for c in columns) + " |"
         lines += [head, "|" + " --- |" * (1 + 3 * len(columns))]
         for name in names:
@@ -132,7 +135,7 @@ def main():
         lines.append("| " + " | ".join(row) + " |")
         lines.append("")
 
-    lines += ["## Targets", "", "| target | measured | met |", "| --- | --- | --- |"]
+    lines += ["### Targets", "", "| target | measured | met |", "| --- | --- | --- |"]
 
     def target(text, value, ok):
         lines.append(f"| {text} | {value} | {'yes' if ok else '**no**'} |")
@@ -159,8 +162,7 @@ def main():
         else:
             lines.append(f"| office_g peak memory ({m}), for reference | {mb:.0f} MB | |")
     lines.append("")
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text("\n".join(lines))
+    replace_section(args.out, "segmentation", "\n".join(lines))
     print(f"wrote {args.out}")
 
 

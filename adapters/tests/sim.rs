@@ -866,3 +866,67 @@ async fn a_resumed_mission_restores_pose_and_cleaned_dirt() {
     assert!(go(&s.robot(), 5.0, 1.0, 0.0).await.is_succeeded());
     assert!((s.report().path_length_m - 2.0).abs() < 1e-6);
 }
+
+#[tokio::test]
+async fn a_default_wagon_stands_near_the_start_serves_the_missions_tools_and_wears_its_marker() {
+    // A 10 m × 6 m room with a 1 m pillar right next to the start.
+    let mut map = common::room(10.0, 6.0);
+    common::paint(&mut map, 2.0, 2.5, 3.0, 3.5, Cell::Occupied);
+    let mut world = world_at(1.0, 3.0);
+    let pose = world
+        .add_default_wagon(
+            &map,
+            vec!["vacuum".into(), "mop".into()],
+            Some("marker/wagon".into()),
+            None,
+        )
+        .unwrap();
+    let d = (pose.x - 1.0).hypot(pose.y - 3.0);
+    assert!(
+        (1.0..2.0).contains(&d),
+        "the wagon stands {d} m from the start"
+    );
+    assert!(
+        map.cell_at(pose.x, pose.y)
+            .and_then(|(c, r)| map.get(c, r))
+            .is_some_and(|cell| cell.is_free())
+    );
+    let wagon = world.wagon.clone().unwrap();
+    assert_eq!(wagon.tools, vec!["vacuum".to_string(), "mop".to_string()]);
+    assert_eq!(world.markers.len(), 1);
+    assert_eq!(world.markers[0].label, "marker/wagon");
+    assert_eq!((world.markers[0].x, world.markers[0].y), (pose.x, pose.y));
+
+    // The robot can drive next to it and change to a tool it carries, not to another one.
+    let s = sim(map.clone(), world.clone());
+    let robot = s.robot();
+    let toward = (pose.y - 3.0).atan2(pose.x - 1.0);
+    let (gx, gy) = (pose.x - 0.7 * toward.cos(), pose.y - 0.7 * toward.sin());
+    assert!(matches!(
+        go(&robot, gx, gy, toward).await,
+        ActionEnd::Succeeded(_)
+    ));
+    assert!(matches!(
+        change(&robot, "mop").await,
+        ActionEnd::Succeeded(_)
+    ));
+    assert!(matches!(
+        change(&robot, "broom").await,
+        ActionEnd::Aborted(ToolError::UnknownTool(_))
+    ));
+
+    // A position the mission gives is used as it is.
+    let mut given = world_at(1.0, 3.0);
+    let at = given
+        .add_default_wagon(&map, vec!["vacuum".into()], None, Some([8.0, 1.0]))
+        .unwrap();
+    assert_eq!((at.x, at.y), (8.0, 1.0));
+    assert!(given.markers.is_empty());
+
+    // A map with no floor near the start has no spot for it.
+    let tiny = common::room(1.0, 1.0);
+    assert!(matches!(
+        world_at(0.5, 0.5).add_default_wagon(&tiny, vec!["vacuum".into()], None, None),
+        Err(WorldError::Invalid { .. })
+    ));
+}

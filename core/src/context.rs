@@ -26,6 +26,61 @@ pub(crate) struct Run {
     pub(crate) preempt_deadline: Duration,
     /// Activations so far (approximately: all of a run's activations share one task).
     pub(crate) steps: AtomicU32,
+    /// The latest failure-like end of a state (see [`Failure`]): what the run reports as
+    /// the reason when it ends with an outcome other than the one hoped for.
+    pub(crate) failure: std::sync::Mutex<Option<Failure>>,
+}
+
+/// Why a state ended the way it did: the latest state that ended `aborted`, `timed_out` or
+/// `preempted`, failed with an error, or gave a reason ([`Context::explain`]). A container
+/// that ends that way because its child did keeps the child's, more precise, record.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Failure {
+    /// The state's full path, e.g. `CLEAN_BUILDING/CHANGE_TOOL`.
+    pub path: String,
+    /// Its outcome (`error` when it failed with an error).
+    pub outcome: String,
+    /// The reason it gave, or the error's message.
+    pub reason: Option<String>,
+}
+
+impl fmt::Display for Failure {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let state = self.path.rsplit('/').next().unwrap_or(&self.path);
+        match &self.reason {
+            Some(reason) => write!(f, "{state}: {reason}"),
+            None => write!(f, "{state} ended `{}`", self.outcome),
+        }
+    }
+}
+
+impl Run {
+    /// Records a failure-like end of the state at `path` (see [`Failure`]).
+    #[cold]
+    pub(crate) fn record_failure(&self, path: String, outcome: &str, reason: Option<String>) {
+        let Ok(mut slot) = self.failure.lock() else {
+            return;
+        };
+        // A container ending because its child did: the child's record says more.
+        let from_child = slot.as_ref().is_some_and(|f| {
+            reason.is_none()
+                && f.path.len() > path.len()
+                && f.path.starts_with(&path)
+                && f.path.as_bytes()[path.len()] == b'/'
+        });
+        if !from_child {
+            *slot = Some(Failure {
+                path,
+                outcome: outcome.to_string(),
+                reason,
+            });
+        }
+    }
+
+    /// The latest failure record.
+    pub(crate) fn failure(&self) -> Option<Failure> {
+        self.failure.lock().ok().and_then(|f| f.clone())
+    }
 }
 
 /// A run yields to the runtime once per this many activations (states that await yield
@@ -215,9 +270,18 @@ pub struct Context<'a> {
     pub(crate) path: PathRef<'a>,
     pub(crate) scope: Scope<'a>,
     pub(crate) declared: &'a Declared,
+    /// Why this activation ends as it does ([`Context::explain`]).
+    pub(crate) reason: Option<String>,
 }
 
 impl<'a> Context<'a> {
+    /// Says why this activation ends as it is about to (e.g. why it returns `aborted`): the
+    /// reason goes with the state's `outcome` event and, when the run ends other than hoped,
+    /// into [`crate::Finished::failure`]. The last call wins.
+    pub fn explain(&mut self, reason: impl Into<String>) {
+        self.reason = Some(reason.into());
+    }
+
     /// The full path of this state, e.g. `CLEAN_BUILDING/INSPECT_ROOM`.
     pub fn path(&self) -> String {
         self.path.to_string()

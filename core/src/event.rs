@@ -47,6 +47,9 @@ pub enum EventKind {
     Outcome {
         /// The outcome.
         outcome: Outcome,
+        /// Why, when the state said ([`crate::Context::explain`]).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        reason: Option<String>,
     },
     /// A state is no longer active (after its outcome or error, or after being dropped).
     Exit {
@@ -399,6 +402,7 @@ mod tests {
             path: "A/B".into(),
             kind: EventKind::Outcome {
                 outcome: Outcome::SUCCEEDED,
+                reason: None,
             },
         };
         let json = serde_json::to_value(&event).unwrap();

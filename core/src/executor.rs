@@ -11,7 +11,7 @@ use std::time::Duration;
 use tokio::task::JoinHandle;
 use tokio_util::sync::CancellationToken;
 
-use crate::context::{CancelCount, Declared, PauseGate, Run, Scope};
+use crate::context::{CancelCount, Declared, Failure, PauseGate, Run, Scope};
 use crate::error::{BuildError, ExecError, KeyTypeConflict, StateError};
 use crate::event::{EventBus, EventKind, EventReceiver, WeakEventBus};
 use crate::outcome::Outcome;
@@ -140,6 +140,7 @@ impl<S: State + 'static> Executor<S> {
             cancels,
             preempt_deadline: self.preempt_deadline,
             steps: AtomicU32::new(0),
+            failure: std::sync::Mutex::new(None),
         };
         let prepared = Prepared {
             root: self.root,
@@ -219,6 +220,7 @@ impl<S: State> Prepared<S> {
         );
         Finished {
             outcome,
+            failure: self.run.failure(),
             userdata: self.userdata,
             root: self.root,
         }
@@ -231,6 +233,9 @@ impl<S: State> Prepared<S> {
 pub struct Finished<S> {
     /// The root's outcome, or the error of the state that failed.
     pub outcome: Result<Outcome, StateError>,
+    /// The latest state that ended `aborted`, `timed_out` or `preempted`, failed, or explained
+    /// its outcome: why the run ended as it did when that is not the outcome hoped for.
+    pub failure: Option<Failure>,
     /// The userdata at the end.
     pub userdata: Userdata,
     /// The root state, ready to run again.

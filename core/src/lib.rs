@@ -103,7 +103,7 @@ pub use containers::{
     Concurrence, ConcurrenceBuilder, Fallback, FallbackBuilder, ForEach, ForEachBuilder, Retry,
     RetryBuilder, Rule, Sequence, SequenceBuilder, Timeout,
 };
-pub use context::{Context, PreemptHandle};
+pub use context::{Context, Failure, PreemptHandle};
 pub use error::{BuildError, ExecError, KeyTypeConflict, StateError, UndeclaredOutcome};
 pub use event::{Event, EventKind, EventReceiver, JsonLinesWriter};
 pub use executor::{

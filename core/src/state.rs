@@ -473,16 +473,19 @@ pub(crate) fn activate_now(act: &mut Activation<'_>) -> Now {
                 parent: Some(act.parent_scope),
             },
             declared: act.slot.declared,
+            reason: None,
         };
-        act.state.execute_now(&mut ctx)
+        let out = act.state.execute_now(&mut ctx);
+        (out, ctx.reason)
     };
     match now {
-        Some(out) => {
+        (Some(out), reason) => {
             noticed_preempt(run, act.token, &path);
-            let (result, position) = finish(run, &path, act.slot.outcomes, Some(out), observed);
+            let (result, position) =
+                finish(run, &path, act.slot.outcomes, Some(out), observed, reason);
             Now::Done(result, position)
         }
-        None => {
+        (None, _) => {
             if let Some(awaits) = act.slot.awaits.as_deref_mut() {
                 *awaits = true;
             }
@@ -577,6 +580,7 @@ pub(crate) async fn activate_state(
             path,
             scope,
             declared,
+            reason: None,
         };
         let now = match from {
             Later::Entered => None,
@@ -589,22 +593,25 @@ pub(crate) async fn activate_state(
         if let Some(awaits) = awaits {
             *awaits = now.is_none();
         }
-        match now {
+        let out = match now {
             Some(out) => {
                 noticed_preempt(run, token, &path);
                 Some(out)
             }
             None if span.is_disabled() => guarded(state.execute(&mut ctx), token, run, &path).await,
             None => guarded(state.execute(&mut ctx).instrument(span), token, run, &path).await,
-        }
+        };
+        (out, ctx.reason)
     };
     exit.armed = false;
-    finish(run, &path, outcomes, result, run.events.observed())
+    let (result, reason) = result;
+    finish(run, &path, outcomes, result, run.events.observed(), reason)
 }
 
 /// The end of an activation: checks the outcome and emits `outcome`/`error` and `exit`.
 /// `None`: the state's future was dropped at the preempt deadline. Also gives the position of
-/// the outcome among the declared ones. `observed`: whether events are wanted.
+/// the outcome among the declared ones. `observed`: whether events are wanted; `reason`: what
+/// the state gave with [`Context::explain`].
 #[inline(always)]
 fn finish(
     run: &Run,
@@ -612,25 +619,40 @@ fn finish(
     outcomes: &[Outcome],
     result: Option<Result<Outcome, StateError>>,
     observed: bool,
+    reason: Option<String>,
 ) -> (Result<Outcome, StateError>, Option<usize>) {
     match result {
         // The usual end, kept small: a declared outcome, maybe nobody listening.
         Some(Ok(outcome)) => match outcomes.iter().position(|o| *o == outcome) {
             Some(i) => {
+                if reason.is_some() || is_failure(&outcome) {
+                    run.record_failure(path.to_string(), outcome.as_str(), reason.clone());
+                }
                 if observed {
-                    emit_outcome(run, path, &outcome);
+                    emit_outcome(run, path, &outcome, reason);
                 }
                 (Ok(outcome), Some(i))
             }
-            None => (finish_unusual(run, path, outcomes, Some(Ok(outcome))), None),
+            None => (
+                finish_unusual(run, path, outcomes, Some(Ok(outcome)), reason),
+                None,
+            ),
         },
-        other => (finish_unusual(run, path, outcomes, other), None),
+        other => (finish_unusual(run, path, outcomes, other, reason), None),
     }
 }
 
-fn emit_outcome(run: &Run, path: &PathRef<'_>, outcome: &Outcome) {
+/// Outcomes that say something went wrong, recorded for the run's [`crate::Failure`].
+#[inline]
+fn is_failure(outcome: &Outcome) -> bool {
+    let s = outcome.as_str();
+    s == Outcome::ABORTED.as_str() || s == Outcome::TIMED_OUT.as_str() || outcome.is_preempted()
+}
+
+fn emit_outcome(run: &Run, path: &PathRef<'_>, outcome: &Outcome, reason: Option<String>) {
     run.events.emit(path, || EventKind::Outcome {
         outcome: outcome.clone(),
+        reason,
     });
     run.events.emit(path, || EventKind::Exit { dropped: false });
 }
@@ -643,9 +665,15 @@ fn finish_unusual(
     path: &PathRef<'_>,
     outcomes: &[Outcome],
     result: Option<Result<Outcome, StateError>>,
+    reason: Option<String>,
 ) -> Result<Outcome, StateError> {
     let result = match result {
         None => {
+            run.record_failure(
+                path.to_string(),
+                Outcome::PREEMPTED.as_str(),
+                Some("preempted, and dropped at the preempt deadline".to_string()),
+            );
             run.events.emit(path, || EventKind::Exit { dropped: true });
             return Ok(Outcome::PREEMPTED);
         }
@@ -665,16 +693,22 @@ fn finish_unusual(
     };
     match result {
         Ok(outcome) => {
-            emit_outcome(run, path, &outcome);
+            if reason.is_some() || is_failure(&outcome) {
+                run.record_failure(path.to_string(), outcome.as_str(), reason.clone());
+            }
+            emit_outcome(run, path, &outcome, reason);
             Ok(outcome)
         }
         Err(e) => {
             let e = match e {
                 e @ StateError::At { .. } => e,
-                e => StateError::At {
-                    path: path.to_string(),
-                    source: Box::new(e),
-                },
+                e => {
+                    run.record_failure(path.to_string(), "error", Some(e.to_string()));
+                    StateError::At {
+                        path: path.to_string(),
+                        source: Box::new(e),
+                    }
+                }
             };
             run.events.emit(path, || EventKind::Error {
                 message: e.to_string(),

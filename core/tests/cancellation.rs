@@ -411,7 +411,8 @@ async fn late_subscribers_see_the_rest_of_the_run() {
         Some(&(
             "M/B",
             &EventKind::Outcome {
-                outcome: "done".into()
+                outcome: "done".into(),
+                reason: None
             }
         ))
     );

@@ -24,4 +24,5 @@ pub mod registry;
 pub mod report;
 pub mod schema;
 pub mod viewer;
+pub mod wagon;
 pub mod yaml;

@@ -18,6 +18,9 @@ use serde::{Deserialize, Serialize};
 pub struct Report {
     /// The mission's final outcome (`preempted` when stopped, `error` when a state failed).
     pub outcome: String,
+    /// Why the mission ended other than `succeeded`: the state that aborted (or failed, or was
+    /// preempted) and why, e.g. `CHANGE_TOOL: no tool wagon: ...`; `null` when it succeeded.
+    pub outcome_reason: Option<String>,
     /// Every room of the segmentation, in plan order.
     pub rooms: Vec<RoomReport>,
     /// Every dirt spot the mission knows of (found by detection).
@@ -152,6 +155,7 @@ mod tests {
     fn json_shape_matches_the_promise() {
         let r = Report {
             outcome: "succeeded".into(),
+            outcome_reason: None,
             rooms: vec![RoomReport {
                 id: 1,
                 status: RoomStatus::Inspected,
@@ -178,7 +182,7 @@ mod tests {
         assert_eq!(v["dirt"][0]["status"], "unreached");
         assert_eq!(v["sim"]["dirt_total"], 1);
         let keys: Vec<&String> = v.as_object().unwrap().keys().collect();
-        assert_eq!(keys.len(), 5);
+        assert_eq!(keys.len(), 6);
         let back: Report = serde_json::from_value(v).unwrap();
         assert_eq!(back, r);
     }

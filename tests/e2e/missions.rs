@@ -481,3 +481,74 @@ fn a_failed_return_to_the_start_fails_the_mission() {
         "the start and three poses next to it"
     );
 }
+
+/// A small furnished building shipped with the tests (4 offices off one corridor), with no
+/// world file: `--dirt` scatters the dirt and the mission's tool wagon is placed by default.
+const SMALL_FURNISHED_MAP: &str = "tests/data/maps/small-office.yaml";
+
+#[test]
+fn the_cleaning_mission_runs_on_a_map_without_a_world_file() {
+    let dir = scratch("no-world");
+    let report = dir.join("report.json");
+    let out = roomtour()
+        .args([
+            "run",
+            "missions/clean-building.yaml",
+            "--map",
+            SMALL_FURNISHED_MAP,
+            "--dirt",
+            "10",
+            "--seed",
+            "5",
+            "--quiet",
+            "--report",
+        ])
+        .arg(&report)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+    let r = read_report(&report);
+    assert_eq!(r.outcome, "succeeded");
+    assert_eq!(r.outcome_reason, None);
+    let sim = r.sim.as_ref().unwrap();
+    assert!(sim.coverage >= 0.97, "coverage {}", sim.coverage);
+    assert_eq!(sim.dirt_total, 10);
+    assert_eq!(sim.dirt_found, 10, "{}", text(&out));
+    assert_eq!(sim.dirt_cleaned, 10, "{}", text(&out));
+}
+
+#[test]
+fn a_mission_that_fails_names_the_state_and_the_cause() {
+    let dir = scratch("no-wagon");
+    let world = dir.join("world.yaml");
+    std::fs::write(&world, "dirt: [{x: 2.0, y: 2.0}]\n").unwrap();
+    let report = dir.join("report.json");
+    let out = roomtour()
+        .args([
+            "run",
+            "missions/clean-building.yaml",
+            "--map",
+            SMALL_FURNISHED_MAP,
+            "--world",
+        ])
+        .arg(&world)
+        .args(["--quiet", "--report"])
+        .arg(&report)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    let r = read_report(&report);
+    assert_eq!(r.outcome, "failed");
+    let reason = r.outcome_reason.unwrap();
+    assert!(
+        reason.starts_with("CHANGE_TOOL: no tool wagon: its marker `marker/wagon` was never seen"),
+        "{reason}"
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains(&format!("mission outcome: failed ({reason})")),
+        "{}",
+        text(&out)
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains(&reason));
+}

@@ -440,6 +440,55 @@ impl World {
 }
 
 impl World {
+    /// Puts a tool wagon carrying `tools` into the world, for maps run without a world file:
+    /// at `position` when the mission gives one, else on the reachable floor spot nearest the
+    /// start that is at least [`DEFAULT_WAGON_MIN_DISTANCE_M`] from it and can be approached
+    /// from several sides at [`DEFAULT_WAGON_APPROACH_M`]. With `marker`, a fiducial marker of
+    /// that label sits on the wagon (0.5 m up), so a mission that locates the wagon by its
+    /// marker finds it. Returns the wagon's pose.
+    pub fn add_default_wagon(
+        &mut self,
+        map: &OccupancyGrid,
+        tools: Vec<String>,
+        marker: Option<String>,
+        position: Option<[f64; 2]>,
+    ) -> Result<Pose2D, WorldError> {
+        let invalid = |message: String| WorldError::Invalid {
+            file: "<default tool wagon>".to_string(),
+            field: "wagon".to_string(),
+            message,
+        };
+        let (x, y) = match position {
+            Some([x, y]) => (x, y),
+            None => default_wagon_spot(map, self.start.map(|s| s.pose()), self.robot.radius_m)
+                .ok_or_else(|| {
+                    invalid(
+                        "the reachable floor has no spot for a tool wagon near the start"
+                            .to_string(),
+                    )
+                })?,
+        };
+        let wagon = Wagon {
+            x,
+            y,
+            yaw: 0.0,
+            tools,
+        };
+        let pose = wagon.pose();
+        self.wagon = Some(wagon);
+        if let Some(label) = marker {
+            self.markers.retain(|m| m.label != label);
+            self.markers.push(Marker {
+                label,
+                x,
+                y,
+                z: default_marker_z(),
+                yaw: 0.0,
+            });
+        }
+        Ok(pose)
+    }
+
     /// Adds `n` dirt spots scattered over the floor the robot can reach (at least
     /// [`SCATTER_CLEARANCE_M`] from obstacles), drawn from the world's seed; what `--dirt N`
     /// does without a world file.
@@ -491,8 +540,67 @@ impl World {
 /// Scattered dirt keeps at least this distance from obstacles, m.
 pub const SCATTER_CLEARANCE_M: f64 = 0.1;
 
+/// The default tool wagon stands at least this far from the start, m (not under the robot).
+pub const DEFAULT_WAGON_MIN_DISTANCE_M: f64 = 1.0;
+/// From this far the default wagon must be reachable on several sides, m: `ChangeTool`
+/// approaches the wagon from 0.7 m by default.
+pub const DEFAULT_WAGON_APPROACH_M: f64 = 0.7;
+/// Of 16 directions around the default wagon, at least this many must give a reachable pose
+/// at [`DEFAULT_WAGON_APPROACH_M`].
+const DEFAULT_WAGON_FREE_SIDES: usize = 4;
+
 /// Mixed into the seed for scattering.
 const SCATTER_STREAM: u64 = 0x5ca7_7e12_d127_0000;
+
+/// The spot for a default tool wagon (see [`World::add_default_wagon`]): the reachable cell
+/// nearest the start (straight-line) that is far enough from it and has enough reachable
+/// approach poses around it.
+fn default_wagon_spot(
+    map: &OccupancyGrid,
+    start: Option<Pose2D>,
+    radius_m: f64,
+) -> Option<(f64, f64)> {
+    let passable = super::floor::passable_mask(map, radius_m);
+    let start_cell = match start {
+        Some(p) => map.cell_at(p.x, p.y)?,
+        None => super::floor::default_start(map, &passable)?,
+    };
+    let max_steps = (4.0 * radius_m / map.resolution()).ceil() as usize + 4;
+    let entry = *super::floor::escape_route(map, &passable, start_cell, max_steps)?.last()?;
+    let reachable = super::floor::reachable_from(map.width(), map.height(), &passable, entry);
+    let (sx, sy) = start.map_or_else(
+        || map.cell_center(start_cell.0, start_cell.1),
+        |p| (p.x, p.y),
+    );
+    let reachable_at = |x: f64, y: f64| {
+        map.cell_at(x, y)
+            .is_some_and(|(c, r)| reachable[map.index(c, r)])
+    };
+    let mut candidates: Vec<(f64, usize)> = reachable
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| **r)
+        .map(|(i, _)| {
+            let (x, y) = map.cell_center(i % map.width(), i / map.width());
+            ((x - sx).hypot(y - sy), i)
+        })
+        .filter(|(d, _)| *d >= DEFAULT_WAGON_MIN_DISTANCE_M)
+        .collect();
+    candidates.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    candidates.into_iter().find_map(|(_, i)| {
+        let (x, y) = map.cell_center(i % map.width(), i / map.width());
+        let sides = (0..16)
+            .filter(|k| {
+                let a = std::f64::consts::TAU * f64::from(*k) / 16.0;
+                reachable_at(
+                    x + DEFAULT_WAGON_APPROACH_M * a.cos(),
+                    y + DEFAULT_WAGON_APPROACH_M * a.sin(),
+                )
+            })
+            .count();
+        (sides >= DEFAULT_WAGON_FREE_SIDES).then_some((x, y))
+    })
+}
 
 /// Collects the first invalid field.
 #[derive(Default)]

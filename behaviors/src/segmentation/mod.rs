@@ -57,22 +57,24 @@ pub use voronoi::VoronoiParams;
 pub enum Method {
     /// ipa_room_segmentation's morphological method (the seed's).
     Morphological,
-    /// Door-aware watershed of the distance map (roomtour's default).
-    #[default]
+    /// Door-aware watershed of the distance map.
     DistanceTree,
     /// ipa_room_segmentation's distance method (best single distance threshold), with
     /// roomtour's furniture handling and merging.
     Distance,
     /// Cuts at the critical points of the generalized Voronoi diagram (after
-    /// ipa_room_segmentation's Voronoi method), with merging and furniture handling.
+    /// ipa_room_segmentation's Voronoi method), with merging and furniture handling. The
+    /// default: it measures best on the benchmark maps (`docs/benchmarks.md`: the highest mean
+    /// precision and recall, with and without furniture).
+    #[default]
     Voronoi,
 }
 
 impl Method {
     /// Every method, default first.
     pub const ALL: [Method; 4] = [
-        Method::DistanceTree,
         Method::Voronoi,
+        Method::DistanceTree,
         Method::Distance,
         Method::Morphological,
     ];

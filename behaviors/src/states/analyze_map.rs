@@ -10,7 +10,7 @@ use serde::Deserialize;
 use super::context::MissionContext;
 use super::detection::read_or_default;
 use super::drive::robot_pose;
-use super::{ParamError, emit, keys};
+use super::{ParamError, abort, emit, keys};
 use crate::mission::{BoxM, MissionEvent, PlannedRoom, RoomLabels, RoomLedger, RoomPlan};
 use crate::segmentation::{Method, segment};
 use crate::sequence::{SequenceOptions, plan_tour};
@@ -19,7 +19,7 @@ use crate::sequence::{SequenceOptions, plan_tour};
 #[derive(Debug, Clone, PartialEq, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct AnalyzeMapParams {
-    /// Segmentation method (`distance-tree`, the default, `voronoi`, `distance` or `morphological`).
+    /// Segmentation method (`voronoi`, the default, `distance-tree`, `distance` or `morphological`).
     pub method: String,
     /// Where the tour starts `[x, y]` (map frame, metres); the robot's pose when absent.
     pub start: Option<[f64; 2]>,
@@ -95,8 +95,7 @@ impl State for AnalyzeMap {
         let (grid, inflated) = match (self.mission.map().await, self.mission.inflated().await) {
             (Ok(g), Ok(i)) => (g, i),
             (Err(e), _) | (_, Err(e)) => {
-                tracing::warn!(path = %ctx.path(), "{e}");
-                return Ok(Outcome::ABORTED);
+                return Ok(abort(ctx, e.to_string()));
             }
         };
         let start = match self.params.start {
@@ -104,8 +103,10 @@ impl State for AnalyzeMap {
             None => match robot_pose(&self.mission).await {
                 Some(p) => (p.x, p.y, p.yaw),
                 None => {
-                    tracing::warn!(path = %ctx.path(), "the robot's pose is unknown and no `start` is given");
-                    return Ok(Outcome::ABORTED);
+                    return Ok(abort(
+                        ctx,
+                        "the robot's pose is unknown and no `start` is given".to_string(),
+                    ));
                 }
             },
         };
@@ -130,14 +131,12 @@ impl State for AnalyzeMap {
             _ = ctx.preempted() => return Ok(Outcome::PREEMPTED),
         };
         if seg.rooms.is_empty() {
-            tracing::warn!(path = %ctx.path(), "the map holds no room");
-            return Ok(Outcome::ABORTED);
+            return Ok(abort(ctx, "the map holds no room".to_string()));
         }
         let tour = match tour {
             Ok(t) => t,
             Err(e) => {
-                tracing::warn!(path = %ctx.path(), "cannot plan the room sequence: {e}");
-                return Ok(Outcome::ABORTED);
+                return Ok(abort(ctx, format!("cannot plan the room sequence: {e}")));
             }
         };
         let Some(labels) =

@@ -32,6 +32,17 @@ pub(crate) enum ApproachEnd {
     Stopped(DriveEnd),
 }
 
+impl std::fmt::Display for ApproachEnd {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ApproachEnd::Reached(p) => write!(f, "reached ({:.2}, {:.2})", p.x, p.y),
+            ApproachEnd::Unreached(0) => write!(f, "no free pose around it"),
+            ApproachEnd::Unreached(n) => write!(f, "none of {n} poses around it was reached"),
+            ApproachEnd::Stopped(end) => write!(f, "{end}"),
+        }
+    }
+}
+
 /// The free candidate poses facing `target`, in the order to try them.
 pub(crate) fn candidates(
     map: &InflatedMap,

@@ -12,7 +12,7 @@ use super::approach::{Approach, ApproachEnd, approach};
 use super::context::MissionContext;
 use super::drive::DriveEnd;
 use super::go_to_next_dirt::check_approach;
-use super::{ParamError, emit, keys};
+use super::{ParamError, abort, emit, keys};
 use crate::mission::{GoalPurpose, MissionEvent};
 
 /// Parameters of `ChangeTool`.
@@ -120,12 +120,13 @@ impl State for ChangeTool {
             None => None,
         };
         let Some([x, y]) = from_marker.or(self.params.wagon) else {
-            tracing::warn!(
-                path = %ctx.path(),
-                "the tool wagon's marker {:?} was never seen and no wagon position is given",
-                self.params.wagon_marker
-            );
-            return Ok(Outcome::ABORTED);
+            let reason = match &self.params.wagon_marker {
+                Some(label) => format!(
+                    "no tool wagon: its marker `{label}` was never seen and no `wagon` position is given"
+                ),
+                None => "no tool wagon position".to_string(),
+            };
+            return Ok(abort(ctx, reason));
         };
         let map = self
             .mission
@@ -147,8 +148,10 @@ impl State for ChangeTool {
             ApproachEnd::Reached(_) => {}
             ApproachEnd::Stopped(DriveEnd::Preempted) => return Ok(Outcome::PREEMPTED),
             other => {
-                tracing::warn!(path = %ctx.path(), "cannot reach the tool wagon at ({x:.2}, {y:.2}): {other:?}");
-                return Ok(Outcome::ABORTED);
+                return Ok(abort(
+                    ctx,
+                    format!("cannot reach the tool wagon at ({x:.2}, {y:.2}): {other}"),
+                ));
             }
         }
         let end = self
@@ -168,14 +171,8 @@ impl State for ChangeTool {
                 Ok(Outcome::SUCCEEDED)
             }
             ActionEnd::Canceled if ctx.preempt_requested() => Ok(Outcome::PREEMPTED),
-            ActionEnd::Aborted(e) => {
-                tracing::warn!(path = %ctx.path(), "tool change failed: {e}");
-                Ok(Outcome::ABORTED)
-            }
-            ActionEnd::Canceled => {
-                tracing::warn!(path = %ctx.path(), "tool change canceled by the robot");
-                Ok(Outcome::ABORTED)
-            }
+            ActionEnd::Aborted(e) => Ok(abort(ctx, format!("tool change failed: {e}"))),
+            ActionEnd::Canceled => Ok(abort(ctx, "tool change canceled by the robot".to_string())),
         }
     }
 }

@@ -24,7 +24,7 @@ use tokio::task::JoinHandle;
 use tokio_util::sync::CancellationToken;
 
 use super::context::MissionContext;
-use super::{ParamError, emit, keys};
+use super::{ParamError, abort, emit, keys};
 use crate::detections::{DetectionMerger, LabelFilter, MergedDetection};
 use crate::mission::{
     DirtLedger, DirtSpot, DirtStatus, Marker, MarkerList, MissionEvent, RoomLabels,
@@ -444,8 +444,7 @@ impl State for DetectionOn {
         // Subscribe first: nothing detected after switching on can be missed.
         let rx = detector.subscribe();
         if let Err(e) = detector.set_enabled(true).await {
-            tracing::warn!(path = %ctx.path(), "cannot switch detection on: {e}");
-            return Ok(Outcome::ABORTED);
+            return Ok(abort(ctx, format!("cannot switch detection on: {e}")));
         }
         session
             .start(rx, self.params.clone(), ctx.cancel_token())
@@ -511,10 +510,7 @@ impl State for DetectionOff {
         );
         match switched_off {
             Ok(()) => Ok(Outcome::SUCCEEDED),
-            Err(e) => {
-                tracing::warn!(path = %ctx.path(), "cannot switch detection off: {e}");
-                Ok(Outcome::ABORTED)
-            }
+            Err(e) => Ok(abort(ctx, format!("cannot switch detection off: {e}"))),
         }
     }
 }

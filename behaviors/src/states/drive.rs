@@ -27,6 +27,16 @@ pub(crate) enum DriveEnd {
     Preempted,
 }
 
+impl std::fmt::Display for DriveEnd {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            DriveEnd::Reached(p) => write!(f, "reached ({:.2}, {:.2})", p.x, p.y),
+            DriveEnd::Failed(e) => write!(f, "{e}"),
+            DriveEnd::Preempted => write!(f, "preempted"),
+        }
+    }
+}
+
 impl DriveEnd {
     /// Whether the failure means the navigation stack itself is gone (no point trying another
     /// goal).

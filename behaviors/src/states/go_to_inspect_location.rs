@@ -13,7 +13,7 @@ use super::approach::{ApproachEnd, approach};
 use super::context::MissionContext;
 use super::drive::DriveEnd;
 use super::go_to_next_dirt::check_approach;
-use super::{ParamError, emit, keys};
+use super::{ParamError, abort, emit, keys};
 use crate::detections::to_map;
 use crate::mission::{DirtLedger, DirtStatus, GoalPurpose, MissionEvent};
 
@@ -145,8 +145,7 @@ impl State for GoToInspectLocation {
         let session_on = self.mission.detection().is_running();
         let mut rx = detector.subscribe();
         if !session_on && let Err(e) = detector.set_enabled(true).await {
-            tracing::warn!(path = %ctx.path(), "cannot switch detection on: {e}");
-            return Ok(Outcome::ABORTED);
+            return Ok(abort(ctx, format!("cannot switch detection on: {e}")));
         }
         let snapshot = map.snapshot();
         let end = approach(
@@ -169,8 +168,7 @@ impl State for GoToInspectLocation {
         let outcome = match end {
             ApproachEnd::Stopped(DriveEnd::Preempted) => return Ok(Outcome::PREEMPTED),
             ApproachEnd::Stopped(end) => {
-                tracing::warn!(path = %ctx.path(), "navigation lost: {end:?}");
-                return Ok(Outcome::ABORTED);
+                return Ok(abort(ctx, format!("navigation lost: {end}")));
             }
             ApproachEnd::Unreached(_) => {
                 // Could not look: keep what cleaning said, unverified.

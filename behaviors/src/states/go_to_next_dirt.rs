@@ -12,7 +12,7 @@ use super::approach::{Approach, ApproachEnd, approach};
 use super::context::MissionContext;
 use super::detection::read_or_default;
 use super::drive::robot_pose;
-use super::{ParamError, emit, keys};
+use super::{ParamError, abort, emit, keys};
 use crate::inflation::InflatedMap;
 use crate::mission::{DirtLedger, DirtStatus, GoalPurpose, MissionEvent};
 
@@ -194,8 +194,7 @@ impl State for GoToNextUnprocessedDirt {
                     if end == super::drive::DriveEnd::Preempted {
                         return Ok(Outcome::PREEMPTED);
                     }
-                    tracing::warn!(path = %ctx.path(), "navigation lost: {end:?}");
-                    return Ok(Outcome::ABORTED);
+                    return Ok(abort(ctx, format!("navigation lost: {end}")));
                 }
             }
         }

@@ -15,7 +15,7 @@ use serde::Deserialize;
 use super::context::MissionContext;
 use super::detection::read_or_default;
 use super::drive::{DriveEnd, drive, heading, robot_pose};
-use super::{ParamError, emit, keys};
+use super::{ParamError, abort, emit, keys};
 use crate::inflation::InflatedMap;
 use crate::mission::{GoalPurpose, MissionEvent, PlannedRoom, RoomLabels, RoomLedger, RoomStatus};
 
@@ -194,9 +194,8 @@ impl State for GoToNextUnprocessedRoom {
                         return Ok(Outcome::PREEMPTED);
                     }
                     end if end.is_fatal() => {
-                        tracing::warn!(path = %ctx.path(), "navigation lost: {end:?}");
                         ctx.set(&keys::ROOMS, ledger)?;
-                        return Ok(Outcome::ABORTED);
+                        return Ok(abort(ctx, format!("navigation lost: {end}")));
                     }
                     DriveEnd::Failed(_) => {}
                 }

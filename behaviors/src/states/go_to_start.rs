@@ -71,8 +71,9 @@ impl GoToStart {
         Ok(Self { params, mission })
     }
 
-    fn fail(&self, ctx: &Context<'_>, pose: Pose2D, attempts: u32, reason: String) -> Outcome {
+    fn fail(&self, ctx: &mut Context<'_>, pose: Pose2D, attempts: u32, reason: String) -> Outcome {
         tracing::warn!(path = %ctx.path(), "cannot return to the start: {reason}");
+        ctx.explain(format!("cannot return to the start: {reason}"));
         emit(
             ctx,
             MissionEvent::ReturnFailed {

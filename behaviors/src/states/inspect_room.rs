@@ -11,7 +11,7 @@ use serde::Deserialize;
 use super::context::MissionContext;
 use super::detection::merge_collected;
 use super::drive::{DriveEnd, drive, heading, robot_pose};
-use super::{ParamError, announce_finds, emit, keys};
+use super::{ParamError, abort, announce_finds, emit, keys};
 use crate::inflation::InflatedMap;
 use crate::inspection::{InspectionOptions, inspection_points, order_cheapest_next, room_bbox};
 use crate::mission::{
@@ -339,9 +339,8 @@ impl InspectRoom {
                     return Ok(Outcome::PREEMPTED);
                 }
                 end if end.is_fatal() => {
-                    tracing::warn!(path = %ctx.path(), "navigation lost: {end:?}");
                     finish(ctx, ledger, poses, false)?;
-                    return Ok(Outcome::ABORTED);
+                    return Ok(abort(ctx, format!("navigation lost: {end}")));
                 }
                 DriveEnd::Failed(_) => {
                     if let Some(p) = robot_pose(&self.mission).await {

@@ -100,6 +100,14 @@ pub(crate) fn emit(ctx: &Context<'_>, event: MissionEvent) {
     });
 }
 
+/// Ends a behaviour `aborted` because of `reason`: logs it and gives it to the executor, which
+/// reports it as the mission's `outcome_reason` when the mission fails because of it.
+pub(crate) fn abort(ctx: &mut Context<'_>, reason: String) -> roomtour_core::Outcome {
+    tracing::warn!(path = %ctx.path(), "{reason}");
+    ctx.explain(reason);
+    roomtour_core::Outcome::ABORTED
+}
+
 /// Announces what the detection collector found since the last call.
 pub(crate) fn announce_finds(ctx: &Context<'_>, mission: &MissionContext) {
     for event in mission.detection().take_announcements() {

@@ -22,8 +22,8 @@ pub struct Args {
     /// origin if the robot fits there, else the centre of room 1.
     #[arg(long, value_name = "X,Y", value_parser = parse_point, allow_hyphen_values = true)]
     pub start: Option<[f64; 2]>,
-    /// Segmentation method: distance-tree (default) or morphological.
-    #[arg(long, default_value = "distance-tree", value_parser = parse_method)]
+    /// Segmentation method: voronoi (default), distance-tree, distance or morphological.
+    #[arg(long, default_value_t = Method::default(), value_parser = parse_method)]
     pub method: Method,
     /// Metres per pixel of a bare image (a map YAML brings its own).
     #[arg(long, default_value_t = 0.05)]

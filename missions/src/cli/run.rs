@@ -154,6 +154,9 @@ fn load_world(args: &Args, map: &OccupancyGrid) -> Result<World, CliError> {
         world.dirt.clear();
         world.scatter_dirt(map, n).map_err(input)?;
     }
+    if path.is_none() && !builtin {
+        add_default_wagon(args, map, &mut world)?;
+    }
     if let Some(rate) = args.nav_failure_rate {
         if !(0.0..=1.0).contains(&rate) {
             return Err(CliError::Input(format!(
@@ -163,6 +166,23 @@ fn load_world(args: &Args, map: &OccupancyGrid) -> Result<World, CliError> {
         world.failures.navigation = rate;
     }
     Ok(world)
+}
+
+/// A map given without a world gets the tool wagon the mission asks for (its tools, its
+/// marker, its position if it gives one; see [`World::add_default_wagon`]), so that a mission
+/// that changes tools runs on any map. A mission that does not load gets none: loading it
+/// later reports why.
+fn add_default_wagon(args: &Args, map: &OccupancyGrid, world: &mut World) -> Result<(), CliError> {
+    let Ok(file) = crate::parse::load_file(&args.mission) else {
+        return Ok(());
+    };
+    let needs = crate::wagon::WagonNeeds::of(&file);
+    if needs.any() {
+        world
+            .add_default_wagon(map, needs.tools, needs.marker, needs.position)
+            .map_err(input)?;
+    }
+    Ok(())
 }
 
 /// Loads everything `run` needs; any problem is invalid input (exit status 2). For `--nav
@@ -338,8 +358,14 @@ impl Session {
         Ok((handle, events))
     }
 
-    /// The report of a finished mission.
-    pub fn report(&self, outcome: &str, userdata: &Userdata, wall_time_s: f64) -> Report {
+    /// The report of a finished mission; `reason` is why it ended other than `succeeded`.
+    pub fn report(
+        &self,
+        outcome: &str,
+        reason: Option<String>,
+        userdata: &Userdata,
+        wall_time_s: f64,
+    ) -> Report {
         let rooms: RoomLedger = userdata
             .get_ref::<RoomLedger>("rooms")
             .cloned()
@@ -391,6 +417,7 @@ impl Session {
         };
         Report {
             outcome: outcome.to_string(),
+            outcome_reason: reason,
             rooms: rooms_report,
             dirt: dirt_report,
             sim,
@@ -498,8 +525,9 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
             "error".to_string()
         }
     };
+    let reason = outcome_reason(&finished);
     let wall = started.elapsed().as_secs_f64();
-    let report = session.report(&outcome, &finished.userdata, wall);
+    let report = session.report(&outcome, reason, &finished.userdata, wall);
     let followed = match follow_result {
         Ok(Ok(f)) => f,
         Ok(Err(e)) => {
@@ -526,9 +554,28 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
     if outcome == "succeeded" {
         Ok(())
     } else {
-        Err(CliError::Failed(format!(
-            "mission ended with outcome `{outcome}`"
-        )))
+        Err(CliError::Failed(match &report.outcome_reason {
+            Some(reason) => format!("mission ended with outcome `{outcome}`: {reason}"),
+            None => format!("mission ended with outcome `{outcome}`"),
+        }))
+    }
+}
+
+/// Why a mission ended other than `succeeded` (`None` when it succeeded): the latest state
+/// that aborted, failed or was preempted, and its reason.
+pub fn outcome_reason(finished: &roomtour_core::Finished<StateMachine>) -> Option<String> {
+    match &finished.outcome {
+        Ok(o) if o.as_str() == "succeeded" => None,
+        Ok(o) => Some(match &finished.failure {
+            Some(f) => f.to_string(),
+            None => format!("the mission's machine ended `{o}`"),
+        }),
+        Err(e) => Some(
+            finished
+                .failure
+                .as_ref()
+                .map_or_else(|| e.to_string(), ToString::to_string),
+        ),
     }
 }
 
@@ -570,7 +617,10 @@ fn print_summary(r: &Report, followed: &Followed) {
         .iter()
         .filter(|d| d.status == DirtStatus::Cleaned)
         .count();
-    println!("mission outcome: {}", r.outcome);
+    match &r.outcome_reason {
+        Some(reason) => println!("mission outcome: {} ({reason})", r.outcome),
+        None => println!("mission outcome: {}", r.outcome),
+    }
     println!("rooms: {inspected} of {} inspected{others}", r.rooms.len());
     println!("dirt: {} spots found, {cleaned} cleaned", r.dirt.len());
     if let Some(s) = &r.sim {

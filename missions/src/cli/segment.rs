@@ -14,8 +14,8 @@ use super::CliError;
 pub struct Args {
     /// The map: a ROS map_server YAML (with its PGM/PNG image) or a bare PNG/PGM image.
     pub map: PathBuf,
-    /// Segmentation method: distance-tree (default), voronoi, distance or morphological.
-    #[arg(long, default_value = "distance-tree", value_parser = parse_method)]
+    /// Segmentation method: voronoi (default), distance-tree, distance or morphological.
+    #[arg(long, default_value_t = Method::default(), value_parser = parse_method)]
     pub method: Method,
     /// Work-cell size of the distance-based methods in metres: finer maps are pooled to cells
     /// about this long (0 = the map's own cells; morphological always uses them).
