@@ -442,7 +442,8 @@ impl World {
 impl World {
     /// Puts a tool wagon carrying `tools` into the world, for maps run without a world file:
     /// at `position` when the mission gives one, else on the reachable floor spot nearest the
-    /// start that is at least [`DEFAULT_WAGON_MIN_DISTANCE_M`] from it and can be approached
+    /// start that is at least [`DEFAULT_WAGON_MIN_DISTANCE_M`] from it, in plain sight of it,
+    /// and can be approached
     /// from several sides at [`DEFAULT_WAGON_APPROACH_M`]. With `marker`, a fiducial marker of
     /// that label sits on the wagon (0.5 m up), so a mission that locates the wagon by its
     /// marker finds it. Returns the wagon's pose.
@@ -553,8 +554,8 @@ const DEFAULT_WAGON_FREE_SIDES: usize = 4;
 const SCATTER_STREAM: u64 = 0x5ca7_7e12_d127_0000;
 
 /// The spot for a default tool wagon (see [`World::add_default_wagon`]): the reachable cell
-/// nearest the start (straight-line) that is far enough from it and has enough reachable
-/// approach poses around it.
+/// nearest the start (straight-line) that is far enough from it, in plain sight of it (free
+/// cells all the way) and has enough reachable approach poses around it.
 fn default_wagon_spot(
     map: &OccupancyGrid,
     start: Option<Pose2D>,
@@ -587,8 +588,22 @@ fn default_wagon_spot(
         .filter(|(d, _)| *d >= DEFAULT_WAGON_MIN_DISTANCE_M)
         .collect();
     candidates.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    // In plain sight of the start: a mission that locates the wagon by its marker sees it from
+    // the start's room.
+    let in_sight = |x: f64, y: f64| {
+        let steps = ((x - sx).hypot(y - sy) / (0.5 * map.resolution())).ceil() as usize;
+        (0..=steps).all(|k| {
+            let t = k as f64 / steps.max(1) as f64;
+            map.cell_at(sx + t * (x - sx), sy + t * (y - sy))
+                .and_then(|(c, r)| map.get(c, r))
+                .is_some_and(|cell| cell.is_free())
+        })
+    };
     candidates.into_iter().find_map(|(_, i)| {
         let (x, y) = map.cell_center(i % map.width(), i / map.width());
+        if !in_sight(x, y) {
+            return None;
+        }
         let sides = (0..16)
             .filter(|k| {
                 let a = std::f64::consts::TAU * f64::from(*k) / 16.0;

@@ -178,9 +178,16 @@ fn add_default_wagon(args: &Args, map: &OccupancyGrid, world: &mut World) -> Res
     };
     let needs = crate::wagon::WagonNeeds::of(&file);
     if needs.any() {
-        world
+        let tools = needs.tools.join(", ");
+        let at = world
             .add_default_wagon(map, needs.tools, needs.marker, needs.position)
             .map_err(input)?;
+        if !args.quiet {
+            eprintln!(
+                "no world file: the tool wagon ({tools}) stands at ({:.2}, {:.2})",
+                at.x, at.y
+            );
+        }
     }
     Ok(())
 }
