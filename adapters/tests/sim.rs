@@ -669,7 +669,7 @@ fn the_example_world_file_parses() {
     assert_eq!(world.wagon.as_ref().unwrap().tools, vec!["vacuum", "mop"]);
     assert_eq!(world.blocked[0].until_s, Some(900.0));
     assert_eq!(world.failures.navigation, 0.05);
-    assert_eq!(world.robot.camera.range_m, 3.0);
+    assert_eq!(world.robot.camera.model.range_m, 3.0);
     // Unset robot fields keep their defaults.
     assert_eq!(world.robot.max_linear_m_s, 0.5);
     let s = sim(common::room(10.0, 6.0), world);

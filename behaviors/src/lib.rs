@@ -10,6 +10,7 @@
 //!   domain events.
 //! * [`states`]: the mission behaviours (executor states driving the robot).
 
+pub mod coverage;
 pub mod detections;
 pub mod inflation;
 pub mod inspection;

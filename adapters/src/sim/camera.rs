@@ -59,13 +59,13 @@ impl Camera {
         markers: &[Marker],
     ) -> Self {
         let res = grid.resolution();
-        let range_cells = config.range_m / res;
+        let range_cells = config.model.range_m / res;
         // About one ray per cell on the outer rim, so every cell in range is crossed by a ray.
         let n_rays = ((TAU * range_cells * 1.25).ceil() as usize).clamp(8, 1 << 16);
         let rays = (0..n_rays)
             .map(|i| ray(TAU * i as f64 / n_rays as f64, range_cells))
             .collect();
-        let bucket_m = config.range_m.max(res);
+        let bucket_m = config.model.range_m.max(res);
         let mut buckets: HashMap<(i64, i64), Vec<Thing>> = HashMap::new();
         let key = |x: f64, y: f64| ((x / bucket_m).floor() as i64, (y / bucket_m).floor() as i64);
         for (i, d) in dirt.iter().enumerate() {
@@ -82,7 +82,7 @@ impl Camera {
         }
         let floor_total = floor.iter().filter(|f| **f).count();
         Self {
-            fov: config.fov_deg.to_radians(),
+            fov: config.model.fov_rad(),
             config,
             grid_yaw: grid.origin().yaw,
             rays,
@@ -99,20 +99,14 @@ impl Camera {
 
     /// The camera's pose in the map frame for robot pose `robot`.
     pub(crate) fn pose_in_map(&self, robot: Pose2D) -> Pose2D {
-        let m = self.config.mount;
-        let (s, c) = robot.yaw.sin_cos();
-        Pose2D::new(
-            robot.x + c * m.x - s * m.y,
-            robot.y + s * m.x + c * m.y,
-            robot.yaw + m.yaw,
-        )
+        self.config.model.pose_in_map(robot)
     }
 
     /// base_link ← camera.
     fn mount_iso(&self) -> Isometry3<f64> {
-        let m = self.config.mount;
+        let m = self.config.model.mount;
         Isometry3::from_parts(
-            Translation3::new(m.x, m.y, self.config.height_m),
+            Translation3::new(m.x, m.y, self.config.model.height_m),
             UnitQuaternion::from_euler_angles(0.0, 0.0, m.yaw),
         )
     }
@@ -233,7 +227,7 @@ impl Camera {
         own_cell_only: bool,
     ) -> bool {
         let (dx, dy) = (x - cam.x, y - cam.y);
-        if dx.hypot(dy) > self.config.range_m {
+        if dx.hypot(dy) > self.config.model.range_m {
             return false;
         }
         let bearing = (dy.atan2(dx) - cam.yaw + PI).rem_euclid(TAU) - PI;

@@ -10,7 +10,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use roomtour_core::grid::OccupancyGrid;
 use roomtour_core::grid::distance::distance_to_obstacles;
-use roomtour_core::robot::Pose2D;
+use roomtour_core::robot::{CameraModel, Pose2D};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -165,18 +165,14 @@ pub struct Failures {
     pub detection_miss: f64,
 }
 
-/// The simulated camera.
+/// The simulated camera: the robot's [`CameraModel`] (range, field of view, mount, height) plus
+/// what only the simulator has. In a world file its fields sit side by side under
+/// `robot.camera` (`range_m`, `fov_deg`, `mount`, `height_m`, `noise_m`, `frame_rate_hz`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[serde(from = "CameraFile", into = "CameraFile")]
 pub struct CameraConfig {
-    /// How far it sees, m.
-    pub range_m: f64,
-    /// Horizontal field of view, degrees.
-    pub fov_deg: f64,
-    /// Its pose on the robot (base_link frame): x, y, yaw.
-    pub mount: Pose2D,
-    /// Its height above the floor, m.
-    pub height_m: f64,
+    /// What the camera sees: range, field of view, mount and height (defaults there).
+    pub model: CameraModel,
     /// Standard deviation of the position noise of a detection, m.
     pub noise_m: f64,
     /// Camera frames per simulated second while the robot stands still (cleaning, changing a
@@ -187,12 +183,56 @@ pub struct CameraConfig {
 impl Default for CameraConfig {
     fn default() -> Self {
         Self {
-            range_m: 2.5,
-            fov_deg: 90.0,
-            mount: Pose2D::new(0.15, 0.0, 0.0),
-            height_m: 0.4,
+            model: CameraModel::default(),
             noise_m: 0.03,
             frame_rate_hz: 2.0,
+        }
+    }
+}
+
+/// `robot.camera` as written in a world file: the model's fields and the simulator's, flat.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct CameraFile {
+    range_m: f64,
+    fov_deg: f64,
+    mount: Pose2D,
+    height_m: f64,
+    noise_m: f64,
+    frame_rate_hz: f64,
+}
+
+impl Default for CameraFile {
+    fn default() -> Self {
+        CameraConfig::default().into()
+    }
+}
+
+impl From<CameraFile> for CameraConfig {
+    fn from(f: CameraFile) -> Self {
+        Self {
+            model: CameraModel {
+                range_m: f.range_m,
+                fov_deg: f.fov_deg,
+                mount: f.mount,
+                height_m: f.height_m,
+            },
+            noise_m: f.noise_m,
+            frame_rate_hz: f.frame_rate_hz,
+        }
+    }
+}
+
+impl From<CameraConfig> for CameraFile {
+    fn from(c: CameraConfig) -> Self {
+        let m = c.model;
+        Self {
+            range_m: m.range_m,
+            fov_deg: m.fov_deg,
+            mount: m.mount,
+            height_m: m.height_m,
+            noise_m: c.noise_m,
+            frame_rate_hz: c.frame_rate_hz,
         }
     }
 }
@@ -422,17 +462,9 @@ impl World {
         check.positive("robot.clean_radius_m", r.clean_radius_m);
         check.non_negative("robot.clean_reach_m", r.clean_reach_m);
         let c = &r.camera;
-        check.positive("robot.camera.range_m", c.range_m);
-        if !(c.fov_deg > 0.0 && c.fov_deg <= 360.0) {
-            check.fail(
-                "robot.camera.fov_deg",
-                &format!("{} is not an angle in (0, 360] degrees", c.fov_deg),
-            );
+        for (field, message) in c.model.problems() {
+            check.fail(&format!("robot.camera.{field}"), &message);
         }
-        check.finite("robot.camera.mount.x", c.mount.x);
-        check.finite("robot.camera.mount.y", c.mount.y);
-        check.finite("robot.camera.mount.yaw", c.mount.yaw);
-        check.finite("robot.camera.height_m", c.height_m);
         check.non_negative("robot.camera.noise_m", c.noise_m);
         check.positive("robot.camera.frame_rate_hz", c.frame_rate_hz);
         check.result()

@@ -6,6 +6,7 @@
 //!
 //! [`Action`]: crate::action::Action
 
+mod camera;
 mod clock;
 mod error;
 mod navigation;
@@ -14,6 +15,7 @@ mod pose;
 mod sources;
 mod tools;
 
+pub use camera::CameraModel;
 pub use clock::{Clock, WallClock};
 pub use error::RobotError;
 pub use navigation::{NavError, NavFeedback, Navigator};

@@ -1,0 +1,266 @@
+//! The part of the map one room's inspection works on: a window around the room, the cells in
+//! it where the robot's centre can be and that connect to where it entered, and the room's floor
+//! to be seen (its free cells the robot's footprint can reach, as the simulator counts coverage).
+
+use std::collections::VecDeque;
+
+use roomtour_core::grid::OccupancyGrid;
+use roomtour_core::grid::distance::distance_to_mask;
+
+use super::CoverageError;
+use crate::inflation::InflatedMap;
+use crate::inspection::room_bbox;
+
+/// Not a target (in [`RoomArea`]'s per-cell index).
+const NONE: u32 = u32::MAX;
+/// How far (m) from where the robot stands the entry cell may be looked for.
+const ENTRY_SEARCH_M: f64 = 0.5;
+
+/// One room's working window and its floor cells ("targets", numbered 0..n in row order).
+#[derive(Debug, Clone)]
+pub struct RoomArea {
+    /// Left column of the window in the map.
+    pub col0: usize,
+    /// Top row of the window in the map.
+    pub row0: usize,
+    /// Window width, cells.
+    pub width: usize,
+    /// Window height, cells.
+    pub height: usize,
+    map_width: usize,
+    /// Window cells where the robot's centre can be, connected to the entry.
+    reach: Vec<bool>,
+    /// Window cell of the entry (where the robot stands), if it is on a reachable cell.
+    entry: Option<usize>,
+    /// Target number of each window cell ([`NONE`] when not a target).
+    target_of: Vec<u32>,
+    /// Window cell of each target.
+    targets: Vec<u32>,
+    /// Room label of each window cell.
+    labels: Vec<u32>,
+    room: u32,
+}
+
+impl RoomArea {
+    /// The area of room `room` (`labels` is the map's label grid) for a robot at (`x`, `y`):
+    /// the room's bounding box plus `margin_m`. `map` is the map inflated by the robot radius
+    /// (static obstacles); `grid` the map it was made from. `None` when no cell has the label.
+    pub fn new(
+        grid: &OccupancyGrid,
+        map: &InflatedMap,
+        labels: &[u32],
+        room: u32,
+        (x, y): (f64, f64),
+        margin_m: f64,
+    ) -> Result<Option<Self>, CoverageError> {
+        let (mw, mh) = (grid.width(), grid.height());
+        if labels.len() != mw * mh || map.width() != mw || map.height() != mh {
+            return Err(CoverageError::Size {
+                width: mw,
+                height: mh,
+                labels: labels.len(),
+            });
+        }
+        let Some(bbox) = room_bbox(labels, mw, room) else {
+            return Ok(None);
+        };
+        let entry_cell = map.nearest_free_cell(x, y, ENTRY_SEARCH_M);
+        let margin = (margin_m.max(0.0) / grid.resolution()).ceil() as usize;
+        let (mut c0, mut r0, mut c1, mut r1) = (bbox.min_col, bbox.min_row, bbox.max_col, bbox.max_row);
+        if let Some((c, r)) = entry_cell {
+            (c0, r0, c1, r1) = (c0.min(c), r0.min(r), c1.max(c), r1.max(r));
+        }
+        let (c0, r0) = (c0.saturating_sub(margin), r0.saturating_sub(margin));
+        let (c1, r1) = ((c1 + margin).min(mw - 1), (r1 + margin).min(mh - 1));
+        let (w, h) = (c1 + 1 - c0, r1 + 1 - r0);
+        let mut window_labels = Vec::with_capacity(w * h);
+        for r in r0..=r1 {
+            window_labels.extend_from_slice(&labels[r * mw + c0..=r * mw + c1]);
+        }
+        let passable: Vec<bool> = (0..w * h)
+            .map(|i| map.is_free_cell(c0 + i % w, r0 + i / w))
+            .collect();
+        let entry = entry_cell.map(|(c, r)| (r - r0) * w + (c - c0));
+        // Reachable: connected to the entry; without one, every passable cell of the room
+        // seeds the search (the robot stands somewhere the map does not show free).
+        let seeds: Vec<usize> = match entry {
+            Some(e) => vec![e],
+            None => (0..w * h)
+                .filter(|&i| passable[i] && window_labels[i] == room)
+                .collect(),
+        };
+        let reach = flood(w, h, &passable, &seeds);
+        let radius_cells = (map.options().robot_radius / grid.resolution()) as f32 + 0.5;
+        let near = distance_to_mask(w, h, &reach).map_err(|e| CoverageError::Grid(e.to_string()))?;
+        let cells = grid.cells();
+        let mut target_of = vec![NONE; w * h];
+        let mut targets = Vec::new();
+        for (i, &d) in near.values().iter().enumerate() {
+            let (c, r) = (c0 + i % w, r0 + i / w);
+            if window_labels[i] == room && cells[r * mw + c].is_free() && d <= radius_cells {
+                target_of[i] = targets.len() as u32;
+                targets.push(i as u32);
+            }
+        }
+        Ok(Some(Self {
+            col0: c0,
+            row0: r0,
+            width: w,
+            height: h,
+            map_width: mw,
+            reach,
+            entry,
+            target_of,
+            targets,
+            labels: window_labels,
+            room,
+        }))
+    }
+
+    /// Number of floor cells to be seen.
+    pub fn len(&self) -> usize {
+        self.targets.len()
+    }
+
+    /// Whether the room has no floor to be seen.
+    pub fn is_empty(&self) -> bool {
+        self.targets.is_empty()
+    }
+
+    /// The target at map cell index `i` (image order), if it is one.
+    pub fn target_at(&self, i: usize) -> Option<u32> {
+        let (c, r) = (i % self.map_width, i / self.map_width);
+        let (c, r) = (c.checked_sub(self.col0)?, r.checked_sub(self.row0)?);
+        if c >= self.width || r >= self.height {
+            return None;
+        }
+        let t = self.target_of[r * self.width + c];
+        (t != NONE).then_some(t)
+    }
+
+    /// The map cell (col, row) of target `t`.
+    pub fn target_cell(&self, t: u32) -> (usize, usize) {
+        let i = self.targets[t as usize] as usize;
+        (self.col0 + i % self.width, self.row0 + i / self.width)
+    }
+
+    /// The map cell index (image order) of target `t`.
+    pub fn target_index(&self, t: u32) -> usize {
+        let (c, r) = self.target_cell(t);
+        r * self.map_width + c
+    }
+
+    /// Whether window cell `i` is reachable and labelled with the room.
+    pub(crate) fn is_room_reachable(&self, i: usize) -> bool {
+        self.reach[i] && self.labels[i] == self.room
+    }
+
+    /// Whether window cell `i` is reachable.
+    pub(crate) fn is_reachable(&self, i: usize) -> bool {
+        self.reach[i]
+    }
+
+    /// The entry's window cell, if the robot stands on a reachable cell.
+    pub(crate) fn entry(&self) -> Option<usize> {
+        self.entry
+    }
+
+    /// The targets `seen` (by map cell index) says were seen.
+    pub fn count_seen(&self, seen: impl Fn(usize) -> bool) -> usize {
+        (0..self.targets.len() as u32)
+            .filter(|&t| seen(self.target_index(t)))
+            .count()
+    }
+
+    /// The unseen targets in 8-connected patches of at least `min_cells` cells, largest first.
+    pub fn unseen_patches(&self, seen: impl Fn(usize) -> bool, min_cells: usize) -> Vec<Vec<u32>> {
+        let unseen: Vec<bool> = (0..self.width * self.height)
+            .map(|i| {
+                let t = self.target_of[i];
+                t != NONE && !seen(self.target_index(t))
+            })
+            .collect();
+        let mut done = vec![false; unseen.len()];
+        let mut patches = Vec::new();
+        let (w, h) = (self.width, self.height);
+        for start in 0..unseen.len() {
+            if !unseen[start] || done[start] {
+                continue;
+            }
+            let cells = flood_from(w, h, &unseen, &mut done, start);
+            if cells.len() >= min_cells.max(1) {
+                patches.push(cells.iter().map(|&i| self.target_of[i]).collect::<Vec<u32>>());
+            }
+        }
+        patches.sort_by_key(|p| std::cmp::Reverse(p.len()));
+        patches
+    }
+
+    /// The unseen targets as runs along rows: `[row, first column, length]` in map cells.
+    pub fn unseen_runs(&self, seen: impl Fn(usize) -> bool) -> Vec<[u32; 3]> {
+        let mut runs: Vec<[u32; 3]> = Vec::new();
+        for t in 0..self.targets.len() as u32 {
+            if seen(self.target_index(t)) {
+                continue;
+            }
+            let (c, r) = self.target_cell(t);
+            let (c, r) = (c as u32, r as u32);
+            match runs.last_mut() {
+                Some(run) if run[0] == r && run[1] + run[2] == c => run[2] += 1,
+                _ => runs.push([r, c, 1]),
+            }
+        }
+        runs
+    }
+}
+
+/// The 8-neighbours of window cell `i` inside a `w` × `h` window.
+pub(crate) fn neighbours(w: usize, h: usize, i: usize) -> impl Iterator<Item = usize> {
+    let (c, r) = ((i % w) as i64, (i / w) as i64);
+    (-1i64..=1).flat_map(move |dr| {
+        (-1i64..=1).filter_map(move |dc| {
+            let (nc, nr) = (c + dc, r + dr);
+            ((dc, dr) != (0, 0) && nc >= 0 && nr >= 0 && nc < w as i64 && nr < h as i64)
+                .then_some((nr as usize) * w + nc as usize)
+        })
+    })
+}
+
+/// Cells of `open` 8-connected to any of `seeds` (seeds that are not open are left out).
+fn flood(w: usize, h: usize, open: &[bool], seeds: &[usize]) -> Vec<bool> {
+    let mut out = vec![false; open.len()];
+    let mut queue: VecDeque<usize> = VecDeque::new();
+    for &s in seeds {
+        if open[s] && !out[s] {
+            out[s] = true;
+            queue.push_back(s);
+        }
+    }
+    while let Some(i) = queue.pop_front() {
+        for j in neighbours(w, h, i) {
+            if open[j] && !out[j] {
+                out[j] = true;
+                queue.push_back(j);
+            }
+        }
+    }
+    out
+}
+
+/// The cells of `open` 8-connected to `start`, marking them in `done`.
+fn flood_from(w: usize, h: usize, open: &[bool], done: &mut [bool], start: usize) -> Vec<usize> {
+    let mut cells = vec![start];
+    done[start] = true;
+    let mut k = 0;
+    while k < cells.len() {
+        let i = cells[k];
+        k += 1;
+        for j in neighbours(w, h, i) {
+            if open[j] && !done[j] {
+                done[j] = true;
+                cells.push(j);
+            }
+        }
+    }
+    cells
+}

@@ -1,0 +1,105 @@
+//! Sets of a room's floor cells (by target index) as bitsets: whole-room sets, and the sparse
+//! views of one viewpoint that cover only the words its cells fall in.
+
+/// A set of indices below a fixed length.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct BitSet {
+    words: Vec<u64>,
+}
+
+impl BitSet {
+    /// The empty set of indices below `len`.
+    pub fn new(len: usize) -> Self {
+        Self {
+            words: vec![0; len.div_ceil(64)],
+        }
+    }
+
+    /// Adds `i` (ignored when out of range); whether it was new.
+    pub fn insert(&mut self, i: usize) -> bool {
+        let Some(w) = self.words.get_mut(i / 64) else {
+            return false;
+        };
+        let bit = 1u64 << (i % 64);
+        let new = *w & bit == 0;
+        *w |= bit;
+        new
+    }
+
+    /// Whether `i` is in the set.
+    pub fn contains(&self, i: usize) -> bool {
+        self.words
+            .get(i / 64)
+            .is_some_and(|w| w & (1u64 << (i % 64)) != 0)
+    }
+
+    /// How many indices are in the set.
+    pub fn count(&self) -> usize {
+        self.words.iter().map(|w| w.count_ones() as usize).sum()
+    }
+
+    /// Adds every index of `view`.
+    pub fn union_with(&mut self, view: &SparseBits) {
+        for (w, v) in self.words[view.first..].iter_mut().zip(&view.words) {
+            *w |= v;
+        }
+    }
+}
+
+/// A set of indices stored only over the words from `first` on that hold any of them.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct SparseBits {
+    first: usize,
+    words: Vec<u64>,
+}
+
+impl SparseBits {
+    /// The set of `indices` (any order, repeats allowed).
+    pub fn from_indices(indices: &[u32]) -> Self {
+        let (Some(&lo), Some(&hi)) = (indices.iter().min(), indices.iter().max()) else {
+            return Self::default();
+        };
+        let first = lo as usize / 64;
+        let mut words = vec![0u64; hi as usize / 64 + 1 - first];
+        for &i in indices {
+            words[i as usize / 64 - first] |= 1u64 << (i % 64);
+        }
+        Self { first, words }
+    }
+
+    /// How many of its indices are not in `covered`.
+    pub fn count_new(&self, covered: &BitSet) -> usize {
+        self.words
+            .iter()
+            .zip(&covered.words[self.first..])
+            .map(|(v, c)| (v & !c).count_ones() as usize)
+            .sum()
+    }
+
+    /// How many of its indices are in `other`.
+    pub fn count_common(&self, other: &BitSet) -> usize {
+        self.words
+            .iter()
+            .zip(&other.words[self.first..])
+            .map(|(v, c)| (v & c).count_ones() as usize)
+            .sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sparse_views_count_against_a_set() {
+        let mut covered = BitSet::new(300);
+        assert!(covered.insert(130) && !covered.insert(130));
+        let view = SparseBits::from_indices(&[129, 130, 131, 250, 129]);
+        assert_eq!(view.count_new(&covered), 3);
+        assert_eq!(view.count_common(&covered), 1);
+        covered.union_with(&view);
+        assert_eq!(covered.count(), 4);
+        assert!(covered.contains(250) && !covered.contains(251));
+        assert_eq!(SparseBits::from_indices(&[]).count_new(&covered), 0);
+    }
+}

@@ -1,0 +1,52 @@
+//! What the camera really saw: a grid of the map's cells, marked from the robot poses observed
+//! while detection runs (navigation feedback), with the same ray model the planner uses.
+
+use std::sync::Arc;
+
+use roomtour_core::grid::OccupancyGrid;
+use roomtour_core::robot::Pose2D;
+
+use super::rays::ViewRays;
+
+/// The cells the camera saw so far (image order).
+#[derive(Debug, Clone)]
+pub struct SeenGrid {
+    grid: Arc<OccupancyGrid>,
+    rays: Arc<ViewRays>,
+    seen: Vec<bool>,
+    last: Option<Pose2D>,
+}
+
+impl SeenGrid {
+    /// Nothing seen yet on `grid`, with a camera cast by `rays`.
+    pub fn new(grid: Arc<OccupancyGrid>, rays: Arc<ViewRays>) -> Self {
+        let seen = vec![false; grid.cells().len()];
+        Self {
+            grid,
+            rays,
+            seen,
+            last: None,
+        }
+    }
+
+    /// Marks what the camera sees with the robot at `robot` (a repeat of the last pose is
+    /// free).
+    pub fn observe(&mut self, robot: Pose2D) {
+        if self.last == Some(robot) {
+            return;
+        }
+        self.last = Some(robot);
+        let seen = &mut self.seen;
+        self.rays.cast_fov(&self.grid, robot, |i| seen[i] = true);
+    }
+
+    /// Whether map cell index `i` (image order) was seen.
+    pub fn is_seen(&self, i: usize) -> bool {
+        self.seen.get(i).copied().unwrap_or(false)
+    }
+
+    /// The rays (and camera) it casts with.
+    pub fn rays(&self) -> &Arc<ViewRays> {
+        &self.rays
+    }
+}

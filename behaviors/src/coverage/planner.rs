@@ -1,0 +1,625 @@
+//! Viewpoints that see a room's floor: candidate robot positions on the room's reachable cells
+//! (one per block of `candidate_step_m`, the one farthest from obstacles), what each sees when
+//! the robot turns on the spot (one set of floor cells per candidate, a sparse bitset), a
+//! lazy-greedy set cover weighted by travel cost, the turns each chosen viewpoint needs, and the
+//! cheapest visiting order (nearest neighbour, then 2-opt, on path lengths over a graph of the
+//! candidates).
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+use std::f64::consts::{PI, TAU};
+use std::sync::Arc;
+
+use roomtour_core::grid::OccupancyGrid;
+use roomtour_core::robot::Pose2D;
+
+use super::area::{RoomArea, neighbours};
+use super::bits::{BitSet, SparseBits};
+use super::rays::ViewRays;
+use super::CoverageError;
+use crate::inflation::InflatedMap;
+
+/// The largest turn (rad) between two headings of one sweep: below π, so that the robot, which
+/// turns the short way, turns the way the sweep goes.
+const MAX_SWEEP_STEP: f64 = 2.0 * PI / 3.0;
+/// Most improving passes of 2-opt over the visiting order.
+const MAX_TWO_OPT_PASSES: usize = 50;
+
+/// How viewpoints are chosen.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CoverageOptions {
+    /// Side of the blocks of which each holds one candidate position, m.
+    pub candidate_step_m: f64,
+    /// Headings per full turn the visibility of a candidate is computed for.
+    pub sectors: usize,
+    /// What one viewpoint costs besides driving there (stopping, turning), in metres of travel.
+    pub stop_cost_m: f64,
+    /// Weight of the path length from where the robot entered in a candidate's cost.
+    pub travel_weight: f64,
+    /// Least floor area (m²) a viewpoint (and a heading of its sweep) must newly see.
+    pub min_gain_m2: f64,
+    /// Most viewpoints in one room.
+    pub max_viewpoints: usize,
+}
+
+impl Default for CoverageOptions {
+    fn default() -> Self {
+        Self {
+            candidate_step_m: 0.3,
+            sectors: 8,
+            stop_cost_m: 2.0,
+            travel_weight: 0.1,
+            min_gain_m2: 0.05,
+            max_viewpoints: 200,
+        }
+    }
+}
+
+impl CoverageOptions {
+    /// Checks the options; the error names the field.
+    pub fn check(&self) -> Result<(), CoverageError> {
+        let bad = |field: &'static str, message: String| Err(CoverageError::Option { field, message });
+        if !(self.candidate_step_m.is_finite() && self.candidate_step_m > 0.0) {
+            return bad("candidate_step_m", format!("{} is not a positive length", self.candidate_step_m));
+        }
+        if !(1..=64).contains(&self.sectors) {
+            return bad("sectors", format!("{} is not between 1 and 64", self.sectors));
+        }
+        for (field, v) in [
+            ("stop_cost_m", self.stop_cost_m),
+            ("travel_weight", self.travel_weight),
+            ("min_gain_m2", self.min_gain_m2),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(field, format!("{v} is not a non-negative number"));
+            }
+        }
+        if self.stop_cost_m <= 0.0 && self.travel_weight <= 0.0 {
+            return bad("stop_cost_m", "stop_cost_m and travel_weight cannot both be 0".into());
+        }
+        Ok(())
+    }
+}
+
+/// One place to stop and look.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Viewpoint {
+    /// Map-frame position, m.
+    pub x: f64,
+    /// Map-frame position, m.
+    pub y: f64,
+    /// Headings (map frame, rad) to turn to there, in order (consecutive ones less than π
+    /// apart, so each turn goes the way the sweep goes).
+    pub yaws: Vec<f64>,
+    /// Floor cells (target numbers of the [`RoomArea`]) it is planned to see first.
+    pub cells: Vec<u32>,
+    /// Its candidate number.
+    pub candidate: usize,
+}
+
+/// The planned viewpoints of a room, in visiting order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CoveragePlan {
+    /// The viewpoints.
+    pub viewpoints: Vec<Viewpoint>,
+    /// Floor cells of the room.
+    pub floor_cells: usize,
+    /// Floor cells seen already or planned to be seen.
+    pub predicted_cells: usize,
+    /// Floor cells no candidate sees.
+    pub invisible_cells: usize,
+}
+
+/// A room's candidates and what each sees: plans the viewpoints, and later finds where to look
+/// at floor left unseen.
+pub struct RoomViews {
+    grid: Arc<OccupancyGrid>,
+    rays: Arc<ViewRays>,
+    area: RoomArea,
+    options: CoverageOptions,
+    /// Map-frame position of each candidate.
+    positions: Vec<(f64, f64)>,
+    /// Floor cells each candidate sees over a full turn.
+    views: Vec<SparseBits>,
+    /// Neighbouring candidates in straight sight of each other, with the distance (m).
+    edges: Vec<Vec<(usize, f64)>>,
+    /// Path length (m) from the entry to each candidate.
+    from_entry: Vec<f64>,
+}
+
+impl std::fmt::Debug for RoomViews {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RoomViews")
+            .field("floor_cells", &self.area.len())
+            .field("candidates", &self.positions.len())
+            .finish_non_exhaustive()
+    }
+}
+
+impl RoomViews {
+    /// The candidates of room `room` (`labels`: the map's label grid) for a robot standing at
+    /// `from`; `map` is `grid` inflated by the robot radius, static obstacles only. `None`
+    /// when the room has no cell.
+    pub fn new(
+        grid: Arc<OccupancyGrid>,
+        map: &InflatedMap,
+        labels: &[u32],
+        room: u32,
+        from: Pose2D,
+        rays: Arc<ViewRays>,
+        options: CoverageOptions,
+    ) -> Result<Option<Self>, CoverageError> {
+        options.check()?;
+        let margin = rays.camera().range_m + 1.0;
+        let Some(area) = RoomArea::new(&grid, map, labels, room, (from.x, from.y), margin)? else {
+            return Ok(None);
+        };
+        let res = grid.resolution();
+        let step = ((options.candidate_step_m / res).round() as usize).max(1);
+        let (w, h) = (area.width, area.height);
+        let (bw, bh) = (w.div_ceil(step), h.div_ceil(step));
+        // The reachable room cell farthest from obstacles in each block.
+        let mut best: Vec<Option<(f64, usize)>> = vec![None; bw * bh];
+        for i in 0..w * h {
+            if !area.is_room_reachable(i) {
+                continue;
+            }
+            let (c, r) = (i % w, i / w);
+            let clearance = map.clearance_m(area.col0 + c, area.row0 + r).unwrap_or(0.0);
+            let b = &mut best[(r / step) * bw + c / step];
+            if b.is_none_or(|(d, _)| clearance > d) {
+                *b = Some((clearance, i));
+            }
+        }
+        let mut block_node = vec![usize::MAX; bw * bh];
+        let mut cells = Vec::new();
+        for (b, v) in best.iter().enumerate() {
+            if let Some((_, i)) = v {
+                block_node[b] = cells.len();
+                cells.push(*i);
+            }
+        }
+        let positions: Vec<(f64, f64)> = cells
+            .iter()
+            .map(|&i| grid.cell_center(area.col0 + i % w, area.row0 + i / w))
+            .collect();
+        let mut views = Vec::with_capacity(cells.len());
+        let mut stamp = vec![u32::MAX; area.len()];
+        let mut found: Vec<u32> = Vec::new();
+        for (k, &(x, y)) in positions.iter().enumerate() {
+            found.clear();
+            for s in 0..options.sectors {
+                cast_sector(&grid, &rays, &area, (x, y), s, options.sectors, |t| {
+                    if stamp[t as usize] != k as u32 {
+                        stamp[t as usize] = k as u32;
+                        found.push(t);
+                    }
+                });
+            }
+            views.push(SparseBits::from_indices(&found));
+        }
+        // Candidates of neighbouring blocks with a straight passable line between them.
+        let mut edges: Vec<Vec<(usize, f64)>> = vec![Vec::new(); cells.len()];
+        for (b, &node) in block_node.iter().enumerate() {
+            if node == usize::MAX {
+                continue;
+            }
+            for nb in neighbours(bw, bh, b) {
+                let other = block_node[nb];
+                if other == usize::MAX || other < node {
+                    continue;
+                }
+                if straight_line(&area, cells[node], cells[other]) {
+                    let (a, o) = (positions[node], positions[other]);
+                    let d = (a.0 - o.0).hypot(a.1 - o.1);
+                    edges[node].push((other, d));
+                    edges[other].push((node, d));
+                }
+            }
+        }
+        let mut views = Self {
+            grid,
+            rays,
+            area,
+            options,
+            positions,
+            views,
+            edges,
+            from_entry: Vec::new(),
+        };
+        views.from_entry = views.distances_from_point(from.x, from.y);
+        Ok(Some(views))
+    }
+
+    /// The room's area (its floor cells and window).
+    pub fn area(&self) -> &RoomArea {
+        &self.area
+    }
+
+    /// Number of candidate positions.
+    pub fn candidates(&self) -> usize {
+        self.positions.len()
+    }
+
+    /// Plans the viewpoints that see the floor `seen` (by map cell index) does not show seen
+    /// yet, in visiting order from `from`.
+    pub fn plan(&self, from: Pose2D, seen: impl Fn(usize) -> bool) -> CoveragePlan {
+        let n = self.area.len();
+        let mut covered = BitSet::new(n);
+        for t in 0..n as u32 {
+            if seen(self.area.target_index(t)) {
+                covered.insert(t as usize);
+            }
+        }
+        let mut reachable = covered.clone();
+        for v in &self.views {
+            reachable.union_with(v);
+        }
+        let invisible_cells = n - reachable.count();
+        let min_gain = self.min_gain_cells();
+        let cost = |k: usize| {
+            let d = self.from_entry[k];
+            self.options.stop_cost_m + self.options.travel_weight * if d.is_finite() { d } else { 0.0 }
+        };
+        let mut heap: BinaryHeap<Entry> = (0..self.views.len())
+            .map(|k| Entry {
+                ratio: self.views[k].count_new(&covered) as f64 / cost(k),
+                candidate: k,
+                round: 0,
+            })
+            .filter(|e| e.ratio * cost(e.candidate) >= min_gain as f64)
+            .collect();
+        let mut chosen: Vec<Viewpoint> = Vec::new();
+        while chosen.len() < self.options.max_viewpoints {
+            let Some(top) = heap.pop() else { break };
+            let round = chosen.len();
+            if top.round != round {
+                let gain = self.views[top.candidate].count_new(&covered);
+                if gain >= min_gain {
+                    heap.push(Entry {
+                        ratio: gain as f64 / cost(top.candidate),
+                        candidate: top.candidate,
+                        round,
+                    });
+                }
+                continue;
+            }
+            // Fresh: the best ratio now. Keep the headings that see enough new floor.
+            let k = top.candidate;
+            let sectors = self.sector_cells(k);
+            let mut order: Vec<usize> = (0..sectors.len()).collect();
+            let new_in = |s: &[u32], covered: &BitSet| {
+                s.iter().filter(|&&t| !covered.contains(t as usize)).count()
+            };
+            order.sort_by_key(|&s| std::cmp::Reverse(new_in(&sectors[s], &covered)));
+            let mut kept = Vec::new();
+            let mut cells = Vec::new();
+            for s in order {
+                if new_in(&sectors[s], &covered) >= (min_gain / 2).max(1) || kept.is_empty() {
+                    kept.push(s);
+                    for &t in &sectors[s] {
+                        if covered.insert(t as usize) {
+                            cells.push(t);
+                        }
+                    }
+                }
+            }
+            let (x, y) = self.positions[k];
+            chosen.push(Viewpoint {
+                x,
+                y,
+                yaws: kept.iter().map(|&s| self.sector_yaw(s)).collect(),
+                cells,
+                candidate: k,
+            });
+        }
+        let predicted_cells = covered.count();
+        let viewpoints = self.order(from, chosen);
+        CoveragePlan {
+            viewpoints,
+            floor_cells: n,
+            predicted_cells,
+            invisible_cells,
+        }
+    }
+
+    /// Where to look at the floor cells `patch` (target numbers) from: the candidate, not in
+    /// `excluded`, that sees most of them (the nearer to `from` of equals), turning only
+    /// through the headings that see some. `None` when no such candidate sees any.
+    pub fn view_of(&self, patch: &[u32], from: Pose2D, excluded: &[usize]) -> Option<Viewpoint> {
+        let mut set = BitSet::new(self.area.len());
+        for &t in patch {
+            set.insert(t as usize);
+        }
+        let dist = |k: usize| {
+            let (x, y) = self.positions[k];
+            (x - from.x).hypot(y - from.y)
+        };
+        let (k, common) = (0..self.views.len())
+            .filter(|k| !excluded.contains(k))
+            .map(|k| (k, self.views[k].count_common(&set)))
+            .filter(|&(_, c)| c > 0)
+            .max_by(|a, b| a.1.cmp(&b.1).then(dist(b.0).total_cmp(&dist(a.0))))?;
+        let _ = common;
+        let sectors = self.sector_cells(k);
+        let mut yaws = Vec::new();
+        let mut cells = Vec::new();
+        for (s, sector) in sectors.iter().enumerate() {
+            let hits: Vec<u32> = sector.iter().copied().filter(|&t| set.contains(t as usize)).collect();
+            if !hits.is_empty() {
+                yaws.push(self.sector_yaw(s));
+                cells.extend(hits);
+            }
+        }
+        let (x, y) = self.positions[k];
+        let arrival = (y - from.y).atan2(x - from.x);
+        let yaws = self.sweep(&yaws, arrival);
+        Some(Viewpoint {
+            x,
+            y,
+            yaws,
+            cells,
+            candidate: k,
+        })
+    }
+
+    fn min_gain_cells(&self) -> usize {
+        let res = self.grid.resolution();
+        ((self.options.min_gain_m2 / (res * res)).ceil() as usize).max(1)
+    }
+
+    /// The robot heading (map frame) of sector `s`.
+    fn sector_yaw(&self, s: usize) -> f64 {
+        TAU * s as f64 / self.options.sectors as f64
+    }
+
+    /// The floor cells candidate `k` sees in each sector (no repeats within one).
+    fn sector_cells(&self, k: usize) -> Vec<Vec<u32>> {
+        let mut stamp: std::collections::HashSet<u32> = std::collections::HashSet::new();
+        (0..self.options.sectors)
+            .map(|s| {
+                stamp.clear();
+                let mut out = Vec::new();
+                cast_sector(
+                    &self.grid,
+                    &self.rays,
+                    &self.area,
+                    self.positions[k],
+                    s,
+                    self.options.sectors,
+                    |t| {
+                        if stamp.insert(t) {
+                            out.push(t);
+                        }
+                    },
+                );
+                out
+            })
+            .collect()
+    }
+
+    /// The headings to turn through so that the camera sweeps the sectors whose robot headings
+    /// are `yaws`: the shortest arc holding them all, trimmed by what the field of view sees
+    /// beyond its ends, started from the end nearer to `arrival`.
+    fn sweep(&self, yaws: &[f64], arrival: f64) -> Vec<f64> {
+        let mut angles: Vec<f64> = yaws.iter().map(|a| a.rem_euclid(TAU)).collect();
+        angles.sort_by(f64::total_cmp);
+        angles.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+        let Some(&first) = angles.first() else {
+            return Vec::new();
+        };
+        // The arc starts after the widest gap between neighbouring headings.
+        let m = angles.len();
+        let (mut gap, mut start) = (TAU - (angles[m - 1] - first), 0);
+        for i in 1..m {
+            if angles[i] - angles[i - 1] > gap {
+                gap = angles[i] - angles[i - 1];
+                start = i;
+            }
+        }
+        let a = angles[start];
+        let length = TAU - gap;
+        let half_sector = PI / self.options.sectors as f64;
+        let trim = (self.rays.camera().fov_rad() / 2.0 - half_sector).max(0.0);
+        let (from, length) = if length > 2.0 * trim {
+            (a + trim, length - 2.0 * trim)
+        } else {
+            (a + length / 2.0, 0.0)
+        };
+        let steps = (length / MAX_SWEEP_STEP).ceil() as usize;
+        let mut out: Vec<f64> = (0..=steps)
+            .map(|j| {
+                let t = if steps == 0 { 0.0 } else { j as f64 / steps as f64 };
+                wrap(from + length * t)
+            })
+            .collect();
+        let off = |yaw: f64| wrap(yaw - arrival).abs();
+        if let (Some(&f), Some(&l)) = (out.first(), out.last())
+            && off(l) < off(f)
+        {
+            out.reverse();
+        }
+        out
+    }
+
+    /// Orders `chosen` from `from`: nearest neighbour by path length, then 2-opt.
+    fn order(&self, from: Pose2D, chosen: Vec<Viewpoint>) -> Vec<Viewpoint> {
+        let m = chosen.len();
+        if m == 0 {
+            return chosen;
+        }
+        // dist[i][j]: path length between viewpoints; start[i]: from the robot.
+        let dist: Vec<Vec<f64>> = chosen
+            .iter()
+            .map(|v| {
+                let d = self.distances_from(v.candidate);
+                chosen.iter().map(|u| self.finite_or_straight(d[u.candidate], v, u)).collect()
+            })
+            .collect();
+        let start: Vec<f64> = chosen
+            .iter()
+            .map(|v| {
+                let d = self.from_entry[v.candidate];
+                if d.is_finite() { d } else { 2.0 * (v.x - from.x).hypot(v.y - from.y) }
+            })
+            .collect();
+        let mut left: Vec<usize> = (0..m).collect();
+        let mut route: Vec<usize> = Vec::with_capacity(m);
+        while !left.is_empty() {
+            let cost = |j: usize| match route.last() {
+                None => start[j],
+                Some(&i) => dist[i][j],
+            };
+            let (pos, _) = left
+                .iter()
+                .enumerate()
+                .min_by(|a, b| cost(*a.1).total_cmp(&cost(*b.1)))
+                .map(|(p, &j)| (p, j))
+                .unwrap_or((0, 0));
+            route.push(left.swap_remove(pos));
+        }
+        // 2-opt on the open path start → route[0] → … → route[m-1].
+        let before = |route: &[usize], i: usize| if i == 0 { None } else { Some(route[i - 1]) };
+        let link = |a: Option<usize>, b: usize| match a {
+            None => start[b],
+            Some(a) => dist[a][b],
+        };
+        for _ in 0..MAX_TWO_OPT_PASSES {
+            let mut improved = false;
+            for i in 0..m {
+                for j in i + 1..m {
+                    let p = before(&route, i);
+                    let old = link(p, route[i]) + route.get(j + 1).map_or(0.0, |&n| dist[route[j]][n]);
+                    let new = link(p, route[j]) + route.get(j + 1).map_or(0.0, |&n| dist[route[i]][n]);
+                    if new + 1e-9 < old {
+                        route[i..=j].reverse();
+                        improved = true;
+                    }
+                }
+            }
+            if !improved {
+                break;
+            }
+        }
+        let mut slots: Vec<Option<Viewpoint>> = chosen.into_iter().map(Some).collect();
+        let mut at = (from.x, from.y);
+        route
+            .into_iter()
+            .filter_map(|i| slots[i].take())
+            .map(|mut v| {
+                let arrival = (v.y - at.1).atan2(v.x - at.0);
+                v.yaws = self.sweep(&v.yaws, arrival);
+                at = (v.x, v.y);
+                v
+            })
+            .collect()
+    }
+
+    fn finite_or_straight(&self, d: f64, a: &Viewpoint, b: &Viewpoint) -> f64 {
+        if d.is_finite() { d } else { 2.0 * (a.x - b.x).hypot(a.y - b.y) }
+    }
+
+    /// Path lengths over the candidate graph from candidate `k`.
+    fn distances_from(&self, k: usize) -> Vec<f64> {
+        let mut dist = vec![f64::INFINITY; self.positions.len()];
+        let mut heap = BinaryHeap::new();
+        dist[k] = 0.0;
+        heap.push(Entry { ratio: 0.0, candidate: k, round: 0 });
+        while let Some(Entry { ratio, candidate, .. }) = heap.pop() {
+            let d = -ratio;
+            if d > dist[candidate] {
+                continue;
+            }
+            for &(o, w) in &self.edges[candidate] {
+                if d + w < dist[o] {
+                    dist[o] = d + w;
+                    heap.push(Entry { ratio: -(d + w), candidate: o, round: 0 });
+                }
+            }
+        }
+        dist
+    }
+
+    /// Path lengths from point (`x`, `y`): through the nearest candidate.
+    fn distances_from_point(&self, x: f64, y: f64) -> Vec<f64> {
+        let nearest = self
+            .positions
+            .iter()
+            .enumerate()
+            .map(|(k, p)| (k, (p.0 - x).hypot(p.1 - y)))
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        match nearest {
+            Some((k, d0)) => self.distances_from(k).into_iter().map(|d| d + d0).collect(),
+            None => Vec::new(),
+        }
+    }
+}
+
+/// Casts sector `s` of `sectors` for a robot at `at` turned to that sector's heading: the rays
+/// within half a sector (at most half the field of view) of the camera's heading. Calls `visit`
+/// with the target number of every floor cell of `area` reached.
+fn cast_sector(
+    grid: &OccupancyGrid,
+    rays: &ViewRays,
+    area: &RoomArea,
+    at: (f64, f64),
+    s: usize,
+    sectors: usize,
+    mut visit: impl FnMut(u32),
+) {
+    let yaw = TAU * s as f64 / sectors as f64;
+    let cam = rays.camera().pose_in_map(Pose2D::new(at.0, at.1, yaw));
+    let half = (PI / sectors as f64).min(rays.camera().fov_rad() / 2.0);
+    rays.cast_wedge(grid, cam, half, |i| {
+        if let Some(t) = area.target_at(i) {
+            visit(t);
+        }
+    });
+}
+
+/// Whether the straight line between window cells `a` and `b` stays on reachable cells.
+fn straight_line(area: &RoomArea, a: usize, b: usize) -> bool {
+    let w = area.width;
+    let (ax, ay) = ((a % w) as f64 + 0.5, (a / w) as f64 + 0.5);
+    let (bx, by) = ((b % w) as f64 + 0.5, (b / w) as f64 + 0.5);
+    let steps = ((bx - ax).hypot(by - ay) / 0.5).ceil() as usize;
+    (1..steps).all(|k| {
+        let t = k as f64 / steps as f64;
+        let (x, y) = (ax + t * (bx - ax), ay + t * (by - ay));
+        area.is_reachable(y.floor() as usize * w + x.floor() as usize)
+    })
+}
+
+/// An angle in (-π, π].
+fn wrap(a: f64) -> f64 {
+    let w = (a + PI).rem_euclid(TAU) - PI;
+    if w <= -PI { w + TAU } else { w }
+}
+
+/// A heap entry: a candidate with a key (largest first) and the round it was computed in.
+#[derive(Debug, Clone, Copy)]
+struct Entry {
+    ratio: f64,
+    candidate: usize,
+    round: usize,
+}
+
+impl PartialEq for Entry {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == Ordering::Equal
+    }
+}
+impl Eq for Entry {}
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Entry {
+    fn cmp(&self, other: &Self) -> Ordering {
+        // Ties go to the lower candidate number, so plans do not depend on heap order.
+        self.ratio
+            .total_cmp(&other.ratio)
+            .then(other.candidate.cmp(&self.candidate))
+    }
+}
