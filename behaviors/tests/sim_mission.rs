@@ -114,12 +114,14 @@ fn mission(ctx: &Arc<MissionContext>) -> StateMachine {
 
 async fn run_mission(w: World) -> (Simulator, roomtour_core::Finished<StateMachine>) {
     let (map, _) = two_room_map();
+    let camera = w.robot.camera.model;
     let sim = Simulator::new(map, w, SimConfig::default()).unwrap();
     let ctx = MissionContext::new(
         sim.robot(),
         MissionSettings {
             robot_radius_m: 0.25,
             seed: 1,
+            camera,
         },
     );
     let finished = Executor::new(mission(&ctx))

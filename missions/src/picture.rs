@@ -3,14 +3,17 @@
 //! the path (dark blue line), the start (black ring, white centre), dirt cleaned (green dot),
 //! cleaning failed (red dot), found but not cleaned (orange dot), never found (magenta cross),
 //! rooms the mission could not reach (hatched), rooms not inspected to the end (grey), walls and
-//! furniture (dark), unknown space (mid grey).
+//! furniture (dark), unknown space (mid grey), the viewpoints the robot inspected from (teal
+//! dots) and the reachable floor of inspected rooms the camera never saw (red).
 
 use std::collections::HashMap;
 use std::path::Path;
 
 use image::{Rgb, RgbImage};
 use roomtour_adapters::sim::Simulator;
-use roomtour_behaviors::mission::{DirtLedger, DirtStatus, RoomLedger, RoomPlan, RoomStatus};
+use roomtour_behaviors::mission::{
+    DirtLedger, DirtStatus, PoseStatus, RoomLedger, RoomPlan, RoomStatus,
+};
 use roomtour_behaviors::segmentation::font::{draw_text, fill_rect, text_height, text_width};
 use roomtour_behaviors::segmentation::{draw_room_label, label_scale, room_colour};
 use roomtour_core::Userdata;
@@ -35,6 +38,9 @@ const CLEANED: Rgb<u8> = Rgb([0, 160, 0]);
 const FAILED: Rgb<u8> = Rgb([220, 0, 0]);
 const NOT_CLEANED: Rgb<u8> = Rgb([255, 140, 0]);
 const NOT_FOUND: Rgb<u8> = Rgb([220, 0, 220]);
+const VIEWPOINT: Rgb<u8> = Rgb([0, 130, 130]);
+/// Reachable floor of an inspected room that the camera never saw.
+const UNSEEN: [u8; 3] = [235, 30, 30];
 const WALL: [u8; 3] = [40, 40, 40];
 const UNKNOWN: [u8; 3] = [170, 170, 170];
 /// Stripes of an unreachable room.
@@ -125,6 +131,15 @@ pub fn render(
             img.put_pixel(col as u32, row as u32, Rgb(c));
         }
     }
+    for room in ledger.iter().flat_map(|l| &l.rooms) {
+        for &[row, col, len] in room.coverage.iter().flat_map(|c| &c.unseen) {
+            for c in col..col.saturating_add(len) {
+                if (c as usize) < w && (row as usize) < h {
+                    img.put_pixel(c, row, Rgb(UNSEEN));
+                }
+            }
+        }
+    }
     let t = map.transform();
     let to_px = |x: f64, y: f64| t.world_to_image(x, y);
     if let Some(sim) = sim {
@@ -133,6 +148,12 @@ pub fn render(
             let a = to_px(pair[0].x, pair[0].y);
             let b = to_px(pair[1].x, pair[1].y);
             line(&mut img, a, b, PATH);
+        }
+    }
+    let view_r = (0.08 / map.resolution()).max(1.5);
+    for room in ledger.iter().flat_map(|l| &l.rooms) {
+        for p in room.poses.iter().filter(|p| p.status == PoseStatus::Reached) {
+            disc(&mut img, to_px(p.pose.x, p.pose.y), view_r, VIEWPOINT);
         }
     }
     // Ids over the path (they must stay readable), under the dirt and the start.
@@ -207,6 +228,8 @@ impl Legend {
                 (Mark::Dot(FAILED), "dirt: cleaning failed"),
                 (Mark::Dot(NOT_CLEANED), "dirt found, not cleaned"),
                 (Mark::Cross, "dirt never found"),
+                (Mark::Dot(VIEWPOINT), "viewpoint"),
+                (Mark::Solid(UNSEEN), "floor not seen"),
                 (Mark::Swatch(Fill::Hatched(0)), "room unreachable"),
                 (Mark::Swatch(Fill::Unfinished), "room not inspected"),
                 (Mark::Solid(WALL), "wall, furniture"),
@@ -358,7 +381,7 @@ fn disc(img: &mut RgbImage, (cx, cy): (f64, f64), r: f64, c: Rgb<u8>) {
 mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
     use super::*;
-    use roomtour_behaviors::mission::{BoxM, PlannedRoom, RoomLabels, RoomRecord};
+    use roomtour_behaviors::mission::{BoxM, PlannedRoom, RoomCoverage, RoomLabels, RoomRecord};
     use roomtour_behaviors::states::keys::{DIRT, ROOM_PLAN, ROOMS};
     use roomtour_core::robot::Pose2D;
 
@@ -403,6 +426,11 @@ mod tests {
         ledger.rooms = vec![
             RoomRecord {
                 status: RoomStatus::Inspected,
+                coverage: Some(RoomCoverage {
+                    seen: 10,
+                    total: 12,
+                    unseen: vec![[5, 5, 2]],
+                }),
                 ..RoomRecord::new(1)
             },
             RoomRecord {
@@ -446,6 +474,9 @@ mod tests {
         let (w, h) = (W as u32, H as u32);
         // Room 2 (right half) is hatched, room 1 is not.
         assert!(count(&img, 1..h - 1, w / 2..w - 1, HATCH) > 100);
+        // Room 1's unseen floor (row 5, columns 5 and 6) is red, nothing else of the map is.
+        assert_eq!(count(&img, 5..6, 5..7, UNSEEN), 2);
+        assert_eq!(count(&img, 0..h, 0..w, UNSEEN), 2);
         assert_eq!(count(&img, 1..h - 1, 1..w / 2, HATCH), 0);
         // Room 1's id is written beside its centre (15, 20): black digit pixels on white.
         assert!(count(&img, 14..26, 16..w / 2, [0, 0, 0]) >= 5);

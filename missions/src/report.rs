@@ -2,7 +2,8 @@
 //!
 //! ```json
 //! {"outcome": "succeeded",
-//!  "rooms": [{"id": 3, "status": "inspected", "poses_planned": 9, "poses_reached": 8}],
+//!  "rooms": [{"id": 3, "status": "inspected", "poses_planned": 9, "poses_reached": 8,
+//!             "coverage": 0.99}],
 //!  "dirt": [{"x": 1.5, "y": 2.0, "status": "cleaned"}],
 //!  "sim": {"dirt_total": 20, "dirt_found": 20, "dirt_cleaned": 19, "coverage": 0.93,
 //!          "path_length_m": 410.2, "sim_time_s": 1802.5},
@@ -41,6 +42,10 @@ pub struct RoomReport {
     pub poses_planned: u32,
     /// Inspection poses the robot reached.
     pub poses_reached: u32,
+    /// Fraction of the room's reachable floor cells the camera saw (the mission's live
+    /// coverage grid, from the robot poses observed while detection ran); `null` when the room
+    /// was not inspected to the end or detection never ran.
+    pub coverage: Option<f64>,
 }
 
 /// A room's final status.
@@ -157,6 +162,7 @@ mod tests {
                 status: RoomStatus::Inspected,
                 poses_planned: 4,
                 poses_reached: 3,
+                coverage: Some(0.98),
             }],
             dirt: vec![DirtReport {
                 x: 1.0,

@@ -18,7 +18,7 @@ mod rays;
 pub use area::RoomArea;
 pub use bits::{BitSet, SparseBits};
 pub use live::SeenGrid;
-pub use planner::{CoverageOptions, CoveragePlan, RoomViews, Viewpoint};
+pub use planner::{CoverageOptions, CoveragePlan, RoomViews, Viewpoint, window_margin_m};
 pub use rays::ViewRays;
 
 use thiserror::Error;

@@ -11,7 +11,7 @@ use std::f64::consts::{PI, TAU};
 use std::sync::Arc;
 
 use roomtour_core::grid::OccupancyGrid;
-use roomtour_core::robot::Pose2D;
+use roomtour_core::robot::{CameraModel, Pose2D};
 
 use super::area::{RoomArea, neighbours};
 use super::bits::{BitSet, SparseBits};
@@ -150,7 +150,7 @@ impl RoomViews {
         options: CoverageOptions,
     ) -> Result<Option<Self>, CoverageError> {
         options.check()?;
-        let margin = rays.camera().range_m + 1.0;
+        let margin = window_margin_m(rays.camera());
         let Some(area) = RoomArea::new(&grid, map, labels, room, (from.x, from.y), margin)? else {
             return Ok(None);
         };
@@ -553,6 +553,12 @@ impl RoomViews {
             None => Vec::new(),
         }
     }
+}
+
+/// How far (m) beyond a room's bounding box its window reaches for a camera: candidates see
+/// the room from inside it, and paths round furniture may leave the box.
+pub fn window_margin_m(camera: &CameraModel) -> f64 {
+    camera.range_m + 1.0
 }
 
 /// Casts sector `s` of `sectors` for a robot at `at` turned to that sector's heading: the rays

@@ -99,6 +99,9 @@ pub enum MissionEvent {
         poses_planned: usize,
         /// Poses reached.
         poses_reached: usize,
+        /// Fraction of the room's floor the camera saw (live coverage grid), if observed.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        coverage: Option<f64>,
     },
     /// Detection was switched on.
     DetectionStarted,

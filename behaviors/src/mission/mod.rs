@@ -12,5 +12,6 @@ pub use events::{GoalPurpose, MissionEvent};
 pub use labels::RoomLabels;
 pub use markers::{Marker, MarkerList};
 pub use rooms::{
-    BoxM, InspectionPose, PlannedRoom, PoseStatus, RoomLedger, RoomPlan, RoomRecord, RoomStatus,
+    BoxM, InspectionPose, PlannedRoom, PoseStatus, RoomCoverage, RoomLedger, RoomPlan, RoomRecord,
+    RoomStatus,
 };

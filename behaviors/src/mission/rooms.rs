@@ -104,6 +104,8 @@ pub enum PoseStatus {
     SkippedBlocked,
     /// Left out: navigation to it failed.
     SkippedUnreachable,
+    /// Left out: the live coverage grid shows that what it would see was seen already.
+    SkippedSeen,
 }
 
 /// One inspection pose of a room.
@@ -128,6 +130,32 @@ pub struct RoomRecord {
     pub entry_attempts: u32,
     /// Its inspection poses, in the order they were planned (empty until inspection starts).
     pub poses: Vec<InspectionPose>,
+    /// What the camera saw of its floor by the end of its inspection (`None` before, or when
+    /// nothing was observed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coverage: Option<RoomCoverage>,
+}
+
+/// How much of a room's floor the camera saw (the live coverage grid).
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct RoomCoverage {
+    /// Floor cells seen.
+    pub seen: u32,
+    /// Floor cells the robot's footprint can reach in the room.
+    pub total: u32,
+    /// The unseen floor cells as row runs `[row, first column, length]` (map cells).
+    pub unseen: Vec<[u32; 3]>,
+}
+
+impl RoomCoverage {
+    /// The fraction of the floor seen (1 for a room without floor).
+    pub fn fraction(&self) -> f64 {
+        if self.total == 0 {
+            1.0
+        } else {
+            f64::from(self.seen) / f64::from(self.total)
+        }
+    }
 }
 
 impl RoomRecord {
@@ -139,6 +167,7 @@ impl RoomRecord {
             entered_at: None,
             entry_attempts: 0,
             poses: Vec::new(),
+            coverage: None,
         }
     }
 

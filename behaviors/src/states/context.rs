@@ -1,14 +1,15 @@
 //! The shared mission context every behaviour is built with: the robot, mission-wide settings,
 //! the static and the live inflated map, and the running detection session.
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use roomtour_core::grid::OccupancyGrid;
-use roomtour_core::robot::{Robot, RobotError};
+use roomtour_core::robot::{CameraModel, Pose2D, Robot, RobotError};
 use thiserror::Error;
 use tokio::sync::OnceCell;
 
 use super::detection::DetectionSession;
+use crate::coverage::{SeenGrid, ViewRays};
 use crate::inflation::{InflatedMap, InflationError, InflationOptions, SharedInflatedMap};
 
 /// Mission-wide settings shared by the behaviours.
@@ -20,6 +21,9 @@ pub struct MissionSettings {
     /// Seed of every random choice the behaviours make (random room locations), so a mission
     /// replays exactly.
     pub seed: u64,
+    /// The robot's camera: what inspection plans with and what the live coverage grid marks
+    /// (the simulator's `robot.camera`; for other robots as configured).
+    pub camera: CameraModel,
 }
 
 impl Default for MissionSettings {
@@ -27,6 +31,7 @@ impl Default for MissionSettings {
         Self {
             robot_radius_m: 0.25,
             seed: 0,
+            camera: CameraModel::default(),
         }
     }
 }
@@ -50,6 +55,7 @@ pub struct MissionContext {
     map: OnceCell<Arc<OccupancyGrid>>,
     inflated: OnceCell<SharedInflatedMap>,
     detection: DetectionSession,
+    seen: Mutex<Option<SeenGrid>>,
 }
 
 impl MissionContext {
@@ -61,6 +67,7 @@ impl MissionContext {
             map: OnceCell::new(),
             inflated: OnceCell::new(),
             detection: DetectionSession::default(),
+            seen: Mutex::new(None),
         })
     }
 
@@ -78,6 +85,7 @@ impl MissionContext {
             map: OnceCell::new_with(Some(map)),
             inflated: OnceCell::new_with(Some(inflated)),
             detection: DetectionSession::default(),
+            seen: Mutex::new(None),
         })
     }
 
@@ -120,6 +128,29 @@ impl MissionContext {
     /// The detection session (switched by `DetectionOn` / `DetectionOff`).
     pub fn detection(&self) -> &DetectionSession {
         &self.detection
+    }
+
+    /// Marks in the live coverage grid what the camera sees with the robot at `robot`, if
+    /// detection is running (the camera looks only then). The grid is made on first use.
+    pub async fn observe(&self, robot: Pose2D) {
+        if !self.detection.is_running() {
+            return;
+        }
+        let Ok(map) = self.map().await else {
+            return;
+        };
+        let mut seen = self.seen.lock().unwrap_or_else(|e| e.into_inner());
+        seen.get_or_insert_with(|| {
+            let rays = ViewRays::new(self.settings.camera, map.resolution());
+            SeenGrid::new(map, Arc::new(rays))
+        })
+        .observe(robot);
+    }
+
+    /// Runs `f` on the live coverage grid (`None` until the camera saw something).
+    pub fn with_seen<T>(&self, f: impl FnOnce(Option<&SeenGrid>) -> T) -> T {
+        let seen = self.seen.lock().unwrap_or_else(|e| e.into_inner());
+        f(seen.as_ref())
     }
 }
 

@@ -99,17 +99,20 @@ pub(crate) async fn drive(
         tokio::select! {
             end = &mut run => break end,
             Some(fb) = rx.recv() => {
+                mission.observe(fb.pose).await;
                 trail.offer(ctx, fb.pose);
                 announce_finds(ctx, mission);
             }
         }
     };
     while let Ok(fb) = rx.try_recv() {
+        mission.observe(fb.pose).await;
         trail.offer(ctx, fb.pose);
     }
     announce_finds(ctx, mission);
     let (reached, reason, result) = match end {
         ActionEnd::Succeeded(pose) => {
+            mission.observe(pose).await;
             trail.offer(ctx, pose);
             (true, None, DriveEnd::Reached(pose))
         }

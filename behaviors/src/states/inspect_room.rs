@@ -11,34 +11,61 @@ use serde::Deserialize;
 use super::context::MissionContext;
 use super::detection::merge_collected;
 use super::drive::{DriveEnd, drive, heading, robot_pose};
-use super::{ParamError, announce_finds, emit, keys};
-use crate::inflation::InflatedMap;
+use super::{ParamError, announce_finds, emit, inspect_coverage as coverage, keys};
+use crate::inflation::{InflatedMap, SharedInflatedMap};
 use crate::inspection::{InspectionOptions, inspection_points, order_cheapest_next, room_bbox};
 use crate::mission::{
     GoalPurpose, InspectionPose, MissionEvent, PoseStatus, RoomLedger, RoomPlan, RoomStatus,
 };
 
+/// How `InspectRoom` chooses where to look from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Planner {
+    /// Viewpoints planned from the camera model and the map so that the camera sees the whole
+    /// room (set cover of what candidate viewpoints see), then a revisit of unseen patches.
+    #[default]
+    Coverage,
+    /// A grid of poses every `step_m`, visited cheapest next (the earlier method).
+    Grid,
+}
+
 /// Parameters of `InspectRoom`.
 #[derive(Debug, Clone, PartialEq, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct InspectRoomParams {
-    /// Spacing of the grid of inspection poses over the room, metres.
+    /// How the inspection poses are chosen: `coverage` (default) or `grid`.
+    pub planner: Planner,
+    /// Grid planner: spacing of the grid of inspection poses over the room, metres.
     pub step_m: f64,
-    /// Least distance from an inspection pose to the nearest static obstacle, metres.
+    /// Grid planner: least distance from an inspection pose to the nearest static obstacle,
+    /// metres.
     pub clearance_m: f64,
     /// How often a pose whose navigation failed is tried again before it is skipped.
     pub retries: u32,
-    /// Most poses planned in one room (the rest of the grid is left out).
+    /// Most poses planned in one room (the rest is left out).
     pub max_poses: u32,
+    /// Coverage planner: side of the blocks of the room that each hold one candidate
+    /// viewpoint, metres.
+    pub candidate_step_m: f64,
+    /// Coverage planner: unseen floor patches at least this large (m²) are looked at again
+    /// after the planned viewpoints; a viewpoint must newly see half of it.
+    pub min_patch_m2: f64,
+    /// Coverage planner: rounds of looking at unseen patches again (0: none).
+    pub revisits: u32,
 }
 
 impl Default for InspectRoomParams {
     fn default() -> Self {
         Self {
+            planner: Planner::Coverage,
             step_m: 1.5,
             clearance_m: 0.4,
             retries: 1,
             max_poses: 400,
+            candidate_step_m: 0.3,
+            min_patch_m2: 0.1,
+            revisits: 3,
         }
     }
 }
@@ -78,6 +105,17 @@ impl InspectRoom {
         ParamError::non_negative("clearance_m", params.clearance_m)?;
         if params.retries > 100 {
             return Err(ParamError::new("retries", "at most 100 retries"));
+        }
+        ParamError::positive("candidate_step_m", params.candidate_step_m)?;
+        if params.candidate_step_m < 0.05 {
+            return Err(ParamError::new(
+                "candidate_step_m",
+                format!("{} m is finer than the 0.05 m candidates may be apart", params.candidate_step_m),
+            ));
+        }
+        ParamError::non_negative("min_patch_m2", params.min_patch_m2)?;
+        if params.revisits > 20 {
+            return Err(ParamError::new("revisits", "at most 20 rounds"));
         }
         Ok(Self { params, mission })
     }
@@ -223,6 +261,13 @@ impl State for InspectRoom {
 
 impl InspectRoom {
     async fn inspect(&mut self, ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
+        match self.params.planner {
+            Planner::Grid => self.inspect_grid(ctx).await,
+            Planner::Coverage => coverage::inspect(&self.params, &self.mission, ctx).await,
+        }
+    }
+
+    async fn inspect_grid(&mut self, ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
         let room = ctx.get(&keys::CURRENT_ROOM)?;
         let mut ledger: RoomLedger = ctx.get(&keys::ROOMS)?;
         let map = self
@@ -245,14 +290,7 @@ impl InspectRoom {
         if record.poses.is_empty() {
             // Planned on the static inflated map, so that what live obstacles cover now is
             // planned and reported as skipped rather than silently left out.
-            let snapshot = map.snapshot();
-            let static_map = if snapshot.obstacles().next().is_none() {
-                snapshot
-            } else {
-                let mut copy = InflatedMap::clone(&snapshot);
-                copy.clear_all_obstacles();
-                Arc::new(copy)
-            };
+            let static_map = static_map(&map);
             let poses = {
                 let plan = ctx.get_ref(&keys::ROOM_PLAN)?;
                 self.plan_poses(&static_map, plan, room, at)?
@@ -369,6 +407,10 @@ impl InspectRoom {
             .filter(|p| p.status == PoseStatus::Reached)
             .count();
         let planned = poses.len();
+        let seen = coverage::measure(&self.mission, ctx, room, at).await?;
+        if let Some(r) = ledger.get_mut(room) {
+            r.coverage.clone_from(&seen);
+        }
         finish(ctx, ledger, poses, true)?;
         emit(
             ctx,
@@ -376,8 +418,22 @@ impl InspectRoom {
                 room,
                 poses_planned: planned,
                 poses_reached: reached,
+                coverage: seen.map(|c| c.fraction()),
             },
         );
         Ok(Outcome::SUCCEEDED)
+    }
+}
+
+/// The static part of the live inflated map: planning on it means that what live obstacles
+/// cover now is planned and reported as skipped rather than silently left out.
+pub(super) fn static_map(map: &SharedInflatedMap) -> Arc<InflatedMap> {
+    let snapshot = map.snapshot();
+    if snapshot.obstacles().next().is_none() {
+        snapshot
+    } else {
+        let mut copy = InflatedMap::clone(&snapshot);
+        copy.clear_all_obstacles();
+        Arc::new(copy)
     }
 }

@@ -30,6 +30,7 @@ mod go_to_inspect_location;
 mod go_to_next_dirt;
 mod go_to_next_room;
 mod go_to_start;
+mod inspect_coverage;
 mod inspect_room;
 pub mod keys;
 
@@ -44,7 +45,7 @@ pub use go_to_inspect_location::{GoToInspectLocation, GoToInspectLocationParams}
 pub use go_to_next_dirt::{GoToNextUnprocessedDirt, GoToNextUnprocessedDirtParams};
 pub use go_to_next_room::{GoToNextUnprocessedRoom, GoToNextUnprocessedRoomParams};
 pub use go_to_start::{GoToStart, GoToStartParams};
-pub use inspect_room::{InspectRoom, InspectRoomParams};
+pub use inspect_room::{InspectRoom, InspectRoomParams, Planner};
 
 use roomtour_core::{Context, EventKind};
 use thiserror::Error;

@@ -74,6 +74,7 @@ pub fn setup() -> (MockRobot, Arc<MissionContext>) {
         MissionSettings {
             robot_radius_m: 0.2,
             seed: 7,
+            ..MissionSettings::default()
         },
     );
     (mock, ctx)

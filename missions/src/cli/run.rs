@@ -196,13 +196,14 @@ pub fn prepare_with(
         (None, _) => (None, None),
     };
     let seed = args.seed.unwrap_or(0);
-    let (backend, robot, radius) = match args.nav {
+    let (backend, robot, radius, camera) = match args.nav {
         Nav::Sim => {
             let mut world = load_world(args, &map)?;
             if let Some(r) = &recovered {
                 forget_cleaned_dirt(&mut world, r);
             }
             let radius = world.robot.radius_m;
+            let camera = world.robot.camera.model;
             let sim = Simulator::new(
                 map.clone(),
                 world,
@@ -213,7 +214,7 @@ pub fn prepare_with(
             )
             .map_err(input)?;
             let robot = sim.robot();
-            (Backend::Sim(sim), robot, radius)
+            (Backend::Sim(sim), robot, radius, camera)
         }
         Nav::Mock => {
             // The mock starts where the world says the robot starts (else at the origin).
@@ -223,10 +224,12 @@ pub fn prepare_with(
                 .unwrap_or_default();
             let mock = MockRobot::at(map.clone(), start);
             let robot = mock.robot();
+            let defaults = MissionSettings::default();
             (
                 Backend::Mock(mock),
                 robot,
-                MissionSettings::default().robot_radius_m,
+                defaults.robot_radius_m,
+                defaults.camera,
             )
         }
         Nav::Ros2 => {
@@ -235,10 +238,12 @@ pub fn prepare_with(
                     "--nav ros2: connect to the robot first (run_ros2::connect)".into(),
                 ));
             };
+            let defaults = MissionSettings::default();
             (
                 Backend::Ros2(c.backend),
                 c.robot,
-                MissionSettings::default().robot_radius_m,
+                defaults.robot_radius_m,
+                defaults.camera,
             )
         }
     };
@@ -247,6 +252,7 @@ pub fn prepare_with(
         MissionSettings {
             robot_radius_m: radius,
             seed,
+            camera,
         },
     );
     let sink = journal.map(|j| Arc::new(Mutex::new(j)));
@@ -356,6 +362,7 @@ impl Session {
                 status: RoomStatus::of(r.status),
                 poses_planned: u32::try_from(r.poses_planned()).unwrap_or(u32::MAX),
                 poses_reached: u32::try_from(r.poses_reached()).unwrap_or(u32::MAX),
+                coverage: r.coverage.as_ref().map(|c| c.fraction()),
             })
             .collect();
         use roomtour_behaviors::mission::DirtStatus as D;
