@@ -160,8 +160,13 @@ mod go_to_next_room {
 mod inspect_room {
     use super::*;
 
+    /// The grid planner: these tests pin its poses (the coverage planner is in coverage.rs).
     fn state(ctx: &std::sync::Arc<MissionContext>) -> InspectRoom {
-        InspectRoom::new(InspectRoomParams::default(), ctx.clone()).unwrap()
+        let params = InspectRoomParams {
+            planner: Planner::Grid,
+            ..InspectRoomParams::default()
+        };
+        InspectRoom::new(params, ctx.clone()).unwrap()
     }
 
     fn in_room(room: u32) -> Userdata {

@@ -30,8 +30,6 @@ pub struct RoomArea {
     map_width: usize,
     /// Window cells where the robot's centre can be, connected to the entry.
     reach: Vec<bool>,
-    /// Window cell of the entry (where the robot stands), if it is on a reachable cell.
-    entry: Option<usize>,
     /// Target number of each window cell ([`NONE`] when not a target).
     target_of: Vec<u32>,
     /// Window cell of each target.
@@ -109,7 +107,6 @@ impl RoomArea {
             height: h,
             map_width: mw,
             reach,
-            entry,
             target_of,
             targets,
             labels: window_labels,
@@ -158,11 +155,6 @@ impl RoomArea {
     /// Whether window cell `i` is reachable.
     pub(crate) fn is_reachable(&self, i: usize) -> bool {
         self.reach[i]
-    }
-
-    /// The entry's window cell, if the robot stands on a reachable cell.
-    pub(crate) fn entry(&self) -> Option<usize> {
-        self.entry
     }
 
     /// The targets `seen` (by map cell index) says were seen.

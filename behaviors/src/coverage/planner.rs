@@ -20,7 +20,8 @@ use super::CoverageError;
 use crate::inflation::InflatedMap;
 
 /// The largest turn (rad) between two headings of one sweep: below π, so that the robot, which
-/// turns the short way, turns the way the sweep goes.
+/// turns the short way, turns the way the sweep goes. Steps are also kept within the field of
+/// view, so that a robot observed only at its goals leaves no gap.
 const MAX_SWEEP_STEP: f64 = 2.0 * PI / 3.0;
 /// Most improving passes of 2-opt over the visiting order.
 const MAX_TWO_OPT_PASSES: usize = 50;
@@ -426,7 +427,8 @@ impl RoomViews {
         } else {
             (a + length / 2.0, 0.0)
         };
-        let steps = (length / MAX_SWEEP_STEP).ceil() as usize;
+        let max_step = MAX_SWEEP_STEP.min(0.95 * self.rays.camera().fov_rad());
+        let steps = (length / max_step).ceil() as usize;
         let mut out: Vec<f64> = (0..=steps)
             .map(|j| {
                 let t = if steps == 0 { 0.0 } else { j as f64 / steps as f64 };
@@ -627,5 +629,150 @@ impl Ord for Entry {
         self.ratio
             .total_cmp(&other.ratio)
             .then(other.candidate.cmp(&self.candidate))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+
+    use super::*;
+    use crate::coverage::SeenGrid;
+    use crate::inflation::InflationOptions;
+    use roomtour_core::grid::Cell;
+
+    const RES: f64 = 0.05;
+
+    /// A walled box of `w` × `h` cells (one room, label 1) with `blocks` (col0, row0, col1,
+    /// row1, exclusive ends) made occupied.
+    fn room(w: usize, h: usize, blocks: &[(usize, usize, usize, usize)]) -> (OccupancyGrid, Vec<u32>) {
+        let mut g = OccupancyGrid::filled(w, h, Cell::Free, RES, Pose2D::default()).unwrap();
+        let mut labels = vec![0u32; w * h];
+        for r in 0..h {
+            for c in 0..w {
+                let wall = c < 2 || r < 2 || c >= w - 2 || r >= h - 2;
+                let block = blocks
+                    .iter()
+                    .any(|&(c0, r0, c1, r1)| (c0..c1).contains(&c) && (r0..r1).contains(&r));
+                if wall || block {
+                    g.set(c, r, Cell::Occupied);
+                } else {
+                    labels[r * w + c] = 1;
+                }
+            }
+        }
+        (g, labels)
+    }
+
+    fn views_of(g: &OccupancyGrid, labels: &[u32], from: Pose2D) -> RoomViews {
+        views_with(g, labels, from, CameraModel::default())
+    }
+
+    fn views_with(g: &OccupancyGrid, labels: &[u32], from: Pose2D, camera: CameraModel) -> RoomViews {
+        let map = InflatedMap::new(
+            g,
+            InflationOptions {
+                robot_radius: 0.25,
+                unknown_is_obstacle: true,
+            },
+        )
+        .unwrap();
+        let rays = Arc::new(ViewRays::new(camera, RES));
+        RoomViews::new(Arc::new(g.clone()), &map, labels, 1, from, rays, CoverageOptions::default())
+            .unwrap()
+            .unwrap()
+    }
+
+    /// What the camera sees when the robot drives the plan: at every viewpoint, turning from
+    /// heading to heading in steps of 0.35 rad (as the simulator takes frames).
+    fn drive_plan(g: &OccupancyGrid, plan: &CoveragePlan, camera: CameraModel) -> SeenGrid {
+        let rays = Arc::new(ViewRays::new(camera, RES));
+        let mut seen = SeenGrid::new(Arc::new(g.clone()), rays);
+        for v in &plan.viewpoints {
+            let mut yaw = v.yaws[0];
+            seen.observe(Pose2D::new(v.x, v.y, yaw));
+            for &next in &v.yaws[1..] {
+                let turn = wrap(next - yaw);
+                let steps = (turn.abs() / 0.35).ceil().max(1.0) as usize;
+                for k in 1..=steps {
+                    seen.observe(Pose2D::new(v.x, v.y, yaw + turn * k as f64 / steps as f64));
+                }
+                yaw = next;
+            }
+        }
+        seen
+    }
+
+    #[test]
+    fn a_pillar_needs_a_viewpoint_behind_it() {
+        // 6 m × 4 m, a camera that sees 8 m: one viewpoint sees the empty room. With a
+        // 1 m × 2.4 m pillar at x 2.5–3.5 m, the floor in its shadow needs a viewpoint beyond it.
+        let camera = CameraModel {
+            range_m: 8.0,
+            ..CameraModel::default()
+        };
+        let from = Pose2D::new(0.5, 2.0, 0.0);
+        let (g, labels) = room(120, 80, &[]);
+        let empty = views_with(&g, &labels, from, camera).plan(from, |_| false);
+        assert_eq!(empty.viewpoints.len(), 1);
+        let (g, labels) = room(120, 80, &[(50, 16, 70, 64)]);
+        let views = views_with(&g, &labels, from, camera);
+        let plan = views.plan(from, |_| false);
+        assert_eq!(plan.invisible_cells, 0);
+        assert_eq!(plan.predicted_cells, plan.floor_cells);
+        assert!(
+            plan.viewpoints.iter().any(|v| v.x > 3.5),
+            "{:?}",
+            plan.viewpoints.iter().map(|v| (v.x, v.y)).collect::<Vec<_>>()
+        );
+        let seen = drive_plan(&g, &plan, camera);
+        let area = views.area();
+        let got = area.count_seen(|i| seen.is_seen(i)) as f64 / area.len() as f64;
+        assert!(got >= 0.99, "driving the plan sees {got:.4} of the floor");
+    }
+
+    #[test]
+    fn an_occluded_corner_is_fully_covered() {
+        // An L-shaped room: 6 m × 6 m with the north-east 4 m × 4 m blocked, so the
+        // far end of the east arm cannot be seen from the west arm.
+        let (g, labels) = room(120, 120, &[(40, 0, 120, 80)]);
+        let from = Pose2D::new(1.0, 1.0, 0.0);
+        let views = views_of(&g, &labels, from);
+        let plan = views.plan(from, |_| false);
+        assert_eq!(plan.predicted_cells, plan.floor_cells);
+        let seen = drive_plan(&g, &plan, CameraModel::default());
+        let area = views.area();
+        let got = area.count_seen(|i| seen.is_seen(i)) as f64 / area.len() as f64;
+        assert!(got >= 0.995, "driving the plan sees {got:.4} of the floor");
+        // The corner at the end of the east arm, (5.8, 0.2) m … (5.9, 0.3) m, is seen.
+        let (c, r) = g.cell_at(5.85, 0.25).unwrap();
+        assert!(seen.is_seen(g.index(c, r)));
+        // Headings of one viewpoint are less than the field of view apart.
+        for v in &plan.viewpoints {
+            for pair in v.yaws.windows(2) {
+                assert!(wrap(pair[1] - pair[0]).abs() < CameraModel::default().fov_rad());
+            }
+        }
+    }
+
+    #[test]
+    fn floor_seen_already_needs_no_viewpoint_and_a_patch_finds_one() {
+        let (g, labels) = room(120, 80, &[]);
+        let from = Pose2D::new(1.0, 2.0, 0.0);
+        let views = views_of(&g, &labels, from);
+        assert!(views.plan(from, |_| true).viewpoints.is_empty());
+        // A patch in the east end: the viewpoint chosen for it sees it and looks its way.
+        let area = views.area();
+        let patch: Vec<u32> = (0..area.len() as u32)
+            .filter(|&t| {
+                let (c, r) = area.target_cell(t);
+                (110..118).contains(&c) && (30..40).contains(&r)
+            })
+            .collect();
+        assert!(!patch.is_empty());
+        let v = views.view_of(&patch, from, &[]).unwrap();
+        assert!(!v.cells.is_empty() && !v.yaws.is_empty());
+        let again = views.view_of(&patch, from, &[v.candidate]).unwrap();
+        assert_ne!(again.candidate, v.candidate);
     }
 }
