@@ -102,7 +102,7 @@ async fn the_revisit_pass_recovers_floor_left_by_failed_goals() {
     let before = record(&without);
     let after = record(&with);
     assert!(before.count(PoseStatus::SkippedUnreachable) > 0);
-    let lost = before.coverage.unwrap().fraction();
+    let lost = before.coverage.clone().unwrap().fraction();
     let got = after.coverage.clone().unwrap().fraction();
     assert!(lost < 0.9, "without revisits {lost}");
     assert!(got >= 0.97, "with revisits {got} (without {lost})");

@@ -126,13 +126,7 @@ impl RoomArea {
 
     /// The target at map cell index `i` (image order), if it is one.
     pub fn target_at(&self, i: usize) -> Option<u32> {
-        let (c, r) = (i % self.map_width, i / self.map_width);
-        let (c, r) = (c.checked_sub(self.col0)?, r.checked_sub(self.row0)?);
-        if c >= self.width || r >= self.height {
-            return None;
-        }
-        let t = self.target_of[r * self.width + c];
-        (t != NONE).then_some(t)
+        self.target_at_cell(i % self.map_width, i / self.map_width)
     }
 
     /// The map cell (col, row) of target `t`.
@@ -155,6 +149,34 @@ impl RoomArea {
     /// Whether window cell `i` is reachable.
     pub(crate) fn is_reachable(&self, i: usize) -> bool {
         self.reach[i]
+    }
+
+    /// The targets within `radius` cells of map cell (`col`, `row`).
+    pub fn targets_near(&self, col: usize, row: usize, radius: usize) -> Vec<u32> {
+        let mut out = Vec::new();
+        let (c0, r0) = (col.saturating_sub(radius), row.saturating_sub(radius));
+        let r2 = (radius * radius) as i64;
+        for r in r0..=row + radius {
+            for c in c0..=col + radius {
+                let (dc, dr) = (c as i64 - col as i64, r as i64 - row as i64);
+                if dc * dc + dr * dr > r2 {
+                    continue;
+                }
+                if let Some(t) = self.target_at_cell(c, r) {
+                    out.push(t);
+                }
+            }
+        }
+        out
+    }
+
+    fn target_at_cell(&self, c: usize, r: usize) -> Option<u32> {
+        let (c, r) = (c.checked_sub(self.col0)?, r.checked_sub(self.row0)?);
+        if c >= self.width || r >= self.height {
+            return None;
+        }
+        let t = self.target_of[r * self.width + c];
+        (t != NONE).then_some(t)
     }
 
     /// The targets `seen` (by map cell index) says were seen.
@@ -213,7 +235,7 @@ pub(crate) fn neighbours(w: usize, h: usize, i: usize) -> impl Iterator<Item = u
         (-1i64..=1).filter_map(move |dc| {
             let (nc, nr) = (c + dc, r + dr);
             ((dc, dr) != (0, 0) && nc >= 0 && nr >= 0 && nc < w as i64 && nr < h as i64)
-                .then_some((nr as usize) * w + nc as usize)
+                .then(|| (nr as usize) * w + nc as usize)
         })
     })
 }
