@@ -40,7 +40,10 @@ fn the_default_building_is_inspected_and_cleaned() {
     // Every room is reachable in the default building, so every room is inspected.
     for room in &r.rooms {
         assert_eq!(room.status, RoomStatus::Inspected, "room {}", room.id);
-        assert!(room.poses_reached > 0 && room.poses_reached <= room.poses_planned);
+        assert!(room.poses_reached <= room.poses_planned);
+        // The coverage planner looks until the camera has seen (nearly) all of the room.
+        let coverage = room.coverage.expect("detection ran in every room");
+        assert!(coverage >= 0.95, "room {} coverage {coverage}", room.id);
     }
     let sim = r.sim.as_ref().unwrap();
     let need = (f64::from(sim.dirt_total) * 0.95).ceil() as u32;
@@ -56,7 +59,11 @@ fn the_default_building_is_inspected_and_cleaned() {
         sim.dirt_cleaned,
         sim.dirt_total
     );
-    assert!(sim.coverage > 0.5 && sim.coverage <= 1.0);
+    assert!(
+        sim.coverage >= 0.97 && sim.coverage <= 1.0,
+        "coverage {}",
+        sim.coverage
+    );
     assert!(sim.path_length_m > 0.0 && sim.sim_time_s > 0.0);
     let cleaned = r
         .dirt

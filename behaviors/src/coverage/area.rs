@@ -170,7 +170,8 @@ impl RoomArea {
         out
     }
 
-    fn target_at_cell(&self, c: usize, r: usize) -> Option<u32> {
+    /// The target at map cell (`c`, `r`), if it is one.
+    pub fn target_at_cell(&self, c: usize, r: usize) -> Option<u32> {
         let (c, r) = (c.checked_sub(self.col0)?, r.checked_sub(self.row0)?);
         if c >= self.width || r >= self.height {
             return None;

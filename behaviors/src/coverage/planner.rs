@@ -49,7 +49,7 @@ pub struct CoverageOptions {
 impl Default for CoverageOptions {
     fn default() -> Self {
         Self {
-            candidate_step_m: 0.3,
+            candidate_step_m: 0.4,
             sectors: 8,
             stop_cost_m: 2.0,
             travel_weight: 0.1,
@@ -385,10 +385,9 @@ impl RoomViews {
 
     /// The floor cells candidate `k` sees in each sector (no repeats within one).
     fn sector_cells(&self, k: usize) -> Vec<Vec<u32>> {
-        let mut stamp: std::collections::HashSet<u32> = std::collections::HashSet::new();
+        let mut mark = vec![usize::MAX; self.area.len()];
         (0..self.options.sectors)
             .map(|s| {
-                stamp.clear();
                 let mut out = Vec::new();
                 cast_sector(
                     &self.grid,
@@ -398,7 +397,8 @@ impl RoomViews {
                     s,
                     self.options.sectors,
                     |t| {
-                        if stamp.insert(t) {
+                        if mark[t as usize] != s {
+                            mark[t as usize] = s;
                             out.push(t);
                         }
                     },
@@ -572,11 +572,14 @@ pub fn window_margin_m(camera: &CameraModel) -> f64 {
     camera.range_m + 1.0
 }
 
-/// Half the angle (rad) a sector is cast over: half again as wide as the sector, so that
+/// How much wider than its share of the turn a sector is cast.
+const SECTOR_OVERLAP: f64 = 1.25;
+
+/// Half the angle (rad) a sector is cast over: a quarter wider than the sector, so that
 /// neighbouring sectors, cast from camera positions a little apart (the mount), overlap and
 /// leave no unseen sliver between them; at most half the field of view.
 fn sector_half(camera: &CameraModel, sectors: usize) -> f64 {
-    (1.5 * PI / sectors as f64).min(camera.fov_rad() / 2.0)
+    (SECTOR_OVERLAP * PI / sectors as f64).min(camera.fov_rad() / 2.0)
 }
 
 /// Casts sector `s` of `sectors` for a robot at `at` turned to that sector's heading: the rays
@@ -594,8 +597,8 @@ fn cast_sector(
     let yaw = TAU * s as f64 / sectors as f64;
     let cam = rays.camera().pose_in_map(Pose2D::new(at.0, at.1, yaw));
     let half = sector_half(rays.camera(), sectors);
-    rays.cast_wedge(grid, cam, half, |i| {
-        if let Some(t) = area.target_at(i) {
+    rays.cast_wedge(grid, cam, half, |c, r, _| {
+        if let Some(t) = area.target_at_cell(c, r) {
             visit(t);
         }
     });

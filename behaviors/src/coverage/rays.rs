@@ -37,8 +37,14 @@ impl ViewRays {
     }
 
     /// Casts the camera's field of view for the robot at `robot` on `grid`: calls `visit` with
-    /// the image index of every free cell a ray reaches (a cell may come more than once).
-    pub fn cast_fov(&self, grid: &OccupancyGrid, robot: Pose2D, visit: impl FnMut(usize)) {
+    /// the column, row and image index of every free cell a ray reaches (a cell may come more
+    /// than once).
+    pub fn cast_fov(
+        &self,
+        grid: &OccupancyGrid,
+        robot: Pose2D,
+        visit: impl FnMut(usize, usize, usize),
+    ) {
         let cam = self.camera.pose_in_map(robot);
         let half = (self.camera.fov_rad() / 2.0).min(PI);
         self.cast_wedge(grid, cam, half, visit);
@@ -51,7 +57,7 @@ impl ViewRays {
         grid: &OccupancyGrid,
         cam: Pose2D,
         half: f64,
-        mut visit: impl FnMut(usize),
+        mut visit: impl FnMut(usize, usize, usize),
     ) {
         let Some((cc, cr)) = grid.cell_at(cam.x, cam.y) else {
             return;
@@ -75,7 +81,7 @@ impl ViewRays {
                 if !cells[i].is_free() {
                     break;
                 }
-                visit(i);
+                visit(c as usize, r as usize, i);
             }
         }
     }
@@ -119,7 +125,7 @@ mod tests {
         let rays = ViewRays::new(cam, 0.1);
         let (x, y) = g.cell_center(20, 30);
         let mut seen = vec![false; 3600];
-        rays.cast_fov(&g, Pose2D::new(x, y, 0.0), |i| seen[i] = true);
+        rays.cast_fov(&g, Pose2D::new(x, y, 0.0), |_, _, i| seen[i] = true);
         // Ahead up to the wall, nothing behind it, nothing behind the camera.
         assert!(seen[30 * 60 + 29]);
         assert!(!seen[30 * 60 + 31]);

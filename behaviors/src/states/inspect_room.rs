@@ -63,7 +63,7 @@ impl Default for InspectRoomParams {
             clearance_m: 0.4,
             retries: 1,
             max_poses: 400,
-            candidate_step_m: 0.3,
+            candidate_step_m: 0.4,
             min_patch_m2: 0.1,
             revisits: 3,
         }
