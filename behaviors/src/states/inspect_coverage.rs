@@ -10,7 +10,7 @@ use roomtour_core::{Context, Outcome, StateError};
 use super::context::MissionContext;
 use super::drive::{DriveEnd, drive, robot_pose};
 use super::inspect_room::{InspectRoomParams, static_map};
-use super::{announce_finds, emit, keys};
+use super::{abort, announce_finds, emit, keys};
 use crate::coverage::{CoverageOptions, RoomArea, RoomViews, ViewRays, Viewpoint, window_margin_m};
 use crate::mission::{
     GoalPurpose, InspectionPose, MissionEvent, PoseStatus, RoomCoverage, RoomLedger, RoomPlan,
@@ -319,9 +319,8 @@ pub(super) async fn inspect(
                 return Ok(Outcome::PREEMPTED);
             }
             end if end.is_fatal() => {
-                tracing::warn!(path = %ctx.path(), "navigation lost: {end:?}");
                 finish(ctx, ledger, tour.poses, None)?;
-                return Ok(Outcome::ABORTED);
+                return Ok(abort(ctx, format!("navigation lost: {end}")));
             }
             DriveEnd::Failed(_) => {
                 if let Some(p) = robot_pose(mission).await {
