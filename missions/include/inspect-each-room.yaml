@@ -15,7 +15,7 @@ states:
     transitions: {succeeded: INSPECT, aborted: failed}
   INSPECT:
     behavior: InspectRoom
-    params: {planner: coverage}
+    params: {step_m: 1.5, clearance_m: 0.4}
     transitions: {succeeded: DETECTION_OFF, aborted: DETECTION_OFF}
   DETECTION_OFF:
     behavior: DetectionOff
