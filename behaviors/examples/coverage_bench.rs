@@ -91,7 +91,9 @@ fn main() {
         }
         let (candidates, plan) = last.expect("ran");
         let poses: usize = plan.viewpoints.iter().map(|v| v.yaws.len()).sum();
-        let name = path.file_stem().map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+        let name = path
+            .file_stem()
+            .map_or_else(String::new, |s| s.to_string_lossy().into_owned());
         println!(
             "| {name} | {} | {:.1} | {} | {candidates} | {} | {poses} | {:.4} | {:.1} | {:.1} | {:.1} |",
             room.id,

@@ -152,7 +152,11 @@ pub fn render(
     }
     let view_r = (0.08 / map.resolution()).max(1.5);
     for room in ledger.iter().flat_map(|l| &l.rooms) {
-        for p in room.poses.iter().filter(|p| p.status == PoseStatus::Reached) {
+        for p in room
+            .poses
+            .iter()
+            .filter(|p| p.status == PoseStatus::Reached)
+        {
             disc(&mut img, to_px(p.pose.x, p.pose.y), view_r, VIEWPOINT);
         }
     }

@@ -64,7 +64,8 @@ impl RoomArea {
         };
         let entry_cell = map.nearest_free_cell(x, y, ENTRY_SEARCH_M);
         let margin = (margin_m.max(0.0) / grid.resolution()).ceil() as usize;
-        let (mut c0, mut r0, mut c1, mut r1) = (bbox.min_col, bbox.min_row, bbox.max_col, bbox.max_row);
+        let (mut c0, mut r0, mut c1, mut r1) =
+            (bbox.min_col, bbox.min_row, bbox.max_col, bbox.max_row);
         if let Some((c, r)) = entry_cell {
             (c0, r0, c1, r1) = (c0.min(c), r0.min(r), c1.max(c), r1.max(r));
         }
@@ -89,7 +90,8 @@ impl RoomArea {
         };
         let reach = flood(w, h, &passable, &seeds);
         let radius_cells = (map.options().robot_radius / grid.resolution()) as f32 + 0.5;
-        let near = distance_to_mask(w, h, &reach).map_err(|e| CoverageError::Grid(e.to_string()))?;
+        let near =
+            distance_to_mask(w, h, &reach).map_err(|e| CoverageError::Grid(e.to_string()))?;
         let cells = grid.cells();
         let mut target_of = vec![NONE; w * h];
         let mut targets = Vec::new();
@@ -204,7 +206,12 @@ impl RoomArea {
             }
             let cells = flood_from(w, h, &unseen, &mut done, start);
             if cells.len() >= min_cells.max(1) {
-                patches.push(cells.iter().map(|&i| self.target_of[i]).collect::<Vec<u32>>());
+                patches.push(
+                    cells
+                        .iter()
+                        .map(|&i| self.target_of[i])
+                        .collect::<Vec<u32>>(),
+                );
             }
         }
         patches.sort_by_key(|p| std::cmp::Reverse(p.len()));

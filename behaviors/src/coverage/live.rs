@@ -37,7 +37,8 @@ impl SeenGrid {
         }
         self.last = Some(robot);
         let seen = &mut self.seen;
-        self.rays.cast_fov(&self.grid, robot, |_, _, i| seen[i] = true);
+        self.rays
+            .cast_fov(&self.grid, robot, |_, _, i| seen[i] = true);
     }
 
     /// Whether map cell index `i` (image order) was seen.

@@ -27,7 +27,9 @@ use thiserror::Error;
 #[derive(Debug, Clone, Error, PartialEq)]
 pub enum CoverageError {
     /// The label grid or the inflated map is not the map's size.
-    #[error("the map is {width}x{height} but the label grid has {labels} cells or the inflated map another size")]
+    #[error(
+        "the map is {width}x{height} but the label grid has {labels} cells or the inflated map another size"
+    )]
     Size {
         /// Map width.
         width: usize,

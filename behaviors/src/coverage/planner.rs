@@ -13,10 +13,10 @@ use std::sync::Arc;
 use roomtour_core::grid::OccupancyGrid;
 use roomtour_core::robot::{CameraModel, Pose2D};
 
+use super::CoverageError;
 use super::area::{RoomArea, neighbours};
 use super::bits::{BitSet, SparseBits};
 use super::rays::ViewRays;
-use super::CoverageError;
 use crate::inflation::InflatedMap;
 
 /// The largest turn (rad) between two headings of one sweep: below π, so that the robot, which
@@ -62,12 +62,19 @@ impl Default for CoverageOptions {
 impl CoverageOptions {
     /// Checks the options; the error names the field.
     pub fn check(&self) -> Result<(), CoverageError> {
-        let bad = |field: &'static str, message: String| Err(CoverageError::Option { field, message });
+        let bad =
+            |field: &'static str, message: String| Err(CoverageError::Option { field, message });
         if !(self.candidate_step_m.is_finite() && self.candidate_step_m > 0.0) {
-            return bad("candidate_step_m", format!("{} is not a positive length", self.candidate_step_m));
+            return bad(
+                "candidate_step_m",
+                format!("{} is not a positive length", self.candidate_step_m),
+            );
         }
         if !(1..=64).contains(&self.sectors) {
-            return bad("sectors", format!("{} is not between 1 and 64", self.sectors));
+            return bad(
+                "sectors",
+                format!("{} is not between 1 and 64", self.sectors),
+            );
         }
         for (field, v) in [
             ("stop_cost_m", self.stop_cost_m),
@@ -79,7 +86,10 @@ impl CoverageOptions {
             }
         }
         if self.stop_cost_m <= 0.0 && self.travel_weight <= 0.0 {
-            return bad("stop_cost_m", "stop_cost_m and travel_weight cannot both be 0".into());
+            return bad(
+                "stop_cost_m",
+                "stop_cost_m and travel_weight cannot both be 0".into(),
+            );
         }
         Ok(())
     }
@@ -263,7 +273,8 @@ impl RoomViews {
         let min_gain = self.min_gain_cells();
         let cost = |k: usize| {
             let d = self.from_entry[k];
-            self.options.stop_cost_m + self.options.travel_weight * if d.is_finite() { d } else { 0.0 }
+            self.options.stop_cost_m
+                + self.options.travel_weight * if d.is_finite() { d } else { 0.0 }
         };
         let mut heap: BinaryHeap<Entry> = (0..self.views.len())
             .map(|k| Entry {
@@ -355,7 +366,11 @@ impl RoomViews {
         let mut yaws = Vec::new();
         let mut cells = Vec::new();
         for (s, sector) in sectors.iter().enumerate() {
-            let hits: Vec<u32> = sector.iter().copied().filter(|&t| set.contains(t as usize)).collect();
+            let hits: Vec<u32> = sector
+                .iter()
+                .copied()
+                .filter(|&t| set.contains(t as usize))
+                .collect();
             if !hits.is_empty() {
                 yaws.push(self.sector_yaw(s));
                 cells.extend(hits);
@@ -440,7 +455,11 @@ impl RoomViews {
         let steps = (length / max_step).ceil() as usize;
         let mut out: Vec<f64> = (0..=steps)
             .map(|j| {
-                let t = if steps == 0 { 0.0 } else { j as f64 / steps as f64 };
+                let t = if steps == 0 {
+                    0.0
+                } else {
+                    j as f64 / steps as f64
+                };
                 wrap(from + length * t)
             })
             .collect();
@@ -464,14 +483,21 @@ impl RoomViews {
             .iter()
             .map(|v| {
                 let d = self.distances_from(v.candidate);
-                chosen.iter().map(|u| self.finite_or_straight(d[u.candidate], v, u)).collect()
+                chosen
+                    .iter()
+                    .map(|u| self.finite_or_straight(d[u.candidate], v, u))
+                    .collect()
             })
             .collect();
         let start: Vec<f64> = chosen
             .iter()
             .map(|v| {
                 let d = self.from_entry[v.candidate];
-                if d.is_finite() { d } else { 2.0 * (v.x - from.x).hypot(v.y - from.y) }
+                if d.is_finite() {
+                    d
+                } else {
+                    2.0 * (v.x - from.x).hypot(v.y - from.y)
+                }
             })
             .collect();
         let mut left: Vec<usize> = (0..m).collect();
@@ -500,8 +526,10 @@ impl RoomViews {
             for i in 0..m {
                 for j in i + 1..m {
                     let p = before(&route, i);
-                    let old = link(p, route[i]) + route.get(j + 1).map_or(0.0, |&n| dist[route[j]][n]);
-                    let new = link(p, route[j]) + route.get(j + 1).map_or(0.0, |&n| dist[route[i]][n]);
+                    let old =
+                        link(p, route[i]) + route.get(j + 1).map_or(0.0, |&n| dist[route[j]][n]);
+                    let new =
+                        link(p, route[j]) + route.get(j + 1).map_or(0.0, |&n| dist[route[i]][n]);
                     if new + 1e-9 < old {
                         route[i..=j].reverse();
                         improved = true;
@@ -527,7 +555,11 @@ impl RoomViews {
     }
 
     fn finite_or_straight(&self, d: f64, a: &Viewpoint, b: &Viewpoint) -> f64 {
-        if d.is_finite() { d } else { 2.0 * (a.x - b.x).hypot(a.y - b.y) }
+        if d.is_finite() {
+            d
+        } else {
+            2.0 * (a.x - b.x).hypot(a.y - b.y)
+        }
     }
 
     /// Path lengths over the candidate graph from candidate `k`.
@@ -535,8 +567,15 @@ impl RoomViews {
         let mut dist = vec![f64::INFINITY; self.positions.len()];
         let mut heap = BinaryHeap::new();
         dist[k] = 0.0;
-        heap.push(Entry { ratio: 0.0, candidate: k, round: 0 });
-        while let Some(Entry { ratio, candidate, .. }) = heap.pop() {
+        heap.push(Entry {
+            ratio: 0.0,
+            candidate: k,
+            round: 0,
+        });
+        while let Some(Entry {
+            ratio, candidate, ..
+        }) = heap.pop()
+        {
             let d = -ratio;
             if d > dist[candidate] {
                 continue;
@@ -544,7 +583,11 @@ impl RoomViews {
             for &(o, w) in &self.edges[candidate] {
                 if d + w < dist[o] {
                     dist[o] = d + w;
-                    heap.push(Entry { ratio: -(d + w), candidate: o, round: 0 });
+                    heap.push(Entry {
+                        ratio: -(d + w),
+                        candidate: o,
+                        round: 0,
+                    });
                 }
             }
         }
@@ -664,7 +707,11 @@ mod tests {
 
     /// A walled box of `w` × `h` cells (one room, label 1) with `blocks` (col0, row0, col1,
     /// row1, exclusive ends) made occupied.
-    fn room(w: usize, h: usize, blocks: &[(usize, usize, usize, usize)]) -> (OccupancyGrid, Vec<u32>) {
+    fn room(
+        w: usize,
+        h: usize,
+        blocks: &[(usize, usize, usize, usize)],
+    ) -> (OccupancyGrid, Vec<u32>) {
         let mut g = OccupancyGrid::filled(w, h, Cell::Free, RES, Pose2D::default()).unwrap();
         let mut labels = vec![0u32; w * h];
         for r in 0..h {
@@ -687,7 +734,12 @@ mod tests {
         views_with(g, labels, from, CameraModel::default())
     }
 
-    fn views_with(g: &OccupancyGrid, labels: &[u32], from: Pose2D, camera: CameraModel) -> RoomViews {
+    fn views_with(
+        g: &OccupancyGrid,
+        labels: &[u32],
+        from: Pose2D,
+        camera: CameraModel,
+    ) -> RoomViews {
         let map = InflatedMap::new(
             g,
             InflationOptions {
@@ -697,9 +749,17 @@ mod tests {
         )
         .unwrap();
         let rays = Arc::new(ViewRays::new(camera, RES));
-        RoomViews::new(Arc::new(g.clone()), &map, labels, 1, from, rays, CoverageOptions::default())
-            .unwrap()
-            .unwrap()
+        RoomViews::new(
+            Arc::new(g.clone()),
+            &map,
+            labels,
+            1,
+            from,
+            rays,
+            CoverageOptions::default(),
+        )
+        .unwrap()
+        .unwrap()
     }
 
     /// What the camera sees when the robot drives the plan: at every viewpoint, turning from
@@ -742,7 +802,10 @@ mod tests {
         assert!(
             plan.viewpoints.iter().any(|v| v.x > 3.5),
             "{:?}",
-            plan.viewpoints.iter().map(|v| (v.x, v.y)).collect::<Vec<_>>()
+            plan.viewpoints
+                .iter()
+                .map(|v| (v.x, v.y))
+                .collect::<Vec<_>>()
         );
         let seen = drive_plan(&g, &plan, camera);
         let area = views.area();

@@ -72,7 +72,14 @@ impl Tour {
             let same = index == i || (p.status == PoseStatus::Todo && p.pose.distance(&at) < 1e-6);
             if same {
                 p.status = status;
-                emit(ctx, MissionEvent::InspectionPose { room, index, status });
+                emit(
+                    ctx,
+                    MissionEvent::InspectionPose {
+                        room,
+                        index,
+                        status,
+                    },
+                );
             }
         }
     }
@@ -237,7 +244,12 @@ pub(super) async fn inspect(
                 excluded.push(v.candidate);
                 tour.add(v, max_poses);
             }
-            tracing::debug!(room, round = rounds, viewpoints = ordered.len(), "coverage revisit");
+            tracing::debug!(
+                room,
+                round = rounds,
+                viewpoints = ordered.len(),
+                "coverage revisit"
+            );
             emit(
                 ctx,
                 MissionEvent::InspectionPlanned {

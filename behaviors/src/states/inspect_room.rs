@@ -110,7 +110,10 @@ impl InspectRoom {
         if params.candidate_step_m < 0.05 {
             return Err(ParamError::new(
                 "candidate_step_m",
-                format!("{} m is finer than the 0.05 m candidates may be apart", params.candidate_step_m),
+                format!(
+                    "{} m is finer than the 0.05 m candidates may be apart",
+                    params.candidate_step_m
+                ),
             ));
         }
         ParamError::non_negative("min_patch_m2", params.min_patch_m2)?;
