@@ -528,7 +528,7 @@ fn the_cleaning_mission_runs_on_a_map_without_a_world_file() {
 fn a_mission_that_fails_names_the_state_and_the_cause() {
     let dir = scratch("no-wagon");
     let world = dir.join("world.yaml");
-    std::fs::write(&world, "dirt: [{x: 2.0, y: 2.0}]\n").unwrap();
+    std::fs::write(&world, "dirt: []\n").unwrap();
     let report = dir.join("report.json");
     let out = roomtour()
         .args([
