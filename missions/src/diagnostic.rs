@@ -61,14 +61,40 @@ impl Diagnostic {
 }
 
 impl fmt::Display for Diagnostic {
+    /// One line each for the message and the hint, control characters escaped (a message may
+    /// quote a file's text; it must never drive the terminal).
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}: error: {}", self.loc, self.message)?;
+        write!(f, "{}: error: {}", self.loc, printable(&self.message))?;
         if let Some(hint) = &self.hint {
-            write!(f, "\n  hint: {hint}")?;
+            write!(f, "\n  hint: {}", printable(hint))?;
         }
         Ok(())
     }
 }
+
+/// `text` with control characters escaped, cut after [`MAX_MESSAGE_CHARS`].
+fn printable(text: &str) -> std::borrow::Cow<'_, str> {
+    if !text.chars().any(char::is_control) && text.len() <= MAX_MESSAGE_CHARS {
+        return text.into();
+    }
+    let mut out = String::new();
+    for (n, c) in text.chars().enumerate() {
+        if n == MAX_MESSAGE_CHARS {
+            out.push('…');
+            break;
+        }
+        if c.is_control() {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out.into()
+}
+
+/// Longest message or hint printed, characters (messages quote only short excerpts; this
+/// is the backstop).
+pub const MAX_MESSAGE_CHARS: usize = 1000;
 
 /// All problems found while loading a mission, in file order.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]

@@ -1,18 +1,27 @@
 //! Loading a mission in one call: parse → check → build, each step with its own errors, all
 //! of them reported together.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use crate::build::{BuiltMission, JournalSink, build_with};
 use crate::check::check;
 use crate::diagnostic::Diagnostics;
 use crate::format::MissionFile;
-use crate::parse::load_file;
+use crate::parse::load_file_with;
 use crate::registry::{Env, Registry};
 
-/// Parses and checks the file at `path` (steps 1 and 2).
+/// Parses and checks the file at `path` (steps 1 and 2); includes resolve inside its
+/// directory tree.
 pub fn parse_and_check(path: &Path) -> Result<(MissionFile, Diagnostics), Diagnostics> {
-    let file = load_file(path)?;
+    parse_and_check_with(path, &[])
+}
+
+/// [`parse_and_check`] with more directories includes may resolve into (`--include-path`).
+pub fn parse_and_check_with(
+    path: &Path,
+    include_path: &[PathBuf],
+) -> Result<(MissionFile, Diagnostics), Diagnostics> {
+    let file = load_file_with(path, include_path)?;
     let problems = check(&file);
     Ok((file, problems))
 }
@@ -24,7 +33,18 @@ pub fn load(
     env: &Env,
     journal: Option<JournalSink>,
 ) -> Result<(MissionFile, BuiltMission), Diagnostics> {
-    let (file, problems) = parse_and_check(path)?;
+    load_with(path, &[], registry, env, journal)
+}
+
+/// [`load`] with more directories includes may resolve into (`--include-path`).
+pub fn load_with(
+    path: &Path,
+    include_path: &[PathBuf],
+    registry: &Registry,
+    env: &Env,
+    journal: Option<JournalSink>,
+) -> Result<(MissionFile, BuiltMission), Diagnostics> {
+    let (file, problems) = parse_and_check_with(path, include_path)?;
     let built = build_with(&file, registry, env, journal, problems)?;
     Ok((file, built))
 }

@@ -2,7 +2,6 @@
 //! with includes resolved. Every problem is collected, not only the first.
 
 use std::collections::HashSet;
-use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -12,11 +11,14 @@ use crate::format::{
     NamedMap, OutcomeRule, Params, RetrySpec, StateSpec, TimeoutSpec, Value,
 };
 use crate::yaml::{self, Node, NodeKind};
+use roomtour_core::input;
 
 /// How deep includes may nest.
 pub const MAX_INCLUDE_DEPTH: usize = 8;
 /// How many files one mission may consist of.
 pub const MAX_FILES: usize = 64;
+/// Longest mission `name` or `description`, characters.
+pub const MAX_TEXT_CHARS: usize = 1000;
 
 const FILE_KEYS: &[&str] = &[
     "version",
@@ -50,13 +52,32 @@ const FOR_EACH_KEYS: &[&str] = &["items", "item", "continue_on", "body"];
 const RETRY_KEYS: &[&str] = &["attempts", "retry_on", "body"];
 const TIMEOUT_KEYS: &[&str] = &["seconds", "body"];
 
-/// Reads and parses the mission file at `path`, with its includes.
+/// Reads and parses the mission file at `path`, with its includes (which must lie inside
+/// the mission's directory tree).
 pub fn load_file(path: &Path) -> Result<MissionFile, Diagnostics> {
+    load_file_with(path, &[])
+}
+
+/// [`load_file`] where includes may also lie inside the directories `include_path`
+/// (`--include-path DIR`).
+pub fn load_file_with(path: &Path, include_path: &[PathBuf]) -> Result<MissionFile, Diagnostics> {
     let mut diags = Diagnostics::default();
+    let mut roots: Vec<PathBuf> = include_path
+        .iter()
+        .map(|d| d.canonicalize().unwrap_or_else(|_| d.clone()))
+        .collect();
+    if let Some(dir) = path
+        .canonicalize()
+        .ok()
+        .and_then(|p| p.parent().map(Path::to_path_buf))
+    {
+        roots.insert(0, dir);
+    }
     let mut ctx = Context {
         diags: &mut diags,
         stack: Vec::new(),
         files: 0,
+        roots,
     };
     let file = ctx.load(path, None);
     diags.sort();
@@ -73,6 +94,7 @@ pub fn load_str(text: &str, name: &str, base_dir: &Path) -> Result<MissionFile, 
         diags: &mut diags,
         stack: vec![base_dir.join(name)],
         files: 1,
+        roots: vec![base_dir.canonicalize().unwrap_or_else(|_| base_dir.to_path_buf())],
     };
     let file_name: Arc<str> = name.into();
     let file = match yaml::parse(text, &file_name) {
@@ -100,6 +122,9 @@ struct Context<'d> {
     /// Canonical paths of the files being loaded (include cycle detection).
     stack: Vec<PathBuf>,
     files: usize,
+    /// Canonical directories includes may resolve into: the mission's own, then
+    /// `--include-path`.
+    roots: Vec<PathBuf>,
 }
 
 impl Context<'_> {
@@ -126,27 +151,27 @@ impl Context<'_> {
             );
             return None;
         }
-        let text = match read_limited(path) {
+        let what = if from.is_some() {
+            "an included mission file"
+        } else {
+            "a mission file"
+        };
+        let text = match input::read_text(path, yaml::MAX_FILE_BYTES, what) {
             Ok(t) => t,
-            Err(ReadError::TooBig(n)) => {
-                let mut d = yaml::too_big(&shown, n);
+            Err(input::ReadError::TooBig { bytes, .. }) => {
+                let mut d = yaml::too_big(&shown, bytes);
                 if let Some(f) = from {
                     d.loc = f.clone();
                 }
                 self.diags.push(d);
                 return None;
             }
-            Err(ReadError::Io(e)) => {
-                let what = if from.is_some() {
-                    "included file"
-                } else {
-                    "mission file"
-                };
-                self.err(&at, format!("cannot read {what} {}: {e}", path.display()));
+            Err(input::ReadError::Io { source, .. }) => {
+                self.err(&at, format!("cannot read {what} {}: {source}", path.display()));
                 return None;
             }
-            Err(ReadError::NotUtf8) => {
-                self.err(&at, format!("{} is not UTF-8 text", path.display()));
+            Err(e) => {
+                self.err(&at, e.to_string());
                 return None;
             }
         };
@@ -157,6 +182,15 @@ impl Context<'_> {
                 return None;
             }
         };
+        if !looks_like_mission(&node) {
+            // Say so once, quoting nothing: the file may be anything (even a secret).
+            self.err_hint(
+                &at,
+                format!("{} is not a mission file", path.display()),
+                "a mission file is a YAML mapping with `version`, `outcomes`, `initial` and `states`",
+            );
+            return None;
+        }
         let canonical = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
         self.stack.push(canonical);
         let mut file = self.mission(&node);
@@ -195,7 +229,32 @@ impl Context<'_> {
                 return;
             }
             let path = dir.join(&inc.value);
-            let canonical = path.canonicalize().unwrap_or_else(|_| path.clone());
+            let canonical = match path.canonicalize() {
+                Ok(c) => c,
+                Err(e) => {
+                    self.err(
+                        &inc.loc,
+                        format!("cannot read included file {}: {e}", path.display()),
+                    );
+                    return;
+                }
+            };
+            if !self.roots.iter().any(|r| canonical.starts_with(r)) {
+                let dirs: Vec<String> =
+                    self.roots.iter().map(|r| r.display().to_string()).collect();
+                self.err_hint(
+                    &inc.loc,
+                    format!(
+                        "include `{}` lies outside the mission's directory",
+                        input::excerpt(&inc.value)
+                    ),
+                    format!(
+                        "includes resolve inside {} only; add a directory with `--include-path DIR`",
+                        dirs.join(", ")
+                    ),
+                );
+                return;
+            }
             if self.stack.contains(&canonical) {
                 self.err_hint(
                     &inc.loc,
@@ -204,7 +263,7 @@ impl Context<'_> {
                 );
                 return;
             }
-            if let Some(f) = self.load(&path, Some(&inc.loc)) {
+            if let Some(f) = self.load(&canonical, Some(&inc.loc)) {
                 // The included file's initial userdata fills keys the including file leaves out.
                 for (k, v) in f.userdata.0 {
                     if userdata.get(&k.value).is_none() {
@@ -266,7 +325,7 @@ impl Context<'_> {
             match k.as_str() {
                 Some(name) if allowed.contains(&name) => {}
                 Some(name) => {
-                    let msg = format!("unknown field `{name}` in {what}");
+                    let msg = format!("unknown field `{}` in {what}", input::excerpt(name));
                     match did_you_mean(name, allowed.iter().copied()) {
                         Some(s) => self.err_hint(&k.loc, msg, format!("did you mean `{s}`?")),
                         None => self.err_hint(
@@ -298,6 +357,32 @@ impl Context<'_> {
         }
     }
 
+    /// Free text shown on terminals and in graph output (`name`, `description`): a string
+    /// without control characters (NUL, ESC, newlines), at most [`MAX_TEXT_CHARS`].
+    fn text(&mut self, node: &Node, what: &str) -> Option<Located<String>> {
+        let s = self.string(node, what)?;
+        if let Some(c) = input::control_char(&s.value) {
+            self.err_hint(
+                &s.loc,
+                format!(
+                    "{what} \"{}\" holds the control character {}",
+                    input::excerpt(&s.value),
+                    c.escape_default()
+                ),
+                "names and descriptions are one line of printable text",
+            );
+            return None;
+        }
+        if s.value.chars().count() > MAX_TEXT_CHARS {
+            self.err(
+                &s.loc,
+                format!("{what} is longer than {MAX_TEXT_CHARS} characters"),
+            );
+            return None;
+        }
+        Some(s)
+    }
+
     /// A name used as a state, outcome or key: letters, digits, `_`, `-`, `.`.
     fn name(&mut self, node: &Node, what: &str) -> Option<Located<String>> {
         let s = self.string(node, what)?;
@@ -309,7 +394,7 @@ impl Context<'_> {
         {
             self.err_hint(
                 &s.loc,
-                format!("{what} `{}` is not a valid name", truncate(&s.value)),
+                format!("{what} `{}` is not a valid name", input::excerpt(&s.value)),
                 "names use letters, digits, `_`, `-` and `.` (at most 128 characters)",
             );
             return None;
@@ -437,10 +522,10 @@ impl Context<'_> {
                 .map(|(_, v)| v)
         };
         let name = get("name")
-            .and_then(|n| self.string(n, "`name`"))
+            .and_then(|n| self.text(n, "`name`"))
             .map(|s| s.value);
         let description = get("description")
-            .and_then(|n| self.string(n, "`description`"))
+            .and_then(|n| self.text(n, "`description`"))
             .map(|s| s.value);
         let mut userdata = NamedMap::default();
         if let Some(u) = get("userdata")
@@ -581,7 +666,7 @@ impl Context<'_> {
         for (k, v) in entries {
             let Some(key) = k.as_str() else { continue };
             match key {
-                "description" => s.description = self.string(v, "`description`").map(|d| d.value),
+                "description" => s.description = self.text(v, "`description`").map(|d| d.value),
                 "behavior" => {
                     s.behavior = self.string(v, "`behavior`");
                     ok &= s.behavior.is_some();
@@ -793,42 +878,18 @@ fn describe_value(kind: &NodeKind) -> String {
     match kind {
         NodeKind::Int(i) => format!("{i}"),
         NodeKind::Float(f) => format!("{f}"),
-        NodeKind::Str(s) => format!("\"{}\"", truncate(s)),
+        NodeKind::Str(s) => format!("\"{}\"", input::excerpt(s)),
         other => other.describe().to_string(),
     }
 }
 
-fn truncate(s: &str) -> String {
-    if s.chars().count() > 40 {
-        format!("{}…", s.chars().take(40).collect::<String>())
-    } else {
-        s.to_string()
-    }
-}
-
-enum ReadError {
-    TooBig(u64),
-    NotUtf8,
-    Io(std::io::Error),
-}
-
-/// Reads a file, refusing anything over the size limit without reading it all.
-fn read_limited(path: &Path) -> Result<String, ReadError> {
-    let f = std::fs::File::open(path).map_err(ReadError::Io)?;
-    if let Ok(meta) = f.metadata() {
-        if meta.is_dir() {
-            return Err(ReadError::Io(std::io::Error::other("it is a directory")));
-        }
-        if meta.len() > yaml::MAX_FILE_BYTES {
-            return Err(ReadError::TooBig(meta.len()));
-        }
-    }
-    let mut buf = Vec::new();
-    f.take(yaml::MAX_FILE_BYTES + 1)
-        .read_to_end(&mut buf)
-        .map_err(ReadError::Io)?;
-    if buf.len() as u64 > yaml::MAX_FILE_BYTES {
-        return Err(ReadError::TooBig(buf.len() as u64));
-    }
-    String::from_utf8(buf).map_err(|_| ReadError::NotUtf8)
+/// Whether a parsed mapping has at least one of the mission file's fields, before anything
+/// from it (its keys) is quoted in an error. Other shapes are refused by the shape checks,
+/// which quote nothing.
+fn looks_like_mission(node: &Node) -> bool {
+    node.as_map().is_none_or(|entries| {
+        entries
+            .iter()
+            .any(|(k, _)| k.as_str().is_some_and(|k| FILE_KEYS.contains(&k)))
+    })
 }

@@ -5,6 +5,7 @@ use std::str::FromStr;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 
+use roomtour_core::limits;
 use roomtour_core::robot::Clock;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -22,7 +23,10 @@ pub enum SimSpeed {
 
 /// A `--speed` value that is neither `max` nor a positive number.
 #[derive(Debug, Clone, Error, PartialEq)]
-#[error("speed {0:?}: expected `max` or a positive factor of real time such as `1` or `10`")]
+#[error(
+    "speed {0:?}: expected `max` or a factor of real time such as `1` or `10`, in {range}",
+    range = limits::SPEED_FACTOR
+)]
 pub struct SpeedParseError(pub String);
 
 impl FromStr for SimSpeed {
@@ -33,7 +37,7 @@ impl FromStr for SimSpeed {
             return Ok(SimSpeed::Max);
         }
         match s.parse::<f64>() {
-            Ok(k) if k.is_finite() && k > 0.0 => Ok(SimSpeed::Factor(k)),
+            Ok(k) if limits::SPEED_FACTOR.contains(k) => Ok(SimSpeed::Factor(k)),
             _ => Err(SpeedParseError(s.to_string())),
         }
     }
@@ -68,9 +72,13 @@ impl SimClock {
     }
 
     fn add(&self, seconds: f64) {
-        // Saturates: 2^64 ns is 584 years of simulated time.
+        // Saturates (the cast and the sum): 2^64 ns is 584 years of simulated time.
         let ns = (seconds.max(0.0) * 1e9).round() as u64;
-        self.nanos.fetch_add(ns, Ordering::SeqCst);
+        let _ = self
+            .nanos
+            .fetch_update(Ordering::SeqCst, Ordering::SeqCst, |t| {
+                Some(t.saturating_add(ns))
+            });
         self.moved.notify_waiters();
     }
 
@@ -95,7 +103,7 @@ impl SimClock {
                 Ok(())
             }
             SimSpeed::Factor(k) => {
-                let wall = Duration::from_secs_f64((seconds / k).max(0.0));
+                let wall = wall_time(seconds, k);
                 let start = tokio::time::Instant::now();
                 tokio::select! {
                     biased;
@@ -111,6 +119,17 @@ impl SimClock {
             }
         }
     }
+}
+
+/// The wall time `seconds` of simulated time take at `k` × real time: a checked conversion
+/// (a huge or non-finite quotient waits "forever", [`Duration::MAX`], instead of panicking;
+/// the input ranges keep real runs far from it).
+fn wall_time(seconds: f64, k: f64) -> Duration {
+    let s = seconds / k;
+    if s.is_nan() || s <= 0.0 {
+        return Duration::ZERO;
+    }
+    Duration::try_from_secs_f64(s).unwrap_or(Duration::MAX)
 }
 
 impl Clock for SimClock {
@@ -147,6 +166,35 @@ mod tests {
         assert!("0".parse::<SimSpeed>().is_err());
         assert!("fast".parse::<SimSpeed>().is_err());
         assert!("-2".parse::<SimSpeed>().is_err());
+        // Issue 12: 1e-25 used to reach the clock and panic converting to a Duration.
+        let e = "1e-25".parse::<SimSpeed>().unwrap_err();
+        assert!(e.to_string().contains("[0.001, 1000000]"), "{e}");
+        assert!("1e300".parse::<SimSpeed>().is_err());
+    }
+
+    #[test]
+    fn wall_time_conversion_never_panics() {
+        assert_eq!(wall_time(1.0, 2.0), Duration::from_millis(500));
+        assert_eq!(wall_time(1e300, 1e-25), Duration::MAX);
+        assert_eq!(wall_time(f64::INFINITY, 1.0), Duration::MAX);
+        assert_eq!(wall_time(f64::NAN, 1.0), Duration::ZERO);
+        assert_eq!(wall_time(-3.0, 1.0), Duration::ZERO);
+        let clock = SimClock::new(SimSpeed::Max);
+        clock.add(1e300);
+        clock.add(1e300);
+        assert!(clock.now() > 5e11, "saturated, not wrapped: {}", clock.now());
+    }
+
+    #[tokio::test(start_paused = true)]
+    async fn an_endless_wait_is_cancelled_without_panicking() {
+        let clock = SimClock::new(SimSpeed::Factor(1e-3));
+        let cancel = CancellationToken::new();
+        let c2 = cancel.clone();
+        tokio::spawn(async move {
+            tokio::time::sleep(Duration::from_secs(1)).await;
+            c2.cancel();
+        });
+        assert_eq!(clock.advance(1e300, &cancel).await, Err(Interrupted));
     }
 
     #[tokio::test]

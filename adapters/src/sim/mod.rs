@@ -42,6 +42,7 @@
 //! ```
 
 mod camera;
+mod locate;
 mod clock;
 mod detector;
 mod floor;
@@ -79,8 +80,8 @@ use camera::Camera;
 use layout::Layout;
 use report::Recorder;
 
-/// Maps larger than this many cells are refused (the simulator keeps about 16 bytes per cell).
-pub const MAX_SIM_CELLS: usize = 64 * 1024 * 1024;
+/// Maps larger than this many cells are refused ([`roomtour_core::limits::MAX_MISSION_CELLS`]).
+pub const MAX_SIM_CELLS: usize = roomtour_core::limits::MAX_MISSION_CELLS as usize;
 
 /// Detections a subscriber may fall behind by before it loses the oldest.
 const DETECTION_CHANNEL_CAPACITY: usize = 16 * 1024;
@@ -260,6 +261,7 @@ impl Simulator {
             .validate()
             .map_err(|(field, message)| SimError::World { field, message })?;
         check_on_map(&map, &world)?;
+        check_camera_cells(&map, &world)?;
         let robot = world.robot.clone();
         let floor = floor::Floor::compute(&map, world.start.map(|s| s.pose()), robot.radius_m)
             .ok_or(SimError::NoFreeSpace {
@@ -440,6 +442,26 @@ impl Simulator {
             trajectory: r.trajectory.clone(),
         }
     }
+}
+
+/// Checks that the camera's range spans a bounded number of the map's cells (its rays are
+/// precomputed in cells).
+fn check_camera_cells(map: &OccupancyGrid, world: &World) -> Result<(), SimError> {
+    use roomtour_core::limits::{MAX_CAMERA_RANGE_CELLS, show};
+    let range = world.robot.camera.range_m;
+    let cells = range / map.resolution();
+    if cells > MAX_CAMERA_RANGE_CELLS {
+        return Err(SimError::World {
+            field: "robot.camera.range_m".into(),
+            message: format!(
+                "{} m is {} cells of this map ({} m per cell), more than the {MAX_CAMERA_RANGE_CELLS} cells the camera may span",
+                show(range),
+                show(cells.round()),
+                show(map.resolution())
+            ),
+        });
+    }
+    Ok(())
 }
 
 /// Checks that what the world places lies on the map.

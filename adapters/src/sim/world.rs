@@ -10,6 +10,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use roomtour_core::grid::OccupancyGrid;
 use roomtour_core::grid::distance::distance_to_obstacles;
+use roomtour_core::input;
 use roomtour_core::robot::Pose2D;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -20,6 +21,8 @@ use super::floor::Floor;
 pub const MAX_WORLD_FILE_BYTES: u64 = 16 * 1024 * 1024;
 /// Most dirt spots, markers or blocked areas a world may hold (bounds memory and per-step work).
 pub const MAX_WORLD_OBJECTS: usize = 100_000;
+/// Longest marker label or tool name, characters.
+pub const MAX_NAME_CHARS: usize = 128;
 
 /// Why a world could not be read or is not valid.
 #[derive(Debug, Clone, Error, PartialEq)]
@@ -41,15 +44,28 @@ pub enum WorldError {
         message: String,
     },
     /// A field holds a value that makes no sense.
-    #[error("{file}: {field}: {message}")]
+    #[error("{file}{}: {field}: {message}", at(*line, *column))]
     Invalid {
         /// The world file (`<string>` when parsed from text).
         file: String,
+        /// 1-based line of the value, when the text is known.
+        line: Option<u64>,
+        /// 1-based column of the value, when the text is known.
+        column: Option<u64>,
         /// The field's path, e.g. `dirt[3].x` or `failures.navigation`.
         field: String,
         /// What is wrong and what was expected.
         message: String,
     },
+}
+
+/// `:LINE:COLUMN` when known.
+fn at(line: Option<u64>, column: Option<u64>) -> String {
+    match (line, column) {
+        (Some(l), Some(c)) => format!(":{l}:{c}"),
+        (Some(l), None) => format!(":{l}"),
+        _ => String::new(),
+    }
 }
 
 /// A dirt spot on the floor.
@@ -300,44 +316,50 @@ pub struct World {
 }
 
 impl World {
-    /// Reads and checks a world file.
+    /// Reads and checks a world file (a regular file of at most [`MAX_WORLD_FILE_BYTES`]).
     pub fn load(path: &Path) -> Result<Self, WorldError> {
         let file = path.display().to_string();
-        let read_error = |e: std::io::Error| WorldError::Read {
-            file: file.clone(),
-            message: e.to_string(),
-        };
-        let size = std::fs::metadata(path).map_err(read_error)?.len();
-        if size > MAX_WORLD_FILE_BYTES {
-            return Err(WorldError::Read {
-                file,
-                message: format!(
-                    "{size} bytes is larger than the {MAX_WORLD_FILE_BYTES} bytes a world file may have"
-                ),
-            });
-        }
-        let text = std::fs::read_to_string(path).map_err(read_error)?;
+        let text = input::read_text(path, MAX_WORLD_FILE_BYTES, "a world file").map_err(|e| {
+            WorldError::Read {
+                file: file.clone(),
+                message: match &e {
+                    input::ReadError::Io { source, .. } => source.to_string(),
+                    // The path is already named up front.
+                    other => other.to_string().replacen(&format!("{file}: "), "", 1),
+                },
+            }
+        })?;
         Self::parse(&text, &file)
     }
 
-    /// Parses and checks world YAML; `file` names the source in errors.
+    /// Parses and checks world YAML; `file` names the source in errors, which carry the
+    /// line and column of the offending value.
     pub fn parse(text: &str, file: &str) -> Result<Self, WorldError> {
         let world: World = serde_saphyr::from_str(text).map_err(|e| WorldError::Parse {
             file: file.to_string(),
             message: e.to_string(),
         })?;
-        world
-            .validate()
-            .map_err(|(field, message)| WorldError::Invalid {
+        world.validate().map_err(|(field, message)| {
+            let at = super::locate::locate(text, &field);
+            WorldError::Invalid {
                 file: file.to_string(),
+                line: at.map(|a| a.0),
+                column: at.map(|a| a.1),
                 field,
                 message,
-            })?;
+            }
+        })?;
         Ok(world)
     }
 
-    /// Checks what can be checked without the map; the error names the field.
+    /// Checks what can be checked without the map: every number against its range in
+    /// [`roomtour_core::limits`], names free of control characters; the error names the field.
     pub fn validate(&self) -> Result<(), (String, String)> {
+        use roomtour_core::limits::{
+            ACTION_S, ANGLE_RAD, ANGULAR_SPEED_RAD_S, CAMERA_RANGE_M, COORDINATE_M,
+            DIRT_RADIUS_M, FOV_DEG, FRAME_RATE_HZ, HEIGHT_M, LINEAR_SPEED_M_S, MOUNT_M, NOISE_M,
+            PROBABILITY, REACH_M, ROBOT_SIZE_M, SIM_TIME_S, STEP_M, STEP_RAD,
+        };
         let mut check = Check::default();
         for (name, len) in [
             ("dirt", self.dirt.len()),
@@ -352,41 +374,37 @@ impl World {
             }
         }
         if let Some(s) = &self.start {
-            check.finite("start.x", s.x);
-            check.finite("start.y", s.y);
-            check.finite("start.yaw", s.yaw);
+            check.range("start.x", s.x, &COORDINATE_M);
+            check.range("start.y", s.y, &COORDINATE_M);
+            check.range("start.yaw", s.yaw, &ANGLE_RAD);
         }
         for (i, d) in self.dirt.iter().enumerate() {
-            check.finite(&format!("dirt[{i}].x"), d.x);
-            check.finite(&format!("dirt[{i}].y"), d.y);
-            check.positive(&format!("dirt[{i}].radius"), d.radius);
+            check.range(&format!("dirt[{i}].x"), d.x, &COORDINATE_M);
+            check.range(&format!("dirt[{i}].y"), d.y, &COORDINATE_M);
+            check.range(&format!("dirt[{i}].radius"), d.radius, &DIRT_RADIUS_M);
         }
         for (i, m) in self.markers.iter().enumerate() {
-            if m.label.trim().is_empty() {
-                check.fail(&format!("markers[{i}].label"), "must not be empty");
-            }
-            check.finite(&format!("markers[{i}].x"), m.x);
-            check.finite(&format!("markers[{i}].y"), m.y);
-            check.finite(&format!("markers[{i}].z"), m.z);
-            check.finite(&format!("markers[{i}].yaw"), m.yaw);
+            check.name(&format!("markers[{i}].label"), &m.label);
+            check.range(&format!("markers[{i}].x"), m.x, &COORDINATE_M);
+            check.range(&format!("markers[{i}].y"), m.y, &COORDINATE_M);
+            check.range(&format!("markers[{i}].z"), m.z, &HEIGHT_M);
+            check.range(&format!("markers[{i}].yaw"), m.yaw, &ANGLE_RAD);
         }
         if let Some(w) = &self.wagon {
-            check.finite("wagon.x", w.x);
-            check.finite("wagon.y", w.y);
-            check.finite("wagon.yaw", w.yaw);
+            check.range("wagon.x", w.x, &COORDINATE_M);
+            check.range("wagon.y", w.y, &COORDINATE_M);
+            check.range("wagon.yaw", w.yaw, &ANGLE_RAD);
             if w.tools.is_empty() {
                 check.fail("wagon.tools", "the wagon must carry at least one tool");
             }
             for (i, t) in w.tools.iter().enumerate() {
-                if t.trim().is_empty() {
-                    check.fail(&format!("wagon.tools[{i}]"), "must not be empty");
-                }
+                check.name(&format!("wagon.tools[{i}]"), t);
             }
         }
         for (i, b) in self.blocked.iter().enumerate() {
-            check.non_negative(&format!("blocked[{i}].at_s"), b.at_s);
+            check.range(&format!("blocked[{i}].at_s"), b.at_s, &SIM_TIME_S);
             if let Some(u) = b.until_s {
-                check.finite(&format!("blocked[{i}].until_s"), u);
+                check.range(&format!("blocked[{i}].until_s"), u, &SIM_TIME_S);
                 if u <= b.at_s {
                     check.fail(
                         &format!("blocked[{i}].until_s"),
@@ -395,8 +413,8 @@ impl World {
                 }
             }
             for k in 0..2 {
-                check.finite(&format!("blocked[{i}].min[{k}]"), b.min[k]);
-                check.finite(&format!("blocked[{i}].max[{k}]"), b.max[k]);
+                check.range(&format!("blocked[{i}].min[{k}]"), b.min[k], &COORDINATE_M);
+                check.range(&format!("blocked[{i}].max[{k}]"), b.max[k], &COORDINATE_M);
                 if b.max[k] < b.min[k] {
                     check.fail(
                         &format!("blocked[{i}].max[{k}]"),
@@ -406,35 +424,42 @@ impl World {
             }
         }
         let f = &self.failures;
-        check.probability("failures.navigation", f.navigation);
-        check.probability("failures.tool_change", f.tool_change);
-        check.probability("failures.cleaning", f.cleaning);
-        check.probability("failures.detection_miss", f.detection_miss);
+        check.range("failures.navigation", f.navigation, &PROBABILITY);
+        check.range("failures.tool_change", f.tool_change, &PROBABILITY);
+        check.range("failures.cleaning", f.cleaning, &PROBABILITY);
+        check.range("failures.detection_miss", f.detection_miss, &PROBABILITY);
         let r = &self.robot;
-        check.positive("robot.radius_m", r.radius_m);
-        check.positive("robot.max_linear_m_s", r.max_linear_m_s);
-        check.positive("robot.max_angular_rad_s", r.max_angular_rad_s);
-        check.positive("robot.step_m", r.step_m);
-        check.positive("robot.step_rad", r.step_rad);
-        check.non_negative("robot.tool_change_s", r.tool_change_s);
-        check.non_negative("robot.wagon_reach_m", r.wagon_reach_m);
-        check.non_negative("robot.clean_s", r.clean_s);
-        check.positive("robot.clean_radius_m", r.clean_radius_m);
-        check.non_negative("robot.clean_reach_m", r.clean_reach_m);
-        let c = &r.camera;
-        check.positive("robot.camera.range_m", c.range_m);
-        if !(c.fov_deg > 0.0 && c.fov_deg <= 360.0) {
-            check.fail(
-                "robot.camera.fov_deg",
-                &format!("{} is not an angle in (0, 360] degrees", c.fov_deg),
-            );
+        check.range("robot.radius_m", r.radius_m, &ROBOT_SIZE_M);
+        check.range("robot.max_linear_m_s", r.max_linear_m_s, &LINEAR_SPEED_M_S);
+        check.range(
+            "robot.max_angular_rad_s",
+            r.max_angular_rad_s,
+            &ANGULAR_SPEED_RAD_S,
+        );
+        check.range("robot.step_m", r.step_m, &STEP_M);
+        check.range("robot.step_rad", r.step_rad, &STEP_RAD);
+        check.range("robot.tool_change_s", r.tool_change_s, &ACTION_S);
+        check.range("robot.wagon_reach_m", r.wagon_reach_m, &REACH_M);
+        check.range("robot.clean_s", r.clean_s, &ACTION_S);
+        check.range("robot.clean_radius_m", r.clean_radius_m, &ROBOT_SIZE_M);
+        check.range("robot.clean_reach_m", r.clean_reach_m, &REACH_M);
+        for (field, tool) in [
+            ("robot.cleaning_tool", &r.cleaning_tool),
+            ("robot.initial_tool", &r.initial_tool),
+        ] {
+            if let Some(t) = tool {
+                check.name(field, t);
+            }
         }
-        check.finite("robot.camera.mount.x", c.mount.x);
-        check.finite("robot.camera.mount.y", c.mount.y);
-        check.finite("robot.camera.mount.yaw", c.mount.yaw);
-        check.finite("robot.camera.height_m", c.height_m);
-        check.non_negative("robot.camera.noise_m", c.noise_m);
-        check.positive("robot.camera.frame_rate_hz", c.frame_rate_hz);
+        let c = &r.camera;
+        check.range("robot.camera.range_m", c.range_m, &CAMERA_RANGE_M);
+        check.range("robot.camera.fov_deg", c.fov_deg, &FOV_DEG);
+        check.range("robot.camera.mount.x", c.mount.x, &MOUNT_M);
+        check.range("robot.camera.mount.y", c.mount.y, &MOUNT_M);
+        check.range("robot.camera.mount.yaw", c.mount.yaw, &ANGLE_RAD);
+        check.range("robot.camera.height_m", c.height_m, &HEIGHT_M);
+        check.range("robot.camera.noise_m", c.noise_m, &NOISE_M);
+        check.range("robot.camera.frame_rate_hz", c.frame_rate_hz, &FRAME_RATE_HZ);
         check.result()
     }
 }
@@ -446,6 +471,8 @@ impl World {
     pub fn scatter_dirt(&mut self, map: &OccupancyGrid, n: usize) -> Result<(), WorldError> {
         let invalid = |message: String| WorldError::Invalid {
             file: "<scattered dirt>".to_string(),
+            line: None,
+            column: None,
             field: "dirt".to_string(),
             message,
         };
@@ -507,27 +534,31 @@ impl Check {
         }
     }
 
-    fn finite(&mut self, field: &str, v: f64) {
-        if !v.is_finite() {
-            self.fail(field, &format!("{v} is not a finite number"));
+    fn range(&mut self, field: &str, v: f64, range: &roomtour_core::limits::Range) {
+        if let Err(e) = range.check(v) {
+            self.fail(field, &e.to_string());
         }
     }
 
-    fn positive(&mut self, field: &str, v: f64) {
-        if !(v.is_finite() && v > 0.0) {
-            self.fail(field, &format!("{v} is not a positive number"));
-        }
-    }
-
-    fn non_negative(&mut self, field: &str, v: f64) {
-        if !(v.is_finite() && v >= 0.0) {
-            self.fail(field, &format!("{v} is not a number ≥ 0"));
-        }
-    }
-
-    fn probability(&mut self, field: &str, v: f64) {
-        if !(0.0..=1.0).contains(&v) {
-            self.fail(field, &format!("{v} is not a probability between 0 and 1"));
+    /// A label or tool name: not blank, no control characters (it reaches terminals,
+    /// traces and the viewer), at most [`MAX_NAME_CHARS`] characters.
+    fn name(&mut self, field: &str, v: &str) {
+        if v.trim().is_empty() {
+            self.fail(field, "must not be empty");
+        } else if let Some(c) = input::control_char(v) {
+            self.fail(
+                field,
+                &format!(
+                    "\"{}\" holds the control character {}",
+                    input::excerpt(v),
+                    c.escape_default()
+                ),
+            );
+        } else if v.chars().count() > MAX_NAME_CHARS {
+            self.fail(
+                field,
+                &format!("\"{}\" is longer than {MAX_NAME_CHARS} characters", input::excerpt(v)),
+            );
         }
     }
 

@@ -16,15 +16,28 @@ mod yaml;
 use std::path::Path;
 
 use roomtour_core::grid::{Cell, OccupancyGrid};
+use roomtour_core::input::read_text;
+use roomtour_core::limits::RESOLUTION_M;
 use roomtour_core::robot::Pose2D;
 
 pub use error::MapError;
 pub use raster::{GreyRule, Raster, read_raster, read_raster_bytes};
 pub use yaml::{MapYaml, Mode, parse_map_yaml};
 
-/// The default cell limit: 100 million cells (a 10 km² building at 0.05 m per cell would be
-/// 4 billion; real buildings stay far below).
-pub const DEFAULT_MAX_CELLS: u64 = 100_000_000;
+/// The default cell limit of `segment` and `plan`: 25 million cells (5000 × 5000, 250 m
+/// square at 0.05 m per cell; the largest real building map used in testing has 4.74
+/// million). Segmentation and planning take about [`ANALYSIS_BYTES_PER_CELL`] bytes per cell.
+/// Missions have their own, smaller limit ([`roomtour_core::limits::MAX_MISSION_CELLS`]).
+pub const DEFAULT_MAX_CELLS: u64 = 25_000_000;
+
+/// Measured peak memory of `roomtour plan` per map cell, bytes (1.37 GB for 100 million cells).
+pub const ANALYSIS_BYTES_PER_CELL: u64 = 14;
+
+/// Largest map YAML file read, bytes (a map YAML is a few hundred bytes).
+pub const MAX_MAP_YAML_BYTES: u64 = 64 * 1024;
+
+/// Largest map image file read, bytes (an ASCII PGM of the largest accepted map stays below).
+pub const MAX_MAP_IMAGE_BYTES: u64 = 512 * 1024 * 1024;
 
 /// Grey value from which a pixel of a bare image is free.
 pub const BARE_FREE_GREY: u8 = 250;
@@ -58,18 +71,17 @@ pub fn load_map(path: &Path, options: &LoadOptions) -> Result<OccupancyGrid, Map
         .and_then(|e| e.to_str())
         .is_some_and(|e| e.eq_ignore_ascii_case("yaml") || e.eq_ignore_ascii_case("yml"));
     if is_yaml {
-        let text = std::fs::read_to_string(path).map_err(|source| MapError::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = read_text(path, MAX_MAP_YAML_BYTES, "a map YAML file")?;
         let desc = parse_map_yaml(path, &text)?;
         let raster = read_raster(&desc.image, options.max_cells, GreyRule::Mean)?;
         let cells = ros_cells(&raster, &desc);
         grid(path, raster, cells, desc.resolution, desc.origin)
     } else {
-        if !(options.resolution.is_finite() && options.resolution > 0.0) {
+        if !RESOLUTION_M.contains(options.resolution) {
             return Err(MapError::Resolution {
                 path: path.to_path_buf(),
+                line: None,
+                column: None,
                 value: options.resolution,
             });
         }

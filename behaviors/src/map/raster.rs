@@ -34,10 +34,11 @@ pub struct Raster {
 
 /// Reads a PNG or PGM file, refusing images of more than `max_cells` pixels before decoding.
 pub fn read_raster(path: &Path, max_cells: u64, rule: GreyRule) -> Result<Raster, MapError> {
-    let file = File::open(path).map_err(|source| MapError::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let (file, _) = roomtour_core::input::open_regular(
+        path,
+        super::MAX_MAP_IMAGE_BYTES,
+        "a map image",
+    )?;
     read_raster_from(path, BufReader::new(file), max_cells, rule)
 }
 

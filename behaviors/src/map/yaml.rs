@@ -7,6 +7,7 @@ use serde::Deserialize;
 use serde_saphyr::Spanned;
 
 use super::MapError;
+use roomtour_core::limits::{ANGLE_RAD, COORDINATE_M, RESOLUTION_M, Range};
 use roomtour_core::robot::Pose2D;
 
 /// How map_server turns pixel values into occupancy.
@@ -92,6 +93,7 @@ pub fn parse_map_yaml(path: &Path, text: &str) -> Result<MapYaml, MapError> {
     let field = |field: &'static str, v: Option<&Spanned<Raw>>, message: String| MapError::Field {
         path: path.to_path_buf(),
         line: v.map(|s| s.referenced.line()),
+        column: v.map(|s| s.referenced.column()),
         field,
         message,
     };
@@ -112,6 +114,11 @@ pub fn parse_map_yaml(path: &Path, text: &str) -> Result<MapYaml, MapError> {
                 }),
         }
     };
+    let in_range = |name: &'static str, v: &Spanned<Raw>, x: f64, range: &Range| {
+        range
+            .check(x)
+            .map_err(|e| field(name, Some(v), e.to_string()))
+    };
 
     let image = match &raw.image {
         Some(Spanned {
@@ -130,9 +137,11 @@ pub fn parse_map_yaml(path: &Path, text: &str) -> Result<MapYaml, MapError> {
 
     let resolution = number("resolution", &raw.resolution)?
         .ok_or_else(|| field("resolution", None, "missing (metres per pixel)".into()))?;
-    if resolution <= 0.0 {
+    if !RESOLUTION_M.contains(resolution) {
         return Err(MapError::Resolution {
             path: path.to_path_buf(),
+            line: raw.resolution.as_ref().map(|s| s.referenced.line()),
+            column: raw.resolution.as_ref().map(|s| s.referenced.column()),
             value: resolution,
         });
     }
@@ -153,8 +162,10 @@ pub fn parse_map_yaml(path: &Path, text: &str) -> Result<MapYaml, MapError> {
             match &s.value {
                 Raw::Seq(items) if items.len() == 2 || items.len() == 3 => {
                     let mut v = [0.0; 3];
-                    for (slot, item) in v.iter_mut().zip(items) {
-                        *slot = item.number().filter(|x| x.is_finite()).ok_or_else(bad)?;
+                    for (i, (slot, item)) in v.iter_mut().zip(items).enumerate() {
+                        let x = item.number().filter(|x| x.is_finite()).ok_or_else(bad)?;
+                        let range = if i == 2 { &ANGLE_RAD } else { &COORDINATE_M };
+                        *slot = in_range("origin", s, x, range)?;
                     }
                     Pose2D::new(v[0], v[1], v[2])
                 }

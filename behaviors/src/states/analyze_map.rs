@@ -10,6 +10,8 @@ use serde::Deserialize;
 use super::context::MissionContext;
 use super::detection::read_or_default;
 use super::drive::robot_pose;
+use roomtour_core::limits;
+
 use super::{ParamError, emit, keys};
 use crate::mission::{BoxM, MissionEvent, PlannedRoom, RoomLabels, RoomLedger, RoomPlan};
 use crate::segmentation::{Method, segment};
@@ -60,7 +62,7 @@ impl AnalyzeMap {
             .parse()
             .map_err(|e: String| ParamError::new("method", e))?;
         if let Some([x, y]) = params.start
-            && !(x.is_finite() && y.is_finite())
+            && !(limits::COORDINATE_M.contains(x) && limits::COORDINATE_M.contains(y))
         {
             return Err(ParamError::new("start", "must be finite coordinates"));
         }

@@ -12,6 +12,8 @@ use super::approach::{Approach, ApproachEnd, approach};
 use super::context::MissionContext;
 use super::drive::DriveEnd;
 use super::go_to_next_dirt::check_approach;
+use roomtour_core::limits;
+
 use super::{ParamError, emit, keys};
 use crate::mission::{GoalPurpose, MissionEvent};
 
@@ -79,7 +81,7 @@ impl ChangeTool {
             ));
         }
         if let Some([x, y]) = params.wagon
-            && !(x.is_finite() && y.is_finite())
+            && !(limits::COORDINATE_M.contains(x) && limits::COORDINATE_M.contains(y))
         {
             return Err(ParamError::new("wagon", "must be finite coordinates"));
         }

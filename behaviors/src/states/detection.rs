@@ -24,6 +24,8 @@ use tokio::task::JoinHandle;
 use tokio_util::sync::CancellationToken;
 
 use super::context::MissionContext;
+use roomtour_core::limits;
+
 use super::{ParamError, emit, keys};
 use crate::detections::{DetectionMerger, LabelFilter, MergedDetection};
 use crate::mission::{
@@ -57,8 +59,8 @@ impl Default for DetectionOnParams {
 
 impl DetectionOnParams {
     fn check(&self) -> Result<(), ParamError> {
-        ParamError::positive("dirt_merge_m", self.dirt_merge_m)?;
-        ParamError::positive("marker_merge_m", self.marker_merge_m)?;
+        ParamError::in_range("dirt_merge_m", self.dirt_merge_m, &limits::MISSION_DISTANCE_M)?;
+        ParamError::in_range("marker_merge_m", self.marker_merge_m, &limits::MISSION_DISTANCE_M)?;
         if self.dirt_label.is_empty() {
             return Err(ParamError::new("dirt_label", "must not be empty"));
         }

@@ -13,6 +13,8 @@ use super::approach::{ApproachEnd, approach};
 use super::context::MissionContext;
 use super::drive::DriveEnd;
 use super::go_to_next_dirt::check_approach;
+use roomtour_core::limits;
+
 use super::{ParamError, emit, keys};
 use crate::detections::to_map;
 use crate::mission::{DirtLedger, DirtStatus, GoalPurpose, MissionEvent};
@@ -81,7 +83,7 @@ impl GoToInspectLocation {
             "approach_radius_m" => ParamError::new("look_distance_m", e.message),
             _ => e,
         })?;
-        ParamError::positive("match_m", params.match_m)?;
+        ParamError::in_range("match_m", params.match_m, &limits::MISSION_DISTANCE_M)?;
         if params.max_attempts == 0 {
             return Err(ParamError::new("max_attempts", "must be at least 1"));
         }

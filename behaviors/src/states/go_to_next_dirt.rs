@@ -12,6 +12,8 @@ use super::approach::{Approach, ApproachEnd, approach};
 use super::context::MissionContext;
 use super::detection::read_or_default;
 use super::drive::robot_pose;
+use roomtour_core::limits;
+
 use super::{ParamError, emit, keys};
 use crate::inflation::InflatedMap;
 use crate::mission::{DirtLedger, DirtStatus, GoalPurpose, MissionEvent};
@@ -47,7 +49,7 @@ pub(crate) fn check_approach(
     candidates: u32,
     attempts: u32,
 ) -> Result<Approach, ParamError> {
-    ParamError::positive("approach_radius_m", radius)?;
+    ParamError::in_range("approach_radius_m", radius, &limits::MISSION_DISTANCE_M)?;
     if !(1..=360).contains(&candidates) {
         return Err(ParamError::new(
             "candidates",

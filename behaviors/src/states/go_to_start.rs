@@ -11,6 +11,8 @@ use serde::Deserialize;
 use super::approach::{Approach, candidates};
 use super::context::MissionContext;
 use super::drive::{DriveEnd, drive, robot_pose};
+use roomtour_core::limits;
+
 use super::{ParamError, emit, keys};
 use crate::mission::{GoalPurpose, MissionEvent};
 
@@ -61,7 +63,7 @@ impl GoToStart {
                 "must be finite numbers [x, y, yaw]",
             ));
         }
-        ParamError::positive("tolerance_m", params.tolerance_m)?;
+        ParamError::in_range("tolerance_m", params.tolerance_m, &limits::MISSION_DISTANCE_M)?;
         if params.attempts > 100 {
             return Err(ParamError::new(
                 "attempts",

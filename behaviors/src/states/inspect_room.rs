@@ -11,6 +11,8 @@ use serde::Deserialize;
 use super::context::MissionContext;
 use super::detection::merge_collected;
 use super::drive::{DriveEnd, drive, heading, robot_pose};
+use roomtour_core::limits;
+
 use super::{ParamError, announce_finds, emit, keys};
 use crate::inflation::InflatedMap;
 use crate::inspection::{InspectionOptions, inspection_points, order_cheapest_next, room_bbox};
@@ -65,7 +67,7 @@ impl InspectRoom {
         params: InspectRoomParams,
         mission: Arc<MissionContext>,
     ) -> Result<Self, ParamError> {
-        ParamError::positive("step_m", params.step_m)?;
+        ParamError::in_range("step_m", params.step_m, &limits::MISSION_DISTANCE_M)?;
         if params.step_m < 0.1 {
             return Err(ParamError::new(
                 "step_m",
@@ -75,7 +77,7 @@ impl InspectRoom {
                 ),
             ));
         }
-        ParamError::non_negative("clearance_m", params.clearance_m)?;
+        ParamError::in_range("clearance_m", params.clearance_m, &limits::CLEARANCE_M)?;
         if params.retries > 100 {
             return Err(ParamError::new("retries", "at most 100 retries"));
         }

@@ -46,6 +46,7 @@ pub use go_to_next_room::{GoToNextUnprocessedRoom, GoToNextUnprocessedRoomParams
 pub use go_to_start::{GoToStart, GoToStartParams};
 pub use inspect_room::{InspectRoom, InspectRoomParams};
 
+use roomtour_core::limits::Range;
 use roomtour_core::{Context, EventKind};
 use thiserror::Error;
 
@@ -70,25 +71,12 @@ impl ParamError {
         }
     }
 
-    /// Checks that `value` is a positive finite number.
-    pub fn positive(field: &str, value: f64) -> Result<(), Self> {
-        if value.is_finite() && value > 0.0 {
-            Ok(())
-        } else {
-            Err(Self::new(
-                field,
-                format!("{value} is not a positive number of metres"),
-            ))
-        }
-    }
-
-    /// Checks that `value` is a finite number ≥ 0.
-    pub fn non_negative(field: &str, value: f64) -> Result<(), Self> {
-        if value.is_finite() && value >= 0.0 {
-            Ok(())
-        } else {
-            Err(Self::new(field, format!("{value} is not a number ≥ 0")))
-        }
+    /// Checks `value` against its range (one of [`roomtour_core::limits`]).
+    pub fn in_range(field: &str, value: f64, range: &Range) -> Result<(), Self> {
+        range
+            .check(value)
+            .map(drop)
+            .map_err(|e| Self::new(field, e.to_string()))
     }
 }
 

@@ -24,7 +24,9 @@ pub trait Clock: Send + Sync {
                 if left.is_nan() || left <= 0.0 {
                     return;
                 }
-                tokio::time::sleep(Duration::from_secs_f64(left).min(MAX_SLEEP)).await;
+                // Checked: a deadline 1e300 s away must not panic converting to a Duration.
+                let wait = Duration::try_from_secs_f64(left).map_or(MAX_SLEEP, |d| d.min(MAX_SLEEP));
+                tokio::time::sleep(wait).await;
             }
         })
     }

@@ -5,20 +5,23 @@ use std::path::PathBuf;
 
 use super::CliError;
 use crate::catalog;
-use crate::load::load;
+use crate::load::load_with;
 
 /// Arguments of `roomtour check`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// The mission file.
     pub mission: PathBuf,
+    /// A directory `include:` may also resolve into (besides the mission's own); repeatable.
+    #[arg(long = "include-path", value_name = "DIR")]
+    pub include_path: Vec<PathBuf>,
 }
 
 /// Runs `roomtour check`.
 pub fn run(args: &Args) -> Result<(), CliError> {
     let registry = catalog::standard();
     let env = catalog::offline_env();
-    match load(&args.mission, &registry, &env, None) {
+    match load_with(&args.mission, &args.include_path, &registry, &env, None) {
         Ok((_, built)) => {
             let structure = roomtour_core::State::describe(&built.root, &built.name);
             println!(

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use super::CliError;
 use crate::catalog;
-use crate::load::load;
+use crate::load::load_with;
 
 /// Graph formats.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -20,6 +20,9 @@ pub enum Format {
 pub struct Args {
     /// The mission file.
     pub mission: PathBuf,
+    /// A directory `include:` may also resolve into (besides the mission's own); repeatable.
+    #[arg(long = "include-path", value_name = "DIR")]
+    pub include_path: Vec<PathBuf>,
     /// Output format.
     #[arg(long, value_enum, default_value = "dot")]
     pub format: Format,
@@ -29,7 +32,7 @@ pub struct Args {
 pub fn run(args: &Args) -> Result<(), CliError> {
     let registry = catalog::standard();
     let env = catalog::offline_env();
-    let (_, built) = load(&args.mission, &registry, &env, None)
+    let (_, built) = load_with(&args.mission, &args.include_path, &registry, &env, None)
         .map_err(|d| super::invalid_mission(&args.mission, &d))?;
     let structure = roomtour_core::State::describe(&built.root, &built.name);
     let text = match args.format {

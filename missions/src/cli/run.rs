@@ -12,18 +12,20 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use roomtour_adapters::mock::MockRobot;
-use roomtour_adapters::sim::{SimConfig, SimSpeed, Simulator, World};
+use roomtour_adapters::sim::{MAX_WORLD_OBJECTS, SimConfig, SimSpeed, Simulator, World};
 use roomtour_behaviors::map::{LoadOptions, load_map, load_map_bytes};
 use roomtour_behaviors::mission::{DirtLedger, RoomLedger};
 use roomtour_behaviors::states::MissionSettings;
 use roomtour_core::grid::OccupancyGrid;
+use roomtour_core::input::excerpt;
+use roomtour_core::limits::{MAX_MISSION_CELLS, PROBABILITY};
 use roomtour_core::{EventKind, ExecutionHandle, Executor, StateMachine, Userdata};
 
 use super::CliError;
 use crate::build::BuiltMission;
 use crate::catalog;
-use crate::journal::{Journal, Recovered};
-use crate::load::load;
+use crate::journal::{self, Header, Journal, Recovered};
+use crate::load::load_with;
 use crate::report::{
     DirtReport, DirtStatus, FOUND_RADIUS_M, Report, RoomReport, RoomStatus, SimReport, count_found,
 };
@@ -57,6 +59,9 @@ pub enum Nav {
 pub struct Args {
     /// The mission file.
     pub mission: PathBuf,
+    /// A directory `include:` may also resolve into (besides the mission's own); repeatable.
+    #[arg(long = "include-path", value_name = "DIR")]
+    pub include_path: Vec<PathBuf>,
     /// The map (ROS map_server YAML, PGM or PNG); default: the built-in default building.
     #[arg(long)]
     pub map: Option<PathBuf>,
@@ -155,11 +160,6 @@ fn load_world(args: &Args, map: &OccupancyGrid) -> Result<World, CliError> {
         world.scatter_dirt(map, n).map_err(input)?;
     }
     if let Some(rate) = args.nav_failure_rate {
-        if !(0.0..=1.0).contains(&rate) {
-            return Err(CliError::Input(format!(
-                "--nav-failure-rate {rate}: expected a probability between 0 and 1"
-            )));
-        }
         world.failures.navigation = rate;
     }
     Ok(world)
@@ -172,33 +172,67 @@ pub fn prepare(args: &Args) -> Result<Session, CliError> {
 }
 
 /// [`prepare`] with the ROS 2 robot already connected (`--nav ros2`).
+///
+/// Every input is checked before the journal is touched: options and output paths first,
+/// then the map (its size from the image header before anything is allocated), the world,
+/// the journal to resume (read only, its checksums compared with this run's), the mission;
+/// only then is the journal opened for writing ([`Journal::open`]).
 pub fn prepare_with(
     args: &Args,
     mut ros2: Option<super::run_ros2::Connection>,
 ) -> Result<Session, CliError> {
+    check_options(args)?;
+    check_outputs(args)?;
+    let map_options = LoadOptions {
+        max_cells: MAX_MISSION_CELLS,
+        ..LoadOptions::default()
+    };
     let map = match (&ros2, &args.map) {
         (Some(c), _) => Ok(c.map.clone()),
-        (None, Some(path)) => load_map(path, &LoadOptions::default()),
+        (None, Some(path)) => load_map(path, &map_options),
         (None, None) => load_map_bytes(
             Path::new(DEFAULT_MAP),
             DEFAULT_MAP_YAML,
             DEFAULT_MAP_IMAGE,
-            &LoadOptions::default(),
+            &map_options,
         ),
     }
     .map_err(input)?;
+    let cells = map.width().saturating_mul(map.height()) as u64;
+    if cells > MAX_MISSION_CELLS {
+        return Err(CliError::Input(format!(
+            "the map has {} x {} cells, more than the {MAX_MISSION_CELLS} cells a mission may run on",
+            map.width(),
+            map.height()
+        )));
+    }
+    let world = match args.nav {
+        Nav::Sim | Nav::Mock => Some(load_world(args, &map)?),
+        Nav::Ros2 => None,
+    };
+    let map_sum = map_checksum(&map);
+    let world_sum = match &world {
+        Some(w) => journal::checksum(serde_json::to_vec(w).map_err(input)?),
+        None => "none".to_string(),
+    };
     let (journal, recovered) = match (&args.journal, args.resume) {
         (Some(dir), true) => {
-            let (j, r) = Journal::resume(dir).map_err(input)?;
+            let (j, r) = Journal::pending_resume(dir).map_err(input)?;
             (Some(j), Some(r))
         }
-        (Some(dir), false) => (Some(Journal::create(dir).map_err(input)?), None),
+        (Some(dir), false) => (Some(Journal::pending(dir).map_err(input)?), None),
         (None, _) => (None, None),
     };
+    // The map and world are checked now, before the journal changes the world.
+    if let (Some(j), Some(r)) = (&journal, &recovered)
+        && let Some(found) = &r.header
+    {
+        let partial = Header::new(found.mission.clone(), map_sum.clone(), world_sum.clone());
+        partial.check(j.path(), Some(found)).map_err(input)?;
+    }
     let seed = args.seed.unwrap_or(0);
-    let (backend, robot, radius) = match args.nav {
-        Nav::Sim => {
-            let mut world = load_world(args, &map)?;
+    let (backend, robot, radius) = match (args.nav, world) {
+        (Nav::Sim, Some(mut world)) => {
             if let Some(r) = &recovered {
                 forget_cleaned_dirt(&mut world, r);
             }
@@ -211,16 +245,18 @@ pub fn prepare_with(
                     seed: args.seed,
                 },
             )
-            .map_err(input)?;
+            .map_err(|e| match (&e, &args.world) {
+                (roomtour_adapters::sim::SimError::World { .. }, Some(w)) => {
+                    CliError::Input(format!("{}: {e}", w.display()))
+                }
+                _ => input(e),
+            })?;
             let robot = sim.robot();
             (Backend::Sim(sim), robot, radius)
         }
-        Nav::Mock => {
+        (Nav::Mock, Some(world)) => {
             // The mock starts where the world says the robot starts (else at the origin).
-            let start = load_world(args, &map)?
-                .start
-                .map(|s| s.pose())
-                .unwrap_or_default();
+            let start = world.start.map(|s| s.pose()).unwrap_or_default();
             let mock = MockRobot::at(map.clone(), start);
             let robot = mock.robot();
             (
@@ -229,7 +265,7 @@ pub fn prepare_with(
                 MissionSettings::default().robot_radius_m,
             )
         }
-        Nav::Ros2 => {
+        _ => {
             let Some(c) = ros2.take() else {
                 return Err(CliError::Input(
                     "--nav ros2: connect to the robot first (run_ros2::connect)".into(),
@@ -251,10 +287,31 @@ pub fn prepare_with(
     );
     let sink = journal.map(|j| Arc::new(Mutex::new(j)));
     let registry = catalog::standard();
-    let (_, mut mission) = load(&args.mission, &registry, &env, sink)
-        .map_err(|d| super::invalid_mission(&args.mission, &d))?;
+    let (_, mut mission) = load_with(
+        &args.mission,
+        &args.include_path,
+        &registry,
+        &env,
+        sink.clone(),
+    )
+    .map_err(|d| super::invalid_mission(&args.mission, &d))?;
+    let header = Header::new(mission_checksum(&mission)?, map_sum, world_sum);
     if let Some(r) = &recovered {
+        if let Some(sink) = &sink {
+            let j = sink
+                .lock()
+                .map_err(|_| CliError::Failed("journal: lock poisoned".into()))?;
+            header.check(j.path(), r.header.as_ref()).map_err(input)?;
+        }
         restore(&mut mission, r)?;
+    }
+    check_viewer_address(args)?;
+    // Every input is valid: only now may the journal change on disk.
+    if let Some(sink) = &sink {
+        sink.lock()
+            .map_err(|_| CliError::Failed("journal: lock poisoned".into()))?
+            .open(&header)
+            .map_err(input)?;
     }
     Ok(Session {
         args: args.clone(),
@@ -263,6 +320,109 @@ pub fn prepare_with(
         mission,
         recovered,
     })
+}
+
+/// Checks the options that need no file: ranges the parser cannot express.
+fn check_options(args: &Args) -> Result<(), CliError> {
+    if let Some(rate) = args.nav_failure_rate
+        && !PROBABILITY.contains(rate)
+    {
+        return Err(CliError::Input(format!(
+            "--nav-failure-rate {rate}: expected a probability between 0 and 1"
+        )));
+    }
+    if let Some(n) = args.dirt
+        && n > MAX_WORLD_OBJECTS
+    {
+        return Err(CliError::Input(format!(
+            "--dirt {n}: at most {MAX_WORLD_OBJECTS} spots"
+        )));
+    }
+    Ok(())
+}
+
+/// Checks that `--report`, `--picture` and `--trace` can be written, before the mission
+/// runs: the folder exists and takes a new file, the path is not a folder.
+fn check_outputs(args: &Args) -> Result<(), CliError> {
+    for (flag, path) in [
+        ("--report", &args.report),
+        ("--picture", &args.picture),
+        ("--trace", &args.trace),
+    ] {
+        let Some(path) = path else { continue };
+        let bad = |why: String| CliError::Input(format!("{flag} {}: {why}", path.display()));
+        if path.is_dir() {
+            return Err(bad("is a directory".into()));
+        }
+        if let Ok(meta) = std::fs::metadata(path) {
+            if !meta.is_file() {
+                return Err(bad("is not a regular file".into()));
+            }
+            if meta.permissions().readonly() {
+                return Err(bad("is read-only".into()));
+            }
+        }
+        let parent = match path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
+        if !parent.is_dir() {
+            return Err(bad(format!(
+                "the folder {} does not exist",
+                parent.display()
+            )));
+        }
+        // A probe file shows that the folder takes new files (permissions, read-only mounts).
+        let probe = parent.join(format!(".roomtour-probe-{}", std::process::id()));
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&probe)
+        {
+            Ok(_) => {
+                let _ = std::fs::remove_file(&probe);
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
+            Err(e) => {
+                return Err(bad(format!(
+                    "cannot create files in {}: {e}",
+                    parent.display()
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Checks that the viewer's address can be listened on (an address of another machine, a
+/// port in use), before the journal is opened; the viewer binds again when it starts.
+fn check_viewer_address(args: &Args) -> Result<(), CliError> {
+    let Some(addr) = args.viewer.viewer else {
+        return Ok(());
+    };
+    std::net::TcpListener::bind(addr)
+        .map(drop)
+        .map_err(|e| CliError::Input(format!("--viewer {addr}: cannot listen there: {e}")))
+}
+
+/// The map's checksum for the journal: size, resolution, origin and every cell.
+fn map_checksum(map: &OccupancyGrid) -> String {
+    let o = map.origin();
+    let head: Vec<u8> = [map.width() as u64, map.height() as u64]
+        .into_iter()
+        .chain([map.resolution(), o.x, o.y, o.yaw].map(f64::to_bits))
+        .flat_map(u64::to_le_bytes)
+        .collect();
+    journal::checksum(head.into_iter().chain(map.cells().iter().map(|&c| c as u8)))
+}
+
+/// The mission's checksum for the journal: its name and structure (states, transitions,
+/// outcomes, keys, parameters as the structure shows them).
+fn mission_checksum(mission: &BuiltMission) -> Result<String, CliError> {
+    let structure = roomtour_core::State::describe(&mission.root, &mission.name);
+    let json = serde_json::to_vec(&structure)
+        .map_err(|e| CliError::Failed(format!("cannot serialise the structure: {e}")))?;
+    Ok(journal::checksum(json))
 }
 
 /// The simulated world of a resumed mission: the spots the journal says were cleaned are
@@ -293,13 +453,14 @@ fn restore(mission: &mut BuiltMission, recovered: &Recovered) -> Result<(), CliE
     for (key, value) in &recovered.values {
         let Some(spec) = mission.keys.iter().find(|k| k.name() == key) else {
             return Err(CliError::Input(format!(
-                "the journal holds key `{key}`, which this mission does not use: was it written by another mission?"
+                "the journal holds key `{}`, which this mission does not use: was it written by another mission?",
+                excerpt(key)
             )));
         };
         mission
             .userdata
             .insert_json(spec, value.clone())
-            .map_err(|e| CliError::Input(format!("journal: {e}")))?;
+            .map_err(|e| CliError::Input(format!("journal: {}", excerpt(&e.to_string()))))?;
     }
     Ok(())
 }
@@ -429,10 +590,16 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
         _ => None,
     };
     let mut session = prepare_with(args, ros2)?;
-    if let Some(r) = &session.recovered
-        && !args.quiet
-    {
-        eprintln!("resuming from {} journal entries", r.entries);
+    if let Some(r) = &session.recovered {
+        if r.dropped_torn_line {
+            // Said even with --quiet: a line of the journal is being thrown away.
+            eprintln!(
+                "note: the journal's last line was cut off (the run was killed while writing it); it is dropped and that step is done again"
+            );
+        }
+        if !args.quiet {
+            eprintln!("resuming from {} journal entries", r.entries);
+        }
     }
     let viewer_options = args.viewer.options();
     let ros2_status = matches!(session.backend, Backend::Ros2(_));
