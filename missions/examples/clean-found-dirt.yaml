@@ -10,7 +10,7 @@ states:
     behavior: AnalyzeMap
     transitions: {succeeded: ROOMS, aborted: failed}
   ROOMS:
-    include: ../include/inspect-each-room.yaml
+    include: include/inspect-each-room.yaml
     transitions: {succeeded: TOOL, failed: failed}
   TOOL:
     behavior: ChangeTool

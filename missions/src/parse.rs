@@ -62,16 +62,9 @@ pub fn load_file(path: &Path) -> Result<MissionFile, Diagnostics> {
 /// (`--include-path DIR`).
 pub fn load_file_with(path: &Path, include_path: &[PathBuf]) -> Result<MissionFile, Diagnostics> {
     let mut diags = Diagnostics::default();
-    let mut roots: Vec<PathBuf> = include_path
-        .iter()
-        .map(|d| d.canonicalize().unwrap_or_else(|_| d.clone()))
-        .collect();
-    if let Some(dir) = path
-        .canonicalize()
-        .ok()
-        .and_then(|p| p.parent().map(Path::to_path_buf))
-    {
-        roots.insert(0, dir);
+    let mut roots: Vec<PathBuf> = include_path.iter().map(|d| normalize(d)).collect();
+    if let Some(dir) = normalize(path).parent() {
+        roots.insert(0, dir.to_path_buf());
     }
     let mut ctx = Context {
         diags: &mut diags,
@@ -94,7 +87,7 @@ pub fn load_str(text: &str, name: &str, base_dir: &Path) -> Result<MissionFile, 
         diags: &mut diags,
         stack: vec![base_dir.join(name)],
         files: 1,
-        roots: vec![base_dir.canonicalize().unwrap_or_else(|_| base_dir.to_path_buf())],
+        roots: vec![normalize(base_dir)],
     };
     let file_name: Arc<str> = name.into();
     let file = match yaml::parse(text, &file_name) {
@@ -122,8 +115,8 @@ struct Context<'d> {
     /// Canonical paths of the files being loaded (include cycle detection).
     stack: Vec<PathBuf>,
     files: usize,
-    /// Canonical directories includes may resolve into: the mission's own, then
-    /// `--include-path`.
+    /// Directories includes may resolve into (absolute, without `.` or `..`): the
+    /// mission's own, then `--include-path`.
     roots: Vec<PathBuf>,
 }
 
@@ -229,17 +222,9 @@ impl Context<'_> {
                 return;
             }
             let path = dir.join(&inc.value);
-            let canonical = match path.canonicalize() {
-                Ok(c) => c,
-                Err(e) => {
-                    self.err(
-                        &inc.loc,
-                        format!("cannot read included file {}: {e}", path.display()),
-                    );
-                    return;
-                }
-            };
-            if !self.roots.iter().any(|r| canonical.starts_with(r)) {
+            // Judged on the path as written (`..` and absolute paths cannot leave the tree);
+            // a symlink inside the tree is followed: whoever owns the tree put it there.
+            if !self.roots.iter().any(|r| normalize(&path).starts_with(r)) {
                 let dirs: Vec<String> =
                     self.roots.iter().map(|r| r.display().to_string()).collect();
                 self.err_hint(
@@ -255,6 +240,7 @@ impl Context<'_> {
                 );
                 return;
             }
+            let canonical = path.canonicalize().unwrap_or_else(|_| path.clone());
             if self.stack.contains(&canonical) {
                 self.err_hint(
                     &inc.loc,
@@ -263,7 +249,7 @@ impl Context<'_> {
                 );
                 return;
             }
-            if let Some(f) = self.load(&canonical, Some(&inc.loc)) {
+            if let Some(f) = self.load(&path, Some(&inc.loc)) {
                 // The included file's initial userdata fills keys the including file leaves out.
                 for (k, v) in f.userdata.0 {
                     if userdata.get(&k.value).is_none() {
@@ -881,6 +867,30 @@ fn describe_value(kind: &NodeKind) -> String {
         NodeKind::Str(s) => format!("\"{}\"", input::excerpt(s)),
         other => other.describe().to_string(),
     }
+}
+
+/// `path` made absolute (against the current directory) with `.` and `..` resolved by
+/// name, without touching the file system.
+fn normalize(path: &Path) -> PathBuf {
+    use std::path::Component;
+    let absolute = if path.is_absolute() {
+        path.to_path_buf()
+    } else {
+        std::env::current_dir()
+            .unwrap_or_else(|_| PathBuf::from("/"))
+            .join(path)
+    };
+    let mut out = PathBuf::new();
+    for c in absolute.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir => {
+                out.pop();
+            }
+            other => out.push(other),
+        }
+    }
+    out
 }
 
 /// Whether a parsed mapping has at least one of the mission file's fields, before anything

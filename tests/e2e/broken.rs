@@ -90,6 +90,10 @@ fn every_shipped_mission_checks_clean() {
     ];
     for e in std::fs::read_dir(super::repo().join("missions/examples")).unwrap() {
         let p = e.unwrap().path();
+        // `include` is a link to the shared includes, not a mission.
+        if p.extension().is_none_or(|x| x != "yaml") {
+            continue;
+        }
         files.push(format!(
             "missions/examples/{}",
             p.file_name().unwrap().to_string_lossy()

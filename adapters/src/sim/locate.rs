@@ -20,7 +20,11 @@ enum Shape {
 /// are absent (a defaulted field), the deepest part that is written. `None` when the text
 /// does not parse or not even the first part is there.
 pub fn locate(text: &str, path: &str) -> Option<(u64, u64)> {
-    let root: Located = serde_saphyr::from_str(text).ok()?;
+    // The world file may hold `.nan` (that is what is being reported): let it through.
+    let options = serde_saphyr::options! {
+        non_finite_float_policy: serde_saphyr::options::NonFiniteFloatPolicy::PassThrough,
+    };
+    let root: Located = serde_saphyr::from_str_with_options(text, options).ok()?;
     let mut node = &root;
     let mut found = None;
     for part in parts(path) {
@@ -145,8 +149,9 @@ impl<'de> Visitor<'de> for ShapeVisitor {
 struct Key(Option<String>);
 
 impl<'de> Deserialize<'de> for Key {
+    /// As text, the way the world's fields are named (`y` is a key, not YAML 1.1's `true`).
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        d.deserialize_any(KeyVisitor)
+        d.deserialize_str(KeyVisitor)
     }
 }
 
@@ -205,5 +210,6 @@ mod tests {
         assert_eq!(locate(TEXT, "robot.camera.fov_deg"), Some((8, 5)));
         assert_eq!(locate(TEXT, "wagon.x"), None);
         assert_eq!(locate("[not, a, world", "seed"), None);
+        assert_eq!(locate("start: {x: .inf, y: 0}\n", "start.x"), Some((1, 12)));
     }
 }

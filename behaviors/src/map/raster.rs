@@ -1,7 +1,6 @@
 //! Decoding map images (PNG through the `image` crate, PGM P5/P2 with our own parser) into grey
 //! values, checking the cell limit from the header before any pixel buffer is allocated.
 
-use std::fs::File;
 use std::io::{BufRead, BufReader, Cursor, Seek};
 use std::path::Path;
 

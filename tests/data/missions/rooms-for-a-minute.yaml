@@ -10,5 +10,5 @@ states:
   ROOMS:
     timeout:
       seconds: 60
-      body: {include: ../../../missions/include/inspect-each-room.yaml}
+      body: {include: include/inspect-each-room.yaml}
     transitions: {succeeded: succeeded, failed: failed, timed_out: late}

@@ -1,0 +1,2 @@
+image: missing.pgm
+resolution: 0.05

@@ -1,0 +1,3 @@
+password: SECRET-hunter2
+user: root
+home: /root

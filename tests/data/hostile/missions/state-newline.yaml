@@ -1,0 +1,7 @@
+version: 1
+outcomes: [succeeded, failed]
+initial: A
+states:
+  "A\nB":
+    behavior: AnalyzeMap
+    transitions: {succeeded: succeeded, aborted: failed}

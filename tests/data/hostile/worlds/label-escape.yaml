@@ -1,0 +1,2 @@
+markers:
+  - {label: "m\e[2J", x: 1.0, y: 1.0}

@@ -1,0 +1,2 @@
+failures:
+  navigation: 2

@@ -1,0 +1,3 @@
+robot:
+  camera:
+    range_m: 20

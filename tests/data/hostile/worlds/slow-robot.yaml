@@ -1,0 +1,2 @@
+robot:
+  max_linear_m_s: 1e-300

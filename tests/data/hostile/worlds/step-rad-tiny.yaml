@@ -1,0 +1,2 @@
+robot:
+  step_rad: 1e-12

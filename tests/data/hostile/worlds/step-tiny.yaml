@@ -1,0 +1,2 @@
+robot:
+  step_m: 1e-9

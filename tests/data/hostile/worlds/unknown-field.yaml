@@ -1,0 +1,2 @@
+robto:
+  radius_m: 0.3
