@@ -337,7 +337,8 @@ impl World {
     pub fn parse(text: &str, file: &str) -> Result<Self, WorldError> {
         let world: World = serde_saphyr::from_str(text).map_err(|e| WorldError::Parse {
             file: file.to_string(),
-            message: e.to_string(),
+            // Without the snippet: the file's lines are not echoed.
+            message: e.without_snippet().to_string(),
         })?;
         world.validate().map_err(|(field, message)| {
             let at = super::locate::locate(text, &field);

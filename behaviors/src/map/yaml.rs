@@ -86,9 +86,16 @@ struct RawYaml {
 
 /// Parses and validates a map YAML's text; `path` is used for messages and to resolve `image`.
 pub fn parse_map_yaml(path: &Path, text: &str) -> Result<MapYaml, MapError> {
-    let raw: RawYaml = serde_saphyr::from_str(text).map_err(|e| MapError::Yaml {
-        path: path.to_path_buf(),
-        message: e.to_string(),
+    // `.nan` and `.inf` reach the range checks, which name the field.
+    let options = serde_saphyr::options! {
+        non_finite_float_policy: serde_saphyr::options::NonFiniteFloatPolicy::PassThrough,
+    };
+    let raw: RawYaml = serde_saphyr::from_str_with_options(text, options).map_err(|e| {
+        MapError::Yaml {
+            path: path.to_path_buf(),
+            // Without the snippet: the file's lines are not echoed.
+            message: e.without_snippet().to_string(),
+        }
     })?;
     let field = |field: &'static str, v: Option<&Spanned<Raw>>, message: String| MapError::Field {
         path: path.to_path_buf(),
@@ -103,7 +110,6 @@ pub fn parse_map_yaml(path: &Path, text: &str) -> Result<MapYaml, MapError> {
             Some(s) => s
                 .value
                 .number()
-                .filter(|x| x.is_finite())
                 .map(Some)
                 .ok_or_else(|| {
                     field(
@@ -163,7 +169,7 @@ pub fn parse_map_yaml(path: &Path, text: &str) -> Result<MapYaml, MapError> {
                 Raw::Seq(items) if items.len() == 2 || items.len() == 3 => {
                     let mut v = [0.0; 3];
                     for (i, (slot, item)) in v.iter_mut().zip(items).enumerate() {
-                        let x = item.number().filter(|x| x.is_finite()).ok_or_else(bad)?;
+                        let x = item.number().ok_or_else(bad)?;
                         let range = if i == 2 { &ANGLE_RAD } else { &COORDINATE_M };
                         *slot = in_range("origin", s, x, range)?;
                     }
