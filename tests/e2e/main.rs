@@ -6,7 +6,9 @@
 mod broken;
 mod hostile;
 mod missions;
+mod reliability;
 mod ros2_options;
+mod soak;
 
 use std::path::PathBuf;
 use std::process::{Command, Output};
