@@ -44,13 +44,7 @@ const ROBOT: &[&str] = &[
     "clean_reach_m",
     "bogus",
 ];
-const CAMERA: &[&str] = &[
-    "range_m",
-    "fov_deg",
-    "height_m",
-    "noise_m",
-    "frame_rate_hz",
-];
+const CAMERA: &[&str] = &["range_m", "fov_deg", "height_m", "noise_m", "frame_rate_hz"];
 const FAILURES: &[&str] = &["navigation", "tool_change", "cleaning", "detection_miss"];
 
 fn world() -> impl Strategy<Value = String> {
@@ -64,55 +58,59 @@ fn world() -> impl Strategy<Value = String> {
         prop::collection::vec((prop::sample::select(ROBOT), number()), 0..4),
         prop::collection::vec((prop::sample::select(CAMERA), number()), 0..3),
     )
-        .prop_map(|(start, dirt, markers, wagon, blocked, failures, robot, camera)| {
-            let mut s = String::from("seed: 3\n");
-            if let Some((x, y, yaw)) = start {
-                s.push_str(&format!("start: {{x: {x}, y: {y}, yaw: {yaw}}}\n"));
-            }
-            s.push_str("dirt:\n");
-            for (x, y, r) in &dirt {
-                s.push_str(&format!("  - {{x: {x}, y: {y}, radius: {r}}}\n"));
-            }
-            if dirt.is_empty() {
-                s.push_str("  []\n");
-            }
-            s.push_str("markers:\n");
-            for (l, x, y) in &markers {
-                s.push_str(&format!("  - label: {l}\n    x: {x}\n    y: {y}\n"));
-            }
-            if markers.is_empty() {
-                s.push_str("  []\n");
-            }
-            if let Some((x, y, tool)) = wagon {
-                s.push_str(&format!("wagon: {{x: {x}, y: {y}, tools: [{tool}]}}\n"));
-            }
-            s.push_str("blocked:\n");
-            for (a, b, c, d, t) in &blocked {
-                s.push_str(&format!("  - {{at_s: {t}, min: [{a}, {b}], max: [{c}, {d}]}}\n"));
-            }
-            if blocked.is_empty() {
-                s.push_str("  []\n");
-            }
-            s.push_str("failures:\n");
-            for (k, v) in &failures {
-                s.push_str(&format!("  {k}: {v}\n"));
-            }
-            if failures.is_empty() {
-                s.push_str("  {}\n");
-            }
-            s.push_str("robot:\n");
-            for (k, v) in &robot {
-                s.push_str(&format!("  {k}: {v}\n"));
-            }
-            s.push_str("  camera:\n");
-            for (k, v) in &camera {
-                s.push_str(&format!("    {k}: {v}\n"));
-            }
-            if camera.is_empty() {
-                s.push_str("    {}\n");
-            }
-            s
-        })
+        .prop_map(
+            |(start, dirt, markers, wagon, blocked, failures, robot, camera)| {
+                let mut s = String::from("seed: 3\n");
+                if let Some((x, y, yaw)) = start {
+                    s.push_str(&format!("start: {{x: {x}, y: {y}, yaw: {yaw}}}\n"));
+                }
+                s.push_str("dirt:\n");
+                for (x, y, r) in &dirt {
+                    s.push_str(&format!("  - {{x: {x}, y: {y}, radius: {r}}}\n"));
+                }
+                if dirt.is_empty() {
+                    s.push_str("  []\n");
+                }
+                s.push_str("markers:\n");
+                for (l, x, y) in &markers {
+                    s.push_str(&format!("  - label: {l}\n    x: {x}\n    y: {y}\n"));
+                }
+                if markers.is_empty() {
+                    s.push_str("  []\n");
+                }
+                if let Some((x, y, tool)) = wagon {
+                    s.push_str(&format!("wagon: {{x: {x}, y: {y}, tools: [{tool}]}}\n"));
+                }
+                s.push_str("blocked:\n");
+                for (a, b, c, d, t) in &blocked {
+                    s.push_str(&format!(
+                        "  - {{at_s: {t}, min: [{a}, {b}], max: [{c}, {d}]}}\n"
+                    ));
+                }
+                if blocked.is_empty() {
+                    s.push_str("  []\n");
+                }
+                s.push_str("failures:\n");
+                for (k, v) in &failures {
+                    s.push_str(&format!("  {k}: {v}\n"));
+                }
+                if failures.is_empty() {
+                    s.push_str("  {}\n");
+                }
+                s.push_str("robot:\n");
+                for (k, v) in &robot {
+                    s.push_str(&format!("  {k}: {v}\n"));
+                }
+                s.push_str("  camera:\n");
+                for (k, v) in &camera {
+                    s.push_str(&format!("    {k}: {v}\n"));
+                }
+                if camera.is_empty() {
+                    s.push_str("    {}\n");
+                }
+                s
+            },
+        )
 }
 
 proptest! {

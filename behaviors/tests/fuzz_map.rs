@@ -53,7 +53,12 @@ fn map_yaml() -> impl Strategy<Value = String> {
 fn pgm() -> impl Strategy<Value = Vec<u8>> {
     (
         prop::sample::select(vec!["P5", "P2", "P6", "P5x"]),
-        prop_oneof![0u64..40, Just(100_000u64), Just(u64::MAX), Just(4_294_967_296u64)],
+        prop_oneof![
+            0u64..40,
+            Just(100_000u64),
+            Just(u64::MAX),
+            Just(4_294_967_296u64)
+        ],
         prop_oneof![0u64..40, Just(100_000u64), Just(u64::MAX)],
         prop_oneof![Just(255u64), Just(1), Just(0), Just(65535), Just(70000)],
         prop::collection::vec(any::<u8>(), 0..2000),

@@ -202,8 +202,21 @@ mod tests {
         std::fs::write(&f, "hello").unwrap();
         assert_eq!(read_text(&f, 5, "a test file").unwrap(), "hello");
         let e = read_text(&f, 4, "a test file").unwrap_err();
-        assert!(matches!(e, ReadError::TooBig { bytes: 5, limit: 4, .. }), "{e}");
-        assert!(e.to_string().contains("4 bytes a test file may have"), "{e}");
+        assert!(
+            matches!(
+                e,
+                ReadError::TooBig {
+                    bytes: 5,
+                    limit: 4,
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        assert!(
+            e.to_string().contains("4 bytes a test file may have"),
+            "{e}"
+        );
         std::fs::write(&f, [0xff, 0xfe]).unwrap();
         assert!(matches!(
             read_text(&f, 10, "x"),
@@ -220,7 +233,13 @@ mod tests {
         {
             let e = read_bytes(Path::new("/dev/zero"), 10, "x").unwrap_err();
             assert!(
-                matches!(e, ReadError::NotRegular { kind: "a character device", .. }),
+                matches!(
+                    e,
+                    ReadError::NotRegular {
+                        kind: "a character device",
+                        ..
+                    }
+                ),
                 "{e}"
             );
             // A symlink to a device is refused too (metadata follows links).

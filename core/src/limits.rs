@@ -40,7 +40,12 @@ pub fn show(v: f64) -> String {
 
 impl std::fmt::Display for Range {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "the accepted range [{}, {}]", show(self.min), show(self.max))?;
+        write!(
+            f,
+            "the accepted range [{}, {}]",
+            show(self.min),
+            show(self.max)
+        )?;
         if !self.unit.is_empty() {
             write!(f, " {}", self.unit)?;
         }
@@ -64,7 +69,10 @@ impl Range {
         if self.contains(value) {
             Ok(value)
         } else {
-            Err(RangeError { value, range: *self })
+            Err(RangeError {
+                value,
+                range: *self,
+            })
         }
     }
 }
@@ -119,12 +127,9 @@ pub const CLEARANCE_M: Range = Range::new(0.0, 10.0, "m");
 
 /// Most cells of a map a mission runs on (`roomtour run`, the simulator): checked from the
 /// image header before anything is allocated. The largest real building map used in
-/// testing has 4.74 million cells (2050 × 2314 at 0.05 m); a mission costs about
-/// [`MISSION_BYTES_PER_CELL`] bytes per cell.
+/// testing has 4.74 million cells (2050 × 2314 at 0.05 m); the memory a mission takes per
+/// cell is measured in the README's "Limits and guarantees".
 pub const MAX_MISSION_CELLS: u64 = 6_000_000;
-/// Measured peak memory of a whole simulated mission per map cell, bytes (see the README's
-/// "Limits and guarantees").
-pub const MISSION_BYTES_PER_CELL: u64 = 40;
 
 /// Most map cells the simulated camera's range may span (range_m / resolution): bounds the
 /// rays it precomputes (about 2π·1.25·N rays of N cells, 8 bytes each: 10 MB at 400).
@@ -138,7 +143,14 @@ mod tests {
     #[test]
     fn ranges_refuse_nan_infinities_and_values_outside() {
         assert_eq!(STEP_M.check(0.25).unwrap(), 0.25);
-        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 1e-9, 1e300, -1.0] {
+        for bad in [
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            1e-9,
+            1e300,
+            -1.0,
+        ] {
             assert!(STEP_M.check(bad).is_err(), "{bad}");
         }
         let e = LINEAR_SPEED_M_S.check(1e-300).unwrap_err();

@@ -68,7 +68,10 @@ pub enum JournalError {
         path: PathBuf,
     },
     /// The journal belongs to another mission, map or world.
-    #[error("journal {path} was written for {}: resume with the same inputs, or start afresh without --resume", describe_mismatch(differs))]
+    #[error(
+        "journal {path} was written for {}: resume with the same inputs, or start afresh without --resume",
+        describe_mismatch(differs)
+    )]
     Mismatch {
         /// The journal file.
         path: PathBuf,
@@ -94,7 +97,9 @@ pub enum JournalError {
 fn describe_mismatch(differs: &[(&'static str, String, String)]) -> String {
     differs
         .iter()
-        .map(|(what, theirs, ours)| format!("another {what} (checksum {theirs}, this run's {ours})"))
+        .map(|(what, theirs, ours)| {
+            format!("another {what} (checksum {theirs}, this run's {ours})")
+        })
         .collect::<Vec<_>>()
         .join(" and ")
 }
@@ -258,8 +263,8 @@ impl Journal {
                     .truncate(true)
                     .open(&path)
                     .map_err(io)?;
-                let mut line = serde_json::to_vec(header)
-                    .map_err(|e| io(std::io::Error::other(e)))?;
+                let mut line =
+                    serde_json::to_vec(header).map_err(|e| io(std::io::Error::other(e)))?;
                 line.push(b'\n');
                 file.write_all(&line).map_err(io)?;
                 file.sync_all().map_err(io)?;
@@ -367,8 +372,8 @@ pub fn read(path: &Path) -> Result<Recovered, JournalError> {
         path: path.to_path_buf(),
         source,
     };
-    let (file, bytes) = input::open_regular(path, MAX_JOURNAL_BYTES, "a journal")
-        .map_err(|e| match e {
+    let (file, bytes) =
+        input::open_regular(path, MAX_JOURNAL_BYTES, "a journal").map_err(|e| match e {
             input::ReadError::Io { path, source } => JournalError::Io { path, source },
             other => JournalError::Input(other),
         })?;
@@ -448,7 +453,10 @@ pub fn read(path: &Path) -> Result<Recovered, JournalError> {
 
 /// serde's message and a short excerpt of the line (a line may be hundreds of megabytes).
 fn short_error(e: &serde_json::Error, line: &str) -> String {
-    format!("{e} (the line starts \"{}\")", input::excerpt(line.trim_end()))
+    format!(
+        "{e} (the line starts \"{}\")",
+        input::excerpt(line.trim_end())
+    )
 }
 
 /// Syncs a directory so that a newly created file's entry survives a crash (best effort:

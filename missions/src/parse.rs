@@ -160,7 +160,10 @@ impl Context<'_> {
                 return None;
             }
             Err(input::ReadError::Io { source, .. }) => {
-                self.err(&at, format!("cannot read {what} {}: {source}", path.display()));
+                self.err(
+                    &at,
+                    format!("cannot read {what} {}: {source}", path.display()),
+                );
                 return None;
             }
             Err(e) => {

@@ -146,7 +146,13 @@ fn the_hostile_corpus_is_refused_cleanly() {
     // A real journal that no refused run may touch.
     let journal = s.join("journal");
     let out = roomtour()
-        .args(["run", "missions/inspect-rooms.yaml", "--nav", "mock", "--quiet"])
+        .args([
+            "run",
+            "missions/inspect-rooms.yaml",
+            "--nav",
+            "mock",
+            "--quiet",
+        ])
         .arg("--journal")
         .arg(&journal)
         .output()
@@ -160,7 +166,10 @@ fn the_hostile_corpus_is_refused_cleanly() {
     let mut failures = Vec::new();
     let mut n = 0;
     let mut slowest = (Duration::ZERO, String::new());
-    for line in cases.lines().filter(|l| !l.starts_with('#') && !l.is_empty()) {
+    for line in cases
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.is_empty())
+    {
         let cols: Vec<&str> = line.split('\t').collect();
         let [name, expect, forbid, args] = cols[..] else {
             panic!("cases.tsv: bad line {line:?}");

@@ -9,7 +9,13 @@ use super::{roomtour, scratch, text};
 /// A finished mock run on the default building journaled in `dir`; returns the journal bytes.
 fn journaled_run(dir: &Path) -> Vec<u8> {
     let out = roomtour()
-        .args(["run", "missions/inspect-rooms.yaml", "--nav", "mock", "--quiet"])
+        .args([
+            "run",
+            "missions/inspect-rooms.yaml",
+            "--nav",
+            "mock",
+            "--quiet",
+        ])
         .arg("--journal")
         .arg(dir)
         .output()
@@ -29,7 +35,11 @@ fn invalid_input_never_wipes_the_journal() {
     std::fs::write(&nan_world, "start: {x: .nan, y: 1.0}\n").unwrap();
     let cases: [&[&str]; 4] = [
         &["tests/data/broken/02-unknown-behaviour.yaml"],
-        &["missions/inspect-rooms.yaml", "--world", nan_world.to_str().unwrap()],
+        &[
+            "missions/inspect-rooms.yaml",
+            "--world",
+            nan_world.to_str().unwrap(),
+        ],
         &["missions/inspect-rooms.yaml", "--nav-failure-rate", "2"],
         &["missions/inspect-rooms.yaml", "--viewer", "1.2.3.4:1"],
     ];
@@ -101,7 +111,10 @@ fn resume_refuses_a_journal_of_another_map_or_world() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2), "{}", text(&out));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("another world") && !err.contains("another map"), "{err}");
+    assert!(
+        err.contains("another world") && !err.contains("another map"),
+        "{err}"
+    );
     // Another mission on the same map and world.
     let out = roomtour()
         .args([
@@ -121,7 +134,10 @@ fn resume_refuses_a_journal_of_another_map_or_world() {
     assert_eq!(out.status.code(), Some(2), "{}", text(&out));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("another mission"), "{err}");
-    assert_eq!(std::fs::read(journal.join("journal.jsonl")).unwrap(), before);
+    assert_eq!(
+        std::fs::read(journal.join("journal.jsonl")).unwrap(),
+        before
+    );
     // The same inputs resume.
     let out = roomtour()
         .args([

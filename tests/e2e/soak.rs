@@ -67,8 +67,8 @@ fn check(before: &(RoomLedger, DirtLedger), after: &(RoomLedger, DirtLedger), wh
 
 /// The default building's world with random faults added.
 fn faulty_world(rng: &mut StdRng) -> String {
-    let mut w = std::fs::read_to_string(repo().join("missions/worlds/default-building.yaml"))
-        .unwrap();
+    let mut w =
+        std::fs::read_to_string(repo().join("missions/worlds/default-building.yaml")).unwrap();
     w.push_str(&format!(
         "failures: {{tool_change: {:.2}, cleaning: {:.2}}}\nblocked:\n",
         rng.gen_range(0.0..0.3),

@@ -182,7 +182,11 @@ mod tests {
         let clock = SimClock::new(SimSpeed::Max);
         clock.add(1e300);
         clock.add(1e300);
-        assert!(clock.now() > 1.8e10, "saturated, not wrapped: {}", clock.now());
+        assert!(
+            clock.now() > 1.8e10,
+            "saturated, not wrapped: {}",
+            clock.now()
+        );
     }
 
     #[tokio::test(start_paused = true)]

@@ -42,11 +42,11 @@
 //! ```
 
 mod camera;
-mod locate;
 mod clock;
 mod detector;
 mod floor;
 mod layout;
+mod locate;
 mod navigation;
 mod report;
 mod sources;

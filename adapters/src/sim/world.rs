@@ -357,9 +357,9 @@ impl World {
     /// [`roomtour_core::limits`], names free of control characters; the error names the field.
     pub fn validate(&self) -> Result<(), (String, String)> {
         use roomtour_core::limits::{
-            ACTION_S, ANGLE_RAD, ANGULAR_SPEED_RAD_S, CAMERA_RANGE_M, COORDINATE_M,
-            DIRT_RADIUS_M, FOV_DEG, FRAME_RATE_HZ, HEIGHT_M, LINEAR_SPEED_M_S, MOUNT_M, NOISE_M,
-            PROBABILITY, REACH_M, ROBOT_SIZE_M, SIM_TIME_S, STEP_M, STEP_RAD,
+            ACTION_S, ANGLE_RAD, ANGULAR_SPEED_RAD_S, CAMERA_RANGE_M, COORDINATE_M, DIRT_RADIUS_M,
+            FOV_DEG, FRAME_RATE_HZ, HEIGHT_M, LINEAR_SPEED_M_S, MOUNT_M, NOISE_M, PROBABILITY,
+            REACH_M, ROBOT_SIZE_M, SIM_TIME_S, STEP_M, STEP_RAD,
         };
         let mut check = Check::default();
         for (name, len) in [
@@ -460,7 +460,11 @@ impl World {
         check.range("robot.camera.mount.yaw", c.mount.yaw, &ANGLE_RAD);
         check.range("robot.camera.height_m", c.height_m, &HEIGHT_M);
         check.range("robot.camera.noise_m", c.noise_m, &NOISE_M);
-        check.range("robot.camera.frame_rate_hz", c.frame_rate_hz, &FRAME_RATE_HZ);
+        check.range(
+            "robot.camera.frame_rate_hz",
+            c.frame_rate_hz,
+            &FRAME_RATE_HZ,
+        );
         check.result()
     }
 }
@@ -558,7 +562,10 @@ impl Check {
         } else if v.chars().count() > MAX_NAME_CHARS {
             self.fail(
                 field,
-                &format!("\"{}\" is longer than {MAX_NAME_CHARS} characters", input::excerpt(v)),
+                &format!(
+                    "\"{}\" is longer than {MAX_NAME_CHARS} characters",
+                    input::excerpt(v)
+                ),
             );
         }
     }

@@ -26,12 +26,9 @@ pub use yaml::{MapYaml, Mode, parse_map_yaml};
 
 /// The default cell limit of `segment` and `plan`: 25 million cells (5000 × 5000, 250 m
 /// square at 0.05 m per cell; the largest real building map used in testing has 4.74
-/// million). Segmentation and planning take about [`ANALYSIS_BYTES_PER_CELL`] bytes per cell.
-/// Missions have their own, smaller limit ([`roomtour_core::limits::MAX_MISSION_CELLS`]).
+/// million; memory per cell is measured in the README's "Limits and guarantees"). Missions
+/// have their own, smaller limit ([`roomtour_core::limits::MAX_MISSION_CELLS`]).
 pub const DEFAULT_MAX_CELLS: u64 = 25_000_000;
-
-/// Measured peak memory of `roomtour plan` per map cell, bytes (1.37 GB for 100 million cells).
-pub const ANALYSIS_BYTES_PER_CELL: u64 = 14;
 
 /// Largest map YAML file read, bytes (a map YAML is a few hundred bytes).
 pub const MAX_MAP_YAML_BYTES: u64 = 64 * 1024;

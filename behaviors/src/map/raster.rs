@@ -33,11 +33,8 @@ pub struct Raster {
 
 /// Reads a PNG or PGM file, refusing images of more than `max_cells` pixels before decoding.
 pub fn read_raster(path: &Path, max_cells: u64, rule: GreyRule) -> Result<Raster, MapError> {
-    let (file, _) = roomtour_core::input::open_regular(
-        path,
-        super::MAX_MAP_IMAGE_BYTES,
-        "a map image",
-    )?;
+    let (file, _) =
+        roomtour_core::input::open_regular(path, super::MAX_MAP_IMAGE_BYTES, "a map image")?;
     read_raster_from(path, BufReader::new(file), max_cells, rule)
 }
 

@@ -107,17 +107,13 @@ pub fn parse_map_yaml(path: &Path, text: &str) -> Result<MapYaml, MapError> {
     let number = |name: &'static str, v: &Option<Spanned<Raw>>| -> Result<Option<f64>, MapError> {
         match v {
             None => Ok(None),
-            Some(s) => s
-                .value
-                .number()
-                .map(Some)
-                .ok_or_else(|| {
-                    field(
-                        name,
-                        Some(s),
-                        format!("expected a number, found {}", s.value.kind()),
-                    )
-                }),
+            Some(s) => s.value.number().map(Some).ok_or_else(|| {
+                field(
+                    name,
+                    Some(s),
+                    format!("expected a number, found {}", s.value.kind()),
+                )
+            }),
         }
     };
     let in_range = |name: &'static str, v: &Spanned<Raw>, x: f64, range: &Range| {

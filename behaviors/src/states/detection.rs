@@ -59,8 +59,16 @@ impl Default for DetectionOnParams {
 
 impl DetectionOnParams {
     fn check(&self) -> Result<(), ParamError> {
-        ParamError::in_range("dirt_merge_m", self.dirt_merge_m, &limits::MISSION_DISTANCE_M)?;
-        ParamError::in_range("marker_merge_m", self.marker_merge_m, &limits::MISSION_DISTANCE_M)?;
+        ParamError::in_range(
+            "dirt_merge_m",
+            self.dirt_merge_m,
+            &limits::MISSION_DISTANCE_M,
+        )?;
+        ParamError::in_range(
+            "marker_merge_m",
+            self.marker_merge_m,
+            &limits::MISSION_DISTANCE_M,
+        )?;
         if self.dirt_label.is_empty() {
             return Err(ParamError::new("dirt_label", "must not be empty"));
         }

@@ -63,7 +63,11 @@ impl GoToStart {
                 "must be finite numbers [x, y, yaw]",
             ));
         }
-        ParamError::in_range("tolerance_m", params.tolerance_m, &limits::MISSION_DISTANCE_M)?;
+        ParamError::in_range(
+            "tolerance_m",
+            params.tolerance_m,
+            &limits::MISSION_DISTANCE_M,
+        )?;
         if params.attempts > 100 {
             return Err(ParamError::new(
                 "attempts",

@@ -25,7 +25,8 @@ pub trait Clock: Send + Sync {
                     return;
                 }
                 // Checked: a deadline 1e300 s away must not panic converting to a Duration.
-                let wait = Duration::try_from_secs_f64(left).map_or(MAX_SLEEP, |d| d.min(MAX_SLEEP));
+                let wait =
+                    Duration::try_from_secs_f64(left).map_or(MAX_SLEEP, |d| d.min(MAX_SLEEP));
                 tokio::time::sleep(wait).await;
             }
         })
