@@ -683,9 +683,10 @@ fn parse_err(text: &str) -> String {
 
 #[test]
 fn world_file_errors_name_the_field() {
+    // Located: file, line and column of the value, then the field and its range.
     let e = parse_err("failures:\n  navigation: 1.5\n");
-    assert!(e.starts_with("w.yaml: failures.navigation:"), "{e}");
-    assert!(e.contains("probability"), "{e}");
+    assert!(e.starts_with("w.yaml:2:15: failures.navigation:"), "{e}");
+    assert!(e.contains("outside the accepted range [0, 1]"), "{e}");
 
     let e = parse_err("dirt:\n  - {x: 1, y: 2}\n  - {x: 1, radius: 0.1}\n");
     assert!(
