@@ -447,7 +447,6 @@ pub fn read(path: &Path) -> Result<Recovered, JournalError> {
             message,
         });
     }
-    debug_assert!(out.valid_len <= bytes);
     Ok(out)
 }
 

@@ -160,9 +160,14 @@ impl Context<'_> {
                 return None;
             }
             Err(input::ReadError::Io { source, .. }) => {
+                let shown = if from.is_some() {
+                    "included file"
+                } else {
+                    "mission file"
+                };
                 self.err(
                     &at,
-                    format!("cannot read {what} {}: {source}", path.display()),
+                    format!("cannot read {shown} {}: {source}", path.display()),
                 );
                 return None;
             }
