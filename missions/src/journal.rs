@@ -372,7 +372,7 @@ pub fn read(path: &Path) -> Result<Recovered, JournalError> {
         path: path.to_path_buf(),
         source,
     };
-    let (file, bytes) =
+    let (file, _) =
         input::open_regular(path, MAX_JOURNAL_BYTES, "a journal").map_err(|e| match e {
             input::ReadError::Io { path, source } => JournalError::Io { path, source },
             other => JournalError::Input(other),
