@@ -448,7 +448,7 @@ impl Simulator {
 /// precomputed in cells).
 fn check_camera_cells(map: &OccupancyGrid, world: &World) -> Result<(), SimError> {
     use roomtour_core::limits::{MAX_CAMERA_RANGE_CELLS, show};
-    let range = world.robot.camera.range_m;
+    let range = world.robot.camera.model.range_m;
     let cells = range / map.resolution();
     if cells > MAX_CAMERA_RANGE_CELLS {
         return Err(SimError::World {

@@ -27,6 +27,16 @@ pub(crate) enum DriveEnd {
     Preempted,
 }
 
+impl std::fmt::Display for DriveEnd {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            DriveEnd::Reached(p) => write!(f, "reached ({:.2}, {:.2})", p.x, p.y),
+            DriveEnd::Failed(e) => write!(f, "{e}"),
+            DriveEnd::Preempted => write!(f, "preempted"),
+        }
+    }
+}
+
 impl DriveEnd {
     /// Whether the failure means the navigation stack itself is gone (no point trying another
     /// goal).
@@ -99,17 +109,20 @@ pub(crate) async fn drive(
         tokio::select! {
             end = &mut run => break end,
             Some(fb) = rx.recv() => {
+                mission.observe(fb.pose).await;
                 trail.offer(ctx, fb.pose);
                 announce_finds(ctx, mission);
             }
         }
     };
     while let Ok(fb) = rx.try_recv() {
+        mission.observe(fb.pose).await;
         trail.offer(ctx, fb.pose);
     }
     announce_finds(ctx, mission);
     let (reached, reason, result) = match end {
         ActionEnd::Succeeded(pose) => {
+            mission.observe(pose).await;
             trail.offer(ctx, pose);
             (true, None, DriveEnd::Reached(pose))
         }

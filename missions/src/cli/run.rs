@@ -159,10 +159,37 @@ fn load_world(args: &Args, map: &OccupancyGrid) -> Result<World, CliError> {
         world.dirt.clear();
         world.scatter_dirt(map, n).map_err(input)?;
     }
+    if path.is_none() && !builtin {
+        add_default_wagon(args, map, &mut world)?;
+    }
     if let Some(rate) = args.nav_failure_rate {
         world.failures.navigation = rate;
     }
     Ok(world)
+}
+
+/// A map given without a world gets the tool wagon the mission asks for (its tools, its
+/// marker, its position if it gives one; see [`World::add_default_wagon`]), so that a mission
+/// that changes tools runs on any map. A mission that does not load gets none: loading it
+/// later reports why.
+fn add_default_wagon(args: &Args, map: &OccupancyGrid, world: &mut World) -> Result<(), CliError> {
+    let Ok(file) = crate::parse::load_file_with(&args.mission, &args.include_path) else {
+        return Ok(());
+    };
+    let needs = crate::wagon::WagonNeeds::of(&file);
+    if needs.any() {
+        let tools = needs.tools.join(", ");
+        let at = world
+            .add_default_wagon(map, needs.tools, needs.marker, needs.position)
+            .map_err(input)?;
+        if !args.quiet {
+            eprintln!(
+                "no world file: the tool wagon ({tools}) stands at ({:.2}, {:.2})",
+                at.x, at.y
+            );
+        }
+    }
+    Ok(())
 }
 
 /// Loads everything `run` needs; any problem is invalid input (exit status 2). For `--nav
@@ -231,12 +258,13 @@ pub fn prepare_with(
         partial.check(j.path(), Some(found)).map_err(input)?;
     }
     let seed = args.seed.unwrap_or(0);
-    let (backend, robot, radius) = match (args.nav, world) {
+    let (backend, robot, radius, camera) = match (args.nav, world) {
         (Nav::Sim, Some(mut world)) => {
             if let Some(r) = &recovered {
                 forget_cleaned_dirt(&mut world, r);
             }
             let radius = world.robot.radius_m;
+            let camera = world.robot.camera.model;
             let sim = Simulator::new(
                 map.clone(),
                 world,
@@ -252,17 +280,19 @@ pub fn prepare_with(
                 _ => input(e),
             })?;
             let robot = sim.robot();
-            (Backend::Sim(sim), robot, radius)
+            (Backend::Sim(sim), robot, radius, camera)
         }
         (Nav::Mock, Some(world)) => {
             // The mock starts where the world says the robot starts (else at the origin).
             let start = world.start.map(|s| s.pose()).unwrap_or_default();
             let mock = MockRobot::at(map.clone(), start);
             let robot = mock.robot();
+            let defaults = MissionSettings::default();
             (
                 Backend::Mock(mock),
                 robot,
-                MissionSettings::default().robot_radius_m,
+                defaults.robot_radius_m,
+                defaults.camera,
             )
         }
         _ => {
@@ -271,10 +301,12 @@ pub fn prepare_with(
                     "--nav ros2: connect to the robot first (run_ros2::connect)".into(),
                 ));
             };
+            let defaults = MissionSettings::default();
             (
                 Backend::Ros2(c.backend),
                 c.robot,
-                MissionSettings::default().robot_radius_m,
+                defaults.robot_radius_m,
+                defaults.camera,
             )
         }
     };
@@ -283,6 +315,7 @@ pub fn prepare_with(
         MissionSettings {
             robot_radius_m: radius,
             seed,
+            camera,
         },
     );
     let sink = journal.map(|j| Arc::new(Mutex::new(j)));
@@ -499,8 +532,14 @@ impl Session {
         Ok((handle, events))
     }
 
-    /// The report of a finished mission.
-    pub fn report(&self, outcome: &str, userdata: &Userdata, wall_time_s: f64) -> Report {
+    /// The report of a finished mission; `reason` is why it ended other than `succeeded`.
+    pub fn report(
+        &self,
+        outcome: &str,
+        reason: Option<String>,
+        userdata: &Userdata,
+        wall_time_s: f64,
+    ) -> Report {
         let rooms: RoomLedger = userdata
             .get_ref::<RoomLedger>("rooms")
             .cloned()
@@ -517,6 +556,7 @@ impl Session {
                 status: RoomStatus::of(r.status),
                 poses_planned: u32::try_from(r.poses_planned()).unwrap_or(u32::MAX),
                 poses_reached: u32::try_from(r.poses_reached()).unwrap_or(u32::MAX),
+                coverage: r.coverage.as_ref().map(|c| c.fraction()),
             })
             .collect();
         use roomtour_behaviors::mission::DirtStatus as D;
@@ -552,6 +592,7 @@ impl Session {
         };
         Report {
             outcome: outcome.to_string(),
+            outcome_reason: reason,
             rooms: rooms_report,
             dirt: dirt_report,
             sim,
@@ -665,8 +706,9 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
             "error".to_string()
         }
     };
+    let reason = outcome_reason(&finished);
     let wall = started.elapsed().as_secs_f64();
-    let report = session.report(&outcome, &finished.userdata, wall);
+    let report = session.report(&outcome, reason, &finished.userdata, wall);
     let followed = match follow_result {
         Ok(Ok(f)) => f,
         Ok(Err(e)) => {
@@ -693,9 +735,28 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
     if outcome == "succeeded" {
         Ok(())
     } else {
-        Err(CliError::Failed(format!(
-            "mission ended with outcome `{outcome}`"
-        )))
+        Err(CliError::Failed(match &report.outcome_reason {
+            Some(reason) => format!("mission ended with outcome `{outcome}`: {reason}"),
+            None => format!("mission ended with outcome `{outcome}`"),
+        }))
+    }
+}
+
+/// Why a mission ended other than `succeeded` (`None` when it succeeded): the latest state
+/// that aborted, failed or was preempted, and its reason.
+pub fn outcome_reason(finished: &roomtour_core::Finished<StateMachine>) -> Option<String> {
+    match &finished.outcome {
+        Ok(o) if o.as_str() == "succeeded" => None,
+        Ok(o) => Some(match &finished.failure {
+            Some(f) => f.to_string(),
+            None => format!("the mission's machine ended `{o}`"),
+        }),
+        Err(e) => Some(
+            finished
+                .failure
+                .as_ref()
+                .map_or_else(|| e.to_string(), ToString::to_string),
+        ),
     }
 }
 
@@ -737,7 +798,10 @@ fn print_summary(r: &Report, followed: &Followed) {
         .iter()
         .filter(|d| d.status == DirtStatus::Cleaned)
         .count();
-    println!("mission outcome: {}", r.outcome);
+    match &r.outcome_reason {
+        Some(reason) => println!("mission outcome: {} ({reason})", r.outcome),
+        None => println!("mission outcome: {}", r.outcome),
+    }
     println!("rooms: {inspected} of {} inspected{others}", r.rooms.len());
     println!("dirt: {} spots found, {cleaned} cleaned", r.dirt.len());
     if let Some(s) = &r.sim {
