@@ -121,7 +121,7 @@ proptest! {
                 prop_assert!(w.validate().is_ok());
                 let r = &w.robot;
                 prop_assert!(r.step_m >= 0.01 && r.step_rad >= 0.01, "{text}");
-                prop_assert!(r.camera.range_m <= 20.0 && r.max_linear_m_s >= 0.01, "{text}");
+                prop_assert!(r.camera.model.range_m <= 20.0 && r.max_linear_m_s >= 0.01, "{text}");
             }
             Err(e) => {
                 let shown = e.to_string();

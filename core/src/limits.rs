@@ -122,6 +122,9 @@ pub const SPEED_FACTOR: Range = Range::new(1.0e-3, 1.0e6, "× real time");
 /// A distance a mission behaviour works with (spacing, clearance, merge or match radius,
 /// approach and look distance): 1 cm to 50 m.
 pub const MISSION_DISTANCE_M: Range = Range::new(0.01, 50.0, "m");
+/// An area a mission behaviour works with (e.g. the smallest patch worth a pose): 0 to
+/// 10,000 m².
+pub const MISSION_AREA_M2: Range = Range::new(0.0, 10_000.0, "m²");
 /// A clearance a mission behaviour keeps from obstacles: 0 to 10 m.
 pub const CLEARANCE_M: Range = Range::new(0.0, 10.0, "m");
 

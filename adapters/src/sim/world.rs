@@ -524,6 +524,8 @@ impl World {
     ) -> Result<Pose2D, WorldError> {
         let invalid = |message: String| WorldError::Invalid {
             file: "<default tool wagon>".to_string(),
+            line: None,
+            column: None,
             field: "wagon".to_string(),
             message,
         };

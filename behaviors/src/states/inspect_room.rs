@@ -108,7 +108,11 @@ impl InspectRoom {
         if params.retries > 100 {
             return Err(ParamError::new("retries", "at most 100 retries"));
         }
-        ParamError::positive("candidate_step_m", params.candidate_step_m)?;
+        ParamError::in_range(
+            "candidate_step_m",
+            params.candidate_step_m,
+            &limits::MISSION_DISTANCE_M,
+        )?;
         if params.candidate_step_m < 0.05 {
             return Err(ParamError::new(
                 "candidate_step_m",
@@ -118,7 +122,11 @@ impl InspectRoom {
                 ),
             ));
         }
-        ParamError::non_negative("min_patch_m2", params.min_patch_m2)?;
+        ParamError::in_range(
+            "min_patch_m2",
+            params.min_patch_m2,
+            &limits::MISSION_AREA_M2,
+        )?;
         if params.revisits > 20 {
             return Err(ParamError::new("revisits", "at most 20 rounds"));
         }
