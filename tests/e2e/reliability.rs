@@ -115,11 +115,12 @@ fn resume_refuses_a_journal_of_another_map_or_world() {
         err.contains("another world") && !err.contains("another map"),
         "{err}"
     );
-    // Another mission on the same map and world.
+    // Another mission on the same map and world (one without tool changes: a mission that
+    // changes tools gets a tool wagon on this map, which makes it another world too).
     let out = roomtour()
         .args([
             "run",
-            "missions/clean-building.yaml",
+            "missions/examples/first-room.yaml",
             "--nav",
             "mock",
             "--quiet",
