@@ -2,7 +2,6 @@
 //! with includes resolved. Every problem is collected, not only the first.
 
 use std::collections::HashSet;
-use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -12,11 +11,14 @@ use crate::format::{
     NamedMap, OutcomeRule, Params, RetrySpec, StateSpec, TimeoutSpec, Value,
 };
 use crate::yaml::{self, Node, NodeKind};
+use roomtour_core::input;
 
 /// How deep includes may nest.
 pub const MAX_INCLUDE_DEPTH: usize = 8;
 /// How many files one mission may consist of.
 pub const MAX_FILES: usize = 64;
+/// Longest mission `name` or `description`, characters.
+pub const MAX_TEXT_CHARS: usize = 1000;
 
 const FILE_KEYS: &[&str] = &[
     "version",
@@ -50,13 +52,25 @@ const FOR_EACH_KEYS: &[&str] = &["items", "item", "continue_on", "body"];
 const RETRY_KEYS: &[&str] = &["attempts", "retry_on", "body"];
 const TIMEOUT_KEYS: &[&str] = &["seconds", "body"];
 
-/// Reads and parses the mission file at `path`, with its includes.
+/// Reads and parses the mission file at `path`, with its includes (which must lie inside
+/// the mission's directory tree).
 pub fn load_file(path: &Path) -> Result<MissionFile, Diagnostics> {
+    load_file_with(path, &[])
+}
+
+/// [`load_file`] where includes may also lie inside the directories `include_path`
+/// (`--include-path DIR`).
+pub fn load_file_with(path: &Path, include_path: &[PathBuf]) -> Result<MissionFile, Diagnostics> {
     let mut diags = Diagnostics::default();
+    let mut roots: Vec<PathBuf> = include_path.iter().map(|d| normalize(d)).collect();
+    if let Some(dir) = normalize(path).parent() {
+        roots.insert(0, dir.to_path_buf());
+    }
     let mut ctx = Context {
         diags: &mut diags,
         stack: Vec::new(),
         files: 0,
+        roots,
     };
     let file = ctx.load(path, None);
     diags.sort();
@@ -73,6 +87,7 @@ pub fn load_str(text: &str, name: &str, base_dir: &Path) -> Result<MissionFile, 
         diags: &mut diags,
         stack: vec![base_dir.join(name)],
         files: 1,
+        roots: vec![normalize(base_dir)],
     };
     let file_name: Arc<str> = name.into();
     let file = match yaml::parse(text, &file_name) {
@@ -100,6 +115,9 @@ struct Context<'d> {
     /// Canonical paths of the files being loaded (include cycle detection).
     stack: Vec<PathBuf>,
     files: usize,
+    /// Directories includes may resolve into (absolute, without `.` or `..`): the
+    /// mission's own, then `--include-path`.
+    roots: Vec<PathBuf>,
 }
 
 impl Context<'_> {
@@ -126,27 +144,35 @@ impl Context<'_> {
             );
             return None;
         }
-        let text = match read_limited(path) {
+        let what = if from.is_some() {
+            "an included mission file"
+        } else {
+            "a mission file"
+        };
+        let text = match input::read_text(path, yaml::MAX_FILE_BYTES, what) {
             Ok(t) => t,
-            Err(ReadError::TooBig(n)) => {
-                let mut d = yaml::too_big(&shown, n);
+            Err(input::ReadError::TooBig { bytes, .. }) => {
+                let mut d = yaml::too_big(&shown, bytes);
                 if let Some(f) = from {
                     d.loc = f.clone();
                 }
                 self.diags.push(d);
                 return None;
             }
-            Err(ReadError::Io(e)) => {
-                let what = if from.is_some() {
+            Err(input::ReadError::Io { source, .. }) => {
+                let shown = if from.is_some() {
                     "included file"
                 } else {
                     "mission file"
                 };
-                self.err(&at, format!("cannot read {what} {}: {e}", path.display()));
+                self.err(
+                    &at,
+                    format!("cannot read {shown} {}: {source}", path.display()),
+                );
                 return None;
             }
-            Err(ReadError::NotUtf8) => {
-                self.err(&at, format!("{} is not UTF-8 text", path.display()));
+            Err(e) => {
+                self.err(&at, e.to_string());
                 return None;
             }
         };
@@ -157,6 +183,15 @@ impl Context<'_> {
                 return None;
             }
         };
+        if !looks_like_mission(&node) {
+            // Say so once, quoting nothing: the file may be anything (even a secret).
+            self.err_hint(
+                &at,
+                format!("{} is not a mission file", path.display()),
+                "a mission file is a YAML mapping with `version`, `outcomes`, `initial` and `states`",
+            );
+            return None;
+        }
         let canonical = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
         self.stack.push(canonical);
         let mut file = self.mission(&node);
@@ -195,6 +230,24 @@ impl Context<'_> {
                 return;
             }
             let path = dir.join(&inc.value);
+            // Judged on the path as written (`..` and absolute paths cannot leave the tree);
+            // a symlink inside the tree is followed: whoever owns the tree put it there.
+            if !self.roots.iter().any(|r| normalize(&path).starts_with(r)) {
+                let dirs: Vec<String> =
+                    self.roots.iter().map(|r| r.display().to_string()).collect();
+                self.err_hint(
+                    &inc.loc,
+                    format!(
+                        "include `{}` lies outside the mission's directory",
+                        input::excerpt(&inc.value)
+                    ),
+                    format!(
+                        "includes resolve inside {} only; add a directory with `--include-path DIR`",
+                        dirs.join(", ")
+                    ),
+                );
+                return;
+            }
             let canonical = path.canonicalize().unwrap_or_else(|_| path.clone());
             if self.stack.contains(&canonical) {
                 self.err_hint(
@@ -266,7 +319,7 @@ impl Context<'_> {
             match k.as_str() {
                 Some(name) if allowed.contains(&name) => {}
                 Some(name) => {
-                    let msg = format!("unknown field `{name}` in {what}");
+                    let msg = format!("unknown field `{}` in {what}", input::excerpt(name));
                     match did_you_mean(name, allowed.iter().copied()) {
                         Some(s) => self.err_hint(&k.loc, msg, format!("did you mean `{s}`?")),
                         None => self.err_hint(
@@ -298,6 +351,32 @@ impl Context<'_> {
         }
     }
 
+    /// Free text shown on terminals and in graph output (`name`, `description`): a string
+    /// without control characters (NUL, ESC, newlines), at most [`MAX_TEXT_CHARS`].
+    fn text(&mut self, node: &Node, what: &str) -> Option<Located<String>> {
+        let s = self.string(node, what)?;
+        if let Some(c) = input::control_char(&s.value) {
+            self.err_hint(
+                &s.loc,
+                format!(
+                    "{what} \"{}\" holds the control character {}",
+                    input::excerpt(&s.value),
+                    c.escape_default()
+                ),
+                "names and descriptions are one line of printable text",
+            );
+            return None;
+        }
+        if s.value.chars().count() > MAX_TEXT_CHARS {
+            self.err(
+                &s.loc,
+                format!("{what} is longer than {MAX_TEXT_CHARS} characters"),
+            );
+            return None;
+        }
+        Some(s)
+    }
+
     /// A name used as a state, outcome or key: letters, digits, `_`, `-`, `.`.
     fn name(&mut self, node: &Node, what: &str) -> Option<Located<String>> {
         let s = self.string(node, what)?;
@@ -309,7 +388,7 @@ impl Context<'_> {
         {
             self.err_hint(
                 &s.loc,
-                format!("{what} `{}` is not a valid name", truncate(&s.value)),
+                format!("{what} `{}` is not a valid name", input::excerpt(&s.value)),
                 "names use letters, digits, `_`, `-` and `.` (at most 128 characters)",
             );
             return None;
@@ -437,10 +516,10 @@ impl Context<'_> {
                 .map(|(_, v)| v)
         };
         let name = get("name")
-            .and_then(|n| self.string(n, "`name`"))
+            .and_then(|n| self.text(n, "`name`"))
             .map(|s| s.value);
         let description = get("description")
-            .and_then(|n| self.string(n, "`description`"))
+            .and_then(|n| self.text(n, "`description`"))
             .map(|s| s.value);
         let mut userdata = NamedMap::default();
         if let Some(u) = get("userdata")
@@ -581,7 +660,7 @@ impl Context<'_> {
         for (k, v) in entries {
             let Some(key) = k.as_str() else { continue };
             match key {
-                "description" => s.description = self.string(v, "`description`").map(|d| d.value),
+                "description" => s.description = self.text(v, "`description`").map(|d| d.value),
                 "behavior" => {
                     s.behavior = self.string(v, "`behavior`");
                     ok &= s.behavior.is_some();
@@ -793,42 +872,42 @@ fn describe_value(kind: &NodeKind) -> String {
     match kind {
         NodeKind::Int(i) => format!("{i}"),
         NodeKind::Float(f) => format!("{f}"),
-        NodeKind::Str(s) => format!("\"{}\"", truncate(s)),
+        NodeKind::Str(s) => format!("\"{}\"", input::excerpt(s)),
         other => other.describe().to_string(),
     }
 }
 
-fn truncate(s: &str) -> String {
-    if s.chars().count() > 40 {
-        format!("{}…", s.chars().take(40).collect::<String>())
+/// `path` made absolute (against the current directory) with `.` and `..` resolved by
+/// name, without touching the file system.
+fn normalize(path: &Path) -> PathBuf {
+    use std::path::Component;
+    let absolute = if path.is_absolute() {
+        path.to_path_buf()
     } else {
-        s.to_string()
-    }
-}
-
-enum ReadError {
-    TooBig(u64),
-    NotUtf8,
-    Io(std::io::Error),
-}
-
-/// Reads a file, refusing anything over the size limit without reading it all.
-fn read_limited(path: &Path) -> Result<String, ReadError> {
-    let f = std::fs::File::open(path).map_err(ReadError::Io)?;
-    if let Ok(meta) = f.metadata() {
-        if meta.is_dir() {
-            return Err(ReadError::Io(std::io::Error::other("it is a directory")));
-        }
-        if meta.len() > yaml::MAX_FILE_BYTES {
-            return Err(ReadError::TooBig(meta.len()));
+        std::env::current_dir()
+            .unwrap_or_else(|_| PathBuf::from("/"))
+            .join(path)
+    };
+    let mut out = PathBuf::new();
+    for c in absolute.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir => {
+                out.pop();
+            }
+            other => out.push(other),
         }
     }
-    let mut buf = Vec::new();
-    f.take(yaml::MAX_FILE_BYTES + 1)
-        .read_to_end(&mut buf)
-        .map_err(ReadError::Io)?;
-    if buf.len() as u64 > yaml::MAX_FILE_BYTES {
-        return Err(ReadError::TooBig(buf.len() as u64));
-    }
-    String::from_utf8(buf).map_err(|_| ReadError::NotUtf8)
+    out
+}
+
+/// Whether a parsed mapping has at least one of the mission file's fields, before anything
+/// from it (its keys) is quoted in an error. Other shapes are refused by the shape checks,
+/// which quote nothing.
+fn looks_like_mission(node: &Node) -> bool {
+    node.as_map().is_none_or(|entries| {
+        entries
+            .iter()
+            .any(|(k, _)| k.as_str().is_some_and(|k| FILE_KEYS.contains(&k)))
+    })
 }

@@ -4,8 +4,11 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod broken;
+mod hostile;
 mod missions;
+mod reliability;
 mod ros2_options;
+mod soak;
 
 use std::path::PathBuf;
 use std::process::{Command, Output};

@@ -11,6 +11,8 @@ use serde::Deserialize;
 use super::context::MissionContext;
 use super::detection::merge_collected;
 use super::drive::{DriveEnd, drive, heading, robot_pose};
+use roomtour_core::limits;
+
 use super::{ParamError, abort, announce_finds, emit, inspect_coverage as coverage, keys};
 use crate::inflation::{InflatedMap, SharedInflatedMap};
 use crate::inspection::{InspectionOptions, inspection_points, order_cheapest_next, room_bbox};
@@ -92,7 +94,7 @@ impl InspectRoom {
         params: InspectRoomParams,
         mission: Arc<MissionContext>,
     ) -> Result<Self, ParamError> {
-        ParamError::positive("step_m", params.step_m)?;
+        ParamError::in_range("step_m", params.step_m, &limits::MISSION_DISTANCE_M)?;
         if params.step_m < 0.1 {
             return Err(ParamError::new(
                 "step_m",
@@ -102,11 +104,15 @@ impl InspectRoom {
                 ),
             ));
         }
-        ParamError::non_negative("clearance_m", params.clearance_m)?;
+        ParamError::in_range("clearance_m", params.clearance_m, &limits::CLEARANCE_M)?;
         if params.retries > 100 {
             return Err(ParamError::new("retries", "at most 100 retries"));
         }
-        ParamError::positive("candidate_step_m", params.candidate_step_m)?;
+        ParamError::in_range(
+            "candidate_step_m",
+            params.candidate_step_m,
+            &limits::MISSION_DISTANCE_M,
+        )?;
         if params.candidate_step_m < 0.05 {
             return Err(ParamError::new(
                 "candidate_step_m",
@@ -116,7 +122,11 @@ impl InspectRoom {
                 ),
             ));
         }
-        ParamError::non_negative("min_patch_m2", params.min_patch_m2)?;
+        ParamError::in_range(
+            "min_patch_m2",
+            params.min_patch_m2,
+            &limits::MISSION_AREA_M2,
+        )?;
         if params.revisits > 20 {
             return Err(ParamError::new("revisits", "at most 20 rounds"));
         }

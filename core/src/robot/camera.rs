@@ -50,30 +50,19 @@ impl CameraModel {
     /// What is wrong with the model: `(field, what was expected)` for every bad field (empty
     /// when it is usable). Field names are relative, e.g. `range_m` or `mount.x`.
     pub fn problems(&self) -> Vec<(&'static str, String)> {
-        let mut out = Vec::new();
-        if !(self.range_m.is_finite() && self.range_m > 0.0) {
-            out.push((
-                "range_m",
-                format!("{} is not a positive number of metres", self.range_m),
-            ));
-        }
-        if !(self.fov_deg > 0.0 && self.fov_deg <= 360.0) {
-            out.push((
-                "fov_deg",
-                format!("{} is not an angle in (0, 360] degrees", self.fov_deg),
-            ));
-        }
-        for (field, v) in [
-            ("mount.x", self.mount.x),
-            ("mount.y", self.mount.y),
-            ("mount.yaw", self.mount.yaw),
-            ("height_m", self.height_m),
-        ] {
-            if !v.is_finite() {
-                out.push((field, format!("{v} is not a finite number")));
-            }
-        }
-        out
+        use crate::limits::{ANGLE_RAD, CAMERA_RANGE_M, FOV_DEG, HEIGHT_M, MOUNT_M, Range};
+        let checks: [(&'static str, f64, &Range); 6] = [
+            ("range_m", self.range_m, &CAMERA_RANGE_M),
+            ("fov_deg", self.fov_deg, &FOV_DEG),
+            ("mount.x", self.mount.x, &MOUNT_M),
+            ("mount.y", self.mount.y, &MOUNT_M),
+            ("mount.yaw", self.mount.yaw, &ANGLE_RAD),
+            ("height_m", self.height_m, &HEIGHT_M),
+        ];
+        checks
+            .into_iter()
+            .filter_map(|(field, v, range)| range.check(v).err().map(|e| (field, e.to_string())))
+            .collect()
     }
 }
 
