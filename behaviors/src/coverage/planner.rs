@@ -762,12 +762,27 @@ mod tests {
         .unwrap()
     }
 
-    /// What the camera sees when the robot drives the plan: at every viewpoint, turning from
-    /// heading to heading in steps of 0.35 rad (as the simulator takes frames).
-    fn drive_plan(g: &OccupancyGrid, plan: &CoveragePlan, camera: CameraModel) -> SeenGrid {
+    /// What the camera sees when the robot drives the plan from `from`: straight to each
+    /// viewpoint in steps of 0.25 m, then turning from heading to heading in steps of 0.35 rad
+    /// (as the simulator takes frames; the test rooms have no furniture in the way).
+    fn drive_plan(
+        g: &OccupancyGrid,
+        plan: &CoveragePlan,
+        camera: CameraModel,
+        from: Pose2D,
+    ) -> SeenGrid {
         let rays = Arc::new(ViewRays::new(camera, RES));
         let mut seen = SeenGrid::new(Arc::new(g.clone()), rays);
+        let mut at = from;
         for v in &plan.viewpoints {
+            let (dx, dy) = (v.x - at.x, v.y - at.y);
+            let heading = dy.atan2(dx);
+            let steps = ((dx.hypot(dy)) / 0.25).ceil() as usize;
+            for k in 1..=steps {
+                let t = k as f64 / steps as f64;
+                seen.observe(Pose2D::new(at.x + t * dx, at.y + t * dy, heading));
+            }
+            at = Pose2D::new(v.x, v.y, heading);
             let mut yaw = v.yaws[0];
             seen.observe(Pose2D::new(v.x, v.y, yaw));
             for &next in &v.yaws[1..] {
@@ -807,7 +822,7 @@ mod tests {
                 .map(|v| (v.x, v.y))
                 .collect::<Vec<_>>()
         );
-        let seen = drive_plan(&g, &plan, camera);
+        let seen = drive_plan(&g, &plan, camera, from);
         let area = views.area();
         let got = area.count_seen(|i| seen.is_seen(i)) as f64 / area.len() as f64;
         assert!(got >= 0.99, "driving the plan sees {got:.4} of the floor");
@@ -822,7 +837,7 @@ mod tests {
         let views = views_of(&g, &labels, from);
         let plan = views.plan(from, |_| false);
         assert!(plan.predicted_cells as f64 >= 0.995 * plan.floor_cells as f64);
-        let seen = drive_plan(&g, &plan, CameraModel::default());
+        let seen = drive_plan(&g, &plan, CameraModel::default(), from);
         let area = views.area();
         let got = area.count_seen(|i| seen.is_seen(i)) as f64 / area.len() as f64;
         assert!(got >= 0.995, "driving the plan sees {got:.4} of the floor");
