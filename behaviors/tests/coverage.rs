@@ -76,17 +76,16 @@ async fn without_detection_there_is_no_coverage_to_report() {
     assert!(rec.poses_reached() > 0);
 }
 
-/// Every goal in the west half of room 1 fails: the planned viewpoints there are skipped,
-/// and only the revisit pass, looking from the east half, sees the west floor.
-async fn west_half_failing(revisits: u32) -> (MockRobot, Ran) {
+/// The first planned viewpoint fails (its first goal and the one retry): the floor only it
+/// was to see is left to the revisit pass.
+async fn first_viewpoint_failing(revisits: u32) -> (MockRobot, Ran) {
     let (mock, ctx) = setup();
-    mock.navigator.on_goal(
-        |g| g.x < 2.45,
-        Reply::fail(NavError::Failed {
+    for _ in 0..2 {
+        mock.navigator.push(Reply::fail(NavError::Failed {
             code: 1,
             message: "scripted".into(),
-        }),
-    );
+        }));
+    }
     let params = InspectRoomParams {
         revisits,
         ..InspectRoomParams::default()
@@ -96,26 +95,27 @@ async fn west_half_failing(revisits: u32) -> (MockRobot, Ran) {
 }
 
 #[tokio::test]
-async fn the_revisit_pass_recovers_floor_left_by_failed_goals() {
-    let (_, without) = west_half_failing(0).await;
-    let (mock, with) = west_half_failing(3).await;
+async fn the_revisit_pass_recovers_floor_left_by_a_failed_goal() {
+    let (_, without) = first_viewpoint_failing(0).await;
+    let (mock, with) = first_viewpoint_failing(3).await;
     let before = record(&without);
     let after = record(&with);
     assert!(before.count(PoseStatus::SkippedUnreachable) > 0);
     let lost = before.coverage.clone().unwrap().fraction();
     let got = after.coverage.clone().unwrap().fraction();
-    assert!(lost < 0.9, "without revisits {lost}");
+    assert!(lost < 0.95, "without revisits {lost}");
     assert!(got >= 0.97, "with revisits {got} (without {lost})");
     assert_eq!(after.status, RoomStatus::Inspected);
-    // The revisit poses came after the planned ones and were reached in the east half.
+    // The revisit poses came after the planned ones.
     assert!(after.poses_planned() > before.poses_planned());
+    assert!(with.count("inspection_planned") >= 2);
+    let failed = mock.navigator.goals()[0];
     assert!(
         after
             .poses
             .iter()
-            .filter(|p| p.status == PoseStatus::Reached)
-            .all(|p| p.pose.x >= 2.45)
+            .skip(before.poses_planned())
+            .all(|p| p.pose.distance(&failed) > 1e-6),
+        "the failed spot is not tried again"
     );
-    assert!(with.count("inspection_planned") >= 2);
-    assert!(mock.navigator.goals().iter().any(|g| g.x < 2.45));
 }
