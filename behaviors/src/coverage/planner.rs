@@ -28,11 +28,16 @@ const MAX_SWEEP_STEP: f64 = 2.0 * PI / 3.0;
 const APPROACH_SEEN_M: f64 = 0.35;
 /// Most improving passes of 2-opt over the visiting order.
 const MAX_TWO_OPT_PASSES: usize = 50;
+/// About the most candidate positions one room gets: a room with more blocks of
+/// `candidate_step_m` than this gets larger blocks (what each candidate sees is most of the
+/// planning time).
+const MAX_CANDIDATES: usize = 300;
 
 /// How viewpoints are chosen.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CoverageOptions {
-    /// Side of the blocks of which each holds one candidate position, m.
+    /// Side of the blocks of which each holds one candidate position, m (larger in rooms that
+    /// would get more than about 300 candidates).
     pub candidate_step_m: f64,
     /// Headings per full turn the visibility of a candidate is computed for.
     pub sectors: usize,
@@ -169,8 +174,14 @@ impl RoomViews {
             return Ok(None);
         };
         let res = grid.resolution();
-        let step = ((options.candidate_step_m / res).round() as usize).max(1);
         let (w, h) = (area.width, area.height);
+        // Large rooms (halls, open-plan floors) get coarser blocks, so that planning one room
+        // stays within a bounded number of candidates: with a camera range of metres, blocks of
+        // a metre or two still leave every floor cell within view of several candidates.
+        let reachable = (0..w * h).filter(|&i| area.is_room_reachable(i)).count();
+        let step_cells = (options.candidate_step_m / res).round().max(1.0);
+        let capped = (reachable as f64 / MAX_CANDIDATES as f64).sqrt().ceil();
+        let step = step_cells.max(capped) as usize;
         let (bw, bh) = (w.div_ceil(step), h.div_ceil(step));
         // The reachable room cell farthest from obstacles in each block.
         let mut best: Vec<Option<(f64, usize)>> = vec![None; bw * bh];
