@@ -2,7 +2,10 @@
 //!
 //! Every action (navigation, tool change, cleaning) is a [`ScriptedAction`]: per goal it
 //! succeeds, fails with a reason, hangs until canceled, or does so after a delay, and it
-//! records every goal. The map, pose and detector are fed by the test.
+//! records every goal. The map, pose and detector are fed by the test, or by a [`MockScene`]
+//! ([`MockRobot::with_scene`]): dirt and markers reported when the robot stops close by, dirt
+//! removed by cleaning, a tool wagon. Delays are on tokio time: on a runtime whose time is
+//! paused they are simulated time (`roomtour test` and `run --nav mock` work so).
 //!
 //! ```
 //! # #![allow(clippy::unwrap_used)]
@@ -29,12 +32,17 @@
 mod clock;
 mod detector;
 mod reply;
+mod scene;
 mod scripted;
 mod sources;
 
 pub use clock::MockClock;
 pub use detector::MockDetector;
 pub use reply::{Reply, ReplyEnd};
+pub use scene::{
+    DEFAULT_CLEAN_RADIUS_M, DEFAULT_SIGHT_M, DEFAULT_WAGON_REACH_M, MockScene, MockWagon,
+    SceneObject, map_detection, robot_detection,
+};
 pub use scripted::{Call, ScriptedAction};
 pub use sources::{MockMap, MockPose};
 

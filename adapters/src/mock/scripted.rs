@@ -24,8 +24,9 @@ pub struct Call<G, O, E> {
 }
 
 type GoalFn<G, T> = Box<dyn Fn(&G) -> T + Send + Sync>;
-type SuccessHook<G, O> = Box<dyn Fn(&G, &O) + Send + Sync>;
-type GoalRule<G, O, E> = (GoalFn<G, bool>, Reply<O, E>);
+type SuccessHook<G, O> = Arc<dyn Fn(&G, &O) + Send + Sync>;
+/// A rule: given the goal and its 0-based call index, the reply, if the rule applies.
+type GoalRule<G, O, E> = Box<dyn Fn(&G, usize) -> Option<Reply<O, E>> + Send + Sync>;
 
 /// The script: per-goal rules first, then the queue of one-shot replies, then the default.
 struct Script<G, O, E> {
@@ -33,17 +34,20 @@ struct Script<G, O, E> {
     queue: VecDeque<Reply<O, E>>,
     default: Reply<O, E>,
     calls: Vec<Call<G, O, E>>,
+    /// Goals in flight: call index and the token that cancels them from outside.
+    running: Vec<(usize, CancellationToken)>,
+    on_success: Vec<SuccessHook<G, O>>,
 }
 
-/// A scripted action: each goal gets the reply of the first matching rule ([`Self::on_goal`]),
-/// else the next queued reply ([`Self::push`]), else the default ([`Self::set_default`],
-/// initially immediate success). Every goal is recorded ([`Self::calls`]).
+/// A scripted action: each goal gets the reply of the first rule that gives one
+/// ([`Self::on_goal`], [`Self::on_call`]), else the next queued reply ([`Self::push`]), else
+/// the default ([`Self::set_default`], initially immediate success). Every goal is recorded
+/// ([`Self::calls`]); goals in flight can be canceled from outside ([`Self::cancel_running`]).
 pub struct ScriptedAction<G, F, O, E> {
     script: Mutex<Script<G, O, E>>,
     clock: Arc<dyn Clock>,
     output: GoalFn<G, O>,
     feedback: Option<GoalFn<G, F>>,
-    on_success: Option<SuccessHook<G, O>>,
 }
 
 impl<G, F, O, E> std::fmt::Debug for ScriptedAction<G, F, O, E> {
@@ -67,11 +71,12 @@ where
                 queue: VecDeque::new(),
                 default: Reply::succeed(),
                 calls: Vec::new(),
+                running: Vec::new(),
+                on_success: Vec::new(),
             }),
             clock,
             output: Box::new(output),
             feedback: None,
-            on_success: None,
         }
     }
 
@@ -82,9 +87,14 @@ where
     }
 
     /// Calls `hook(goal, output)` whenever a goal succeeds (e.g. to move the mock robot).
-    pub fn with_on_success(mut self, hook: impl Fn(&G, &O) + Send + Sync + 'static) -> Self {
-        self.on_success = Some(Box::new(hook));
+    pub fn with_on_success(self, hook: impl Fn(&G, &O) + Send + Sync + 'static) -> Self {
+        self.add_on_success(hook);
         self
+    }
+
+    /// Also calls `hook(goal, output)` whenever a goal succeeds, after the hooks added before.
+    pub fn add_on_success(&self, hook: impl Fn(&G, &O) + Send + Sync + 'static) {
+        self.lock().on_success.push(Arc::new(hook));
     }
 
     fn lock(&self) -> MutexGuard<'_, Script<G, O, E>> {
@@ -97,8 +107,32 @@ where
         &self,
         matches: impl Fn(&G) -> bool + Send + Sync + 'static,
         reply: Reply<O, E>,
-    ) {
-        self.lock().rules.push((Box::new(matches), reply));
+    ) where
+        O: Send + Sync + 'static,
+        E: Send + Sync + 'static,
+    {
+        self.on_call(move |goal, _| matches(goal).then(|| reply.clone()));
+    }
+
+    /// A rule that sees the goal and its 0-based call index (over all goals of this action)
+    /// and gives the reply, or `None` to leave the goal to the next rule.
+    pub fn on_call(&self, rule: impl Fn(&G, usize) -> Option<Reply<O, E>> + Send + Sync + 'static) {
+        self.lock().rules.push(Box::new(rule));
+    }
+
+    /// Cancels every goal in flight (as the robot's own stack would); they end
+    /// [`ActionEnd::Canceled`]. Returns how many there were.
+    pub fn cancel_running(&self) -> usize {
+        let script = self.lock();
+        for (_, token) in &script.running {
+            token.cancel();
+        }
+        script.running.len()
+    }
+
+    /// Whether a goal is in flight.
+    pub fn is_running(&self) -> bool {
+        !self.lock().running.is_empty()
     }
 
     /// The next goal not matched by a rule gets `reply` (replies are used once, in order).
@@ -126,10 +160,11 @@ where
         self.lock().calls.len()
     }
 
-    fn reply_for(&self, goal: &G) -> (usize, Reply<O, E>) {
+    fn reply_for(&self, goal: &G, stop: &CancellationToken) -> (usize, Reply<O, E>) {
         let mut script = self.lock();
-        let reply = match script.rules.iter().find(|(m, _)| m(goal)) {
-            Some((_, reply)) => reply.clone(),
+        let index = script.calls.len();
+        let reply = match script.rules.iter().find_map(|rule| rule(goal, index)) {
+            Some(reply) => reply,
             None => match script.queue.pop_front() {
                 Some(reply) => reply,
                 None => script.default.clone(),
@@ -141,7 +176,8 @@ where
             ended: None,
             end: None,
         });
-        (script.calls.len() - 1, reply)
+        script.running.push((index, stop.clone()));
+        (index, reply)
     }
 
     fn record_end(&self, index: usize, end: &ActionEnd<O, E>) {
@@ -150,6 +186,10 @@ where
             call.ended = Some(now);
             call.end = Some(end.clone());
         }
+    }
+
+    fn success_hooks(&self) -> Vec<SuccessHook<G, O>> {
+        self.lock().on_success.clone()
     }
 }
 
@@ -172,20 +212,42 @@ where
         feedback: FeedbackSender<F>,
         cancel: CancellationToken,
     ) -> ActionEnd<O, E> {
-        let (index, reply) = self.reply_for(&goal);
+        let stop = CancellationToken::new();
+        let (index, reply) = self.reply_for(&goal, &stop);
+        let _in_flight = InFlight {
+            script: &self.script,
+            index,
+        };
         if let Some(make) = &self.feedback {
             feedback.send(make(&goal));
         }
         let end = tokio::select! {
             biased;
             () = cancel.cancelled() => ActionEnd::Canceled,
+            () = stop.cancelled() => ActionEnd::Canceled,
             end = finish(reply, &goal, &self.output) => end,
         };
-        if let (ActionEnd::Succeeded(out), Some(hook)) = (&end, &self.on_success) {
-            hook(&goal, out);
+        if let ActionEnd::Succeeded(out) = &end {
+            // Hooks run outside the script's lock: they may script this action again.
+            for hook in self.success_hooks() {
+                hook(&goal, out);
+            }
         }
         self.record_end(index, &end);
         end
+    }
+}
+
+/// Takes a goal off the in-flight list however its future ends (also when it is dropped).
+struct InFlight<'a, G, O, E> {
+    script: &'a Mutex<Script<G, O, E>>,
+    index: usize,
+}
+
+impl<G, O, E> Drop for InFlight<'_, G, O, E> {
+    fn drop(&mut self) {
+        let mut script = self.script.lock().unwrap_or_else(PoisonError::into_inner);
+        script.running.retain(|(i, _)| *i != self.index);
     }
 }
 
