@@ -114,7 +114,10 @@ pub use goal::{GoalEvent, GoalLifecycle, GoalStatus};
 pub use machine::{StateMachine, StateMachineBuilder};
 pub use outcome::{Outcome, outcomes};
 pub use state::{Child, FnState, State};
-pub use structure::{KeyInfo, StructureNode, TransitionInfo, to_dot, to_mermaid};
+pub use structure::{
+    Exercised, KeyInfo, StructureNode, TransitionInfo, to_dot, to_dot_exercised, to_mermaid,
+    to_mermaid_exercised,
+};
 pub use userdata::{AnyValue, Key, KeySpec, Userdata, UserdataError, Value, ValueType};
 
 /// The README's code blocks, compiled and run as doc tests.

@@ -108,26 +108,57 @@ pub struct TransitionInfo {
     pub to_outcome: bool,
 }
 
+/// What tests exercised, for drawing coverage: both take full paths (`ROOT/A/B`).
+pub struct Exercised<'a> {
+    /// Whether the transition from the child at this path on this outcome was taken.
+    pub taken: &'a dyn Fn(&str, &str) -> bool,
+    /// Whether the state at this path was entered.
+    pub entered: &'a dyn Fn(&str) -> bool,
+}
+
 /// Graphviz DOT for the structure (containers drawn as nested clusters).
 pub fn to_dot(root: &StructureNode) -> String {
+    dot_with(root, None)
+}
+
+/// [`to_dot`] with what tests never exercised dashed and grey: transitions never taken,
+/// states never entered.
+pub fn to_dot_exercised(root: &StructureNode, exercised: &Exercised<'_>) -> String {
+    dot_with(root, Some(exercised))
+}
+
+fn dot_with(root: &StructureNode, exercised: Option<&Exercised<'_>>) -> String {
     let mut out =
         String::from("digraph roomtour {\n  compound=true;\n  node [shape=box, style=rounded];\n");
-    dot_node(root, "", &mut out, 1);
+    dot_node(root, "", &mut out, 1, exercised);
     out.push_str("}\n");
     out
 }
+
+/// The DOT attributes that mark what was never exercised.
+const DOT_UNEXERCISED: &str = ", style=dashed, color=gray50, fontcolor=gray40";
 
 fn dot_id(path: &str) -> String {
     format!("\"{}\"", path.replace('"', "'"))
 }
 
-fn dot_node(node: &StructureNode, parent: &str, out: &mut String, depth: usize) {
+fn dot_node(
+    node: &StructureNode,
+    parent: &str,
+    out: &mut String,
+    depth: usize,
+    exercised: Option<&Exercised<'_>>,
+) {
     let path = join(parent, &node.name);
     let pad = "  ".repeat(depth);
     if !node.is_container() {
+        let style = match exercised {
+            Some(e) if !(e.entered)(&path) => ", style=\"rounded,dashed\", color=gray50",
+            _ => "",
+        };
         let _ = writeln!(
             out,
-            "{pad}{} [label={}];",
+            "{pad}{} [label={}{style}];",
             dot_id(&path),
             dot_id(&node.name)
         );
@@ -152,7 +183,7 @@ fn dot_node(node: &StructureNode, parent: &str, out: &mut String, depth: usize) 
         );
     }
     for child in &node.children {
-        dot_node(child, &path, out, depth + 1);
+        dot_node(child, &path, out, depth + 1, exercised);
     }
     for t in &node.transitions {
         let from = dot_anchor(node, &path, &t.from);
@@ -161,7 +192,15 @@ fn dot_node(node: &StructureNode, parent: &str, out: &mut String, depth: usize) 
         } else {
             dot_anchor(node, &path, &t.to)
         };
-        let _ = writeln!(out, "{pad}  {from} -> {to} [label={}];", dot_id(&t.outcome));
+        let style = match exercised {
+            Some(e) if !(e.taken)(&join(&path, &t.from), &t.outcome) => DOT_UNEXERCISED,
+            _ => "",
+        };
+        let _ = writeln!(
+            out,
+            "{pad}  {from} -> {to} [label={}{style}];",
+            dot_id(&t.outcome)
+        );
     }
     let _ = writeln!(out, "{pad}}}");
 }
@@ -181,7 +220,17 @@ fn dot_anchor(container: &StructureNode, path: &str, child: &str) -> String {
 /// Mermaid `stateDiagram-v2` for the structure (containers drawn as composite states).
 pub fn to_mermaid(root: &StructureNode) -> String {
     let mut out = String::from("stateDiagram-v2\n");
-    mermaid_node(root, "", &mut out, 1);
+    mermaid_node(root, "", &mut out, 1, None);
+    out
+}
+
+/// [`to_mermaid`] with what tests never exercised marked: Mermaid's state diagrams have no
+/// dashed arrows, so never-taken transitions are labelled `(never taken)`, and states never
+/// entered get the dashed class `unexercised`.
+pub fn to_mermaid_exercised(root: &StructureNode, exercised: &Exercised<'_>) -> String {
+    let mut out = String::from("stateDiagram-v2\n");
+    mermaid_node(root, "", &mut out, 1, Some(exercised));
+    out.push_str("    classDef unexercised stroke-dasharray: 5 5, color: gray\n");
     out
 }
 
@@ -191,12 +240,23 @@ fn mermaid_id(path: &str) -> String {
         .collect()
 }
 
-fn mermaid_node(node: &StructureNode, parent: &str, out: &mut String, depth: usize) {
+fn mermaid_node(
+    node: &StructureNode,
+    parent: &str,
+    out: &mut String,
+    depth: usize,
+    exercised: Option<&Exercised<'_>>,
+) {
     let path = join(parent, &node.name);
     let id = mermaid_id(&path);
     let pad = "    ".repeat(depth);
     if !node.is_container() {
         let _ = writeln!(out, "{pad}state \"{}\" as {id}", node.name);
+        if let Some(e) = exercised
+            && !(e.entered)(&path)
+        {
+            let _ = writeln!(out, "{pad}class {id} unexercised");
+        }
         return;
     }
     let _ = writeln!(
@@ -205,7 +265,7 @@ fn mermaid_node(node: &StructureNode, parent: &str, out: &mut String, depth: usi
         node.name, node.kind
     );
     for child in &node.children {
-        mermaid_node(child, &path, out, depth + 1);
+        mermaid_node(child, &path, out, depth + 1, exercised);
     }
     for outcome in &node.outcomes {
         let _ = writeln!(
@@ -227,9 +287,13 @@ fn mermaid_node(node: &StructureNode, parent: &str, out: &mut String, depth: usi
         } else {
             mermaid_id(&join(&path, &t.to))
         };
+        let note = match exercised {
+            Some(e) if !(e.taken)(&join(&path, &t.from), &t.outcome) => " (never taken)",
+            _ => "",
+        };
         let _ = writeln!(
             out,
-            "{pad}    {} --> {to} : {}",
+            "{pad}    {} --> {to} : {}{note}",
             mermaid_id(&join(&path, &t.from)),
             t.outcome
         );

@@ -8,6 +8,7 @@
 //! [`load::load`] does all three.
 //!
 //! * [`viewer`]: the live mission viewer and trace replay served to a browser.
+//! * [`scenario`] and [`testing`]: scenario files for the scripted mock and `roomtour test`.
 
 pub mod build;
 pub mod catalog;
@@ -22,6 +23,8 @@ pub mod parse;
 pub mod picture;
 pub mod registry;
 pub mod report;
+pub mod scenario;
 pub mod schema;
+pub mod testing;
 pub mod viewer;
 pub mod yaml;

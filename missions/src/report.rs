@@ -80,6 +80,55 @@ impl RoomStatus {
     }
 }
 
+impl Report {
+    /// The report of a mission that ended with `outcome`, from its final `userdata` (the
+    /// `rooms` and `dirt` ledgers; missing ones are empty).
+    pub fn from_userdata(
+        outcome: &str,
+        userdata: &roomtour_core::Userdata,
+        sim: Option<SimReport>,
+        wall_time_s: f64,
+    ) -> Self {
+        use roomtour_behaviors::mission::{DirtLedger, DirtStatus as D, RoomLedger};
+        let rooms: RoomLedger = userdata
+            .get_ref::<RoomLedger>("rooms")
+            .cloned()
+            .unwrap_or_default();
+        let dirt: DirtLedger = userdata
+            .get_ref::<DirtLedger>("dirt")
+            .cloned()
+            .unwrap_or_default();
+        Report {
+            outcome: outcome.to_string(),
+            rooms: rooms
+                .rooms
+                .iter()
+                .map(|r| RoomReport {
+                    id: r.id,
+                    status: RoomStatus::of(r.status),
+                    poses_planned: u32::try_from(r.poses_planned()).unwrap_or(u32::MAX),
+                    poses_reached: u32::try_from(r.poses_reached()).unwrap_or(u32::MAX),
+                })
+                .collect(),
+            dirt: dirt
+                .spots
+                .iter()
+                .map(|s| DirtReport {
+                    x: s.x,
+                    y: s.y,
+                    status: match s.status {
+                        D::Cleaned => DirtStatus::Cleaned,
+                        D::Failed => DirtStatus::Failed,
+                        D::Unreached | D::Unprocessed => DirtStatus::Unreached,
+                    },
+                })
+                .collect(),
+            sim,
+            wall_time_s,
+        }
+    }
+}
+
 /// The JSON Schema of the report (`roomtour schema --report`).
 pub fn report_schema() -> schemars::Schema {
     schemars::schema_for!(Report)

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use super::rooms::PoseStatus;
 
 /// Why the robot drives somewhere.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum GoalPurpose {
     /// Entering a room (its centre or a random free location in it).

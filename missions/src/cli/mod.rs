@@ -7,6 +7,7 @@ pub mod run;
 pub mod run_ros2;
 pub mod schema;
 pub mod segment;
+pub mod test;
 pub mod view;
 
 use thiserror::Error;

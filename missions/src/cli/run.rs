@@ -24,9 +24,9 @@ use crate::build::BuiltMission;
 use crate::catalog;
 use crate::journal::{Journal, Recovered};
 use crate::load::load;
-use crate::report::{
-    DirtReport, DirtStatus, FOUND_RADIUS_M, Report, RoomReport, RoomStatus, SimReport, count_found,
-};
+use crate::scenario::Scenario;
+use crate::scenario::script::Scripted;
+use crate::report::{DirtStatus, FOUND_RADIUS_M, Report, RoomStatus, SimReport, count_found};
 
 /// The built-in default building (map) shipped with roomtour.
 pub const DEFAULT_MAP: &str = "default-building.yaml (built in)";
@@ -73,6 +73,10 @@ pub struct Args {
     /// Seed of the simulator and of the behaviours' random choices.
     #[arg(long)]
     pub seed: Option<u64>,
+    /// With `--nav mock`: the scenario file (map, start, wagon, markers, dirt, scripted
+    /// replies, injected detections, preempts); see `roomtour schema --scenario`.
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
     /// Simulated time: `max` (as fast as possible, the default) or a factor of real time.
     #[arg(long)]
     pub speed: Option<SimSpeed>,
@@ -110,8 +114,8 @@ pub struct Args {
 pub enum Backend {
     /// The simulator (ground truth for the report).
     Sim(Simulator),
-    /// The mock.
-    Mock(MockRobot),
+    /// The mock, with the scenario scripting it (if any).
+    Mock(MockRobot, Option<Box<Scenario>>),
     /// A ROS 2 robot running Nav2.
     Ros2(super::run_ros2::Ros2Backend),
 }
@@ -176,10 +180,24 @@ pub fn prepare_with(
     args: &Args,
     mut ros2: Option<super::run_ros2::Connection>,
 ) -> Result<Session, CliError> {
-    let map = match (&ros2, &args.map) {
-        (Some(c), _) => Ok(c.map.clone()),
-        (None, Some(path)) => load_map(path, &LoadOptions::default()),
-        (None, None) => load_map_bytes(
+    let scenario = match (&args.scenario, args.nav) {
+        (Some(path), Nav::Mock) => Some(crate::scenario::load(path).map_err(|d| {
+            for p in d.iter() {
+                eprintln!("{p}");
+            }
+            CliError::Input(format!("{}: invalid scenario; nothing was run", path.display()))
+        })?),
+        (Some(_), _) => {
+            return Err(CliError::Input("--scenario scripts the mock: use it with --nav mock".into()));
+        }
+        (None, _) => None,
+    };
+    let scenario_map = scenario.as_ref().and_then(|s| s.map.clone());
+    let map = match (&ros2, &args.map, scenario_map) {
+        (Some(c), _, _) => Ok(c.map.clone()),
+        (None, Some(path), _) => load_map(path, &LoadOptions::default()),
+        (None, None, Some(m)) => Ok(m),
+        (None, None, None) => load_map_bytes(
             Path::new(DEFAULT_MAP),
             DEFAULT_MAP_YAML,
             DEFAULT_MAP_IMAGE,
@@ -195,7 +213,10 @@ pub fn prepare_with(
         (Some(dir), false) => (Some(Journal::create(dir).map_err(input)?), None),
         (None, _) => (None, None),
     };
-    let seed = args.seed.unwrap_or(0);
+    let seed = args
+        .seed
+        .or(scenario.as_ref().and_then(|s| s.spec.seed))
+        .unwrap_or(0);
     let (backend, robot, radius) = match args.nav {
         Nav::Sim => {
             let mut world = load_world(args, &map)?;
@@ -216,15 +237,18 @@ pub fn prepare_with(
             (Backend::Sim(sim), robot, radius)
         }
         Nav::Mock => {
-            // The mock starts where the world says the robot starts (else at the origin).
-            let start = load_world(args, &map)?
-                .start
-                .map(|s| s.pose())
-                .unwrap_or_default();
+            // The mock starts where the scenario, else the world, says (else at the origin).
+            let start = match &scenario {
+                Some(s) => s.start(),
+                None => load_world(args, &map)?
+                    .start
+                    .map(|s| s.pose())
+                    .unwrap_or_default(),
+            };
             let mock = MockRobot::at(map.clone(), start);
             let robot = mock.robot();
             (
-                Backend::Mock(mock),
+                Backend::Mock(mock, scenario.map(Box::new)),
                 robot,
                 MissionSettings::default().robot_radius_m,
             )
@@ -332,50 +356,32 @@ impl Session {
             .with_userdata(std::mem::take(&mut self.mission.userdata))
             .with_event_capacity(64 * 1024);
         let events = (0..receivers).map(|_| executor.events()).collect();
+        let scripted = match &self.backend {
+            Backend::Mock(mock, Some(scenario)) => Some((
+                Scripted::install(scenario, mock, executor.events()),
+                executor.events(),
+            )),
+            _ => None,
+        };
         let handle = executor
             .spawn()
             .map_err(|e| CliError::Input(format!("{}: {e}", self.args.mission.display())))?;
+        if let Some((scripted, watch)) = scripted {
+            scripted.intervene(handle.controller(), watch);
+        }
         Ok((handle, events))
     }
 
     /// The report of a finished mission.
     pub fn report(&self, outcome: &str, userdata: &Userdata, wall_time_s: f64) -> Report {
-        let rooms: RoomLedger = userdata
-            .get_ref::<RoomLedger>("rooms")
-            .cloned()
-            .unwrap_or_default();
-        let dirt: DirtLedger = userdata
-            .get_ref::<DirtLedger>("dirt")
-            .cloned()
-            .unwrap_or_default();
-        let rooms_report = rooms
-            .rooms
-            .iter()
-            .map(|r| RoomReport {
-                id: r.id,
-                status: RoomStatus::of(r.status),
-                poses_planned: u32::try_from(r.poses_planned()).unwrap_or(u32::MAX),
-                poses_reached: u32::try_from(r.poses_reached()).unwrap_or(u32::MAX),
-            })
-            .collect();
-        use roomtour_behaviors::mission::DirtStatus as D;
-        let dirt_report = dirt
-            .spots
-            .iter()
-            .map(|s| DirtReport {
-                x: s.x,
-                y: s.y,
-                status: match s.status {
-                    D::Cleaned => DirtStatus::Cleaned,
-                    D::Failed => DirtStatus::Failed,
-                    D::Unreached | D::Unprocessed => DirtStatus::Unreached,
-                },
-            })
-            .collect();
         let sim = match &self.backend {
             Backend::Sim(sim) => {
                 let truth = sim.ground_truth();
                 let r = sim.report();
+                let dirt: DirtLedger = userdata
+                    .get_ref::<DirtLedger>("dirt")
+                    .cloned()
+                    .unwrap_or_default();
                 let true_spots: Vec<(f64, f64)> = truth.dirt.iter().map(|d| (d.x, d.y)).collect();
                 let seen: Vec<(f64, f64)> = dirt.spots.iter().map(|s| (s.x, s.y)).collect();
                 Some(SimReport {
@@ -387,15 +393,9 @@ impl Session {
                     sim_time_s: r.sim_time_s,
                 })
             }
-            Backend::Mock(_) | Backend::Ros2(_) => None,
+            Backend::Mock(..) | Backend::Ros2(_) => None,
         };
-        Report {
-            outcome: outcome.to_string(),
-            rooms: rooms_report,
-            dirt: dirt_report,
-            sim,
-            wall_time_s,
-        }
+        Report::from_userdata(outcome, userdata, sim, wall_time_s)
     }
 }
 
@@ -414,11 +414,20 @@ fn placeholder_machine() -> Result<StateMachine, CliError> {
 
 /// Runs `roomtour run`.
 pub fn run(args: &Args) -> Result<(), CliError> {
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .map_err(|e| CliError::Failed(format!("cannot start the runtime: {e}")))?;
+    // The mock runs on paused tokio time: scripted delays are simulated, not waited for (the
+    // live viewer needs real time).
+    let runtime = if args.nav == Nav::Mock && args.viewer.options().is_none() {
+        tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .start_paused(true)
+            .build()
+    } else {
+        tokio::runtime::Builder::new_multi_thread()
+            .worker_threads(2)
+            .enable_all()
+            .build()
+    }
+    .map_err(|e| CliError::Failed(format!("cannot start the runtime: {e}")))?;
     runtime.block_on(run_async(args))
 }
 
@@ -450,7 +459,7 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
     };
     let clock = match &session.backend {
         Backend::Sim(sim) => Some(sim.clock() as Arc<dyn roomtour_core::robot::Clock>),
-        Backend::Mock(_) => None,
+        Backend::Mock(..) => None,
         Backend::Ros2(_) => Some(super::run_ros2::clock()),
     };
     let viewer = match (viewer_options, receivers.pop()) {
@@ -515,7 +524,7 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
     if let Some(p) = &args.picture {
         let sim = match &session.backend {
             Backend::Sim(s) => Some(s),
-            Backend::Mock(_) | Backend::Ros2(_) => None,
+            Backend::Mock(..) | Backend::Ros2(_) => None,
         };
         crate::picture::draw(p, &session.map, &finished.userdata, sim)
             .map_err(|e| CliError::Failed(format!("picture {}: {e}", p.display())))?;

@@ -1,5 +1,6 @@
 //! `roomtour schema`: print the JSON Schema of mission files (generated from the loader's
-//! types, with every behaviour's parameters), or with `--report` that of the run report.
+//! types, with every behaviour's parameters), or with `--report` that of the run report,
+//! `--scenario` that of scenario files, `--test` that of test files.
 
 use super::CliError;
 use crate::catalog;
@@ -8,14 +9,24 @@ use crate::catalog;
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Print the schema of the report `roomtour run --report` writes instead.
-    #[arg(long)]
+    #[arg(long, conflicts_with_all = ["scenario", "test"])]
     pub report: bool,
+    /// Print the schema of scenario files (`run --nav mock --scenario`, `roomtour test`).
+    #[arg(long, conflicts_with = "test")]
+    pub scenario: bool,
+    /// Print the schema of test files (`roomtour test`).
+    #[arg(long)]
+    pub test: bool,
 }
 
 /// Runs `roomtour schema`.
 pub fn run(args: &Args) -> Result<(), CliError> {
     let schema = if args.report {
         crate::report::report_schema().to_value()
+    } else if args.scenario {
+        schemars::schema_for!(crate::scenario::ScenarioFile).to_value()
+    } else if args.test {
+        schemars::schema_for!(crate::testing::format::TestFile).to_value()
     } else {
         crate::schema::mission_schema(&catalog::standard())
     };
