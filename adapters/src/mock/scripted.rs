@@ -2,6 +2,7 @@
 
 use std::collections::VecDeque;
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
+use std::time::Duration;
 
 use async_trait::async_trait;
 use roomtour_core::action::{Action, ActionEnd, FeedbackSender};
@@ -37,7 +38,11 @@ struct Script<G, O, E> {
     /// Goals in flight: call index and the token that cancels them from outside.
     running: Vec<(usize, CancellationToken)>,
     on_success: Vec<SuccessHook<G, O>>,
+    /// How long a goal takes before its reply's own delay (none: no time).
+    duration: Option<DurationFn<G>>,
 }
+
+type DurationFn<G> = Arc<dyn Fn(&G) -> Duration + Send + Sync>;
 
 /// A scripted action: each goal gets the reply of the first rule that gives one
 /// ([`Self::on_goal`], [`Self::on_call`]), else the next queued reply ([`Self::push`]), else
@@ -73,6 +78,7 @@ where
                 calls: Vec::new(),
                 running: Vec::new(),
                 on_success: Vec::new(),
+                duration: None,
             }),
             clock,
             output: Box::new(output),
@@ -118,6 +124,12 @@ where
     /// and gives the reply, or `None` to leave the goal to the next rule.
     pub fn on_call(&self, rule: impl Fn(&G, usize) -> Option<Reply<O, E>> + Send + Sync + 'static) {
         self.lock().rules.push(Box::new(rule));
+    }
+
+    /// Every goal takes `duration(goal)` (e.g. its travel time) before its reply's own
+    /// delay; a goal that hangs hangs all the same.
+    pub fn set_duration(&self, duration: impl Fn(&G) -> Duration + Send + Sync + 'static) {
+        self.lock().duration = Some(Arc::new(duration));
     }
 
     /// Cancels every goal in flight (as the robot's own stack would); they end
@@ -177,6 +189,10 @@ where
             end: None,
         });
         script.running.push((index, stop.clone()));
+        let mut reply = reply;
+        if let Some(d) = &script.duration {
+            reply.delay += d(goal);
+        }
         (index, reply)
     }
 

@@ -30,6 +30,16 @@ pub struct ScenarioFile {
     /// Seed of the behaviours' random choices (default 0).
     #[serde(default)]
     pub seed: Option<u64>,
+    /// The mock robot drives at this speed, m/s: a navigation goal takes its straight-line
+    /// distance over it in simulated time (default: no time).
+    #[serde(default)]
+    pub speed_m_s: Option<f64>,
+    /// A tool change takes this long, simulated seconds (0).
+    #[serde(default)]
+    pub tool_change_s: Option<f64>,
+    /// Cleaning a spot takes this long, simulated seconds (0).
+    #[serde(default)]
+    pub clean_s: Option<f64>,
     /// The robot sees an object when it stops within this distance of it, metres (2.5).
     #[serde(default)]
     pub sight_m: Option<f64>,

@@ -153,7 +153,7 @@ fn merge(base: ScenarioFile, over: ScenarioFile) -> ScenarioFile {
         ($($f:ident),*) => { ScenarioFile { $($f: over.$f.or(base.$f)),* } };
     }
     pick!(
-        version, extends, description, map, start, seed, sight_m, clean_radius_m, wagon, markers,
+        version, extends, description, map, start, seed, speed_m_s, tool_change_s, clean_s, sight_m, clean_radius_m, wagon, markers,
         dirt, navigate, change_tool, clean, detector, map_fails, detections, interventions,
         max_sim_time_s
     )

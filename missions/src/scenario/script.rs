@@ -119,6 +119,19 @@ impl Scripted {
             purpose: None,
             labels: None,
         }));
+        if let Some(speed) = spec.speed_m_s {
+            let pose = Arc::clone(&mock.pose);
+            mock.navigator.set_duration(move |goal| {
+                let here = pose.current().unwrap_or_default();
+                Duration::from_secs_f64(here.distance(goal) / speed)
+            });
+        }
+        if let Some(s) = spec.tool_change_s {
+            mock.tools.set_duration(move |_| Duration::from_secs_f64(s));
+        }
+        if let Some(s) = spec.clean_s {
+            mock.cleaner.set_duration(move |_| Duration::from_secs_f64(s));
+        }
         if let Some(reason) = &spec.map_fails {
             mock.map.set_error(RobotError::Unavailable(reason.clone()));
         }

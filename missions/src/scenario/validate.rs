@@ -165,6 +165,9 @@ pub(crate) fn check(node: &Node, spec: &ScenarioFile, is_file: bool) -> Diagnost
     if let Some(start) = &spec.start {
         c.pose(&["start"], start);
     }
+    c.positive(&["speed_m_s"], spec.speed_m_s);
+    c.non_negative(&["tool_change_s"], spec.tool_change_s);
+    c.non_negative(&["clean_s"], spec.clean_s);
     c.positive(&["sight_m"], spec.sight_m);
     c.positive(&["clean_radius_m"], spec.clean_radius_m);
     c.positive(&["max_sim_time_s"], spec.max_sim_time_s);
