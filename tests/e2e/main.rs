@@ -6,6 +6,7 @@
 mod broken;
 mod missions;
 mod ros2_options;
+mod scenario;
 
 use std::path::PathBuf;
 use std::process::{Command, Output};
