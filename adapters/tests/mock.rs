@@ -237,3 +237,117 @@ async fn map_source_is_fed_by_the_test() {
     ));
     assert_eq!(mock.map.call_count(), 3);
 }
+
+#[tokio::test(start_paused = true)]
+async fn call_rules_see_the_index_and_may_decline() {
+    let mock = MockRobot::new(map());
+    // The second goal fails; the others fall through to the default.
+    mock.navigator
+        .on_call(|_, i| (i == 1).then(|| Reply::fail(NavError::Rejected("second".into()))));
+    assert!(matches!(
+        go(&mock, p(1.0, 1.0)).await,
+        ActionEnd::Succeeded(_)
+    ));
+    assert!(matches!(
+        go(&mock, p(1.0, 1.0)).await,
+        ActionEnd::Aborted(NavError::Rejected(_))
+    ));
+    assert!(matches!(
+        go(&mock, p(1.0, 1.0)).await,
+        ActionEnd::Succeeded(_)
+    ));
+}
+
+#[tokio::test(start_paused = true)]
+async fn goals_take_their_duration_and_can_be_canceled_from_outside() {
+    let mock = MockRobot::new(map());
+    mock.navigator
+        .set_duration(|g| Duration::from_secs_f64(g.x));
+    let start = tokio::time::Instant::now();
+    assert!(matches!(
+        go(&mock, p(1.5, 0.0)).await,
+        ActionEnd::Succeeded(_)
+    ));
+    assert_eq!(start.elapsed(), Duration::from_millis(1500));
+    mock.navigator.push(Reply::hang());
+    let nav = std::sync::Arc::clone(&mock.navigator);
+    let hung = tokio::spawn(async move {
+        nav.run(
+            p(0.0, 0.0),
+            FeedbackSender::discard(),
+            CancellationToken::new(),
+        )
+        .await
+    });
+    tokio::task::yield_now().await;
+    assert!(mock.navigator.is_running());
+    assert_eq!(mock.navigator.cancel_running(), 1);
+    assert_eq!(hung.await.unwrap(), ActionEnd::Canceled);
+    assert!(!mock.navigator.is_running());
+}
+
+#[tokio::test(start_paused = true)]
+async fn toggle_rules_fail_chosen_switches() {
+    let mock = MockRobot::new(map());
+    mock.detector
+        .on_toggle(|on, _| (!on).then(|| RobotError::Unavailable("stuck".into())));
+    assert!(mock.detector.set_enabled(true).await.is_ok());
+    assert!(mock.detector.set_enabled(false).await.is_err());
+    assert!(mock.detector.is_enabled());
+}
+
+#[tokio::test(start_paused = true)]
+async fn the_scene_is_seen_on_arrival_and_dirt_is_cleaned_away() {
+    use roomtour_adapters::mock::{MockScene, MockWagon, SceneObject};
+    let mut scene = MockScene::new(vec![
+        SceneObject::dirt("dirt", 1.0, 0.5),
+        SceneObject::marker("marker/wagon", p(1.8, 0.5), 0.5),
+    ]);
+    scene.sight_m = 1.0;
+    scene.wagon = Some(MockWagon {
+        x: 1.8,
+        y: 0.5,
+        tools: vec!["vacuum".into()],
+        reach_m: 0.5,
+    });
+    let scene = std::sync::Arc::new(scene);
+    let mock = MockRobot::new(map()).with_scene(scene.clone());
+    let mut rx = mock.detector.subscribe();
+    mock.detector.set_enabled(true).await.unwrap();
+    go(&mock, p(0.5, 0.5)).await;
+    let seen: Vec<String> = std::iter::from_fn(|| rx.try_recv().ok())
+        .map(|d| d.label)
+        .collect();
+    assert_eq!(seen, ["dirt"]);
+    let tool = |t: &str| {
+        mock.tools.run(
+            t.to_owned(),
+            FeedbackSender::discard(),
+            CancellationToken::new(),
+        )
+    };
+    assert!(matches!(
+        tool("vacuum").await,
+        ActionEnd::Aborted(ToolError::NotAtWagon { .. })
+    ));
+    go(&mock, p(1.5, 0.5)).await;
+    assert!(matches!(
+        tool("mop").await,
+        ActionEnd::Aborted(ToolError::UnknownTool(_))
+    ));
+    assert!(matches!(tool("vacuum").await, ActionEnd::Succeeded(_)));
+    let clean = mock
+        .cleaner
+        .run(
+            p(1.0, 0.5),
+            FeedbackSender::discard(),
+            CancellationToken::new(),
+        )
+        .await;
+    assert!(matches!(clean, ActionEnd::Succeeded(_)));
+    assert_eq!(
+        scene.objects().len(),
+        1,
+        "the dirt is gone, the marker stays"
+    );
+}

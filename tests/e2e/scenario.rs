@@ -41,7 +41,10 @@ fn the_shipped_tests_pass_with_full_transition_coverage() {
         serde_json::from_str(&std::fs::read_to_string(&coverage).unwrap()).unwrap();
     let missions = json["missions"].as_array().unwrap();
     // Every shipped mission is under test, and every transition of each was taken.
-    let mut names: Vec<&str> = missions.iter().map(|m| m["name"].as_str().unwrap()).collect();
+    let mut names: Vec<&str> = missions
+        .iter()
+        .map(|m| m["name"].as_str().unwrap())
+        .collect();
     names.sort_unstable();
     assert_eq!(
         names,
@@ -56,10 +59,18 @@ fn the_shipped_tests_pass_with_full_transition_coverage() {
     );
     for m in missions {
         for t in m["transitions"].as_array().unwrap() {
-            assert!(t["taken"].as_u64().unwrap() > 0, "{}: never taken: {t}", m["name"]);
+            assert!(
+                t["taken"].as_u64().unwrap() > 0,
+                "{}: never taken: {t}",
+                m["name"]
+            );
         }
         for s in m["states"].as_array().unwrap() {
-            assert!(s["entered"].as_u64().unwrap() > 0, "{}: never entered: {s}", m["name"]);
+            assert!(
+                s["entered"].as_u64().unwrap() > 0,
+                "{}: never entered: {s}",
+                m["name"]
+            );
         }
     }
     assert!(
@@ -100,7 +111,10 @@ fn a_wrong_expectation_fails_with_the_expected_and_the_actual() {
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(1), "{}", text(&out));
-    assert!(stdout.contains("ok    ") && stdout.contains(": right ("), "{stdout}");
+    assert!(
+        stdout.contains("ok    ") && stdout.contains(": right ("),
+        "{stdout}"
+    );
     for line in [
         "FAIL  ",
         "outcome: expected `failed`, got `succeeded`",
@@ -201,9 +215,14 @@ fn check_text(t: &str) {
 fn check_attributes(attrs: &str) {
     let mut s = attrs.trim();
     while !s.is_empty() {
-        let eq = s.find("=\"").unwrap_or_else(|| panic!("attribute without a quoted value: {s}"));
+        let eq = s
+            .find("=\"")
+            .unwrap_or_else(|| panic!("attribute without a quoted value: {s}"));
         let name = &s[..eq];
-        assert!(name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'), "{name}");
+        assert!(
+            name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'),
+            "{name}"
+        );
         let value_end = s[eq + 2..].find('"').expect("unterminated value") + eq + 2;
         check_text(&s[eq + 2..value_end]);
         s = s[value_end + 1..].trim_start();
@@ -229,9 +248,16 @@ fn broken_scenario_and_test_files_exit_2_with_a_located_field() {
     let out = roomtour().args(["test", &file]).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{}", text(&out));
-    let at = format!("{}:4:27: error: scenario: unknown field `repyl`", scenario.display());
+    let at = format!(
+        "{}:4:27: error: scenario: unknown field `repyl`",
+        scenario.display()
+    );
     assert!(err.contains(&at), "expected `{at}`\n{}", text(&out));
-    assert!(!String::from_utf8_lossy(&out.stdout).contains("passed"), "{}", text(&out));
+    assert!(
+        !String::from_utf8_lossy(&out.stdout).contains("passed"),
+        "{}",
+        text(&out)
+    );
 
     // A field that does not go with the action, inline in a test file.
     let file = test_file(
@@ -264,17 +290,34 @@ fn broken_scenario_and_test_files_exit_2_with_a_located_field() {
     let out = roomtour().args(["test", &file2]).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{}", text(&out));
-    let at = format!("{file2}:6:41: error: `expect.entered`: the mission has no state `CHANGE_TOLO`");
-    assert!(err.contains(&at) && err.contains("did you mean `CHANGE_TOOL`?"), "expected `{at}`\n{}", text(&out));
+    let at =
+        format!("{file2}:6:41: error: `expect.entered`: the mission has no state `CHANGE_TOLO`");
+    assert!(
+        err.contains(&at) && err.contains("did you mean `CHANGE_TOOL`?"),
+        "expected `{at}`\n{}",
+        text(&out)
+    );
 
     // `run --scenario` refuses the same broken scenario before anything runs.
     let out = roomtour()
-        .args(["run", "missions/inspect-rooms.yaml", "--nav", "mock", "--quiet", "--scenario"])
+        .args([
+            "run",
+            "missions/inspect-rooms.yaml",
+            "--nav",
+            "mock",
+            "--quiet",
+            "--scenario",
+        ])
         .arg(&scenario)
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2), "{}", text(&out));
-    assert!(String::from_utf8_lossy(&out.stderr).contains(":4:27: error: scenario: unknown field `repyl`"), "{}", text(&out));
+    assert!(
+        String::from_utf8_lossy(&out.stderr)
+            .contains(":4:27: error: scenario: unknown field `repyl`"),
+        "{}",
+        text(&out)
+    );
     let _ = repo;
 }
 
@@ -295,7 +338,14 @@ fn run_with_a_scenario_ends_as_the_scenario_makes_it() {
     )
     .unwrap();
     let out = roomtour()
-        .args(["run", "missions/clean-building.yaml", "--nav", "mock", "--quiet", "--scenario"])
+        .args([
+            "run",
+            "missions/clean-building.yaml",
+            "--nav",
+            "mock",
+            "--quiet",
+            "--scenario",
+        ])
         .arg(&scenario)
         .arg("--report")
         .arg(&report)
@@ -303,15 +353,30 @@ fn run_with_a_scenario_ends_as_the_scenario_makes_it() {
         .unwrap();
     assert_eq!(out.status.code(), Some(1), "{}", text(&out));
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(stdout.contains("return to the start: FAILED"), "{}", text(&out));
-    let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    assert!(
+        stdout.contains("return to the start: FAILED"),
+        "{}",
+        text(&out)
+    );
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
     assert_eq!(r["outcome"], "failed");
-    let cleaned = r["dirt"].as_array().unwrap().iter().filter(|d| d["status"] == "cleaned").count();
+    let cleaned = r["dirt"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|d| d["status"] == "cleaned")
+        .count();
     assert_eq!(cleaned, 2, "{r}");
 
     // The scenario's own map is used, and --scenario needs --nav mock.
     let out = roomtour()
-        .args(["run", "missions/clean-building.yaml", "--quiet", "--scenario"])
+        .args([
+            "run",
+            "missions/clean-building.yaml",
+            "--quiet",
+            "--scenario",
+        ])
         .arg(&scenario)
         .output()
         .unwrap();
@@ -322,7 +387,11 @@ fn run_with_a_scenario_ends_as_the_scenario_makes_it() {
 fn the_graph_draws_never_taken_transitions_dashed() {
     let dir = scratch("graph-coverage");
     let coverage = dir.join("coverage.json");
-    let file = test_file(&dir, "one.test.yaml", "  - name: ok\n    expect: {outcome: succeeded}\n");
+    let file = test_file(
+        &dir,
+        "one.test.yaml",
+        "  - name: ok\n    expect: {outcome: succeeded}\n",
+    );
     let out = roomtour()
         .args(["test", &file, "--quiet", "--coverage-out"])
         .arg(&coverage)
@@ -338,14 +407,29 @@ fn the_graph_draws_never_taken_transitions_dashed() {
     let dot = String::from_utf8_lossy(&out.stdout);
     let edge = |from: &str, label: &str| {
         dot.lines()
-            .find(|l| l.contains(&format!("\"CLEAN_BUILDING/{from}\" ->")) && l.contains(&format!("label=\"{label}\"")))
+            .find(|l| {
+                l.contains(&format!("\"CLEAN_BUILDING/{from}\" ->"))
+                    && l.contains(&format!("label=\"{label}\""))
+            })
             .unwrap_or_else(|| panic!("no edge {from} {label}:\n{dot}"))
             .to_owned()
     };
-    assert!(edge("CHANGE_TOOL", "aborted").contains("style=dashed"), "{dot}");
-    assert!(!edge("CHANGE_TOOL", "succeeded").contains("dashed"), "{dot}");
+    assert!(
+        edge("CHANGE_TOOL", "aborted").contains("style=dashed"),
+        "{dot}"
+    );
+    assert!(
+        !edge("CHANGE_TOOL", "succeeded").contains("dashed"),
+        "{dot}"
+    );
     let out = roomtour()
-        .args(["graph", "missions/clean-building.yaml", "--format", "mermaid", "--coverage"])
+        .args([
+            "graph",
+            "missions/clean-building.yaml",
+            "--format",
+            "mermaid",
+            "--coverage",
+        ])
         .arg(&coverage)
         .output()
         .unwrap();

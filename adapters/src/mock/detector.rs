@@ -86,7 +86,10 @@ impl MockDetector {
 
     /// A rule for every `set_enabled(on)` call: given `on` and the 0-based index of the call
     /// (failed calls count), the error to fail with, or `None`. Queued failures come first.
-    pub fn on_toggle(&self, rule: impl Fn(bool, usize) -> Option<RobotError> + Send + Sync + 'static) {
+    pub fn on_toggle(
+        &self,
+        rule: impl Fn(bool, usize) -> Option<RobotError> + Send + Sync + 'static,
+    ) {
         self.lock().rules.push(Box::new(rule));
     }
 }

@@ -76,7 +76,13 @@ pub fn map_detection(label: &str, pose: Pose2D, z: f64, stamp: f64) -> Detection
 
 /// A detection of `label` at `offset` in the robot's frame (`base_link`) while the robot is at
 /// `robot`: the chain to the map is the robot's pose.
-pub fn robot_detection(label: &str, offset: Pose2D, z: f64, robot: Pose2D, stamp: f64) -> Detection {
+pub fn robot_detection(
+    label: &str,
+    offset: Pose2D,
+    z: f64,
+    robot: Pose2D,
+    stamp: f64,
+) -> Detection {
     let mut d = map_detection(label, offset, z, stamp);
     d.frame_id = "base_link".into();
     d.to_map = vec![Isometry3::from_parts(

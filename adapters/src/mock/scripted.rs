@@ -109,11 +109,8 @@ where
     }
 
     /// Every goal matching `matches` gets `reply` (rules are tried in the order added).
-    pub fn on_goal(
-        &self,
-        matches: impl Fn(&G) -> bool + Send + Sync + 'static,
-        reply: Reply<O, E>,
-    ) where
+    pub fn on_goal(&self, matches: impl Fn(&G) -> bool + Send + Sync + 'static, reply: Reply<O, E>)
+    where
         O: Send + Sync + 'static,
         E: Send + Sync + 'static,
     {

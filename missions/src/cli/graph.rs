@@ -79,11 +79,12 @@ fn read_coverage(path: &Path, mission: &Path, name: &str) -> Result<MissionCover
             path.display()
         ))
     })?;
-    let same_file = |c: &MissionCoverage| {
-        match (Path::new(&c.mission).canonicalize(), mission.canonicalize()) {
-            (Ok(a), Ok(b)) => a == b,
-            _ => false,
-        }
+    let same_file = |c: &MissionCoverage| match (
+        Path::new(&c.mission).canonicalize(),
+        mission.canonicalize(),
+    ) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
     };
     let found = file
         .missions

@@ -24,9 +24,9 @@ use crate::build::BuiltMission;
 use crate::catalog;
 use crate::journal::{Journal, Recovered};
 use crate::load::load;
+use crate::report::{DirtStatus, FOUND_RADIUS_M, Report, RoomStatus, SimReport, count_found};
 use crate::scenario::Scenario;
 use crate::scenario::script::Scripted;
-use crate::report::{DirtStatus, FOUND_RADIUS_M, Report, RoomStatus, SimReport, count_found};
 
 /// The built-in default building (map) shipped with roomtour.
 pub const DEFAULT_MAP: &str = "default-building.yaml (built in)";
@@ -185,10 +185,15 @@ pub fn prepare_with(
             for p in d.iter() {
                 eprintln!("{p}");
             }
-            CliError::Input(format!("{}: invalid scenario; nothing was run", path.display()))
+            CliError::Input(format!(
+                "{}: invalid scenario; nothing was run",
+                path.display()
+            ))
         })?),
         (Some(_), _) => {
-            return Err(CliError::Input("--scenario scripts the mock: use it with --nav mock".into()));
+            return Err(CliError::Input(
+                "--scenario scripts the mock: use it with --nav mock".into(),
+            ));
         }
         (None, _) => None,
     };

@@ -87,13 +87,22 @@ pub fn run(args: &Args) -> Result<(), CliError> {
                     );
                     (failures, details, r.wall_time_s, line)
                 }
-                Err(e) => (vec![format!("run: {e}")], String::new(), 0.0, "did not run".into()),
+                Err(e) => (
+                    vec![format!("run: {e}")],
+                    String::new(),
+                    0.0,
+                    "did not run".into(),
+                ),
             };
             let ok = failures.is_empty();
             if ok {
                 passed += 1;
                 if !args.quiet {
-                    println!("ok    {file}: {} ({line}; {:.0} ms)", case.name, time_s * 1000.0);
+                    println!(
+                        "ok    {file}: {} ({line}; {:.0} ms)",
+                        case.name,
+                        time_s * 1000.0
+                    );
                 }
             } else {
                 failed += 1;

@@ -96,7 +96,10 @@ pub fn parse_file(path: &Path) -> Result<Node, Diagnostics> {
     yaml::parse(&text, &name).map_err(one)
 }
 
-fn read_file(path: &Path, depth: usize) -> Result<(ScenarioFile, Option<OccupancyGrid>), Diagnostics> {
+fn read_file(
+    path: &Path,
+    depth: usize,
+) -> Result<(ScenarioFile, Option<OccupancyGrid>), Diagnostics> {
     let node = parse_file(path)?;
     let dir = path.parent().unwrap_or(Path::new("."));
     read_node(&node, dir, true, depth)
@@ -115,7 +118,8 @@ fn read_node(
         ))
     })?;
     let mut problems = validate::check(node, &spec, is_file);
-    let map = match &spec.map {
+    // A map whose fields are wrong is not built (its error would repeat theirs).
+    let map = match spec.map.as_ref().filter(|_| problems.is_empty()) {
         Some(m) => match make_map(node, m, dir) {
             Ok(grid) => Some(grid),
             Err(d) => {
@@ -141,7 +145,10 @@ fn read_node(
     }
     let base_path = dir.join(&base);
     let (base_spec, base_map) = read_file(&base_path, depth + 1).map_err(|mut d| {
-        d.push(Diagnostic::new(at, format!("in the scenario `{base}` this one extends")));
+        d.push(Diagnostic::new(
+            at,
+            format!("in the scenario `{base}` this one extends"),
+        ));
         d
     })?;
     Ok((merge(base_spec, spec), map.or(base_map)))
@@ -153,8 +160,27 @@ fn merge(base: ScenarioFile, over: ScenarioFile) -> ScenarioFile {
         ($($f:ident),*) => { ScenarioFile { $($f: over.$f.or(base.$f)),* } };
     }
     pick!(
-        version, extends, description, map, start, seed, speed_m_s, tool_change_s, clean_s, sight_m, clean_radius_m, wagon, markers,
-        dirt, navigate, change_tool, clean, detector, map_fails, detections, interventions,
+        version,
+        extends,
+        description,
+        map,
+        start,
+        seed,
+        speed_m_s,
+        tool_change_s,
+        clean_s,
+        sight_m,
+        clean_radius_m,
+        wagon,
+        markers,
+        dirt,
+        navigate,
+        change_tool,
+        clean,
+        detector,
+        map_fails,
+        detections,
+        interventions,
         max_sim_time_s
     )
 }
@@ -205,9 +231,10 @@ mod tests {
 
     #[test]
     fn inline_grid_and_start() {
-        let s = inline("map: {rows: ['####', '#..#', '####'], resolution: 0.5}\nstart: [1, 0.75]\n")
-            .unwrap();
-        let map = s.map.unwrap();
+        let s =
+            inline("map: {rows: ['####', '#..#', '####'], resolution: 0.5}\nstart: [1, 0.75]\n")
+                .unwrap();
+        let map = s.map.clone().unwrap();
         assert_eq!((map.width(), map.height()), (4, 3));
         assert!(map.is_free(1, 1) && !map.is_free(0, 0));
         assert_eq!(s.start(), Pose2D::new(1.0, 0.75, 0.0));
@@ -217,7 +244,7 @@ mod tests {
     fn bad_fields_are_located() {
         let e = inline("navigate:\n  - {purpose: inspektion}\n").unwrap_err();
         let d = &e.0[0];
-        assert_eq!((d.loc.line, d.loc.column), (2, 16), "{d}");
+        assert_eq!((d.loc.line, d.loc.column), (2, 15), "{d}");
         let e = inline("change_tool:\n  - {purpose: inspection, reply: fail}\n").unwrap_err();
         assert_eq!(e.0[0].loc.line, 2, "{}", e.0[0]);
         assert!(e.0[0].message.contains("purpose"), "{}", e.0[0]);
@@ -234,7 +261,11 @@ mod tests {
             "version: 1\nstart: [1, 2]\nseed: 4\nnavigate: [{reply: fail}]\n",
         )
         .unwrap();
-        std::fs::write(dir.join("case.yaml"), "version: 1\nextends: base.yaml\nseed: 5\n").unwrap();
+        std::fs::write(
+            dir.join("case.yaml"),
+            "version: 1\nextends: base.yaml\nseed: 5\n",
+        )
+        .unwrap();
         let s = load(&dir.join("case.yaml")).unwrap();
         assert_eq!(s.spec.seed, Some(5));
         assert_eq!(s.start(), Pose2D::new(1.0, 2.0, 0.0));

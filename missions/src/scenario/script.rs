@@ -78,7 +78,9 @@ fn counted(rule: &Rule, index: usize, used: &AtomicUsize, matched: bool) -> bool
     }
     match rule.times {
         Some(limit) => used
-            .fetch_update(Ordering::Relaxed, Ordering::Relaxed, |n| (n < limit).then_some(n + 1))
+            .fetch_update(Ordering::Relaxed, Ordering::Relaxed, |n| {
+                (n < limit).then_some(n + 1)
+            })
             .is_ok(),
         None => true,
     }
@@ -88,7 +90,9 @@ fn reply<O, E>(rule: &Rule, error: impl FnOnce(String) -> E) -> Reply<O, E> {
     let r = match rule.reply {
         ReplyKind::Succeed => Reply::succeed(),
         ReplyKind::Fail => Reply::fail(error(
-            rule.reason.clone().unwrap_or_else(|| SCRIPTED_FAILURE.into()),
+            rule.reason
+                .clone()
+                .unwrap_or_else(|| SCRIPTED_FAILURE.into()),
         )),
         ReplyKind::Hang => Reply::hang(),
     };
@@ -101,8 +105,14 @@ fn nav_error(rule: &Rule, goal: &Pose2D, reason: String) -> NavError {
             code: rule.code.unwrap_or(1),
             message: reason,
         },
-        NavFailure::Unreachable => NavError::Unreachable { x: goal.x, y: goal.y },
-        NavFailure::Blocked => NavError::GoalBlocked { x: goal.x, y: goal.y },
+        NavFailure::Unreachable => NavError::Unreachable {
+            x: goal.x,
+            y: goal.y,
+        },
+        NavFailure::Blocked => NavError::GoalBlocked {
+            x: goal.x,
+            y: goal.y,
+        },
         NavFailure::Rejected => NavError::Rejected(reason),
         NavFailure::ServerLost => NavError::ServerLost(reason),
     }
@@ -130,7 +140,8 @@ impl Scripted {
             mock.tools.set_duration(move |_| Duration::from_secs_f64(s));
         }
         if let Some(s) = spec.clean_s {
-            mock.cleaner.set_duration(move |_| Duration::from_secs_f64(s));
+            mock.cleaner
+                .set_duration(move |_| Duration::from_secs_f64(s));
         }
         if let Some(reason) = &spec.map_fails {
             mock.map.set_error(RobotError::Unavailable(reason.clone()));
@@ -142,7 +153,9 @@ impl Scripted {
                 let mut t = lock(&tracker);
                 t.update();
                 let matched = rule.purpose.is_none_or(|p| t.purpose == Some(p))
-                    && rule.room.is_none_or(|r| t.room_at(goal.x, goal.y) == Some(r))
+                    && rule
+                        .room
+                        .is_none_or(|r| t.room_at(goal.x, goal.y) == Some(r))
                     && rule.region.is_none_or(|g| g.contains(goal.x, goal.y));
                 drop(t);
                 counted(&rule, index, &used, matched)
@@ -162,7 +175,9 @@ impl Scripted {
             mock.cleaner.on_call(move |goal, index| {
                 let mut t = lock(&tracker);
                 t.update();
-                let matched = rule.room.is_none_or(|r| t.room_at(goal.x, goal.y) == Some(r))
+                let matched = rule
+                    .room
+                    .is_none_or(|r| t.room_at(goal.x, goal.y) == Some(r))
                     && rule.region.is_none_or(|g| g.contains(goal.x, goal.y));
                 drop(t);
                 counted(&rule, index, &used, matched).then(|| reply(&rule, CleanError::Failed))
@@ -174,17 +189,21 @@ impl Scripted {
                 let matched = rule.switch.is_none_or(|s| (s == Switch::On) == on)
                     && rule.call.is_none_or(|n| n == index + 1);
                 let allowed = match rule.times {
-                    Some(limit) => matched
-                        && used
-                            .fetch_update(Ordering::Relaxed, Ordering::Relaxed, |n| {
-                                (n < limit).then_some(n + 1)
-                            })
-                            .is_ok(),
+                    Some(limit) => {
+                        matched
+                            && used
+                                .fetch_update(Ordering::Relaxed, Ordering::Relaxed, |n| {
+                                    (n < limit).then_some(n + 1)
+                                })
+                                .is_ok()
+                    }
                     None => matched,
                 };
                 allowed.then(|| {
                     RobotError::Unavailable(
-                        rule.reason.clone().unwrap_or_else(|| SCRIPTED_FAILURE.into()),
+                        rule.reason
+                            .clone()
+                            .unwrap_or_else(|| SCRIPTED_FAILURE.into()),
                     )
                 })
             });
@@ -290,7 +309,11 @@ fn scene(scenario: &Scenario) -> MockScene {
     );
     let mut wagon = None;
     if let Some(w) = &spec.wagon {
-        objects.push(SceneObject::marker(&w.marker, Pose2D::new(w.x, w.y, w.yaw), 0.5));
+        objects.push(SceneObject::marker(
+            &w.marker,
+            Pose2D::new(w.x, w.y, w.yaw),
+            0.5,
+        ));
         wagon = Some(MockWagon {
             x: w.x,
             y: w.y,
@@ -335,7 +358,8 @@ fn install_injections(scenario: &Scenario, mock: &MockRobot) {
         mock.navigator.add_on_success(move |_, reached: &Pose2D| {
             let mut fired = lock(&fired);
             for (i, (inj, [x, y])) in near.iter().enumerate() {
-                let close = (reached.x - x).hypot(reached.y - y) <= inj.within_m.unwrap_or(DEFAULT_NEAR_M);
+                let close =
+                    (reached.x - x).hypot(reached.y - y) <= inj.within_m.unwrap_or(DEFAULT_NEAR_M);
                 if close
                     && (inj.repeat || !fired[i])
                     && detector.emit(injected(inj, *reached, clock.now()))
@@ -364,7 +388,10 @@ mod tests {
     #[test]
     fn state_paths_match_by_suffix() {
         assert!(path_ends_with("CLEAN_BUILDING/CLEAN_DIRT/CLEAN", "CLEAN"));
-        assert!(path_ends_with("CLEAN_BUILDING/CLEAN_DIRT/CLEAN", "CLEAN_DIRT/CLEAN"));
+        assert!(path_ends_with(
+            "CLEAN_BUILDING/CLEAN_DIRT/CLEAN",
+            "CLEAN_DIRT/CLEAN"
+        ));
         assert!(!path_ends_with("CLEAN_BUILDING/CLEAN_DIRT", "CLEAN"));
         assert!(!path_ends_with("A/UNCLEAN", "CLEAN"));
     }

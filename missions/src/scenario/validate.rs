@@ -38,7 +38,10 @@ impl Checker<'_> {
         if let Some(v) = value
             && !(v.is_finite() && v > 0.0)
         {
-            self.fail(path, format!("`{}`: expected a number > 0, found {v}", path.join(".")));
+            self.fail(
+                path,
+                format!("`{}`: expected a number > 0, found {v}", path.join(".")),
+            );
         }
     }
 
@@ -46,7 +49,10 @@ impl Checker<'_> {
         if let Some(v) = value
             && !(v.is_finite() && v >= 0.0)
         {
-            self.fail(path, format!("`{}`: expected a number ≥ 0, found {v}", path.join(".")));
+            self.fail(
+                path,
+                format!("`{}`: expected a number ≥ 0, found {v}", path.join(".")),
+            );
         }
     }
 
@@ -60,7 +66,10 @@ impl Checker<'_> {
         if !(2..=3).contains(&pose.len()) || pose.iter().any(|v| !v.is_finite()) {
             self.fail(
                 path,
-                format!("`{}`: expected [x, y] or [x, y, yaw] (finite numbers)", path.join(".")),
+                format!(
+                    "`{}`: expected [x, y] or [x, y, yaw] (finite numbers)",
+                    path.join(".")
+                ),
             );
         }
     }
@@ -78,9 +87,21 @@ impl Checker<'_> {
                 })
             };
             let checks = [
-                (r.purpose.is_some(), "purpose", only("purpose", &["navigate"])),
-                (r.room.is_some(), "room", only("room", &["navigate", "clean"])),
-                (r.region.is_some(), "region", only("region", &["navigate", "clean"])),
+                (
+                    r.purpose.is_some(),
+                    "purpose",
+                    only("purpose", &["navigate"]),
+                ),
+                (
+                    r.room.is_some(),
+                    "room",
+                    only("room", &["navigate", "clean"]),
+                ),
+                (
+                    r.region.is_some(),
+                    "region",
+                    only("region", &["navigate", "clean"]),
+                ),
                 (r.tool.is_some(), "tool", only("tool", &["change_tool"])),
                 (r.error.is_some(), "error", only("error", &["navigate"])),
                 (r.code.is_some(), "code", only("code", &["navigate"])),
@@ -128,7 +149,9 @@ pub(crate) fn check(node: &Node, spec: &ScenarioFile, is_file: bool) -> Diagnost
     }
     if let Some(map) = &spec.map {
         match (&map.file, &map.rows) {
-            (Some(_), Some(_)) => c.fail(&["map", "rows"], "`map`: give `file` or `rows`, not both"),
+            (Some(_), Some(_)) => {
+                c.fail(&["map", "rows"], "`map`: give `file` or `rows`, not both")
+            }
             (None, None) => c.fail(&["map"], "`map`: expected `file: PATH` or `rows: [...]`"),
             (Some(_), None) => {
                 if map.resolution.is_some() || map.origin.is_some() {
@@ -141,7 +164,10 @@ pub(crate) fn check(node: &Node, spec: &ScenarioFile, is_file: bool) -> Diagnost
             (None, Some(rows)) => {
                 let width = rows.first().map_or(0, |r| r.chars().count());
                 if width == 0 {
-                    c.fail(&["map", "rows"], "`map.rows`: expected rows of at least one cell");
+                    c.fail(
+                        &["map", "rows"],
+                        "`map.rows`: expected rows of at least one cell",
+                    );
                 }
                 for (i, row) in rows.iter().enumerate() {
                     let n = row.chars().count();
@@ -154,7 +180,10 @@ pub(crate) fn check(node: &Node, spec: &ScenarioFile, is_file: bool) -> Diagnost
                     if let Some(bad) = row.chars().find(|ch| !matches!(ch, '#' | '.' | ' ' | '?')) {
                         c.fail(
                             &["map", "rows", &i.to_string()],
-                            format!("`map.rows`: `{bad}` in row {}: expected `#`, `.`, ` ` or `?`", i + 1),
+                            format!(
+                                "`map.rows`: `{bad}` in row {}: expected `#`, `.`, ` ` or `?`",
+                                i + 1
+                            ),
                         );
                     }
                 }
@@ -192,7 +221,10 @@ pub(crate) fn check(node: &Node, spec: &ScenarioFile, is_file: bool) -> Diagnost
         let i = i.to_string();
         c.pose(&["detections", &i, "pose"], &d.pose);
         match (d.near.is_some(), d.at_s.is_some()) {
-            (true, true) => c.fail(&["detections", &i, "at_s"], "a detection has `near` or `at_s`, not both"),
+            (true, true) => c.fail(
+                &["detections", &i, "at_s"],
+                "a detection has `near` or `at_s`, not both",
+            ),
             (false, false) => c.fail(
                 &["detections", &i],
                 "a detection needs a condition: `near: [x, y]` (with `within_m`) or `at_s: T`",
@@ -205,7 +237,10 @@ pub(crate) fn check(node: &Node, spec: &ScenarioFile, is_file: bool) -> Diagnost
         c.positive(&["detections", &i, "within_m"], d.within_m);
         c.non_negative(&["detections", &i, "at_s"], d.at_s);
         if d.repeat && d.at_s.is_some() {
-            c.fail(&["detections", &i, "repeat"], "`repeat` needs `near` (a time comes once)");
+            c.fail(
+                &["detections", &i, "repeat"],
+                "`repeat` needs `near` (a time comes once)",
+            );
         }
     }
     for (i, v) in spec.interventions.iter().flatten().enumerate() {
@@ -218,7 +253,10 @@ pub(crate) fn check(node: &Node, spec: &ScenarioFile, is_file: bool) -> Diagnost
             );
         }
         if v.nth.is_some() && v.at_s.is_some() {
-            c.fail(&["interventions", &i, "nth"], "`nth` is for `on_enter` and `on_event`");
+            c.fail(
+                &["interventions", &i, "nth"],
+                "`nth` is for `on_enter` and `on_event`",
+            );
         }
         c.count(&["interventions", &i, "nth"], v.nth);
         c.non_negative(&["interventions", &i, "at_s"], v.at_s);

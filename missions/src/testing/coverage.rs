@@ -179,7 +179,12 @@ impl MissionCoverage {
             .iter()
             .map(|t| {
                 (
-                    format!("{} --{}--> {}", join(&t.container, &t.from), t.outcome, t.to),
+                    format!(
+                        "{} --{}--> {}",
+                        join(&t.container, &t.from),
+                        t.outcome,
+                        t.to
+                    ),
                     if t.taken == 0 {
                         "NEVER".to_owned()
                     } else {
@@ -188,7 +193,11 @@ impl MissionCoverage {
                 )
             })
             .collect();
-        let width = rows.iter().map(|(l, _)| l.chars().count()).max().unwrap_or(0);
+        let width = rows
+            .iter()
+            .map(|(l, _)| l.chars().count())
+            .max()
+            .unwrap_or(0);
         let _ = writeln!(out, "  {:<width$}  taken", "transition");
         for (l, n) in rows {
             let _ = writeln!(out, "  {l:<width$}  {n:>5}");
@@ -241,7 +250,12 @@ mod tests {
         };
         c.record(&[
             ev("M/A", EventKind::Enter),
-            ev("M/A", EventKind::Outcome { outcome: Outcome::from("ok") }),
+            ev(
+                "M/A",
+                EventKind::Outcome {
+                    outcome: Outcome::from("ok"),
+                },
+            ),
         ]);
         assert_eq!(c.transitions_covered(), (1, 2));
         assert_eq!(c.states_covered(), (1, 1));

@@ -101,7 +101,9 @@ pub fn check(expect: &Expect, run: &CaseRun, root: &str) -> Vec<String> {
     for (key, want) in expect.userdata.iter().flatten() {
         match run.userdata.get(key) {
             Some(got) => subset(want, got, &format!("userdata.{key}"), &mut out),
-            None => out.push(format!("userdata.{key}: expected {want}, but the key is not set")),
+            None => out.push(format!(
+                "userdata.{key}: expected {want}, but the key is not set"
+            )),
         }
     }
     if let Some(r) = &expect.report {
@@ -109,7 +111,10 @@ pub fn check(expect: &Expect, run: &CaseRun, root: &str) -> Vec<String> {
         if let Some(n) = r.room_count
             && n != rooms.len()
         {
-            out.push(format!("report.room_count: expected {n}, got {}", rooms.len()));
+            out.push(format!(
+                "report.room_count: expected {n}, got {}",
+                rooms.len()
+            ));
         }
         for (id, want) in r.rooms.iter().flatten() {
             match rooms.iter().find(|x| x.id == *id) {
@@ -122,7 +127,11 @@ pub fn check(expect: &Expect, run: &CaseRun, root: &str) -> Vec<String> {
                 None => out.push(format!(
                     "report.rooms.{id}: expected `{}`, but there is no room {id} (rooms: {})",
                     want.as_str(),
-                    rooms.iter().map(|x| x.id.to_string()).collect::<Vec<_>>().join(", ")
+                    rooms
+                        .iter()
+                        .map(|x| x.id.to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 )),
             }
         }
@@ -203,7 +212,11 @@ fn subset(want: &Value, got: &Value, at: &str, out: &mut Vec<String>) {
         }
         (Value::Array(w), Value::Array(g)) => {
             if w.len() != g.len() {
-                out.push(format!("{at}: expected {} items, got {}: {got}", w.len(), g.len()));
+                out.push(format!(
+                    "{at}: expected {} items, got {}: {got}",
+                    w.len(),
+                    g.len()
+                ));
                 return;
             }
             for (i, (wv, gv)) in w.iter().zip(g).enumerate() {
@@ -211,7 +224,10 @@ fn subset(want: &Value, got: &Value, at: &str, out: &mut Vec<String>) {
             }
         }
         (Value::Number(w), Value::Number(g)) => {
-            let (w, g) = (w.as_f64().unwrap_or(f64::NAN), g.as_f64().unwrap_or(f64::NAN));
+            let (w, g) = (
+                w.as_f64().unwrap_or(f64::NAN),
+                g.as_f64().unwrap_or(f64::NAN),
+            );
             if (w - g).abs() > 1e-9 * w.abs().max(1.0) {
                 out.push(format!("{at}: expected {w}, got {g}"));
             }
@@ -263,11 +279,17 @@ mod tests {
 
     #[test]
     fn order_is_a_subsequence() {
-        let enters: Vec<String> = ["A", "B/C", "A", "D"].iter().map(|s| s.to_string()).collect();
+        let enters: Vec<String> = ["A", "B/C", "A", "D"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
         let mut out = Vec::new();
         check_order(&["A".into(), "C".into(), "D".into()], &enters, &mut out);
         assert!(out.is_empty(), "{out:?}");
         check_order(&["D".into(), "C".into()], &enters, &mut out);
-        assert_eq!(out, ["entered: expected `C` after `D`, but it was entered only before"]);
+        assert_eq!(
+            out,
+            ["entered: expected `C` after `D`, but it was entered only before"]
+        );
     }
 }

@@ -80,7 +80,11 @@ pub fn load(path: &Path) -> Result<LoadedTest, Diagnostics> {
         Err(d) => {
             problems.push(Diagnostic::new(
                 at(&["mission"]),
-                format!("`mission`: `{}` does not load ({} problems, run `roomtour check` on it)", mission.display(), d.len()),
+                format!(
+                    "`mission`: `{}` does not load ({} problems, run `roomtour check` on it)",
+                    mission.display(),
+                    d.len()
+                ),
             ));
             problems.0.extend(d.0);
             problems.sort();
@@ -88,7 +92,10 @@ pub fn load(path: &Path) -> Result<LoadedTest, Diagnostics> {
         }
     };
     if file.cases.is_empty() {
-        problems.push(Diagnostic::new(at(&["cases"]), "`cases`: expected at least one case"));
+        problems.push(Diagnostic::new(
+            at(&["cases"]),
+            "`cases`: expected at least one case",
+        ));
     }
     let default_scenario = match node.get("scenario") {
         Some(n) => match read_scenario(n, dir) {
@@ -108,7 +115,10 @@ pub fn load(path: &Path) -> Result<LoadedTest, Diagnostics> {
         if !names.insert(case.name.clone()) {
             problems.push(Diagnostic::new(
                 at(&["cases", &idx, "name"]),
-                format!("`name`: a case named `{}` comes earlier in the file", case.name),
+                format!(
+                    "`name`: a case named `{}` comes earlier in the file",
+                    case.name
+                ),
             ));
         }
         check_states(&node, &idx, &case.expect, &structure, &mut problems);
@@ -131,7 +141,10 @@ pub fn load(path: &Path) -> Result<LoadedTest, Diagnostics> {
             if default_scenario.is_none() && node.get("scenario").is_none() {
                 problems.push(Diagnostic::new(
                     case_loc,
-                    format!("case `{}`: no `scenario` (and the file gives none)", case.name),
+                    format!(
+                        "case `{}`: no `scenario` (and the file gives none)",
+                        case.name
+                    ),
                 ));
             }
             continue;
@@ -139,7 +152,10 @@ pub fn load(path: &Path) -> Result<LoadedTest, Diagnostics> {
         let Some(map) = scenario.map.clone() else {
             problems.push(Diagnostic::new(
                 case_loc,
-                format!("case `{}`: its scenario ({}) gives no `map`", case.name, scenario.origin),
+                format!(
+                    "case `{}`: its scenario ({}) gives no `map`",
+                    case.name, scenario.origin
+                ),
             ));
             continue;
         };
@@ -167,7 +183,10 @@ pub fn load(path: &Path) -> Result<LoadedTest, Diagnostics> {
 fn read_scenario(node: &Node, dir: &Path) -> Result<Scenario, Diagnostics> {
     match node.as_str() {
         Some(file) => scenario::load(&dir.join(file)).map_err(|mut d| {
-            d.push(Diagnostic::new(node.loc.clone(), format!("in the scenario `{file}` named here")));
+            d.push(Diagnostic::new(
+                node.loc.clone(),
+                format!("in the scenario `{file}` named here"),
+            ));
             d
         }),
         None => Scenario::from_node(node, dir),
@@ -208,7 +227,10 @@ fn check_states(
     ];
     for (field, list) in lists {
         for (j, name) in list.iter().flatten().enumerate() {
-            if paths.iter().any(|p| scenario::script::path_ends_with(p, name)) {
+            if paths
+                .iter()
+                .any(|p| scenario::script::path_ends_with(p, name))
+            {
                 continue;
             }
             let names: Vec<&str> = paths.iter().map(String::as_str).collect();

@@ -120,10 +120,14 @@ async fn run_async(mission_path: &Path, case: &LoadedCase) -> Result<CaseRun, Ru
         .await
         .map_err(|e| RunError::Mission(format!("event recorder: {e}")))?;
     if let Some(n) = runaway_at {
-        stopped = Some(format!("preempted by the test runner after {n} events (a loop that never waits?)"));
+        stopped = Some(format!(
+            "preempted by the test runner after {n} events (a loop that never waits?)"
+        ));
     }
     if lost > 0 {
-        stopped.get_or_insert(format!("{lost} events were lost; state checks may be wrong"));
+        stopped.get_or_insert(format!(
+            "{lost} events were lost; state checks may be wrong"
+        ));
     }
     let (outcome, outcome_reason) = match &finished.outcome {
         Ok(o) => (o.to_string(), None),
