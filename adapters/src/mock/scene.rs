@@ -184,6 +184,12 @@ impl super::MockRobot {
     /// away from the wagon (or for a tool it lacks) fail. Rules scripted on the tool changer
     /// before this call are tried first.
     pub fn with_scene(self, scene: Arc<MockScene>) -> Self {
+        self.add_scene(scene);
+        self
+    }
+
+    /// [`Self::with_scene`] on a robot already shared.
+    pub fn add_scene(&self, scene: Arc<MockScene>) {
         let seen = Arc::clone(&scene);
         let detector: Arc<MockDetector> = Arc::clone(&self.detector);
         let clock: Arc<dyn Clock> = self.clock.clone();
@@ -204,7 +210,6 @@ impl super::MockRobot {
                 wagon.refuse(tool, here).map(Reply::fail)
             });
         }
-        self
     }
 }
 

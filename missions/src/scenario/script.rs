@@ -209,7 +209,7 @@ impl Scripted {
             });
         }
         // The scene comes after the rules: scripted tool changes answer before the wagon.
-        let _ = mock.clone().with_scene(Arc::new(scene(scenario)));
+        mock.add_scene(Arc::new(scene(scenario)));
         install_injections(scenario, mock);
         Self {
             mock: mock.clone(),
