@@ -27,4 +27,5 @@ pub mod scenario;
 pub mod schema;
 pub mod testing;
 pub mod viewer;
+pub mod wagon;
 pub mod yaml;

@@ -18,6 +18,9 @@ use serde::{Deserialize, Serialize};
 pub struct Report {
     /// The mission's final outcome (`preempted` when stopped, `error` when a state failed).
     pub outcome: String,
+    /// Why the mission ended other than `succeeded`: the state that aborted (or failed, or was
+    /// preempted) and why, e.g. `CHANGE_TOOL: no tool wagon: ...`; `null` when it succeeded.
+    pub outcome_reason: Option<String>,
     /// Every room of the segmentation, in plan order.
     pub rooms: Vec<RoomReport>,
     /// Every dirt spot the mission knows of (found by detection).
@@ -81,10 +84,11 @@ impl RoomStatus {
 }
 
 impl Report {
-    /// The report of a mission that ended with `outcome`, from its final `userdata` (the
-    /// `rooms` and `dirt` ledgers; missing ones are empty).
+    /// The report of a mission that ended with `outcome` (for `reason`), from its final
+    /// `userdata` (the `rooms` and `dirt` ledgers; missing ones are empty).
     pub fn from_userdata(
         outcome: &str,
+        reason: Option<String>,
         userdata: &roomtour_core::Userdata,
         sim: Option<SimReport>,
         wall_time_s: f64,
@@ -100,6 +104,7 @@ impl Report {
             .unwrap_or_default();
         Report {
             outcome: outcome.to_string(),
+            outcome_reason: reason,
             rooms: rooms
                 .rooms
                 .iter()
@@ -126,6 +131,26 @@ impl Report {
             sim,
             wall_time_s,
         }
+    }
+}
+
+/// Why a mission ended other than `succeeded` (`None` when it succeeded): the latest state
+/// that aborted, failed or was preempted, and its reason.
+pub fn outcome_reason(
+    finished: &roomtour_core::Finished<roomtour_core::StateMachine>,
+) -> Option<String> {
+    match &finished.outcome {
+        Ok(o) if o.as_str() == "succeeded" => None,
+        Ok(o) => Some(match &finished.failure {
+            Some(f) => f.to_string(),
+            None => format!("the mission's machine ended `{o}`"),
+        }),
+        Err(e) => Some(
+            finished
+                .failure
+                .as_ref()
+                .map_or_else(|| e.to_string(), ToString::to_string),
+        ),
     }
 }
 
@@ -201,6 +226,7 @@ mod tests {
     fn json_shape_matches_the_promise() {
         let r = Report {
             outcome: "succeeded".into(),
+            outcome_reason: None,
             rooms: vec![RoomReport {
                 id: 1,
                 status: RoomStatus::Inspected,
@@ -227,7 +253,7 @@ mod tests {
         assert_eq!(v["dirt"][0]["status"], "unreached");
         assert_eq!(v["sim"]["dirt_total"], 1);
         let keys: Vec<&String> = v.as_object().unwrap().keys().collect();
-        assert_eq!(keys.len(), 5);
+        assert_eq!(keys.len(), 6);
         let back: Report = serde_json::from_value(v).unwrap();
         assert_eq!(back, r);
     }

@@ -1,5 +1,5 @@
 # Tests of missions/clean-building.yaml against the scripted mock (`roomtour test`).
-# Rooms of the three-room map: 1 left (the start), 2 middle, 3 right; the tour visits 3, 2, 1.
+# Rooms of the three-room map: 1 left (the start), 2 middle, 3 right.
 version: 1
 mission: ../clean-building.yaml
 scenario: scenarios/three-rooms.yaml
@@ -16,6 +16,7 @@ cases:
     scenario: {extends: scenarios/three-rooms.yaml, map_fails: map server down}
     expect:
       outcome: failed
+      outcome_reason: map server down
       not_entered: [INSPECT_ROOMS]
 
   - name: the tool change fails
@@ -25,6 +26,7 @@ cases:
       change_tool: [{reply: fail, reason: gripper jammed}]
     expect:
       outcome: failed
+      outcome_reason: gripper jammed
       entered: [INSPECT_ROOMS, CHANGE_TOOL]
       not_entered: [CLEAN_DIRT, RETURN]
       report: {other_rooms: inspected, dirt: [unreached, unreached]}
@@ -52,6 +54,7 @@ cases:
       interventions: [{do: preempt, on_enter: CLEAN_DIRT/CLEAN, after_s: 2}]
     expect:
       outcome: preempted
+      outcome_reason: CLEAN
       entered: [CHANGE_TOOL, CLEAN_DIRT/CLEAN]
       not_entered: [CLEAN_DIRT/VERIFY, RETURN]
       userdata: {tool: vacuum}
@@ -135,5 +138,6 @@ cases:
       navigate: [{purpose: return, reply: fail, reason: door closed}]
     expect:
       outcome: failed
+      outcome_reason: door closed
       entered: [CLEAN_DIRT, RETURN]
       report: {dirt: [cleaned, cleaned]}

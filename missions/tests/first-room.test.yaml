@@ -7,7 +7,7 @@ cases:
     expect:
       outcome: succeeded
       entered: [ANALYZE_MAP, GO, INSPECT]
-      report: {room_count: 3, rooms: {3: inspected}, other_rooms: not_attempted}
+      report: {room_count: 3, room_counts: {inspected: 1, not_attempted: 2}}
 
   - name: the map cannot be read
     scenario: {extends: scenarios/three-rooms.yaml, map_fails: no map}
@@ -23,4 +23,4 @@ cases:
 
   - name: the navigation server goes away during the inspection
     scenario: {extends: scenarios/three-rooms.yaml, navigate: [{purpose: inspection, reply: fail, error: server_lost}]}
-    expect: {outcome: failed, entered: [INSPECT], report: {rooms: {3: incomplete}}}
+    expect: {outcome: failed, entered: [INSPECT], report: {room_counts: {incomplete: 1, not_attempted: 2}}}

@@ -119,7 +119,7 @@ impl MissionCoverage {
                         self.states[i].entered += 1;
                     }
                 }
-                EventKind::Outcome { outcome } => {
+                EventKind::Outcome { outcome, .. } => {
                     if let Some(&i) = edges.get(&(path.to_owned(), outcome.to_string())) {
                         self.transitions[i].taken += 1;
                     }
@@ -254,6 +254,7 @@ mod tests {
                 "M/A",
                 EventKind::Outcome {
                     outcome: Outcome::from("ok"),
+                    reason: None,
                 },
             ),
         ]);

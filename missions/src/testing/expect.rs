@@ -34,7 +34,7 @@ pub fn path(run: &CaseRun, root: &str) -> Vec<String> {
     run.events
         .iter()
         .filter_map(|e| match &e.kind {
-            EventKind::Outcome { outcome } => {
+            EventKind::Outcome { outcome, .. } => {
                 below_root(&e.path, root).map(|p| format!("{p}={outcome}"))
             }
             _ => None,
@@ -150,12 +150,35 @@ pub fn check(expect: &Expect, run: &CaseRun, root: &str) -> Vec<String> {
                 ));
             }
         }
+        if let Some(c) = &r.room_counts {
+            for (status, want) in [
+                (RoomStatus::Inspected, c.inspected),
+                (RoomStatus::Unreachable, c.unreachable),
+                (RoomStatus::Incomplete, c.incomplete),
+                (RoomStatus::NotAttempted, c.not_attempted),
+            ] {
+                let got = rooms.iter().filter(|x| x.status == status).count();
+                if let Some(want) = want
+                    && want != got
+                {
+                    out.push(format!(
+                        "report.room_counts.{}: expected {want}, got {got} (rooms: {})",
+                        status.as_str(),
+                        rooms_summary(run)
+                    ));
+                }
+            }
+        }
         if let Some(want) = &r.dirt {
-            let got: Vec<_> = run.report.dirt.iter().map(|d| d.status).collect();
-            if *want != got {
+            let mut want = want.clone();
+            let mut got: Vec<_> = run.report.dirt.iter().map(|d| d.status).collect();
+            let key = |s: &crate::report::DirtStatus| *s as u8;
+            want.sort_by_key(key);
+            got.sort_by_key(key);
+            if want != got {
                 out.push(format!(
                     "report.dirt: expected {}, got {}",
-                    statuses(want),
+                    statuses(&want),
                     statuses(&got)
                 ));
             }

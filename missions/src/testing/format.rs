@@ -126,7 +126,29 @@ pub struct ReportExpect {
     /// The status of every room not named in `rooms`.
     #[serde(default)]
     pub other_rooms: Option<RoomStatus>,
-    /// The statuses of the dirt spots, in the report's order.
+    /// How many rooms have each status (statuses not given are not checked); unlike
+    /// `rooms`, this does not depend on how the segmentation numbers the rooms.
+    #[serde(default)]
+    pub room_counts: Option<RoomCounts>,
+    /// The statuses of the dirt spots, in any order (one per spot).
     #[serde(default)]
     pub dirt: Option<Vec<DirtStatus>>,
+}
+
+/// Numbers of rooms by status.
+#[derive(Debug, Clone, Default, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RoomCounts {
+    /// Rooms inspected.
+    #[serde(default)]
+    pub inspected: Option<usize>,
+    /// Rooms found unreachable.
+    #[serde(default)]
+    pub unreachable: Option<usize>,
+    /// Rooms entered whose inspection was cut short.
+    #[serde(default)]
+    pub incomplete: Option<usize>,
+    /// Rooms never tried.
+    #[serde(default)]
+    pub not_attempted: Option<usize>,
 }

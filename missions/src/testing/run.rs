@@ -14,7 +14,7 @@ use std::time::Instant;
 use roomtour_adapters::mock::MockRobot;
 use roomtour_behaviors::states::MissionSettings;
 use roomtour_core::robot::Clock;
-use roomtour_core::{Event, EventKind, Executor};
+use roomtour_core::{Event, Executor};
 
 use super::LoadedCase;
 use crate::report::Report;
@@ -129,11 +129,11 @@ async fn run_async(mission_path: &Path, case: &LoadedCase) -> Result<CaseRun, Ru
             "{lost} events were lost; state checks may be wrong"
         ));
     }
-    let (outcome, outcome_reason) = match &finished.outcome {
-        Ok(o) => (o.to_string(), None),
-        Err(e) => ("error".to_string(), Some(e.to_string())),
+    let outcome = match &finished.outcome {
+        Ok(o) => o.to_string(),
+        Err(_) => "error".to_string(),
     };
-    let outcome_reason = outcome_reason.or_else(|| reason_from_events(&events));
+    let outcome_reason = crate::report::outcome_reason(&finished);
     let mut userdata = BTreeMap::new();
     for key in finished.userdata.keys() {
         if let Some(v) = finished.userdata.value(key)
@@ -143,7 +143,13 @@ async fn run_async(mission_path: &Path, case: &LoadedCase) -> Result<CaseRun, Ru
         }
     }
     let wall_time_s = wall.elapsed().as_secs_f64();
-    let report = Report::from_userdata(&outcome, &finished.userdata, None, wall_time_s);
+    let report = Report::from_userdata(
+        &outcome,
+        outcome_reason.clone(),
+        &finished.userdata,
+        None,
+        wall_time_s,
+    );
     Ok(CaseRun {
         outcome,
         outcome_reason,
@@ -153,13 +159,5 @@ async fn run_async(mission_path: &Path, case: &LoadedCase) -> Result<CaseRun, Ru
         sim_time_s,
         wall_time_s,
         stopped,
-    })
-}
-
-/// The last error a state reported, as the reason when the run itself gives none.
-fn reason_from_events(events: &[Arc<Event>]) -> Option<String> {
-    events.iter().rev().find_map(|e| match &e.kind {
-        EventKind::Error { message } => Some(format!("{}: {message}", e.path)),
-        _ => None,
     })
 }
