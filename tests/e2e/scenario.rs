@@ -454,3 +454,94 @@ fn the_schemas_describe_scenario_and_test_files() {
         assert!(schema["properties"][field].is_object(), "{flag}: {schema}");
     }
 }
+
+#[test]
+fn a_preempt_during_cleaning_leaves_the_journal_right() {
+    let dir = scratch("preempt-journal");
+    let repo = super::repo().canonicalize().unwrap();
+    let base = format!(
+        "{}/missions/tests/scenarios/three-rooms.yaml",
+        repo.display()
+    );
+    let preempt = dir.join("preempt.yaml");
+    std::fs::write(
+        &preempt,
+        format!("version: 1\nextends: {base}\ninterventions: [{{do: preempt, on_enter: CLEAN_DIRT/CLEAN, after_s: 2}}]\n"),
+    )
+    .unwrap();
+    let journal = dir.join("journal");
+    let out = roomtour()
+        .args([
+            "run",
+            "missions/clean-building.yaml",
+            "--nav",
+            "mock",
+            "--quiet",
+            "--scenario",
+        ])
+        .arg(&preempt)
+        .arg("--journal")
+        .arg(&journal)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    assert!(
+        String::from_utf8_lossy(&out.stdout).contains("mission outcome: preempted"),
+        "{}",
+        text(&out)
+    );
+    // The last entry of each key: every room done, both spots found, none cleaned.
+    let lines = std::fs::read_to_string(journal.join("journal.jsonl")).unwrap();
+    let last = |key: &str| -> serde_json::Value {
+        lines
+            .lines()
+            .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+            .filter(|e| e["key"] == key)
+            .last()
+            .unwrap_or_else(|| panic!("no `{key}` in the journal:\n{lines}"))["value"]
+            .clone()
+    };
+    let rooms = last("rooms");
+    assert!(
+        rooms["rooms"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|r| r["status"] == "inspected"),
+        "{rooms}"
+    );
+    let dirt = last("dirt");
+    let spots = dirt["spots"].as_array().unwrap();
+    assert_eq!(spots.len(), 2, "{dirt}");
+    assert!(spots.iter().all(|s| s["status"] != "cleaned"), "{dirt}");
+    // Resumed without the preempt, it visits no room again and cleans both spots.
+    let trace = dir.join("trace.jsonl");
+    let out = roomtour()
+        .args([
+            "run",
+            "missions/clean-building.yaml",
+            "--nav",
+            "mock",
+            "--quiet",
+            "--resume",
+            "--scenario",
+            &base,
+        ])
+        .arg("--journal")
+        .arg(&journal)
+        .arg("--trace")
+        .arg(&trace)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+    assert!(
+        String::from_utf8_lossy(&out.stdout).contains("dirt: 2 spots found, 2 cleaned"),
+        "{}",
+        text(&out)
+    );
+    let trace = std::fs::read_to_string(&trace).unwrap();
+    assert!(
+        !trace.contains("\"room_entered\""),
+        "a room was entered again"
+    );
+}
