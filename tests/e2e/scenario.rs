@@ -496,8 +496,7 @@ fn a_preempt_during_cleaning_leaves_the_journal_right() {
         lines
             .lines()
             .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
-            .filter(|e| e["key"] == key)
-            .last()
+            .rfind(|e| e["key"] == key)
             .unwrap_or_else(|| panic!("no `{key}` in the journal:\n{lines}"))["value"]
             .clone()
     };
