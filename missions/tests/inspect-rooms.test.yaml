@@ -64,3 +64,12 @@ cases:
     expect:
       outcome: succeeded
       report: {other_rooms: inspected}
+
+  - name: detections injected in the robot's frame and at a time
+    scenario:
+      extends: scenarios/three-rooms.yaml
+      dirt: []
+      detections:
+        - {label: dirt, frame: robot, pose: [0.4, 0.0], near: [0.5, 2.0], within_m: 2.0}
+        - {label: dirt, pose: [4.0, 3.0], at_s: 20}
+    expect: {outcome: succeeded, report: {dirt: [unreached, unreached]}}

@@ -21,7 +21,7 @@ use crate::report::Report;
 use crate::scenario::script::Scripted;
 
 /// Events after which a run is preempted as runaway.
-pub const MAX_EVENTS: usize = 2_000_000;
+pub const MAX_EVENTS: usize = 200_000;
 /// Executor event buffer per receiver.
 const EVENT_CAPACITY: usize = 64 * 1024;
 
