@@ -69,7 +69,9 @@ cases:
     scenario:
       extends: scenarios/three-rooms.yaml
       dirt: []
+      # The first inspection goal takes a minute: detection is on at 30 s.
+      navigate: [{purpose: inspection, times: 1, after_s: 60}]
       detections:
         - {label: dirt, frame: robot, pose: [0.4, 0.0], near: [0.5, 2.0], within_m: 2.0}
-        - {label: dirt, pose: [4.0, 3.0], at_s: 20}
+        - {label: dirt, pose: [4.0, 3.0], at_s: 30}
     expect: {outcome: succeeded, report: {dirt: [unreached, unreached]}}

@@ -249,13 +249,14 @@ pub fn prepare_with(
         .seed
         .or(scenario.as_ref().and_then(|s| s.spec.seed))
         .unwrap_or(0);
-    let (backend, robot, radius) = match args.nav {
+    let (backend, robot, radius, camera) = match args.nav {
         Nav::Sim => {
             let mut world = load_world(args, &map)?;
             if let Some(r) = &recovered {
                 forget_cleaned_dirt(&mut world, r);
             }
             let radius = world.robot.radius_m;
+            let camera = world.robot.camera.model;
             let sim = Simulator::new(
                 map.clone(),
                 world,
@@ -266,7 +267,7 @@ pub fn prepare_with(
             )
             .map_err(input)?;
             let robot = sim.robot();
-            (Backend::Sim(sim), robot, radius)
+            (Backend::Sim(sim), robot, radius, camera)
         }
         Nav::Mock => {
             // The mock starts where the scenario, else the world, says (else at the origin).
@@ -279,10 +280,12 @@ pub fn prepare_with(
             };
             let mock = MockRobot::at(map.clone(), start);
             let robot = mock.robot();
+            let defaults = MissionSettings::default();
             (
                 Backend::Mock(mock, scenario.map(Box::new)),
                 robot,
-                MissionSettings::default().robot_radius_m,
+                defaults.robot_radius_m,
+                defaults.camera,
             )
         }
         Nav::Ros2 => {
@@ -291,10 +294,12 @@ pub fn prepare_with(
                     "--nav ros2: connect to the robot first (run_ros2::connect)".into(),
                 ));
             };
+            let defaults = MissionSettings::default();
             (
                 Backend::Ros2(c.backend),
                 c.robot,
-                MissionSettings::default().robot_radius_m,
+                defaults.robot_radius_m,
+                defaults.camera,
             )
         }
     };
@@ -303,6 +308,7 @@ pub fn prepare_with(
         MissionSettings {
             robot_radius_m: radius,
             seed,
+            camera,
         },
     );
     let sink = journal.map(|j| Arc::new(Mutex::new(j)));

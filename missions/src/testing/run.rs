@@ -74,8 +74,8 @@ async fn run_async(mission_path: &Path, case: &LoadedCase) -> Result<CaseRun, Ru
     let env = crate::catalog::env_for(
         mock.robot(),
         MissionSettings {
-            robot_radius_m: MissionSettings::default().robot_radius_m,
             seed: scenario.spec.seed.unwrap_or(0),
+            ..MissionSettings::default()
         },
     );
     let registry = crate::catalog::standard();
