@@ -4,9 +4,12 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod broken;
+mod hostile;
 mod missions;
+mod reliability;
 mod ros2_options;
 mod scenario;
+mod soak;
 
 use std::path::PathBuf;
 use std::process::{Command, Output};

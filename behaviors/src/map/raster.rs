@@ -1,7 +1,6 @@
 //! Decoding map images (PNG through the `image` crate, PGM P5/P2 with our own parser) into grey
 //! values, checking the cell limit from the header before any pixel buffer is allocated.
 
-use std::fs::File;
 use std::io::{BufRead, BufReader, Cursor, Seek};
 use std::path::Path;
 
@@ -34,10 +33,8 @@ pub struct Raster {
 
 /// Reads a PNG or PGM file, refusing images of more than `max_cells` pixels before decoding.
 pub fn read_raster(path: &Path, max_cells: u64, rule: GreyRule) -> Result<Raster, MapError> {
-    let file = File::open(path).map_err(|source| MapError::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let (file, _) =
+        roomtour_core::input::open_regular(path, super::MAX_MAP_IMAGE_BYTES, "a map image")?;
     read_raster_from(path, BufReader::new(file), max_cells, rule)
 }
 
