@@ -8,6 +8,7 @@ mod hostile;
 mod missions;
 mod reliability;
 mod ros2_options;
+mod scenario;
 mod soak;
 
 use std::path::PathBuf;
