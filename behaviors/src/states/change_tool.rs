@@ -173,7 +173,10 @@ impl State for ChangeTool {
                 Ok(Outcome::SUCCEEDED)
             }
             ActionEnd::Canceled if ctx.preempt_requested() => Ok(Outcome::PREEMPTED),
-            ActionEnd::Aborted(e) => Ok(abort(ctx, format!("tool change failed: {e}"))),
+            ActionEnd::Aborted(e) => Ok(abort(
+                ctx,
+                format!("cannot change to `{}`: {e}", self.params.tool),
+            )),
             ActionEnd::Canceled => Ok(abort(ctx, "tool change canceled by the robot".to_string())),
         }
     }
