@@ -226,7 +226,7 @@ impl Hub {
     /// room plan, each when known.
     pub fn map_json(&self) -> String {
         let st = self.lock();
-        map_json(self.grid.as_ref(), st.fold.labels.as_ref())
+        map_json(self.grid.as_ref(), st.fold.labels.as_deref())
     }
 }
 

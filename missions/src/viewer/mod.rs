@@ -6,9 +6,12 @@
 //! path, goals, inspection poses and dirt, a live event log, progress, and pause / resume /
 //! preempt buttons.
 //!
-//! * Loopback only (`127.0.0.1:8080`) unless an address is given.
+//! * Loopback only (`127.0.0.1:8080`) unless an address is given; a live viewer on another
+//!   address needs a `--viewer-token` of [`MIN_REMOTE_TOKEN_CHARS`] characters or more.
 //! * Controls need the token printed at start (or given with `--viewer-token`); everything else
 //!   is read-only.
+//! * Connections, event streams, request heads, idle and stalled clients are bounded
+//!   ([`listen`]).
 //! * The page's files are compiled in ([`assets`]); no file-system path is served.
 //! * A slow or closed browser never slows the mission: events are folded into the status under
 //!   a short lock, each browser pulls frames at its own pace (status frames coalesce), and log
@@ -32,6 +35,7 @@ pub mod assets;
 pub mod control;
 pub mod hub;
 pub mod labels;
+pub mod listen;
 pub mod publish;
 pub mod replay;
 pub mod server;
@@ -77,6 +81,15 @@ pub enum ViewerError {
     /// The token given is not usable.
     #[error("viewer: --viewer-token must be non-empty printable ASCII without spaces")]
     BadToken,
+    /// A viewer with controls on an address other machines reach, without a strong token.
+    #[error(
+        "viewer: {addr} is reachable from other machines: give --viewer-token with at least \
+         {MIN_REMOTE_TOKEN_CHARS} characters (or listen on 127.0.0.1)"
+    )]
+    WeakToken {
+        /// The address.
+        addr: SocketAddr,
+    },
 }
 
 /// Where and how to serve.
@@ -86,6 +99,31 @@ pub struct ViewerOptions {
     pub addr: SocketAddr,
     /// The control token; a random one when `None`.
     pub token: Option<String>,
+}
+
+/// Shortest `--viewer-token` accepted for a live viewer on a non-loopback address.
+pub const MIN_REMOTE_TOKEN_CHARS: usize = 16;
+
+impl ViewerOptions {
+    /// Checks the options before anything is bound: a viewer with controls (`controls`) on a
+    /// non-loopback address needs a token of its own of at least [`MIN_REMOTE_TOKEN_CHARS`]
+    /// characters (a random one would be printed where other people may read it, and the page
+    /// and its read-only API are open to everyone who reaches the address anyway).
+    pub fn check(&self, controls: bool) -> Result<(), ViewerError> {
+        if let Some(text) = &self.token
+            && Token::given(text).is_none()
+        {
+            return Err(ViewerError::BadToken);
+        }
+        let strong = self
+            .token
+            .as_ref()
+            .is_some_and(|t| t.chars().count() >= MIN_REMOTE_TOKEN_CHARS);
+        if controls && !self.addr.ip().is_loopback() && !strong {
+            return Err(ViewerError::WeakToken { addr: self.addr });
+        }
+        Ok(())
+    }
 }
 
 impl Default for ViewerOptions {
@@ -186,6 +224,7 @@ impl Viewer {
         source: server::Source,
         control: Option<Arc<dyn MissionControl>>,
     ) -> Result<Viewer, ViewerError> {
+        options.check(control.is_some())?;
         let token = match &options.token {
             Some(text) => Token::given(text).ok_or(ViewerError::BadToken)?,
             None => Token::random(),
@@ -201,23 +240,15 @@ impl Viewer {
             source,
         })?;
         let (closing, closing_rx) = watch::channel(false);
-        let app = Arc::new(server::App {
-            info: info.to_string(),
+        let app = Arc::new(server::App::new(
+            info.to_string(),
             source,
-            token: token.clone(),
+            token.clone(),
             control,
-            closing: closing_rx.clone(),
-        });
+            closing_rx.clone(),
+        ));
         let router = server::router(app, addr.ip().is_loopback());
-        let mut shutdown = closing_rx;
-        let task = tokio::spawn(async move {
-            let serve = axum::serve(listener, router).with_graceful_shutdown(async move {
-                let _ = shutdown.wait_for(|c| *c).await;
-            });
-            if let Err(e) = serve.await {
-                tracing::warn!("viewer server stopped: {e}");
-            }
-        });
+        let task = tokio::spawn(listen::serve(listener, router, closing_rx));
         Ok(Viewer {
             addr,
             token,

@@ -1,10 +1,21 @@
-//! Replaying a recorded trace (`roomtour run --trace OUT.jsonl`): the events are read once, and
-//! the status at any point of the run is folded on demand (forward from the last point asked
-//! for, so playing the trace costs one fold in all).
+//! Replaying a recorded trace (`roomtour run --trace OUT.jsonl`).
+//!
+//! The trace is read once to index it: where each event's line is, and its time. The events
+//! stay in the file (or in the caller's bytes); the status at any point of the run is folded
+//! on demand from the lines, forward from the last point asked for (so playing the trace costs
+//! one fold in all) or from a snapshot taken on the way (seeking back).
+//!
+//! Memory: [`BYTES_PER_EVENT`] per event (at most [`MAX_EVENTS`]), the robot's path (at most
+//! [`MAX_PATH_POINTS`](super::status::MAX_PATH_POINTS) points), the map grids, the status at
+//! the point shown, snapshots within [`SNAPSHOT_BUDGET_BYTES`], and while indexing one line of
+//! at most [`MAX_LINE_BYTES`] as a JSON tree. None of it grows with the size of the trace's
+//! lines.
 
-use std::io::BufRead;
+use std::collections::{BTreeMap, VecDeque};
+use std::io::{BufRead, Read};
+use std::os::unix::fs::FileExt;
 use std::path::{Path, PathBuf};
-use std::sync::{Mutex, MutexGuard};
+use std::sync::{Arc, Mutex, MutexGuard};
 
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -14,11 +25,18 @@ use super::labels::LabelRows;
 use super::status::{LogEntry, MissionStatus, StatusFold};
 use super::trace::TraceHeader;
 
-/// Largest trace file read, bytes: the events are held in memory as JSON values (a few times
-/// their text size); a whole simulated building is about 2.5 MB.
-pub const MAX_TRACE_BYTES: u64 = 512 * 1024 * 1024;
-/// Longest trace line read, bytes.
-pub const MAX_LINE_BYTES: usize = 64 * 1024 * 1024;
+/// Largest trace file read, bytes (the events stay in the file; see the module's memory bound).
+pub const MAX_TRACE_BYTES: u64 = 16 * 1024 * 1024 * 1024;
+/// Longest trace line read, bytes (it is parsed whole while the trace is indexed).
+pub const MAX_LINE_BYTES: usize = 16 * 1024 * 1024;
+/// Most events in a trace.
+pub const MAX_EVENTS: usize = 8_000_000;
+/// What the index holds per event, bytes: the line's offset (8) and length (4), and its time
+/// (8; while indexing, the other clock's time too, 8 more).
+pub const BYTES_PER_EVENT: usize = 28;
+/// Memory for snapshots of the fold taken on the way forward (to seek back from), bytes, as
+/// estimated by [`snapshot_bytes`].
+pub const SNAPSHOT_BUDGET_BYTES: usize = 64 * 1024 * 1024;
 /// Log lines sent with a replayed status.
 const LOG_TAIL: usize = 400;
 
@@ -32,6 +50,12 @@ pub enum TraceError {
         path: PathBuf,
         /// The I/O error.
         source: std::io::Error,
+    },
+    /// Not a regular file (a FIFO, a device, a directory).
+    #[error("{path}: not a regular file (a trace is a file written by `roomtour run --trace`)")]
+    NotAFile {
+        /// The trace file.
+        path: PathBuf,
     },
     /// The file is larger than [`MAX_TRACE_BYTES`].
     #[error("{path}: trace is {size} bytes, more than the {MAX_TRACE_BYTES} the viewer reads")]
@@ -69,7 +93,7 @@ struct Cursor {
     /// Events folded so far.
     next: usize,
     fold: StatusFold,
-    log: std::collections::VecDeque<LogEntry>,
+    log: VecDeque<LogEntry>,
 }
 
 impl Cursor {
@@ -77,28 +101,134 @@ impl Cursor {
         Cursor {
             next: 0,
             fold: StatusFold::new(),
-            log: std::collections::VecDeque::with_capacity(LOG_TAIL),
+            log: VecDeque::with_capacity(LOG_TAIL),
         }
     }
+
+    /// Folds one event in.
+    fn apply(&mut self, event: &Value) {
+        if let Some(line) = self.fold.apply(event) {
+            if self.log.len() == LOG_TAIL {
+                self.log.pop_front();
+            }
+            self.log.push_back(line);
+        }
+        self.next += 1;
+    }
+}
+
+/// A rough upper estimate of a snapshot's heap, bytes: what [`SNAPSHOT_BUDGET_BYTES`] counts.
+/// The path is not counted: snapshots do not hold it (it is append-only; a snapshot takes
+/// its prefix from the whole run's path when restored).
+fn snapshot_bytes(c: &Cursor) -> usize {
+    /// A generous size of one room, pose, dirt spot, marker, outcome, key or log line.
+    const ITEM: usize = 128;
+    let s = &c.fold.status;
+    let items = s.rooms.len()
+        + s.rooms.iter().map(|r| r.poses.len()).sum::<usize>()
+        + s.dirt.len()
+        + s.markers.len()
+        + s.last_outcomes.len()
+        + s.userdata.len()
+        + s.active.len()
+        + s.preempting.len()
+        + c.log.len();
+    let text = s
+        .userdata
+        .iter()
+        .map(|(k, v)| k.len() + v.preview.len() + v.type_name.len() + v.by.len())
+        .sum::<usize>()
+        + s.last_outcomes
+            .iter()
+            .map(|(k, v)| k.len() + v.len())
+            .sum::<usize>()
+        + c.log
+            .iter()
+            .map(|l| l.text.len() + l.path.len() + l.kind.len())
+            .sum::<usize>()
+        + s.error.as_ref().map_or(0, String::len);
+    items * ITEM + text
 }
 
 /// Where the replay stands, and snapshots to seek back from without folding from the start.
 struct Seeker {
     cur: Cursor,
-    /// `marks[k]` is the fold after `(k + 1) * stride` events; taken on the way forward.
-    marks: Vec<Cursor>,
+    /// Snapshots by the number of events folded into them (a multiple of `stride`), without
+    /// their path; taken on the way forward while their estimated size fits the budget.
+    marks: BTreeMap<usize, Cursor>,
     stride: usize,
+    /// Estimated bytes of the snapshots kept.
+    marks_bytes: usize,
+    /// Reused line buffer.
+    line: Vec<u8>,
+}
+
+/// Where the event lines are: the trace file, or bytes in memory.
+enum Store {
+    File(std::fs::File),
+    Memory(Vec<u8>),
+}
+
+impl Store {
+    /// Reads the `len` bytes at `offset` into `buf`.
+    fn read(&self, offset: u64, len: usize, buf: &mut Vec<u8>) -> std::io::Result<()> {
+        buf.clear();
+        buf.resize(len, 0);
+        match self {
+            Store::File(file) => file.read_exact_at(buf, offset),
+            Store::Memory(bytes) => {
+                let part = usize::try_from(offset)
+                    .ok()
+                    .and_then(|start| bytes.get(start..start.checked_add(len)?));
+                match part {
+                    Some(part) => {
+                        buf.copy_from_slice(part);
+                        Ok(())
+                    }
+                    None => Err(std::io::ErrorKind::UnexpectedEof.into()),
+                }
+            }
+        }
+    }
+}
+
+/// Where the event lines are in the store: offsets and lengths in two arrays (12 bytes an
+/// event, where a struct of the two would be padded to 16).
+#[derive(Default)]
+struct Lines {
+    offsets: Vec<u64>,
+    lens: Vec<u32>,
+}
+
+impl Lines {
+    fn len(&self) -> usize {
+        self.offsets.len()
+    }
+
+    fn push(&mut self, offset: u64, len: u32) {
+        self.offsets.push(offset);
+        self.lens.push(len);
+    }
+
+    fn shrink_to_fit(&mut self) {
+        self.offsets.shrink_to_fit();
+        self.lens.shrink_to_fit();
+    }
 }
 
 /// A recorded run.
 pub struct Replay {
-    events: Vec<Value>,
+    store: Store,
+    /// Where each event's line is.
+    lines: Lines,
     /// The time of each event on the replay's timeline (never decreasing).
     times: Vec<f64>,
     /// Which clock the timeline is.
     clock: Clock,
     /// The label grid at the end of the run (rooms are drawn from the start of the replay).
-    labels: Option<LabelRows>,
+    labels: Option<Arc<LabelRows>>,
+    /// The robot's path over the whole run (a fold's path at any point is a prefix of it).
+    path: Vec<(f64, f64)>,
     /// The structure, when the trace carries one (its header, or an old `structure` line).
     structure: Option<Value>,
     /// The mission's name, from the header.
@@ -130,39 +260,52 @@ pub enum Clock {
     Run,
 }
 
-/// The replay's timeline: the robot's time when every event has it, else the run's own time;
-/// made non-decreasing so that seeking by time is a binary search.
-fn timeline(events: &[Value]) -> (Vec<f64>, Clock) {
-    let field = |name: &str| -> Option<Vec<f64>> {
-        events
-            .iter()
-            .map(|e| {
-                e.get(name)
-                    .and_then(Value::as_f64)
-                    .filter(|x| x.is_finite())
-            })
-            .collect()
-    };
-    let (mut times, clock) = match field("sim_time") {
-        Some(sim) => (sim, Clock::Sim),
-        None => (
-            events
-                .iter()
-                .map(|e| e.get("t").and_then(Value::as_f64).unwrap_or(0.0))
-                .collect(),
-            Clock::Run,
-        ),
-    };
-    let mut latest = 0.0f64;
-    for t in &mut times {
-        latest = if t.is_finite() {
-            latest.max(*t)
-        } else {
-            latest
-        };
-        *t = latest;
+/// Times of the events on both clocks, gathered while indexing: the robot's time while every
+/// event so far has it, and the run's own time.
+#[derive(Default)]
+struct Times {
+    sim: Option<Vec<f64>>,
+    run: Vec<f64>,
+}
+
+impl Times {
+    fn new() -> Self {
+        Times {
+            sim: Some(Vec::new()),
+            run: Vec::new(),
+        }
     }
-    (times, clock)
+
+    fn push(&mut self, event: &Value) {
+        let finite = |name: &str| {
+            event
+                .get(name)
+                .and_then(Value::as_f64)
+                .filter(|x| x.is_finite())
+        };
+        match (&mut self.sim, finite("sim_time")) {
+            (Some(sim), Some(t)) => sim.push(t),
+            (sim @ Some(_), None) => *sim = None,
+            (None, _) => {}
+        }
+        self.run.push(finite("t").unwrap_or(0.0));
+    }
+
+    /// The replay's timeline: the robot's time when every event has it, else the run's own
+    /// time; made non-decreasing so that seeking by time is a binary search.
+    fn timeline(self) -> (Vec<f64>, Clock) {
+        let (mut times, clock) = match self.sim {
+            Some(sim) => (sim, Clock::Sim),
+            None => (self.run, Clock::Run),
+        };
+        let mut latest = 0.0f64;
+        for t in &mut times {
+            latest = latest.max(*t);
+            *t = latest;
+        }
+        times.shrink_to_fit();
+        (times, clock)
+    }
 }
 
 /// The status at one point of a replay.
@@ -179,127 +322,195 @@ struct ReplayFrame<'a> {
     path: &'a [(f64, f64)],
 }
 
+/// What indexing a trace found.
+struct Index {
+    lines: Lines,
+    times: Times,
+    whole: StatusFold,
+    structure: Option<Value>,
+    header: Option<TraceHeader>,
+    torn_line: Option<usize>,
+}
+
+/// Reads a trace once: checks every line, notes where each event is and its time, and folds
+/// the whole run (for the final room labels and the robot's path).
+fn index(mut reader: impl BufRead, path: &Path) -> Result<Index, TraceError> {
+    let mut lines = Lines::default();
+    let mut times = Times::new();
+    let mut whole = StatusFold::new();
+    let mut structure = None;
+    let mut header: Option<TraceHeader> = None;
+    let mut line = Vec::new();
+    let mut number = 0;
+    let mut offset = 0u64;
+    let mut torn_line = None;
+    let bad_line = |line: usize, message: String| TraceError::BadLine {
+        path: path.to_path_buf(),
+        line,
+        message,
+    };
+    loop {
+        line.clear();
+        number += 1;
+        let n = (&mut reader)
+            .take(MAX_LINE_BYTES as u64 + 1)
+            .read_until(b'\n', &mut line)
+            .map_err(|source| TraceError::Io {
+                path: path.to_path_buf(),
+                source,
+            })?;
+        if n == 0 {
+            break;
+        }
+        let start = offset;
+        offset += n as u64;
+        if line.len() > MAX_LINE_BYTES {
+            return Err(bad_line(
+                number,
+                format!("line longer than {MAX_LINE_BYTES} bytes"),
+            ));
+        }
+        if line.iter().all(u8::is_ascii_whitespace) {
+            continue;
+        }
+        let value: Value = match serde_json::from_slice(&line) {
+            Ok(v) => v,
+            // A last line without its newline was cut off (the run was killed while
+            // writing): replay what came before it.
+            Err(_) if !line.ends_with(b"\n") => {
+                torn_line = Some(number);
+                break;
+            }
+            Err(e) => return Err(bad_line(number, not_json(&e))),
+        };
+        if value.get("event").is_none() && value.get("roomtour_trace").is_some() {
+            if header.is_some() {
+                return Err(bad_line(
+                    number,
+                    "a second trace header (two traces joined?)".into(),
+                ));
+            }
+            let h = TraceHeader::deserialize(value)
+                .map_err(|e| bad_line(number, format!("bad trace header: {e}")))?;
+            structure = h.structure.clone().or(structure);
+            header = Some(h);
+            continue;
+        }
+        if value.get("event").is_none()
+            && let Some(s) = value.get("structure")
+        {
+            structure = Some(s.clone());
+            continue;
+        }
+        if value.get("event").and_then(Value::as_str).is_none() {
+            return Err(bad_line(
+                number,
+                "expected an event object with an \"event\" field".into(),
+            ));
+        }
+        if lines.len() == MAX_EVENTS {
+            return Err(bad_line(
+                number,
+                format!("more than {MAX_EVENTS} events in one trace"),
+            ));
+        }
+        // The line fits in u32: it is at most MAX_LINE_BYTES long.
+        let len = u32::try_from(line.len()).unwrap_or(u32::MAX);
+        lines.push(start, len);
+        times.push(&value);
+        whole.apply(&value);
+    }
+    if lines.len() == 0 {
+        if let Some(line) = torn_line {
+            return Err(bad_line(
+                line,
+                "the file ends inside this line (cut off?) and no complete event comes before it"
+                    .into(),
+            ));
+        }
+        return Err(TraceError::Empty {
+            path: path.to_path_buf(),
+        });
+    }
+    lines.shrink_to_fit();
+    Ok(Index {
+        lines,
+        times,
+        whole,
+        structure,
+        header,
+        torn_line,
+    })
+}
+
 impl Replay {
     /// Reads a trace file: a [`TraceHeader`] line, then one JSON event per line; blank lines
     /// are skipped. Traces without a header replay too (an old `{"structure": {...}}` line
-    /// gives the structure).
+    /// gives the structure). The events stay in the file, which must not change while it is
+    /// replayed (a line that no longer reads as an event is skipped).
     pub fn load(path: &Path) -> Result<Self, TraceError> {
         let io = |source| TraceError::Io {
             path: path.to_path_buf(),
             source,
         };
         let file = std::fs::File::open(path).map_err(io)?;
-        let size = file.metadata().map_err(io)?.len();
-        if size > MAX_TRACE_BYTES {
+        let meta = file.metadata().map_err(io)?;
+        if !meta.is_file() {
+            return Err(TraceError::NotAFile {
+                path: path.to_path_buf(),
+            });
+        }
+        if meta.len() > MAX_TRACE_BYTES {
             return Err(TraceError::TooLarge {
                 path: path.to_path_buf(),
-                size,
+                size: meta.len(),
             });
         }
-        Self::read(std::io::BufReader::new(file), path)
+        let found = index(
+            std::io::BufReader::with_capacity(256 * 1024, (&file).take(MAX_TRACE_BYTES)),
+            path,
+        )?;
+        Ok(Self::new(Store::File(file), found))
     }
 
-    /// Reads a trace from `reader` (`path` names it in errors).
-    pub fn read(mut reader: impl BufRead, path: &Path) -> Result<Self, TraceError> {
-        let mut events = Vec::new();
-        let mut structure = None;
-        let mut header: Option<TraceHeader> = None;
-        let mut line = Vec::new();
-        let mut number = 0;
-        let mut torn_line = None;
-        loop {
-            line.clear();
-            number += 1;
-            let n = std::io::Read::take(&mut reader, MAX_LINE_BYTES as u64 + 1)
-                .read_until(b'\n', &mut line)
-                .map_err(|source| TraceError::Io {
-                    path: path.to_path_buf(),
-                    source,
-                })?;
-            if n == 0 {
-                break;
-            }
-            if line.len() > MAX_LINE_BYTES {
-                return Err(TraceError::BadLine {
-                    path: path.to_path_buf(),
-                    line: number,
-                    message: format!("line longer than {MAX_LINE_BYTES} bytes"),
-                });
-            }
-            if line.iter().all(u8::is_ascii_whitespace) {
-                continue;
-            }
-            let value: Value = match serde_json::from_slice(&line) {
-                Ok(v) => v,
-                // A last line without its newline was cut off (the run was killed while
-                // writing): replay what came before it.
-                Err(_) if !line.ends_with(b"\n") => {
-                    torn_line = Some(number);
-                    break;
-                }
-                Err(e) => {
-                    return Err(TraceError::BadLine {
-                        path: path.to_path_buf(),
-                        line: number,
-                        message: not_json(&e),
-                    });
-                }
-            };
-            let bad = |message: String| TraceError::BadLine {
+    /// Reads a trace from `reader` (`path` names it in errors); its bytes are kept in memory.
+    pub fn read(mut reader: impl Read, path: &Path) -> Result<Self, TraceError> {
+        let mut bytes = Vec::new();
+        (&mut reader)
+            .take(MAX_TRACE_BYTES + 1)
+            .read_to_end(&mut bytes)
+            .map_err(|source| TraceError::Io {
                 path: path.to_path_buf(),
-                line: number,
-                message,
-            };
-            if value.get("event").is_none() && value.get("roomtour_trace").is_some() {
-                if header.is_some() {
-                    return Err(bad("a second trace header (two traces joined?)".into()));
-                }
-                let h = TraceHeader::deserialize(value)
-                    .map_err(|e| bad(format!("bad trace header: {e}")))?;
-                structure = h.structure.clone().or(structure);
-                header = Some(h);
-                continue;
-            }
-            if value.get("event").is_none()
-                && let Some(s) = value.get("structure")
-            {
-                structure = Some(s.clone());
-                continue;
-            }
-            if value.get("event").and_then(Value::as_str).is_none() {
-                return Err(TraceError::BadLine {
-                    path: path.to_path_buf(),
-                    line: number,
-                    message: "expected an event object with an \"event\" field".into(),
-                });
-            }
-            events.push(value);
-        }
-        if events.is_empty() {
-            if let Some(line) = torn_line {
-                return Err(TraceError::BadLine {
-                    path: path.to_path_buf(),
-                    line,
-                    message: "the file ends inside this line (cut off?) and no complete event \
-                              comes before it"
-                        .into(),
-                });
-            }
-            return Err(TraceError::Empty {
+                source,
+            })?;
+        if bytes.len() as u64 > MAX_TRACE_BYTES {
+            return Err(TraceError::TooLarge {
                 path: path.to_path_buf(),
+                size: bytes.len() as u64,
             });
         }
-        let (times, clock) = timeline(&events);
-        let count = events.len();
-        let mut whole = StatusFold::new();
-        for e in &events {
-            whole.apply(e);
-        }
-        Ok(Replay {
-            events,
+        let found = index(&bytes[..], path)?;
+        Ok(Self::new(Store::Memory(bytes), found))
+    }
+
+    fn new(store: Store, found: Index) -> Self {
+        let Index {
+            lines,
+            times,
+            whole,
+            structure,
+            header,
+            torn_line,
+        } = found;
+        let (times, clock) = times.timeline();
+        let stride = (lines.len() / MAX_MARKS + 1).max(MIN_MARK_STRIDE);
+        Replay {
+            store,
+            lines,
             times,
             clock,
             labels: whole.labels,
+            path: whole.path,
             structure,
             name: header
                 .as_ref()
@@ -309,10 +520,12 @@ impl Replay {
             torn_line,
             cursor: Mutex::new(Seeker {
                 cur: Cursor::new(),
-                marks: Vec::new(),
-                stride: (count / MAX_MARKS + 1).max(MIN_MARK_STRIDE),
+                marks: BTreeMap::new(),
+                stride,
+                marks_bytes: 0,
+                line: Vec::new(),
             }),
-        })
+        }
     }
 
     /// Whether the trace's last line was cut off (the run was killed while writing it); the
@@ -344,12 +557,12 @@ impl Replay {
 
     /// Number of events.
     pub fn len(&self) -> usize {
-        self.events.len()
+        self.lines.len()
     }
 
     /// Whether the trace holds no events (never true for a loaded trace).
     pub fn is_empty(&self) -> bool {
-        self.events.is_empty()
+        self.lines.len() == 0
     }
 
     /// The replay with `structure` as the machine's structure (instead of the trace's).
@@ -366,7 +579,7 @@ impl Replay {
     /// The map document: the occupancy grid (from the header) and the room labels of the
     /// run's last room plan.
     pub fn map_json(&self) -> String {
-        super::hub::map_json(self.grid.as_ref(), self.labels.as_ref())
+        super::hub::map_json(self.grid.as_ref(), self.labels.as_deref())
     }
 
     /// The clock of the time slider.
@@ -389,36 +602,58 @@ impl Replay {
             .unwrap_or_else(std::sync::PoisonError::into_inner)
     }
 
+    /// Reads event `i` from the store; `None` when its line no longer reads as JSON (the file
+    /// changed since it was indexed).
+    fn event(&self, i: usize, buf: &mut Vec<u8>) -> Option<Value> {
+        let (offset, len) = (self.lines.offsets[i], self.lines.lens[i]);
+        if let Err(e) = self.store.read(offset, len as usize, buf) {
+            tracing::warn!("trace event {i} cannot be read again: {e}");
+            return None;
+        }
+        serde_json::from_slice(buf).ok()
+    }
+
+    /// A snapshot restored: with its prefix of the run's path.
+    fn restore(&self, mark: &Cursor) -> Cursor {
+        let mut c = mark.clone();
+        let len = c.fold.status.path_len.min(self.path.len());
+        c.fold.path = self.path[..len].to_vec();
+        c
+    }
+
     /// The status after event `index` (clamped), as JSON; path points from `path_from` on
     /// (all of them if `path_from` is past the path at that point).
     pub fn frame_json(&self, index: usize, path_from: usize) -> String {
-        let index = index.min(self.events.len().saturating_sub(1));
+        let index = index.min(self.lines.len().saturating_sub(1));
         let mut seeker = self.lock();
-        let Seeker { cur, marks, stride } = &mut *seeker;
+        let Seeker {
+            cur,
+            marks,
+            stride,
+            marks_bytes,
+            line,
+        } = &mut *seeker;
         let stride = *stride;
         if cur.next > index + 1 {
             // Back: from the last snapshot at or before the point asked for.
-            *cur = match ((index + 1) / stride).checked_sub(1) {
-                Some(k) if k < marks.len() => marks[k].clone(),
-                _ => marks
-                    .last()
-                    .filter(|m| m.next <= index + 1)
-                    .cloned()
-                    .unwrap_or_else(Cursor::new),
+            *cur = match marks.range(..=index + 1).next_back() {
+                Some((_, mark)) => self.restore(mark),
+                None => Cursor::new(),
             };
         }
         while cur.next <= index {
-            let next = cur.next;
-            let line = cur.fold.apply(&self.events[next]);
-            if let Some(line) = line {
-                if cur.log.len() == LOG_TAIL {
-                    cur.log.pop_front();
-                }
-                cur.log.push_back(line);
+            match self.event(cur.next, line) {
+                Some(event) => cur.apply(&event),
+                None => cur.next += 1,
             }
-            cur.next += 1;
-            if cur.next % stride == 0 && marks.len() + 1 == cur.next / stride {
-                marks.push(cur.clone());
+            if cur.next % stride == 0 && !marks.contains_key(&cur.next) {
+                let size = snapshot_bytes(cur);
+                if *marks_bytes + size <= SNAPSHOT_BUDGET_BYTES && marks.len() < MAX_MARKS {
+                    let path = std::mem::take(&mut cur.fold.path);
+                    marks.insert(cur.next, cur.clone());
+                    cur.fold.path = path;
+                    *marks_bytes += size;
+                }
             }
         }
         let path = &cur.fold.path;
@@ -429,7 +664,7 @@ impl Replay {
         };
         let frame = ReplayFrame {
             index,
-            count: self.events.len(),
+            count: self.lines.len(),
             clock: self.clock,
             t: self.times[index],
             t_end: self.times.last().copied().unwrap_or(0.0),

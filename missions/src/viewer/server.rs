@@ -6,7 +6,7 @@
 //! | `GET /api/info` | mode (`live`/`replay`), mission name, structure, whether controls work |
 //! | `GET /api/map` | occupancy grid and room labels, run-length encoded |
 //! | `GET /api/status` | the current status (live) or the status at the end (replay) |
-//! | `GET /api/events` | live: Server-Sent Events, one `frame` event per change, ≤ 10 a second |
+//! | `GET /api/events` | live: Server-Sent Events, one `frame` event per change, ≤ 10 a second; at most [`MAX_EVENT_STREAMS`] at once (then `503`) |
 //! | `GET /api/replay?i=N` or `?t=SECONDS` | replay: the status after event N / at time t |
 //! | `POST /api/control/{pause,resume,preempt}` | needs the token: 401 without, 403 wrong |
 
@@ -23,11 +23,12 @@ use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
 use futures::Stream;
 use serde::Deserialize;
-use tokio::sync::watch;
+use tokio::sync::{OwnedSemaphorePermit, Semaphore, watch};
 
 use super::assets;
 use super::control::{Access, Command, MissionControl, Token};
 use super::hub::{Cursor, Hub};
+use super::listen::MAX_EVENT_STREAMS;
 use super::replay::Replay;
 
 /// Shortest time between two frames to one browser.
@@ -53,6 +54,28 @@ pub struct App {
     pub control: Option<Arc<dyn MissionControl>>,
     /// Flips to true when the server shuts down (streams then end).
     pub closing: watch::Receiver<bool>,
+    /// One permit per live event stream ([`MAX_EVENT_STREAMS`]).
+    pub streams: Arc<Semaphore>,
+}
+
+impl App {
+    /// The state of a server for `source`.
+    pub fn new(
+        info: String,
+        source: Source,
+        token: Token,
+        control: Option<Arc<dyn MissionControl>>,
+        closing: watch::Receiver<bool>,
+    ) -> Self {
+        App {
+            info,
+            source,
+            token,
+            control,
+            closing,
+            streams: Arc::new(Semaphore::new(MAX_EVENT_STREAMS)),
+        }
+    }
 }
 
 /// The router over `app`. When `loopback_only` (the server listens on a loopback address),
@@ -200,6 +223,8 @@ struct Subscriber {
     cursor: Cursor,
     started: bool,
     ended: bool,
+    /// The stream's slot, given back when the browser goes.
+    _slot: OwnedSemaphorePermit,
 }
 
 impl Drop for Subscriber {
@@ -211,6 +236,7 @@ impl Drop for Subscriber {
 fn live_stream(
     hub: Arc<Hub>,
     closing: watch::Receiver<bool>,
+    slot: OwnedSemaphorePermit,
 ) -> impl Stream<Item = Result<SseEvent, Infallible>> {
     hub.counters.clients.fetch_add(1, Ordering::Relaxed);
     let sub = Subscriber {
@@ -220,6 +246,7 @@ fn live_stream(
         cursor: Cursor::default(),
         started: false,
         ended: false,
+        _slot: slot,
     };
     futures::stream::unfold(sub, |mut sub| async move {
         if sub.ended {
@@ -247,9 +274,17 @@ fn live_stream(
 
 async fn events(State(app): State<Arc<App>>) -> Response {
     match &app.source {
-        Source::Live(hub) => Sse::new(live_stream(hub.clone(), app.closing.clone()))
-            .keep_alive(KeepAlive::new().interval(Duration::from_secs(10)))
-            .into_response(),
+        Source::Live(hub) => match Arc::clone(&app.streams).try_acquire_owned() {
+            Ok(slot) => Sse::new(live_stream(hub.clone(), app.closing.clone(), slot))
+                .keep_alive(KeepAlive::new().interval(Duration::from_secs(10)))
+                .into_response(),
+            Err(_) => (
+                StatusCode::SERVICE_UNAVAILABLE,
+                [(header::RETRY_AFTER, "5")],
+                format!("viewer busy: {MAX_EVENT_STREAMS} live streams open already\n"),
+            )
+                .into_response(),
+        },
         Source::Replay(..) => (
             StatusCode::NOT_FOUND,
             "replaying a trace: use /api/replay\n",

@@ -7,6 +7,7 @@
 //! and fields are ignored, so traces of newer versions still replay.
 
 use std::collections::BTreeMap;
+use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -218,8 +219,8 @@ pub struct StatusFold {
     pub status: MissionStatus,
     /// The robot path, in the map frame.
     pub path: Vec<(f64, f64)>,
-    /// The room label grid of the latest room plan.
-    pub labels: Option<LabelRows>,
+    /// The room label grid of the latest room plan (shared: a replay's snapshots all hold it).
+    pub labels: Option<Arc<LabelRows>>,
     /// Entry order of the active states.
     entered: u64,
     active_order: BTreeMap<String, u64>,
@@ -535,9 +536,9 @@ impl StatusFold {
             })
             .collect();
         if let Some(labels) = plan.labels
-            && self.labels.as_ref() != Some(&labels)
+            && self.labels.as_deref() != Some(&labels)
         {
-            self.labels = Some(labels);
+            self.labels = Some(Arc::new(labels));
             self.status.map_version += 1;
         }
     }

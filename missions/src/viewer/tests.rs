@@ -32,13 +32,13 @@ impl MissionControl for Recorder {
 fn app(control: Option<Arc<dyn MissionControl>>) -> (axum::Router, Arc<Hub>, watch::Sender<bool>) {
     let hub = Hub::new(None);
     let (closing, closing_rx) = watch::channel(false);
-    let app = Arc::new(server::App {
-        info: json!({"mode": "live"}).to_string(),
-        source: server::Source::Live(hub.clone()),
-        token: Token::given("s3cret").unwrap(),
+    let app = Arc::new(server::App::new(
+        json!({"mode": "live"}).to_string(),
+        server::Source::Live(hub.clone()),
+        Token::given("s3cret").unwrap(),
         control,
-        closing: closing_rx,
-    });
+        closing_rx,
+    ));
     (server::router(app, true), hub, closing)
 }
 

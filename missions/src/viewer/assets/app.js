@@ -98,6 +98,11 @@ function esc(s) {
   return String(s).replace(/[&<>"']/g, (c) => ({ "&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;", "'": "&#39;" })[c]);
 }
 
+// A value as part of a class name: letters, digits, `-` and `_` only.
+function cssName(s) {
+  return String(s).replace(/[^A-Za-z0-9_-]/g, "_");
+}
+
 // --- status ---------------------------------------------------------------------------------
 
 function renderStatus(s) {
@@ -133,12 +138,13 @@ function renderRooms(s) {
   const rows = s.rooms.slice().sort((a, b) => (a.order ?? 1e9) - (b.order ?? 1e9)).map((r) => {
     const reached = r.poses.filter((p) => p.status === "reached").length;
     const skipped = r.poses.filter((p) => p.status.startsWith("skipped")).length;
-    return `<tr class="st-${r.status}${s.current_room === r.id ? " current" : ""}">` +
-      `<td>${r.order === null ? "" : r.order + 1}</td>` +
-      `<td><i class="swatch" data-room="${r.id}"></i>${r.id}</td>` +
-      `<td>${r.status}${r.planned_unreachable ? " *" : ""}</td>` +
+    // Statuses come from the trace or the mission's events: escaped like every other text.
+    return `<tr class="st-${cssName(r.status)}${s.current_room === r.id ? " current" : ""}">` +
+      `<td>${r.order === null ? "" : esc(r.order + 1)}</td>` +
+      `<td><i class="swatch" data-room="${esc(r.id)}"></i>${esc(r.id)}</td>` +
+      `<td>${esc(r.status)}${r.planned_unreachable ? " *" : ""}</td>` +
       `<td>${r.poses.length ? `${reached}/${r.poses.length}${skipped ? ` (${skipped} skipped)` : ""}` : ""}</td>` +
-      `<td>${r.area_m2 ? r.area_m2.toFixed(0) : ""}</td></tr>`;
+      `<td>${r.area_m2 ? esc(Number(r.area_m2).toFixed(0)) : ""}</td></tr>`;
   }).join("");
   if (body.dataset.html !== rows) {
     body.innerHTML = rows;
