@@ -75,7 +75,8 @@ impl SimClock {
     }
 
     /// Lets `seconds` of simulated time pass. At [`SimSpeed::Max`] this only yields to the
-    /// runtime (so other tasks, e.g. a detection consumer, keep up); at a factor it sleeps the
+    /// runtime (the detection collector is waited for where detections are sent, not here); at
+    /// a factor it sleeps the
     /// matching wall time. A cancellation ends the wait early (the time passed so far counts).
     pub async fn advance(
         &self,

@@ -1,12 +1,13 @@
 //! The simulated camera as a [`Detector`]: while on, every simulation step (each move of the
 //! robot, and every camera period while it stands still working) takes a frame and its
 //! detections go to the subscribers. Frames happen only as simulated time passes, so switching
-//! on and off again without any action in between sees nothing.
+//! on and off again without any action in between sees nothing. A paced reader
+//! ([`Detector::subscribe_paced`]) is waited for at full speed, so it loses nothing.
 
 use std::sync::Arc;
 
 use async_trait::async_trait;
-use roomtour_core::robot::{Detection, Detector, RobotError};
+use roomtour_core::robot::{Detection, Detector, ReadProgress, RobotError};
 use tokio::sync::broadcast;
 
 use super::Shared;
@@ -31,5 +32,11 @@ impl Detector for SimDetector {
 
     fn subscribe(&self) -> broadcast::Receiver<Detection> {
         self.shared.detections.subscribe()
+    }
+
+    /// At full speed the simulation waits for this reader after every frame (see
+    /// `Shared::publish`): it never falls behind, whatever the threads do.
+    fn subscribe_paced(&self) -> (broadcast::Receiver<Detection>, ReadProgress) {
+        self.shared.subscribe_paced()
     }
 }

@@ -69,7 +69,7 @@ use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use roomtour_core::grid::OccupancyGrid;
-use roomtour_core::robot::{Clock, Detection, Pose2D, Robot};
+use roomtour_core::robot::{Clock, Detection, Pose2D, ReadProgress, Robot, WeakReadProgress};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 use tokio::sync::broadcast;
@@ -134,6 +134,10 @@ pub(crate) struct SimState {
     detector_on: bool,
     rng: ChaCha8Rng,
     recorder: Recorder,
+    /// Detections sent on the channel so far.
+    detections_sent: u64,
+    /// Paced readers ([`Detector::subscribe_paced`](roomtour_core::robot::Detector::subscribe_paced)) with the count sent before they came.
+    paced: Vec<(WeakReadProgress, u64)>,
 }
 
 /// What every part of the simulated robot shares.
@@ -178,14 +182,75 @@ impl Shared {
     ) -> Result<bool, Interrupted> {
         self.clock.advance(dt, cancel).await?;
         let t = self.clock.now();
-        let mut state = self.lock();
-        state.pose = pose;
-        state.recorder.record(t, pose);
-        let changed = state.layout.update(t);
-        if state.detector_on {
-            self.take_frame(&mut state, t);
-        }
+        let (changed, found) = {
+            let mut state = self.lock();
+            state.pose = pose;
+            state.recorder.record(t, pose);
+            let changed = state.layout.update(t);
+            let found = if state.detector_on {
+                self.take_frame(&mut state, t)
+            } else {
+                Vec::new()
+            };
+            (changed, found)
+        };
+        self.publish(found).await;
         Ok(changed)
+    }
+
+    /// Sends a frame's detections. At full speed ([`SimSpeed::Max`]) simulated time waits for
+    /// the paced readers (the mission's detection collector): before every part of at most
+    /// half the channel, and after the last, each has dealt with everything sent, so none
+    /// falls behind the channel and what they see does not depend on thread timing. At a
+    /// real-time factor nothing waits (a real camera would not).
+    async fn publish(&self, found: Vec<Detection>) {
+        let pace = self.clock.speed() == SimSpeed::Max;
+        let mut found = found.into_iter().peekable();
+        while found.peek().is_some() {
+            if pace {
+                self.readers_caught_up().await;
+            }
+            // Sent under the state lock, with the count, so a new reader's start is exact.
+            let mut state = self.lock();
+            for d in found.by_ref().take(DETECTION_CHANNEL_CAPACITY / 2) {
+                // No subscriber is fine: nobody is listening.
+                let _ = self.detections.send(d);
+                state.detections_sent += 1;
+            }
+        }
+        if pace {
+            self.readers_caught_up().await;
+        }
+    }
+
+    /// Waits until every paced reader still alive has dealt with every detection sent.
+    async fn readers_caught_up(&self) {
+        loop {
+            let behind = {
+                let mut state = self.lock();
+                let sent = state.detections_sent;
+                state.paced.retain(|(weak, _)| weak.upgrade().is_some());
+                state.paced.iter().find_map(|(weak, start)| {
+                    let progress = weak.upgrade()?;
+                    let due = sent - start;
+                    (progress.done() < due).then_some((progress, due))
+                })
+            };
+            match behind {
+                Some((progress, due)) => progress.reached(due).await,
+                None => return,
+            }
+        }
+    }
+
+    /// A paced subscription (see [`Detector::subscribe_paced`](roomtour_core::robot::Detector::subscribe_paced)).
+    pub(crate) fn subscribe_paced(&self) -> (broadcast::Receiver<Detection>, ReadProgress) {
+        let mut state = self.lock();
+        let rx = self.detections.subscribe();
+        let progress = ReadProgress::default();
+        let start = state.detections_sent;
+        state.paced.push((progress.downgrade(), start));
+        (rx, progress)
     }
 
     /// Stands still for `seconds`, taking camera frames at the camera's frame rate.
@@ -201,7 +266,8 @@ impl Shared {
         Ok(())
     }
 
-    fn take_frame(&self, state: &mut SimState, t: f64) {
+    /// Takes a camera frame and returns its detections (to [`Shared::publish`]).
+    fn take_frame(&self, state: &mut SimState, t: f64) -> Vec<Detection> {
         let SimState {
             layout,
             camera,
@@ -223,10 +289,7 @@ impl Shared {
         );
         recorder.camera_frames += 1;
         recorder.detections += found.len() as u64;
-        for d in found {
-            // No subscriber is fine: nobody is listening.
-            let _ = self.detections.send(d);
-        }
+        found
     }
 }
 
@@ -292,6 +355,8 @@ impl Simulator {
             detector_on: false,
             rng: ChaCha8Rng::seed_from_u64(config.seed.unwrap_or(world.seed)),
             recorder,
+            detections_sent: 0,
+            paced: Vec::new(),
         };
         let shared = Shared {
             state: Mutex::new(state),

@@ -6,7 +6,9 @@
 //! position and heading), while the mission goes on (e.g. `InspectRoom`). `DetectionOff` switches
 //! the detector off, lets the collector drain everything already sent, and merges the session
 //! into the `dirt` and `markers` userdata. The collector also ends when the machine around
-//! `DetectionOn` is preempted, or when the mission context is dropped.
+//! `DetectionOn` is preempted, or when the mission context is dropped. It subscribes paced
+//! (`Detector::subscribe_paced`): a simulator at full speed waits for it after every frame,
+//! so it never loses detections to thread timing and a seed replays the same finds.
 //!
 //! `InspectRoom` merges what the running collector gathered so far when it finishes a room
 //! ([`DetectionSession::checkpoint`]), so that a room is never recorded as inspected (and
@@ -15,7 +17,7 @@
 use std::sync::{Arc, Mutex};
 
 use async_trait::async_trait;
-use roomtour_core::robot::{Detection, Pose2D};
+use roomtour_core::robot::{Detection, Pose2D, ReadProgress};
 use roomtour_core::{Context, Key, KeySpec, Outcome, State, StateError};
 use schemars::JsonSchema;
 use serde::Deserialize;
@@ -183,6 +185,7 @@ impl DetectionSession {
     async fn start(
         &self,
         rx: broadcast::Receiver<Detection>,
+        progress: ReadProgress,
         params: DetectionOnParams,
         cancel: CancellationToken,
     ) {
@@ -202,6 +205,7 @@ impl DetectionSession {
         let (checkpoints, requests) = mpsc::channel(1);
         let task = tokio::spawn(collect(
             rx,
+            progress,
             cancel.clone(),
             requests,
             params.clone(),
@@ -294,6 +298,7 @@ impl Gatherer {
 
 async fn collect(
     mut rx: broadcast::Receiver<Detection>,
+    progress: ReadProgress,
     stop: CancellationToken,
     mut checkpoints: mpsc::Receiver<oneshot::Sender<Collected>>,
     params: DetectionOnParams,
@@ -308,18 +313,24 @@ async fn collect(
         tokio::select! {
             biased;
             r = rx.recv() => match r {
-                Ok(d) => g.take(d, &mut c, &params, &announcements),
-                Err(broadcast::error::RecvError::Lagged(n)) => c.lost += n,
+                Ok(d) => {
+                    g.take(d, &mut c, &params, &announcements);
+                    progress.advance(1);
+                }
+                Err(broadcast::error::RecvError::Lagged(n)) => {
+                    c.lost += n;
+                    progress.advance(n);
+                }
                 Err(broadcast::error::RecvError::Closed) => break,
             },
             Some(reply) = checkpoints.recv() => {
-                g.drain(&mut rx, &mut c, &params, &announcements);
+                g.drain(&mut rx, &progress, &mut c, &params, &announcements);
                 let Some(fresh) = Gatherers::new(&params) else { break };
                 let done = std::mem::replace(&mut g, fresh);
                 let _ = reply.send(done.finish(std::mem::take(&mut c)));
             }
             _ = stop.cancelled() => {
-                g.drain(&mut rx, &mut c, &params, &announcements);
+                g.drain(&mut rx, &progress, &mut c, &params, &announcements);
                 break;
             }
         }
@@ -390,14 +401,21 @@ impl Gatherers {
     fn drain(
         &mut self,
         rx: &mut broadcast::Receiver<Detection>,
+        progress: &ReadProgress,
         c: &mut Collected,
         params: &DetectionOnParams,
         announcements: &Mutex<Vec<MissionEvent>>,
     ) {
         loop {
             match rx.try_recv() {
-                Ok(d) => self.take(d, c, params, announcements),
-                Err(broadcast::error::TryRecvError::Lagged(n)) => c.lost += n,
+                Ok(d) => {
+                    self.take(d, c, params, announcements);
+                    progress.advance(1);
+                }
+                Err(broadcast::error::TryRecvError::Lagged(n)) => {
+                    c.lost += n;
+                    progress.advance(n);
+                }
                 Err(_) => break,
             }
         }
@@ -442,13 +460,15 @@ impl State for DetectionOn {
         }
         let detector = &self.mission.robot().detector;
         // Subscribe first: nothing detected after switching on can be missed.
-        let rx = detector.subscribe();
+        // Paced: a simulator at full speed waits for the collector, which then loses nothing
+        // and finds the same spots on every run of a seed.
+        let (rx, progress) = detector.subscribe_paced();
         if let Err(e) = detector.set_enabled(true).await {
             tracing::warn!(path = %ctx.path(), "cannot switch detection on: {e}");
             return Ok(Outcome::ABORTED);
         }
         session
-            .start(rx, self.params.clone(), ctx.cancel_token())
+            .start(rx, progress, self.params.clone(), ctx.cancel_token())
             .await;
         emit(ctx, MissionEvent::DetectionStarted);
         Ok(Outcome::SUCCEEDED)

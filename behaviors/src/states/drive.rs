@@ -96,12 +96,15 @@ pub(crate) async fn drive(
     tokio::pin!(run);
     let mut trail = PoseTrail::default();
     let end = loop {
+        // Feedback first: which of the two is taken when both are ready must not depend on
+        // chance, or the events (and the trace) of two runs of one seed would differ.
         tokio::select! {
-            end = &mut run => break end,
+            biased;
             Some(fb) = rx.recv() => {
                 trail.offer(ctx, fb.pose);
                 announce_finds(ctx, mission);
             }
+            end = &mut run => break end,
         }
     };
     while let Ok(fb) = rx.try_recv() {

@@ -386,3 +386,5 @@ impl LiveViewer {
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod trace_fuzz;
