@@ -16,6 +16,7 @@ use tokio::sync::broadcast;
 use tokio::time::Instant;
 
 use crate::outcome::Outcome;
+use crate::robot::Clock;
 
 /// One thing that happened during a run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -28,6 +29,12 @@ pub struct Event {
     pub t: f64,
     /// Milliseconds since the Unix epoch (wall clock).
     pub wall_ms: u64,
+    /// The robot's time in seconds (simulated time in a simulator) when the event happened,
+    /// when the run has the robot's clock ([`crate::Executor::with_clock`]). Unlike `t` and
+    /// `wall_ms` it does not depend on the host's speed: two runs of a deterministic robot
+    /// stamp the same events with the same times.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sim_time: Option<f64>,
     /// The full path of the state it concerns, e.g. `CLEAN_BUILDING/INSPECT_ROOM`.
     pub path: String,
     /// What happened.
@@ -114,6 +121,8 @@ struct BusShared {
     listeners: AtomicUsize,
     seq: AtomicU64,
     start: OnceLock<Instant>,
+    /// The robot's clock, stamping `sim_time`.
+    clock: OnceLock<Arc<dyn Clock>>,
     channel: Mutex<Channel>,
 }
 
@@ -144,6 +153,7 @@ impl BusShared {
                 .map(|s| s.elapsed().as_secs_f64())
                 .unwrap_or(0.0),
             wall_ms,
+            sim_time: self.clock.get().map(|c| c.now()).filter(|t| t.is_finite()),
             path,
             kind,
         }
@@ -195,9 +205,15 @@ impl EventBus {
                 listeners: AtomicUsize::new(0),
                 seq: AtomicU64::new(0),
                 start: OnceLock::new(),
+                clock: OnceLock::new(),
                 channel: Mutex::new(Channel::None),
             }),
         }
+    }
+
+    /// Stamps every event with `clock`'s time from now on (the first call wins).
+    pub(crate) fn set_clock(&self, clock: Arc<dyn Clock>) {
+        let _ = self.shared.clock.set(clock);
     }
 
     /// Starts the run's clock (the first call wins) and asks `tracing` whether it wants the
@@ -396,6 +412,7 @@ mod tests {
             seq: 3,
             t: 0.5,
             wall_ms: 1,
+            sim_time: None,
             path: "A/B".into(),
             kind: EventKind::Outcome {
                 outcome: Outcome::SUCCEEDED,

@@ -15,6 +15,7 @@ use crate::context::{CancelCount, Declared, PauseGate, Run, Scope};
 use crate::error::{BuildError, ExecError, KeyTypeConflict, StateError};
 use crate::event::{EventBus, EventKind, EventReceiver, WeakEventBus};
 use crate::outcome::Outcome;
+use crate::robot::Clock;
 use crate::state::{Activation, Later, Slot, State, activate_state};
 use crate::structure::StructureNode;
 use crate::userdata::Userdata;
@@ -45,6 +46,7 @@ pub struct Executor<S> {
     userdata: Userdata,
     events: EventBus,
     preempt_deadline: Duration,
+    clock: Option<Arc<dyn Clock>>,
 }
 
 impl<S: State + 'static> Executor<S> {
@@ -57,6 +59,7 @@ impl<S: State + 'static> Executor<S> {
             userdata: Userdata::new(),
             events: EventBus::new(DEFAULT_EVENT_CAPACITY),
             preempt_deadline: DEFAULT_PREEMPT_DEADLINE,
+            clock: None,
         }
     }
 
@@ -82,6 +85,13 @@ impl<S: State + 'static> Executor<S> {
     /// call are dropped from the stream, so call it first.
     pub fn with_event_capacity(mut self, capacity: usize) -> Self {
         self.events = EventBus::new(capacity);
+        self
+    }
+
+    /// The robot's clock: every event then carries its time as [`Event::sim_time`](crate::Event)
+    /// (simulated time in a simulator), stamped when the event happens.
+    pub fn with_clock(mut self, clock: Arc<dyn Clock>) -> Self {
+        self.clock = Some(clock);
         self
     }
 
@@ -134,6 +144,9 @@ impl<S: State + 'static> Executor<S> {
             token: token.clone(),
             events: self.events.weak(),
         };
+        if let Some(clock) = self.clock {
+            self.events.set_clock(clock);
+        }
         let run = Run {
             events: self.events,
             pause,

@@ -327,10 +327,14 @@ impl Session {
             // Never run: the real root is moved into the executor.
             placeholder_machine()?,
         );
-        let executor = Executor::new(root)
+        let mut executor = Executor::new(root)
             .with_name(self.mission.name.clone())
             .with_userdata(std::mem::take(&mut self.mission.userdata))
             .with_event_capacity(64 * 1024);
+        // Events carry the simulated time they happened at: the same on every run of a seed.
+        if let Backend::Sim(sim) = &self.backend {
+            executor = executor.with_clock(sim.clock());
+        }
         let events = (0..receivers).map(|_| executor.events()).collect();
         let handle = executor
             .spawn()

@@ -72,9 +72,11 @@ impl<W: Write> TraceWriter<W> {
         Ok(TraceWriter { out, written: 0 })
     }
 
-    /// Writes one event, with the robot's time `sim_time` when known.
+    /// Writes one event; an event without its own `sim_time` (a run without the robot's
+    /// clock) gets `sim_time` when known (the clock read now, a little after the event).
     pub fn write(&mut self, event: &Event, sim_time: Option<f64>) -> std::io::Result<()> {
-        match sim_time.filter(|s| s.is_finite()) {
+        let fill = sim_time.filter(|s| event.sim_time.is_none() && s.is_finite());
+        match fill {
             Some(sim) => {
                 let mut value = serde_json::to_value(event)?;
                 if let Value::Object(map) = &mut value {
