@@ -4,8 +4,10 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod broken;
+mod determinism;
 mod missions;
 mod ros2_options;
+mod viewer_abuse;
 
 use std::path::PathBuf;
 use std::process::{Command, Output};

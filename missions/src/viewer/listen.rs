@@ -54,12 +54,17 @@ viewer busy: too many connections, retry\n";
 /// Serves `router` on `listener` until `closing` turns true; then asks every connection to
 /// finish (live streams send their last frame and end) and waits for them. Dropping the
 /// returned future (aborting its task) closes every connection at once.
-pub async fn serve(listener: TcpListener, router: Router, mut closing: watch::Receiver<bool>) {
+pub async fn serve(listener: TcpListener, router: Router, closing: watch::Receiver<bool>) {
     let permits = Arc::new(Semaphore::new(MAX_CONNECTIONS));
     let mut connections = JoinSet::new();
+    let mut stop = closing.clone();
+    let shutdown = async move {
+        let _ = stop.wait_for(|c| *c).await;
+    };
+    tokio::pin!(shutdown);
     loop {
         tokio::select! {
-            _ = closing.wait_for(|c| *c) => break,
+            () = &mut shutdown => break,
             Some(_) = connections.join_next(), if !connections.is_empty() => {}
             accepted = listener.accept() => match accepted {
                 Ok((stream, _)) => match Arc::clone(&permits).try_acquire_owned() {
@@ -106,9 +111,13 @@ async fn connection(
     let io = TokioIo::new(StallGuard::new(stream, WRITE_STALL_TIMEOUT));
     let conn = http1().serve_connection(io, TowerToHyperService::new(router));
     tokio::pin!(conn);
+    let shutdown = async move {
+        // The guard `wait_for` returns must not live across the awaits below.
+        let _ = closing.wait_for(|c| *c).await;
+    };
     let result = tokio::select! {
         r = conn.as_mut() => r,
-        _ = closing.wait_for(|c| *c) => {
+        () = shutdown => {
             conn.as_mut().graceful_shutdown();
             conn.await
         }

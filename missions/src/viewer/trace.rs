@@ -10,9 +10,11 @@
 //! Traces written before the header existed (events only, or a `{"structure": ...}` line)
 //! still replay; `roomtour view --mission M.yaml --map MAP.yaml` then fills in what they lack.
 
+use std::collections::BTreeMap;
 use std::io::Write;
+use std::sync::Arc;
 
-use roomtour_core::Event;
+use roomtour_core::{Event, EventKind};
 use roomtour_core::grid::OccupancyGrid;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -58,10 +60,48 @@ impl TraceHeader {
     }
 }
 
+/// A userdata value larger than this (bytes of JSON) is a big value: the trace writes it at
+/// most once per [`BIG_VALUE_PERIOD_S`] for its key.
+pub const BIG_VALUE_BYTES: usize = 64 * 1024;
+/// Robot seconds (run seconds without the robot's clock) between two big values of one key
+/// written whole.
+pub const BIG_VALUE_PERIOD_S: f64 = 30.0;
+
 /// Writes a trace: the header, then one line per event.
+///
+/// The trace's growth is bounded: robot poses come decimated already (one per 0.2 m or 0.3 rad
+/// of motion, by the behaviours), and a `write` event whose value is a big value
+/// ([`BIG_VALUE_BYTES`], e.g. a dirt ledger of thousands of spots written after every room) is
+/// written whole at most once per [`BIG_VALUE_PERIOD_S`] per key. The others keep their line,
+/// with `{"omitted_bytes": N}` as the value, and the last value of each key is always written
+/// whole before the run's `finished` event (or at [`TraceWriter::finish`]), so a replay ends
+/// on the run's real final state. Which writes are shortened depends only on the events' robot
+/// time, so two runs of one seed write the same trace.
 pub struct TraceWriter<W: Write> {
     out: W,
     written: u64,
+    /// Per key: the robot time its last big value was written whole.
+    big_written: BTreeMap<String, f64>,
+    /// Per key: the last big value that was shortened, when no whole one came after it.
+    big_pending: BTreeMap<String, Arc<Event>>,
+}
+
+/// How many bytes a value's JSON takes.
+fn json_len(value: &Value) -> usize {
+    struct Count(usize);
+    impl Write for Count {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            self.0 += buf.len();
+            Ok(buf.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+    let mut count = Count(0);
+    // Writing plain JSON into a counter cannot fail.
+    let _ = serde_json::to_writer(&mut count, value);
+    count.0
 }
 
 impl<W: Write> TraceWriter<W> {
@@ -69,23 +109,86 @@ impl<W: Write> TraceWriter<W> {
     pub fn new(mut out: W, header: &TraceHeader) -> std::io::Result<Self> {
         serde_json::to_writer(&mut out, header)?;
         out.write_all(b"\n")?;
-        Ok(TraceWriter { out, written: 0 })
+        Ok(TraceWriter {
+            out,
+            written: 0,
+            big_written: BTreeMap::new(),
+            big_pending: BTreeMap::new(),
+        })
     }
 
     /// Writes one event; an event without its own `sim_time` (a run without the robot's
     /// clock) gets `sim_time` when known (the clock read now, a little after the event).
-    pub fn write(&mut self, event: &Event, sim_time: Option<f64>) -> std::io::Result<()> {
+    pub fn write(&mut self, event: &Arc<Event>, sim_time: Option<f64>) -> std::io::Result<()> {
         let fill = sim_time.filter(|s| event.sim_time.is_none() && s.is_finite());
-        match fill {
+        let event = match fill {
             Some(sim) => {
-                let mut value = serde_json::to_value(event)?;
-                if let Value::Object(map) = &mut value {
-                    map.insert("sim_time".into(), sim.into());
-                }
-                serde_json::to_writer(&mut self.out, &value)?;
+                let mut e = Event::clone(event);
+                e.sim_time = Some(sim);
+                Arc::new(e)
             }
-            None => serde_json::to_writer(&mut self.out, event)?,
+            None => Arc::clone(event),
+        };
+        if matches!(event.kind, EventKind::Finished { .. }) {
+            self.write_pending()?;
         }
+        match self.shortened(&event) {
+            Some(short) => self.line(&short),
+            None => self.line(&event),
+        }
+    }
+
+    /// The event to write instead of `event` when it is a big value written too soon after
+    /// the last whole one of its key (it is kept to be written at the end).
+    fn shortened(&mut self, event: &Arc<Event>) -> Option<Event> {
+        let EventKind::Write {
+            key,
+            type_name,
+            value,
+        } = &event.kind
+        else {
+            return None;
+        };
+        let bytes = json_len(value);
+        if bytes <= BIG_VALUE_BYTES {
+            self.big_pending.remove(key);
+            return None;
+        }
+        let now = event.sim_time.unwrap_or(event.t);
+        let due = self
+            .big_written
+            .get(key)
+            .is_none_or(|&last| !(now - last < BIG_VALUE_PERIOD_S));
+        if due {
+            self.big_written.insert(key.clone(), now);
+            self.big_pending.remove(key);
+            return None;
+        }
+        self.big_pending.insert(key.clone(), Arc::clone(event));
+        Some(Event {
+            seq: event.seq,
+            t: event.t,
+            wall_ms: event.wall_ms,
+            sim_time: event.sim_time,
+            path: event.path.clone(),
+            kind: EventKind::Write {
+                key: key.clone(),
+                type_name: type_name.clone(),
+                value: serde_json::json!({ "omitted_bytes": bytes }),
+            },
+        })
+    }
+
+    /// Writes the big values that were shortened and not followed by a whole one.
+    fn write_pending(&mut self) -> std::io::Result<()> {
+        for (_, event) in std::mem::take(&mut self.big_pending) {
+            self.line(&event)?;
+        }
+        Ok(())
+    }
+
+    fn line(&mut self, event: &Event) -> std::io::Result<()> {
+        serde_json::to_writer(&mut self.out, event)?;
         self.out.write_all(b"\n")?;
         self.written += 1;
         Ok(())
@@ -96,8 +199,9 @@ impl<W: Write> TraceWriter<W> {
         self.written
     }
 
-    /// Flushes and returns the inner writer.
+    /// Writes the big values still pending, flushes and returns the inner writer.
     pub fn finish(mut self) -> std::io::Result<W> {
+        self.write_pending()?;
         self.out.flush()?;
         Ok(self.out)
     }
