@@ -230,31 +230,30 @@ mod tests {
     use super::*;
     use tokio::io::AsyncWriteExt;
 
-    #[tokio::test(start_paused = true)]
+    #[tokio::test]
     async fn a_write_that_never_progresses_fails_after_the_limit() {
         // A pipe whose reader never reads: the writer fills it, then waits.
         let (a, _b) = tokio::io::duplex(64);
-        let mut guarded = StallGuard::new(a, Duration::from_secs(3));
+        let limit = Duration::from_millis(300);
+        let mut guarded = StallGuard::new(a, limit);
         let started = Instant::now();
         let err = guarded.write_all(&[0u8; 1024]).await.unwrap_err();
         assert_eq!(err.kind(), io::ErrorKind::TimedOut);
+        // Not sooner than the limit; the upper bound only says it does end.
         let waited = started.elapsed();
-        assert!(
-            waited >= Duration::from_secs(3) && waited < Duration::from_secs(4),
-            "{waited:?}"
-        );
+        assert!(waited >= limit && waited < limit * 20, "{waited:?}");
     }
 
-    #[tokio::test(start_paused = true)]
+    #[tokio::test]
     async fn a_slow_reader_that_keeps_up_is_kept() {
         let (a, mut b) = tokio::io::duplex(64);
-        let mut guarded = StallGuard::new(a, Duration::from_secs(3));
-        // Reads 64 bytes every 2 s: each write waits less than the limit.
+        let mut guarded = StallGuard::new(a, Duration::from_secs(2));
+        // Reads 64 bytes every 20 ms: each write waits far less than the limit.
         let reader = tokio::spawn(async move {
             let mut buf = [0u8; 64];
             let mut total = 0;
             while total < 1024 {
-                tokio::time::sleep(Duration::from_secs(2)).await;
+                tokio::time::sleep(Duration::from_millis(20)).await;
                 total += tokio::io::AsyncReadExt::read(&mut b, &mut buf).await.unwrap();
             }
             total

@@ -226,7 +226,8 @@ pub struct StatusFold {
     active_order: BTreeMap<String, u64>,
 }
 
-/// The JSON form of an event, read leniently.
+/// The JSON form of an event, read leniently; the other fields are read from the event's
+/// object in place (a flattened copy of them would copy every big userdata value once more).
 #[derive(Debug, Deserialize)]
 struct RawEvent {
     #[serde(default)]
@@ -236,9 +237,10 @@ struct RawEvent {
     #[serde(default)]
     path: String,
     event: String,
-    #[serde(flatten)]
-    rest: serde_json::Map<String, Value>,
 }
+
+/// What a missing field reads as.
+static NULL: Value = Value::Null;
 
 impl StatusFold {
     /// An empty fold.
@@ -250,21 +252,22 @@ impl StatusFold {
     /// are not events (no `event` field) are ignored.
     pub fn apply(&mut self, event: &Value) -> Option<LogEntry> {
         let raw = RawEvent::deserialize(event).ok()?;
+        let rest = event.as_object()?;
         let s = &mut self.status;
         s.seq = raw.seq;
         s.events += 1;
         s.t = raw.t;
-        if let Some(sim) = raw.rest.get("sim_time").and_then(Value::as_f64) {
+        if let Some(sim) = rest.get("sim_time").and_then(Value::as_f64) {
             s.sim_time = Some(sim);
         }
         let str_field = |name: &str| -> String {
-            match raw.rest.get(name) {
+            match rest.get(name) {
                 Some(Value::String(v)) => v.clone(),
                 Some(Value::Null) | None => String::new(),
                 Some(other) => other.to_string(),
             }
         };
-        let bool_field = |name: &str| raw.rest.get(name).and_then(Value::as_bool).unwrap_or(false);
+        let bool_field = |name: &str| rest.get(name).and_then(Value::as_bool).unwrap_or(false);
         let sim_time = s.sim_time;
         let log = |level: &'static str, text: String| {
             Some(LogEntry {
@@ -312,12 +315,12 @@ impl StatusFold {
             }
             "write" => {
                 let key = str_field("key");
-                let value = raw.rest.get("value").cloned().unwrap_or(Value::Null);
+                let value = rest.get("value").unwrap_or(&NULL);
                 s.userdata.insert(
                     key.clone(),
                     KeyValue {
                         type_name: str_field("type_name"),
-                        preview: preview(&value),
+                        preview: preview(value),
                         by: raw.path.clone(),
                         t: raw.t,
                     },
@@ -368,13 +371,11 @@ impl StatusFold {
                 }
             }
             "domain" | "mission" | "custom" => {
-                let data = raw
-                    .rest
+                let data = rest
                     .get("data")
-                    .or_else(|| raw.rest.get("payload"))
-                    .cloned()
-                    .unwrap_or(Value::Null);
-                let text = self.apply_domain(&data)?;
+                    .or_else(|| rest.get("payload"))
+                    .unwrap_or(&NULL);
+                let text = self.apply_domain(data)?;
                 let kind = data
                     .get("kind")
                     .and_then(Value::as_str)
@@ -707,9 +708,28 @@ impl StatusFold {
     }
 }
 
-/// Compact JSON of `value`, cut at [`PREVIEW_BYTES`] on a character boundary.
+/// Compact JSON of `value`, cut at [`PREVIEW_BYTES`] on a character boundary. Serialising
+/// stops soon after the cut: a ledger of thousands of entries is not written out to show its
+/// first few hundred bytes.
 fn preview(value: &Value) -> String {
-    let mut text = value.to_string();
+    /// Takes bytes until it holds a little more than a preview, then refuses the rest.
+    struct Head(Vec<u8>);
+    impl std::io::Write for Head {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            if self.0.len() > PREVIEW_BYTES + 4 {
+                return Err(std::io::ErrorKind::WriteZero.into());
+            }
+            self.0.extend_from_slice(buf);
+            Ok(buf.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+    let mut head = Head(Vec::with_capacity(PREVIEW_BYTES + 64));
+    // Stopping early is the point; what was written so far is the preview.
+    let _ = serde_json::to_writer(&mut head, value);
+    let mut text = String::from_utf8_lossy(&head.0).into_owned();
     if text.len() > PREVIEW_BYTES {
         let mut cut = PREVIEW_BYTES;
         while !text.is_char_boundary(cut) {
