@@ -4,7 +4,7 @@
 //! are dropped by the server's timeouts, an ordinary client is served afterwards, and the
 //! mission's report is the one a run without the viewer writes.
 //!
-//! Loopback only; every loop is bounded and the test stops by itself (about 40 s). More
+//! Loopback only; every loop is bounded and the test stops by itself (about 35 s). More
 //! clients: `ROOMTOUR_ABUSE_CLIENTS=5000 cargo test --test e2e viewer_abuse` (per kind).
 
 use std::io::{ErrorKind, Read, Write};
@@ -93,7 +93,7 @@ fn hostile_clients_neither_exhaust_the_viewer_nor_change_the_mission() {
         .unwrap_or(1000)
         .min(6000);
     let dir = scratch("viewer-abuse");
-    let mission = ["run", "missions/clean-building.yaml", "--quiet", "--seed", "5"];
+    let mission = ["run", "missions/inspect-rooms.yaml", "--quiet", "--seed", "5"];
 
     // The report of the same mission without a viewer.
     let reference = dir.join("reference.json");
@@ -111,7 +111,7 @@ fn hostile_clients_neither_exhaust_the_viewer_nor_change_the_mission() {
     let mut child = Mission(
         roomtour()
             .args(mission)
-            .args(["--speed", "100", "--viewer"])
+            .args(["--speed", "75", "--viewer"])
             .arg(addr.to_string())
             .arg("--report")
             .arg(&live)
@@ -159,10 +159,12 @@ fn hostile_clients_neither_exhaust_the_viewer_nor_change_the_mission() {
     // Watch the process while the slow clients drip a byte a second, for longer than the
     // header timeout.
     let mut peak_files = 0;
-    let watch_until = Instant::now() + HEADER_TIMEOUT + Duration::from_secs(6);
+    let mut hwm = 0;
+    let watch_until = Instant::now() + HEADER_TIMEOUT + Duration::from_secs(4);
     let mut last_drip = Instant::now();
     while Instant::now() < watch_until {
         peak_files = peak_files.max(open_files(pid).unwrap_or(0));
+        hwm = hwm.max(status_field(pid, "VmHWM:").unwrap_or(0));
         if last_drip.elapsed() >= Duration::from_secs(1) {
             for s in &mut slow {
                 let _ = s.write(b"x");
@@ -171,7 +173,14 @@ fn hostile_clients_neither_exhaust_the_viewer_nor_change_the_mission() {
         }
         std::thread::sleep(Duration::from_millis(100));
     }
-    let hwm = status_field(pid, "VmHWM:").unwrap();
+    eprintln!(
+        "viewer abuse: {} idle, {} slow, {} deaf clients: peak RSS {:.1} MB, open files {files_before} -> peak {peak_files}",
+        idle.len(),
+        slow.len(),
+        deaf.len(),
+        hwm as f64 / 1048576.0
+    );
+    assert!(hwm > 0, "the mission ended before it could be watched");
     assert!(
         hwm < MAX_RSS_BYTES,
         "peak RSS {} MB under {} hostile clients",
