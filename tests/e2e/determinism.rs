@@ -27,7 +27,8 @@ fn run(dir: &Path, name: &str, args: &[&str]) -> Run {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(0), "{}", text(&out));
-    let mut report: Value = serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    let mut report: Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
     report.as_object_mut().unwrap().remove("wall_time_s");
     let trace = std::fs::read_to_string(&trace)
         .unwrap()
@@ -82,6 +83,12 @@ fn a_seed_replays_exactly_with_25_spots() {
 fn a_seed_replays_exactly_with_100000_spots() {
     twice(
         "replay-100000",
-        &["missions/inspect-rooms.yaml", "--dirt", "100000", "--seed", "3"],
+        &[
+            "missions/inspect-rooms.yaml",
+            "--dirt",
+            "100000",
+            "--seed",
+            "3",
+        ],
     );
 }

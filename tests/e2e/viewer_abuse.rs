@@ -93,7 +93,13 @@ fn hostile_clients_neither_exhaust_the_viewer_nor_change_the_mission() {
         .unwrap_or(1000)
         .min(6000);
     let dir = scratch("viewer-abuse");
-    let mission = ["run", "missions/inspect-rooms.yaml", "--quiet", "--seed", "5"];
+    let mission = [
+        "run",
+        "missions/inspect-rooms.yaml",
+        "--quiet",
+        "--seed",
+        "5",
+    ];
 
     // The report of the same mission without a viewer.
     let reference = dir.join("reference.json");

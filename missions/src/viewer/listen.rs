@@ -254,7 +254,9 @@ mod tests {
             let mut total = 0;
             while total < 1024 {
                 tokio::time::sleep(Duration::from_millis(20)).await;
-                total += tokio::io::AsyncReadExt::read(&mut b, &mut buf).await.unwrap();
+                total += tokio::io::AsyncReadExt::read(&mut b, &mut buf)
+                    .await
+                    .unwrap();
             }
             total
         });

@@ -868,4 +868,37 @@ mod tests {
             );
         }
     }
+
+    #[test]
+    fn a_trace_file_is_indexed_and_read_back_from_disk() {
+        let dir = std::env::temp_dir().join(format!("roomtour-replay-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("t.jsonl");
+        std::fs::write(&file, TRACE).unwrap();
+        let from_disk = Replay::load(&file).unwrap();
+        let in_memory = replay();
+        assert_eq!(from_disk.len(), in_memory.len());
+        for i in [4, 1, 3, 0, 99] {
+            assert_eq!(
+                from_disk.frame_json(i, 0),
+                in_memory.frame_json(i, 0),
+                "{i}"
+            );
+        }
+        // A file that changes under the replay: lines that no longer read are skipped.
+        std::fs::write(&file, "x".repeat(TRACE.len())).unwrap();
+        let fresh = Replay::load(&dir.join("t.jsonl"));
+        assert!(fresh.is_err());
+        let frame: Value = serde_json::from_str(&from_disk.frame_json(0, 0)).unwrap();
+        assert_eq!(frame["index"], 0);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn only_regular_files_are_read() {
+        let err = Replay::load(Path::new("/dev/null")).err().unwrap();
+        assert!(matches!(err, TraceError::NotAFile { .. }), "{err}");
+        let err = Replay::load(Path::new("/")).err().unwrap();
+        assert!(matches!(err, TraceError::NotAFile { .. }), "{err}");
+    }
 }

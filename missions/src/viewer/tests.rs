@@ -223,14 +223,29 @@ fn addresses_default_to_loopback() {
 
 /// Reads one SSE frame's data from a raw HTTP response stream.
 async fn read_frame(stream: &mut tokio::net::TcpStream, buf: &mut Vec<u8>) -> Value {
+    // Frames can be megabytes, read in many chunks: every byte is looked at once.
+    let mut scanned: usize = 0;
+    let mut start: Option<usize> = None;
     loop {
-        let text = String::from_utf8_lossy(buf).into_owned();
-        if let Some(start) = text.find("data: ")
-            && let Some(end) = text[start..].find('\n')
-        {
-            let data = text[start + 6..start + end].to_string();
-            buf.drain(..(start + end).min(buf.len()));
-            return serde_json::from_str(&data).unwrap();
+        if start.is_none() {
+            start = buf[scanned.saturating_sub(5)..]
+                .windows(6)
+                .position(|w| w == b"data: ")
+                .map(|p| p + scanned.saturating_sub(5));
+            if start.is_none() {
+                scanned = buf.len();
+            } else {
+                scanned = start.unwrap_or(0) + 6;
+            }
+        }
+        if let Some(s) = start {
+            if let Some(nl) = buf[scanned..].iter().position(|&b| b == b'\n') {
+                let end = scanned + nl;
+                let value = serde_json::from_slice(&buf[s + 6..end]).unwrap();
+                buf.drain(..end);
+                return value;
+            }
+            scanned = buf.len();
         }
         let mut chunk = [0u8; 65536];
         let n = stream.read(&mut chunk).await.unwrap();
@@ -465,4 +480,110 @@ async fn the_page_preempts_a_real_run_with_the_token_only() {
             .load(std::sync::atomic::Ordering::Relaxed),
         0
     );
+}
+
+#[test]
+fn a_live_viewer_off_loopback_needs_a_strong_token() {
+    let at = |addr: &str, token: Option<&str>| ViewerOptions {
+        addr: addr.parse().unwrap(),
+        token: token.map(String::from),
+    };
+    let strong = "0123456789abcdef";
+    assert!(at("127.0.0.1:80", None).check(true).is_ok());
+    assert!(at("127.0.0.1:80", Some("short")).check(true).is_ok());
+    assert!(at("[::1]:80", None).check(true).is_ok());
+    for weak in [None, Some("short"), Some("0123456789abcde")] {
+        let err = at("0.0.0.0:80", weak).check(true).unwrap_err();
+        assert!(matches!(err, ViewerError::WeakToken { .. }), "{weak:?}");
+        assert!(err.to_string().contains("--viewer-token"), "{err}");
+    }
+    assert!(at("0.0.0.0:80", Some(strong)).check(true).is_ok());
+    // A replay has no controls: nothing to guard but read-only pages.
+    assert!(at("0.0.0.0:80", None).check(false).is_ok());
+    assert!(matches!(
+        at("0.0.0.0:80", Some("two words")).check(true),
+        Err(ViewerError::BadToken)
+    ));
+}
+
+/// The start of what a raw request gets back, within `wait` (empty when nothing came).
+async fn answer(stream: &mut tokio::net::TcpStream, wait: Duration) -> String {
+    let mut buf = vec![0u8; 512];
+    match tokio::time::timeout(wait, stream.read(&mut buf)).await {
+        Ok(Ok(n)) => String::from_utf8_lossy(&buf[..n]).into_owned(),
+        _ => String::new(),
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn connections_and_event_streams_are_capped() {
+    let options = ViewerOptions {
+        addr: "127.0.0.1:0".parse().unwrap(),
+        token: None,
+    };
+    let mission = LiveMission {
+        name: "m".into(),
+        structure: json!({}),
+        grid: None,
+        control: None,
+    };
+    let (viewer, hub) = Viewer::start_live(options, mission).await.unwrap();
+    hub.apply(&json!({"seq": 0, "t": 0.0, "path": "M", "event": "started"}));
+    let mut streams = Vec::new();
+    for _ in 0..listen::MAX_EVENT_STREAMS {
+        let mut s = open_events(viewer.addr()).await;
+        assert!(
+            answer(&mut s, Duration::from_secs(5))
+                .await
+                .starts_with("HTTP/1.1 200")
+        );
+        streams.push(s);
+    }
+    let mut one_more = open_events(viewer.addr()).await;
+    let text = answer(&mut one_more, Duration::from_secs(5)).await;
+    assert!(text.starts_with("HTTP/1.1 503"), "{text}");
+    // Fill the remaining connections with idle ones: the next is refused at once.
+    let mut idle = Vec::new();
+    for _ in streams.len() + 1..listen::MAX_CONNECTIONS {
+        idle.push(tokio::net::TcpStream::connect(viewer.addr()).await.unwrap());
+    }
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let mut refused = tokio::net::TcpStream::connect(viewer.addr()).await.unwrap();
+    let text = answer(&mut refused, Duration::from_secs(5)).await;
+    assert!(text.starts_with("HTTP/1.1 503"), "{text}");
+    // A stream that ends gives its slot back.
+    drop(streams.pop());
+    drop(one_more);
+    drop(idle);
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let mut again = open_events(viewer.addr()).await;
+    let text = answer(&mut again, Duration::from_secs(5)).await;
+    assert!(text.starts_with("HTTP/1.1 200"), "{text}");
+    tokio::time::timeout(Duration::from_secs(5), viewer.shutdown())
+        .await
+        .unwrap();
+}
+
+#[tokio::test]
+async fn a_request_head_too_large_is_refused() {
+    let options = ViewerOptions {
+        addr: "127.0.0.1:0".parse().unwrap(),
+        token: None,
+    };
+    let mission = LiveMission {
+        name: "m".into(),
+        structure: json!({}),
+        grid: None,
+        control: None,
+    };
+    let (viewer, _hub) = Viewer::start_live(options, mission).await.unwrap();
+    let mut s = tokio::net::TcpStream::connect(viewer.addr()).await.unwrap();
+    let junk = "a".repeat(listen::MAX_HEAD_BYTES + 10);
+    let request = format!("GET /api/info HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Junk: {junk}\r\n\r\n");
+    let _ = s.write_all(request.as_bytes()).await;
+    let text = answer(&mut s, Duration::from_secs(5)).await;
+    assert!(text.starts_with("HTTP/1.1 431"), "{text}");
+    tokio::time::timeout(Duration::from_secs(5), viewer.shutdown())
+        .await
+        .unwrap();
 }

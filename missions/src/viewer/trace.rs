@@ -14,8 +14,8 @@ use std::collections::BTreeMap;
 use std::io::Write;
 use std::sync::Arc;
 
-use roomtour_core::{Event, EventKind};
 use roomtour_core::grid::OccupancyGrid;
+use roomtour_core::{Event, EventKind};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
@@ -273,5 +273,85 @@ mod tests {
             .filter(|l| !l.is_empty())
             .count() as u64
             - 1
+    }
+
+    fn write_event(seq: u64, sim_time: f64, key: &str, value: Value) -> Arc<Event> {
+        Arc::new(Event {
+            seq,
+            t: seq as f64,
+            wall_ms: 0,
+            sim_time: Some(sim_time),
+            path: "M/S".into(),
+            kind: EventKind::Write {
+                key: key.into(),
+                type_name: "T".into(),
+                value,
+            },
+        })
+    }
+
+    #[test]
+    fn big_values_are_written_whole_once_per_period_and_at_the_end() {
+        let big = |n: usize| serde_json::json!({"spots": vec![n; BIG_VALUE_BYTES / 2]});
+        let header = TraceHeader::new("M", serde_json::json!({}), None);
+        let mut writer = TraceWriter::new(Vec::new(), &header).unwrap();
+        let times = [
+            0.0,
+            1.0,
+            2.0,
+            BIG_VALUE_PERIOD_S + 0.5,
+            BIG_VALUE_PERIOD_S + 1.0,
+        ];
+        for (seq, t) in times.iter().enumerate() {
+            writer
+                .write(&write_event(seq as u64, *t, "dirt", big(seq)), None)
+                .unwrap();
+        }
+        writer
+            .write(
+                &write_event(9, 40.0, "small", serde_json::json!([1, 2])),
+                None,
+            )
+            .unwrap();
+        let finished = Arc::new(Event {
+            seq: 10,
+            t: 10.0,
+            wall_ms: 0,
+            sim_time: Some(41.0),
+            path: "M".into(),
+            kind: EventKind::Finished { outcome: None },
+        });
+        writer.write(&finished, None).unwrap();
+        let bytes = writer.finish().unwrap();
+        let lines: Vec<Value> = bytes
+            .split(|&b| b == b'\n')
+            .filter(|l| !l.is_empty())
+            .skip(1)
+            .map(|l| serde_json::from_slice(l).unwrap())
+            .collect();
+        let whole = |v: &Value| v["value"].get("spots").is_some();
+        let kinds: Vec<(u64, bool)> = lines
+            .iter()
+            .filter(|l| l["key"] == "dirt")
+            .map(|l| (l["seq"].as_u64().unwrap(), whole(l)))
+            .collect();
+        // Whole at 0 and after the period; shortened in between; the last shortened one is
+        // written whole again before `finished`.
+        assert_eq!(
+            kinds,
+            [
+                (0, true),
+                (1, false),
+                (2, false),
+                (3, true),
+                (4, false),
+                (4, true)
+            ]
+        );
+        assert!(lines[1]["value"]["omitted_bytes"].as_u64().unwrap() > BIG_VALUE_BYTES as u64);
+        assert_eq!(lines.last().unwrap()["event"], "finished");
+        assert_eq!(lines[lines.len() - 2]["seq"], 4);
+        let small = lines.iter().find(|l| l["key"] == "small").unwrap();
+        assert_eq!(small["value"], serde_json::json!([1, 2]));
     }
 }

@@ -96,8 +96,11 @@ fn written_value() -> impl Strategy<Value = Value> {
         "<img src=x onerror=alert(1)>|[a-z_]{0,8}".prop_map(String::from),
     ];
     prop_oneof![
-        (prop::collection::vec((0u32..20, number(), number()), 0..6), any::<bool>()).prop_map(
-            |(rooms, with_labels)| {
+        (
+            prop::collection::vec((0u32..20, number(), number()), 0..6),
+            any::<bool>()
+        )
+            .prop_map(|(rooms, with_labels)| {
                 let rooms: Vec<Value> = rooms
                     .into_iter()
                     .map(|(id, x, y)| json!({"id": id, "centre": [x, y], "area_m2": 3.0}))
@@ -108,8 +111,7 @@ fn written_value() -> impl Strategy<Value = Value> {
                     Value::Null
                 };
                 json!({"rooms": rooms, "unreachable": [], "labels": labels})
-            }
-        ),
+            }),
         prop::collection::vec((0u32..20, status.clone()), 0..6).prop_map(|rooms| {
             let rooms: Vec<Value> = rooms
                 .into_iter()
@@ -125,7 +127,9 @@ fn written_value() -> impl Strategy<Value = Value> {
             json!({"spots": spots})
         }),
         // A width × height far beyond what the viewer accepts.
-        Just(json!({"rooms": [], "labels": {"width": u64::MAX, "height": 3, "transform": null, "rows": []}})),
+        Just(
+            json!({"rooms": [], "labels": {"width": u64::MAX, "height": 3, "transform": null, "rows": []}})
+        ),
         junk(),
     ]
 }
