@@ -325,7 +325,7 @@ impl StatusFold {
                         t: raw.t,
                     },
                 );
-                self.read_domain_value(&value);
+                self.read_domain_value(value);
                 log("debug", format!("write {key}"))
             }
             "preempt_requested" => {

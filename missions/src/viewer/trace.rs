@@ -10,6 +10,7 @@
 //! Traces written before the header existed (events only, or a `{"structure": ...}` line)
 //! still replay; `roomtour view --mission M.yaml --map MAP.yaml` then fills in what they lack.
 
+use std::cmp::Ordering;
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::sync::Arc;
@@ -158,7 +159,10 @@ impl<W: Write> TraceWriter<W> {
         let due = self
             .big_written
             .get(key)
-            .is_none_or(|&last| !(now - last < BIG_VALUE_PERIOD_S));
+            // A time that is not a number never holds a value back.
+            .is_none_or(|&last| {
+                (now - last).partial_cmp(&BIG_VALUE_PERIOD_S) != Some(Ordering::Less)
+            });
         if due {
             self.big_written.insert(key.clone(), now);
             self.big_pending.remove(key);
