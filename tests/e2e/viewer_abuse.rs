@@ -233,3 +233,31 @@ fn hostile_clients_neither_exhaust_the_viewer_nor_change_the_mission() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_live_viewer_off_loopback_without_a_strong_token_is_refused() {
+    for token in [None, Some("too-short")] {
+        let mut cmd = roomtour();
+        cmd.args([
+            "run",
+            "missions/inspect-rooms.yaml",
+            "--quiet",
+            "--viewer",
+            "0.0.0.0:0",
+        ]);
+        if let Some(t) = token {
+            cmd.args(["--viewer-token", t]);
+        }
+        let out = cmd.output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        assert!(
+            stderr.contains("--viewer-token with at least 16 characters"),
+            "{stderr}"
+        );
+        assert!(
+            String::from_utf8_lossy(&out.stdout).is_empty(),
+            "nothing ran"
+        );
+    }
+}

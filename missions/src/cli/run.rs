@@ -428,6 +428,12 @@ pub fn run(args: &Args) -> Result<(), CliError> {
 
 async fn run_async(args: &Args) -> Result<(), CliError> {
     let started = Instant::now();
+    // The viewer's options are checked before anything is opened or runs.
+    if let Some(options) = args.viewer.options() {
+        options
+            .check(true)
+            .map_err(|e| CliError::Input(e.to_string()))?;
+    }
     let ros2 = match args.nav {
         Nav::Ros2 => Some(super::run_ros2::connect(args).await?),
         _ => None,
