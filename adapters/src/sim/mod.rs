@@ -69,7 +69,7 @@ use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use roomtour_core::grid::OccupancyGrid;
-use roomtour_core::robot::{Clock, Detection, Pose2D, ReadProgress, Robot, WeakReadProgress};
+use roomtour_core::robot::{Clock, Detection, Pose2D, ProgressWatch, ReadProgress, Robot};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 use tokio::sync::broadcast;
@@ -137,7 +137,7 @@ pub(crate) struct SimState {
     /// Detections sent on the channel so far.
     detections_sent: u64,
     /// Paced readers ([`Detector::subscribe_paced`](roomtour_core::robot::Detector::subscribe_paced)) with the count sent before they came.
-    paced: Vec<(WeakReadProgress, u64)>,
+    paced: Vec<(ProgressWatch, u64)>,
 }
 
 /// What every part of the simulated robot shares.
@@ -229,15 +229,14 @@ impl Shared {
             let behind = {
                 let mut state = self.lock();
                 let sent = state.detections_sent;
-                state.paced.retain(|(weak, _)| weak.upgrade().is_some());
-                state.paced.iter().find_map(|(weak, start)| {
-                    let progress = weak.upgrade()?;
+                state.paced.retain(|(watch, _)| !watch.is_gone());
+                state.paced.iter().find_map(|(watch, start)| {
                     let due = sent - start;
-                    (progress.done() < due).then_some((progress, due))
+                    (watch.done() < due).then(|| (watch.clone(), due))
                 })
             };
             match behind {
-                Some((progress, due)) => progress.reached(due).await,
+                Some((watch, due)) => watch.reached(due).await,
                 None => return,
             }
         }
@@ -247,9 +246,9 @@ impl Shared {
     pub(crate) fn subscribe_paced(&self) -> (broadcast::Receiver<Detection>, ReadProgress) {
         let mut state = self.lock();
         let rx = self.detections.subscribe();
-        let progress = ReadProgress::default();
+        let progress = ReadProgress::new();
         let start = state.detections_sent;
-        state.paced.push((progress.downgrade(), start));
+        state.paced.push((progress.watch(), start));
         (rx, progress)
     }
 

@@ -17,7 +17,7 @@ mod tools;
 pub use clock::{Clock, WallClock};
 pub use error::RobotError;
 pub use navigation::{NavError, NavFeedback, Navigator};
-pub use perception::{Detection, Detector, ReadProgress, WeakReadProgress};
+pub use perception::{Detection, Detector, ProgressWatch, ReadProgress};
 pub use pose::Pose2D;
 pub use sources::{MapSource, PoseSource};
 pub use tools::{CleanError, Cleaner, ToolChanger, ToolError};

@@ -1,7 +1,7 @@
 //! Perception: detections of labelled things (dirt, fiducial markers) in a sensor frame.
 
-use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::{Arc, Weak};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use async_trait::async_trait;
 use nalgebra::Isometry3;
@@ -40,26 +40,43 @@ pub trait Detector: Send + Sync {
     /// depend on thread timing. Real sensors cannot wait: by default this is `subscribe` and
     /// the progress is not looked at.
     fn subscribe_paced(&self) -> (broadcast::Receiver<Detection>, ReadProgress) {
-        (self.subscribe(), ReadProgress::default())
+        (self.subscribe(), ReadProgress::new())
     }
 }
 
-/// How many detections a paced reader has dealt with (see [`Detector::subscribe_paced`]).
-/// Clones share the count; the detector waits for it only while the reader holds it.
-#[derive(Debug, Clone, Default)]
+/// The paced reader's side of [`Detector::subscribe_paced`]: it reports how many detections
+/// it has dealt with. Dropping it tells the detector that the reader is gone (it then no
+/// longer waits for it).
+#[derive(Debug)]
 pub struct ReadProgress(Arc<Progress>);
+
+/// The detector's side of a [`ReadProgress`]: how far the reader is, and whether it is gone.
+#[derive(Debug, Clone)]
+pub struct ProgressWatch(Arc<Progress>);
 
 #[derive(Debug, Default)]
 struct Progress {
     done: AtomicU64,
+    gone: AtomicBool,
     moved: Notify,
 }
 
+impl Default for ReadProgress {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 impl ReadProgress {
+    /// A fresh count (nothing dealt with yet).
+    pub fn new() -> Self {
+        ReadProgress(Arc::new(Progress::default()))
+    }
+
     /// Records that `n` more detections were dealt with (taken and handled, or lost).
     pub fn advance(&self, n: u64) {
         self.0.done.fetch_add(n, Ordering::SeqCst);
-        self.0.moved.notify_one();
+        self.0.moved.notify_waiters();
     }
 
     /// Detections dealt with so far.
@@ -67,27 +84,79 @@ impl ReadProgress {
         self.0.done.load(Ordering::SeqCst)
     }
 
-    /// Waits until at least `n` detections were dealt with.
-    pub async fn reached(&self, n: u64) {
-        while self.done() < n {
-            self.0.moved.notified().await;
-        }
-    }
-
-    /// A handle that does not keep the reader alive: it upgrades only while the reader (or
-    /// another clone) holds the progress.
-    pub fn downgrade(&self) -> WeakReadProgress {
-        WeakReadProgress(Arc::downgrade(&self.0))
+    /// The detector's view of this count.
+    pub fn watch(&self) -> ProgressWatch {
+        ProgressWatch(Arc::clone(&self.0))
     }
 }
 
-/// A [`ReadProgress`] seen from the detector's side, without keeping the reader alive.
-#[derive(Debug, Clone)]
-pub struct WeakReadProgress(Weak<Progress>);
+impl Drop for ReadProgress {
+    fn drop(&mut self) {
+        self.0.gone.store(true, Ordering::SeqCst);
+        self.0.moved.notify_waiters();
+    }
+}
 
-impl WeakReadProgress {
-    /// The progress, while its reader holds it.
-    pub fn upgrade(&self) -> Option<ReadProgress> {
-        self.0.upgrade().map(ReadProgress)
+impl ProgressWatch {
+    /// Detections the reader has dealt with so far.
+    pub fn done(&self) -> u64 {
+        self.0.done.load(Ordering::SeqCst)
+    }
+
+    /// Whether the reader dropped its [`ReadProgress`].
+    pub fn is_gone(&self) -> bool {
+        self.0.gone.load(Ordering::SeqCst)
+    }
+
+    /// Waits until the reader has dealt with at least `n` detections, or is gone.
+    pub async fn reached(&self, n: u64) {
+        loop {
+            // Registered before the checks, so an advance in between is not missed.
+            let moved = self.0.moved.notified();
+            tokio::pin!(moved);
+            moved.as_mut().enable();
+            if self.is_gone() || self.done() >= n {
+                return;
+            }
+            moved.await;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+    use std::time::Duration;
+
+    #[tokio::test]
+    async fn the_watch_waits_for_the_reader_or_its_going() {
+        let progress = ReadProgress::new();
+        let watch = progress.watch();
+        let waiting = tokio::spawn({
+            let watch = watch.clone();
+            async move { watch.reached(3).await }
+        });
+        progress.advance(2);
+        tokio::time::sleep(Duration::from_millis(20)).await;
+        assert!(!waiting.is_finished(), "2 of 3 is not there yet");
+        progress.advance(1);
+        tokio::time::timeout(Duration::from_secs(5), waiting)
+            .await
+            .unwrap()
+            .unwrap();
+        assert_eq!(watch.done(), 3);
+        // A reader that goes away is not waited for.
+        let stuck = tokio::spawn({
+            let watch = watch.clone();
+            async move { watch.reached(100).await }
+        });
+        tokio::time::sleep(Duration::from_millis(20)).await;
+        drop(progress);
+        tokio::time::timeout(Duration::from_secs(5), stuck)
+            .await
+            .unwrap()
+            .unwrap();
+        assert!(watch.is_gone());
     }
 }
