@@ -111,6 +111,7 @@ pub(crate) async fn drive(
         tokio::select! {
             biased;
             Some(fb) = rx.recv() => {
+                mission.observe(fb.pose).await;
                 trail.offer(ctx, fb.pose);
                 announce_finds(ctx, mission);
             }
@@ -118,11 +119,13 @@ pub(crate) async fn drive(
         }
     };
     while let Ok(fb) = rx.try_recv() {
+        mission.observe(fb.pose).await;
         trail.offer(ctx, fb.pose);
     }
     announce_finds(ctx, mission);
     let (reached, reason, result) = match end {
         ActionEnd::Succeeded(pose) => {
+            mission.observe(pose).await;
             trail.offer(ctx, pose);
             (true, None, DriveEnd::Reached(pose))
         }
