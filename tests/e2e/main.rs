@@ -5,8 +5,11 @@
 
 mod broken;
 mod determinism;
+mod hostile;
 mod missions;
+mod reliability;
 mod ros2_options;
+mod soak;
 mod viewer_abuse;
 
 use std::path::PathBuf;
