@@ -4,12 +4,14 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod broken;
+mod determinism;
 mod hostile;
 mod missions;
 mod reliability;
 mod ros2_options;
 mod scenario;
 mod soak;
+mod viewer_abuse;
 
 use std::path::PathBuf;
 use std::process::{Command, Output};

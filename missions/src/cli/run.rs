@@ -552,10 +552,14 @@ impl Session {
             // Never run: the real root is moved into the executor.
             placeholder_machine()?,
         );
-        let executor = Executor::new(root)
+        let mut executor = Executor::new(root)
             .with_name(self.mission.name.clone())
             .with_userdata(std::mem::take(&mut self.mission.userdata))
             .with_event_capacity(64 * 1024);
+        // Events carry the simulated time they happened at: the same on every run of a seed.
+        if let Backend::Sim(sim) = &self.backend {
+            executor = executor.with_clock(sim.clock());
+        }
         let events = (0..receivers).map(|_| executor.events()).collect();
         let scripted = match &self.backend {
             Backend::Mock(mock, Some(scenario)) => Some((
@@ -640,6 +644,12 @@ pub fn run(args: &Args) -> Result<(), CliError> {
 
 async fn run_async(args: &Args) -> Result<(), CliError> {
     let started = Instant::now();
+    // The viewer's options are checked before anything is opened or runs.
+    if let Some(options) = args.viewer.options() {
+        options
+            .check(true)
+            .map_err(|e| CliError::Input(e.to_string()))?;
+    }
     let ros2 = match args.nav {
         Nav::Ros2 => Some(super::run_ros2::connect(args).await?),
         _ => None,
