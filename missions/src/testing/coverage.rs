@@ -244,6 +244,7 @@ mod tests {
                 seq: 0,
                 t: 0.0,
                 wall_ms: 0,
+                sim_time: None,
                 path: path.into(),
                 kind,
             })
