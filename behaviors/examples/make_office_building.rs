@@ -9,7 +9,10 @@
 //! ```
 //!
 //! Options: `--corridors N` (3), `--offices-per-side N` (5): 2 × N × M offices (30 by default)
-//! plus the corridor system; `--seed N` (1) for the layout and the dirt.
+//! plus the corridor system; or `--area M2`: the roughly square layout whose floor area is at
+//! least M2 square metres, or `--area-of MAP [--times K]`: K (1) times the free floor area of
+//! the map MAP (the scale benchmark `scripts/bench-scale.sh` builds 1×, 3× and 10× office_g);
+//! `--seed N` (1) for the layout and the dirt.
 
 use std::error::Error;
 use std::fs;
@@ -18,6 +21,7 @@ use std::path::PathBuf;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use roomtour_behaviors::map::synthetic::{BuildingSpec, RoomKind, building, save_grid_png};
+use roomtour_behaviors::map::{LoadOptions, load_map};
 use roomtour_core::grid::OccupancyGrid;
 use roomtour_core::grid::distance::distance_to_obstacles;
 
@@ -33,6 +37,31 @@ struct Options {
     seed: u64,
 }
 
+/// Most corridors and offices per side (a 100 × 200 layout is about 4 km² of floor, far more
+/// than the simulator's cell limit).
+const MAX_CORRIDORS: usize = 100;
+const MAX_OFFICES_PER_SIDE: usize = 200;
+
+/// The roughly square layout (corridors, offices per side) with at least `area_m2` of floor,
+/// estimated from the spec's dimensions (offices, corridors and the hall).
+fn layout_for_area(spec: &BuildingSpec, area_m2: f64) -> Option<(usize, usize)> {
+    let office_w = spec.office_width_m + spec.wall_m;
+    let band_h = 2.0 * (spec.office_depth_m + spec.wall_m) + spec.corridor_width_m + spec.wall_m;
+    let floor = |c: usize, n: usize| {
+        let (c, n) = (c as f64, n as f64);
+        c * n * (2.0 * spec.office_width_m * spec.office_depth_m + office_w * spec.corridor_width_m)
+            + c * band_h * spec.corridor_width_m
+    };
+    (1..=MAX_CORRIDORS)
+        .filter_map(|c| {
+            let n = (1..=MAX_OFFICES_PER_SIDE).find(|&n| floor(c, n) >= area_m2)?;
+            let aspect = (n as f64 * office_w) / (c as f64 * band_h);
+            Some(((c, n), (aspect.ln().abs() * 1000.0) as u64))
+        })
+        .min_by_key(|&(_, badness)| badness)
+        .map(|(layout, _)| layout)
+}
+
 fn parse() -> Result<Options, String> {
     let mut args = std::env::args().skip(1);
     let mut o = Options {
@@ -42,6 +71,9 @@ fn parse() -> Result<Options, String> {
         seed: 1,
     };
     let mut out = None;
+    let mut area = None;
+    let mut area_of = None;
+    let mut times = 1.0;
     while let Some(a) = args.next() {
         let mut number = |name: &str| -> Result<u64, String> {
             args.next()
@@ -52,17 +84,52 @@ fn parse() -> Result<Options, String> {
             "--corridors" => o.corridors = number("--corridors")? as usize,
             "--offices-per-side" => o.offices_per_side = number("--offices-per-side")? as usize,
             "--seed" => o.seed = number("--seed")?,
+            "--area" => area = Some(number("--area")? as f64),
+            "--area-of" => area_of = Some(args.next().ok_or("--area-of: expected a map")?),
+            "--times" => {
+                times = args
+                    .next()
+                    .and_then(|v| v.parse::<f64>().ok())
+                    .filter(|t| t.is_finite() && *t > 0.0)
+                    .ok_or("--times: expected a positive number")?;
+            }
             _ if a.starts_with("--") => return Err(format!("unknown option {a}")),
             _ => out = Some(PathBuf::from(a)),
         }
     }
     o.out = out.ok_or(
-        "usage: make_office_building OUT_DIR [--corridors N] [--offices-per-side N] [--seed N]",
+        "usage: make_office_building OUT_DIR [--corridors N] [--offices-per-side N] [--area M2 | --area-of MAP [--times K]] [--seed N]",
     )?;
-    if !(1..=10).contains(&o.corridors) || !(1..=20).contains(&o.offices_per_side) {
-        return Err("expected 1..=10 corridors and 1..=20 offices per side".into());
+    if let Some(map) = area_of {
+        let grid = load_map(std::path::Path::new(&map), &LoadOptions::default())
+            .map_err(|e| e.to_string())?;
+        let res = grid.resolution();
+        area = Some(times * grid.free_count() as f64 * res * res);
+    }
+    if let Some(a) = area {
+        (o.corridors, o.offices_per_side) = layout_for_area(&spec(&o), a).ok_or(format!(
+            "--area {a}: more floor than {MAX_CORRIDORS} corridors of {MAX_OFFICES_PER_SIDE} offices"
+        ))?;
+    }
+    if !(1..=MAX_CORRIDORS).contains(&o.corridors)
+        || !(1..=MAX_OFFICES_PER_SIDE).contains(&o.offices_per_side)
+    {
+        return Err(format!(
+            "expected 1..={MAX_CORRIDORS} corridors and 1..={MAX_OFFICES_PER_SIDE} offices per side"
+        ));
     }
     Ok(o)
+}
+
+/// The building the options describe.
+fn spec(o: &Options) -> BuildingSpec {
+    BuildingSpec {
+        corridors: o.corridors,
+        offices_per_side: o.offices_per_side,
+        furniture: true,
+        seed: o.seed,
+        ..BuildingSpec::default()
+    }
 }
 
 /// The map_server YAML of an image written next to it.
@@ -78,14 +145,7 @@ fn map_yaml(image: &str, grid: &OccupancyGrid) -> String {
 
 fn main() -> Result<(), Box<dyn Error>> {
     let o = parse()?;
-    let spec = BuildingSpec {
-        corridors: o.corridors,
-        offices_per_side: o.offices_per_side,
-        furniture: true,
-        seed: o.seed,
-        ..BuildingSpec::default()
-    };
-    let b = building(&spec)?;
+    let b = building(&spec(&o))?;
     let grid = &b.grid;
     let clearance = distance_to_obstacles(grid);
     let res = grid.resolution();
@@ -157,9 +217,12 @@ fn main() -> Result<(), Box<dyn Error>> {
     fs::write(&world, w)?;
     let offices = b.rooms.len() - 1;
     println!(
-        "{offices} offices + corridors, {} m × {} m, {} dirt spots: {} {} {}",
+        "{offices} offices + corridors ({} × {}), {} m × {} m, {:.0} m² free, {} dirt spots: {} {} {}",
+        o.corridors,
+        o.offices_per_side,
         grid.width() as f64 * res,
         grid.height() as f64 * res,
+        grid.free_count() as f64 * res * res,
         dirt.len(),
         map.display(),
         image.display(),

@@ -10,12 +10,12 @@
 //! [`SharedInflatedMap`] shares one map between the mission behaviours that read it and the
 //! tasks that add obstacles: readers take a cheap [`Arc`] snapshot, writers copy on write.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 use std::sync::{Arc, OnceLock, RwLock};
 
 use roomtour_core::grid::distance::distance_to_cells;
 use roomtour_core::grid::path::{Passable, SearchGrid};
-use roomtour_core::grid::{Cell, GridTransform, OccupancyGrid};
+use roomtour_core::grid::{BitSet, Cell, GridTransform, OccupancyGrid};
 use thiserror::Error;
 
 /// Errors building an inflated map or adding an obstacle.
@@ -77,14 +77,15 @@ pub struct InflatedMap {
     height: usize,
     transform: GridTransform,
     options: InflationOptions,
-    /// Distance (cells) of every cell to the nearest static obstacle.
-    clearance: Vec<f32>,
+    /// Squared distance (cells²) of every cell to the nearest static obstacle (see
+    /// `Clearance`).
+    clearance: Vec<u16>,
     /// Static inflation: blocked by the map alone.
-    static_blocked: Vec<bool>,
-    /// How many live obstacles cover each cell (empty until the first obstacle).
-    live_cover: Vec<u16>,
+    static_blocked: BitSet,
+    /// How many live obstacles cover each covered cell (by cell index).
+    live_cover: HashMap<usize, u16>,
     /// The combined answer: static or live.
-    blocked: Vec<bool>,
+    blocked: BitSet,
     obstacles: BTreeMap<ObstacleId, LiveObstacle>,
     next_id: u64,
     /// The passable cells prepared for path search, made on first use and dropped when the
@@ -108,11 +109,13 @@ impl InflatedMap {
         // A clearance equal to the radius is enough; the epsilon keeps 0.3 / 0.1 = 2.999… from
         // blocking cells exactly 3 cells away.
         let radius_cells = r / grid.resolution() - 1e-9;
-        let clearance = field.into_values();
-        let static_blocked: Vec<bool> = clearance
+        let static_blocked: BitSet = field
+            .values()
             .iter()
             .map(|&d| d == 0.0 || f64::from(d) < radius_cells)
             .collect();
+        let clearance = field.values().iter().map(|&d| Clearance::pack(d)).collect();
+        drop(field);
         Ok(Self {
             width: grid.width(),
             height: grid.height(),
@@ -121,7 +124,7 @@ impl InflatedMap {
             clearance,
             blocked: static_blocked.clone(),
             static_blocked,
-            live_cover: Vec::new(),
+            live_cover: HashMap::new(),
             obstacles: BTreeMap::new(),
             next_id: 0,
             search: OnceLock::new(),
@@ -153,22 +156,32 @@ impl InflatedMap {
         self.options
     }
 
-    /// Every cell in image order, `true` = blocked (static inflation or a live obstacle).
-    pub fn blocked(&self) -> &[bool] {
+    /// Every cell in image order, set = blocked (static inflation or a live obstacle).
+    pub fn blocked(&self) -> &BitSet {
         &self.blocked
     }
 
     /// Whether (`col`, `row`) is inside the map and not blocked.
     pub fn is_free_cell(&self, col: usize, row: usize) -> bool {
-        col < self.width && row < self.height && !self.blocked[row * self.width + col]
+        col < self.width && row < self.height && !self.blocked.get(row * self.width + col)
     }
 
     /// Distance in metres from (`col`, `row`) to the nearest static obstacle (live obstacles
-    /// not included); `None` outside the map, infinite on a map without obstacles.
+    /// not included); `None` outside the map, infinite on a map without obstacles. Exact up to
+    /// [`Self::MAX_EXACT_CLEARANCE_CELLS`] cells (12.75 m at 0.05 m per cell); larger
+    /// clearances read as that much.
     pub fn clearance_m(&self, col: usize, row: usize) -> Option<f64> {
-        (col < self.width && row < self.height)
-            .then(|| f64::from(self.clearance[row * self.width + col]) * self.resolution())
+        (col < self.width && row < self.height).then(|| {
+            Clearance::unpack(self.clearance[row * self.width + col]) * self.resolution()
+        })
     }
+
+    /// Bytes this map holds per cell without live obstacles: the clearance, the two blocked
+    /// layers and the prepared search grid.
+    pub const BYTES_PER_CELL: f64 = 2.0 + 0.125 + 0.125 + SearchGrid::BYTES_PER_CELL;
+
+    /// Clearances up to this many cells are kept exactly (two bytes per cell).
+    pub const MAX_EXACT_CLEARANCE_CELLS: f64 = 255.0;
 
     /// The cell holding map-frame point (`x`, `y`), or `None` outside the map (or for a
     /// non-finite point).
@@ -191,7 +204,7 @@ impl InflatedMap {
     /// not free.
     pub fn is_free(&self, x: f64, y: f64) -> bool {
         self.cell_at(x, y)
-            .is_some_and(|(c, r)| !self.blocked[r * self.width + c])
+            .is_some_and(|(c, r)| !self.blocked.get(r * self.width + c))
     }
 
     /// [`Self::is_free`] for each of `points` (map frame), in order.
@@ -236,14 +249,10 @@ impl InflatedMap {
         if !(x.is_finite() && y.is_finite() && radius.is_finite() && radius >= 0.0) {
             return Err(InflationError::BadObstacle { x, y, radius });
         }
-        if self.live_cover.is_empty() {
-            self.live_cover = vec![0; self.width * self.height];
-        }
         let id = ObstacleId(self.next_id);
         self.next_id += 1;
         self.obstacles.insert(id, obstacle);
         self.stamp(&obstacle, true);
-        self.search = OnceLock::new();
         Ok(id)
     }
 
@@ -251,7 +260,6 @@ impl InflatedMap {
     pub fn clear_obstacle(&mut self, id: ObstacleId) -> Option<LiveObstacle> {
         let o = self.obstacles.remove(&id)?;
         self.stamp(&o, false);
-        self.search = OnceLock::new();
         Some(o)
     }
 
@@ -259,18 +267,19 @@ impl InflatedMap {
     pub fn clear_all_obstacles(&mut self) {
         self.obstacles.clear();
         self.live_cover.clear();
-        self.blocked.copy_from_slice(&self.static_blocked);
+        self.blocked.clone_from(&self.static_blocked);
         self.search = OnceLock::new();
     }
 
     /// The map's passable cells prepared for path search ([`SearchGrid`]): the same answers
-    /// as searching the map itself, without preparing the grid again for every search.
+    /// as searching the map itself, without preparing the grid again for every search. Made on
+    /// first use; a live obstacle updates it around the obstacle only.
     pub fn search_grid(&self) -> Arc<SearchGrid> {
         Arc::clone(self.search.get_or_init(|| Arc::new(SearchGrid::new(self))))
     }
 
     /// Adds (or removes) one cover of every cell whose centre lies within the obstacle's
-    /// radius plus the robot radius, and updates `blocked` there.
+    /// radius plus the robot radius, and updates `blocked` (and the search grid, if made) there.
     fn stamp(&mut self, o: &LiveObstacle, add: bool) {
         let res = self.resolution();
         let (ci, ri) = self.transform.world_to_image(o.x, o.y);
@@ -287,24 +296,36 @@ impl InflatedMap {
                     continue;
                 }
                 let i = r * self.width + c;
-                let n = &mut self.live_cover[i];
+                let n = self.live_cover.entry(i).or_insert(0);
                 *n = if add {
                     n.saturating_add(1)
                 } else {
                     n.saturating_sub(1)
                 };
-                self.blocked[i] = self.static_blocked[i] || *n > 0;
+                let covered = *n > 0;
+                if !covered {
+                    self.live_cover.remove(&i);
+                }
+                self.blocked.set(i, self.static_blocked.get(i) || covered);
             }
+        }
+        if c0 < c1 && r0 < r1 {
+            let mut search = std::mem::take(&mut self.search);
+            if let Some(grid) = search.get_mut() {
+                Arc::make_mut(grid).refresh(&*self, (c0, r0), (c1 - 1, r1 - 1));
+            }
+            self.search = search;
         }
     }
 
     /// Recomputes the blocked cells from scratch (static inflation plus every live obstacle);
     /// the result equals the incrementally maintained one. Used to check and to measure the
     /// local update.
-    pub fn rebuilt(&self) -> Vec<bool> {
+    pub fn rebuilt(&self) -> BitSet {
         let mut m = self.clone();
-        m.live_cover = vec![0; self.width * self.height];
-        m.blocked.copy_from_slice(&self.static_blocked);
+        m.live_cover.clear();
+        m.blocked.clone_from(&self.static_blocked);
+        m.search = OnceLock::new();
         let obstacles: Vec<LiveObstacle> = m.obstacles.values().copied().collect();
         for o in &obstacles {
             m.stamp(o, true);
@@ -321,7 +342,39 @@ impl Passable for InflatedMap {
         self.height
     }
     fn is_passable(&self, col: usize, row: usize) -> bool {
-        !self.blocked[row * self.width + col]
+        !self.blocked.get(row * self.width + col)
+    }
+}
+
+/// The clearance of a cell packed in two bytes: the squared distance in cells (the distance
+/// transform's distances are square roots of integers, so this is exact), saturated at
+/// `SATURATED` (more than [`InflatedMap::MAX_EXACT_CLEARANCE_CELLS`]); `INFINITE` when the map
+/// has no obstacle.
+struct Clearance;
+
+impl Clearance {
+    const INFINITE: u16 = u16::MAX;
+    const SATURATED: u16 = u16::MAX - 1;
+
+    fn pack(d: f32) -> u16 {
+        if !d.is_finite() {
+            return Self::INFINITE;
+        }
+        let squared = (f64::from(d) * f64::from(d)).round();
+        if squared >= f64::from(Self::SATURATED) {
+            Self::SATURATED
+        } else {
+            squared as u16
+        }
+    }
+
+    /// The clearance in cells.
+    fn unpack(v: u16) -> f64 {
+        if v == Self::INFINITE {
+            f64::INFINITY
+        } else {
+            f64::from(v).sqrt()
+        }
     }
 }
 
@@ -468,7 +521,7 @@ mod tests {
     #[test]
     fn live_obstacles_add_and_clear() {
         let mut m = InflatedMap::new(&room(), InflationOptions::default()).unwrap();
-        let before = m.blocked().to_vec();
+        let before = m.blocked().clone();
         let (x, y) = m.cell_center(10, 10);
         let a = m.add_obstacle(LiveObstacle { x, y, radius: 0.1 }).unwrap();
         let b = m
@@ -481,14 +534,14 @@ mod tests {
         assert!(!m.is_free(x, y));
         assert!(!m.is_free(x - 0.3, y), "0.3 < 0.1 + 0.3");
         assert!(m.is_free(x - 0.5, y));
-        assert_eq!(m.blocked(), m.rebuilt().as_slice());
+        assert_eq!(m.blocked(), &m.rebuilt());
         assert!(m.clear_obstacle(a).is_some());
         assert!(m.clear_obstacle(a).is_none());
         assert!(!m.is_free(x + 0.2, y), "b still there");
         assert!(m.is_free(x - 0.3, y), "a's side is free again");
-        assert_eq!(m.blocked(), m.rebuilt().as_slice());
+        assert_eq!(m.blocked(), &m.rebuilt());
         m.clear_obstacle(b);
-        assert_eq!(m.blocked(), before.as_slice());
+        assert_eq!(m.blocked(), &before);
         assert!(
             m.add_obstacle(LiveObstacle {
                 x: f64::NAN,
@@ -572,7 +625,7 @@ mod tests {
                     ids.push(m.add_obstacle(LiveObstacle { x, y, radius }).unwrap());
                 }
                 let rebuilt = m.rebuilt();
-                prop_assert_eq!(m.blocked(), rebuilt.as_slice());
+                prop_assert_eq!(m.blocked(), &rebuilt);
             }
         }
     }

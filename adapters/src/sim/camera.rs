@@ -10,7 +10,7 @@ use std::f64::consts::{PI, TAU};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use roomtour_core::grid::OccupancyGrid;
+use roomtour_core::grid::{BitSet, OccupancyGrid};
 use roomtour_core::robot::{Detection, Pose2D};
 
 use super::report::DirtTruth;
@@ -38,11 +38,12 @@ pub(crate) struct Camera {
     /// Map-frame angle of the grid's +col axis (the map origin's yaw).
     grid_yaw: f64,
     rays: Vec<Ray>,
-    /// Frame number in which each cell was last seen (0 = never), to test objects against.
-    stamp: Vec<u32>,
-    frame: u32,
-    seen: Vec<bool>,
-    floor: Vec<bool>,
+    /// Cells the current frame reached, to test objects against, and their indices (to clear
+    /// them at the next frame without touching the rest of the map).
+    reached: BitSet,
+    reached_cells: Vec<usize>,
+    seen: BitSet,
+    floor: BitSet,
     floor_total: usize,
     floor_seen: usize,
     buckets: HashMap<(i64, i64), Vec<Thing>>,
@@ -54,7 +55,7 @@ impl Camera {
     pub(crate) fn new(
         config: CameraConfig,
         grid: &OccupancyGrid,
-        floor: Vec<bool>,
+        floor: BitSet,
         dirt: &[DirtTruth],
         markers: &[Marker],
     ) -> Self {
@@ -80,15 +81,15 @@ impl Camera {
                 .or_default()
                 .push(Thing::Marker(i));
         }
-        let floor_total = floor.iter().filter(|f| **f).count();
+        let floor_total = floor.count_ones();
         Self {
             fov: config.fov_deg.to_radians(),
             config,
             grid_yaw: grid.origin().yaw,
             rays,
-            stamp: vec![0; grid.cells().len()],
-            frame: 0,
-            seen: vec![false; grid.cells().len()],
+            reached: BitSet::new(grid.cells().len()),
+            reached_cells: Vec::new(),
+            seen: BitSet::new(grid.cells().len()),
             floor,
             floor_total,
             floor_seen: 0,
@@ -134,7 +135,6 @@ impl Camera {
         let Some((cc, cr)) = grid.cell_at(cam.x, cam.y) else {
             return Vec::new();
         };
-        self.frame = self.frame.wrapping_add(1).max(1);
         self.cast(grid, cam, cc, cr);
 
         let to_map = vec![robot.to_isometry3(), self.mount_iso()];
@@ -200,6 +200,10 @@ impl Camera {
         let count = ((last - first) as usize).min(n);
         let (w, h) = (grid.width() as i64, grid.height() as i64);
         let cells = grid.cells();
+        for &i in &self.reached_cells {
+            self.reached.set(i, false);
+        }
+        self.reached_cells.clear();
         for k in 0..count as i64 {
             let ray = &self.rays[(first + k).rem_euclid(n as i64) as usize];
             for &(dc, dr) in &ray.cells {
@@ -208,15 +212,14 @@ impl Camera {
                     break;
                 }
                 let i = (r * w + c) as usize;
-                self.stamp[i] = self.frame;
+                if self.reached.insert(i) {
+                    self.reached_cells.push(i);
+                }
                 if !cells[i].is_free() {
                     break;
                 }
-                if !self.seen[i] {
-                    self.seen[i] = true;
-                    if self.floor[i] {
-                        self.floor_seen += 1;
-                    }
+                if self.seen.insert(i) && self.floor.get(i) {
+                    self.floor_seen += 1;
                 }
             }
         }
@@ -244,7 +247,7 @@ impl Camera {
             return false;
         };
         let reached = |c: usize, r: usize| {
-            c < grid.width() && r < grid.height() && self.stamp[grid.index(c, r)] == self.frame
+            c < grid.width() && r < grid.height() && self.reached.get(grid.index(c, r))
         };
         if own_cell_only {
             return reached(c, r);
@@ -272,13 +275,13 @@ impl Camera {
     }
 
     /// Every cell seen so far (image order).
-    pub(crate) fn seen(&self) -> &[bool] {
-        &self.seen
+    pub(crate) fn seen(&self) -> Vec<bool> {
+        self.seen.to_bools()
     }
 
     /// The floor cells coverage counts (image order).
-    pub(crate) fn floor(&self) -> &[bool] {
-        &self.floor
+    pub(crate) fn floor(&self) -> Vec<bool> {
+        self.floor.to_bools()
     }
 }
 

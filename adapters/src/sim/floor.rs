@@ -2,14 +2,14 @@
 //! every obstacle), the part of it connected to the start, and the floor that part lets the
 //! robot's footprint cover (what coverage is measured against).
 
-use roomtour_core::grid::OccupancyGrid;
-use roomtour_core::grid::distance::{distance_to_mask, distance_to_obstacles};
-use roomtour_core::grid::path::{PassMask, dijkstra};
+use roomtour_core::grid::distance::{distance_to_obstacles, distance_to_predicate};
+use roomtour_core::grid::path::{PassFn, dijkstra};
+use roomtour_core::grid::{BitSet, OccupancyGrid};
 use roomtour_core::robot::Pose2D;
 
 /// Cells where the robot's centre may be: free and at least `radius_m` from anything that is
 /// not free (the map inflated by the robot radius).
-pub(crate) fn passable_mask(grid: &OccupancyGrid, radius_m: f64) -> Vec<bool> {
+pub(crate) fn passable_mask(grid: &OccupancyGrid, radius_m: f64) -> BitSet {
     let clearance = distance_to_obstacles(grid);
     let radius_cells = (radius_m / grid.resolution()) as f32;
     clearance
@@ -20,19 +20,19 @@ pub(crate) fn passable_mask(grid: &OccupancyGrid, radius_m: f64) -> Vec<bool> {
         .collect()
 }
 
-/// Cells of `passable` connected to `start` (all `false` if `start` is not passable).
+/// Cells of `passable` connected to `start` (none if `start` is not passable).
 pub(crate) fn reachable_from(
     width: usize,
     height: usize,
-    passable: &[bool],
+    passable: &BitSet,
     start: (usize, usize),
-) -> Vec<bool> {
-    let Ok(mask) = PassMask::new(width, height, passable) else {
-        return vec![false; passable.len()];
-    };
+) -> BitSet {
+    let mask = PassFn::new(width, height, |c, r| passable.get(r * width + c));
     match dijkstra(&mask, start) {
-        Ok(tree) => tree.distances().iter().map(|d| d.is_finite()).collect(),
-        Err(_) => vec![false; passable.len()],
+        Ok(tree) => (0..width * height)
+            .map(|i| tree.distance(i % width, i / width).is_some())
+            .collect(),
+        Err(_) => BitSet::new(passable.len()),
     }
 }
 
@@ -40,12 +40,11 @@ pub(crate) fn reachable_from(
 /// cells within `radius_m` (plus half a cell) of a reachable cell.
 pub(crate) fn reachable_floor(
     grid: &OccupancyGrid,
-    reachable: &[bool],
+    reachable: &BitSet,
     radius_m: f64,
-) -> Vec<bool> {
-    let Ok(near) = distance_to_mask(grid.width(), grid.height(), reachable) else {
-        return vec![false; reachable.len()];
-    };
+) -> BitSet {
+    let w = grid.width();
+    let near = distance_to_predicate(w, grid.height(), |c, r| reachable.get(r * w + c));
     let limit = (radius_m / grid.resolution()) as f32 + 0.5;
     near.values()
         .iter()
@@ -55,14 +54,14 @@ pub(crate) fn reachable_floor(
 }
 
 /// The passable cell of the largest 4-connected passable region nearest to the grid centre.
-pub(crate) fn default_start(grid: &OccupancyGrid, passable: &[bool]) -> Option<(usize, usize)> {
+pub(crate) fn default_start(grid: &OccupancyGrid, passable: &BitSet) -> Option<(usize, usize)> {
     let (w, h) = (grid.width(), grid.height());
     let mut label = vec![u32::MAX; passable.len()];
     let mut best: Option<(u32, usize)> = None;
     let mut stack = Vec::new();
     let mut next = 0u32;
     for seed in 0..passable.len() {
-        if !passable[seed] || label[seed] != u32::MAX {
+        if !passable.get(seed) || label[seed] != u32::MAX {
             continue;
         }
         let mut size = 0usize;
@@ -72,7 +71,7 @@ pub(crate) fn default_start(grid: &OccupancyGrid, passable: &[bool]) -> Option<(
             size += 1;
             let (c, r) = (i % w, i / w);
             let mut visit = |j: usize| {
-                if passable[j] && label[j] == u32::MAX {
+                if passable.get(j) && label[j] == u32::MAX {
                     label[j] = next;
                     stack.push(j);
                 }
@@ -112,15 +111,16 @@ pub(crate) fn default_start(grid: &OccupancyGrid, passable: &[bool]) -> Option<(
 /// The passable cell nearest to `from` by a breadth-first walk over free cells, at most
 /// `max_steps` cells away: how a robot standing in the inflated zone (or on a cell that just
 /// became blocked) gets back to where it may plan from. Returns the walk, `from` first.
+/// `passable(i)` says whether cell index `i` is passable.
 pub(crate) fn escape_route(
     grid: &OccupancyGrid,
-    passable: &[bool],
+    passable: impl Fn(usize) -> bool,
     from: (usize, usize),
     max_steps: usize,
 ) -> Option<Vec<(usize, usize)>> {
     let (w, h) = (grid.width(), grid.height());
     let start = from.1 * w + from.0;
-    if passable[start] {
+    if passable(start) {
         return Some(vec![from]);
     }
     let mut parent = std::collections::HashMap::new();
@@ -141,7 +141,7 @@ pub(crate) fn escape_route(
                     continue;
                 }
                 parent.insert(j, i);
-                if passable[j] {
+                if passable(j) {
                     let mut route = vec![(j % w, j / w)];
                     let mut k = i;
                     while k != usize::MAX {
@@ -167,7 +167,7 @@ pub(crate) struct Floor {
     /// The start pose.
     pub(crate) start: Pose2D,
     /// Free cells the robot's footprint can cover (image order).
-    pub(crate) floor: Vec<bool>,
+    pub(crate) floor: BitSet,
 }
 
 impl Floor {
@@ -189,11 +189,11 @@ impl Floor {
         };
         let max_steps = (4.0 * radius_m / map.resolution()).ceil() as usize + 4;
         let entry = start_cell
-            .and_then(|cell| escape_route(map, &passable, cell, max_steps))
+            .and_then(|cell| escape_route(map, |i| passable.get(i), cell, max_steps))
             .and_then(|route| route.last().copied());
         let reachable = match entry {
             Some(cell) => reachable_from(map.width(), map.height(), &passable, cell),
-            None => vec![false; passable.len()],
+            None => BitSet::new(passable.len()),
         };
         let floor = reachable_floor(map, &reachable, radius_m);
         Some(Self { start, floor })

@@ -2,7 +2,7 @@
 //! are active now, and that map inflated by the robot radius. Recomputed only when a blocked
 //! area appears or clears.
 
-use roomtour_core::grid::path::{PassMask, SearchGrid};
+use roomtour_core::grid::path::{PassFn, Passable, SearchGrid};
 use roomtour_core::grid::{Cell, OccupancyGrid};
 
 use super::floor::passable_mask;
@@ -15,10 +15,11 @@ pub(crate) struct Layout {
     events: Vec<f64>,
     next_event: usize,
     active: Vec<bool>,
-    grid: OccupancyGrid,
-    passable: Vec<bool>,
-    /// `passable` prepared for path search, made once per layout change rather than per goal
-    /// (preparing it costs more than most searches).
+    /// The map with the active blocked areas; `None` while none is active (then it is the
+    /// static map, not a copy of it).
+    grid: Option<OccupancyGrid>,
+    /// Where the robot's centre may be, prepared for path search: made once per layout change
+    /// rather than per goal (preparing it costs more than most searches).
     search: SearchGrid,
     radius_m: f64,
 }
@@ -32,16 +33,14 @@ impl Layout {
             .collect();
         events.sort_by(f64::total_cmp);
         events.dedup();
-        let passable = passable_mask(&static_map, radius_m);
-        let search = search_grid(&static_map, &passable);
+        let search = search_grid(&static_map, radius_m);
         let mut layout = Self {
-            grid: static_map.clone(),
+            grid: None,
             static_map,
             active: vec![false; areas.len()],
             areas,
             events,
             next_event: 0,
-            passable,
             search,
             radius_m,
         };
@@ -67,15 +66,19 @@ impl Layout {
     }
 
     fn rebuild(&mut self) {
+        if !self.active.iter().any(|on| *on) {
+            self.grid = None;
+            self.search = search_grid(&self.static_map, self.radius_m);
+            return;
+        }
         let mut grid = self.static_map.clone();
         for (area, _) in self.areas.iter().zip(&self.active).filter(|(_, on)| **on) {
             for (col, row) in cells_in(&grid, area) {
                 grid.set(col, row, Cell::Occupied);
             }
         }
-        self.passable = passable_mask(&grid, self.radius_m);
-        self.search = search_grid(&grid, &self.passable);
-        self.grid = grid;
+        self.search = search_grid(&grid, self.radius_m);
+        self.grid = Some(grid);
     }
 
     /// The robot radius the map is inflated by, m.
@@ -90,12 +93,14 @@ impl Layout {
 
     /// The map now (static map plus active blocked areas, which are occupied).
     pub(crate) fn grid(&self) -> &OccupancyGrid {
-        &self.grid
+        self.grid.as_ref().unwrap_or(&self.static_map)
     }
 
-    /// Where the robot's centre may be now (the current map inflated by the robot radius).
-    pub(crate) fn passable(&self) -> &[bool] {
-        &self.passable
+    /// Whether cell index `i` (image order) is passable now: the robot's centre may be there
+    /// (the current map inflated by the robot radius).
+    pub(crate) fn passable_index(&self, i: usize) -> bool {
+        let w = self.search.width();
+        w > 0 && self.is_passable(i % w, i / w)
     }
 
     /// The passable cells prepared for path search.
@@ -105,9 +110,7 @@ impl Layout {
 
     /// Whether cell (`col`, `row`) is passable now.
     pub(crate) fn is_passable(&self, col: usize, row: usize) -> bool {
-        col < self.grid.width()
-            && row < self.grid.height()
-            && self.passable[self.grid.index(col, row)]
+        col < self.search.width() && row < self.search.height() && self.search.is_passable(col, row)
     }
 }
 
@@ -141,16 +144,9 @@ fn cells_in(grid: &OccupancyGrid, area: &BlockedArea) -> Vec<(usize, usize)> {
     cells
 }
 
-/// `passable` (one flag per cell of `grid`) prepared for path search.
-fn search_grid(grid: &OccupancyGrid, passable: &[bool]) -> SearchGrid {
-    match PassMask::new(grid.width(), grid.height(), passable) {
-        Ok(mask) => SearchGrid::new(&mask),
-        // `passable_mask` makes one flag per cell, so the sizes always match; an empty
-        // search grid (nothing passable) would be the safe answer otherwise.
-        Err(_) => SearchGrid::new(&roomtour_core::grid::path::PassFn::new(
-            grid.width(),
-            grid.height(),
-            |_, _| false,
-        )),
-    }
+/// Where the robot's centre may be on `grid` (see [`passable_mask`]), prepared for path search.
+fn search_grid(grid: &OccupancyGrid, radius_m: f64) -> SearchGrid {
+    let passable = passable_mask(grid, radius_m);
+    let w = grid.width();
+    SearchGrid::new(&PassFn::new(w, grid.height(), |c, r| passable.get(r * w + c)))
 }

@@ -79,7 +79,7 @@ use camera::Camera;
 use layout::Layout;
 use report::Recorder;
 
-/// Maps larger than this many cells are refused (the simulator keeps about 16 bytes per cell).
+/// Maps larger than this many cells are refused (the simulator keeps about 3.5 bytes per cell).
 pub const MAX_SIM_CELLS: usize = 64 * 1024 * 1024;
 
 /// Detections a subscriber may fall behind by before it loses the oldest.
@@ -360,7 +360,7 @@ impl Simulator {
     /// (both in image order), e.g. to draw them.
     pub fn seen_cells(&self) -> (Vec<bool>, Vec<bool>) {
         let state = self.shared.lock();
-        (state.camera.seen().to_vec(), state.camera.floor().to_vec())
+        (state.camera.seen(), state.camera.floor())
     }
 
     /// The true state of dirt, markers, wagon, robot and tool.

@@ -217,7 +217,8 @@ fn plan(state: &SimState, goal: Pose2D) -> Result<Route, NavError> {
     };
     // A robot standing in the inflated zone (or on a cell just blocked) first backs out of it.
     let radius_cells = state_radius_cells(layout);
-    let Some(escape) = escape_route(grid, layout.passable(), start_cell, 4 * radius_cells + 4)
+    let passable = |i: usize| layout.passable_index(i);
+    let Some(escape) = escape_route(grid, passable, start_cell, 4 * radius_cells + 4)
     else {
         return Err(unreachable);
     };

@@ -462,9 +462,13 @@ impl World {
         };
         let clearance = distance_to_obstacles(map);
         let min_cells = (SCATTER_CLEARANCE_M / map.resolution()) as f32;
-        let mut candidates: Vec<usize> = (0..floor.floor.len())
-            .filter(|&i| floor.floor[i] && clearance.values()[i] >= min_cells)
+        // Cell indices as u32 (the list may hold most of a large map); maps are far smaller
+        // than 2^32 cells (the loader's cell limit).
+        let mut candidates: Vec<u32> = (0..floor.floor.len())
+            .filter(|&i| floor.floor.get(i) && clearance.values()[i] >= min_cells)
+            .filter_map(|i| u32::try_from(i).ok())
             .collect();
+        drop(clearance);
         if candidates.len() < n {
             return Err(invalid(format!(
                 "{n} spots asked for, but the reachable floor has only {} cells for them",
@@ -476,6 +480,7 @@ impl World {
         let (chosen, _) = candidates.partial_shuffle(&mut rng, n);
         let res = map.resolution();
         for &i in chosen.iter() {
+            let i = i as usize;
             let (col, row) = (i % map.width(), i / map.width());
             let (x, y) = map.cell_center(col, row);
             self.dirt.push(DirtSpot {

@@ -4,13 +4,16 @@
 //!
 //! Spatial primitives on grids, shared by map analysis and the simulator:
 //! * [`distance`]: exact Euclidean distance transform (linear time) to obstacles or any cells;
-//! * [`path`]: 8-connected shortest paths (A*, Dijkstra to all cells, a downsampled grid).
+//! * [`path`]: 8-connected shortest paths (A*, Dijkstra to all cells, a downsampled grid);
+//! * [`BitSet`]: one bit per cell for map-sized yes/no layers.
 
+mod bits;
 mod cell;
 pub mod distance;
 pub mod path;
 mod transform;
 
+pub use bits::BitSet;
 pub use cell::Cell;
 pub use transform::GridTransform;
 

@@ -6,14 +6,18 @@
 //!   targets are settled), with path reconstruction — one search per room centre gives a whole
 //!   row of a distance matrix instead of one A* per pair.
 //! * [`nearest_target`]: the target nearest by path length (greedy "cheapest next").
-//! * [`SearchGrid`]: a grid prepared once for many searches (the functions above build one per
-//!   call);
+//! * [`SearchGrid`]: a grid prepared once for many searches (the functions above search the
+//!   [`Passable`] directly, working out moves only where they reach);
 //! * [`CoarseGrid`]: a downsampled passability grid (a block is passable iff all its cells are),
 //!   to search big maps quickly where cell-exact lengths are not needed.
 //!
 //! What is passable comes from a [`Passable`]: an [`OccupancyGrid`] (free cells), a
 //! [`PassMask`] over a `&[bool]`, a [`PassFn`] wrapping any predicate, or a [`CoarseGrid`].
 //! Lengths are in cells; [`GridPath::length_m`] and [`SearchTree::distance_m`] convert them.
+//!
+//! Every search keeps its state (distance, parent move, flags: 10 bytes per cell) only in the
+//! 16 × 16 tiles it reaches, so its time and memory follow the area it explores, not the
+//! map's size: a nearest-target search in one room of a large building touches that room.
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -21,6 +25,10 @@ use std::collections::BinaryHeap;
 use thiserror::Error;
 
 use super::OccupancyGrid;
+
+mod field;
+
+use field::{DONE, Field, NO_PARENT, TARGET};
 
 /// Something with a size and a passability per cell.
 pub trait Passable {
@@ -182,9 +190,6 @@ const MOVES: [(isize, isize, f64); 8] = [
     (-1, -1, std::f64::consts::SQRT_2),
 ];
 
-/// Marks "no parent" in a search tree.
-const NO_PARENT: u8 = u8::MAX;
-
 /// Octile distance: the exact length of the shortest obstacle-free 8-connected path.
 fn octile(a: (usize, usize), b: (usize, usize)) -> f64 {
     let dx = a.0.abs_diff(b.0) as f64;
@@ -220,13 +225,13 @@ impl Ord for Entry {
     }
 }
 
-/// Follows `parent` moves back from `goal` to the root.
-fn walk_back(width: usize, parent: &[u8], goal: usize) -> Vec<(usize, usize)> {
+/// Follows the parent moves back from `goal` to the root.
+fn walk_back(field: &Field, width: usize, goal: usize) -> Vec<(usize, usize)> {
     let mut cells = Vec::new();
     let mut i = goal;
     loop {
         cells.push((i % width, i / width));
-        let m = parent[i];
+        let m = field.parent(i);
         if m == NO_PARENT {
             break;
         }
@@ -240,97 +245,311 @@ fn walk_back(width: usize, parent: &[u8], goal: usize) -> Vec<(usize, usize)> {
     cells
 }
 
+/// The legal moves out of (`c`, `r`) as bits (bit `m`: `MOVES[m]`): onto a passable cell inside
+/// the grid, and a diagonal only when both cells it squeezes between are passable.
+fn legal_moves(
+    c: usize,
+    r: usize,
+    (w, h): (usize, usize),
+    passable: impl Fn(usize, usize) -> bool,
+) -> u8 {
+    let ok = |dc: isize, dr: isize| match (c.checked_add_signed(dc), r.checked_add_signed(dr)) {
+        (Some(nc), Some(nr)) => nc < w && nr < h && passable(nc, nr),
+        _ => false,
+    };
+    let mut bits = 0u8;
+    let mut orth = [false; 4];
+    for (m, &(dc, dr, _)) in MOVES.iter().enumerate().take(4) {
+        orth[m] = ok(dc, dr);
+        bits |= u8::from(orth[m]) << m;
+    }
+    // MOVES[4..8] are (±1, ±1); each needs its two orthogonal moves (no corner cutting).
+    for (m, &(dc, dr, _)) in MOVES.iter().enumerate().skip(4) {
+        let horizontal = if dc > 0 { orth[0] } else { orth[1] };
+        let vertical = if dr > 0 { orth[2] } else { orth[3] };
+        bits |= u8::from(horizontal && vertical && ok(dc, dr)) << m;
+    }
+    bits
+}
+
+/// What a search needs from a grid: its size, passability and the legal moves of a cell.
+trait Moves {
+    fn size(&self) -> (usize, usize);
+    fn passable(&self, col: usize, row: usize) -> bool;
+    /// The legal moves out of cell index `i` (as [`legal_moves`]).
+    fn moves(&self, i: usize) -> u8;
+}
+
+/// A [`Passable`] searched as it is: the legal moves of a cell are worked out when the search
+/// reaches it, so a search costs what it explores (no preparation of the whole grid).
+struct Lazy<'a, P>(&'a P);
+
+impl<P: Passable> Moves for Lazy<'_, P> {
+    fn size(&self) -> (usize, usize) {
+        (self.0.width(), self.0.height())
+    }
+    fn passable(&self, col: usize, row: usize) -> bool {
+        self.0.is_passable(col, row)
+    }
+    #[inline]
+    fn moves(&self, i: usize) -> u8 {
+        let (w, h) = self.size();
+        legal_moves(i % w, i / w, (w, h), |c, r| self.0.is_passable(c, r))
+    }
+}
+
+/// Index offsets of the moves on a grid `width` cells wide.
+fn offsets(width: usize) -> [isize; 8] {
+    let wi = width as isize;
+    MOVES.map(|(dc, dr, _)| dr * wi + dc)
+}
+
+fn check_cell<M: Moves>(
+    grid: &M,
+    what: &'static str,
+    (col, row): (usize, usize),
+) -> Result<usize, PathError> {
+    let (width, height) = grid.size();
+    if col >= width || row >= height {
+        return Err(PathError::OutOfGrid {
+            what,
+            col,
+            row,
+            width,
+            height,
+        });
+    }
+    if !grid.passable(col, row) {
+        return Err(PathError::Blocked { what, col, row });
+    }
+    Ok(row * width + col)
+}
+
+/// A* with the octile heuristic (consistent, so the result is optimal).
+fn astar_in<M: Moves>(
+    grid: &M,
+    start: (usize, usize),
+    goal: (usize, usize),
+) -> Result<GridPath, PathError> {
+    let s = check_cell(grid, "start", start)?;
+    let g = check_cell(grid, "goal", goal)?;
+    let (w, h) = grid.size();
+    let offsets = offsets(w);
+    let mut field = Field::new(w, h);
+    let root = field.slot_mut(s);
+    field.reach(root, 0.0, NO_PARENT);
+    let mut heap = BinaryHeap::new();
+    heap.push(Entry {
+        key: octile(start, goal),
+        cell: s,
+    });
+    while let Some(Entry { cell, .. }) = heap.pop() {
+        let at = field.slot_mut(cell);
+        if field.flags_at(at) & DONE != 0 {
+            continue;
+        }
+        field.mark(at, DONE);
+        let d = field.dist_at(at);
+        if cell == g {
+            return Ok(GridPath {
+                cells: walk_back(&field, w, g),
+                length: d,
+            });
+        }
+        let mut bits = grid.moves(cell);
+        while bits != 0 {
+            let m = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            // Legal moves stay inside the grid, so the offset lands on a valid index.
+            let next = cell.wrapping_add_signed(offsets[m]);
+            let nd = d + MOVES[m].2;
+            let ns = field.slot_mut(next);
+            if nd < field.dist_at(ns) && field.flags_at(ns) & DONE == 0 {
+                field.reach(ns, nd, m as u8);
+                heap.push(Entry {
+                    key: nd + octile((next % w, next / w), goal),
+                    cell: next,
+                });
+            }
+        }
+    }
+    Err(PathError::NoPath(start.0, start.1, goal.0, goal.1))
+}
+
+/// Dijkstra with a bucket queue: every move costs 1 or √2 ≥ 1, so all cells whose distance
+/// lies in [k, k + 1) are final once bucket k is reached (none of them can improve another by
+/// a move), and can be settled in any order. Three buckets suffice (moves reach at most 2
+/// buckets ahead), and each queue operation is O(1).
+///
+/// Returns the tree and, for [`Stop::FirstTarget`], the nearest target cell.
+fn search_in<M: Moves>(
+    grid: &M,
+    source: (usize, usize),
+    targets: &[(usize, usize)],
+    stop: Stop,
+) -> Result<(SearchTree, Option<usize>), PathError> {
+    let s = check_cell(grid, "source", source)?;
+    let (w, h) = grid.size();
+    let offsets = offsets(w);
+    let mut field = Field::new(w, h);
+    let mut open_targets = 0usize;
+    for &(c, r) in targets {
+        if c < w && r < h && grid.passable(c, r) {
+            let t = field.slot_mut(r * w + c);
+            if field.flags_at(t) & TARGET == 0 {
+                field.mark(t, TARGET);
+                open_targets += 1;
+            }
+        }
+    }
+    let stop_early = !targets.is_empty();
+    let root = field.slot_mut(s);
+    field.reach(root, 0.0, NO_PARENT);
+    let mut first: Option<(usize, f64)> = None;
+    if !(stop_early && open_targets == 0) {
+        let mut buckets: [Vec<usize>; 3] = [vec![s], Vec::new(), Vec::new()];
+        let mut k = 0usize;
+        let mut current = Vec::new();
+        'outer: while buckets.iter().any(|b| !b.is_empty()) {
+            std::mem::swap(&mut current, &mut buckets[k % 3]);
+            for &cell in &current {
+                let at = field.slot_mut(cell);
+                let flags = field.flags_at(at);
+                if flags & DONE != 0 {
+                    continue;
+                }
+                field.mark(at, DONE);
+                let d = field.dist_at(at);
+                if stop_early && flags & TARGET != 0 {
+                    open_targets -= 1;
+                    if first.is_none_or(|(_, fd)| d < fd) {
+                        first = Some((cell, d));
+                    }
+                    if open_targets == 0 {
+                        break 'outer;
+                    }
+                }
+                let mut bits = grid.moves(cell);
+                while bits != 0 {
+                    let m = bits.trailing_zeros() as usize;
+                    bits &= bits - 1;
+                    let next = cell.wrapping_add_signed(offsets[m]);
+                    let nd = d + MOVES[m].2;
+                    let ns = field.slot_mut(next);
+                    if nd < field.dist_at(ns) {
+                        field.reach(ns, nd, m as u8);
+                        buckets[(nd as usize) % 3].push(next);
+                    }
+                }
+            }
+            current.clear();
+            // The nearest target is known once its whole bucket is settled.
+            if stop == Stop::FirstTarget && first.is_some() {
+                break;
+            }
+            k += 1;
+        }
+    }
+    // The source is at distance 0 even when the search had nothing to do.
+    field.mark(root, DONE);
+    let tree = SearchTree {
+        width: w,
+        height: h,
+        source,
+        field,
+    };
+    Ok((tree, first.map(|(cell, _)| cell)))
+}
+
 /// A passability grid prepared for repeated searches: for every cell the set of legal moves
-/// (inside the grid, onto a passable cell, no corner cutting) as one byte, so a search never
-/// asks the [`Passable`] again nor divides to find a cell's neighbours. Build it once and run
-/// many searches on it (e.g. one per row of a distance matrix). The free functions
-/// ([`astar`], [`dijkstra`], …) build one per call.
-#[derive(Debug, Clone)]
+/// (inside the grid, onto a passable cell, no corner cutting) as one byte, and passability as
+/// one bit, so a search never asks the [`Passable`] again nor divides to find a cell's
+/// neighbours: 1.125 bytes per cell. Build it once and run many searches on it (e.g. one per
+/// row of a distance matrix); the free functions ([`astar`], [`dijkstra`], …) search the
+/// [`Passable`] directly instead, working out moves only for the cells they reach.
+///
+/// A search allocates its state (about 10 bytes per cell) only in the 16 × 16 tiles it
+/// reaches, so a short search on a large map stays cheap in time and memory.
+#[derive(Debug, Clone, PartialEq)]
 pub struct SearchGrid {
     width: usize,
     height: usize,
-    passable: Vec<bool>,
+    /// Bit `i % 64` of word `i / 64`: cell `i` is passable.
+    passable: Vec<u64>,
     /// Bit `m` set: move `MOVES[m]` is legal from this cell.
     moves: Vec<u8>,
-    /// Index offset of each move.
-    offsets: [isize; 8],
 }
 
 impl SearchGrid {
     /// Prepares `p` for searching.
     pub fn new<P: Passable>(p: &P) -> Self {
         let (w, h) = (p.width(), p.height());
-        let mut passable = vec![false; w * h];
+        let mut passable = vec![0u64; (w * h).div_ceil(64)];
         for r in 0..h {
             for c in 0..w {
-                passable[r * w + c] = p.is_passable(c, r);
+                if p.is_passable(c, r) {
+                    let i = r * w + c;
+                    passable[i / 64] |= 1 << (i % 64);
+                }
             }
         }
-        let mut moves = vec![0u8; w * h];
-        let ok = |c: usize, r: usize, dc: isize, dr: isize| -> bool {
-            match (c.checked_add_signed(dc), r.checked_add_signed(dr)) {
-                (Some(nc), Some(nr)) => nc < w && nr < h && passable[nr * w + nc],
-                _ => false,
-            }
+        let bit = |c: usize, r: usize| {
+            let i = r * w + c;
+            passable[i / 64] >> (i % 64) & 1 == 1
         };
+        let mut moves = vec![0u8; w * h];
         for r in 0..h {
             for c in 0..w {
-                if !passable[r * w + c] {
-                    continue;
+                if bit(c, r) {
+                    moves[r * w + c] = legal_moves(c, r, (w, h), bit);
                 }
-                let mut bits = 0u8;
-                for (m, &(dc, dr, _)) in MOVES.iter().enumerate() {
-                    // No corner cutting: a diagonal step needs both orthogonal cells.
-                    let legal = ok(c, r, dc, dr)
-                        && (dc == 0 || dr == 0 || (ok(c, r, dc, 0) && ok(c, r, 0, dr)));
-                    if legal {
-                        bits |= 1 << m;
-                    }
-                }
-                moves[r * w + c] = bits;
             }
         }
-        let wi = w as isize;
-        let offsets = MOVES.map(|(dc, dr, _)| dr * wi + dc);
         Self {
             width: w,
             height: h,
             passable,
             moves,
-            offsets,
         }
     }
 
-    /// Calls `visit(move, neighbour, cost)` for every legal move out of cell index `i`.
-    #[inline]
-    fn each_move(&self, i: usize, mut visit: impl FnMut(u8, usize, f64)) {
-        let mut bits = self.moves[i];
-        while bits != 0 {
-            let m = bits.trailing_zeros() as usize;
-            bits &= bits - 1;
-            // Legal moves stay inside the grid, so the offset lands on a valid index.
-            visit(m as u8, i.wrapping_add_signed(self.offsets[m]), MOVES[m].2);
-        }
-    }
+    /// Bytes this grid holds per cell.
+    pub const BYTES_PER_CELL: f64 = 1.125;
 
-    fn check_cell(
-        &self,
-        what: &'static str,
-        (col, row): (usize, usize),
-    ) -> Result<usize, PathError> {
-        if col >= self.width || row >= self.height {
-            return Err(PathError::OutOfGrid {
-                what,
-                col,
-                row,
-                width: self.width,
-                height: self.height,
-            });
+    /// Takes the passability of the cells in the box `min..=max` (`(col, row)`, clamped to the
+    /// grid) from `p` again, e.g. after an obstacle appeared there, and updates the moves of
+    /// those cells and their neighbours: the same grid [`SearchGrid::new`] would make, at the
+    /// cost of the box. `p` must have this grid's size (otherwise nothing changes).
+    pub fn refresh<P: Passable>(&mut self, p: &P, min: (usize, usize), max: (usize, usize)) {
+        let (w, h) = (self.width, self.height);
+        if p.width() != w || p.height() != h || w == 0 || h == 0 {
+            return;
         }
-        if !self.passable[row * self.width + col] {
-            return Err(PathError::Blocked { what, col, row });
+        let (c1, r1) = (max.0.min(w - 1), max.1.min(h - 1));
+        if min.0 > c1 || min.1 > r1 {
+            return;
         }
-        Ok(row * self.width + col)
+        for r in min.1..=r1 {
+            for c in min.0..=c1 {
+                let i = r * w + c;
+                let mask = 1u64 << (i % 64);
+                if p.is_passable(c, r) {
+                    self.passable[i / 64] |= mask;
+                } else {
+                    self.passable[i / 64] &= !mask;
+                }
+            }
+        }
+        for r in min.1.saturating_sub(1)..=(r1 + 1).min(h - 1) {
+            for c in min.0.saturating_sub(1)..=(c1 + 1).min(w - 1) {
+                let bits = if Moves::passable(self, c, r) {
+                    legal_moves(c, r, (w, h), |c, r| Moves::passable(self, c, r))
+                } else {
+                    0
+                };
+                self.moves[r * w + c] = bits;
+            }
+        }
     }
 
     /// The shortest path from `start` to `goal` (cells as (`col`, `row`)), by A* with the
@@ -340,49 +559,12 @@ impl SearchGrid {
         start: (usize, usize),
         goal: (usize, usize),
     ) -> Result<GridPath, PathError> {
-        let s = self.check_cell("start", start)?;
-        let g = self.check_cell("goal", goal)?;
-        let w = self.width;
-        let n = w * self.height;
-        let mut dist = vec![f64::INFINITY; n];
-        let mut parent = vec![NO_PARENT; n];
-        let mut closed = vec![false; n];
-        let mut heap = BinaryHeap::new();
-        dist[s] = 0.0;
-        heap.push(Entry {
-            key: octile(start, goal),
-            cell: s,
-        });
-        while let Some(Entry { cell, .. }) = heap.pop() {
-            if closed[cell] {
-                continue;
-            }
-            closed[cell] = true;
-            if cell == g {
-                return Ok(GridPath {
-                    cells: walk_back(w, &parent, g),
-                    length: dist[g],
-                });
-            }
-            let d = dist[cell];
-            self.each_move(cell, |m, next, cost| {
-                let nd = d + cost;
-                if nd < dist[next] && !closed[next] {
-                    dist[next] = nd;
-                    parent[next] = m;
-                    heap.push(Entry {
-                        key: nd + octile((next % w, next / w), goal),
-                        cell: next,
-                    });
-                }
-            });
-        }
-        Err(PathError::NoPath(start.0, start.1, goal.0, goal.1))
+        astar_in(self, start, goal)
     }
 
     /// Distances from `source` to every reachable cell.
     pub fn dijkstra(&self, source: (usize, usize)) -> Result<SearchTree, PathError> {
-        self.search(source, &[], Stop::AllTargets).map(|(t, _)| t)
+        search_in(self, source, &[], Stop::AllTargets).map(|(t, _)| t)
     }
 
     /// See [`dijkstra_to`].
@@ -391,8 +573,7 @@ impl SearchGrid {
         source: (usize, usize),
         targets: &[(usize, usize)],
     ) -> Result<SearchTree, PathError> {
-        self.search(source, targets, Stop::AllTargets)
-            .map(|(t, _)| t)
+        search_in(self, source, targets, Stop::AllTargets).map(|(t, _)| t)
     }
 
     /// See [`nearest_target`].
@@ -401,96 +582,22 @@ impl SearchGrid {
         source: (usize, usize),
         targets: &[(usize, usize)],
     ) -> Result<Option<(usize, GridPath)>, PathError> {
-        let (tree, first) = self.search(source, targets, Stop::FirstTarget)?;
-        Ok(first.and_then(|cell| {
-            let (c, r) = (cell % tree.width, cell / tree.width);
-            let k = targets.iter().position(|&t| t == (c, r))?;
-            Some((k, tree.path_to(c, r)?))
-        }))
+        nearest_in(self, source, targets)
     }
+}
 
-    /// Dijkstra with a bucket queue: every move costs 1 or √2 ≥ 1, so all cells whose
-    /// distance lies in [k, k + 1) are final once bucket k is reached (none of them can improve
-    /// another by a move), and can be settled in any order. Three buckets suffice (moves reach
-    /// at most 2 buckets ahead), and each queue operation is O(1).
-    ///
-    /// Returns the tree and, for [`Stop::FirstTarget`], the nearest target cell.
-    fn search(
-        &self,
-        source: (usize, usize),
-        targets: &[(usize, usize)],
-        stop: Stop,
-    ) -> Result<(SearchTree, Option<usize>), PathError> {
-        let s = self.check_cell("source", source)?;
-        let (w, h) = (self.width, self.height);
-        let n = w * h;
-        let mut dist = vec![f64::INFINITY; n];
-        let mut parent = vec![NO_PARENT; n];
-        let mut settled = vec![false; n];
-        let mut is_target = vec![false; if targets.is_empty() { 0 } else { n }];
-        let mut open_targets = 0usize;
-        for &(c, r) in targets {
-            if c < w && r < h && self.passable[r * w + c] && !is_target[r * w + c] {
-                is_target[r * w + c] = true;
-                open_targets += 1;
-            }
-        }
-        let stop_early = !targets.is_empty();
-        dist[s] = 0.0;
-        let mut first: Option<usize> = None;
-        if !(stop_early && open_targets == 0) {
-            let mut buckets: [Vec<usize>; 3] = [vec![s], Vec::new(), Vec::new()];
-            let mut k = 0usize;
-            let mut current = Vec::new();
-            'outer: while buckets.iter().any(|b| !b.is_empty()) {
-                std::mem::swap(&mut current, &mut buckets[k % 3]);
-                for &cell in &current {
-                    if settled[cell] {
-                        continue;
-                    }
-                    settled[cell] = true;
-                    if stop_early && is_target[cell] {
-                        open_targets -= 1;
-                        if first.is_none_or(|f| dist[cell] < dist[f]) {
-                            first = Some(cell);
-                        }
-                        if open_targets == 0 {
-                            break 'outer;
-                        }
-                    }
-                    let d = dist[cell];
-                    self.each_move(cell, |m, next, cost| {
-                        let nd = d + cost;
-                        if nd < dist[next] {
-                            dist[next] = nd;
-                            parent[next] = m;
-                            buckets[(nd as usize) % 3].push(next);
-                        }
-                    });
-                }
-                current.clear();
-                // The nearest target is known once its whole bucket is settled.
-                if stop == Stop::FirstTarget && first.is_some() {
-                    break;
-                }
-                k += 1;
-            }
-        }
-        // Tentative distances of unsettled cells are upper bounds, not lengths: drop them.
-        for (d, &done) in dist.iter_mut().zip(&settled) {
-            if !done {
-                *d = f64::INFINITY;
-            }
-        }
-        dist[s] = 0.0;
-        let tree = SearchTree {
-            width: w,
-            height: h,
-            source,
-            dist,
-            parent,
-        };
-        Ok((tree, first))
+impl Moves for SearchGrid {
+    fn size(&self) -> (usize, usize) {
+        (self.width, self.height)
+    }
+    #[inline]
+    fn passable(&self, col: usize, row: usize) -> bool {
+        let i = row * self.width + col;
+        self.passable[i / 64] >> (i % 64) & 1 == 1
+    }
+    #[inline]
+    fn moves(&self, i: usize) -> u8 {
+        self.moves[i]
     }
 }
 
@@ -502,8 +609,22 @@ impl Passable for SearchGrid {
         self.height
     }
     fn is_passable(&self, col: usize, row: usize) -> bool {
-        self.passable[row * self.width + col]
+        Moves::passable(self, col, row)
     }
+}
+
+/// The nearest target and the path to it.
+fn nearest_in<M: Moves>(
+    grid: &M,
+    source: (usize, usize),
+    targets: &[(usize, usize)],
+) -> Result<Option<(usize, GridPath)>, PathError> {
+    let (tree, first) = search_in(grid, source, targets, Stop::FirstTarget)?;
+    Ok(first.and_then(|cell| {
+        let (c, r) = (cell % tree.width, cell / tree.width);
+        let k = targets.iter().position(|&t| t == (c, r))?;
+        Some((k, tree.path_to(c, r)?))
+    }))
 }
 
 /// The shortest path from `start` to `goal` (cells as (`col`, `row`)), by A* with the octile
@@ -513,17 +634,17 @@ pub fn astar<P: Passable>(
     start: (usize, usize),
     goal: (usize, usize),
 ) -> Result<GridPath, PathError> {
-    SearchGrid::new(p).astar(start, goal)
+    astar_in(&Lazy(p), start, goal)
 }
 
 /// Shortest-path distances from one source to cells of a grid, with the tree to rebuild paths.
+/// It holds state only for the tiles of cells the search reached.
 #[derive(Debug, Clone)]
 pub struct SearchTree {
     width: usize,
     height: usize,
     source: (usize, usize),
-    dist: Vec<f64>,
-    parent: Vec<u8>,
+    field: Field,
 }
 
 impl SearchTree {
@@ -548,8 +669,8 @@ impl SearchTree {
         if col >= self.width || row >= self.height {
             return None;
         }
-        let d = self.dist[row * self.width + col];
-        d.is_finite().then_some(d)
+        let i = row * self.width + col;
+        (self.field.flags(i) & DONE != 0).then(|| self.field.dist(i))
     }
 
     /// Path length in metres for a grid of `resolution` metres per cell.
@@ -558,8 +679,23 @@ impl SearchTree {
     }
 
     /// All distances (cells) in image order; unreachable or unsettled cells are `f64::INFINITY`.
-    pub fn distances(&self) -> &[f64] {
-        &self.dist
+    /// Made on request (a map-sized vector).
+    pub fn distances(&self) -> Vec<f64> {
+        (0..self.width * self.height)
+            .map(|i| {
+                if self.field.flags(i) & DONE != 0 {
+                    self.field.dist(i)
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .collect()
+    }
+
+    /// How many cells' state the search allocated (its memory is about 10 bytes per cell):
+    /// the tiles of the cells it reached, not the whole grid.
+    pub fn allocated_cells(&self) -> usize {
+        self.field.touched_cells()
     }
 
     /// The shortest path from the source to (`col`, `row`), or `None` when [`Self::distance`]
@@ -567,7 +703,7 @@ impl SearchTree {
     pub fn path_to(&self, col: usize, row: usize) -> Option<GridPath> {
         let length = self.distance(col, row)?;
         Some(GridPath {
-            cells: walk_back(self.width, &self.parent, row * self.width + col),
+            cells: walk_back(&self.field, self.width, row * self.width + col),
             length,
         })
     }
@@ -575,7 +711,7 @@ impl SearchTree {
 
 /// Distances from `source` to every reachable cell (Dijkstra).
 pub fn dijkstra<P: Passable>(p: &P, source: (usize, usize)) -> Result<SearchTree, PathError> {
-    SearchGrid::new(p).dijkstra(source)
+    search_in(&Lazy(p), source, &[], Stop::AllTargets).map(|(t, _)| t)
 }
 
 /// Dijkstra from `source` that stops as soon as every cell of `targets` is settled (or found
@@ -587,18 +723,19 @@ pub fn dijkstra_to<P: Passable>(
     source: (usize, usize),
     targets: &[(usize, usize)],
 ) -> Result<SearchTree, PathError> {
-    SearchGrid::new(p).dijkstra_to(source, targets)
+    search_in(&Lazy(p), source, targets, Stop::AllTargets).map(|(t, _)| t)
 }
 
 /// The target nearest to `source` by path length, and the path to it: Dijkstra that stops
 /// once the nearest target is settled, so it only explores a disc about as large as that
-/// distance. `None` when no target is reachable. The index is into `targets`.
+/// distance (and allocates state only there). `None` when no target is reachable. The index
+/// is into `targets`.
 pub fn nearest_target<P: Passable>(
     p: &P,
     source: (usize, usize),
     targets: &[(usize, usize)],
 ) -> Result<Option<(usize, GridPath)>, PathError> {
-    SearchGrid::new(p).nearest_target(source, targets)
+    nearest_in(&Lazy(p), source, targets)
 }
 
 /// When a Dijkstra search may stop.
@@ -885,6 +1022,42 @@ mod tests {
         assert!(matches!(CoarseGrid::new(&m, 0), Err(PathError::ZeroFactor)));
     }
 
+    #[test]
+    fn searches_allocate_only_around_what_they_explore() {
+        // A 3000 × 3000 open grid (9 M cells): a search to a target 10 cells away allocates a
+        // few tiles, not the grid.
+        let open = PassFn::new(3000, 3000, |_, _| true);
+        let t = dijkstra_to(&open, (1500, 1500), &[(1510, 1500)]).unwrap();
+        assert_eq!(t.distance(1510, 1500), Some(10.0));
+        assert!(t.allocated_cells() < 5_000, "{}", t.allocated_cells());
+        let (k, p) = nearest_target(&open, (10, 10), &[(2900, 2900), (13, 14)])
+            .unwrap()
+            .unwrap();
+        assert_eq!((k, p.cells.len()), (1, 5));
+        let p = astar(&open, (0, 0), (2999, 0)).unwrap();
+        assert!((p.length - 2999.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn refresh_equals_a_new_grid() {
+        let (w, h) = (30, 20);
+        let mut cells = random_mask(w, h, 0.2, 7);
+        let mut grid = SearchGrid::new(&PassMask::new(w, h, &cells).unwrap());
+        for (k, (c0, r0, c1, r1)) in [(3, 4, 9, 8), (0, 0, 2, 2), (25, 15, 40, 40)]
+            .into_iter()
+            .enumerate()
+        {
+            for r in r0..=r1.min(h - 1) {
+                for c in c0..=c1.min(w - 1) {
+                    cells[r * w + c] = (c + r + k) % 3 != 0;
+                }
+            }
+            let m = PassMask::new(w, h, &cells).unwrap();
+            grid.refresh(&m, (c0, r0), (c1, r1));
+            assert_eq!(grid, SearchGrid::new(&m), "box {k}");
+        }
+    }
+
     fn random_mask(w: usize, h: usize, density: f64, seed: u64) -> Vec<bool> {
         let mut s = seed | 1;
         (0..w * h)
@@ -915,6 +1088,10 @@ mod tests {
             let m = PassMask::new(w, h, &cells).unwrap();
             let t = dijkstra(&m, start).unwrap();
             let early = dijkstra_to(&m, start, &[goal]).unwrap();
+            // The prepared grid and the direct search agree exactly.
+            let prepared = SearchGrid::new(&m);
+            prop_assert_eq!(prepared.astar(start, goal), astar(&m, start, goal));
+            prop_assert_eq!(prepared.dijkstra(start).unwrap().distances(), t.distances());
             prop_assert_eq!(t.distance(goal.0, goal.1), early.distance(goal.0, goal.1));
             match astar(&m, start, goal) {
                 Ok(p) => {
