@@ -21,25 +21,26 @@ trap 'rm -rf "$work"' EXIT
 row() { # NAME ARGS... : one table row
   local name=$1
   shift
-  /usr/bin/time -f "%e %M" -o "$work/time" ./target/release/roomtour run \
+  /usr/bin/time -f "%e %U %S %M" -o "$work/time" ./target/release/roomtour run \
     missions/clean-building.yaml --quiet --report "$work/report.json" "$@" >/dev/null || true
-  read -r wall rss_kb < "$work/time"
-  python3 - "$work/report.json" "$name" "$wall" "$rss_kb" "$cells" <<'PY'
+  read -r wall user sys rss_kb < "$work/time"
+  cpu=$(python3 -c "print(f'{$user + $sys:.2f}')")
+  python3 - "$work/report.json" "$name" "$wall" "$rss_kb" "$cells" "$cpu" <<'PY'
 import json, sys
 r = json.load(open(sys.argv[1]))
-name, wall, rss, cells = sys.argv[2], float(sys.argv[3]), int(sys.argv[4]), sys.argv[5]
+name, wall, rss, cells, cpu = sys.argv[2], float(sys.argv[3]), int(sys.argv[4]), sys.argv[5], float(sys.argv[6])
 s = r["sim"]
 inspected = sum(x["status"] == "inspected" for x in r["rooms"])
-print(f"| {name} | {cells} | {inspected}/{len(r['rooms'])} | {wall:.2f} | {s['sim_time_s']:.0f} | "
-      f"{s['sim_time_s'] / wall:.0f} | {rss / 1024:.0f} | {s['dirt_cleaned']}/{s['dirt_total']} | "
+print(f"| {name} | {cells} | {inspected}/{len(r['rooms'])} | {wall:.2f} | {cpu:.2f} | {s['sim_time_s']:.0f} | "
+      f"{s['sim_time_s'] / wall:.0f} | {s['sim_time_s'] / max(cpu, 0.01):.0f} | {rss / 1024:.0f} | {s['dirt_cleaned']}/{s['dirt_total']} | "
       f"{s['coverage']:.3f} | {r['outcome']} |")
 PY
 }
 
 echo "load average: $(cut -d' ' -f1-3 /proc/loadavg); $(nproc) cores"
 echo
-echo "| building | cells | rooms inspected | wall s | sim s | sim/wall | peak RSS MB | dirt cleaned | coverage | outcome |"
-echo "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
+echo "| building | cells | rooms inspected | wall s | CPU s | sim s | sim/wall | sim/CPU | peak RSS MB | dirt cleaned | coverage | outcome |"
+echo "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
 cells=$(python3 -c "import struct,sys; d=open(sys.argv[1],'rb').read(24); w,h=struct.unpack('>II',d[16:24]); print(f'{w}x{h} = {w*h/1e6:.1f} M')" "$office_g")
 row "office_g (--dirt 25 --seed 3)" --map "$office_g" --dirt 25 --seed 3
 for k in "${times[@]}"; do

@@ -13,7 +13,9 @@
 use std::collections::{BTreeMap, HashMap};
 use std::sync::{Arc, OnceLock, RwLock};
 
-use roomtour_core::grid::distance::distance_to_cells;
+use roomtour_core::grid::distance::{
+    SQUARED_EXACT_CELLS, SQUARED_INFINITE, SQUARED_SATURATED, distance_to_cells, squared_distances,
+};
 use roomtour_core::grid::path::{Passable, SearchGrid};
 use roomtour_core::grid::{BitSet, Cell, GridTransform, OccupancyGrid};
 use thiserror::Error;
@@ -105,17 +107,22 @@ impl InflatedMap {
             Cell::Occupied => true,
             Cell::Unknown => options.unknown_is_obstacle,
         };
-        let field = distance_to_cells(grid, is_obstacle);
         // A clearance equal to the radius is enough; the epsilon keeps 0.3 / 0.1 = 2.999… from
         // blocking cells exactly 3 cells away.
         let radius_cells = r / grid.resolution() - 1e-9;
-        let static_blocked: BitSet = field
-            .values()
-            .iter()
-            .map(|&d| d == 0.0 || f64::from(d) < radius_cells)
-            .collect();
-        let clearance = field.values().iter().map(|&d| Clearance::pack(d)).collect();
-        drop(field);
+        let blocks = |d: f32| d == 0.0 || f64::from(d) < radius_cells;
+        let (clearance, static_blocked): (Vec<u16>, BitSet) =
+            if radius_cells < SQUARED_EXACT_CELLS {
+                // Two bytes per cell, exact where it matters (closer than the radius).
+                let cells = grid.cells();
+                let sq = squared_distances(grid.width(), grid.height(), |i| is_obstacle(cells[i]));
+                let blocked = sq.iter().map(|&q| blocks(Clearance::cells(q) as f32)).collect();
+                (sq, blocked)
+            } else {
+                let field = distance_to_cells(grid, is_obstacle);
+                let blocked = field.values().iter().map(|&d| blocks(d)).collect();
+                (field.values().iter().map(|&d| Clearance::pack(d)).collect(), blocked)
+            };
         Ok(Self {
             width: grid.width(),
             height: grid.height(),
@@ -171,9 +178,8 @@ impl InflatedMap {
     /// [`Self::MAX_EXACT_CLEARANCE_CELLS`] cells (12.75 m at 0.05 m per cell); larger
     /// clearances read as that much.
     pub fn clearance_m(&self, col: usize, row: usize) -> Option<f64> {
-        (col < self.width && row < self.height).then(|| {
-            Clearance::unpack(self.clearance[row * self.width + col]) * self.resolution()
-        })
+        (col < self.width && row < self.height)
+            .then(|| Clearance::cells(self.clearance[row * self.width + col]) * self.resolution())
     }
 
     /// Bytes this map holds per cell without live obstacles: the clearance, the two blocked
@@ -181,7 +187,7 @@ impl InflatedMap {
     pub const BYTES_PER_CELL: f64 = 2.0 + 0.125 + 0.125 + SearchGrid::BYTES_PER_CELL;
 
     /// Clearances up to this many cells are kept exactly (two bytes per cell).
-    pub const MAX_EXACT_CLEARANCE_CELLS: f64 = 255.0;
+    pub const MAX_EXACT_CLEARANCE_CELLS: f64 = SQUARED_EXACT_CELLS;
 
     /// The cell holding map-frame point (`x`, `y`), or `None` outside the map (or for a
     /// non-finite point).
@@ -347,30 +353,28 @@ impl Passable for InflatedMap {
 }
 
 /// The clearance of a cell packed in two bytes: the squared distance in cells (the distance
-/// transform's distances are square roots of integers, so this is exact), saturated at
-/// `SATURATED` (more than [`InflatedMap::MAX_EXACT_CLEARANCE_CELLS`]); `INFINITE` when the map
-/// has no obstacle.
+/// transform's distances are square roots of integers, so this is exact), as
+/// [`squared_distances`] makes it: [`SQUARED_SATURATED`] beyond
+/// [`InflatedMap::MAX_EXACT_CLEARANCE_CELLS`], [`SQUARED_INFINITE`] without obstacles.
 struct Clearance;
 
 impl Clearance {
-    const INFINITE: u16 = u16::MAX;
-    const SATURATED: u16 = u16::MAX - 1;
-
+    /// Packs a distance of the `f32` transform.
     fn pack(d: f32) -> u16 {
         if !d.is_finite() {
-            return Self::INFINITE;
+            return SQUARED_INFINITE;
         }
         let squared = (f64::from(d) * f64::from(d)).round();
-        if squared >= f64::from(Self::SATURATED) {
-            Self::SATURATED
+        if squared >= f64::from(SQUARED_SATURATED) {
+            SQUARED_SATURATED
         } else {
             squared as u16
         }
     }
 
     /// The clearance in cells.
-    fn unpack(v: u16) -> f64 {
-        if v == Self::INFINITE {
+    fn cells(v: u16) -> f64 {
+        if v == SQUARED_INFINITE {
             f64::INFINITY
         } else {
             f64::from(v).sqrt()

@@ -2,38 +2,85 @@
 //! every obstacle), the part of it connected to the start, and the floor that part lets the
 //! robot's footprint cover (what coverage is measured against).
 
-use roomtour_core::grid::distance::{distance_to_obstacles, distance_to_predicate};
-use roomtour_core::grid::path::{PassFn, dijkstra};
+use roomtour_core::grid::distance::{
+    SQUARED_EXACT_CELLS, SQUARED_SATURATED, distance_to_predicate, squared_distances,
+};
 use roomtour_core::grid::{BitSet, OccupancyGrid};
 use roomtour_core::robot::Pose2D;
 
 /// Cells where the robot's centre may be: free and at least `radius_m` from anything that is
 /// not free (the map inflated by the robot radius).
 pub(crate) fn passable_mask(grid: &OccupancyGrid, radius_m: f64) -> BitSet {
-    let clearance = distance_to_obstacles(grid);
     let radius_cells = (radius_m / grid.resolution()) as f32;
-    clearance
-        .values()
+    let cells = grid.cells();
+    let near = within(grid.width(), grid.height(), |i| !cells[i].is_free(), radius_cells, true);
+    cells
         .iter()
-        .zip(grid.cells())
-        .map(|(&d, c)| c.is_free() && d >= radius_cells)
+        .enumerate()
+        .map(|(i, c)| c.is_free() && !near.get(i))
         .collect()
 }
 
-/// Cells of `passable` connected to `start` (none if `start` is not passable).
+/// Bit `i`: cell `i` is at most `limit` cells (with `strict`, less than `limit`) from the
+/// nearest target cell. Uses the two-byte squared transform when `limit` lies in its exact
+/// range (a quarter of the `f32` transform's memory), else the `f32` one; same answers.
+pub(crate) fn within(
+    width: usize,
+    height: usize,
+    is_target: impl Fn(usize) -> bool,
+    limit: f32,
+    strict: bool,
+) -> BitSet {
+    let inside = |d: f32| if strict { d < limit } else { d <= limit };
+    if f64::from(limit) < SQUARED_EXACT_CELLS {
+        squared_distances(width, height, is_target)
+            .into_iter()
+            .map(|q| q < SQUARED_SATURATED && inside((f64::from(q)).sqrt() as f32))
+            .collect()
+    } else {
+        distance_to_predicate(width, height, |c, r| is_target(r * width + c))
+            .values()
+            .iter()
+            .map(|&d| inside(d))
+            .collect()
+    }
+}
+
+/// Cells of `passable` connected to `start` (none if `start` is not passable), by the
+/// planner's moves. A flood fill over the 4 straight moves finds exactly these: a diagonal move
+/// is legal only when both straight cells beside it are passable, so it can always be replaced
+/// by two straight ones.
 pub(crate) fn reachable_from(
     width: usize,
     height: usize,
     passable: &BitSet,
     start: (usize, usize),
 ) -> BitSet {
-    let mask = PassFn::new(width, height, |c, r| passable.get(r * width + c));
-    match dijkstra(&mask, start) {
-        Ok(tree) => (0..width * height)
-            .map(|i| tree.distance(i % width, i / width).is_some())
-            .collect(),
-        Err(_) => BitSet::new(passable.len()),
+    let mut reached = BitSet::new(passable.len());
+    if start.0 >= width || start.1 >= height {
+        return reached;
     }
+    let first = start.1 * width + start.0;
+    if !passable.get(first) {
+        return reached;
+    }
+    reached.insert(first);
+    let mut stack = vec![first];
+    while let Some(i) = stack.pop() {
+        let (c, r) = (i % width, i / width);
+        let neighbours = [
+            (c > 0).then(|| i - 1),
+            (c + 1 < width).then(|| i + 1),
+            (r > 0).then(|| i - width),
+            (r + 1 < height).then(|| i + width),
+        ];
+        for j in neighbours.into_iter().flatten() {
+            if passable.get(j) && reached.insert(j) {
+                stack.push(j);
+            }
+        }
+    }
+    reached
 }
 
 /// Free cells the footprint of a robot whose centre visits `reachable` cells can cover: free
@@ -43,13 +90,12 @@ pub(crate) fn reachable_floor(
     reachable: &BitSet,
     radius_m: f64,
 ) -> BitSet {
-    let w = grid.width();
-    let near = distance_to_predicate(w, grid.height(), |c, r| reachable.get(r * w + c));
     let limit = (radius_m / grid.resolution()) as f32 + 0.5;
-    near.values()
+    let near = within(grid.width(), grid.height(), |i| reachable.get(i), limit, false);
+    grid.cells()
         .iter()
-        .zip(grid.cells())
-        .map(|(&d, c)| c.is_free() && d <= limit)
+        .enumerate()
+        .map(|(i, c)| c.is_free() && near.get(i))
         .collect()
 }
 
@@ -197,5 +243,38 @@ impl Floor {
         };
         let floor = reachable_floor(map, &reachable, radius_m);
         Some(Self { start, floor })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+
+    use super::*;
+    use roomtour_core::grid::path::{PassFn, dijkstra};
+
+    #[test]
+    fn flood_fill_reaches_what_the_planner_reaches() {
+        // Random masks, with diagonal-only contacts (which the planner may not cross).
+        for seed in 1..40u64 {
+            let (w, h) = (23, 17);
+            let mut s = seed;
+            let cells: Vec<bool> = (0..w * h)
+                .map(|_| {
+                    s ^= s << 13;
+                    s ^= s >> 7;
+                    s ^= s << 17;
+                    s % 100 >= 35
+                })
+                .collect();
+            let passable = BitSet::from_bools(&cells);
+            let start = (0..w * h).find(|&i| cells[i]).unwrap();
+            let start = (start % w, start / w);
+            let flood = reachable_from(w, h, &passable, start);
+            let tree = dijkstra(&PassFn::new(w, h, |c, r| cells[r * w + c]), start).unwrap();
+            for i in 0..w * h {
+                assert_eq!(flood.get(i), tree.distance(i % w, i / w).is_some(), "seed {seed} cell {i}");
+            }
+        }
     }
 }

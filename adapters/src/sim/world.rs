@@ -9,7 +9,6 @@ use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use roomtour_core::grid::OccupancyGrid;
-use roomtour_core::grid::distance::distance_to_obstacles;
 use roomtour_core::robot::Pose2D;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -460,15 +459,22 @@ impl World {
                 "the map has no floor the robot can reach".to_string(),
             ));
         };
-        let clearance = distance_to_obstacles(map);
         let min_cells = (SCATTER_CLEARANCE_M / map.resolution()) as f32;
+        let cells = map.cells();
+        let near = super::floor::within(
+            map.width(),
+            map.height(),
+            |i| !cells[i].is_free(),
+            min_cells,
+            true,
+        );
         // Cell indices as u32 (the list may hold most of a large map); maps are far smaller
         // than 2^32 cells (the loader's cell limit).
         let mut candidates: Vec<u32> = (0..floor.floor.len())
-            .filter(|&i| floor.floor.get(i) && clearance.values()[i] >= min_cells)
+            .filter(|&i| floor.floor.get(i) && !near.get(i))
             .filter_map(|i| u32::try_from(i).ok())
             .collect();
-        drop(clearance);
+        drop(near);
         if candidates.len() < n {
             return Err(invalid(format!(
                 "{n} spots asked for, but the reachable floor has only {} cells for them",

@@ -15,7 +15,7 @@
 //! grids of up to 2^30 cells (a 32768 × 32768 map, ten times the map loaders' default limit of
 //! 100 million cells) are supported.
 
-mod bands;
+pub(crate) mod bands;
 mod components;
 pub mod distance_threshold;
 pub mod distance_tree;

@@ -4,6 +4,7 @@ use roomtour_core::grid::path::{CoarseGrid, Passable, SearchGrid, dijkstra_to};
 
 use super::SequenceError;
 use crate::inflation::InflatedMap;
+use crate::segmentation::bands;
 
 /// A square matrix of path lengths in metres; `f64::INFINITY` = no path.
 #[derive(Debug, Clone, PartialEq)]
@@ -176,6 +177,9 @@ fn needs_fine(
 }
 
 /// The symmetric matrix of path lengths between `cells` on `grid`, scaled by `scale` m/cell.
+/// Row `i` is one Dijkstra from node `i` that stops once the later nodes are settled; the rows
+/// run on the machine's cores (interleaved, as early rows explore more), with the same result
+/// as one after another.
 fn matrix_on<P: Passable>(
     grid: &P,
     cells: &[Option<(usize, usize)>],
@@ -183,21 +187,38 @@ fn matrix_on<P: Passable>(
 ) -> Result<DistanceMatrix, SequenceError> {
     let grid = SearchGrid::new(grid);
     let n = cells.len();
-    let mut values = vec![f64::INFINITY; n * n];
-    for i in 0..n {
-        values[i * n + i] = 0.0;
-        let Some(source) = cells[i] else { continue };
+    let row = |i: usize| -> Result<Vec<(usize, f64)>, SequenceError> {
+        let Some(source) = cells[i] else {
+            return Ok(Vec::new());
+        };
         let later: Vec<(usize, usize)> = cells[i + 1..].iter().flatten().copied().collect();
         if later.is_empty() {
-            continue;
+            return Ok(Vec::new());
         }
         let tree = grid.dijkstra_to(source, &later)?;
-        for j in i + 1..n {
-            if let Some((c, r)) = cells[j]
-                && let Some(d) = tree.distance(c, r)
-            {
-                values[i * n + j] = d * scale;
-                values[j * n + i] = d * scale;
+        Ok((i + 1..n)
+            .filter_map(|j| {
+                let (c, r) = cells[j]?;
+                Some((j, tree.distance(c, r)? * scale))
+            })
+            .collect())
+    };
+    let threads = bands::threads(grid.width() * grid.height()).clamp(1, n.max(1));
+    let groups: Vec<Vec<usize>> = (0..threads)
+        .map(|t| (t..n).step_by(threads).collect())
+        .collect();
+    let rows = bands::each(groups, |group| {
+        group
+            .into_iter()
+            .map(|i| row(i).map(|r| (i, r)))
+            .collect::<Result<Vec<_>, _>>()
+    });
+    let mut values = vec![f64::INFINITY; n * n];
+    for group in rows {
+        for (i, row) in group? {
+            for (j, d) in row {
+                values[i * n + j] = d;
+                values[j * n + i] = d;
             }
         }
     }

@@ -125,7 +125,7 @@ impl State for AnalyzeMap {
             let tour = plan_tour(&snapshot, (start.0, start.1), &centres, options);
             (grid, seg, tour)
         });
-        let (grid, seg, tour) = tokio::select! {
+        let (grid, mut seg, tour) = tokio::select! {
             r = analysis => r.map_err(|e| StateError::failed(format!("map analysis failed: {e}")))?,
             _ = ctx.preempted() => return Ok(Outcome::PREEMPTED),
         };
@@ -140,9 +140,9 @@ impl State for AnalyzeMap {
                 return Ok(Outcome::ABORTED);
             }
         };
-        let Some(labels) =
-            RoomLabels::new(seg.width, seg.height, *grid.transform(), seg.labels.clone())
-        else {
+        // The labels move into the plan (a copy would hold a second map-sized grid at once).
+        let labels = std::mem::take(&mut seg.labels);
+        let Some(labels) = RoomLabels::new(seg.width, seg.height, *grid.transform(), labels) else {
             return Err(StateError::failed(
                 "segmentation labels do not match the map size",
             ));

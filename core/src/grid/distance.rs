@@ -127,6 +127,68 @@ pub fn distance_to_predicate(
     transform(width, height, |i| is_target(i % width, i / width))
 }
 
+/// In [`squared_distances`]: no target cell at all.
+pub const SQUARED_INFINITE: u16 = u16::MAX;
+/// In [`squared_distances`]: at least this many cells², i.e. more than
+/// [`SQUARED_EXACT_CELLS`] cells away (the value is not exact).
+pub const SQUARED_SATURATED: u16 = u16::MAX - 1;
+/// Distances up to this many cells are exact in [`squared_distances`].
+pub const SQUARED_EXACT_CELLS: f64 = 255.0;
+
+/// Squared distances (cells²) from every cell to the nearest cell for which `is_target(i)`
+/// holds (`i` in image order), two bytes per cell: exact below [`SQUARED_SATURATED`] (that is,
+/// for distances up to [`SQUARED_EXACT_CELLS`] cells, which is all a robot's clearance needs),
+/// [`SQUARED_SATURATED`] beyond, [`SQUARED_INFINITE`] when the grid holds no target. The same
+/// distances as [`DistanceField`] (`sqrt` of these), computed in place: the whole transform
+/// holds 2 bytes per cell plus one row, against 8 for the `f32` field.
+pub fn squared_distances(
+    width: usize,
+    height: usize,
+    is_target: impl Fn(usize) -> bool,
+) -> Vec<u16> {
+    // Column distances above this are stored as it: their squares saturate anyway.
+    const COLUMN_CAP: u16 = 256;
+    const COLUMN_NONE: u16 = u16::MAX;
+    let n = width * height;
+    let mut cells = vec![COLUMN_NONE; n];
+    if n == 0 {
+        return cells;
+    }
+    for row in 0..height {
+        let base = row * width;
+        for col in 0..width {
+            let i = base + col;
+            cells[i] = if is_target(i) {
+                0
+            } else if row > 0 && cells[i - width] != COLUMN_NONE {
+                (cells[i - width] + 1).min(COLUMN_CAP)
+            } else {
+                COLUMN_NONE
+            };
+        }
+    }
+    for row in (0..height.saturating_sub(1)).rev() {
+        let base = row * width;
+        for col in 0..width {
+            let i = base + col;
+            let below = cells[i + width];
+            if below != COLUMN_NONE && below + 1 < cells[i] {
+                cells[i] = (below + 1).min(COLUMN_CAP);
+            }
+        }
+    }
+    let mut envelope = Envelope::with_capacity(width);
+    let mut g = vec![NONE; width];
+    for row in 0..height {
+        let line = &mut cells[row * width..(row + 1) * width];
+        for (gq, &c) in g.iter_mut().zip(line.iter()) {
+            *gq = if c == COLUMN_NONE { NONE } else { u32::from(c) };
+        }
+        envelope.row_squared(&g, line);
+    }
+    cells
+}
+
 fn check_len(width: usize, height: usize, got: usize) -> Result<(), DistanceError> {
     let expected = width.checked_mul(height);
     if expected != Some(got) {
@@ -217,8 +279,53 @@ impl Envelope {
         }
     }
 
+    /// Writes `min_q (x - q)² + g(q)²` for every x of the row, saturated at
+    /// [`SQUARED_SATURATED`]; [`SQUARED_INFINITE`] when every `g` is `NONE`.
+    fn row_squared(&mut self, g: &[u32], out: &mut [u16]) {
+        self.envelope(g);
+        if self.vertex.is_empty() {
+            out.fill(SQUARED_INFINITE);
+            return;
+        }
+        let mut k = 0;
+        let last = self.vertex.len() - 1;
+        for (x, o) in out.iter_mut().enumerate() {
+            let xf = x as f64;
+            while k < last && self.bound[k + 1] < xf {
+                k += 1;
+            }
+            let dx = xf - self.vertex[k];
+            // Sums of squares of integers: exact in f64.
+            let d2 = dx * dx + self.height[k];
+            *o = if d2 >= f64::from(SQUARED_SATURATED) {
+                SQUARED_SATURATED
+            } else {
+                d2 as u16
+            };
+        }
+    }
+
     /// Writes `sqrt(min_q (x - q)² + g(q)²)` for every x of the row; `g == NONE` is +∞.
     fn row(&mut self, g: &[u32], out: &mut [f32]) {
+        self.envelope(g);
+        if self.vertex.is_empty() {
+            out.fill(f32::INFINITY);
+            return;
+        }
+        let mut k = 0;
+        let last = self.vertex.len() - 1;
+        for (x, o) in out.iter_mut().enumerate() {
+            let xf = x as f64;
+            while k < last && self.bound[k + 1] < xf {
+                k += 1;
+            }
+            let dx = xf - self.vertex[k];
+            *o = ((dx * dx + self.height[k]) as f32).sqrt();
+        }
+    }
+
+    /// The lower envelope of the parabolas of `g` (`NONE` entries have none).
+    fn envelope(&mut self, g: &[u32]) {
         self.vertex.clear();
         self.height.clear();
         self.key.clear();
@@ -252,20 +359,6 @@ impl Envelope {
             self.height.push(fq);
             self.key.push(kq);
             self.bound.push(s);
-        }
-        if self.vertex.is_empty() {
-            out.fill(f32::INFINITY);
-            return;
-        }
-        let mut k = 0;
-        let last = self.vertex.len() - 1;
-        for (x, o) in out.iter_mut().enumerate() {
-            let xf = x as f64;
-            while k < last && self.bound[k + 1] < xf {
-                k += 1;
-            }
-            let dx = xf - self.vertex[k];
-            *o = ((dx * dx + self.height[k]) as f32).sqrt();
         }
     }
 }
@@ -364,7 +457,45 @@ mod tests {
         assert_eq!(a, b);
     }
 
+    #[test]
+    fn squared_distances_saturate_and_mark_no_target() {
+        assert!(squared_distances(4, 3, |_| false).iter().all(|&d| d == SQUARED_INFINITE));
+        // A target in the corner of a 300 × 2 strip: exact up to 255 cells, then saturated.
+        let d = squared_distances(300, 2, |i| i == 0);
+        assert_eq!((d[0], d[3], d[300 + 4]), (0, 9, 17));
+        assert_eq!(d[255], 255 * 255);
+        assert_eq!(d[256], SQUARED_SATURATED);
+        assert!(squared_distances(0, 5, |_| true).is_empty());
+    }
+
     proptest! {
+        #[test]
+        fn squared_matches_the_field(
+            width in 1usize..40,
+            height in 1usize..40,
+            density in 0.0f64..0.3,
+            seed in any::<u64>(),
+        ) {
+            let mut s = seed | 1;
+            let t: Vec<bool> = (0..width * height)
+                .map(|_| {
+                    s ^= s << 13;
+                    s ^= s >> 7;
+                    s ^= s << 17;
+                    (s % 1000) as f64 / 1000.0 < density
+                })
+                .collect();
+            let f = distance_to_mask(width, height, &t).unwrap();
+            let sq = squared_distances(width, height, |i| t[i]);
+            for (d, &q) in f.values().iter().zip(&sq) {
+                if d.is_infinite() {
+                    prop_assert_eq!(q, SQUARED_INFINITE);
+                } else {
+                    prop_assert_eq!((f64::from(q)).sqrt() as f32, *d);
+                }
+            }
+        }
+
         #[test]
         fn matches_brute_force(
             width in 1usize..14,

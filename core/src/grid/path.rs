@@ -21,6 +21,7 @@
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
+use std::sync::{Mutex, PoisonError};
 
 use thiserror::Error;
 
@@ -276,8 +277,8 @@ fn legal_moves(
 trait Moves {
     fn size(&self) -> (usize, usize);
     fn passable(&self, col: usize, row: usize) -> bool;
-    /// The legal moves out of cell index `i` (as [`legal_moves`]).
-    fn moves(&self, i: usize) -> u8;
+    /// The legal moves out of cell (`col`, `row`), index `i` (as [`legal_moves`]).
+    fn moves(&self, i: usize, col: usize, row: usize) -> u8;
 }
 
 /// A [`Passable`] searched as it is: the legal moves of a cell are worked out when the search
@@ -292,9 +293,8 @@ impl<P: Passable> Moves for Lazy<'_, P> {
         self.0.is_passable(col, row)
     }
     #[inline]
-    fn moves(&self, i: usize) -> u8 {
-        let (w, h) = self.size();
-        legal_moves(i % w, i / w, (w, h), |c, r| self.0.is_passable(c, r))
+    fn moves(&self, _i: usize, col: usize, row: usize) -> u8 {
+        legal_moves(col, row, self.size(), |c, r| self.0.is_passable(c, r))
     }
 }
 
@@ -325,17 +325,18 @@ fn check_cell<M: Moves>(
     Ok(row * width + col)
 }
 
-/// A* with the octile heuristic (consistent, so the result is optimal).
+/// A* with the octile heuristic (consistent, so the result is optimal), in `field` (empty,
+/// of the grid's size).
 fn astar_in<M: Moves>(
     grid: &M,
+    field: &mut Field,
     start: (usize, usize),
     goal: (usize, usize),
 ) -> Result<GridPath, PathError> {
     let s = check_cell(grid, "start", start)?;
     let g = check_cell(grid, "goal", goal)?;
-    let (w, h) = grid.size();
+    let (w, _) = grid.size();
     let offsets = offsets(w);
-    let mut field = Field::new(w, h);
     let root = field.slot_mut(s);
     field.reach(root, 0.0, NO_PARENT);
     let mut heap = BinaryHeap::new();
@@ -344,7 +345,8 @@ fn astar_in<M: Moves>(
         cell: s,
     });
     while let Some(Entry { cell, .. }) = heap.pop() {
-        let at = field.slot_mut(cell);
+        let (c, r) = (cell % w, cell / w);
+        let at = field.slot_mut_at(c, r);
         if field.flags_at(at) & DONE != 0 {
             continue;
         }
@@ -352,23 +354,24 @@ fn astar_in<M: Moves>(
         let d = field.dist_at(at);
         if cell == g {
             return Ok(GridPath {
-                cells: walk_back(&field, w, g),
+                cells: walk_back(field, w, g),
                 length: d,
             });
         }
-        let mut bits = grid.moves(cell);
+        let mut bits = grid.moves(cell, c, r);
         while bits != 0 {
             let m = bits.trailing_zeros() as usize;
             bits &= bits - 1;
-            // Legal moves stay inside the grid, so the offset lands on a valid index.
-            let next = cell.wrapping_add_signed(offsets[m]);
-            let nd = d + MOVES[m].2;
-            let ns = field.slot_mut(next);
+            // Legal moves stay inside the grid, so the offsets land on valid cells.
+            let (dc, dr, cost) = MOVES[m];
+            let (nc, nr) = (c.wrapping_add_signed(dc), r.wrapping_add_signed(dr));
+            let nd = d + cost;
+            let ns = field.slot_mut_at(nc, nr);
             if nd < field.dist_at(ns) && field.flags_at(ns) & DONE == 0 {
                 field.reach(ns, nd, m as u8);
                 heap.push(Entry {
-                    key: nd + octile((next % w, next / w), goal),
-                    cell: next,
+                    key: nd + octile((nc, nr), goal),
+                    cell: cell.wrapping_add_signed(offsets[m]),
                 });
             }
         }
@@ -381,17 +384,18 @@ fn astar_in<M: Moves>(
 /// a move), and can be settled in any order. Three buckets suffice (moves reach at most 2
 /// buckets ahead), and each queue operation is O(1).
 ///
-/// Returns the tree and, for [`Stop::FirstTarget`], the nearest target cell.
-fn search_in<M: Moves>(
+/// Fills `field` (empty, of the grid's size) and returns, for [`Stop::FirstTarget`], the
+/// nearest target cell.
+fn search_core<M: Moves>(
     grid: &M,
+    field: &mut Field,
     source: (usize, usize),
     targets: &[(usize, usize)],
     stop: Stop,
-) -> Result<(SearchTree, Option<usize>), PathError> {
+) -> Result<Option<usize>, PathError> {
     let s = check_cell(grid, "source", source)?;
     let (w, h) = grid.size();
     let offsets = offsets(w);
-    let mut field = Field::new(w, h);
     let mut open_targets = 0usize;
     for &(c, r) in targets {
         if c < w && r < h && grid.passable(c, r) {
@@ -402,7 +406,8 @@ fn search_in<M: Moves>(
             }
         }
     }
-    let stop_early = !targets.is_empty();
+    // Without targets, a nearest-target search has nothing to find (it must not explore).
+    let stop_early = !targets.is_empty() || stop == Stop::FirstTarget;
     let root = field.slot_mut(s);
     field.reach(root, 0.0, NO_PARENT);
     let mut first: Option<(usize, f64)> = None;
@@ -413,7 +418,8 @@ fn search_in<M: Moves>(
         'outer: while buckets.iter().any(|b| !b.is_empty()) {
             std::mem::swap(&mut current, &mut buckets[k % 3]);
             for &cell in &current {
-                let at = field.slot_mut(cell);
+                let (c, r) = (cell % w, cell / w);
+                let at = field.slot_mut_at(c, r);
                 let flags = field.flags_at(at);
                 if flags & DONE != 0 {
                     continue;
@@ -429,16 +435,16 @@ fn search_in<M: Moves>(
                         break 'outer;
                     }
                 }
-                let mut bits = grid.moves(cell);
+                let mut bits = grid.moves(cell, c, r);
                 while bits != 0 {
                     let m = bits.trailing_zeros() as usize;
                     bits &= bits - 1;
-                    let next = cell.wrapping_add_signed(offsets[m]);
-                    let nd = d + MOVES[m].2;
-                    let ns = field.slot_mut(next);
+                    let (dc, dr, cost) = MOVES[m];
+                    let nd = d + cost;
+                    let ns = field.slot_mut_at(c.wrapping_add_signed(dc), r.wrapping_add_signed(dr));
                     if nd < field.dist_at(ns) {
                         field.reach(ns, nd, m as u8);
-                        buckets[(nd as usize) % 3].push(next);
+                        buckets[(nd as usize) % 3].push(cell.wrapping_add_signed(offsets[m]));
                     }
                 }
             }
@@ -452,13 +458,94 @@ fn search_in<M: Moves>(
     }
     // The source is at distance 0 even when the search had nothing to do.
     field.mark(root, DONE);
-    let tree = SearchTree {
+    Ok(first.map(|(cell, _)| cell))
+}
+
+/// [`search_core`] in a new field, kept in the returned tree.
+fn search_in<M: Moves>(
+    grid: &M,
+    source: (usize, usize),
+    targets: &[(usize, usize)],
+    stop: Stop,
+) -> Result<SearchTree, PathError> {
+    let (w, h) = grid.size();
+    let mut field = Field::new(w, h);
+    search_core(grid, &mut field, source, targets, stop)?;
+    Ok(SearchTree {
         width: w,
         height: h,
         source,
         field,
-    };
-    Ok((tree, first.map(|(cell, _)| cell)))
+    })
+}
+
+/// The nearest target and the path to it, searched in `field` (empty, of the grid's size).
+fn nearest_in<M: Moves>(
+    grid: &M,
+    field: &mut Field,
+    source: (usize, usize),
+    targets: &[(usize, usize)],
+) -> Result<Option<(usize, GridPath)>, PathError> {
+    let (w, _) = grid.size();
+    let first = search_core(grid, field, source, targets, Stop::FirstTarget)?;
+    Ok(first.and_then(|cell| {
+        let k = targets.iter().position(|&t| t == (cell % w, cell / w))?;
+        Some((
+            k,
+            GridPath {
+                cells: walk_back(field, w, cell),
+                length: field.dist(cell),
+            },
+        ))
+    }))
+}
+
+/// Cells of search state a pooled field keeps between searches (about 10 MB).
+const POOL_KEEP_CELLS: usize = 1 << 20;
+/// Fields a pool keeps (searches on one grid rarely overlap).
+const POOL_FIELDS: usize = 2;
+
+/// Search state kept between the searches on one [`SearchGrid`], so that repeated searches
+/// neither allocate nor fault in fresh memory (and the allocator is not left fragmented).
+#[derive(Default)]
+struct Pool(Mutex<Vec<Field>>);
+
+impl Pool {
+    fn take(&self, width: usize, height: usize) -> Field {
+        let mut fields = self.0.lock().unwrap_or_else(PoisonError::into_inner);
+        match fields.pop() {
+            Some(f) if f.fits(width, height) => f,
+            _ => Field::new(width, height),
+        }
+    }
+
+    fn put(&self, mut field: Field) {
+        field.reset(POOL_KEEP_CELLS);
+        let mut fields = self.0.lock().unwrap_or_else(PoisonError::into_inner);
+        if fields.len() < POOL_FIELDS {
+            fields.push(field);
+        }
+    }
+}
+
+impl Clone for Pool {
+    /// A clone starts with an empty pool.
+    fn clone(&self) -> Self {
+        Self::default()
+    }
+}
+
+impl PartialEq for Pool {
+    /// Pools hold no result: any two are equal.
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl std::fmt::Debug for Pool {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Pool")
+    }
 }
 
 /// A passability grid prepared for repeated searches: for every cell the set of legal moves
@@ -478,6 +565,7 @@ pub struct SearchGrid {
     passable: Vec<u64>,
     /// Bit `m` set: move `MOVES[m]` is legal from this cell.
     moves: Vec<u8>,
+    pool: Pool,
 }
 
 impl SearchGrid {
@@ -510,7 +598,16 @@ impl SearchGrid {
             height: h,
             passable,
             moves,
+            pool: Pool::default(),
         }
+    }
+
+    /// Runs `f` on a pooled search field and puts the field back.
+    fn with_field<T>(&self, f: impl FnOnce(&mut Field) -> T) -> T {
+        let mut field = self.pool.take(self.width, self.height);
+        let out = f(&mut field);
+        self.pool.put(field);
+        out
     }
 
     /// Bytes this grid holds per cell.
@@ -559,12 +656,12 @@ impl SearchGrid {
         start: (usize, usize),
         goal: (usize, usize),
     ) -> Result<GridPath, PathError> {
-        astar_in(self, start, goal)
+        self.with_field(|field| astar_in(self, field, start, goal))
     }
 
     /// Distances from `source` to every reachable cell.
     pub fn dijkstra(&self, source: (usize, usize)) -> Result<SearchTree, PathError> {
-        search_in(self, source, &[], Stop::AllTargets).map(|(t, _)| t)
+        search_in(self, source, &[], Stop::AllTargets)
     }
 
     /// See [`dijkstra_to`].
@@ -573,7 +670,7 @@ impl SearchGrid {
         source: (usize, usize),
         targets: &[(usize, usize)],
     ) -> Result<SearchTree, PathError> {
-        search_in(self, source, targets, Stop::AllTargets).map(|(t, _)| t)
+        search_in(self, source, targets, Stop::AllTargets)
     }
 
     /// See [`nearest_target`].
@@ -582,7 +679,7 @@ impl SearchGrid {
         source: (usize, usize),
         targets: &[(usize, usize)],
     ) -> Result<Option<(usize, GridPath)>, PathError> {
-        nearest_in(self, source, targets)
+        self.with_field(|field| nearest_in(self, field, source, targets))
     }
 }
 
@@ -596,7 +693,7 @@ impl Moves for SearchGrid {
         self.passable[i / 64] >> (i % 64) & 1 == 1
     }
     #[inline]
-    fn moves(&self, i: usize) -> u8 {
+    fn moves(&self, i: usize, _col: usize, _row: usize) -> u8 {
         self.moves[i]
     }
 }
@@ -613,20 +710,6 @@ impl Passable for SearchGrid {
     }
 }
 
-/// The nearest target and the path to it.
-fn nearest_in<M: Moves>(
-    grid: &M,
-    source: (usize, usize),
-    targets: &[(usize, usize)],
-) -> Result<Option<(usize, GridPath)>, PathError> {
-    let (tree, first) = search_in(grid, source, targets, Stop::FirstTarget)?;
-    Ok(first.and_then(|cell| {
-        let (c, r) = (cell % tree.width, cell / tree.width);
-        let k = targets.iter().position(|&t| t == (c, r))?;
-        Some((k, tree.path_to(c, r)?))
-    }))
-}
-
 /// The shortest path from `start` to `goal` (cells as (`col`, `row`)), by A* with the octile
 /// heuristic (consistent, so the result is optimal).
 pub fn astar<P: Passable>(
@@ -634,7 +717,7 @@ pub fn astar<P: Passable>(
     start: (usize, usize),
     goal: (usize, usize),
 ) -> Result<GridPath, PathError> {
-    astar_in(&Lazy(p), start, goal)
+    astar_in(&Lazy(p), &mut Field::new(p.width(), p.height()), start, goal)
 }
 
 /// Shortest-path distances from one source to cells of a grid, with the tree to rebuild paths.
@@ -711,7 +794,7 @@ impl SearchTree {
 
 /// Distances from `source` to every reachable cell (Dijkstra).
 pub fn dijkstra<P: Passable>(p: &P, source: (usize, usize)) -> Result<SearchTree, PathError> {
-    search_in(&Lazy(p), source, &[], Stop::AllTargets).map(|(t, _)| t)
+    search_in(&Lazy(p), source, &[], Stop::AllTargets)
 }
 
 /// Dijkstra from `source` that stops as soon as every cell of `targets` is settled (or found
@@ -723,7 +806,7 @@ pub fn dijkstra_to<P: Passable>(
     source: (usize, usize),
     targets: &[(usize, usize)],
 ) -> Result<SearchTree, PathError> {
-    search_in(&Lazy(p), source, targets, Stop::AllTargets).map(|(t, _)| t)
+    search_in(&Lazy(p), source, targets, Stop::AllTargets)
 }
 
 /// The target nearest to `source` by path length, and the path to it: Dijkstra that stops
@@ -735,7 +818,7 @@ pub fn nearest_target<P: Passable>(
     source: (usize, usize),
     targets: &[(usize, usize)],
 ) -> Result<Option<(usize, GridPath)>, PathError> {
-    nearest_in(&Lazy(p), source, targets)
+    nearest_in(&Lazy(p), &mut Field::new(p.width(), p.height()), source, targets)
 }
 
 /// When a Dijkstra search may stop.

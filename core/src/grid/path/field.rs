@@ -24,6 +24,8 @@ pub(super) struct Field {
     tiles_w: usize,
     /// Per tile of the grid (row-major): 1 + its slot in the arrays below, 0 = not allocated.
     index: Vec<u32>,
+    /// The tiles allocated, in slot order (to reset the index without scanning it).
+    tiles: Vec<u32>,
     dist: Vec<f64>,
     parent: Vec<u8>,
     flags: Vec<u8>,
@@ -38,15 +40,16 @@ impl Field {
             width,
             tiles_w,
             index: vec![0; tiles_w * tiles_h],
+            tiles: Vec::new(),
             dist: Vec::new(),
             parent: Vec::new(),
             flags: Vec::new(),
         }
     }
 
+    /// The tile of cell (`c`, `r`) and the cell's offset in it.
     #[inline]
-    fn tile_of(&self, i: usize) -> (usize, usize) {
-        let (c, r) = (i % self.width, i / self.width);
+    fn tile_of(&self, c: usize, r: usize) -> (usize, usize) {
         (
             (r >> TILE_SHIFT) * self.tiles_w + (c >> TILE_SHIFT),
             ((r & TILE_MASK) << TILE_SHIFT) | (c & TILE_MASK),
@@ -56,7 +59,7 @@ impl Field {
     /// The slot of cell index `i`, if its tile exists.
     #[inline]
     fn slot(&self, i: usize) -> Option<usize> {
-        let (t, off) = self.tile_of(i);
+        let (t, off) = self.tile_of(i % self.width, i / self.width);
         let s = self.index[t];
         (s != 0).then(|| (s as usize - 1) * TILE_CELLS + off)
     }
@@ -64,11 +67,18 @@ impl Field {
     /// The slot of cell index `i`, allocating its tile (unreached cells) when needed.
     #[inline]
     pub(super) fn slot_mut(&mut self, i: usize) -> usize {
-        let (t, off) = self.tile_of(i);
+        self.slot_mut_at(i % self.width, i / self.width)
+    }
+
+    /// [`Self::slot_mut`] of cell (`c`, `r`), without dividing.
+    #[inline]
+    pub(super) fn slot_mut_at(&mut self, c: usize, r: usize) -> usize {
+        let (t, off) = self.tile_of(c, r);
         let mut s = self.index[t];
         if s == 0 {
             s = (self.dist.len() / TILE_CELLS + 1) as u32;
             self.index[t] = s;
+            self.tiles.push(t as u32);
             self.dist.resize(self.dist.len() + TILE_CELLS, f64::INFINITY);
             self.parent.resize(self.parent.len() + TILE_CELLS, NO_PARENT);
             self.flags.resize(self.flags.len() + TILE_CELLS, 0);
@@ -123,6 +133,29 @@ impl Field {
     pub(super) fn touched_cells(&self) -> usize {
         self.dist.len()
     }
+
+    /// Whether this field covers a `width × height` grid.
+    pub(super) fn fits(&self, width: usize, height: usize) -> bool {
+        self.width == width && self.index.len() == width.div_ceil(TILE) * height.div_ceil(TILE)
+    }
+
+    /// Forgets the last search, at the cost of the tiles it touched, keeping the storage of
+    /// at most `keep_cells` cells for the next search (so a pooled field does not hold on to
+    /// the memory of one exceptionally large search).
+    pub(super) fn reset(&mut self, keep_cells: usize) {
+        for &t in &self.tiles {
+            self.index[t as usize] = 0;
+        }
+        self.tiles.clear();
+        self.dist.clear();
+        self.parent.clear();
+        self.flags.clear();
+        if self.dist.capacity() > keep_cells {
+            self.dist.shrink_to(keep_cells);
+            self.parent.shrink_to(keep_cells);
+            self.flags.shrink_to(keep_cells);
+        }
+    }
 }
 
 #[cfg(test)]
@@ -145,5 +178,10 @@ mod tests {
         assert_eq!(f.touched_cells(), 2 * TILE_CELLS);
         assert_eq!(f.dist(58), f64::INFINITY);
         assert_eq!(f.dist(57), 2.5);
+        f.reset(TILE_CELLS);
+        assert_eq!((f.touched_cells(), f.dist(57), f.flags(57)), (0, f64::INFINITY, 0));
+        assert!(f.fits(100, 40) && !f.fits(100, 50));
+        let s = f.slot_mut(57);
+        assert_eq!((f.dist_at(s), f.flags_at(s)), (f64::INFINITY, 0));
     }
 }
