@@ -2,7 +2,8 @@
 //!
 //! ```json
 //! {"outcome": "succeeded",
-//!  "rooms": [{"id": 3, "status": "inspected", "poses_planned": 9, "poses_reached": 8}],
+//!  "rooms": [{"id": 3, "status": "inspected", "poses_planned": 9, "poses_reached": 8,
+//!             "coverage": 0.99}],
 //!  "dirt": [{"x": 1.5, "y": 2.0, "status": "cleaned"}],
 //!  "sim": {"dirt_total": 20, "dirt_found": 20, "dirt_cleaned": 19, "coverage": 0.93,
 //!          "path_length_m": 410.2, "sim_time_s": 1802.5},
@@ -18,6 +19,9 @@ use serde::{Deserialize, Serialize};
 pub struct Report {
     /// The mission's final outcome (`preempted` when stopped, `error` when a state failed).
     pub outcome: String,
+    /// Why the mission ended other than `succeeded`: the state that aborted (or failed, or was
+    /// preempted) and why, e.g. `CHANGE_TOOL: no tool wagon: ...`; `null` when it succeeded.
+    pub outcome_reason: Option<String>,
     /// Every room of the segmentation, in plan order.
     pub rooms: Vec<RoomReport>,
     /// Every dirt spot the mission knows of (found by detection).
@@ -41,6 +45,10 @@ pub struct RoomReport {
     pub poses_planned: u32,
     /// Inspection poses the robot reached.
     pub poses_reached: u32,
+    /// Fraction of the room's reachable floor cells the camera saw (the mission's live
+    /// coverage grid, from the robot poses observed while detection ran); `null` when the room
+    /// was not inspected to the end or detection never ran.
+    pub coverage: Option<f64>,
 }
 
 /// A room's final status.
@@ -152,11 +160,13 @@ mod tests {
     fn json_shape_matches_the_promise() {
         let r = Report {
             outcome: "succeeded".into(),
+            outcome_reason: None,
             rooms: vec![RoomReport {
                 id: 1,
                 status: RoomStatus::Inspected,
                 poses_planned: 4,
                 poses_reached: 3,
+                coverage: Some(0.98),
             }],
             dirt: vec![DirtReport {
                 x: 1.0,
@@ -178,7 +188,7 @@ mod tests {
         assert_eq!(v["dirt"][0]["status"], "unreached");
         assert_eq!(v["sim"]["dirt_total"], 1);
         let keys: Vec<&String> = v.as_object().unwrap().keys().collect();
-        assert_eq!(keys.len(), 5);
+        assert_eq!(keys.len(), 6);
         let back: Report = serde_json::from_value(v).unwrap();
         assert_eq!(back, r);
     }

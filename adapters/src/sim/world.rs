@@ -9,7 +9,7 @@ use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use roomtour_core::grid::OccupancyGrid;
-use roomtour_core::robot::Pose2D;
+use roomtour_core::robot::{CameraModel, Pose2D};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -164,18 +164,14 @@ pub struct Failures {
     pub detection_miss: f64,
 }
 
-/// The simulated camera.
+/// The simulated camera: the robot's [`CameraModel`] (range, field of view, mount, height) plus
+/// what only the simulator has. In a world file its fields sit side by side under
+/// `robot.camera` (`range_m`, `fov_deg`, `mount`, `height_m`, `noise_m`, `frame_rate_hz`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[serde(from = "CameraFile", into = "CameraFile")]
 pub struct CameraConfig {
-    /// How far it sees, m.
-    pub range_m: f64,
-    /// Horizontal field of view, degrees.
-    pub fov_deg: f64,
-    /// Its pose on the robot (base_link frame): x, y, yaw.
-    pub mount: Pose2D,
-    /// Its height above the floor, m.
-    pub height_m: f64,
+    /// What the camera sees: range, field of view, mount and height (defaults there).
+    pub model: CameraModel,
     /// Standard deviation of the position noise of a detection, m.
     pub noise_m: f64,
     /// Camera frames per simulated second while the robot stands still (cleaning, changing a
@@ -186,12 +182,56 @@ pub struct CameraConfig {
 impl Default for CameraConfig {
     fn default() -> Self {
         Self {
-            range_m: 2.5,
-            fov_deg: 90.0,
-            mount: Pose2D::new(0.15, 0.0, 0.0),
-            height_m: 0.4,
+            model: CameraModel::default(),
             noise_m: 0.03,
             frame_rate_hz: 2.0,
+        }
+    }
+}
+
+/// `robot.camera` as written in a world file: the model's fields and the simulator's, flat.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct CameraFile {
+    range_m: f64,
+    fov_deg: f64,
+    mount: Pose2D,
+    height_m: f64,
+    noise_m: f64,
+    frame_rate_hz: f64,
+}
+
+impl Default for CameraFile {
+    fn default() -> Self {
+        CameraConfig::default().into()
+    }
+}
+
+impl From<CameraFile> for CameraConfig {
+    fn from(f: CameraFile) -> Self {
+        Self {
+            model: CameraModel {
+                range_m: f.range_m,
+                fov_deg: f.fov_deg,
+                mount: f.mount,
+                height_m: f.height_m,
+            },
+            noise_m: f.noise_m,
+            frame_rate_hz: f.frame_rate_hz,
+        }
+    }
+}
+
+impl From<CameraConfig> for CameraFile {
+    fn from(c: CameraConfig) -> Self {
+        let m = c.model;
+        Self {
+            range_m: m.range_m,
+            fov_deg: m.fov_deg,
+            mount: m.mount,
+            height_m: m.height_m,
+            noise_m: c.noise_m,
+            frame_rate_hz: c.frame_rate_hz,
         }
     }
 }
@@ -421,17 +461,9 @@ impl World {
         check.positive("robot.clean_radius_m", r.clean_radius_m);
         check.non_negative("robot.clean_reach_m", r.clean_reach_m);
         let c = &r.camera;
-        check.positive("robot.camera.range_m", c.range_m);
-        if !(c.fov_deg > 0.0 && c.fov_deg <= 360.0) {
-            check.fail(
-                "robot.camera.fov_deg",
-                &format!("{} is not an angle in (0, 360] degrees", c.fov_deg),
-            );
+        for (field, message) in c.model.problems() {
+            check.fail(&format!("robot.camera.{field}"), &message);
         }
-        check.finite("robot.camera.mount.x", c.mount.x);
-        check.finite("robot.camera.mount.y", c.mount.y);
-        check.finite("robot.camera.mount.yaw", c.mount.yaw);
-        check.finite("robot.camera.height_m", c.height_m);
         check.non_negative("robot.camera.noise_m", c.noise_m);
         check.positive("robot.camera.frame_rate_hz", c.frame_rate_hz);
         check.result()
@@ -439,6 +471,56 @@ impl World {
 }
 
 impl World {
+    /// Puts a tool wagon carrying `tools` into the world, for maps run without a world file:
+    /// at `position` when the mission gives one, else on the reachable floor spot nearest the
+    /// start that is at least [`DEFAULT_WAGON_MIN_DISTANCE_M`] from it, in plain sight of it,
+    /// and can be approached
+    /// from several sides at [`DEFAULT_WAGON_APPROACH_M`]. With `marker`, a fiducial marker of
+    /// that label sits on the wagon (0.5 m up), so a mission that locates the wagon by its
+    /// marker finds it. Returns the wagon's pose.
+    pub fn add_default_wagon(
+        &mut self,
+        map: &OccupancyGrid,
+        tools: Vec<String>,
+        marker: Option<String>,
+        position: Option<[f64; 2]>,
+    ) -> Result<Pose2D, WorldError> {
+        let invalid = |message: String| WorldError::Invalid {
+            file: "<default tool wagon>".to_string(),
+            field: "wagon".to_string(),
+            message,
+        };
+        let (x, y) = match position {
+            Some([x, y]) => (x, y),
+            None => default_wagon_spot(map, self.start.map(|s| s.pose()), self.robot.radius_m)
+                .ok_or_else(|| {
+                    invalid(
+                        "the reachable floor has no spot for a tool wagon near the start"
+                            .to_string(),
+                    )
+                })?,
+        };
+        let wagon = Wagon {
+            x,
+            y,
+            yaw: 0.0,
+            tools,
+        };
+        let pose = wagon.pose();
+        self.wagon = Some(wagon);
+        if let Some(label) = marker {
+            self.markers.retain(|m| m.label != label);
+            self.markers.push(Marker {
+                label,
+                x,
+                y,
+                z: default_marker_z(),
+                yaw: 0.0,
+            });
+        }
+        Ok(pose)
+    }
+
     /// Adds `n` dirt spots scattered over the floor the robot can reach (at least
     /// [`SCATTER_CLEARANCE_M`] from obstacles), drawn from the world's seed; what `--dirt N`
     /// does without a world file.
@@ -502,8 +584,81 @@ impl World {
 /// Scattered dirt keeps at least this distance from obstacles, m.
 pub const SCATTER_CLEARANCE_M: f64 = 0.1;
 
+/// The default tool wagon stands at least this far from the start, m (not under the robot).
+pub const DEFAULT_WAGON_MIN_DISTANCE_M: f64 = 1.0;
+/// From this far the default wagon must be reachable on several sides, m: `ChangeTool`
+/// approaches the wagon from 0.7 m by default.
+pub const DEFAULT_WAGON_APPROACH_M: f64 = 0.7;
+/// Of 16 directions around the default wagon, at least this many must give a reachable pose
+/// at [`DEFAULT_WAGON_APPROACH_M`].
+const DEFAULT_WAGON_FREE_SIDES: usize = 4;
+
 /// Mixed into the seed for scattering.
 const SCATTER_STREAM: u64 = 0x5ca7_7e12_d127_0000;
+
+/// The spot for a default tool wagon (see [`World::add_default_wagon`]): the reachable cell
+/// nearest the start (straight-line) that is far enough from it, in plain sight of it (free
+/// cells all the way) and has enough reachable approach poses around it.
+fn default_wagon_spot(
+    map: &OccupancyGrid,
+    start: Option<Pose2D>,
+    radius_m: f64,
+) -> Option<(f64, f64)> {
+    let passable = super::floor::passable_mask(map, radius_m);
+    let start_cell = match start {
+        Some(p) => map.cell_at(p.x, p.y)?,
+        None => super::floor::default_start(map, &passable)?,
+    };
+    let max_steps = (4.0 * radius_m / map.resolution()).ceil() as usize + 4;
+    let entry = *super::floor::escape_route(map, &passable, start_cell, max_steps)?.last()?;
+    let reachable = super::floor::reachable_from(map.width(), map.height(), &passable, entry);
+    let (sx, sy) = start.map_or_else(
+        || map.cell_center(start_cell.0, start_cell.1),
+        |p| (p.x, p.y),
+    );
+    let reachable_at = |x: f64, y: f64| {
+        map.cell_at(x, y)
+            .is_some_and(|(c, r)| reachable[map.index(c, r)])
+    };
+    let mut candidates: Vec<(f64, usize)> = reachable
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| **r)
+        .map(|(i, _)| {
+            let (x, y) = map.cell_center(i % map.width(), i / map.width());
+            ((x - sx).hypot(y - sy), i)
+        })
+        .filter(|(d, _)| *d >= DEFAULT_WAGON_MIN_DISTANCE_M)
+        .collect();
+    candidates.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    // In plain sight of the start: a mission that locates the wagon by its marker sees it from
+    // the start's room.
+    let in_sight = |x: f64, y: f64| {
+        let steps = ((x - sx).hypot(y - sy) / (0.5 * map.resolution())).ceil() as usize;
+        (0..=steps).all(|k| {
+            let t = k as f64 / steps.max(1) as f64;
+            map.cell_at(sx + t * (x - sx), sy + t * (y - sy))
+                .and_then(|(c, r)| map.get(c, r))
+                .is_some_and(|cell| cell.is_free())
+        })
+    };
+    candidates.into_iter().find_map(|(_, i)| {
+        let (x, y) = map.cell_center(i % map.width(), i / map.width());
+        if !in_sight(x, y) {
+            return None;
+        }
+        let sides = (0..16)
+            .filter(|k| {
+                let a = std::f64::consts::TAU * f64::from(*k) / 16.0;
+                reachable_at(
+                    x + DEFAULT_WAGON_APPROACH_M * a.cos(),
+                    y + DEFAULT_WAGON_APPROACH_M * a.sin(),
+                )
+            })
+            .count();
+        (sides >= DEFAULT_WAGON_FREE_SIDES).then_some((x, y))
+    })
+}
 
 /// Collects the first invalid field.
 #[derive(Default)]

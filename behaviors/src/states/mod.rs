@@ -30,6 +30,7 @@ mod go_to_inspect_location;
 mod go_to_next_dirt;
 mod go_to_next_room;
 mod go_to_start;
+mod inspect_coverage;
 mod inspect_room;
 pub mod keys;
 
@@ -44,7 +45,7 @@ pub use go_to_inspect_location::{GoToInspectLocation, GoToInspectLocationParams}
 pub use go_to_next_dirt::{GoToNextUnprocessedDirt, GoToNextUnprocessedDirtParams};
 pub use go_to_next_room::{GoToNextUnprocessedRoom, GoToNextUnprocessedRoomParams};
 pub use go_to_start::{GoToStart, GoToStartParams};
-pub use inspect_room::{InspectRoom, InspectRoomParams};
+pub use inspect_room::{InspectRoom, InspectRoomParams, Planner};
 
 use roomtour_core::{Context, EventKind};
 use thiserror::Error;
@@ -98,6 +99,14 @@ pub(crate) fn emit(ctx: &Context<'_>, event: MissionEvent) {
         name: event.name().to_owned(),
         data: serde_json::to_value(&event).unwrap_or(serde_json::Value::Null),
     });
+}
+
+/// Ends a behaviour `aborted` because of `reason`: logs it and gives it to the executor, which
+/// reports it as the mission's `outcome_reason` when the mission fails because of it.
+pub(crate) fn abort(ctx: &mut Context<'_>, reason: String) -> roomtour_core::Outcome {
+    tracing::warn!(path = %ctx.path(), "{reason}");
+    ctx.explain(reason);
+    roomtour_core::Outcome::ABORTED
 }
 
 /// Announces what the detection collector found since the last call.

@@ -500,10 +500,10 @@ fn nearest_in<M: Moves>(
     }))
 }
 
-/// Cells of search state a pooled field keeps between searches (about 10 MB).
-const POOL_KEEP_CELLS: usize = 1 << 20;
+/// Cells of search state a pooled field keeps between searches (about 2.5 MB: a room or two).
+const POOL_KEEP_CELLS: usize = 1 << 18;
 /// Fields a pool keeps (searches on one grid rarely overlap).
-const POOL_FIELDS: usize = 2;
+const POOL_FIELDS: usize = 1;
 
 /// Search state kept between the searches on one [`SearchGrid`], so that repeated searches
 /// neither allocate nor fault in fresh memory (and the allocator is not left fragmented).
