@@ -111,18 +111,24 @@ impl InflatedMap {
         // blocking cells exactly 3 cells away.
         let radius_cells = r / grid.resolution() - 1e-9;
         let blocks = |d: f32| d == 0.0 || f64::from(d) < radius_cells;
-        let (clearance, static_blocked): (Vec<u16>, BitSet) =
-            if radius_cells < SQUARED_EXACT_CELLS {
-                // Two bytes per cell, exact where it matters (closer than the radius).
-                let cells = grid.cells();
-                let sq = squared_distances(grid.width(), grid.height(), |i| is_obstacle(cells[i]));
-                let blocked = sq.iter().map(|&q| blocks(Clearance::cells(q) as f32)).collect();
-                (sq, blocked)
-            } else {
-                let field = distance_to_cells(grid, is_obstacle);
-                let blocked = field.values().iter().map(|&d| blocks(d)).collect();
-                (field.values().iter().map(|&d| Clearance::pack(d)).collect(), blocked)
-            };
+        let (clearance, static_blocked): (Vec<u16>, BitSet) = if radius_cells < SQUARED_EXACT_CELLS
+        {
+            // Two bytes per cell, exact where it matters (closer than the radius).
+            let cells = grid.cells();
+            let sq = squared_distances(grid.width(), grid.height(), |i| is_obstacle(cells[i]));
+            let blocked = sq
+                .iter()
+                .map(|&q| blocks(Clearance::cells(q) as f32))
+                .collect();
+            (sq, blocked)
+        } else {
+            let field = distance_to_cells(grid, is_obstacle);
+            let blocked = field.values().iter().map(|&d| blocks(d)).collect();
+            (
+                field.values().iter().map(|&d| Clearance::pack(d)).collect(),
+                blocked,
+            )
+        };
         Ok(Self {
             width: grid.width(),
             height: grid.height(),

@@ -13,7 +13,13 @@ use roomtour_core::robot::Pose2D;
 pub(crate) fn passable_mask(grid: &OccupancyGrid, radius_m: f64) -> BitSet {
     let radius_cells = (radius_m / grid.resolution()) as f32;
     let cells = grid.cells();
-    let near = within(grid.width(), grid.height(), |i| !cells[i].is_free(), radius_cells, true);
+    let near = within(
+        grid.width(),
+        grid.height(),
+        |i| !cells[i].is_free(),
+        radius_cells,
+        true,
+    );
     cells
         .iter()
         .enumerate()
@@ -85,13 +91,15 @@ pub(crate) fn reachable_from(
 
 /// Free cells the footprint of a robot whose centre visits `reachable` cells can cover: free
 /// cells within `radius_m` (plus half a cell) of a reachable cell.
-pub(crate) fn reachable_floor(
-    grid: &OccupancyGrid,
-    reachable: &BitSet,
-    radius_m: f64,
-) -> BitSet {
+pub(crate) fn reachable_floor(grid: &OccupancyGrid, reachable: &BitSet, radius_m: f64) -> BitSet {
     let limit = (radius_m / grid.resolution()) as f32 + 0.5;
-    let near = within(grid.width(), grid.height(), |i| reachable.get(i), limit, false);
+    let near = within(
+        grid.width(),
+        grid.height(),
+        |i| reachable.get(i),
+        limit,
+        false,
+    );
     grid.cells()
         .iter()
         .enumerate()
@@ -273,7 +281,11 @@ mod tests {
             let flood = reachable_from(w, h, &passable, start);
             let tree = dijkstra(&PassFn::new(w, h, |c, r| cells[r * w + c]), start).unwrap();
             for i in 0..w * h {
-                assert_eq!(flood.get(i), tree.distance(i % w, i / w).is_some(), "seed {seed} cell {i}");
+                assert_eq!(
+                    flood.get(i),
+                    tree.distance(i % w, i / w).is_some(),
+                    "seed {seed} cell {i}"
+                );
             }
         }
     }

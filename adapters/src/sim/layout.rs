@@ -148,5 +148,7 @@ fn cells_in(grid: &OccupancyGrid, area: &BlockedArea) -> Vec<(usize, usize)> {
 fn search_grid(grid: &OccupancyGrid, radius_m: f64) -> SearchGrid {
     let passable = passable_mask(grid, radius_m);
     let w = grid.width();
-    SearchGrid::new(&PassFn::new(w, grid.height(), |c, r| passable.get(r * w + c)))
+    SearchGrid::new(&PassFn::new(w, grid.height(), |c, r| {
+        passable.get(r * w + c)
+    }))
 }

@@ -218,8 +218,7 @@ fn plan(state: &SimState, goal: Pose2D) -> Result<Route, NavError> {
     // A robot standing in the inflated zone (or on a cell just blocked) first backs out of it.
     let radius_cells = state_radius_cells(layout);
     let passable = |i: usize| layout.passable_index(i);
-    let Some(escape) = escape_route(grid, passable, start_cell, 4 * radius_cells + 4)
-    else {
+    let Some(escape) = escape_route(grid, passable, start_cell, 4 * radius_cells + 4) else {
         return Err(unreachable);
     };
     let entry = escape.last().copied().unwrap_or(start_cell);

@@ -459,7 +459,11 @@ mod tests {
 
     #[test]
     fn squared_distances_saturate_and_mark_no_target() {
-        assert!(squared_distances(4, 3, |_| false).iter().all(|&d| d == SQUARED_INFINITE));
+        assert!(
+            squared_distances(4, 3, |_| false)
+                .iter()
+                .all(|&d| d == SQUARED_INFINITE)
+        );
         // A target in the corner of a 300 × 2 strip: exact up to 255 cells, then saturated.
         let d = squared_distances(300, 2, |i| i == 0);
         assert_eq!((d[0], d[3], d[300 + 4]), (0, 9, 17));

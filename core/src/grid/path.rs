@@ -441,7 +441,8 @@ fn search_core<M: Moves>(
                     bits &= bits - 1;
                     let (dc, dr, cost) = MOVES[m];
                     let nd = d + cost;
-                    let ns = field.slot_mut_at(c.wrapping_add_signed(dc), r.wrapping_add_signed(dr));
+                    let ns =
+                        field.slot_mut_at(c.wrapping_add_signed(dc), r.wrapping_add_signed(dr));
                     if nd < field.dist_at(ns) {
                         field.reach(ns, nd, m as u8);
                         buckets[(nd as usize) % 3].push(cell.wrapping_add_signed(offsets[m]));
@@ -717,7 +718,12 @@ pub fn astar<P: Passable>(
     start: (usize, usize),
     goal: (usize, usize),
 ) -> Result<GridPath, PathError> {
-    astar_in(&Lazy(p), &mut Field::new(p.width(), p.height()), start, goal)
+    astar_in(
+        &Lazy(p),
+        &mut Field::new(p.width(), p.height()),
+        start,
+        goal,
+    )
 }
 
 /// Shortest-path distances from one source to cells of a grid, with the tree to rebuild paths.
@@ -818,7 +824,12 @@ pub fn nearest_target<P: Passable>(
     source: (usize, usize),
     targets: &[(usize, usize)],
 ) -> Result<Option<(usize, GridPath)>, PathError> {
-    nearest_in(&Lazy(p), &mut Field::new(p.width(), p.height()), source, targets)
+    nearest_in(
+        &Lazy(p),
+        &mut Field::new(p.width(), p.height()),
+        source,
+        targets,
+    )
 }
 
 /// When a Dijkstra search may stop.

@@ -79,8 +79,10 @@ impl Field {
             s = (self.dist.len() / TILE_CELLS + 1) as u32;
             self.index[t] = s;
             self.tiles.push(t as u32);
-            self.dist.resize(self.dist.len() + TILE_CELLS, f64::INFINITY);
-            self.parent.resize(self.parent.len() + TILE_CELLS, NO_PARENT);
+            self.dist
+                .resize(self.dist.len() + TILE_CELLS, f64::INFINITY);
+            self.parent
+                .resize(self.parent.len() + TILE_CELLS, NO_PARENT);
             self.flags.resize(self.flags.len() + TILE_CELLS, 0);
         }
         (s as usize - 1) * TILE_CELLS + off
@@ -179,7 +181,10 @@ mod tests {
         assert_eq!(f.dist(58), f64::INFINITY);
         assert_eq!(f.dist(57), 2.5);
         f.reset(TILE_CELLS);
-        assert_eq!((f.touched_cells(), f.dist(57), f.flags(57)), (0, f64::INFINITY, 0));
+        assert_eq!(
+            (f.touched_cells(), f.dist(57), f.flags(57)),
+            (0, f64::INFINITY, 0)
+        );
         assert!(f.fits(100, 40) && !f.fits(100, 50));
         let s = f.slot_mut(57);
         assert_eq!((f.dist_at(s), f.flags_at(s)), (f64::INFINITY, 0));
