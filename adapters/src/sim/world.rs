@@ -610,7 +610,7 @@ fn default_wagon_spot(
         None => super::floor::default_start(map, &passable)?,
     };
     let max_steps = (4.0 * radius_m / map.resolution()).ceil() as usize + 4;
-    let entry = *super::floor::escape_route(map, &passable, start_cell, max_steps)?.last()?;
+    let entry = *super::floor::escape_route(map, |i| passable.get(i), start_cell, max_steps)?.last()?;
     let reachable = super::floor::reachable_from(map.width(), map.height(), &passable, entry);
     let (sx, sy) = start.map_or_else(
         || map.cell_center(start_cell.0, start_cell.1),
@@ -618,13 +618,11 @@ fn default_wagon_spot(
     );
     let reachable_at = |x: f64, y: f64| {
         map.cell_at(x, y)
-            .is_some_and(|(c, r)| reachable[map.index(c, r)])
+            .is_some_and(|(c, r)| reachable.get(map.index(c, r)))
     };
-    let mut candidates: Vec<(f64, usize)> = reachable
-        .iter()
-        .enumerate()
-        .filter(|(_, r)| **r)
-        .map(|(i, _)| {
+    let mut candidates: Vec<(f64, usize)> = (0..reachable.len())
+        .filter(|&i| reachable.get(i))
+        .map(|i| {
             let (x, y) = map.cell_center(i % map.width(), i / map.width());
             ((x - sx).hypot(y - sy), i)
         })
