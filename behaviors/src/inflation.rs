@@ -378,12 +378,13 @@ impl Clearance {
         }
     }
 
-    /// The clearance in cells.
+    /// The clearance in cells, rounded to `f32` as the `f32` distance transform gives it (so
+    /// that planners comparing clearances decide exactly as with that transform).
     fn cells(v: u16) -> f64 {
         if v == SQUARED_INFINITE {
             f64::INFINITY
         } else {
-            f64::from(v).sqrt()
+            f64::from(f64::from(v).sqrt() as f32)
         }
     }
 }

@@ -610,7 +610,8 @@ fn default_wagon_spot(
         None => super::floor::default_start(map, &passable)?,
     };
     let max_steps = (4.0 * radius_m / map.resolution()).ceil() as usize + 4;
-    let entry = *super::floor::escape_route(map, |i| passable.get(i), start_cell, max_steps)?.last()?;
+    let entry =
+        *super::floor::escape_route(map, |i| passable.get(i), start_cell, max_steps)?.last()?;
     let reachable = super::floor::reachable_from(map.width(), map.height(), &passable, entry);
     let (sx, sy) = start.map_or_else(
         || map.cell_center(start_cell.0, start_cell.1),
