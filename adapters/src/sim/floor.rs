@@ -2,67 +2,120 @@
 //! every obstacle), the part of it connected to the start, and the floor that part lets the
 //! robot's footprint cover (what coverage is measured against).
 
-use roomtour_core::grid::OccupancyGrid;
-use roomtour_core::grid::distance::{distance_to_mask, distance_to_obstacles};
-use roomtour_core::grid::path::{PassMask, dijkstra};
+use roomtour_core::grid::distance::{
+    SQUARED_EXACT_CELLS, SQUARED_SATURATED, distance_to_predicate, squared_distances,
+};
+use roomtour_core::grid::{BitSet, OccupancyGrid};
 use roomtour_core::robot::Pose2D;
 
 /// Cells where the robot's centre may be: free and at least `radius_m` from anything that is
 /// not free (the map inflated by the robot radius).
-pub(crate) fn passable_mask(grid: &OccupancyGrid, radius_m: f64) -> Vec<bool> {
-    let clearance = distance_to_obstacles(grid);
+pub(crate) fn passable_mask(grid: &OccupancyGrid, radius_m: f64) -> BitSet {
     let radius_cells = (radius_m / grid.resolution()) as f32;
-    clearance
-        .values()
+    let cells = grid.cells();
+    let near = within(
+        grid.width(),
+        grid.height(),
+        |i| !cells[i].is_free(),
+        radius_cells,
+        true,
+    );
+    cells
         .iter()
-        .zip(grid.cells())
-        .map(|(&d, c)| c.is_free() && d >= radius_cells)
+        .enumerate()
+        .map(|(i, c)| c.is_free() && !near.get(i))
         .collect()
 }
 
-/// Cells of `passable` connected to `start` (all `false` if `start` is not passable).
+/// Bit `i`: cell `i` is at most `limit` cells (with `strict`, less than `limit`) from the
+/// nearest target cell. Uses the two-byte squared transform when `limit` lies in its exact
+/// range (a quarter of the `f32` transform's memory), else the `f32` one; same answers.
+pub(crate) fn within(
+    width: usize,
+    height: usize,
+    is_target: impl Fn(usize) -> bool,
+    limit: f32,
+    strict: bool,
+) -> BitSet {
+    let inside = |d: f32| if strict { d < limit } else { d <= limit };
+    if f64::from(limit) < SQUARED_EXACT_CELLS {
+        squared_distances(width, height, is_target)
+            .into_iter()
+            .map(|q| q < SQUARED_SATURATED && inside((f64::from(q)).sqrt() as f32))
+            .collect()
+    } else {
+        distance_to_predicate(width, height, |c, r| is_target(r * width + c))
+            .values()
+            .iter()
+            .map(|&d| inside(d))
+            .collect()
+    }
+}
+
+/// Cells of `passable` connected to `start` (none if `start` is not passable), by the
+/// planner's moves. A flood fill over the 4 straight moves finds exactly these: a diagonal move
+/// is legal only when both straight cells beside it are passable, so it can always be replaced
+/// by two straight ones.
 pub(crate) fn reachable_from(
     width: usize,
     height: usize,
-    passable: &[bool],
+    passable: &BitSet,
     start: (usize, usize),
-) -> Vec<bool> {
-    let Ok(mask) = PassMask::new(width, height, passable) else {
-        return vec![false; passable.len()];
-    };
-    match dijkstra(&mask, start) {
-        Ok(tree) => tree.distances().iter().map(|d| d.is_finite()).collect(),
-        Err(_) => vec![false; passable.len()],
+) -> BitSet {
+    let mut reached = BitSet::new(passable.len());
+    if start.0 >= width || start.1 >= height {
+        return reached;
     }
+    let first = start.1 * width + start.0;
+    if !passable.get(first) {
+        return reached;
+    }
+    reached.insert(first);
+    let mut stack = vec![first];
+    while let Some(i) = stack.pop() {
+        let (c, r) = (i % width, i / width);
+        let neighbours = [
+            (c > 0).then(|| i - 1),
+            (c + 1 < width).then(|| i + 1),
+            (r > 0).then(|| i - width),
+            (r + 1 < height).then(|| i + width),
+        ];
+        for j in neighbours.into_iter().flatten() {
+            if passable.get(j) && reached.insert(j) {
+                stack.push(j);
+            }
+        }
+    }
+    reached
 }
 
 /// Free cells the footprint of a robot whose centre visits `reachable` cells can cover: free
 /// cells within `radius_m` (plus half a cell) of a reachable cell.
-pub(crate) fn reachable_floor(
-    grid: &OccupancyGrid,
-    reachable: &[bool],
-    radius_m: f64,
-) -> Vec<bool> {
-    let Ok(near) = distance_to_mask(grid.width(), grid.height(), reachable) else {
-        return vec![false; reachable.len()];
-    };
+pub(crate) fn reachable_floor(grid: &OccupancyGrid, reachable: &BitSet, radius_m: f64) -> BitSet {
     let limit = (radius_m / grid.resolution()) as f32 + 0.5;
-    near.values()
+    let near = within(
+        grid.width(),
+        grid.height(),
+        |i| reachable.get(i),
+        limit,
+        false,
+    );
+    grid.cells()
         .iter()
-        .zip(grid.cells())
-        .map(|(&d, c)| c.is_free() && d <= limit)
+        .enumerate()
+        .map(|(i, c)| c.is_free() && near.get(i))
         .collect()
 }
 
 /// The passable cell of the largest 4-connected passable region nearest to the grid centre.
-pub(crate) fn default_start(grid: &OccupancyGrid, passable: &[bool]) -> Option<(usize, usize)> {
+pub(crate) fn default_start(grid: &OccupancyGrid, passable: &BitSet) -> Option<(usize, usize)> {
     let (w, h) = (grid.width(), grid.height());
     let mut label = vec![u32::MAX; passable.len()];
     let mut best: Option<(u32, usize)> = None;
     let mut stack = Vec::new();
     let mut next = 0u32;
     for seed in 0..passable.len() {
-        if !passable[seed] || label[seed] != u32::MAX {
+        if !passable.get(seed) || label[seed] != u32::MAX {
             continue;
         }
         let mut size = 0usize;
@@ -72,7 +125,7 @@ pub(crate) fn default_start(grid: &OccupancyGrid, passable: &[bool]) -> Option<(
             size += 1;
             let (c, r) = (i % w, i / w);
             let mut visit = |j: usize| {
-                if passable[j] && label[j] == u32::MAX {
+                if passable.get(j) && label[j] == u32::MAX {
                     label[j] = next;
                     stack.push(j);
                 }
@@ -112,15 +165,16 @@ pub(crate) fn default_start(grid: &OccupancyGrid, passable: &[bool]) -> Option<(
 /// The passable cell nearest to `from` by a breadth-first walk over free cells, at most
 /// `max_steps` cells away: how a robot standing in the inflated zone (or on a cell that just
 /// became blocked) gets back to where it may plan from. Returns the walk, `from` first.
+/// `passable(i)` says whether cell index `i` is passable.
 pub(crate) fn escape_route(
     grid: &OccupancyGrid,
-    passable: &[bool],
+    passable: impl Fn(usize) -> bool,
     from: (usize, usize),
     max_steps: usize,
 ) -> Option<Vec<(usize, usize)>> {
     let (w, h) = (grid.width(), grid.height());
     let start = from.1 * w + from.0;
-    if passable[start] {
+    if passable(start) {
         return Some(vec![from]);
     }
     let mut parent = std::collections::HashMap::new();
@@ -141,7 +195,7 @@ pub(crate) fn escape_route(
                     continue;
                 }
                 parent.insert(j, i);
-                if passable[j] {
+                if passable(j) {
                     let mut route = vec![(j % w, j / w)];
                     let mut k = i;
                     while k != usize::MAX {
@@ -167,7 +221,7 @@ pub(crate) struct Floor {
     /// The start pose.
     pub(crate) start: Pose2D,
     /// Free cells the robot's footprint can cover (image order).
-    pub(crate) floor: Vec<bool>,
+    pub(crate) floor: BitSet,
 }
 
 impl Floor {
@@ -189,13 +243,50 @@ impl Floor {
         };
         let max_steps = (4.0 * radius_m / map.resolution()).ceil() as usize + 4;
         let entry = start_cell
-            .and_then(|cell| escape_route(map, &passable, cell, max_steps))
+            .and_then(|cell| escape_route(map, |i| passable.get(i), cell, max_steps))
             .and_then(|route| route.last().copied());
         let reachable = match entry {
             Some(cell) => reachable_from(map.width(), map.height(), &passable, cell),
-            None => vec![false; passable.len()],
+            None => BitSet::new(passable.len()),
         };
         let floor = reachable_floor(map, &reachable, radius_m);
         Some(Self { start, floor })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+
+    use super::*;
+    use roomtour_core::grid::path::{PassFn, dijkstra};
+
+    #[test]
+    fn flood_fill_reaches_what_the_planner_reaches() {
+        // Random masks, with diagonal-only contacts (which the planner may not cross).
+        for seed in 1..40u64 {
+            let (w, h) = (23, 17);
+            let mut s = seed;
+            let cells: Vec<bool> = (0..w * h)
+                .map(|_| {
+                    s ^= s << 13;
+                    s ^= s >> 7;
+                    s ^= s << 17;
+                    s % 100 >= 35
+                })
+                .collect();
+            let passable = BitSet::from_bools(&cells);
+            let start = (0..w * h).find(|&i| cells[i]).unwrap();
+            let start = (start % w, start / w);
+            let flood = reachable_from(w, h, &passable, start);
+            let tree = dijkstra(&PassFn::new(w, h, |c, r| cells[r * w + c]), start).unwrap();
+            for i in 0..w * h {
+                assert_eq!(
+                    flood.get(i),
+                    tree.distance(i % w, i / w).is_some(),
+                    "seed {seed} cell {i}"
+                );
+            }
+        }
     }
 }

@@ -426,7 +426,7 @@ impl Simulator {
     /// (both in image order), e.g. to draw them.
     pub fn seen_cells(&self) -> (Vec<bool>, Vec<bool>) {
         let state = self.shared.lock();
-        (state.camera.seen().to_vec(), state.camera.floor().to_vec())
+        (state.camera.seen(), state.camera.floor())
     }
 
     /// The true state of dirt, markers, wagon, robot and tool.

@@ -9,7 +9,6 @@ use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use roomtour_core::grid::OccupancyGrid;
-use roomtour_core::grid::distance::distance_to_obstacles;
 use roomtour_core::input;
 use roomtour_core::robot::{CameraModel, Pose2D};
 use serde::{Deserialize, Serialize};
@@ -582,11 +581,22 @@ impl World {
                 "the map has no floor the robot can reach".to_string(),
             ));
         };
-        let clearance = distance_to_obstacles(map);
         let min_cells = (SCATTER_CLEARANCE_M / map.resolution()) as f32;
-        let mut candidates: Vec<usize> = (0..floor.floor.len())
-            .filter(|&i| floor.floor[i] && clearance.values()[i] >= min_cells)
+        let cells = map.cells();
+        let near = super::floor::within(
+            map.width(),
+            map.height(),
+            |i| !cells[i].is_free(),
+            min_cells,
+            true,
+        );
+        // Cell indices as u32 (the list may hold most of a large map); maps are far smaller
+        // than 2^32 cells (the loader's cell limit).
+        let mut candidates: Vec<u32> = (0..floor.floor.len())
+            .filter(|&i| floor.floor.get(i) && !near.get(i))
+            .filter_map(|i| u32::try_from(i).ok())
             .collect();
+        drop(near);
         if candidates.len() < n {
             return Err(invalid(format!(
                 "{n} spots asked for, but the reachable floor has only {} cells for them",
@@ -598,6 +608,7 @@ impl World {
         let (chosen, _) = candidates.partial_shuffle(&mut rng, n);
         let res = map.resolution();
         for &i in chosen.iter() {
+            let i = i as usize;
             let (col, row) = (i % map.width(), i / map.width());
             let (x, y) = map.cell_center(col, row);
             self.dirt.push(DirtSpot {
@@ -639,7 +650,8 @@ fn default_wagon_spot(
         None => super::floor::default_start(map, &passable)?,
     };
     let max_steps = (4.0 * radius_m / map.resolution()).ceil() as usize + 4;
-    let entry = *super::floor::escape_route(map, &passable, start_cell, max_steps)?.last()?;
+    let entry =
+        *super::floor::escape_route(map, |i| passable.get(i), start_cell, max_steps)?.last()?;
     let reachable = super::floor::reachable_from(map.width(), map.height(), &passable, entry);
     let (sx, sy) = start.map_or_else(
         || map.cell_center(start_cell.0, start_cell.1),
@@ -647,13 +659,11 @@ fn default_wagon_spot(
     );
     let reachable_at = |x: f64, y: f64| {
         map.cell_at(x, y)
-            .is_some_and(|(c, r)| reachable[map.index(c, r)])
+            .is_some_and(|(c, r)| reachable.get(map.index(c, r)))
     };
-    let mut candidates: Vec<(f64, usize)> = reachable
-        .iter()
-        .enumerate()
-        .filter(|(_, r)| **r)
-        .map(|(i, _)| {
+    let mut candidates: Vec<(f64, usize)> = (0..reachable.len())
+        .filter(|&i| reachable.get(i))
+        .map(|i| {
             let (x, y) = map.cell_center(i % map.width(), i / map.width());
             ((x - sx).hypot(y - sy), i)
         })
