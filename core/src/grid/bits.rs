@@ -93,12 +93,12 @@ impl FromIterator<bool> for BitSet {
         for b in iter {
             word |= u64::from(b) << (len % 64);
             len += 1;
-            if len % 64 == 0 {
+            if len.is_multiple_of(64) {
                 words.push(word);
                 word = 0;
             }
         }
-        if len % 64 != 0 {
+        if !len.is_multiple_of(64) {
             words.push(word);
         }
         Self { len, words }
