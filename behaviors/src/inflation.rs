@@ -398,6 +398,20 @@ pub struct SharedInflatedMap {
 }
 
 impl SharedInflatedMap {
+    /// The static part of the live map (live obstacles cleared): planning on it means that what
+    /// live obstacles cover now is planned and reported as skipped rather than silently left
+    /// out.
+    pub fn static_snapshot(&self) -> Arc<InflatedMap> {
+        let snapshot = self.snapshot();
+        if snapshot.obstacles().next().is_none() {
+            snapshot
+        } else {
+            let mut copy = InflatedMap::clone(&snapshot);
+            copy.clear_all_obstacles();
+            Arc::new(copy)
+        }
+    }
+
     /// Shares `map`.
     pub fn new(map: InflatedMap) -> Self {
         Self {

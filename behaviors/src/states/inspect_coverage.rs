@@ -9,7 +9,7 @@ use roomtour_core::{Context, Outcome, StateError};
 
 use super::context::MissionContext;
 use super::drive::{DriveEnd, drive, robot_pose};
-use super::inspect_room::{InspectRoomParams, static_map};
+use super::inspect_params::InspectRoomParams;
 use super::{abort, announce_finds, emit, keys};
 use crate::coverage::{CoverageOptions, RoomArea, RoomViews, ViewRays, Viewpoint, window_margin_m};
 use crate::mission::{
@@ -127,7 +127,7 @@ pub(super) async fn inspect(
         let rays = Arc::new(ViewRays::new(mission.settings().camera, grid.resolution()));
         RoomViews::new(
             grid.clone(),
-            &static_map(&live),
+            &live.static_snapshot(),
             plan.labels.as_slice(),
             room,
             at,
@@ -399,7 +399,7 @@ pub(super) async fn measure(
     let margin = window_margin_m(&mission.settings().camera);
     let area = RoomArea::new(
         &grid,
-        &static_map(&live),
+        &live.static_snapshot(),
         plan.labels.as_slice(),
         room,
         (at.x, at.y),

@@ -5,72 +5,19 @@ use std::sync::Arc;
 use async_trait::async_trait;
 use roomtour_core::robot::Pose2D;
 use roomtour_core::{Context, KeySpec, Outcome, State, StateError};
-use schemars::JsonSchema;
-use serde::Deserialize;
 
 use super::context::MissionContext;
 use super::detection::merge_collected;
 use super::drive::{DriveEnd, drive, heading, robot_pose};
 use roomtour_core::limits;
 
+use super::inspect_params::{InspectRoomParams, Planner};
 use super::{ParamError, abort, announce_finds, emit, inspect_coverage as coverage, keys};
-use crate::inflation::{InflatedMap, SharedInflatedMap};
+use crate::inflation::InflatedMap;
 use crate::inspection::{InspectionOptions, inspection_points, order_cheapest_next, room_bbox};
 use crate::mission::{
     GoalPurpose, InspectionPose, MissionEvent, PoseStatus, RoomLedger, RoomPlan, RoomStatus,
 };
-
-/// How `InspectRoom` chooses where to look from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, JsonSchema)]
-#[serde(rename_all = "snake_case")]
-pub enum Planner {
-    /// Viewpoints planned from the camera model and the map so that the camera sees the whole
-    /// room (set cover of what candidate viewpoints see), then a revisit of unseen patches.
-    #[default]
-    Coverage,
-    /// A grid of poses every `step_m`, visited cheapest next (the earlier method).
-    Grid,
-}
-
-/// Parameters of `InspectRoom`.
-#[derive(Debug, Clone, PartialEq, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields, default)]
-pub struct InspectRoomParams {
-    /// How the inspection poses are chosen: `coverage` (default) or `grid`.
-    pub planner: Planner,
-    /// Grid planner: spacing of the grid of inspection poses over the room, metres.
-    pub step_m: f64,
-    /// Grid planner: least distance from an inspection pose to the nearest static obstacle,
-    /// metres.
-    pub clearance_m: f64,
-    /// How often a pose whose navigation failed is tried again before it is skipped.
-    pub retries: u32,
-    /// Most poses planned in one room (the rest is left out).
-    pub max_poses: u32,
-    /// Coverage planner: side of the blocks of the room that each hold one candidate
-    /// viewpoint, metres.
-    pub candidate_step_m: f64,
-    /// Coverage planner: unseen floor patches at least this large (m²) are looked at again
-    /// after the planned viewpoints; a viewpoint must newly see half of it.
-    pub min_patch_m2: f64,
-    /// Coverage planner: rounds of looking at unseen patches again (0: none).
-    pub revisits: u32,
-}
-
-impl Default for InspectRoomParams {
-    fn default() -> Self {
-        Self {
-            planner: Planner::Coverage,
-            step_m: 1.5,
-            clearance_m: 0.4,
-            retries: 1,
-            max_poses: 400,
-            candidate_step_m: 0.4,
-            min_patch_m2: 0.1,
-            revisits: 3,
-        }
-    }
-}
 
 /// Visits the inspection poses of `current_room`: a grid every `step_m` over the room, kept
 /// where the label is the room's and the clearance is at least `clearance_m`. The next pose is
@@ -303,7 +250,7 @@ impl InspectRoom {
         if record.poses.is_empty() {
             // Planned on the static inflated map, so that what live obstacles cover now is
             // planned and reported as skipped rather than silently left out.
-            let static_map = static_map(&map);
+            let static_map = map.static_snapshot();
             let poses = {
                 let plan = ctx.get_ref(&keys::ROOM_PLAN)?;
                 self.plan_poses(&static_map, plan, room, at)?
@@ -434,18 +381,5 @@ impl InspectRoom {
             },
         );
         Ok(Outcome::SUCCEEDED)
-    }
-}
-
-/// The static part of the live inflated map: planning on it means that what live obstacles
-/// cover now is planned and reported as skipped rather than silently left out.
-pub(super) fn static_map(map: &SharedInflatedMap) -> Arc<InflatedMap> {
-    let snapshot = map.snapshot();
-    if snapshot.obstacles().next().is_none() {
-        snapshot
-    } else {
-        let mut copy = InflatedMap::clone(&snapshot);
-        copy.clear_all_obstacles();
-        Arc::new(copy)
     }
 }

@@ -31,6 +31,7 @@ mod go_to_next_dirt;
 mod go_to_next_room;
 mod go_to_start;
 mod inspect_coverage;
+mod inspect_params;
 mod inspect_room;
 pub mod keys;
 
@@ -45,7 +46,8 @@ pub use go_to_inspect_location::{GoToInspectLocation, GoToInspectLocationParams}
 pub use go_to_next_dirt::{GoToNextUnprocessedDirt, GoToNextUnprocessedDirtParams};
 pub use go_to_next_room::{GoToNextUnprocessedRoom, GoToNextUnprocessedRoomParams};
 pub use go_to_start::{GoToStart, GoToStartParams};
-pub use inspect_room::{InspectRoom, InspectRoomParams, Planner};
+pub use inspect_params::{InspectRoomParams, Planner};
+pub use inspect_room::InspectRoom;
 
 use roomtour_core::limits::Range;
 use roomtour_core::{Context, EventKind};
