@@ -2,17 +2,15 @@
 //! it where the robot's centre can be and that connect to where it entered, and the room's floor
 //! to be seen (its free cells the robot's footprint can reach, as the simulator counts coverage).
 
-use std::collections::VecDeque;
-
 use roomtour_core::grid::OccupancyGrid;
-use roomtour_core::grid::distance::distance_to_mask;
 
 use super::CoverageError;
 use crate::inflation::InflatedMap;
 use crate::inspection::room_bbox;
 
-/// Not a target (in [`RoomArea`]'s per-cell index).
-const NONE: u32 = u32::MAX;
+use super::rays::WALL;
+/// In [`RoomArea`]'s per-cell sight codes: a free cell that is not a target.
+pub(crate) const OPEN: u32 = u32::MAX - 1;
 /// How far (m) from where the robot stands the entry cell may be looked for.
 const ENTRY_SEARCH_M: f64 = 0.5;
 
@@ -30,8 +28,9 @@ pub struct RoomArea {
     map_width: usize,
     /// Window cells where the robot's centre can be, connected to the entry.
     reach: Vec<bool>,
-    /// Target number of each window cell ([`NONE`] when not a target).
-    target_of: Vec<u32>,
+    /// What each window cell is to the camera: its target number, [`OPEN`] (free, not a
+    /// target) or [`WALL`] (not free: it stops a ray).
+    sight: Vec<u32>,
     /// Window cell of each target.
     targets: Vec<u32>,
     /// Room label of each window cell.
@@ -76,9 +75,11 @@ impl RoomArea {
         for r in r0..=r1 {
             window_labels.extend_from_slice(&labels[r * mw + c0..=r * mw + c1]);
         }
-        let passable: Vec<bool> = (0..w * h)
-            .map(|i| map.is_free_cell(c0 + i % w, r0 + i / w))
-            .collect();
+        let blocked = map.blocked();
+        let mut passable = Vec::with_capacity(w * h);
+        for r in r0..=r1 {
+            passable.extend((r * mw + c0..=r * mw + c1).map(|i| !blocked.get(i)));
+        }
         let entry = entry_cell.map(|(c, r)| (r - r0) * w + (c - c0));
         // Reachable: connected to the entry; without one, every passable cell of the room
         // seeds the search (the robot stands somewhere the map does not show free).
@@ -90,15 +91,28 @@ impl RoomArea {
         };
         let reach = flood(w, h, &passable, &seeds);
         let radius_cells = (map.options().robot_radius / grid.resolution()) as f32 + 0.5;
-        let near =
-            distance_to_mask(w, h, &reach).map_err(|e| CoverageError::Grid(e.to_string()))?;
         let cells = grid.cells();
-        let mut target_of = vec![NONE; w * h];
+        let mut sight = vec![WALL; w * h];
+        let mut candidates = Vec::new();
+        for r in 0..h {
+            let row = &cells[(r0 + r) * mw + c0..=(r0 + r) * mw + c1];
+            for (c, cell) in row.iter().enumerate() {
+                let i = r * w + c;
+                if !cell.is_free() {
+                    continue;
+                }
+                sight[i] = OPEN;
+                if window_labels[i] == room {
+                    candidates.push(i);
+                }
+            }
+        }
+        // Floor: free room cells within the robot radius of a reachable cell.
+        let near = NearReach::new(w, h, &reach, radius_cells);
         let mut targets = Vec::new();
-        for (i, &d) in near.values().iter().enumerate() {
-            let (c, r) = (c0 + i % w, r0 + i / w);
-            if window_labels[i] == room && cells[r * mw + c].is_free() && d <= radius_cells {
-                target_of[i] = targets.len() as u32;
+        for i in candidates {
+            if near.within(i) {
+                sight[i] = targets.len() as u32;
                 targets.push(i as u32);
             }
         }
@@ -109,7 +123,7 @@ impl RoomArea {
             height: h,
             map_width: mw,
             reach,
-            target_of,
+            sight,
             targets,
             labels: window_labels,
             room,
@@ -148,6 +162,11 @@ impl RoomArea {
         self.reach[i] && self.labels[i] == self.room
     }
 
+    /// The window's sight codes (row order): a target number, [`OPEN`] or [`WALL`].
+    pub(crate) fn sight(&self) -> &[u32] {
+        &self.sight
+    }
+
     /// Whether window cell `i` is reachable.
     pub(crate) fn is_reachable(&self, i: usize) -> bool {
         self.reach[i]
@@ -178,8 +197,8 @@ impl RoomArea {
         if c >= self.width || r >= self.height {
             return None;
         }
-        let t = self.target_of[r * self.width + c];
-        (t != NONE).then_some(t)
+        let t = self.sight[r * self.width + c];
+        (t < OPEN).then_some(t)
     }
 
     /// The targets `seen` (by map cell index) says were seen.
@@ -193,8 +212,8 @@ impl RoomArea {
     pub fn unseen_patches(&self, seen: impl Fn(usize) -> bool, min_cells: usize) -> Vec<Vec<u32>> {
         let unseen: Vec<bool> = (0..self.width * self.height)
             .map(|i| {
-                let t = self.target_of[i];
-                t != NONE && !seen(self.target_index(t))
+                let t = self.sight[i];
+                t < OPEN && !seen(self.target_index(t))
             })
             .collect();
         let mut done = vec![false; unseen.len()];
@@ -206,12 +225,7 @@ impl RoomArea {
             }
             let cells = flood_from(w, h, &unseen, &mut done, start);
             if cells.len() >= min_cells.max(1) {
-                patches.push(
-                    cells
-                        .iter()
-                        .map(|&i| self.target_of[i])
-                        .collect::<Vec<u32>>(),
-                );
+                patches.push(cells.iter().map(|&i| self.sight[i]).collect::<Vec<u32>>());
             }
         }
         patches.sort_by_key(|p| std::cmp::Reverse(p.len()));
@@ -249,24 +263,134 @@ pub(crate) fn neighbours(w: usize, h: usize, i: usize) -> impl Iterator<Item = u
 }
 
 /// Cells of `open` 8-connected to any of `seeds` (seeds that are not open are left out).
+/// Searches over runs of open cells along rows rather than cell by cell: two runs in
+/// neighbouring rows connect when they overlap or touch diagonally.
 fn flood(w: usize, h: usize, open: &[bool], seeds: &[usize]) -> Vec<bool> {
-    let mut out = vec![false; open.len()];
-    let mut queue: VecDeque<usize> = VecDeque::new();
-    for &s in seeds {
-        if open[s] && !out[s] {
-            out[s] = true;
-            queue.push_back(s);
+    // runs[row_start[r]..row_start[r + 1]]: the runs [first, end) of row r, left to right.
+    let mut runs: Vec<(usize, usize)> = Vec::new();
+    let mut row_start = Vec::with_capacity(h + 1);
+    for r in 0..h {
+        row_start.push(runs.len());
+        let row = &open[r * w..(r + 1) * w];
+        let mut c = 0;
+        while c < w {
+            if !row[c] {
+                c += 1;
+                continue;
+            }
+            let first = c;
+            while c < w && row[c] {
+                c += 1;
+            }
+            runs.push((first, c));
         }
     }
-    while let Some(i) = queue.pop_front() {
-        for j in neighbours(w, h, i) {
-            if open[j] && !out[j] {
-                out[j] = true;
-                queue.push_back(j);
+    row_start.push(runs.len());
+    let row_of = |k: usize| row_start.partition_point(|&s| s <= k) - 1;
+    let mut reached = vec![false; runs.len()];
+    let mut stack: Vec<usize> = Vec::new();
+    for &s in seeds {
+        let r = s / w;
+        let in_row = &runs[row_start[r]..row_start[r + 1]];
+        let j = in_row.partition_point(|&(_, end)| end <= s % w);
+        if j < in_row.len() && in_row[j].0 <= s % w && !reached[row_start[r] + j] {
+            reached[row_start[r] + j] = true;
+            stack.push(row_start[r] + j);
+        }
+    }
+    while let Some(k) = stack.pop() {
+        let (first, end) = runs[k];
+        let r = row_of(k);
+        for nr in [r.wrapping_sub(1), r + 1] {
+            if nr >= h {
+                continue;
+            }
+            // Runs of row nr that share a column with [first - 1, end + 1).
+            let (lo, hi) = (row_start[nr], row_start[nr + 1]);
+            let from = lo + runs[lo..hi].partition_point(|&(_, e)| e < first);
+            for j in from..hi {
+                if runs[j].0 > end {
+                    break;
+                }
+                if !reached[j] {
+                    reached[j] = true;
+                    stack.push(j);
+                }
             }
         }
     }
+    let mut out = vec![false; open.len()];
+    for (k, &(first, end)) in runs.iter().enumerate() {
+        if reached[k] {
+            let r = row_of(k);
+            out[r * w + first..r * w + end].fill(true);
+        }
+    }
     out
+}
+
+/// Which cells of a window lie within a radius of a marked cell (centre to centre): the
+/// distance along the row to the nearest marked cell, capped just beyond the radius, then the
+/// rows within the radius, so only the cells asked about pay for the second step.
+struct NearReach {
+    w: usize,
+    h: usize,
+    /// Cells to the nearest marked cell in the same row, at most `cap`.
+    along: Vec<u8>,
+    cap: u8,
+    radius: f32,
+}
+
+impl NearReach {
+    fn new(w: usize, h: usize, marked: &[bool], radius: f32) -> Self {
+        let cap = (radius.max(0.0).floor() as usize + 1).min(u8::MAX as usize) as u8;
+        let mut along = vec![cap; w * h];
+        for r in 0..h {
+            let row = &mut along[r * w..(r + 1) * w];
+            let mark = &marked[r * w..(r + 1) * w];
+            let mut d = cap;
+            for c in 0..w {
+                d = if mark[c] {
+                    0
+                } else {
+                    d.saturating_add(1).min(cap)
+                };
+                row[c] = d;
+            }
+            d = cap;
+            for c in (0..w).rev() {
+                d = if mark[c] {
+                    0
+                } else {
+                    d.saturating_add(1).min(cap)
+                };
+                row[c] = row[c].min(d);
+            }
+        }
+        Self {
+            w,
+            h,
+            along,
+            cap,
+            radius,
+        }
+    }
+
+    /// Whether window cell `i` is within the radius of a marked cell.
+    fn within(&self, i: usize) -> bool {
+        let (c, r) = (i % self.w, i / self.w);
+        let reach = usize::from(self.cap) - 1;
+        let best = (r.saturating_sub(reach)..=(r + reach).min(self.h - 1))
+            .filter_map(|nr| {
+                let d = self.along[nr * self.w + c];
+                (d < self.cap).then(|| {
+                    let dr = nr.abs_diff(r);
+                    dr * dr + usize::from(d) * usize::from(d)
+                })
+            })
+            .min();
+        best.is_some_and(|d2| (d2 as f32).sqrt() <= self.radius)
+    }
 }
 
 /// The cells of `open` 8-connected to `start`, marking them in `done`.
@@ -285,4 +409,63 @@ fn flood_from(w: usize, h: usize, open: &[bool], done: &mut [bool], start: usize
         }
     }
     cells
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Cell-by-cell 8-connected search, to check the run-based one against.
+    fn flood_cells(w: usize, h: usize, open: &[bool], seed: usize) -> Vec<bool> {
+        let mut out = vec![false; open.len()];
+        if !open[seed] {
+            return out;
+        }
+        out[seed] = true;
+        let mut queue = vec![seed];
+        while let Some(i) = queue.pop() {
+            for j in neighbours(w, h, i) {
+                if open[j] && !out[j] {
+                    out[j] = true;
+                    queue.push(j);
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn run_flood_matches_a_cell_by_cell_search() {
+        // Pseudo-random grids of varying density (a fixed linear congruential sequence).
+        let mut x: u64 = 12345;
+        for (w, h, density) in [(37, 23, 55u64), (64, 64, 62), (9, 40, 70), (50, 1, 80)] {
+            let open: Vec<bool> = (0..w * h)
+                .map(|_| {
+                    x = x
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    (x >> 33) % 100 < density
+                })
+                .collect();
+            for seed in [0, w * h / 2, w * h - 1] {
+                assert_eq!(
+                    flood(w, h, &open, &[seed]),
+                    flood_cells(w, h, &open, seed),
+                    "{w}x{h} seed {seed}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn near_reach_is_the_euclidean_radius() {
+        let (w, h) = (21, 21);
+        let mut marked = vec![false; w * h];
+        marked[10 * w + 10] = true;
+        let near = NearReach::new(w, h, &marked, 5.5);
+        for i in 0..w * h {
+            let (dc, dr) = ((i % w) as f32 - 10.0, (i / w) as f32 - 10.0);
+            assert_eq!(near.within(i), dc.hypot(dr) <= 5.5, "cell {i}");
+        }
+    }
 }

@@ -14,7 +14,7 @@ use roomtour_core::grid::OccupancyGrid;
 use roomtour_core::robot::{CameraModel, Pose2D};
 
 use super::CoverageError;
-use super::area::{RoomArea, neighbours};
+use super::area::{OPEN, RoomArea, neighbours};
 use super::bits::{BitSet, SparseBits};
 use super::rays::ViewRays;
 use crate::inflation::InflatedMap;
@@ -209,14 +209,14 @@ impl RoomViews {
             .map(|&i| grid.cell_center(area.col0 + i % w, area.row0 + i / w))
             .collect();
         let mut views = Vec::with_capacity(cells.len());
-        let mut stamp = vec![u32::MAX; area.len()];
+        let mut marks = Marks::default();
         let mut found: Vec<u32> = Vec::new();
-        for (k, &(x, y)) in positions.iter().enumerate() {
+        for &(x, y) in &positions {
             found.clear();
+            let stamp = marks.next(area.len());
             for s in 0..options.sectors {
                 cast_sector(&grid, &rays, &area, (x, y), s, options.sectors, |t| {
-                    if stamp[t as usize] != k as u32 {
-                        stamp[t as usize] = k as u32;
+                    if marks.mark(t, stamp) {
                         found.push(t);
                     }
                 });
@@ -296,6 +296,7 @@ impl RoomViews {
             .filter(|e| e.ratio * cost(e.candidate) >= min_gain as f64)
             .collect();
         let mut chosen: Vec<Viewpoint> = Vec::new();
+        let mut marks = Marks::default();
         while chosen.len() < self.options.max_viewpoints {
             let Some(top) = heap.pop() else { break };
             let round = chosen.len();
@@ -312,12 +313,12 @@ impl RoomViews {
             }
             // Fresh: the best ratio now. Keep the headings that see enough new floor.
             let k = top.candidate;
-            let sectors = self.sector_cells(k);
+            let sectors = self.sector_cells(k, &mut marks);
             let mut order: Vec<usize> = (0..sectors.len()).collect();
             let new_in = |s: &[u32], covered: &BitSet| {
                 s.iter().filter(|&&t| !covered.contains(t as usize)).count()
             };
-            order.sort_by_key(|&s| std::cmp::Reverse(new_in(&sectors[s], &covered)));
+            order.sort_by_cached_key(|&s| std::cmp::Reverse(new_in(&sectors[s], &covered)));
             let mut kept = Vec::new();
             let mut cells = Vec::new();
             for s in order {
@@ -373,7 +374,7 @@ impl RoomViews {
             .filter(|&(_, c)| c > 0)
             .max_by(|a, b| a.1.cmp(&b.1).then(dist(b.0).total_cmp(&dist(a.0))))?;
         let _ = common;
-        let sectors = self.sector_cells(k);
+        let sectors = self.sector_cells(k, &mut Marks::default());
         let mut yaws = Vec::new();
         let mut cells = Vec::new();
         for (s, sector) in sectors.iter().enumerate() {
@@ -409,12 +410,13 @@ impl RoomViews {
         TAU * s as f64 / self.options.sectors as f64
     }
 
-    /// The floor cells candidate `k` sees in each sector (no repeats within one).
-    fn sector_cells(&self, k: usize) -> Vec<Vec<u32>> {
-        let mut mark = vec![usize::MAX; self.area.len()];
+    /// The floor cells candidate `k` sees in each sector (no repeats within one). `marks`, one
+    /// per target, is scratch space kept between calls (it grows to the room's size once).
+    fn sector_cells(&self, k: usize, marks: &mut Marks) -> Vec<Vec<u32>> {
         (0..self.options.sectors)
             .map(|s| {
                 let mut out = Vec::new();
+                let stamp = marks.next(self.area.len());
                 cast_sector(
                     &self.grid,
                     &self.rays,
@@ -423,8 +425,7 @@ impl RoomViews {
                     s,
                     self.options.sectors,
                     |t| {
-                        if mark[t as usize] != s {
-                            mark[t as usize] = s;
+                        if marks.mark(t, stamp) {
                             out.push(t);
                         }
                     },
@@ -637,8 +638,8 @@ fn sector_half(camera: &CameraModel, sectors: usize) -> f64 {
 }
 
 /// Casts sector `s` of `sectors` for a robot at `at` turned to that sector's heading: the rays
-/// within [`sector_half`] of the camera's heading. Calls `visit`
-/// with the target number of every floor cell of `area` reached.
+/// within [`sector_half`] of the camera's heading. Calls `visit` with the target number of every
+/// floor cell of `area` reached (a cell may come more than once).
 fn cast_sector(
     grid: &OccupancyGrid,
     rays: &ViewRays,
@@ -651,6 +652,25 @@ fn cast_sector(
     let yaw = TAU * s as f64 / sectors as f64;
     let cam = rays.camera().pose_in_map(Pose2D::new(at.0, at.1, yaw));
     let half = sector_half(rays.camera(), sectors);
+    let Some((c, r)) = grid.cell_at(cam.x, cam.y) else {
+        return;
+    };
+    let inside = (c.checked_sub(area.col0), r.checked_sub(area.row0));
+    if let (Some(wc), Some(wr)) = inside
+        && wc < area.width
+        && wr < area.height
+    {
+        // On the window's own sight codes: what stops a ray and which cell is which target
+        // in one read per cell.
+        let heading = cam.yaw - grid.origin().yaw;
+        rays.cast_wedge_codes(area.sight(), area.width, (wc, wr), heading, half, |t| {
+            if t < OPEN {
+                visit(t);
+            }
+        });
+        return;
+    }
+    // A camera mounted outside the window looks in from the map.
     rays.cast_wedge(grid, cam, half, |c, r, _| {
         if let Some(t) = area.target_at_cell(c, r) {
             visit(t);
@@ -675,6 +695,34 @@ fn straight_line(area: &RoomArea, a: usize, b: usize) -> bool {
 fn wrap(a: f64) -> f64 {
     let w = (a + PI).rem_euclid(TAU) - PI;
     if w <= -PI { w + TAU } else { w }
+}
+
+/// Which targets one pass has met already: a stamp per target, a new stamp per pass, so that
+/// the marks need not be cleared between passes.
+#[derive(Debug, Default)]
+struct Marks {
+    stamps: Vec<u32>,
+    current: u32,
+}
+
+impl Marks {
+    /// Starts a pass over `len` targets; its stamp.
+    fn next(&mut self, len: usize) -> u32 {
+        if self.stamps.len() < len || self.current == u32::MAX {
+            self.stamps = vec![0; len];
+            self.current = 0;
+        }
+        self.current += 1;
+        self.current
+    }
+
+    /// Marks target `t` in the pass of `stamp`; whether it was new to the pass.
+    fn mark(&mut self, t: u32, stamp: u32) -> bool {
+        let m = &mut self.stamps[t as usize];
+        let new = *m != stamp;
+        *m = stamp;
+        new
+    }
 }
 
 /// A heap entry: a candidate with a key (largest first) and the round it was computed in.

@@ -12,11 +12,22 @@ const RAY_STEP_CELLS: f64 = 0.25;
 /// Rays per cell of the outer rim (above 1, so that every cell in range is crossed by a ray).
 const RAYS_PER_RIM_CELL: f64 = 1.25;
 
+/// In a window of sight codes ([`ViewRays::cast_wedge_codes`]): a cell that stops a ray.
+pub(crate) const WALL: u32 = u32::MAX;
+
 /// The rays of a camera on a grid of one resolution: `n` rays evenly around the full circle,
 /// each the list of cell offsets (dcol, drow) it crosses out to the range, nearest first.
 #[derive(Debug, Clone)]
 pub struct ViewRays {
-    rays: Vec<Vec<(i32, i32)>>,
+    /// The cells of every ray, one after the other.
+    cells: Vec<(i32, i32)>,
+    /// Where each ray starts in `cells` (one more entry than rays: the end).
+    starts: Vec<usize>,
+    /// How many first cells each ray has in common with the ray before it (the last ray for
+    /// the first).
+    shared: Vec<usize>,
+    /// The largest |dcol| or |drow| of any ray cell.
+    extent: i64,
     camera: CameraModel,
 }
 
@@ -25,10 +36,75 @@ impl ViewRays {
     pub fn new(camera: CameraModel, resolution: f64) -> Self {
         let range_cells = camera.range_m / resolution;
         let n = ((TAU * range_cells * RAYS_PER_RIM_CELL).ceil() as usize).clamp(8, 1 << 16);
-        let rays = (0..n)
-            .map(|i| ray(TAU * i as f64 / n as f64, range_cells))
+        let mut cells = Vec::new();
+        let mut starts = vec![0];
+        for i in 0..n {
+            cells.extend(ray(TAU * i as f64 / n as f64, range_cells));
+            starts.push(cells.len());
+        }
+        let extent = cells
+            .iter()
+            .map(|&(dc, dr)| i64::from(dc.abs().max(dr.abs())))
+            .max()
+            .unwrap_or(0);
+        let of = |k: usize| &cells[starts[k]..starts[k + 1]];
+        let shared = (0..n)
+            .map(|k| {
+                let (a, b) = (of(k), of((k + n - 1) % n));
+                a.iter().zip(b).take_while(|(x, y)| x == y).count()
+            })
             .collect();
-        Self { rays, camera }
+        Self {
+            cells,
+            starts,
+            shared,
+            extent,
+            camera,
+        }
+    }
+
+    fn rays(&self) -> usize {
+        self.starts.len() - 1
+    }
+
+    /// Walks the `count` rays from ray `first` on: calls `pass` with each cell's offset
+    /// (dcol, drow) until it returns `false` (the cell stops the ray). A cell a ray shares with
+    /// the ray before it is not walked again: where that one went on past the shared cells they
+    /// were all passed, and where it stopped among them this one stops there too.
+    #[inline]
+    fn walk(&self, first: i64, count: i64, mut pass: impl FnMut(i32, i32) -> bool) {
+        let n = self.rays() as i64;
+        let mut previous_stop: Option<usize> = None;
+        for k in first..first + count {
+            let k = k.rem_euclid(n) as usize;
+            let ray = &self.cells[self.starts[k]..self.starts[k + 1]];
+            let mut i = 0;
+            if let Some(stop) = previous_stop {
+                if stop < self.shared[k] {
+                    continue;
+                }
+                i = self.shared[k];
+            }
+            let mut stop = ray.len();
+            while i < ray.len() {
+                let (dc, dr) = ray[i];
+                if !pass(dc, dr) {
+                    stop = i;
+                    break;
+                }
+                i += 1;
+            }
+            previous_stop = Some(stop);
+        }
+    }
+
+    /// The rays within `half` radians either side of grid angle `heading`: the first (may be
+    /// negative: modulo the number of rays) and how many.
+    fn span(&self, heading: f64, half: f64) -> (i64, i64) {
+        let n = self.rays();
+        let first = ((heading - half) / TAU * n as f64).floor() as i64;
+        let last = ((heading + half) / TAU * n as f64).ceil() as i64;
+        (first, (last - first).clamp(0, n as i64))
     }
 
     /// The camera model the rays were made for.
@@ -62,28 +138,66 @@ impl ViewRays {
         let Some((cc, cr)) = grid.cell_at(cam.x, cam.y) else {
             return;
         };
-        let n = self.rays.len();
         // Grid angles count from +col, counter-clockwise as drawn (rows grow downwards).
         let heading = (cam.yaw - grid.origin().yaw).rem_euclid(TAU);
-        let first = ((heading - half) / TAU * n as f64).floor() as i64;
-        let last = ((heading + half) / TAU * n as f64).ceil() as i64;
-        let count = ((last - first).max(0) as usize).min(n);
+        let (first, count) = self.span(heading, half);
         let (w, h) = (grid.width() as i64, grid.height() as i64);
         let cells = grid.cells();
-        for k in 0..count as i64 {
-            let ray = &self.rays[(first + k).rem_euclid(n as i64) as usize];
-            for &(dc, dr) in ray {
-                let (c, r) = (cc as i64 + i64::from(dc), cr as i64 + i64::from(dr));
-                if c < 0 || r < 0 || c >= w || r >= h {
-                    break;
-                }
-                let i = (r * w + c) as usize;
-                if !cells[i].is_free() {
-                    break;
-                }
-                visit(c as usize, r as usize, i);
+        self.walk(first, count, |dc, dr| {
+            let (c, r) = (cc as i64 + i64::from(dc), cr as i64 + i64::from(dr));
+            if c < 0 || r < 0 || c >= w || r >= h {
+                return false;
             }
+            let i = (r * w + c) as usize;
+            if !cells[i].is_free() {
+                return false;
+            }
+            visit(c as usize, r as usize, i);
+            true
+        });
+    }
+
+    /// [`ViewRays::cast_wedge`] over a window `w` cells wide of sight codes (row order) instead
+    /// of a grid: the rays within `half` radians of grid angle `heading` from window cell
+    /// `(col, row)`, each stopped by the first [`WALL`] or the window's edge (a straight ray
+    /// that leaves a rectangle does not come back). Calls `visit` with the code of every other
+    /// cell reached (a cell may come more than once).
+    pub(crate) fn cast_wedge_codes(
+        &self,
+        codes: &[u32],
+        w: usize,
+        (col, row): (usize, usize),
+        heading: f64,
+        half: f64,
+        mut visit: impl FnMut(u32),
+    ) {
+        let h = codes.len() / w.max(1);
+        let (first, count) = self.span(heading.rem_euclid(TAU), half);
+        let (c0, r0, wi, hi) = (col as i64, row as i64, w as i64, h as i64);
+        let e = self.extent;
+        if c0 >= e && r0 >= e && c0 + e < wi && r0 + e < hi {
+            // Every ray stays inside: no edge to test.
+            let base = r0 * wi + c0;
+            self.walk(first, count, |dc, dr| {
+                let code = codes[(base + i64::from(dr) * wi + i64::from(dc)) as usize];
+                code != WALL && {
+                    visit(code);
+                    true
+                }
+            });
+            return;
         }
+        self.walk(first, count, |dc, dr| {
+            let (c, r) = (c0 + i64::from(dc), r0 + i64::from(dr));
+            if c < 0 || r < 0 || c >= wi || r >= hi {
+                return false;
+            }
+            let code = codes[(r * wi + c) as usize];
+            code != WALL && {
+                visit(code);
+                true
+            }
+        });
     }
 }
 
