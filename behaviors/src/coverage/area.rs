@@ -33,9 +33,8 @@ pub struct RoomArea {
     sight: Vec<u32>,
     /// Window cell of each target.
     targets: Vec<u32>,
-    /// Room label of each window cell.
-    labels: Vec<u32>,
-    room: u32,
+    /// Window cells of the room where the robot's centre can be, in row order.
+    room_reach: Vec<u32>,
 }
 
 impl RoomArea {
@@ -71,49 +70,53 @@ impl RoomArea {
         let (c0, r0) = (c0.saturating_sub(margin), r0.saturating_sub(margin));
         let (c1, r1) = ((c1 + margin).min(mw - 1), (r1 + margin).min(mh - 1));
         let (w, h) = (c1 + 1 - c0, r1 + 1 - r0);
-        let mut window_labels = Vec::with_capacity(w * h);
-        for r in r0..=r1 {
-            window_labels.extend_from_slice(&labels[r * mw + c0..=r * mw + c1]);
-        }
+        // The window's rows of the map's cells, labels and blocked layer.
+        let rows = |r: usize| (r0 + r) * mw + c0..=(r0 + r) * mw + c1;
         let blocked = map.blocked();
         let mut passable = Vec::with_capacity(w * h);
-        for r in r0..=r1 {
-            passable.extend((r * mw + c0..=r * mw + c1).map(|i| !blocked.get(i)));
+        for r in 0..h {
+            passable.extend(rows(r).map(|i| !blocked.get(i)));
         }
         let entry = entry_cell.map(|(c, r)| (r - r0) * w + (c - c0));
         // Reachable: connected to the entry; without one, every passable cell of the room
         // seeds the search (the robot stands somewhere the map does not show free).
         let seeds: Vec<usize> = match entry {
             Some(e) => vec![e],
-            None => (0..w * h)
-                .filter(|&i| passable[i] && window_labels[i] == room)
+            None => (0..h)
+                .flat_map(|r| rows(r).enumerate().map(move |(c, m)| (r * w + c, m)))
+                .filter(|&(i, m)| passable[i] && labels[m] == room)
+                .map(|(i, _)| i)
                 .collect(),
         };
         let reach = flood(w, h, &passable, &seeds);
+        drop(passable);
         let radius_cells = (map.options().robot_radius / grid.resolution()) as f32 + 0.5;
         let cells = grid.cells();
         let mut sight = vec![WALL; w * h];
-        let mut candidates = Vec::new();
+        let mut room_free = Vec::new();
+        let mut room_reach = Vec::new();
         for r in 0..h {
-            let row = &cells[(r0 + r) * mw + c0..=(r0 + r) * mw + c1];
-            for (c, cell) in row.iter().enumerate() {
-                let i = r * w + c;
-                if !cell.is_free() {
+            for (c, m) in rows(r).enumerate() {
+                if !cells[m].is_free() {
                     continue;
                 }
+                let i = r * w + c;
                 sight[i] = OPEN;
-                if window_labels[i] == room {
-                    candidates.push(i);
+                if labels[m] == room {
+                    room_free.push(i as u32);
+                    if reach[i] {
+                        room_reach.push(i as u32);
+                    }
                 }
             }
         }
         // Floor: free room cells within the robot radius of a reachable cell.
         let near = NearReach::new(w, h, &reach, radius_cells);
         let mut targets = Vec::new();
-        for i in candidates {
-            if near.within(i) {
-                sight[i] = targets.len() as u32;
-                targets.push(i as u32);
+        for i in room_free {
+            if reach[i as usize] || near.within(i as usize) {
+                sight[i as usize] = targets.len() as u32;
+                targets.push(i);
             }
         }
         Ok(Some(Self {
@@ -125,8 +128,7 @@ impl RoomArea {
             reach,
             sight,
             targets,
-            labels: window_labels,
-            room,
+            room_reach,
         }))
     }
 
@@ -157,9 +159,10 @@ impl RoomArea {
         r * self.map_width + c
     }
 
-    /// Whether window cell `i` is reachable and labelled with the room.
-    pub(crate) fn is_room_reachable(&self, i: usize) -> bool {
-        self.reach[i] && self.labels[i] == self.room
+    /// The window cells of the room where the robot's centre can be (connected to the entry),
+    /// in row order.
+    pub(crate) fn room_reachable(&self) -> &[u32] {
+        &self.room_reach
     }
 
     /// The window's sight codes (row order): a target number, [`OPEN`] or [`WALL`].

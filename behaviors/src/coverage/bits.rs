@@ -38,6 +38,19 @@ impl BitSet {
         self.words.iter().map(|w| w.count_ones() as usize).sum()
     }
 
+    /// Takes the indices out of the set into a sparse set (this one is left empty); `lo` and
+    /// `hi` bound them (inclusive; when `lo > hi` the set must be empty). Costs the words
+    /// between them only.
+    pub fn take_between(&mut self, lo: u32, hi: u32) -> SparseBits {
+        if lo > hi {
+            return SparseBits::default();
+        }
+        let (first, last) = (lo as usize / 64, hi as usize / 64);
+        let words = self.words[first..=last].to_vec();
+        self.words[first..=last].fill(0);
+        SparseBits { first, words }
+    }
+
     /// Adds every index of `view`.
     pub fn union_with(&mut self, view: &SparseBits) {
         for (w, v) in self.words[view.first..].iter_mut().zip(&view.words) {
@@ -65,6 +78,19 @@ impl SparseBits {
             words[i as usize / 64 - first] |= 1u64 << (i % 64);
         }
         Self { first, words }
+    }
+
+    /// Its indices, ascending.
+    pub fn indices(&self) -> Vec<u32> {
+        let mut out = Vec::new();
+        for (k, &word) in self.words.iter().enumerate() {
+            let mut w = word;
+            while w != 0 {
+                out.push(((self.first + k) * 64) as u32 + w.trailing_zeros());
+                w &= w - 1;
+            }
+        }
+        out
     }
 
     /// How many of its indices are not in `covered`.
@@ -101,5 +127,14 @@ mod tests {
         assert_eq!(covered.count(), 4);
         assert!(covered.contains(250) && !covered.contains(251));
         assert_eq!(SparseBits::from_indices(&[]).count_new(&covered), 0);
+        assert_eq!(view.indices(), [129, 130, 131, 250]);
+        let mut scratch = BitSet::new(300);
+        for i in [70, 299, 64, 70] {
+            scratch.insert(i);
+        }
+        let taken = scratch.take_between(64, 299);
+        assert_eq!(taken.indices(), [64, 70, 299]);
+        assert_eq!(scratch.count(), 0);
+        assert_eq!(scratch.take_between(1, 0), SparseBits::default());
     }
 }

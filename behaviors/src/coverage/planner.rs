@@ -178,17 +178,15 @@ impl RoomViews {
         // Large rooms (halls, open-plan floors) get coarser blocks, so that planning one room
         // stays within a bounded number of candidates: with a camera range of metres, blocks of
         // a metre or two still leave every floor cell within view of several candidates.
-        let reachable = (0..w * h).filter(|&i| area.is_room_reachable(i)).count();
+        let reachable = area.room_reachable().len();
         let step_cells = (options.candidate_step_m / res).round().max(1.0);
         let capped = (reachable as f64 / MAX_CANDIDATES as f64).sqrt().ceil();
         let step = step_cells.max(capped) as usize;
         let (bw, bh) = (w.div_ceil(step), h.div_ceil(step));
         // The reachable room cell farthest from obstacles in each block.
         let mut best: Vec<Option<(f64, usize)>> = vec![None; bw * bh];
-        for i in 0..w * h {
-            if !area.is_room_reachable(i) {
-                continue;
-            }
+        for &i in area.room_reachable() {
+            let i = i as usize;
             let (c, r) = (i % w, i / w);
             let clearance = map.clearance_m(area.col0 + c, area.row0 + r).unwrap_or(0.0);
             let b = &mut best[(r / step) * bw + c / step];
@@ -209,19 +207,18 @@ impl RoomViews {
             .map(|&i| grid.cell_center(area.col0 + i % w, area.row0 + i / w))
             .collect();
         let mut views = Vec::with_capacity(cells.len());
-        let mut marks = Marks::default();
-        let mut found: Vec<u32> = Vec::new();
+        // One room-sized bitset (a bit per floor cell: small enough to stay in cache) that
+        // every candidate marks and hands on.
+        let mut scratch = BitSet::new(area.len());
         for &(x, y) in &positions {
-            found.clear();
-            let stamp = marks.next(area.len());
-            for s in 0..options.sectors {
-                cast_sector(&grid, &rays, &area, (x, y), s, options.sectors, |t| {
-                    if marks.mark(t, stamp) {
-                        found.push(t);
-                    }
-                });
-            }
-            views.push(SparseBits::from_indices(&found));
+            views.push(full_turn(
+                &grid,
+                &rays,
+                &area,
+                (x, y),
+                options.sectors,
+                &mut scratch,
+            ));
         }
         // Candidates of neighbouring blocks with a straight passable line between them.
         let mut edges: Vec<Vec<(usize, f64)>> = vec![Vec::new(); cells.len()];
@@ -296,7 +293,7 @@ impl RoomViews {
             .filter(|e| e.ratio * cost(e.candidate) >= min_gain as f64)
             .collect();
         let mut chosen: Vec<Viewpoint> = Vec::new();
-        let mut marks = Marks::default();
+        let mut scratch = BitSet::new(n);
         while chosen.len() < self.options.max_viewpoints {
             let Some(top) = heap.pop() else { break };
             let round = chosen.len();
@@ -313,7 +310,7 @@ impl RoomViews {
             }
             // Fresh: the best ratio now. Keep the headings that see enough new floor.
             let k = top.candidate;
-            let sectors = self.sector_cells(k, &mut marks);
+            let sectors = self.sector_cells(k, &mut scratch);
             let mut order: Vec<usize> = (0..sectors.len()).collect();
             let new_in = |s: &[u32], covered: &BitSet| {
                 s.iter().filter(|&&t| !covered.contains(t as usize)).count()
@@ -374,7 +371,7 @@ impl RoomViews {
             .filter(|&(_, c)| c > 0)
             .max_by(|a, b| a.1.cmp(&b.1).then(dist(b.0).total_cmp(&dist(a.0))))?;
         let _ = common;
-        let sectors = self.sector_cells(k, &mut Marks::default());
+        let sectors = self.sector_cells(k, &mut BitSet::new(self.area.len()));
         let mut yaws = Vec::new();
         let mut cells = Vec::new();
         for (s, sector) in sectors.iter().enumerate() {
@@ -410,13 +407,12 @@ impl RoomViews {
         TAU * s as f64 / self.options.sectors as f64
     }
 
-    /// The floor cells candidate `k` sees in each sector (no repeats within one). `marks`, one
-    /// per target, is scratch space kept between calls (it grows to the room's size once).
-    fn sector_cells(&self, k: usize, marks: &mut Marks) -> Vec<Vec<u32>> {
+    /// The floor cells candidate `k` sees in each sector (no repeats within one, ascending).
+    /// `scratch` is an empty set of the room's floor cells, left empty.
+    fn sector_cells(&self, k: usize, scratch: &mut BitSet) -> Vec<Vec<u32>> {
         (0..self.options.sectors)
             .map(|s| {
-                let mut out = Vec::new();
-                let stamp = marks.next(self.area.len());
+                let (mut lo, mut hi) = (u32::MAX, 0);
                 cast_sector(
                     &self.grid,
                     &self.rays,
@@ -425,12 +421,11 @@ impl RoomViews {
                     s,
                     self.options.sectors,
                     |t| {
-                        if marks.mark(t, stamp) {
-                            out.push(t);
-                        }
+                        scratch.insert(t as usize);
+                        (lo, hi) = (lo.min(t), hi.max(t));
                     },
                 );
-                out
+                scratch.take_between(lo, hi).indices()
             })
             .collect()
     }
@@ -678,6 +673,26 @@ fn cast_sector(
     });
 }
 
+/// The floor cells a robot at `at` sees turning on the spot: the union of its `sectors`.
+/// `scratch` is an empty set of the room's floor cells, left empty.
+fn full_turn(
+    grid: &OccupancyGrid,
+    rays: &ViewRays,
+    area: &RoomArea,
+    at: (f64, f64),
+    sectors: usize,
+    scratch: &mut BitSet,
+) -> SparseBits {
+    let (mut lo, mut hi) = (u32::MAX, 0);
+    for s in 0..sectors {
+        cast_sector(grid, rays, area, at, s, sectors, |t| {
+            scratch.insert(t as usize);
+            (lo, hi) = (lo.min(t), hi.max(t));
+        });
+    }
+    scratch.take_between(lo, hi)
+}
+
 /// Whether the straight line between window cells `a` and `b` stays on reachable cells.
 fn straight_line(area: &RoomArea, a: usize, b: usize) -> bool {
     let w = area.width;
@@ -695,34 +710,6 @@ fn straight_line(area: &RoomArea, a: usize, b: usize) -> bool {
 fn wrap(a: f64) -> f64 {
     let w = (a + PI).rem_euclid(TAU) - PI;
     if w <= -PI { w + TAU } else { w }
-}
-
-/// Which targets one pass has met already: a stamp per target, a new stamp per pass, so that
-/// the marks need not be cleared between passes.
-#[derive(Debug, Default)]
-struct Marks {
-    stamps: Vec<u32>,
-    current: u32,
-}
-
-impl Marks {
-    /// Starts a pass over `len` targets; its stamp.
-    fn next(&mut self, len: usize) -> u32 {
-        if self.stamps.len() < len || self.current == u32::MAX {
-            self.stamps = vec![0; len];
-            self.current = 0;
-        }
-        self.current += 1;
-        self.current
-    }
-
-    /// Marks target `t` in the pass of `stamp`; whether it was new to the pass.
-    fn mark(&mut self, t: u32, stamp: u32) -> bool {
-        let m = &mut self.stamps[t as usize];
-        let new = *m != stamp;
-        *m = stamp;
-        new
-    }
 }
 
 /// A heap entry: a candidate with a key (largest first) and the round it was computed in.
