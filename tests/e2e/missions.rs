@@ -412,6 +412,71 @@ fn the_mock_backend_runs_a_mission() {
     assert!(!r.rooms.is_empty());
 }
 
+/// `--camera` gives a robot without a simulator its camera: inspection plans with it (a camera
+/// that sees 1 m needs more viewpoints than the default 2.5 m one), and a bad value is refused
+/// naming the field.
+#[test]
+fn the_mock_plans_with_the_camera_given_on_the_command_line() {
+    let dir = scratch("camera");
+    let planned = |camera: Option<&str>| {
+        let report = dir.join("report.json");
+        let mut c = roomtour();
+        c.args([
+            "run",
+            "missions/inspect-rooms.yaml",
+            "--nav",
+            "mock",
+            "--quiet",
+        ])
+        .arg("--report")
+        .arg(&report);
+        if let Some(spec) = camera {
+            c.args(["--camera", spec]);
+        }
+        let out = c.output().unwrap();
+        assert!(matches!(out.status.code(), Some(0 | 1)), "{}", text(&out));
+        let r = read_report(&report);
+        r.rooms.iter().map(|room| room.poses_planned).sum::<u32>()
+    };
+    let default = planned(None);
+    let short = planned(Some("range_m=1.0,fov_deg=60"));
+    assert!(
+        default > 0 && short > default,
+        "{short} poses with 1 m, {default} with 2.5 m"
+    );
+    for (spec, field) in [
+        ("range_m=50", "range_m"),
+        ("fov_deg=wide", "fov_deg"),
+        ("zoom=2", "zoom"),
+    ] {
+        let out = roomtour()
+            .args([
+                "run",
+                "missions/inspect-rooms.yaml",
+                "--nav",
+                "mock",
+                "--camera",
+                spec,
+            ])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{spec}: {}", text(&out));
+        assert!(text(&out).contains(field), "{spec}: {}", text(&out));
+    }
+    // The simulator's camera is its world's.
+    let out = roomtour()
+        .args([
+            "run",
+            "missions/inspect-rooms.yaml",
+            "--camera",
+            "range_m=3",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    assert!(text(&out).contains("robot.camera"), "{}", text(&out));
+}
+
 /// Off a terminal, progress is plain log lines on stderr; `--quiet` leaves only the summary.
 #[test]
 fn progress_is_plain_lines_off_a_terminal_and_quiet_silences_it() {

@@ -511,21 +511,18 @@ impl Simulator {
 /// Checks that the camera's range spans a bounded number of the map's cells (its rays are
 /// precomputed in cells).
 fn check_camera_cells(map: &OccupancyGrid, world: &World) -> Result<(), SimError> {
-    use roomtour_core::limits::{MAX_CAMERA_RANGE_CELLS, show};
-    let range = world.robot.camera.model.range_m;
-    let cells = range / map.resolution();
-    if cells > MAX_CAMERA_RANGE_CELLS {
-        return Err(SimError::World {
+    match world
+        .robot
+        .camera
+        .model
+        .range_cells_problem(map.resolution())
+    {
+        Some(message) => Err(SimError::World {
             field: "robot.camera.range_m".into(),
-            message: format!(
-                "{} m is {} cells of this map ({} m per cell), more than the {MAX_CAMERA_RANGE_CELLS} cells the camera may span",
-                show(range),
-                show(cells.round()),
-                show(map.resolution())
-            ),
-        });
+            message,
+        }),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 /// Checks that what the world places lies on the map.

@@ -15,7 +15,7 @@ mod pose;
 mod sources;
 mod tools;
 
-pub use camera::CameraModel;
+pub use camera::{CameraModel, CameraSpecError};
 pub use clock::{Clock, WallClock};
 pub use error::RobotError;
 pub use navigation::{NavError, NavFeedback, Navigator};

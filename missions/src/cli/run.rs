@@ -19,6 +19,7 @@ use roomtour_behaviors::states::MissionSettings;
 use roomtour_core::grid::OccupancyGrid;
 use roomtour_core::input::excerpt;
 use roomtour_core::limits::{MAX_MISSION_CELLS, PROBABILITY};
+use roomtour_core::robot::CameraModel;
 use roomtour_core::{EventKind, ExecutionHandle, Executor, StateMachine, Userdata};
 
 use super::CliError;
@@ -78,6 +79,10 @@ pub struct Args {
     /// Seed of the simulator and of the behaviours' random choices.
     #[arg(long)]
     pub seed: Option<u64>,
+    /// With `--nav mock` or `--nav ros2`: the robot's camera, which inspection plans with and
+    /// the live coverage grid marks with, as FIELD=VALUE pairs changing the default camera.
+    #[arg(long, value_name = "FIELD=VALUE,...", long_help = camera_help())]
+    pub camera: Option<CameraModel>,
     /// With `--nav mock`: the scenario file (map, start, wagon, markers, dirt, scripted
     /// replies, injected detections, preempts); see `roomtour schema --scenario`.
     #[arg(long)]
@@ -113,6 +118,19 @@ pub struct Args {
     /// The ROS 2 robot (`--nav ros2`): domain, namespace, timeout, detection topics.
     #[command(flatten, next_help_heading = "ROS 2 (--nav ros2)")]
     pub ros2: super::run_ros2::Ros2Args,
+}
+
+/// `--camera`'s long help: the fields and the default camera's values.
+fn camera_help() -> String {
+    let d = CameraModel::default();
+    format!(
+        "With `--nav mock` or `--nav ros2`: the robot's camera, which inspection plans with and \
+         the live coverage grid marks with, as comma-separated FIELD=VALUE pairs changing the \
+         default camera (range_m={}, fov_deg={}, mount.x={}, mount.y={}, mount.yaw={} rad, \
+         height_m={}), e.g. `--camera range_m=4,fov_deg=70`. The simulator's camera is its \
+         world's robot.camera.",
+        d.range_m, d.fov_deg, d.mount.x, d.mount.y, d.mount.yaw, d.height_m
+    )
 }
 
 /// The robot the mission runs against.
@@ -286,6 +304,16 @@ pub fn prepare_with(
         .seed
         .or(scenario.as_ref().and_then(|s| s.spec.seed))
         .unwrap_or(0);
+    if let Some(camera) = &args.camera {
+        if args.nav == Nav::Sim {
+            return Err(CliError::Input(
+                "--camera is for --nav mock and --nav ros2: the simulator's camera is its world's robot.camera".into(),
+            ));
+        }
+        if let Some(message) = camera.range_cells_problem(map.resolution()) {
+            return Err(CliError::Input(format!("--camera range_m: {message}")));
+        }
+    }
     let (backend, robot, radius, camera) = match (args.nav, world) {
         (Nav::Sim, Some(mut world)) => {
             if let Some(r) = &recovered {
@@ -323,7 +351,7 @@ pub fn prepare_with(
                 Backend::Mock(mock, scenario.map(Box::new)),
                 robot,
                 defaults.robot_radius_m,
-                defaults.camera,
+                args.camera.unwrap_or(defaults.camera),
             )
         }
         _ => {
@@ -337,7 +365,7 @@ pub fn prepare_with(
                 Backend::Ros2(c.backend),
                 c.robot,
                 defaults.robot_radius_m,
-                defaults.camera,
+                args.camera.unwrap_or(defaults.camera),
             )
         }
     };
