@@ -87,13 +87,26 @@ try {
   });
   check("map canvas painted", canvasPainted);
 
-  // Let the robot get going before the picture: a room done, or 25 s.
+  // Let the robot get going before the picture: two rooms done, or 25 s. Meanwhile the unseen
+  // floor overlay of the room being inspected shows, and shrinks as the camera sees more.
+  const unseen = page.getByTestId("unseen");
+  const firstUnseen = new Map(); // room → unseen cells when first shown
+  let shrunk = null;
   const pictureBy = Math.min(deadline, Date.now() + 25000);
   while (Date.now() < pictureBy) {
+    const u = await unseen.evaluate((el) => ({
+      room: el.dataset.room, cells: Number(el.dataset.unseenCells || 0), d: (el.getAttribute("d") || "").length,
+    }));
+    if (u.room && u.cells > 0 && u.d > 0) {
+      if (!firstUnseen.has(u.room)) firstUnseen.set(u.room, u.cells);
+      else if (u.cells < firstUnseen.get(u.room) && !shrunk) shrunk = { room: u.room, from: firstUnseen.get(u.room), to: u.cells };
+    }
     const [done] = (await progress.textContent()).split("/").map(Number);
-    if (done >= 2) break;
-    await sleep(300);
+    if (done >= 2 && shrunk && u.d > 0) break;
+    await sleep(200);
   }
+  check("unseen floor shows and shrinks while a room is inspected", shrunk !== null,
+    shrunk ? `room ${shrunk.room}: ${shrunk.from} → ${shrunk.to} unseen cells` : `first sightings ${JSON.stringify([...firstUnseen])}`);
   result.progress_at_screenshot = (await progress.textContent()).trim();
   await page.screenshot({ path: shot, fullPage: false });
   console.log(`viewer test: screenshot ${shot} at progress ${result.progress_at_screenshot}`);

@@ -4,7 +4,8 @@
 #
 # 1. Live (drive.mjs): starts the cleaning mission in the simulator with the viewer, checks that
 #    the active state changes, that the map shows as many rooms as the mission's segmentation
-#    found (the report's rooms), that preempt without the token is refused and with it stops the
+#    found (the report's rooms), that the unseen floor of the room being inspected shows and
+#    shrinks, that preempt without the token is refused and with it stops the
 #    mission, and saves a screenshot to docs/viewer.png.
 # 2. Replay (replay.mjs): records a whole mission with --trace, serves it with `roomtour view
 #    TRACE` alone (no --mission, no --map), moves the time slider (set, clicked, keys, Play) and

@@ -235,6 +235,47 @@ impl RoomArea {
         patches
     }
 
+    /// The unseen targets in blocks of `scale` × `scale` map cells, as runs along rows of
+    /// blocks: `[block row, first block column, length]`, the smallest scale (1, 2, 4, …)
+    /// with at most `max_runs` runs; the scale and the runs. A block is unseen when any of its
+    /// floor cells is.
+    pub fn unseen_blocks(
+        &self,
+        seen: impl Fn(usize) -> bool,
+        max_runs: usize,
+    ) -> (u32, Vec<[u32; 3]>) {
+        let unseen: Vec<(u32, u32)> = (0..self.targets.len() as u32)
+            .filter(|&t| !seen(self.target_index(t)))
+            .map(|t| {
+                let (c, r) = self.target_cell(t);
+                (r as u32, c as u32)
+            })
+            .collect();
+        let mut scale = 1u32;
+        loop {
+            let mut blocks: Vec<(u32, u32)> = unseen
+                .iter()
+                .map(|&(r, c)| (r / scale, c / scale))
+                .collect();
+            if scale > 1 {
+                blocks.sort_unstable();
+                blocks.dedup();
+            }
+            let mut runs: Vec<[u32; 3]> = Vec::new();
+            for (r, c) in blocks {
+                match runs.last_mut() {
+                    Some(run) if run[0] == r && run[1] + run[2] == c => run[2] += 1,
+                    _ => runs.push([r, c, 1]),
+                }
+            }
+            // A block as large as the window is one run: the loop ends.
+            if runs.len() <= max_runs.max(1) || scale as usize >= self.width.max(self.height) {
+                return (scale, runs);
+            }
+            scale *= 2;
+        }
+    }
+
     /// The unseen targets as runs along rows: `[row, first column, length]` in map cells.
     pub fn unseen_runs(&self, seen: impl Fn(usize) -> bool) -> Vec<[u32; 3]> {
         let mut runs: Vec<[u32; 3]> = Vec::new();
@@ -458,6 +499,47 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn unseen_blocks_grow_until_the_runs_fit() {
+        use crate::inflation::{InflatedMap, InflationOptions};
+        use roomtour_core::grid::{Cell, OccupancyGrid};
+        use roomtour_core::robot::Pose2D;
+        // A free 40 × 40 room, walled; every other floor column seen.
+        let mut g = OccupancyGrid::filled(40, 40, Cell::Free, 0.05, Pose2D::default()).unwrap();
+        for k in 0..40 {
+            for (c, r) in [(k, 0), (k, 39), (0, k), (39, k)] {
+                g.set(c, r, Cell::Occupied);
+            }
+        }
+        let labels = vec![1u32; 1600];
+        let map = InflatedMap::new(
+            &g,
+            InflationOptions {
+                robot_radius: 0.1,
+                unknown_is_obstacle: true,
+            },
+        )
+        .unwrap();
+        let area = RoomArea::new(&g, &map, &labels, 1, (1.0, 1.0), 0.0)
+            .unwrap()
+            .unwrap();
+        let seen = |i: usize| i % 40 % 2 == 0;
+        let (scale, runs) = area.unseen_blocks(seen, usize::MAX);
+        assert_eq!(scale, 1);
+        assert_eq!(runs, area.unseen_runs(seen));
+        let cells: u32 = runs.iter().map(|r| r[2]).sum();
+        assert_eq!(cells as usize, area.len() - area.count_seen(seen));
+        // At most 40 runs: 2 × 2 blocks join the columns into one run per block row.
+        let (scale, runs) = area.unseen_blocks(seen, 40);
+        assert_eq!(scale, 2);
+        assert!(
+            runs.len() <= 40 && runs.iter().all(|r| r[2] > 1),
+            "{runs:?}"
+        );
+        // Nothing unseen: no runs.
+        assert!(area.unseen_blocks(|_| true, 1).1.is_empty());
     }
 
     #[test]

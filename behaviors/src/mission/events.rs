@@ -9,6 +9,10 @@ use serde::{Deserialize, Serialize};
 
 use super::rooms::PoseStatus;
 
+/// Most runs a [`MissionEvent::RoomUnseen`] carries (about 15 bytes of JSON each): larger
+/// blocks beyond.
+pub const MAX_UNSEEN_RUNS: usize = 2000;
+
 /// Why the robot drives somewhere.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
@@ -103,6 +107,22 @@ pub enum MissionEvent {
         #[serde(default, skip_serializing_if = "Option::is_none")]
         coverage: Option<f64>,
     },
+    /// The floor of the room being inspected that the camera has not seen yet (live coverage
+    /// grid), sent when it changed. Rows of `scale` × `scale` map cells: a block is unseen when
+    /// any of its floor cells is; `scale` grows so that there are at most [`MAX_UNSEEN_RUNS`].
+    RoomUnseen {
+        /// Room id.
+        room: u32,
+        /// Side of a block, map cells.
+        scale: u32,
+        /// Floor cells of the room.
+        floor_cells: usize,
+        /// Of them, not seen yet.
+        unseen_cells: usize,
+        /// The unseen blocks as runs along rows: `[block row, first block column, length]`
+        /// (block (r, c) covers map rows r·scale … and columns c·scale …, image order).
+        runs: Vec<[u32; 3]>,
+    },
     /// Detection was switched on.
     DetectionStarted,
     /// Detection was switched off and its findings merged.
@@ -190,6 +210,7 @@ impl MissionEvent {
             MissionEvent::InspectionPlanned { .. } => "inspection_planned",
             MissionEvent::InspectionPose { .. } => "inspection_pose",
             MissionEvent::RoomInspected { .. } => "room_inspected",
+            MissionEvent::RoomUnseen { .. } => "room_unseen",
             MissionEvent::DetectionStarted => "detection_started",
             MissionEvent::DetectionStopped { .. } => "detection_stopped",
             MissionEvent::DirtFound { .. } => "dirt_found",
@@ -223,6 +244,13 @@ mod tests {
                 status: PoseStatus::SkippedBlocked,
             },
             MissionEvent::DirtUnreached { id: 3 },
+            MissionEvent::RoomUnseen {
+                room: 2,
+                scale: 1,
+                floor_cells: 10,
+                unseen_cells: 3,
+                runs: vec![[4, 5, 3]],
+            },
         ];
         for e in events {
             let json = serde_json::to_value(&e).unwrap();

@@ -8,7 +8,7 @@ pub mod markers;
 pub mod rooms;
 
 pub use dirt::{DirtLedger, DirtSpot, DirtStatus, Observation};
-pub use events::{GoalPurpose, MissionEvent};
+pub use events::{GoalPurpose, MAX_UNSEEN_RUNS, MissionEvent};
 pub use labels::RoomLabels;
 pub use markers::{Marker, MarkerList};
 pub use rooms::{

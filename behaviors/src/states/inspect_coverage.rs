@@ -13,8 +13,8 @@ use super::inspect_params::InspectRoomParams;
 use super::{abort, announce_finds, emit, keys};
 use crate::coverage::{CoverageOptions, RoomArea, RoomViews, ViewRays, Viewpoint, window_margin_m};
 use crate::mission::{
-    GoalPurpose, InspectionPose, MissionEvent, PoseStatus, RoomCoverage, RoomLedger, RoomPlan,
-    RoomStatus,
+    GoalPurpose, InspectionPose, MAX_UNSEEN_RUNS, MissionEvent, PoseStatus, RoomCoverage,
+    RoomLedger, RoomPlan, RoomStatus,
 };
 
 /// Most unseen patches looked at again in one round.
@@ -195,7 +195,18 @@ pub(super) async fn inspect(
     let mut excluded: Vec<usize> = Vec::new();
     let mut rounds = 0;
     let mut i = 0;
+    let mut unseen_sent = None;
     loop {
+        if let Some(views) = &views {
+            send_unseen(
+                ctx,
+                mission,
+                room,
+                views.area(),
+                &mut unseen_sent,
+                min_gain_cells,
+            );
+        }
         while i < tour.poses.len() && tour.poses[i].status != PoseStatus::Todo {
             i += 1;
         }
@@ -348,6 +359,9 @@ pub(super) async fn inspect(
             }
         }
     }
+    if let Some(views) = &views {
+        send_unseen(ctx, mission, room, views.area(), &mut unseen_sent, 1);
+    }
     let coverage = views.as_ref().and_then(|v| coverage_of(v.area(), mission));
     let planned = tour.poses.len();
     let reached = tour
@@ -367,6 +381,38 @@ pub(super) async fn inspect(
         },
     );
     Ok(Outcome::SUCCEEDED)
+}
+
+/// Sends [`MissionEvent::RoomUnseen`] for `area` when the live coverage grid shows at least
+/// `min_change` cells more (or fewer) of its floor unseen than `sent` says was last sent.
+fn send_unseen(
+    ctx: &Context<'_>,
+    mission: &MissionContext,
+    room: u32,
+    area: &RoomArea,
+    sent: &mut Option<usize>,
+    min_change: usize,
+) {
+    let event = mission.with_seen(|g| {
+        let g = g?;
+        let seen = |i: usize| g.is_seen(i);
+        let unseen = area.len() - area.count_seen(seen);
+        if sent.is_some_and(|s: usize| s.abs_diff(unseen) < min_change.max(1)) {
+            return None;
+        }
+        *sent = Some(unseen);
+        let (scale, runs) = area.unseen_blocks(seen, MAX_UNSEEN_RUNS);
+        Some(MissionEvent::RoomUnseen {
+            room,
+            scale,
+            floor_cells: area.len(),
+            unseen_cells: unseen,
+            runs,
+        })
+    });
+    if let Some(event) = event {
+        emit(ctx, event);
+    }
 }
 
 /// What the live coverage grid shows of `area`'s floor (`None` when the camera saw nothing in

@@ -147,7 +147,11 @@ fn snapshot_bytes(c: &Cursor) -> usize {
             .map(|l| l.text.len() + l.path.len() + l.kind.len())
             .sum::<usize>()
         + s.error.as_ref().map_or(0, String::len);
-    items * ITEM + text
+    let unseen = s
+        .unseen
+        .as_ref()
+        .map_or(0, |u| u.runs.len() * std::mem::size_of::<[u32; 3]>());
+    items * ITEM + text + unseen
 }
 
 /// Where the replay stands, and snapshots to seek back from without folding from the start.

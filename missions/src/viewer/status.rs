@@ -204,12 +204,31 @@ pub struct MissionStatus {
     pub detecting: bool,
     /// Progress figures.
     pub progress: Progress,
+    /// The latest unseen floor of a room being (or last) inspected, as the live coverage grid
+    /// showed it (bounded: see `MAX_UNSEEN_RUNS` of the behaviours).
+    pub unseen: Option<UnseenView>,
     /// Bumped whenever the room label grid changes (the page then reloads `/api/map`).
     pub map_version: u64,
     /// Robot path points so far (the page fetches the ones it lacks).
     pub path_len: usize,
     /// Path points not stored because the path was too long.
     pub path_truncated: u64,
+}
+
+/// A room's floor the camera has not seen yet: runs of `scale` × `scale` blocks of map cells
+/// along rows (image order), `[block row, first block column, length]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct UnseenView {
+    /// The room.
+    pub room: u32,
+    /// Side of a block, map cells.
+    pub scale: u32,
+    /// Floor cells of the room.
+    pub floor_cells: usize,
+    /// Of them, not seen yet.
+    pub unseen_cells: usize,
+    /// The unseen blocks.
+    pub runs: Vec<[u32; 3]>,
 }
 
 /// The fold: the status plus the parts kept outside it (path, labels, log).
@@ -642,6 +661,10 @@ impl StatusFold {
                 }
                 format!("room {room} inspected: {poses_reached}/{poses_planned} poses reached")
             }
+            DomainJson::RoomUnseen(view) => {
+                self.status.unseen = Some(view);
+                return None;
+            }
             DomainJson::DetectionStarted => {
                 self.status.detecting = true;
                 "detection on".into()
@@ -828,6 +851,7 @@ enum DomainJson {
         room: u32,
         poses: Vec<PoseView>,
     },
+    RoomUnseen(UnseenView),
     InspectionPose {
         room: u32,
         index: usize,

@@ -102,11 +102,34 @@ class MapView {
 
   buildLayers() {
     this.svg.replaceChildren();
-    for (const name of ["sequence", "path", "poses", "dirt", "markers", "rooms", "goal", "robot"]) {
+    for (const name of ["unseen", "sequence", "path", "poses", "dirt", "markers", "rooms", "goal", "robot"]) {
       this.layers[name] = svgEl("g", { class: `layer-${name}` }, this.svg);
     }
     this.pathEl = svgEl("polyline", { class: "robot-path", points: "" }, this.layers.path);
+    this.unseenEl = svgEl("path", { class: "unseen", "data-testid": "unseen", d: "" }, this.layers.unseen);
+    this.unseenKey = null;
     this.setPath(this.path);
+  }
+
+  // The floor of the room being inspected that the camera has not seen (status.unseen: runs of
+  // scale × scale cells along rows, image order), one path; redrawn only when it changed.
+  setUnseen(u) {
+    const key = u ? `${u.room}:${u.unseen_cells}:${u.scale}:${u.runs.length}` : "";
+    if (key === this.unseenKey || !this.unseenEl) return;
+    this.unseenKey = key;
+    const parts = [];
+    if (u) {
+      const k = u.scale;
+      for (const [row, col, len] of u.runs) parts.push(`M${col * k},${row * k}h${len * k}v${k}h${-len * k}z`);
+    }
+    this.unseenEl.setAttribute("d", parts.join(""));
+    this.unseenEl.setAttribute("data-room", u ? u.room : "");
+    this.unseenEl.setAttribute("data-unseen-cells", u ? u.unseen_cells : 0);
+    this.unseenEl.setAttribute("data-floor-cells", u ? u.floor_cells : 0);
+    const title = this.unseenEl.querySelector("title") || svgEl("title", {}, this.unseenEl);
+    title.textContent = u
+      ? `room ${u.room}: ${u.unseen_cells} of ${u.floor_cells} floor cells not seen yet`
+      : "";
   }
 
   // Size of a marker, in cells, so that it is `px` screen pixels tall whatever the map size.
@@ -174,6 +197,7 @@ class MapView {
   render(s) {
     if (!this.toImage) return;
     this.paint(s.rooms);
+    this.setUnseen(s.unseen || null);
     const T = this.toImage;
     const L = this.layers;
     const r = this.px(1);
