@@ -62,6 +62,19 @@ async fn the_coverage_planner_sees_the_room_and_reports_its_coverage() {
     assert!(spots.len() < 9, "{spots:?}");
     assert!(goals.len() > spots.len());
     assert_eq!(ran.count("room_inspected"), 1);
+    // The unseen floor went out as it shrank, the last one as the report has it.
+    let unseen: Vec<u64> = ran
+        .domain()
+        .iter()
+        .filter(|(n, _)| n == "room_unseen")
+        .map(|(_, d)| d["unseen_cells"].as_u64().unwrap())
+        .collect();
+    assert!(unseen.len() >= 2, "{unseen:?}");
+    assert!(unseen.windows(2).all(|w| w[1] < w[0]), "{unseen:?}");
+    assert_eq!(
+        unseen.last().copied(),
+        Some(u64::from(cov.total - cov.seen))
+    );
 }
 
 #[tokio::test]

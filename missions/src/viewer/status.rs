@@ -916,6 +916,33 @@ mod tests {
     }
 
     #[test]
+    fn the_latest_unseen_floor_is_in_the_status() {
+        let mut f = StatusFold::new();
+        let unseen = |seq, cells: u64, runs: Value| {
+            let data = json!({"kind": "room_unseen", "room": 3, "scale": 2, "floor_cells": 40,
+                "unseen_cells": cells, "runs": runs});
+            ev(
+                seq,
+                "M/GO",
+                "domain",
+                json!({"name": "room_unseen", "data": data}),
+            )
+        };
+        assert_eq!(
+            f.apply(&unseen(0, 12, json!([[1, 2, 3]]))),
+            None,
+            "no log line"
+        );
+        f.apply(&unseen(1, 4, json!([[1, 3, 1]])));
+        let u = f.status.unseen.clone().unwrap();
+        assert_eq!(
+            (u.room, u.scale, u.floor_cells, u.unseen_cells),
+            (3, 2, 40, 4)
+        );
+        assert_eq!(u.runs, vec![[1, 3, 1]]);
+    }
+
+    #[test]
     fn active_leaf_follows_enter_and_exit() {
         let mut f = StatusFold::new();
         f.apply(&ev(0, "M", "started", json!({})));
