@@ -116,7 +116,8 @@ impl RoomArea {
         for i in room_free {
             if reach[i as usize] || near.within(i as usize) {
                 sight[i as usize] = targets.len() as u32;
-                targets.push(i);
+                let (c, r) = (c0 + i as usize % w, r0 + i as usize / w);
+                targets.push((r * mw + c) as u32);
             }
         }
         Ok(Some(Self {
@@ -150,13 +151,12 @@ impl RoomArea {
     /// The map cell (col, row) of target `t`.
     pub fn target_cell(&self, t: u32) -> (usize, usize) {
         let i = self.targets[t as usize] as usize;
-        (self.col0 + i % self.width, self.row0 + i / self.width)
+        (i % self.map_width, i / self.map_width)
     }
 
     /// The map cell index (image order) of target `t`.
     pub fn target_index(&self, t: u32) -> usize {
-        let (c, r) = self.target_cell(t);
-        r * self.map_width + c
+        self.targets[t as usize] as usize
     }
 
     /// The window cells of the room where the robot's centre can be (connected to the entry),
@@ -244,6 +244,7 @@ impl RoomArea {
         seen: impl Fn(usize) -> bool,
         max_runs: usize,
     ) -> (u32, Vec<[u32; 3]>) {
+        // Unseen targets in row order (targets are numbered so).
         let unseen: Vec<(u32, u32)> = (0..self.targets.len() as u32)
             .filter(|&t| !seen(self.target_index(t)))
             .map(|t| {
@@ -252,23 +253,30 @@ impl RoomArea {
             })
             .collect();
         let mut scale = 1u32;
+        let mut columns: Vec<u32> = Vec::new();
         loop {
-            let mut blocks: Vec<(u32, u32)> = unseen
-                .iter()
-                .map(|&(r, c)| (r / scale, c / scale))
-                .collect();
-            if scale > 1 {
-                blocks.sort_unstable();
-                blocks.dedup();
-            }
             let mut runs: Vec<[u32; 3]> = Vec::new();
-            for (r, c) in blocks {
-                match runs.last_mut() {
-                    Some(run) if run[0] == r && run[1] + run[2] == c => run[2] += 1,
-                    _ => runs.push([r, c, 1]),
+            // One block row at a time: its unseen block columns, in order.
+            let mut k = 0;
+            while k < unseen.len() {
+                let row = unseen[k].0 / scale;
+                columns.clear();
+                while k < unseen.len() && unseen[k].0 / scale == row {
+                    columns.push(unseen[k].1 / scale);
+                    k += 1;
+                }
+                if scale > 1 {
+                    columns.sort_unstable();
+                    columns.dedup();
+                }
+                for &c in &columns {
+                    match runs.last_mut() {
+                        Some(run) if run[0] == row && run[1] + run[2] == c => run[2] += 1,
+                        _ => runs.push([row, c, 1]),
+                    }
                 }
             }
-            // A block as large as the window is one run: the loop ends.
+            // A block as large as the window is one run a row: the loop ends.
             if runs.len() <= max_runs.max(1) || scale as usize >= self.width.max(self.height) {
                 return (scale, runs);
             }

@@ -17,6 +17,9 @@ use crate::mission::{
     RoomLedger, RoomPlan, RoomStatus,
 };
 
+/// About how many times the unseen floor of a room is sent while it is inspected (a change of
+/// this fraction of its floor is sent).
+const UNSEEN_UPDATES: usize = 50;
 /// Most unseen patches looked at again in one round.
 const PATCHES_PER_ROUND: usize = 10;
 
@@ -198,14 +201,9 @@ pub(super) async fn inspect(
     let mut unseen_sent = None;
     loop {
         if let Some(views) = &views {
-            send_unseen(
-                ctx,
-                mission,
-                room,
-                views.area(),
-                &mut unseen_sent,
-                min_gain_cells,
-            );
+            // At most about `UNSEEN_UPDATES` updates a room.
+            let step = min_gain_cells.max(views.area().len() / UNSEEN_UPDATES);
+            send_unseen(ctx, mission, room, views.area(), &mut unseen_sent, step);
         }
         while i < tour.poses.len() && tour.poses[i].status != PoseStatus::Todo {
             i += 1;
