@@ -465,6 +465,7 @@ fn flood_from(w: usize, h: usize, open: &[bool], done: &mut [bool], start: usize
 
 #[cfg(test)]
 mod tests {
+    #![allow(clippy::unwrap_used)]
     use super::*;
 
     /// Cell-by-cell 8-connected search, to check the run-based one against.
@@ -533,7 +534,7 @@ mod tests {
         let area = RoomArea::new(&g, &map, &labels, 1, (1.0, 1.0), 0.0)
             .unwrap()
             .unwrap();
-        let seen = |i: usize| i % 40 % 2 == 0;
+        let seen = |i: usize| (i % 40).is_multiple_of(2);
         let (scale, runs) = area.unseen_blocks(seen, usize::MAX);
         assert_eq!(scale, 1);
         assert_eq!(runs, area.unseen_runs(seen));

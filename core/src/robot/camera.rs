@@ -161,6 +161,7 @@ impl std::str::FromStr for CameraModel {
 
 #[cfg(test)]
 mod tests {
+    #![allow(clippy::unwrap_used)]
     use super::*;
 
     #[test]
