@@ -52,22 +52,22 @@ pub(crate) fn within(
     }
 }
 
-/// Cells of `passable` connected to `start` (none if `start` is not passable), by the
-/// planner's moves. A flood fill over the 4 straight moves finds exactly these: a diagonal move
+/// Cells for which `passable` (by cell index) holds connected to `start` (none if `start` is
+/// not passable), by the planner's moves. A flood fill over the 4 straight moves finds exactly these: a diagonal move
 /// is legal only when both straight cells beside it are passable, so it can always be replaced
 /// by two straight ones.
 pub(crate) fn reachable_from(
     width: usize,
     height: usize,
-    passable: &BitSet,
+    passable: impl Fn(usize) -> bool,
     start: (usize, usize),
 ) -> BitSet {
-    let mut reached = BitSet::new(passable.len());
+    let mut reached = BitSet::new(width * height);
     if start.0 >= width || start.1 >= height {
         return reached;
     }
     let first = start.1 * width + start.0;
-    if !passable.get(first) {
+    if !passable(first) {
         return reached;
     }
     reached.insert(first);
@@ -81,7 +81,7 @@ pub(crate) fn reachable_from(
             (r + 1 < height).then(|| i + width),
         ];
         for j in neighbours.into_iter().flatten() {
-            if passable.get(j) && reached.insert(j) {
+            if passable(j) && reached.insert(j) {
                 stack.push(j);
             }
         }
@@ -246,7 +246,7 @@ impl Floor {
             .and_then(|cell| escape_route(map, |i| passable.get(i), cell, max_steps))
             .and_then(|route| route.last().copied());
         let reachable = match entry {
-            Some(cell) => reachable_from(map.width(), map.height(), &passable, cell),
+            Some(cell) => reachable_from(map.width(), map.height(), |i| passable.get(i), cell),
             None => BitSet::new(passable.len()),
         };
         let floor = reachable_floor(map, &reachable, radius_m);
@@ -278,7 +278,7 @@ mod tests {
             let passable = BitSet::from_bools(&cells);
             let start = (0..w * h).find(|&i| cells[i]).unwrap();
             let start = (start % w, start / w);
-            let flood = reachable_from(w, h, &passable, start);
+            let flood = reachable_from(w, h, |i| passable.get(i), start);
             let tree = dijkstra(&PassFn::new(w, h, |c, r| cells[r * w + c]), start).unwrap();
             for i in 0..w * h {
                 assert_eq!(

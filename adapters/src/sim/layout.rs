@@ -3,9 +3,9 @@
 //! area appears or clears.
 
 use roomtour_core::grid::path::{PassFn, Passable, SearchGrid};
-use roomtour_core::grid::{Cell, OccupancyGrid};
+use roomtour_core::grid::{BitSet, Cell, OccupancyGrid};
 
-use super::floor::passable_mask;
+use super::floor::{passable_mask, reachable_from};
 use super::world::BlockedArea;
 
 pub(crate) struct Layout {
@@ -21,6 +21,10 @@ pub(crate) struct Layout {
     /// Where the robot's centre may be, prepared for path search: made once per layout change
     /// rather than per goal (preparing it costs more than most searches).
     search: SearchGrid,
+    /// The passable cells connected to where the last plan started (made when a plan starts
+    /// outside it, dropped when the layout changes), so that a goal the robot cannot reach is
+    /// refused at once instead of by a search that explores everything it can reach.
+    region: Option<BitSet>,
     radius_m: f64,
 }
 
@@ -42,6 +46,7 @@ impl Layout {
             events,
             next_event: 0,
             search,
+            region: None,
             radius_m,
         };
         layout.update(0.0);
@@ -66,6 +71,7 @@ impl Layout {
     }
 
     fn rebuild(&mut self) {
+        self.region = None;
         if !self.active.iter().any(|on| *on) {
             self.grid = None;
             self.search = search_grid(&self.static_map, self.radius_m);
@@ -101,6 +107,27 @@ impl Layout {
     pub(crate) fn passable_index(&self, i: usize) -> bool {
         let w = self.search.width();
         w > 0 && self.is_passable(i % w, i / w)
+    }
+
+    /// Whether passable cell `to` can be reached from passable cell `from` (cells as (`col`,
+    /// `row`)) on the map now. The first question from a region floods it (an eighth of a byte
+    /// per cell, kept until the layout changes); later ones from the same region cost nothing.
+    pub(crate) fn connected(&mut self, from: (usize, usize), to: (usize, usize)) -> bool {
+        let (w, h) = (self.search.width(), self.search.height());
+        let index = |(c, r): (usize, usize)| (c < w && r < h).then_some(r * w + c);
+        let (Some(a), Some(b)) = (index(from), index(to)) else {
+            return false;
+        };
+        if !self.region.as_ref().is_some_and(|r| r.get(a)) {
+            let search = &self.search;
+            self.region = Some(reachable_from(
+                w,
+                h,
+                |i| search.is_passable(i % w, i / w),
+                from,
+            ));
+        }
+        self.region.as_ref().is_some_and(|r| r.get(b))
     }
 
     /// The passable cells prepared for path search.
@@ -151,4 +178,29 @@ fn search_grid(grid: &OccupancyGrid, radius_m: f64) -> SearchGrid {
     SearchGrid::new(&PassFn::new(w, grid.height(), |c, r| {
         passable.get(r * w + c)
     }))
+}
+
+#[cfg(test)]
+mod tests {
+    use roomtour_core::grid::{Cell, OccupancyGrid};
+    use roomtour_core::robot::Pose2D;
+
+    use super::Layout;
+
+    #[test]
+    fn connected_follows_walls() {
+        // Two rooms split by a wall at column 20.
+        let mut map = OccupancyGrid::filled(40, 10, Cell::Free, 0.05, Pose2D::default()).unwrap();
+        for r in 0..10 {
+            map.set(20, r, Cell::Occupied);
+        }
+        let mut layout = Layout::new(map, Vec::new(), 0.05);
+        assert!(layout.connected((5, 5), (15, 5)));
+        assert!(!layout.connected((5, 5), (30, 5)));
+        // From the other room the region is flooded again.
+        assert!(layout.connected((30, 5), (35, 2)));
+        assert!(!layout.connected((35, 2), (5, 5)));
+        // Outside the grid nothing is connected.
+        assert!(!layout.connected((5, 5), (50, 5)));
+    }
 }

@@ -60,7 +60,7 @@ impl Action for SimNavigator {
         let planned = {
             let mut state = self.shared.lock();
             state.recorder.navigation.goals += 1;
-            plan(&state, goal).map(|route| {
+            plan(&mut state, goal).map(|route| {
                 let length = route_length(state.pose, &route);
                 let fail_at = self.draw_failure(&mut state, length);
                 (route, fail_at)
@@ -152,7 +152,7 @@ impl SimNavigator {
             }
             if changed {
                 // The map changed under the robot: plan again from where it is.
-                match plan(&self.shared.lock(), goal) {
+                match plan(&mut self.shared.lock(), goal) {
                     Ok(r) => route = r,
                     Err(reason) => return ActionEnd::Aborted(reason),
                 }
@@ -191,8 +191,39 @@ fn route_length(from: Pose2D, route: &Route) -> f64 {
 }
 
 /// Plans from the robot's pose to `goal` on the map as it is now.
-fn plan(state: &SimState, goal: Pose2D) -> Result<Route, NavError> {
+fn plan(state: &mut SimState, goal: Pose2D) -> Result<Route, NavError> {
+    let (goal_cell, escape, entry) = first_cells(&state.layout, state.pose, goal)?;
+    let unreachable = NavError::Unreachable {
+        x: goal.x,
+        y: goal.y,
+    };
+    if !state.layout.connected(entry, goal_cell) {
+        return Err(unreachable);
+    }
     let layout = &state.layout;
+    let path = match layout.search().astar(entry, goal_cell) {
+        Ok(path) => path,
+        Err(PathError::NoPath(..)) => return Err(unreachable),
+        Err(e) => return Err(NavError::Rejected(e.to_string())),
+    };
+    let grid = layout.grid();
+    let centre = |(c, r): (usize, usize)| grid.cell_center(c, r);
+    let mut route: Route = escape.iter().skip(1).map(|&c| centre(c)).collect();
+    let legs = pull_strings(layout, &path.cells);
+    route.extend(legs.iter().skip(1).map(|&c| centre(c)));
+    // End exactly at the goal (it lies in the last cell).
+    route.pop_back();
+    route.push_back((goal.x, goal.y));
+    Ok(route)
+}
+
+/// Goal cell, escape route and search start of a plan (see [`first_cells`]).
+type Cells = ((usize, usize), Vec<(usize, usize)>, (usize, usize));
+
+/// The goal's cell, the way out of the inflated zone from the robot's cell (the robot's cell
+/// alone when it stands on passable floor) and its last cell, where the search starts; or why
+/// there is no plan.
+fn first_cells(layout: &Layout, pose: Pose2D, goal: Pose2D) -> Result<Cells, NavError> {
     let grid = layout.grid();
     let blocked = NavError::GoalBlocked {
         x: goal.x,
@@ -211,7 +242,6 @@ fn plan(state: &SimState, goal: Pose2D) -> Result<Route, NavError> {
         x: goal.x,
         y: goal.y,
     };
-    let pose = state.pose;
     let Some(start_cell) = grid.cell_at(pose.x, pose.y) else {
         return Err(unreachable);
     };
@@ -222,19 +252,7 @@ fn plan(state: &SimState, goal: Pose2D) -> Result<Route, NavError> {
         return Err(unreachable);
     };
     let entry = escape.last().copied().unwrap_or(start_cell);
-    let path = match layout.search().astar(entry, goal_cell) {
-        Ok(path) => path,
-        Err(PathError::NoPath(..)) => return Err(unreachable),
-        Err(e) => return Err(NavError::Rejected(e.to_string())),
-    };
-    let centre = |(c, r): (usize, usize)| grid.cell_center(c, r);
-    let mut route: Route = escape.iter().skip(1).map(|&c| centre(c)).collect();
-    let legs = pull_strings(layout, &path.cells);
-    route.extend(legs.iter().skip(1).map(|&c| centre(c)));
-    // End exactly at the goal (it lies in the last cell).
-    route.pop_back();
-    route.push_back((goal.x, goal.y));
-    Ok(route)
+    Ok((goal_cell, escape, entry))
 }
 
 fn state_radius_cells(layout: &Layout) -> usize {

@@ -652,7 +652,8 @@ fn default_wagon_spot(
     let max_steps = (4.0 * radius_m / map.resolution()).ceil() as usize + 4;
     let entry =
         *super::floor::escape_route(map, |i| passable.get(i), start_cell, max_steps)?.last()?;
-    let reachable = super::floor::reachable_from(map.width(), map.height(), &passable, entry);
+    let reachable =
+        super::floor::reachable_from(map.width(), map.height(), |i| passable.get(i), entry);
     let (sx, sy) = start.map_or_else(
         || map.cell_center(start_cell.0, start_cell.1),
         |p| (p.x, p.y),
