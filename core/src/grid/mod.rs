@@ -17,7 +17,9 @@ pub use bits::BitSet;
 pub use cell::Cell;
 pub use transform::GridTransform;
 
-use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use thiserror::Error;
 
 use crate::robot::Pose2D;
@@ -43,12 +45,27 @@ pub enum GridError {
 }
 
 /// A 2D occupancy grid map.
+///
+/// Clones share the cells (one byte per cell, held once however many parts of a mission keep
+/// the map: the session, the simulator, the mission's context); [`OccupancyGrid::set`] on a
+/// shared grid copies them first (copy on write), so a clone never sees another's changes.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct OccupancyGrid {
     width: usize,
     height: usize,
-    cells: Vec<Cell>,
+    #[serde(serialize_with = "cells_out", deserialize_with = "cells_in")]
+    cells: Arc<[Cell]>,
     transform: GridTransform,
+}
+
+/// Serializes the shared cells as a plain sequence.
+fn cells_out<S: Serializer>(cells: &Arc<[Cell]>, s: S) -> Result<S::Ok, S::Error> {
+    cells.as_ref().serialize(s)
+}
+
+/// Reads a plain sequence of cells.
+fn cells_in<'de, D: Deserializer<'de>>(d: D) -> Result<Arc<[Cell]>, D::Error> {
+    Vec::<Cell>::deserialize(d).map(Arc::from)
 }
 
 impl OccupancyGrid {
@@ -91,7 +108,7 @@ impl OccupancyGrid {
         Ok(Self {
             width,
             height,
-            cells,
+            cells: cells.into(),
             transform: GridTransform::new(height, resolution, origin),
         })
     }
@@ -140,7 +157,8 @@ impl OccupancyGrid {
     pub fn set(&mut self, col: usize, row: usize, cell: Cell) {
         if col < self.width && row < self.height {
             let i = self.index(col, row);
-            self.cells[i] = cell;
+            // Shared cells are copied before the change (see the type's documentation).
+            Arc::make_mut(&mut self.cells)[i] = cell;
         }
     }
 

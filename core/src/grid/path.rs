@@ -549,12 +549,43 @@ impl std::fmt::Debug for Pool {
     }
 }
 
-/// A passability grid prepared for repeated searches: for every cell the set of legal moves
-/// (inside the grid, onto a passable cell, no corner cutting) as one byte, and passability as
-/// one bit, so a search never asks the [`Passable`] again nor divides to find a cell's
-/// neighbours: 1.125 bytes per cell. Build it once and run many searches on it (e.g. one per
-/// row of a distance matrix); the free functions ([`astar`], [`dijkstra`], …) search the
-/// [`Passable`] directly instead, working out moves only for the cells they reach.
+/// The legal moves (as [`legal_moves`]) of a cell for each pattern of passable cells around it:
+/// bit `3 · (dr + 1) + (dc + 1)` of the index is the cell at offset (`dc`, `dr`).
+const MOVE_TABLE: [u8; 512] = move_table();
+
+/// Whether the cell at offset (`dc`, `dr`) is passable in neighbourhood pattern `n`.
+const fn pattern_at(n: usize, dc: isize, dr: isize) -> bool {
+    n >> (3 * (dr + 1) + (dc + 1)) & 1 == 1
+}
+
+const fn move_table() -> [u8; 512] {
+    let mut table = [0u8; 512];
+    let mut n = 0;
+    while n < 512 {
+        let mut bits = 0u8;
+        let mut m = 0;
+        while m < 8 {
+            let (dc, dr) = (MOVES[m].0, MOVES[m].1);
+            // A diagonal also needs both straight cells it squeezes between (no corner cutting).
+            if pattern_at(n, dc, dr)
+                && (dc == 0 || dr == 0 || (pattern_at(n, dc, 0) && pattern_at(n, 0, dr)))
+            {
+                bits |= 1 << m;
+            }
+            m += 1;
+        }
+        table[n] = bits;
+        n += 1;
+    }
+    table
+}
+
+/// A passability grid prepared for repeated searches: one bit per cell (0.125 bytes), so a
+/// search never asks the [`Passable`] again; a cell's legal moves (inside the grid, onto a
+/// passable cell, no corner cutting) come from the bits of its 3 × 3 neighbourhood through a
+/// table. Build it once and run many searches on it (e.g. one per row of a distance matrix);
+/// the free functions ([`astar`], [`dijkstra`], …) search the [`Passable`] directly instead,
+/// working out moves only for the cells they reach.
 ///
 /// A search allocates its state (about 10 bytes per cell) only in the 16 × 16 tiles it
 /// reaches, so a short search on a large map stays cheap in time and memory.
@@ -564,8 +595,6 @@ pub struct SearchGrid {
     height: usize,
     /// Bit `i % 64` of word `i / 64`: cell `i` is passable.
     passable: Vec<u64>,
-    /// Bit `m` set: move `MOVES[m]` is legal from this cell.
-    moves: Vec<u8>,
     pool: Pool,
 }
 
@@ -582,23 +611,10 @@ impl SearchGrid {
                 }
             }
         }
-        let bit = |c: usize, r: usize| {
-            let i = r * w + c;
-            passable[i / 64] >> (i % 64) & 1 == 1
-        };
-        let mut moves = vec![0u8; w * h];
-        for r in 0..h {
-            for c in 0..w {
-                if bit(c, r) {
-                    moves[r * w + c] = legal_moves(c, r, (w, h), bit);
-                }
-            }
-        }
         Self {
             width: w,
             height: h,
             passable,
-            moves,
             pool: Pool::default(),
         }
     }
@@ -612,12 +628,33 @@ impl SearchGrid {
     }
 
     /// Bytes this grid holds per cell.
-    pub const BYTES_PER_CELL: f64 = 1.125;
+    pub const BYTES_PER_CELL: f64 = 0.125;
+
+    /// Whether cell index `i` is passable, as 0 or 1.
+    #[inline]
+    fn bit(&self, i: usize) -> u32 {
+        (self.passable[i / 64] >> (i % 64) & 1) as u32
+    }
+
+    /// The passable bits of cells (`col - 1`, `col`, `col + 1`) of `row` (bits 0, 1, 2;
+    /// cells outside the grid are not passable).
+    #[inline]
+    fn row_bits(&self, row: usize, col: usize) -> u32 {
+        let i = row * self.width + col;
+        let mut bits = self.bit(i) << 1;
+        if col > 0 {
+            bits |= self.bit(i - 1);
+        }
+        if col + 1 < self.width {
+            bits |= self.bit(i + 1) << 2;
+        }
+        bits
+    }
 
     /// Takes the passability of the cells in the box `min..=max` (`(col, row)`, clamped to the
-    /// grid) from `p` again, e.g. after an obstacle appeared there, and updates the moves of
-    /// those cells and their neighbours: the same grid [`SearchGrid::new`] would make, at the
-    /// cost of the box. `p` must have this grid's size (otherwise nothing changes).
+    /// grid) from `p` again, e.g. after an obstacle appeared there: the same grid
+    /// [`SearchGrid::new`] would make, at the cost of the box. `p` must have this grid's size
+    /// (otherwise nothing changes).
     pub fn refresh<P: Passable>(&mut self, p: &P, min: (usize, usize), max: (usize, usize)) {
         let (w, h) = (self.width, self.height);
         if p.width() != w || p.height() != h || w == 0 || h == 0 {
@@ -636,16 +673,6 @@ impl SearchGrid {
                 } else {
                     self.passable[i / 64] &= !mask;
                 }
-            }
-        }
-        for r in min.1.saturating_sub(1)..=(r1 + 1).min(h - 1) {
-            for c in min.0.saturating_sub(1)..=(c1 + 1).min(w - 1) {
-                let bits = if Moves::passable(self, c, r) {
-                    legal_moves(c, r, (w, h), |c, r| Moves::passable(self, c, r))
-                } else {
-                    0
-                };
-                self.moves[r * w + c] = bits;
             }
         }
     }
@@ -694,8 +721,15 @@ impl Moves for SearchGrid {
         self.passable[i / 64] >> (i % 64) & 1 == 1
     }
     #[inline]
-    fn moves(&self, i: usize, _col: usize, _row: usize) -> u8 {
-        self.moves[i]
+    fn moves(&self, _i: usize, col: usize, row: usize) -> u8 {
+        let mut n = self.row_bits(row, col) << 3;
+        if row > 0 {
+            n |= self.row_bits(row - 1, col);
+        }
+        if row + 1 < self.height {
+            n |= self.row_bits(row + 1, col) << 6;
+        }
+        MOVE_TABLE[n as usize]
     }
 }
 
@@ -1149,6 +1183,21 @@ mod tests {
             let m = PassMask::new(w, h, &cells).unwrap();
             grid.refresh(&m, (c0, r0), (c1, r1));
             assert_eq!(grid, SearchGrid::new(&m), "box {k}");
+        }
+    }
+
+    #[test]
+    fn prepared_moves_equal_the_direct_ones() {
+        for (k, (w, h)) in [(1, 1), (1, 7), (9, 1), (13, 11), (70, 5)].into_iter().enumerate() {
+            let cells = random_mask(w, h, 0.3, 11 + k as u64);
+            let m = PassMask::new(w, h, &cells).unwrap();
+            let grid = SearchGrid::new(&m);
+            for r in 0..h {
+                for c in 0..w {
+                    let direct = legal_moves(c, r, (w, h), |c, r| m.is_passable(c, r));
+                    assert_eq!(grid.moves(r * w + c, c, r), direct, "{w}x{h} cell ({c}, {r})");
+                }
+            }
         }
     }
 
