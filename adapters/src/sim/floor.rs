@@ -107,54 +107,46 @@ pub(crate) fn reachable_floor(grid: &OccupancyGrid, reachable: &BitSet, radius_m
         .collect()
 }
 
-/// The passable cell of the largest 4-connected passable region nearest to the grid centre.
+/// The passable cell of the largest 4-connected passable region nearest to the grid centre
+/// (the first such region in image order when several are as large). Holds two bitsets (an
+/// eighth of a byte per cell each) rather than a label per cell.
 pub(crate) fn default_start(grid: &OccupancyGrid, passable: &BitSet) -> Option<(usize, usize)> {
     let (w, h) = (grid.width(), grid.height());
-    let mut label = vec![u32::MAX; passable.len()];
-    let mut best: Option<(u32, usize)> = None;
+    let mut seen = BitSet::new(passable.len());
+    let mut best: Option<(usize, usize)> = None;
     let mut stack = Vec::new();
-    let mut next = 0u32;
     for seed in 0..passable.len() {
-        if !passable.get(seed) || label[seed] != u32::MAX {
+        if !passable.get(seed) || !seen.insert(seed) {
             continue;
         }
         let mut size = 0usize;
-        label[seed] = next;
         stack.push(seed);
         while let Some(i) = stack.pop() {
             size += 1;
             let (c, r) = (i % w, i / w);
-            let mut visit = |j: usize| {
-                if passable.get(j) && label[j] == u32::MAX {
-                    label[j] = next;
+            let neighbours = [
+                (c > 0).then(|| i - 1),
+                (c + 1 < w).then(|| i + 1),
+                (r > 0).then(|| i - w),
+                (r + 1 < h).then(|| i + w),
+            ];
+            for j in neighbours.into_iter().flatten() {
+                if passable.get(j) && seen.insert(j) {
                     stack.push(j);
                 }
-            };
-            if c > 0 {
-                visit(i - 1);
-            }
-            if c + 1 < w {
-                visit(i + 1);
-            }
-            if r > 0 {
-                visit(i - w);
-            }
-            if r + 1 < h {
-                visit(i + w);
             }
         }
         if best.is_none_or(|(_, s)| size > s) {
-            best = Some((next, size));
+            best = Some((seed, size));
         }
-        next += 1;
     }
-    let (region, _) = best?;
+    let (seed, _) = best?;
+    drop(seen);
+    let region = reachable_from(w, h, |i| passable.get(i), (seed % w, seed / w));
     let (cc, cr) = (w as f64 / 2.0, h as f64 / 2.0);
-    label
-        .iter()
-        .enumerate()
-        .filter(|&(_, &l)| l == region)
-        .map(|(i, _)| (i % w, i / w))
+    (0..passable.len())
+        .filter(|&i| region.get(i))
+        .map(|i| (i % w, i / w))
         .min_by(|a, b| {
             let da = (a.0 as f64 + 0.5 - cc).powi(2) + (a.1 as f64 + 0.5 - cr).powi(2);
             let db = (b.0 as f64 + 0.5 - cc).powi(2) + (b.1 as f64 + 0.5 - cr).powi(2);
@@ -222,6 +214,8 @@ pub(crate) struct Floor {
     pub(crate) start: Pose2D,
     /// Free cells the robot's footprint can cover (image order).
     pub(crate) floor: BitSet,
+    /// Where the robot's centre may be on the static map ([`passable_mask`]).
+    pub(crate) passable: BitSet,
 }
 
 impl Floor {
@@ -250,7 +244,11 @@ impl Floor {
             None => BitSet::new(passable.len()),
         };
         let floor = reachable_floor(map, &reachable, radius_m);
-        Some(Self { start, floor })
+        Some(Self {
+            start,
+            floor,
+            passable,
+        })
     }
 }
 

@@ -29,15 +29,21 @@ pub(crate) struct Layout {
 }
 
 impl Layout {
-    /// The layout at time zero.
-    pub(crate) fn new(static_map: OccupancyGrid, areas: Vec<BlockedArea>, radius_m: f64) -> Self {
+    /// The layout at time zero; `passable` is [`passable_mask`] of `static_map` (made once for
+    /// the floor already).
+    pub(crate) fn new(
+        static_map: OccupancyGrid,
+        passable: BitSet,
+        areas: Vec<BlockedArea>,
+        radius_m: f64,
+    ) -> Self {
         let mut events: Vec<f64> = areas
             .iter()
             .flat_map(|a| std::iter::once(a.at_s).chain(a.until_s))
             .collect();
         events.sort_by(f64::total_cmp);
         events.dedup();
-        let search = search_grid(&static_map, radius_m);
+        let search = prepared(static_map.width(), static_map.height(), &passable);
         let mut layout = Self {
             grid: None,
             static_map,
@@ -173,10 +179,13 @@ fn cells_in(grid: &OccupancyGrid, area: &BlockedArea) -> Vec<(usize, usize)> {
 
 /// Where the robot's centre may be on `grid` (see [`passable_mask`]), prepared for path search.
 fn search_grid(grid: &OccupancyGrid, radius_m: f64) -> SearchGrid {
-    let passable = passable_mask(grid, radius_m);
-    let w = grid.width();
-    SearchGrid::new(&PassFn::new(w, grid.height(), |c, r| {
-        passable.get(r * w + c)
+    prepared(grid.width(), grid.height(), &passable_mask(grid, radius_m))
+}
+
+/// A `width × height` passable mask prepared for path search.
+fn prepared(width: usize, height: usize, passable: &BitSet) -> SearchGrid {
+    SearchGrid::new(&PassFn::new(width, height, |c, r| {
+        passable.get(r * width + c)
     }))
 }
 
@@ -194,7 +203,8 @@ mod tests {
         for r in 0..10 {
             map.set(20, r, Cell::Occupied);
         }
-        let mut layout = Layout::new(map, Vec::new(), 0.05);
+        let passable = super::passable_mask(&map, 0.05);
+        let mut layout = Layout::new(map, passable, Vec::new(), 0.05);
         assert!(layout.connected((5, 5), (15, 5)));
         assert!(!layout.connected((5, 5), (30, 5)));
         // From the other room the region is flooded again.

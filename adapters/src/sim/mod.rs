@@ -343,7 +343,7 @@ impl Simulator {
             })
             .collect();
         let camera = Camera::new(robot.camera, &map, floor.floor, &dirt, &world.markers);
-        let layout = Layout::new(map, world.blocked.clone(), robot.radius_m);
+        let layout = Layout::new(map, floor.passable, world.blocked.clone(), robot.radius_m);
         let mut recorder = Recorder::default();
         recorder.record(0.0, start);
         let state = SimState {

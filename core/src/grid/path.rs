@@ -1188,14 +1188,21 @@ mod tests {
 
     #[test]
     fn prepared_moves_equal_the_direct_ones() {
-        for (k, (w, h)) in [(1, 1), (1, 7), (9, 1), (13, 11), (70, 5)].into_iter().enumerate() {
+        for (k, (w, h)) in [(1, 1), (1, 7), (9, 1), (13, 11), (70, 5)]
+            .into_iter()
+            .enumerate()
+        {
             let cells = random_mask(w, h, 0.3, 11 + k as u64);
             let m = PassMask::new(w, h, &cells).unwrap();
             let grid = SearchGrid::new(&m);
             for r in 0..h {
                 for c in 0..w {
                     let direct = legal_moves(c, r, (w, h), |c, r| m.is_passable(c, r));
-                    assert_eq!(grid.moves(r * w + c, c, r), direct, "{w}x{h} cell ({c}, {r})");
+                    assert_eq!(
+                        grid.moves(r * w + c, c, r),
+                        direct,
+                        "{w}x{h} cell ({c}, {r})"
+                    );
                 }
             }
         }
