@@ -2,8 +2,9 @@
 # Scale benchmark: the whole cleaning mission (missions/clean-building.yaml, release build,
 # --speed max) on office_g and on synthetic office buildings of 1×, 3× and 10× office_g's free
 # floor area (make_office_building --area-of), so the growth of wall time and memory with the
-# building is visible. Prints a Markdown table: cells, rooms, wall time, simulated time,
-# sim/wall, peak RSS, and what the mission achieved.
+# building is visible. Writes a Markdown table (cells, rooms, wall and CPU time, simulated
+# time, sim/wall, sim/CPU, peak RSS, growth against office_g, what the mission achieved) into
+# the `scale` section of docs/benchmarks.md and prints it.
 # Usage: scripts/bench-scale.sh [TIMES...]   (default: 1 3 10; needs /work/shared or
 #        ROOMTOUR_MAPS pointing at the ipa dev maps for office_g)
 set -euo pipefail
@@ -17,37 +18,68 @@ cargo build --release -q -p roomtour-missions
 cargo build --release -q -p roomtour-behaviors --example make_office_building
 work=$(mktemp -d /tmp/roomtour-scale.XXXXXX)
 trap 'rm -rf "$work"' EXIT
+: > "$work/table.md"
 
-row() { # NAME ARGS... : one table row
+# NAME ARGS... : one table row; the first row (office_g) is the base of the growth ratios.
+row() {
   local name=$1
   shift
   /usr/bin/time -f "%e %U %S %M" -o "$work/time" ./target/release/roomtour run \
     missions/clean-building.yaml --quiet --report "$work/report.json" "$@" >/dev/null || true
   read -r wall user sys rss_kb < "$work/time"
-  cpu=$(python3 -c "print(f'{$user + $sys:.2f}')")
-  python3 - "$work/report.json" "$name" "$wall" "$rss_kb" "$cells" "$cpu" <<'PY'
-import json, sys
+  python3 - "$work/report.json" "$name" "$wall" "$user" "$sys" "$rss_kb" "$cells" "$work/base" \
+    >> "$work/table.md" <<'PY'
+import json, os, sys
 r = json.load(open(sys.argv[1]))
-name, wall, rss, cells, cpu = sys.argv[2], float(sys.argv[3]), int(sys.argv[4]), sys.argv[5], float(sys.argv[6])
+name, wall, user, sys_s, rss_kb, cells, base = sys.argv[2:9]
+wall, cpu, rss = float(wall), float(user) + float(sys_s), int(rss_kb) / 1024
+if not os.path.exists(base):
+    open(base, "w").write(f"{wall} {cpu} {rss}")
+bw, bc, br = map(float, open(base).read().split())
 s = r["sim"]
 inspected = sum(x["status"] == "inspected" for x in r["rooms"])
-print(f"| {name} | {cells} | {inspected}/{len(r['rooms'])} | {wall:.2f} | {cpu:.2f} | {s['sim_time_s']:.0f} | "
-      f"{s['sim_time_s'] / wall:.0f} | {s['sim_time_s'] / max(cpu, 0.01):.0f} | {rss / 1024:.0f} | {s['dirt_cleaned']}/{s['dirt_total']} | "
-      f"{s['coverage']:.3f} | {r['outcome']} |")
+print(f"| {name} | {cells} | {inspected}/{len(r['rooms'])} | {wall:.2f} | {cpu:.2f} | "
+      f"{s['sim_time_s']:.0f} | {s['sim_time_s'] / wall:.0f} | {s['sim_time_s'] / max(cpu, 0.01):.0f} | "
+      f"{rss:.0f} | {wall / bw:.2f} / {cpu / bc:.2f} / {rss / br:.2f} | "
+      f"{s['dirt_cleaned']}/{s['dirt_total']} | {s['coverage']:.3f} | {r['outcome']} |")
 PY
 }
 
-echo "load average: $(cut -d' ' -f1-3 /proc/loadavg); $(nproc) cores"
-echo
-echo "| building | cells | rooms inspected | wall s | CPU s | sim s | sim/wall | sim/CPU | peak RSS MB | dirt cleaned | coverage | outcome |"
-echo "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
-cells=$(python3 -c "import struct,sys; d=open(sys.argv[1],'rb').read(24); w,h=struct.unpack('>II',d[16:24]); print(f'{w}x{h} = {w*h/1e6:.1f} M')" "$office_g")
+size_of() { # PNG : its size in cells
+  python3 -c "import struct,sys; d=open(sys.argv[1],'rb').read(24); w,h=struct.unpack('>II',d[16:24]); print(f'{w}x{h} = {w*h/1e6:.1f} M')" "$1"
+}
+
+load_start=$(cut -d' ' -f1 /proc/loadavg)
+cells=$(size_of "$office_g")
 row "office_g (--dirt 25 --seed 3)" --map "$office_g" --dirt 25 --seed 3
 for k in "${times[@]}"; do
   dir="$work/x$k"
   ./target/release/examples/make_office_building "$dir" --area-of "$office_g" --times "$k" > "$work/made"
-  png="$dir/office-building.png"
-  cells=$(python3 -c "import struct,sys; d=open(sys.argv[1],'rb').read(24); w,h=struct.unpack('>II',d[16:24]); print(f'{w}x{h} = {w*h/1e6:.1f} M')" "$png")
+  cells=$(size_of "$dir/office-building.png")
   row "${k}× office_g floor: $(cut -d: -f1 "$work/made")" \
     --map "$dir/office-building.yaml" --world "$dir/office-building-world.yaml"
 done
+load_end=$(cut -d' ' -f1 /proc/loadavg)
+
+body="## Building scale: the cleaning mission on 1×, 3× and 10× office_g's floor
+
+Made by \`scripts/bench-scale.sh\` (do not edit by hand): \`roomtour run missions/clean-building.yaml\`,
+release build, \`--speed max\`, on office_g (\`--dirt 25 --seed 3\`, default tool wagon) and on
+synthetic office buildings (\`make_office_building --area-of office_g.png --times K\`, with their
+own world files: a dirt spot in every office). Machine: $(nproc) cores, one run at a time, load
+average $load_start at the start and $load_end at the end. Other work on the same cores inflates
+wall time, so **sim/CPU** (simulated seconds per CPU second, user + sys) is the figure that
+compares between runs; on a quiet machine sim/wall approaches it. The growth column divides
+wall time, CPU time and peak RSS by office_g's.
+
+| building | cells | rooms inspected | wall s | CPU s | sim s | sim/wall | sim/CPU | peak RSS MB | wall / CPU / RSS vs office_g | dirt cleaned | coverage | outcome |
+| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |
+$(cat "$work/table.md")"
+python3 - "$body" <<'PY'
+import sys
+from pathlib import Path
+sys.path.insert(0, "scripts")
+from docsection import replace_section
+replace_section(Path("docs/benchmarks.md"), "scale", sys.argv[1])
+PY
+echo "$body"

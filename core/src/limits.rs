@@ -130,9 +130,10 @@ pub const CLEARANCE_M: Range = Range::new(0.0, 10.0, "m");
 
 /// Most cells of a map a mission runs on (`roomtour run`, the simulator): checked from the
 /// image header before anything is allocated. The largest real building map used in
-/// testing has 4.74 million cells (2050 × 2314 at 0.05 m); the memory a mission takes per
-/// cell is measured in the README's "Limits and guarantees".
-pub const MAX_MISSION_CELLS: u64 = 6_000_000;
+/// testing has 4.74 million cells (2050 × 2314 at 0.05 m); the scale benchmark's building of
+/// ten times its floor area has 12.6 million; the memory a mission takes per cell is
+/// measured in the README's "Limits and guarantees".
+pub const MAX_MISSION_CELLS: u64 = 14_000_000;
 
 /// Most map cells the simulated camera's range may span (range_m / resolution): bounds the
 /// rays it precomputes (about 2π·1.25·N rays of N cells, 8 bytes each: 10 MB at 400).

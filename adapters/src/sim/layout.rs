@@ -191,6 +191,8 @@ fn prepared(width: usize, height: usize, passable: &BitSet) -> SearchGrid {
 
 #[cfg(test)]
 mod tests {
+    #![allow(clippy::unwrap_used)]
+
     use roomtour_core::grid::{Cell, OccupancyGrid};
     use roomtour_core::robot::Pose2D;
 
