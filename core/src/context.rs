@@ -11,6 +11,7 @@ use futures::FutureExt as _;
 use tokio::sync::Notify;
 use tokio_util::sync::CancellationToken;
 
+use crate::active::{ActiveStates, Node};
 use crate::error::StateError;
 use crate::event::{EventBus, EventKind};
 use crate::outcome::Outcome;
@@ -23,6 +24,8 @@ pub(crate) struct Run {
     pub(crate) events: EventBus,
     pub(crate) pause: Arc<PauseGate>,
     pub(crate) cancels: Arc<CancelCount>,
+    /// The awaiting activations, for soft cancels.
+    pub(crate) active: Arc<ActiveStates>,
     pub(crate) preempt_deadline: Duration,
     /// Activations so far (approximately: all of a run's activations share one task).
     pub(crate) steps: AtomicU32,
@@ -95,8 +98,13 @@ pub(crate) struct CancelCount(AtomicU64);
 
 impl CancelCount {
     pub(crate) fn cancel(&self, token: &CancellationToken) {
-        self.0.fetch_add(1, Ordering::AcqRel);
+        self.bump();
         token.cancel();
+    }
+
+    /// Makes the hot path look closer (a cancel of some kind was asked for).
+    pub(crate) fn bump(&self) {
+        self.0.fetch_add(1, Ordering::AcqRel);
     }
 }
 
@@ -129,6 +137,14 @@ impl Run {
 
     pub(crate) fn cancel(&self, token: &CancellationToken) {
         self.cancels.cancel(token);
+    }
+
+    /// Whether a state about to start under `token` ends `preempted` at once: its token was
+    /// cancelled (a preempt) or a soft cancel is pending (it came between two states).
+    #[inline]
+    pub(crate) fn stops_at_boundary(&self, token: &CancellationToken) -> bool {
+        self.cancels.0.load(Ordering::Acquire) != 0
+            && (token.is_cancelled() || self.active.take_pending())
     }
 }
 
@@ -272,6 +288,8 @@ pub struct Context<'a> {
     pub(crate) declared: &'a Declared,
     /// Why this activation ends as it does ([`Context::explain`]).
     pub(crate) reason: Option<String>,
+    /// Its entry among the awaiting activations (none while it runs without awaiting).
+    pub(crate) node: Option<&'a Node>,
 }
 
 impl<'a> Context<'a> {
@@ -451,6 +469,9 @@ impl<'a> Context<'a> {
         child: &'s mut Child,
         token: &'s CancellationToken,
     ) -> Activation<'s> {
+        if let Some(node) = self.node {
+            node.mark_container();
+        }
         Activation::of_child(
             self.run,
             &self.path,
@@ -469,6 +490,9 @@ impl<'a> Context<'a> {
         userdata: &'s mut Userdata,
         token: &'s CancellationToken,
     ) -> impl Future<Output = Result<Outcome, StateError>> + Send + 's {
+        if let Some(node) = self.node {
+            node.mark_container();
+        }
         crate::state::activate_state(
             Activation::of_child(self.run, &self.path, &self.scope, userdata, token, child),
             Later::NotStarted,

@@ -83,6 +83,10 @@ pub enum EventKind {
     Paused,
     /// The run was resumed.
     Resumed,
+    /// A soft cancel was asked for (path: the root): the active leaf states get a preempt
+    /// request of their own (`preempt_requested` on their paths) and their machines follow
+    /// their `preempted` transitions.
+    CancelRequested,
     /// An action state's goal changed status (accepted, executing, canceling, succeeded,
     /// aborted, canceled).
     GoalStatus {

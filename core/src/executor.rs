@@ -11,6 +11,7 @@ use std::time::Duration;
 use tokio::task::JoinHandle;
 use tokio_util::sync::CancellationToken;
 
+use crate::active::ActiveStates;
 use crate::context::{CancelCount, Declared, Failure, PauseGate, Run, Scope};
 use crate::error::{BuildError, ExecError, KeyTypeConflict, StateError};
 use crate::event::{EventBus, EventKind, EventReceiver, WeakEventBus};
@@ -136,11 +137,13 @@ impl<S: State + 'static> Executor<S> {
     fn prepare(self) -> (Prepared<S>, Controller) {
         let pause = Arc::new(PauseGate::default());
         let cancels = Arc::new(CancelCount::default());
+        let active = Arc::new(ActiveStates::default());
         let token = CancellationToken::new();
         let controller = Controller {
             name: self.name.clone(),
             pause: pause.clone(),
             cancels: cancels.clone(),
+            active: active.clone(),
             token: token.clone(),
             events: self.events.weak(),
         };
@@ -151,6 +154,7 @@ impl<S: State + 'static> Executor<S> {
             events: self.events,
             pause,
             cancels,
+            active,
             preempt_deadline: self.preempt_deadline,
             steps: AtomicU32::new(0),
             failure: std::sync::Mutex::new(None),
@@ -255,21 +259,38 @@ pub struct Finished<S> {
     pub root: S,
 }
 
-/// Controls a run from anywhere (cheap to clone): preempt, pause, resume, events.
+/// Controls a run from anywhere (cheap to clone): cancel the active state, preempt, pause,
+/// resume, events.
 #[derive(Clone)]
 pub struct Controller {
     name: Arc<str>,
     pause: Arc<PauseGate>,
     cancels: Arc<CancelCount>,
+    active: Arc<ActiveStates>,
     token: CancellationToken,
     events: WeakEventBus,
 }
 
 impl Controller {
-    /// Asks the run to stop: the active states get the request, and whatever has not
-    /// returned by the preempt deadline is dropped. The run ends with `preempted`.
+    /// The hard stop: asks the whole run to stop. The active states get the request, whatever
+    /// has not returned by the preempt deadline is dropped, and every container ends
+    /// `preempted` at once, so the run ends with `preempted`.
     pub fn preempt(&self) {
         self.cancels.cancel(&self.token);
+    }
+
+    /// The soft cancel: cancels only the active leaf state (in a [`Concurrence`]
+    /// (crate::Concurrence), the active leaf of every branch). It gets the request and the
+    /// preempt deadline like a preempt, ends `preempted`, and its machine then follows that
+    /// state's `preempted` transition, so a mission can route a cancel to a clean-up state
+    /// (a nested machine without one ends `preempted`, and its parent follows the nested
+    /// machine's). Between two states, the next state to start is cancelled. Returns how
+    /// many running states got the request (0: it waits for the next state).
+    pub fn cancel_state(&self) -> usize {
+        let n = self.active.cancel_leaves(&self.cancels);
+        self.events
+            .emit_now(self.name.to_string(), EventKind::CancelRequested);
+        n
     }
 
     /// Whether a preempt was requested.
@@ -324,6 +345,11 @@ impl<S> ExecutionHandle<S> {
     /// See [`Controller::preempt`].
     pub fn preempt(&self) {
         self.controller.preempt();
+    }
+
+    /// See [`Controller::cancel_state`].
+    pub fn cancel_state(&self) -> usize {
+        self.controller.cancel_state()
     }
 
     /// See [`Controller::pause`].

@@ -83,6 +83,7 @@ macro_rules! run_child {
 
 pub mod action;
 mod action_state;
+mod active;
 mod containers;
 mod context;
 mod error;

@@ -450,7 +450,7 @@ pub(crate) fn activate_now(act: &mut Activation<'_>) -> Now {
     {
         return Now::Later(Later::NotStarted);
     }
-    if run.is_cancelled(act.token) {
+    if run.stops_at_boundary(act.token) {
         return Now::Done(Ok(Outcome::PREEMPTED), None);
     }
     let path = PathRef {
@@ -474,6 +474,7 @@ pub(crate) fn activate_now(act: &mut Activation<'_>) -> Now {
             },
             declared: act.slot.declared,
             reason: None,
+            node: None,
         };
         let out = act.state.execute_now(&mut ctx);
         (out, ctx.reason)
@@ -540,7 +541,7 @@ pub(crate) async fn activate_state(
                 _ = token.cancelled() => {}
             }
         }
-        if run.is_cancelled(token) {
+        if run.stops_at_boundary(token) {
             return (Ok(Outcome::PREEMPTED), None);
         }
     }
@@ -572,36 +573,58 @@ pub(crate) async fn activate_state(
     } else {
         tracing::Span::none()
     };
-    let result = {
-        let mut ctx = Context {
-            userdata,
-            run,
-            token,
-            path,
-            scope,
-            declared,
-            reason: None,
-        };
-        let now = match from {
-            Later::Entered => None,
-            Later::NotStarted if span.is_disabled() => state.execute_now(&mut ctx),
-            Later::NotStarted => {
+    let now = match from {
+        Later::Entered => None,
+        Later::NotStarted => {
+            let mut ctx = Context {
+                userdata: &mut *userdata,
+                run,
+                token,
+                path,
+                scope,
+                declared,
+                reason: None,
+                node: None,
+            };
+            let now = if span.is_disabled() {
+                state.execute_now(&mut ctx)
+            } else {
                 let _entered = span.enter();
                 state.execute_now(&mut ctx)
-            }
-        };
-        if let Some(awaits) = awaits {
-            *awaits = now.is_none();
+            };
+            now.map(|out| (out, ctx.reason))
         }
-        let out = match now {
-            Some(out) => {
-                noticed_preempt(run, token, &path);
-                Some(out)
-            }
-            None if span.is_disabled() => guarded(state.execute(&mut ctx), token, run, &path).await,
-            None => guarded(state.execute(&mut ctx).instrument(span), token, run, &path).await,
-        };
-        (out, ctx.reason)
+    };
+    if let Some(awaits) = awaits {
+        *awaits = now.is_none();
+    }
+    let result = match now {
+        Some((out, reason)) => {
+            noticed_preempt(run, token, &path);
+            (Some(out), reason)
+        }
+        None => {
+            // An activation that awaits gets a token of its own, so that a soft cancel can
+            // reach it without its container (see `crate::active`).
+            let registered = run.active.register(token);
+            let own = &registered.node.token;
+            let mut ctx = Context {
+                userdata,
+                run,
+                token: own,
+                path,
+                scope,
+                declared,
+                reason: None,
+                node: Some(&registered.node),
+            };
+            let out = if span.is_disabled() {
+                guarded(state.execute(&mut ctx), own, run, &path).await
+            } else {
+                guarded(state.execute(&mut ctx).instrument(span), own, run, &path).await
+            };
+            (out, ctx.reason)
+        }
     };
     exit.armed = false;
     let (result, reason) = result;

@@ -74,7 +74,9 @@ impl Rule {
 /// Runs its children concurrently. After each child ends, the outcome map is checked in the
 /// order it was given; the first rule that holds decides the outcome, and the children still
 /// running are preempted (each gets the preempt deadline). When all children ended without a
-/// rule holding, the default outcome applies.
+/// rule holding, the default outcome applies, unless a child ended `preempted` (as after a
+/// soft cancel, [`Controller::cancel_state`](crate::Controller::cancel_state)): then it ends
+/// `preempted`.
 ///
 /// Userdata: each child works on its own copy, and what it wrote is copied back when the
 /// concurrence ends. So no two children may write the same key, and no child may read a key a
@@ -344,8 +346,14 @@ impl State for Concurrence {
         if ctx.preempt_requested() {
             return Ok(Outcome::PREEMPTED);
         }
+        // No rule holds and a branch was cancelled (a soft cancel reaches every branch): the
+        // concurrence ends `preempted`, so its machine follows its `preempted` transition.
+        let cancelled = results.iter().flatten().any(Outcome::is_preempted);
         Ok(decided
             .or_else(|| decide(&self.rules, &results))
-            .unwrap_or_else(|| self.default.clone()))
+            .unwrap_or_else(|| match cancelled {
+                true => Outcome::PREEMPTED,
+                false => self.default.clone(),
+            }))
     }
 }

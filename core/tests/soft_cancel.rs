@@ -1,0 +1,233 @@
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+//! Soft cancel (`cancel_state`: the active leaf ends `preempted` and its machine follows the
+//! leaf's `preempted` transition) against the hard stop (`preempt`: everything ends).
+
+use std::sync::Arc;
+use std::time::Duration;
+
+use roomtour_core::{
+    Concurrence, Context, Event, EventKind, EventReceiver, Executor, FnState, Outcome, Rule, State,
+    StateError, StateMachine, async_trait,
+};
+
+/// Works until preempted (obedient) or for `for_s` seconds regardless (stubborn), then `done`.
+struct Work {
+    stubborn_s: Option<u64>,
+}
+
+#[async_trait]
+impl State for Work {
+    fn outcomes(&self) -> Vec<Outcome> {
+        vec!["done".into()]
+    }
+    async fn execute(&mut self, ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
+        match self.stubborn_s {
+            Some(s) => {
+                tokio::time::sleep(Duration::from_secs(s)).await;
+                Ok("done".into())
+            }
+            None => {
+                ctx.preempted().await;
+                Ok(Outcome::PREEMPTED)
+            }
+        }
+    }
+}
+
+fn work() -> Work {
+    Work { stubborn_s: None }
+}
+
+fn instant() -> impl State {
+    FnState::new(["done"], |_| Ok(Outcome::from("done")))
+}
+
+/// Waits until a state whose path ends with `suffix` has entered.
+async fn entered(rx: &mut EventReceiver, suffix: &str, seen: &mut Vec<Arc<Event>>) {
+    while let Some(e) = rx.recv().await {
+        seen.push(e.clone());
+        if matches!(e.kind, EventKind::Enter) && e.path.ends_with(suffix) {
+            return;
+        }
+    }
+    panic!("{suffix} never entered");
+}
+
+async fn rest(mut rx: EventReceiver, mut seen: Vec<Arc<Event>>) -> Vec<String> {
+    while let Some(e) = rx.recv().await {
+        seen.push(e);
+    }
+    seen.iter()
+        .filter(|e| matches!(e.kind, EventKind::Enter))
+        .map(|e| e.path.clone())
+        .collect()
+}
+
+/// OUTER: INNER (LEAF, preempted → INNER_CLEANUP), then NEXT; INNER's own `preempted`
+/// leads to OUTER_CLEANUP.
+fn nested(leaf: Work, inner_route: bool) -> StateMachine {
+    let mut inner = StateMachine::builder("INNER")
+        .outcomes(["done"])
+        .add("LEAF", leaf, [("done", "done")])
+        .add("INNER_CLEANUP", instant(), [("done", "done")]);
+    if inner_route {
+        inner = inner.transition("LEAF", "preempted", "INNER_CLEANUP");
+    } else {
+        // Keep INNER_CLEANUP reachable without routing the cancel to it.
+        inner = inner
+            .initial("LEAF")
+            .transition("LEAF", "done", "INNER_CLEANUP");
+    }
+    StateMachine::builder("OUTER")
+        .outcomes(["done", "cancelled"])
+        .add(
+            "INNER",
+            inner.build().unwrap(),
+            [("done", "NEXT"), ("preempted", "OUTER_CLEANUP")],
+        )
+        .add("NEXT", instant(), [("done", "done")])
+        .add("OUTER_CLEANUP", instant(), [("done", "cancelled")])
+        .build()
+        .unwrap()
+}
+
+#[tokio::test(start_paused = true)]
+async fn a_soft_cancel_follows_the_innermost_states_preempted_transition() {
+    let exec = Executor::new(nested(work(), true));
+    let mut rx = exec.events();
+    let handle = exec.spawn().unwrap();
+    let mut seen = Vec::new();
+    entered(&mut rx, "INNER/LEAF", &mut seen).await;
+    assert_eq!(handle.cancel_state(), 1);
+    let finished = handle.await.unwrap();
+    assert_eq!(finished.outcome.unwrap(), "done");
+    let enters = rest(rx, seen).await;
+    assert!(enters.contains(&"OUTER/INNER/INNER_CLEANUP".to_string()));
+    assert!(enters.contains(&"OUTER/NEXT".to_string()));
+    assert!(!enters.contains(&"OUTER/OUTER_CLEANUP".to_string()));
+}
+
+#[tokio::test(start_paused = true)]
+async fn without_a_transition_the_nested_machine_ends_preempted_and_its_parent_routes_it() {
+    let exec = Executor::new(nested(work(), false));
+    let mut rx = exec.events();
+    let handle = exec.spawn().unwrap();
+    let mut seen = Vec::new();
+    entered(&mut rx, "INNER/LEAF", &mut seen).await;
+    assert_eq!(handle.cancel_state(), 1);
+    let finished = handle.await.unwrap();
+    assert_eq!(finished.outcome.unwrap(), "cancelled");
+    let enters = rest(rx, seen).await;
+    assert!(enters.contains(&"OUTER/OUTER_CLEANUP".to_string()));
+    assert!(!enters.contains(&"OUTER/INNER/INNER_CLEANUP".to_string()));
+}
+
+#[tokio::test(start_paused = true)]
+async fn a_hard_stop_ends_everything_without_clean_up() {
+    let exec = Executor::new(nested(work(), true));
+    let mut rx = exec.events();
+    let handle = exec.spawn().unwrap();
+    let mut seen = Vec::new();
+    entered(&mut rx, "INNER/LEAF", &mut seen).await;
+    handle.preempt();
+    let finished = handle.await.unwrap();
+    assert_eq!(finished.outcome.unwrap(), Outcome::PREEMPTED);
+    let enters = rest(rx, seen).await;
+    assert!(
+        !enters
+            .iter()
+            .any(|p| p.ends_with("CLEANUP") || p.ends_with("NEXT"))
+    );
+}
+
+#[tokio::test(start_paused = true)]
+async fn a_stubborn_leaf_is_dropped_at_the_deadline_and_the_cancel_is_still_routed() {
+    let exec = Executor::new(nested(
+        Work {
+            stubborn_s: Some(3600),
+        },
+        true,
+    ))
+    .with_preempt_deadline(Duration::from_secs(2));
+    let mut rx = exec.events();
+    let handle = exec.spawn().unwrap();
+    let mut seen = Vec::new();
+    entered(&mut rx, "INNER/LEAF", &mut seen).await;
+    let asked = tokio::time::Instant::now();
+    handle.cancel_state();
+    let finished = handle.await.unwrap();
+    // Simulated time: exactly the deadline, not the leaf's hour.
+    assert_eq!(asked.elapsed(), Duration::from_secs(2));
+    assert_eq!(finished.outcome.unwrap(), "done");
+    let mut dropped = false;
+    while let Some(e) = rx.recv().await {
+        dropped |= matches!(e.kind, EventKind::PreemptDone { dropped: true })
+            && e.path == "OUTER/INNER/LEAF";
+        seen.push(e);
+    }
+    assert!(dropped, "the leaf was dropped at the deadline");
+    assert!(seen.iter().any(|e| e.path == "OUTER/INNER/INNER_CLEANUP"));
+}
+
+#[tokio::test(start_paused = true)]
+async fn a_soft_cancel_reaches_every_branch_of_a_concurrence() {
+    let both = Concurrence::builder("BOTH")
+        .outcomes(["done"])
+        .default_outcome("done")
+        .add("LEFT", work())
+        .add("RIGHT", work())
+        .outcome_map("done", Rule::all([("LEFT", "done"), ("RIGHT", "done")]))
+        .build()
+        .unwrap();
+    let machine = StateMachine::builder("M")
+        .outcomes(["done", "cancelled"])
+        .add("BOTH", both, [("done", "done"), ("preempted", "CLEANUP")])
+        .add("CLEANUP", instant(), [("done", "cancelled")])
+        .build()
+        .unwrap();
+    let exec = Executor::new(machine);
+    let mut rx = exec.events();
+    let handle = exec.spawn().unwrap();
+    let mut seen = Vec::new();
+    entered(&mut rx, "BOTH/RIGHT", &mut seen).await;
+    // Both branches are awaiting once the right one entered (the left one started first).
+    tokio::task::yield_now().await;
+    assert_eq!(handle.cancel_state(), 2);
+    let finished = handle.await.unwrap();
+    assert_eq!(finished.outcome.unwrap(), "cancelled");
+}
+
+#[tokio::test(start_paused = true)]
+async fn a_cancel_between_states_cancels_the_next_state_to_start() {
+    let machine = StateMachine::builder("M")
+        .outcomes(["done", "cancelled"])
+        .add(
+            "FIRST",
+            Work {
+                stubborn_s: Some(10),
+            },
+            [("done", "SECOND")],
+        )
+        .add(
+            "SECOND",
+            work(),
+            [("done", "done"), ("preempted", "CLEANUP")],
+        )
+        .add("CLEANUP", instant(), [("done", "cancelled")])
+        .build()
+        .unwrap();
+    let exec = Executor::new(machine);
+    let mut rx = exec.events();
+    let handle = exec.spawn().unwrap();
+    let mut seen = Vec::new();
+    entered(&mut rx, "M/FIRST", &mut seen).await;
+    // Paused, the machine stops at the boundary after FIRST, where no leaf runs.
+    handle.pause();
+    tokio::time::sleep(Duration::from_secs(20)).await;
+    assert_eq!(handle.cancel_state(), 0);
+    handle.resume();
+    let finished = handle.await.unwrap();
+    assert_eq!(finished.outcome.unwrap(), "cancelled");
+    let enters = rest(rx, seen).await;
+    assert!(!enters.contains(&"M/SECOND".to_string()), "{enters:?}");
+}
