@@ -11,6 +11,7 @@ mod reliability;
 mod ros2_options;
 mod scenario;
 mod soak;
+mod soft_cancel;
 mod viewer_abuse;
 
 use std::path::PathBuf;

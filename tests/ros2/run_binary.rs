@@ -414,7 +414,7 @@ fn ctrl_c_cancels_the_running_nav2_goal_and_ends_the_mission() {
     };
     let err = std::fs::read_to_string(dir.join("roomtour.err")).unwrap();
     assert_eq!(status.code(), Some(1), "{err}");
-    assert!(err.contains("Ctrl-C: stopping the mission"), "{err}");
+    assert!(err.contains("Ctrl-C: cancelling the active state"), "{err}");
     let log = robot.text();
     assert!(log.contains("CANCELED"), "the goal was not canceled: {log}");
     assert!(!log.contains("GOAL 3 "), "a goal after Ctrl-C: {log}");

@@ -2,6 +2,7 @@
 
 pub mod check;
 pub mod graph;
+pub mod interrupt;
 pub mod plan;
 pub mod run;
 pub mod run_ros2;

@@ -671,9 +671,7 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
     let (handle, mut receivers) = session
         .spawn_with_events(1 + usize::from(viewer_options.is_some()) + usize::from(ros2_status))?;
     let events = receivers.remove(0);
-    if ros2_status {
-        super::run_ros2::stop_on_ctrl_c(handle.controller());
-    }
+    super::interrupt::on_ctrl_c(handle.controller());
     let status = match &session.backend {
         Backend::Ros2(b) => receivers
             .pop()

@@ -304,24 +304,6 @@ pub fn check_supported(path: &Path, mission: &BuiltMission) -> Result<(), CliErr
     )))
 }
 
-/// On a real robot Ctrl-C must stop the robot, not only roomtour: the first Ctrl-C preempts
-/// the mission (the running Nav2 goal is canceled, the report and trace are still written), a
-/// second one exits at once (status 130).
-pub fn stop_on_ctrl_c(controller: roomtour_core::Controller) -> tokio::task::JoinHandle<()> {
-    tokio::spawn(async move {
-        if tokio::signal::ctrl_c().await.is_err() {
-            return;
-        }
-        eprintln!(
-            "roomtour: Ctrl-C: stopping the mission and canceling the Nav2 goal (Ctrl-C again to quit at once)"
-        );
-        controller.preempt();
-        if tokio::signal::ctrl_c().await.is_ok() {
-            std::process::exit(130);
-        }
-    })
-}
-
 /// The robot's clock for the viewer and the status.
 pub fn clock() -> Arc<dyn Clock> {
     Arc::new(WallClock::new())

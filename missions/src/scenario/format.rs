@@ -325,14 +325,17 @@ pub struct Injection {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Act {
-    /// Preempt the mission (as Ctrl-C or the viewer's button does).
+    /// Stop the whole mission (as a second Ctrl-C or the viewer's "Stop (preempt)" does).
     Preempt,
+    /// Cancel the active state (as a first Ctrl-C or the viewer's "Cancel state" does): the
+    /// mission follows its `preempted` transition.
+    CancelState,
     /// Cancel the robot actions in flight, as the robot's own stack would: the mission sees
     /// them fail and goes on.
     SoftCancel,
 }
 
-/// A preempt or soft cancel.
+/// A preempt, a cancel of the active state or a soft cancel of the robot's actions.
 #[derive(Debug, Clone, PartialEq, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Intervention {

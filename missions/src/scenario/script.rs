@@ -234,6 +234,9 @@ impl Scripted {
         let mock = self.mock.clone();
         let act = move |act: Act| match act {
             Act::Preempt => controller.preempt(),
+            Act::CancelState => {
+                controller.cancel_state();
+            }
             Act::SoftCancel => {
                 mock.navigator.cancel_running();
                 mock.tools.cancel_running();

@@ -1,6 +1,6 @@
-//! Pause, resume and preempt from the page, guarded by a token.
+//! Pause, resume, cancel the active state and preempt from the page, guarded by a token.
 //!
-//! Everything else the viewer serves is read-only; these three need the token (as
+//! Everything else the viewer serves is read-only; these four need the token (as
 //! `Authorization: Bearer TOKEN` or `X-Roomtour-Token: TOKEN`). The token is random unless the
 //! user gives one, and it is compared in constant time.
 
@@ -15,6 +15,9 @@ pub trait MissionControl: Send + Sync {
     fn pause(&self);
     /// Resumes a paused mission.
     fn resume(&self);
+    /// Cancels the active state: the mission follows its `preempted` transition (the soft
+    /// cancel, [`roomtour_core::Controller::cancel_state`]).
+    fn cancel_state(&self);
     /// Preempts the mission (its active states cancel their work and it ends `preempted`).
     fn preempt(&self);
 }
@@ -25,6 +28,9 @@ impl MissionControl for roomtour_core::Controller {
     }
     fn resume(&self) {
         roomtour_core::Controller::resume(self);
+    }
+    fn cancel_state(&self) {
+        roomtour_core::Controller::cancel_state(self);
     }
     fn preempt(&self) {
         roomtour_core::Controller::preempt(self);
@@ -38,16 +44,22 @@ pub enum Command {
     Pause,
     /// Resume.
     Resume,
-    /// Preempt.
+    /// Cancel the active state (soft).
+    Cancel,
+    /// Preempt (hard).
     Preempt,
 }
 
 impl Command {
-    /// The command named in the URL (`pause`, `resume`, `preempt`).
+    /// The command names, as in the URL.
+    pub const NAMES: &'static str = "pause, resume, cancel, preempt";
+
+    /// The command named in the URL (one of [`Command::NAMES`]).
     pub fn parse(name: &str) -> Option<Self> {
         match name {
             "pause" => Some(Command::Pause),
             "resume" => Some(Command::Resume),
+            "cancel" => Some(Command::Cancel),
             "preempt" => Some(Command::Preempt),
             _ => None,
         }
@@ -58,6 +70,7 @@ impl Command {
         match self {
             Command::Pause => control.pause(),
             Command::Resume => control.resume(),
+            Command::Cancel => control.cancel_state(),
             Command::Preempt => control.preempt(),
         }
     }

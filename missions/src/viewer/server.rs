@@ -8,7 +8,7 @@
 //! | `GET /api/status` | the current status (live) or the status at the end (replay) |
 //! | `GET /api/events` | live: Server-Sent Events, one `frame` event per change, ≤ 10 a second; at most [`MAX_EVENT_STREAMS`] at once (then `503`) |
 //! | `GET /api/replay?i=N` or `?t=SECONDS` | replay: the status after event N / at time t |
-//! | `POST /api/control/{pause,resume,preempt}` | needs the token: 401 without, 403 wrong |
+//! | `POST /api/control/{pause,resume,cancel,preempt}` | needs the token: 401 without, 403 wrong |
 
 use std::convert::Infallible;
 use std::sync::Arc;
@@ -337,11 +337,8 @@ async fn control(
         Access::Wrong => return (StatusCode::FORBIDDEN, "wrong token\n").into_response(),
     }
     let Some(command) = Command::parse(&command) else {
-        return (
-            StatusCode::NOT_FOUND,
-            "unknown command (pause, resume, preempt)\n",
-        )
-            .into_response();
+        let message = format!("unknown command ({})\n", Command::NAMES);
+        return (StatusCode::NOT_FOUND, message).into_response();
     };
     let Some(control) = &app.control else {
         return (

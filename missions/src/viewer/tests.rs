@@ -24,6 +24,9 @@ impl MissionControl for Recorder {
     fn resume(&self) {
         self.0.lock().unwrap().push("resume");
     }
+    fn cancel_state(&self) {
+        self.0.lock().unwrap().push("cancel");
+    }
     fn preempt(&self) {
         self.0.lock().unwrap().push("preempt");
     }
@@ -114,7 +117,7 @@ async fn controls_need_the_token() {
         recorder.0.lock().unwrap().is_empty(),
         "refused requests reach nothing"
     );
-    for cmd in ["pause", "resume", "preempt"] {
+    for cmd in ["pause", "resume", "cancel", "preempt"] {
         let (status, _) = call(
             &router,
             post(&format!("/api/control/{cmd}"), Some("s3cret")),
@@ -124,7 +127,7 @@ async fn controls_need_the_token() {
     }
     assert_eq!(
         *recorder.0.lock().unwrap(),
-        vec!["pause", "resume", "preempt"]
+        vec!["pause", "resume", "cancel", "preempt"]
     );
     assert_eq!(
         call(&router, post("/api/control/reboot", Some("s3cret")))

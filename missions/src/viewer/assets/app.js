@@ -236,7 +236,7 @@ function setupControls() {
   }
   tokenInput.value = sessionStorage.getItem("roomtour-token") || "";
   tokenInput.onchange = () => sessionStorage.setItem("roomtour-token", tokenInput.value);
-  for (const cmd of ["pause", "resume", "preempt"]) {
+  for (const cmd of ["pause", "resume", "cancel", "preempt"]) {
     $(cmd).onclick = async () => {
       const headers = {};
       if (tokenInput.value) headers.Authorization = `Bearer ${tokenInput.value}`;
