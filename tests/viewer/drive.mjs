@@ -1,7 +1,8 @@
 // Drives headless Chromium through the live viewer of a running mission (see run.sh).
 // Env: VIEWER_URL, VIEWER_TOKEN, SHOT (PNG path), RESULT (JSON path), CHROMIUM.
 // Checks: the active state changes over time; the map shows the rooms; preempt without the
-// token is refused (the mission goes on) and with it the mission stops.
+// token is refused (the mission goes on); with it, Cancel state routes the mission to its
+// clean-up (AFTER_CANCEL) and Stop (preempt) stops it.
 import { chromium } from "playwright-core";
 import { mkdtempSync, rmSync, writeFileSync } from "node:fs";
 import { tmpdir } from "node:os";
@@ -111,8 +112,16 @@ try {
   const after = await page.evaluate(async () => (await (await fetch("/api/status")).json()));
   check("mission still running after refused preempts", after.phase === "running" && after.seq > before, `phase ${after.phase}, events ${before} → ${after.seq}`);
 
-  // Preempt with the token: the mission stops.
+  // Cancel state with the token: the cancelled state's machine follows its `preempted`
+  // transition, which this mission leads to AFTER_CANCEL (the room loop again).
   await page.fill("#token", token);
+  await page.click("#cancel");
+  await page.waitForFunction(() => document.getElementById("control-msg").textContent === "cancel sent", null, { timeout: 5000 });
+  await page.waitForFunction(() => document.getElementById("active-state").textContent.includes("AFTER_CANCEL"), null, { timeout: 20000 });
+  const routed = await page.evaluate(async () => (await (await fetch("/api/status")).json()));
+  check("cancel state routes the mission through its preempted transition", routed.phase === "running" && (routed.active_leaf || "").includes("AFTER_CANCEL"), `phase ${routed.phase}, active ${routed.active_leaf}`);
+
+  // Stop (preempt) with the token: the mission stops.
   await page.click("#preempt");
   await page.waitForFunction(() => document.getElementById("control-msg").textContent === "preempt sent", null, { timeout: 5000 });
   await page.waitForFunction(() => {

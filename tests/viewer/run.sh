@@ -4,8 +4,10 @@
 #
 # 1. Live (drive.mjs): starts the cleaning mission in the simulator with the viewer, checks that
 #    the active state changes, that the map shows as many rooms as the mission's segmentation
-#    found (the report's rooms), that preempt without the token is refused and with it stops the
-#    mission, and saves a screenshot to docs/viewer.png.
+#    found (the report's rooms), that preempt without the token is refused, that "Cancel state"
+#    with it routes the mission through the cancelled state's `preempted` transition (the
+#    mission, tests/data/missions/viewer-cancel.yaml, then inspects the rooms again) and that
+#    "Stop (preempt)" stops it, and saves a screenshot to docs/viewer.png.
 # 2. Replay (replay.mjs): records a whole mission with --trace, serves it with `roomtour view
 #    TRACE` alone (no --mission, no --map), moves the time slider (set, clicked, keys, Play) and
 #    checks that the active state, the progress and the rooms and dirt on the map are what the
@@ -51,7 +53,7 @@ trap cleanup EXIT
 "$BIN" run missions/clean-building.yaml --quiet --trace "$WORK/full.jsonl" >"$WORK/full.out"
 grep -q "mission outcome: succeeded" "$WORK/full.out" || { cat "$WORK/full.out"; echo "viewer test: FAIL: the recorded mission did not succeed"; exit 1; }
 
-"$BIN" run missions/clean-building.yaml --speed "$SPEED" \
+"$BIN" run tests/data/missions/viewer-cancel.yaml --speed "$SPEED" \
   --viewer "127.0.0.1:$PORT" --viewer-token "$TOKEN" \
   --report "$WORK/report.json" --trace "$WORK/trace.jsonl" >"$WORK/run.out" 2>"$WORK/run.err" &
 RUN_PID=$!
@@ -96,7 +98,7 @@ EOF
 # builds are) it needs --mission and --map, and draws the same graph and walls with them.
 tail -n +2 "$WORK/trace.jsonl" >"$WORK/old.jsonl"
 for trace in trace old; do
-  if [ $trace = old ]; then extra="--mission missions/clean-building.yaml --map missions/maps/default-building.yaml"; else extra=; fi
+  if [ $trace = old ]; then extra="--mission tests/data/missions/viewer-cancel.yaml --map missions/maps/default-building.yaml"; else extra=; fi
   # shellcheck disable=SC2086
   "$BIN" view "$WORK/$trace.jsonl" --viewer "127.0.0.1:$((PORT + 1))" $extra >"$WORK/view.out" 2>&1 &
   VIEW_PID=$!
@@ -116,7 +118,7 @@ grid = json.load(open(f"{work}/map.json"))["grid"]
 ids = sorted(r["id"] for r in replay["status"]["rooms"])
 assert ids == result["room_ids"], f"replayed rooms {ids} != live rooms {result['room_ids']}"
 assert replay["status"]["outcome"] == "preempted", replay["status"]["outcome"]
-assert info["structure"]["name"] == "CLEAN_BUILDING", info["structure"]
+assert info["structure"]["name"] == "INSPECT_OR_GO_ON", info["structure"]
 assert grid and grid["width"] > 100, "no map grid"
 what = "the trace alone" if trace == "trace" else "a trace without header, with --mission and --map"
 print(f"viewer test: ok   replay of {what}: {replay['count']} events, {len(ids)} rooms, outcome preempted, graph and walls")
