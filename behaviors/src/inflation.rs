@@ -51,7 +51,7 @@ pub struct InflationOptions {
 impl Default for InflationOptions {
     fn default() -> Self {
         Self {
-            robot_radius: 0.3,
+            robot_radius: roomtour_core::robot::DEFAULT_ROBOT_RADIUS_M,
             unknown_is_obstacle: true,
         }
     }

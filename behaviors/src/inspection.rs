@@ -11,6 +11,7 @@
 use std::f64::consts::TAU;
 
 use roomtour_core::grid::path::{PassFn, Passable, nearest_target};
+use roomtour_core::limits;
 use roomtour_core::robot::Pose2D;
 use thiserror::Error;
 
@@ -31,9 +32,9 @@ pub enum InspectionError {
         /// Labels supplied.
         got: usize,
     },
-    /// The step is not a positive finite length.
-    #[error("inspection step must be a positive number of metres, got {0}")]
-    BadStep(f64),
+    /// An option is outside its range.
+    #[error(transparent)]
+    Option(#[from] BadOption),
     /// The robot's position has no free cell of the inflated map near it.
     #[error("position ({0}, {1}) has no free cell of the inflated map within 0.5 m")]
     StartBlocked(f64, f64),
@@ -78,21 +79,47 @@ pub fn room_bbox<L: Copy + PartialEq>(labels: &[L], width: usize, room: L) -> Op
     b
 }
 
-/// How dense and how far from walls inspection points are.
+/// An [`InspectionOptions`] field outside its range.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("{field}: {source}")]
+pub struct BadOption {
+    /// The field's name (as `InspectRoom`'s parameter).
+    pub field: &'static str,
+    /// Its value and range.
+    pub source: limits::RangeError,
+}
+
+/// How dense and how far from walls inspection points are: the home of `InspectRoom`'s grid
+/// parameters (`step_m`, `clearance_m`), their defaults and their one check.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct InspectionOptions {
-    /// Spacing of the grid (m).
+    /// Spacing of the grid (m), in [`limits::POSE_GRID_STEP_M`].
     pub step_m: f64,
-    /// Least distance (m) from a point to the nearest static obstacle.
-    pub min_clearance_m: f64,
+    /// Least distance (m) from a point to the nearest static obstacle, in
+    /// [`limits::CLEARANCE_M`].
+    pub clearance_m: f64,
 }
 
 impl Default for InspectionOptions {
     fn default() -> Self {
         Self {
-            step_m: 1.0,
-            min_clearance_m: 0.4,
+            step_m: 1.5,
+            clearance_m: 0.4,
         }
+    }
+}
+
+impl InspectionOptions {
+    /// Checks every field against its range; the error names the field.
+    pub fn check(&self) -> Result<(), BadOption> {
+        let field = |field: &'static str, value: f64, range: &limits::Range| {
+            range
+                .check(value)
+                .map(drop)
+                .map_err(|source| BadOption { field, source })
+        };
+        field("step_m", self.step_m, &limits::POSE_GRID_STEP_M)?;
+        field("clearance_m", self.clearance_m, &limits::CLEARANCE_M)
     }
 }
 
@@ -114,10 +141,8 @@ pub fn inspection_points<L: Copy + PartialEq>(
             got: labels.len(),
         });
     }
+    options.check()?;
     let step = options.step_m;
-    if !(step.is_finite() && step > 0.0) {
-        return Err(InspectionError::BadStep(step));
-    }
     // At most one point per cell.
     let s = (step / map.resolution()).max(1.0);
     let max_col = bbox.max_col.min(w.saturating_sub(1));
@@ -141,7 +166,7 @@ pub fn inspection_points<L: Copy + PartialEq>(
                 && map.is_free_cell(col, row)
                 && map
                     .clearance_m(col, row)
-                    .is_some_and(|d| d + 1e-9 >= options.min_clearance_m);
+                    .is_some_and(|d| d + 1e-9 >= options.clearance_m);
             if keep {
                 out.push(map.cell_center(col, row));
             }
@@ -359,7 +384,7 @@ mod tests {
         let map = map_of(&g);
         let opts = InspectionOptions {
             step_m: 0.5,
-            min_clearance_m: 0.4,
+            clearance_m: 0.4,
         };
         let bbox = room_bbox(&labels, g.width(), 1).unwrap();
         let pts = inspection_points(&map, &labels, 1, bbox, opts).unwrap();
@@ -393,7 +418,10 @@ mod tests {
                     ..opts
                 }
             ),
-            Err(InspectionError::BadStep(_))
+            Err(InspectionError::Option(BadOption {
+                field: "step_m",
+                ..
+            }))
         ));
     }
 
@@ -403,7 +431,7 @@ mod tests {
         let map = map_of(&g);
         let opts = InspectionOptions {
             step_m: 1.0,
-            min_clearance_m: 0.3,
+            clearance_m: 0.3,
         };
         let bbox = room_bbox(&labels, g.width(), 2).unwrap();
         let mut pts = inspection_points(&map, &labels, 2, bbox, opts).unwrap();
@@ -479,14 +507,14 @@ mod tests {
     proptest! {
         #[test]
         fn inspection_points_are_in_the_room_free_and_clear(
-            step in 0.05f64..1.5,
+            step in 0.1f64..1.5,
             clearance in 0.0f64..0.8,
             room in 1u32..3,
         ) {
             let (g, labels) = two_rooms();
             let map = map_of(&g);
             let bbox = room_bbox(&labels, g.width(), room).unwrap();
-            let opts = InspectionOptions { step_m: step, min_clearance_m: clearance };
+            let opts = InspectionOptions { step_m: step, clearance_m: clearance };
             let pts = inspection_points(&map, &labels, room, bbox, opts).unwrap();
             for &(x, y) in &pts {
                 let (c, r) = map.cell_at(x, y).unwrap();

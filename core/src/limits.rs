@@ -128,6 +128,10 @@ pub const MISSION_AREA_M2: Range = Range::new(0.0, 10_000.0, "m²");
 /// A clearance a mission behaviour keeps from obstacles: 0 to 10 m.
 pub const CLEARANCE_M: Range = Range::new(0.0, 10.0, "m");
 
+/// The spacing of a grid of poses (`InspectRoom`'s `step_m`): 0.1 to 50 m (finer than
+/// 0.1 m would plan a pose on nearly every cell).
+pub const POSE_GRID_STEP_M: Range = Range::new(0.1, MISSION_DISTANCE_M.max, "m");
+
 /// Most cells of a map a mission runs on (`roomtour run`, the simulator): checked from the
 /// image header before anything is allocated. The largest real building map used in
 /// testing has 4.74 million cells (2050 × 2314 at 0.05 m); the memory a mission takes per

@@ -8,7 +8,7 @@ use super::*;
 use crate::catalog::offline_env;
 use crate::check::check;
 use crate::parse::load_str;
-use crate::registry::ParamProblem;
+use roomtour_behaviors::states::ParamError;
 
 const COUNT: Key<u32> = Key::new("count");
 const LABEL: Key<String> = Key::new("label");
@@ -44,10 +44,7 @@ pub(crate) fn test_registry() -> Registry {
     });
     r.register("Count", "count += by until limit", |p: CountParams, _| {
         if p.by == 0 {
-            return Err(ParamProblem {
-                field: "by".into(),
-                message: "must be at least 1".into(),
-            });
+            return Err(ParamError::new("by", "must be at least 1"));
         }
         Ok(Box::new(
             FnState::new(["more", "done"], move |ctx| {

@@ -7,18 +7,18 @@ use roomtour_adapters::mock::MockRobot;
 use roomtour_behaviors::states::{
     AnalyzeMap, ChangeTool, Clean, DetectionOff, DetectionOn, GoToInspectLocation,
     GoToNextUnprocessedDirt, GoToNextUnprocessedRoom, GoToStart, InspectRoom, MissionContext,
-    MissionSettings,
+    MissionSettings, ParamError,
 };
 use roomtour_core::grid::{Cell, OccupancyGrid};
 use roomtour_core::robot::{Pose2D, Robot};
 
-use crate::registry::{BoxedState, Env, ParamProblem, Registry};
+use crate::registry::{BoxedState, Env, Registry};
 
 /// Boxes a constructed behaviour.
-fn boxed<S: roomtour_core::State + 'static, E: Into<ParamProblem>>(
-    r: Result<S, E>,
-) -> Result<BoxedState, ParamProblem> {
-    r.map(|s| Box::new(s) as BoxedState).map_err(Into::into)
+fn boxed<S: roomtour_core::State + 'static>(
+    r: Result<S, ParamError>,
+) -> Result<BoxedState, ParamError> {
+    r.map(|s| Box::new(s) as BoxedState)
 }
 
 /// The registry of every standard behaviour.

@@ -9,6 +9,7 @@
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
+use roomtour_behaviors::states::ParamError;
 use schemars::{JsonSchema, Schema};
 use serde::de::DeserializeOwned;
 
@@ -32,24 +33,6 @@ pub struct Env {
 impl std::fmt::Debug for Env {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Env").finish_non_exhaustive()
-    }
-}
-
-/// A parameter value that has the right type but makes no sense (e.g. a negative distance).
-#[derive(Debug, Clone, PartialEq)]
-pub struct ParamProblem {
-    /// The parameter's name.
-    pub field: String,
-    /// What is wrong.
-    pub message: String,
-}
-
-impl From<roomtour_behaviors::states::ParamError> for ParamProblem {
-    fn from(e: roomtour_behaviors::states::ParamError) -> Self {
-        Self {
-            field: e.field,
-            message: e.message,
-        }
     }
 }
 
@@ -104,7 +87,7 @@ impl Registry {
     pub fn register<P, F>(&mut self, name: &str, summary: &str, make: F)
     where
         P: DeserializeOwned + JsonSchema + 'static,
-        F: Fn(P, &Env) -> Result<BoxedState, ParamProblem> + Send + Sync + 'static,
+        F: Fn(P, &Env) -> Result<BoxedState, ParamError> + Send + Sync + 'static,
     {
         let params_schema = schemars::schema_for!(P);
         // Only a closed parameter type (`deny_unknown_fields`) has a fixed set of names.

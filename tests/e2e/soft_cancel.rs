@@ -24,7 +24,10 @@ fn read_trace(path: &std::path::Path) -> Vec<Value> {
 }
 
 fn pose(v: &Value) -> (f64, f64) {
-    (v["pose"]["x"].as_f64().unwrap(), v["pose"]["y"].as_f64().unwrap())
+    (
+        v["pose"]["x"].as_f64().unwrap(),
+        v["pose"]["y"].as_f64().unwrap(),
+    )
 }
 
 #[test]
@@ -49,8 +52,14 @@ fn a_soft_cancel_returns_the_robot_to_the_start() {
         .unwrap();
     // Cancel once the first room is inspected, while the robot is out in the building.
     let start = Instant::now();
-    while domain(&read_trace(&trace), "room_inspected").next().is_none() {
-        assert!(start.elapsed() < Duration::from_secs(120), "no room inspected");
+    while domain(&read_trace(&trace), "room_inspected")
+        .next()
+        .is_none()
+    {
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "no room inspected"
+        );
         assert!(child.try_wait().unwrap().is_none(), "roomtour ended early");
         std::thread::sleep(Duration::from_millis(100));
     }
@@ -74,7 +83,10 @@ fn a_soft_cancel_returns_the_robot_to_the_start() {
     let err = std::fs::read_to_string(dir.join("err")).unwrap();
     let context = format!("--- stdout\n{out}\n--- stderr\n{err}");
     assert_eq!(status.code(), Some(1), "{context}");
-    assert!(err.contains("Ctrl-C: cancelling the active state"), "{context}");
+    assert!(
+        err.contains("Ctrl-C: cancelling the active state"),
+        "{context}"
+    );
     let r: Value = serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
     assert_eq!(r["outcome"], "cancelled", "{context}");
     assert!(out.contains("return to the start: done"), "{context}");
@@ -92,13 +104,15 @@ fn a_soft_cancel_returns_the_robot_to_the_start() {
         "{}",
         events[cancelled]
     );
-    let entered_return = events.iter().position(|e| {
-        e["event"] == "enter" && e["path"] == "RETURN_ON_CANCEL/RETURN_CANCELLED"
-    });
+    let entered_return = events
+        .iter()
+        .position(|e| e["event"] == "enter" && e["path"] == "RETURN_ON_CANCEL/RETURN_CANCELLED");
     assert!(entered_return.is_some_and(|i| i > cancelled));
     // Back where it started (GoToStart's tolerance is 0.5 m), with rooms left undone.
     let start_pose = domain(&events, "robot_pose").next().unwrap();
-    let returned = domain(&events, "returned").last().expect("a returned event");
+    let returned = domain(&events, "returned")
+        .last()
+        .expect("a returned event");
     let (a, b) = (pose(&start_pose["data"]), pose(&returned["data"]));
     let d = ((a.0 - b.0).powi(2) + (a.1 - b.1).powi(2)).sqrt();
     assert!(d <= 0.5 + 1e-9, "stopped {d:.2} m from the start");

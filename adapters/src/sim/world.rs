@@ -287,7 +287,7 @@ pub struct RobotConfig {
 impl Default for RobotConfig {
     fn default() -> Self {
         Self {
-            radius_m: 0.25,
+            radius_m: roomtour_core::robot::DEFAULT_ROBOT_RADIUS_M,
             max_linear_m_s: 0.5,
             max_angular_rad_s: 1.0,
             step_m: 0.25,

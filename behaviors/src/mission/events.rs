@@ -27,7 +27,8 @@ pub enum GoalPurpose {
     Return,
 }
 
-/// One domain event.
+/// One domain event. Fields added after the first release default when absent, so older
+/// traces still read.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum MissionEvent {
@@ -57,8 +58,10 @@ pub enum MissionEvent {
         /// Room ids in visiting order.
         order: Vec<u32>,
         /// Rooms the planner found no path to.
+        #[serde(default)]
         unreachable: Vec<u32>,
         /// Tour length, metres.
+        #[serde(default)]
         tour_length_m: f64,
     },
     /// The robot reached a room.
@@ -73,6 +76,7 @@ pub enum MissionEvent {
         /// Room id.
         room: u32,
         /// Navigation attempts made.
+        #[serde(default)]
         attempts: u32,
     },
     /// A room's inspection poses were planned.
@@ -96,8 +100,10 @@ pub enum MissionEvent {
         /// Room id.
         room: u32,
         /// Poses planned.
+        #[serde(default)]
         poses_planned: usize,
         /// Poses reached.
+        #[serde(default)]
         poses_reached: usize,
         /// Fraction of the room's floor the camera saw (live coverage grid), if observed.
         #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -108,15 +114,19 @@ pub enum MissionEvent {
     /// Detection was switched off and its findings merged.
     DetectionStopped {
         /// Detections received while on.
+        #[serde(default)]
         detections: u64,
         /// Detections lost because the collector fell behind.
+        #[serde(default)]
         lost: u64,
         /// New dirt spots.
+        #[serde(default)]
         new_dirt: usize,
     },
     /// A dirt spot was seen for the first time (position in the map frame).
     DirtFound {
         /// Spot id within the detection session (the ledger numbers spots when detection stops).
+        #[serde(default)]
         id: u32,
         /// x, metres.
         x: f64,
@@ -145,6 +155,7 @@ pub enum MissionEvent {
         /// Spot id.
         id: u32,
         /// Whether looking again confirmed it.
+        #[serde(default)]
         verified: bool,
     },
     /// Cleaning a spot failed.
@@ -152,6 +163,7 @@ pub enum MissionEvent {
         /// Spot id.
         id: u32,
         /// Why.
+        #[serde(default)]
         reason: String,
     },
     /// A spot could not be approached.

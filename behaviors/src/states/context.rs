@@ -29,7 +29,7 @@ pub struct MissionSettings {
 impl Default for MissionSettings {
     fn default() -> Self {
         Self {
-            robot_radius_m: 0.25,
+            robot_radius_m: roomtour_core::robot::DEFAULT_ROBOT_RADIUS_M,
             seed: 0,
             camera: CameraModel::default(),
         }

@@ -3,6 +3,8 @@
 use schemars::JsonSchema;
 use serde::Deserialize;
 
+use crate::inspection::InspectionOptions;
+
 /// How `InspectRoom` chooses where to look from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
@@ -21,10 +23,11 @@ pub enum Planner {
 pub struct InspectRoomParams {
     /// How the inspection poses are chosen: `coverage` (default) or `grid`.
     pub planner: Planner,
-    /// Grid planner: spacing of the grid of inspection poses over the room, metres.
+    /// Grid planner: spacing of the grid of inspection poses over the room, metres (default
+    /// and range: [`InspectionOptions`]).
     pub step_m: f64,
     /// Grid planner: least distance from an inspection pose to the nearest static obstacle,
-    /// metres.
+    /// metres (default and range: [`InspectionOptions`]).
     pub clearance_m: f64,
     /// How often a pose whose navigation failed is tried again before it is skipped.
     pub retries: u32,
@@ -42,15 +45,26 @@ pub struct InspectRoomParams {
 
 impl Default for InspectRoomParams {
     fn default() -> Self {
+        let grid = InspectionOptions::default();
         Self {
             planner: Planner::Coverage,
-            step_m: 1.5,
-            clearance_m: 0.4,
+            step_m: grid.step_m,
+            clearance_m: grid.clearance_m,
             retries: 1,
             max_poses: 400,
             candidate_step_m: 0.4,
             min_patch_m2: 0.1,
             revisits: 3,
+        }
+    }
+}
+
+impl InspectRoomParams {
+    /// The grid planner's options.
+    pub fn grid(&self) -> InspectionOptions {
+        InspectionOptions {
+            step_m: self.step_m,
+            clearance_m: self.clearance_m,
         }
     }
 }

@@ -14,7 +14,7 @@ use roomtour_core::limits;
 use super::inspect_params::{InspectRoomParams, Planner};
 use super::{ParamError, abort, announce_finds, emit, inspect_coverage as coverage, keys};
 use crate::inflation::InflatedMap;
-use crate::inspection::{InspectionOptions, inspection_points, order_cheapest_next, room_bbox};
+use crate::inspection::{inspection_points, order_cheapest_next, room_bbox};
 use crate::mission::{
     GoalPurpose, InspectionPose, MissionEvent, PoseStatus, RoomLedger, RoomPlan, RoomStatus,
 };
@@ -41,17 +41,10 @@ impl InspectRoom {
         params: InspectRoomParams,
         mission: Arc<MissionContext>,
     ) -> Result<Self, ParamError> {
-        ParamError::in_range("step_m", params.step_m, &limits::MISSION_DISTANCE_M)?;
-        if params.step_m < 0.1 {
-            return Err(ParamError::new(
-                "step_m",
-                format!(
-                    "{} m is finer than the 0.1 m a pose grid may have",
-                    params.step_m
-                ),
-            ));
-        }
-        ParamError::in_range("clearance_m", params.clearance_m, &limits::CLEARANCE_M)?;
+        params
+            .grid()
+            .check()
+            .map_err(|e| ParamError::new(e.field, e.source.to_string()))?;
         if params.retries > 100 {
             return Err(ParamError::new("retries", "at most 100 retries"));
         }
@@ -102,11 +95,7 @@ impl InspectRoom {
         let Some(bbox) = room_bbox(labels, map.width(), room) else {
             return Ok(Vec::new());
         };
-        let options = InspectionOptions {
-            step_m: self.params.step_m,
-            min_clearance_m: self.params.clearance_m,
-        };
-        let mut points = inspection_points(map, labels, room, bbox, options)
+        let mut points = inspection_points(map, labels, room, bbox, self.params.grid())
             .map_err(|e| StateError::failed(e.to_string()))?;
         points.truncate(self.params.max_poses as usize);
         let Ok(route) = order_cheapest_next(map, from, &points) else {

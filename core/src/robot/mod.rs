@@ -26,6 +26,10 @@ pub use tools::{CleanError, Cleaner, ToolChanger, ToolError};
 
 use std::sync::Arc;
 
+/// The robot's footprint radius (m) when nobody says otherwise: the simulator's robot, the
+/// map inflation of the behaviours (mock and ROS 2 runs) and `roomtour plan`.
+pub const DEFAULT_ROBOT_RADIUS_M: f64 = 0.25;
+
 /// Everything a mission needs from a robot, as shared trait objects.
 #[derive(Clone)]
 pub struct Robot {

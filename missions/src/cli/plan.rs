@@ -32,7 +32,7 @@ pub struct Args {
     #[arg(long, default_value_t = roomtour_behaviors::map::DEFAULT_MAX_CELLS)]
     pub max_cells: u64,
     /// Robot radius (m): the map is inflated by it before paths are searched.
-    #[arg(long, default_value_t = 0.3)]
+    #[arg(long, default_value_t = roomtour_core::robot::DEFAULT_ROBOT_RADIUS_M)]
     pub robot_radius: f64,
     /// Up to this many reachable rooms the tour is exact (Held-Karp, at most 16); above, it is
     /// nearest neighbour + 2-opt + Or-opt.

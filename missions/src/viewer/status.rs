@@ -9,6 +9,8 @@
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
+use roomtour_behaviors::mission::MissionEvent;
+use roomtour_core::robot::Pose2D;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
@@ -546,19 +548,23 @@ impl StatusFold {
 
     /// Folds one domain event (`{"kind": ..., ...}`); returns its log text.
     fn apply_domain(&mut self, data: &Value) -> Option<String> {
-        let event = DomainJson::deserialize(data).ok()?;
+        let event = MissionEvent::deserialize(data).ok()?;
         let text = match event {
-            DomainJson::RobotPose { pose } => {
-                self.status.robot = Some(pose);
+            MissionEvent::RobotPose { pose } => {
+                self.status.robot = Some(pose.into());
                 self.push_path(pose.x, pose.y);
                 return None;
             }
-            DomainJson::Goal { pose, purpose } => {
+            MissionEvent::Goal { pose, purpose } => {
+                let purpose = serde_name(&purpose);
                 let text = format!("goal ({:.2}, {:.2}) for {purpose}", pose.x, pose.y);
-                self.status.goal = Some(GoalView { pose, purpose });
+                self.status.goal = Some(GoalView {
+                    pose: pose.into(),
+                    purpose,
+                });
                 text
             }
-            DomainJson::GoalEnded {
+            MissionEvent::GoalEnded {
                 pose,
                 reached,
                 reason,
@@ -575,7 +581,7 @@ impl StatusFold {
                     )
                 }
             }
-            DomainJson::RoomsPlanned {
+            MissionEvent::RoomsPlanned {
                 order,
                 unreachable,
                 tour_length_m,
@@ -594,7 +600,7 @@ impl StatusFold {
                     unreachable.len()
                 )
             }
-            DomainJson::RoomEntered { room, pose } => {
+            MissionEvent::RoomEntered { room, pose } => {
                 self.status.current_room = Some(room);
                 let r = self.room_mut(room);
                 if r.status == "pending" {
@@ -602,39 +608,41 @@ impl StatusFold {
                 }
                 format!("entered room {room} at ({:.2}, {:.2})", pose.x, pose.y)
             }
-            DomainJson::RoomUnreachable { room, attempts } => {
+            MissionEvent::RoomUnreachable { room, attempts } => {
                 self.room_mut(room).status = "unreachable".into();
                 if self.status.current_room == Some(room) {
                     self.status.current_room = None;
                 }
                 format!("room {room} unreachable after {attempts} attempts")
             }
-            DomainJson::InspectionPlanned { room, poses } => {
+            MissionEvent::InspectionPlanned { room, poses } => {
                 let n = poses.len();
                 self.room_mut(room).poses = poses
                     .into_iter()
                     .map(|pose| PoseMark {
-                        pose,
+                        pose: pose.into(),
                         status: "todo".into(),
                     })
                     .collect();
                 format!("room {room}: {n} inspection poses")
             }
-            DomainJson::InspectionPose {
+            MissionEvent::InspectionPose {
                 room,
                 index,
                 status,
             } => {
+                let status = serde_name(&status);
                 let text = format!("room {room} pose {index}: {}", status.replace('_', " "));
                 if let Some(p) = self.room_mut(room).poses.get_mut(index) {
                     p.status = status;
                 }
                 text
             }
-            DomainJson::RoomInspected {
+            MissionEvent::RoomInspected {
                 room,
                 poses_planned,
                 poses_reached,
+                ..
             } => {
                 self.room_mut(room).status = "inspected".into();
                 if self.status.current_room == Some(room) {
@@ -642,18 +650,19 @@ impl StatusFold {
                 }
                 format!("room {room} inspected: {poses_reached}/{poses_planned} poses reached")
             }
-            DomainJson::DetectionStarted => {
+            MissionEvent::DetectionStarted => {
                 self.status.detecting = true;
                 "detection on".into()
             }
-            DomainJson::DetectionStopped {
+            MissionEvent::DetectionStopped {
                 detections,
                 new_dirt,
+                ..
             } => {
                 self.status.detecting = false;
                 format!("detection off: {detections} detections, {new_dirt} new dirt spots")
             }
-            DomainJson::DirtFound { x, y } => {
+            MissionEvent::DirtFound { x, y, .. } => {
                 // Ids of spots found during a detection session are the session's own; the
                 // ledger written when detection stops numbers them for good. Until then they
                 // are shown with id 0, which no later dirt event names.
@@ -665,23 +674,26 @@ impl StatusFold {
                 });
                 format!("dirt at ({x:.2}, {y:.2})")
             }
-            DomainJson::MarkerFound { label, pose } => {
+            MissionEvent::MarkerFound { label, pose } => {
                 let text = format!("marker {label} at ({:.2}, {:.2})", pose.x, pose.y);
-                self.status.markers.push(MarkerView { label, pose });
+                self.status.markers.push(MarkerView {
+                    label,
+                    pose: pose.into(),
+                });
                 text
             }
-            DomainJson::ToolChanged { tool } => {
+            MissionEvent::ToolChanged { tool } => {
                 let text = format!("tool {tool} mounted");
                 self.status.tool = Some(tool);
                 text
             }
-            DomainJson::DirtTargeted { id } => {
+            MissionEvent::DirtTargeted { id } => {
                 if let Some(d) = self.dirt_mut(id) {
                     d.status = "targeted".into();
                 }
                 format!("next dirt spot {id}")
             }
-            DomainJson::DirtCleaned { id, verified } => {
+            MissionEvent::DirtCleaned { id, verified } => {
                 if let Some(d) = self.dirt_mut(id) {
                     d.status = "cleaned".into();
                 }
@@ -690,17 +702,30 @@ impl StatusFold {
                     if verified { " (verified)" } else { "" }
                 )
             }
-            DomainJson::DirtFailed { id, reason } => {
+            MissionEvent::DirtFailed { id, reason } => {
                 if let Some(d) = self.dirt_mut(id) {
                     d.status = "failed".into();
                 }
                 format!("cleaning dirt {id} failed: {reason}")
             }
-            DomainJson::DirtUnreached { id } => {
+            MissionEvent::DirtUnreached { id } => {
                 if let Some(d) = self.dirt_mut(id) {
                     d.status = "unreached".into();
                 }
                 format!("dirt {id} unreachable")
+            }
+            MissionEvent::Returned { pose, attempts } => {
+                self.status.goal = None;
+                format!(
+                    "back at the start ({:.2}, {:.2}) after {attempts} goals",
+                    pose.x, pose.y
+                )
+            }
+            MissionEvent::ReturnFailed {
+                attempts, reason, ..
+            } => {
+                self.status.goal = None;
+                format!("could not return to the start after {attempts} goals: {reason}")
             }
         };
         self.refresh_progress();
@@ -792,88 +817,23 @@ struct DirtSpotJson {
     status: String,
 }
 
-/// The mission's domain events (the behaviours' `MissionEvent` JSON form).
-#[derive(Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
-enum DomainJson {
-    RobotPose {
-        pose: PoseView,
-    },
-    Goal {
-        pose: PoseView,
-        purpose: String,
-    },
-    GoalEnded {
-        pose: PoseView,
-        reached: bool,
-        reason: Option<String>,
-    },
-    RoomsPlanned {
-        order: Vec<u32>,
-        #[serde(default)]
-        unreachable: Vec<u32>,
-        #[serde(default)]
-        tour_length_m: f64,
-    },
-    RoomEntered {
-        room: u32,
-        pose: PoseView,
-    },
-    RoomUnreachable {
-        room: u32,
-        #[serde(default)]
-        attempts: u32,
-    },
-    InspectionPlanned {
-        room: u32,
-        poses: Vec<PoseView>,
-    },
-    InspectionPose {
-        room: u32,
-        index: usize,
-        status: String,
-    },
-    RoomInspected {
-        room: u32,
-        #[serde(default)]
-        poses_planned: usize,
-        #[serde(default)]
-        poses_reached: usize,
-    },
-    DetectionStarted,
-    DetectionStopped {
-        #[serde(default)]
-        detections: u64,
-        #[serde(default)]
-        new_dirt: usize,
-    },
-    DirtFound {
-        x: f64,
-        y: f64,
-    },
-    MarkerFound {
-        label: String,
-        pose: PoseView,
-    },
-    ToolChanged {
-        tool: String,
-    },
-    DirtTargeted {
-        id: u32,
-    },
-    DirtCleaned {
-        id: u32,
-        #[serde(default)]
-        verified: bool,
-    },
-    DirtFailed {
-        id: u32,
-        #[serde(default)]
-        reason: String,
-    },
-    DirtUnreached {
-        id: u32,
-    },
+/// The serde name of a unit enum value (a goal's purpose, a pose's status), as the trace
+/// spells it.
+fn serde_name<T: Serialize>(value: &T) -> String {
+    match serde_json::to_value(value) {
+        Ok(Value::String(name)) => name,
+        _ => String::new(),
+    }
+}
+
+impl From<Pose2D> for PoseView {
+    fn from(p: Pose2D) -> Self {
+        PoseView {
+            x: p.x,
+            y: p.y,
+            yaw: p.yaw,
+        }
+    }
 }
 
 #[cfg(test)]
@@ -1028,5 +988,37 @@ mod tests {
             json!({"data": {"kind": "room_entered"}}),
         ));
         assert_eq!(f.status.events, 3);
+    }
+
+    #[test]
+    fn the_return_is_folded_from_the_behaviours_own_events() {
+        let mut f = StatusFold::new();
+        for (i, event) in [
+            MissionEvent::Returned {
+                pose: Pose2D::new(1.0, 2.0, 0.0),
+                attempts: 1,
+            },
+            MissionEvent::ReturnFailed {
+                pose: Pose2D::new(1.0, 2.0, 0.0),
+                attempts: 3,
+                reason: "door closed".into(),
+            },
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let data = serde_json::to_value(&event).unwrap();
+            let name = event.name();
+            let entry = f
+                .apply(&ev(
+                    i as u64,
+                    "M/RETURN",
+                    "domain",
+                    json!({"name": name, "data": data}),
+                ))
+                .unwrap();
+            assert_eq!(entry.kind, name);
+            assert!(entry.text.contains("start"), "{}", entry.text);
+        }
     }
 }
