@@ -17,6 +17,7 @@ mod error;
 pub mod geometry;
 mod map;
 pub mod messages;
+mod nav2_only;
 mod navigator;
 mod node;
 mod pose;
@@ -28,6 +29,7 @@ pub use config::{Deadlines, DetectionTopic, Ros2Config, SensorFrame, ServiceMapp
 pub use detector::{KnownFrames, Ros2Detector, detections_from_msg};
 pub use error::Ros2Error;
 pub use map::{FREE_MAX, MAX_MAP_CELLS, OCCUPIED_MIN, Ros2MapSource, grid_from_msg};
+pub use nav2_only::LostServer;
 pub use navigator::{Ros2Navigator, feedback_from_msg, goal_msg};
 pub use node::NodeHandle;
 pub use pose::{Ros2PoseSource, StampedPose, pose_from_msg};

@@ -1,6 +1,7 @@
 //! The subcommands of the `roomtour` binary, one module each.
 
 pub mod check;
+pub mod common;
 pub mod graph;
 pub mod interrupt;
 pub mod plan;

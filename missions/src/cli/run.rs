@@ -22,6 +22,7 @@ use roomtour_core::limits::{MAX_MISSION_CELLS, PROBABILITY};
 use roomtour_core::{EventKind, ExecutionHandle, Executor, StateMachine, Userdata};
 
 use super::CliError;
+use super::common::RunInputs;
 use crate::build::BuiltMission;
 use crate::catalog;
 use crate::journal::{self, Header, Journal, Recovered};
@@ -642,6 +643,30 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     runtime.block_on(run_async(args))
 }
 
+impl Args {
+    /// The simulator-only options given, as spelled on the command line.
+    fn sim_only_given(&self) -> Vec<&'static str> {
+        [
+            ("--world", self.world.is_some()),
+            ("--dirt", self.dirt.is_some()),
+            ("--nav-failure-rate", self.nav_failure_rate.is_some()),
+            ("--speed", self.speed.is_some()),
+        ]
+        .into_iter()
+        .filter_map(|(flag, given)| given.then_some(flag))
+        .collect()
+    }
+
+    /// What the modules around `run` read of it.
+    fn inputs<'a>(&'a self, sim_only: &'a [&'static str]) -> RunInputs<'a> {
+        RunInputs {
+            mission: &self.mission,
+            map: self.map.as_deref(),
+            sim_only,
+        }
+    }
+}
+
 async fn run_async(args: &Args) -> Result<(), CliError> {
     let started = Instant::now();
     // The viewer's options are checked before anything is opened or runs.
@@ -650,8 +675,10 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
             .check(true)
             .map_err(|e| CliError::Input(e.to_string()))?;
     }
+    let sim_only = args.sim_only_given();
+    let inputs = args.inputs(&sim_only);
     let ros2 = match args.nav {
-        Nav::Ros2 => Some(super::run_ros2::connect(args).await?),
+        Nav::Ros2 => Some(super::run_ros2::connect(&inputs, &args.ros2).await?),
         _ => None,
     };
     let mut session = prepare_with(args, ros2)?;
@@ -701,7 +728,7 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
         _ => None,
     };
     let trace = match &args.trace {
-        Some(p) => match super::view::create_trace(p, &handle, args, &session.map) {
+        Some(p) => match super::view::create_trace(p, &handle, &inputs, &session.map) {
             Ok(w) => Some(w),
             Err(e) => {
                 handle.preempt();

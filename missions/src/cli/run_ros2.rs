@@ -17,22 +17,16 @@ use std::path::Path;
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::Duration;
 
-use async_trait::async_trait;
 use roomtour_adapters::ros2::{
-    DetectionTopic, Ros2Config, Ros2Navigator, Ros2Robot, StatusPublisher, resolve_name,
+    DetectionTopic, LostServer, Ros2Config, Ros2Robot, StatusPublisher, resolve_name,
 };
 use roomtour_behaviors::map::{LoadOptions, load_map};
-use roomtour_core::action::{Action, ActionEnd, FeedbackSender};
 use roomtour_core::grid::OccupancyGrid;
-use roomtour_core::robot::{
-    CleanError, Clock, MapSource, NavError, NavFeedback, Pose2D, Robot, RobotError, ToolError,
-    WallClock,
-};
+use roomtour_core::robot::{Clock, MapSource, NavError, Robot, RobotError, WallClock};
 use roomtour_core::{EventReceiver, State, StructureNode};
-use tokio_util::sync::CancellationToken;
 
 use super::CliError;
-use super::run::Args;
+use super::common::RunInputs;
 use crate::build::BuiltMission;
 
 /// The detection topic used when no `--ros-detection` is given.
@@ -67,8 +61,8 @@ pub struct Ros2Args {
 pub struct Ros2Backend {
     /// Publisher on `roomtour/status`.
     status: Arc<StatusPublisher>,
-    /// The last navigation error that ended the mission's driving (server lost).
-    lost: Arc<Mutex<Option<String>>>,
+    /// The navigation error that ended the mission's driving (server lost).
+    lost: LostServer,
     /// Where the robot lives, for messages.
     place: String,
 }
@@ -153,36 +147,29 @@ pub fn config(args: &Ros2Args) -> Result<Ros2Config, CliError> {
 }
 
 /// Refuses the simulator's options, which mean nothing on a real robot.
-fn refuse_sim_options(args: &Args) -> Result<(), CliError> {
-    let given = [
-        ("--world", args.world.is_some()),
-        ("--dirt", args.dirt.is_some()),
-        ("--nav-failure-rate", args.nav_failure_rate.is_some()),
-        ("--speed", args.speed.is_some()),
-    ];
-    let bad: Vec<&str> = given.iter().filter(|g| g.1).map(|g| g.0).collect();
-    if bad.is_empty() {
+fn refuse_sim_options(inputs: &RunInputs<'_>) -> Result<(), CliError> {
+    if inputs.sim_only.is_empty() {
         Ok(())
     } else {
         Err(CliError::Input(format!(
             "{} only apply to the simulator, not to --nav ros2",
-            bad.join(", ")
+            inputs.sim_only.join(", ")
         )))
     }
 }
 
 /// Connects to the robot and waits (within `--ros-timeout`) for its Nav2 server, its map
 /// (unless `--map` is given) and its first pose. Must run inside the tokio runtime.
-pub async fn connect(args: &Args) -> Result<Connection, CliError> {
-    refuse_sim_options(args)?;
+pub async fn connect(inputs: &RunInputs<'_>, ros2: &Ros2Args) -> Result<Connection, CliError> {
+    refuse_sim_options(inputs)?;
     // The mission is checked before any DDS socket opens: a broken or unsupported mission
     // never waits for a robot.
     let env = crate::catalog::offline_env();
-    let (_, mission) = crate::load::load(&args.mission, &crate::catalog::standard(), &env, None)
-        .map_err(|d| super::invalid_mission(&args.mission, &d))?;
-    check_supported(&args.mission, &mission)?;
-    let config = config(&args.ros2)?;
-    let file_map = match &args.map {
+    let (_, mission) = crate::load::load(inputs.mission, &crate::catalog::standard(), &env, None)
+        .map_err(|d| super::invalid_mission(inputs.mission, &d))?;
+    check_supported(inputs.mission, &mission)?;
+    let config = config(ros2)?;
+    let file_map = match inputs.map {
         Some(path) => Some(load_map(path, &LoadOptions::default()).map_err(input)?),
         None => None,
     };
@@ -244,22 +231,7 @@ pub async fn connect(args: &Args) -> Result<Connection, CliError> {
     let Some(map) = file_map.or(map) else {
         return Err(CliError::Failed("--nav ros2: no map".into()));
     };
-    let lost = Arc::new(Mutex::new(None));
-    let shared = Arc::new(map.clone());
-    let robot = Robot {
-        navigator: Arc::new(WatchedNavigator {
-            inner: ros.navigator.clone(),
-            lost: lost.clone(),
-        }),
-        // One map for the whole run: the behaviours plan on exactly what the viewer, the
-        // picture and the report show.
-        map: Arc::new(FixedMap(shared)),
-        pose: ros.pose.clone(),
-        detector: ros.detector.clone(),
-        tools: Arc::new(NoToolChanger),
-        cleaner: Arc::new(NoCleaner),
-        clock: Arc::new(WallClock::new()),
-    };
+    let (robot, lost) = ros.nav2_only(map.clone());
     Ok(Connection {
         backend: Ros2Backend {
             status: ros.status.clone(),
@@ -411,95 +383,9 @@ impl Mailbox {
 impl Ros2Backend {
     /// Says why the robot stopped driving, when the Nav2 server was lost.
     pub fn explain_failure(&self) {
-        if let Ok(lost) = self.lost.lock()
-            && let Some(why) = lost.as_ref()
-        {
+        if let Some(why) = self.lost.reason() {
             eprintln!("roomtour: Nav2 ({}): {why}", self.place);
         }
-    }
-}
-
-/// The Nav2 navigator, remembering the error when the server is lost (the behaviours end the
-/// mission then; this says why).
-struct WatchedNavigator {
-    inner: Arc<Ros2Navigator>,
-    lost: Arc<Mutex<Option<String>>>,
-}
-
-#[async_trait]
-impl Action for WatchedNavigator {
-    type Goal = Pose2D;
-    type Feedback = NavFeedback;
-    type Output = Pose2D;
-    type Error = NavError;
-
-    async fn run(
-        &self,
-        goal: Pose2D,
-        feedback: FeedbackSender<NavFeedback>,
-        cancel: CancellationToken,
-    ) -> ActionEnd<Pose2D, NavError> {
-        let end = self.inner.run(goal, feedback, cancel).await;
-        if let ActionEnd::Aborted(e @ NavError::ServerLost(_)) = &end
-            && let Ok(mut lost) = self.lost.lock()
-        {
-            *lost = Some(e.to_string());
-        }
-        end
-    }
-}
-
-/// The run's one map.
-struct FixedMap(Arc<OccupancyGrid>);
-
-#[async_trait]
-impl MapSource for FixedMap {
-    async fn map(&self) -> Result<OccupancyGrid, RobotError> {
-        Ok(self.0.as_ref().clone())
-    }
-}
-
-/// Nav2 has no tool changer: every change aborts, saying so.
-struct NoToolChanger;
-
-#[async_trait]
-impl Action for NoToolChanger {
-    type Goal = String;
-    type Feedback = ();
-    type Output = String;
-    type Error = ToolError;
-
-    async fn run(
-        &self,
-        tool: String,
-        _feedback: FeedbackSender<()>,
-        _cancel: CancellationToken,
-    ) -> ActionEnd<String, ToolError> {
-        ActionEnd::Aborted(ToolError::Failed(format!(
-            "--nav ros2 has no tool changer (asked for {tool:?})"
-        )))
-    }
-}
-
-/// Nav2 has no cleaner: every cleaning aborts, saying so.
-struct NoCleaner;
-
-#[async_trait]
-impl Action for NoCleaner {
-    type Goal = Pose2D;
-    type Feedback = ();
-    type Output = f64;
-    type Error = CleanError;
-
-    async fn run(
-        &self,
-        _at: Pose2D,
-        _feedback: FeedbackSender<()>,
-        _cancel: CancellationToken,
-    ) -> ActionEnd<f64, CleanError> {
-        ActionEnd::Aborted(CleanError::Failed(
-            "--nav ros2 has no cleaning interface".into(),
-        ))
     }
 }
 

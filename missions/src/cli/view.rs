@@ -79,7 +79,7 @@ pub async fn start_live(
 pub fn create_trace(
     path: &std::path::Path,
     handle: &roomtour_core::ExecutionHandle<roomtour_core::StateMachine>,
-    args: &super::run::Args,
+    inputs: &super::common::RunInputs<'_>,
     map: &roomtour_core::grid::OccupancyGrid,
 ) -> Result<TraceWriter<std::io::BufWriter<std::fs::File>>, CliError> {
     let failed = |e: &dyn std::fmt::Display| {
@@ -91,8 +91,8 @@ pub fn create_trace(
         serde_json::to_value(structure).map_err(|e| failed(&e))?,
         Some(map),
     );
-    header.mission_file = Some(args.mission.display().to_string());
-    header.map_file = args.map.as_ref().map(|p| p.display().to_string());
+    header.mission_file = Some(inputs.mission.display().to_string());
+    header.map_file = inputs.map.map(|p| p.display().to_string());
     let file = std::fs::File::create(path).map_err(|e| failed(&e))?;
     TraceWriter::new(std::io::BufWriter::new(file), &header).map_err(|e| failed(&e))
 }
