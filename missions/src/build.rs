@@ -15,7 +15,7 @@ use roomtour_core::{
 
 use crate::diagnostic::{Diagnostic, Diagnostics, Loc, did_you_mean};
 use crate::format::{Located, MachineSpec, MissionFile, NamedMap, StateKind, StateSpec};
-use crate::journal::Journal;
+use crate::journal::JournalSink;
 use crate::journaled::Journaled;
 use crate::registry::{BoxedState, Env, Registry};
 use crate::yaml::{Node, NodeKind};
@@ -41,9 +41,6 @@ impl std::fmt::Debug for BuiltMission {
             .finish_non_exhaustive()
     }
 }
-
-/// Where journaled keys go while the mission runs.
-pub type JournalSink = Arc<Mutex<Journal>>;
 
 /// Builds a checked mission file.
 pub fn build(

@@ -22,6 +22,9 @@ use roomtour_core::input;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+/// Where journaled keys go while the mission runs (shared by the journaled states).
+pub type JournalSink = std::sync::Arc<std::sync::Mutex<Journal>>;
+
 /// The journal file's name inside the journal directory.
 pub const JOURNAL_FILE: &str = "journal.jsonl";
 /// Largest journal accepted on resume, bytes.

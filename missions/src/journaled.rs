@@ -4,7 +4,7 @@
 
 use roomtour_core::{Context, KeySpec, Outcome, State, StateError, StructureNode, async_trait};
 
-use crate::build::JournalSink;
+use crate::journal::JournalSink;
 use crate::registry::BoxedState;
 
 /// `inner`, journaling its keys after every activation.

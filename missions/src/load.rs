@@ -3,7 +3,8 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::build::{BuiltMission, JournalSink, build_with};
+use crate::build::{BuiltMission, build_with};
+use crate::journal::JournalSink;
 use crate::check::check;
 use crate::diagnostic::Diagnostics;
 use crate::format::MissionFile;

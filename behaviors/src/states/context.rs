@@ -8,7 +8,7 @@ use roomtour_core::robot::{CameraModel, Pose2D, Robot, RobotError};
 use thiserror::Error;
 use tokio::sync::OnceCell;
 
-use super::detection::DetectionSession;
+use super::detection_session::DetectionSession;
 use crate::coverage::{SeenGrid, ViewRays};
 use crate::inflation::{InflatedMap, InflationError, InflationOptions, SharedInflatedMap};
 

@@ -25,6 +25,7 @@ mod change_tool;
 mod clean;
 mod context;
 mod detection;
+mod detection_session;
 mod drive;
 mod go_to_inspect_location;
 mod go_to_next_dirt;
@@ -39,9 +40,8 @@ pub use analyze_map::{AnalyzeMap, AnalyzeMapParams};
 pub use change_tool::{ChangeTool, ChangeToolParams};
 pub use clean::{Clean, CleanParams};
 pub use context::{ContextError, MissionContext, MissionSettings};
-pub use detection::{
-    Collected, DetectionOff, DetectionOffParams, DetectionOn, DetectionOnParams, DetectionSession,
-};
+pub use detection::{DetectionOff, DetectionOffParams, DetectionOn};
+pub use detection_session::{Collected, DetectionOnParams, DetectionSession};
 pub use go_to_inspect_location::{GoToInspectLocation, GoToInspectLocationParams};
 pub use go_to_next_dirt::{GoToNextUnprocessedDirt, GoToNextUnprocessedDirtParams};
 pub use go_to_next_room::{GoToNextUnprocessedRoom, GoToNextUnprocessedRoomParams};
