@@ -4,18 +4,14 @@
 use std::fmt;
 use std::future::Future;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 use std::time::Duration;
 
-use futures::FutureExt as _;
 use tokio::sync::Notify;
 use tokio_util::sync::CancellationToken;
 
-use crate::active::{ActiveStates, Node};
-use crate::error::StateError;
+use crate::cancel::{ActiveStates, CancelCount, Node};
 use crate::event::{EventBus, EventKind};
-use crate::outcome::Outcome;
-use crate::state::{Activation, Child, Later, Now};
 use crate::userdata::{AnyValue, Key, KeySpec, Userdata, UserdataError, Value};
 
 /// What every activation of one run shares. The run's task owns it (and with it the event
@@ -91,23 +87,6 @@ impl Run {
 /// not every few activations: 512 instant activations take some 30 µs.
 const YIELD_EVERY: u32 = 512;
 
-/// Bumped before any token of a run is cancelled, so the hot path can skip the token's mutex
-/// while nothing was ever cancelled.
-#[derive(Default)]
-pub(crate) struct CancelCount(AtomicU64);
-
-impl CancelCount {
-    pub(crate) fn cancel(&self, token: &CancellationToken) {
-        self.bump();
-        token.cancel();
-    }
-
-    /// Makes the hot path look closer (a cancel of some kind was asked for).
-    pub(crate) fn bump(&self) {
-        self.0.fetch_add(1, Ordering::AcqRel);
-    }
-}
-
 impl Run {
     /// Counts an activation; true when it is time to yield to the runtime.
     #[inline]
@@ -132,7 +111,7 @@ impl Run {
 
     #[inline]
     pub(crate) fn is_cancelled(&self, token: &CancellationToken) -> bool {
-        self.cancels.0.load(Ordering::Acquire) != 0 && token.is_cancelled()
+        self.cancels.any() && token.is_cancelled()
     }
 
     pub(crate) fn cancel(&self, token: &CancellationToken) {
@@ -143,8 +122,7 @@ impl Run {
     /// cancelled (a preempt) or a soft cancel is pending (it came between two states).
     #[inline]
     pub(crate) fn stops_at_boundary(&self, token: &CancellationToken) -> bool {
-        self.cancels.0.load(Ordering::Acquire) != 0
-            && (token.is_cancelled() || self.active.take_pending())
+        self.cancels.any() && (token.is_cancelled() || self.active.take_pending())
     }
 }
 
@@ -419,85 +397,6 @@ impl<'a> Context<'a> {
     /// Emits an event for this state; `kind` is only called when somebody listens.
     pub fn emit(&self, kind: impl FnOnce() -> EventKind) {
         self.run.events.emit(&self.path, kind);
-    }
-
-    /// Runs a child state (a container's step): enter event, the child's future guarded by
-    /// this activation's preemption with the deadline, outcome check, exit event.
-    pub fn run_child<'s>(
-        &'s mut self,
-        child: &'s mut Child,
-    ) -> impl Future<Output = Result<Outcome, StateError>> + Send + 's {
-        self.run_child_later(child, Later::NotStarted)
-            .map(|(result, _)| result)
-    }
-
-    /// Runs a child without awaiting if it can (see [`crate::state::activate_now`]); on
-    /// [`Now::Later`], continue with [`Context::run_child_later`]. The `run_child!` macro of
-    /// the containers does both.
-    #[inline]
-    pub(crate) fn run_child_now(&mut self, child: &mut Child) -> Now {
-        let token = self.token;
-        crate::state::activate_now(&mut self.child_activation(child, token))
-    }
-
-    /// Runs (the rest of) a child's activation from where [`Context::run_child_now`] left it;
-    /// also gives the position of the outcome among the child's declared outcomes.
-    pub(crate) fn run_child_later<'s>(
-        &'s mut self,
-        child: &'s mut Child,
-        from: Later,
-    ) -> impl Future<Output = (Result<Outcome, StateError>, Option<usize>)> + Send + 's {
-        let token = self.token;
-        crate::state::activate_state(self.child_activation(child, token), from)
-    }
-
-    /// Like [`Context::run_child`], but the child is preempted through `token` (make it with
-    /// [`Context::child_token`]; cancel it with [`Context::request_preempt`]).
-    pub fn run_child_with_token<'s>(
-        &'s mut self,
-        child: &'s mut Child,
-        token: &'s CancellationToken,
-    ) -> impl Future<Output = Result<Outcome, StateError>> + Send + 's {
-        crate::state::activate_state(self.child_activation(child, token), Later::NotStarted)
-            .map(|(result, _)| result)
-    }
-
-    /// One activation of `child` under this one, on this activation's userdata.
-    #[inline]
-    fn child_activation<'s>(
-        &'s mut self,
-        child: &'s mut Child,
-        token: &'s CancellationToken,
-    ) -> Activation<'s> {
-        if let Some(node) = self.node {
-            node.mark_container();
-        }
-        Activation::of_child(
-            self.run,
-            &self.path,
-            &self.scope,
-            self.userdata,
-            token,
-            child,
-        )
-    }
-
-    /// Runs a child on its own userdata (for concurrent children; see
-    /// [`Context::userdata_copy`] and [`Context::merge_userdata`]).
-    pub fn run_child_in<'s>(
-        &'s self,
-        child: &'s mut Child,
-        userdata: &'s mut Userdata,
-        token: &'s CancellationToken,
-    ) -> impl Future<Output = Result<Outcome, StateError>> + Send + 's {
-        if let Some(node) = self.node {
-            node.mark_container();
-        }
-        crate::state::activate_state(
-            Activation::of_child(self.run, &self.path, &self.scope, userdata, token, child),
-            Later::NotStarted,
-        )
-        .map(|(result, _)| result)
     }
 
     /// A fresh token for one child activation: cancelled when this activation is preempted,

@@ -11,13 +11,14 @@ use std::time::Duration;
 use tokio::task::JoinHandle;
 use tokio_util::sync::CancellationToken;
 
-use crate::active::ActiveStates;
-use crate::context::{CancelCount, Declared, Failure, PauseGate, Run, Scope};
+use crate::activation::{Activation, Later, Slot, activate_state};
+use crate::cancel::{ActiveStates, CancelCount};
+use crate::context::{Declared, Failure, PauseGate, Run, Scope};
 use crate::error::{BuildError, ExecError, KeyTypeConflict, StateError};
 use crate::event::{EventBus, EventKind, EventReceiver, WeakEventBus};
 use crate::outcome::Outcome;
 use crate::robot::Clock;
-use crate::state::{Activation, Later, Slot, State, activate_state};
+use crate::state::State;
 use crate::structure::StructureNode;
 use crate::userdata::Userdata;
 

@@ -75,15 +75,16 @@ macro_rules! run_child {
         let ctx: &mut $crate::Context<'_> = $ctx;
         let child: &mut $crate::state::Child = $child;
         match ctx.run_child_now(&mut *child) {
-            $crate::state::Now::Done(result, _) => result,
-            $crate::state::Now::Later(from) => ctx.run_child_later(child, from).await.0,
+            $crate::activation::Now::Done(result, _) => result,
+            $crate::activation::Now::Later(from) => ctx.run_child_later(child, from).await.0,
         }
     }};
 }
 
 pub mod action;
 mod action_state;
-mod active;
+mod activation;
+mod cancel;
 mod containers;
 mod context;
 mod error;

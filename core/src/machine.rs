@@ -6,11 +6,12 @@ use std::sync::Arc;
 
 use async_trait::async_trait;
 
+use crate::activation::{Later, Now};
 use crate::context::Context;
 use crate::error::{BuildError, StateError};
 use crate::keyflow::{KeyTypes, names, needed, push_unique};
 use crate::outcome::Outcome;
-use crate::state::{Child, Later, Now, State, join};
+use crate::state::{Child, State, join};
 use crate::structure::{StructureNode, TransitionInfo};
 use crate::userdata::KeySpec;
 

@@ -4,7 +4,6 @@
 //! anything writes them) are mapped back to the place in the file they concern.
 
 use std::collections::BTreeMap;
-use std::sync::{Arc, Mutex};
 
 use std::time::Duration;
 

@@ -1,13 +1,35 @@
-//! The activations running right now, so that a soft cancel
+//! A run's cancellation bookkeeping: the count the hot path looks at, and the activations
+//! running right now, so that a soft cancel
 //! ([`Controller::cancel_state`](crate::Controller::cancel_state)) reaches the innermost of
 //! them only and leaves the containers around them running.
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
 use tokio_util::sync::CancellationToken;
 
-use crate::context::CancelCount;
+/// Bumped before any token of a run is cancelled, so the hot path can skip the token's mutex
+/// while nothing was ever cancelled.
+#[derive(Default)]
+pub(crate) struct CancelCount(AtomicU64);
+
+impl CancelCount {
+    /// Whether any cancel was ever asked for in this run.
+    #[inline]
+    pub(crate) fn any(&self) -> bool {
+        self.0.load(Ordering::Acquire) != 0
+    }
+
+    pub(crate) fn cancel(&self, token: &CancellationToken) {
+        self.bump();
+        token.cancel();
+    }
+
+    /// Makes the hot path look closer (a cancel of some kind was asked for).
+    pub(crate) fn bump(&self) {
+        self.0.fetch_add(1, Ordering::AcqRel);
+    }
+}
 
 /// One awaiting activation: its own token (a child of its container's) and whether it has
 /// run a child, which makes it a container rather than a leaf.
