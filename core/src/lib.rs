@@ -104,8 +104,9 @@ mod userdata;
 
 pub use action_state::{ActionState, GoalSource};
 pub use containers::{
-    Concurrence, ConcurrenceBuilder, Fallback, FallbackBuilder, ForEach, ForEachBuilder, Retry,
-    RetryBuilder, Rule, Sequence, SequenceBuilder, Timeout,
+    Chain, ChainBuilder, ChainRule, Concurrence, ConcurrenceBuilder, Fallback, FallbackBuilder,
+    ForEach, ForEachBuilder, Retry, RetryBuilder, Rule, Sequence, SequenceBuilder, Timeout,
+    UntilSucceeded, WhileSucceeding,
 };
 pub use context::{Context, Failure, PreemptHandle};
 pub use error::{BuildError, ExecError, KeyTypeConflict, StateError, UndeclaredOutcome};

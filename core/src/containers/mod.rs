@@ -2,18 +2,19 @@
 //! Behaviour-tree style composition ([`Sequence`], [`Fallback`], [`Retry`], [`Timeout`],
 //! [`Concurrence`]) lives inside the same typed machines.
 
+mod chain;
 mod concurrence;
-mod fallback;
 mod for_each;
 mod retry;
-mod sequence;
 mod timeout;
 
+pub use chain::{
+    Chain, ChainBuilder, ChainRule, Fallback, FallbackBuilder, Sequence, SequenceBuilder,
+    UntilSucceeded, WhileSucceeding,
+};
 pub use concurrence::{Concurrence, ConcurrenceBuilder, Rule};
-pub use fallback::{Fallback, FallbackBuilder};
 pub use for_each::{ForEach, ForEachBuilder};
 pub use retry::{Retry, RetryBuilder};
-pub use sequence::{Sequence, SequenceBuilder};
 pub use timeout::Timeout;
 
 use crate::error::BuildError;
