@@ -14,8 +14,8 @@
 use std::time::Instant;
 
 use roomtour_behaviors::inflation::{InflatedMap, InflationOptions, LiveObstacle};
-use roomtour_behaviors::sequence::matrix::{DistanceMatrix, MatrixOptions, path_matrix};
-use roomtour_behaviors::sequence::{SequenceOptions, held_karp, heuristic, plan_tour, solve};
+use roomtour_behaviors::tour::matrix::{DistanceMatrix, MatrixOptions, path_matrix};
+use roomtour_behaviors::tour::{TourOptions, held_karp, heuristic, plan_tour, solve};
 use roomtour_core::grid::{Cell, OccupancyGrid};
 use roomtour_core::robot::Pose2D;
 
@@ -325,7 +325,7 @@ fn speed() {
             .chain(rooms.iter().copied())
             .collect();
         for factor in [2, 1] {
-            let mut opts = SequenceOptions::for_resolution(0.05);
+            let mut opts = TourOptions::for_resolution(0.05);
             opts.matrix.coarse_factor = factor;
             let (matrix, pm) = timed(|| path_matrix(&map, &points, opts.matrix).unwrap());
             assert_eq!(pm.factor, factor);

@@ -3,7 +3,7 @@
 //! * [`map`]: loading maps (ROS map_server YAML + PGM/PNG, bare images) and synthetic buildings.
 //! * [`segmentation`]: splitting a map into rooms (distance tree, distance, morphological).
 //! * [`inflation`]: the map inflated by the robot radius, with live obstacles.
-//! * [`sequence`]: the order of the rooms (distance matrix, exact and heuristic tours).
+//! * [`tour`]: the order of the rooms (distance matrix, exact and heuristic tours).
 //! * [`inspection`]: inspection poses over a room and approach poses around a target.
 //! * [`detections`]: detections in the map frame, filtered and merged.
 //! * [`mission`]: the mission's domain model (room plan, room and dirt ledgers, markers) and
@@ -17,5 +17,5 @@ pub mod inspection;
 pub mod map;
 pub mod mission;
 pub mod segmentation;
-pub mod sequence;
 pub mod states;
+pub mod tour;

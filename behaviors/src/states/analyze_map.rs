@@ -15,7 +15,7 @@ use roomtour_core::limits;
 use super::{ParamError, abort, emit, keys};
 use crate::mission::{BoxM, MissionEvent, PlannedRoom, RoomLabels, RoomLedger, RoomPlan};
 use crate::segmentation::{Method, segment};
-use crate::sequence::{SequenceOptions, plan_tour};
+use crate::tour::{TourOptions, plan_tour};
 
 /// Parameters of `AnalyzeMap`.
 #[derive(Debug, Clone, PartialEq, Deserialize, JsonSchema)]
@@ -123,7 +123,7 @@ impl State for AnalyzeMap {
                 .iter()
                 .map(|r| (r.centre[0], r.centre[1]))
                 .collect();
-            let mut options = SequenceOptions::for_resolution(grid.resolution());
+            let mut options = TourOptions::for_resolution(grid.resolution());
             options.exact_limit = exact_limit;
             let tour = plan_tour(&snapshot, (start.0, start.1), &centres, options);
             (grid, seg, tour)

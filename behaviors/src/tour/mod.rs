@@ -3,7 +3,7 @@
 //!
 //! * [`matrix`]: the distance matrix (one Dijkstra per node, on a downsampled grid where that
 //!   is exact enough);
-//! * [`held_karp`]: the exact tour, used up to [`SequenceOptions::exact_limit`] rooms (13);
+//! * [`held_karp`]: the exact tour, used up to [`TourOptions::exact_limit`] rooms (13);
 //! * [`heuristic`]: nearest neighbour + 2-opt + Or-opt above that.
 //!
 //! Rooms that cannot be reached from the start (or whose centre has no free cell near it on
@@ -20,7 +20,7 @@ use crate::inflation::InflatedMap;
 use crate::segmentation::Room;
 use matrix::{DistanceMatrix, MatrixOptions, path_matrix};
 
-/// Errors of sequence planning.
+/// Errors of tour planning.
 #[derive(Debug, Clone, Error, PartialEq)]
 pub enum SequenceError {
     /// A matrix does not hold `size × size` values.
@@ -85,14 +85,14 @@ pub enum Solver {
 
 /// How to plan a tour.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SequenceOptions {
+pub struct TourOptions {
     /// Up to this many reachable rooms the tour is exact (at most [`held_karp::MAX_ROOMS`]).
     pub exact_limit: usize,
     /// How the distance matrix is searched.
     pub matrix: MatrixOptions,
 }
 
-impl SequenceOptions {
+impl TourOptions {
     /// Defaults for a map of `resolution` m/cell.
     pub fn for_resolution(resolution: f64) -> Self {
         Self {
@@ -114,7 +114,7 @@ pub fn solve(m: &DistanceMatrix, exact_limit: usize) -> (Tour, Solver) {
     (heuristic::solve(m), Solver::Heuristic)
 }
 
-/// A planned room sequence.
+/// A planned room tour.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TourPlan {
     /// Indices into the rooms given to [`plan_tour`], in visiting order (reachable rooms only).
@@ -161,7 +161,7 @@ pub fn plan_tour(
     map: &InflatedMap,
     start: (f64, f64),
     rooms: &[(f64, f64)],
-    options: SequenceOptions,
+    options: TourOptions,
 ) -> Result<TourPlan, SequenceError> {
     let mut points = Vec::with_capacity(rooms.len() + 1);
     points.push(start);
@@ -198,7 +198,7 @@ pub fn plan_rooms(
     map: &InflatedMap,
     start: (f64, f64),
     rooms: &[Room],
-    options: SequenceOptions,
+    options: TourOptions,
 ) -> Result<TourPlan, SequenceError> {
     let centres: Vec<(f64, f64)> = rooms.iter().map(|r| (r.centre[0], r.centre[1])).collect();
     plan_tour(map, start, &centres, options)

@@ -176,7 +176,7 @@ fn plans_a_building_and_reports_the_closed_room() {
     // Rooms (by index): the far room, the closed room below, the middle room.
     let rooms = [centre(155, 34), centre(34, 98), centre(96, 34)];
     let start = centre(20, 20);
-    let opts = SequenceOptions::for_resolution(0.05);
+    let opts = TourOptions::for_resolution(0.05);
     let plan = plan_tour(&map, start, &rooms, opts).unwrap();
     assert_eq!(plan.unreachable, vec![1]);
     assert!(plan.order == vec![2, 0] || plan.order == vec![0, 2]);
@@ -271,7 +271,7 @@ fn narrow_door_falls_back_to_full_resolution() {
 fn blocked_start_is_an_error_and_no_rooms_is_an_empty_tour() {
     let g = building(20);
     let map = inflated(&g);
-    let opts = SequenceOptions::for_resolution(0.05);
+    let opts = TourOptions::for_resolution(0.05);
     assert!(matches!(
         plan_tour(&map, (-10.0, -10.0), &[], opts),
         Err(SequenceError::StartBlocked { .. })

@@ -7,7 +7,7 @@ use image::{Rgb, RgbImage};
 use roomtour_behaviors::inflation::{InflatedMap, InflationOptions};
 use roomtour_behaviors::map::{LoadOptions, load_map};
 use roomtour_behaviors::segmentation::{self, Method, Room};
-use roomtour_behaviors::sequence::{SequenceOptions, Solver, TourPlan, plan_rooms};
+use roomtour_behaviors::tour::{Solver, TourOptions, TourPlan, plan_rooms};
 use roomtour_core::grid::OccupancyGrid;
 use serde::Serialize;
 
@@ -126,7 +126,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         None => seg.rooms[0].centre,
     };
     let t = Instant::now();
-    let mut opts = SequenceOptions::for_resolution(grid.resolution());
+    let mut opts = TourOptions::for_resolution(grid.resolution());
     opts.exact_limit = usize::from(args.exact_limit);
     let plan = plan_rooms(&map, (start[0], start[1]), &seg.rooms, opts).map_err(|e| {
         CliError::Input(format!("{}: cannot plan the tour: {e}", args.map.display()))
