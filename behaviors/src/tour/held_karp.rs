@@ -2,7 +2,7 @@
 //! O(2ⁿ·n) memory for n rooms, so it is used up to [`MAX_ROOMS`] (13 rooms: 0.1 M states).
 
 use super::matrix::DistanceMatrix;
-use super::{SequenceError, Tour};
+use super::{Tour, TourError};
 
 /// The largest number of rooms (nodes besides the start) this solver accepts; 2¹⁶·16 states
 /// of 9 bytes is 9 MB.
@@ -10,10 +10,10 @@ pub const MAX_ROOMS: usize = 16;
 
 /// The shortest closed tour from node 0 through every other node of `m` and back. Works for
 /// asymmetric matrices too; with infinite entries the result may be infinite.
-pub fn solve(m: &DistanceMatrix) -> Result<Tour, SequenceError> {
+pub fn solve(m: &DistanceMatrix) -> Result<Tour, TourError> {
     let k = m.size().saturating_sub(1);
     if k > MAX_ROOMS {
-        return Err(SequenceError::TooManyForExact {
+        return Err(TourError::TooManyForExact {
             rooms: k,
             max: MAX_ROOMS,
         });

@@ -2,7 +2,7 @@
 
 use roomtour_core::grid::path::{CoarseGrid, Passable, SearchGrid, dijkstra_to};
 
-use super::SequenceError;
+use super::TourError;
 use crate::inflation::InflatedMap;
 use crate::segmentation::bands;
 
@@ -16,15 +16,15 @@ pub struct DistanceMatrix {
 impl DistanceMatrix {
     /// A matrix from `size × size` values in row-major order. Values must be non-negative
     /// (`f64::INFINITY` allowed); the diagonal is set to 0.
-    pub fn new(size: usize, mut values: Vec<f64>) -> Result<Self, SequenceError> {
+    pub fn new(size: usize, mut values: Vec<f64>) -> Result<Self, TourError> {
         if size.checked_mul(size) != Some(values.len()) {
-            return Err(SequenceError::MatrixSize {
+            return Err(TourError::MatrixSize {
                 size,
                 got: values.len(),
             });
         }
         if let Some(i) = values.iter().position(|v| v.is_nan() || *v < 0.0) {
-            return Err(SequenceError::MatrixValue {
+            return Err(TourError::MatrixValue {
                 row: i / size,
                 col: i % size,
                 value: values[i],
@@ -37,7 +37,7 @@ impl DistanceMatrix {
     }
 
     /// A matrix with entry (i, j) = `f(i, j)` (the diagonal is 0).
-    pub fn from_fn(size: usize, f: impl Fn(usize, usize) -> f64) -> Result<Self, SequenceError> {
+    pub fn from_fn(size: usize, f: impl Fn(usize, usize) -> f64) -> Result<Self, TourError> {
         let values = (0..size * size).map(|k| f(k / size, k % size)).collect();
         Self::new(size, values)
     }
@@ -127,7 +127,7 @@ pub fn path_matrix(
     map: &InflatedMap,
     points: &[(f64, f64)],
     options: MatrixOptions,
-) -> Result<PathMatrix, SequenceError> {
+) -> Result<PathMatrix, TourError> {
     let cells: Vec<Option<(usize, usize)>> = points
         .iter()
         .map(|&(x, y)| map.nearest_free_cell(x, y, options.snap_m))
@@ -161,7 +161,7 @@ fn needs_fine(
     map: &InflatedMap,
     cells: &[Option<(usize, usize)>],
     coarse: &DistanceMatrix,
-) -> Result<bool, SequenceError> {
+) -> Result<bool, TourError> {
     let Some(Some(source)) = cells.first().copied() else {
         return Ok(false);
     };
@@ -184,10 +184,10 @@ fn matrix_on<P: Passable>(
     grid: &P,
     cells: &[Option<(usize, usize)>],
     scale: f64,
-) -> Result<DistanceMatrix, SequenceError> {
+) -> Result<DistanceMatrix, TourError> {
     let grid = SearchGrid::new(grid);
     let n = cells.len();
-    let row = |i: usize| -> Result<Vec<(usize, f64)>, SequenceError> {
+    let row = |i: usize| -> Result<Vec<(usize, f64)>, TourError> {
         let Some(source) = cells[i] else {
             return Ok(Vec::new());
         };

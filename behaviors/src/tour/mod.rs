@@ -22,7 +22,7 @@ use matrix::{DistanceMatrix, MatrixOptions, path_matrix};
 
 /// Errors of tour planning.
 #[derive(Debug, Clone, Error, PartialEq)]
-pub enum SequenceError {
+pub enum TourError {
     /// A matrix does not hold `size × size` values.
     #[error("distance matrix of size {size} needs size*size values, got {got}")]
     MatrixSize {
@@ -137,7 +137,7 @@ pub struct TourPlan {
 impl TourPlan {
     /// The grid paths of the closed tour, leg by leg (start → first room … last room → start),
     /// on the full-resolution inflated map.
-    pub fn paths(&self, map: &InflatedMap) -> Result<Vec<GridPath>, SequenceError> {
+    pub fn paths(&self, map: &InflatedMap) -> Result<Vec<GridPath>, TourError> {
         let mut nodes: Vec<usize> = Vec::with_capacity(self.order.len() + 2);
         nodes.push(0);
         nodes.extend(self.order.iter().map(|r| r + 1));
@@ -162,13 +162,13 @@ pub fn plan_tour(
     start: (f64, f64),
     rooms: &[(f64, f64)],
     options: TourOptions,
-) -> Result<TourPlan, SequenceError> {
+) -> Result<TourPlan, TourError> {
     let mut points = Vec::with_capacity(rooms.len() + 1);
     points.push(start);
     points.extend_from_slice(rooms);
     let pm = path_matrix(map, &points, options.matrix)?;
     if pm.cells[0].is_none() {
-        return Err(SequenceError::StartBlocked {
+        return Err(TourError::StartBlocked {
             x: start.0,
             y: start.1,
             snap_m: options.matrix.snap_m,
@@ -199,7 +199,7 @@ pub fn plan_rooms(
     start: (f64, f64),
     rooms: &[Room],
     options: TourOptions,
-) -> Result<TourPlan, SequenceError> {
+) -> Result<TourPlan, TourError> {
     let centres: Vec<(f64, f64)> = rooms.iter().map(|r| (r.centre[0], r.centre[1])).collect();
     plan_tour(map, start, &centres, options)
 }

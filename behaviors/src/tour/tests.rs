@@ -123,7 +123,7 @@ fn exact_limit_chooses_the_solver() {
     );
     assert!(matches!(
         held_karp::solve(&euclidean(&vec![(0.0, 0.0); 18])),
-        Err(SequenceError::TooManyForExact { rooms: 17, .. })
+        Err(TourError::TooManyForExact { rooms: 17, .. })
     ));
 }
 
@@ -131,11 +131,11 @@ fn exact_limit_chooses_the_solver() {
 fn bad_matrices_are_errors() {
     assert!(matches!(
         DistanceMatrix::new(2, vec![0.0; 3]),
-        Err(SequenceError::MatrixSize { size: 2, got: 3 })
+        Err(TourError::MatrixSize { size: 2, got: 3 })
     ));
     assert!(matches!(
         DistanceMatrix::new(2, vec![0.0, -1.0, 1.0, 0.0]),
-        Err(SequenceError::MatrixValue { row: 0, col: 1, .. })
+        Err(TourError::MatrixValue { row: 0, col: 1, .. })
     ));
 }
 
@@ -274,7 +274,7 @@ fn blocked_start_is_an_error_and_no_rooms_is_an_empty_tour() {
     let opts = TourOptions::for_resolution(0.05);
     assert!(matches!(
         plan_tour(&map, (-10.0, -10.0), &[], opts),
-        Err(SequenceError::StartBlocked { .. })
+        Err(TourError::StartBlocked { .. })
     ));
     // Start next to a wall (inside the inflation zone) is snapped.
     let plan = plan_tour(&map, g.cell_center(5, 30), &[], opts).unwrap();
