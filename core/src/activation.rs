@@ -11,6 +11,7 @@ use futures::FutureExt as _;
 use tokio_util::sync::CancellationToken;
 use tracing::Instrument;
 
+use crate::cancel::Node;
 use crate::context::{Context, Declared, PathRef, Run, Scope};
 use crate::error::StateError;
 use crate::event::EventKind;
@@ -41,7 +42,7 @@ impl Drop for ExitOnDrop<'_> {
 /// (also when the state noticed the request itself).
 async fn guarded<F: Future>(
     fut: F,
-    token: &CancellationToken,
+    node: &Node<'_>,
     run: &Run,
     path: &PathRef<'_>,
 ) -> Option<F::Output> {
@@ -51,16 +52,25 @@ async fn guarded<F: Future>(
     let first = std::future::poll_fn(|cx| Poll::Ready(fut.as_mut().poll(cx))).await;
     let out = match first {
         Poll::Ready(out) => Some(out),
-        Poll::Pending => {
+        Poll::Pending => loop {
             tokio::select! {
                 biased;
-                out = &mut fut => Some(out),
-                _ = token.cancelled() => None,
+                out = &mut fut => break Some(out),
+                // A preempt of its container (or above) reaches its own token too.
+                _ = node.parent().cancelled() => break None,
+                // A soft cancel: a leaf takes it, a container lets its children take it.
+                _ = run.soft.requested() => {
+                    if node.is_leaf() {
+                        run.cancel(node.token());
+                        run.soft.serve();
+                        break None;
+                    }
+                }
             }
-        }
+        },
     };
     if let Some(out) = out {
-        if run.is_cancelled(token) {
+        if run.is_cancelled(node.current()) {
             run.events.emit(path, || EventKind::PreemptRequested);
             run.events
                 .emit(path, || EventKind::PreemptDone { dropped: false });
@@ -330,24 +340,23 @@ pub(crate) async fn activate_state(
             (Some(out), reason)
         }
         None => {
-            // An activation that awaits gets a token of its own, so that a soft cancel can
-            // reach it without its container (see `crate::active`).
-            let registered = run.active.register(token);
-            let own = &registered.node.token;
+            // An activation that awaits has a token of its own (made when first asked for),
+            // so that a soft cancel can reach it without its container (see `crate::cancel`).
+            let node = Node::new(token);
             let mut ctx = Context {
                 userdata,
                 run,
-                token: own,
+                token,
                 path,
                 scope,
                 declared,
                 reason: None,
-                node: Some(&registered.node),
+                node: Some(&node),
             };
             let out = if span.is_disabled() {
-                guarded(state.execute(&mut ctx), own, run, &path).await
+                guarded(state.execute(&mut ctx), &node, run, &path).await
             } else {
-                guarded(state.execute(&mut ctx).instrument(span), own, run, &path).await
+                guarded(state.execute(&mut ctx).instrument(span), &node, run, &path).await
             };
             (out, ctx.reason)
         }
@@ -484,7 +493,7 @@ impl<'a> Context<'a> {
     /// the containers does both.
     #[inline]
     pub(crate) fn run_child_now(&mut self, child: &mut Child) -> Now {
-        let token = self.token;
+        let token = self.token();
         activate_now(&mut self.child_activation(child, token))
     }
 
@@ -495,7 +504,7 @@ impl<'a> Context<'a> {
         child: &'s mut Child,
         from: Later,
     ) -> impl Future<Output = (Result<Outcome, StateError>, Option<usize>)> + Send + 's {
-        let token = self.token;
+        let token = self.token();
         activate_state(self.child_activation(child, token), from)
     }
 

@@ -1,11 +1,18 @@
-//! A run's cancellation bookkeeping: the count the hot path looks at, and the activations
-//! running right now, so that a soft cancel
-//! ([`Controller::cancel_state`](crate::Controller::cancel_state)) reaches the innermost of
-//! them only and leaves the containers around them running.
+//! A run's cancellation bookkeeping: the count the hot path looks at, and the soft cancel
+//! ([`Controller::cancel_state`](crate::Controller::cancel_state)), which reaches the
+//! innermost running states only and leaves the containers around them running.
+//!
+//! Nothing is registered per activation (an activation that never waits costs nothing more):
+//! a soft cancel is a numbered request broadcast to the activations waiting in their guard
+//! ([`Node`] lives on the activation's stack). Each that has not run a child (a leaf) cancels
+//! its own token, made lazily from its container's; containers let it pass. A request no
+//! leaf served (the machine was between states, e.g. paused) is served by the next state to
+//! start.
 
+use std::sync::OnceLock;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::{Arc, Mutex};
 
+use tokio::sync::Notify;
 use tokio_util::sync::CancellationToken;
 
 /// Bumped before any token of a run is cancelled, so the hot path can skip the token's mutex
@@ -31,86 +38,96 @@ impl CancelCount {
     }
 }
 
-/// One awaiting activation: its own token (a child of its container's) and whether it has
-/// run a child, which makes it a container rather than a leaf.
-pub(crate) struct Node {
-    pub(crate) token: CancellationToken,
+/// One activation that may wait: its own token (made from its container's the first time
+/// anything asks for it) and whether it has run a child, which makes it a container.
+pub(crate) struct Node<'a> {
+    parent: &'a CancellationToken,
+    own: OnceLock<CancellationToken>,
     container: AtomicBool,
 }
 
-impl Node {
+impl<'a> Node<'a> {
+    /// A node under `parent`'s token.
+    pub(crate) fn new(parent: &'a CancellationToken) -> Self {
+        Node {
+            parent,
+            own: OnceLock::new(),
+            container: AtomicBool::new(false),
+        }
+    }
+
+    /// Its container's token.
+    pub(crate) fn parent(&self) -> &'a CancellationToken {
+        self.parent
+    }
+
+    /// Its own token (cancelled with its container's, or alone by a soft cancel).
+    #[inline]
+    pub(crate) fn token(&self) -> &CancellationToken {
+        self.own.get_or_init(|| self.parent.child_token())
+    }
+
+    /// The token that says whether it was asked to stop: its own if made, else its
+    /// container's (which a token of its own would follow anyway).
+    #[inline]
+    pub(crate) fn current(&self) -> &CancellationToken {
+        self.own.get().unwrap_or(self.parent)
+    }
+
     /// Notes that this activation runs a child (called for every child activation, so a
-    /// plain load first keeps the hot path free of writes to a shared line).
+    /// plain load first keeps the hot path free of writes).
     #[inline]
     pub(crate) fn mark_container(&self) {
         if !self.container.load(Ordering::Relaxed) {
             self.container.store(true, Ordering::Relaxed);
         }
     }
+
+    /// Whether it is a leaf (ran no child).
+    pub(crate) fn is_leaf(&self) -> bool {
+        !self.container.load(Ordering::Relaxed)
+    }
 }
 
-/// The registry of a run's awaiting activations.
+/// The soft cancel requests of a run.
 #[derive(Default)]
-pub(crate) struct ActiveStates {
-    nodes: Mutex<Vec<Arc<Node>>>,
-    /// A soft cancel came while no leaf was awaiting (the machine was between states): the
-    /// next state to start is cancelled instead.
-    pending: AtomicBool,
+pub(crate) struct SoftCancel {
+    /// Requests made so far.
+    requested: AtomicU64,
+    /// The latest request some state has served.
+    served: AtomicU64,
+    /// Wakes the activations waiting in their guard.
+    wake: Notify,
 }
 
-/// Removes its node from the registry when the activation ends or is dropped.
-pub(crate) struct Registered<'a> {
-    active: &'a ActiveStates,
-    pub(crate) node: Arc<Node>,
-}
-
-impl Drop for Registered<'_> {
-    fn drop(&mut self) {
-        if let Ok(mut nodes) = self.active.nodes.lock()
-            && let Some(i) = nodes.iter().position(|n| Arc::ptr_eq(n, &self.node))
-        {
-            nodes.swap_remove(i);
-        }
-    }
-}
-
-impl ActiveStates {
-    /// Registers an activation that is about to await, with a fresh token under `parent`.
-    pub(crate) fn register(&self, parent: &CancellationToken) -> Registered<'_> {
-        let node = Arc::new(Node {
-            token: parent.child_token(),
-            container: AtomicBool::new(false),
-        });
-        if let Ok(mut nodes) = self.nodes.lock() {
-            nodes.push(node.clone());
-        }
-        Registered { active: self, node }
+impl SoftCancel {
+    /// A new request: wakes the waiting activations (the leaves among them serve it).
+    pub(crate) fn request(&self, cancels: &CancelCount) {
+        self.requested.fetch_add(1, Ordering::AcqRel);
+        // The count makes the boundaries look (see `Run::stops_at_boundary`).
+        cancels.bump();
+        self.wake.notify_waiters();
     }
 
-    /// Cancels every awaiting leaf (every branch of a concurrence has one); with none, the
-    /// next state to start is cancelled. Returns how many leaves were cancelled.
-    pub(crate) fn cancel_leaves(&self, cancels: &CancelCount) -> usize {
-        let leaves: Vec<Arc<Node>> = match self.nodes.lock() {
-            Ok(nodes) => nodes
-                .iter()
-                .filter(|n| !n.container.load(Ordering::Relaxed))
-                .cloned()
-                .collect(),
-            Err(_) => Vec::new(),
-        };
-        if leaves.is_empty() {
-            self.pending.store(true, Ordering::Release);
-            // The count makes the boundaries look at `pending` (see `Run::stops_at_boundary`).
-            cancels.bump();
-        }
-        for leaf in &leaves {
-            cancels.cancel(&leaf.token);
-        }
-        leaves.len()
+    /// Completes at the next request.
+    pub(crate) fn requested(&self) -> tokio::sync::futures::Notified<'_> {
+        self.wake.notified()
     }
 
-    /// Takes a pending soft cancel, if there is one.
-    pub(crate) fn take_pending(&self) -> bool {
-        self.pending.load(Ordering::Acquire) && self.pending.swap(false, Ordering::AcqRel)
+    /// A leaf serves every request so far.
+    pub(crate) fn serve(&self) {
+        self.served
+            .fetch_max(self.requested.load(Ordering::Acquire), Ordering::AcqRel);
+    }
+
+    /// Takes a request no state has served yet, if there is one.
+    pub(crate) fn take_unserved(&self) -> bool {
+        let requested = self.requested.load(Ordering::Acquire);
+        let served = self.served.load(Ordering::Acquire);
+        served < requested
+            && self
+                .served
+                .compare_exchange(served, requested, Ordering::AcqRel, Ordering::Acquire)
+                .is_ok()
     }
 }

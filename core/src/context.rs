@@ -10,7 +10,7 @@ use std::time::Duration;
 use tokio::sync::Notify;
 use tokio_util::sync::CancellationToken;
 
-use crate::cancel::{ActiveStates, CancelCount, Node};
+use crate::cancel::{CancelCount, Node, SoftCancel};
 use crate::event::{EventBus, EventKind};
 use crate::userdata::{AnyValue, Key, KeySpec, Userdata, UserdataError, Value};
 
@@ -20,8 +20,8 @@ pub(crate) struct Run {
     pub(crate) events: EventBus,
     pub(crate) pause: Arc<PauseGate>,
     pub(crate) cancels: Arc<CancelCount>,
-    /// The awaiting activations, for soft cancels.
-    pub(crate) active: Arc<ActiveStates>,
+    /// Soft cancel requests.
+    pub(crate) soft: Arc<SoftCancel>,
     pub(crate) preempt_deadline: Duration,
     /// Activations so far (approximately: all of a run's activations share one task).
     pub(crate) steps: AtomicU32,
@@ -122,7 +122,7 @@ impl Run {
     /// cancelled (a preempt) or a soft cancel is pending (it came between two states).
     #[inline]
     pub(crate) fn stops_at_boundary(&self, token: &CancellationToken) -> bool {
-        self.cancels.any() && (token.is_cancelled() || self.active.take_pending())
+        self.cancels.any() && (token.is_cancelled() || self.soft.take_unserved())
     }
 }
 
@@ -266,11 +266,31 @@ pub struct Context<'a> {
     pub(crate) declared: &'a Declared,
     /// Why this activation ends as it does ([`Context::explain`]).
     pub(crate) reason: Option<String>,
-    /// Its entry among the awaiting activations (none while it runs without awaiting).
-    pub(crate) node: Option<&'a Node>,
+    /// Its own cancellation, when it may wait (none while it runs without awaiting).
+    pub(crate) node: Option<&'a Node<'a>>,
 }
 
 impl<'a> Context<'a> {
+    /// The token to check (not to wait on): its own if made, else its container's, which a
+    /// token of its own would follow.
+    #[inline]
+    fn current_token(&self) -> &'a CancellationToken {
+        match self.node {
+            Some(node) => node.current(),
+            None => self.token,
+        }
+    }
+
+    /// This activation's token: its own when it may wait (so that a soft cancel reaches it
+    /// alone), else its container's.
+    #[inline]
+    pub(crate) fn token(&self) -> &'a CancellationToken {
+        match self.node {
+            Some(node) => node.token(),
+            None => self.token,
+        }
+    }
+
     /// Says why this activation ends as it is about to (e.g. why it returns `aborted`): the
     /// reason goes with the state's `outcome` event and, when the run ends other than hoped,
     /// into [`crate::Finished::failure`]. The last call wins.
@@ -358,18 +378,18 @@ impl<'a> Context<'a> {
     /// Whether this activation has been asked to stop. Long-running states should check it
     /// (or await [`Context::preempted`]) and return [`Outcome::PREEMPTED`] soon after.
     pub fn preempt_requested(&self) -> bool {
-        self.run.is_cancelled(self.token)
+        self.run.is_cancelled(self.current_token())
     }
 
     /// Completes when this activation is asked to stop.
     pub fn preempted(&self) -> impl Future<Output = ()> + Send + 'a {
-        self.token.cancelled()
+        self.token().cancelled()
     }
 
     /// A token that is cancelled when this activation is preempted; hand it to actions.
     /// Cancelling it yourself affects only what you gave it to.
     pub fn cancel_token(&self) -> CancellationToken {
-        self.token.child_token()
+        self.token().child_token()
     }
 
     /// How long a preempted state may take to return before it is dropped.
@@ -390,7 +410,7 @@ impl<'a> Context<'a> {
         }
         tokio::select! {
             _ = self.run.pause.wait() => {}
-            _ = self.token.cancelled() => {}
+            _ = self.token().cancelled() => {}
         }
     }
 
@@ -402,7 +422,7 @@ impl<'a> Context<'a> {
     /// A fresh token for one child activation: cancelled when this activation is preempted,
     /// or on its own through [`Context::request_preempt`].
     pub fn child_token(&self) -> CancellationToken {
-        self.token.child_token()
+        self.token().child_token()
     }
 
     /// Asks the child running under `token` to stop.
@@ -414,7 +434,7 @@ impl<'a> Context<'a> {
     /// holds this context (as `Timeout` and `Concurrence` need).
     pub fn preempt_handle(&self) -> PreemptHandle {
         PreemptHandle {
-            token: self.token.child_token(),
+            token: self.token().child_token(),
             cancels: self.run.cancels.clone(),
         }
     }

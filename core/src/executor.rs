@@ -12,7 +12,7 @@ use tokio::task::JoinHandle;
 use tokio_util::sync::CancellationToken;
 
 use crate::activation::{Activation, Later, Slot, activate_state};
-use crate::cancel::{ActiveStates, CancelCount};
+use crate::cancel::{CancelCount, SoftCancel};
 use crate::context::{Declared, Failure, PauseGate, Run, Scope};
 use crate::error::{BuildError, ExecError, KeyTypeConflict, StateError};
 use crate::event::{EventBus, EventKind, EventReceiver, WeakEventBus};
@@ -138,13 +138,13 @@ impl<S: State + 'static> Executor<S> {
     fn prepare(self) -> (Prepared<S>, Controller) {
         let pause = Arc::new(PauseGate::default());
         let cancels = Arc::new(CancelCount::default());
-        let active = Arc::new(ActiveStates::default());
+        let soft = Arc::new(SoftCancel::default());
         let token = CancellationToken::new();
         let controller = Controller {
             name: self.name.clone(),
             pause: pause.clone(),
             cancels: cancels.clone(),
-            active: active.clone(),
+            soft: soft.clone(),
             token: token.clone(),
             events: self.events.weak(),
         };
@@ -155,7 +155,7 @@ impl<S: State + 'static> Executor<S> {
             events: self.events,
             pause,
             cancels,
-            active,
+            soft,
             preempt_deadline: self.preempt_deadline,
             steps: AtomicU32::new(0),
             failure: std::sync::Mutex::new(None),
@@ -267,7 +267,7 @@ pub struct Controller {
     name: Arc<str>,
     pause: Arc<PauseGate>,
     cancels: Arc<CancelCount>,
-    active: Arc<ActiveStates>,
+    soft: Arc<SoftCancel>,
     token: CancellationToken,
     events: WeakEventBus,
 }
@@ -285,13 +285,12 @@ impl Controller {
     /// preempt deadline like a preempt, ends `preempted`, and its machine then follows that
     /// state's `preempted` transition, so a mission can route a cancel to a clean-up state
     /// (a nested machine without one ends `preempted`, and its parent follows the nested
-    /// machine's). Between two states, the next state to start is cancelled. Returns how
-    /// many running states got the request (0: it waits for the next state).
-    pub fn cancel_state(&self) -> usize {
-        let n = self.active.cancel_leaves(&self.cancels);
+    /// machine's). Between two states (e.g. while paused), the next state to start is
+    /// cancelled.
+    pub fn cancel_state(&self) {
         self.events
             .emit_now(self.name.to_string(), EventKind::CancelRequested);
-        n
+        self.soft.request(&self.cancels);
     }
 
     /// Whether a preempt was requested.
@@ -349,8 +348,8 @@ impl<S> ExecutionHandle<S> {
     }
 
     /// See [`Controller::cancel_state`].
-    pub fn cancel_state(&self) -> usize {
-        self.controller.cancel_state()
+    pub fn cancel_state(&self) {
+        self.controller.cancel_state();
     }
 
     /// See [`Controller::pause`].

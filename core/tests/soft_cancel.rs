@@ -98,7 +98,7 @@ async fn a_soft_cancel_follows_the_innermost_states_preempted_transition() {
     let handle = exec.spawn().unwrap();
     let mut seen = Vec::new();
     entered(&mut rx, "INNER/LEAF", &mut seen).await;
-    assert_eq!(handle.cancel_state(), 1);
+    handle.cancel_state();
     let finished = handle.await.unwrap();
     assert_eq!(finished.outcome.unwrap(), "done");
     let enters = rest(rx, seen).await;
@@ -114,7 +114,7 @@ async fn without_a_transition_the_nested_machine_ends_preempted_and_its_parent_r
     let handle = exec.spawn().unwrap();
     let mut seen = Vec::new();
     entered(&mut rx, "INNER/LEAF", &mut seen).await;
-    assert_eq!(handle.cancel_state(), 1);
+    handle.cancel_state();
     let finished = handle.await.unwrap();
     assert_eq!(finished.outcome.unwrap(), "cancelled");
     let enters = rest(rx, seen).await;
@@ -192,9 +192,18 @@ async fn a_soft_cancel_reaches_every_branch_of_a_concurrence() {
     entered(&mut rx, "BOTH/RIGHT", &mut seen).await;
     // Both branches are awaiting once the right one entered (the left one started first).
     tokio::task::yield_now().await;
-    assert_eq!(handle.cancel_state(), 2);
+    handle.cancel_state();
     let finished = handle.await.unwrap();
     assert_eq!(finished.outcome.unwrap(), "cancelled");
+    let mut asked = Vec::new();
+    while let Some(e) = rx.recv().await {
+        if matches!(e.kind, EventKind::PreemptRequested) {
+            asked.push(e.path.clone());
+        }
+    }
+    asked.sort();
+    // Both leaves, and not the concurrence or the machine.
+    assert_eq!(asked, ["M/BOTH/LEFT", "M/BOTH/RIGHT"]);
 }
 
 #[tokio::test(start_paused = true)]
@@ -224,7 +233,7 @@ async fn a_cancel_between_states_cancels_the_next_state_to_start() {
     // Paused, the machine stops at the boundary after FIRST, where no leaf runs.
     handle.pause();
     tokio::time::sleep(Duration::from_secs(20)).await;
-    assert_eq!(handle.cancel_state(), 0);
+    handle.cancel_state();
     handle.resume();
     let finished = handle.await.unwrap();
     assert_eq!(finished.outcome.unwrap(), "cancelled");
