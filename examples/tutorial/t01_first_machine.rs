@@ -2,6 +2,8 @@
 //!
 //! `cargo run -p roomtour-core --example t01_first_machine`
 
+#![cfg_attr(test, allow(clippy::unwrap_used))]
+
 use roomtour_core::{Executor, FnState, Outcome, StateMachine};
 
 async fn run() -> Result<Outcome, Box<dyn std::error::Error>> {

@@ -3,6 +3,8 @@
 //!
 //! `cargo run -p roomtour-core --example t02_userdata`
 
+#![cfg_attr(test, allow(clippy::unwrap_used))]
+
 use roomtour_core::{BuildError, Executor, FnState, Key, Outcome, StateMachine, Userdata};
 
 const ROOMS_LEFT: Key<u32> = Key::new("rooms_left");

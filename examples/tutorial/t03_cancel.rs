@@ -4,10 +4,12 @@
 //!
 //! `cargo run -p roomtour-core --example t03_cancel`
 
+#![cfg_attr(test, allow(clippy::unwrap_used))]
+
 use std::time::Duration;
 
 use roomtour_core::{
-    Context, Executor, FnState, Outcome, State, StateError, StateMachine, async_trait,
+    BuildError, Context, Executor, FnState, Outcome, State, StateError, StateMachine, async_trait,
 };
 
 /// Drives until it arrives (10 s) or is asked to stop.
@@ -26,7 +28,7 @@ impl State for Drive {
     }
 }
 
-fn machine() -> StateMachine {
+fn machine() -> Result<StateMachine, BuildError> {
     let dock = FnState::new(["done"], |_| Ok(Outcome::from("done")));
     StateMachine::builder("DELIVER")
         .outcomes(["delivered", "docked"])
@@ -37,12 +39,11 @@ fn machine() -> StateMachine {
         )
         .add("DOCK", dock, [("done", "docked")])
         .build()
-        .expect("every outcome has a transition")
 }
 
 /// Runs the machine and stops it after a second, softly or hard.
 async fn run(soft: bool) -> Result<Outcome, Box<dyn std::error::Error>> {
-    let handle = Executor::new(machine()).spawn()?;
+    let handle = Executor::new(machine()?).spawn()?;
     tokio::time::sleep(Duration::from_secs(1)).await;
     if soft {
         handle.cancel_state();

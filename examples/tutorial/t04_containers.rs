@@ -3,6 +3,8 @@
 //!
 //! `cargo run -p roomtour-core --example t04_containers`
 
+#![cfg_attr(test, allow(clippy::unwrap_used))]
+
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU32, Ordering};
 
