@@ -68,6 +68,25 @@
 //! # Ok(()) }
 //! ```
 
+/// The four [`State`] methods of a container that keeps its `name`, `outcomes`, `inputs` and
+/// `outputs` in fields of those names (the machine, chains, concurrence, for-each).
+macro_rules! container_face {
+    () => {
+        fn outcomes(&self) -> Vec<$crate::Outcome> {
+            self.outcomes.clone()
+        }
+        fn input_keys(&self) -> Vec<$crate::KeySpec> {
+            self.inputs.clone()
+        }
+        fn output_keys(&self) -> Vec<$crate::KeySpec> {
+            self.outputs.clone()
+        }
+        fn name(&self) -> Option<&str> {
+            Some(&self.name)
+        }
+    };
+}
+
 /// Runs a child of a container (`ctx.run_child(child).await`, as a `Result`): without
 /// awaiting when the child can finish at once, so that an instant child costs no future.
 macro_rules! run_child {

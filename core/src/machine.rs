@@ -99,12 +99,7 @@ impl StateMachineBuilder {
         I: IntoIterator<Item = O>,
         O: Into<Outcome>,
     {
-        for o in outcomes {
-            let o = o.into();
-            if !self.outcomes.contains(&o) {
-                self.outcomes.push(o);
-            }
-        }
+        crate::outcome::add_new(&mut self.outcomes, outcomes);
         self
     }
 
@@ -441,21 +436,7 @@ fn key_flow(
 
 #[async_trait]
 impl State for StateMachine {
-    fn outcomes(&self) -> Vec<Outcome> {
-        self.outcomes.clone()
-    }
-
-    fn input_keys(&self) -> Vec<KeySpec> {
-        self.inputs.clone()
-    }
-
-    fn output_keys(&self) -> Vec<KeySpec> {
-        self.outputs.clone()
-    }
-
-    fn name(&self) -> Option<&str> {
-        Some(&self.name)
-    }
+    container_face!();
 
     fn written_on(&self, outcome: &Outcome) -> Option<Vec<Arc<str>>> {
         self.written_on
@@ -465,13 +446,12 @@ impl State for StateMachine {
     }
 
     fn describe(&self, name: &str) -> StructureNode {
-        let name = if name.is_empty() { &self.name } else { name };
-        let mut node = StructureNode::leaf(
+        let mut node = crate::containers::container_node(
+            &self.name,
             name,
             "StateMachine",
             &self.outcomes,
-            &self.inputs,
-            &self.outputs,
+            (&self.inputs, &self.outputs),
         );
         node.initial = Some(self.children[self.initial].name().to_string());
         node.children = self.children.iter().map(Child::describe).collect();

@@ -157,6 +157,20 @@ impl<'de> Deserialize<'de> for Outcome {
     }
 }
 
+/// Appends the outcomes of `more` that `list` does not hold yet (a builder's `outcomes`).
+pub(crate) fn add_new<I, O>(list: &mut Vec<Outcome>, more: I)
+where
+    I: IntoIterator<Item = O>,
+    O: Into<Outcome>,
+{
+    for o in more {
+        let o = o.into();
+        if !list.contains(&o) {
+            list.push(o);
+        }
+    }
+}
+
 /// Outcome lists, as states declare them: `outcomes(["succeeded", "aborted"])`.
 pub fn outcomes<I, O>(labels: I) -> Vec<Outcome>
 where

@@ -136,9 +136,7 @@ impl<R: ChainRule> ChainBuilder<R> {
 
     /// Remaps a key of the child added last.
     pub fn remap(mut self, from: impl Into<Arc<str>>, to: impl Into<Arc<str>>) -> Self {
-        if let Some(c) = self.children.last_mut() {
-            c.add_remap(from.into(), to.into());
-        }
+        super::remap_last(&mut self.children, from, to);
         self
     }
 
@@ -188,18 +186,7 @@ impl<R: ChainRule> ChainBuilder<R> {
 
 #[async_trait]
 impl<R: ChainRule> State for Chain<R> {
-    fn outcomes(&self) -> Vec<Outcome> {
-        self.outcomes.clone()
-    }
-    fn input_keys(&self) -> Vec<KeySpec> {
-        self.inputs.clone()
-    }
-    fn output_keys(&self) -> Vec<KeySpec> {
-        self.outputs.clone()
-    }
-    fn name(&self) -> Option<&str> {
-        Some(&self.name)
-    }
+    container_face!();
 
     fn describe(&self, name: &str) -> StructureNode {
         let name = if name.is_empty() { &self.name } else { name };

@@ -120,12 +120,7 @@ impl ConcurrenceBuilder {
         I: IntoIterator<Item = O>,
         O: Into<Outcome>,
     {
-        for o in outcomes {
-            let o = o.into();
-            if !self.outcomes.contains(&o) {
-                self.outcomes.push(o);
-            }
-        }
+        crate::outcome::add_new(&mut self.outcomes, outcomes);
         self
     }
 
@@ -149,9 +144,7 @@ impl ConcurrenceBuilder {
 
     /// Remaps a key of the child added last.
     pub fn remap(mut self, from: impl Into<Arc<str>>, to: impl Into<Arc<str>>) -> Self {
-        if let Some(c) = self.children.last_mut() {
-            c.add_remap(from.into(), to.into());
-        }
+        super::remap_last(&mut self.children, from, to);
         self
     }
 
@@ -263,27 +256,15 @@ fn decide(rules: &Rules, results: &[Option<Outcome>]) -> Option<Outcome> {
 
 #[async_trait]
 impl State for Concurrence {
-    fn outcomes(&self) -> Vec<Outcome> {
-        self.outcomes.clone()
-    }
-    fn input_keys(&self) -> Vec<KeySpec> {
-        self.inputs.clone()
-    }
-    fn output_keys(&self) -> Vec<KeySpec> {
-        self.outputs.clone()
-    }
-    fn name(&self) -> Option<&str> {
-        Some(&self.name)
-    }
+    container_face!();
 
     fn describe(&self, name: &str) -> StructureNode {
-        let name = if name.is_empty() { &self.name } else { name };
-        let mut node = StructureNode::leaf(
+        let mut node = super::container_node(
+            &self.name,
             name,
             "Concurrence",
             &self.outcomes,
-            &self.inputs,
-            &self.outputs,
+            (&self.inputs, &self.outputs),
         );
         node.children = self.children.iter().map(Child::describe).collect();
         for (outcome, rule, _) in &self.rules {

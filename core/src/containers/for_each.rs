@@ -211,23 +211,11 @@ impl ForEachBuilder {
 
 #[async_trait]
 impl State for ForEach {
-    fn outcomes(&self) -> Vec<Outcome> {
-        self.outcomes.clone()
-    }
-    fn input_keys(&self) -> Vec<KeySpec> {
-        self.inputs.clone()
-    }
-    fn output_keys(&self) -> Vec<KeySpec> {
-        self.outputs.clone()
-    }
-    fn name(&self) -> Option<&str> {
-        Some(&self.name)
-    }
+    container_face!();
 
     fn describe(&self, name: &str) -> StructureNode {
-        let name = if name.is_empty() { &self.name } else { name };
-        let mut node =
-            StructureNode::leaf(name, "ForEach", &self.outcomes, &self.inputs, &self.outputs);
+        let keys = (self.inputs.as_slice(), self.outputs.as_slice());
+        let mut node = super::container_node(&self.name, name, "ForEach", &self.outcomes, keys);
         node.initial = Some(self.body.name().to_string());
         node.children = vec![self.body.describe()];
         for o in self.body.outcomes() {

@@ -17,6 +17,8 @@ pub use for_each::{ForEach, ForEachBuilder};
 pub use retry::{Retry, RetryBuilder};
 pub use timeout::Timeout;
 
+use std::sync::Arc;
+
 use crate::error::BuildError;
 use crate::outcome::Outcome;
 use crate::state::{Child, join};
@@ -95,4 +97,23 @@ fn describe_chain(
         }
     }
     node
+}
+
+/// A container's node: named as its parent calls it (`given`), else by its own name.
+pub(crate) fn container_node(
+    own: &str,
+    given: &str,
+    kind: &str,
+    outcomes: &[Outcome],
+    keys: (&[KeySpec], &[KeySpec]),
+) -> StructureNode {
+    let name = if given.is_empty() { own } else { given };
+    StructureNode::leaf(name, kind, outcomes, keys.0, keys.1)
+}
+
+/// Remaps a key of the child added last (the builders' `remap`).
+fn remap_last(children: &mut [Child], from: impl Into<Arc<str>>, to: impl Into<Arc<str>>) {
+    if let Some(c) = children.last_mut() {
+        c.add_remap(from.into(), to.into());
+    }
 }

@@ -132,13 +132,12 @@ impl State for Retry {
     }
 
     fn describe(&self, name: &str) -> StructureNode {
-        let name = if name.is_empty() { &self.name } else { name };
-        let mut node = StructureNode::leaf(
+        let mut node = super::container_node(
+            &self.name,
             name,
             "Retry",
             &self.outcomes(),
-            &self.input_keys(),
-            &self.output_keys(),
+            (&self.input_keys(), &self.output_keys()),
         );
         node.initial = Some(self.child.name().to_string());
         node.children = vec![self.child.describe()];
