@@ -3,23 +3,24 @@
 //! journal line is reported, and `graph` never prints a control character.
 
 use std::path::Path;
+use std::process::Output;
 
 use super::{roomtour, scratch, text};
 
+/// `roomtour run MISSION --nav mock --quiet ARGS --journal JOURNAL`.
+fn mock_run(mission: &str, journal: &Path, args: &[&str]) -> Output {
+    roomtour()
+        .args(["run", mission, "--nav", "mock", "--quiet"])
+        .args(args)
+        .arg("--journal")
+        .arg(journal)
+        .output()
+        .unwrap()
+}
+
 /// A finished mock run on the default building journaled in `dir`; returns the journal bytes.
 fn journaled_run(dir: &Path) -> Vec<u8> {
-    let out = roomtour()
-        .args([
-            "run",
-            "missions/inspect-rooms.yaml",
-            "--nav",
-            "mock",
-            "--quiet",
-        ])
-        .arg("--journal")
-        .arg(dir)
-        .output()
-        .unwrap();
+    let out = mock_run("missions/inspect-rooms.yaml", dir, &[]);
     assert_eq!(out.status.code(), Some(0), "{}", text(&out));
     let bytes = std::fs::read(dir.join("journal.jsonl")).unwrap();
     assert!(bytes.starts_with(b"{\"roomtour_journal\":1,"), "no header");
@@ -64,20 +65,11 @@ fn invalid_input_never_wipes_the_journal() {
 fn resume_refuses_a_journal_of_another_map_or_world() {
     let dir = scratch("other-map");
     let journal = dir.join("j");
-    let out = roomtour()
-        .args([
-            "run",
-            "missions/inspect-rooms.yaml",
-            "--nav",
-            "mock",
-            "--quiet",
-            "--map",
-            "behaviors/tests/data/two_rooms.yaml",
-        ])
-        .arg("--journal")
-        .arg(&journal)
-        .output()
-        .unwrap();
+    let out = mock_run(
+        "missions/inspect-rooms.yaml",
+        &journal,
+        &["--map", "behaviors/tests/data/two_rooms.yaml"],
+    );
     assert_eq!(out.status.code(), Some(0), "{}", text(&out));
     let before = std::fs::read(journal.join("journal.jsonl")).unwrap();
     // The default building instead of the two rooms: refused, nothing reported as done.
@@ -92,23 +84,17 @@ fn resume_refuses_a_journal_of_another_map_or_world() {
     assert!(err.contains("was written for another map"), "{err}");
     assert!(!err.contains("another mission"), "{err}");
     // The same map with other dirt is another world.
-    let out = roomtour()
-        .args([
-            "run",
-            "missions/inspect-rooms.yaml",
-            "--nav",
-            "mock",
-            "--quiet",
+    let out = mock_run(
+        "missions/inspect-rooms.yaml",
+        &journal,
+        &[
             "--resume",
             "--map",
             "behaviors/tests/data/two_rooms.yaml",
             "--dirt",
             "3",
-        ])
-        .arg("--journal")
-        .arg(&journal)
-        .output()
-        .unwrap();
+        ],
+    );
     assert_eq!(out.status.code(), Some(2), "{}", text(&out));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
@@ -117,21 +103,11 @@ fn resume_refuses_a_journal_of_another_map_or_world() {
     );
     // Another mission on the same map and world (one without tool changes: a mission that
     // changes tools gets a tool wagon on this map, which makes it another world too).
-    let out = roomtour()
-        .args([
-            "run",
-            "missions/examples/first-room.yaml",
-            "--nav",
-            "mock",
-            "--quiet",
-            "--resume",
-            "--map",
-            "behaviors/tests/data/two_rooms.yaml",
-        ])
-        .arg("--journal")
-        .arg(&journal)
-        .output()
-        .unwrap();
+    let out = mock_run(
+        "missions/examples/first-room.yaml",
+        &journal,
+        &["--resume", "--map", "behaviors/tests/data/two_rooms.yaml"],
+    );
     assert_eq!(out.status.code(), Some(2), "{}", text(&out));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("another mission"), "{err}");
@@ -140,21 +116,11 @@ fn resume_refuses_a_journal_of_another_map_or_world() {
         before
     );
     // The same inputs resume.
-    let out = roomtour()
-        .args([
-            "run",
-            "missions/inspect-rooms.yaml",
-            "--nav",
-            "mock",
-            "--quiet",
-            "--resume",
-            "--map",
-            "behaviors/tests/data/two_rooms.yaml",
-        ])
-        .arg("--journal")
-        .arg(&journal)
-        .output()
-        .unwrap();
+    let out = mock_run(
+        "missions/inspect-rooms.yaml",
+        &journal,
+        &["--resume", "--map", "behaviors/tests/data/two_rooms.yaml"],
+    );
     assert_eq!(out.status.code(), Some(0), "{}", text(&out));
 }
 
@@ -165,19 +131,7 @@ fn a_torn_last_journal_line_is_reported_and_dropped() {
     let mut bytes = journaled_run(&journal);
     bytes.extend_from_slice(b"{\"seq\":99,\"key\":\"rooms\",\"val");
     std::fs::write(journal.join("journal.jsonl"), &bytes).unwrap();
-    let out = roomtour()
-        .args([
-            "run",
-            "missions/inspect-rooms.yaml",
-            "--nav",
-            "mock",
-            "--quiet",
-            "--resume",
-        ])
-        .arg("--journal")
-        .arg(&journal)
-        .output()
-        .unwrap();
+    let out = mock_run("missions/inspect-rooms.yaml", &journal, &["--resume"]);
     assert_eq!(out.status.code(), Some(0), "{}", text(&out));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("last line was cut off"), "{}", text(&out));
