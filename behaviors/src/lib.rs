@@ -6,12 +6,14 @@
 //! * [`tour`]: the order of the rooms (distance matrix, exact and heuristic tours).
 //! * [`inspection`]: inspection poses over a room and approach poses around a target.
 //! * [`detections`]: detections in the map frame, filtered and merged.
+//! * [`drawing`]: what the pictures share (bitmap font, room colours and labels).
 //! * [`mission`]: the mission's domain model (room plan, room and dirt ledgers, markers) and
 //!   domain events.
 //! * [`states`]: the mission behaviours (executor states driving the robot).
 
 pub mod coverage;
 pub mod detections;
+pub mod drawing;
 pub mod inflation;
 pub mod inspection;
 pub mod map;

@@ -11,11 +11,11 @@ use std::path::Path;
 
 use image::{Rgb, RgbImage};
 use roomtour_adapters::sim::Simulator;
+use roomtour_behaviors::drawing::font::{draw_text, fill_rect, text_height, text_width};
+use roomtour_behaviors::drawing::{draw_room_label, label_scale, room_colour};
 use roomtour_behaviors::mission::{
     DirtLedger, DirtStatus, PoseStatus, RoomLedger, RoomPlan, RoomStatus,
 };
-use roomtour_behaviors::segmentation::font::{draw_text, fill_rect, text_height, text_width};
-use roomtour_behaviors::segmentation::{draw_room_label, label_scale, room_colour};
 use roomtour_core::Userdata;
 use roomtour_core::grid::{Cell, OccupancyGrid};
 

@@ -20,7 +20,6 @@ mod components;
 pub mod distance_threshold;
 pub mod distance_tree;
 mod edt;
-pub mod font;
 mod frame;
 mod level_tree;
 mod merge;
@@ -43,10 +42,7 @@ use phases::Laps;
 pub use distance_threshold::DistanceThresholdParams;
 pub use distance_tree::DistanceTreeParams;
 pub use morphological::MorphologicalParams;
-pub use output::{
-    OutputError, draw_room_label, label_scale, picture_png, room_colour, write_labels_png,
-    write_picture_png,
-};
+pub use output::{OutputError, picture_png, write_labels_png, write_picture_png};
 pub use phases::PhaseTimes;
 pub use rooms::{MetricBox, PixelBox, Room};
 pub use voronoi::VoronoiParams;
