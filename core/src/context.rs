@@ -4,17 +4,14 @@
 use std::fmt;
 use std::future::Future;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 use std::time::Duration;
 
-use futures::FutureExt as _;
 use tokio::sync::Notify;
 use tokio_util::sync::CancellationToken;
 
-use crate::error::StateError;
+use crate::cancel::{CancelCount, Node, SoftCancel};
 use crate::event::{EventBus, EventKind};
-use crate::outcome::Outcome;
-use crate::state::{Activation, Child, Later, Now};
 use crate::userdata::{AnyValue, Key, KeySpec, Userdata, UserdataError, Value};
 
 /// What every activation of one run shares. The run's task owns it (and with it the event
@@ -23,6 +20,8 @@ pub(crate) struct Run {
     pub(crate) events: EventBus,
     pub(crate) pause: Arc<PauseGate>,
     pub(crate) cancels: Arc<CancelCount>,
+    /// Soft cancel requests.
+    pub(crate) soft: Arc<SoftCancel>,
     pub(crate) preempt_deadline: Duration,
     /// Activations so far (approximately: all of a run's activations share one task).
     pub(crate) steps: AtomicU32,
@@ -88,18 +87,6 @@ impl Run {
 /// not every few activations: 512 instant activations take some 30 µs.
 const YIELD_EVERY: u32 = 512;
 
-/// Bumped before any token of a run is cancelled, so the hot path can skip the token's mutex
-/// while nothing was ever cancelled.
-#[derive(Default)]
-pub(crate) struct CancelCount(AtomicU64);
-
-impl CancelCount {
-    pub(crate) fn cancel(&self, token: &CancellationToken) {
-        self.0.fetch_add(1, Ordering::AcqRel);
-        token.cancel();
-    }
-}
-
 impl Run {
     /// Counts an activation; true when it is time to yield to the runtime.
     #[inline]
@@ -124,11 +111,18 @@ impl Run {
 
     #[inline]
     pub(crate) fn is_cancelled(&self, token: &CancellationToken) -> bool {
-        self.cancels.0.load(Ordering::Acquire) != 0 && token.is_cancelled()
+        self.cancels.any() && token.is_cancelled()
     }
 
     pub(crate) fn cancel(&self, token: &CancellationToken) {
         self.cancels.cancel(token);
+    }
+
+    /// Whether a state about to start under `token` ends `preempted` at once: its token was
+    /// cancelled (a preempt) or a soft cancel is pending (it came between two states).
+    #[inline]
+    pub(crate) fn stops_at_boundary(&self, token: &CancellationToken) -> bool {
+        self.cancels.any() && (token.is_cancelled() || self.soft.take_unserved())
     }
 }
 
@@ -272,9 +266,31 @@ pub struct Context<'a> {
     pub(crate) declared: &'a Declared,
     /// Why this activation ends as it does ([`Context::explain`]).
     pub(crate) reason: Option<String>,
+    /// Its own cancellation, when it may wait (none while it runs without awaiting).
+    pub(crate) node: Option<&'a Node<'a>>,
 }
 
 impl<'a> Context<'a> {
+    /// The token to check (not to wait on): its own if made, else its container's, which a
+    /// token of its own would follow.
+    #[inline]
+    fn current_token(&self) -> &'a CancellationToken {
+        match self.node {
+            Some(node) => node.current(),
+            None => self.token,
+        }
+    }
+
+    /// This activation's token: its own when it may wait (so that a soft cancel reaches it
+    /// alone), else its container's.
+    #[inline]
+    pub(crate) fn token(&self) -> &'a CancellationToken {
+        match self.node {
+            Some(node) => node.token(),
+            None => self.token,
+        }
+    }
+
     /// Says why this activation ends as it is about to (e.g. why it returns `aborted`): the
     /// reason goes with the state's `outcome` event and, when the run ends other than hoped,
     /// into [`crate::Finished::failure`]. The last call wins.
@@ -362,18 +378,18 @@ impl<'a> Context<'a> {
     /// Whether this activation has been asked to stop. Long-running states should check it
     /// (or await [`Context::preempted`]) and return [`Outcome::PREEMPTED`] soon after.
     pub fn preempt_requested(&self) -> bool {
-        self.run.is_cancelled(self.token)
+        self.run.is_cancelled(self.current_token())
     }
 
     /// Completes when this activation is asked to stop.
     pub fn preempted(&self) -> impl Future<Output = ()> + Send + 'a {
-        self.token.cancelled()
+        self.token().cancelled()
     }
 
     /// A token that is cancelled when this activation is preempted; hand it to actions.
     /// Cancelling it yourself affects only what you gave it to.
     pub fn cancel_token(&self) -> CancellationToken {
-        self.token.child_token()
+        self.token().child_token()
     }
 
     /// How long a preempted state may take to return before it is dropped.
@@ -394,7 +410,7 @@ impl<'a> Context<'a> {
         }
         tokio::select! {
             _ = self.run.pause.wait() => {}
-            _ = self.token.cancelled() => {}
+            _ = self.token().cancelled() => {}
         }
     }
 
@@ -403,83 +419,10 @@ impl<'a> Context<'a> {
         self.run.events.emit(&self.path, kind);
     }
 
-    /// Runs a child state (a container's step): enter event, the child's future guarded by
-    /// this activation's preemption with the deadline, outcome check, exit event.
-    pub fn run_child<'s>(
-        &'s mut self,
-        child: &'s mut Child,
-    ) -> impl Future<Output = Result<Outcome, StateError>> + Send + 's {
-        self.run_child_later(child, Later::NotStarted)
-            .map(|(result, _)| result)
-    }
-
-    /// Runs a child without awaiting if it can (see [`crate::state::activate_now`]); on
-    /// [`Now::Later`], continue with [`Context::run_child_later`]. The `run_child!` macro of
-    /// the containers does both.
-    #[inline]
-    pub(crate) fn run_child_now(&mut self, child: &mut Child) -> Now {
-        let token = self.token;
-        crate::state::activate_now(&mut self.child_activation(child, token))
-    }
-
-    /// Runs (the rest of) a child's activation from where [`Context::run_child_now`] left it;
-    /// also gives the position of the outcome among the child's declared outcomes.
-    pub(crate) fn run_child_later<'s>(
-        &'s mut self,
-        child: &'s mut Child,
-        from: Later,
-    ) -> impl Future<Output = (Result<Outcome, StateError>, Option<usize>)> + Send + 's {
-        let token = self.token;
-        crate::state::activate_state(self.child_activation(child, token), from)
-    }
-
-    /// Like [`Context::run_child`], but the child is preempted through `token` (make it with
-    /// [`Context::child_token`]; cancel it with [`Context::request_preempt`]).
-    pub fn run_child_with_token<'s>(
-        &'s mut self,
-        child: &'s mut Child,
-        token: &'s CancellationToken,
-    ) -> impl Future<Output = Result<Outcome, StateError>> + Send + 's {
-        crate::state::activate_state(self.child_activation(child, token), Later::NotStarted)
-            .map(|(result, _)| result)
-    }
-
-    /// One activation of `child` under this one, on this activation's userdata.
-    #[inline]
-    fn child_activation<'s>(
-        &'s mut self,
-        child: &'s mut Child,
-        token: &'s CancellationToken,
-    ) -> Activation<'s> {
-        Activation::of_child(
-            self.run,
-            &self.path,
-            &self.scope,
-            self.userdata,
-            token,
-            child,
-        )
-    }
-
-    /// Runs a child on its own userdata (for concurrent children; see
-    /// [`Context::userdata_copy`] and [`Context::merge_userdata`]).
-    pub fn run_child_in<'s>(
-        &'s self,
-        child: &'s mut Child,
-        userdata: &'s mut Userdata,
-        token: &'s CancellationToken,
-    ) -> impl Future<Output = Result<Outcome, StateError>> + Send + 's {
-        crate::state::activate_state(
-            Activation::of_child(self.run, &self.path, &self.scope, userdata, token, child),
-            Later::NotStarted,
-        )
-        .map(|(result, _)| result)
-    }
-
     /// A fresh token for one child activation: cancelled when this activation is preempted,
     /// or on its own through [`Context::request_preempt`].
     pub fn child_token(&self) -> CancellationToken {
-        self.token.child_token()
+        self.token().child_token()
     }
 
     /// Asks the child running under `token` to stop.
@@ -491,7 +434,7 @@ impl<'a> Context<'a> {
     /// holds this context (as `Timeout` and `Concurrence` need).
     pub fn preempt_handle(&self) -> PreemptHandle {
         PreemptHandle {
-            token: self.token.child_token(),
+            token: self.token().child_token(),
             cancels: self.run.cancels.clone(),
         }
     }

@@ -11,12 +11,14 @@ use std::time::Duration;
 use tokio::task::JoinHandle;
 use tokio_util::sync::CancellationToken;
 
-use crate::context::{CancelCount, Declared, Failure, PauseGate, Run, Scope};
+use crate::activation::{Activation, Later, Slot, activate_state};
+use crate::cancel::{CancelCount, SoftCancel};
+use crate::context::{Declared, Failure, PauseGate, Run, Scope};
 use crate::error::{BuildError, ExecError, KeyTypeConflict, StateError};
 use crate::event::{EventBus, EventKind, EventReceiver, WeakEventBus};
 use crate::outcome::Outcome;
 use crate::robot::Clock;
-use crate::state::{Activation, Later, Slot, State, activate_state};
+use crate::state::State;
 use crate::structure::StructureNode;
 use crate::userdata::Userdata;
 
@@ -136,11 +138,13 @@ impl<S: State + 'static> Executor<S> {
     fn prepare(self) -> (Prepared<S>, Controller) {
         let pause = Arc::new(PauseGate::default());
         let cancels = Arc::new(CancelCount::default());
+        let soft = Arc::new(SoftCancel::default());
         let token = CancellationToken::new();
         let controller = Controller {
             name: self.name.clone(),
             pause: pause.clone(),
             cancels: cancels.clone(),
+            soft: soft.clone(),
             token: token.clone(),
             events: self.events.weak(),
         };
@@ -151,6 +155,7 @@ impl<S: State + 'static> Executor<S> {
             events: self.events,
             pause,
             cancels,
+            soft,
             preempt_deadline: self.preempt_deadline,
             steps: AtomicU32::new(0),
             failure: std::sync::Mutex::new(None),
@@ -255,21 +260,37 @@ pub struct Finished<S> {
     pub root: S,
 }
 
-/// Controls a run from anywhere (cheap to clone): preempt, pause, resume, events.
+/// Controls a run from anywhere (cheap to clone): cancel the active state, preempt, pause,
+/// resume, events.
 #[derive(Clone)]
 pub struct Controller {
     name: Arc<str>,
     pause: Arc<PauseGate>,
     cancels: Arc<CancelCount>,
+    soft: Arc<SoftCancel>,
     token: CancellationToken,
     events: WeakEventBus,
 }
 
 impl Controller {
-    /// Asks the run to stop: the active states get the request, and whatever has not
-    /// returned by the preempt deadline is dropped. The run ends with `preempted`.
+    /// The hard stop: asks the whole run to stop. The active states get the request, whatever
+    /// has not returned by the preempt deadline is dropped, and every container ends
+    /// `preempted` at once, so the run ends with `preempted`.
     pub fn preempt(&self) {
         self.cancels.cancel(&self.token);
+    }
+
+    /// The soft cancel: cancels only the active leaf state (in a [`Concurrence`]
+    /// (crate::Concurrence), the active leaf of every branch). It gets the request and the
+    /// preempt deadline like a preempt, ends `preempted`, and its machine then follows that
+    /// state's `preempted` transition, so a mission can route a cancel to a clean-up state
+    /// (a nested machine without one ends `preempted`, and its parent follows the nested
+    /// machine's). Between two states (e.g. while paused), the next state to start is
+    /// cancelled.
+    pub fn cancel_state(&self) {
+        self.events
+            .emit_now(self.name.to_string(), EventKind::CancelRequested);
+        self.soft.request(&self.cancels);
     }
 
     /// Whether a preempt was requested.
@@ -324,6 +345,11 @@ impl<S> ExecutionHandle<S> {
     /// See [`Controller::preempt`].
     pub fn preempt(&self) {
         self.controller.preempt();
+    }
+
+    /// See [`Controller::cancel_state`].
+    pub fn cancel_state(&self) {
+        self.controller.cancel_state();
     }
 
     /// See [`Controller::pause`].

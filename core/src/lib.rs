@@ -68,6 +68,25 @@
 //! # Ok(()) }
 //! ```
 
+/// The four [`State`] methods of a container that keeps its `name`, `outcomes`, `inputs` and
+/// `outputs` in fields of those names (the machine, chains, concurrence, for-each).
+macro_rules! container_face {
+    () => {
+        fn outcomes(&self) -> Vec<$crate::Outcome> {
+            self.outcomes.clone()
+        }
+        fn input_keys(&self) -> Vec<$crate::KeySpec> {
+            self.inputs.clone()
+        }
+        fn output_keys(&self) -> Vec<$crate::KeySpec> {
+            self.outputs.clone()
+        }
+        fn name(&self) -> Option<&str> {
+            Some(&self.name)
+        }
+    };
+}
+
 /// Runs a child of a container (`ctx.run_child(child).await`, as a `Result`): without
 /// awaiting when the child can finish at once, so that an instant child costs no future.
 macro_rules! run_child {
@@ -75,14 +94,16 @@ macro_rules! run_child {
         let ctx: &mut $crate::Context<'_> = $ctx;
         let child: &mut $crate::state::Child = $child;
         match ctx.run_child_now(&mut *child) {
-            $crate::state::Now::Done(result, _) => result,
-            $crate::state::Now::Later(from) => ctx.run_child_later(child, from).await.0,
+            $crate::activation::Now::Done(result, _) => result,
+            $crate::activation::Now::Later(from) => ctx.run_child_later(child, from).await.0,
         }
     }};
 }
 
 pub mod action;
 mod action_state;
+mod activation;
+mod cancel;
 mod containers;
 mod context;
 mod error;
@@ -102,8 +123,9 @@ mod userdata;
 
 pub use action_state::{ActionState, GoalSource};
 pub use containers::{
-    Concurrence, ConcurrenceBuilder, Fallback, FallbackBuilder, ForEach, ForEachBuilder, Retry,
-    RetryBuilder, Rule, Sequence, SequenceBuilder, Timeout,
+    Chain, ChainBuilder, ChainRule, Concurrence, ConcurrenceBuilder, Fallback, FallbackBuilder,
+    ForEach, ForEachBuilder, Retry, RetryBuilder, Rule, Sequence, SequenceBuilder, Timeout,
+    UntilSucceeded, WhileSucceeding,
 };
 pub use context::{Context, Failure, PreemptHandle};
 pub use error::{BuildError, ExecError, KeyTypeConflict, StateError, UndeclaredOutcome};

@@ -8,7 +8,7 @@ use roomtour_core::robot::{CameraModel, Pose2D, Robot, RobotError};
 use thiserror::Error;
 use tokio::sync::OnceCell;
 
-use super::detection::DetectionSession;
+use super::detection_session::DetectionSession;
 use crate::coverage::{SeenGrid, ViewRays};
 use crate::inflation::{InflatedMap, InflationError, InflationOptions, SharedInflatedMap};
 
@@ -29,7 +29,7 @@ pub struct MissionSettings {
 impl Default for MissionSettings {
     fn default() -> Self {
         Self {
-            robot_radius_m: 0.25,
+            robot_radius_m: roomtour_core::robot::DEFAULT_ROBOT_RADIUS_M,
             seed: 0,
             camera: CameraModel::default(),
         }

@@ -74,7 +74,9 @@ impl Rule {
 /// Runs its children concurrently. After each child ends, the outcome map is checked in the
 /// order it was given; the first rule that holds decides the outcome, and the children still
 /// running are preempted (each gets the preempt deadline). When all children ended without a
-/// rule holding, the default outcome applies.
+/// rule holding, the default outcome applies, unless a child ended `preempted` (as after a
+/// soft cancel, [`Controller::cancel_state`](crate::Controller::cancel_state)): then it ends
+/// `preempted`.
 ///
 /// Userdata: each child works on its own copy, and what it wrote is copied back when the
 /// concurrence ends. So no two children may write the same key, and no child may read a key a
@@ -118,12 +120,7 @@ impl ConcurrenceBuilder {
         I: IntoIterator<Item = O>,
         O: Into<Outcome>,
     {
-        for o in outcomes {
-            let o = o.into();
-            if !self.outcomes.contains(&o) {
-                self.outcomes.push(o);
-            }
-        }
+        crate::outcome::add_new(&mut self.outcomes, outcomes);
         self
     }
 
@@ -147,9 +144,7 @@ impl ConcurrenceBuilder {
 
     /// Remaps a key of the child added last.
     pub fn remap(mut self, from: impl Into<Arc<str>>, to: impl Into<Arc<str>>) -> Self {
-        if let Some(c) = self.children.last_mut() {
-            c.add_remap(from.into(), to.into());
-        }
+        super::remap_last(&mut self.children, from, to);
         self
     }
 
@@ -261,27 +256,15 @@ fn decide(rules: &Rules, results: &[Option<Outcome>]) -> Option<Outcome> {
 
 #[async_trait]
 impl State for Concurrence {
-    fn outcomes(&self) -> Vec<Outcome> {
-        self.outcomes.clone()
-    }
-    fn input_keys(&self) -> Vec<KeySpec> {
-        self.inputs.clone()
-    }
-    fn output_keys(&self) -> Vec<KeySpec> {
-        self.outputs.clone()
-    }
-    fn name(&self) -> Option<&str> {
-        Some(&self.name)
-    }
+    container_face!();
 
     fn describe(&self, name: &str) -> StructureNode {
-        let name = if name.is_empty() { &self.name } else { name };
-        let mut node = StructureNode::leaf(
+        let mut node = super::container_node(
+            &self.name,
             name,
             "Concurrence",
             &self.outcomes,
-            &self.inputs,
-            &self.outputs,
+            (&self.inputs, &self.outputs),
         );
         node.children = self.children.iter().map(Child::describe).collect();
         for (outcome, rule, _) in &self.rules {
@@ -344,8 +327,14 @@ impl State for Concurrence {
         if ctx.preempt_requested() {
             return Ok(Outcome::PREEMPTED);
         }
+        // No rule holds and a branch was cancelled (a soft cancel reaches every branch): the
+        // concurrence ends `preempted`, so its machine follows its `preempted` transition.
+        let cancelled = results.iter().flatten().any(Outcome::is_preempted);
         Ok(decided
             .or_else(|| decide(&self.rules, &results))
-            .unwrap_or_else(|| self.default.clone()))
+            .unwrap_or_else(|| match cancelled {
+                true => Outcome::PREEMPTED,
+                false => self.default.clone(),
+            }))
     }
 }

@@ -2,19 +2,22 @@
 //! Behaviour-tree style composition ([`Sequence`], [`Fallback`], [`Retry`], [`Timeout`],
 //! [`Concurrence`]) lives inside the same typed machines.
 
+mod chain;
 mod concurrence;
-mod fallback;
 mod for_each;
 mod retry;
-mod sequence;
 mod timeout;
 
+pub use chain::{
+    Chain, ChainBuilder, ChainRule, Fallback, FallbackBuilder, Sequence, SequenceBuilder,
+    UntilSucceeded, WhileSucceeding,
+};
 pub use concurrence::{Concurrence, ConcurrenceBuilder, Rule};
-pub use fallback::{Fallback, FallbackBuilder};
 pub use for_each::{ForEach, ForEachBuilder};
 pub use retry::{Retry, RetryBuilder};
-pub use sequence::{Sequence, SequenceBuilder};
 pub use timeout::Timeout;
+
+use std::sync::Arc;
 
 use crate::error::BuildError;
 use crate::outcome::Outcome;
@@ -94,4 +97,23 @@ fn describe_chain(
         }
     }
     node
+}
+
+/// A container's node: named as its parent calls it (`given`), else by its own name.
+pub(crate) fn container_node(
+    own: &str,
+    given: &str,
+    kind: &str,
+    outcomes: &[Outcome],
+    keys: (&[KeySpec], &[KeySpec]),
+) -> StructureNode {
+    let name = if given.is_empty() { own } else { given };
+    StructureNode::leaf(name, kind, outcomes, keys.0, keys.1)
+}
+
+/// Remaps a key of the child added last (the builders' `remap`).
+fn remap_last(children: &mut [Child], from: impl Into<Arc<str>>, to: impl Into<Arc<str>>) {
+    if let Some(c) = children.last_mut() {
+        c.add_remap(from.into(), to.into());
+    }
 }

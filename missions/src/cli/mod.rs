@@ -1,7 +1,9 @@
 //! The subcommands of the `roomtour` binary, one module each.
 
 pub mod check;
+pub mod common;
 pub mod graph;
+pub mod interrupt;
 pub mod plan;
 pub mod run;
 pub mod run_ros2;

@@ -7,7 +7,7 @@ use image::{Rgb, RgbImage};
 use roomtour_behaviors::inflation::{InflatedMap, InflationOptions};
 use roomtour_behaviors::map::{LoadOptions, load_map};
 use roomtour_behaviors::segmentation::{self, Method, Room};
-use roomtour_behaviors::sequence::{SequenceOptions, Solver, TourPlan, plan_rooms};
+use roomtour_behaviors::tour::{Solver, TourOptions, TourPlan, plan_rooms};
 use roomtour_core::grid::OccupancyGrid;
 use serde::Serialize;
 
@@ -32,7 +32,7 @@ pub struct Args {
     #[arg(long, default_value_t = roomtour_behaviors::map::DEFAULT_MAX_CELLS)]
     pub max_cells: u64,
     /// Robot radius (m): the map is inflated by it before paths are searched.
-    #[arg(long, default_value_t = 0.3)]
+    #[arg(long, default_value_t = roomtour_core::robot::DEFAULT_ROBOT_RADIUS_M)]
     pub robot_radius: f64,
     /// Up to this many reachable rooms the tour is exact (Held-Karp, at most 16); above, it is
     /// nearest neighbour + 2-opt + Or-opt.
@@ -126,7 +126,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         None => seg.rooms[0].centre,
     };
     let t = Instant::now();
-    let mut opts = SequenceOptions::for_resolution(grid.resolution());
+    let mut opts = TourOptions::for_resolution(grid.resolution());
     opts.exact_limit = usize::from(args.exact_limit);
     let plan = plan_rooms(&map, (start[0], start[1]), &seg.rooms, opts).map_err(|e| {
         CliError::Input(format!("{}: cannot plan the tour: {e}", args.map.display()))

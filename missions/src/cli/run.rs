@@ -23,6 +23,7 @@ use roomtour_core::robot::CameraModel;
 use roomtour_core::{EventKind, ExecutionHandle, Executor, StateMachine, Userdata};
 
 use super::CliError;
+use super::common::RunInputs;
 use crate::build::BuiltMission;
 use crate::catalog;
 use crate::journal::{self, Header, Journal, Recovered};
@@ -670,6 +671,30 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     runtime.block_on(run_async(args))
 }
 
+impl Args {
+    /// The simulator-only options given, as spelled on the command line.
+    fn sim_only_given(&self) -> Vec<&'static str> {
+        [
+            ("--world", self.world.is_some()),
+            ("--dirt", self.dirt.is_some()),
+            ("--nav-failure-rate", self.nav_failure_rate.is_some()),
+            ("--speed", self.speed.is_some()),
+        ]
+        .into_iter()
+        .filter_map(|(flag, given)| given.then_some(flag))
+        .collect()
+    }
+
+    /// What the modules around `run` read of it.
+    fn inputs<'a>(&'a self, sim_only: &'a [&'static str]) -> RunInputs<'a> {
+        RunInputs {
+            mission: &self.mission,
+            map: self.map.as_deref(),
+            sim_only,
+        }
+    }
+}
+
 async fn run_async(args: &Args) -> Result<(), CliError> {
     let started = Instant::now();
     // The viewer's options are checked before anything is opened or runs.
@@ -678,8 +703,10 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
             .check(true)
             .map_err(|e| CliError::Input(e.to_string()))?;
     }
+    let sim_only = args.sim_only_given();
+    let inputs = args.inputs(&sim_only);
     let ros2 = match args.nav {
-        Nav::Ros2 => Some(super::run_ros2::connect(args).await?),
+        Nav::Ros2 => Some(super::run_ros2::connect(&inputs, &args.ros2).await?),
         _ => None,
     };
     let mut session = prepare_with(args, ros2)?;
@@ -699,9 +726,7 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
     let (handle, mut receivers) = session
         .spawn_with_events(1 + usize::from(viewer_options.is_some()) + usize::from(ros2_status))?;
     let events = receivers.remove(0);
-    if ros2_status {
-        super::run_ros2::stop_on_ctrl_c(handle.controller());
-    }
+    super::interrupt::on_ctrl_c(handle.controller());
     let status = match &session.backend {
         Backend::Ros2(b) => receivers
             .pop()
@@ -731,7 +756,7 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
         _ => None,
     };
     let trace = match &args.trace {
-        Some(p) => match super::view::create_trace(p, &handle, args, &session.map) {
+        Some(p) => match super::view::create_trace(p, &handle, &inputs, &session.map) {
             Ok(w) => Some(w),
             Err(e) => {
                 handle.preempt();

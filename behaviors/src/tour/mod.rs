@@ -3,7 +3,7 @@
 //!
 //! * [`matrix`]: the distance matrix (one Dijkstra per node, on a downsampled grid where that
 //!   is exact enough);
-//! * [`held_karp`]: the exact tour, used up to [`SequenceOptions::exact_limit`] rooms (13);
+//! * [`held_karp`]: the exact tour, used up to [`TourOptions::exact_limit`] rooms (13);
 //! * [`heuristic`]: nearest neighbour + 2-opt + Or-opt above that.
 //!
 //! Rooms that cannot be reached from the start (or whose centre has no free cell near it on
@@ -20,9 +20,9 @@ use crate::inflation::InflatedMap;
 use crate::segmentation::Room;
 use matrix::{DistanceMatrix, MatrixOptions, path_matrix};
 
-/// Errors of sequence planning.
+/// Errors of tour planning.
 #[derive(Debug, Clone, Error, PartialEq)]
-pub enum SequenceError {
+pub enum TourError {
     /// A matrix does not hold `size × size` values.
     #[error("distance matrix of size {size} needs size*size values, got {got}")]
     MatrixSize {
@@ -85,14 +85,14 @@ pub enum Solver {
 
 /// How to plan a tour.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SequenceOptions {
+pub struct TourOptions {
     /// Up to this many reachable rooms the tour is exact (at most [`held_karp::MAX_ROOMS`]).
     pub exact_limit: usize,
     /// How the distance matrix is searched.
     pub matrix: MatrixOptions,
 }
 
-impl SequenceOptions {
+impl TourOptions {
     /// Defaults for a map of `resolution` m/cell.
     pub fn for_resolution(resolution: f64) -> Self {
         Self {
@@ -114,7 +114,7 @@ pub fn solve(m: &DistanceMatrix, exact_limit: usize) -> (Tour, Solver) {
     (heuristic::solve(m), Solver::Heuristic)
 }
 
-/// A planned room sequence.
+/// A planned room tour.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TourPlan {
     /// Indices into the rooms given to [`plan_tour`], in visiting order (reachable rooms only).
@@ -137,7 +137,7 @@ pub struct TourPlan {
 impl TourPlan {
     /// The grid paths of the closed tour, leg by leg (start → first room … last room → start),
     /// on the full-resolution inflated map.
-    pub fn paths(&self, map: &InflatedMap) -> Result<Vec<GridPath>, SequenceError> {
+    pub fn paths(&self, map: &InflatedMap) -> Result<Vec<GridPath>, TourError> {
         let mut nodes: Vec<usize> = Vec::with_capacity(self.order.len() + 2);
         nodes.push(0);
         nodes.extend(self.order.iter().map(|r| r + 1));
@@ -161,14 +161,14 @@ pub fn plan_tour(
     map: &InflatedMap,
     start: (f64, f64),
     rooms: &[(f64, f64)],
-    options: SequenceOptions,
-) -> Result<TourPlan, SequenceError> {
+    options: TourOptions,
+) -> Result<TourPlan, TourError> {
     let mut points = Vec::with_capacity(rooms.len() + 1);
     points.push(start);
     points.extend_from_slice(rooms);
     let pm = path_matrix(map, &points, options.matrix)?;
     if pm.cells[0].is_none() {
-        return Err(SequenceError::StartBlocked {
+        return Err(TourError::StartBlocked {
             x: start.0,
             y: start.1,
             snap_m: options.matrix.snap_m,
@@ -198,8 +198,8 @@ pub fn plan_rooms(
     map: &InflatedMap,
     start: (f64, f64),
     rooms: &[Room],
-    options: SequenceOptions,
-) -> Result<TourPlan, SequenceError> {
+    options: TourOptions,
+) -> Result<TourPlan, TourError> {
     let centres: Vec<(f64, f64)> = rooms.iter().map(|r| (r.centre[0], r.centre[1])).collect();
     plan_tour(map, start, &centres, options)
 }
