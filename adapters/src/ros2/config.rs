@@ -1,5 +1,6 @@
-//! Settings of the ROS 2 adapter: node identity, DDS domain, names of the Nav2 endpoints, frames
-//! and the deadlines that turn a silent peer into a typed error.
+//! Settings of the ROS 2 adapter: node identity, DDS domain, names of the robot's endpoints
+//! (Nav2's and roomtour's own actions), frames and the deadlines that turn a silent peer into a
+//! typed error.
 
 use std::time::Duration;
 
@@ -27,6 +28,8 @@ pub struct Ros2Config {
     pub sensor_frames: Vec<SensorFrame>,
     /// Behaviour tree for `NavigateToPose` goals; empty uses the server's default.
     pub behavior_tree: String,
+    /// Radius of every `Clean` goal, metres; 0 (the default) lets the cleaner use its own.
+    pub clean_radius_m: f64,
     /// Topic and action names.
     pub topics: Topics,
     /// One `geometry_msgs/PoseArray` topic per detection label.
@@ -46,6 +49,7 @@ impl Default for Ros2Config {
             base_frame: "base_link".into(),
             sensor_frames: Vec::new(),
             behavior_tree: String::new(),
+            clean_radius_m: 0.0,
             topics: Topics::default(),
             detections: Vec::new(),
             deadlines: Deadlines::default(),
@@ -58,6 +62,10 @@ impl Default for Ros2Config {
 pub struct Topics {
     /// The `nav2_msgs/action/NavigateToPose` action (`navigate_to_pose`).
     pub navigate_to_pose: String,
+    /// The `roomtour_interfaces/action/ChangeTool` action (`change_tool`).
+    pub change_tool: String,
+    /// The `roomtour_interfaces/action/Clean` action (`clean`).
+    pub clean: String,
     /// The static map, `nav_msgs/OccupancyGrid` (`map`).
     pub map: String,
     /// The localised pose, `geometry_msgs/PoseWithCovarianceStamped` (`amcl_pose`).
@@ -70,6 +78,8 @@ impl Default for Topics {
     fn default() -> Self {
         Self {
             navigate_to_pose: "navigate_to_pose".into(),
+            change_tool: "change_tool".into(),
+            clean: "clean".into(),
             map: "map".into(),
             amcl_pose: "amcl_pose".into(),
             status: "roomtour/status".into(),
@@ -109,13 +119,16 @@ pub struct SensorFrame {
 /// Deadlines that bound every wait on a peer.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Deadlines {
-    /// Wait for the `navigate_to_pose` server to be discovered before a goal (10 s).
+    /// Wait for an action server (`navigate_to_pose`, `change_tool`, `clean`) to be discovered
+    /// before a goal (10 s).
     pub discovery: Duration,
     /// Wait for the server's answer to a goal or cancel request (5 s).
     pub response: Duration,
     /// A running goal whose server sends neither feedback nor status for this long is given up
-    /// as [`NavError::ServerLost`](roomtour_core::robot::NavError::ServerLost) (5 s). Nav2
-    /// publishes feedback on every behaviour-tree tick, many times a second.
+    /// as lost ([`NavError::ServerLost`](roomtour_core::robot::NavError::ServerLost) and the
+    /// tool changer's and cleaner's `ServerLost`) (5 s). Nav2 publishes feedback on every
+    /// behaviour-tree tick, many times a second; a tool changer or cleaner must publish
+    /// feedback at least this often.
     pub server_silence: Duration,
     /// After a cancel request, wait this long for the server to confirm the end (5 s).
     pub cancel: Duration,

@@ -3,7 +3,7 @@
 use nalgebra::{Isometry3, Quaternion as NaQuaternion, Translation3, UnitQuaternion};
 use roomtour_core::robot::Pose2D;
 
-use super::messages::{Point, Pose, Quaternion};
+use super::messages::{Header, Point, Pose, PoseStamped, Quaternion};
 
 /// The rotation of a message quaternion, or `None` when it is not a rotation (a non-finite
 /// component or a norm far from 1 — e.g. the all-zero quaternion some publishers send).
@@ -28,6 +28,18 @@ pub fn quaternion_of_yaw(yaw: f64) -> Quaternion {
         y: 0.0,
         z: half.sin(),
         w: half.cos(),
+    }
+}
+
+/// A pose in `frame` as a `PoseStamped` goal. The stamp is zero, which tf reads as "the latest
+/// transform", so a server never waits for a transform at a future time.
+pub fn stamped(pose: &Pose2D, frame: &str) -> PoseStamped {
+    PoseStamped {
+        header: Header {
+            stamp: Default::default(),
+            frame_id: frame.to_owned(),
+        },
+        pose: pose_of(pose),
     }
 }
 

@@ -241,6 +241,87 @@ pub struct NavigateToPoseFeedback {
     pub distance_remaining: f32,
 }
 
+/// Goal of `roomtour_interfaces/action/ChangeTool`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct ChangeToolGoal {
+    /// The tool to mount, as the mission names it.
+    pub tool: String,
+}
+
+/// Result of `roomtour_interfaces/action/ChangeTool`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct ChangeToolResult {
+    /// Whether the tool is mounted.
+    pub success: bool,
+    /// Why not, when it is not.
+    pub message: String,
+}
+
+/// Feedback of `roomtour_interfaces/action/ChangeTool`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct ChangeToolFeedback {
+    /// What the changer is doing.
+    pub phase: String,
+}
+
+/// Goal of `roomtour_interfaces/action/Clean`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct CleanGoal {
+    /// The spot's centre in the map frame, oriented from the robot towards it.
+    pub target: PoseStamped,
+    /// Radius to clean around the target, metres; 0 for the cleaner's own.
+    pub radius: f64,
+}
+
+/// Result of `roomtour_interfaces/action/Clean`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct CleanResult {
+    /// Whether the area was cleaned.
+    pub success: bool,
+    /// Floor area cleaned, m².
+    pub cleaned_area: f64,
+    /// Why not, when it was not.
+    pub message: String,
+}
+
+/// Feedback of `roomtour_interfaces/action/Clean`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct CleanFeedback {
+    /// Fraction done, 0..1.
+    pub progress: f32,
+}
+
+/// Goal of `roomtour_interfaces/action/RunMission`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct RunMissionGoal {
+    /// A mission file name in the served folder, or the mission's YAML text.
+    pub mission: String,
+    /// A map file replacing the robot's map; empty for the robot's.
+    pub map: String,
+    /// Mission parameters as a YAML or JSON mapping; empty for none.
+    pub parameters: String,
+    /// Resume the interrupted run of this mission from its journal.
+    pub resume: bool,
+}
+
+/// Result of `roomtour_interfaces/action/RunMission`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct RunMissionResult {
+    /// The mission's outcome (`rejected` when it did not pass its checks).
+    pub outcome: String,
+    /// Why it ended so (the diagnostics when rejected).
+    pub outcome_reason: String,
+    /// The report JSON; empty when rejected.
+    pub report: String,
+}
+
+/// Feedback of `roomtour_interfaces/action/RunMission`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct RunMissionFeedback {
+    /// The status document also published on `roomtour/status` (JSON).
+    pub status: String,
+}
+
 impl Message for Time {}
 impl Message for Duration {}
 impl Message for Header {}
@@ -253,10 +334,43 @@ impl Message for StringMsg {}
 impl Message for NavigateToPoseGoal {}
 impl Message for NavigateToPoseResult {}
 impl Message for NavigateToPoseFeedback {}
+impl Message for ChangeToolGoal {}
+impl Message for ChangeToolResult {}
+impl Message for ChangeToolFeedback {}
+impl Message for CleanGoal {}
+impl Message for CleanResult {}
+impl Message for CleanFeedback {}
+impl Message for RunMissionGoal {}
+impl Message for RunMissionResult {}
+impl Message for RunMissionFeedback {}
 
 /// ROS type names of the messages above, as the DDS type names are derived from them.
 pub mod type_names {
     use super::MessageTypeName;
+    use ros2_client::ActionTypeName;
+
+    /// The interface package of roomtour's own actions.
+    pub const INTERFACES: &str = "roomtour_interfaces";
+
+    /// `nav2_msgs/action/NavigateToPose`.
+    pub fn navigate_to_pose() -> ActionTypeName {
+        ActionTypeName::new("nav2_msgs", "NavigateToPose")
+    }
+
+    /// `roomtour_interfaces/action/ChangeTool`.
+    pub fn change_tool() -> ActionTypeName {
+        ActionTypeName::new(INTERFACES, "ChangeTool")
+    }
+
+    /// `roomtour_interfaces/action/Clean`.
+    pub fn clean() -> ActionTypeName {
+        ActionTypeName::new(INTERFACES, "Clean")
+    }
+
+    /// `roomtour_interfaces/action/RunMission`.
+    pub fn run_mission() -> ActionTypeName {
+        ActionTypeName::new(INTERFACES, "RunMission")
+    }
 
     /// `nav_msgs/msg/OccupancyGrid`.
     pub fn occupancy_grid() -> MessageTypeName {

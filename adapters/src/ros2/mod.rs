@@ -1,9 +1,12 @@
-//! The ROS 2 adapter (cargo feature `ros2`): Nav2 navigation, map, localisation and detections
-//! over DDS with [ros2-client](https://crates.io/crates/ros2-client), no ROS installation needed.
+//! The ROS 2 adapter (cargo feature `ros2`): Nav2 navigation, tool changing and cleaning, map,
+//! localisation and detections over DDS with
+//! [ros2-client](https://crates.io/crates/ros2-client), no ROS installation needed.
 //!
 //! | part | ROS endpoint (relative to the namespace) | type | QoS |
 //! | --- | --- | --- | --- |
 //! | [`Ros2Navigator`] | action `navigate_to_pose` | `nav2_msgs/action/NavigateToPose` (Jazzy/Kilted) | rclcpp action defaults ([`qos::action_client`]) |
+//! | [`Ros2ToolChanger`] | action `change_tool` | `roomtour_interfaces/action/ChangeTool` | rclcpp action defaults |
+//! | [`Ros2Cleaner`] | action `clean` | `roomtour_interfaces/action/Clean` | rclcpp action defaults |
 //! | [`Ros2MapSource`] | `map` | `nav_msgs/OccupancyGrid` | reliable, transient local |
 //! | [`Ros2PoseSource`] | `amcl_pose` | `geometry_msgs/PoseWithCovarianceStamped` | reliable, transient local |
 //! | [`Ros2Detector`] | one topic per label | `geometry_msgs/PoseArray` | best effort, volatile |
@@ -15,23 +18,26 @@ mod config;
 mod detector;
 mod error;
 pub mod geometry;
+mod goal_client;
 mod map;
 pub mod messages;
-mod nav2_only;
+mod mission_robot;
 mod navigator;
 mod node;
 mod pose;
 pub mod qos;
 mod robot;
 mod status;
+mod tools;
 
 pub use config::{Deadlines, DetectionTopic, Ros2Config, SensorFrame, ServiceMapping, Topics};
 pub use detector::{KnownFrames, Ros2Detector, detections_from_msg};
 pub use error::Ros2Error;
 pub use map::{FREE_MAX, MAX_MAP_CELLS, OCCUPIED_MIN, Ros2MapSource, grid_from_msg};
-pub use nav2_only::LostServer;
+pub use mission_robot::LostServer;
 pub use navigator::{Ros2Navigator, feedback_from_msg, goal_msg};
 pub use node::NodeHandle;
 pub use pose::{Ros2PoseSource, StampedPose, pose_from_msg};
 pub use robot::{Ros2Robot, resolve_name};
 pub use status::StatusPublisher;
+pub use tools::{Ros2Cleaner, Ros2ToolChanger};

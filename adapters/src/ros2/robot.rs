@@ -1,5 +1,6 @@
-//! Connecting to the robot's ROS graph: one node with the Nav2 action client and the map, pose,
-//! detection and status endpoints, all running on the caller's tokio runtime.
+//! Connecting to the robot's ROS graph: one node with the action clients (Nav2's
+//! `navigate_to_pose`, roomtour's `change_tool` and `clean`) and the map, pose, detection and
+//! status endpoints, all running on the caller's tokio runtime.
 
 use std::pin::pin;
 use std::sync::Arc;
@@ -7,6 +8,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use futures::StreamExt;
 use roomtour_core::robot::{Cleaner, Clock, Robot, ToolChanger};
+use ros2_client::action::ActionClient;
 use ros2_client::{
     ActionTypeName, Context, ContextOptions, Message, Name, Node, NodeName, NodeOptions,
     QosProfile, Subscription,
@@ -19,6 +21,7 @@ use tracing::warn;
 use super::config::Ros2Config;
 use super::detector::{KnownFrames, Ros2Detector, detections_from_msg};
 use super::error::Ros2Error;
+use super::goal_client::GoalClient;
 use super::map::{LatestMap, Ros2MapSource, grid_from_msg};
 use super::messages::{OccupancyGridMsg, PoseArray, PoseWithCovarianceStamped, type_names};
 use super::navigator::Ros2Navigator;
@@ -26,6 +29,7 @@ use super::node::NodeHandle;
 use super::pose::{LatestPose, Ros2PoseSource, pose_from_msg};
 use super::qos;
 use super::status::StatusPublisher;
+use super::tools::{Ros2Cleaner, Ros2ToolChanger};
 
 /// How many detections a slow subscriber may lag behind before it misses some.
 const DETECTION_BUFFER: usize = 256;
@@ -35,6 +39,10 @@ const DETECTION_BUFFER: usize = 256;
 pub struct Ros2Robot {
     /// Nav2's `navigate_to_pose`.
     pub navigator: Arc<Ros2Navigator>,
+    /// The robot's `change_tool` action.
+    pub tools: Arc<Ros2ToolChanger>,
+    /// The robot's `clean` action.
+    pub cleaner: Arc<Ros2Cleaner>,
     /// The static map on `map`.
     pub map: Arc<Ros2MapSource>,
     /// The AMCL pose on `amcl_pose`.
@@ -77,6 +85,28 @@ fn subscribe<M: Message + 'static>(
         .map_err(|e| Ros2Error::create(format!("topic {name}"), e))?;
     node.create_subscription::<M>(&topic, None)
         .map_err(|e| Ros2Error::create(format!("subscription to {name}"), e))
+}
+
+/// An action client of `name` (config field `field`), typed `type_name`.
+fn action_client<G, R, F>(
+    node: &mut Node,
+    config: &Ros2Config,
+    field: &str,
+    name: &str,
+    type_name: &ActionTypeName,
+) -> Result<ActionClient<G, R, F>, Ros2Error>
+where
+    G: Message + Clone + 'static,
+    R: Message + Clone + 'static,
+    F: Message + 'static,
+{
+    node.create_action_client(
+        config.service_mapping,
+        &parse_name(&config.namespace, field, name)?,
+        type_name,
+        qos::action_client(),
+    )
+    .map_err(|e| Ros2Error::create(format!("action client {name}"), e))
 }
 
 /// Runs `on_message` for every message of `sub` until the task is aborted.
@@ -131,20 +161,27 @@ impl Ros2Robot {
         })];
 
         let topics = &config.topics;
-        let client = node
-            .create_action_client(
-                config.service_mapping,
-                &parse_name(
-                    &config.namespace,
-                    "topics.navigate_to_pose",
-                    &topics.navigate_to_pose,
-                )?,
-                &ActionTypeName::new("nav2_msgs", "NavigateToPose"),
-                qos::action_client(),
-            )
-            .map_err(|e| {
-                Ros2Error::create(format!("action client {}", topics.navigate_to_pose), e)
-            })?;
+        let nav_client = action_client(
+            &mut node,
+            config,
+            "topics.navigate_to_pose",
+            &topics.navigate_to_pose,
+            &type_names::navigate_to_pose(),
+        )?;
+        let tool_client = action_client(
+            &mut node,
+            config,
+            "topics.change_tool",
+            &topics.change_tool,
+            &type_names::change_tool(),
+        )?;
+        let clean_client = action_client(
+            &mut node,
+            config,
+            "topics.clean",
+            &topics.clean,
+            &type_names::clean(),
+        )?;
 
         let map_sub = subscribe::<OccupancyGridMsg>(
             &mut node,
@@ -235,15 +272,25 @@ impl Ros2Robot {
             .map_err(|e| Ros2Error::create(format!("publisher on {}", topics.status), e))?;
 
         let handle = Arc::new(NodeHandle { node, tasks });
+        let deadlines = &config.deadlines;
         Ok(Self {
             navigator: Arc::new(Ros2Navigator {
-                client,
-                action_name: topics.navigate_to_pose.clone(),
+                goals: GoalClient::new(
+                    nav_client,
+                    &topics.navigate_to_pose,
+                    deadlines,
+                    handle.clone(),
+                ),
                 map_frame: config.map_frame.clone(),
                 behavior_tree: config.behavior_tree.clone(),
-                deadlines: config.deadlines.clone(),
-                one_goal: tokio::sync::Mutex::new(()),
-                node: handle.clone(),
+            }),
+            tools: Arc::new(Ros2ToolChanger {
+                goals: GoalClient::new(tool_client, &topics.change_tool, deadlines, handle.clone()),
+            }),
+            cleaner: Arc::new(Ros2Cleaner {
+                goals: GoalClient::new(clean_client, &topics.clean, deadlines, handle.clone()),
+                map_frame: config.map_frame.clone(),
+                radius_m: config.clean_radius_m,
             }),
             map: Arc::new(Ros2MapSource {
                 latest: map_rx,
@@ -272,7 +319,8 @@ impl Ros2Robot {
     }
 
     /// A [`Robot`] whose navigation, map, pose and detection run over ROS 2, with the tool
-    /// changer, cleaner and clock given (ROS 2 has no standard interface for those).
+    /// changer, cleaner and clock given: for robots whose tools are not driven through
+    /// roomtour's `change_tool` / `clean` actions ([`Ros2Robot::mission_robot`] uses those).
     pub fn into_robot(
         self,
         tools: Arc<dyn ToolChanger>,

@@ -21,6 +21,9 @@ pub enum ToolError {
     /// The changer failed.
     #[error("tool change failed: {0}")]
     Failed(String),
+    /// The tool changer cannot be reached (not found, stopped answering, or left).
+    #[error("tool changer lost: {0}")]
+    ServerLost(String),
 }
 
 /// Why cleaning was aborted.
@@ -35,6 +38,9 @@ pub enum CleanError {
     /// Cleaning failed.
     #[error("cleaning failed: {0}")]
     Failed(String),
+    /// The cleaner cannot be reached (not found, stopped answering, or left).
+    #[error("cleaner lost: {0}")]
+    ServerLost(String),
 }
 
 /// Changes to a named tool (goal: the tool name; output: the tool now mounted).

@@ -1,6 +1,6 @@
-//! A mission robot from Nav2 alone, as `roomtour run --nav ros2` drives it: the navigator
-//! remembers a lost action server (to say why the mission ended), the map is fixed for the
-//! run, and the tool changer and cleaner Nav2 does not have refuse every request, saying so.
+//! The mission robot `roomtour run --nav ros2` drives: Nav2 navigation (remembering a lost
+//! action server, to say why the mission ended), the robot's `change_tool` and `clean` actions,
+//! and a map fixed for the run.
 
 use std::sync::{Arc, Mutex};
 
@@ -8,7 +8,7 @@ use async_trait::async_trait;
 use roomtour_core::action::{Action, ActionEnd, FeedbackSender};
 use roomtour_core::grid::OccupancyGrid;
 use roomtour_core::robot::{
-    CleanError, MapSource, NavError, NavFeedback, Pose2D, Robot, RobotError, ToolError, WallClock,
+    MapSource, NavError, NavFeedback, Pose2D, Robot, RobotError, WallClock,
 };
 use tokio_util::sync::CancellationToken;
 
@@ -26,10 +26,10 @@ impl LostServer {
 }
 
 impl Ros2Robot {
-    /// The robot of a navigation-only mission on `map` (one map for the whole run, so the
-    /// behaviours plan on exactly what the viewer, the picture and the report show), on wall
-    /// time; with what tells why a lost Nav2 server ended it.
-    pub fn nav2_only(&self, map: OccupancyGrid) -> (Robot, LostServer) {
+    /// The robot of a mission on `map` (one map for the whole run, so the behaviours plan on
+    /// exactly what the viewer, the picture and the report show), on wall time, with the ROS 2
+    /// navigator, tool changer and cleaner; with what tells why a lost Nav2 server ended it.
+    pub fn mission_robot(&self, map: OccupancyGrid) -> (Robot, LostServer) {
         let lost = LostServer::default();
         let robot = Robot {
             navigator: Arc::new(WatchedNavigator {
@@ -39,8 +39,8 @@ impl Ros2Robot {
             map: Arc::new(FixedMap(Arc::new(map))),
             pose: self.pose.clone(),
             detector: self.detector.clone(),
-            tools: Arc::new(NoToolChanger),
-            cleaner: Arc::new(NoCleaner),
+            tools: self.tools.clone(),
+            cleaner: self.cleaner.clone(),
             clock: Arc::new(WallClock::new()),
         };
         (robot, lost)
@@ -83,49 +83,5 @@ struct FixedMap(Arc<OccupancyGrid>);
 impl MapSource for FixedMap {
     async fn map(&self) -> Result<OccupancyGrid, RobotError> {
         Ok(self.0.as_ref().clone())
-    }
-}
-
-/// Nav2 has no tool changer: every change aborts, saying so.
-struct NoToolChanger;
-
-#[async_trait]
-impl Action for NoToolChanger {
-    type Goal = String;
-    type Feedback = ();
-    type Output = String;
-    type Error = ToolError;
-
-    async fn run(
-        &self,
-        tool: String,
-        _feedback: FeedbackSender<()>,
-        _cancel: CancellationToken,
-    ) -> ActionEnd<String, ToolError> {
-        ActionEnd::Aborted(ToolError::Failed(format!(
-            "--nav ros2 has no tool changer (asked for {tool:?})"
-        )))
-    }
-}
-
-/// Nav2 has no cleaner: every cleaning aborts, saying so.
-struct NoCleaner;
-
-#[async_trait]
-impl Action for NoCleaner {
-    type Goal = Pose2D;
-    type Feedback = ();
-    type Output = f64;
-    type Error = CleanError;
-
-    async fn run(
-        &self,
-        _at: Pose2D,
-        _feedback: FeedbackSender<()>,
-        _cancel: CancellationToken,
-    ) -> ActionEnd<f64, CleanError> {
-        ActionEnd::Aborted(CleanError::Failed(
-            "--nav ros2 has no cleaning interface".into(),
-        ))
     }
 }
