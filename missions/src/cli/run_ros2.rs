@@ -8,12 +8,11 @@
 //! the viewer shows is published as JSON on `roomtour/status`, from a thread of its own so a
 //! slow DDS never blocks the mission.
 //!
-//! Tool changing and cleaning have no Nav2 (or other standard ROS 2) interface: a mission that
-//! uses `ChangeTool` or `Clean` is refused before any DDS socket opens (exit status 2). Programs that
-//! embed roomtour give their own [`ToolChanger`] / [`Cleaner`] to `Ros2Robot::into_robot`.
+//! Tool changing and cleaning go through roomtour's own actions (`change_tool`,
+//! `roomtour_interfaces/action/ChangeTool`; `clean`, `roomtour_interfaces/action/Clean`): when the
+//! mission uses `ChangeTool` or `Clean`, their servers are waited for at start-up like Nav2, and
+//! a missing one is named in the error.
 
-use std::collections::BTreeSet;
-use std::path::Path;
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::Duration;
 
@@ -22,7 +21,9 @@ use roomtour_adapters::ros2::{
 };
 use roomtour_behaviors::map::{LoadOptions, load_map};
 use roomtour_core::grid::OccupancyGrid;
-use roomtour_core::robot::{Clock, MapSource, NavError, Robot, RobotError, WallClock};
+use roomtour_core::robot::{
+    CleanError, Clock, MapSource, NavError, Robot, RobotError, ToolError, WallClock,
+};
 use roomtour_core::{EventReceiver, State, StructureNode};
 
 use super::CliError;
@@ -35,8 +36,10 @@ pub const DEFAULT_DETECTION: (&str, &str) = ("dirt", "roomtour/detections/dirt")
 pub const STATUS_PERIOD: Duration = Duration::from_millis(200);
 /// How long the end of a run waits for the last status document to be sent.
 const STATUS_FLUSH: Duration = Duration::from_secs(2);
-/// Behaviours that need a tool changer or a cleaner, which `--nav ros2` does not have.
-const UNSUPPORTED: [&str; 2] = ["ChangeTool", "Clean"];
+/// The behaviour that needs the robot's `change_tool` action.
+const TOOL_BEHAVIOUR: &str = "ChangeTool";
+/// The behaviour that needs the robot's `clean` action.
+const CLEAN_BEHAVIOUR: &str = "Clean";
 
 /// The ROS 2 options of `roomtour run` (used with `--nav ros2` only).
 #[derive(Debug, Clone, Default, clap::Args)]
@@ -167,7 +170,7 @@ pub async fn connect(inputs: &RunInputs<'_>, ros2: &Ros2Args) -> Result<Connecti
     let env = crate::catalog::offline_env();
     let (_, mission) = crate::load::load(inputs.mission, &crate::catalog::standard(), &env, None)
         .map_err(|d| super::invalid_mission(inputs.mission, &d))?;
-    check_supported(inputs.mission, &mission)?;
+    let needs = Needs::of(&mission);
     let config = config(ros2)?;
     let file_map = match inputs.map {
         Some(path) => Some(load_map(path, &LoadOptions::default()).map_err(input)?),
@@ -180,8 +183,22 @@ pub async fn connect(inputs: &RunInputs<'_>, ros2: &Ros2Args) -> Result<Connecti
     let ros =
         Ros2Robot::connect(&config).map_err(|e| CliError::Failed(format!("--nav ros2: {e}")))?;
     let name = |n: &str| resolve_name(&config.namespace, n);
-    let (server, map, pose) = tokio::join!(
+    let (server, tools, cleaner, map, pose) = tokio::join!(
         ros.navigator.wait_for_server(),
+        async {
+            if needs.tool_changer.is_empty() {
+                Ok(())
+            } else {
+                ros.tools.wait_for_server().await
+            }
+        },
+        async {
+            if needs.cleaner.is_empty() {
+                Ok(())
+            } else {
+                ros.cleaner.wait_for_server().await
+            }
+        },
         async {
             match &file_map {
                 Some(_) => Ok(None),
@@ -198,6 +215,25 @@ pub async fn connect(inputs: &RunInputs<'_>, ros2: &Ros2Args) -> Result<Connecti
             config.deadlines.discovery.as_secs_f64()
         )),
         Err(e) => missing.push(format!("Nav2: {e}")),
+        Ok(()) => {}
+    }
+    let wait = config.deadlines.discovery.as_secs_f64();
+    match &tools {
+        Err(ToolError::ServerLost(_)) => missing.push(format!(
+            "tool changer: no {} action server (roomtour_interfaces/action/ChangeTool) after {wait} s, needed by {}",
+            name(&config.topics.change_tool),
+            needs.tool_changer.join(", ")
+        )),
+        Err(e) => missing.push(format!("tool changer: {e}")),
+        Ok(()) => {}
+    }
+    match &cleaner {
+        Err(CleanError::ServerLost(_)) => missing.push(format!(
+            "cleaner: no {} action server (roomtour_interfaces/action/Clean) after {wait} s, needed by {}",
+            name(&config.topics.clean),
+            needs.cleaner.join(", ")
+        )),
+        Err(e) => missing.push(format!("cleaner: {e}")),
         Ok(()) => {}
     }
     let map = match map {
@@ -231,7 +267,7 @@ pub async fn connect(inputs: &RunInputs<'_>, ros2: &Ros2Args) -> Result<Connecti
     let Some(map) = file_map.or(map) else {
         return Err(CliError::Failed("--nav ros2: no map".into()));
     };
-    let (robot, lost) = ros.nav2_only(map.clone());
+    let (robot, lost) = ros.mission_robot(map.clone());
     Ok(Connection {
         backend: Ros2Backend {
             status: ros.status.clone(),
@@ -243,37 +279,45 @@ pub async fn connect(inputs: &RunInputs<'_>, ros2: &Ros2Args) -> Result<Connecti
     })
 }
 
-/// Refuses a mission that needs a tool changer or a cleaner (exit status 2).
-pub fn check_supported(path: &Path, mission: &BuiltMission) -> Result<(), CliError> {
-    fn walk(node: &StructureNode, prefix: &str, found: &mut BTreeSet<String>) {
-        let path = if prefix.is_empty() {
-            node.name.clone()
-        } else {
-            format!("{prefix}/{}", node.name)
-        };
-        let words: Vec<&str> = node
-            .kind
-            .split(|c: char| !c.is_alphanumeric() && c != '_')
-            .collect();
-        if let Some(b) = UNSUPPORTED.iter().find(|b| words.contains(b)) {
-            found.insert(format!("{path} ({b})"));
+/// The states of a mission that use the robot's actions beyond Nav2 (state paths, e.g.
+/// `CLEAN_BUILDING/CHANGE_TOOL`).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Needs {
+    /// States that change tools (`change_tool`).
+    pub tool_changer: Vec<String>,
+    /// States that clean (`clean`).
+    pub cleaner: Vec<String>,
+}
+
+impl Needs {
+    /// What `mission`'s states use.
+    pub fn of(mission: &BuiltMission) -> Self {
+        fn walk(node: &StructureNode, prefix: &str, needs: &mut Needs) {
+            let path = if prefix.is_empty() {
+                node.name.clone()
+            } else {
+                format!("{prefix}/{}", node.name)
+            };
+            // A state's kind names its behaviour among other words (e.g. "behavior Clean").
+            let uses = |behaviour: &str| {
+                node.kind
+                    .split(|c: char| !c.is_alphanumeric() && c != '_')
+                    .any(|w| w == behaviour)
+            };
+            if uses(TOOL_BEHAVIOUR) {
+                needs.tool_changer.push(path.clone());
+            }
+            if uses(CLEAN_BEHAVIOUR) {
+                needs.cleaner.push(path.clone());
+            }
+            for c in &node.children {
+                walk(c, &path, needs);
+            }
         }
-        for c in &node.children {
-            walk(c, &path, found);
-        }
+        let mut needs = Needs::default();
+        walk(&mission.root.describe(&mission.name), "", &mut needs);
+        needs
     }
-    let mut found = BTreeSet::new();
-    walk(&mission.root.describe(&mission.name), "", &mut found);
-    if found.is_empty() {
-        return Ok(());
-    }
-    Err(CliError::Input(format!(
-        "{}: --nav ros2 cannot run {}: Nav2 has no tool changing or cleaning interface \
-         (run missions that only navigate and detect, e.g. missions/inspect-rooms.yaml, or embed \
-         roomtour with your own ToolChanger/Cleaner)",
-        path.display(),
-        found.into_iter().collect::<Vec<_>>().join(", ")
-    )))
 }
 
 /// The robot's clock for the viewer and the status.
@@ -393,6 +437,7 @@ impl Ros2Backend {
 mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
     use super::*;
+    use std::path::Path;
 
     fn args(f: impl FnOnce(&mut Ros2Args)) -> Ros2Args {
         let mut a = Ros2Args {
@@ -436,23 +481,11 @@ mod tests {
     }
 
     #[test]
-    fn missions_with_tools_or_cleaning_are_refused_before_they_run() {
-        let e = check_supported(
-            Path::new("clean-building.yaml"),
-            &built("clean-building.yaml"),
-        )
-        .unwrap_err();
-        assert!(matches!(e, CliError::Input(_)));
-        let text = e.to_string();
-        assert!(
-            text.contains("(ChangeTool)") && text.contains("(Clean)"),
-            "{text}"
-        );
-        check_supported(
-            Path::new("inspect-rooms.yaml"),
-            &built("inspect-rooms.yaml"),
-        )
-        .unwrap();
+    fn the_states_using_tools_and_cleaning_are_found() {
+        let needs = Needs::of(&built("clean-building.yaml"));
+        assert_eq!(needs.tool_changer, ["CLEAN_BUILDING/CHANGE_TOOL"]);
+        assert_eq!(needs.cleaner, ["CLEAN_BUILDING/CLEAN_DIRT/CLEAN"]);
+        assert_eq!(Needs::of(&built("inspect-rooms.yaml")), Needs::default());
     }
 
     #[test]
