@@ -1,5 +1,5 @@
-//! The ROS 2 adapter against real rclpy peers (a fake Nav2 server, map, pose and detection
-//! publishers, a status listener). These open DDS sockets, so they are ignored by plain
+//! The ROS 2 adapter against real rclpy peers (a fake Nav2 server, fake change_tool / clean
+//! servers, map, pose and detection publishers, a status listener). These open DDS sockets, so they are ignored by plain
 //! `cargo test`; `tests/ros2/run.sh` starts the peers in a private network namespace and runs
 //! them with `--ignored`.
 #![cfg(feature = "ros2")]
@@ -12,7 +12,8 @@ use roomtour_adapters::ros2::{DetectionTopic, Ros2Config, Ros2Robot, SensorFrame
 use roomtour_core::action::{Action, ActionEnd, FeedbackSender};
 use roomtour_core::grid::Cell;
 use roomtour_core::robot::{
-    Detector, MapSource, NavError, NavFeedback, Pose2D, PoseSource, RobotError,
+    CleanError, Detector, MapSource, NavError, NavFeedback, Pose2D, PoseSource, RobotError,
+    ToolError,
 };
 use tokio::sync::mpsc;
 use tokio_util::sync::CancellationToken;
@@ -430,4 +431,202 @@ async fn status_reaches_an_rclpy_listener() {
     .await;
     assert!(seen, "the listener never got {json}");
     assert!(robot.status.subscriber_count() >= 1);
+}
+
+/// A config whose tool changer and cleaner are fake_tools.py's under `prefix/`.
+fn tools_config(test: &str, prefix: &str) -> Ros2Config {
+    let mut c = config(test);
+    c.topics.change_tool = format!("{prefix}/change_tool");
+    c.topics.clean = format!("{prefix}/clean");
+    c
+}
+
+async fn change_tool(robot: &Ros2Robot, tool: &str) -> ActionEnd<String, ToolError> {
+    robot
+        .tools
+        .run(
+            tool.into(),
+            FeedbackSender::discard(),
+            CancellationToken::new(),
+        )
+        .await
+}
+
+async fn clean(robot: &Ros2Robot, at: Pose2D) -> ActionEnd<f64, CleanError> {
+    robot
+        .cleaner
+        .run(at, FeedbackSender::discard(), CancellationToken::new())
+        .await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs the rclpy peers of tests/ros2/run.sh"]
+async fn tool_changes_succeed_or_fail_with_the_servers_reason() {
+    let robot = Ros2Robot::connect(&tools_config("tools", "tools")).unwrap();
+    assert_eq!(
+        change_tool(&robot, "vacuum").await,
+        ActionEnd::Succeeded("vacuum".into())
+    );
+    assert_eq!(
+        change_tool(&robot, "broken").await,
+        ActionEnd::Aborted(ToolError::Failed(
+            "fake changer: broken does not latch".into()
+        ))
+    );
+    // Succeeded, but the result says success false: a failed change.
+    assert_eq!(
+        change_tool(&robot, "jammed").await,
+        ActionEnd::Aborted(ToolError::Failed("fake changer: jammed".into()))
+    );
+    assert_eq!(
+        change_tool(&robot, "refused").await,
+        ActionEnd::Aborted(ToolError::Failed(
+            "tools/change_tool rejected the goal (tool \"refused\")".into()
+        ))
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs the rclpy peers of tests/ros2/run.sh"]
+async fn a_tool_changer_that_never_answers_is_lost_after_the_silence_deadline() {
+    let c = tools_config("silent", "tools");
+    let silence = c.deadlines.server_silence;
+    let robot = Ros2Robot::connect(&c).unwrap();
+    robot.tools.wait_for_server().await.unwrap();
+    let start = Instant::now();
+    let end = change_tool(&robot, "silent").await;
+    let took = start.elapsed();
+    assert_eq!(
+        end,
+        ActionEnd::Aborted(ToolError::ServerLost(
+            "no feedback or status from tools/change_tool for 1.5 s during the goal".into()
+        ))
+    );
+    assert!(
+        took >= silence && took < silence + Duration::from_secs(2),
+        "{took:?}"
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs the rclpy peers of tests/ros2/run.sh"]
+async fn a_tool_changer_that_dies_mid_goal_is_lost() {
+    let c = tools_config("dying", "dying");
+    let silence = c.deadlines.server_silence;
+    let robot = Ros2Robot::connect(&c).unwrap();
+    robot.tools.wait_for_server().await.unwrap();
+    let start = Instant::now();
+    let end = change_tool(&robot, "vacuum").await;
+    // The server dies 0.5 s into the goal; its silence (or its leaving) ends the goal.
+    let took = start.elapsed();
+    match end {
+        ActionEnd::Aborted(ToolError::ServerLost(why)) => {
+            assert!(why.contains("dying/change_tool"), "{why}")
+        }
+        other => panic!("expected ServerLost, got {other:?}"),
+    }
+    assert!(took < silence + Duration::from_secs(3), "took {took:?}");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs the rclpy peers of tests/ros2/run.sh"]
+async fn cleaning_reports_the_area_or_the_servers_reason() {
+    let mut c = tools_config("clean", "tools");
+    c.clean_radius_m = 0.5;
+    let robot = Ros2Robot::connect(&c).unwrap();
+    match clean(&robot, Pose2D::new(2.0, 1.0, 0.3)).await {
+        ActionEnd::Succeeded(area) => {
+            assert!((area - std::f64::consts::PI * 0.25).abs() < 1e-9, "{area}")
+        }
+        other => panic!("expected success, got {other:?}"),
+    }
+    assert_eq!(
+        clean(&robot, Pose2D::new(-1.0, 0.5, 0.0)).await,
+        ActionEnd::Aborted(CleanError::Failed(
+            "fake cleaner: cannot reach (-1.00, 0.50)".into()
+        ))
+    );
+    // Radius 0: the cleaner's own (0.3 m for the fake).
+    let robot = Ros2Robot::connect(&tools_config("clean_own_radius", "tools")).unwrap();
+    match clean(&robot, Pose2D::new(2.0, 1.0, 0.3)).await {
+        ActionEnd::Succeeded(area) => {
+            assert!((area - std::f64::consts::PI * 0.09).abs() < 1e-9, "{area}")
+        }
+        other => panic!("expected success, got {other:?}"),
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs the rclpy peers of tests/ros2/run.sh"]
+async fn cancel_stops_the_cleaning_on_the_server() {
+    let robot = Ros2Robot::connect(&tools_config("clean_cancel", "tools")).unwrap();
+    let log = env("ROOMTOUR_TOOLS_LOG");
+    let canceled = || {
+        std::fs::read_to_string(&log)
+            .unwrap()
+            .matches("CANCELED")
+            .count()
+    };
+    let before = canceled();
+    robot.cleaner.wait_for_server().await.unwrap();
+    let cancel = CancellationToken::new();
+    let cleaner = robot.cleaner.clone();
+    let token = cancel.clone();
+    let run = tokio::spawn(async move {
+        cleaner
+            .run(
+                Pose2D::new(99.0, 0.0, 0.0),
+                FeedbackSender::discard(),
+                token,
+            )
+            .await
+    });
+    let accepted = eventually(Duration::from_secs(10), || {
+        std::fs::read_to_string(&log)
+            .unwrap()
+            .lines()
+            .filter(|l| *l == "ACCEPT clean")
+            .count()
+            > 0
+    })
+    .await;
+    assert!(accepted, "the cleaner never got the goal");
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    assert!(!run.is_finished(), "the hanging goal ended by itself");
+    let asked = Instant::now();
+    cancel.cancel();
+    let end = tokio::time::timeout(Duration::from_secs(5), run)
+        .await
+        .unwrap()
+        .unwrap();
+    assert_eq!(end, ActionEnd::Canceled);
+    assert!(
+        asked.elapsed() < Duration::from_secs(3),
+        "{:?}",
+        asked.elapsed()
+    );
+    assert!(
+        canceled() > before,
+        "the fake cleaner never canceled the goal"
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs the rclpy peers of tests/ros2/run.sh"]
+async fn no_cleaner_is_a_clear_discovery_timeout() {
+    let mut c = tools_config("nocleaner", "nobody");
+    c.deadlines.discovery = Duration::from_secs(2);
+    let robot = Ros2Robot::connect(&c).unwrap();
+    assert_eq!(
+        clean(&robot, Pose2D::new(1.0, 0.0, 0.0)).await,
+        ActionEnd::Aborted(CleanError::ServerLost(
+            "no nobody/clean server after 2 s".into()
+        ))
+    );
+    assert_eq!(
+        robot.tools.wait_for_server().await,
+        Err(ToolError::ServerLost(
+            "no nobody/change_tool server after 2 s".into()
+        ))
+    );
 }

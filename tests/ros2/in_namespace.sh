@@ -68,6 +68,8 @@ peer() { # peer LOGNAME SCRIPT [ARGS...]; sets PEER_PID
 peer nav2 fake_nav2.py navigate_to_pose
 peer nav2_crash fake_nav2.py crash/navigate_to_pose; CRASH_PID=$PEER_PID
 peer nav2_stop fake_nav2.py stop/navigate_to_pose; STOP_PID=$PEER_PID
+peer tools fake_tools.py tools
+peer tools_dying fake_tools.py dying --die-on-goal
 peer map map_publisher.py
 peer pose pose_publisher.py
 peer detections detection_publisher.py
@@ -92,7 +94,7 @@ echo "ros2: ${#NAMES[@]} rclpy peers up on domain $DOMAIN (loopback-only namespa
 # Fast DDS 2.14); joined one by one they always matched.
 tests_ok=0
 ROOMTOUR_ROS_DOMAIN="$DOMAIN" ROOMTOUR_CRASH_PID="$CRASH_PID" ROOMTOUR_STOP_PID="$STOP_PID" \
-ROOMTOUR_NAV2_LOG="$LOGS/nav2.log" ROOMTOUR_STATUS_FILE="$LOGS/status.txt" \
+ROOMTOUR_NAV2_LOG="$LOGS/nav2.log" ROOMTOUR_TOOLS_LOG="$LOGS/tools.log" ROOMTOUR_STATUS_FILE="$LOGS/status.txt" \
   limited "$LOGS/tests.log" "$TEST_BIN" --ignored --test-threads="${ROOMTOUR_TEST_THREADS:-1}"
 grep -q '^test result: ok' "$LOGS/tests.log" && tests_ok=1
 

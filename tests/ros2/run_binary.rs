@@ -455,3 +455,88 @@ fn no_robot_fails_with_a_clear_error_in_bounded_time() {
     );
     assert!(took < Duration::from_secs(10), "took {took:?}");
 }
+
+/// The dirt spots of nav2_robot.py (its `DIRT`).
+const ROBOT_DIRT: [(f64, f64); 3] = [(1.0, 1.0), (4.0, 3.5), (7.0, 1.0)];
+
+#[test]
+#[ignore = "needs the rclpy peers: run tests/ros2/run.sh"]
+fn clean_building_cleans_every_spot_the_robot_reports() {
+    let dir = scratch("clean");
+    let robot = nav2_robot(&dir, "/cleaning", &["--tools"]);
+    let report = dir.join("report.json");
+    let (out, took) = run(
+        "missions/clean-building.yaml",
+        "/cleaning",
+        &[
+            "--report",
+            report.to_str().unwrap(),
+            "-q",
+            "--ros-detection",
+            "dirt=roomtour/detections/dirt",
+            "--ros-detection",
+            "marker/wagon=roomtour/detections/wagon",
+        ],
+    );
+    let log = robot.text();
+    assert_eq!(out.status.code(), Some(0), "{}\n{log}", text(&out));
+    eprintln!("mission took {took:?}");
+    let r = json(&report);
+    assert_eq!(r["outcome"], "succeeded", "{r}");
+    // Every spot the robot reported is in the report, cleaned (and verified: the robot
+    // does not see it any more), at the robot's position for it.
+    let dirt = r["dirt"].as_array().unwrap();
+    assert!(!dirt.is_empty(), "no dirt found: {r}\n{log}");
+    for d in dirt {
+        assert_eq!(d["status"], "cleaned", "{r}\n{log}");
+        let (x, y) = (d["x"].as_f64().unwrap(), d["y"].as_f64().unwrap());
+        assert!(
+            ROBOT_DIRT
+                .iter()
+                .any(|(tx, ty)| (tx - x).hypot(ty - y) < 0.05),
+            "({x}, {y}) is none of the robot's spots: {r}"
+        );
+    }
+    // The tool was changed at the wagon, and each spot was removed by one Clean goal.
+    assert!(log.lines().any(|l| l.starts_with("TOOL vacuum ")), "{log}");
+    let removed: usize = log
+        .lines()
+        .filter_map(|l| l.strip_prefix("CLEAN ")?.split(" removed ").nth(1))
+        .map(|n| n.parse::<usize>().unwrap())
+        .sum();
+    assert_eq!(removed, dirt.len(), "{log}");
+    assert!(!log.contains("refused"), "{log}");
+}
+
+#[test]
+#[ignore = "needs the rclpy peers: run tests/ros2/run.sh"]
+fn clean_building_without_tool_servers_names_the_missing_actions() {
+    let dir = scratch("no-tools");
+    let robot = nav2_robot(&dir, "/notools", &[]);
+    let (out, took) = run(
+        "missions/clean-building.yaml",
+        "/notools",
+        &["--ros-timeout", "2"],
+    );
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    for needle in [
+        "the robot is not ready",
+        "tool changer: no /notools/change_tool action server (roomtour_interfaces/action/ChangeTool) after 2 s, needed by CLEAN_BUILDING/CHANGE_TOOL",
+        "cleaner: no /notools/clean action server (roomtour_interfaces/action/Clean) after 2 s, needed by CLEAN_BUILDING/CLEAN_DIRT/CLEAN",
+    ] {
+        assert!(
+            stderr.contains(needle),
+            "{needle:?} missing: {}",
+            text(&out)
+        );
+    }
+    // Nav2, the map and the pose were there: only the tools are named.
+    assert!(!stderr.contains("Nav2:"), "{}", text(&out));
+    assert!(took < Duration::from_secs(10), "took {took:?}");
+    assert!(
+        !robot.text().contains("GOAL"),
+        "the robot moved: {}",
+        robot.text()
+    );
+}

@@ -4,14 +4,20 @@
   * `navigate_to_pose` (nav2_msgs/action/NavigateToPose): drives the pose to the goal in 3 steps
     0.1 s apart with feedback, then SUCCEEDED;
   * `roomtour/detections/dirt`: the dirt spots within 2.5 m of the robot, PoseArray in `map`,
-    every 0.2 s.
-Usage: nav2_robot.py MAP.yaml [--abort-every N] [--abort-beyond-x X] [--die-after N]
+    every 0.2 s; with --tools also `roomtour/detections/wagon`: the tool wagon's marker, the same
+    way;
+  * with --tools, `change_tool` and `clean` (roomtour_interfaces/action/ChangeTool, Clean): the
+    changer mounts a known tool when the robot is within 1.2 m of the wagon; the cleaner, with
+    the vacuum mounted and the robot within 1.0 m of the target, removes the spots within the
+    goal's radius (0.3 m when 0) of it, so they are not detected any more.
+Usage: nav2_robot.py MAP.yaml [--abort-every N] [--abort-beyond-x X] [--die-after N] [--tools]
                       [--ros-args -r __ns:=/NS]
   --abort-every N:     every Nth goal is aborted after one step (error_code 9100, 'no path');
   --abort-beyond-x X:  so is every goal with x > X (a part of the map Nav2 cannot reach);
   --die-after N:       the process exits at once (no clean shutdown) on the Nth goal;
   --step-s S:          seconds per driving step (0.1; 3 steps per goal).
-Prints one line per goal (GOAL n x y, SUCCEED/ABORT/DIE) for the test to count.
+Prints one line per goal (GOAL n x y, SUCCEED/ABORT/DIE; TOOL name, CLEAN x y removed) for the
+test to count.
 """
 import argparse
 import math
@@ -31,12 +37,18 @@ from nav_msgs.msg import OccupancyGrid
 from nav2_msgs.action import NavigateToPose
 
 from common import ready, spin
+from tools_server import change_result, clean_result, phase, progress, serve
 
 DIRT = [(1.0, 1.0), (4.0, 3.5), (7.0, 1.0)]
 START = (0.5, 2.0, 0.0)
 STEPS = 3
 PERIOD = 0.1
 SEE_M = 2.5
+WAGON = (0.4, 0.6)
+TOOLS = ("vacuum", "mop")
+WAGON_REACH_M = 1.2
+CLEAN_REACH_M = 1.0
+CLEAN_RADIUS_M = 0.3
 ERROR_NO_PATH = 9100
 
 
@@ -100,8 +112,14 @@ class Robot(Node):
         self.lock = threading.Lock()
         self.pose = START
         self.goals = 0
+        self.dirt = list(DIRT)
+        self.mounted = None
         self.publish_pose()
         self.create_timer(0.2, self.detect)
+        if args.tools:
+            self.wagon_pub = self.create_publisher(PoseArray, "roomtour/detections/wagon",
+                                                   QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+            self._tools = serve(self, "change_tool", "clean", self.change_tool, self.clean)
         self._server = ActionServer(
             self, NavigateToPose, "navigate_to_pose",
             execute_callback=self.execute,
@@ -118,19 +136,56 @@ class Robot(Node):
         msg.pose.pose.orientation.z, msg.pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
         self.pose_pub.publish(msg)
 
-    def detect(self):
+    def seen(self, spots):
+        """The spots within sight, as a PoseArray in `map`."""
         x, y, _ = self.pose
         msg = PoseArray()
         msg.header.frame_id = "map"
         msg.header.stamp = self.get_clock().now().to_msg()
-        for dx, dy in DIRT:
+        for dx, dy in spots:
             if math.hypot(dx - x, dy - y) <= SEE_M:
                 p = Pose()
                 p.position.x, p.position.y = dx, dy
                 p.orientation.w = 1.0
                 msg.poses.append(p)
-        if msg.poses:
-            self.dirt_pub.publish(msg)
+        return msg
+
+    def detect(self):
+        with self.lock:
+            dirt = self.seen(self.dirt)
+        if dirt.poses:
+            self.dirt_pub.publish(dirt)
+        if self.args.tools:
+            wagon = self.seen([WAGON])
+            if wagon.poses:
+                self.wagon_pub.publish(wagon)
+
+    def change_tool(self, tool):
+        x, y, _ = self.pose
+        away = math.hypot(WAGON[0] - x, WAGON[1] - y)
+        print(f"TOOL {tool} {away:.2f} m from the wagon", flush=True)
+        if tool not in TOOLS:
+            return [phase("looking")], ("abort", change_result(False, f"no {tool!r} on the wagon"))
+        if away > WAGON_REACH_M:
+            return [], ("abort", change_result(False, f"the wagon is {away:.2f} m away"))
+        self.mounted = tool
+        return [phase("detaching"), phase("attaching")], ("succeed", change_result(True))
+
+    def clean(self, goal):
+        t = goal.target.pose.position
+        r = goal.radius or CLEAN_RADIUS_M
+        x, y, _ = self.pose
+        away = math.hypot(t.x - x, t.y - y)
+        if self.mounted != "vacuum" or away > CLEAN_REACH_M or goal.target.header.frame_id != "map":
+            why = f"mounted {self.mounted}, {away:.2f} m away, frame {goal.target.header.frame_id!r}"
+            print(f"CLEAN {t.x:.2f} {t.y:.2f} refused: {why}", flush=True)
+            return [], ("abort", clean_result(False, message=f"fake cleaner: cannot clean: {why}"))
+        with self.lock:
+            kept = [d for d in self.dirt if math.hypot(d[0] - t.x, d[1] - t.y) > r]
+            removed = len(self.dirt) - len(kept)
+            self.dirt = kept
+        print(f"CLEAN {t.x:.2f} {t.y:.2f} removed {removed}", flush=True)
+        return [progress(0.5), progress(1.0)], ("succeed", clean_result(True, math.pi * r * r))
 
     def execute(self, handle):
         goal = handle.request.pose.pose
@@ -187,6 +242,7 @@ def main():
     p.add_argument("--abort-beyond-x", type=float, default=None)
     p.add_argument("--die-after", type=int, default=0)
     p.add_argument("--step-s", type=float, default=PERIOD)
+    p.add_argument("--tools", action="store_true")
     args = p.parse_args(argv)
     node = Robot(args)
     ready(f"nav2_robot {node.get_namespace()}")
