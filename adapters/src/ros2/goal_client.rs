@@ -302,7 +302,7 @@ where
                     while let Some(Some(fb)) = feedback_stream.next().now_or_never() {
                         feedback(fb);
                     }
-                    return self.finish(r);
+                    return finish(&self.name, r);
                 }
                 Some(fb) = feedback_stream.next() => {
                     last_heard = Instant::now();
@@ -325,7 +325,7 @@ where
                 _ = watch.tick() => {
                     if let Some((status, at)) = ended {
                         if at.elapsed() > self.deadlines.response {
-                            return self.end_without_result(status);
+                            return end_without_result(&self.name, status);
                         }
                         if asked.elapsed() > RESULT_RETRY {
                             // The result request may have been lost: ask again (the server keeps
@@ -364,48 +364,122 @@ where
             }
         }
     }
+}
 
-    /// The goal's end from the answer to the result request.
-    fn finish(&self, result: Result<(GoalStatusEnum, R), CallServiceError<()>>) -> GoalEnd<R> {
-        let failed = |r: R, why: &str| GoalEnd::Failed {
-            message: if r.message().is_empty() {
-                format!("{} {why}", self.name)
-            } else {
-                r.message().to_owned()
-            },
+/// The goal's end from the answer to the result request.
+fn finish<R: GoalResult>(
+    name: &str,
+    result: Result<(GoalStatusEnum, R), CallServiceError<()>>,
+) -> GoalEnd<R> {
+    let failed = |r: R, why: &str| GoalEnd::Failed {
+        message: if r.message().is_empty() {
+            format!("{name} {why}")
+        } else {
+            r.message().to_owned()
+        },
+        result: Some(r),
+    };
+    match result {
+        Err(e) => GoalEnd::Lost(ServerLost(format!(
+            "no result from {name}: {}",
+            call_error(e)
+        ))),
+        Ok((GoalStatusEnum::Succeeded, r)) if r.success() => GoalEnd::Succeeded(Some(r)),
+        Ok((GoalStatusEnum::Succeeded, r)) => failed(r, "reported no success"),
+        Ok((GoalStatusEnum::Aborted, r)) => failed(r, "aborted the goal"),
+        Ok((GoalStatusEnum::Canceled, r)) => GoalEnd::Failed {
+            message: format!("the goal was canceled by someone else: {}", r.message()),
             result: Some(r),
-        };
-        match result {
-            Err(e) => GoalEnd::Lost(ServerLost(format!(
-                "no result from {}: {}",
-                self.name,
-                call_error(e)
-            ))),
-            Ok((GoalStatusEnum::Succeeded, r)) if r.success() => GoalEnd::Succeeded(Some(r)),
-            Ok((GoalStatusEnum::Succeeded, r)) => failed(r, "reported no success"),
-            Ok((GoalStatusEnum::Aborted, r)) => failed(r, "aborted the goal"),
-            Ok((GoalStatusEnum::Canceled, r)) => GoalEnd::Failed {
-                message: format!("the goal was canceled by someone else: {}", r.message()),
-                result: Some(r),
-            },
-            Ok((status, _)) => GoalEnd::Lost(ServerLost(format!(
-                "{} ended the goal with status {status:?} (it does not know the goal)",
-                self.name
-            ))),
+        },
+        Ok((status, _)) => GoalEnd::Lost(ServerLost(format!(
+            "{name} ended the goal with status {status:?} (it does not know the goal)"
+        ))),
+    }
+}
+
+/// The end of a goal whose final status arrived but whose result never did.
+fn end_without_result<R>(name: &str, status: GoalStatusEnum) -> GoalEnd<R> {
+    match status {
+        GoalStatusEnum::Succeeded => GoalEnd::Succeeded(None),
+        other => GoalEnd::Failed {
+            result: None,
+            message: format!("{name} ended the goal as {other:?}, but its result never arrived"),
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Debug, Clone, PartialEq)]
+    struct Answer(bool, &'static str);
+
+    impl GoalResult for Answer {
+        fn success(&self) -> bool {
+            self.0
+        }
+        fn message(&self) -> &str {
+            self.1
         }
     }
 
-    /// The end of a goal whose final status arrived but whose result never did.
-    fn end_without_result(&self, status: GoalStatusEnum) -> GoalEnd<R> {
-        match status {
-            GoalStatusEnum::Succeeded => GoalEnd::Succeeded(None),
-            other => GoalEnd::Failed {
-                result: None,
-                message: format!(
-                    "{} ended the goal as {other:?}, but its result never arrived",
-                    self.name
-                ),
-            },
+    fn failed(message: &str, result: Option<Answer>) -> GoalEnd<Answer> {
+        GoalEnd::Failed {
+            result,
+            message: message.into(),
         }
+    }
+
+    #[test]
+    fn results_map_onto_goal_ends() {
+        let end = |status, answer: Answer| finish("clean", Ok((status, answer)));
+        let ok = Answer(true, "");
+        assert_eq!(
+            end(GoalStatusEnum::Succeeded, ok.clone()),
+            GoalEnd::Succeeded(Some(ok))
+        );
+        let no = Answer(false, "brush jammed");
+        assert_eq!(
+            end(GoalStatusEnum::Succeeded, no.clone()),
+            failed("brush jammed", Some(no))
+        );
+        let silent = Answer(false, "");
+        assert_eq!(
+            end(GoalStatusEnum::Succeeded, silent.clone()),
+            failed("clean reported no success", Some(silent.clone()))
+        );
+        assert_eq!(
+            end(GoalStatusEnum::Aborted, silent.clone()),
+            failed("clean aborted the goal", Some(silent.clone()))
+        );
+        assert_eq!(
+            end(GoalStatusEnum::Canceled, Answer(true, "operator")),
+            failed(
+                "the goal was canceled by someone else: operator",
+                Some(Answer(true, "operator"))
+            )
+        );
+        assert_eq!(
+            end(GoalStatusEnum::Unknown, silent),
+            GoalEnd::Lost(ServerLost(
+                "clean ended the goal with status Unknown (it does not know the goal)".into()
+            ))
+        );
+    }
+
+    #[test]
+    fn a_final_status_without_result_decides_alone() {
+        assert_eq!(
+            end_without_result::<Answer>("change_tool", GoalStatusEnum::Succeeded),
+            GoalEnd::Succeeded(None)
+        );
+        assert_eq!(
+            end_without_result::<Answer>("change_tool", GoalStatusEnum::Aborted),
+            failed(
+                "change_tool ended the goal as Aborted, but its result never arrived",
+                None
+            )
+        );
     }
 }

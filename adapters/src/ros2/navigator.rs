@@ -130,6 +130,7 @@ impl Action for Ros2Navigator {
 mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
     use super::*;
+    use crate::ros2::geometry::pose_of;
     use crate::ros2::messages::Duration as RosDuration;
 
     #[test]
