@@ -1,6 +1,6 @@
 //! `roomtour run --nav ros2` input checks that come before any DDS socket opens (so they run
-//! in plain `cargo test`): missions that need a tool changer or a cleaner, simulator options,
-//! bad ROS options. The runs against a robot are in tests/ros2/run_binary.rs.
+//! in plain `cargo test`): simulator options and bad ROS options, for navigation and cleaning
+//! missions alike. The runs against a robot (cleaning ones too) are in tests/ros2/run_binary.rs.
 
 use crate::{roomtour, text};
 
@@ -14,27 +14,14 @@ fn run_ros2(args: &[&str]) -> std::process::Output {
 }
 
 #[test]
-fn cleaning_missions_are_refused_on_ros2_before_connecting() {
-    let out = run_ros2(&["missions/clean-building.yaml"]);
-    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        err.contains("CLEAN_BUILDING/CHANGE_TOOL (ChangeTool)") && err.contains("(Clean)"),
-        "{}",
-        text(&out)
-    );
-    assert!(
-        !err.contains("not ready"),
-        "it must not wait for a robot: {}",
-        text(&out)
-    );
-}
-
-#[test]
 fn simulator_and_bad_ros_options_are_input_errors() {
     for (args, needle) in [
         (
             &["missions/inspect-rooms.yaml", "--dirt", "3"][..],
+            "--dirt only apply to the simulator",
+        ),
+        (
+            &["missions/clean-building.yaml", "--dirt", "3"][..],
             "--dirt only apply to the simulator",
         ),
         (
