@@ -4,10 +4,10 @@
 use std::path::{Path, PathBuf};
 
 use crate::build::{BuiltMission, build_with};
+use crate::journal::JournalSink;
 use crate::check::check;
 use crate::diagnostic::Diagnostics;
 use crate::format::MissionFile;
-use crate::journal::JournalSink;
 use crate::parse::load_file_with;
 use crate::registry::{Env, Registry};
 
