@@ -540,3 +540,62 @@ fn clean_building_without_tool_servers_names_the_missing_actions() {
         robot.text()
     );
 }
+
+#[test]
+#[ignore = "needs the rclpy peers: run tests/ros2/run.sh"]
+fn ctrl_c_while_cleaning_cancels_the_clean_goal_on_the_robot() {
+    let dir = scratch("clean-ctrl-c");
+    // Cleaning takes 5 s, so the Ctrl-C lands while the first Clean goal runs.
+    let robot = nav2_robot(&dir, "/stopclean", &["--tools", "--clean-s", "5"]);
+    let report = dir.join("report.json");
+    let mut child = Running(
+        roomtour_ros2("missions/clean-building.yaml", "/stopclean")
+            .args(["--report", report.to_str().unwrap()])
+            .args(["--ros-detection", "dirt=roomtour/detections/dirt"])
+            .args(["--ros-detection", "marker/wagon=roomtour/detections/wagon"])
+            .stdout(Stdio::null())
+            .stderr(std::fs::File::create(dir.join("roomtour.err")).unwrap())
+            .spawn()
+            .unwrap(),
+    );
+    let child = &mut child.0;
+    let start = Instant::now();
+    while !robot.text().lines().any(|l| l.starts_with("CLEAN ")) {
+        assert!(
+            start.elapsed() < RUN_LIMIT,
+            "no Clean goal: {}",
+            robot.text()
+        );
+        assert!(child.try_wait().unwrap().is_none(), "roomtour ended early");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let signalled = Instant::now();
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(
+            signalled.elapsed() < Duration::from_secs(15),
+            "roomtour did not stop after Ctrl-C"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    let err = std::fs::read_to_string(dir.join("roomtour.err")).unwrap();
+    assert_eq!(status.code(), Some(1), "{err}");
+    let log = robot.text();
+    let after_clean = &log[log.find("CLEAN ").unwrap()..];
+    assert!(
+        after_clean.contains("CANCELED"),
+        "the Clean goal was not canceled: {log}"
+    );
+    assert!(
+        !after_clean.lines().any(|l| l == "SUCCEED" || l == "ABORT"),
+        "a goal ran after Ctrl-C: {log}"
+    );
+    assert_eq!(json(&report)["outcome"], "preempted", "{err}");
+}

@@ -73,12 +73,13 @@ where
     R: Message + Clone,
     F: Message,
 {
-    pub(crate) client: ActionClient<G, R, F>,
+    client: ActionClient<G, R, F>,
     /// The action's name as configured (relative names resolve in the node's namespace).
     pub(crate) name: String,
-    pub(crate) deadlines: Deadlines,
-    pub(crate) one_goal: tokio::sync::Mutex<()>,
-    pub(crate) node: Arc<NodeHandle>,
+    deadlines: Deadlines,
+    /// Held while a goal runs: one goal at a time.
+    one_goal: tokio::sync::Mutex<()>,
+    node: Arc<NodeHandle>,
 }
 
 fn call_error(e: CallServiceError<()>) -> String {

@@ -15,7 +15,8 @@ Usage: nav2_robot.py MAP.yaml [--abort-every N] [--abort-beyond-x X] [--die-afte
   --abort-every N:     every Nth goal is aborted after one step (error_code 9100, 'no path');
   --abort-beyond-x X:  so is every goal with x > X (a part of the map Nav2 cannot reach);
   --die-after N:       the process exits at once (no clean shutdown) on the Nth goal;
-  --step-s S:          seconds per driving step (0.1; 3 steps per goal).
+  --step-s S:          seconds per driving step (0.1; 3 steps per goal);
+  --clean-s S:         seconds a Clean goal takes (0.2), with progress every 0.1 s.
 Prints one line per goal (GOAL n x y, SUCCEED/ABORT/DIE; TOOL name, CLEAN x y removed) for the
 test to count.
 """
@@ -37,7 +38,7 @@ from nav_msgs.msg import OccupancyGrid
 from nav2_msgs.action import NavigateToPose
 
 from common import ready, spin
-from tools_server import change_result, clean_result, phase, progress, serve
+from tools_server import PERIOD as TOOLS_PERIOD, change_result, clean_result, phase, progress, serve
 
 DIRT = [(1.0, 1.0), (4.0, 3.5), (7.0, 1.0)]
 START = (0.5, 2.0, 0.0)
@@ -185,7 +186,8 @@ class Robot(Node):
             removed = len(self.dirt) - len(kept)
             self.dirt = kept
         print(f"CLEAN {t.x:.2f} {t.y:.2f} removed {removed}", flush=True)
-        return [progress(0.5), progress(1.0)], ("succeed", clean_result(True, math.pi * r * r))
+        n = max(1, round(self.args.clean_s / TOOLS_PERIOD))
+        return [progress(i / n) for i in range(1, n + 1)], ("succeed", clean_result(True, math.pi * r * r))
 
     def execute(self, handle):
         goal = handle.request.pose.pose
@@ -243,6 +245,7 @@ def main():
     p.add_argument("--die-after", type=int, default=0)
     p.add_argument("--step-s", type=float, default=PERIOD)
     p.add_argument("--tools", action="store_true")
+    p.add_argument("--clean-s", type=float, default=0.2)
     args = p.parse_args(argv)
     node = Robot(args)
     ready(f"nav2_robot {node.get_namespace()}")
