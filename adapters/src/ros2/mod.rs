@@ -28,6 +28,7 @@ mod pose;
 pub mod qos;
 mod robot;
 mod status;
+pub mod tf;
 mod tools;
 
 pub use config::{Deadlines, DetectionTopic, Ros2Config, SensorFrame, ServiceMapping, Topics};
