@@ -21,11 +21,15 @@ pub struct Ros2Config {
     pub service_mapping: ServiceMapping,
     /// The global frame of goals and the map (`map`).
     pub map_frame: String,
-    /// The robot's base frame (`base_link`); detections in it are placed with the AMCL pose.
+    /// The robot's base frame (`base_link`); detections in it are placed through tf, or with
+    /// the AMCL pose when tf does not know the frame.
     pub base_frame: String,
-    /// Fixed mounts of sensor frames on the base: detections in such a frame are placed with
-    /// the AMCL pose and this offset.
+    /// Fixed mounts of sensor frames on the base, for robots that do not publish them on tf:
+    /// detections in such a frame (unknown to tf) are placed with the AMCL pose and this offset.
     pub sensor_frames: Vec<SensorFrame>,
+    /// How many seconds of `/tf` history the tf buffer keeps per moving frame
+    /// ([`DEFAULT_WINDOW_S`](super::tf::DEFAULT_WINDOW_S), as tf2).
+    pub tf_window_s: f64,
     /// Behaviour tree for `NavigateToPose` goals; empty uses the server's default.
     pub behavior_tree: String,
     /// Radius of every `Clean` goal, metres; 0 (the default) lets the cleaner use its own.
@@ -48,6 +52,7 @@ impl Default for Ros2Config {
             map_frame: "map".into(),
             base_frame: "base_link".into(),
             sensor_frames: Vec::new(),
+            tf_window_s: super::tf::DEFAULT_WINDOW_S,
             behavior_tree: String::new(),
             clean_radius_m: 0.0,
             topics: Topics::default(),
@@ -72,6 +77,10 @@ pub struct Topics {
     pub amcl_pose: String,
     /// roomtour's mission status, `std_msgs/String` holding JSON (`roomtour/status`).
     pub status: String,
+    /// Moving transforms, `tf2_msgs/TFMessage` (`/tf`, absolute like tf2's default).
+    pub tf: String,
+    /// Fixed transforms, `tf2_msgs/TFMessage` (`/tf_static`).
+    pub tf_static: String,
 }
 
 impl Default for Topics {
@@ -83,6 +92,8 @@ impl Default for Topics {
             map: "map".into(),
             amcl_pose: "amcl_pose".into(),
             status: "roomtour/status".into(),
+            tf: "/tf".into(),
+            tf_static: "/tf_static".into(),
         }
     }
 }

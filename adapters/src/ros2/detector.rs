@@ -1,13 +1,16 @@
 //! Detections from one `geometry_msgs/PoseArray` topic per label, as a [`Detector`].
 //!
 //! Every pose of a PoseArray on a label's topic is one [`Detection`] with that label, in the
-//! header's frame and at the header's stamp. There is no tf here: a detection's chain to the map
-//! frame is built from the frames the adapter knows — the map frame itself (empty chain), the
-//! base frame (`[map ← base]` from the latest `amcl_pose`) and the configured fixed sensor mounts
-//! (`[map ← base, base ← sensor]`). Detections in any other frame are dropped with a warning.
+//! header's frame and at the header's stamp. Its chain to the map frame is, in this order:
+//! empty for the map frame itself; `[map ← frame]` from the tf buffer at the header's stamp when
+//! tf knows the frame (any chain, e.g. `camera_optical → camera_link → base_link → odom → map`);
+//! otherwise, for robots without tf for them, the base frame (`[map ← base]` from the latest
+//! `amcl_pose`) and the configured fixed sensor mounts (`[map ← base, base ← sensor]`).
+//! Detections that cannot be placed are dropped and counted ([`Ros2Detector::dropped`]), with a
+//! rate-limited warning; lookups never wait for a transform.
 
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, PoisonError};
 
 use async_trait::async_trait;
 use nalgebra::Isometry3;
@@ -15,9 +18,11 @@ use roomtour_core::robot::{Detection, Detector, Pose2D, RobotError};
 use tokio::sync::broadcast;
 
 use super::config::SensorFrame;
+use super::drops::DropCounter;
 use super::geometry::isometry_of;
 use super::messages::PoseArray;
 use super::node::NodeHandle;
+use super::tf::{TfBuffer, TfError};
 
 /// The frames detections may be expressed in, and how each reaches the map frame.
 #[derive(Debug, Clone)]
@@ -31,19 +36,29 @@ pub struct KnownFrames {
 }
 
 impl KnownFrames {
-    /// The chain `[map ← …]` for `frame` (innermost first), given the robot's pose.
+    /// The chain `[map ← …]` for `frame` at `stamp` seconds (innermost first), from `tf` when
+    /// it connects the frame to the map, else from the robot's pose and the configured mounts.
     pub fn chain_to_map(
         &self,
         frame: &str,
+        stamp: f64,
+        tf: &TfBuffer,
         robot: Option<Pose2D>,
     ) -> Result<Vec<Isometry3<f64>>, String> {
         if frame == self.map_frame {
             return Ok(Vec::new());
         }
+        let tf_error = match tf.lookup(&self.map_frame, frame, stamp) {
+            Ok(map_from_frame) => return Ok(vec![map_from_frame]),
+            // tf has the chain but not at this stamp: the pose fallback would be a guess.
+            Err(e @ TfError::Extrapolation { .. }) => return Err(format!("tf: {e}")),
+            Err(e) => e,
+        };
         let sensor = self.sensors.iter().find(|s| s.frame_id == frame);
         if frame != self.base_frame && sensor.is_none() {
             return Err(format!(
-                "unknown frame {frame:?} (known: {:?}, {:?} and the configured sensor frames)",
+                "cannot place frame {frame:?} in {:?}: tf: {tf_error}; and it is neither the \
+                 base frame {:?} nor a configured sensor frame",
                 self.map_frame, self.base_frame
             ));
         }
@@ -62,9 +77,11 @@ pub fn detections_from_msg(
     msg: &PoseArray,
     label: &str,
     frames: &KnownFrames,
+    tf: &TfBuffer,
     robot: Option<Pose2D>,
 ) -> Result<Vec<Detection>, String> {
-    let to_map = frames.chain_to_map(&msg.header.frame_id, robot)?;
+    let stamp = msg.header.stamp.as_secs_f64();
+    let to_map = frames.chain_to_map(&msg.header.frame_id, stamp, tf, robot)?;
     msg.poses
         .iter()
         .enumerate()
@@ -75,11 +92,41 @@ pub fn detections_from_msg(
                 label: label.to_owned(),
                 pose,
                 frame_id: msg.header.frame_id.clone(),
-                stamp: msg.header.stamp.as_secs_f64(),
+                stamp,
                 to_map: to_map.clone(),
             })
         })
         .collect()
+}
+
+/// What a detection topic's reader needs to place and forward detections.
+#[derive(Debug, Clone)]
+pub(crate) struct Placement {
+    pub(crate) frames: Arc<KnownFrames>,
+    pub(crate) tf: Arc<Mutex<TfBuffer>>,
+    pub(crate) drops: Arc<DropCounter>,
+}
+
+impl Placement {
+    /// The detections of `msg` from `topic`, or none (counted, rate-limited warning) when they
+    /// cannot be placed. Holds the tf lock only for the lookup.
+    pub(crate) fn place(
+        &self,
+        msg: &PoseArray,
+        label: &str,
+        topic: &str,
+        robot: Option<Pose2D>,
+    ) -> Vec<Detection> {
+        let tf = self.tf.lock().unwrap_or_else(PoisonError::into_inner);
+        match detections_from_msg(msg, label, &self.frames, &tf, robot) {
+            Ok(ds) => ds,
+            Err(why) => {
+                let n = u64::try_from(msg.poses.len()).unwrap_or(u64::MAX);
+                self.drops.record("detections", topic, n, &why);
+                Vec::new()
+            }
+        }
+    }
 }
 
 /// Detections of every configured label, forwarded while enabled.
@@ -87,6 +134,7 @@ pub struct Ros2Detector {
     pub(crate) enabled: Arc<AtomicBool>,
     pub(crate) tx: broadcast::Sender<Detection>,
     pub(crate) labels: Vec<String>,
+    pub(crate) drops: Arc<DropCounter>,
     /// Keeps the node (and its subscription tasks) alive.
     pub(crate) _node: Arc<NodeHandle>,
 }
@@ -103,6 +151,12 @@ impl Ros2Detector {
     /// The labels with a topic.
     pub fn labels(&self) -> &[String] {
         &self.labels
+    }
+
+    /// How many detections were dropped so far because they could not be placed in the map
+    /// (frame unknown, transform not available at their stamp, no robot pose yet).
+    pub fn dropped(&self) -> u64 {
+        self.drops.dropped()
     }
 }
 
@@ -158,7 +212,14 @@ mod tests {
     #[test]
     fn camera_detections_chain_to_the_map() {
         let robot = Pose2D::new(2.0, 1.0, std::f64::consts::FRAC_PI_2);
-        let d = detections_from_msg(&array("camera"), "dirt", &frames(), Some(robot)).unwrap();
+        let d = detections_from_msg(
+            &array("camera"),
+            "dirt",
+            &frames(),
+            &TfBuffer::default(),
+            Some(robot),
+        )
+        .unwrap();
         assert_eq!(d.len(), 1);
         assert_eq!(
             (d[0].label.as_str(), d[0].frame_id.as_str()),
@@ -175,10 +236,51 @@ mod tests {
 
     #[test]
     fn map_frame_needs_no_pose_and_unknown_frames_fail() {
-        let d = detections_from_msg(&array("map"), "marker/1", &frames(), None).unwrap();
+        let tf = TfBuffer::default();
+        let d = detections_from_msg(&array("map"), "marker/1", &frames(), &tf, None).unwrap();
         assert!(d[0].to_map.is_empty());
-        assert!(detections_from_msg(&array("base_link"), "x", &frames(), None).is_err());
-        let e = detections_from_msg(&array("lidar"), "x", &frames(), None).unwrap_err();
+        assert!(detections_from_msg(&array("base_link"), "x", &frames(), &tf, None).is_err());
+        let e = detections_from_msg(&array("lidar"), "x", &frames(), &tf, None).unwrap_err();
         assert!(e.contains("\"lidar\""), "{e}");
+    }
+
+    #[test]
+    fn tf_places_any_frame_and_refuses_stamps_outside_its_history() {
+        let mut tf = TfBuffer::default();
+        let at =
+            |x, y| Isometry3::from_parts(Translation3::new(x, y, 0.0), UnitQuaternion::identity());
+        tf.set_transform("map", "odom", 0.0, at(1.0, 0.0), true)
+            .unwrap();
+        tf.set_transform("odom", "base_link", 2.0, at(0.0, 0.0), false)
+            .unwrap();
+        tf.set_transform("odom", "base_link", 4.0, at(2.0, 0.0), false)
+            .unwrap();
+        tf.set_transform("base_link", "lidar", 0.0, at(0.0, 1.0), true)
+            .unwrap();
+        // Stamp 3 s: the base is half-way, at odom (1, 0) = map (2, 0); no AMCL pose needed.
+        let d = detections_from_msg(&array("lidar"), "x", &frames(), &tf, None).unwrap();
+        let in_map = d[0].to_map.iter().fold(Isometry3::identity(), |a, b| a * b)
+            * d[0].pose
+            * Point3::origin();
+        assert!(
+            (in_map - Point3::new(3.0, 1.0, -0.5)).norm() < 1e-9,
+            "{in_map}"
+        );
+        // tf knows the frame, but not at 5 s: dropped, not placed with the AMCL pose instead.
+        let mut late = array("base_link");
+        late.header.stamp.sec = 5;
+        let robot = Some(Pose2D::new(0.0, 0.0, 0.0));
+        let e = detections_from_msg(&late, "x", &frames(), &tf, robot).unwrap_err();
+        assert!(e.contains("future"), "{e}");
+        // Counted, with at most one warning per interval.
+        let place = Placement {
+            frames: Arc::new(frames()),
+            tf: Arc::new(Mutex::new(tf)),
+            drops: Arc::new(DropCounter::default()),
+        };
+        assert!(place.place(&late, "x", "t", robot).is_empty());
+        assert!(place.place(&late, "x", "t", robot).is_empty());
+        assert_eq!(place.drops.dropped(), 2);
+        assert_eq!(place.place(&array("lidar"), "x", "t", None).len(), 1);
     }
 }

@@ -174,6 +174,44 @@ pub struct PoseArray {
     pub poses: Vec<Pose>,
 }
 
+/// `geometry_msgs/msg/Vector3`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Vector3 {
+    /// x.
+    pub x: f64,
+    /// y.
+    pub y: f64,
+    /// z.
+    pub z: f64,
+}
+
+/// `geometry_msgs/msg/Transform`: the child frame's origin and axes in the parent frame.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Transform {
+    /// Translation.
+    pub translation: Vector3,
+    /// Rotation.
+    pub rotation: Quaternion,
+}
+
+/// `geometry_msgs/msg/TransformStamped`: `header.frame_id ← child_frame_id` at `header.stamp`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct TransformStamped {
+    /// Parent frame and time.
+    pub header: Header,
+    /// The child frame.
+    pub child_frame_id: String,
+    /// The transform.
+    pub transform: Transform,
+}
+
+/// `tf2_msgs/msg/TFMessage` (on `/tf` and `/tf_static`).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct TfMessage {
+    /// The transforms.
+    pub transforms: Vec<TransformStamped>,
+}
+
 /// `nav_msgs/msg/MapMetaData`.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct MapMetaData {
@@ -329,6 +367,7 @@ impl Message for Pose {}
 impl Message for PoseStamped {}
 impl Message for PoseWithCovarianceStamped {}
 impl Message for PoseArray {}
+impl Message for TfMessage {}
 impl Message for OccupancyGridMsg {}
 impl Message for StringMsg {}
 impl Message for NavigateToPoseGoal {}
@@ -385,6 +424,11 @@ pub mod type_names {
     /// `geometry_msgs/msg/PoseArray`.
     pub fn pose_array() -> MessageTypeName {
         MessageTypeName::new("geometry_msgs", "PoseArray")
+    }
+
+    /// `tf2_msgs/msg/TFMessage`.
+    pub fn tf_message() -> MessageTypeName {
+        MessageTypeName::new("tf2_msgs", "TFMessage")
     }
 
     /// `std_msgs/msg/String`.

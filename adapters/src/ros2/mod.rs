@@ -10,12 +10,15 @@
 //! | [`Ros2MapSource`] | `map` | `nav_msgs/OccupancyGrid` | reliable, transient local |
 //! | [`Ros2PoseSource`] | `amcl_pose` | `geometry_msgs/PoseWithCovarianceStamped` | reliable, transient local |
 //! | [`Ros2Detector`] | one topic per label | `geometry_msgs/PoseArray` | best effort, volatile |
+//! | [`tf::TfBuffer`] (placing detections) | `/tf` | `tf2_msgs/TFMessage` | reliable, volatile, depth 100 ([`qos::tf`]) |
+//! | [`tf::TfBuffer`] | `/tf_static` | `tf2_msgs/TFMessage` | reliable, transient local ([`qos::tf_static`]) |
 //! | [`StatusPublisher`] | `roomtour/status` | `std_msgs/String` (JSON) | reliable, transient local |
 //!
 //! Start with [`Ros2Robot::connect`] and a [`Ros2Config`].
 
 mod config;
 mod detector;
+mod drops;
 mod error;
 pub mod geometry;
 mod goal_client;

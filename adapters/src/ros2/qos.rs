@@ -57,3 +57,21 @@ pub fn detections() -> QosProfile {
         .durability(Durability::Volatile)
         .history(History::KeepLast { depth: 10 })
 }
+
+/// `/tf`: reliable, volatile, keep last 100 — tf2_ros's listener QoS, matching its (and
+/// rclpy's) `TransformBroadcaster`.
+pub fn tf() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::DEFAULT)
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth: 100 })
+}
+
+/// `/tf_static`: reliable, transient local, keep last 100 — tf2_ros's static listener QoS, so
+/// the static broadcasters' latched (depth 1 each) transforms reach a late joiner.
+pub fn tf_static() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::DEFAULT)
+        .durability(Durability::TransientLocal)
+        .history(History::KeepLast { depth: 100 })
+}

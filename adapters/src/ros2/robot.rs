@@ -3,8 +3,8 @@
 //! status endpoints, all running on the caller's tokio runtime.
 
 use std::pin::pin;
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, PoisonError};
 
 use futures::StreamExt;
 use roomtour_core::robot::{Cleaner, Clock, Robot, ToolChanger};
@@ -19,16 +19,20 @@ use tokio::task::JoinHandle;
 use tracing::warn;
 
 use super::config::Ros2Config;
-use super::detector::{KnownFrames, Ros2Detector, detections_from_msg};
+use super::detector::{KnownFrames, Placement, Ros2Detector};
+use super::drops::DropCounter;
 use super::error::Ros2Error;
 use super::goal_client::GoalClient;
 use super::map::{LatestMap, Ros2MapSource, grid_from_msg};
-use super::messages::{OccupancyGridMsg, PoseArray, PoseWithCovarianceStamped, type_names};
+use super::messages::{
+    OccupancyGridMsg, PoseArray, PoseWithCovarianceStamped, TfMessage, type_names,
+};
 use super::navigator::Ros2Navigator;
 use super::node::NodeHandle;
 use super::pose::{LatestPose, Ros2PoseSource, pose_from_msg};
 use super::qos;
 use super::status::StatusPublisher;
+use super::tf::TfBuffer;
 use super::tools::{Ros2Cleaner, Ros2ToolChanger};
 
 /// How many detections a slow subscriber may lag behind before it misses some.
@@ -215,13 +219,54 @@ impl Ros2Robot {
             },
         ));
 
+        let tf = Arc::new(Mutex::new(TfBuffer::new(config.tf_window_s)));
+        let tf_refused = Arc::new(DropCounter::default());
+        for (field, name, is_static, qos) in [
+            ("topics.tf", &topics.tf, false, qos::tf()),
+            (
+                "topics.tf_static",
+                &topics.tf_static,
+                true,
+                qos::tf_static(),
+            ),
+        ] {
+            let sub = subscribe::<TfMessage>(
+                &mut node,
+                &config.namespace,
+                field,
+                name,
+                type_names::tf_message(),
+                &qos,
+            )?;
+            let (tf, refused, topic) = (tf.clone(), tf_refused.clone(), name.clone());
+            tasks.push(spawn_reader(
+                &rt,
+                sub,
+                name.clone(),
+                move |msg: TfMessage| {
+                    let errors = tf
+                        .lock()
+                        .unwrap_or_else(PoisonError::into_inner)
+                        .add_message(&msg, is_static);
+                    if let Some(first) = errors.first() {
+                        let n = u64::try_from(errors.len()).unwrap_or(u64::MAX);
+                        refused.record("transforms", &topic, n, &first.to_string());
+                    }
+                },
+            ));
+        }
+
         let enabled = Arc::new(AtomicBool::new(false));
         let (det_tx, _) = broadcast::channel(DETECTION_BUFFER);
-        let frames = Arc::new(KnownFrames {
-            map_frame: config.map_frame.clone(),
-            base_frame: config.base_frame.clone(),
-            sensors: config.sensor_frames.clone(),
-        });
+        let placement = Placement {
+            frames: Arc::new(KnownFrames {
+                map_frame: config.map_frame.clone(),
+                base_frame: config.base_frame.clone(),
+                sensors: config.sensor_frames.clone(),
+            }),
+            tf,
+            drops: Arc::new(DropCounter::default()),
+        };
         for (i, d) in config.detections.iter().enumerate() {
             let sub = subscribe::<PoseArray>(
                 &mut node,
@@ -231,10 +276,10 @@ impl Ros2Robot {
                 type_names::pose_array(),
                 &qos::detections(),
             )?;
-            let (enabled, tx, frames, pose) = (
+            let (enabled, tx, placement, pose) = (
                 enabled.clone(),
                 det_tx.clone(),
-                frames.clone(),
+                placement.clone(),
                 pose_rx.clone(),
             );
             let (label, topic) = (d.label.clone(), d.topic.clone());
@@ -251,10 +296,9 @@ impl Ros2Robot {
                         .as_ref()
                         .and_then(|p| p.as_ref().ok())
                         .map(|p| p.pose);
-                    match detections_from_msg(&msg, &label, &frames, robot) {
+                    for d in placement.place(&msg, &label, &topic, robot) {
                         // No receivers is fine: nobody is listening right now.
-                        Ok(ds) => ds.into_iter().for_each(|d| drop(tx.send(d))),
-                        Err(why) => warn!(%topic, %why, "detections dropped"),
+                        drop(tx.send(d));
                     }
                 },
             ));
@@ -308,6 +352,7 @@ impl Ros2Robot {
                 enabled,
                 tx: det_tx,
                 labels: config.detections.iter().map(|d| d.label.clone()).collect(),
+                drops: placement.drops,
                 _node: handle.clone(),
             }),
             status: Arc::new(StatusPublisher {

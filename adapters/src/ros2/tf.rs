@@ -12,6 +12,9 @@ use std::collections::{HashMap, VecDeque};
 use nalgebra::{Isometry3, Translation3};
 use thiserror::Error;
 
+use super::geometry::rotation_of;
+use super::messages::{TfMessage, TransformStamped};
+
 /// How long a dynamic edge's history reaches back from its newest transform, in seconds
 /// (tf2's default buffer length).
 pub const DEFAULT_WINDOW_S: f64 = 10.0;
@@ -231,6 +234,33 @@ impl TfBuffer {
             samples.pop_front();
         }
         Ok(())
+    }
+
+    /// Stores every transform of a `/tf` (`is_static` false) or `/tf_static` message; returns
+    /// why each refused one was refused (empty when all were stored).
+    pub fn add_message(&mut self, msg: &TfMessage, is_static: bool) -> Vec<TfError> {
+        msg.transforms
+            .iter()
+            .filter_map(|t| self.add_stamped(t, is_static).err())
+            .collect()
+    }
+
+    fn add_stamped(&mut self, t: &TransformStamped, is_static: bool) -> Result<(), TfError> {
+        let (parent, child) = (t.header.frame_id.as_str(), t.child_frame_id.as_str());
+        let rotation = rotation_of(&t.transform.rotation).ok_or_else(|| TfError::Refused {
+            parent: parent.to_owned(),
+            child: child.to_owned(),
+            reason: "the rotation is not a unit quaternion".into(),
+        })?;
+        let v = &t.transform.translation;
+        let parent_from_child = Isometry3::from_parts(Translation3::new(v.x, v.y, v.z), rotation);
+        self.set_transform(
+            parent,
+            child,
+            t.header.stamp.as_secs_f64(),
+            parent_from_child,
+            is_static,
+        )
     }
 
     /// Whether any transform mentions `frame`.
@@ -496,6 +526,15 @@ mod tests {
             .set_transform("odom", "map", 1.0, Isometry3::identity(), false)
             .unwrap_err();
         assert!(err.to_string().contains("cycle"), "{err}");
+        // Message quaternions that are not rotations are refused by name.
+        let mut msg = TfMessage::default();
+        msg.transforms.push(TransformStamped::default());
+        msg.transforms[0].header.frame_id = "map".into();
+        msg.transforms[0].child_frame_id = "bad".into();
+        msg.transforms[0].transform.rotation.w = 0.0;
+        let errs = tf.add_message(&msg, true);
+        assert!(errs[0].to_string().contains("\"bad\""), "{errs:?}");
+        assert!(!tf.is_known("bad"));
         let mut nan = Isometry3::identity();
         nan.translation.vector.x = f64::NAN;
         assert!(tf.set_transform("map", "x", 1.0, nan, false).is_err());
