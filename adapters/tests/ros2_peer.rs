@@ -1,5 +1,5 @@
 //! The ROS 2 adapter against real rclpy peers (a fake Nav2 server, fake change_tool / clean
-//! servers, map, pose and detection publishers, a status listener). These open DDS sockets, so they are ignored by plain
+//! servers, map, pose, tf and detection publishers, a status listener). These open DDS sockets, so they are ignored by plain
 //! `cargo test`; `tests/ros2/run.sh` starts the peers in a private network namespace and runs
 //! them with `--ignored`.
 #![cfg(feature = "ros2")]
@@ -409,6 +409,56 @@ async fn detections_are_received_per_label() {
     let want = robot_pose * camera * Point3::new(1.0, 0.0, -0.5);
     assert!((in_map - want).norm() < 1e-9, "{in_map} vs {want}");
     assert!(dirt.stamp > 0.0);
+}
+
+/// Where tf_publisher.py's landmarks are in the map (`A` seen in camera_optical, `B` in base_link).
+const LANDMARK_A: [f64; 3] = [2.0, 1.0, 0.1];
+const LANDMARK_B: [f64; 3] = [-0.5, 0.8, 0.0];
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs the rclpy peers of tests/ros2/run.sh"]
+async fn detections_reach_the_map_through_tf() {
+    let mut c = config("tf");
+    c.detections = vec![
+        DetectionTopic::new("landmark/a", "roomtour/detections/tf_camera"),
+        DetectionTopic::new("landmark/b", "roomtour/detections/tf_base"),
+        DetectionTopic::new("landmark/stale", "roomtour/detections/tf_stale"),
+    ];
+    let robot = Ros2Robot::connect(&c).unwrap();
+    let mut rx = robot.detector.subscribe();
+    robot.detector.set_enabled(true).await.unwrap();
+    // Ten of each, placed through camera_optical → camera_link → base_link → odom → map (A) and
+    // base_link → odom → map (B) at their stamps, while the robot drives a circle.
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    let got = tokio::time::timeout(Duration::from_secs(20), async {
+        while a.len() < 10 || b.len() < 10 {
+            let d = rx.recv().await.unwrap();
+            let in_map = d.to_map.iter().fold(Isometry3::identity(), |m, t| m * t)
+                * d.pose
+                * Point3::origin();
+            match d.label.as_str() {
+                "landmark/a" => a.push((d.frame_id, d.to_map.len(), in_map)),
+                "landmark/b" => b.push((d.frame_id, d.to_map.len(), in_map)),
+                other => panic!("{other} placed: a detection 60 s older than tf's window"),
+            }
+        }
+    })
+    .await;
+    assert!(got.is_ok(), "a: {a:?}, b: {b:?}");
+    for (seen, want, frame) in [
+        (&a, LANDMARK_A, "camera_optical"),
+        (&b, LANDMARK_B, "base_link"),
+    ] {
+        let want = Point3::from(want);
+        for (frame_id, chain, in_map) in seen {
+            assert_eq!((frame_id.as_str(), *chain), (frame, 1));
+            let off = (in_map - want).norm();
+            assert!(off < 0.02, "{frame}: {in_map} is {off} m from {want}");
+        }
+    }
+    // The stale ones were dropped and counted (and the first camera ones, if they came before
+    // /tf_static).
+    assert!(robot.detector.dropped() >= 1);
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

@@ -73,6 +73,7 @@ peer tools_dying fake_tools.py dying --die-on-goal
 peer map map_publisher.py
 peer pose pose_publisher.py
 peer detections detection_publisher.py
+peer tf tf_publisher.py
 peer status status_listener.py "$LOGS/status.txt"
 
 for _ in $(seq 300); do

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The ROS 2 peer tests, in one command: the Rust ROS 2 adapter against real rclpy (ROS 2 Jazzy,
 # Fast DDS) peers — a fake Nav2 navigate_to_pose server, fake change_tool / clean servers
-# (roomtour_interfaces), map, pose and detection publishers and a status listener.
-#   1. builds tests/ros2/.venv from PyPI (rclpy wheels + generated nav2_msgs and
+# (roomtour_interfaces), map, pose, tf and detection publishers and a status listener.
+#   1. builds tests/ros2/.venv from PyPI (rclpy wheels + generated nav2_msgs, tf2_msgs and
 #      roomtour_interfaces), or reuses it;
 #   2. builds the Rust test binaries (adapter tests; `roomtour run --nav ros2` through the
 #      binary) and the ros2_navigate example (needs crates.io);

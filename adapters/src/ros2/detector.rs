@@ -4,7 +4,7 @@
 //! header's frame and at the header's stamp. Its chain to the map frame is, in this order:
 //! empty for the map frame itself; `[map ← frame]` from the tf buffer at the header's stamp when
 //! tf knows the frame (any chain, e.g. `camera_optical → camera_link → base_link → odom → map`);
-//! otherwise, for robots without tf for them, the base frame (`[map ← base]` from the latest
+//! only for frames tf has never heard of, the base frame (`[map ← base]` from the latest
 //! `amcl_pose`) and the configured fixed sensor mounts (`[map ← base, base ← sensor]`).
 //! Detections that cannot be placed are dropped and counted ([`Ros2Detector::dropped`]), with a
 //! rate-limited warning; lookups never wait for a transform.
@@ -22,7 +22,7 @@ use super::drops::DropCounter;
 use super::geometry::isometry_of;
 use super::messages::PoseArray;
 use super::node::NodeHandle;
-use super::tf::{TfBuffer, TfError};
+use super::tf::TfBuffer;
 
 /// The frames detections may be expressed in, and how each reaches the map frame.
 #[derive(Debug, Clone)]
@@ -36,8 +36,8 @@ pub struct KnownFrames {
 }
 
 impl KnownFrames {
-    /// The chain `[map ← …]` for `frame` at `stamp` seconds (innermost first), from `tf` when
-    /// it connects the frame to the map, else from the robot's pose and the configured mounts.
+    /// The chain `[map ← …]` for `frame` at `stamp` seconds (innermost first): from `tf` when it
+    /// knows the frame, else from the robot's pose and the configured mounts.
     pub fn chain_to_map(
         &self,
         frame: &str,
@@ -48,17 +48,19 @@ impl KnownFrames {
         if frame == self.map_frame {
             return Ok(Vec::new());
         }
-        let tf_error = match tf.lookup(&self.map_frame, frame, stamp) {
-            Ok(map_from_frame) => return Ok(vec![map_from_frame]),
-            // tf has the chain but not at this stamp: the pose fallback would be a guess.
-            Err(e @ TfError::Extrapolation { .. }) => return Err(format!("tf: {e}")),
-            Err(e) => e,
-        };
+        if tf.is_known(frame) {
+            // tf knows the frame: its answer or its reason, never mixed with the AMCL pose,
+            // which may disagree with tf.
+            return tf
+                .lookup(&self.map_frame, frame, stamp)
+                .map(|map_from_frame| vec![map_from_frame])
+                .map_err(|e| format!("tf: {e}"));
+        }
         let sensor = self.sensors.iter().find(|s| s.frame_id == frame);
         if frame != self.base_frame && sensor.is_none() {
             return Err(format!(
-                "cannot place frame {frame:?} in {:?}: tf: {tf_error}; and it is neither the \
-                 base frame {:?} nor a configured sensor frame",
+                "unknown frame {frame:?}: not on tf, and neither {:?}, {:?} nor a configured \
+                 sensor frame",
                 self.map_frame, self.base_frame
             ));
         }
