@@ -463,6 +463,35 @@ async fn detections_reach_the_map_through_tf() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 #[ignore = "needs the rclpy peers of tests/ros2/run.sh"]
+async fn pose_from_tf_follows_map_to_base_link() {
+    let mut c = config("tf_pose");
+    c.pose_from_tf = true;
+    let robot = Ros2Robot::connect(&c).unwrap();
+    // tf_publisher.py: map ← odom (0.3, -0.2, yaw 0.1), odom ← base_link on a circle of 0.5 m
+    // around (1, 0) at 0.5 rad/s, heading along it. (pose_publisher.py's amcl_pose, at
+    // (1.5, -0.5), is not used.)
+    for _ in 0..3 {
+        let p = robot.pose.stamped_pose().await.unwrap();
+        let a = 0.5 * p.stamp;
+        let odom_base = Pose2D::new(
+            1.0 + 0.5 * a.cos(),
+            0.5 * a.sin(),
+            a + std::f64::consts::FRAC_PI_2,
+        );
+        let want = Pose2D::from_isometry3(
+            &(Pose2D::new(0.3, -0.2, 0.1).to_isometry3() * odom_base.to_isometry3()),
+        );
+        let off = (
+            (p.pose.x - want.x).hypot(p.pose.y - want.y),
+            (p.pose.yaw - want.yaw).sin(),
+        );
+        assert!(off.0 < 1e-3 && off.1.abs() < 1e-3, "{p:?} vs {want:?}");
+        tokio::time::sleep(Duration::from_millis(300)).await;
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs the rclpy peers of tests/ros2/run.sh"]
 async fn status_reaches_an_rclpy_listener() {
     let robot = Ros2Robot::connect(&config("status")).unwrap();
     let file = env("ROOMTOUR_STATUS_FILE");

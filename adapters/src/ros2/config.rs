@@ -30,6 +30,9 @@ pub struct Ros2Config {
     /// How many seconds of `/tf` history the tf buffer keeps per moving frame
     /// ([`DEFAULT_WINDOW_S`](super::tf::DEFAULT_WINDOW_S), as tf2).
     pub tf_window_s: f64,
+    /// Take the robot's pose from tf (`map_frame ← base_frame`, the latest transforms) instead
+    /// of `amcl_pose`, which is then not subscribed (false).
+    pub pose_from_tf: bool,
     /// Behaviour tree for `NavigateToPose` goals; empty uses the server's default.
     pub behavior_tree: String,
     /// Radius of every `Clean` goal, metres; 0 (the default) lets the cleaner use its own.
@@ -53,6 +56,7 @@ impl Default for Ros2Config {
             base_frame: "base_link".into(),
             sensor_frames: Vec::new(),
             tf_window_s: super::tf::DEFAULT_WINDOW_S,
+            pose_from_tf: false,
             behavior_tree: String::new(),
             clean_radius_m: 0.0,
             topics: Topics::default(),

@@ -7,7 +7,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, PoisonError};
 
 use futures::StreamExt;
-use roomtour_core::robot::{Cleaner, Clock, Robot, ToolChanger};
+use roomtour_core::robot::{Cleaner, Clock, Pose2D, Robot, ToolChanger};
 use ros2_client::action::ActionClient;
 use ros2_client::{
     ActionTypeName, Context, ContextOptions, Message, Name, Node, NodeName, NodeOptions,
@@ -29,7 +29,7 @@ use super::messages::{
 };
 use super::navigator::Ros2Navigator;
 use super::node::NodeHandle;
-use super::pose::{LatestPose, Ros2PoseSource, pose_from_msg};
+use super::pose::{LatestPose, Ros2PoseSource, StampedPose, pose_from_msg};
 use super::qos;
 use super::status::StatusPublisher;
 use super::tf::TfBuffer;
@@ -49,7 +49,8 @@ pub struct Ros2Robot {
     pub cleaner: Arc<Ros2Cleaner>,
     /// The static map on `map`.
     pub map: Arc<Ros2MapSource>,
-    /// The AMCL pose on `amcl_pose`.
+    /// The robot's pose: AMCL's on `amcl_pose`, or tf's `map ← base_link` with
+    /// [`Ros2Config::pose_from_tf`].
     pub pose: Arc<Ros2PoseSource>,
     /// Detections from the PoseArray topics.
     pub detector: Arc<Ros2Detector>,
@@ -200,27 +201,44 @@ impl Ros2Robot {
             map_tx.send_replace(Some(grid_from_msg(&msg).map(Arc::new)));
         }));
 
-        let pose_sub = subscribe::<PoseWithCovarianceStamped>(
-            &mut node,
-            &config.namespace,
-            "topics.amcl_pose",
-            &topics.amcl_pose,
-            type_names::pose_with_covariance_stamped(),
-            &qos::latched(),
-        )?;
         let (pose_tx, pose_rx) = watch::channel::<LatestPose>(None);
-        let map_frame = config.map_frame.clone();
-        tasks.push(spawn_reader(
-            &rt,
-            pose_sub,
-            topics.amcl_pose.clone(),
-            move |msg| {
-                pose_tx.send_replace(Some(pose_from_msg(&msg, &map_frame)));
-            },
-        ));
+        let pose_tx = Arc::new(pose_tx);
+        let pose_topic = if config.pose_from_tf {
+            format!(
+                "{} ({} <- {})",
+                topics.tf, config.map_frame, config.base_frame
+            )
+        } else {
+            let pose_sub = subscribe::<PoseWithCovarianceStamped>(
+                &mut node,
+                &config.namespace,
+                "topics.amcl_pose",
+                &topics.amcl_pose,
+                type_names::pose_with_covariance_stamped(),
+                &qos::latched(),
+            )?;
+            let (map_frame, pose_tx) = (config.map_frame.clone(), pose_tx.clone());
+            tasks.push(spawn_reader(
+                &rt,
+                pose_sub,
+                topics.amcl_pose.clone(),
+                move |msg| {
+                    pose_tx.send_replace(Some(pose_from_msg(&msg, &map_frame)));
+                },
+            ));
+            topics.amcl_pose.clone()
+        };
 
         let tf = Arc::new(Mutex::new(TfBuffer::new(config.tf_window_s)));
         let tf_refused = Arc::new(DropCounter::default());
+        // With `pose_from_tf`, every tf message updates the pose from map ← base.
+        let tf_pose = config.pose_from_tf.then(|| {
+            (
+                pose_tx.clone(),
+                config.map_frame.clone(),
+                config.base_frame.clone(),
+            )
+        });
         for (field, name, is_static, qos) in [
             ("topics.tf", &topics.tf, false, qos::tf()),
             (
@@ -239,18 +257,24 @@ impl Ros2Robot {
                 &qos,
             )?;
             let (tf, refused, topic) = (tf.clone(), tf_refused.clone(), name.clone());
+            let tf_pose = tf_pose.clone();
             tasks.push(spawn_reader(
                 &rt,
                 sub,
                 name.clone(),
                 move |msg: TfMessage| {
-                    let errors = tf
-                        .lock()
-                        .unwrap_or_else(PoisonError::into_inner)
-                        .add_message(&msg, is_static);
+                    let mut tf = tf.lock().unwrap_or_else(PoisonError::into_inner);
+                    let errors = tf.add_message(&msg, is_static);
                     if let Some(first) = errors.first() {
                         let n = u64::try_from(errors.len()).unwrap_or(u64::MAX);
                         refused.record("transforms", &topic, n, &first.to_string());
+                    }
+                    if let Some((pose_tx, map, base)) = &tf_pose {
+                        // Until tf connects base to map there is no pose yet (the source waits).
+                        if let Ok((stamp, map_from_base)) = tf.lookup_stamped(map, base, 0.0) {
+                            let pose = Pose2D::from_isometry3(&map_from_base);
+                            pose_tx.send_replace(Some(Ok(StampedPose { stamp, pose })));
+                        }
                     }
                 },
             ));
@@ -344,7 +368,7 @@ impl Ros2Robot {
             }),
             pose: Arc::new(Ros2PoseSource {
                 latest: pose_rx,
-                topic: topics.amcl_pose.clone(),
+                topic: pose_topic,
                 deadline: config.deadlines.pose,
                 _node: handle.clone(),
             }),

@@ -302,6 +302,17 @@ impl TfBuffer {
         source: &str,
         stamp: f64,
     ) -> Result<Isometry3<f64>, TfError> {
+        self.lookup_stamped(target, source, stamp).map(|(_, t)| t)
+    }
+
+    /// [`TfBuffer::lookup`] with the stamp it was answered at (the latest common time for a
+    /// stamp of 0; 0 when the whole chain is static).
+    pub fn lookup_stamped(
+        &self,
+        target: &str,
+        source: &str,
+        stamp: f64,
+    ) -> Result<(f64, Isometry3<f64>), TfError> {
         for frame in [target, source] {
             if !self.is_known(frame) {
                 return Err(TfError::UnknownFrame {
@@ -331,7 +342,7 @@ impl TfBuffer {
         };
         let common_from_source = self.compose(chain_source, stamp)?;
         let common_from_target = self.compose(chain_target, stamp)?;
-        Ok(common_from_target.inverse() * common_from_source)
+        Ok((stamp, common_from_target.inverse() * common_from_source))
     }
 
     /// `ancestor_from_frame` along `chain` (a frame followed by its ancestors, the ancestor's
@@ -452,8 +463,9 @@ mod tests {
         let at = tf.lookup("odom", "base_link", 10.5).unwrap();
         assert!((at.translation.vector.x - 2.5).abs() < 1e-9);
         // Time 0 is the latest transform.
-        let latest = tf.lookup("odom", "base_link", 0.0).unwrap();
+        let (at, latest) = tf.lookup_stamped("odom", "base_link", 0.0).unwrap();
         assert!((latest.translation.vector.y - 4.0).abs() < 1e-9);
+        assert_eq!(at, 12.0);
     }
 
     #[test]
