@@ -58,6 +58,9 @@ pub struct Ros2Args {
     /// `dirt=roomtour/detections/dirt`. Marker labels start with `marker/`.
     #[arg(long = "ros-detection", value_name = "LABEL=TOPIC")]
     pub ros_detections: Vec<String>,
+    /// Take the robot's pose from tf (`map` ← `base_link` on `/tf`) instead of `amcl_pose`.
+    #[arg(long)]
+    pub ros_pose_from_tf: bool,
 }
 
 /// The ROS 2 side of a run: what the report, the status topic and the end need.
@@ -120,6 +123,7 @@ pub fn config(args: &Ros2Args) -> Result<Ros2Config, CliError> {
     let mut c = Ros2Config {
         domain_id,
         namespace: args.ros_namespace.clone().unwrap_or_else(|| "/".into()),
+        pose_from_tf: args.ros_pose_from_tf,
         ..Ros2Config::default()
     };
     if !c.namespace.starts_with('/') {
@@ -251,6 +255,10 @@ pub async fn connect(inputs: &RunInputs<'_>, ros2: &Ros2Args) -> Result<Connecti
     };
     if let Err(e) = &pose {
         missing.push(match e {
+            RobotError::Timeout { seconds, .. } if config.pose_from_tf => format!(
+                "pose: no {} <- {} on {} after {seconds} s (--ros-pose-from-tf; is the robot localised?)",
+                config.map_frame, config.base_frame, config.topics.tf
+            ),
             RobotError::Timeout { seconds, .. } => format!(
                 "pose: nothing on {} after {seconds} s (is AMCL localised?)",
                 name(&config.topics.amcl_pose)
@@ -468,7 +476,9 @@ mod tests {
             .map(|d| (&*d.label, &*d.topic))
             .collect();
         assert_eq!(d, [("marker/7", "tags/seven"), ("dirt", "/dirt")]);
-        let c = config(&args(|_| {})).unwrap();
+        assert!(!c.pose_from_tf);
+        let c = config(&args(|a| a.ros_pose_from_tf = true)).unwrap();
+        assert!(c.pose_from_tf);
         assert_eq!(c.detections[0].topic, DEFAULT_DETECTION.1);
     }
 
