@@ -8,7 +8,7 @@
 //! | [`Ros2ToolChanger`] | action `change_tool` | `roomtour_interfaces/action/ChangeTool` | rclcpp action defaults |
 //! | [`Ros2Cleaner`] | action `clean` | `roomtour_interfaces/action/Clean` | rclcpp action defaults |
 //! | [`Ros2MapSource`] | `map` | `nav_msgs/OccupancyGrid` | reliable, transient local |
-//! | [`Ros2PoseSource`] | `amcl_pose` | `geometry_msgs/PoseWithCovarianceStamped` | reliable, transient local |
+//! | [`Ros2PoseSource`] | `amcl_pose` (or tf's `map ← base_link`, [`Ros2Config::pose_from_tf`]) | `geometry_msgs/PoseWithCovarianceStamped` | reliable, transient local |
 //! | [`Ros2Detector`] | one topic per label | `geometry_msgs/PoseArray` | best effort, volatile |
 //! | [`tf::TfBuffer`] (placing detections) | `/tf` | `tf2_msgs/TFMessage` | reliable, volatile, depth 100 ([`qos::tf`]) |
 //! | [`tf::TfBuffer`] | `/tf_static` | `tf2_msgs/TFMessage` | reliable, transient local ([`qos::tf_static`]) |
