@@ -274,6 +274,14 @@ mod tests {
         let robot = Some(Pose2D::new(0.0, 0.0, 0.0));
         let e = detections_from_msg(&late, "x", &frames(), &tf, robot).unwrap_err();
         assert!(e.contains("future"), "{e}");
+        // A frame tf knows but cannot connect to the map is not placed with the AMCL pose.
+        let mut loose = TfBuffer::default();
+        loose
+            .set_transform("odom", "base_link", 3.0, at(0.0, 0.0), false)
+            .unwrap();
+        let e =
+            detections_from_msg(&array("base_link"), "x", &frames(), &loose, robot).unwrap_err();
+        assert!(e.contains("unknown frame \"map\""), "{e}");
         // Counted, with at most one warning per interval.
         let place = Placement {
             frames: Arc::new(frames()),

@@ -19,6 +19,14 @@ pub enum Ros2Error {
         /// What is wrong with it.
         reason: String,
     },
+    /// A setting is out of its range.
+    #[error("config field {field}: {reason}")]
+    BadConfig {
+        /// The config field.
+        field: String,
+        /// What was expected.
+        reason: String,
+    },
     /// The DDS layer refused to create something (socket, participant, reader, writer).
     #[error("cannot create {what}: {reason}")]
     Create {

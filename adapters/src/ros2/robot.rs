@@ -35,6 +35,10 @@ use super::status::StatusPublisher;
 use super::tf::TfBuffer;
 use super::tools::{Ros2Cleaner, Ros2ToolChanger};
 
+/// The longest tf history a moving frame may keep, seconds (the per-edge sample cap bounds the
+/// memory anyway; a window longer than this is a unit mistake).
+const MAX_TF_WINDOW_S: f64 = 3600.0;
+
 /// How many detections a slow subscriber may lag behind before it misses some.
 const DETECTION_BUFFER: usize = 256;
 
@@ -141,6 +145,13 @@ impl Ros2Robot {
     /// their deadlines) when used. Must be called inside a tokio runtime.
     pub fn connect(config: &Ros2Config) -> Result<Self, Ros2Error> {
         let rt = Handle::try_current().map_err(|_| Ros2Error::NoRuntime)?;
+        let window = config.tf_window_s;
+        if !(window.is_finite() && window > 0.0 && window <= MAX_TF_WINDOW_S) {
+            return Err(Ros2Error::BadConfig {
+                field: "tf_window_s".into(),
+                reason: format!("{window}: expected seconds in (0, {MAX_TF_WINDOW_S}]"),
+            });
+        }
         let context = Context::with_options(ContextOptions::new().domain_id(config.domain_id))
             .map_err(|e| Ros2Error::create("the DDS participant", e))?;
         let node_name = NodeName::new(&config.namespace, &config.node_name).map_err(|e| {
@@ -410,7 +421,21 @@ impl Ros2Robot {
 
 #[cfg(test)]
 mod tests {
-    use super::resolve_name;
+    use super::{Ros2Config, Ros2Error, Ros2Robot, resolve_name};
+
+    #[tokio::test]
+    async fn a_bad_tf_window_is_refused_before_any_socket_opens() {
+        for window in [0.0, -1.0, f64::NAN, 1e9] {
+            let config = Ros2Config {
+                tf_window_s: window,
+                ..Ros2Config::default()
+            };
+            match Ros2Robot::connect(&config) {
+                Err(Ros2Error::BadConfig { field, .. }) => assert_eq!(field, "tf_window_s"),
+                other => panic!("{window}: {other:?}"),
+            }
+        }
+    }
 
     #[test]
     fn names_resolve_like_ros() {

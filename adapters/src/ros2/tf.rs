@@ -201,7 +201,8 @@ impl TfBuffer {
             return Err(refuse("it would close a cycle in the tree"));
         }
         let new_frames = [parent, child].iter().filter(|f| !self.is_known(f)).count();
-        if self.frame_count() + new_frames > MAX_FRAMES {
+        // Counting the frames is O(frames): only worth it when this adds one.
+        if new_frames > 0 && self.frame_count() + new_frames > MAX_FRAMES {
             return Err(refuse(&format!("more than {MAX_FRAMES} frames")));
         }
         let edge = self.edges.entry(child.to_owned()).or_insert_with(|| Edge {
