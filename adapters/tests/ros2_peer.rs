@@ -450,11 +450,17 @@ async fn detections_reach_the_map_through_tf() {
         (&b, LANDMARK_B, "base_link"),
     ] {
         let want = Point3::from(want);
+        let mut worst = 0.0_f64;
         for (frame_id, chain, in_map) in seen {
             assert_eq!((frame_id.as_str(), *chain), (frame, 1));
             let off = (in_map - want).norm();
             assert!(off < 0.02, "{frame}: {in_map} is {off} m from {want}");
+            worst = worst.max(off);
         }
+        eprintln!(
+            "{frame}: {} detections, worst {worst:.2e} m from the truth",
+            seen.len()
+        );
     }
     // The stale ones were dropped and counted (and the first camera ones, if they came before
     // /tf_static).
