@@ -26,6 +26,11 @@ pub const MAX_SAMPLES_PER_EDGE: usize = 10_000;
 /// At most this many frames are kept; transforms that would add more are refused.
 pub const MAX_FRAMES: usize = 4_096;
 
+/// At most this many transforms (64 bytes each, 16 MiB) are kept over all edges, plus the
+/// newest of each edge: beyond it, the edge being written gives up its oldest ones, so many
+/// fast frames shorten their histories instead of growing the buffer.
+pub const MAX_SAMPLES_TOTAL: usize = 262_144;
+
 /// Why a transform could not be stored or looked up.
 #[derive(Debug, Clone, Error, PartialEq)]
 pub enum TfError {
@@ -153,6 +158,8 @@ pub struct TfBuffer {
     window_s: f64,
     /// Edges by child frame.
     edges: HashMap<String, Edge>,
+    /// Transforms over all edges.
+    samples_total: usize,
 }
 
 impl Default for TfBuffer {
@@ -167,6 +174,7 @@ impl TfBuffer {
         Self {
             window_s,
             edges: HashMap::new(),
+            samples_total: 0,
         }
     }
 
@@ -210,15 +218,19 @@ impl TfBuffer {
             is_static,
             samples: VecDeque::new(),
         });
+        let before = edge.samples.len();
         if edge.parent != parent || edge.is_static != is_static || is_static {
             edge.parent = parent.to_owned();
             edge.is_static = is_static;
             edge.samples.clear();
         }
         let samples = &mut edge.samples;
-        match samples.back() {
-            Some(&(newest, _)) if stamp < newest - self.window_s => return Ok(()),
-            _ => {}
+        if samples
+            .back()
+            .is_some_and(|&(newest, _)| stamp < newest - self.window_s)
+        {
+            // Older than the window reaches: nothing a lookup could use.
+            return Ok(());
         }
         let at = samples.partition_point(|&(t, _)| t < stamp);
         if samples.get(at).is_some_and(|&(t, _)| t == stamp) {
@@ -234,6 +246,12 @@ impl TfBuffer {
         {
             samples.pop_front();
         }
+        // The other edges hold `samples_total - before`; this one keeps at least its newest.
+        let others = self.samples_total - before;
+        while samples.len() > 1 && others + samples.len() > MAX_SAMPLES_TOTAL {
+            samples.pop_front();
+        }
+        self.samples_total = others + samples.len();
         Ok(())
     }
 
@@ -489,11 +507,48 @@ mod tests {
             "{err}"
         );
         assert!(tf.edges["base_link"].samples.len() <= 21);
+        assert_eq!(tf.samples_total, tf.edges["base_link"].samples.len() + 1);
         // A static edge set again replaces its transform.
         tf.set_transform("base_link", "laser", 0.0, iso(0.2, 0.0, 0.3, 0.0), true)
             .unwrap();
         let p = tf.lookup("base_link", "laser", 123.0).unwrap() * Point3::origin();
         close(p, Point3::new(0.2, 0.0, 0.3));
+    }
+
+    #[test]
+    fn the_total_history_is_bounded_and_every_edge_keeps_its_newest() {
+        let mut tf = TfBuffer::new(1e6);
+        // More edges at their per-edge cap than the total allows.
+        let (per_edge, frames) = (
+            MAX_SAMPLES_PER_EDGE,
+            MAX_SAMPLES_TOTAL / MAX_SAMPLES_PER_EDGE + 4,
+        );
+        for frame in 0..frames {
+            let child = format!("f{frame}");
+            for i in 0..per_edge {
+                let t = i as f64;
+                tf.set_transform("root", &child, t, iso(t, 0.0, 0.0, 0.0), false)
+                    .unwrap();
+            }
+        }
+        let held: usize = tf.edges.values().map(|e| e.samples.len()).sum();
+        assert_eq!(held, tf.samples_total);
+        assert!(held <= MAX_SAMPLES_TOTAL + frames, "{held}");
+        assert!(held > MAX_SAMPLES_TOTAL - per_edge, "{held}");
+        assert!(tf.edges[&format!("f{}", frames - 1)].samples.len() < per_edge);
+        // Every edge still answers at its newest stamp; the last written gave up its oldest.
+        let newest = (per_edge - 1) as f64;
+        for frame in 0..frames {
+            let at = tf.lookup("root", &format!("f{frame}"), newest).unwrap();
+            assert_eq!(at.translation.vector.x, newest);
+        }
+        // A static edge set again is counted once.
+        tf.set_transform("f0", "s", 0.0, Isometry3::identity(), true)
+            .unwrap();
+        tf.set_transform("f0", "s", 0.0, Isometry3::identity(), true)
+            .unwrap();
+        let held: usize = tf.edges.values().map(|e| e.samples.len()).sum();
+        assert_eq!(held, tf.samples_total);
     }
 
     #[test]
