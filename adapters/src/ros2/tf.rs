@@ -2,10 +2,11 @@
 //!
 //! As in tf2, every frame has at most one parent, so the tree is keyed by child frame. Each
 //! dynamic edge keeps a time-ordered history bounded by the buffer's window (and by
-//! [`MAX_SAMPLES_PER_EDGE`] and [`MAX_SAMPLES_TOTAL`]); a static edge keeps its one transform forever. A lookup of
-//! `target ← source` at a stamp walks both frames up to their common ancestor, interpolating
-//! each dynamic edge at the stamp (linear in translation, slerp in rotation). Lookups never
-//! wait: a stamp outside an edge's history is an [`TfError::Extrapolation`].
+//! [`MAX_SAMPLES_PER_EDGE`] and [`MAX_SAMPLES_TOTAL`]); a static edge keeps its one transform
+//! forever. A lookup of `target ← source` at a stamp walks both frames up to their common
+//! ancestor, interpolating each dynamic edge at the stamp (linear in translation, slerp in
+//! rotation). Lookups never wait: a stamp outside an edge's history is a
+//! [`TfError::Extrapolation`].
 
 use std::collections::{HashMap, VecDeque};
 
