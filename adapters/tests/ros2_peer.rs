@@ -1,5 +1,5 @@
-//! The ROS 2 adapter against real rclpy peers (a fake Nav2 server, map, pose and detection
-//! publishers, a status listener). These open DDS sockets, so they are ignored by plain
+//! The ROS 2 adapter against real rclpy peers (a fake Nav2 server, fake change_tool / clean
+//! servers, map, pose, tf and detection publishers, a status listener). These open DDS sockets, so they are ignored by plain
 //! `cargo test`; `tests/ros2/run.sh` starts the peers in a private network namespace and runs
 //! them with `--ignored`.
 #![cfg(feature = "ros2")]
@@ -12,7 +12,8 @@ use roomtour_adapters::ros2::{DetectionTopic, Ros2Config, Ros2Robot, SensorFrame
 use roomtour_core::action::{Action, ActionEnd, FeedbackSender};
 use roomtour_core::grid::Cell;
 use roomtour_core::robot::{
-    Detector, MapSource, NavError, NavFeedback, Pose2D, PoseSource, RobotError,
+    CleanError, Detector, MapSource, NavError, NavFeedback, Pose2D, PoseSource, RobotError,
+    ToolError,
 };
 use tokio::sync::mpsc;
 use tokio_util::sync::CancellationToken;
@@ -410,6 +411,91 @@ async fn detections_are_received_per_label() {
     assert!(dirt.stamp > 0.0);
 }
 
+/// Where tf_publisher.py's landmarks are in the map (`A` seen in camera_optical, `B` in base_link).
+const LANDMARK_A: [f64; 3] = [2.0, 1.0, 0.1];
+const LANDMARK_B: [f64; 3] = [-0.5, 0.8, 0.0];
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs the rclpy peers of tests/ros2/run.sh"]
+async fn detections_reach_the_map_through_tf() {
+    let mut c = config("tf");
+    c.detections = vec![
+        DetectionTopic::new("landmark/a", "roomtour/detections/tf_camera"),
+        DetectionTopic::new("landmark/b", "roomtour/detections/tf_base"),
+        DetectionTopic::new("landmark/stale", "roomtour/detections/tf_stale"),
+    ];
+    let robot = Ros2Robot::connect(&c).unwrap();
+    let mut rx = robot.detector.subscribe();
+    robot.detector.set_enabled(true).await.unwrap();
+    // Ten of each, placed through camera_optical → camera_link → base_link → odom → map (A) and
+    // base_link → odom → map (B) at their stamps, while the robot drives a circle.
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    let got = tokio::time::timeout(Duration::from_secs(20), async {
+        while a.len() < 10 || b.len() < 10 {
+            let d = rx.recv().await.unwrap();
+            let in_map = d.to_map.iter().fold(Isometry3::identity(), |m, t| m * t)
+                * d.pose
+                * Point3::origin();
+            match d.label.as_str() {
+                "landmark/a" => a.push((d.frame_id, d.to_map.len(), in_map)),
+                "landmark/b" => b.push((d.frame_id, d.to_map.len(), in_map)),
+                other => panic!("{other} placed: a detection 60 s older than tf's window"),
+            }
+        }
+    })
+    .await;
+    assert!(got.is_ok(), "a: {a:?}, b: {b:?}");
+    for (seen, want, frame) in [
+        (&a, LANDMARK_A, "camera_optical"),
+        (&b, LANDMARK_B, "base_link"),
+    ] {
+        let want = Point3::from(want);
+        let mut worst = 0.0_f64;
+        for (frame_id, chain, in_map) in seen {
+            assert_eq!((frame_id.as_str(), *chain), (frame, 1));
+            let off = (in_map - want).norm();
+            assert!(off < 0.02, "{frame}: {in_map} is {off} m from {want}");
+            worst = worst.max(off);
+        }
+        eprintln!(
+            "{frame}: {} detections, worst {worst:.2e} m from the truth",
+            seen.len()
+        );
+    }
+    // The stale ones were dropped and counted (and the first camera ones, if they came before
+    // /tf_static).
+    assert!(robot.detector.dropped() >= 1);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs the rclpy peers of tests/ros2/run.sh"]
+async fn pose_from_tf_follows_map_to_base_link() {
+    let mut c = config("tf_pose");
+    c.pose_from_tf = true;
+    let robot = Ros2Robot::connect(&c).unwrap();
+    // tf_publisher.py: map ← odom (0.3, -0.2, yaw 0.1), odom ← base_link on a circle of 0.5 m
+    // around (1, 0) at 0.5 rad/s, heading along it. (pose_publisher.py's amcl_pose, at
+    // (1.5, -0.5), is not used.)
+    for _ in 0..3 {
+        let p = robot.pose.stamped_pose().await.unwrap();
+        let a = 0.5 * p.stamp;
+        let odom_base = Pose2D::new(
+            1.0 + 0.5 * a.cos(),
+            0.5 * a.sin(),
+            a + std::f64::consts::FRAC_PI_2,
+        );
+        let want = Pose2D::from_isometry3(
+            &(Pose2D::new(0.3, -0.2, 0.1).to_isometry3() * odom_base.to_isometry3()),
+        );
+        let off = (
+            (p.pose.x - want.x).hypot(p.pose.y - want.y),
+            (p.pose.yaw - want.yaw).sin(),
+        );
+        assert!(off.0 < 1e-3 && off.1.abs() < 1e-3, "{p:?} vs {want:?}");
+        tokio::time::sleep(Duration::from_millis(300)).await;
+    }
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 #[ignore = "needs the rclpy peers of tests/ros2/run.sh"]
 async fn status_reaches_an_rclpy_listener() {
@@ -430,4 +516,202 @@ async fn status_reaches_an_rclpy_listener() {
     .await;
     assert!(seen, "the listener never got {json}");
     assert!(robot.status.subscriber_count() >= 1);
+}
+
+/// A config whose tool changer and cleaner are fake_tools.py's under `prefix/`.
+fn tools_config(test: &str, prefix: &str) -> Ros2Config {
+    let mut c = config(test);
+    c.topics.change_tool = format!("{prefix}/change_tool");
+    c.topics.clean = format!("{prefix}/clean");
+    c
+}
+
+async fn change_tool(robot: &Ros2Robot, tool: &str) -> ActionEnd<String, ToolError> {
+    robot
+        .tools
+        .run(
+            tool.into(),
+            FeedbackSender::discard(),
+            CancellationToken::new(),
+        )
+        .await
+}
+
+async fn clean(robot: &Ros2Robot, at: Pose2D) -> ActionEnd<f64, CleanError> {
+    robot
+        .cleaner
+        .run(at, FeedbackSender::discard(), CancellationToken::new())
+        .await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs the rclpy peers of tests/ros2/run.sh"]
+async fn tool_changes_succeed_or_fail_with_the_servers_reason() {
+    let robot = Ros2Robot::connect(&tools_config("tools", "tools")).unwrap();
+    assert_eq!(
+        change_tool(&robot, "vacuum").await,
+        ActionEnd::Succeeded("vacuum".into())
+    );
+    assert_eq!(
+        change_tool(&robot, "broken").await,
+        ActionEnd::Aborted(ToolError::Failed(
+            "fake changer: broken does not latch".into()
+        ))
+    );
+    // Succeeded, but the result says success false: a failed change.
+    assert_eq!(
+        change_tool(&robot, "jammed").await,
+        ActionEnd::Aborted(ToolError::Failed("fake changer: jammed".into()))
+    );
+    assert_eq!(
+        change_tool(&robot, "refused").await,
+        ActionEnd::Aborted(ToolError::Failed(
+            "tools/change_tool rejected the goal (tool \"refused\")".into()
+        ))
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs the rclpy peers of tests/ros2/run.sh"]
+async fn a_tool_changer_that_never_answers_is_lost_after_the_silence_deadline() {
+    let c = tools_config("silent", "tools");
+    let silence = c.deadlines.server_silence;
+    let robot = Ros2Robot::connect(&c).unwrap();
+    robot.tools.wait_for_server().await.unwrap();
+    let start = Instant::now();
+    let end = change_tool(&robot, "silent").await;
+    let took = start.elapsed();
+    assert_eq!(
+        end,
+        ActionEnd::Aborted(ToolError::ServerLost(
+            "no feedback or status from tools/change_tool for 1.5 s during the goal".into()
+        ))
+    );
+    assert!(
+        took >= silence && took < silence + Duration::from_secs(2),
+        "{took:?}"
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs the rclpy peers of tests/ros2/run.sh"]
+async fn a_tool_changer_that_dies_mid_goal_is_lost() {
+    let c = tools_config("dying", "dying");
+    let silence = c.deadlines.server_silence;
+    let robot = Ros2Robot::connect(&c).unwrap();
+    robot.tools.wait_for_server().await.unwrap();
+    let start = Instant::now();
+    let end = change_tool(&robot, "vacuum").await;
+    // The server dies 0.5 s into the goal; its silence (or its leaving) ends the goal.
+    let took = start.elapsed();
+    match end {
+        ActionEnd::Aborted(ToolError::ServerLost(why)) => {
+            assert!(why.contains("dying/change_tool"), "{why}")
+        }
+        other => panic!("expected ServerLost, got {other:?}"),
+    }
+    assert!(took < silence + Duration::from_secs(3), "took {took:?}");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs the rclpy peers of tests/ros2/run.sh"]
+async fn cleaning_reports_the_area_or_the_servers_reason() {
+    let mut c = tools_config("clean", "tools");
+    c.clean_radius_m = 0.5;
+    let robot = Ros2Robot::connect(&c).unwrap();
+    match clean(&robot, Pose2D::new(2.0, 1.0, 0.3)).await {
+        ActionEnd::Succeeded(area) => {
+            assert!((area - std::f64::consts::PI * 0.25).abs() < 1e-9, "{area}")
+        }
+        other => panic!("expected success, got {other:?}"),
+    }
+    assert_eq!(
+        clean(&robot, Pose2D::new(-1.0, 0.5, 0.0)).await,
+        ActionEnd::Aborted(CleanError::Failed(
+            "fake cleaner: cannot reach (-1.00, 0.50)".into()
+        ))
+    );
+    // Radius 0: the cleaner's own (0.3 m for the fake).
+    let robot = Ros2Robot::connect(&tools_config("clean_own_radius", "tools")).unwrap();
+    match clean(&robot, Pose2D::new(2.0, 1.0, 0.3)).await {
+        ActionEnd::Succeeded(area) => {
+            assert!((area - std::f64::consts::PI * 0.09).abs() < 1e-9, "{area}")
+        }
+        other => panic!("expected success, got {other:?}"),
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs the rclpy peers of tests/ros2/run.sh"]
+async fn cancel_stops_the_cleaning_on_the_server() {
+    let robot = Ros2Robot::connect(&tools_config("clean_cancel", "tools")).unwrap();
+    let log = env("ROOMTOUR_TOOLS_LOG");
+    let canceled = || {
+        std::fs::read_to_string(&log)
+            .unwrap()
+            .matches("CANCELED")
+            .count()
+    };
+    let before = canceled();
+    robot.cleaner.wait_for_server().await.unwrap();
+    let cancel = CancellationToken::new();
+    let cleaner = robot.cleaner.clone();
+    let token = cancel.clone();
+    let run = tokio::spawn(async move {
+        cleaner
+            .run(
+                Pose2D::new(99.0, 0.0, 0.0),
+                FeedbackSender::discard(),
+                token,
+            )
+            .await
+    });
+    let accepted = eventually(Duration::from_secs(10), || {
+        std::fs::read_to_string(&log)
+            .unwrap()
+            .lines()
+            .filter(|l| *l == "ACCEPT clean")
+            .count()
+            > 0
+    })
+    .await;
+    assert!(accepted, "the cleaner never got the goal");
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    assert!(!run.is_finished(), "the hanging goal ended by itself");
+    let asked = Instant::now();
+    cancel.cancel();
+    let end = tokio::time::timeout(Duration::from_secs(5), run)
+        .await
+        .unwrap()
+        .unwrap();
+    assert_eq!(end, ActionEnd::Canceled);
+    assert!(
+        asked.elapsed() < Duration::from_secs(3),
+        "{:?}",
+        asked.elapsed()
+    );
+    assert!(
+        canceled() > before,
+        "the fake cleaner never canceled the goal"
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs the rclpy peers of tests/ros2/run.sh"]
+async fn no_cleaner_is_a_clear_discovery_timeout() {
+    let mut c = tools_config("nocleaner", "nobody");
+    c.deadlines.discovery = Duration::from_secs(2);
+    let robot = Ros2Robot::connect(&c).unwrap();
+    assert_eq!(
+        clean(&robot, Pose2D::new(1.0, 0.0, 0.0)).await,
+        ActionEnd::Aborted(CleanError::ServerLost(
+            "no nobody/clean server after 2 s".into()
+        ))
+    );
+    assert_eq!(
+        robot.tools.wait_for_server().await,
+        Err(ToolError::ServerLost(
+            "no nobody/change_tool server after 2 s".into()
+        ))
+    );
 }

@@ -455,3 +455,147 @@ fn no_robot_fails_with_a_clear_error_in_bounded_time() {
     );
     assert!(took < Duration::from_secs(10), "took {took:?}");
 }
+
+/// The dirt spots of nav2_robot.py (its `DIRT`).
+const ROBOT_DIRT: [(f64, f64); 3] = [(1.0, 1.0), (4.0, 3.5), (7.0, 1.0)];
+
+#[test]
+#[ignore = "needs the rclpy peers: run tests/ros2/run.sh"]
+fn clean_building_cleans_every_spot_the_robot_reports() {
+    let dir = scratch("clean");
+    let robot = nav2_robot(&dir, "/cleaning", &["--tools"]);
+    let report = dir.join("report.json");
+    let (out, took) = run(
+        "missions/clean-building.yaml",
+        "/cleaning",
+        &[
+            "--report",
+            report.to_str().unwrap(),
+            "-q",
+            "--ros-detection",
+            "dirt=roomtour/detections/dirt",
+            "--ros-detection",
+            "marker/wagon=roomtour/detections/wagon",
+        ],
+    );
+    let log = robot.text();
+    assert_eq!(out.status.code(), Some(0), "{}\n{log}", text(&out));
+    eprintln!("mission took {took:?}");
+    let r = json(&report);
+    assert_eq!(r["outcome"], "succeeded", "{r}");
+    // Every spot the robot reported is in the report, cleaned (and verified: the robot
+    // does not see it any more), at the robot's position for it.
+    let dirt = r["dirt"].as_array().unwrap();
+    assert!(!dirt.is_empty(), "no dirt found: {r}\n{log}");
+    for d in dirt {
+        assert_eq!(d["status"], "cleaned", "{r}\n{log}");
+        let (x, y) = (d["x"].as_f64().unwrap(), d["y"].as_f64().unwrap());
+        assert!(
+            ROBOT_DIRT
+                .iter()
+                .any(|(tx, ty)| (tx - x).hypot(ty - y) < 0.05),
+            "({x}, {y}) is none of the robot's spots: {r}"
+        );
+    }
+    // The tool was changed at the wagon, and each spot was removed by one Clean goal.
+    assert!(log.lines().any(|l| l.starts_with("TOOL vacuum ")), "{log}");
+    let removed: usize = log
+        .lines()
+        .filter_map(|l| l.strip_prefix("CLEAN ")?.split(" removed ").nth(1))
+        .map(|n| n.parse::<usize>().unwrap())
+        .sum();
+    assert_eq!(removed, dirt.len(), "{log}");
+    assert!(!log.contains("refused"), "{log}");
+}
+
+#[test]
+#[ignore = "needs the rclpy peers: run tests/ros2/run.sh"]
+fn clean_building_without_tool_servers_names_the_missing_actions() {
+    let dir = scratch("no-tools");
+    let robot = nav2_robot(&dir, "/notools", &[]);
+    let (out, took) = run(
+        "missions/clean-building.yaml",
+        "/notools",
+        &["--ros-timeout", "2"],
+    );
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    for needle in [
+        "the robot is not ready",
+        "tool changer: no /notools/change_tool action server (roomtour_interfaces/action/ChangeTool) after 2 s, needed by CLEAN_BUILDING/CHANGE_TOOL",
+        "cleaner: no /notools/clean action server (roomtour_interfaces/action/Clean) after 2 s, needed by CLEAN_BUILDING/CLEAN_DIRT/CLEAN",
+    ] {
+        assert!(
+            stderr.contains(needle),
+            "{needle:?} missing: {}",
+            text(&out)
+        );
+    }
+    // Nav2, the map and the pose were there: only the tools are named.
+    assert!(!stderr.contains("Nav2:"), "{}", text(&out));
+    assert!(took < Duration::from_secs(10), "took {took:?}");
+    assert!(
+        !robot.text().contains("GOAL"),
+        "the robot moved: {}",
+        robot.text()
+    );
+}
+
+#[test]
+#[ignore = "needs the rclpy peers: run tests/ros2/run.sh"]
+fn ctrl_c_while_cleaning_cancels_the_clean_goal_on_the_robot() {
+    let dir = scratch("clean-ctrl-c");
+    // Cleaning takes 5 s, so the Ctrl-C lands while the first Clean goal runs.
+    let robot = nav2_robot(&dir, "/stopclean", &["--tools", "--clean-s", "5"]);
+    let report = dir.join("report.json");
+    let mut child = Running(
+        roomtour_ros2("missions/clean-building.yaml", "/stopclean")
+            .args(["--report", report.to_str().unwrap()])
+            .args(["--ros-detection", "dirt=roomtour/detections/dirt"])
+            .args(["--ros-detection", "marker/wagon=roomtour/detections/wagon"])
+            .stdout(Stdio::null())
+            .stderr(std::fs::File::create(dir.join("roomtour.err")).unwrap())
+            .spawn()
+            .unwrap(),
+    );
+    let child = &mut child.0;
+    let start = Instant::now();
+    while !robot.text().lines().any(|l| l.starts_with("CLEAN ")) {
+        assert!(
+            start.elapsed() < RUN_LIMIT,
+            "no Clean goal: {}",
+            robot.text()
+        );
+        assert!(child.try_wait().unwrap().is_none(), "roomtour ended early");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let signalled = Instant::now();
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(
+            signalled.elapsed() < Duration::from_secs(15),
+            "roomtour did not stop after Ctrl-C"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    let err = std::fs::read_to_string(dir.join("roomtour.err")).unwrap();
+    assert_eq!(status.code(), Some(1), "{err}");
+    let log = robot.text();
+    let after_clean = &log[log.find("CLEAN ").unwrap()..];
+    assert!(
+        after_clean.contains("CANCELED"),
+        "the Clean goal was not canceled: {log}"
+    );
+    assert!(
+        !after_clean.lines().any(|l| l == "SUCCEED" || l == "ABORT"),
+        "a goal ran after Ctrl-C: {log}"
+    );
+    assert_eq!(json(&report)["outcome"], "preempted", "{err}");
+}

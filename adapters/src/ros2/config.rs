@@ -1,5 +1,6 @@
-//! Settings of the ROS 2 adapter: node identity, DDS domain, names of the Nav2 endpoints, frames
-//! and the deadlines that turn a silent peer into a typed error.
+//! Settings of the ROS 2 adapter: node identity, DDS domain, names of the robot's endpoints
+//! (Nav2's and roomtour's own actions), frames and the deadlines that turn a silent peer into a
+//! typed error.
 
 use std::time::Duration;
 
@@ -20,13 +21,22 @@ pub struct Ros2Config {
     pub service_mapping: ServiceMapping,
     /// The global frame of goals and the map (`map`).
     pub map_frame: String,
-    /// The robot's base frame (`base_link`); detections in it are placed with the AMCL pose.
+    /// The robot's base frame (`base_link`); detections in it are placed through tf, or with
+    /// the AMCL pose when tf does not know the frame.
     pub base_frame: String,
-    /// Fixed mounts of sensor frames on the base: detections in such a frame are placed with
-    /// the AMCL pose and this offset.
+    /// Fixed mounts of sensor frames on the base, for robots that do not publish them on tf:
+    /// detections in such a frame (unknown to tf) are placed with the AMCL pose and this offset.
     pub sensor_frames: Vec<SensorFrame>,
+    /// How many seconds of `/tf` history the tf buffer keeps per moving frame
+    /// ([`DEFAULT_WINDOW_S`](super::tf::DEFAULT_WINDOW_S), as tf2).
+    pub tf_window_s: f64,
+    /// Take the robot's pose from tf (`map_frame ← base_frame`, the latest transforms) instead
+    /// of `amcl_pose`, which is then not subscribed (false).
+    pub pose_from_tf: bool,
     /// Behaviour tree for `NavigateToPose` goals; empty uses the server's default.
     pub behavior_tree: String,
+    /// Radius of every `Clean` goal, metres; 0 (the default) lets the cleaner use its own.
+    pub clean_radius_m: f64,
     /// Topic and action names.
     pub topics: Topics,
     /// One `geometry_msgs/PoseArray` topic per detection label.
@@ -45,7 +55,10 @@ impl Default for Ros2Config {
             map_frame: "map".into(),
             base_frame: "base_link".into(),
             sensor_frames: Vec::new(),
+            tf_window_s: super::tf::DEFAULT_WINDOW_S,
+            pose_from_tf: false,
             behavior_tree: String::new(),
+            clean_radius_m: 0.0,
             topics: Topics::default(),
             detections: Vec::new(),
             deadlines: Deadlines::default(),
@@ -58,21 +71,33 @@ impl Default for Ros2Config {
 pub struct Topics {
     /// The `nav2_msgs/action/NavigateToPose` action (`navigate_to_pose`).
     pub navigate_to_pose: String,
+    /// The `roomtour_interfaces/action/ChangeTool` action (`change_tool`).
+    pub change_tool: String,
+    /// The `roomtour_interfaces/action/Clean` action (`clean`).
+    pub clean: String,
     /// The static map, `nav_msgs/OccupancyGrid` (`map`).
     pub map: String,
     /// The localised pose, `geometry_msgs/PoseWithCovarianceStamped` (`amcl_pose`).
     pub amcl_pose: String,
     /// roomtour's mission status, `std_msgs/String` holding JSON (`roomtour/status`).
     pub status: String,
+    /// Moving transforms, `tf2_msgs/TFMessage` (`/tf`, absolute like tf2's default).
+    pub tf: String,
+    /// Fixed transforms, `tf2_msgs/TFMessage` (`/tf_static`).
+    pub tf_static: String,
 }
 
 impl Default for Topics {
     fn default() -> Self {
         Self {
             navigate_to_pose: "navigate_to_pose".into(),
+            change_tool: "change_tool".into(),
+            clean: "clean".into(),
             map: "map".into(),
             amcl_pose: "amcl_pose".into(),
             status: "roomtour/status".into(),
+            tf: "/tf".into(),
+            tf_static: "/tf_static".into(),
         }
     }
 }
@@ -109,13 +134,16 @@ pub struct SensorFrame {
 /// Deadlines that bound every wait on a peer.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Deadlines {
-    /// Wait for the `navigate_to_pose` server to be discovered before a goal (10 s).
+    /// Wait for an action server (`navigate_to_pose`, `change_tool`, `clean`) to be discovered
+    /// before a goal (10 s).
     pub discovery: Duration,
     /// Wait for the server's answer to a goal or cancel request (5 s).
     pub response: Duration,
     /// A running goal whose server sends neither feedback nor status for this long is given up
-    /// as [`NavError::ServerLost`](roomtour_core::robot::NavError::ServerLost) (5 s). Nav2
-    /// publishes feedback on every behaviour-tree tick, many times a second.
+    /// as lost ([`NavError::ServerLost`](roomtour_core::robot::NavError::ServerLost) and the
+    /// tool changer's and cleaner's `ServerLost`) (5 s). Nav2 publishes feedback on every
+    /// behaviour-tree tick, many times a second; a tool changer or cleaner must publish
+    /// feedback at least this often.
     pub server_silence: Duration,
     /// After a cancel request, wait this long for the server to confirm the end (5 s).
     pub cancel: Duration,

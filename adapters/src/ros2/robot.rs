@@ -1,12 +1,14 @@
-//! Connecting to the robot's ROS graph: one node with the Nav2 action client and the map, pose,
-//! detection and status endpoints, all running on the caller's tokio runtime.
+//! Connecting to the robot's ROS graph: one node with the action clients (Nav2's
+//! `navigate_to_pose`, roomtour's `change_tool` and `clean`) and the map, pose, detection and
+//! status endpoints, all running on the caller's tokio runtime.
 
 use std::pin::pin;
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, PoisonError};
 
 use futures::StreamExt;
-use roomtour_core::robot::{Cleaner, Clock, Robot, ToolChanger};
+use roomtour_core::robot::{Cleaner, Clock, Pose2D, Robot, ToolChanger};
+use ros2_client::action::ActionClient;
 use ros2_client::{
     ActionTypeName, Context, ContextOptions, Message, Name, Node, NodeName, NodeOptions,
     QosProfile, Subscription,
@@ -17,15 +19,25 @@ use tokio::task::JoinHandle;
 use tracing::warn;
 
 use super::config::Ros2Config;
-use super::detector::{KnownFrames, Ros2Detector, detections_from_msg};
+use super::detector::{KnownFrames, Placement, Ros2Detector};
+use super::drops::DropCounter;
 use super::error::Ros2Error;
+use super::goal_client::GoalClient;
 use super::map::{LatestMap, Ros2MapSource, grid_from_msg};
-use super::messages::{OccupancyGridMsg, PoseArray, PoseWithCovarianceStamped, type_names};
+use super::messages::{
+    OccupancyGridMsg, PoseArray, PoseWithCovarianceStamped, TfMessage, type_names,
+};
 use super::navigator::Ros2Navigator;
 use super::node::NodeHandle;
-use super::pose::{LatestPose, Ros2PoseSource, pose_from_msg};
+use super::pose::{LatestPose, Ros2PoseSource, StampedPose, pose_from_msg};
 use super::qos;
 use super::status::StatusPublisher;
+use super::tf::TfBuffer;
+use super::tools::{Ros2Cleaner, Ros2ToolChanger};
+
+/// The longest tf history a moving frame may keep, seconds (the per-edge sample cap bounds the
+/// memory anyway; a window longer than this is a unit mistake).
+const MAX_TF_WINDOW_S: f64 = 3600.0;
 
 /// How many detections a slow subscriber may lag behind before it misses some.
 const DETECTION_BUFFER: usize = 256;
@@ -35,9 +47,14 @@ const DETECTION_BUFFER: usize = 256;
 pub struct Ros2Robot {
     /// Nav2's `navigate_to_pose`.
     pub navigator: Arc<Ros2Navigator>,
+    /// The robot's `change_tool` action.
+    pub tools: Arc<Ros2ToolChanger>,
+    /// The robot's `clean` action.
+    pub cleaner: Arc<Ros2Cleaner>,
     /// The static map on `map`.
     pub map: Arc<Ros2MapSource>,
-    /// The AMCL pose on `amcl_pose`.
+    /// The robot's pose: AMCL's on `amcl_pose`, or tf's `map ← base_link` with
+    /// [`Ros2Config::pose_from_tf`].
     pub pose: Arc<Ros2PoseSource>,
     /// Detections from the PoseArray topics.
     pub detector: Arc<Ros2Detector>,
@@ -79,6 +96,28 @@ fn subscribe<M: Message + 'static>(
         .map_err(|e| Ros2Error::create(format!("subscription to {name}"), e))
 }
 
+/// An action client of `name` (config field `field`), typed `type_name`.
+fn action_client<G, R, F>(
+    node: &mut Node,
+    config: &Ros2Config,
+    field: &str,
+    name: &str,
+    type_name: &ActionTypeName,
+) -> Result<ActionClient<G, R, F>, Ros2Error>
+where
+    G: Message + Clone + 'static,
+    R: Message + Clone + 'static,
+    F: Message + 'static,
+{
+    node.create_action_client(
+        config.service_mapping,
+        &parse_name(&config.namespace, field, name)?,
+        type_name,
+        qos::action_client(),
+    )
+    .map_err(|e| Ros2Error::create(format!("action client {name}"), e))
+}
+
 /// Runs `on_message` for every message of `sub` until the task is aborted.
 fn spawn_reader<M, F>(
     rt: &Handle,
@@ -106,6 +145,13 @@ impl Ros2Robot {
     /// their deadlines) when used. Must be called inside a tokio runtime.
     pub fn connect(config: &Ros2Config) -> Result<Self, Ros2Error> {
         let rt = Handle::try_current().map_err(|_| Ros2Error::NoRuntime)?;
+        let window = config.tf_window_s;
+        if !(window.is_finite() && window > 0.0 && window <= MAX_TF_WINDOW_S) {
+            return Err(Ros2Error::BadConfig {
+                field: "tf_window_s".into(),
+                reason: format!("{window}: expected seconds in (0, {MAX_TF_WINDOW_S}]"),
+            });
+        }
         let context = Context::with_options(ContextOptions::new().domain_id(config.domain_id))
             .map_err(|e| Ros2Error::create("the DDS participant", e))?;
         let node_name = NodeName::new(&config.namespace, &config.node_name).map_err(|e| {
@@ -131,20 +177,27 @@ impl Ros2Robot {
         })];
 
         let topics = &config.topics;
-        let client = node
-            .create_action_client(
-                config.service_mapping,
-                &parse_name(
-                    &config.namespace,
-                    "topics.navigate_to_pose",
-                    &topics.navigate_to_pose,
-                )?,
-                &ActionTypeName::new("nav2_msgs", "NavigateToPose"),
-                qos::action_client(),
-            )
-            .map_err(|e| {
-                Ros2Error::create(format!("action client {}", topics.navigate_to_pose), e)
-            })?;
+        let nav_client = action_client(
+            &mut node,
+            config,
+            "topics.navigate_to_pose",
+            &topics.navigate_to_pose,
+            &type_names::navigate_to_pose(),
+        )?;
+        let tool_client = action_client(
+            &mut node,
+            config,
+            "topics.change_tool",
+            &topics.change_tool,
+            &type_names::change_tool(),
+        )?;
+        let clean_client = action_client(
+            &mut node,
+            config,
+            "topics.clean",
+            &topics.clean,
+            &type_names::clean(),
+        )?;
 
         let map_sub = subscribe::<OccupancyGridMsg>(
             &mut node,
@@ -159,32 +212,96 @@ impl Ros2Robot {
             map_tx.send_replace(Some(grid_from_msg(&msg).map(Arc::new)));
         }));
 
-        let pose_sub = subscribe::<PoseWithCovarianceStamped>(
-            &mut node,
-            &config.namespace,
-            "topics.amcl_pose",
-            &topics.amcl_pose,
-            type_names::pose_with_covariance_stamped(),
-            &qos::latched(),
-        )?;
         let (pose_tx, pose_rx) = watch::channel::<LatestPose>(None);
-        let map_frame = config.map_frame.clone();
-        tasks.push(spawn_reader(
-            &rt,
-            pose_sub,
-            topics.amcl_pose.clone(),
-            move |msg| {
-                pose_tx.send_replace(Some(pose_from_msg(&msg, &map_frame)));
-            },
-        ));
+        let pose_tx = Arc::new(pose_tx);
+        let pose_topic = if config.pose_from_tf {
+            format!(
+                "{} ({} <- {})",
+                topics.tf, config.map_frame, config.base_frame
+            )
+        } else {
+            let pose_sub = subscribe::<PoseWithCovarianceStamped>(
+                &mut node,
+                &config.namespace,
+                "topics.amcl_pose",
+                &topics.amcl_pose,
+                type_names::pose_with_covariance_stamped(),
+                &qos::latched(),
+            )?;
+            let (map_frame, pose_tx) = (config.map_frame.clone(), pose_tx.clone());
+            tasks.push(spawn_reader(
+                &rt,
+                pose_sub,
+                topics.amcl_pose.clone(),
+                move |msg| {
+                    pose_tx.send_replace(Some(pose_from_msg(&msg, &map_frame)));
+                },
+            ));
+            topics.amcl_pose.clone()
+        };
+
+        let tf = Arc::new(Mutex::new(TfBuffer::new(config.tf_window_s)));
+        let tf_refused = Arc::new(DropCounter::default());
+        // With `pose_from_tf`, every tf message updates the pose from map ← base.
+        let tf_pose = config.pose_from_tf.then(|| {
+            (
+                pose_tx.clone(),
+                config.map_frame.clone(),
+                config.base_frame.clone(),
+            )
+        });
+        for (field, name, is_static, qos) in [
+            ("topics.tf", &topics.tf, false, qos::tf()),
+            (
+                "topics.tf_static",
+                &topics.tf_static,
+                true,
+                qos::tf_static(),
+            ),
+        ] {
+            let sub = subscribe::<TfMessage>(
+                &mut node,
+                &config.namespace,
+                field,
+                name,
+                type_names::tf_message(),
+                &qos,
+            )?;
+            let (tf, refused, topic) = (tf.clone(), tf_refused.clone(), name.clone());
+            let tf_pose = tf_pose.clone();
+            tasks.push(spawn_reader(
+                &rt,
+                sub,
+                name.clone(),
+                move |msg: TfMessage| {
+                    let mut tf = tf.lock().unwrap_or_else(PoisonError::into_inner);
+                    let errors = tf.add_message(&msg, is_static);
+                    if let Some(first) = errors.first() {
+                        let n = u64::try_from(errors.len()).unwrap_or(u64::MAX);
+                        refused.record("transforms", &topic, n, &first.to_string());
+                    }
+                    if let Some((pose_tx, map, base)) = &tf_pose {
+                        // Until tf connects base to map there is no pose yet (the source waits).
+                        if let Ok((stamp, map_from_base)) = tf.lookup_stamped(map, base, 0.0) {
+                            let pose = Pose2D::from_isometry3(&map_from_base);
+                            pose_tx.send_replace(Some(Ok(StampedPose { stamp, pose })));
+                        }
+                    }
+                },
+            ));
+        }
 
         let enabled = Arc::new(AtomicBool::new(false));
         let (det_tx, _) = broadcast::channel(DETECTION_BUFFER);
-        let frames = Arc::new(KnownFrames {
-            map_frame: config.map_frame.clone(),
-            base_frame: config.base_frame.clone(),
-            sensors: config.sensor_frames.clone(),
-        });
+        let placement = Placement {
+            frames: Arc::new(KnownFrames {
+                map_frame: config.map_frame.clone(),
+                base_frame: config.base_frame.clone(),
+                sensors: config.sensor_frames.clone(),
+            }),
+            tf,
+            drops: Arc::new(DropCounter::default()),
+        };
         for (i, d) in config.detections.iter().enumerate() {
             let sub = subscribe::<PoseArray>(
                 &mut node,
@@ -194,10 +311,10 @@ impl Ros2Robot {
                 type_names::pose_array(),
                 &qos::detections(),
             )?;
-            let (enabled, tx, frames, pose) = (
+            let (enabled, tx, placement, pose) = (
                 enabled.clone(),
                 det_tx.clone(),
-                frames.clone(),
+                placement.clone(),
                 pose_rx.clone(),
             );
             let (label, topic) = (d.label.clone(), d.topic.clone());
@@ -214,10 +331,9 @@ impl Ros2Robot {
                         .as_ref()
                         .and_then(|p| p.as_ref().ok())
                         .map(|p| p.pose);
-                    match detections_from_msg(&msg, &label, &frames, robot) {
+                    for d in placement.place(&msg, &label, &topic, robot) {
                         // No receivers is fine: nobody is listening right now.
-                        Ok(ds) => ds.into_iter().for_each(|d| drop(tx.send(d))),
-                        Err(why) => warn!(%topic, %why, "detections dropped"),
+                        drop(tx.send(d));
                     }
                 },
             ));
@@ -235,15 +351,25 @@ impl Ros2Robot {
             .map_err(|e| Ros2Error::create(format!("publisher on {}", topics.status), e))?;
 
         let handle = Arc::new(NodeHandle { node, tasks });
+        let deadlines = &config.deadlines;
         Ok(Self {
             navigator: Arc::new(Ros2Navigator {
-                client,
-                action_name: topics.navigate_to_pose.clone(),
+                goals: GoalClient::new(
+                    nav_client,
+                    &topics.navigate_to_pose,
+                    deadlines,
+                    handle.clone(),
+                ),
                 map_frame: config.map_frame.clone(),
                 behavior_tree: config.behavior_tree.clone(),
-                deadlines: config.deadlines.clone(),
-                one_goal: tokio::sync::Mutex::new(()),
-                node: handle.clone(),
+            }),
+            tools: Arc::new(Ros2ToolChanger {
+                goals: GoalClient::new(tool_client, &topics.change_tool, deadlines, handle.clone()),
+            }),
+            cleaner: Arc::new(Ros2Cleaner {
+                goals: GoalClient::new(clean_client, &topics.clean, deadlines, handle.clone()),
+                map_frame: config.map_frame.clone(),
+                radius_m: config.clean_radius_m,
             }),
             map: Arc::new(Ros2MapSource {
                 latest: map_rx,
@@ -253,7 +379,7 @@ impl Ros2Robot {
             }),
             pose: Arc::new(Ros2PoseSource {
                 latest: pose_rx,
-                topic: topics.amcl_pose.clone(),
+                topic: pose_topic,
                 deadline: config.deadlines.pose,
                 _node: handle.clone(),
             }),
@@ -261,6 +387,7 @@ impl Ros2Robot {
                 enabled,
                 tx: det_tx,
                 labels: config.detections.iter().map(|d| d.label.clone()).collect(),
+                drops: placement.drops,
                 _node: handle.clone(),
             }),
             status: Arc::new(StatusPublisher {
@@ -272,7 +399,8 @@ impl Ros2Robot {
     }
 
     /// A [`Robot`] whose navigation, map, pose and detection run over ROS 2, with the tool
-    /// changer, cleaner and clock given (ROS 2 has no standard interface for those).
+    /// changer, cleaner and clock given: for robots whose tools are not driven through
+    /// roomtour's `change_tool` / `clean` actions ([`Ros2Robot::mission_robot`] uses those).
     pub fn into_robot(
         self,
         tools: Arc<dyn ToolChanger>,
@@ -293,7 +421,21 @@ impl Ros2Robot {
 
 #[cfg(test)]
 mod tests {
-    use super::resolve_name;
+    use super::{Ros2Config, Ros2Error, Ros2Robot, resolve_name};
+
+    #[tokio::test]
+    async fn a_bad_tf_window_is_refused_before_any_socket_opens() {
+        for window in [0.0, -1.0, f64::NAN, 1e9] {
+            let config = Ros2Config {
+                tf_window_s: window,
+                ..Ros2Config::default()
+            };
+            match Ros2Robot::connect(&config) {
+                Err(Ros2Error::BadConfig { field, .. }) => assert_eq!(field, "tf_window_s"),
+                other => panic!("{window}: {other:?}"),
+            }
+        }
+    }
 
     #[test]
     fn names_resolve_like_ros() {
