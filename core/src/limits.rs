@@ -135,6 +135,11 @@ pub const CLEARANCE_M: Range = Range::new(0.0, 10.0, "m");
 /// measured in the README's "Limits and guarantees".
 pub const MAX_MISSION_CELLS: u64 = 14_000_000;
 
+/// Most rooms one map's segmentation may hold: the room label grid stores a `u16` per cell
+/// (0 is "no room"), half the memory of a `u32` on the largest maps. A building of ten times
+/// office_g's floor has about 1300 rooms.
+pub const MAX_ROOMS: u32 = u16::MAX as u32;
+
 /// Most map cells the simulated camera's range may span (range_m / resolution): bounds the
 /// rays it precomputes (about 2π·1.25·N rays of N cells, 8 bytes each: 10 MB at 400).
 pub const MAX_CAMERA_RANGE_CELLS: f64 = 400.0;

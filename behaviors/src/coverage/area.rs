@@ -5,6 +5,7 @@
 use roomtour_core::grid::OccupancyGrid;
 
 use super::CoverageError;
+use super::bits::BitSet;
 use crate::inflation::InflatedMap;
 use crate::inspection::room_bbox;
 
@@ -26,8 +27,9 @@ pub struct RoomArea {
     /// Window height, cells.
     pub height: usize,
     map_width: usize,
-    /// Window cells where the robot's centre can be, connected to the entry.
-    reach: Vec<bool>,
+    /// Window cells where the robot's centre can be, connected to the entry (a bit per
+    /// cell: the corridor of a large floor has a window of millions of cells).
+    reach: BitSet,
     /// What each window cell is to the camera: its target number, [`OPEN`] (free, not a
     /// target) or [`WALL`] (not free: it stops a ray).
     sight: Vec<u32>,
@@ -44,7 +46,7 @@ impl RoomArea {
     pub fn new(
         grid: &OccupancyGrid,
         map: &InflatedMap,
-        labels: &[u32],
+        labels: &[u16],
         room: u32,
         (x, y): (f64, f64),
         margin_m: f64,
@@ -57,6 +59,10 @@ impl RoomArea {
                 labels: labels.len(),
             });
         }
+        // A room id the label grid cannot hold has no cell.
+        let Ok(room) = u16::try_from(room) else {
+            return Ok(None);
+        };
         let Some(bbox) = room_bbox(labels, mw, room) else {
             return Ok(None);
         };
@@ -73,10 +79,8 @@ impl RoomArea {
         // The window's rows of the map's cells, labels and blocked layer.
         let rows = |r: usize| (r0 + r) * mw + c0..=(r0 + r) * mw + c1;
         let blocked = map.blocked();
-        let mut passable = Vec::with_capacity(w * h);
-        for r in 0..h {
-            passable.extend(rows(r).map(|i| !blocked.get(i)));
-        }
+        // Read from the map's blocked layer, not copied: the window can be most of the map.
+        let passable = |c: usize, r: usize| !blocked.get((r0 + r) * mw + c0 + c);
         let entry = entry_cell.map(|(c, r)| (r - r0) * w + (c - c0));
         // Reachable: connected to the entry; without one, every passable cell of the room
         // seeds the search (the robot stands somewhere the map does not show free).
@@ -84,12 +88,11 @@ impl RoomArea {
             Some(e) => vec![e],
             None => (0..h)
                 .flat_map(|r| rows(r).enumerate().map(move |(c, m)| (r * w + c, m)))
-                .filter(|&(i, m)| passable[i] && labels[m] == room)
+                .filter(|&(i, m)| passable(i % w, i / w) && labels[m] == room)
                 .map(|(i, _)| i)
                 .collect(),
         };
-        let reach = flood(w, h, &passable, &seeds);
-        drop(passable);
+        let reach = flood(w, h, passable, &seeds);
         let radius_cells = (map.options().robot_radius / grid.resolution()) as f32 + 0.5;
         let cells = grid.cells();
         let mut sight = vec![WALL; w * h];
@@ -104,7 +107,7 @@ impl RoomArea {
                 sight[i] = OPEN;
                 if labels[m] == room {
                     room_free.push(i as u32);
-                    if reach[i] {
+                    if reach.contains(i) {
                         room_reach.push(i as u32);
                     }
                 }
@@ -114,7 +117,7 @@ impl RoomArea {
         let near = NearReach::new(w, h, &reach, radius_cells);
         let mut targets = Vec::new();
         for i in room_free {
-            if reach[i as usize] || near.within(i as usize) {
+            if reach.contains(i as usize) || near.within(i as usize) {
                 sight[i as usize] = targets.len() as u32;
                 let (c, r) = (c0 + i as usize % w, r0 + i as usize / w);
                 targets.push((r * mw + c) as u32);
@@ -172,7 +175,7 @@ impl RoomArea {
 
     /// Whether window cell `i` is reachable.
     pub(crate) fn is_reachable(&self, i: usize) -> bool {
-        self.reach[i]
+        self.reach.contains(i)
     }
 
     /// The targets within `radius` cells of map cell (`col`, `row`).
@@ -314,24 +317,23 @@ pub(crate) fn neighbours(w: usize, h: usize, i: usize) -> impl Iterator<Item = u
     })
 }
 
-/// Cells of `open` 8-connected to any of `seeds` (seeds that are not open are left out).
-/// Searches over runs of open cells along rows rather than cell by cell: two runs in
-/// neighbouring rows connect when they overlap or touch diagonally.
-fn flood(w: usize, h: usize, open: &[bool], seeds: &[usize]) -> Vec<bool> {
+/// Cells of a `w` × `h` window open at (col, row) 8-connected to any of `seeds` (seeds that
+/// are not open are left out). Searches over runs of open cells along rows rather than cell
+/// by cell: two runs in neighbouring rows connect when they overlap or touch diagonally.
+fn flood(w: usize, h: usize, open: impl Fn(usize, usize) -> bool, seeds: &[usize]) -> BitSet {
     // runs[row_start[r]..row_start[r + 1]]: the runs [first, end) of row r, left to right.
     let mut runs: Vec<(usize, usize)> = Vec::new();
     let mut row_start = Vec::with_capacity(h + 1);
     for r in 0..h {
         row_start.push(runs.len());
-        let row = &open[r * w..(r + 1) * w];
         let mut c = 0;
         while c < w {
-            if !row[c] {
+            if !open(c, r) {
                 c += 1;
                 continue;
             }
             let first = c;
-            while c < w && row[c] {
+            while c < w && open(c, r) {
                 c += 1;
             }
             runs.push((first, c));
@@ -371,11 +373,13 @@ fn flood(w: usize, h: usize, open: &[bool], seeds: &[usize]) -> Vec<bool> {
             }
         }
     }
-    let mut out = vec![false; open.len()];
+    let mut out = BitSet::new(w * h);
     for (k, &(first, end)) in runs.iter().enumerate() {
         if reached[k] {
             let r = row_of(k);
-            out[r * w + first..r * w + end].fill(true);
+            for i in r * w + first..r * w + end {
+                out.insert(i);
+            }
         }
     }
     out
@@ -394,15 +398,15 @@ struct NearReach {
 }
 
 impl NearReach {
-    fn new(w: usize, h: usize, marked: &[bool], radius: f32) -> Self {
+    fn new(w: usize, h: usize, marked: &BitSet, radius: f32) -> Self {
         let cap = (radius.max(0.0).floor() as usize + 1).min(u8::MAX as usize) as u8;
         let mut along = vec![cap; w * h];
         for r in 0..h {
             let row = &mut along[r * w..(r + 1) * w];
-            let mark = &marked[r * w..(r + 1) * w];
+            let mark = |c: usize| marked.contains(r * w + c);
             let mut d = cap;
             for c in 0..w {
-                d = if mark[c] {
+                d = if mark(c) {
                     0
                 } else {
                     d.saturating_add(1).min(cap)
@@ -411,7 +415,7 @@ impl NearReach {
             }
             d = cap;
             for c in (0..w).rev() {
-                d = if mark[c] {
+                d = if mark(c) {
                     0
                 } else {
                     d.saturating_add(1).min(cap)
@@ -501,11 +505,9 @@ mod tests {
                 })
                 .collect();
             for seed in [0, w * h / 2, w * h - 1] {
-                assert_eq!(
-                    flood(w, h, &open, &[seed]),
-                    flood_cells(w, h, &open, seed),
-                    "{w}x{h} seed {seed}"
-                );
+                let runs = flood(w, h, |c, r| open[r * w + c], &[seed]);
+                let runs: Vec<bool> = (0..w * h).map(|i| runs.contains(i)).collect();
+                assert_eq!(runs, flood_cells(w, h, &open, seed), "{w}x{h} seed {seed}");
             }
         }
     }
@@ -522,7 +524,7 @@ mod tests {
                 g.set(c, r, Cell::Occupied);
             }
         }
-        let labels = vec![1u32; 1600];
+        let labels = vec![1u16; 1600];
         let map = InflatedMap::new(
             &g,
             InflationOptions {
@@ -554,8 +556,8 @@ mod tests {
     #[test]
     fn near_reach_is_the_euclidean_radius() {
         let (w, h) = (21, 21);
-        let mut marked = vec![false; w * h];
-        marked[10 * w + 10] = true;
+        let mut marked = BitSet::new(w * h);
+        marked.insert(10 * w + 10);
         let near = NearReach::new(w, h, &marked, 5.5);
         for i in 0..w * h {
             let (dc, dr) = ((i % w) as f32 - 10.0, (i / w) as f32 - 10.0);

@@ -6,21 +6,22 @@ use std::sync::Arc;
 use roomtour_core::grid::OccupancyGrid;
 use roomtour_core::robot::Pose2D;
 
+use super::bits::BitSet;
 use super::rays::ViewRays;
 
-/// The cells the camera saw so far (image order).
+/// The cells the camera saw so far (image order, a bit per map cell).
 #[derive(Debug, Clone)]
 pub struct SeenGrid {
     grid: Arc<OccupancyGrid>,
     rays: Arc<ViewRays>,
-    seen: Vec<bool>,
+    seen: BitSet,
     last: Option<Pose2D>,
 }
 
 impl SeenGrid {
     /// Nothing seen yet on `grid`, with a camera cast by `rays`.
     pub fn new(grid: Arc<OccupancyGrid>, rays: Arc<ViewRays>) -> Self {
-        let seen = vec![false; grid.cells().len()];
+        let seen = BitSet::new(grid.cells().len());
         Self {
             grid,
             rays,
@@ -37,13 +38,14 @@ impl SeenGrid {
         }
         self.last = Some(robot);
         let seen = &mut self.seen;
-        self.rays
-            .cast_fov(&self.grid, robot, |_, _, i| seen[i] = true);
+        self.rays.cast_fov(&self.grid, robot, |_, _, i| {
+            seen.insert(i);
+        });
     }
 
     /// Whether map cell index `i` (image order) was seen.
     pub fn is_seen(&self, i: usize) -> bool {
-        self.seen.get(i).copied().unwrap_or(false)
+        self.seen.contains(i)
     }
 
     /// The rays (and camera) it casts with.

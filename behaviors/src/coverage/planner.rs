@@ -162,7 +162,7 @@ impl RoomViews {
     pub fn new(
         grid: Arc<OccupancyGrid>,
         map: &InflatedMap,
-        labels: &[u32],
+        labels: &[u16],
         room: u32,
         from: Pose2D,
         rays: Arc<ViewRays>,
@@ -759,7 +759,7 @@ mod tests {
         blocks: &[(usize, usize, usize, usize)],
     ) -> (OccupancyGrid, Vec<u32>) {
         let mut g = OccupancyGrid::filled(w, h, Cell::Free, RES, Pose2D::default()).unwrap();
-        let mut labels = vec![0u32; w * h];
+        let mut labels = vec![0u16; w * h];
         for r in 0..h {
             for c in 0..w {
                 let wall = c < 2 || r < 2 || c >= w - 2 || r >= h - 2;
@@ -776,13 +776,13 @@ mod tests {
         (g, labels)
     }
 
-    fn views_of(g: &OccupancyGrid, labels: &[u32], from: Pose2D) -> RoomViews {
+    fn views_of(g: &OccupancyGrid, labels: &[u16], from: Pose2D) -> RoomViews {
         views_with(g, labels, from, CameraModel::default())
     }
 
     fn views_with(
         g: &OccupancyGrid,
-        labels: &[u32],
+        labels: &[u16],
         from: Pose2D,
         camera: CameraModel,
     ) -> RoomViews {

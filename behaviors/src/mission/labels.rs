@@ -7,35 +7,65 @@
 use std::sync::Arc;
 
 use roomtour_core::grid::GridTransform;
+use roomtour_core::limits::MAX_ROOMS;
 use serde::de::Error as _;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 /// Largest grid accepted when reading labels back (the map loader's default cell limit).
 pub const MAX_LABEL_CELLS: usize = 100_000_000;
 
-/// A label per map cell (0: no room, 1..N: room id), in image order like the map.
+/// Why a label grid cannot be made.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum LabelsError {
+    /// The labels do not cover the grid one per cell.
+    #[error("room labels: {labels} labels for a {width}x{height} grid")]
+    Size {
+        /// Grid width, cells.
+        width: usize,
+        /// Grid height, cells.
+        height: usize,
+        /// Labels given.
+        labels: usize,
+    },
+    /// A room id beyond what the grid stores.
+    #[error("room labels: room {label} is beyond the limit of {MAX_ROOMS} rooms per map")]
+    TooManyRooms {
+        /// The largest label found.
+        label: u32,
+    },
+}
+
+/// A label per map cell (0: no room, 1..N: room id, at most [`MAX_ROOMS`]), in image order
+/// like the map; stored as `u16`.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct RoomLabels {
     width: usize,
     height: usize,
     transform: Option<GridTransform>,
-    labels: Arc<Vec<u32>>,
+    labels: Arc<Vec<u16>>,
 }
 
 impl RoomLabels {
-    /// Labels of a `width × height` grid with `transform`; `None` when `labels` has the wrong
-    /// length.
+    /// Labels of a `width × height` grid with `transform`; an error when `labels` has the
+    /// wrong length or a label above [`MAX_ROOMS`].
     pub fn new(
         width: usize,
         height: usize,
         transform: GridTransform,
         labels: Vec<u32>,
-    ) -> Option<Self> {
-        (labels.len() == width * height).then(|| Self {
+    ) -> Result<Self, LabelsError> {
+        if labels.len() != width * height {
+            return Err(LabelsError::Size {
+                width,
+                height,
+                labels: labels.len(),
+            });
+        }
+        Ok(Self {
             width,
             height,
             transform: Some(transform),
-            labels: Arc::new(labels),
+            labels: Arc::new(narrow(&labels)?),
         })
     }
 
@@ -50,7 +80,7 @@ impl RoomLabels {
     }
 
     /// All labels in image order.
-    pub fn as_slice(&self) -> &[u32] {
+    pub fn as_slice(&self) -> &[u16] {
         &self.labels
     }
 
@@ -62,7 +92,7 @@ impl RoomLabels {
     /// The label of cell (`col`, `row`); 0 outside.
     pub fn at_cell(&self, col: usize, row: usize) -> u32 {
         if col < self.width && row < self.height {
-            self.labels[row * self.width + col]
+            u32::from(self.labels[row * self.width + col])
         } else {
             0
         }
@@ -77,6 +107,14 @@ impl RoomLabels {
         }
         self.at_cell(col as usize, row as usize)
     }
+}
+
+/// `labels` as stored: each at most [`MAX_ROOMS`].
+fn narrow(labels: &[u32]) -> Result<Vec<u16>, LabelsError> {
+    labels
+        .iter()
+        .map(|&l| u16::try_from(l).map_err(|_| LabelsError::TooManyRooms { label: l }))
+        .collect()
 }
 
 #[derive(Serialize, Deserialize)]
@@ -96,7 +134,7 @@ impl Serialize for RoomLabels {
             .take(self.height)
             .map(|row| {
                 let mut runs: Vec<(u32, u32)> = Vec::new();
-                for &l in row {
+                for l in row.iter().map(|&l| u32::from(l)) {
                     match runs.last_mut() {
                         Some((last, n)) if *last == l => *n += 1,
                         _ => runs.push((l, 1)),
@@ -145,6 +183,11 @@ impl<'de> Deserialize<'de> for RoomLabels {
                 )));
             }
             for &(l, n) in runs {
+                let l = u16::try_from(l).map_err(|_| {
+                    D::Error::custom(format!(
+                        "label row {r}: room {l} is beyond the limit of {MAX_ROOMS} rooms per map"
+                    ))
+                })?;
                 labels.extend(std::iter::repeat_n(l, n as usize));
             }
         }
@@ -188,5 +231,26 @@ mod tests {
         let huge = serde_json::json!({"width": 1_000_000, "height": 1_000_000, "transform": null, "rows": []});
         let err = serde_json::from_value::<RoomLabels>(huge).unwrap_err();
         assert!(err.to_string().contains("larger than"));
+        let many =
+            serde_json::json!({"width": 1, "height": 1, "transform": null, "rows": [[[70000, 1]]]});
+        let err = serde_json::from_value::<RoomLabels>(many).unwrap_err();
+        assert!(err.to_string().contains("room 70000"), "{err}");
+    }
+
+    #[test]
+    fn refuses_more_rooms_than_the_limit_and_wrong_sizes() {
+        let t = GridTransform::new(2, 0.5, Pose2D::new(0.0, 0.0, 0.0));
+        let top = RoomLabels::new(2, 1, t, vec![0, MAX_ROOMS]).unwrap();
+        assert_eq!(top.at_cell(1, 0), MAX_ROOMS);
+        assert_eq!(
+            RoomLabels::new(2, 1, t, vec![1, MAX_ROOMS + 1]),
+            Err(LabelsError::TooManyRooms {
+                label: MAX_ROOMS + 1
+            })
+        );
+        assert!(matches!(
+            RoomLabels::new(2, 2, t, vec![1, 1]),
+            Err(LabelsError::Size { labels: 2, .. })
+        ));
     }
 }

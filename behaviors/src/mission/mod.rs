@@ -9,7 +9,7 @@ pub mod rooms;
 
 pub use dirt::{DirtLedger, DirtSpot, DirtStatus, Observation};
 pub use events::{GoalPurpose, MAX_UNSEEN_RUNS, MissionEvent};
-pub use labels::RoomLabels;
+pub use labels::{LabelsError, RoomLabels};
 pub use markers::{Marker, MarkerList};
 pub use rooms::{
     BoxM, InspectionPose, PlannedRoom, PoseStatus, RoomCoverage, RoomLedger, RoomPlan, RoomRecord,

@@ -143,10 +143,9 @@ impl State for AnalyzeMap {
         };
         // The labels move into the plan (a copy would hold a second map-sized grid at once).
         let labels = std::mem::take(&mut seg.labels);
-        let Some(labels) = RoomLabels::new(seg.width, seg.height, *grid.transform(), labels) else {
-            return Err(StateError::failed(
-                "segmentation labels do not match the map size",
-            ));
+        let labels = match RoomLabels::new(seg.width, seg.height, *grid.transform(), labels) {
+            Ok(l) => l,
+            Err(e) => return Ok(abort(ctx, format!("map analysis: {e}"))),
         };
         let planned = |i: usize| {
             let r = &seg.rooms[i];

@@ -99,6 +99,10 @@ impl InspectRoom {
                 map.height()
             )));
         }
+        // A room id the label grid cannot hold has no cell.
+        let Ok(room) = u16::try_from(room) else {
+            return Ok(Vec::new());
+        };
         let Some(bbox) = room_bbox(labels, map.width(), room) else {
             return Ok(Vec::new());
         };
