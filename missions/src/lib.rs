@@ -19,6 +19,7 @@ pub mod format;
 pub mod journal;
 pub mod journaled;
 pub mod load;
+pub mod malloc;
 pub mod parse;
 pub mod picture;
 pub mod registry;

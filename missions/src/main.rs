@@ -39,6 +39,8 @@ enum Commands {
 }
 
 fn main() -> ExitCode {
+    // Before anything allocates: freed map-sized buffers go back to the system (glibc).
+    roomtour_missions::malloc::fix_mmap_threshold();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {

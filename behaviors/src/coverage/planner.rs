@@ -757,7 +757,7 @@ mod tests {
         w: usize,
         h: usize,
         blocks: &[(usize, usize, usize, usize)],
-    ) -> (OccupancyGrid, Vec<u32>) {
+    ) -> (OccupancyGrid, Vec<u16>) {
         let mut g = OccupancyGrid::filled(w, h, Cell::Free, RES, Pose2D::default()).unwrap();
         let mut labels = vec![0u16; w * h];
         for r in 0..h {

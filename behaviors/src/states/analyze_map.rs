@@ -117,7 +117,11 @@ impl State for AnalyzeMap {
         // Segmentation and the distance matrix are CPU work: keep them off the async workers.
         let snapshot = inflated.snapshot();
         let analysis = tokio::task::spawn_blocking(move || {
-            let seg = segment(&grid, method);
+            let mut seg = segment(&grid, method);
+            // The labels narrow to the plan's two bytes a cell before the distance matrix's
+            // searches run (the analysis' peak), and move rather than copy.
+            let labels = std::mem::take(&mut seg.labels);
+            let labels = RoomLabels::new(seg.width, seg.height, *grid.transform(), labels);
             let centres: Vec<(f64, f64)> = seg
                 .rooms
                 .iter()
@@ -126,9 +130,9 @@ impl State for AnalyzeMap {
             let mut options = SequenceOptions::for_resolution(grid.resolution());
             options.exact_limit = exact_limit;
             let tour = plan_tour(&snapshot, (start.0, start.1), &centres, options);
-            (grid, seg, tour)
+            (seg, labels, tour)
         });
-        let (grid, mut seg, tour) = tokio::select! {
+        let (seg, labels, tour) = tokio::select! {
             r = analysis => r.map_err(|e| StateError::failed(format!("map analysis failed: {e}")))?,
             _ = ctx.preempted() => return Ok(Outcome::PREEMPTED),
         };
@@ -141,9 +145,7 @@ impl State for AnalyzeMap {
                 return Ok(abort(ctx, format!("cannot plan the room sequence: {e}")));
             }
         };
-        // The labels move into the plan (a copy would hold a second map-sized grid at once).
-        let labels = std::mem::take(&mut seg.labels);
-        let labels = match RoomLabels::new(seg.width, seg.height, *grid.transform(), labels) {
+        let labels = match labels {
             Ok(l) => l,
             Err(e) => return Ok(abort(ctx, format!("map analysis: {e}"))),
         };

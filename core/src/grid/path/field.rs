@@ -17,6 +17,21 @@ pub(super) const DONE: u8 = 1;
 /// Flag: the cell is a target of the search.
 pub(super) const TARGET: u8 = 2;
 
+/// Appends a tile of `fill` to `v`, a per-cell array of a field with `all` cells in all its
+/// tiles. Grows by half its length, not double, and never beyond `all`: a search across a
+/// whole building (the room distance matrix) would otherwise hold up to twice what it
+/// reached, per thread.
+fn grow_by_tile<T: Copy>(v: &mut Vec<T>, fill: T, all: usize) {
+    if v.capacity() < v.len() + TILE_CELLS {
+        let more = (v.len() / 2)
+            .max(16 * TILE_CELLS)
+            .min(all.saturating_sub(v.len()))
+            .max(TILE_CELLS);
+        v.reserve_exact(more);
+    }
+    v.resize(v.len() + TILE_CELLS, fill);
+}
+
 /// Search state of every cell a search touched; untouched cells read as unreached.
 #[derive(Debug, Clone)]
 pub(super) struct Field {
@@ -79,11 +94,10 @@ impl Field {
             s = (self.dist.len() / TILE_CELLS + 1) as u32;
             self.index[t] = s;
             self.tiles.push(t as u32);
-            self.dist
-                .resize(self.dist.len() + TILE_CELLS, f64::INFINITY);
-            self.parent
-                .resize(self.parent.len() + TILE_CELLS, NO_PARENT);
-            self.flags.resize(self.flags.len() + TILE_CELLS, 0);
+            let all = self.index.len() * TILE_CELLS;
+            grow_by_tile(&mut self.dist, f64::INFINITY, all);
+            grow_by_tile(&mut self.parent, NO_PARENT, all);
+            grow_by_tile(&mut self.flags, 0, all);
         }
         (s as usize - 1) * TILE_CELLS + off
     }
