@@ -405,13 +405,13 @@ impl NearReach {
             let row = &mut along[r * w..(r + 1) * w];
             let mark = |c: usize| marked.contains(r * w + c);
             let mut d = cap;
-            for c in 0..w {
+            for (c, cell) in row.iter_mut().enumerate() {
                 d = if mark(c) {
                     0
                 } else {
                     d.saturating_add(1).min(cap)
                 };
-                row[c] = d;
+                *cell = d;
             }
             d = cap;
             for c in (0..w).rev() {
