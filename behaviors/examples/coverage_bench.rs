@@ -15,6 +15,7 @@ use std::time::Instant;
 use roomtour_behaviors::coverage::{CoverageOptions, RoomViews, ViewRays};
 use roomtour_behaviors::inflation::{InflatedMap, InflationOptions};
 use roomtour_behaviors::map::{LoadOptions, load_map};
+use roomtour_behaviors::mission::RoomLabels;
 use roomtour_behaviors::segmentation::{Method, segment};
 use roomtour_core::robot::{CameraModel, Pose2D};
 
@@ -63,6 +64,9 @@ fn main() {
         )
         .expect("inflates");
         let camera = CameraModel::default();
+        // Room labels as missions hold them: two bytes a cell.
+        let labels = RoomLabels::new(seg.width, seg.height, *grid.transform(), seg.labels.clone())
+            .expect("segmentation labels fit the grid");
         let grid = Arc::new(grid);
         let from = Pose2D::new(room.centre[0], room.centre[1], 0.0);
         let (mut best_views, mut best_plan) = (f64::INFINITY, f64::INFINITY);
@@ -74,7 +78,7 @@ fn main() {
             let views = RoomViews::new(
                 grid.clone(),
                 &map,
-                &seg.labels,
+                labels.as_slice(),
                 room.id,
                 from,
                 rays,
