@@ -13,7 +13,9 @@ use super::drive::robot_pose;
 use roomtour_core::limits;
 
 use super::{ParamError, abort, emit, keys};
-use crate::mission::{BoxM, MissionEvent, PlannedRoom, RoomLabels, RoomLedger, RoomPlan};
+use crate::mission::{
+    BoxM, LabelsError, MissionEvent, PlannedRoom, RoomLabels, RoomLedger, RoomPlan,
+};
 use crate::segmentation::{Method, segment};
 use crate::sequence::{SequenceOptions, plan_tour};
 
@@ -121,7 +123,8 @@ impl State for AnalyzeMap {
             // The labels narrow to the plan's two bytes a cell before the distance matrix's
             // searches run (the analysis' peak), and move rather than copy.
             let labels = std::mem::take(&mut seg.labels);
-            let labels = RoomLabels::new(seg.width, seg.height, *grid.transform(), labels);
+            // More rooms than the labels hold: no tour to plan (its matrix is rooms²).
+            let labels = RoomLabels::new(seg.width, seg.height, *grid.transform(), labels)?;
             let centres: Vec<(f64, f64)> = seg
                 .rooms
                 .iter()
@@ -130,11 +133,15 @@ impl State for AnalyzeMap {
             let mut options = SequenceOptions::for_resolution(grid.resolution());
             options.exact_limit = exact_limit;
             let tour = plan_tour(&snapshot, (start.0, start.1), &centres, options);
-            (seg, labels, tour)
+            Ok::<_, LabelsError>((seg, labels, tour))
         });
-        let (seg, labels, tour) = tokio::select! {
+        let analysed = tokio::select! {
             r = analysis => r.map_err(|e| StateError::failed(format!("map analysis failed: {e}")))?,
             _ = ctx.preempted() => return Ok(Outcome::PREEMPTED),
+        };
+        let (seg, labels, tour) = match analysed {
+            Ok(a) => a,
+            Err(e) => return Ok(abort(ctx, format!("map analysis: {e}"))),
         };
         if seg.rooms.is_empty() {
             return Ok(abort(ctx, "the map holds no room".to_string()));
@@ -144,10 +151,6 @@ impl State for AnalyzeMap {
             Err(e) => {
                 return Ok(abort(ctx, format!("cannot plan the room sequence: {e}")));
             }
-        };
-        let labels = match labels {
-            Ok(l) => l,
-            Err(e) => return Ok(abort(ctx, format!("map analysis: {e}"))),
         };
         let planned = |i: usize| {
             let r = &seg.rooms[i];
