@@ -13,7 +13,9 @@ use super::drive::robot_pose;
 use roomtour_core::limits;
 
 use super::{ParamError, abort, emit, keys};
-use crate::mission::{BoxM, MissionEvent, PlannedRoom, RoomLabels, RoomLedger, RoomPlan};
+use crate::mission::{
+    BoxM, LabelsError, MissionEvent, PlannedRoom, RoomLabels, RoomLedger, RoomPlan,
+};
 use crate::segmentation::{Method, segment};
 use crate::tour::{TourOptions, plan_tour};
 
@@ -117,7 +119,12 @@ impl State for AnalyzeMap {
         // Segmentation and the distance matrix are CPU work: keep them off the async workers.
         let snapshot = inflated.snapshot();
         let analysis = tokio::task::spawn_blocking(move || {
-            let seg = segment(&grid, method);
+            let mut seg = segment(&grid, method);
+            // The labels narrow to the plan's two bytes a cell before the distance matrix's
+            // searches run (the analysis' peak), and move rather than copy.
+            let labels = std::mem::take(&mut seg.labels);
+            // More rooms than the labels hold: no tour to plan (its matrix is rooms²).
+            let labels = RoomLabels::new(seg.width, seg.height, *grid.transform(), labels)?;
             let centres: Vec<(f64, f64)> = seg
                 .rooms
                 .iter()
@@ -126,11 +133,15 @@ impl State for AnalyzeMap {
             let mut options = TourOptions::for_resolution(grid.resolution());
             options.exact_limit = exact_limit;
             let tour = plan_tour(&snapshot, (start.0, start.1), &centres, options);
-            (grid, seg, tour)
+            Ok::<_, LabelsError>((seg, labels, tour))
         });
-        let (grid, mut seg, tour) = tokio::select! {
+        let analysed = tokio::select! {
             r = analysis => r.map_err(|e| StateError::failed(format!("map analysis failed: {e}")))?,
             _ = ctx.preempted() => return Ok(Outcome::PREEMPTED),
+        };
+        let (seg, labels, tour) = match analysed {
+            Ok(a) => a,
+            Err(e) => return Ok(abort(ctx, format!("map analysis: {e}"))),
         };
         if seg.rooms.is_empty() {
             return Ok(abort(ctx, "the map holds no room".to_string()));
@@ -140,13 +151,6 @@ impl State for AnalyzeMap {
             Err(e) => {
                 return Ok(abort(ctx, format!("cannot plan the room sequence: {e}")));
             }
-        };
-        // The labels move into the plan (a copy would hold a second map-sized grid at once).
-        let labels = std::mem::take(&mut seg.labels);
-        let Some(labels) = RoomLabels::new(seg.width, seg.height, *grid.transform(), labels) else {
-            return Err(StateError::failed(
-                "segmentation labels do not match the map size",
-            ));
         };
         let planned = |i: usize| {
             let r = &seg.rooms[i];
