@@ -61,8 +61,8 @@ pub use report::{ActionCounts, DirtTruth, GroundTruth, SimReport, TrajectoryPoin
 pub use sources::{SimMapSource, SimPoseSource};
 pub use tools::{SimCleaner, SimToolChanger};
 pub use world::{
-    BlockedArea, CameraConfig, DirtSpot, Failures, MAX_WORLD_FILE_BYTES, MAX_WORLD_OBJECTS, Marker,
-    RobotConfig, StartPose, Wagon, World, WorldError,
+    BlockedArea, CameraConfig, DEFAULT_MARKER_Z_M, DirtSpot, Failures, MAX_WORLD_FILE_BYTES,
+    MAX_WORLD_OBJECTS, Marker, RobotConfig, StartPose, Wagon, World, WorldError, default_marker_z,
 };
 
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError};

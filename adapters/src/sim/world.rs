@@ -102,8 +102,12 @@ pub struct Marker {
     pub yaw: f64,
 }
 
-fn default_marker_z() -> f64 {
-    0.5
+/// Height of a marker above the floor when a world or scenario file gives none, metres.
+pub const DEFAULT_MARKER_Z_M: f64 = 0.5;
+
+/// Serde's default for a marker's `z`.
+pub fn default_marker_z() -> f64 {
+    DEFAULT_MARKER_Z_M
 }
 
 /// The tool wagon: where tools are changed, and which tools it carries.

@@ -137,16 +137,12 @@ pub struct MarkerSpec {
     pub x: f64,
     /// Position, map frame, metres.
     pub y: f64,
-    /// Height, metres (0.5).
-    #[serde(default = "default_marker_z")]
+    /// Height, metres ([`roomtour_adapters::sim::DEFAULT_MARKER_Z_M`]).
+    #[serde(default = "roomtour_adapters::sim::default_marker_z")]
     pub z: f64,
     /// Heading, radians (0).
     #[serde(default)]
     pub yaw: f64,
-}
-
-fn default_marker_z() -> f64 {
-    0.5
 }
 
 /// A dirt spot.
