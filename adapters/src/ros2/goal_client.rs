@@ -290,6 +290,8 @@ where
         let mut status_stream = pin!(self.client.status_stream(goal_id));
         let mut watch = tokio::time::interval(WATCH_PERIOD);
         let mut last_heard = Instant::now();
+        // Whether the server's feedback or status writer was ever seen; anything received from
+        // them proves it, so a server that leaves between two watch ticks is still noticed.
         let mut writers_seen = self.server_writers_matched();
         let mut feedback = |fb: Result<F, ReadError>| match fb {
             Ok(msg) => on_feedback(msg),
@@ -307,10 +309,12 @@ where
                 }
                 Some(fb) = feedback_stream.next() => {
                     last_heard = Instant::now();
+                    writers_seen = true;
                     feedback(fb);
                 }
                 Some(status) = status_stream.next() => {
                     last_heard = Instant::now();
+                    writers_seen = true;
                     if let Ok(s) = status {
                         debug!(action = %self.name, status = ?s.status, "goal status");
                         let terminal = matches!(
