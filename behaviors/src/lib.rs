@@ -14,6 +14,7 @@
 pub mod coverage;
 pub mod detections;
 pub mod drawing;
+pub mod fleet;
 pub mod inflation;
 pub mod inspection;
 pub mod map;
