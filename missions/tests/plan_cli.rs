@@ -113,6 +113,75 @@ fn plan_writes_json_and_picture() {
 }
 
 #[test]
+fn robots_split_the_rooms_and_each_room_is_done_once() {
+    let dir = temp_dir("fleet");
+    let map = dir.join("building.pgm");
+    let (_, h) = write_building(&map);
+    let (json, picture) = (dir.join("fleet.json"), dir.join("fleet.png"));
+    let start_y = (h as f64 - 40.0) * 0.05;
+    let out = roomtour()
+        .arg("plan")
+        .arg(&map)
+        .args(["--robots", "2"])
+        .arg(format!("--start=1.5,{start_y}"))
+        .arg(format!("--start=8.0,{start_y}"))
+        .arg("--json")
+        .arg(&json)
+        .arg("--picture")
+        .arg(&picture)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("robot 2:") && stdout.contains("makespan"),
+        "{stdout}"
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let fleet = &report["fleet"];
+    let robots = fleet["robots"].as_array().unwrap();
+    assert_eq!(robots.len(), 2);
+    let mut done: Vec<u64> = robots
+        .iter()
+        .flat_map(|r| {
+            r["order"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_u64().unwrap())
+        })
+        .collect();
+    done.sort_unstable();
+    let mut reachable: Vec<u64> = report["order"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap())
+        .collect();
+    reachable.sort_unstable();
+    assert_eq!(done, reachable, "every reachable room exactly once");
+    assert_eq!(fleet["unreachable"], report["unreachable"]);
+    // Two robots at opposite ends of the row of rooms finish sooner than one.
+    let (span, one) = (
+        fleet["makespan_s"].as_f64().unwrap(),
+        fleet["one_robot_s"].as_f64().unwrap(),
+    );
+    assert!(span < one, "{span} vs {one}");
+    assert!(
+        robots
+            .iter()
+            .all(|r| !r["order"].as_array().unwrap().is_empty())
+    );
+    assert!(image::open(&picture).is_ok());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn bad_input_exits_2() {
     let dir = temp_dir("bad");
     let map = dir.join("building.pgm");
@@ -126,6 +195,22 @@ fn bad_input_exits_2() {
             map.display().to_string(),
             "--exact-limit".into(),
             "17".into(),
+        ],
+        vec![map.display().to_string(), "--robots".into(), "0".into()],
+        vec![
+            map.display().to_string(),
+            "--start=1,1".into(),
+            "--start=2,2".into(),
+        ],
+        vec![
+            map.display().to_string(),
+            "--robots=2".into(),
+            "--speed=0".into(),
+        ],
+        vec![
+            map.display().to_string(),
+            "--robots=2".into(),
+            "--work-s-per-m2=-1".into(),
         ],
     ];
     for args in cases {

@@ -22,6 +22,10 @@ use thiserror::Error;
 
 use crate::tour::matrix::DistanceMatrix;
 
+/// The work time per m² of a room's floor assumed when nothing better is known (s/m²): a
+/// rough inspection rate (sweep and viewpoint stops), for `roomtour plan --robots`.
+pub const DEFAULT_WORK_S_PER_M2: f64 = 1.0;
+
 /// Time comparisons below this (s) count as ties, so searches end.
 const EPS_S: f64 = 1e-9;
 

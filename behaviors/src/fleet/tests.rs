@@ -85,9 +85,9 @@ fn check_consistent(p: &FleetProblem, a: &Allocation) {
             assert!((t.finish_s - p.finish_s(r, &t.rooms)).abs() < 1e-9);
         }
     }
-    for room in 0..p.rooms() {
+    for (room, &times) in seen.iter().enumerate() {
         let expected = usize::from(!a.unreachable.contains(&room));
-        assert_eq!(seen[room], expected, "room {room}");
+        assert_eq!(times, expected, "room {room}");
     }
     let span = a.tours.iter().map(|t| t.finish_s).fold(0.0, f64::max);
     assert!((span - a.makespan_s).abs() < 1e-9);
