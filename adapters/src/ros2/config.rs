@@ -37,6 +37,9 @@ pub struct Ros2Config {
     pub behavior_tree: String,
     /// Radius of every `Clean` goal, metres; 0 (the default) lets the cleaner use its own.
     pub clean_radius_m: f64,
+    /// Serve missions: create the `RunMission` action server ([`Topics::run_mission`]) on the
+    /// node (false; `roomtour serve` sets it).
+    pub serve_missions: bool,
     /// Topic and action names.
     pub topics: Topics,
     /// One `geometry_msgs/PoseArray` topic per detection label.
@@ -59,6 +62,7 @@ impl Default for Ros2Config {
             pose_from_tf: false,
             behavior_tree: String::new(),
             clean_radius_m: 0.0,
+            serve_missions: false,
             topics: Topics::default(),
             detections: Vec::new(),
             deadlines: Deadlines::default(),
@@ -75,6 +79,9 @@ pub struct Topics {
     pub change_tool: String,
     /// The `roomtour_interfaces/action/Clean` action (`clean`).
     pub clean: String,
+    /// The `roomtour_interfaces/action/RunMission` action roomtour serves, with
+    /// [`Ros2Config::serve_missions`] (`roomtour/run_mission`).
+    pub run_mission: String,
     /// The static map, `nav_msgs/OccupancyGrid` (`map`).
     pub map: String,
     /// The localised pose, `geometry_msgs/PoseWithCovarianceStamped` (`amcl_pose`).
@@ -93,6 +100,7 @@ impl Default for Topics {
             navigate_to_pose: "navigate_to_pose".into(),
             change_tool: "change_tool".into(),
             clean: "clean".into(),
+            run_mission: "roomtour/run_mission".into(),
             map: "map".into(),
             amcl_pose: "amcl_pose".into(),
             status: "roomtour/status".into(),

@@ -13,6 +13,7 @@
 //! | [`tf::TfBuffer`] (placing detections) | `/tf` | `tf2_msgs/TFMessage` | reliable, volatile, depth 100 ([`qos::tf`]) |
 //! | [`tf::TfBuffer`] | `/tf_static` | `tf2_msgs/TFMessage` | reliable, transient local ([`qos::tf_static`]) |
 //! | [`StatusPublisher`] | `roomtour/status` | `std_msgs/String` (JSON) | reliable, transient local |
+//! | [`MissionServer`] (with [`Ros2Config::serve_missions`]) | action server `roomtour/run_mission` | `roomtour_interfaces/action/RunMission` | rclcpp action defaults ([`qos::action_server`]) |
 //!
 //! Start with [`Ros2Robot::connect`] and a [`Ros2Config`].
 
@@ -25,6 +26,7 @@ mod goal_client;
 mod map;
 pub mod messages;
 mod mission_robot;
+mod mission_server;
 mod navigator;
 mod node;
 mod pose;
@@ -39,6 +41,7 @@ pub use detector::{KnownFrames, Ros2Detector, detections_from_msg};
 pub use error::Ros2Error;
 pub use map::{FREE_MAX, MAX_MAP_CELLS, OCCUPIED_MIN, Ros2MapSource, grid_from_msg};
 pub use mission_robot::LostServer;
+pub use mission_server::{CancelRequest, GoalEnd, MissionServer, NewGoal, RunningGoal};
 pub use navigator::{Ros2Navigator, feedback_from_msg, goal_msg};
 pub use node::NodeHandle;
 pub use pose::{Ros2PoseSource, StampedPose, pose_from_msg};

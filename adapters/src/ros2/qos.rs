@@ -5,7 +5,7 @@
 //! ROS side offers.
 
 use ros2_client::QosProfile;
-use ros2_client::action::ActionClientQosPolicies;
+use ros2_client::action::{ActionClientQosPolicies, ActionServerQosPolicies};
 use ros2_client::qos::{Durability, History, WhenFull};
 
 /// rmw's `services_default`: reliable, volatile, keep last 10.
@@ -37,6 +37,18 @@ pub fn action_client() -> ActionClientQosPolicies {
         cancel_service: services(),
         feedback_subscription: action_feedback(),
         status_subscription: action_status(),
+    }
+}
+
+/// The action server side of rclcpp's defaults (what rclpy's `ActionClient` asks for):
+/// services and feedback reliable + volatile, status transient local.
+pub fn action_server() -> ActionServerQosPolicies {
+    ActionServerQosPolicies {
+        goal_service: services(),
+        result_service: services(),
+        cancel_service: services(),
+        feedback_publisher: action_feedback(),
+        status_publisher: action_status(),
     }
 }
 

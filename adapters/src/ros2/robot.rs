@@ -31,6 +31,7 @@ use super::navigator::Ros2Navigator;
 use super::node::NodeHandle;
 use super::pose::{LatestPose, Ros2PoseSource, StampedPose, pose_from_msg};
 use super::qos;
+use super::mission_server::MissionServer;
 use super::status::StatusPublisher;
 use super::tf::TfBuffer;
 use super::tools::{Ros2Cleaner, Ros2ToolChanger};
@@ -60,6 +61,8 @@ pub struct Ros2Robot {
     pub detector: Arc<Ros2Detector>,
     /// The status publisher on `roomtour/status`.
     pub status: Arc<StatusPublisher>,
+    /// The `RunMission` action server, with [`Ros2Config::serve_missions`].
+    pub missions: Option<Arc<MissionServer>>,
 }
 
 /// `name` resolved in `namespace` as ROS does: absolute names stay, relative ones go inside the
@@ -350,7 +353,34 @@ impl Ros2Robot {
             .create_publisher(&status_topic, None)
             .map_err(|e| Ros2Error::create(format!("publisher on {}", topics.status), e))?;
 
+        let mission_server = if config.serve_missions {
+            let name = parse_name(&config.namespace, "topics.run_mission", &topics.run_mission)?;
+            let server = node
+                .create_action_server(
+                    config.service_mapping,
+                    &name,
+                    &type_names::run_mission(),
+                    qos::action_server(),
+                )
+                .map_err(|e| {
+                    Ros2Error::create(format!("action server {}", topics.run_mission), e)
+                })?;
+            Some((
+                ros2_client::action::AsyncActionServer::new(server),
+                resolve_name(&config.namespace, &topics.run_mission),
+            ))
+        } else {
+            None
+        };
+
         let handle = Arc::new(NodeHandle { node, tasks });
+        let missions = mission_server.map(|(server, name)| {
+            Arc::new(MissionServer {
+                server,
+                name,
+                _node: handle.clone(),
+            })
+        });
         let deadlines = &config.deadlines;
         Ok(Self {
             navigator: Arc::new(Ros2Navigator {
@@ -395,6 +425,7 @@ impl Ros2Robot {
                 topic: topics.status.clone(),
                 node: handle,
             }),
+            missions,
         })
     }
 
