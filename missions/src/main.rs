@@ -32,6 +32,8 @@ enum Commands {
     Schema(cli::schema::Args),
     /// Split a map into rooms and write labels, a picture and room facts.
     Segment(cli::segment::Args),
+    /// Serve missions as a ROS 2 action (roomtour_interfaces/action/RunMission), one at a time.
+    Serve(cli::serve::Args),
     /// Run test files (missions against scripted mock scenarios) and report transition coverage.
     Test(cli::test::Args),
     /// Replay a recorded trace in the viewer's page, with a time slider.
@@ -56,6 +58,7 @@ fn main() -> ExitCode {
         Commands::Run(args) => cli::run::run(&args),
         Commands::Schema(args) => cli::schema::run(&args),
         Commands::Segment(args) => cli::segment::run(&args),
+        Commands::Serve(args) => cli::serve::run(&args),
         Commands::Test(args) => cli::test::run(&args),
         Commands::View(args) => cli::view::run(&args),
     };

@@ -184,7 +184,8 @@ impl MissionServer {
         let handle = goal.handle.clone();
         match tokio::time::timeout(
             wait,
-            self.server.send_result_response(goal.handle, status, result),
+            self.server
+                .send_result_response(goal.handle, status, result),
         )
         .await
         {

@@ -27,11 +27,11 @@ use super::map::{LatestMap, Ros2MapSource, grid_from_msg};
 use super::messages::{
     OccupancyGridMsg, PoseArray, PoseWithCovarianceStamped, TfMessage, type_names,
 };
+use super::mission_server::MissionServer;
 use super::navigator::Ros2Navigator;
 use super::node::NodeHandle;
 use super::pose::{LatestPose, Ros2PoseSource, StampedPose, pose_from_msg};
 use super::qos;
-use super::mission_server::MissionServer;
 use super::status::StatusPublisher;
 use super::tf::TfBuffer;
 use super::tools::{Ros2Cleaner, Ros2ToolChanger};

@@ -9,6 +9,8 @@ pub mod run;
 pub mod run_ros2;
 pub mod schema;
 pub mod segment;
+pub mod serve;
+pub mod serve_goal;
 pub mod test;
 pub mod view;
 

@@ -606,6 +606,24 @@ impl Session {
         Ok((handle, events))
     }
 
+    /// The report of the run that ended as `finished`, `wall_time_s` after it started: its
+    /// outcome (`error` when a state failed, said on stderr) and why.
+    pub fn final_report(
+        &self,
+        finished: &roomtour_core::Finished<StateMachine>,
+        wall_time_s: f64,
+    ) -> Report {
+        let outcome = match &finished.outcome {
+            Ok(o) => o.to_string(),
+            Err(e) => {
+                eprintln!("roomtour: the mission failed: {e}");
+                "error".to_string()
+            }
+        };
+        let reason = outcome_reason(finished);
+        self.report(&outcome, reason, &finished.userdata, wall_time_s)
+    }
+
     /// The report of a finished mission; `reason` is why it ended other than `succeeded`.
     pub fn report(
         &self,
@@ -730,7 +748,7 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
     let status = match &session.backend {
         Backend::Ros2(b) => receivers
             .pop()
-            .map(|rx| super::run_ros2::publish_status(b, rx)),
+            .map(|rx| super::run_ros2::publish_status(b, rx, None)),
         _ => None,
     };
     let clock = match &session.backend {
@@ -776,16 +794,8 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
     if let Some(s) = status {
         s.finish().await;
     }
-    let outcome = match &finished.outcome {
-        Ok(o) => o.to_string(),
-        Err(e) => {
-            eprintln!("roomtour: the mission failed: {e}");
-            "error".to_string()
-        }
-    };
-    let reason = outcome_reason(&finished);
-    let wall = started.elapsed().as_secs_f64();
-    let report = session.report(&outcome, reason, &finished.userdata, wall);
+    let report = session.final_report(&finished, started.elapsed().as_secs_f64());
+    let outcome = report.outcome.clone();
     let followed = match follow_result {
         Ok(Ok(f)) => f,
         Ok(Err(e)) => {

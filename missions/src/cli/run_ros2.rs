@@ -34,6 +34,8 @@ use crate::build::BuiltMission;
 pub const DEFAULT_DETECTION: (&str, &str) = ("dirt", "roomtour/detections/dirt");
 /// How often at most a status document goes out on `roomtour/status`.
 pub const STATUS_PERIOD: Duration = Duration::from_millis(200);
+/// The largest `--ros-clean-radius`, metres (a bigger one is a unit mistake).
+const MAX_CLEAN_RADIUS_M: f64 = 100.0;
 /// How long the end of a run waits for the last status document to be sent.
 const STATUS_FLUSH: Duration = Duration::from_secs(2);
 /// The behaviour that needs the robot's `change_tool` action.
@@ -61,6 +63,17 @@ pub struct Ros2Args {
     /// Take the robot's pose from tf (`map` ← `base_link` on `/tf`) instead of `amcl_pose`.
     #[arg(long)]
     pub ros_pose_from_tf: bool,
+    /// The robot's tool-changing action (`roomtour_interfaces/action/ChangeTool`), relative to
+    /// the namespace unless it starts with `/` (default `change_tool`).
+    #[arg(long, value_name = "NAME")]
+    pub ros_change_tool_action: Option<String>,
+    /// The robot's cleaning action (`roomtour_interfaces/action/Clean`), relative to the
+    /// namespace unless it starts with `/` (default `clean`).
+    #[arg(long, value_name = "NAME")]
+    pub ros_clean_action: Option<String>,
+    /// Radius of every Clean goal, metres (default 0: the cleaner uses its own).
+    #[arg(long, value_name = "METRES")]
+    pub ros_clean_radius: Option<f64>,
 }
 
 /// The ROS 2 side of a run: what the report, the status topic and the end need.
@@ -133,6 +146,35 @@ pub fn config(args: &Ros2Args) -> Result<Ros2Config, CliError> {
     c.deadlines.map = timeout;
     c.deadlines.pose = timeout;
     c.deadlines.server_silence = timeout.min(c.deadlines.server_silence);
+    for (flag, given, name) in [
+        (
+            "--ros-change-tool-action",
+            &args.ros_change_tool_action,
+            &mut c.topics.change_tool,
+        ),
+        (
+            "--ros-clean-action",
+            &args.ros_clean_action,
+            &mut c.topics.clean,
+        ),
+    ] {
+        if let Some(n) = given {
+            if n.trim().is_empty() {
+                return Err(CliError::Input(format!(
+                    "{flag} {n:?}: expected an action name, e.g. robot/clean"
+                )));
+            }
+            *name = n.clone();
+        }
+    }
+    if let Some(r) = args.ros_clean_radius {
+        if !(r.is_finite() && (0.0..=MAX_CLEAN_RADIUS_M).contains(&r)) {
+            return Err(CliError::Input(format!(
+                "--ros-clean-radius {r}: expected metres between 0 and {MAX_CLEAN_RADIUS_M}"
+            )));
+        }
+        c.clean_radius_m = r;
+    }
     if args.ros_detections.is_empty() {
         c.detections.push(DetectionTopic::new(
             DEFAULT_DETECTION.0,
@@ -180,12 +222,30 @@ pub async fn connect(inputs: &RunInputs<'_>, ros2: &Ros2Args) -> Result<Connecti
         Some(path) => Some(load_map(path, &LoadOptions::default()).map_err(input)?),
         None => None,
     };
+    let ros = open(&config)?;
+    ready(&ros, &config, &needs, file_map).await
+}
+
+/// Opens the robot's node with every endpoint and side service roomtour runs on it: the one
+/// place `roomtour run --nav ros2` and `roomtour serve` connect (serve sets
+/// [`Ros2Config::serve_missions`]). Must run inside the tokio runtime.
+pub fn open(config: &Ros2Config) -> Result<Ros2Robot, CliError> {
+    Ros2Robot::connect(config).map_err(|e| CliError::Failed(format!("--nav ros2: {e}")))
+}
+
+/// Waits (within the config's deadlines) for what a mission with `needs` uses of `ros`: the
+/// Nav2 server, the tool and cleaning servers it needs, the map (unless `file_map` replaces
+/// it) and the first pose. A missing one is named in the error.
+pub async fn ready(
+    ros: &Ros2Robot,
+    config: &Ros2Config,
+    needs: &Needs,
+    file_map: Option<OccupancyGrid>,
+) -> Result<Connection, CliError> {
     let place = format!(
         "ROS domain {}, namespace {}",
         config.domain_id, config.namespace
     );
-    let ros =
-        Ros2Robot::connect(&config).map_err(|e| CliError::Failed(format!("--nav ros2: {e}")))?;
     let name = |n: &str| resolve_name(&config.namespace, n);
     let (server, tools, cleaner, map, pose) = tokio::join!(
         ros.navigator.wait_for_server(),
@@ -336,8 +396,13 @@ pub fn clock() -> Arc<dyn Clock> {
 /// Publishes the status of the run on `roomtour/status` until the run ends. The documents are
 /// made on a tokio task (at most one per [`STATUS_PERIOD`], only when changed) and handed to a
 /// thread of its own through a one-slot mailbox, so a slow DDS writer delays only the next
-/// document and never the mission.
-pub fn publish_status(backend: &Ros2Backend, events: EventReceiver) -> StatusTask {
+/// document and never the mission. Each document also goes to `tap` when given (`serve`'s
+/// action feedback).
+pub fn publish_status(
+    backend: &Ros2Backend,
+    events: EventReceiver,
+    tap: Option<tokio::sync::watch::Sender<String>>,
+) -> StatusTask {
     let mailbox = Arc::new(Mailbox::default());
     let publisher = backend.status.clone();
     let inbox = mailbox.clone();
@@ -356,6 +421,9 @@ pub fn publish_status(backend: &Ros2Backend, events: EventReceiver) -> StatusTas
     let outbox = mailbox.clone();
     let follow =
         crate::viewer::publish::follow_run(events, Some(clock()), STATUS_PERIOD, move |j| {
+            if let Some(tap) = &tap {
+                tap.send_replace(j.clone());
+            }
             outbox.put(j)
         });
     StatusTask {
