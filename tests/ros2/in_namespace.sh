@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Runs inside the private network namespace made by run.sh: brings up loopback only, starts the
 # rclpy peers, runs the ignored Rust peer tests, the ros2_navigate example and the
-# `roomtour run --nav ros2` tests (which start their own peers), prints a summary.
-# Expects DOMAIN, LOGS, TEST_BIN, EXAMPLE_BIN and RUN_BIN in the environment.
+# `roomtour run --nav ros2` and `roomtour serve --nav ros2` tests (which start their own
+# peers), prints a summary.
+# Expects DOMAIN, LOGS, TEST_BIN, EXAMPLE_BIN, RUN_BIN and SERVE_BIN in the environment.
 set -euo pipefail
 HERE=$(cd "$(dirname "$0")" && pwd)
 PY="$HERE/.venv/bin/python"
@@ -115,13 +116,18 @@ ROOMTOUR_ROS_DOMAIN="$DOMAIN" ROOMTOUR_ROS_PY="$PY" ROOMTOUR_ROS_PEERS="$HERE/pe
   limited "$LOGS/run-tests.log" "$RUN_BIN" --ignored --test-threads=1
 grep -q '^test result: ok' "$LOGS/run-tests.log" && run_ok=1
 
+serve_ok=0
+ROOMTOUR_ROS_DOMAIN="$DOMAIN" ROOMTOUR_ROS_PY="$PY" ROOMTOUR_ROS_PEERS="$HERE/peers" \
+  limited "$LOGS/serve-tests.log" "$SERVE_BIN" --ignored --test-threads=1
+grep -q '^test result: ok' "$LOGS/serve-tests.log" && serve_ok=1
+
 count() { # count N LOG DEFAULT: field N (1 passed, 2 failed) of LOG's test result line
   local v
   v=$(sed -n 's/^test result: .* \([0-9]*\) passed; \([0-9]*\) failed.*/\'"$1"'/p' "$2" | tail -1)
   echo "${v:-$3}"
 }
-passed=$(( $(count 1 "$LOGS/tests.log" 0) + $(count 1 "$LOGS/run-tests.log" 0) + example_ok ))
-failed=$(( $(count 2 "$LOGS/tests.log" 1) + $(count 2 "$LOGS/run-tests.log" 1) + 1 - example_ok ))
-echo "ros2: Rust peer tests $([ $tests_ok = 1 ] && echo ok || echo FAILED), ros2_navigate example $([ $example_ok = 1 ] && echo "ok ($feedbacks feedback)" || echo FAILED), roomtour run --nav ros2 tests $([ $run_ok = 1 ] && echo ok || echo FAILED)"
+passed=$(( $(count 1 "$LOGS/tests.log" 0) + $(count 1 "$LOGS/run-tests.log" 0) + $(count 1 "$LOGS/serve-tests.log" 0) + example_ok ))
+failed=$(( $(count 2 "$LOGS/tests.log" 1) + $(count 2 "$LOGS/run-tests.log" 1) + $(count 2 "$LOGS/serve-tests.log" 1) + 1 - example_ok ))
+echo "ros2: Rust peer tests $([ $tests_ok = 1 ] && echo ok || echo FAILED), ros2_navigate example $([ $example_ok = 1 ] && echo "ok ($feedbacks feedback)" || echo FAILED), roomtour run --nav ros2 tests $([ $run_ok = 1 ] && echo ok || echo FAILED), roomtour serve tests $([ $serve_ok = 1 ] && echo ok || echo FAILED)"
 echo "ros2: $passed passed, $failed failed"
-[ $tests_ok = 1 ] && [ $example_ok = 1 ] && [ $run_ok = 1 ]
+[ $tests_ok = 1 ] && [ $example_ok = 1 ] && [ $run_ok = 1 ] && [ $serve_ok = 1 ]

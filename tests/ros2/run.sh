@@ -4,8 +4,8 @@
 # (roomtour_interfaces), map, pose, tf and detection publishers and a status listener.
 #   1. builds tests/ros2/.venv from PyPI (rclpy wheels + generated nav2_msgs, tf2_msgs and
 #      roomtour_interfaces), or reuses it;
-#   2. builds the Rust test binaries (adapter tests; `roomtour run --nav ros2` through the
-#      binary) and the ros2_navigate example (needs crates.io);
+#   2. builds the Rust test binaries (adapter tests; `roomtour run --nav ros2` and `roomtour
+#      serve --nav ros2` through the binary) and the ros2_navigate example (needs crates.io);
 #   3. runs peers, tests and the example inside a private network namespace with only loopback
 #      (in_namespace.sh), so no DDS packet can leave this machine.
 set -euo pipefail
@@ -31,7 +31,9 @@ TEST_BIN=$(cargo test -q --workspace --test ros2_peer --no-run --message-format=
 EXAMPLE_BIN=$(cargo build -q --workspace --example ros2_navigate --message-format=json | artifact ros2_navigate)
 # `roomtour run --nav ros2` through the binary (the test target builds the binary too).
 RUN_BIN=$(cargo test -q --workspace --test ros2_run --no-run --message-format=json | artifact ros2_run)
-[ -x "$TEST_BIN" ] && [ -x "$EXAMPLE_BIN" ] && [ -x "$RUN_BIN" ] || { echo "ros2: build produced no binaries" >&2; exit 1; }
+# `roomtour serve --nav ros2` (RunMission goals from an rclpy client) through the binary.
+SERVE_BIN=$(cargo test -q --workspace --test ros2_serve --no-run --message-format=json | artifact ros2_serve)
+[ -x "$TEST_BIN" ] && [ -x "$EXAMPLE_BIN" ] && [ -x "$RUN_BIN" ] && [ -x "$SERVE_BIN" ] || { echo "ros2: build produced no binaries" >&2; exit 1; }
 T2=$(now)
 
 # A fresh domain per run on top of the private namespace, so nothing can cross between runs.
@@ -39,7 +41,7 @@ DOMAIN=$(( 10 + RANDOM % 200 ))
 LOGS=$(mktemp -d /tmp/roomtour-ros2.XXXXXX)
 if [ "$(id -u)" = 0 ]; then UNSHARE=(unshare -n); else UNSHARE=(unshare -r -n); fi
 status=0
-"${UNSHARE[@]}" env DOMAIN="$DOMAIN" LOGS="$LOGS" TEST_BIN="$TEST_BIN" EXAMPLE_BIN="$EXAMPLE_BIN" RUN_BIN="$RUN_BIN" \
+"${UNSHARE[@]}" env DOMAIN="$DOMAIN" LOGS="$LOGS" TEST_BIN="$TEST_BIN" EXAMPLE_BIN="$EXAMPLE_BIN" RUN_BIN="$RUN_BIN" SERVE_BIN="$SERVE_BIN" \
   bash "$HERE/in_namespace.sh" || status=$?
 T3=$(now)
 

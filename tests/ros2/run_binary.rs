@@ -6,86 +6,14 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+mod support;
+
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
-
-fn env(name: &str) -> String {
-    std::env::var(name).unwrap_or_else(|_| panic!("{name} is not set: run tests/ros2/run.sh"))
-}
-
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("roomtour-ros2run-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// An rclpy peer, killed when dropped.
-struct Peer {
-    child: Child,
-    log: PathBuf,
-}
-
-impl Peer {
-    /// Starts `script ARGS --ros-args -r __ns:=NS` and waits for its READY line.
-    fn start(dir: &Path, name: &str, script: &str, args: &[&str], ns: &str) -> Peer {
-        let log = dir.join(format!("{name}.log"));
-        let out = std::fs::File::create(&log).unwrap();
-        let child = Command::new(env("ROOMTOUR_ROS_PY"))
-            .arg(Path::new(&env("ROOMTOUR_ROS_PEERS")).join(script))
-            .args(args)
-            .args(["--ros-args", "-r", &format!("__ns:={ns}")])
-            .env("ROS_DOMAIN_ID", env("ROOMTOUR_ROS_DOMAIN"))
-            .current_dir(repo())
-            .stdout(out.try_clone().unwrap())
-            .stderr(out)
-            .spawn()
-            .unwrap();
-        let mut peer = Peer { child, log };
-        let start = Instant::now();
-        while !peer.text().lines().any(|l| l.starts_with("READY")) {
-            assert!(
-                peer.child.try_wait().unwrap().is_none(),
-                "{name} died: {}",
-                peer.text()
-            );
-            assert!(
-                start.elapsed() < Duration::from_secs(30),
-                "{name} not ready"
-            );
-            std::thread::sleep(Duration::from_millis(100));
-        }
-        peer
-    }
-
-    fn text(&self) -> String {
-        std::fs::read_to_string(&self.log).unwrap_or_default()
-    }
-}
-
-impl Drop for Peer {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
-
-/// A started roomtour, killed if the test fails before it ends.
-struct Running(Child);
-
-impl Drop for Running {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
+use support::{Peer, Running, env, json, nav2_robot, repo, scratch, text};
 
 /// `roomtour run MISSION --nav ros2` in namespace `ns` on the test's ROS domain.
 fn roomtour_ros2(mission: &str, ns: &str) -> Command {
@@ -140,27 +68,6 @@ fn run(mission: &str, ns: &str, extra: &[&str]) -> (Output, Duration) {
         text(&out)
     );
     (out, started.elapsed())
-}
-
-/// The rclpy Nav2 robot on the shipped three-room map in namespace `ns`, with `extra` options.
-fn nav2_robot(dir: &Path, ns: &str, extra: &[&str]) -> Peer {
-    let map = repo().join("tests/ros2/maps/three-rooms.yaml");
-    let mut args = vec![map.to_str().unwrap()];
-    args.extend_from_slice(extra);
-    Peer::start(dir, "robot", "nav2_robot.py", &args, ns)
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "status {:?}\n--- stdout\n{}\n--- stderr\n{}",
-        o.status.code(),
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
-
-fn json(path: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
 /// The status documents the listener recorded (one JSON document per line).

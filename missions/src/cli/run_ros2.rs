@@ -550,6 +550,21 @@ mod tests {
         assert_eq!(c.detections[0].topic, DEFAULT_DETECTION.1);
     }
 
+    #[test]
+    fn tool_and_clean_options_rename_the_actions_and_set_the_radius() {
+        let c = config(&args(|_| {})).unwrap();
+        assert_eq!(c.topics, roomtour_adapters::ros2::Topics::default());
+        let c = config(&args(|a| {
+            a.ros_change_tool_action = Some("arm/change".into());
+            a.ros_clean_action = Some("/vac/clean".into());
+            a.ros_clean_radius = Some(0.4);
+        }))
+        .unwrap();
+        assert_eq!(c.topics.change_tool, "arm/change");
+        assert_eq!(c.topics.clean, "/vac/clean");
+        assert_eq!(c.clean_radius_m, 0.4);
+    }
+
     fn built(file: &str) -> BuiltMission {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
         let env = crate::catalog::offline_env();
@@ -575,6 +590,14 @@ mod tests {
             (
                 args(|a| a.ros_detections = vec!["dirt".into()]),
                 "LABEL=TOPIC",
+            ),
+            (
+                args(|a| a.ros_clean_radius = Some(-1.0)),
+                "--ros-clean-radius",
+            ),
+            (
+                args(|a| a.ros_clean_action = Some(" ".into())),
+                "--ros-clean-action",
             ),
         ] {
             let e = config(&a).unwrap_err();
