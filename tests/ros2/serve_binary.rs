@@ -71,7 +71,7 @@ struct Goal {
 
 /// Waits for the client's result (or rejection) and reads what it printed.
 fn outcome(client: &mut Peer) -> Goal {
-    let line = client.wait_for("RE", GOAL_LIMIT);
+    let line = client.wait_for(&["RESULT", "REJECTED"], GOAL_LIMIT);
     let text = client.text();
     let feedback = feedback(&text);
     let result = match line.strip_prefix("RESULT ") {
@@ -116,7 +116,7 @@ fn a_broken_mission_is_rejected_before_motion_and_a_good_one_runs_with_feedback(
     let broken = dir.join("broken.yaml");
     std::fs::write(
         &broken,
-        "name: BROKEN\nroot:\n  initial: GO\n  states:\n    GO:\n      behavior: Teleport\n      transitions: {succeeded: done}\n  outcomes: [done]\n",
+        "version: 1\nname: BROKEN\noutcomes: [done]\ninitial: GO\nstates:\n  GO:\n    behavior: Teleport\n    transitions: {succeeded: done}\n",
     )
     .unwrap();
     let at = format!("@{}", broken.display());
@@ -127,7 +127,7 @@ fn a_broken_mission_is_rejected_before_motion_and_a_good_one_runs_with_feedback(
     assert_eq!(g.result["status"], ABORTED, "{}", c.text());
     let reason = g.result["outcome_reason"].as_str().unwrap();
     assert!(
-        reason.contains("goal-mission.yaml:6") && reason.contains("Teleport"),
+        reason.contains("goal-mission.yaml:7") && reason.contains("Teleport"),
         "diagnostics without file:line: {reason}"
     );
     assert_eq!(g.result["report"], "");
@@ -200,7 +200,7 @@ fn a_second_goal_is_rejected_and_a_cancel_preempts_the_robot() {
     let robot = nav2_robot(&dir, "/busy", &["--step-s", "1.0"]);
     let _serve = serve(&dir, "/busy", &[]);
     let mut first = client(&dir, "first", "inspect-rooms.yaml", &[], "/busy");
-    first.wait_for("ACCEPTED", GOAL_LIMIT);
+    first.wait_for(&["ACCEPTED"], GOAL_LIMIT);
     wait_until(|| robot.text().contains("GOAL 1 "), &robot);
 
     let mut second = client(&dir, "second", "inspect-rooms.yaml", &[], "/busy");
@@ -281,7 +281,7 @@ fn a_goal_resumes_the_run_a_killed_serve_left() {
 
     // A run killed (SIGKILL) after its first room.
     let mut first = client(&dir, "first", "inspect-rooms.yaml", &[], "/resume");
-    first.wait_for("ACCEPTED", GOAL_LIMIT);
+    first.wait_for(&["ACCEPTED"], GOAL_LIMIT);
     let start = Instant::now();
     while !feedback(&first.text())
         .iter()

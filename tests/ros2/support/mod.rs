@@ -42,7 +42,7 @@ impl Peer {
     /// Starts `script ARGS --ros-args -r __ns:=NS` and waits for its READY line.
     pub fn start(dir: &Path, name: &str, script: &str, args: &[&str], ns: &str) -> Peer {
         let mut peer = Peer::spawn(dir, name, script, args, ns);
-        peer.wait_for("READY", READY_WITHIN);
+        peer.wait_for(&["READY"], READY_WITHIN);
         peer
     }
 
@@ -65,24 +65,28 @@ impl Peer {
         Peer { child, log }
     }
 
-    /// Waits until a line of the log starts with `prefix` (the peer must stay alive until then,
-    /// unless it printed the line), and returns that line.
-    pub fn wait_for(&mut self, prefix: &str, within: Duration) -> String {
+    /// Waits until a line of the log starts with one of `prefixes` (the peer must stay alive
+    /// until then, unless it printed the line), and returns that line.
+    pub fn wait_for(&mut self, prefixes: &[&str], within: Duration) -> String {
         let start = Instant::now();
         loop {
             let exited = self.child.try_wait().unwrap();
-            if let Some(l) = self.text().lines().find(|l| l.starts_with(prefix)) {
+            let text = self.text();
+            if let Some(l) = text
+                .lines()
+                .find(|l| prefixes.iter().any(|p| l.starts_with(p)))
+            {
                 return l.to_string();
             }
             assert!(
                 exited.is_none(),
-                "{} ended ({exited:?}) without a {prefix:?} line: {}",
+                "{} ended ({exited:?}) without a {prefixes:?} line: {}",
                 self.log.display(),
                 self.text()
             );
             assert!(
                 start.elapsed() < within,
-                "no {prefix:?} line from {} within {within:?}: {}",
+                "no {prefixes:?} line from {} within {within:?}: {}",
                 self.log.display(),
                 self.text()
             );
