@@ -318,12 +318,20 @@ fn a_goal_resumes_the_run_a_killed_serve_left() {
     let rooms = report["rooms"].as_array().unwrap();
     assert_eq!(rooms.len(), 3, "{report}");
     assert!(rooms.iter().all(|r| r["status"] == "inspected"), "{report}");
-    // The resumed run starts with the room the killed one finished, and drives the rest.
-    let (_, first_doc) = &g.feedback[0];
+    // The resumed run starts from the journal: the room the killed run finished is done from
+    // the first status that lists the rooms.
     assert!(
-        first_doc["progress"]["rooms_done"].as_u64().unwrap() >= 1,
-        "{first_doc}"
+        serve_log(&dir).contains("resuming from "),
+        "{}",
+        serve_log(&dir)
     );
+    let listed = g
+        .feedback
+        .iter()
+        .map(|(_, d)| &d["progress"])
+        .find(|p| p["rooms_total"] == 3)
+        .unwrap();
+    assert!(listed["rooms_done"].as_u64().unwrap() >= 1, "{listed}");
     assert!(goals_on(&robot) > goals_before, "{}", robot.text());
 
     // The run ended: a second resume has nothing to go on from.

@@ -382,6 +382,13 @@ async fn execute(
         Err(CliError::Input(m)) => return ended(REJECTED, m),
         Err(CliError::Failed(m)) => return ended(FAILED, m),
     };
+    if let Some(r) = &session.recovered {
+        eprintln!(
+            "roomtour serve: resuming from {} journal entries in {}",
+            r.entries,
+            dir.display()
+        );
+    }
     if let Err(e) = serve_goal::mark_finished(&dir, None) {
         return ended(FAILED, format!("journal {}: {e}", dir.display()));
     }
