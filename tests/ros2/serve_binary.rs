@@ -355,3 +355,54 @@ fn wait_until(mut done: impl FnMut() -> bool, robot: &Peer) {
         std::thread::sleep(Duration::from_millis(100));
     }
 }
+
+#[test]
+#[ignore = "needs the rclpy peers: run tests/ros2/run.sh"]
+fn clean_building_runs_as_a_goal_with_the_tool_and_clean_feedback() {
+    let dir = scratch("serve-clean");
+    // Cleaning takes 1 s per spot, with progress feedback every 0.1 s.
+    let robot = nav2_robot(&dir, "/servclean", &["--tools", "--clean-s", "1"]);
+    let _serve = serve(
+        &dir,
+        "/servclean",
+        &[
+            "--ros-detection",
+            "dirt=roomtour/detections/dirt",
+            "--ros-detection",
+            "marker/wagon=roomtour/detections/wagon",
+        ],
+    );
+    let mut c = client(&dir, "clean", "clean-building.yaml", &[], "/servclean");
+    let g = outcome(&mut c);
+    assert_eq!(
+        g.result["status"],
+        SUCCEEDED,
+        "{}\n{}\n{}",
+        c.text(),
+        serve_log(&dir),
+        robot.text()
+    );
+    let report: Value = serde_json::from_str(g.result["report"].as_str().unwrap()).unwrap();
+    let dirt = report["dirt"].as_array().unwrap();
+    assert!(!dirt.is_empty(), "{report}");
+    assert!(dirt.iter().all(|d| d["status"] == "cleaned"), "{report}");
+    // The robot's tool and clean feedback is in the status documents.
+    let actions: Vec<&Value> = g
+        .feedback
+        .iter()
+        .map(|(_, d)| &d["robot_action"])
+        .filter(|a| !a.is_null())
+        .collect();
+    assert!(
+        actions
+            .iter()
+            .any(|a| a["action"] == "change_tool" && a["phase"].is_string()),
+        "no tool change feedback: {actions:?}"
+    );
+    assert!(
+        actions
+            .iter()
+            .any(|a| a["action"] == "clean" && a["progress"].as_f64().is_some_and(|p| p > 0.0)),
+        "no cleaning progress: {actions:?}"
+    );
+}

@@ -17,6 +17,7 @@
 //!
 //! Start with [`Ros2Robot::connect`] and a [`Ros2Config`].
 
+mod activity;
 mod config;
 mod detector;
 mod drops;
@@ -36,6 +37,7 @@ mod status;
 pub mod tf;
 mod tools;
 
+pub use activity::{ActivityBoard, RobotActivity};
 pub use config::{Deadlines, DetectionTopic, Ros2Config, SensorFrame, ServiceMapping, Topics};
 pub use detector::{KnownFrames, Ros2Detector, detections_from_msg};
 pub use error::Ros2Error;

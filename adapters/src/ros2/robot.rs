@@ -18,6 +18,7 @@ use tokio::sync::{broadcast, watch};
 use tokio::task::JoinHandle;
 use tracing::warn;
 
+use super::activity::ActivityBoard;
 use super::config::Ros2Config;
 use super::detector::{KnownFrames, Placement, Ros2Detector};
 use super::drops::DropCounter;
@@ -63,6 +64,8 @@ pub struct Ros2Robot {
     pub status: Arc<StatusPublisher>,
     /// The `RunMission` action server, with [`Ros2Config::serve_missions`].
     pub missions: Option<Arc<MissionServer>>,
+    /// The feedback of the running `change_tool` or `clean` goal.
+    pub activity: ActivityBoard,
 }
 
 /// `name` resolved in `namespace` as ROS does: absolute names stay, relative ones go inside the
@@ -374,6 +377,7 @@ impl Ros2Robot {
         };
 
         let handle = Arc::new(NodeHandle { node, tasks });
+        let activity = ActivityBoard::default();
         let missions = mission_server.map(|(server, name)| {
             Arc::new(MissionServer {
                 server,
@@ -395,11 +399,13 @@ impl Ros2Robot {
             }),
             tools: Arc::new(Ros2ToolChanger {
                 goals: GoalClient::new(tool_client, &topics.change_tool, deadlines, handle.clone()),
+                activity: activity.clone(),
             }),
             cleaner: Arc::new(Ros2Cleaner {
                 goals: GoalClient::new(clean_client, &topics.clean, deadlines, handle.clone()),
                 map_frame: config.map_frame.clone(),
                 radius_m: config.clean_radius_m,
+                activity: activity.clone(),
             }),
             map: Arc::new(Ros2MapSource {
                 latest: map_rx,
@@ -426,6 +432,7 @@ impl Ros2Robot {
                 node: handle,
             }),
             missions,
+            activity,
         })
     }
 

@@ -8,6 +8,7 @@ use roomtour_core::robot::{CleanError, Pose2D, ToolError};
 use tokio_util::sync::CancellationToken;
 use tracing::debug;
 
+use super::activity::{ActivityBoard, RobotActivity};
 use super::geometry::stamped;
 use super::goal_client::{GoalClient, GoalEnd, GoalResult, ServerLost};
 use super::messages::{
@@ -42,6 +43,8 @@ impl GoalResult for CleanResult {
 /// Changes tools through the robot's `change_tool` action.
 pub struct Ros2ToolChanger {
     pub(crate) goals: ToolClient,
+    /// Where its feedback is shown.
+    pub(crate) activity: ActivityBoard,
 }
 
 /// Cleans through the robot's `clean` action.
@@ -49,6 +52,8 @@ pub struct Ros2Cleaner {
     pub(crate) goals: CleanClient,
     pub(crate) map_frame: String,
     pub(crate) radius_m: f64,
+    /// Where its feedback is shown.
+    pub(crate) activity: ActivityBoard,
 }
 
 impl std::fmt::Debug for Ros2ToolChanger {
@@ -115,12 +120,16 @@ impl Action for Ros2ToolChanger {
         let goal = ChangeToolGoal { tool: tool.clone() };
         let end = self
             .goals
-            .run(
-                goal,
-                &cancel,
-                &mut |fb| debug!(action = %name, phase = %fb.phase, "tool change"),
-            )
+            .run(goal, &cancel, &mut |fb| {
+                debug!(action = %name, phase = %fb.phase, "tool change");
+                self.activity.show(Some(RobotActivity {
+                    action: name.clone(),
+                    phase: Some(fb.phase.clone()),
+                    progress: None,
+                }));
+            })
             .await;
+        self.activity.show(None);
         match end {
             GoalEnd::Succeeded(_) => ActionEnd::Succeeded(tool),
             GoalEnd::Failed { message, .. } => ActionEnd::Aborted(ToolError::Failed(message)),
@@ -154,12 +163,16 @@ impl Action for Ros2Cleaner {
         };
         let end = self
             .goals
-            .run(
-                goal,
-                &cancel,
-                &mut |fb| debug!(action = %name, progress = fb.progress, "cleaning"),
-            )
+            .run(goal, &cancel, &mut |fb| {
+                debug!(action = %name, progress = fb.progress, "cleaning");
+                self.activity.show(Some(RobotActivity {
+                    action: name.clone(),
+                    phase: None,
+                    progress: Some(fb.progress),
+                }));
+            })
             .await;
+        self.activity.show(None);
         match end {
             // A cleaner whose result was lost after it said it succeeded cleaned an unknown
             // area: 0 says "unknown" without inventing a figure.

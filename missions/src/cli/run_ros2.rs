@@ -17,7 +17,7 @@ use std::sync::{Arc, Condvar, Mutex};
 use std::time::Duration;
 
 use roomtour_adapters::ros2::{
-    DetectionTopic, LostServer, Ros2Config, Ros2Robot, StatusPublisher, resolve_name,
+    DetectionTopic, LostServer, RobotActivity, Ros2Config, Ros2Robot, StatusPublisher, resolve_name,
 };
 use roomtour_behaviors::map::{LoadOptions, load_map};
 use roomtour_core::grid::OccupancyGrid;
@@ -36,6 +36,8 @@ pub const DEFAULT_DETECTION: (&str, &str) = ("dirt", "roomtour/detections/dirt")
 pub const STATUS_PERIOD: Duration = Duration::from_millis(200);
 /// The largest `--ros-clean-radius`, metres (a bigger one is a unit mistake).
 const MAX_CLEAN_RADIUS_M: f64 = 100.0;
+/// The status document's field with the robot's tool/clean feedback.
+const ROBOT_ACTION_FIELD: &str = "robot_action";
 /// How long the end of a run waits for the last status document to be sent.
 const STATUS_FLUSH: Duration = Duration::from_secs(2);
 /// The behaviour that needs the robot's `change_tool` action.
@@ -84,6 +86,8 @@ pub struct Ros2Backend {
     lost: LostServer,
     /// Where the robot lives, for messages.
     place: String,
+    /// The feedback of the robot's running `change_tool` or `clean` goal.
+    activity: tokio::sync::watch::Receiver<Option<RobotActivity>>,
 }
 
 impl std::fmt::Debug for Ros2Backend {
@@ -341,6 +345,7 @@ pub async fn ready(
             status: ros.status.clone(),
             lost,
             place,
+            activity: ros.activity.watch(),
         },
         robot,
         map,
@@ -394,10 +399,10 @@ pub fn clock() -> Arc<dyn Clock> {
 }
 
 /// Publishes the status of the run on `roomtour/status` until the run ends. The documents are
-/// made on a tokio task (at most one per [`STATUS_PERIOD`], only when changed) and handed to a
-/// thread of its own through a one-slot mailbox, so a slow DDS writer delays only the next
-/// document and never the mission. Each document also goes to `tap` when given (`serve`'s
-/// action feedback).
+/// made on a tokio task (at most one per [`STATUS_PERIOD`], when the run's status or the
+/// robot's tool/clean feedback changed) and handed to a thread of its own through a one-slot
+/// mailbox, so a slow DDS writer delays only the next document and never the mission. Each
+/// document also goes to `tap` when given (`serve`'s action feedback).
 pub fn publish_status(
     backend: &Ros2Backend,
     events: EventReceiver,
@@ -418,25 +423,69 @@ pub fn publish_status(
             }
             let _ = done_tx.send(failures);
         });
-    let outbox = mailbox.clone();
+    let (docs_tx, docs) = tokio::sync::watch::channel(String::new());
     let follow =
         crate::viewer::publish::follow_run(events, Some(clock()), STATUS_PERIOD, move |j| {
-            if let Some(tap) = &tap {
-                tap.send_replace(j.clone());
-            }
-            outbox.put(j)
+            docs_tx.send_replace(j);
         });
+    let outbox = mailbox.clone();
+    let merge = tokio::spawn(merge_activity(
+        docs,
+        backend.activity.clone(),
+        move |doc: String| {
+            if let Some(tap) = &tap {
+                tap.send_replace(doc.clone());
+            }
+            outbox.put(doc);
+        },
+    ));
     StatusTask {
         follow,
+        merge,
         mailbox,
         done: thread.ok().map(|_| done_rx),
         subscribers: backend.status.clone(),
     }
 }
 
+/// Sends each status document of `docs` to `sink` with the robot's tool/clean feedback as
+/// `robot_action` (null while neither runs), again when that feedback changes, at most once
+/// per [`STATUS_PERIOD`]; ends after the last document.
+async fn merge_activity(
+    mut docs: tokio::sync::watch::Receiver<String>,
+    mut activity: tokio::sync::watch::Receiver<Option<RobotActivity>>,
+    mut sink: impl FnMut(String),
+) {
+    let mut robot_alive = true;
+    loop {
+        tokio::select! {
+            changed = docs.changed() => if changed.is_err() { break },
+            changed = activity.changed(), if robot_alive => robot_alive = changed.is_ok(),
+        }
+        let doc = docs.borrow_and_update().clone();
+        if doc.is_empty() {
+            continue;
+        }
+        let now = activity.borrow_and_update().clone();
+        sink(with_activity(&doc, now.as_ref()));
+        tokio::time::sleep(STATUS_PERIOD).await;
+    }
+}
+
+/// `doc` (a status document) with `robot_action` set to `activity`.
+fn with_activity(doc: &str, activity: Option<&RobotActivity>) -> String {
+    let Ok(serde_json::Value::Object(mut fields)) = serde_json::from_str(doc) else {
+        return doc.to_string();
+    };
+    let value = serde_json::to_value(activity).unwrap_or(serde_json::Value::Null);
+    fields.insert(ROBOT_ACTION_FIELD.into(), value);
+    serde_json::Value::Object(fields).to_string()
+}
+
 /// The status publishing of a run; [`StatusTask::finish`] sends the last document.
 pub struct StatusTask {
     follow: tokio::task::JoinHandle<()>,
+    merge: tokio::task::JoinHandle<()>,
     mailbox: Arc<Mailbox>,
     done: Option<std::sync::mpsc::Receiver<u64>>,
     subscribers: Arc<StatusPublisher>,
@@ -447,6 +496,7 @@ impl StatusTask {
     /// subscribers to receive it.
     pub async fn finish(self) {
         let _ = tokio::time::timeout(STATUS_FLUSH, self.follow).await;
+        let _ = tokio::time::timeout(STATUS_FLUSH, self.merge).await;
         self.mailbox.close();
         if let Some(done) = self.done {
             let waited = tokio::task::spawn_blocking(move || done.recv_timeout(STATUS_FLUSH)).await;
@@ -604,6 +654,49 @@ mod tests {
             assert!(matches!(e, CliError::Input(_)), "{e}");
             assert!(e.to_string().contains(needle), "{e}");
         }
+    }
+
+    #[test]
+    fn the_tool_and_clean_feedback_joins_the_status_document() {
+        let act = RobotActivity {
+            action: "clean".into(),
+            phase: None,
+            progress: Some(0.5),
+        };
+        let doc: serde_json::Value =
+            serde_json::from_str(&with_activity(r#"{"phase":"running"}"#, Some(&act))).unwrap();
+        assert_eq!(doc["phase"], "running");
+        assert_eq!(doc[ROBOT_ACTION_FIELD]["action"], "clean");
+        assert_eq!(doc[ROBOT_ACTION_FIELD]["progress"], 0.5);
+        let doc: serde_json::Value =
+            serde_json::from_str(&with_activity(r#"{"phase":"running"}"#, None)).unwrap();
+        assert!(doc[ROBOT_ACTION_FIELD].is_null());
+    }
+
+    #[tokio::test(start_paused = true)]
+    async fn every_document_and_feedback_change_is_sent_until_the_run_ends() {
+        let (docs_tx, docs) = tokio::sync::watch::channel(String::new());
+        let (act_tx, act) = tokio::sync::watch::channel(None);
+        let sent = Arc::new(Mutex::new(Vec::new()));
+        let out = sent.clone();
+        let task = tokio::spawn(merge_activity(docs, act, move |d| {
+            out.lock().unwrap().push(d)
+        }));
+        docs_tx.send_replace(r#"{"seq":1}"#.into());
+        tokio::time::sleep(STATUS_PERIOD * 2).await;
+        act_tx.send_replace(Some(RobotActivity {
+            action: "change_tool".into(),
+            phase: Some("gripping".into()),
+            progress: None,
+        }));
+        tokio::time::sleep(STATUS_PERIOD * 2).await;
+        docs_tx.send_replace(r#"{"seq":2}"#.into());
+        drop(docs_tx);
+        task.await.unwrap();
+        let sent = sent.lock().unwrap();
+        assert_eq!(sent.len(), 3, "{sent:?}");
+        assert!(sent[1].contains("gripping") && sent[1].contains(r#""seq":1"#));
+        assert!(sent[2].contains(r#""seq":2"#));
     }
 
     #[test]
