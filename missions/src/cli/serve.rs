@@ -25,6 +25,7 @@ use roomtour_adapters::ros2::{
 };
 use roomtour_behaviors::map::{LoadOptions, load_map};
 use roomtour_core::Controller;
+use roomtour_core::input::excerpt;
 use roomtour_core::robot::CameraModel;
 use tokio::sync::watch;
 use tokio_util::sync::CancellationToken;
@@ -46,6 +47,8 @@ const LOCAL_JOURNAL_DIR: &str = ".roomtour/serve";
 pub const REJECTED: &str = "rejected";
 /// The outcome of a goal whose robot was not ready or whose run could not start.
 const FAILED: &str = "failed";
+/// The outcome of a mission that was stopped (canceled, Ctrl-C), as the executor says it.
+const PREEMPTED: &str = "preempted";
 
 /// Arguments of `roomtour serve`.
 #[derive(Debug, Clone, clap::Args)]
@@ -231,8 +234,8 @@ async fn serve(args: &Args) -> Result<(), CliError> {
 fn describe(goal: &RunMissionGoal) -> String {
     let m = goal.mission.trim();
     match m.lines().next() {
-        Some(first) if m.contains('\n') => format!("a mission text ({first} ...)"),
-        _ => format!("{m:?}"),
+        Some(first) if m.contains('\n') => format!("a mission text ({} ...)", excerpt(first)),
+        _ => format!("{:?}", excerpt(m)),
     }
 }
 
@@ -266,7 +269,12 @@ async fn answer_cancels(st: Arc<Serve>) {
 
 /// Runs one accepted goal to its end and sends the result.
 async fn run_goal(st: Arc<Serve>, active: Active, request: RunMissionGoal) {
-    let (end, result) = execute(&st, &active, &request).await;
+    let (mut end, result) = execute(&st, &active, &request).await;
+    if result.outcome == PREEMPTED && active.canceled.load(Ordering::SeqCst) {
+        end = GoalEnd::Canceled;
+    }
+    // The mission is over: the next goal may come as soon as the client has the result.
+    st.set_active(None);
     eprintln!(
         "roomtour serve: goal for {} ended: {}{}",
         describe(&request),
@@ -284,7 +292,6 @@ async fn run_goal(st: Arc<Serve>, active: Active, request: RunMissionGoal) {
     {
         eprintln!("roomtour serve: {e}");
     }
-    st.set_active(None);
 }
 
 /// A goal's end with no run: `outcome` and why.
@@ -350,7 +357,7 @@ async fn execute(
     };
     let connection = tokio::select! {
         c = run_ros2::ready(&st.ros, &st.config, &needs, file_map) => c,
-        _ = active.stop.cancelled() => return ended("preempted", "stopped before the mission started"),
+        _ = active.stop.cancelled() => return ended(PREEMPTED, "stopped before the mission started"),
     };
     let connection = match connection {
         Ok(c) => c,
@@ -425,7 +432,6 @@ async fn execute(
     }
     let end = match report.outcome.as_str() {
         "succeeded" => GoalEnd::Succeeded,
-        "preempted" if active.canceled.load(Ordering::SeqCst) => GoalEnd::Canceled,
         _ => GoalEnd::Aborted,
     };
     let json = serde_json::to_string(&report).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));

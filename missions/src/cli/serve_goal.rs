@@ -92,7 +92,9 @@ impl MissionSource {
                 format!("no mission file {m:?} in {}", missions_dir.display()),
             ));
         }
-        Ok(Self::File(path))
+        // One spelling per file, so its journal folder does not depend on how --missions was
+        // given.
+        Ok(Self::File(path.canonicalize().unwrap_or(path)))
     }
 
     /// The journal folder of this mission under `journal_dir`: one per mission (its file name
