@@ -406,3 +406,42 @@ fn clean_building_runs_as_a_goal_with_the_tool_and_clean_feedback() {
         "no cleaning progress: {actions:?}"
     );
 }
+
+#[test]
+#[ignore = "needs the rclpy peers: run tests/ros2/run.sh"]
+fn ctrl_c_stops_the_running_mission_answers_the_goal_and_exits() {
+    let dir = scratch("serve-ctrl-c");
+    let robot = nav2_robot(&dir, "/serve_int", &["--step-s", "1.0"]);
+    let mut serving = serve(&dir, "/serve_int", &[]);
+    let mut c = client(&dir, "goal", "inspect-rooms.yaml", &[], "/serve_int");
+    c.wait_for(&["ACCEPTED"], GOAL_LIMIT);
+    wait_until(|| robot.text().contains("GOAL 1 "), &robot);
+    let kill = Command::new("kill")
+        .args(["-INT", &serving.0.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let g = outcome(&mut c);
+    assert_eq!(
+        g.result["status"],
+        ABORTED,
+        "{}\n{}",
+        c.text(),
+        serve_log(&dir)
+    );
+    assert_eq!(g.result["outcome"], "preempted", "{}", c.text());
+    let signalled = Instant::now();
+    let status = loop {
+        if let Some(s) = serving.0.try_wait().unwrap() {
+            break s;
+        }
+        assert!(
+            signalled.elapsed() < Duration::from_secs(20),
+            "serve did not exit after Ctrl-C: {}",
+            serve_log(&dir)
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    assert_eq!(status.code(), Some(0), "{}", serve_log(&dir));
+    assert!(robot.text().contains("CANCELED"), "{}", robot.text());
+}
