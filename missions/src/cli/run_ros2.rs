@@ -45,7 +45,7 @@ const TOOL_BEHAVIOUR: &str = "ChangeTool";
 /// The behaviour that needs the robot's `clean` action.
 const CLEAN_BEHAVIOUR: &str = "Clean";
 
-/// The ROS 2 options of `roomtour run` (used with `--nav ros2` only).
+/// The ROS 2 options of `roomtour run` (used with `--nav ros2` only) and `roomtour serve`.
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct Ros2Args {
     /// ROS 2 domain id (default: $ROS_DOMAIN_ID, else 0).
