@@ -336,7 +336,7 @@ pub struct RunMissionGoal {
     pub mission: String,
     /// A map file replacing the robot's map; empty for the robot's.
     pub map: String,
-    /// Mission parameters as a YAML or JSON mapping; empty for none.
+    /// Run parameters (`seed`, `camera`) as a YAML or JSON mapping; empty for none.
     pub parameters: String,
     /// Resume the interrupted run of this mission from its journal.
     pub resume: bool,

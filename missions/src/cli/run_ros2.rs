@@ -217,10 +217,8 @@ pub async fn connect(inputs: &RunInputs<'_>, ros2: &Ros2Args) -> Result<Connecti
     refuse_sim_options(inputs)?;
     // The mission is checked before any DDS socket opens: a broken or unsupported mission
     // never waits for a robot.
-    let env = crate::catalog::offline_env();
-    let (_, mission) = crate::load::load(inputs.mission, &crate::catalog::standard(), &env, None)
+    let needs = Needs::of_file(inputs.mission, &[])
         .map_err(|d| super::invalid_mission(inputs.mission, &d))?;
-    let needs = Needs::of(&mission);
     let config = config(ros2)?;
     let file_map = match inputs.map {
         Some(path) => Some(load_map(path, &LoadOptions::default()).map_err(input)?),
@@ -363,6 +361,18 @@ pub struct Needs {
 }
 
 impl Needs {
+    /// What the mission file at `path` (includes also resolved in `include_path`) needs,
+    /// from loading it without a robot; its problems when it does not load.
+    pub fn of_file(
+        path: &std::path::Path,
+        include_path: &[std::path::PathBuf],
+    ) -> Result<Self, crate::diagnostic::Diagnostics> {
+        let env = crate::catalog::offline_env();
+        let (_, mission) =
+            crate::load::load_with(path, include_path, &crate::catalog::standard(), &env, None)?;
+        Ok(Self::of(&mission))
+    }
+
     /// What `mission`'s states use.
     pub fn of(mission: &BuiltMission) -> Self {
         fn walk(node: &StructureNode, prefix: &str, needs: &mut Needs) {

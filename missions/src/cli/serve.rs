@@ -333,16 +333,8 @@ async fn execute(
     };
     // The mission is checked (offline) before the robot is waited for.
     let include = vec![st.args.missions.clone()];
-    let env = crate::catalog::offline_env();
-    let loaded = crate::load::load_with(
-        &mission_file,
-        &include,
-        &crate::catalog::standard(),
-        &env,
-        None,
-    );
-    let needs = match loaded {
-        Ok((_, mission)) => Needs::of(&mission),
+    let needs = match Needs::of_file(&mission_file, &include) {
+        Ok(n) => n,
         Err(d) => {
             let lines: Vec<String> = d.iter().map(ToString::to_string).collect();
             return ended(REJECTED, lines.join("\n"));
