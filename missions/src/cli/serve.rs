@@ -426,7 +426,8 @@ async fn execute(
         "succeeded" => GoalEnd::Succeeded,
         _ => GoalEnd::Aborted,
     };
-    let json = serde_json::to_string(&report).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));
+    let json = serde_json::to_string(&report)
+        .unwrap_or_else(|e| serde_json::json!({ "error": e.to_string() }).to_string());
     (
         end,
         RunMissionResult {
