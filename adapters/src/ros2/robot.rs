@@ -18,6 +18,7 @@ use tokio::sync::{broadcast, watch};
 use tokio::task::JoinHandle;
 use tracing::warn;
 
+use super::activity::ActivityBoard;
 use super::config::Ros2Config;
 use super::detector::{KnownFrames, Placement, Ros2Detector};
 use super::drops::DropCounter;
@@ -27,6 +28,7 @@ use super::map::{LatestMap, Ros2MapSource, grid_from_msg};
 use super::messages::{
     OccupancyGridMsg, PoseArray, PoseWithCovarianceStamped, TfMessage, type_names,
 };
+use super::mission_server::MissionServer;
 use super::navigator::Ros2Navigator;
 use super::node::NodeHandle;
 use super::pose::{LatestPose, Ros2PoseSource, StampedPose, pose_from_msg};
@@ -60,6 +62,10 @@ pub struct Ros2Robot {
     pub detector: Arc<Ros2Detector>,
     /// The status publisher on `roomtour/status`.
     pub status: Arc<StatusPublisher>,
+    /// The `RunMission` action server, with [`Ros2Config::serve_missions`].
+    pub missions: Option<Arc<MissionServer>>,
+    /// The feedback of the running `change_tool` or `clean` goal.
+    pub activity: ActivityBoard,
 }
 
 /// `name` resolved in `namespace` as ROS does: absolute names stay, relative ones go inside the
@@ -350,7 +356,35 @@ impl Ros2Robot {
             .create_publisher(&status_topic, None)
             .map_err(|e| Ros2Error::create(format!("publisher on {}", topics.status), e))?;
 
+        let mission_server = if config.serve_missions {
+            let name = parse_name(&config.namespace, "topics.run_mission", &topics.run_mission)?;
+            let server = node
+                .create_action_server(
+                    config.service_mapping,
+                    &name,
+                    &type_names::run_mission(),
+                    qos::action_server(),
+                )
+                .map_err(|e| {
+                    Ros2Error::create(format!("action server {}", topics.run_mission), e)
+                })?;
+            Some((
+                ros2_client::action::AsyncActionServer::new(server),
+                resolve_name(&config.namespace, &topics.run_mission),
+            ))
+        } else {
+            None
+        };
+
         let handle = Arc::new(NodeHandle { node, tasks });
+        let activity = ActivityBoard::default();
+        let missions = mission_server.map(|(server, name)| {
+            Arc::new(MissionServer {
+                server,
+                name,
+                _node: handle.clone(),
+            })
+        });
         let deadlines = &config.deadlines;
         Ok(Self {
             navigator: Arc::new(Ros2Navigator {
@@ -365,11 +399,13 @@ impl Ros2Robot {
             }),
             tools: Arc::new(Ros2ToolChanger {
                 goals: GoalClient::new(tool_client, &topics.change_tool, deadlines, handle.clone()),
+                activity: activity.clone(),
             }),
             cleaner: Arc::new(Ros2Cleaner {
                 goals: GoalClient::new(clean_client, &topics.clean, deadlines, handle.clone()),
                 map_frame: config.map_frame.clone(),
                 radius_m: config.clean_radius_m,
+                activity: activity.clone(),
             }),
             map: Arc::new(Ros2MapSource {
                 latest: map_rx,
@@ -395,6 +431,8 @@ impl Ros2Robot {
                 topic: topics.status.clone(),
                 node: handle,
             }),
+            missions,
+            activity,
         })
     }
 

@@ -17,7 +17,7 @@ use std::sync::{Arc, Condvar, Mutex};
 use std::time::Duration;
 
 use roomtour_adapters::ros2::{
-    DetectionTopic, LostServer, Ros2Config, Ros2Robot, StatusPublisher, resolve_name,
+    DetectionTopic, LostServer, RobotActivity, Ros2Config, Ros2Robot, StatusPublisher, resolve_name,
 };
 use roomtour_behaviors::map::{LoadOptions, load_map};
 use roomtour_core::grid::OccupancyGrid;
@@ -34,6 +34,10 @@ use crate::build::BuiltMission;
 pub const DEFAULT_DETECTION: (&str, &str) = ("dirt", "roomtour/detections/dirt");
 /// How often at most a status document goes out on `roomtour/status`.
 pub const STATUS_PERIOD: Duration = Duration::from_millis(200);
+/// The largest `--ros-clean-radius`, metres (a bigger one is a unit mistake).
+const MAX_CLEAN_RADIUS_M: f64 = 100.0;
+/// The status document's field with the robot's tool/clean feedback.
+const ROBOT_ACTION_FIELD: &str = "robot_action";
 /// How long the end of a run waits for the last status document to be sent.
 const STATUS_FLUSH: Duration = Duration::from_secs(2);
 /// The behaviour that needs the robot's `change_tool` action.
@@ -41,7 +45,7 @@ const TOOL_BEHAVIOUR: &str = "ChangeTool";
 /// The behaviour that needs the robot's `clean` action.
 const CLEAN_BEHAVIOUR: &str = "Clean";
 
-/// The ROS 2 options of `roomtour run` (used with `--nav ros2` only).
+/// The ROS 2 options of `roomtour run` (used with `--nav ros2` only) and `roomtour serve`.
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct Ros2Args {
     /// ROS 2 domain id (default: $ROS_DOMAIN_ID, else 0).
@@ -61,6 +65,17 @@ pub struct Ros2Args {
     /// Take the robot's pose from tf (`map` ← `base_link` on `/tf`) instead of `amcl_pose`.
     #[arg(long)]
     pub ros_pose_from_tf: bool,
+    /// The robot's tool-changing action (`roomtour_interfaces/action/ChangeTool`), relative to
+    /// the namespace unless it starts with `/` (default `change_tool`).
+    #[arg(long, value_name = "NAME")]
+    pub ros_change_tool_action: Option<String>,
+    /// The robot's cleaning action (`roomtour_interfaces/action/Clean`), relative to the
+    /// namespace unless it starts with `/` (default `clean`).
+    #[arg(long, value_name = "NAME")]
+    pub ros_clean_action: Option<String>,
+    /// Radius of every Clean goal, metres (default 0: the cleaner uses its own).
+    #[arg(long, value_name = "METRES")]
+    pub ros_clean_radius: Option<f64>,
 }
 
 /// The ROS 2 side of a run: what the report, the status topic and the end need.
@@ -71,6 +86,8 @@ pub struct Ros2Backend {
     lost: LostServer,
     /// Where the robot lives, for messages.
     place: String,
+    /// The feedback of the robot's running `change_tool` or `clean` goal.
+    activity: tokio::sync::watch::Receiver<Option<RobotActivity>>,
 }
 
 impl std::fmt::Debug for Ros2Backend {
@@ -133,6 +150,35 @@ pub fn config(args: &Ros2Args) -> Result<Ros2Config, CliError> {
     c.deadlines.map = timeout;
     c.deadlines.pose = timeout;
     c.deadlines.server_silence = timeout.min(c.deadlines.server_silence);
+    for (flag, given, name) in [
+        (
+            "--ros-change-tool-action",
+            &args.ros_change_tool_action,
+            &mut c.topics.change_tool,
+        ),
+        (
+            "--ros-clean-action",
+            &args.ros_clean_action,
+            &mut c.topics.clean,
+        ),
+    ] {
+        if let Some(n) = given {
+            if n.trim().is_empty() {
+                return Err(CliError::Input(format!(
+                    "{flag} {n:?}: expected an action name, e.g. robot/clean"
+                )));
+            }
+            *name = n.clone();
+        }
+    }
+    if let Some(r) = args.ros_clean_radius {
+        if !(r.is_finite() && (0.0..=MAX_CLEAN_RADIUS_M).contains(&r)) {
+            return Err(CliError::Input(format!(
+                "--ros-clean-radius {r}: expected metres between 0 and {MAX_CLEAN_RADIUS_M}"
+            )));
+        }
+        c.clean_radius_m = r;
+    }
     if args.ros_detections.is_empty() {
         c.detections.push(DetectionTopic::new(
             DEFAULT_DETECTION.0,
@@ -171,21 +217,37 @@ pub async fn connect(inputs: &RunInputs<'_>, ros2: &Ros2Args) -> Result<Connecti
     refuse_sim_options(inputs)?;
     // The mission is checked before any DDS socket opens: a broken or unsupported mission
     // never waits for a robot.
-    let env = crate::catalog::offline_env();
-    let (_, mission) = crate::load::load(inputs.mission, &crate::catalog::standard(), &env, None)
+    let needs = Needs::of_file(inputs.mission, &[])
         .map_err(|d| super::invalid_mission(inputs.mission, &d))?;
-    let needs = Needs::of(&mission);
     let config = config(ros2)?;
     let file_map = match inputs.map {
         Some(path) => Some(load_map(path, &LoadOptions::default()).map_err(input)?),
         None => None,
     };
+    let ros = open(&config)?;
+    ready(&ros, &config, &needs, file_map).await
+}
+
+/// Opens the robot's node with every endpoint and side service roomtour runs on it: the one
+/// place `roomtour run --nav ros2` and `roomtour serve` connect (serve sets
+/// [`Ros2Config::serve_missions`]). Must run inside the tokio runtime.
+pub fn open(config: &Ros2Config) -> Result<Ros2Robot, CliError> {
+    Ros2Robot::connect(config).map_err(|e| CliError::Failed(format!("--nav ros2: {e}")))
+}
+
+/// Waits (within the config's deadlines) for what a mission with `needs` uses of `ros`: the
+/// Nav2 server, the tool and cleaning servers it needs, the map (unless `file_map` replaces
+/// it) and the first pose. A missing one is named in the error.
+pub async fn ready(
+    ros: &Ros2Robot,
+    config: &Ros2Config,
+    needs: &Needs,
+    file_map: Option<OccupancyGrid>,
+) -> Result<Connection, CliError> {
     let place = format!(
         "ROS domain {}, namespace {}",
         config.domain_id, config.namespace
     );
-    let ros =
-        Ros2Robot::connect(&config).map_err(|e| CliError::Failed(format!("--nav ros2: {e}")))?;
     let name = |n: &str| resolve_name(&config.namespace, n);
     let (server, tools, cleaner, map, pose) = tokio::join!(
         ros.navigator.wait_for_server(),
@@ -281,6 +343,7 @@ pub async fn connect(inputs: &RunInputs<'_>, ros2: &Ros2Args) -> Result<Connecti
             status: ros.status.clone(),
             lost,
             place,
+            activity: ros.activity.watch(),
         },
         robot,
         map,
@@ -298,6 +361,18 @@ pub struct Needs {
 }
 
 impl Needs {
+    /// What the mission file at `path` (includes also resolved in `include_path`) needs,
+    /// from loading it without a robot; its problems when it does not load.
+    pub fn of_file(
+        path: &std::path::Path,
+        include_path: &[std::path::PathBuf],
+    ) -> Result<Self, crate::diagnostic::Diagnostics> {
+        let env = crate::catalog::offline_env();
+        let (_, mission) =
+            crate::load::load_with(path, include_path, &crate::catalog::standard(), &env, None)?;
+        Ok(Self::of(&mission))
+    }
+
     /// What `mission`'s states use.
     pub fn of(mission: &BuiltMission) -> Self {
         fn walk(node: &StructureNode, prefix: &str, needs: &mut Needs) {
@@ -334,10 +409,15 @@ pub fn clock() -> Arc<dyn Clock> {
 }
 
 /// Publishes the status of the run on `roomtour/status` until the run ends. The documents are
-/// made on a tokio task (at most one per [`STATUS_PERIOD`], only when changed) and handed to a
-/// thread of its own through a one-slot mailbox, so a slow DDS writer delays only the next
-/// document and never the mission.
-pub fn publish_status(backend: &Ros2Backend, events: EventReceiver) -> StatusTask {
+/// made on a tokio task (at most one per [`STATUS_PERIOD`], when the run's status or the
+/// robot's tool/clean feedback changed) and handed to a thread of its own through a one-slot
+/// mailbox, so a slow DDS writer delays only the next document and never the mission. Each
+/// document also goes to `tap` when given (`serve`'s action feedback).
+pub fn publish_status(
+    backend: &Ros2Backend,
+    events: EventReceiver,
+    tap: Option<tokio::sync::watch::Sender<String>>,
+) -> StatusTask {
     let mailbox = Arc::new(Mailbox::default());
     let publisher = backend.status.clone();
     let inbox = mailbox.clone();
@@ -353,22 +433,69 @@ pub fn publish_status(backend: &Ros2Backend, events: EventReceiver) -> StatusTas
             }
             let _ = done_tx.send(failures);
         });
-    let outbox = mailbox.clone();
+    let (docs_tx, docs) = tokio::sync::watch::channel(String::new());
     let follow =
         crate::viewer::publish::follow_run(events, Some(clock()), STATUS_PERIOD, move |j| {
-            outbox.put(j)
+            docs_tx.send_replace(j);
         });
+    let outbox = mailbox.clone();
+    let merge = tokio::spawn(merge_activity(
+        docs,
+        backend.activity.clone(),
+        move |doc: String| {
+            if let Some(tap) = &tap {
+                tap.send_replace(doc.clone());
+            }
+            outbox.put(doc);
+        },
+    ));
     StatusTask {
         follow,
+        merge,
         mailbox,
         done: thread.ok().map(|_| done_rx),
         subscribers: backend.status.clone(),
     }
 }
 
+/// Sends each status document of `docs` to `sink` with the robot's tool/clean feedback as
+/// `robot_action` (null while neither runs), again when that feedback changes, at most once
+/// per [`STATUS_PERIOD`]; ends after the last document.
+async fn merge_activity(
+    mut docs: tokio::sync::watch::Receiver<String>,
+    mut activity: tokio::sync::watch::Receiver<Option<RobotActivity>>,
+    mut sink: impl FnMut(String),
+) {
+    let mut robot_alive = true;
+    loop {
+        tokio::select! {
+            changed = docs.changed() => if changed.is_err() { break },
+            changed = activity.changed(), if robot_alive => robot_alive = changed.is_ok(),
+        }
+        let doc = docs.borrow_and_update().clone();
+        if doc.is_empty() {
+            continue;
+        }
+        let now = activity.borrow_and_update().clone();
+        sink(with_activity(&doc, now.as_ref()));
+        tokio::time::sleep(STATUS_PERIOD).await;
+    }
+}
+
+/// `doc` (a status document) with `robot_action` set to `activity`.
+fn with_activity(doc: &str, activity: Option<&RobotActivity>) -> String {
+    let Ok(serde_json::Value::Object(mut fields)) = serde_json::from_str(doc) else {
+        return doc.to_string();
+    };
+    let value = serde_json::to_value(activity).unwrap_or(serde_json::Value::Null);
+    fields.insert(ROBOT_ACTION_FIELD.into(), value);
+    serde_json::Value::Object(fields).to_string()
+}
+
 /// The status publishing of a run; [`StatusTask::finish`] sends the last document.
 pub struct StatusTask {
     follow: tokio::task::JoinHandle<()>,
+    merge: tokio::task::JoinHandle<()>,
     mailbox: Arc<Mailbox>,
     done: Option<std::sync::mpsc::Receiver<u64>>,
     subscribers: Arc<StatusPublisher>,
@@ -379,6 +506,7 @@ impl StatusTask {
     /// subscribers to receive it.
     pub async fn finish(self) {
         let _ = tokio::time::timeout(STATUS_FLUSH, self.follow).await;
+        let _ = tokio::time::timeout(STATUS_FLUSH, self.merge).await;
         self.mailbox.close();
         if let Some(done) = self.done {
             let waited = tokio::task::spawn_blocking(move || done.recv_timeout(STATUS_FLUSH)).await;
@@ -482,6 +610,21 @@ mod tests {
         assert_eq!(c.detections[0].topic, DEFAULT_DETECTION.1);
     }
 
+    #[test]
+    fn tool_and_clean_options_rename_the_actions_and_set_the_radius() {
+        let c = config(&args(|_| {})).unwrap();
+        assert_eq!(c.topics, roomtour_adapters::ros2::Topics::default());
+        let c = config(&args(|a| {
+            a.ros_change_tool_action = Some("arm/change".into());
+            a.ros_clean_action = Some("/vac/clean".into());
+            a.ros_clean_radius = Some(0.4);
+        }))
+        .unwrap();
+        assert_eq!(c.topics.change_tool, "arm/change");
+        assert_eq!(c.topics.clean, "/vac/clean");
+        assert_eq!(c.clean_radius_m, 0.4);
+    }
+
     fn built(file: &str) -> BuiltMission {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
         let env = crate::catalog::offline_env();
@@ -508,11 +651,62 @@ mod tests {
                 args(|a| a.ros_detections = vec!["dirt".into()]),
                 "LABEL=TOPIC",
             ),
+            (
+                args(|a| a.ros_clean_radius = Some(-1.0)),
+                "--ros-clean-radius",
+            ),
+            (
+                args(|a| a.ros_clean_action = Some(" ".into())),
+                "--ros-clean-action",
+            ),
         ] {
             let e = config(&a).unwrap_err();
             assert!(matches!(e, CliError::Input(_)), "{e}");
             assert!(e.to_string().contains(needle), "{e}");
         }
+    }
+
+    #[test]
+    fn the_tool_and_clean_feedback_joins_the_status_document() {
+        let act = RobotActivity {
+            action: "clean".into(),
+            phase: None,
+            progress: Some(0.5),
+        };
+        let doc: serde_json::Value =
+            serde_json::from_str(&with_activity(r#"{"phase":"running"}"#, Some(&act))).unwrap();
+        assert_eq!(doc["phase"], "running");
+        assert_eq!(doc[ROBOT_ACTION_FIELD]["action"], "clean");
+        assert_eq!(doc[ROBOT_ACTION_FIELD]["progress"], 0.5);
+        let doc: serde_json::Value =
+            serde_json::from_str(&with_activity(r#"{"phase":"running"}"#, None)).unwrap();
+        assert!(doc[ROBOT_ACTION_FIELD].is_null());
+    }
+
+    #[tokio::test(start_paused = true)]
+    async fn every_document_and_feedback_change_is_sent_until_the_run_ends() {
+        let (docs_tx, docs) = tokio::sync::watch::channel(String::new());
+        let (act_tx, act) = tokio::sync::watch::channel(None);
+        let sent = Arc::new(Mutex::new(Vec::new()));
+        let out = sent.clone();
+        let task = tokio::spawn(merge_activity(docs, act, move |d| {
+            out.lock().unwrap().push(d)
+        }));
+        docs_tx.send_replace(r#"{"seq":1}"#.into());
+        tokio::time::sleep(STATUS_PERIOD * 2).await;
+        act_tx.send_replace(Some(RobotActivity {
+            action: "change_tool".into(),
+            phase: Some("gripping".into()),
+            progress: None,
+        }));
+        tokio::time::sleep(STATUS_PERIOD * 2).await;
+        docs_tx.send_replace(r#"{"seq":2}"#.into());
+        drop(docs_tx);
+        task.await.unwrap();
+        let sent = sent.lock().unwrap();
+        assert_eq!(sent.len(), 3, "{sent:?}");
+        assert!(sent[1].contains("gripping") && sent[1].contains(r#""seq":1"#));
+        assert!(sent[2].contains(r#""seq":2"#));
     }
 
     #[test]
