@@ -5,7 +5,9 @@
 //! the robot radius — measured with the exact Euclidean distance transform, not by repeated
 //! erosion. Live obstacles (things the robot saw at run time) are discs added and cleared by id;
 //! each is stamped into a per-cell cover count over its own window only, so adding or clearing
-//! one costs O(disc area) instead of a new distance transform of the whole map.
+//! one costs O(disc area) instead of a new distance transform of the whole map. Sources that
+//! report many cells at once (Nav2's costmaps) each own a layer of blocked cells instead, which
+//! every report replaces as a whole ([`InflatedMap::set_layer`]).
 //!
 //! [`SharedInflatedMap`] shares one map between the mission behaviours that read it and the
 //! tasks that add obstacles: readers take a cheap [`Arc`] snapshot, writers copy on write.
@@ -18,6 +20,7 @@ use roomtour_core::grid::distance::{
 };
 use roomtour_core::grid::path::{Passable, SearchGrid};
 use roomtour_core::grid::{BitSet, Cell, GridTransform, OccupancyGrid};
+use roomtour_core::live_map::{BlockedGrid, LiveMap, LiveMapError, ObstacleLayer};
 use thiserror::Error;
 
 /// Errors building an inflated map or adding an obstacle.
@@ -90,6 +93,10 @@ pub struct InflatedMap {
     blocked: BitSet,
     obstacles: BTreeMap<ObstacleId, LiveObstacle>,
     next_id: u64,
+    /// The cells each layer source blocks, by source name.
+    layers: BTreeMap<String, Layer>,
+    /// Counts changes of the blocked cells (see [`LiveMap::revision`]).
+    revision: u64,
     /// The passable cells prepared for path search, made on first use and dropped when the
     /// live obstacles change (preparing costs more than a typical search).
     search: OnceLock<Arc<SearchGrid>>,
@@ -140,6 +147,8 @@ impl InflatedMap {
             live_cover: HashMap::new(),
             obstacles: BTreeMap::new(),
             next_id: 0,
+            layers: BTreeMap::new(),
+            revision: 0,
             search: OnceLock::new(),
         })
     }
@@ -275,12 +284,157 @@ impl InflatedMap {
         Some(o)
     }
 
-    /// Clears every live obstacle.
+    /// Clears every live obstacle: the discs and every layer.
     pub fn clear_all_obstacles(&mut self) {
         self.obstacles.clear();
+        self.layers.clear();
         self.live_cover.clear();
         self.blocked.clone_from(&self.static_blocked);
         self.search = OnceLock::new();
+        self.revision += 1;
+    }
+
+    /// Whether any live obstacle (a disc or a layer cell) is there.
+    pub fn has_live_obstacles(&self) -> bool {
+        !self.obstacles.is_empty() || self.layers.values().any(|l| l.window.is_some())
+    }
+
+    /// The names of the layer sources, in order.
+    pub fn layer_names(&self) -> impl Iterator<Item = &str> {
+        self.layers.keys().map(String::as_str)
+    }
+
+    /// Replaces the cells layer `source` blocks with those of `layer`: each obstacle blocks the
+    /// cells whose centre lies within the robot radius plus `layer.cell_radius_m` of it, each
+    /// blocked point the cells within `layer.cell_radius_m`; both block at least the cell they
+    /// lie in. Points outside the map are left out. An obstacle on a cell the static map
+    /// already has as an obstacle adds nothing (its inflation is there already). Costs the
+    /// stamped area plus the window of the old and the new layer.
+    pub fn set_layer(&mut self, source: &str, layer: &ObstacleLayer) -> Result<(), LiveMapError> {
+        let cell_r = layer.cell_radius_m;
+        if !(cell_r.is_finite() && cell_r >= 0.0) {
+            return Err(LiveMapError::BadCellRadius {
+                source_name: source.to_owned(),
+                radius: cell_r,
+            });
+        }
+        let mut new = Layer {
+            cells: BitSet::new(self.width * self.height),
+            window: None,
+        };
+        let inflated = cell_r + self.options.robot_radius;
+        for &(x, y) in &layer.obstacles {
+            let on_static_obstacle = self.cell_at(x, y).is_some_and(|(c, r)| {
+                self.clearance[r * self.width + c] == 0
+            });
+            if !on_static_obstacle {
+                self.stamp_layer(&mut new, x, y, inflated);
+            }
+        }
+        for &(x, y) in &layer.blocked {
+            self.stamp_layer(&mut new, x, y, cell_r);
+        }
+        let old = self.layers.remove(source);
+        let window = union(old.as_ref().and_then(|l| l.window), new.window);
+        if new.window.is_some() {
+            self.layers.insert(source.to_owned(), new);
+        }
+        if let Some(w) = window {
+            self.refresh_window(w);
+        }
+        Ok(())
+    }
+
+    /// Clears layer `source`; whether there was one.
+    pub fn clear_layer(&mut self, source: &str) -> bool {
+        match self.layers.remove(source) {
+            Some(old) => {
+                if let Some(w) = old.window {
+                    self.refresh_window(w);
+                }
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// Sets the cells of `layer` whose centre lies within `reach_m` of map-frame (`x`, `y`),
+    /// and the cell holding it.
+    fn stamp_layer(&self, layer: &mut Layer, x: f64, y: f64, reach_m: f64) {
+        if !(x.is_finite() && y.is_finite()) {
+            return;
+        }
+        let (ci, ri) = self.transform.world_to_image(x, y);
+        let reach = reach_m / self.resolution();
+        let c0 = (ci - reach).floor().max(0.0) as usize;
+        let r0 = (ri - reach).floor().max(0.0) as usize;
+        let c1 = ((ci + reach).ceil().max(0.0) as usize).min(self.width);
+        let r1 = ((ri + reach).ceil().max(0.0) as usize).min(self.height);
+        let mut mark = |c: usize, r: usize| {
+            layer.cells.set(r * self.width + c, true);
+            layer.window = union(layer.window, Some((c, r, c + 1, r + 1)));
+        };
+        if let Some((c, r)) = self.cell_at(x, y) {
+            mark(c, r);
+        }
+        for r in r0..r1 {
+            for c in c0..c1 {
+                let dx = c as f64 + 0.5 - ci;
+                let dy = r as f64 + 0.5 - ri;
+                if dx * dx + dy * dy <= reach * reach {
+                    mark(c, r);
+                }
+            }
+        }
+    }
+
+    /// Whether a layer blocks cell `i`.
+    fn layer_blocks(&self, i: usize) -> bool {
+        self.layers.values().any(|l| l.cells.get(i))
+    }
+
+    /// Recomputes `blocked` (and the search grid, if made) in `window` (columns `c0..c1`, rows
+    /// `r0..r1`) from the static inflation, the discs and the layers.
+    fn refresh_window(&mut self, (c0, r0, c1, r1): Window) {
+        let no_discs = self.live_cover.is_empty();
+        for r in r0..r1 {
+            for c in c0..c1 {
+                let i = r * self.width + c;
+                let blocked = self.static_blocked.get(i)
+                    || (!no_discs && self.live_cover.contains_key(&i))
+                    || self.layer_blocks(i);
+                self.blocked.set(i, blocked);
+            }
+        }
+        self.refresh_search((c0, r0, c1, r1));
+    }
+
+    /// Brings the prepared search grid, if made, up to date in `window`.
+    fn refresh_search(&mut self, (c0, r0, c1, r1): Window) {
+        self.revision += 1;
+        if c0 < c1 && r0 < r1 {
+            let mut search = std::mem::take(&mut self.search);
+            if let Some(grid) = search.get_mut() {
+                Arc::make_mut(grid).refresh(&*self, (c0, r0), (c1 - 1, r1 - 1));
+            }
+            self.search = search;
+        }
+    }
+
+    /// Changes so far of the blocked cells (any number that differs means they may differ).
+    pub fn revision(&self) -> u64 {
+        self.revision
+    }
+
+    /// The blocked cells with the map's placement.
+    pub fn blocked_grid(&self) -> BlockedGrid {
+        BlockedGrid {
+            width: self.width,
+            height: self.height,
+            resolution: self.resolution(),
+            origin: self.transform.origin(),
+            blocked: self.blocked.clone(),
+        }
     }
 
     /// The map's passable cells prepared for path search ([`SearchGrid`]): the same answers
@@ -318,16 +472,11 @@ impl InflatedMap {
                 if !covered {
                     self.live_cover.remove(&i);
                 }
-                self.blocked.set(i, self.static_blocked.get(i) || covered);
+                let blocked = self.static_blocked.get(i) || covered || self.layer_blocks(i);
+                self.blocked.set(i, blocked);
             }
         }
-        if c0 < c1 && r0 < r1 {
-            let mut search = std::mem::take(&mut self.search);
-            if let Some(grid) = search.get_mut() {
-                Arc::make_mut(grid).refresh(&*self, (c0, r0), (c1 - 1, r1 - 1));
-            }
-            self.search = search;
-        }
+        self.refresh_search((c0, r0, c1, r1));
     }
 
     /// Recomputes the blocked cells from scratch (static inflation plus every live obstacle);
@@ -337,6 +486,11 @@ impl InflatedMap {
         let mut m = self.clone();
         m.live_cover.clear();
         m.blocked.clone_from(&self.static_blocked);
+        for i in 0..m.width * m.height {
+            if m.layer_blocks(i) {
+                m.blocked.set(i, true);
+            }
+        }
         m.search = OnceLock::new();
         let obstacles: Vec<LiveObstacle> = m.obstacles.values().copied().collect();
         for o in &obstacles {
@@ -344,6 +498,27 @@ impl InflatedMap {
         }
         m.blocked
     }
+}
+
+/// A window of cells: columns `c0..c1`, rows `r0..r1`.
+type Window = (usize, usize, usize, usize);
+
+/// The smallest window holding both (`None` is empty).
+fn union(a: Option<Window>, b: Option<Window>) -> Option<Window> {
+    match (a, b) {
+        (Some(a), Some(b)) => Some((a.0.min(b.0), a.1.min(b.1), a.2.max(b.2), a.3.max(b.3))),
+        (a, None) => a,
+        (None, b) => b,
+    }
+}
+
+/// The cells one layer source blocks.
+#[derive(Debug, Clone)]
+struct Layer {
+    /// One bit per map cell, set = blocked by this source.
+    cells: BitSet,
+    /// The window holding every set cell; `None` when there is none.
+    window: Option<Window>,
 }
 
 impl Passable for InflatedMap {
@@ -403,7 +578,7 @@ impl SharedInflatedMap {
     /// out.
     pub fn static_snapshot(&self) -> Arc<InflatedMap> {
         let snapshot = self.snapshot();
-        if snapshot.obstacles().next().is_none() {
+        if !snapshot.has_live_obstacles() {
             snapshot
         } else {
             let mut copy = InflatedMap::clone(&snapshot);
@@ -451,6 +626,24 @@ impl SharedInflatedMap {
     /// Clears a live obstacle.
     pub fn clear_obstacle(&self, id: ObstacleId) -> Option<LiveObstacle> {
         self.update(|m| m.clear_obstacle(id))
+    }
+}
+
+impl LiveMap for SharedInflatedMap {
+    fn set_layer(&self, source: &str, layer: &ObstacleLayer) -> Result<(), LiveMapError> {
+        self.update(|m| m.set_layer(source, layer))
+    }
+
+    fn check_points(&self, points: &[(f64, f64)]) -> Vec<bool> {
+        SharedInflatedMap::check_points(self, points)
+    }
+
+    fn blocked_grid(&self) -> BlockedGrid {
+        self.snapshot().blocked_grid()
+    }
+
+    fn revision(&self) -> u64 {
+        self.snapshot().revision()
     }
 }
 
@@ -595,6 +788,95 @@ mod tests {
         assert!(!reader.join().unwrap());
         shared.clear_obstacle(id);
         assert!(shared.snapshot().is_free(x, y));
+    }
+
+    #[test]
+    fn layers_block_inflated_obstacles_and_are_replaced_per_source() {
+        let opts = InflationOptions {
+            robot_radius: 0.3,
+            unknown_is_obstacle: true,
+        };
+        let mut m = InflatedMap::new(&room(), opts).unwrap();
+        let before = m.blocked().clone();
+        let rev = m.revision();
+        let (x, y) = m.cell_center(10, 10);
+        let layer = ObstacleLayer {
+            cell_radius_m: 0.05,
+            obstacles: vec![(x, y)],
+            blocked: vec![],
+        };
+        m.set_layer("global", &layer).unwrap();
+        assert!(m.revision() > rev && m.has_live_obstacles());
+        // Robot radius 0.3 + half a cell: blocked at 0.3 m, free at 0.4 m.
+        assert!(!m.is_free(x, y) && !m.is_free(x + 0.3, y) && m.is_free(x + 0.4, y));
+        assert_eq!(m.blocked(), &m.rebuilt());
+        // A blocked (already inflated) point blocks only its own cell here.
+        let (bx, by) = m.cell_center(30, 20);
+        let other = ObstacleLayer {
+            cell_radius_m: 0.0,
+            obstacles: vec![],
+            blocked: vec![(bx, by)],
+        };
+        m.set_layer("local", &other).unwrap();
+        assert!(!m.is_free(bx, by) && m.is_free(bx + 0.1, by));
+        // A disc and a layer over the same cells: clearing one keeps the other.
+        let id = m.add_obstacle(LiveObstacle { x, y, radius: 0.0 }).unwrap();
+        m.set_layer("global", &ObstacleLayer::default()).unwrap();
+        assert!(!m.is_free(x, y), "the disc is still there");
+        assert!(!m.is_free(x + 0.2, y), "the disc covers 0.3 m");
+        assert!(m.is_free(x + 0.3, y + 0.1), "the layer's wider cover (0.35 m) is gone");
+        assert_eq!(m.blocked(), &m.rebuilt());
+        m.clear_obstacle(id);
+        assert!(m.clear_layer("local") && !m.clear_layer("local"));
+        assert_eq!(m.blocked(), &before);
+        assert!(!m.has_live_obstacles());
+        assert_eq!(m.layer_names().count(), 0);
+        let bad = ObstacleLayer {
+            cell_radius_m: f64::NAN,
+            ..ObstacleLayer::default()
+        };
+        let e = m.set_layer("global", &bad).unwrap_err();
+        assert!(e.to_string().contains("global"), "{e}");
+    }
+
+    #[test]
+    fn a_moved_layer_clears_where_it_was_and_the_search_grid_follows() {
+        let mut m = InflatedMap::new(&room(), InflationOptions::default()).unwrap();
+        let grid_before = m.search_grid();
+        let (x, y) = m.cell_center(10, 10);
+        let at = |x: f64| ObstacleLayer {
+            cell_radius_m: 0.05,
+            obstacles: vec![(x, y), (f64::NAN, 0.0), (-50.0, -50.0)],
+            blocked: vec![],
+        };
+        m.set_layer("global", &at(x)).unwrap();
+        m.set_layer("global", &at(x + 1.5)).unwrap();
+        assert!(m.is_free(x, y) && !m.is_free(x + 1.5, y));
+        assert_eq!(m.blocked(), &m.rebuilt());
+        let fresh = roomtour_core::grid::path::SearchGrid::new(&m);
+        assert_eq!(*m.search_grid(), fresh);
+        assert_ne!(*grid_before, fresh);
+        // The static part leaves layers out.
+        let shared = SharedInflatedMap::new(m);
+        assert!(shared.static_snapshot().is_free(x + 1.5, y));
+        assert_eq!(LiveMap::check_points(&shared, &[(x + 1.5, y)]), vec![false]);
+        let g = shared.blocked_grid();
+        assert_eq!((g.width, g.height), (40, 30));
+        assert_eq!(g.blocked.count_ones(), shared.snapshot().blocked().count_ones());
+    }
+
+    #[test]
+    fn an_obstacle_on_a_static_obstacle_adds_nothing() {
+        let mut m = InflatedMap::new(&room(), InflationOptions::default()).unwrap();
+        let before = m.blocked().clone();
+        let (x, y) = m.cell_center(20, 15);
+        let layer = ObstacleLayer {
+            cell_radius_m: 0.05,
+            obstacles: vec![(x, y)],
+            blocked: vec![],
+        };
+        m.set_layer("global", &layer).unwrap();
+        assert_eq!(m.blocked(), &before);
     }
 
     proptest! {

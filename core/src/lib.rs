@@ -114,6 +114,7 @@ pub mod grid;
 pub mod input;
 mod keyflow;
 pub mod limits;
+pub mod live_map;
 mod machine;
 mod outcome;
 pub mod robot;
