@@ -29,7 +29,9 @@ pub struct ObstacleLayer {
 #[derive(Debug, Clone, Error, PartialEq)]
 pub enum LiveMapError {
     /// The layer's cell radius is negative or not finite.
-    #[error("layer {source_name}: cell radius must be a finite number of metres >= 0, got {radius}")]
+    #[error(
+        "layer {source_name}: cell radius must be a finite number of metres >= 0, got {radius}"
+    )]
     BadCellRadius {
         /// The source of the layer.
         source_name: String,

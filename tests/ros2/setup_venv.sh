@@ -9,11 +9,12 @@ set -euo pipefail
 HERE=$(cd "$(dirname "$0")" && pwd)
 V="$HERE/.venv"
 # The interface packages generated into the venv, in build order.
-PACKAGES=("$HERE/nav2_msgs" "$HERE/tf2_msgs" "$HERE/../../adapters/ros2/roomtour_interfaces")
+PACKAGES=("$HERE/nav2_msgs" "$HERE/tf2_msgs" "$HERE/map_msgs"
+  "$HERE/../../adapters/ros2/roomtour_interfaces")
 P=ros-jazzy-   # keep equal to ros2-client's distro feature in the workspace Cargo.toml
 STAMP_SRC=$(for pkg in "${PACKAGES[@]}"; do
     cat "$pkg"/package.xml "$pkg"/CMakeLists.txt
-    find "$pkg" \( -name '*.action' -o -name '*.msg' \) -print0 | sort -z | xargs -0 cat
+    find "$pkg" \( -name '*.action' -o -name '*.msg' -o -name '*.srv' \) -print0 | sort -z | xargs -0 cat
   done \
   | cat "$0" - | sha256sum | cut -d' ' -f1)
 if [ -f "$V/.roomtour-ready" ] && [ "$(cat "$V/.roomtour-ready")" = "$STAMP_SRC" ]; then
@@ -52,5 +53,6 @@ for pkg in "${PACKAGES[@]}"; do
   fi
 done
 "$V/bin/python" -c "import rclpy, nav2_msgs.action, tf2_msgs.msg, roomtour_interfaces.action, nav_msgs.msg, geometry_msgs.msg"
+"$V/bin/python" -c "import map_msgs.msg, roomtour_interfaces.srv, nav_msgs.srv"
 echo "$STAMP_SRC" > "$V/.roomtour-ready"
 echo "ros2 venv: ready"

@@ -14,6 +14,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "action/ChangeTool.action"
   "action/Clean.action"
   "action/RunMission.action"
+  "srv/CheckPoints.srv"
   DEPENDENCIES builtin_interfaces geometry_msgs std_msgs action_msgs)
 ament_export_dependencies(rosidl_default_runtime)
 ament_package()

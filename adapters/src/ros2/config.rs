@@ -41,6 +41,12 @@ pub struct Ros2Config {
     pub topics: Topics,
     /// One `geometry_msgs/PoseArray` topic per detection label.
     pub detections: Vec<DetectionTopic>,
+    /// Nav2 costmap topics (`nav_msgs/OccupancyGrid`) whose lethal and inscribed cells become
+    /// live obstacles of the inflated map; each one's updates come on `TOPIC_updates`
+    /// (`map_msgs/OccupancyGridUpdate`). Default: [`DEFAULT_COSTMAP`].
+    pub costmaps: Vec<String>,
+    /// Which costmap values block (see [`CostThresholds`]).
+    pub cost_thresholds: CostThresholds,
     /// How long to wait for peers.
     pub deadlines: Deadlines,
 }
@@ -61,6 +67,8 @@ impl Default for Ros2Config {
             clean_radius_m: 0.0,
             topics: Topics::default(),
             detections: Vec::new(),
+            costmaps: vec![DEFAULT_COSTMAP.into()],
+            cost_thresholds: CostThresholds::default(),
             deadlines: Deadlines::default(),
         }
     }
@@ -85,6 +93,13 @@ pub struct Topics {
     pub tf: String,
     /// Fixed transforms, `tf2_msgs/TFMessage` (`/tf_static`).
     pub tf_static: String,
+    /// The inflated map on request, `nav_msgs/srv/GetMap` (`roomtour/get_inflated_map`).
+    pub get_inflated_map: String,
+    /// Free-or-not of points, `roomtour_interfaces/srv/CheckPoints` (`roomtour/check_points`).
+    pub check_points: String,
+    /// The inflated map, published on change, `nav_msgs/OccupancyGrid`
+    /// (`roomtour/inflated_map`).
+    pub inflated_map: String,
 }
 
 impl Default for Topics {
@@ -98,6 +113,39 @@ impl Default for Topics {
             status: "roomtour/status".into(),
             tf: "/tf".into(),
             tf_static: "/tf_static".into(),
+            get_inflated_map: "roomtour/get_inflated_map".into(),
+            check_points: "roomtour/check_points".into(),
+            inflated_map: "roomtour/inflated_map".into(),
+        }
+    }
+}
+
+/// The costmap subscribed when none is configured: Nav2's global costmap.
+pub const DEFAULT_COSTMAP: &str = "global_costmap/costmap";
+
+/// The costmap values (as Nav2 publishes them in a `nav_msgs/OccupancyGrid`: its costs 0..=254
+/// scaled to 0..=100, lethal 254 → 100, inscribed 253 → 99, unknown 255 → -1) that block.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CostThresholds {
+    /// From this value on a cell holds an obstacle, inflated by the robot radius (100).
+    pub lethal: i8,
+    /// From this value on (below `lethal`) the robot's centre may not be in the cell; Nav2 has
+    /// inflated it already, so it blocks as it is (99).
+    pub inscribed: i8,
+}
+
+impl CostThresholds {
+    /// Nav2's `LETHAL_OBSTACLE` (254) as published in an occupancy grid.
+    pub const NAV2_LETHAL: i8 = 100;
+    /// Nav2's `INSCRIBED_INFLATED_OBSTACLE` (253) as published in an occupancy grid.
+    pub const NAV2_INSCRIBED: i8 = 99;
+}
+
+impl Default for CostThresholds {
+    fn default() -> Self {
+        Self {
+            lethal: Self::NAV2_LETHAL,
+            inscribed: Self::NAV2_INSCRIBED,
         }
     }
 }
@@ -151,6 +199,9 @@ pub struct Deadlines {
     pub map: Duration,
     /// Wait for the first pose (5 s).
     pub pose: Duration,
+    /// A costmap silent for this long (none yet, or none since the last) is reported once;
+    /// nothing ever waits for one (30 s).
+    pub costmap_silence: Duration,
 }
 
 impl Default for Deadlines {
@@ -162,6 +213,7 @@ impl Default for Deadlines {
             cancel: Duration::from_secs(5),
             map: Duration::from_secs(10),
             pose: Duration::from_secs(5),
+            costmap_silence: Duration::from_secs(30),
         }
     }
 }

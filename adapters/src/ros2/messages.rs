@@ -238,6 +238,59 @@ pub struct OccupancyGridMsg {
     pub data: Vec<i8>,
 }
 
+/// `map_msgs/msg/OccupancyGridUpdate`: new values for the window `x..x + width`,
+/// `y..y + height` of the costmap last published on the matching full topic, row by row from
+/// the window's bottom (`data[col + row * width]`).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct OccupancyGridUpdate {
+    /// Frame and time.
+    pub header: Header,
+    /// First column of the window.
+    pub x: i32,
+    /// First row of the window.
+    pub y: i32,
+    /// Columns of the window.
+    pub width: u32,
+    /// Rows of the window.
+    pub height: u32,
+    /// The window's values, as in [`OccupancyGridMsg::data`].
+    pub data: Vec<i8>,
+}
+
+/// Request of `nav_msgs/srv/GetMap`: no fields (rosidl gives an empty message one placeholder
+/// byte on the wire).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct GetMapRequest {
+    /// rosidl's placeholder member of an empty message.
+    pub structure_needs_at_least_one_member: u8,
+}
+
+/// Response of `nav_msgs/srv/GetMap`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct GetMapResponse {
+    /// The map.
+    pub map: OccupancyGridMsg,
+}
+
+/// Request of `roomtour_interfaces/srv/CheckPoints`: points in `header.frame_id` (empty: the
+/// map frame).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct CheckPointsRequest {
+    /// The frame of the points (the stamp is not used: the latest transform applies).
+    pub header: Header,
+    /// The points; only x and y count.
+    pub points: Vec<Point>,
+}
+
+/// Response of `roomtour_interfaces/srv/CheckPoints`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct CheckPointsResponse {
+    /// Per point, in order: whether the robot's centre may be there. Empty on an error.
+    pub free: Vec<bool>,
+    /// Why the points could not be checked (e.g. an unknown frame); empty on success.
+    pub error: String,
+}
+
 /// `std_msgs/msg/String`.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct StringMsg {
@@ -370,6 +423,11 @@ impl Message for PoseArray {}
 impl Message for TfMessage {}
 impl Message for OccupancyGridMsg {}
 impl Message for StringMsg {}
+impl Message for OccupancyGridUpdate {}
+impl Message for GetMapRequest {}
+impl Message for GetMapResponse {}
+impl Message for CheckPointsRequest {}
+impl Message for CheckPointsResponse {}
 impl Message for NavigateToPoseGoal {}
 impl Message for NavigateToPoseResult {}
 impl Message for NavigateToPoseFeedback {}
@@ -386,7 +444,7 @@ impl Message for RunMissionFeedback {}
 /// ROS type names of the messages above, as the DDS type names are derived from them.
 pub mod type_names {
     use super::MessageTypeName;
-    use ros2_client::ActionTypeName;
+    use ros2_client::{ActionTypeName, ServiceTypeName};
 
     /// The interface package of roomtour's own actions.
     pub const INTERFACES: &str = "roomtour_interfaces";
@@ -434,5 +492,20 @@ pub mod type_names {
     /// `std_msgs/msg/String`.
     pub fn string() -> MessageTypeName {
         MessageTypeName::new("std_msgs", "String")
+    }
+
+    /// `map_msgs/msg/OccupancyGridUpdate`.
+    pub fn occupancy_grid_update() -> MessageTypeName {
+        MessageTypeName::new("map_msgs", "OccupancyGridUpdate")
+    }
+
+    /// `nav_msgs/srv/GetMap`.
+    pub fn get_map() -> ServiceTypeName {
+        ServiceTypeName::new("nav_msgs", "GetMap")
+    }
+
+    /// `roomtour_interfaces/srv/CheckPoints`.
+    pub fn check_points() -> ServiceTypeName {
+        ServiceTypeName::new(INTERFACES, "CheckPoints")
     }
 }

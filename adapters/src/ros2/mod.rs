@@ -13,15 +13,22 @@
 //! | [`tf::TfBuffer`] (placing detections) | `/tf` | `tf2_msgs/TFMessage` | reliable, volatile, depth 100 ([`qos::tf`]) |
 //! | [`tf::TfBuffer`] | `/tf_static` | `tf2_msgs/TFMessage` | reliable, transient local ([`qos::tf_static`]) |
 //! | [`StatusPublisher`] | `roomtour/status` | `std_msgs/String` (JSON) | reliable, transient local |
+//! | [`Costmaps`] | `global_costmap/costmap` ([`Ros2Config::costmaps`]) | `nav_msgs/OccupancyGrid` | reliable, transient local |
+//! | [`Costmaps`] | `global_costmap/costmap_updates` | `map_msgs/OccupancyGridUpdate` | reliable, volatile ([`qos::costmap_updates`]) |
+//! | [`inflated_map`] | service `roomtour/get_inflated_map` | `nav_msgs/srv/GetMap` | rmw services default ([`qos::services`]) |
+//! | [`inflated_map`] | service `roomtour/check_points` | `roomtour_interfaces/srv/CheckPoints` | rmw services default |
+//! | [`inflated_map`] | `roomtour/inflated_map` (published on change, at most 1 Hz) | `nav_msgs/OccupancyGrid` | reliable, transient local |
 //!
 //! Start with [`Ros2Robot::connect`] and a [`Ros2Config`].
 
 mod config;
+pub mod costmap;
 mod detector;
 mod drops;
 mod error;
 pub mod geometry;
 mod goal_client;
+pub mod inflated_map;
 mod map;
 pub mod messages;
 mod mission_robot;
@@ -34,7 +41,11 @@ mod status;
 pub mod tf;
 mod tools;
 
-pub use config::{Deadlines, DetectionTopic, Ros2Config, SensorFrame, ServiceMapping, Topics};
+pub use config::{
+    CostThresholds, DEFAULT_COSTMAP, Deadlines, DetectionTopic, Ros2Config, SensorFrame,
+    ServiceMapping, Topics,
+};
+pub use costmap::Costmaps;
 pub use detector::{KnownFrames, Ros2Detector, detections_from_msg};
 pub use error::Ros2Error;
 pub use map::{FREE_MAX, MAX_MAP_CELLS, OCCUPIED_MIN, Ros2MapSource, grid_from_msg};

@@ -75,3 +75,10 @@ pub fn tf_static() -> QosProfile {
         .durability(Durability::TransientLocal)
         .history(History::KeepLast { depth: 100 })
 }
+
+/// Nav2's `*_costmap/costmap_updates`: reliable, volatile, keep last 10. Nav2 offers them
+/// transient local (depth 1); a volatile reader matches it without being handed an update older
+/// than the full costmap it has.
+pub fn costmap_updates() -> QosProfile {
+    services()
+}

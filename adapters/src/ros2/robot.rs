@@ -19,13 +19,16 @@ use tokio::task::JoinHandle;
 use tracing::warn;
 
 use super::config::Ros2Config;
+use super::costmap::Costmaps;
 use super::detector::{KnownFrames, Placement, Ros2Detector};
 use super::drops::DropCounter;
 use super::error::Ros2Error;
 use super::goal_client::GoalClient;
+use super::inflated_map::{self, Endpoints};
 use super::map::{LatestMap, Ros2MapSource, grid_from_msg};
 use super::messages::{
-    OccupancyGridMsg, PoseArray, PoseWithCovarianceStamped, TfMessage, type_names,
+    OccupancyGridMsg, OccupancyGridUpdate, PoseArray, PoseWithCovarianceStamped, TfMessage,
+    type_names,
 };
 use super::navigator::Ros2Navigator;
 use super::node::NodeHandle;
@@ -41,6 +44,53 @@ const MAX_TF_WINDOW_S: f64 = 3600.0;
 
 /// How many detections a slow subscriber may lag behind before it misses some.
 const DETECTION_BUFFER: usize = 256;
+
+/// How often at most the costmaps' silence is checked.
+const SILENCE_CHECK: std::time::Duration = std::time::Duration::from_secs(1);
+
+/// The inflated-map services and publisher ([`inflated_map`]).
+fn inflated_map_endpoints(node: &mut Node, config: &Ros2Config) -> Result<Endpoints, Ros2Error> {
+    let t = &config.topics;
+    let ns = &config.namespace;
+    let get_map = node
+        .create_server(
+            config.service_mapping,
+            &parse_name(ns, "topics.get_inflated_map", &t.get_inflated_map)?,
+            &type_names::get_map(),
+            qos::services(),
+            qos::services(),
+        )
+        .map_err(|e| Ros2Error::create(format!("service {}", t.get_inflated_map), e))?;
+    let check_points = node
+        .create_server(
+            config.service_mapping,
+            &parse_name(ns, "topics.check_points", &t.check_points)?,
+            &type_names::check_points(),
+            qos::services(),
+            qos::services(),
+        )
+        .map_err(|e| Ros2Error::create(format!("service {}", t.check_points), e))?;
+    let topic = node
+        .create_topic(
+            &parse_name(ns, "topics.inflated_map", &t.inflated_map)?,
+            type_names::occupancy_grid(),
+            &qos::latched(),
+        )
+        .map_err(|e| Ros2Error::create(format!("topic {}", t.inflated_map), e))?;
+    let publisher = node
+        .create_publisher(&topic, None)
+        .map_err(|e| Ros2Error::create(format!("publisher on {}", t.inflated_map), e))?;
+    Ok(Endpoints {
+        get_map,
+        check_points,
+        publisher,
+        names: [
+            t.get_inflated_map.clone(),
+            t.check_points.clone(),
+            t.inflated_map.clone(),
+        ],
+    })
+}
 
 /// The ROS 2 side of a robot: every part roomtour drives over ROS 2.
 #[derive(Debug, Clone)]
@@ -60,6 +110,9 @@ pub struct Ros2Robot {
     pub detector: Arc<Ros2Detector>,
     /// The status publisher on `roomtour/status`.
     pub status: Arc<StatusPublisher>,
+    /// The costmap layers and the live inflated map they feed and the inflated-map services
+    /// answer from: attach the mission's map with [`Costmaps::attach`].
+    pub costmaps: Arc<Costmaps>,
 }
 
 /// `name` resolved in `namespace` as ROS does: absolute names stay, relative ones go inside the
@@ -291,6 +344,67 @@ impl Ros2Robot {
             ));
         }
 
+        let thresholds = config.cost_thresholds;
+        if !(1..=100).contains(&thresholds.inscribed)
+            || !(thresholds.inscribed..=100).contains(&thresholds.lethal)
+        {
+            return Err(Ros2Error::BadConfig {
+                field: "cost_thresholds".into(),
+                reason: format!(
+                    "inscribed {} / lethal {}: expected 1 <= inscribed <= lethal <= 100",
+                    thresholds.inscribed, thresholds.lethal
+                ),
+            });
+        }
+        let costmaps = Arc::new(Costmaps::new(
+            &config.costmaps,
+            thresholds,
+            &config.map_frame,
+        ));
+        for (i, name) in config.costmaps.iter().enumerate() {
+            let sub = subscribe::<OccupancyGridMsg>(
+                &mut node,
+                &config.namespace,
+                &format!("costmaps[{i}]"),
+                name,
+                type_names::occupancy_grid(),
+                &qos::latched(),
+            )?;
+            let (c, buffer, source) = (costmaps.clone(), tf.clone(), name.clone());
+            tasks.push(spawn_reader(&rt, sub, name.clone(), move |msg| {
+                c.on_costmap(&source, msg, &buffer);
+            }));
+            let updates = format!("{name}_updates");
+            let sub = subscribe::<OccupancyGridUpdate>(
+                &mut node,
+                &config.namespace,
+                &format!("costmaps[{i}] (_updates)"),
+                &updates,
+                type_names::occupancy_grid_update(),
+                &qos::costmap_updates(),
+            )?;
+            let (c, buffer, source) = (costmaps.clone(), tf.clone(), name.clone());
+            tasks.push(spawn_reader(&rt, sub, updates, move |msg| {
+                c.on_update(&source, &msg, &buffer);
+            }));
+        }
+        let silence = config.deadlines.costmap_silence;
+        let c = costmaps.clone();
+        tasks.push(rt.spawn(async move {
+            let mut tick = tokio::time::interval(silence.min(SILENCE_CHECK));
+            loop {
+                tick.tick().await;
+                c.report_silent(silence);
+            }
+        }));
+        let endpoints = inflated_map_endpoints(&mut node, config)?;
+        tasks.extend(inflated_map::spawn(
+            &rt,
+            endpoints,
+            costmaps.clone(),
+            tf.clone(),
+        ));
+
         let enabled = Arc::new(AtomicBool::new(false));
         let (det_tx, _) = broadcast::channel(DETECTION_BUFFER);
         let placement = Placement {
@@ -395,6 +509,7 @@ impl Ros2Robot {
                 topic: topics.status.clone(),
                 node: handle,
             }),
+            costmaps,
         })
     }
 
