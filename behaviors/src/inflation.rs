@@ -324,9 +324,9 @@ impl InflatedMap {
         };
         let inflated = cell_r + self.options.robot_radius;
         for &(x, y) in &layer.obstacles {
-            let on_static_obstacle = self.cell_at(x, y).is_some_and(|(c, r)| {
-                self.clearance[r * self.width + c] == 0
-            });
+            let on_static_obstacle = self
+                .cell_at(x, y)
+                .is_some_and(|(c, r)| self.clearance[r * self.width + c] == 0);
             if !on_static_obstacle {
                 self.stamp_layer(&mut new, x, y, inflated);
             }
@@ -824,7 +824,10 @@ mod tests {
         m.set_layer("global", &ObstacleLayer::default()).unwrap();
         assert!(!m.is_free(x, y), "the disc is still there");
         assert!(!m.is_free(x + 0.2, y), "the disc covers 0.3 m");
-        assert!(m.is_free(x + 0.3, y + 0.1), "the layer's wider cover (0.35 m) is gone");
+        assert!(
+            m.is_free(x + 0.3, y + 0.1),
+            "the layer's wider cover (0.35 m) is gone"
+        );
         assert_eq!(m.blocked(), &m.rebuilt());
         m.clear_obstacle(id);
         assert!(m.clear_layer("local") && !m.clear_layer("local"));
@@ -862,7 +865,10 @@ mod tests {
         assert_eq!(LiveMap::check_points(&shared, &[(x + 1.5, y)]), vec![false]);
         let g = shared.blocked_grid();
         assert_eq!((g.width, g.height), (40, 30));
-        assert_eq!(g.blocked.count_ones(), shared.snapshot().blocked().count_ones());
+        assert_eq!(
+            g.blocked.count_ones(),
+            shared.snapshot().blocked().count_ones()
+        );
     }
 
     #[test]
