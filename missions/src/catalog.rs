@@ -4,6 +4,7 @@
 use std::sync::Arc;
 
 use roomtour_adapters::mock::MockRobot;
+use roomtour_behaviors::inflation::SharedInflatedMap;
 use roomtour_behaviors::states::{
     AnalyzeMap, ChangeTool, Clean, DetectionOff, DetectionOn, GoToInspectLocation,
     GoToNextUnprocessedDirt, GoToNextUnprocessedRoom, GoToStart, InspectRoom, MissionContext,
@@ -79,6 +80,20 @@ pub fn standard() -> Registry {
 pub fn env_for(robot: Robot, settings: MissionSettings) -> Env {
     Env {
         mission: MissionContext::new(robot.clone(), settings),
+        robot,
+    }
+}
+
+/// [`env_for`] with the mission's static map and its live inflated map given (shared with
+/// whoever feeds the live map, e.g. the ROS 2 costmaps).
+pub fn env_with_maps(
+    robot: Robot,
+    settings: MissionSettings,
+    map: Arc<OccupancyGrid>,
+    inflated: SharedInflatedMap,
+) -> Env {
+    Env {
+        mission: MissionContext::with_maps(robot.clone(), settings, map, inflated),
         robot,
     }
 }

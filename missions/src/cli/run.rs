@@ -315,6 +315,8 @@ pub fn prepare_with(
             return Err(CliError::Input(format!("--camera range_m: {message}")));
         }
     }
+    // The live inflated map the robot feeds, if it does (ROS 2 costmaps).
+    let mut live = None;
     let (backend, robot, radius, camera) = match (args.nav, world) {
         (Nav::Sim, Some(mut world)) => {
             if let Some(r) = &recovered {
@@ -362,6 +364,7 @@ pub fn prepare_with(
                 ));
             };
             let defaults = MissionSettings::default();
+            live = Some(c.live_map(defaults.robot_radius_m)?);
             (
                 Backend::Ros2(c.backend),
                 c.robot,
@@ -370,14 +373,16 @@ pub fn prepare_with(
             )
         }
     };
-    let env = catalog::env_for(
-        robot,
-        MissionSettings {
-            robot_radius_m: radius,
-            seed,
-            camera,
-        },
-    );
+    let settings = MissionSettings {
+        robot_radius_m: radius,
+        seed,
+        camera,
+    };
+    let env = match live {
+        // The costmaps feed the same inflated map the behaviours check goals against.
+        Some(inflated) => catalog::env_with_maps(robot, settings, Arc::new(map.clone()), inflated),
+        None => catalog::env_for(robot, settings),
+    };
     let sink = journal.map(|j| Arc::new(Mutex::new(j)));
     let registry = catalog::standard();
     let (_, mut mission) = load_with(

@@ -17,8 +17,9 @@ use std::sync::{Arc, Condvar, Mutex};
 use std::time::Duration;
 
 use roomtour_adapters::ros2::{
-    DetectionTopic, LostServer, Ros2Config, Ros2Robot, StatusPublisher, resolve_name,
+    Costmaps, DetectionTopic, LostServer, Ros2Config, Ros2Robot, StatusPublisher, resolve_name,
 };
+use roomtour_behaviors::inflation::{InflatedMap, InflationOptions, SharedInflatedMap};
 use roomtour_behaviors::map::{LoadOptions, load_map};
 use roomtour_core::grid::OccupancyGrid;
 use roomtour_core::robot::{
@@ -89,6 +90,25 @@ pub struct Connection {
     pub robot: Robot,
     /// The static map (from `map`, or the `--map` file).
     pub map: OccupancyGrid,
+    /// The robot's costmaps and inflated-map services, fed by [`Connection::live_map`].
+    pub costmaps: Arc<Costmaps>,
+}
+
+impl Connection {
+    /// The mission's live inflated map: the static map inflated by `robot_radius_m`, fed with
+    /// the robot's costmaps and answering its inflated-map services (`roomtour/check_points`,
+    /// `roomtour/get_inflated_map`, `roomtour/inflated_map`) from now on.
+    pub fn live_map(&self, robot_radius_m: f64) -> Result<SharedInflatedMap, CliError> {
+        let options = InflationOptions {
+            robot_radius: robot_radius_m,
+            ..InflationOptions::default()
+        };
+        let inflated = InflatedMap::new(&self.map, options)
+            .map(SharedInflatedMap::new)
+            .map_err(|e| CliError::Failed(format!("--nav ros2: the inflated map: {e}")))?;
+        self.costmaps.attach(Arc::new(inflated.clone()));
+        Ok(inflated)
+    }
 }
 
 fn input(e: impl std::fmt::Display) -> CliError {
@@ -284,6 +304,7 @@ pub async fn connect(inputs: &RunInputs<'_>, ros2: &Ros2Args) -> Result<Connecti
         },
         robot,
         map,
+        costmaps: ros.costmaps.clone(),
     })
 }
 
