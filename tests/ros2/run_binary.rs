@@ -599,3 +599,90 @@ fn ctrl_c_while_cleaning_cancels_the_clean_goal_on_the_robot() {
     );
     assert_eq!(json(&report)["outcome"], "preempted", "{err}");
 }
+
+/// The box the fake Nav2's global costmap marks lethal mid-mission: the lower part of the
+/// middle and the right-hand room, clear of the doors (y 1.5..2.5) even inflated.
+const OBSTACLE: [f64; 4] = [2.4, -0.4, 7.8, 1.0];
+/// The costmap clears the box when the first goal beyond this x (into the right-hand room)
+/// arrives.
+const CLEAR_BEYOND_X: f64 = 5.4;
+
+#[test]
+#[ignore = "needs the rclpy peers: run tests/ros2/run.sh"]
+fn a_costmap_obstacle_skips_the_poses_under_it_until_cleared_and_the_services_agree() {
+    let dir = scratch("costmap");
+    let [x0, y0, x1, y1] = OBSTACLE.map(|v| v.to_string());
+    let clear = CLEAR_BEYOND_X.to_string();
+    let robot = nav2_robot(
+        &dir,
+        "/costmap",
+        &[
+            "--obstacle",
+            &x0,
+            &y0,
+            &x1,
+            &y1,
+            "--clear-beyond-x",
+            &clear,
+        ],
+    );
+    let (report, trace) = (dir.join("report.json"), dir.join("trace.jsonl"));
+    let (out, _) = run(
+        "missions/inspect-rooms.yaml",
+        "/costmap",
+        &[
+            "--report",
+            report.to_str().unwrap(),
+            "--trace",
+            trace.to_str().unwrap(),
+            "-q",
+        ],
+    );
+    let log = robot.text();
+    assert_eq!(out.status.code(), Some(0), "{}\n{log}", text(&out));
+    assert!(log.contains("OBSTACLE") && log.contains("CLEARED"), "{log}");
+    // While the box was there, no goal went into it.
+    assert!(!log.contains("IN_OBSTACLE"), "a goal inside the obstacle: {log}");
+    // After it was cleared, poses under it were driven to again.
+    let inside = |l: &str| {
+        let v: Vec<f64> = l
+            .split_whitespace()
+            .skip(2)
+            .take(2)
+            .map(|s| s.parse().unwrap())
+            .collect();
+        (OBSTACLE[0]..=OBSTACLE[2]).contains(&v[0]) && (OBSTACLE[1]..=OBSTACLE[3]).contains(&v[1])
+    };
+    let after_clear = log
+        .lines()
+        .skip_while(|l| *l != "CLEARED")
+        .filter(|l| l.starts_with("GOAL ") && inside(l))
+        .count();
+    assert!(after_clear >= 1, "no goal under the cleared box: {log}");
+    // The report and the trace show the poses under the box skipped, in the middle room.
+    let trace = std::fs::read_to_string(&trace).unwrap();
+    let skipped = trace.matches("\"skipped_blocked\"").count();
+    assert!(skipped >= 1, "no inspection pose skipped as blocked\n{log}");
+    let r = json(&report);
+    let rooms = r["rooms"].as_array().unwrap();
+    assert!(
+        rooms.iter().any(|room| room["poses_reached"].as_u64() < room["poses_planned"].as_u64()),
+        "no room with poses left out: {r}"
+    );
+    // The fake Nav2 asked roomtour's services while the box was there: inside and 0.15 m off
+    // its edge blocked (robot radius 0.25 m + half a 0.1 m cell), 0.6 m off free, the start
+    // free, a wall blocked; an unknown frame is an error answer.
+    assert!(log.contains("CHECK map free=00110 error=''"), "{log}");
+    let nowhere = log
+        .lines()
+        .find(|l| l.starts_with("CHECK nowhere"))
+        .unwrap_or_default();
+    assert!(
+        nowhere.starts_with("CHECK nowhere free= error='") && nowhere.contains("nowhere: "),
+        "{log}"
+    );
+    assert!(
+        log.contains("GETMAP 90x50 frame=map at_probes=100 100 0 0 100"),
+        "{log}"
+    );
+}

@@ -16,9 +16,17 @@ Usage: nav2_robot.py MAP.yaml [--abort-every N] [--abort-beyond-x X] [--die-afte
   --abort-beyond-x X:  so is every goal with x > X (a part of the map Nav2 cannot reach);
   --die-after N:       the process exits at once (no clean shutdown) on the Nth goal;
   --step-s S:          seconds per driving step (0.1; 3 steps per goal);
-  --clean-s S:         seconds a Clean goal takes (0.2), with progress every 0.1 s.
+  --clean-s S:         seconds a Clean goal takes (0.2), with progress every 0.1 s;
+  --obstacle X0 Y0 X1 Y1: a box Nav2's global costmap (`global_costmap/costmap`, transient local,
+                       one full costmap the size of the map, empty at start) marks lethal from the
+                       first goal on, mid-mission; it is cleared through
+                       `global_costmap/costmap_updates` when the first goal with x > --clear-beyond-x
+                       arrives, after asking roomtour's `roomtour/check_points` and
+                       `roomtour/get_inflated_map` about it (CHECK / GETMAP lines);
+  --clear-beyond-x X:  see --obstacle (never cleared without it).
 Prints one line per goal (GOAL n x y, SUCCEED/ABORT/DIE; TOOL name, CLEAN x y removed) for the
-test to count.
+test to count; with --obstacle, OBSTACLE / CLEARED when the costmap changes, and IN_OBSTACLE after
+GOAL for a goal inside the box while it is there.
 """
 import argparse
 import math
@@ -33,9 +41,12 @@ from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from geometry_msgs.msg import Pose, PoseArray, PoseWithCovarianceStamped
+from geometry_msgs.msg import Point, Pose, PoseArray, PoseWithCovarianceStamped
 from nav_msgs.msg import OccupancyGrid
+from nav_msgs.srv import GetMap
 from nav2_msgs.action import NavigateToPose
+from map_msgs.msg import OccupancyGridUpdate
+from roomtour_interfaces.srv import CheckPoints
 
 from common import ready, spin
 from tools_server import PERIOD as TOOLS_PERIOD, change_result, clean_result, phase, progress, serve
@@ -117,6 +128,17 @@ class Robot(Node):
         self.mounted = None
         self.publish_pose()
         self.create_timer(0.2, self.detect)
+        self.obstacle_on = False
+        if args.obstacle:
+            self.costmap = load_map(args.map)
+            self.costmap.data = [0] * len(self.costmap.data)
+            self.costmap_pub = self.create_publisher(OccupancyGrid, "global_costmap/costmap", latched)
+            self.update_pub = self.create_publisher(OccupancyGridUpdate, "global_costmap/costmap_updates",
+                                                    latched)
+            self.costmap_pub.publish(self.costmap)
+            group = ReentrantCallbackGroup()
+            self.check_client = self.create_client(CheckPoints, "roomtour/check_points", callback_group=group)
+            self.map_client = self.create_client(GetMap, "roomtour/get_inflated_map", callback_group=group)
         if args.tools:
             self.wagon_pub = self.create_publisher(PoseArray, "roomtour/detections/wagon",
                                                    QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
@@ -189,13 +211,93 @@ class Robot(Node):
         n = max(1, round(self.args.clean_s / TOOLS_PERIOD))
         return [progress(i / n) for i in range(1, n + 1)], ("succeed", clean_result(True, math.pi * r * r))
 
+    def box_cells(self):
+        """(x, y) ROS cells of the costmap inside the --obstacle box."""
+        info = self.costmap.info
+        x0, y0, x1, y1 = self.args.obstacle
+        res, ox, oy = info.resolution, info.origin.position.x, info.origin.position.y
+        for y in range(info.height):
+            for x in range(info.width):
+                cx, cy = ox + (x + 0.5) * res, oy + (y + 0.5) * res
+                if x0 <= cx <= x1 and y0 <= cy <= y1:
+                    yield x, y
+
+    def in_box(self, x, y):
+        x0, y0, x1, y1 = self.args.obstacle
+        return x0 <= x <= x1 and y0 <= y <= y1
+
+    def call(self, client, request):
+        """The service's answer (or None after 5 s), from inside a callback."""
+        if not client.wait_for_service(timeout_sec=5.0):
+            return None
+        done = threading.Event()
+        future = client.call_async(request)
+        future.add_done_callback(lambda _f: done.set())
+        return future.result() if done.wait(5.0) else None
+
+    def ask_roomtour(self):
+        """Asks roomtour about points around the box and about its whole map."""
+        x0, y0, x1, y1 = self.args.obstacle
+        cx, cy = x0 + 1.0, (y0 + y1) / 2
+        # Inside the box, 0.15 m and 0.6 m above its top edge (robot radius 0.25 + half a cell
+        # block 0.3 m), a free spot far away (the start) and a wall.
+        probes = [(cx, cy), (cx, y1 + 0.15), (cx, y1 + 0.6), START[:2], (-0.95, 2.0)]
+        for frame in ("map", "nowhere"):
+            req = CheckPoints.Request()
+            req.header.frame_id = frame
+            req.points = [Point(x=float(x), y=float(y), z=0.0) for x, y in probes]
+            ans = self.call(self.check_client, req)
+            if ans is None:
+                print(f"CHECK {frame} no answer", flush=True)
+            else:
+                free = "".join("1" if f else "0" for f in ans.free)
+                print(f"CHECK {frame} free={free} error={ans.error!r}", flush=True)
+        ans = self.call(self.map_client, GetMap.Request())
+        if ans is None:
+            print("GETMAP no answer", flush=True)
+            return
+        m = ans.map
+        def at(x, y):
+            c = int((x - m.info.origin.position.x) / m.info.resolution)
+            r = int((y - m.info.origin.position.y) / m.info.resolution)
+            return m.data[c + r * m.info.width]
+        values = " ".join(str(at(x, y)) for x, y in probes)
+        print(f"GETMAP {m.info.width}x{m.info.height} frame={m.header.frame_id} at_probes={values}", flush=True)
+
+    def costmap_step(self, gx):
+        """Places the obstacle on the first goal, clears it on the first goal beyond x."""
+        if not self.args.obstacle:
+            return
+        if self.goals == 1:
+            for x, y in self.box_cells():
+                self.costmap.data[x + y * self.costmap.info.width] = 100
+            self.costmap.header.stamp = self.get_clock().now().to_msg()
+            self.costmap_pub.publish(self.costmap)
+            self.obstacle_on = True
+            print("OBSTACLE", flush=True)
+        elif self.obstacle_on and self.args.clear_beyond_x is not None and gx > self.args.clear_beyond_x:
+            self.ask_roomtour()
+            cells = list(self.box_cells())
+            xs, ys = [c[0] for c in cells], [c[1] for c in cells]
+            up = OccupancyGridUpdate()
+            up.header.frame_id = "map"
+            up.header.stamp = self.get_clock().now().to_msg()
+            up.x, up.y = min(xs), min(ys)
+            up.width, up.height = max(xs) - min(xs) + 1, max(ys) - min(ys) + 1
+            up.data = [0] * (up.width * up.height)
+            self.update_pub.publish(up)
+            self.obstacle_on = False
+            print("CLEARED", flush=True)
+
     def execute(self, handle):
         goal = handle.request.pose.pose
         gx, gy, gyaw = goal.position.x, goal.position.y, yaw_of(goal.orientation)
         with self.lock:
             self.goals += 1
             n = self.goals
-        print(f"GOAL {n} {gx:.2f} {gy:.2f}", flush=True)
+        inside = " IN_OBSTACLE" if self.obstacle_on and self.in_box(gx, gy) else ""
+        print(f"GOAL {n} {gx:.2f} {gy:.2f}{inside}", flush=True)
+        self.costmap_step(gx)
         if self.args.die_after and n >= self.args.die_after:
             print("DIE", flush=True)
             os._exit(3)
@@ -246,6 +348,8 @@ def main():
     p.add_argument("--step-s", type=float, default=PERIOD)
     p.add_argument("--tools", action="store_true")
     p.add_argument("--clean-s", type=float, default=0.2)
+    p.add_argument("--obstacle", type=float, nargs=4, default=None, metavar=("X0", "Y0", "X1", "Y1"))
+    p.add_argument("--clear-beyond-x", type=float, default=None)
     args = p.parse_args(argv)
     node = Robot(args)
     ready(f"nav2_robot {node.get_namespace()}")
