@@ -600,32 +600,32 @@ fn ctrl_c_while_cleaning_cancels_the_clean_goal_on_the_robot() {
     assert_eq!(json(&report)["outcome"], "preempted", "{err}");
 }
 
-/// The box the fake Nav2's global costmap marks lethal mid-mission: the lower part of the
-/// middle and the right-hand room, clear of the doors (y 1.5..2.5) even inflated.
-const OBSTACLE: [f64; 4] = [2.4, -0.4, 7.8, 1.0];
-/// The costmap clears the box when the first goal beyond this x (into the right-hand room)
-/// arrives.
+/// The boxes the fake Nav2's global costmap marks lethal from its first goal (the middle room's
+/// entry) on: one over the right-hand room's inspection poses (its centre), cleared when the
+/// first goal beyond [`CLEAR_BEYOND_X`] (into that room) arrives, and one over an inspection
+/// pose of the middle room, never cleared. Both leave the doors (y 1.5..2.5 at x 2 and 5) free.
+const OBSTACLE: [f64; 4] = [6.15, 1.75, 6.75, 2.35];
+const LASTING_OBSTACLE: [f64; 4] = [2.4, 3.6, 2.9, 4.1];
+/// See [`OBSTACLE`].
 const CLEAR_BEYOND_X: f64 = 5.4;
+
+fn in_box(b: [f64; 4], x: f64, y: f64) -> bool {
+    (b[0]..=b[2]).contains(&x) && (b[1]..=b[3]).contains(&y)
+}
 
 #[test]
 #[ignore = "needs the rclpy peers: run tests/ros2/run.sh"]
 fn a_costmap_obstacle_skips_the_poses_under_it_until_cleared_and_the_services_agree() {
     let dir = scratch("costmap");
-    let [x0, y0, x1, y1] = OBSTACLE.map(|v| v.to_string());
+    let num = |b: [f64; 4]| b.map(|v| v.to_string());
+    let (o, l) = (num(OBSTACLE), num(LASTING_OBSTACLE));
     let clear = CLEAR_BEYOND_X.to_string();
-    let robot = nav2_robot(
-        &dir,
-        "/costmap",
-        &[
-            "--obstacle",
-            &x0,
-            &y0,
-            &x1,
-            &y1,
-            "--clear-beyond-x",
-            &clear,
-        ],
-    );
+    let mut args: Vec<&str> = vec!["--obstacle"];
+    args.extend(o.iter().map(String::as_str));
+    args.push("--lasting-obstacle");
+    args.extend(l.iter().map(String::as_str));
+    args.extend(["--clear-beyond-x", &clear]);
+    let robot = nav2_robot(&dir, "/costmap", &args);
     let (report, trace) = (dir.join("report.json"), dir.join("trace.jsonl"));
     let (out, _) = run(
         "missions/inspect-rooms.yaml",
@@ -641,36 +641,52 @@ fn a_costmap_obstacle_skips_the_poses_under_it_until_cleared_and_the_services_ag
     let log = robot.text();
     assert_eq!(out.status.code(), Some(0), "{}\n{log}", text(&out));
     assert!(log.contains("OBSTACLE") && log.contains("CLEARED"), "{log}");
-    // While the box was there, no goal went into it.
-    assert!(!log.contains("IN_OBSTACLE"), "a goal inside the obstacle: {log}");
-    // After it was cleared, poses under it were driven to again.
-    let inside = |l: &str| {
-        let v: Vec<f64> = l
-            .split_whitespace()
-            .skip(2)
-            .take(2)
-            .map(|s| s.parse().unwrap())
-            .collect();
-        (OBSTACLE[0]..=OBSTACLE[2]).contains(&v[0]) && (OBSTACLE[1]..=OBSTACLE[3]).contains(&v[1])
+    // While a box was there, no goal went into it.
+    assert!(
+        !log.contains("IN_OBSTACLE"),
+        "a goal inside an obstacle: {log}"
+    );
+    let goals: Vec<(bool, f64, f64)> = {
+        let mut cleared = false;
+        let mut goals = Vec::new();
+        for l in log.lines() {
+            cleared |= l == "CLEARED";
+            let f: Vec<&str> = l.split_whitespace().collect();
+            if f.first() == Some(&"GOAL") {
+                goals.push((cleared, f[2].parse().unwrap(), f[3].parse().unwrap()));
+            }
+        }
+        goals
     };
-    let after_clear = log
-        .lines()
-        .skip_while(|l| *l != "CLEARED")
-        .filter(|l| l.starts_with("GOAL ") && inside(l))
+    // After the box was cleared, the poses under it were driven to.
+    let under_cleared = goals
+        .iter()
+        .filter(|(cleared, x, y)| *cleared && in_box(OBSTACLE, *x, *y))
         .count();
-    assert!(after_clear >= 1, "no goal under the cleared box: {log}");
-    // The report and the trace show the poses under the box skipped, in the middle room.
+    assert!(under_cleared >= 1, "no goal under the cleared box: {log}");
+    assert!(
+        !goals
+            .iter()
+            .any(|(_, x, y)| in_box(LASTING_OBSTACLE, *x, *y)),
+        "{log}"
+    );
+    // The trace and the report show the pose under the lasting box skipped.
     let trace = std::fs::read_to_string(&trace).unwrap();
-    let skipped = trace.matches("\"skipped_blocked\"").count();
-    assert!(skipped >= 1, "no inspection pose skipped as blocked\n{log}");
+    assert!(
+        trace.contains("\"skipped_blocked\""),
+        "no inspection pose skipped as blocked\n{log}"
+    );
     let r = json(&report);
+    assert_eq!(r["outcome"], "succeeded", "{r}");
     let rooms = r["rooms"].as_array().unwrap();
     assert!(
-        rooms.iter().any(|room| room["poses_reached"].as_u64() < room["poses_planned"].as_u64()),
+        rooms
+            .iter()
+            .any(|room| room["poses_reached"].as_u64() < room["poses_planned"].as_u64()),
         "no room with poses left out: {r}"
     );
-    // The fake Nav2 asked roomtour's services while the box was there: inside and 0.15 m off
-    // its edge blocked (robot radius 0.25 m + half a 0.1 m cell), 0.6 m off free, the start
+    // The fake Nav2 asked roomtour's services while the box was there: its centre and 0.15 m
+    // off its edge blocked (robot radius 0.25 m + half a 0.1 m cell), 0.6 m off free, the start
     // free, a wall blocked; an unknown frame is an error answer.
     assert!(log.contains("CHECK map free=00110 error=''"), "{log}");
     let nowhere = log

@@ -23,7 +23,8 @@ Usage: nav2_robot.py MAP.yaml [--abort-every N] [--abort-beyond-x X] [--die-afte
                        `global_costmap/costmap_updates` when the first goal with x > --clear-beyond-x
                        arrives, after asking roomtour's `roomtour/check_points` and
                        `roomtour/get_inflated_map` about it (CHECK / GETMAP lines);
-  --clear-beyond-x X:  see --obstacle (never cleared without it).
+  --clear-beyond-x X:  see --obstacle (never cleared without it);
+  --lasting-obstacle X0 Y0 X1 Y1: a box marked lethal with --obstacle's, never cleared.
 Prints one line per goal (GOAL n x y, SUCCEED/ABORT/DIE; TOOL name, CLEAN x y removed) for the
 test to count; with --obstacle, OBSTACLE / CLEARED when the costmap changes, and IN_OBSTACLE after
 GOAL for a goal inside the box while it is there.
@@ -128,7 +129,7 @@ class Robot(Node):
         self.mounted = None
         self.publish_pose()
         self.create_timer(0.2, self.detect)
-        self.obstacle_on = False
+        self.obstacle_on = self.lethal_since_goal1 = False
         if args.obstacle:
             self.costmap = load_map(args.map)
             self.costmap.data = [0] * len(self.costmap.data)
@@ -211,10 +212,10 @@ class Robot(Node):
         n = max(1, round(self.args.clean_s / TOOLS_PERIOD))
         return [progress(i / n) for i in range(1, n + 1)], ("succeed", clean_result(True, math.pi * r * r))
 
-    def box_cells(self):
-        """(x, y) ROS cells of the costmap inside the --obstacle box."""
+    def box_cells(self, box):
+        """(x, y) ROS cells of the costmap inside `box` (X0, Y0, X1, Y1)."""
         info = self.costmap.info
-        x0, y0, x1, y1 = self.args.obstacle
+        x0, y0, x1, y1 = box
         res, ox, oy = info.resolution, info.origin.position.x, info.origin.position.y
         for y in range(info.height):
             for x in range(info.width):
@@ -222,9 +223,13 @@ class Robot(Node):
                 if x0 <= cx <= x1 and y0 <= cy <= y1:
                     yield x, y
 
-    def in_box(self, x, y):
-        x0, y0, x1, y1 = self.args.obstacle
-        return x0 <= x <= x1 and y0 <= y <= y1
+    def in_obstacle(self, x, y):
+        """Whether (x, y) lies in a box the costmap marks now."""
+        boxes = [self.args.lasting_obstacle] if self.args.lasting_obstacle else []
+        if self.obstacle_on:
+            boxes.append(self.args.obstacle)
+        return self.lethal_since_goal1 and any(
+            x0 <= x <= x1 and y0 <= y <= y1 for x0, y0, x1, y1 in boxes)
 
     def call(self, client, request):
         """The service's answer (or None after 5 s), from inside a callback."""
@@ -238,8 +243,8 @@ class Robot(Node):
     def ask_roomtour(self):
         """Asks roomtour about points around the box and about its whole map."""
         x0, y0, x1, y1 = self.args.obstacle
-        cx, cy = x0 + 1.0, (y0 + y1) / 2
-        # Inside the box, 0.15 m and 0.6 m above its top edge (robot radius 0.25 + half a cell
+        cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+        # The box centre, 0.15 m and 0.6 m above its top edge (robot radius 0.25 + half a cell
         # block 0.3 m), a free spot far away (the start) and a wall.
         probes = [(cx, cy), (cx, y1 + 0.15), (cx, y1 + 0.6), START[:2], (-0.95, 2.0)]
         for frame in ("map", "nowhere"):
@@ -269,15 +274,17 @@ class Robot(Node):
         if not self.args.obstacle:
             return
         if self.goals == 1:
-            for x, y in self.box_cells():
-                self.costmap.data[x + y * self.costmap.info.width] = 100
+            boxes = [self.args.obstacle] + ([self.args.lasting_obstacle] if self.args.lasting_obstacle else [])
+            for box in boxes:
+                for x, y in self.box_cells(box):
+                    self.costmap.data[x + y * self.costmap.info.width] = 100
             self.costmap.header.stamp = self.get_clock().now().to_msg()
             self.costmap_pub.publish(self.costmap)
-            self.obstacle_on = True
+            self.obstacle_on = self.lethal_since_goal1 = True
             print("OBSTACLE", flush=True)
         elif self.obstacle_on and self.args.clear_beyond_x is not None and gx > self.args.clear_beyond_x:
             self.ask_roomtour()
-            cells = list(self.box_cells())
+            cells = list(self.box_cells(self.args.obstacle))
             xs, ys = [c[0] for c in cells], [c[1] for c in cells]
             up = OccupancyGridUpdate()
             up.header.frame_id = "map"
@@ -295,7 +302,7 @@ class Robot(Node):
         with self.lock:
             self.goals += 1
             n = self.goals
-        inside = " IN_OBSTACLE" if self.obstacle_on and self.in_box(gx, gy) else ""
+        inside = " IN_OBSTACLE" if self.in_obstacle(gx, gy) else ""
         print(f"GOAL {n} {gx:.2f} {gy:.2f}{inside}", flush=True)
         self.costmap_step(gx)
         if self.args.die_after and n >= self.args.die_after:
@@ -350,6 +357,7 @@ def main():
     p.add_argument("--clean-s", type=float, default=0.2)
     p.add_argument("--obstacle", type=float, nargs=4, default=None, metavar=("X0", "Y0", "X1", "Y1"))
     p.add_argument("--clear-beyond-x", type=float, default=None)
+    p.add_argument("--lasting-obstacle", type=float, nargs=4, default=None, metavar=("X0", "Y0", "X1", "Y1"))
     args = p.parse_args(argv)
     node = Robot(args)
     ready(f"nav2_robot {node.get_namespace()}")
