@@ -62,6 +62,11 @@ pub struct Ros2Args {
     /// Take the robot's pose from tf (`map` ← `base_link` on `/tf`) instead of `amcl_pose`.
     #[arg(long)]
     pub ros_pose_from_tf: bool,
+    /// A Nav2 costmap topic whose lethal and inscribed cells are live obstacles (its updates
+    /// on `TOPIC_updates`), repeatable, e.g. `local_costmap/costmap`; default
+    /// `global_costmap/costmap`.
+    #[arg(long = "ros-costmap", value_name = "TOPIC")]
+    pub ros_costmaps: Vec<String>,
 }
 
 /// The ROS 2 side of a run: what the report, the status topic and the end need.
@@ -158,6 +163,9 @@ pub fn config(args: &Ros2Args) -> Result<Ros2Config, CliError> {
             DEFAULT_DETECTION.0,
             DEFAULT_DETECTION.1,
         ));
+    }
+    if !args.ros_costmaps.is_empty() {
+        c.costmaps.clone_from(&args.ros_costmaps);
     }
     for d in &args.ros_detections {
         let (label, topic) = d
@@ -498,6 +506,12 @@ mod tests {
             .collect();
         assert_eq!(d, [("marker/7", "tags/seven"), ("dirt", "/dirt")]);
         assert!(!c.pose_from_tf);
+        assert_eq!(c.costmaps, [roomtour_adapters::ros2::DEFAULT_COSTMAP]);
+        let c = config(&args(|a| {
+            a.ros_costmaps = vec!["global_costmap/costmap".into(), "local_costmap/costmap".into()]
+        }))
+        .unwrap();
+        assert_eq!(c.costmaps.len(), 2);
         let c = config(&args(|a| a.ros_pose_from_tf = true)).unwrap();
         assert!(c.pose_from_tf);
         assert_eq!(c.detections[0].topic, DEFAULT_DETECTION.1);
