@@ -2,15 +2,22 @@
 //! 10 000 points on a 2000 × 2000 map (the budget of issue #18 is 20 ms), through the map
 //! itself and through the shared live map the ROS 2 services call ([`LiveMap`]), plus what a
 //! costmap message and `get_inflated_map` cost on the same map. Prints a Markdown table.
+//! With `--serve DOMAIN`, it then offers the same map over ROS 2 (`/bench/roomtour/check_points`
+//! and the other inflated-map endpoints) for `scripts/bench_check_points_client.py` to measure
+//! the round trip, until stdin closes (at most [`SERVE_LIMIT`]). `scripts/bench-inflated-map.sh`
+//! runs both, the ROS 2 part inside a loopback-only network namespace.
 //!
 //! ```sh
-//! cargo run --release -p roomtour-behaviors --example bench_inflated_map [-- RUNS]
+//! cargo run --release -p roomtour-missions --example bench_inflated_map [-- RUNS [--serve DOMAIN]]
 //! ```
 
-use std::time::Instant;
+use std::io::Read;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
 
+use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
+use roomtour_adapters::ros2::{Ros2Config, Ros2Robot};
 use roomtour_behaviors::inflation::{InflatedMap, InflationOptions, SharedInflatedMap};
 use roomtour_core::grid::{Cell, OccupancyGrid};
 use roomtour_core::live_map::{LiveMap, ObstacleLayer};
@@ -28,6 +35,10 @@ const BUDGET_MS: f64 = 20.0;
 const ROOM: usize = 200;
 /// Lethal cells of the simulated global costmap (chairs, boxes the static map lacks).
 const COSTMAP_OBSTACLES: usize = 5_000;
+/// The longest `--serve` keeps serving.
+const SERVE_LIMIT: Duration = Duration::from_secs(300);
+/// The ROS namespace `--serve` uses.
+const SERVE_NAMESPACE: &str = "/bench";
 
 /// A building of 10 × 10 rooms, 10 m each, with one-cell walls and 1 m doors.
 fn building() -> OccupancyGrid {
@@ -71,15 +82,26 @@ fn row(what: &str, t: &[f64], budget: Option<f64>) {
     );
 }
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let runs: usize = std::env::args().nth(1).map_or(Ok(50), |a| a.parse())?;
+#[tokio::main]
+async fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let runs: usize = args.first().map_or(Ok(50), |a| a.parse())?;
     let runs = runs.max(1);
+    let serve: Option<u16> = match args.get(1).map(String::as_str) {
+        Some("--serve") => Some(
+            args.get(2)
+                .ok_or("--serve DOMAIN: the ROS domain id is missing")?
+                .parse()?,
+        ),
+        Some(other) => return Err(format!("unknown argument {other:?}").into()),
+        None => None,
+    };
     let grid = building();
     let built = Instant::now();
     let map = InflatedMap::new(&grid, InflationOptions::default())?;
     let inflate_ms = built.elapsed().as_secs_f64() * 1e3;
     let extent = SIDE as f64 * RESOLUTION;
-    let mut rng = ChaCha8Rng::seed_from_u64(18);
+    let mut rng = StdRng::seed_from_u64(18);
     let points: Vec<(f64, f64)> = (0..POINTS)
         .map(|_| (rng.gen_range(0.0..extent), rng.gen_range(0.0..extent)))
         .collect();
@@ -131,5 +153,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
          inflated in {inflate_ms:.0} ms; {answers} answers per call, {cells} cells per map copy.",
         InflationOptions::default().robot_radius
     );
+    if let Some(domain_id) = serve {
+        let config = Ros2Config {
+            node_name: "roomtour_bench".into(),
+            namespace: SERVE_NAMESPACE.into(),
+            domain_id,
+            costmaps: Vec::new(),
+            ..Ros2Config::default()
+        };
+        let ros = Ros2Robot::connect(&config)?;
+        ros.costmaps.attach(Arc::new(shared));
+        println!("SERVING {SERVE_NAMESPACE}/roomtour/check_points");
+        // Serve until stdin closes (the bench script holds it open), bounded.
+        let stdin = tokio::task::spawn_blocking(|| std::io::stdin().bytes().count());
+        let _ = tokio::time::timeout(SERVE_LIMIT, stdin).await;
+    }
     Ok(())
 }

@@ -508,7 +508,10 @@ mod tests {
         assert!(!c.pose_from_tf);
         assert_eq!(c.costmaps, [roomtour_adapters::ros2::DEFAULT_COSTMAP]);
         let c = config(&args(|a| {
-            a.ros_costmaps = vec!["global_costmap/costmap".into(), "local_costmap/costmap".into()]
+            a.ros_costmaps = vec![
+                "global_costmap/costmap".into(),
+                "local_costmap/costmap".into(),
+            ]
         }))
         .unwrap();
         assert_eq!(c.costmaps.len(), 2);
