@@ -11,7 +11,6 @@
 //! cargo run --release -p roomtour-missions --example bench_inflated_map [-- RUNS [--serve DOMAIN]]
 //! ```
 
-use std::io::Read;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -165,7 +164,9 @@ async fn main() -> Result<(), Box<dyn std::error::Error>> {
         ros.costmaps.attach(Arc::new(shared));
         println!("SERVING {SERVE_NAMESPACE}/roomtour/check_points");
         // Serve until stdin closes (the bench script holds it open), bounded.
-        let stdin = tokio::task::spawn_blocking(|| std::io::stdin().bytes().count());
+        let stdin = tokio::task::spawn_blocking(|| {
+            std::io::copy(&mut std::io::stdin(), &mut std::io::sink())
+        });
         let _ = tokio::time::timeout(SERVE_LIMIT, stdin).await;
     }
     Ok(())
