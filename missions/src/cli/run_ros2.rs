@@ -12,6 +12,10 @@
 //! `roomtour_interfaces/action/ChangeTool`; `clean`, `roomtour_interfaces/action/Clean`): when the
 //! mission uses `ChangeTool` or `Clean`, their servers are waited for at start-up like Nav2, and
 //! a missing one is named in the error.
+//!
+//! Nav2's costmaps (`--ros-costmap`, default `global_costmap/costmap`) feed the mission's
+//! inflated map with live obstacles, and the robot can ask that map through
+//! `roomtour/check_points` and `roomtour/get_inflated_map` ([`Connection::live_map`]).
 
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::Duration;
