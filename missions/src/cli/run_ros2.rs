@@ -12,13 +12,18 @@
 //! `roomtour_interfaces/action/ChangeTool`; `clean`, `roomtour_interfaces/action/Clean`): when the
 //! mission uses `ChangeTool` or `Clean`, their servers are waited for at start-up like Nav2, and
 //! a missing one is named in the error.
+//!
+//! Nav2's costmaps (`--ros-costmap`, default `global_costmap/costmap`) feed the mission's
+//! inflated map with live obstacles, and the robot can ask that map through
+//! `roomtour/check_points` and `roomtour/get_inflated_map` ([`Connection::live_map`]).
 
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::Duration;
 
 use roomtour_adapters::ros2::{
-    DetectionTopic, LostServer, RobotActivity, Ros2Config, Ros2Robot, StatusPublisher, resolve_name,
+    Costmaps, DetectionTopic, LostServer, RobotActivity, Ros2Config, Ros2Robot, StatusPublisher, resolve_name,
 };
+use roomtour_behaviors::inflation::{InflatedMap, InflationOptions, SharedInflatedMap};
 use roomtour_behaviors::map::{LoadOptions, load_map};
 use roomtour_core::grid::OccupancyGrid;
 use roomtour_core::robot::{
@@ -76,6 +81,11 @@ pub struct Ros2Args {
     /// Radius of every Clean goal, metres (default 0: the cleaner uses its own).
     #[arg(long, value_name = "METRES")]
     pub ros_clean_radius: Option<f64>,
+    /// A Nav2 costmap topic whose lethal and inscribed cells are live obstacles (its updates
+    /// on `TOPIC_updates`), repeatable, e.g. `local_costmap/costmap`; default
+    /// `global_costmap/costmap`.
+    #[arg(long = "ros-costmap", value_name = "TOPIC")]
+    pub ros_costmaps: Vec<String>,
 }
 
 /// The ROS 2 side of a run: what the report, the status topic and the end need.
@@ -106,6 +116,25 @@ pub struct Connection {
     pub robot: Robot,
     /// The static map (from `map`, or the `--map` file).
     pub map: OccupancyGrid,
+    /// The robot's costmaps and inflated-map services, fed by [`Connection::live_map`].
+    pub costmaps: Arc<Costmaps>,
+}
+
+impl Connection {
+    /// The mission's live inflated map: the static map inflated by `robot_radius_m`, fed with
+    /// the robot's costmaps and answering its inflated-map services (`roomtour/check_points`,
+    /// `roomtour/get_inflated_map`, `roomtour/inflated_map`) from now on.
+    pub fn live_map(&self, robot_radius_m: f64) -> Result<SharedInflatedMap, CliError> {
+        let options = InflationOptions {
+            robot_radius: robot_radius_m,
+            ..InflationOptions::default()
+        };
+        let inflated = InflatedMap::new(&self.map, options)
+            .map(SharedInflatedMap::new)
+            .map_err(|e| CliError::Failed(format!("--nav ros2: the inflated map: {e}")))?;
+        self.costmaps.attach(Arc::new(inflated.clone()));
+        Ok(inflated)
+    }
 }
 
 fn input(e: impl std::fmt::Display) -> CliError {
@@ -184,6 +213,9 @@ pub fn config(args: &Ros2Args) -> Result<Ros2Config, CliError> {
             DEFAULT_DETECTION.0,
             DEFAULT_DETECTION.1,
         ));
+    }
+    if !args.ros_costmaps.is_empty() {
+        c.costmaps.clone_from(&args.ros_costmaps);
     }
     for d in &args.ros_detections {
         let (label, topic) = d
@@ -347,6 +379,7 @@ pub async fn ready(
         },
         robot,
         map,
+        costmaps: ros.costmaps.clone(),
     })
 }
 
@@ -605,6 +638,15 @@ mod tests {
             .collect();
         assert_eq!(d, [("marker/7", "tags/seven"), ("dirt", "/dirt")]);
         assert!(!c.pose_from_tf);
+        assert_eq!(c.costmaps, [roomtour_adapters::ros2::DEFAULT_COSTMAP]);
+        let c = config(&args(|a| {
+            a.ros_costmaps = vec![
+                "global_costmap/costmap".into(),
+                "local_costmap/costmap".into(),
+            ]
+        }))
+        .unwrap();
+        assert_eq!(c.costmaps.len(), 2);
         let c = config(&args(|a| a.ros_pose_from_tf = true)).unwrap();
         assert!(c.pose_from_tf);
         assert_eq!(c.detections[0].topic, DEFAULT_DETECTION.1);
