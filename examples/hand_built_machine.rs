@@ -2,19 +2,19 @@
 //! with feedback and a timeout), then clean it (retried once if it fails), while a battery
 //! monitor runs alongside and ends the mission early when the battery runs low.
 //!
-//! Run: `cargo run -p roomtour-core --example hand_built_machine`. It prints the machine as
+//! Run: `cargo run -p roomtour-robot --example hand_built_machine`. It prints the machine as
 //! Mermaid, then the run's events as JSON lines, then the outcome and the final userdata.
 
 use std::sync::Arc;
 use std::time::Duration;
 
 use roomtour_core::action::{Action, ActionEnd, FeedbackSender};
-use roomtour_core::robot::Pose2D;
 use roomtour_core::{
     ActionState, CancellationToken, Concurrence, Context, Executor, FnState, ForEach,
     JsonLinesWriter, Key, Outcome, Retry, Rule, Sequence, State, StateError, StateMachine,
     Userdata, async_trait, to_mermaid,
 };
+use roomtour_robot::Pose2D;
 
 const ROOMS: Key<Vec<Pose2D>> = Key::new("rooms");
 const ROOM: Key<Pose2D> = Key::new("room");

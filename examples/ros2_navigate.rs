@@ -9,7 +9,7 @@ use std::process::ExitCode;
 
 use roomtour_adapters::ros2::{Ros2Config, Ros2Robot};
 use roomtour_core::action::{Action, ActionEnd, FeedbackSender};
-use roomtour_core::robot::Pose2D;
+use roomtour_robot::Pose2D;
 use tokio::sync::mpsc;
 use tokio_util::sync::CancellationToken;
 
@@ -61,7 +61,7 @@ async fn main() -> ExitCode {
     let (tx, mut rx) = mpsc::channel(64);
     let printer = tokio::spawn(async move {
         while let Some(f) = rx.recv().await {
-            let f: roomtour_core::robot::NavFeedback = f;
+            let f: roomtour_robot::NavFeedback = f;
             println!(
                 "feedback: at ({:.2}, {:.2}, yaw {:.2}), {:.2} m to go, eta {:.1} s",
                 f.pose.x, f.pose.y, f.pose.yaw, f.distance_remaining, f.eta_s

@@ -14,7 +14,7 @@ use std::time::Instant;
 
 use roomtour_adapters::sim::{SimConfig, SimSpeed, Simulator, StartPose, Wagon, World};
 use roomtour_core::action::{ActionEnd, FeedbackSender};
-use roomtour_core::robot::{Detection, Pose2D};
+use roomtour_robot::{Detection, Pose2D};
 use tokio_util::sync::CancellationToken;
 
 fn to_map(d: &Detection) -> (f64, f64) {

@@ -6,8 +6,8 @@ use std::time::Duration;
 use nalgebra::Isometry3;
 use roomtour_adapters::mock::{MockRobot, Reply};
 use roomtour_core::action::{Action, ActionEnd, FeedbackSender};
-use roomtour_core::grid::{Cell, OccupancyGrid};
-use roomtour_core::robot::{
+use roomtour_robot::grid::{Cell, OccupancyGrid};
+use roomtour_robot::{
     CleanError, Detection, Detector, MapSource, NavError, Pose2D, PoseSource, RobotError, ToolError,
 };
 use tokio::sync::mpsc;

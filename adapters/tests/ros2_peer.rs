@@ -10,8 +10,8 @@ use std::time::{Duration, Instant};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
 use roomtour_adapters::ros2::{DetectionTopic, Ros2Config, Ros2Robot, SensorFrame};
 use roomtour_core::action::{Action, ActionEnd, FeedbackSender};
-use roomtour_core::grid::Cell;
-use roomtour_core::robot::{
+use roomtour_robot::grid::Cell;
+use roomtour_robot::{
     CleanError, Detector, MapSource, NavError, NavFeedback, Pose2D, PoseSource, RobotError,
     ToolError,
 };

@@ -12,8 +12,8 @@ use roomtour_adapters::sim::{
     World, WorldError,
 };
 use roomtour_core::action::{ActionEnd, FeedbackSender};
-use roomtour_core::grid::{Cell, OccupancyGrid};
-use roomtour_core::robot::{CleanError, Detection, NavError, Pose2D, Robot, ToolError};
+use roomtour_robot::grid::{Cell, OccupancyGrid};
+use roomtour_robot::{CleanError, Detection, NavError, Pose2D, Robot, ToolError};
 use tokio::sync::mpsc;
 use tokio_util::sync::CancellationToken;
 
@@ -110,7 +110,7 @@ async fn path_goes_around_obstacles_and_keeps_clear_of_walls() {
     let top = report.trajectory.iter().map(|p| p.y).fold(0.0, f64::max);
     assert!(top > 4.5 && top < 5.5, "{top}");
     // Every pose keeps the robot radius (0.25 m) off the walls, give or take a cell.
-    let clearance = roomtour_core::grid::distance::distance_to_obstacles(&map);
+    let clearance = roomtour_robot::grid::distance::distance_to_obstacles(&map);
     for p in &report.trajectory {
         let (c, r) = map.cell_at(p.x, p.y).unwrap();
         let d = clearance.get_m(c, r, map.resolution()).unwrap();

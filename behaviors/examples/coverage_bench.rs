@@ -17,7 +17,7 @@ use roomtour_behaviors::inflation::{InflatedMap, InflationOptions};
 use roomtour_behaviors::map::{LoadOptions, load_map};
 use roomtour_behaviors::mission::RoomLabels;
 use roomtour_behaviors::segmentation::{Method, segment};
-use roomtour_core::robot::{CameraModel, Pose2D};
+use roomtour_robot::{CameraModel, Pose2D};
 
 const RUNS: usize = 5;
 

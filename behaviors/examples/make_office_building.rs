@@ -22,8 +22,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use roomtour_behaviors::map::synthetic::{BuildingSpec, RoomKind, building, save_grid_png};
 use roomtour_behaviors::map::{LoadOptions, load_map};
-use roomtour_core::grid::OccupancyGrid;
-use roomtour_core::grid::distance::distance_to_obstacles;
+use roomtour_robot::grid::OccupancyGrid;
+use roomtour_robot::grid::distance::distance_to_obstacles;
 
 /// Free space around a dirt spot, metres (so a perimeter pose can face it).
 const DIRT_CLEARANCE_M: f64 = 0.45;

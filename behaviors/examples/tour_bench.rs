@@ -16,8 +16,8 @@ use std::time::Instant;
 use roomtour_behaviors::inflation::{InflatedMap, InflationOptions, LiveObstacle};
 use roomtour_behaviors::tour::matrix::{DistanceMatrix, MatrixOptions, path_matrix};
 use roomtour_behaviors::tour::{TourOptions, held_karp, heuristic, plan_tour, solve};
-use roomtour_core::grid::{Cell, OccupancyGrid};
-use roomtour_core::robot::Pose2D;
+use roomtour_robot::Pose2D;
+use roomtour_robot::grid::{Cell, OccupancyGrid};
 
 /// CPU time of this thread (s), from the scheduler: unlike wall time it does not grow when
 /// other processes share the cores. Falls back to wall time where /proc is missing.

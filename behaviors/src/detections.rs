@@ -3,7 +3,7 @@
 //! of position and of orientation (quaternions sign-aligned, weighted by count, normalised).
 
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
-use roomtour_core::robot::Detection;
+use roomtour_robot::Detection;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 

@@ -13,11 +13,11 @@
 use std::collections::{BTreeMap, HashMap};
 use std::sync::{Arc, OnceLock, RwLock};
 
-use roomtour_core::grid::distance::{
+use roomtour_robot::grid::distance::{
     SQUARED_EXACT_CELLS, SQUARED_INFINITE, SQUARED_SATURATED, distance_to_cells, squared_distances,
 };
-use roomtour_core::grid::path::{Passable, SearchGrid};
-use roomtour_core::grid::{BitSet, Cell, GridTransform, OccupancyGrid};
+use roomtour_robot::grid::path::{Passable, SearchGrid};
+use roomtour_robot::grid::{BitSet, Cell, GridTransform, OccupancyGrid};
 use thiserror::Error;
 
 /// Errors building an inflated map or adding an obstacle.
@@ -51,7 +51,7 @@ pub struct InflationOptions {
 impl Default for InflationOptions {
     fn default() -> Self {
         Self {
-            robot_radius: roomtour_core::robot::DEFAULT_ROBOT_RADIUS_M,
+            robot_radius: roomtour_robot::DEFAULT_ROBOT_RADIUS_M,
             unknown_is_obstacle: true,
         }
     }
@@ -460,7 +460,7 @@ mod tests {
 
     use super::*;
     use proptest::prelude::*;
-    use roomtour_core::robot::Pose2D;
+    use roomtour_robot::Pose2D;
 
     /// A 40 × 30 room (0.1 m cells) with a one-cell occupied frame and a pillar at (20, 15).
     fn room() -> OccupancyGrid {

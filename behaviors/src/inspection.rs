@@ -10,9 +10,9 @@
 
 use std::f64::consts::TAU;
 
-use roomtour_core::grid::path::{PassFn, Passable, nearest_target};
 use roomtour_core::limits;
-use roomtour_core::robot::Pose2D;
+use roomtour_robot::Pose2D;
+use roomtour_robot::grid::path::{PassFn, Passable, nearest_target};
 use thiserror::Error;
 
 use crate::inflation::InflatedMap;
@@ -244,7 +244,7 @@ fn nearest_in_window(
     from: (usize, usize),
     targets: &[(usize, usize)],
     margin: usize,
-) -> Option<(usize, roomtour_core::grid::path::GridPath)> {
+) -> Option<(usize, roomtour_robot::grid::path::GridPath)> {
     let (mut c0, mut r0, mut c1, mut r1) = (from.0, from.1, from.0, from.1);
     for &(c, r) in targets {
         (c0, r0, c1, r1) = (c0.min(c), r0.min(r), c1.max(c), r1.max(r));
@@ -327,7 +327,7 @@ mod tests {
     use super::*;
     use crate::inflation::InflationOptions;
     use proptest::prelude::*;
-    use roomtour_core::grid::{Cell, OccupancyGrid};
+    use roomtour_robot::grid::{Cell, OccupancyGrid};
 
     /// Two rooms (0.05 m cells): room 1 is columns 0..100, room 2 columns 100..160, a wall
     /// at columns 98..102 with a door in rows 40..60, and a 20×20 table in room 1.
@@ -456,7 +456,7 @@ mod tests {
             .collect();
         let mut total = 0.0;
         while !left.is_empty() {
-            let tree = roomtour_core::grid::path::dijkstra(&map, at).unwrap();
+            let tree = roomtour_robot::grid::path::dijkstra(&map, at).unwrap();
             let d = |c: &(usize, usize)| tree.distance(c.0, c.1).unwrap();
             let best = left.iter().map(d).fold(f64::INFINITY, f64::min);
             let chosen = left.remove(0);

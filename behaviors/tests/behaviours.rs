@@ -13,8 +13,8 @@ use roomtour_behaviors::mission::{
     DirtLedger, DirtSpot, DirtStatus, Marker, MarkerList, PoseStatus, RoomLedger, RoomStatus,
 };
 use roomtour_behaviors::states::*;
-use roomtour_core::robot::{CleanError, NavError, Pose2D, RobotError, ToolError};
 use roomtour_core::{Executor, Outcome, Userdata};
+use roomtour_robot::{CleanError, NavError, Pose2D, RobotError, ToolError};
 
 fn nav_fail() -> NavError {
     NavError::Failed {

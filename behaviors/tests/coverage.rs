@@ -11,7 +11,7 @@ use roomtour_adapters::mock::{MockRobot, Reply};
 use roomtour_behaviors::mission::{PoseStatus, RoomLedger, RoomStatus};
 use roomtour_behaviors::states::*;
 use roomtour_core::Userdata;
-use roomtour_core::robot::{NavError, Pose2D};
+use roomtour_robot::{NavError, Pose2D};
 
 fn in_room(room: u32) -> Userdata {
     let mut ud = planned_userdata();

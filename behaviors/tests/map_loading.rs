@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use roomtour_behaviors::map::{LoadOptions, MapError, load_map};
-use roomtour_core::grid::Cell;
+use roomtour_robot::grid::Cell;
 
 fn data(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -9,7 +9,7 @@ use roomtour_behaviors::map::{LoadOptions, load_map};
 use roomtour_behaviors::segmentation::{
     Method, Params, Segmentation, segment, segment_with, write_labels_png,
 };
-use roomtour_core::grid::{Cell, OccupancyGrid};
+use roomtour_robot::grid::{Cell, OccupancyGrid};
 
 /// Checks that every true room is one segment (at least `min_share` of its floor cells carry
 /// one label that no other true room carries) and that the segment's area matches the room's

@@ -1,5 +1,6 @@
-//! The clock that stamps detections and times robot work: wall time on a robot, simulated time
-//! in the simulator, so the same mission replays exactly.
+//! The executor's time source: what [`crate::Timeout`] measures and what stamps events. Wall
+//! time on a robot, simulated time in a simulator, so the same mission replays exactly; the
+//! robot domain (detections, tool work) uses the same trait.
 
 use std::time::{Duration, Instant};
 

@@ -13,11 +13,11 @@ use tokio_util::sync::CancellationToken;
 
 use crate::activation::{Activation, Later, Slot, activate_state};
 use crate::cancel::{CancelCount, SoftCancel};
+use crate::clock::Clock;
 use crate::context::{Declared, Failure, PauseGate, Run, Scope};
 use crate::error::{BuildError, ExecError, KeyTypeConflict, StateError};
 use crate::event::{EventBus, EventKind, EventReceiver, WeakEventBus};
 use crate::outcome::Outcome;
-use crate::robot::Clock;
 use crate::state::State;
 use crate::structure::StructureNode;
 use crate::userdata::Userdata;

@@ -1,10 +1,9 @@
-//! roomtour-core: the executor of roomtour missions and the robot interface that every part
-//! of roomtour shares.
+//! roomtour-core: the executor of roomtour missions. It knows nothing of robots: poses, the
+//! adapter traits and the occupancy grid live in `roomtour-robot` (core/robot).
 //!
 //! * [`action`]: long-running, cancellable, action-server-style work (goal → feedback → end).
-//! * [`grid`]: the occupancy grid and the spatial primitives on it that both map analysis and the
-//!   simulator need (distance transform, grid path search).
-//! * [`robot`]: poses and the adapter traits (navigation, perception, tools) that missions talk to.
+//! * [`Clock`]: the time source that [`Timeout`] and event stamps may run on (wall time, or a
+//!   robot's simulated time).
 //!
 //! # The executor
 //!
@@ -87,6 +86,22 @@ macro_rules! container_face {
     };
 }
 
+/// A builder's `outcomes` method, adding to its `outcomes` field (`$what` names the container
+/// in the documentation).
+macro_rules! outcomes_method {
+    ($what:literal) => {
+        #[doc = concat!("Declares the ", $what, "'s outcomes.")]
+        pub fn outcomes<I, O>(mut self, outcomes: I) -> Self
+        where
+            I: IntoIterator<Item = O>,
+            O: Into<$crate::Outcome>,
+        {
+            $crate::outcome::add_new(&mut self.outcomes, outcomes);
+            self
+        }
+    };
+}
+
 /// Runs a child of a container (`ctx.run_child(child).await`, as a `Result`): without
 /// awaiting when the child can finish at once, so that an instant child costs no future.
 macro_rules! run_child {
@@ -104,24 +119,24 @@ pub mod action;
 mod action_state;
 mod activation;
 mod cancel;
+mod clock;
 mod containers;
 mod context;
 mod error;
 mod event;
 mod executor;
 mod goal;
-pub mod grid;
 pub mod input;
 mod keyflow;
 pub mod limits;
 mod machine;
 mod outcome;
-pub mod robot;
 mod state;
 mod structure;
 mod userdata;
 
 pub use action_state::{ActionState, GoalSource};
+pub use clock::{Clock, WallClock};
 pub use containers::{
     Chain, ChainBuilder, ChainRule, Concurrence, ConcurrenceBuilder, Fallback, FallbackBuilder,
     ForEach, ForEachBuilder, Retry, RetryBuilder, Rule, Sequence, SequenceBuilder, Timeout,

@@ -12,8 +12,8 @@ use roomtour_adapters::mock::MockRobot;
 use roomtour_behaviors::map::{LoadOptions, load_map};
 use roomtour_behaviors::states::MissionSettings;
 use roomtour_core::Executor;
-use roomtour_core::robot::Pose2D;
 use roomtour_missions::{catalog, load};
+use roomtour_robot::Pose2D;
 
 async fn run() -> Result<String, Box<dyn std::error::Error>> {
     let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");

@@ -9,8 +9,8 @@ use roomtour_behaviors::states::{
     GoToNextUnprocessedDirt, GoToNextUnprocessedRoom, GoToStart, InspectRoom, MissionContext,
     MissionSettings, ParamError,
 };
-use roomtour_core::grid::{Cell, OccupancyGrid};
-use roomtour_core::robot::{Pose2D, Robot};
+use roomtour_robot::grid::{Cell, OccupancyGrid};
+use roomtour_robot::{Pose2D, Robot};
 
 use crate::registry::{BoxedState, Env, Registry};
 

@@ -17,7 +17,7 @@ use roomtour_behaviors::mission::{
     DirtLedger, DirtStatus, PoseStatus, RoomLedger, RoomPlan, RoomStatus,
 };
 use roomtour_core::Userdata;
-use roomtour_core::grid::{Cell, OccupancyGrid};
+use roomtour_robot::grid::{Cell, OccupancyGrid};
 
 /// Why the picture could not be made.
 #[derive(Debug, thiserror::Error)]
@@ -387,7 +387,7 @@ mod tests {
     use super::*;
     use roomtour_behaviors::mission::{BoxM, PlannedRoom, RoomCoverage, RoomLabels, RoomRecord};
     use roomtour_behaviors::states::keys::{DIRT, ROOM_PLAN, ROOMS};
-    use roomtour_core::robot::Pose2D;
+    use roomtour_robot::Pose2D;
 
     const W: usize = 60;
     const H: usize = 40;

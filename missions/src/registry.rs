@@ -25,7 +25,7 @@ pub type BoxedState = Box<dyn roomtour_core::State>;
 #[derive(Clone)]
 pub struct Env {
     /// The robot (simulator, mock or ROS 2).
-    pub robot: roomtour_core::robot::Robot,
+    pub robot: roomtour_robot::Robot,
     /// The shared mission context of roomtour-behaviors.
     pub mission: Arc<roomtour_behaviors::states::MissionContext>,
 }

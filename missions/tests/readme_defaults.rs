@@ -59,7 +59,7 @@ fn every_default_in_the_behaviour_table_is_the_codes() {
 #[test]
 fn the_robot_radius_in_the_readme_is_the_codes() {
     let readme = readme();
-    let radius = roomtour_core::robot::DEFAULT_ROBOT_RADIUS_M;
+    let radius = roomtour_robot::DEFAULT_ROBOT_RADIUS_M;
     for needle in [
         format!("`--robot-radius` ({radius} m)"),
         format!("The robot radius is the behaviours' default ({radius} m)"),

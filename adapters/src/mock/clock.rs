@@ -1,7 +1,7 @@
 //! The mock robot's clock: tokio time, so tests on a paused runtime see scripted delays pass
 //! instantly and still read consistent timestamps.
 
-use roomtour_core::robot::Clock;
+use roomtour_robot::Clock;
 use tokio::time::Instant;
 
 /// Seconds of tokio time since the clock was made.

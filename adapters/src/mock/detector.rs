@@ -4,7 +4,7 @@ use std::collections::VecDeque;
 use std::sync::{Mutex, MutexGuard, PoisonError};
 
 use async_trait::async_trait;
-use roomtour_core::robot::{Detection, Detector, RobotError};
+use roomtour_robot::{Detection, Detector, RobotError};
 use tokio::sync::broadcast;
 
 /// Detections a receiver may fall behind by before it starts losing them.

@@ -11,8 +11,8 @@
 //! # #![allow(clippy::unwrap_used)]
 //! use roomtour_adapters::mock::{MockRobot, Reply};
 //! use roomtour_core::action::{Action, ActionEnd, FeedbackSender};
-//! use roomtour_core::grid::{Cell, OccupancyGrid};
-//! use roomtour_core::robot::{NavError, Pose2D};
+//! use roomtour_robot::grid::{Cell, OccupancyGrid};
+//! use roomtour_robot::{NavError, Pose2D};
 //! use tokio_util::sync::CancellationToken;
 //!
 //! # tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap().block_on(async {
@@ -48,8 +48,8 @@ pub use sources::{MockMap, MockPose};
 
 use std::sync::Arc;
 
-use roomtour_core::grid::OccupancyGrid;
-use roomtour_core::robot::{CleanError, NavError, NavFeedback, Pose2D, Robot, ToolError};
+use roomtour_robot::grid::OccupancyGrid;
+use roomtour_robot::{CleanError, NavError, NavFeedback, Pose2D, Robot, ToolError};
 
 /// The mock navigator: output is the goal pose; success moves [`MockRobot::pose`] there.
 pub type MockNavigator = ScriptedAction<Pose2D, NavFeedback, Pose2D, NavError>;

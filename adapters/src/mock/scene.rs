@@ -9,7 +9,7 @@
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
-use roomtour_core::robot::{Clock, Detection, Pose2D, ToolError};
+use roomtour_robot::{Clock, Detection, Pose2D, ToolError};
 
 use super::{MockDetector, Reply};
 

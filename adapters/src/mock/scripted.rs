@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use async_trait::async_trait;
 use roomtour_core::action::{Action, ActionEnd, FeedbackSender};
-use roomtour_core::robot::Clock;
+use roomtour_robot::Clock;
 use tokio_util::sync::CancellationToken;
 
 use super::reply::{Reply, ReplyEnd};

@@ -3,8 +3,8 @@
 use std::sync::{Mutex, MutexGuard, PoisonError};
 
 use async_trait::async_trait;
-use roomtour_core::grid::OccupancyGrid;
-use roomtour_core::robot::{MapSource, Pose2D, PoseSource, RobotError};
+use roomtour_robot::grid::OccupancyGrid;
+use roomtour_robot::{MapSource, Pose2D, PoseSource, RobotError};
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     // The guarded values stay consistent even if a test panicked while holding the lock.

@@ -140,7 +140,7 @@ pub struct Deadlines {
     /// Wait for the server's answer to a goal or cancel request (5 s).
     pub response: Duration,
     /// A running goal whose server sends neither feedback nor status for this long is given up
-    /// as lost ([`NavError::ServerLost`](roomtour_core::robot::NavError::ServerLost) and the
+    /// as lost ([`NavError::ServerLost`](roomtour_robot::NavError::ServerLost) and the
     /// tool changer's and cleaner's `ServerLost`) (5 s). Nav2 publishes feedback on every
     /// behaviour-tree tick, many times a second; a tool changer or cleaner must publish
     /// feedback at least this often.

@@ -14,7 +14,7 @@ use std::sync::{Arc, Mutex, PoisonError};
 
 use async_trait::async_trait;
 use nalgebra::Isometry3;
-use roomtour_core::robot::{Detection, Detector, Pose2D, RobotError};
+use roomtour_robot::{Detection, Detector, Pose2D, RobotError};
 use tokio::sync::broadcast;
 
 use super::config::SensorFrame;

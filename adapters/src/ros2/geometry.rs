@@ -1,7 +1,7 @@
 //! Conversions between ROS geometry messages and roomtour's poses.
 
 use nalgebra::{Isometry3, Quaternion as NaQuaternion, Translation3, UnitQuaternion};
-use roomtour_core::robot::Pose2D;
+use roomtour_robot::Pose2D;
 
 use super::messages::{Header, Point, Pose, PoseStamped, Quaternion};
 

@@ -5,8 +5,8 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use async_trait::async_trait;
-use roomtour_core::grid::{Cell, OccupancyGrid};
-use roomtour_core::robot::{MapSource, Pose2D, RobotError};
+use roomtour_robot::grid::{Cell, OccupancyGrid};
+use roomtour_robot::{MapSource, Pose2D, RobotError};
 use tokio::sync::watch;
 
 use super::geometry::yaw_of;

@@ -6,10 +6,8 @@ use std::sync::{Arc, Mutex};
 
 use async_trait::async_trait;
 use roomtour_core::action::{Action, ActionEnd, FeedbackSender};
-use roomtour_core::grid::OccupancyGrid;
-use roomtour_core::robot::{
-    MapSource, NavError, NavFeedback, Pose2D, Robot, RobotError, WallClock,
-};
+use roomtour_robot::grid::OccupancyGrid;
+use roomtour_robot::{MapSource, NavError, NavFeedback, Pose2D, Robot, RobotError, WallClock};
 use tokio_util::sync::CancellationToken;
 
 use super::{Ros2Navigator, Ros2Robot};

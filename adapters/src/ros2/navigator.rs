@@ -5,11 +5,11 @@
 //! [`GoalClient`]): a server that is not found, goes silent or leaves the graph ends the goal
 //! with [`NavError::ServerLost`].
 //!
-//! [`Navigator`]: roomtour_core::robot::Navigator
+//! [`Navigator`]: roomtour_robot::Navigator
 
 use async_trait::async_trait;
 use roomtour_core::action::{Action, ActionEnd, FeedbackSender};
-use roomtour_core::robot::{NavError, NavFeedback, Pose2D};
+use roomtour_robot::{NavError, NavFeedback, Pose2D};
 use tokio_util::sync::CancellationToken;
 use tracing::warn;
 

@@ -5,7 +5,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use async_trait::async_trait;
-use roomtour_core::robot::{Pose2D, PoseSource, RobotError};
+use roomtour_robot::{Pose2D, PoseSource, RobotError};
 use tokio::sync::watch;
 
 use super::geometry::pose2d_of;

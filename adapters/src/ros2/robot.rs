@@ -7,7 +7,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, PoisonError};
 
 use futures::StreamExt;
-use roomtour_core::robot::{Cleaner, Clock, Pose2D, Robot, ToolChanger};
+use roomtour_robot::{Cleaner, Clock, Pose2D, Robot, ToolChanger};
 use ros2_client::action::ActionClient;
 use ros2_client::{
     ActionTypeName, Context, ContextOptions, Message, Name, Node, NodeName, NodeOptions,

@@ -4,7 +4,7 @@
 
 use async_trait::async_trait;
 use roomtour_core::action::{Action, ActionEnd, FeedbackSender};
-use roomtour_core::robot::{CleanError, Pose2D, ToolError};
+use roomtour_robot::{CleanError, Pose2D, ToolError};
 use tokio_util::sync::CancellationToken;
 use tracing::debug;
 

@@ -10,8 +10,8 @@ use std::f64::consts::{PI, TAU};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use roomtour_core::grid::{BitSet, OccupancyGrid};
-use roomtour_core::robot::{Detection, Pose2D};
+use roomtour_robot::grid::{BitSet, OccupancyGrid};
+use roomtour_robot::{Detection, Pose2D};
 
 use super::report::DirtTruth;
 use super::world::{CameraConfig, Marker};

@@ -7,7 +7,7 @@
 use std::sync::Arc;
 
 use async_trait::async_trait;
-use roomtour_core::robot::{Detection, Detector, ReadProgress, RobotError};
+use roomtour_robot::{Detection, Detector, ReadProgress, RobotError};
 use tokio::sync::broadcast;
 
 use super::Shared;

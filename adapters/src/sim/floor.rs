@@ -2,11 +2,11 @@
 //! every obstacle), the part of it connected to the start, and the floor that part lets the
 //! robot's footprint cover (what coverage is measured against).
 
-use roomtour_core::grid::distance::{
+use roomtour_robot::Pose2D;
+use roomtour_robot::grid::distance::{
     SQUARED_EXACT_CELLS, SQUARED_SATURATED, distance_to_predicate, squared_distances,
 };
-use roomtour_core::grid::{BitSet, OccupancyGrid};
-use roomtour_core::robot::Pose2D;
+use roomtour_robot::grid::{BitSet, OccupancyGrid};
 
 /// Cells where the robot's centre may be: free and at least `radius_m` from anything that is
 /// not free (the map inflated by the robot radius).
@@ -257,7 +257,7 @@ mod tests {
     #![allow(clippy::unwrap_used)]
 
     use super::*;
-    use roomtour_core::grid::path::{PassFn, dijkstra};
+    use roomtour_robot::grid::path::{PassFn, dijkstra};
 
     #[test]
     fn flood_fill_reaches_what_the_planner_reaches() {

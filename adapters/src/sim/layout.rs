@@ -2,8 +2,8 @@
 //! are active now, and that map inflated by the robot radius. Recomputed only when a blocked
 //! area appears or clears.
 
-use roomtour_core::grid::path::{PassFn, Passable, SearchGrid};
-use roomtour_core::grid::{BitSet, Cell, OccupancyGrid};
+use roomtour_robot::grid::path::{PassFn, Passable, SearchGrid};
+use roomtour_robot::grid::{BitSet, Cell, OccupancyGrid};
 
 use super::floor::{passable_mask, reachable_from};
 use super::world::BlockedArea;
@@ -193,8 +193,8 @@ fn prepared(width: usize, height: usize, passable: &BitSet) -> SearchGrid {
 mod tests {
     #![allow(clippy::unwrap_used)]
 
-    use roomtour_core::grid::{Cell, OccupancyGrid};
-    use roomtour_core::robot::Pose2D;
+    use roomtour_robot::Pose2D;
+    use roomtour_robot::grid::{Cell, OccupancyGrid};
 
     use super::Layout;
 

@@ -14,8 +14,8 @@
 //! # #![allow(clippy::unwrap_used)]
 //! use roomtour_adapters::sim::{SimConfig, Simulator, World};
 //! use roomtour_core::action::{FeedbackSender};
-//! use roomtour_core::grid::{Cell, OccupancyGrid};
-//! use roomtour_core::robot::{Clock, Pose2D};
+//! use roomtour_robot::grid::{Cell, OccupancyGrid};
+//! use roomtour_robot::{Clock, Pose2D};
 //! use tokio_util::sync::CancellationToken;
 //!
 //! # tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap().block_on(async {
@@ -69,8 +69,8 @@ use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use roomtour_core::grid::OccupancyGrid;
-use roomtour_core::robot::{Clock, Detection, Pose2D, ProgressWatch, ReadProgress, Robot};
+use roomtour_robot::grid::OccupancyGrid;
+use roomtour_robot::{Clock, Detection, Pose2D, ProgressWatch, ReadProgress, Robot};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 use tokio::sync::broadcast;
@@ -137,7 +137,7 @@ pub(crate) struct SimState {
     recorder: Recorder,
     /// Detections sent on the channel so far.
     detections_sent: u64,
-    /// Paced readers ([`Detector::subscribe_paced`](roomtour_core::robot::Detector::subscribe_paced)) with the count sent before they came.
+    /// Paced readers ([`Detector::subscribe_paced`](roomtour_robot::Detector::subscribe_paced)) with the count sent before they came.
     paced: Vec<(ProgressWatch, u64)>,
 }
 
@@ -243,7 +243,7 @@ impl Shared {
         }
     }
 
-    /// A paced subscription (see [`Detector::subscribe_paced`](roomtour_core::robot::Detector::subscribe_paced)).
+    /// A paced subscription (see [`Detector::subscribe_paced`](roomtour_robot::Detector::subscribe_paced)).
     pub(crate) fn subscribe_paced(&self) -> (broadcast::Receiver<Detection>, ReadProgress) {
         let mut state = self.lock();
         let rx = self.detections.subscribe();

@@ -11,8 +11,8 @@ use std::sync::Arc;
 use async_trait::async_trait;
 use rand::Rng;
 use roomtour_core::action::{Action, ActionEnd, FeedbackSender};
-use roomtour_core::grid::path::PathError;
-use roomtour_core::robot::{NavError, NavFeedback, Pose2D};
+use roomtour_robot::grid::path::PathError;
+use roomtour_robot::{NavError, NavFeedback, Pose2D};
 use tokio_util::sync::CancellationToken;
 
 use super::floor::escape_route;

@@ -1,7 +1,7 @@
 //! What the simulator records for the mission report: the trajectory, path length, simulated
 //! time, coverage and dirt totals, plus the ground truth to score a mission against.
 
-use roomtour_core::robot::Pose2D;
+use roomtour_robot::Pose2D;
 use serde::{Deserialize, Serialize};
 
 use super::world::{Marker, Wagon};

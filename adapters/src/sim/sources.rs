@@ -3,8 +3,8 @@
 use std::sync::Arc;
 
 use async_trait::async_trait;
-use roomtour_core::grid::OccupancyGrid;
-use roomtour_core::robot::{MapSource, Pose2D, PoseSource, RobotError};
+use roomtour_robot::grid::OccupancyGrid;
+use roomtour_robot::{MapSource, Pose2D, PoseSource, RobotError};
 
 use super::Shared;
 

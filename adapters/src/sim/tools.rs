@@ -8,7 +8,7 @@ use std::sync::Arc;
 use async_trait::async_trait;
 use rand::Rng;
 use roomtour_core::action::{Action, ActionEnd, FeedbackSender};
-use roomtour_core::robot::{CleanError, Clock, Pose2D, ToolError};
+use roomtour_robot::{CleanError, Clock, Pose2D, ToolError};
 use tokio_util::sync::CancellationToken;
 
 use super::Shared;

@@ -8,9 +8,9 @@ use std::path::Path;
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use roomtour_core::grid::OccupancyGrid;
 use roomtour_core::input;
-use roomtour_core::robot::{CameraModel, Pose2D};
+use roomtour_robot::grid::OccupancyGrid;
+use roomtour_robot::{CameraModel, Pose2D};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -291,7 +291,7 @@ pub struct RobotConfig {
 impl Default for RobotConfig {
     fn default() -> Self {
         Self {
-            radius_m: roomtour_core::robot::DEFAULT_ROBOT_RADIUS_M,
+            radius_m: roomtour_robot::DEFAULT_ROBOT_RADIUS_M,
             max_linear_m_s: 0.5,
             max_angular_rad_s: 1.0,
             step_m: 0.25,

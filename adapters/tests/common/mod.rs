@@ -1,8 +1,8 @@
 //! Maps for the simulator tests and the bench.
 #![allow(dead_code, clippy::unwrap_used, missing_docs)]
 
-use roomtour_core::grid::{Cell, OccupancyGrid};
-use roomtour_core::robot::Pose2D;
+use roomtour_robot::Pose2D;
+use roomtour_robot::grid::{Cell, OccupancyGrid};
 
 /// A map from rows of text (`#` occupied, `.` free, `?` unknown), top row first, at `res` m.
 pub fn ascii(rows: &[&str], res: f64) -> OccupancyGrid {

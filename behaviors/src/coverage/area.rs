@@ -2,7 +2,7 @@
 //! it where the robot's centre can be and that connect to where it entered, and the room's floor
 //! to be seen (its free cells the robot's footprint can reach, as the simulator counts coverage).
 
-use roomtour_core::grid::OccupancyGrid;
+use roomtour_robot::grid::OccupancyGrid;
 
 use super::CoverageError;
 use super::bits::BitSet;
@@ -515,8 +515,8 @@ mod tests {
     #[test]
     fn unseen_blocks_grow_until_the_runs_fit() {
         use crate::inflation::{InflatedMap, InflationOptions};
-        use roomtour_core::grid::{Cell, OccupancyGrid};
-        use roomtour_core::robot::Pose2D;
+        use roomtour_robot::Pose2D;
+        use roomtour_robot::grid::{Cell, OccupancyGrid};
         // A free 40 × 40 room, walled; every other floor column seen.
         let mut g = OccupancyGrid::filled(40, 40, Cell::Free, 0.05, Pose2D::default()).unwrap();
         for k in 0..40 {

@@ -3,8 +3,8 @@
 
 use std::sync::Arc;
 
-use roomtour_core::grid::OccupancyGrid;
-use roomtour_core::robot::Pose2D;
+use roomtour_robot::Pose2D;
+use roomtour_robot::grid::OccupancyGrid;
 
 use super::bits::BitSet;
 use super::rays::ViewRays;

@@ -10,8 +10,8 @@ use std::collections::BinaryHeap;
 use std::f64::consts::{PI, TAU};
 use std::sync::Arc;
 
-use roomtour_core::grid::OccupancyGrid;
-use roomtour_core::robot::{CameraModel, Pose2D};
+use roomtour_robot::grid::OccupancyGrid;
+use roomtour_robot::{CameraModel, Pose2D};
 
 use super::CoverageError;
 use super::area::{OPEN, RoomArea, neighbours};
@@ -747,7 +747,7 @@ mod tests {
     use super::*;
     use crate::coverage::SeenGrid;
     use crate::inflation::InflationOptions;
-    use roomtour_core::grid::Cell;
+    use roomtour_robot::grid::Cell;
 
     const RES: f64 = 0.05;
 

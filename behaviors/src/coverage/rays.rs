@@ -4,8 +4,8 @@
 
 use std::f64::consts::{PI, TAU};
 
-use roomtour_core::grid::OccupancyGrid;
-use roomtour_core::robot::{CameraModel, Pose2D};
+use roomtour_robot::grid::OccupancyGrid;
+use roomtour_robot::{CameraModel, Pose2D};
 
 /// Ray steps along a ray, in cells (fine enough not to skip a cell a ray crosses).
 const RAY_STEP_CELLS: f64 = 0.25;
@@ -221,7 +221,7 @@ fn ray(angle: f64, range: f64) -> Vec<(i32, i32)> {
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
-    use roomtour_core::grid::Cell;
+    use roomtour_robot::grid::Cell;
 
     #[test]
     fn a_wall_occludes_and_the_fov_limits() {

@@ -15,10 +15,10 @@ mod yaml;
 
 use std::path::Path;
 
-use roomtour_core::grid::{Cell, OccupancyGrid};
 use roomtour_core::input::read_text;
 use roomtour_core::limits::RESOLUTION_M;
-use roomtour_core::robot::Pose2D;
+use roomtour_robot::Pose2D;
+use roomtour_robot::grid::{Cell, OccupancyGrid};
 
 pub use error::MapError;
 pub use raster::{GreyRule, Raster, read_raster, read_raster_bytes};

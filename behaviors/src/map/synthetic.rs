@@ -2,8 +2,8 @@
 //! joined by a hall on the left, one door per office, optional furniture. Tests and the demo
 //! missions use them because every room's extent is known exactly.
 
-use roomtour_core::grid::{Cell, GridError, OccupancyGrid};
-use roomtour_core::robot::Pose2D;
+use roomtour_robot::Pose2D;
+use roomtour_robot::grid::{Cell, GridError, OccupancyGrid};
 
 /// The layout of a synthetic building (lengths in metres).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -8,7 +8,7 @@ use serde_saphyr::Spanned;
 
 use super::MapError;
 use roomtour_core::limits::{ANGLE_RAD, COORDINATE_M, RESOLUTION_M, Range};
-use roomtour_core::robot::Pose2D;
+use roomtour_robot::Pose2D;
 
 /// How map_server turns pixel values into occupancy.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

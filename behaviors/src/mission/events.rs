@@ -4,7 +4,7 @@
 //! They travel on the executor's one event stream as its domain event, with
 //! [`MissionEvent::name`] as the name and the JSON form (`{"kind": "...", ...}`) as the data.
 
-use roomtour_core::robot::Pose2D;
+use roomtour_robot::Pose2D;
 use serde::{Deserialize, Serialize};
 
 use super::rooms::PoseStatus;

@@ -6,8 +6,8 @@
 
 use std::sync::Arc;
 
-use roomtour_core::grid::GridTransform;
 use roomtour_core::limits::MAX_ROOMS;
+use roomtour_robot::grid::GridTransform;
 use serde::de::Error as _;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
@@ -204,7 +204,7 @@ impl<'de> Deserialize<'de> for RoomLabels {
 mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
     use super::*;
-    use roomtour_core::robot::Pose2D;
+    use roomtour_robot::Pose2D;
 
     #[test]
     fn round_trips_through_run_length_json() {

@@ -1,6 +1,6 @@
 //! Fiducial markers seen during the mission (e.g. the one on the tool wagon), map frame.
 
-use roomtour_core::robot::Pose2D;
+use roomtour_robot::Pose2D;
 use serde::{Deserialize, Serialize};
 
 /// One marker, merged over its detections.

@@ -1,7 +1,7 @@
 //! Rooms: the plan made by map analysis (which rooms, in which order) and the ledger of what
 //! the mission did in each (inspected or unreachable, poses planned and reached).
 
-use roomtour_core::robot::Pose2D;
+use roomtour_robot::Pose2D;
 use serde::{Deserialize, Serialize};
 
 use super::labels::RoomLabels;

@@ -8,7 +8,7 @@
 //! so a pooled frame has the same rooms and doors as the map, with a quarter (at factor 2) of
 //! the cells to visit. [`Frame::to_image`] carries the labels back to the map's cells.
 
-use roomtour_core::grid::{Cell, OccupancyGrid};
+use roomtour_robot::grid::{Cell, OccupancyGrid};
 
 use super::bands;
 

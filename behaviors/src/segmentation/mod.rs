@@ -33,7 +33,7 @@ mod wavefront;
 use std::fmt;
 use std::str::FromStr;
 
-use roomtour_core::grid::OccupancyGrid;
+use roomtour_robot::grid::OccupancyGrid;
 use serde::{Deserialize, Serialize};
 
 use frame::Frame;

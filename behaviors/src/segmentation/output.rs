@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use image::{ImageBuffer, Luma, Rgb, RgbImage};
-use roomtour_core::grid::{Cell, OccupancyGrid};
+use roomtour_robot::grid::{Cell, OccupancyGrid};
 use thiserror::Error;
 
 use super::Segmentation;

@@ -1,7 +1,7 @@
 //! Room facts derived from a label grid: area, centroid, a free centre deep inside the room,
 //! bounding box and neighbours.
 
-use roomtour_core::grid::OccupancyGrid;
+use roomtour_robot::grid::OccupancyGrid;
 use serde::{Deserialize, Serialize};
 
 use super::edt;

@@ -83,8 +83,8 @@ pub(crate) fn regions(
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
-    use roomtour_core::grid::{Cell, OccupancyGrid};
-    use roomtour_core::robot::Pose2D;
+    use roomtour_robot::Pose2D;
+    use roomtour_robot::grid::{Cell, OccupancyGrid};
 
     use crate::segmentation::{Method, segment};
 

@@ -176,7 +176,7 @@ impl State for AnalyzeMap {
                 .collect(),
             unreachable: tour.unreachable.iter().map(|&i| seg.rooms[i].id).collect(),
             tour_length_m: tour.length_m,
-            start: roomtour_core::robot::Pose2D::new(start.0, start.1, start.2),
+            start: roomtour_robot::Pose2D::new(start.0, start.1, start.2),
             method: method.name().to_owned(),
             labels,
         };

@@ -2,7 +2,7 @@
 //! facing it, free ones first, until one is reached.
 
 use roomtour_core::Context;
-use roomtour_core::robot::Pose2D;
+use roomtour_robot::Pose2D;
 
 use super::context::MissionContext;
 use super::drive::{DriveEnd, drive, robot_pose};

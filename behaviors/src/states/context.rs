@@ -3,8 +3,8 @@
 
 use std::sync::{Arc, Mutex};
 
-use roomtour_core::grid::OccupancyGrid;
-use roomtour_core::robot::{CameraModel, Pose2D, Robot, RobotError};
+use roomtour_robot::grid::OccupancyGrid;
+use roomtour_robot::{CameraModel, Pose2D, Robot, RobotError};
 use thiserror::Error;
 use tokio::sync::OnceCell;
 
@@ -29,7 +29,7 @@ pub struct MissionSettings {
 impl Default for MissionSettings {
     fn default() -> Self {
         Self {
-            robot_radius_m: roomtour_core::robot::DEFAULT_ROBOT_RADIUS_M,
+            robot_radius_m: roomtour_robot::DEFAULT_ROBOT_RADIUS_M,
             seed: 0,
             camera: CameraModel::default(),
         }

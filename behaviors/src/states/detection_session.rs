@@ -12,7 +12,7 @@
 use std::sync::{Arc, Mutex};
 
 use roomtour_core::StateError;
-use roomtour_core::robot::{Detection, Pose2D, ReadProgress};
+use roomtour_robot::{Detection, Pose2D, ReadProgress};
 use schemars::JsonSchema;
 use serde::Deserialize;
 use tokio::sync::{broadcast, mpsc, oneshot};

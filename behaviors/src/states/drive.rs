@@ -3,7 +3,7 @@
 
 use roomtour_core::Context;
 use roomtour_core::action::{ActionEnd, FeedbackSender};
-use roomtour_core::robot::{NavError, NavFeedback, Pose2D};
+use roomtour_robot::{NavError, NavFeedback, Pose2D};
 use tokio::sync::mpsc;
 
 use super::context::MissionContext;

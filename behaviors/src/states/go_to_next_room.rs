@@ -7,8 +7,8 @@ use async_trait::async_trait;
 use rand::SeedableRng;
 use rand::seq::index::sample;
 use rand_chacha::ChaCha8Rng;
-use roomtour_core::robot::Pose2D;
 use roomtour_core::{Context, KeySpec, Outcome, State, StateError};
+use roomtour_robot::Pose2D;
 use schemars::JsonSchema;
 use serde::Deserialize;
 

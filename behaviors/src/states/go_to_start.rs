@@ -3,8 +3,8 @@
 use std::sync::Arc;
 
 use async_trait::async_trait;
-use roomtour_core::robot::Pose2D;
 use roomtour_core::{Context, KeySpec, Outcome, State, StateError};
+use roomtour_robot::Pose2D;
 use schemars::JsonSchema;
 use serde::Deserialize;
 

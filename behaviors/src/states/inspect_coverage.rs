@@ -4,8 +4,8 @@
 
 use std::sync::Arc;
 
-use roomtour_core::robot::Pose2D;
 use roomtour_core::{Context, Outcome, StateError};
+use roomtour_robot::Pose2D;
 
 use super::context::MissionContext;
 use super::drive::{DriveEnd, drive, robot_pose};

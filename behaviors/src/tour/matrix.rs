@@ -1,6 +1,6 @@
 //! Distance matrices: path lengths between the start and the room centres on the inflated map.
 
-use roomtour_core::grid::path::{CoarseGrid, Passable, SearchGrid, dijkstra_to};
+use roomtour_robot::grid::path::{CoarseGrid, Passable, SearchGrid, dijkstra_to};
 
 use super::TourError;
 use crate::inflation::InflatedMap;

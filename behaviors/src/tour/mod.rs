@@ -13,7 +13,7 @@ pub mod held_karp;
 pub mod heuristic;
 pub mod matrix;
 
-use roomtour_core::grid::path::{GridPath, PathError, SearchGrid};
+use roomtour_robot::grid::path::{GridPath, PathError, SearchGrid};
 use thiserror::Error;
 
 use crate::inflation::InflatedMap;

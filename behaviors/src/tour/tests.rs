@@ -4,8 +4,8 @@ use super::matrix::{DistanceMatrix, MatrixOptions};
 use super::*;
 use crate::inflation::{InflatedMap, InflationOptions};
 use proptest::prelude::*;
-use roomtour_core::grid::{Cell, OccupancyGrid};
-use roomtour_core::robot::Pose2D;
+use roomtour_robot::Pose2D;
+use roomtour_robot::grid::{Cell, OccupancyGrid};
 
 /// SplitMix64: a tiny deterministic generator for fixed test instances.
 struct Rng(u64);

@@ -8,9 +8,9 @@ use nalgebra::Isometry3;
 use roomtour_adapters::mock::MockRobot;
 use roomtour_behaviors::mission::{BoxM, PlannedRoom, RoomLabels, RoomLedger, RoomPlan};
 use roomtour_behaviors::states::{MissionContext, MissionSettings, keys};
-use roomtour_core::grid::{Cell, OccupancyGrid};
-use roomtour_core::robot::{Detection, Pose2D};
 use roomtour_core::{Event, EventKind, Executor, Outcome, State, StateMachine, Userdata};
+use roomtour_robot::grid::{Cell, OccupancyGrid};
+use roomtour_robot::{Detection, Pose2D};
 
 /// Metres per cell of the test map.
 pub const RES: f64 = 0.1;

@@ -1,15 +1,15 @@
 //! Speed of the grid primitives on an office_g-sized synthetic building (2050 × 2314 cells):
 //! distance transform, Dijkstra to all cells, A* across the building, coarse grid + Dijkstra.
-//! Run: `cargo bench -p roomtour-core --bench grid`. Prints one line per primitive.
+//! Run: `cargo bench -p roomtour-robot --bench grid`. Prints one line per primitive.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
 use std::time::Instant;
 
-use roomtour_core::grid::distance::{distance_to_mask, distance_to_obstacles};
-use roomtour_core::grid::path::{CoarseGrid, PassMask, SearchGrid, astar, dijkstra};
-use roomtour_core::grid::{Cell, OccupancyGrid};
-use roomtour_core::robot::Pose2D;
+use roomtour_robot::Pose2D;
+use roomtour_robot::grid::distance::{distance_to_mask, distance_to_obstacles};
+use roomtour_robot::grid::path::{CoarseGrid, PassMask, SearchGrid, astar, dijkstra};
+use roomtour_robot::grid::{Cell, OccupancyGrid};
 
 /// A building of 8 × 9 rooms (walls 4 cells thick every 250 cells, 20-cell doors).
 fn building(w: usize, h: usize) -> OccupancyGrid {

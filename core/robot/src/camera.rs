@@ -51,7 +51,7 @@ impl CameraModel {
     /// What is wrong with the model: `(field, what was expected)` for every bad field (empty
     /// when it is usable). Field names are relative, e.g. `range_m` or `mount.x`.
     pub fn problems(&self) -> Vec<(&'static str, String)> {
-        use crate::limits::{ANGLE_RAD, CAMERA_RANGE_M, FOV_DEG, HEIGHT_M, MOUNT_M, Range};
+        use roomtour_core::limits::{ANGLE_RAD, CAMERA_RANGE_M, FOV_DEG, HEIGHT_M, MOUNT_M, Range};
         let checks: [(&'static str, f64, &Range); 6] = [
             ("range_m", self.range_m, &CAMERA_RANGE_M),
             ("fov_deg", self.fov_deg, &FOV_DEG),
@@ -90,7 +90,7 @@ impl CameraModel {
 
     /// A camera from comma-separated `FIELD=VALUE` pairs, e.g. `range_m=4,fov_deg=70`: the
     /// default model with those fields changed ([`CameraModel::FIELDS`]; `mount.yaw` in
-    /// radians). Every value is checked against its range in [`crate::limits`].
+    /// radians). Every value is checked against its range in [`roomtour_core::limits`].
     pub fn parse(spec: &str) -> Result<Self, CameraSpecError> {
         let bad = |field: &str, message: String| CameraSpecError {
             field: field.to_string(),
@@ -135,10 +135,10 @@ impl CameraModel {
     }
 
     /// Why the range spans too many cells of a map with cells `resolution` m wide (its rays
-    /// are precomputed in cells, [`crate::limits::MAX_CAMERA_RANGE_CELLS`] at most); `None`
+    /// are precomputed in cells, [`roomtour_core::limits::MAX_CAMERA_RANGE_CELLS`] at most); `None`
     /// when it does not.
     pub fn range_cells_problem(&self, resolution: f64) -> Option<String> {
-        use crate::limits::{MAX_CAMERA_RANGE_CELLS, show};
+        use roomtour_core::limits::{MAX_CAMERA_RANGE_CELLS, show};
         let cells = self.range_m / resolution;
         (cells > MAX_CAMERA_RANGE_CELLS).then(|| {
             format!(

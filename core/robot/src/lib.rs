@@ -1,14 +1,16 @@
-//! The robot interface: poses, and the traits through which missions drive a robot.
+//! roomtour-robot: the robot interface (poses, and the traits through which missions drive a
+//! robot) and the occupancy [`grid`] with its spatial primitives, on top of the executor
+//! (`roomtour-core`), which knows nothing of robots.
 //!
 //! Adapters (mock, simulator, ROS 2) implement these traits; behaviours use only these traits,
 //! so the same mission runs against any backend. Long-running operations are [`Action`]s
 //! (goal → feedback → end, cancellable); the rest are plain async calls.
 //!
-//! [`Action`]: crate::action::Action
+//! [`Action`]: roomtour_core::action::Action
 
 mod camera;
-mod clock;
 mod error;
+pub mod grid;
 mod navigation;
 mod perception;
 mod pose;
@@ -16,11 +18,12 @@ mod sources;
 mod tools;
 
 pub use camera::{CameraModel, CameraSpecError};
-pub use clock::{Clock, WallClock};
 pub use error::RobotError;
 pub use navigation::{NavError, NavFeedback, Navigator};
 pub use perception::{Detection, Detector, ProgressWatch, ReadProgress};
 pub use pose::Pose2D;
+/// The executor's time source, which the robot lives on too.
+pub use roomtour_core::{Clock, WallClock};
 pub use sources::{MapSource, PoseSource};
 pub use tools::{CleanError, Cleaner, ToolChanger, ToolError};
 

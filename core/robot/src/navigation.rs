@@ -4,7 +4,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use super::Pose2D;
-use crate::action::Action;
+use roomtour_core::action::Action;
 
 /// Progress of a navigation goal.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

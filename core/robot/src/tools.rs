@@ -4,7 +4,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use super::Pose2D;
-use crate::action::Action;
+use roomtour_core::action::Action;
 
 /// Why a tool change was aborted.
 #[derive(Debug, Clone, Error, PartialEq, Serialize, Deserialize)]

@@ -8,7 +8,7 @@ use roomtour_behaviors::inflation::{InflatedMap, InflationOptions};
 use roomtour_behaviors::map::{LoadOptions, load_map};
 use roomtour_behaviors::segmentation::{self, Method, Room};
 use roomtour_behaviors::tour::{Solver, TourOptions, TourPlan, plan_rooms};
-use roomtour_core::grid::OccupancyGrid;
+use roomtour_robot::grid::OccupancyGrid;
 use serde::Serialize;
 
 use super::CliError;
@@ -32,7 +32,7 @@ pub struct Args {
     #[arg(long, default_value_t = roomtour_behaviors::map::DEFAULT_MAX_CELLS)]
     pub max_cells: u64,
     /// Robot radius (m): the map is inflated by it before paths are searched.
-    #[arg(long, default_value_t = roomtour_core::robot::DEFAULT_ROBOT_RADIUS_M)]
+    #[arg(long, default_value_t = roomtour_robot::DEFAULT_ROBOT_RADIUS_M)]
     pub robot_radius: f64,
     /// Up to this many reachable rooms the tour is exact (Held-Karp, at most 16); above, it is
     /// nearest neighbour + 2-opt + Or-opt.

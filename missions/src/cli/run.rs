@@ -16,11 +16,11 @@ use roomtour_adapters::sim::{MAX_WORLD_OBJECTS, SimConfig, SimSpeed, Simulator, 
 use roomtour_behaviors::map::{LoadOptions, load_map, load_map_bytes};
 use roomtour_behaviors::mission::{DirtLedger, RoomLedger};
 use roomtour_behaviors::states::MissionSettings;
-use roomtour_core::grid::OccupancyGrid;
 use roomtour_core::input::excerpt;
 use roomtour_core::limits::{MAX_MISSION_CELLS, PROBABILITY};
-use roomtour_core::robot::CameraModel;
 use roomtour_core::{EventKind, ExecutionHandle, Executor, StateMachine, Userdata};
+use roomtour_robot::CameraModel;
+use roomtour_robot::grid::OccupancyGrid;
 
 use super::CliError;
 use super::common::RunInputs;
@@ -734,7 +734,7 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
         _ => None,
     };
     let clock = match &session.backend {
-        Backend::Sim(sim) => Some(sim.clock() as Arc<dyn roomtour_core::robot::Clock>),
+        Backend::Sim(sim) => Some(sim.clock() as Arc<dyn roomtour_robot::Clock>),
         Backend::Mock(..) => None,
         Backend::Ros2(_) => Some(super::run_ros2::clock()),
     };
@@ -889,7 +889,7 @@ fn print_summary(r: &Report, followed: &Followed) {
 async fn follow(
     mut events: roomtour_core::EventReceiver,
     mut writer: Option<crate::viewer::TraceWriter<std::io::BufWriter<std::fs::File>>>,
-    clock: Option<Arc<dyn roomtour_core::robot::Clock>>,
+    clock: Option<Arc<dyn roomtour_robot::Clock>>,
     quiet: bool,
 ) -> std::io::Result<Followed> {
     let mut followed = Followed::default();

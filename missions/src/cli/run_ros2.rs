@@ -20,11 +20,11 @@ use roomtour_adapters::ros2::{
     DetectionTopic, LostServer, Ros2Config, Ros2Robot, StatusPublisher, resolve_name,
 };
 use roomtour_behaviors::map::{LoadOptions, load_map};
-use roomtour_core::grid::OccupancyGrid;
-use roomtour_core::robot::{
+use roomtour_core::{EventReceiver, State, StructureNode};
+use roomtour_robot::grid::OccupancyGrid;
+use roomtour_robot::{
     CleanError, Clock, MapSource, NavError, Robot, RobotError, ToolError, WallClock,
 };
-use roomtour_core::{EventReceiver, State, StructureNode};
 
 use super::CliError;
 use super::common::RunInputs;

@@ -58,8 +58,8 @@ pub async fn start_live(
     options: ViewerOptions,
     handle: &roomtour_core::ExecutionHandle<roomtour_core::StateMachine>,
     events: roomtour_core::EventReceiver,
-    map: &roomtour_core::grid::OccupancyGrid,
-    clock: Option<std::sync::Arc<dyn roomtour_core::robot::Clock>>,
+    map: &roomtour_robot::grid::OccupancyGrid,
+    clock: Option<std::sync::Arc<dyn roomtour_robot::Clock>>,
 ) -> Result<LiveViewer, CliError> {
     let structure = handle.structure();
     let mission = LiveMission {
@@ -80,7 +80,7 @@ pub fn create_trace(
     path: &std::path::Path,
     handle: &roomtour_core::ExecutionHandle<roomtour_core::StateMachine>,
     inputs: &super::common::RunInputs<'_>,
-    map: &roomtour_core::grid::OccupancyGrid,
+    map: &roomtour_robot::grid::OccupancyGrid,
 ) -> Result<TraceWriter<std::io::BufWriter<std::fs::File>>, CliError> {
     let failed = |e: &dyn std::fmt::Display| {
         CliError::Failed(format!("cannot write trace {}: {e}", path.display()))

@@ -20,8 +20,8 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use roomtour_behaviors::map::{LoadOptions, load_map};
-use roomtour_core::grid::{Cell, OccupancyGrid};
-use roomtour_core::robot::Pose2D;
+use roomtour_robot::Pose2D;
+use roomtour_robot::grid::{Cell, OccupancyGrid};
 
 use crate::diagnostic::{Diagnostic, Diagnostics, Loc};
 use crate::yaml::{self, Node, NodeDeserializer};

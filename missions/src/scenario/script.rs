@@ -19,8 +19,8 @@ use roomtour_adapters::mock::{
     robot_detection,
 };
 use roomtour_behaviors::mission::{GoalPurpose, RoomLabels, RoomPlan};
-use roomtour_core::robot::{CleanError, Clock, Detection, NavError, Pose2D, RobotError, ToolError};
 use roomtour_core::{Controller, EventKind, EventReceiver};
+use roomtour_robot::{CleanError, Clock, Detection, NavError, Pose2D, RobotError, ToolError};
 
 use super::Scenario;
 use super::format::{Act, Frame, Injection, NavFailure, ReplyKind, Rule, Switch};

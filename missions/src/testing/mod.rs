@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use roomtour_core::StructureNode;
-use roomtour_core::grid::OccupancyGrid;
+use roomtour_robot::grid::OccupancyGrid;
 
 use crate::diagnostic::{Diagnostic, Diagnostics, Loc};
 use crate::scenario::{self, Scenario};

@@ -13,8 +13,8 @@ use std::time::Instant;
 
 use roomtour_adapters::mock::MockRobot;
 use roomtour_behaviors::states::MissionSettings;
-use roomtour_core::robot::Clock;
 use roomtour_core::{Event, Executor};
+use roomtour_robot::Clock;
 
 use super::LoadedCase;
 use crate::report::Report;

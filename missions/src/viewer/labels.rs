@@ -5,7 +5,7 @@
 //! rows: [[[label, run], ...], ...]}`); the occupancy grid is encoded the same way so the page
 //! decodes one format.
 
-use roomtour_core::grid::{Cell, GridTransform, OccupancyGrid};
+use roomtour_robot::grid::{Cell, GridTransform, OccupancyGrid};
 use serde::de::Error as _;
 use serde::{Deserialize, Deserializer, Serialize};
 
@@ -104,7 +104,7 @@ impl LabelRows {
 mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
     use super::*;
-    use roomtour_core::robot::Pose2D;
+    use roomtour_robot::Pose2D;
     use serde_json::json;
 
     #[test]

@@ -49,8 +49,8 @@ use std::time::Duration;
 use std::sync::atomic::Ordering;
 
 use roomtour_core::EventReceiver;
-use roomtour_core::grid::OccupancyGrid;
-use roomtour_core::robot::Clock;
+use roomtour_robot::Clock;
+use roomtour_robot::grid::OccupancyGrid;
 use serde_json::{Value, json};
 use thiserror::Error;
 use tokio::sync::watch;

@@ -79,7 +79,7 @@ impl<'a> StatusDocument<'a> {
 /// publisher) at most once per `period`. Ends after the run's last status was sent.
 pub fn follow_run<F>(
     events: roomtour_core::EventReceiver,
-    clock: Option<Arc<dyn roomtour_core::robot::Clock>>,
+    clock: Option<Arc<dyn roomtour_robot::Clock>>,
     period: Duration,
     sink: F,
 ) -> JoinHandle<()>

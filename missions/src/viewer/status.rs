@@ -10,7 +10,7 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 
 use roomtour_behaviors::mission::MissionEvent;
-use roomtour_core::robot::Pose2D;
+use roomtour_robot::Pose2D;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 

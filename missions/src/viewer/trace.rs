@@ -15,8 +15,8 @@ use std::collections::BTreeMap;
 use std::io::Write;
 use std::sync::Arc;
 
-use roomtour_core::grid::OccupancyGrid;
 use roomtour_core::{Event, EventKind};
+use roomtour_robot::grid::OccupancyGrid;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
@@ -216,9 +216,9 @@ mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
     use super::*;
     use crate::viewer::Replay;
-    use roomtour_core::grid::Cell;
-    use roomtour_core::robot::Pose2D;
     use roomtour_core::{FnState, Outcome, StateMachine};
+    use roomtour_robot::Pose2D;
+    use roomtour_robot::grid::Cell;
     use std::path::Path;
 
     fn machine() -> StateMachine {

@@ -368,7 +368,7 @@ mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
 
     use super::*;
-    use crate::robot::Pose2D;
+    use crate::Pose2D;
     use proptest::prelude::*;
 
     fn brute(width: usize, height: usize, t: &[bool]) -> Vec<f32> {

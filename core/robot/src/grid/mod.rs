@@ -22,7 +22,7 @@ use std::sync::Arc;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use thiserror::Error;
 
-use crate::robot::Pose2D;
+use crate::Pose2D;
 
 /// Errors building a grid.
 #[derive(Debug, Clone, Error, PartialEq)]

@@ -1126,7 +1126,7 @@ mod tests {
             4,
             crate::grid::Cell::Free,
             0.1,
-            crate::robot::Pose2D::default(),
+            crate::Pose2D::default(),
         )
         .unwrap();
         assert!((astar(&g, (0, 0), (3, 0)).unwrap().length - 3.0).abs() < 1e-12);

@@ -7,7 +7,7 @@
 use nalgebra::{Isometry2, Point2, Vector2};
 use serde::{Deserialize, Serialize};
 
-use crate::robot::Pose2D;
+use crate::Pose2D;
 
 /// The transform between a grid's cells and the map frame.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
