@@ -93,15 +93,7 @@ pub struct StateMachineBuilder {
 }
 
 impl StateMachineBuilder {
-    /// Declares the machine's outcomes.
-    pub fn outcomes<I, O>(mut self, outcomes: I) -> Self
-    where
-        I: IntoIterator<Item = O>,
-        O: Into<Outcome>,
-    {
-        crate::outcome::add_new(&mut self.outcomes, outcomes);
-        self
-    }
+    outcomes_method!("machine");
 
     /// Declares a key the machine is given from outside (optional: keys read before they are
     /// written become inputs anyway; declaring them fixes their type up front).

@@ -1,6 +1,9 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 //! ActionState: outcomes, userdata mapping, preempt and timeout, goal lifecycle events.
 
+mod common;
+use common::finish;
+
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::Duration;
@@ -110,12 +113,11 @@ async fn success_writes_feedback_and_result() {
 #[tokio::test(start_paused = true)]
 async fn abort_writes_error() {
     let running = Arc::new(AtomicU32::new(0));
-    let fin = Executor::new(machine(true, running, None))
-        .with_userdata(Userdata::new().with(&GOAL, 13))
-        .spawn()
-        .unwrap()
-        .await
-        .unwrap();
+    let fin = finish(
+        machine(true, running, None),
+        Userdata::new().with(&GOAL, 13),
+    )
+    .await;
     assert_eq!(fin.outcome.unwrap(), "failed");
     assert_eq!(fin.userdata.get(&ERROR).unwrap(), "blocked at 13");
 }
@@ -135,12 +137,7 @@ async fn preempt_cancels_the_action_and_runs_again() {
     assert_eq!(running.load(Ordering::SeqCst), 0);
     assert_eq!(fin.userdata.get(&PROGRESS).unwrap(), 5);
     // The same machine runs again, as new.
-    let again = Executor::new(fin.root)
-        .with_userdata(Userdata::new().with(&GOAL, 2))
-        .spawn()
-        .unwrap()
-        .await
-        .unwrap();
+    let again = finish(fin.root, Userdata::new().with(&GOAL, 2)).await;
     assert_eq!(again.outcome.unwrap(), "ok");
 }
 

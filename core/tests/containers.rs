@@ -5,7 +5,7 @@ mod common;
 
 use std::time::Duration;
 
-use common::{Scripted, Tally};
+use common::{Scripted, Tally, either, finish};
 use roomtour_core::{
     BuildError, Child, Concurrence, Executor, Fallback, FnState, ForEach, Key, KeySpec, Outcome,
     Retry, Rule, Sequence, StateMachine, Timeout, Userdata,
@@ -22,12 +22,7 @@ fn ms(n: u64) -> Duration {
 }
 
 async fn run(state: impl roomtour_core::State + 'static, ud: Userdata) -> (Outcome, Userdata) {
-    let fin = Executor::new(state)
-        .with_userdata(ud)
-        .spawn()
-        .unwrap()
-        .await
-        .unwrap();
+    let fin = finish(state, ud).await;
     (fin.outcome.unwrap(), fin.userdata)
 }
 
@@ -35,14 +30,8 @@ async fn run(state: impl roomtour_core::State + 'static, ud: Userdata) -> (Outco
 async fn sequence_stops_at_first_failure() {
     let t = Tally::new();
     let seq = Sequence::builder("SEQ")
-        .then(
-            "A",
-            Scripted::new(&["succeeded", "aborted"], &["succeeded"], &t),
-        )
-        .then(
-            "B",
-            Scripted::new(&["succeeded", "aborted"], &["aborted"], &t),
-        )
+        .then("A", either("succeeded", &t))
+        .then("B", either("aborted", &t))
         .then("C", Scripted::new(&["succeeded"], &["succeeded"], &t))
         .build()
         .unwrap();
@@ -88,14 +77,8 @@ async fn sequence_requires_success_outcome_and_flows_keys() {
 async fn fallback_tries_until_success() {
     let t = Tally::new();
     let fb = Fallback::builder("FB")
-        .or(
-            "A",
-            Scripted::new(&["succeeded", "aborted"], &["aborted"], &t),
-        )
-        .or(
-            "B",
-            Scripted::new(&["succeeded", "aborted"], &["succeeded"], &t),
-        )
+        .or("A", either("aborted", &t))
+        .or("B", either("succeeded", &t))
         .or("C", Scripted::new(&["succeeded"], &["succeeded"], &t))
         .build()
         .unwrap();
@@ -103,10 +86,7 @@ async fn fallback_tries_until_success() {
     assert_eq!(t.runs(), 2);
     let t = Tally::new();
     let fb = Fallback::builder("FB")
-        .or(
-            "A",
-            Scripted::new(&["succeeded", "aborted"], &["aborted"], &t),
-        )
+        .or("A", either("aborted", &t))
         .or(
             "B",
             Scripted::new(&["succeeded", "blocked"], &["blocked"], &t),
@@ -190,7 +170,7 @@ impl JumpClock {
     }
 }
 
-impl roomtour_core::robot::Clock for JumpClock {
+impl roomtour_core::Clock for JumpClock {
     fn now(&self) -> f64 {
         self.ticks.load(std::sync::atomic::Ordering::SeqCst) as f64
     }
@@ -241,7 +221,7 @@ async fn timeout_on_a_clock_counts_that_clocks_time() {
     let start = Instant::now();
     assert_eq!(run(to, Userdata::new()).await.0, "timed_out");
     // 50 clock seconds are 50 ms of tokio time, not 50 s.
-    assert_eq!(roomtour_core::robot::Clock::now(&*clock), 50.0);
+    assert_eq!(roomtour_core::Clock::now(&*clock), 50.0);
     assert!(start.elapsed() < ms(60), "{:?}", start.elapsed());
 }
 

@@ -1,6 +1,9 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 //! StateMachine: transitions, remapping, build-time checks, events.
 
+mod common;
+use common::finish;
+
 use roomtour_core::{
     BuildError, EventKind, Executor, FnState, Key, KeySpec, Outcome, State, StateMachine, Userdata,
     UserdataError, to_dot, to_mermaid,
@@ -33,12 +36,7 @@ async fn loops_until_outcome_and_returns_userdata() {
         )
         .build()
         .unwrap();
-    let fin = Executor::new(m)
-        .with_userdata(Userdata::new().with(&COUNT, 0))
-        .spawn()
-        .unwrap()
-        .await
-        .unwrap();
+    let fin = finish(m, Userdata::new().with(&COUNT, 0)).await;
     assert_eq!(fin.outcome.unwrap(), "done");
     assert_eq!(fin.userdata.get(&COUNT).unwrap(), 5);
 }
@@ -87,12 +85,7 @@ async fn inputs_are_read_only() {
         .add("BAD", bad, [("ok", "done")])
         .build()
         .unwrap();
-    let fin = Executor::new(m)
-        .with_userdata(Userdata::new().with(&COUNT, 0))
-        .spawn()
-        .unwrap()
-        .await
-        .unwrap();
+    let fin = finish(m, Userdata::new().with(&COUNT, 0)).await;
     let err = fin.outcome.unwrap_err();
     assert_eq!(err.path(), Some("M/BAD"));
     assert!(matches!(

@@ -6,8 +6,8 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use roomtour_core::{
-    Concurrence, Context, Event, EventKind, EventReceiver, Executor, FnState, Outcome, Rule, State,
-    StateError, StateMachine, async_trait,
+    Concurrence, Context, Event, EventKind, EventReceiver, ExecutionHandle, Executor, FnState,
+    Outcome, Rule, State, StateError, StateMachine, async_trait,
 };
 
 /// Works until preempted (obedient) or for `for_s` seconds regardless (stubborn), then `done`.
@@ -91,17 +91,26 @@ fn nested(leaf: Work, inner_route: bool) -> StateMachine {
         .unwrap()
 }
 
-#[tokio::test(start_paused = true)]
-async fn a_soft_cancel_follows_the_innermost_states_preempted_transition() {
-    let exec = Executor::new(nested(work(), true));
+/// Runs [`nested`] (its leaf obedient) until the leaf has entered, then stops it with `stop`:
+/// the run's outcome and the path of every state that entered.
+async fn stop_nested(
+    inner_route: bool,
+    stop: impl FnOnce(&ExecutionHandle<StateMachine>),
+) -> (Outcome, Vec<String>) {
+    let exec = Executor::new(nested(work(), inner_route));
     let mut rx = exec.events();
     let handle = exec.spawn().unwrap();
     let mut seen = Vec::new();
     entered(&mut rx, "INNER/LEAF", &mut seen).await;
-    handle.cancel_state();
+    stop(&handle);
     let finished = handle.await.unwrap();
-    assert_eq!(finished.outcome.unwrap(), "done");
-    let enters = rest(rx, seen).await;
+    (finished.outcome.unwrap(), rest(rx, seen).await)
+}
+
+#[tokio::test(start_paused = true)]
+async fn a_soft_cancel_follows_the_innermost_states_preempted_transition() {
+    let (outcome, enters) = stop_nested(true, |h| h.cancel_state()).await;
+    assert_eq!(outcome, "done");
     assert!(enters.contains(&"OUTER/INNER/INNER_CLEANUP".to_string()));
     assert!(enters.contains(&"OUTER/NEXT".to_string()));
     assert!(!enters.contains(&"OUTER/OUTER_CLEANUP".to_string()));
@@ -109,30 +118,16 @@ async fn a_soft_cancel_follows_the_innermost_states_preempted_transition() {
 
 #[tokio::test(start_paused = true)]
 async fn without_a_transition_the_nested_machine_ends_preempted_and_its_parent_routes_it() {
-    let exec = Executor::new(nested(work(), false));
-    let mut rx = exec.events();
-    let handle = exec.spawn().unwrap();
-    let mut seen = Vec::new();
-    entered(&mut rx, "INNER/LEAF", &mut seen).await;
-    handle.cancel_state();
-    let finished = handle.await.unwrap();
-    assert_eq!(finished.outcome.unwrap(), "cancelled");
-    let enters = rest(rx, seen).await;
+    let (outcome, enters) = stop_nested(false, |h| h.cancel_state()).await;
+    assert_eq!(outcome, "cancelled");
     assert!(enters.contains(&"OUTER/OUTER_CLEANUP".to_string()));
     assert!(!enters.contains(&"OUTER/INNER/INNER_CLEANUP".to_string()));
 }
 
 #[tokio::test(start_paused = true)]
 async fn a_hard_stop_ends_everything_without_clean_up() {
-    let exec = Executor::new(nested(work(), true));
-    let mut rx = exec.events();
-    let handle = exec.spawn().unwrap();
-    let mut seen = Vec::new();
-    entered(&mut rx, "INNER/LEAF", &mut seen).await;
-    handle.preempt();
-    let finished = handle.await.unwrap();
-    assert_eq!(finished.outcome.unwrap(), Outcome::PREEMPTED);
-    let enters = rest(rx, seen).await;
+    let (outcome, enters) = stop_nested(true, |h| h.preempt()).await;
+    assert_eq!(outcome, Outcome::PREEMPTED);
     assert!(
         !enters
             .iter()

@@ -1,7 +1,7 @@
 //! Every file in tests/data/broken/ is refused with exit status 2 and a located error; its
 //! first line says where (`# expect: LINE:COLUMN words`).
 
-use super::{roomtour, text};
+use super::{exits, roomtour, text};
 
 #[test]
 fn every_broken_mission_is_refused_with_a_located_error() {
@@ -69,16 +69,11 @@ fn a_huge_file_is_refused_without_reading_it_all() {
 
 #[test]
 fn bad_arguments_are_invalid_input() {
-    let out = roomtour()
-        .args(["run", "missions/clean-building.yaml", "--speed", "fast"])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
-    let out = roomtour()
-        .args(["check", "no/such/mission.yaml"])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    let out = exits(
+        roomtour().args(["run", "missions/clean-building.yaml", "--speed", "fast"]),
+        2,
+    );
+    let out = exits(roomtour().args(["check", "no/such/mission.yaml"]), 2);
 }
 
 #[test]

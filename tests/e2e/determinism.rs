@@ -5,7 +5,7 @@ use std::path::Path;
 
 use serde_json::Value;
 
-use super::{roomtour, scratch, text};
+use super::{exits, roomtour, scratch};
 
 /// What two runs must agree on: the report without its wall time, and every trace line
 /// without the host's times (the robot's `sim_time` stays: it is part of the run).
@@ -17,16 +17,16 @@ struct Run {
 fn run(dir: &Path, name: &str, args: &[&str]) -> Run {
     let report = dir.join(format!("{name}.json"));
     let trace = dir.join(format!("{name}.jsonl"));
-    let out = roomtour()
-        .arg("run")
-        .args(args)
-        .args(["--quiet", "--report"])
-        .arg(&report)
-        .arg("--trace")
-        .arg(&trace)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+    let out = exits(
+        roomtour()
+            .arg("run")
+            .args(args)
+            .args(["--quiet", "--report"])
+            .arg(&report)
+            .arg("--trace")
+            .arg(&trace),
+        0,
+    );
     let mut report: Value =
         serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
     report.as_object_mut().unwrap().remove("wall_time_s");

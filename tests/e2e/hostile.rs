@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use super::{repo, roomtour, scratch, text};
+use super::{exits, repo, roomtour, scratch};
 
 /// Wall-time bound of one case.
 const CASE_SECONDS: u64 = 20;
@@ -145,19 +145,19 @@ fn the_hostile_corpus_is_refused_cleanly() {
     let corpus = repo().join("tests/data/hostile");
     // A real journal that no refused run may touch.
     let journal = s.join("journal");
-    let out = roomtour()
-        .args([
-            "run",
-            "missions/inspect-rooms.yaml",
-            "--nav",
-            "mock",
-            "--quiet",
-        ])
-        .arg("--journal")
-        .arg(&journal)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+    let out = exits(
+        roomtour()
+            .args([
+                "run",
+                "missions/inspect-rooms.yaml",
+                "--nav",
+                "mock",
+                "--quiet",
+            ])
+            .arg("--journal")
+            .arg(&journal),
+        0,
+    );
     let journal_before = snapshot(&journal);
     let corpus_journals = snapshot(&corpus.join("journals"));
     assert!(journal_before.iter().any(|(_, b)| b.len() > 100));

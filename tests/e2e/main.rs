@@ -37,6 +37,19 @@ pub fn scratch(name: &str) -> PathBuf {
     d
 }
 
+/// Runs `cmd` to its end and checks that it exited with `code` (else shows its output).
+pub fn exits(cmd: &mut Command, code: i32) -> Output {
+    let out = cmd.output().unwrap();
+    assert_eq!(out.status.code(), Some(code), "{}", text(&out));
+    out
+}
+
+/// Checks that a run's stdout holds `says` (else shows its output).
+pub fn assert_says(out: &Output, says: &str) {
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains(says), "{}", text(out));
+}
+
 /// stdout and stderr of a run, for messages.
 pub fn text(o: &Output) -> String {
     format!(

@@ -8,7 +8,7 @@ use roomtour_behaviors::mission::{DirtLedger, RoomLedger};
 use roomtour_missions::journal;
 use roomtour_missions::report::{DirtStatus, FOUND_RADIUS_M, Report, RoomStatus};
 
-use super::{roomtour, scratch, text};
+use super::{assert_says, exits, roomtour, scratch, text};
 
 fn read_report(path: &std::path::Path) -> Report {
     let text = std::fs::read_to_string(path).unwrap();
@@ -20,20 +20,15 @@ fn the_default_building_is_inspected_and_cleaned() {
     let dir = scratch("default");
     let report = dir.join("report.json");
     let picture = dir.join("picture.png");
-    let out = roomtour()
-        .args(["run", "missions/clean-building.yaml", "--quiet", "--report"])
-        .arg(&report)
-        .arg("--picture")
-        .arg(&picture)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        stdout.contains("mission outcome: succeeded"),
-        "{}",
-        text(&out)
+    let out = exits(
+        roomtour()
+            .args(["run", "missions/clean-building.yaml", "--quiet", "--report"])
+            .arg(&report)
+            .arg("--picture")
+            .arg(&picture),
+        0,
     );
+    assert_says(&out, "mission outcome: succeeded");
     let r = read_report(&report);
     assert_eq!(r.outcome, "succeeded");
     assert!(r.rooms.len() >= 12, "{} rooms", r.rooms.len());
@@ -266,22 +261,22 @@ fn a_killed_mission_resumes_without_redoing_or_losing_anything() {
     // … resumed to the end.
     let trace = dir.join("trace.jsonl");
     let report = dir.join("report.json");
-    let out = roomtour()
-        .args([
-            "run",
-            "missions/clean-building.yaml",
-            "--quiet",
-            "--resume",
-            "--journal",
-        ])
-        .arg(&journal_dir)
-        .arg("--trace")
-        .arg(&trace)
-        .arg("--report")
-        .arg(&report)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+    let out = exits(
+        roomtour()
+            .args([
+                "run",
+                "missions/clean-building.yaml",
+                "--quiet",
+                "--resume",
+                "--journal",
+            ])
+            .arg(&journal_dir)
+            .arg("--trace")
+            .arg(&trace)
+            .arg("--report")
+            .arg(&report),
+        0,
+    );
     let (rooms_c, dirt_c) = journaled(&journal_dir);
     let r = read_report(&report);
     assert_eq!(r.outcome, "succeeded");
@@ -361,19 +356,19 @@ fn a_timeout_counts_simulated_seconds_at_any_speed() {
     let dir = scratch("timeout");
     for speed in ["max", "50"] {
         let report = dir.join(format!("report-{speed}.json"));
-        let out = roomtour()
-            .args([
-                "run",
-                "tests/data/missions/rooms-for-a-minute.yaml",
-                "--quiet",
-                "--speed",
-                speed,
-                "--report",
-            ])
-            .arg(&report)
-            .output()
-            .unwrap();
-        assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+        let out = exits(
+            roomtour()
+                .args([
+                    "run",
+                    "tests/data/missions/rooms-for-a-minute.yaml",
+                    "--quiet",
+                    "--speed",
+                    speed,
+                    "--report",
+                ])
+                .arg(&report),
+            1,
+        );
         let r = read_report(&report);
         assert_eq!(r.outcome, "late", "speed {speed}");
         let sim = r.sim.unwrap().sim_time_s;
@@ -385,8 +380,7 @@ fn a_timeout_counts_simulated_seconds_at_any_speed() {
         // The rooms the mission never got to are said to be so, not `unreachable`.
         assert!(r.rooms.iter().all(|x| x.status != RoomStatus::Unreachable));
         assert!(r.rooms.iter().any(|x| x.status == RoomStatus::NotAttempted));
-        let stdout = String::from_utf8_lossy(&out.stdout);
-        assert!(stdout.contains("not attempted: "), "{}", text(&out));
+        assert_says(&out, "not attempted: ");
     }
 }
 
@@ -464,16 +458,15 @@ fn the_mock_plans_with_the_camera_given_on_the_command_line() {
         assert!(text(&out).contains(field), "{spec}: {}", text(&out));
     }
     // The simulator's camera is its world's.
-    let out = roomtour()
-        .args([
+    let out = exits(
+        roomtour().args([
             "run",
             "missions/inspect-rooms.yaml",
             "--camera",
             "range_m=3",
-        ])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+        ]),
+        2,
+    );
     assert!(text(&out).contains("robot.camera"), "{}", text(&out));
 }
 
@@ -497,17 +490,8 @@ fn progress_is_plain_lines_off_a_terminal_and_quiet_silences_it() {
         .collect();
     assert!(lines.len() >= 12, "{}", text(&out));
     assert!(!err.contains('\r'), "a progress bar off a terminal");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        stdout.contains("mission outcome: succeeded"),
-        "{}",
-        text(&out)
-    );
-    assert!(
-        stdout.contains("return to the start: done"),
-        "{}",
-        text(&out)
-    );
+    assert_says(&out, "mission outcome: succeeded");
+    assert_says(&out, "return to the start: done");
 
     let out = run(true);
     assert_eq!(out.status.code(), Some(0), "{}", text(&out));
@@ -521,27 +505,22 @@ fn a_failed_return_to_the_start_fails_the_mission() {
     let dir = scratch("return");
     let report = dir.join("report.json");
     let trace = dir.join("trace.jsonl");
-    let out = roomtour()
-        .args([
-            "run",
-            "missions/inspect-rooms.yaml",
-            "--world",
-            "tests/data/missions/start-blocked-world.yaml",
-            "--quiet",
-            "--report",
-        ])
-        .arg(&report)
-        .arg("--trace")
-        .arg(&trace)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        stdout.contains("return to the start: FAILED"),
-        "{}",
-        text(&out)
+    let out = exits(
+        roomtour()
+            .args([
+                "run",
+                "missions/inspect-rooms.yaml",
+                "--world",
+                "tests/data/missions/start-blocked-world.yaml",
+                "--quiet",
+                "--report",
+            ])
+            .arg(&report)
+            .arg("--trace")
+            .arg(&trace),
+        1,
     );
+    assert_says(&out, "return to the start: FAILED");
     let r = read_report(&report);
     assert_eq!(r.outcome, "failed");
     // Every room was done before the return was tried: the failure is the return's.
@@ -562,23 +541,23 @@ const SMALL_FURNISHED_MAP: &str = "tests/data/maps/small-office.yaml";
 fn the_cleaning_mission_runs_on_a_map_without_a_world_file() {
     let dir = scratch("no-world");
     let report = dir.join("report.json");
-    let out = roomtour()
-        .args([
-            "run",
-            "missions/clean-building.yaml",
-            "--map",
-            SMALL_FURNISHED_MAP,
-            "--dirt",
-            "10",
-            "--seed",
-            "5",
-            "--quiet",
-            "--report",
-        ])
-        .arg(&report)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+    let out = exits(
+        roomtour()
+            .args([
+                "run",
+                "missions/clean-building.yaml",
+                "--map",
+                SMALL_FURNISHED_MAP,
+                "--dirt",
+                "10",
+                "--seed",
+                "5",
+                "--quiet",
+                "--report",
+            ])
+            .arg(&report),
+        0,
+    );
     let r = read_report(&report);
     assert_eq!(r.outcome, "succeeded");
     assert_eq!(r.outcome_reason, None);
@@ -595,20 +574,20 @@ fn a_mission_that_fails_names_the_state_and_the_cause() {
     let world = dir.join("world.yaml");
     std::fs::write(&world, "dirt: []\n").unwrap();
     let report = dir.join("report.json");
-    let out = roomtour()
-        .args([
-            "run",
-            "missions/clean-building.yaml",
-            "--map",
-            SMALL_FURNISHED_MAP,
-            "--world",
-        ])
-        .arg(&world)
-        .args(["--quiet", "--report"])
-        .arg(&report)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    let out = exits(
+        roomtour()
+            .args([
+                "run",
+                "missions/clean-building.yaml",
+                "--map",
+                SMALL_FURNISHED_MAP,
+                "--world",
+            ])
+            .arg(&world)
+            .args(["--quiet", "--report"])
+            .arg(&report),
+        1,
+    );
     let r = read_report(&report);
     assert_eq!(r.outcome, "failed");
     let reason = r.outcome_reason.unwrap();

@@ -5,7 +5,7 @@
 use std::path::Path;
 use std::process::Output;
 
-use super::{roomtour, scratch, text};
+use super::{exits, roomtour, scratch, text};
 
 /// `roomtour run MISSION --nav mock --quiet ARGS --journal JOURNAL`.
 fn mock_run(mission: &str, journal: &Path, args: &[&str]) -> Output {
@@ -73,13 +73,13 @@ fn resume_refuses_a_journal_of_another_map_or_world() {
     assert_eq!(out.status.code(), Some(0), "{}", text(&out));
     let before = std::fs::read(journal.join("journal.jsonl")).unwrap();
     // The default building instead of the two rooms: refused, nothing reported as done.
-    let out = roomtour()
-        .args(["run", "missions/inspect-rooms.yaml", "--quiet", "--resume"])
-        .arg("--journal")
-        .arg(&journal)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    let out = exits(
+        roomtour()
+            .args(["run", "missions/inspect-rooms.yaml", "--quiet", "--resume"])
+            .arg("--journal")
+            .arg(&journal),
+        2,
+    );
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("was written for another map"), "{err}");
     assert!(!err.contains("another mission"), "{err}");
@@ -142,11 +142,10 @@ fn a_torn_last_journal_line_is_reported_and_dropped() {
 #[test]
 fn graph_output_never_holds_control_characters() {
     for format in ["dot", "mermaid"] {
-        let out = roomtour()
-            .args(["graph", "missions/clean-building.yaml", "--format", format])
-            .output()
-            .unwrap();
-        assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+        let out = exits(
+            roomtour().args(["graph", "missions/clean-building.yaml", "--format", format]),
+            0,
+        );
         let s = String::from_utf8_lossy(&out.stdout);
         assert!(
             !s.chars().any(|c| c.is_control() && c != '\n'),
@@ -156,11 +155,7 @@ fn graph_output_never_holds_control_characters() {
             "tests/data/hostile/missions/name-escape.yaml",
             "tests/data/hostile/missions/state-newline.yaml",
         ] {
-            let out = roomtour()
-                .args(["graph", bad, "--format", format])
-                .output()
-                .unwrap();
-            assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+            let out = exits(roomtour().args(["graph", bad, "--format", format]), 2);
             assert!(out.stdout.is_empty());
             assert!(!out.stderr.contains(&0x1b), "raw ESC on the terminal");
         }

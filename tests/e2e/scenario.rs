@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use super::{roomtour, scratch, text};
+use super::{assert_says, exits, roomtour, scratch, text};
 
 /// The shipped test files, one per shipped mission.
 fn shipped() -> Vec<String> {
@@ -138,14 +138,14 @@ fn the_junit_file_has_one_well_formed_testcase_per_case() {
     let dir = scratch("junit");
     let junit = dir.join("junit.xml");
     let files = shipped();
-    let out = roomtour()
-        .arg("test")
-        .args(&files)
-        .args(["--quiet", "--junit"])
-        .arg(&junit)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+    let out = exits(
+        roomtour()
+            .arg("test")
+            .args(&files)
+            .args(["--quiet", "--junit"])
+            .arg(&junit),
+        0,
+    );
     let xml = std::fs::read_to_string(&junit).unwrap();
     check_xml(&xml);
     let cases: usize = files
@@ -299,19 +299,19 @@ fn broken_scenario_and_test_files_exit_2_with_a_located_field() {
     );
 
     // `run --scenario` refuses the same broken scenario before anything runs.
-    let out = roomtour()
-        .args([
-            "run",
-            "missions/inspect-rooms.yaml",
-            "--nav",
-            "mock",
-            "--quiet",
-            "--scenario",
-        ])
-        .arg(&scenario)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    let out = exits(
+        roomtour()
+            .args([
+                "run",
+                "missions/inspect-rooms.yaml",
+                "--nav",
+                "mock",
+                "--quiet",
+                "--scenario",
+            ])
+            .arg(&scenario),
+        2,
+    );
     assert!(
         String::from_utf8_lossy(&out.stderr)
             .contains(":4:27: error: scenario: unknown field `repyl`"),
@@ -337,27 +337,22 @@ fn run_with_a_scenario_ends_as_the_scenario_makes_it() {
         ),
     )
     .unwrap();
-    let out = roomtour()
-        .args([
-            "run",
-            "missions/clean-building.yaml",
-            "--nav",
-            "mock",
-            "--quiet",
-            "--scenario",
-        ])
-        .arg(&scenario)
-        .arg("--report")
-        .arg(&report)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        stdout.contains("return to the start: FAILED"),
-        "{}",
-        text(&out)
+    let out = exits(
+        roomtour()
+            .args([
+                "run",
+                "missions/clean-building.yaml",
+                "--nav",
+                "mock",
+                "--quiet",
+                "--scenario",
+            ])
+            .arg(&scenario)
+            .arg("--report")
+            .arg(&report),
+        1,
     );
+    assert_says(&out, "return to the start: FAILED");
     let r: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
     assert_eq!(r["outcome"], "failed");
@@ -370,17 +365,17 @@ fn run_with_a_scenario_ends_as_the_scenario_makes_it() {
     assert_eq!(cleaned, 2, "{r}");
 
     // The scenario's own map is used, and --scenario needs --nav mock.
-    let out = roomtour()
-        .args([
-            "run",
-            "missions/clean-building.yaml",
-            "--quiet",
-            "--scenario",
-        ])
-        .arg(&scenario)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    let out = exits(
+        roomtour()
+            .args([
+                "run",
+                "missions/clean-building.yaml",
+                "--quiet",
+                "--scenario",
+            ])
+            .arg(&scenario),
+        2,
+    );
 }
 
 #[test]
@@ -392,18 +387,18 @@ fn the_graph_draws_never_taken_transitions_dashed() {
         "one.test.yaml",
         "  - name: ok\n    expect: {outcome: succeeded}\n",
     );
-    let out = roomtour()
-        .args(["test", &file, "--quiet", "--coverage-out"])
-        .arg(&coverage)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
-    let out = roomtour()
-        .args(["graph", "missions/clean-building.yaml", "--coverage"])
-        .arg(&coverage)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+    let out = exits(
+        roomtour()
+            .args(["test", &file, "--quiet", "--coverage-out"])
+            .arg(&coverage),
+        0,
+    );
+    let out = exits(
+        roomtour()
+            .args(["graph", "missions/clean-building.yaml", "--coverage"])
+            .arg(&coverage),
+        0,
+    );
     let dot = String::from_utf8_lossy(&out.stdout);
     let edge = |from: &str, label: &str| {
         dot.lines()
@@ -437,12 +432,12 @@ fn the_graph_draws_never_taken_transitions_dashed() {
     assert!(mermaid.contains(": aborted (never taken)"), "{mermaid}");
     assert!(!mermaid.contains(": succeeded (never taken)"), "{mermaid}");
     // A coverage file of another mission is refused.
-    let out = roomtour()
-        .args(["graph", "missions/examples/fetch-tool.yaml", "--coverage"])
-        .arg(&coverage)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    let out = exits(
+        roomtour()
+            .args(["graph", "missions/examples/fetch-tool.yaml", "--coverage"])
+            .arg(&coverage),
+        2,
+    );
 }
 
 #[test]
@@ -470,21 +465,21 @@ fn a_preempt_during_cleaning_leaves_the_journal_right() {
     )
     .unwrap();
     let journal = dir.join("journal");
-    let out = roomtour()
-        .args([
-            "run",
-            "missions/clean-building.yaml",
-            "--nav",
-            "mock",
-            "--quiet",
-            "--scenario",
-        ])
-        .arg(&preempt)
-        .arg("--journal")
-        .arg(&journal)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    let out = exits(
+        roomtour()
+            .args([
+                "run",
+                "missions/clean-building.yaml",
+                "--nav",
+                "mock",
+                "--quiet",
+                "--scenario",
+            ])
+            .arg(&preempt)
+            .arg("--journal")
+            .arg(&journal),
+        1,
+    );
     assert!(
         String::from_utf8_lossy(&out.stdout).contains("mission outcome: preempted"),
         "{}",
@@ -515,24 +510,24 @@ fn a_preempt_during_cleaning_leaves_the_journal_right() {
     assert!(spots.iter().all(|s| s["status"] != "cleaned"), "{dirt}");
     // Resumed without the preempt, it visits no room again and cleans both spots.
     let trace = dir.join("trace.jsonl");
-    let out = roomtour()
-        .args([
-            "run",
-            "missions/clean-building.yaml",
-            "--nav",
-            "mock",
-            "--quiet",
-            "--resume",
-            "--scenario",
-            &base,
-        ])
-        .arg("--journal")
-        .arg(&journal)
-        .arg("--trace")
-        .arg(&trace)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+    let out = exits(
+        roomtour()
+            .args([
+                "run",
+                "missions/clean-building.yaml",
+                "--nav",
+                "mock",
+                "--quiet",
+                "--resume",
+                "--scenario",
+                &base,
+            ])
+            .arg("--journal")
+            .arg(&journal)
+            .arg("--trace")
+            .arg(&trace),
+        0,
+    );
     assert!(
         String::from_utf8_lossy(&out.stdout).contains("dirt: 2 spots found, 2 cleaned"),
         "{}",

@@ -128,17 +128,7 @@ impl<R: ChainRule> ChainBuilder<R> {
         self
     }
 
-    /// Appends a prepared child.
-    pub fn child(mut self, child: Child) -> Self {
-        self.children.push(child);
-        self
-    }
-
-    /// Remaps a key of the child added last.
-    pub fn remap(mut self, from: impl Into<Arc<str>>, to: impl Into<Arc<str>>) -> Self {
-        super::remap_last(&mut self.children, from, to);
-        self
-    }
+    children_methods!(child);
 
     /// Checks and builds.
     pub fn build(self) -> Result<Chain<R>, BuildError> {

@@ -24,35 +24,25 @@ pub enum Rule {
     Any(Vec<(String, Outcome)>),
 }
 
+/// The `(child, outcome)` pairs of a rule, from anything that converts to them.
+fn collect_pairs(
+    pairs: impl IntoIterator<Item = (impl Into<String>, impl Into<Outcome>)>,
+) -> Vec<(String, Outcome)> {
+    pairs
+        .into_iter()
+        .map(|(c, o)| (c.into(), o.into()))
+        .collect()
+}
+
 impl Rule {
     /// Every `(child, outcome)` pair has happened.
-    pub fn all<I, C, O>(pairs: I) -> Self
-    where
-        I: IntoIterator<Item = (C, O)>,
-        C: Into<String>,
-        O: Into<Outcome>,
-    {
-        Rule::All(
-            pairs
-                .into_iter()
-                .map(|(c, o)| (c.into(), o.into()))
-                .collect(),
-        )
+    pub fn all(pairs: impl IntoIterator<Item = (impl Into<String>, impl Into<Outcome>)>) -> Self {
+        Rule::All(collect_pairs(pairs))
     }
 
     /// One `(child, outcome)` pair has happened.
-    pub fn any<I, C, O>(pairs: I) -> Self
-    where
-        I: IntoIterator<Item = (C, O)>,
-        C: Into<String>,
-        O: Into<Outcome>,
-    {
-        Rule::Any(
-            pairs
-                .into_iter()
-                .map(|(c, o)| (c.into(), o.into()))
-                .collect(),
-        )
+    pub fn any(pairs: impl IntoIterator<Item = (impl Into<String>, impl Into<Outcome>)>) -> Self {
+        Rule::Any(collect_pairs(pairs))
     }
 
     fn pairs(&self) -> &[(String, Outcome)] {
@@ -114,15 +104,7 @@ pub struct ConcurrenceBuilder {
 }
 
 impl ConcurrenceBuilder {
-    /// Declares the concurrence's outcomes.
-    pub fn outcomes<I, O>(mut self, outcomes: I) -> Self
-    where
-        I: IntoIterator<Item = O>,
-        O: Into<Outcome>,
-    {
-        crate::outcome::add_new(&mut self.outcomes, outcomes);
-        self
-    }
+    outcomes_method!("concurrence");
 
     /// The outcome when every child ended and no rule holds (required).
     pub fn default_outcome(mut self, outcome: impl Into<Outcome>) -> Self {
@@ -136,17 +118,7 @@ impl ConcurrenceBuilder {
         self
     }
 
-    /// Adds a prepared child.
-    pub fn add_child(mut self, child: Child) -> Self {
-        self.children.push(child);
-        self
-    }
-
-    /// Remaps a key of the child added last.
-    pub fn remap(mut self, from: impl Into<Arc<str>>, to: impl Into<Arc<str>>) -> Self {
-        super::remap_last(&mut self.children, from, to);
-        self
-    }
+    children_methods!(add_child);
 
     /// The concurrence ends with `outcome` when `rule` holds (rules are checked in order).
     pub fn outcome_map(mut self, outcome: impl Into<Outcome>, rule: Rule) -> Self {

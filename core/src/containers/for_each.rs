@@ -10,7 +10,7 @@ use crate::error::{BuildError, StateError};
 use crate::keyflow::{KeyTypes, push_unique};
 use crate::outcome::Outcome;
 use crate::state::{Child, State};
-use crate::structure::{StructureNode, TransitionInfo};
+use crate::structure::StructureNode;
 use crate::userdata::{AnyValue, Key, KeySpec, UserdataError, Value};
 
 type Split = fn(&AnyValue, &KeySpec) -> Result<Vec<AnyValue>, UserdataError>;
@@ -77,15 +77,10 @@ impl ForEach {
         body_name: impl Into<Arc<str>>,
         body: impl State + 'static,
     ) -> ForEachBuilder {
+        let body = Child::new(body_name, Box::new(body));
         ForEachBuilder {
-            name: name.into(),
-            list: list.spec(),
-            item: item.spec(),
-            index: None,
             split: split_typed::<T>,
-            body: Child::new(body_name, Box::new(body)),
-            continue_on: vec![Outcome::SUCCEEDED],
-            exhausted: Outcome::SUCCEEDED,
+            ..Self::dynamic(name, list.spec(), item.spec(), body)
         }
     }
 
@@ -215,22 +210,8 @@ impl State for ForEach {
 
     fn describe(&self, name: &str) -> StructureNode {
         let keys = (self.inputs.as_slice(), self.outputs.as_slice());
-        let mut node = super::container_node(&self.name, name, "ForEach", &self.outcomes, keys);
-        node.initial = Some(self.body.name().to_string());
-        node.children = vec![self.body.describe()];
-        for o in self.body.outcomes() {
-            let next = self.continue_on.contains(o);
-            node.transitions.push(TransitionInfo {
-                from: self.body.name().to_string(),
-                outcome: o.to_string(),
-                to: if next {
-                    self.body.name().to_string()
-                } else {
-                    o.to_string()
-                },
-                to_outcome: !next,
-            });
-        }
+        let node = super::container_node(&self.name, name, "ForEach", &self.outcomes, keys);
+        let mut node = super::describe_single(node, &self.body, |o| self.continue_on.contains(o));
         node.notes.push(format!(
             "for each {} in {} (exhausted: {})",
             self.item.name(),

@@ -2,6 +2,28 @@
 //! Behaviour-tree style composition ([`Sequence`], [`Fallback`], [`Retry`], [`Timeout`],
 //! [`Concurrence`]) lives inside the same typed machines.
 
+/// The methods of a builder that keeps its children in a `children` list: `$prepared` appends
+/// a prepared [`Child`], `remap` remaps a key of the child added last.
+macro_rules! children_methods {
+    ($prepared:ident) => {
+        /// Appends a prepared child.
+        pub fn $prepared(mut self, child: $crate::Child) -> Self {
+            self.children.push(child);
+            self
+        }
+
+        /// Remaps a key of the child added last.
+        pub fn remap(
+            mut self,
+            from: impl Into<std::sync::Arc<str>>,
+            to: impl Into<std::sync::Arc<str>>,
+        ) -> Self {
+            super::remap_last(&mut self.children, from, to);
+            self
+        }
+    };
+}
+
 mod chain;
 mod concurrence;
 mod for_each;
@@ -95,6 +117,28 @@ fn describe_chain(
                 to_outcome,
             });
         }
+    }
+    node
+}
+
+/// The structure of a container of one `child` (Retry, Timeout, ForEach) on top of its `node`:
+/// a child outcome for which `again` holds runs the child once more (a retried outcome, the
+/// next item), any other ends the container with that outcome.
+fn describe_single(
+    mut node: StructureNode,
+    child: &Child,
+    again: impl Fn(&Outcome) -> bool,
+) -> StructureNode {
+    node.initial = Some(child.name().to_string());
+    node.children = vec![child.describe()];
+    for o in child.outcomes() {
+        let again = again(o);
+        node.transitions.push(TransitionInfo {
+            from: child.name().to_string(),
+            outcome: o.to_string(),
+            to: if again { child.name() } else { o.as_str() }.to_string(),
+            to_outcome: !again,
+        });
     }
     node
 }

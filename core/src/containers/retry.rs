@@ -11,7 +11,7 @@ use crate::error::{BuildError, StateError};
 use crate::keyflow::push_unique;
 use crate::outcome::Outcome;
 use crate::state::{Child, State};
-use crate::structure::{StructureNode, TransitionInfo};
+use crate::structure::StructureNode;
 use crate::userdata::{Key, KeySpec};
 
 /// Runs its child up to `attempts` times in all: again after each outcome in `retry_on`
@@ -25,6 +25,9 @@ pub struct Retry {
     retry_on: Vec<Outcome>,
     delay: Duration,
     attempt_key: Option<Key<u32>>,
+    outcomes: Vec<Outcome>,
+    inputs: Vec<KeySpec>,
+    outputs: Vec<KeySpec>,
 }
 
 impl Retry {
@@ -101,8 +104,15 @@ impl RetryBuilder {
         for o in &self.retry_on {
             require_outcome(&self.name, &self.child, o)?;
         }
+        let mut outputs = self.child.output_keys();
+        if let Some(k) = &self.attempt_key {
+            push_unique(&mut outputs, k.spec());
+        }
         Ok(Retry {
             name: self.name,
+            outcomes: self.child.outcomes().to_vec(),
+            inputs: self.child.input_keys(),
+            outputs,
             child: self.child,
             attempts: self.attempts,
             retry_on: self.retry_on,
@@ -114,46 +124,17 @@ impl RetryBuilder {
 
 #[async_trait]
 impl State for Retry {
-    fn outcomes(&self) -> Vec<Outcome> {
-        self.child.outcomes().to_vec()
-    }
-    fn input_keys(&self) -> Vec<KeySpec> {
-        self.child.input_keys()
-    }
-    fn output_keys(&self) -> Vec<KeySpec> {
-        let mut out = self.child.output_keys();
-        if let Some(k) = &self.attempt_key {
-            push_unique(&mut out, k.spec());
-        }
-        out
-    }
-    fn name(&self) -> Option<&str> {
-        Some(&self.name)
-    }
+    container_face!();
 
     fn describe(&self, name: &str) -> StructureNode {
-        let mut node = super::container_node(
+        let node = super::container_node(
             &self.name,
             name,
             "Retry",
-            &self.outcomes(),
-            (&self.input_keys(), &self.output_keys()),
+            &self.outcomes,
+            (&self.inputs, &self.outputs),
         );
-        node.initial = Some(self.child.name().to_string());
-        node.children = vec![self.child.describe()];
-        for o in self.child.outcomes() {
-            let again = self.retry_on.contains(o);
-            node.transitions.push(TransitionInfo {
-                from: self.child.name().to_string(),
-                outcome: o.to_string(),
-                to: if again {
-                    self.child.name().to_string()
-                } else {
-                    o.to_string()
-                },
-                to_outcome: !again,
-            });
-        }
+        let mut node = super::describe_single(node, &self.child, |o| self.retry_on.contains(o));
         node.notes.push(format!("attempts: {}", self.attempts));
         if !self.delay.is_zero() {
             node.notes

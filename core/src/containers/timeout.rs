@@ -6,12 +6,12 @@ use std::time::Duration;
 use async_trait::async_trait;
 
 use super::{check_children, union};
+use crate::clock::Clock;
 use crate::context::Context;
 use crate::error::{BuildError, StateError};
 use crate::outcome::Outcome;
-use crate::robot::Clock;
 use crate::state::{Child, State};
-use crate::structure::{StructureNode, TransitionInfo};
+use crate::structure::StructureNode;
 use crate::userdata::KeySpec;
 
 /// Runs its child; if the child has not ended after `limit`, the child is preempted (it gets
@@ -26,6 +26,8 @@ pub struct Timeout {
     limit: Duration,
     clock: Option<Arc<dyn Clock>>,
     outcomes: Vec<Outcome>,
+    inputs: Vec<KeySpec>,
+    outputs: Vec<KeySpec>,
 }
 
 impl Timeout {
@@ -46,6 +48,8 @@ impl Timeout {
         union(&mut outcomes, &[Outcome::TIMED_OUT]);
         Ok(Timeout {
             name,
+            inputs: child.input_keys(),
+            outputs: child.output_keys(),
             child,
             limit,
             clock: None,
@@ -68,37 +72,17 @@ impl Timeout {
 
 #[async_trait]
 impl State for Timeout {
-    fn outcomes(&self) -> Vec<Outcome> {
-        self.outcomes.clone()
-    }
-    fn input_keys(&self) -> Vec<KeySpec> {
-        self.child.input_keys()
-    }
-    fn output_keys(&self) -> Vec<KeySpec> {
-        self.child.output_keys()
-    }
-    fn name(&self) -> Option<&str> {
-        Some(&self.name)
-    }
+    container_face!();
 
     fn describe(&self, name: &str) -> StructureNode {
-        let mut node = super::container_node(
+        let node = super::container_node(
             &self.name,
             name,
             "Timeout",
             &self.outcomes,
-            (&self.input_keys(), &self.output_keys()),
+            (&self.inputs, &self.outputs),
         );
-        node.initial = Some(self.child.name().to_string());
-        node.children = vec![self.child.describe()];
-        for o in self.child.outcomes() {
-            node.transitions.push(TransitionInfo {
-                from: self.child.name().to_string(),
-                outcome: o.to_string(),
-                to: o.to_string(),
-                to_outcome: true,
-            });
-        }
+        let mut node = super::describe_single(node, &self.child, |_| false);
         node.notes
             .push(format!("limit: {:.3}s", self.limit.as_secs_f64()));
         node

@@ -5,7 +5,19 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::Duration;
 
-use roomtour_core::{Context, Outcome, State, StateError, async_trait, outcomes};
+use roomtour_core::{
+    Context, Executor, Finished, Outcome, State, StateError, Userdata, async_trait, outcomes,
+};
+
+/// Runs `root` from `userdata` to its end (the run itself must not fail to start or join).
+pub async fn finish<S: State + Send + 'static>(root: S, userdata: Userdata) -> Finished<S> {
+    Executor::new(root)
+        .with_userdata(userdata)
+        .spawn()
+        .unwrap()
+        .await
+        .unwrap()
+}
 
 /// Counts how many states are running now and how many activations happened.
 #[derive(Default, Debug)]
@@ -73,6 +85,11 @@ impl Scripted {
         self.stubborn = true;
         self
     }
+}
+
+/// A child that may succeed or abort and ends with `outcome` (one of the two) every time.
+pub fn either(outcome: &'static str, tally: &Arc<Tally>) -> Scripted {
+    Scripted::new(&["succeeded", "aborted"], &[outcome], tally)
 }
 
 #[async_trait]
