@@ -69,11 +69,11 @@ fn a_huge_file_is_refused_without_reading_it_all() {
 
 #[test]
 fn bad_arguments_are_invalid_input() {
-    let out = exits(
+    exits(
         roomtour().args(["run", "missions/clean-building.yaml", "--speed", "fast"]),
         2,
     );
-    let out = exits(roomtour().args(["check", "no/such/mission.yaml"]), 2);
+    exits(roomtour().args(["check", "no/such/mission.yaml"]), 2);
 }
 
 #[test]

@@ -17,7 +17,7 @@ struct Run {
 fn run(dir: &Path, name: &str, args: &[&str]) -> Run {
     let report = dir.join(format!("{name}.json"));
     let trace = dir.join(format!("{name}.jsonl"));
-    let out = exits(
+    exits(
         roomtour()
             .arg("run")
             .args(args)

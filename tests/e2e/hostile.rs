@@ -145,7 +145,7 @@ fn the_hostile_corpus_is_refused_cleanly() {
     let corpus = repo().join("tests/data/hostile");
     // A real journal that no refused run may touch.
     let journal = s.join("journal");
-    let out = exits(
+    exits(
         roomtour()
             .args([
                 "run",

@@ -261,7 +261,7 @@ fn a_killed_mission_resumes_without_redoing_or_losing_anything() {
     // … resumed to the end.
     let trace = dir.join("trace.jsonl");
     let report = dir.join("report.json");
-    let out = exits(
+    exits(
         roomtour()
             .args([
                 "run",

@@ -138,7 +138,7 @@ fn the_junit_file_has_one_well_formed_testcase_per_case() {
     let dir = scratch("junit");
     let junit = dir.join("junit.xml");
     let files = shipped();
-    let out = exits(
+    exits(
         roomtour()
             .arg("test")
             .args(&files)
@@ -365,7 +365,7 @@ fn run_with_a_scenario_ends_as_the_scenario_makes_it() {
     assert_eq!(cleaned, 2, "{r}");
 
     // The scenario's own map is used, and --scenario needs --nav mock.
-    let out = exits(
+    exits(
         roomtour()
             .args([
                 "run",
@@ -387,7 +387,7 @@ fn the_graph_draws_never_taken_transitions_dashed() {
         "one.test.yaml",
         "  - name: ok\n    expect: {outcome: succeeded}\n",
     );
-    let out = exits(
+    exits(
         roomtour()
             .args(["test", &file, "--quiet", "--coverage-out"])
             .arg(&coverage),
@@ -432,7 +432,7 @@ fn the_graph_draws_never_taken_transitions_dashed() {
     assert!(mermaid.contains(": aborted (never taken)"), "{mermaid}");
     assert!(!mermaid.contains(": succeeded (never taken)"), "{mermaid}");
     // A coverage file of another mission is refused.
-    let out = exits(
+    exits(
         roomtour()
             .args(["graph", "missions/examples/fetch-tool.yaml", "--coverage"])
             .arg(&coverage),

@@ -78,10 +78,9 @@ impl ForEach {
         body: impl State + 'static,
     ) -> ForEachBuilder {
         let body = Child::new(body_name, Box::new(body));
-        ForEachBuilder {
-            split: split_typed::<T>,
-            ..Self::dynamic(name, list.spec(), item.spec(), body)
-        }
+        let mut builder = Self::dynamic(name, list.spec(), item.spec(), body);
+        builder.0.split = split_typed::<T>;
+        builder
     }
 
     /// Like [`ForEach::builder`] with key types known only at run time (for loaders): the list
@@ -92,7 +91,7 @@ impl ForEach {
         item: KeySpec,
         body: Child,
     ) -> ForEachBuilder {
-        ForEachBuilder {
+        ForEachBuilder(ForEach {
             name: name.into(),
             list,
             item,
@@ -101,81 +100,72 @@ impl ForEach {
             body,
             continue_on: vec![Outcome::SUCCEEDED],
             exhausted: Outcome::SUCCEEDED,
-        }
+            outcomes: Vec::new(),
+            inputs: Vec::new(),
+            outputs: Vec::new(),
+        })
     }
 }
 
-/// Builds a [`ForEach`].
-pub struct ForEachBuilder {
-    name: Arc<str>,
-    list: KeySpec,
-    item: KeySpec,
-    index: Option<Key<usize>>,
-    split: Split,
-    body: Child,
-    continue_on: Vec<Outcome>,
-    exhausted: Outcome,
-}
+/// Builds a [`ForEach`] (the loop itself, its outcomes and keys worked out by `build`).
+pub struct ForEachBuilder(ForEach);
 
 impl ForEachBuilder {
     /// Body outcomes that go on to the next item (default `succeeded`).
-    pub fn continue_on<I, O>(mut self, outcomes: I) -> Self
-    where
-        I: IntoIterator<Item = O>,
-        O: Into<Outcome>,
-    {
-        self.continue_on = crate::outcome::outcomes(outcomes);
+    pub fn continue_on(mut self, outcomes: impl IntoIterator<Item = impl Into<Outcome>>) -> Self {
+        self.0.continue_on = crate::outcome::outcomes(outcomes);
         self
     }
 
     /// The outcome when every item was done (default `succeeded`).
     pub fn exhausted(mut self, outcome: impl Into<Outcome>) -> Self {
-        self.exhausted = outcome.into();
+        self.0.exhausted = outcome.into();
         self
     }
 
     /// Writes the item's index (from 0) to `key` too.
     pub fn index_key(mut self, key: Key<usize>) -> Self {
-        self.index = Some(key);
+        self.0.index = Some(key);
         self
     }
 
     /// Remaps a key of the body.
     pub fn remap(mut self, from: impl Into<Arc<str>>, to: impl Into<Arc<str>>) -> Self {
-        self.body.add_remap(from.into(), to.into());
+        self.0.body.add_remap(from.into(), to.into());
         self
     }
 
     /// Checks and builds.
     pub fn build(self) -> Result<ForEach, BuildError> {
-        let name = self.name.as_ref();
-        check_children(name, std::slice::from_ref(&self.body))?;
-        for o in &self.continue_on {
-            require_outcome(name, &self.body, o)?;
+        let mut this = self.0;
+        let name = this.name.as_ref();
+        check_children(name, std::slice::from_ref(&this.body))?;
+        for o in &this.continue_on {
+            require_outcome(name, &this.body, o)?;
         }
-        let mut outcomes = vec![self.exhausted.clone()];
-        let rest: Vec<Outcome> = self
+        let mut outcomes = vec![this.exhausted.clone()];
+        let rest: Vec<Outcome> = this
             .body
             .outcomes()
             .iter()
-            .filter(|o| !self.continue_on.contains(o))
+            .filter(|o| !this.continue_on.contains(o))
             .cloned()
             .collect();
         union(&mut outcomes, &rest);
 
         let mut types = KeyTypes::default();
-        types.add(name, "list", &self.list)?;
-        types.add(name, "item", &self.item)?;
-        let index_spec = self.index.as_ref().map(Key::spec);
+        types.add(name, "list", &this.list)?;
+        types.add(name, "item", &this.item)?;
+        let index_spec = this.index.as_ref().map(Key::spec);
         if let Some(ix) = &index_spec {
             types.add(name, "index", ix)?;
         }
-        let (r, w) = (self.body.input_keys(), self.body.output_keys());
-        types.add_all(name, self.body.name(), &r)?;
-        types.add_all(name, self.body.name(), &w)?;
-        let mut inputs = vec![self.list.clone()];
+        let (r, w) = (this.body.input_keys(), this.body.output_keys());
+        types.add_all(name, this.body.name(), &r)?;
+        types.add_all(name, this.body.name(), &w)?;
+        let mut inputs = vec![this.list.clone()];
         let provided = |k: &KeySpec| {
-            k.name() == self.item.name()
+            k.name() == this.item.name()
                 || index_spec.as_ref().is_some_and(|i| i.name() == k.name())
         };
         for k in r {
@@ -183,24 +173,15 @@ impl ForEachBuilder {
                 push_unique(&mut inputs, k);
             }
         }
-        let mut outputs = vec![self.item.clone()];
+        let mut outputs = vec![this.item.clone()];
         if let Some(ix) = index_spec {
             push_unique(&mut outputs, ix);
         }
         w.into_iter().for_each(|k| push_unique(&mut outputs, k));
-        Ok(ForEach {
-            name: self.name,
-            list: self.list,
-            item: self.item,
-            index: self.index,
-            split: self.split,
-            body: self.body,
-            continue_on: self.continue_on,
-            exhausted: self.exhausted,
-            outcomes,
-            inputs,
-            outputs,
-        })
+        this.outcomes = outcomes;
+        this.inputs = inputs;
+        this.outputs = outputs;
+        Ok(this)
     }
 }
 

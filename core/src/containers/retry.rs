@@ -42,83 +42,69 @@ impl Retry {
 
     /// Retries a prepared child.
     pub fn with_child(child: Child, attempts: u32) -> RetryBuilder {
-        RetryBuilder {
+        RetryBuilder(Retry {
             name: format!("RETRY_{}", child.name()).into(),
             child,
             attempts,
             retry_on: vec![Outcome::ABORTED],
             delay: Duration::ZERO,
             attempt_key: None,
-        }
+            outcomes: Vec::new(),
+            inputs: Vec::new(),
+            outputs: Vec::new(),
+        })
     }
 }
 
-/// Builds a [`Retry`].
-pub struct RetryBuilder {
-    name: Arc<str>,
-    child: Child,
-    attempts: u32,
-    retry_on: Vec<Outcome>,
-    delay: Duration,
-    attempt_key: Option<Key<u32>>,
-}
+/// Builds a [`Retry`] (the container itself, its outcomes and keys worked out by `build`).
+pub struct RetryBuilder(Retry);
 
 impl RetryBuilder {
     /// The container's own name (default `RETRY_<child>`), used in errors and structure.
     pub fn named(mut self, name: impl Into<Arc<str>>) -> Self {
-        self.name = name.into();
+        self.0.name = name.into();
         self
     }
 
     /// The outcomes that cause another attempt.
-    pub fn retry_on<I, O>(mut self, outcomes: I) -> Self
-    where
-        I: IntoIterator<Item = O>,
-        O: Into<Outcome>,
-    {
-        self.retry_on = crate::outcome::outcomes(outcomes);
+    pub fn retry_on(mut self, outcomes: impl IntoIterator<Item = impl Into<Outcome>>) -> Self {
+        self.0.retry_on = crate::outcome::outcomes(outcomes);
         self
     }
 
     /// Waits this long before each new attempt (preemptable).
     pub fn delay(mut self, delay: Duration) -> Self {
-        self.delay = delay;
+        self.0.delay = delay;
         self
     }
 
     /// Writes the attempt number to `key` before each attempt.
     pub fn attempt_key(mut self, key: Key<u32>) -> Self {
-        self.attempt_key = Some(key);
+        self.0.attempt_key = Some(key);
         self
     }
 
     /// Checks and builds.
     pub fn build(self) -> Result<Retry, BuildError> {
-        check_children(&self.name, std::slice::from_ref(&self.child))?;
-        if self.attempts == 0 {
+        let mut this = self.0;
+        check_children(&this.name, std::slice::from_ref(&this.child))?;
+        if this.attempts == 0 {
             return Err(BuildError::Invalid {
-                container: self.name.to_string(),
+                container: this.name.to_string(),
                 message: "attempts must be at least 1".into(),
             });
         }
-        for o in &self.retry_on {
-            require_outcome(&self.name, &self.child, o)?;
+        for o in &this.retry_on {
+            require_outcome(&this.name, &this.child, o)?;
         }
-        let mut outputs = self.child.output_keys();
-        if let Some(k) = &self.attempt_key {
+        let mut outputs = this.child.output_keys();
+        if let Some(k) = &this.attempt_key {
             push_unique(&mut outputs, k.spec());
         }
-        Ok(Retry {
-            name: self.name,
-            outcomes: self.child.outcomes().to_vec(),
-            inputs: self.child.input_keys(),
-            outputs,
-            child: self.child,
-            attempts: self.attempts,
-            retry_on: self.retry_on,
-            delay: self.delay,
-            attempt_key: self.attempt_key,
-        })
+        this.outcomes = this.child.outcomes().to_vec();
+        this.inputs = this.child.input_keys();
+        this.outputs = outputs;
+        Ok(this)
     }
 }
 
