@@ -13,9 +13,9 @@ use std::io::Write;
 use std::path::PathBuf;
 
 use proptest::prelude::*;
-use roomtour_missions::catalog;
-use roomtour_missions::journal::{self, Header, Journal, JournalError};
-use roomtour_missions::load::load;
+use roomtour_missions::mission::catalog;
+use roomtour_missions::mission::load::load;
+use roomtour_missions::output::journal::{self, Header, Journal, JournalError};
 
 /// A YAML scalar as text: good values, wrong kinds, hostile numbers and strings.
 fn scalar() -> impl Strategy<Value = String> {

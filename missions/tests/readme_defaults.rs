@@ -22,7 +22,7 @@ fn written(value: &Value) -> Option<String> {
 #[test]
 fn every_default_in_the_behaviour_table_is_the_codes() {
     let readme = readme();
-    let registry = roomtour_missions::catalog::standard();
+    let registry = roomtour_missions::mission::catalog::standard();
     let mut checked = 0;
     let mut wrong = Vec::new();
     for ty in registry.types() {

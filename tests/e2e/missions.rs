@@ -5,8 +5,8 @@ use std::collections::BTreeSet;
 use std::time::{Duration, Instant};
 
 use roomtour_behaviors::mission::{DirtLedger, RoomLedger};
-use roomtour_missions::journal;
-use roomtour_missions::report::{DirtStatus, FOUND_RADIUS_M, Report, RoomStatus};
+use roomtour_missions::output::journal;
+use roomtour_missions::output::report::{DirtStatus, FOUND_RADIUS_M, Report, RoomStatus};
 
 use super::{assert_says, exits, roomtour, scratch, text};
 

@@ -14,8 +14,8 @@ use std::time::{Duration, Instant};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use roomtour_behaviors::mission::{DirtLedger, DirtStatus, RoomLedger, RoomStatus};
-use roomtour_missions::journal;
-use roomtour_missions::report::{Report, RoomStatus as ReportStatus};
+use roomtour_missions::output::journal;
+use roomtour_missions::output::report::{Report, RoomStatus as ReportStatus};
 
 use super::{repo, roomtour, scratch, text};
 

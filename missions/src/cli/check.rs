@@ -4,8 +4,8 @@
 use std::path::PathBuf;
 
 use super::CliError;
-use crate::catalog;
-use crate::load::load_with;
+use crate::mission::catalog;
+use crate::mission::load::load_with;
 
 /// Arguments of `roomtour check`.
 #[derive(Debug, clap::Args)]

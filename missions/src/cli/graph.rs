@@ -5,8 +5,8 @@
 use std::path::{Path, PathBuf};
 
 use super::CliError;
-use crate::catalog;
-use crate::load::load_with;
+use crate::mission::catalog;
+use crate::mission::load::load_with;
 use crate::testing::coverage::{CoverageFile, MissionCoverage};
 
 /// Graph formats.

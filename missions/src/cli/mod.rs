@@ -36,7 +36,10 @@ impl CliError {
 }
 
 /// The error for a mission file with problems: prints them (to stderr) and says how many.
-pub fn invalid_mission(path: &std::path::Path, diags: &crate::diagnostic::Diagnostics) -> CliError {
+pub fn invalid_mission(
+    path: &std::path::Path,
+    diags: &crate::mission::diagnostic::Diagnostics,
+) -> CliError {
     for d in diags.iter() {
         eprintln!("{d}");
     }

@@ -24,11 +24,13 @@ use roomtour_robot::grid::OccupancyGrid;
 
 use super::CliError;
 use super::common::RunInputs;
-use crate::build::BuiltMission;
-use crate::catalog;
-use crate::journal::{self, Header, Journal, Recovered};
-use crate::load::load_with;
-use crate::report::{DirtStatus, FOUND_RADIUS_M, Report, RoomStatus, SimReport, count_found};
+use crate::mission::build::BuiltMission;
+use crate::mission::catalog;
+use crate::mission::load::load_with;
+use crate::output::journal::{self, Header, Journal, Recovered};
+use crate::output::report::{
+    DirtStatus, FOUND_RADIUS_M, Report, RoomStatus, SimReport, count_found,
+};
 use crate::scenario::Scenario;
 use crate::scenario::script::Scripted;
 
@@ -196,10 +198,10 @@ fn load_world(args: &Args, map: &OccupancyGrid) -> Result<World, CliError> {
 /// that changes tools runs on any map. A mission that does not load gets none: loading it
 /// later reports why.
 fn add_default_wagon(args: &Args, map: &OccupancyGrid, world: &mut World) -> Result<(), CliError> {
-    let Ok(file) = crate::parse::load_file_with(&args.mission, &args.include_path) else {
+    let Ok(file) = crate::mission::parse::load_file_with(&args.mission, &args.include_path) else {
         return Ok(());
     };
-    let needs = crate::wagon::WagonNeeds::of(&file);
+    let needs = crate::mission::wagon::WagonNeeds::of(&file);
     if needs.any() {
         let tools = needs.tools.join(", ");
         let at = world
@@ -803,7 +805,7 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
             Backend::Sim(s) => Some(s),
             Backend::Mock(..) | Backend::Ros2(_) => None,
         };
-        crate::picture::draw(p, &session.map, &finished.userdata, sim)
+        crate::output::picture::draw(p, &session.map, &finished.userdata, sim)
             .map_err(|e| CliError::Failed(format!("picture {}: {e}", p.display())))?;
     }
     if let (Backend::Ros2(b), false) = (&session.backend, outcome == "succeeded") {
@@ -819,7 +821,7 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
     }
 }
 
-pub use crate::report::outcome_reason;
+pub use crate::output::report::outcome_reason;
 
 fn write_json(path: &Path, report: &Report) -> Result<(), CliError> {
     let text = serde_json::to_string_pretty(report)

@@ -28,7 +28,7 @@ use roomtour_robot::{
 
 use super::CliError;
 use super::common::RunInputs;
-use crate::build::BuiltMission;
+use crate::mission::build::BuiltMission;
 
 /// The detection topic used when no `--ros-detection` is given.
 pub const DEFAULT_DETECTION: (&str, &str) = ("dirt", "roomtour/detections/dirt");
@@ -171,9 +171,14 @@ pub async fn connect(inputs: &RunInputs<'_>, ros2: &Ros2Args) -> Result<Connecti
     refuse_sim_options(inputs)?;
     // The mission is checked before any DDS socket opens: a broken or unsupported mission
     // never waits for a robot.
-    let env = crate::catalog::offline_env();
-    let (_, mission) = crate::load::load(inputs.mission, &crate::catalog::standard(), &env, None)
-        .map_err(|d| super::invalid_mission(inputs.mission, &d))?;
+    let env = crate::mission::catalog::offline_env();
+    let (_, mission) = crate::mission::load::load(
+        inputs.mission,
+        &crate::mission::catalog::standard(),
+        &env,
+        None,
+    )
+    .map_err(|d| super::invalid_mission(inputs.mission, &d))?;
     let needs = Needs::of(&mission);
     let config = config(ros2)?;
     let file_map = match inputs.map {
@@ -484,8 +489,8 @@ mod tests {
 
     fn built(file: &str) -> BuiltMission {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
-        let env = crate::catalog::offline_env();
-        crate::load::load(&path, &crate::catalog::standard(), &env, None)
+        let env = crate::mission::catalog::offline_env();
+        crate::mission::load::load(&path, &crate::mission::catalog::standard(), &env, None)
             .unwrap()
             .1
     }

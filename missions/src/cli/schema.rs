@@ -3,7 +3,7 @@
 //! `--scenario` that of scenario files, `--test` that of test files.
 
 use super::CliError;
-use crate::catalog;
+use crate::mission::catalog;
 
 /// Arguments of `roomtour schema`.
 #[derive(Debug, clap::Args)]
@@ -22,13 +22,13 @@ pub struct Args {
 /// Runs `roomtour schema`.
 pub fn run(args: &Args) -> Result<(), CliError> {
     let schema = if args.report {
-        crate::report::report_schema().to_value()
+        crate::output::report::report_schema().to_value()
     } else if args.scenario {
         schemars::schema_for!(crate::scenario::ScenarioFile).to_value()
     } else if args.test {
         schemars::schema_for!(crate::testing::format::TestFile).to_value()
     } else {
-        crate::schema::mission_schema(&catalog::standard())
+        crate::mission::schema::mission_schema(&catalog::standard())
     };
     let text = serde_json::to_string_pretty(&schema)
         .map_err(|e| CliError::Failed(format!("cannot print the schema: {e}")))?;

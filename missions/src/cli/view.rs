@@ -177,9 +177,9 @@ pub fn run(args: &Args) -> Result<(), CliError> {
 
 /// The structure of a mission file, as JSON.
 fn mission_structure(path: &std::path::Path) -> Result<serde_json::Value, CliError> {
-    let registry = crate::catalog::standard();
-    let env = crate::catalog::offline_env();
-    let (_, built) = crate::load::load(path, &registry, &env, None)
+    let registry = crate::mission::catalog::standard();
+    let env = crate::mission::catalog::offline_env();
+    let (_, built) = crate::mission::load::load(path, &registry, &env, None)
         .map_err(|d| super::invalid_mission(path, &d))?;
     let structure = roomtour_core::State::describe(&built.root, &built.name);
     serde_json::to_value(&structure)

@@ -12,12 +12,12 @@ use roomtour_core::{
     State, StateMachine, Timeout, Userdata, ValueType,
 };
 
-use crate::diagnostic::{Diagnostic, Diagnostics, Loc, did_you_mean};
-use crate::format::{Located, MachineSpec, MissionFile, NamedMap, StateKind, StateSpec};
-use crate::journal::JournalSink;
-use crate::journaled::Journaled;
-use crate::registry::{BoxedState, Env, Registry};
-use crate::yaml::{Node, NodeKind};
+use crate::mission::diagnostic::{Diagnostic, Diagnostics, Loc, did_you_mean};
+use crate::mission::format::{Located, MachineSpec, MissionFile, NamedMap, StateKind, StateSpec};
+use crate::mission::registry::{BoxedState, Env, Registry};
+use crate::mission::yaml::{Node, NodeKind};
+use crate::output::journal::JournalSink;
+use crate::output::journaled::Journaled;
 
 /// A mission ready to run.
 pub struct BuiltMission {

@@ -5,9 +5,9 @@ use schemars::JsonSchema;
 use serde::Deserialize;
 
 use super::*;
-use crate::catalog::offline_env;
-use crate::check::check;
-use crate::parse::load_str;
+use crate::mission::catalog::offline_env;
+use crate::mission::check::check;
+use crate::mission::parse::load_str;
 use roomtour_behaviors::states::ParamError;
 
 const COUNT: Key<u32> = Key::new("count");

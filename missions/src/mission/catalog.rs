@@ -12,7 +12,7 @@ use roomtour_behaviors::states::{
 use roomtour_robot::grid::{Cell, OccupancyGrid};
 use roomtour_robot::{Pose2D, Robot};
 
-use crate::registry::{BoxedState, Env, Registry};
+use crate::mission::registry::{BoxedState, Env, Registry};
 
 /// Boxes a constructed behaviour.
 fn boxed<S: roomtour_core::State + 'static>(

@@ -3,12 +3,12 @@
 //! real children, wrapped bodies have no transitions. All problems are reported.
 //!
 //! Checks that need the behaviours (outcomes without transitions, parameters, key types) are
-//! made while building (step 3, [`crate::build`]).
+//! made while building (step 3, [`crate::mission::build`]).
 
 use std::collections::{BTreeSet, VecDeque};
 
-use crate::diagnostic::{Diagnostic, Diagnostics, did_you_mean};
-use crate::format::{
+use crate::mission::diagnostic::{Diagnostic, Diagnostics, did_you_mean};
+use crate::mission::format::{
     ConcurrenceSpec, Located, MachineSpec, MissionFile, NamedMap, StateKind, StateSpec,
 };
 
@@ -190,7 +190,7 @@ fn concurrence(c: &ConcurrenceSpec, out: &mut Diagnostics) {
 mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
     use super::*;
-    use crate::parse::load_str;
+    use crate::mission::parse::load_str;
 
     fn problems(text: &str) -> Vec<String> {
         match load_str(text, "m.yaml", std::path::Path::new(".")) {

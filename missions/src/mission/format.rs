@@ -20,8 +20,8 @@ use std::borrow::Cow;
 
 use schemars::{JsonSchema, Schema, SchemaGenerator, json_schema};
 
-use crate::diagnostic::Loc;
-use crate::yaml::Node;
+use crate::mission::diagnostic::Loc;
+use crate::mission::yaml::Node;
 
 /// The format version this loader reads.
 pub const FORMAT_VERSION: u32 = 1;

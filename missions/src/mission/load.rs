@@ -3,13 +3,13 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::build::{BuiltMission, build_with};
-use crate::check::check;
-use crate::diagnostic::Diagnostics;
-use crate::format::MissionFile;
-use crate::journal::JournalSink;
-use crate::parse::load_file_with;
-use crate::registry::{Env, Registry};
+use crate::mission::build::{BuiltMission, build_with};
+use crate::mission::check::check;
+use crate::mission::diagnostic::Diagnostics;
+use crate::mission::format::MissionFile;
+use crate::mission::parse::load_file_with;
+use crate::mission::registry::{Env, Registry};
+use crate::output::journal::JournalSink;
 
 /// Parses and checks the file at `path` (steps 1 and 2); includes resolve inside its
 /// directory tree.

@@ -5,12 +5,12 @@ use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use crate::diagnostic::{Diagnostic, Diagnostics, Loc, did_you_mean};
-use crate::format::{
+use crate::mission::diagnostic::{Diagnostic, Diagnostics, Loc, did_you_mean};
+use crate::mission::format::{
     ConcurrenceSpec, FORMAT_VERSION, ForEachSpec, KIND_FIELDS, Located, MachineSpec, MissionFile,
     NamedMap, OutcomeRule, Params, RetrySpec, StateSpec, TimeoutSpec, Value,
 };
-use crate::yaml::{self, Node, NodeKind};
+use crate::mission::yaml::{self, Node, NodeKind};
 use roomtour_core::input;
 
 /// How deep includes may nest.

@@ -13,9 +13,9 @@ use roomtour_behaviors::states::ParamError;
 use schemars::{JsonSchema, Schema};
 use serde::de::DeserializeOwned;
 
-use crate::diagnostic::{Diagnostic, Loc, did_you_mean};
-use crate::format::{Located, Params};
-use crate::yaml::{Node, NodeDeserializer, NodeError, NodeKind};
+use crate::mission::diagnostic::{Diagnostic, Loc, did_you_mean};
+use crate::mission::format::{Located, Params};
+use crate::mission::yaml::{Node, NodeDeserializer, NodeError, NodeKind};
 
 /// A made state, as the executor takes it.
 pub type BoxedState = Box<dyn roomtour_core::State>;

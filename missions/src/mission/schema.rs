@@ -1,10 +1,10 @@
 //! The JSON Schema of mission files (`roomtour schema`): generated from the loader's own types
-//! ([`crate::format`]) and refined with every registered behaviour's parameter schema.
+//! ([`crate::mission::format`]) and refined with every registered behaviour's parameter schema.
 
 use serde_json::{Value, json};
 
-use crate::format::MissionFile;
-use crate::registry::Registry;
+use crate::mission::format::MissionFile;
+use crate::mission::registry::Registry;
 
 /// The schema of mission files, with per-behaviour parameter schemas.
 pub fn mission_schema(registry: &Registry) -> Value {

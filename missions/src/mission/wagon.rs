@@ -4,8 +4,8 @@
 
 use roomtour_behaviors::states::ChangeToolParams;
 
-use crate::format::{MissionFile, StateKind, StateSpec};
-use crate::yaml::NodeDeserializer;
+use crate::mission::format::{MissionFile, StateKind, StateSpec};
+use crate::mission::yaml::NodeDeserializer;
 
 /// The behaviour type whose parameters name tools and the wagon.
 const CHANGE_TOOL: &str = "ChangeTool";
@@ -81,7 +81,7 @@ mod tests {
 
     fn needs_of(path: &str) -> WagonNeeds {
         let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-        let file = crate::parse::load_file(&root.join(path)).unwrap();
+        let file = crate::mission::parse::load_file(&root.join(path)).unwrap();
         WagonNeeds::of(&file)
     }
 

@@ -4,8 +4,8 @@
 
 use roomtour_core::{Context, KeySpec, Outcome, State, StateError, StructureNode, async_trait};
 
-use crate::journal::JournalSink;
-use crate::registry::BoxedState;
+use crate::mission::registry::BoxedState;
+use crate::output::journal::JournalSink;
 
 /// `inner`, journaling its keys after every activation.
 pub struct Journaled {

@@ -183,7 +183,7 @@ pub fn render(
                 let found = dirt
                     .spots
                     .iter()
-                    .any(|s| (s.x - d.x).hypot(s.y - d.y) <= crate::report::FOUND_RADIUS_M);
+                    .any(|s| (s.x - d.x).hypot(s.y - d.y) <= crate::output::report::FOUND_RADIUS_M);
                 if !found {
                     cross(&mut img, to_px(d.x, d.y), dot_r * 1.5, NOT_FOUND);
                 }

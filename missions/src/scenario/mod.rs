@@ -23,8 +23,8 @@ use roomtour_behaviors::map::{LoadOptions, load_map};
 use roomtour_robot::Pose2D;
 use roomtour_robot::grid::{Cell, OccupancyGrid};
 
-use crate::diagnostic::{Diagnostic, Diagnostics, Loc};
-use crate::yaml::{self, Node, NodeDeserializer};
+use crate::mission::diagnostic::{Diagnostic, Diagnostics, Loc};
+use crate::mission::yaml::{self, Node, NodeDeserializer};
 pub use format::ScenarioFile;
 pub(crate) use validate::loc;
 

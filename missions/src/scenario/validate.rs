@@ -1,8 +1,8 @@
 //! Checks on a scenario beyond its types (which fields go together, ranges), each located at
 //! the field it concerns.
 
-use crate::diagnostic::{Diagnostic, Diagnostics, Loc};
-use crate::yaml::Node;
+use crate::mission::diagnostic::{Diagnostic, Diagnostics, Loc};
+use crate::mission::yaml::Node;
 
 use super::format::{ReplyKind, Rule, ScenarioFile};
 

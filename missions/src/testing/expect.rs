@@ -8,7 +8,7 @@ use serde_json::Value;
 
 use super::format::Expect;
 use super::run::CaseRun;
-use crate::report::RoomStatus;
+use crate::output::report::RoomStatus;
 use crate::scenario::script::path_ends_with;
 
 /// Steps of the run's path shown with a failure before it is cut short.
@@ -172,7 +172,7 @@ pub fn check(expect: &Expect, run: &CaseRun, root: &str) -> Vec<String> {
         if let Some(want) = &r.dirt {
             let mut want = want.clone();
             let mut got: Vec<_> = run.report.dirt.iter().map(|d| d.status).collect();
-            let key = |s: &crate::report::DirtStatus| *s as u8;
+            let key = |s: &crate::output::report::DirtStatus| *s as u8;
             want.sort_by_key(key);
             got.sort_by_key(key);
             if want != got {

@@ -8,7 +8,7 @@ use schemars::JsonSchema;
 use serde::Deserialize;
 use serde::de::{self, Deserializer, IgnoredAny, MapAccess, Visitor};
 
-use crate::report::{DirtStatus, RoomStatus};
+use crate::output::report::{DirtStatus, RoomStatus};
 use crate::scenario::ScenarioFile;
 
 /// A test file.

@@ -15,9 +15,9 @@ use std::sync::Arc;
 use roomtour_core::StructureNode;
 use roomtour_robot::grid::OccupancyGrid;
 
-use crate::diagnostic::{Diagnostic, Diagnostics, Loc};
+use crate::mission::diagnostic::{Diagnostic, Diagnostics, Loc};
+use crate::mission::yaml::{Node, NodeDeserializer};
 use crate::scenario::{self, Scenario};
-use crate::yaml::{Node, NodeDeserializer};
 use format::{Expect, TestFile};
 
 /// One case, ready to run.
@@ -70,8 +70,13 @@ pub fn load(path: &Path) -> Result<LoadedTest, Diagnostics> {
         ));
     }
     let mission = dir.join(&file.mission);
-    let registry = crate::catalog::standard();
-    let loaded = crate::load::load(&mission, &registry, &crate::catalog::offline_env(), None);
+    let registry = crate::mission::catalog::standard();
+    let loaded = crate::mission::load::load(
+        &mission,
+        &registry,
+        &crate::mission::catalog::offline_env(),
+        None,
+    );
     let (mission_name, structure) = match loaded {
         Ok((_, built)) => {
             let s = roomtour_core::State::describe(&built.root, &built.name);
@@ -238,7 +243,7 @@ fn check_states(
                 scenario::loc(node, &["cases", case, "expect", field, &j.to_string()]),
                 format!("`expect.{field}`: the mission has no state `{name}`"),
             );
-            if let Some(m) = crate::diagnostic::did_you_mean(name, names.iter().copied()) {
+            if let Some(m) = crate::mission::diagnostic::did_you_mean(name, names.iter().copied()) {
                 d = d.with_hint(format!("did you mean `{m}`?"));
             }
             problems.push(d);

@@ -17,7 +17,7 @@ use roomtour_core::{Event, Executor};
 use roomtour_robot::Clock;
 
 use super::LoadedCase;
-use crate::report::Report;
+use crate::output::report::Report;
 use crate::scenario::script::Scripted;
 
 /// Events after which a run is preempted as runaway.
@@ -71,15 +71,15 @@ async fn run_async(mission_path: &Path, case: &LoadedCase) -> Result<CaseRun, Ru
     let wall = Instant::now();
     let scenario = &case.scenario;
     let mock = MockRobot::at((*case.map).clone(), scenario.start());
-    let env = crate::catalog::env_for(
+    let env = crate::mission::catalog::env_for(
         mock.robot(),
         MissionSettings {
             seed: scenario.spec.seed.unwrap_or(0),
             ..MissionSettings::default()
         },
     );
-    let registry = crate::catalog::standard();
-    let (_, mission) = crate::load::load(mission_path, &registry, &env, None)
+    let registry = crate::mission::catalog::standard();
+    let (_, mission) = crate::mission::load::load(mission_path, &registry, &env, None)
         .map_err(|d| RunError::Mission(d.to_string()))?;
     let executor = Executor::new(mission.root)
         .with_name(mission.name.clone())
@@ -133,7 +133,7 @@ async fn run_async(mission_path: &Path, case: &LoadedCase) -> Result<CaseRun, Ru
         Ok(o) => o.to_string(),
         Err(_) => "error".to_string(),
     };
-    let outcome_reason = crate::report::outcome_reason(&finished);
+    let outcome_reason = crate::output::report::outcome_reason(&finished);
     let mut userdata = BTreeMap::new();
     for key in finished.userdata.keys() {
         if let Some(v) = finished.userdata.value(key)

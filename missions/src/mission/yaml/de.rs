@@ -9,7 +9,7 @@ use serde::de::{
 };
 
 use super::{Node, NodeKind};
-use crate::diagnostic::Loc;
+use crate::mission::diagnostic::Loc;
 
 /// A deserialization error, located at the innermost node that caused it.
 #[derive(Debug, Clone, PartialEq)]

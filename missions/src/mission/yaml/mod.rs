@@ -15,7 +15,7 @@ use std::sync::Arc;
 use serde::de::{self as serde_de, Deserialize, Deserializer, MapAccess, SeqAccess, Visitor};
 use serde_saphyr::Spanned;
 
-use crate::diagnostic::{Diagnostic, Loc};
+use crate::mission::diagnostic::{Diagnostic, Loc};
 
 /// Largest mission file accepted, bytes. Real missions are a few kilobytes.
 pub const MAX_FILE_BYTES: u64 = 1024 * 1024;

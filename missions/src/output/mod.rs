@@ -1,0 +1,8 @@
+//! What a run leaves behind: the [`journal`] (`--journal DIR`, appended by the [`journaled`]
+//! state wrapper as the mission goes), the [`report`] (`--report OUT.json`) and the
+//! [`picture`] (`--picture OUT.png`).
+
+pub mod journal;
+pub mod journaled;
+pub mod picture;
+pub mod report;
