@@ -31,10 +31,7 @@ async fn main() -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
 
-#[test]
-fn the_machine_finishes() {
-    let rt = tokio::runtime::Builder::new_current_thread()
-        .build()
-        .unwrap();
-    assert_eq!(rt.block_on(run()).unwrap(), "finished");
+#[tokio::test]
+async fn the_machine_finishes() {
+    assert_eq!(run().await.unwrap(), "finished");
 }

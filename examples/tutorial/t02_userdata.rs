@@ -57,10 +57,7 @@ async fn main() -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
 
-#[test]
-fn the_rooms_are_cleaned_in_turn() {
-    let rt = tokio::runtime::Builder::new_current_thread()
-        .build()
-        .unwrap();
-    assert_eq!(rt.block_on(run()).unwrap(), [3, 2, 1]);
+#[tokio::test]
+async fn the_rooms_are_cleaned_in_turn() {
+    assert_eq!(run().await.unwrap(), [3, 2, 1]);
 }

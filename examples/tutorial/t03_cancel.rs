@@ -60,13 +60,8 @@ async fn main() -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
 
-#[test]
-fn a_soft_cancel_docks_and_a_hard_stop_does_not() {
-    let rt = tokio::runtime::Builder::new_current_thread()
-        .enable_time()
-        .start_paused(true)
-        .build()
-        .unwrap();
-    assert_eq!(rt.block_on(run(true)).unwrap(), "docked");
-    assert_eq!(rt.block_on(run(false)).unwrap(), Outcome::PREEMPTED);
+#[tokio::test(start_paused = true)]
+async fn a_soft_cancel_docks_and_a_hard_stop_does_not() {
+    assert_eq!(run(true).await.unwrap(), "docked");
+    assert_eq!(run(false).await.unwrap(), Outcome::PREEMPTED);
 }

@@ -56,10 +56,7 @@ async fn main() -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
 
-#[test]
-fn the_back_door_opens_on_the_second_visit() {
-    let rt = tokio::runtime::Builder::new_current_thread()
-        .build()
-        .unwrap();
-    assert_eq!(rt.block_on(run()).unwrap(), "inside");
+#[tokio::test]
+async fn the_back_door_opens_on_the_second_visit() {
+    assert_eq!(run().await.unwrap(), "inside");
 }

@@ -12,7 +12,7 @@ use roomtour_adapters::mock::MockRobot;
 use roomtour_behaviors::map::{LoadOptions, load_map};
 use roomtour_behaviors::states::MissionSettings;
 use roomtour_core::Executor;
-use roomtour_missions::{catalog, load};
+use roomtour_missions::mission::{catalog, load};
 use roomtour_robot::Pose2D;
 
 async fn run() -> Result<String, Box<dyn std::error::Error>> {
@@ -41,11 +41,7 @@ async fn main() -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
 
-#[test]
-fn the_mission_file_runs_on_the_mock() {
-    let rt = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .unwrap();
-    assert_eq!(rt.block_on(run()).unwrap(), "succeeded");
+#[tokio::test]
+async fn the_mission_file_runs_on_the_mock() {
+    assert_eq!(run().await.unwrap(), "succeeded");
 }
