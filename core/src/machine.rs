@@ -12,7 +12,7 @@ use crate::error::{BuildError, StateError};
 use crate::keyflow::{KeyTypes, names, needed, push_unique};
 use crate::outcome::Outcome;
 use crate::state::{Child, State, join};
-use crate::structure::{StructureNode, TransitionInfo};
+use crate::structure::StructureNode;
 use crate::userdata::KeySpec;
 
 #[derive(Debug, Clone)]
@@ -438,27 +438,16 @@ impl State for StateMachine {
     }
 
     fn describe(&self, name: &str) -> StructureNode {
-        let mut node = crate::containers::container_node(
-            &self.name,
-            name,
-            "StateMachine",
-            &self.outcomes,
-            (&self.inputs, &self.outputs),
-        );
+        let mut node = crate::containers::container_node(self, name, "StateMachine");
         node.initial = Some(self.children[self.initial].name().to_string());
         node.children = self.children.iter().map(Child::describe).collect();
         for (child, ts) in self.children.iter().zip(&self.transitions) {
             for (outcome, target) in ts {
                 let (to, to_outcome) = match target {
-                    Target::State(j) => (self.children[*j].name().to_string(), false),
-                    Target::Outcome(o) => (o.to_string(), true),
+                    Target::State(j) => (self.children[*j].name(), false),
+                    Target::Outcome(o) => (o.as_str(), true),
                 };
-                node.transitions.push(TransitionInfo {
-                    from: child.name().to_string(),
-                    outcome: outcome.to_string(),
-                    to,
-                    to_outcome,
-                });
+                node.add_transition(child.name(), outcome.as_str(), to, to_outcome);
             }
         }
         node

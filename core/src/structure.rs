@@ -62,6 +62,17 @@ impl StructureNode {
         }
     }
 
+    /// Adds the transition of child `from` on its `outcome` to `to`: a sibling, or one of this
+    /// container's outcomes when `to_outcome`.
+    pub fn add_transition(&mut self, from: &str, outcome: &str, to: &str, to_outcome: bool) {
+        self.transitions.push(TransitionInfo {
+            from: from.to_string(),
+            outcome: outcome.to_string(),
+            to: to.to_string(),
+            to_outcome,
+        });
+    }
+
     /// Whether this node has children.
     pub fn is_container(&self) -> bool {
         !self.children.is_empty()

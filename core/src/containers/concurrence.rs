@@ -231,13 +231,7 @@ impl State for Concurrence {
     container_face!();
 
     fn describe(&self, name: &str) -> StructureNode {
-        let mut node = super::container_node(
-            &self.name,
-            name,
-            "Concurrence",
-            &self.outcomes,
-            (&self.inputs, &self.outputs),
-        );
+        let mut node = super::container_node(self, name, "Concurrence");
         node.children = self.children.iter().map(Child::describe).collect();
         for (outcome, rule, _) in &self.rules {
             let (word, pairs) = match rule {

@@ -190,8 +190,7 @@ impl State for ForEach {
     container_face!();
 
     fn describe(&self, name: &str) -> StructureNode {
-        let keys = (self.inputs.as_slice(), self.outputs.as_slice());
-        let node = super::container_node(&self.name, name, "ForEach", &self.outcomes, keys);
+        let node = super::container_node(self, name, "ForEach");
         let mut node = super::describe_single(node, &self.body, |o| self.continue_on.contains(o));
         node.notes.push(format!(
             "for each {} in {} (exhausted: {})",

@@ -43,8 +43,8 @@ use std::sync::Arc;
 
 use crate::error::BuildError;
 use crate::outcome::Outcome;
-use crate::state::{Child, join};
-use crate::structure::{StructureNode, TransitionInfo};
+use crate::state::{Child, State, join};
+use crate::structure::StructureNode;
 use crate::userdata::KeySpec;
 
 /// Adds the outcomes of `more` to `all`, without duplicates and without `preempted` (which
@@ -106,16 +106,10 @@ fn describe_chain(
     node.initial = children.first().map(|c| c.name().to_string());
     for (i, c) in children.iter().enumerate() {
         for o in c.outcomes() {
-            let (to, to_outcome) = match (moves_on(o), children.get(i + 1)) {
-                (true, Some(next)) => (next.name().to_string(), false),
-                _ => (o.to_string(), true),
-            };
-            node.transitions.push(TransitionInfo {
-                from: c.name().to_string(),
-                outcome: o.to_string(),
-                to,
-                to_outcome,
-            });
+            match (moves_on(o), children.get(i + 1)) {
+                (true, Some(next)) => node.add_transition(c.name(), o.as_str(), next.name(), false),
+                _ => node.add_transition(c.name(), o.as_str(), o.as_str(), true),
+            }
         }
     }
     node
@@ -132,27 +126,25 @@ fn describe_single(
     node.initial = Some(child.name().to_string());
     node.children = vec![child.describe()];
     for o in child.outcomes() {
-        let again = again(o);
-        node.transitions.push(TransitionInfo {
-            from: child.name().to_string(),
-            outcome: o.to_string(),
-            to: if again { child.name() } else { o.as_str() }.to_string(),
-            to_outcome: !again,
-        });
+        if again(o) {
+            node.add_transition(child.name(), o.as_str(), child.name(), false);
+        } else {
+            node.add_transition(child.name(), o.as_str(), o.as_str(), true);
+        }
     }
     node
 }
 
-/// A container's node: named as its parent calls it (`given`), else by its own name.
-pub(crate) fn container_node(
-    own: &str,
-    given: &str,
-    kind: &str,
-    outcomes: &[Outcome],
-    keys: (&[KeySpec], &[KeySpec]),
-) -> StructureNode {
-    let name = if given.is_empty() { own } else { given };
-    StructureNode::leaf(name, kind, outcomes, keys.0, keys.1)
+/// A container's node, with its outcomes and keys: named as its parent calls it (`given`),
+/// else by its own name.
+pub(crate) fn container_node(container: &impl State, given: &str, kind: &str) -> StructureNode {
+    let name = if given.is_empty() {
+        container.name().unwrap_or_default()
+    } else {
+        given
+    };
+    let (inputs, outputs) = (container.input_keys(), container.output_keys());
+    StructureNode::leaf(name, kind, &container.outcomes(), &inputs, &outputs)
 }
 
 /// Remaps a key of the child added last (the builders' `remap`).

@@ -113,13 +113,7 @@ impl State for Retry {
     container_face!();
 
     fn describe(&self, name: &str) -> StructureNode {
-        let node = super::container_node(
-            &self.name,
-            name,
-            "Retry",
-            &self.outcomes,
-            (&self.inputs, &self.outputs),
-        );
+        let node = super::container_node(self, name, "Retry");
         let mut node = super::describe_single(node, &self.child, |o| self.retry_on.contains(o));
         node.notes.push(format!("attempts: {}", self.attempts));
         if !self.delay.is_zero() {
