@@ -2,18 +2,10 @@
 //! picture, and exit code 2 on bad input.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
+use common::{read_json, roomtour, succeeds, temp_dir, u64s};
 
-fn roomtour() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_roomtour"))
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("roomtour-plan-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use std::path::Path;
 
 /// A bare P5 image (0.05 m/px): three 3 × 3 m rooms in a row joined by 1 m doors, and a
 /// fourth room below the first that no door reaches. Walls are 0.2 m (4 px).
@@ -37,47 +29,32 @@ fn write_building(path: &Path) -> (usize, usize) {
 
 #[test]
 fn plan_writes_json_and_picture() {
-    let dir = temp_dir("ok");
+    let dir = temp_dir("plan-ok");
     let map = dir.join("building.pgm");
     let (w, h) = write_building(&map);
     let (json, picture) = (dir.join("plan.json"), dir.join("plan.png"));
     // The start: in the first room (image x 30 px = 1.5 m; y up from the bottom).
     let start_y = (h as f64 - 40.0) * 0.05;
-    let out = roomtour()
-        .arg("plan")
-        .arg(&map)
-        .arg(format!("--start=1.5,{start_y}"))
-        .arg("--json")
-        .arg(&json)
-        .arg("--picture")
-        .arg(&picture)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    succeeds(
+        roomtour()
+            .arg("plan")
+            .arg(&map)
+            .arg(format!("--start=1.5,{start_y}"))
+            .arg("--json")
+            .arg(&json)
+            .arg("--picture")
+            .arg(&picture),
+        "",
     );
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let report: serde_json::Value = read_json(&json);
     let rooms = report["rooms"].as_array().unwrap();
     assert!(rooms.len() >= 4, "{} rooms", rooms.len());
     let n = rooms.len() + 1;
     let matrix = report["distance_matrix_m"].as_array().unwrap();
     assert_eq!(matrix.len(), n);
     assert!(matrix.iter().all(|row| row.as_array().unwrap().len() == n));
-    let order: Vec<u64> = report["order"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_u64().unwrap())
-        .collect();
-    let unreachable: Vec<u64> = report["unreachable"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_u64().unwrap())
-        .collect();
+    let order: Vec<u64> = u64s(&report["order"]);
+    let unreachable: Vec<u64> = u64s(&report["unreachable"]);
     // Every room is either in the tour or reported unreachable, exactly once.
     let mut all: Vec<u64> = order.iter().chain(&unreachable).copied().collect();
     all.sort_unstable();
@@ -114,7 +91,7 @@ fn plan_writes_json_and_picture() {
 
 #[test]
 fn bad_input_exits_2() {
-    let dir = temp_dir("bad");
+    let dir = temp_dir("plan-bad");
     let map = dir.join("building.pgm");
     write_building(&map);
     let cases: Vec<Vec<String>> = vec![

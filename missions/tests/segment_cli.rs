@@ -1,40 +1,32 @@
 //! `roomtour segment` through the binary: outputs, JSON shape, and exit code 2 on bad input.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+use common::{read_json, roomtour, succeeds, temp_dir};
+
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 fn shipped_map() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../behaviors/tests/data/two_rooms.yaml")
 }
 
-fn roomtour() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_roomtour"))
-}
-
 #[test]
 fn segment_writes_labels_picture_and_json() {
-    let dir = std::env::temp_dir().join(format!("roomtour-cli-seg-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = temp_dir("cli-seg");
     let (labels, picture, json) = (dir.join("l.png"), dir.join("p.png"), dir.join("r.json"));
-    let out = roomtour()
-        .arg("segment")
-        .arg(shipped_map())
-        .args(["--method", "distance-tree", "--labels"])
-        .arg(&labels)
-        .arg("--picture")
-        .arg(&picture)
-        .arg("--json")
-        .arg(&json)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    succeeds(
+        roomtour()
+            .arg("segment")
+            .arg(shipped_map())
+            .args(["--method", "distance-tree", "--labels"])
+            .arg(&labels)
+            .arg("--picture")
+            .arg(&picture)
+            .arg("--json")
+            .arg(&json),
+        "",
     );
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let report: serde_json::Value = read_json(&json);
     assert_eq!(report["method"], "distance-tree");
     assert_eq!(report["resolution"], 0.1);
     // The shipped map's 0.1 m cells are the default work cells already.
@@ -68,24 +60,19 @@ fn segment_writes_labels_picture_and_json() {
 #[test]
 fn every_method_runs() {
     for m in ["distance-tree", "voronoi", "distance", "morphological"] {
-        let out = roomtour()
-            .arg("segment")
-            .arg(shipped_map())
-            .args(["--method", m])
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{m}: {}",
-            String::from_utf8_lossy(&out.stderr)
+        succeeds(
+            roomtour()
+                .arg("segment")
+                .arg(shipped_map())
+                .args(["--method", m]),
+            &format!("{m}: "),
         );
     }
 }
 
 #[test]
 fn invalid_input_exits_with_2_and_a_clear_message() {
-    let dir = std::env::temp_dir().join(format!("roomtour-cli-bad-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = temp_dir("cli-bad");
     let bad_yaml = dir.join("bad.yaml");
     std::fs::write(&bad_yaml, "image: x.pgm\nresolution: -1\n").unwrap();
     let cases: Vec<(Vec<String>, &str)> = vec![
@@ -126,24 +113,18 @@ fn invalid_input_exits_with_2_and_a_clear_message() {
 
 #[test]
 fn segment_pools_to_the_work_cell_size_asked_for() {
-    let dir = std::env::temp_dir().join(format!("roomtour-cli-work-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = temp_dir("cli-work");
     for (work, want, rooms) in [("0.2", 0.2, 2), ("0", 0.1, 2)] {
         let json = dir.join(format!("w{work}.json"));
-        let out = roomtour()
-            .arg("segment")
-            .arg(shipped_map())
-            .args(["--work-cell", work, "--json"])
-            .arg(&json)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
+        succeeds(
+            roomtour()
+                .arg("segment")
+                .arg(shipped_map())
+                .args(["--work-cell", work, "--json"])
+                .arg(&json),
+            "",
         );
-        let report: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        let report: serde_json::Value = read_json(&json);
         assert_eq!(report["work_cell_m"], want);
         assert_eq!(report["rooms"].as_array().unwrap().len(), rooms, "{work}");
     }

@@ -4,6 +4,7 @@
 //! draws what was never taken dashed.
 
 use std::path::Path;
+use std::process::Output;
 
 use super::{assert_says, exits, roomtour, scratch, text};
 
@@ -77,6 +78,14 @@ fn the_shipped_tests_pass_with_full_transition_coverage() {
         stdout.contains("coverage of missions/tests/../clean-building.yaml (CLEAN_BUILDING): states 12/12 (100 %), transitions 27/27 (100 %)"),
         "{stdout}"
     );
+}
+
+/// `roomtour test FILE` refuses the file (exit code 2) naming `at` on stderr: the run's output.
+fn test_refused(file: &str, at: &str) -> Output {
+    let out = exits(roomtour().args(["test", file]), 2);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains(at), "expected `{at}`\n{}", text(&out));
+    out
 }
 
 /// Writes a test file of `clean-building.yaml` with `cases` (YAML) into `dir`.
@@ -245,14 +254,11 @@ fn broken_scenario_and_test_files_exit_2_with_a_located_field() {
         "uses-bad.test.yaml",
         &format!("  - name: a\n    scenario: {}\n", scenario.display()),
     );
-    let out = roomtour().args(["test", &file]).output().unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
     let at = format!(
         "{}:4:27: error: scenario: unknown field `repyl`",
         scenario.display()
     );
-    assert!(err.contains(&at), "expected `{at}`\n{}", text(&out));
+    let out = test_refused(&file, &at);
     assert!(
         !String::from_utf8_lossy(&out.stdout).contains("passed"),
         "{}",
@@ -265,11 +271,8 @@ fn broken_scenario_and_test_files_exit_2_with_a_located_field() {
         "inline.test.yaml",
         "  - name: a\n    scenario:\n      change_tool: [{purpose: inspection, reply: fail}]\n",
     );
-    let out = roomtour().args(["test", &file]).output().unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
     let at = format!("{file}:7:31: error: `purpose` does not apply to `change_tool` rules");
-    assert!(err.contains(&at), "expected `{at}`\n{}", text(&out));
+    test_refused(&file, &at);
 
     // A test file: an unknown expectation and a state the mission does not have.
     let file = test_file(
@@ -277,11 +280,8 @@ fn broken_scenario_and_test_files_exit_2_with_a_located_field() {
         "expect.test.yaml",
         "  - name: a\n    expect: {outcome: failed, entered: [CHANGE_TOLO]}\n  - name: b\n    expect: {outcom: failed}\n",
     );
-    let out = roomtour().args(["test", &file]).output().unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
     let at = format!("{file}:8:14: error: test file: unknown field `outcom`");
-    assert!(err.contains(&at), "expected `{at}`\n{}", text(&out));
+    test_refused(&file, &at);
     let file2 = test_file(
         &dir,
         "state.test.yaml",

@@ -7,7 +7,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Child, Command, ExitStatus, Output, Stdio};
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
@@ -148,6 +148,26 @@ fn nav2_robot(dir: &Path, ns: &str, extra: &[&str]) -> Peer {
     let mut args = vec![map.to_str().unwrap()];
     args.extend_from_slice(extra);
     Peer::start(dir, "robot", "nav2_robot.py", &args, ns)
+}
+
+/// Sends roomtour a Ctrl-C (SIGINT) and waits up to 15 s for it to end: its exit status.
+fn ctrl_c(child: &mut Child) -> ExitStatus {
+    let signalled = Instant::now();
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            return s;
+        }
+        assert!(
+            signalled.elapsed() < Duration::from_secs(15),
+            "roomtour did not stop after Ctrl-C"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
 }
 
 fn text(o: &Output) -> String {
@@ -396,22 +416,7 @@ fn ctrl_c_cancels_the_running_nav2_goal_and_ends_the_mission() {
         assert!(child.try_wait().unwrap().is_none(), "roomtour ended early");
         std::thread::sleep(Duration::from_millis(100));
     }
-    let signalled = Instant::now();
-    let kill = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(kill.success());
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        assert!(
-            signalled.elapsed() < Duration::from_secs(15),
-            "roomtour did not stop after Ctrl-C"
-        );
-        std::thread::sleep(Duration::from_millis(100));
-    };
+    let status = ctrl_c(child);
     let err = std::fs::read_to_string(dir.join("roomtour.err")).unwrap();
     assert_eq!(status.code(), Some(1), "{err}");
     assert!(err.contains("Ctrl-C: cancelling the active state"), "{err}");
@@ -569,22 +574,7 @@ fn ctrl_c_while_cleaning_cancels_the_clean_goal_on_the_robot() {
         assert!(child.try_wait().unwrap().is_none(), "roomtour ended early");
         std::thread::sleep(Duration::from_millis(100));
     }
-    let signalled = Instant::now();
-    let kill = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(kill.success());
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        assert!(
-            signalled.elapsed() < Duration::from_secs(15),
-            "roomtour did not stop after Ctrl-C"
-        );
-        std::thread::sleep(Duration::from_millis(100));
-    };
+    let status = ctrl_c(child);
     let err = std::fs::read_to_string(dir.join("roomtour.err")).unwrap();
     assert_eq!(status.code(), Some(1), "{err}");
     let log = robot.text();

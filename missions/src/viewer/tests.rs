@@ -257,6 +257,22 @@ async fn read_frame(stream: &mut tokio::net::TcpStream, buf: &mut Vec<u8>) -> Va
     }
 }
 
+/// A live viewer on a free loopback port for a mission named `m` of this `structure`, with
+/// no map and no controls.
+async fn start_live(token: Option<&str>, structure: Value) -> (Viewer, Arc<Hub>) {
+    let options = ViewerOptions {
+        addr: "127.0.0.1:0".parse().unwrap(),
+        token: token.map(String::from),
+    };
+    let mission = LiveMission {
+        name: "m".into(),
+        structure,
+        grid: None,
+        control: None,
+    };
+    Viewer::start_live(options, mission).await.unwrap()
+}
+
 async fn open_events(addr: SocketAddr) -> tokio::net::TcpStream {
     let mut s = tokio::net::TcpStream::connect(addr).await.unwrap();
     s.write_all(
@@ -269,17 +285,7 @@ async fn open_events(addr: SocketAddr) -> tokio::net::TcpStream {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_browser_that_never_reads_does_not_slow_the_mission() {
-    let options = ViewerOptions {
-        addr: "127.0.0.1:0".parse().unwrap(),
-        token: None,
-    };
-    let mission = LiveMission {
-        name: "m".into(),
-        structure: json!({}),
-        grid: None,
-        control: None,
-    };
-    let (viewer, hub) = Viewer::start_live(options, mission).await.unwrap();
+    let (viewer, hub) = start_live(None, json!({})).await;
     assert!(viewer.addr().ip().is_loopback());
     assert_eq!(viewer.token().len(), 32);
 
@@ -315,17 +321,7 @@ async fn a_browser_that_never_reads_does_not_slow_the_mission() {
 
 #[tokio::test]
 async fn live_frames_follow_the_mission_and_end_on_shutdown() {
-    let options = ViewerOptions {
-        addr: "127.0.0.1:0".parse().unwrap(),
-        token: Some("tok".into()),
-    };
-    let mission = LiveMission {
-        name: "m".into(),
-        structure: json!({"name": "M"}),
-        grid: None,
-        control: None,
-    };
-    let (viewer, hub) = Viewer::start_live(options, mission).await.unwrap();
+    let (viewer, hub) = start_live(Some("tok"), json!({"name": "M"})).await;
     assert_eq!(viewer.token(), "tok");
     let mut s = open_events(viewer.addr()).await;
     let mut buf = Vec::new();
@@ -520,17 +516,7 @@ async fn answer(stream: &mut tokio::net::TcpStream, wait: Duration) -> String {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn connections_and_event_streams_are_capped() {
-    let options = ViewerOptions {
-        addr: "127.0.0.1:0".parse().unwrap(),
-        token: None,
-    };
-    let mission = LiveMission {
-        name: "m".into(),
-        structure: json!({}),
-        grid: None,
-        control: None,
-    };
-    let (viewer, hub) = Viewer::start_live(options, mission).await.unwrap();
+    let (viewer, hub) = start_live(None, json!({})).await;
     hub.apply(&json!({"seq": 0, "t": 0.0, "path": "M", "event": "started"}));
     let mut streams = Vec::new();
     for _ in 0..listen::MAX_EVENT_STREAMS {
@@ -569,17 +555,7 @@ async fn connections_and_event_streams_are_capped() {
 
 #[tokio::test]
 async fn a_request_head_too_large_is_refused() {
-    let options = ViewerOptions {
-        addr: "127.0.0.1:0".parse().unwrap(),
-        token: None,
-    };
-    let mission = LiveMission {
-        name: "m".into(),
-        structure: json!({}),
-        grid: None,
-        control: None,
-    };
-    let (viewer, _hub) = Viewer::start_live(options, mission).await.unwrap();
+    let (viewer, _hub) = start_live(None, json!({})).await;
     let mut s = tokio::net::TcpStream::connect(viewer.addr()).await.unwrap();
     let junk = "a".repeat(listen::MAX_HEAD_BYTES + 10);
     let request = format!("GET /api/info HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Junk: {junk}\r\n\r\n");
