@@ -270,21 +270,39 @@ async fn preempt_at_every_await_point_of_a_deep_machine() {
     assert!(dropped_somewhere > 0);
 }
 
+/// Runs `machine` (preempt deadline `deadline`), preempts it after `wait_ms` and checks that
+/// it ended preempted with no state left running: the machine, to run again.
+async fn preempt_after(
+    machine: StateMachine,
+    deadline: Duration,
+    wait_ms: u64,
+    tally: &Tally,
+) -> StateMachine {
+    let handle = Executor::new(machine)
+        .with_preempt_deadline(deadline)
+        .spawn()
+        .unwrap();
+    tokio::time::sleep(Duration::from_millis(wait_ms)).await;
+    handle.preempt();
+    let fin = handle.await.unwrap();
+    assert_eq!(fin.outcome.unwrap(), "preempted", "after {wait_ms} ms");
+    assert_eq!(tally.live(), 0);
+    fin.root
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn preempt_and_rerun_on_multi_thread_runtime() {
     let tally = Tally::new();
     let (probe, _rx) = Probe::new(u32::MAX);
     for wait_ms in [0, 3, 15, 40] {
-        let handle = Executor::new(deep(&probe, &tally))
-            .with_preempt_deadline(Duration::from_millis(20))
-            .spawn()
-            .unwrap();
-        tokio::time::sleep(Duration::from_millis(wait_ms)).await;
-        handle.preempt();
-        let fin = handle.await.unwrap();
-        assert_eq!(fin.outcome.unwrap(), "preempted", "after {wait_ms} ms");
-        assert_eq!(tally.live(), 0);
-        let again = Executor::new(fin.root).spawn().unwrap().await.unwrap();
+        let root = preempt_after(
+            deep(&probe, &tally),
+            Duration::from_millis(20),
+            wait_ms,
+            &tally,
+        )
+        .await;
+        let again = Executor::new(root).spawn().unwrap().await.unwrap();
         assert_eq!(again.outcome.unwrap(), "done");
     }
 }
@@ -372,16 +390,7 @@ async fn the_same_machine_can_be_preempted_again_and_again() {
     let (probe, _rx) = Probe::new(u32::MAX);
     let mut machine = deep(&probe, &tally);
     for wait_ms in [5, 25, 45, 65] {
-        let handle = Executor::new(machine)
-            .with_preempt_deadline(DEADLINE)
-            .spawn()
-            .unwrap();
-        tokio::time::sleep(Duration::from_millis(wait_ms)).await;
-        handle.preempt();
-        let fin = handle.await.unwrap();
-        assert_eq!(fin.outcome.unwrap(), "preempted", "after {wait_ms} ms");
-        assert_eq!(tally.live(), 0);
-        machine = fin.root;
+        machine = preempt_after(machine, DEADLINE, wait_ms, &tally).await;
     }
     let fin = Executor::new(machine).spawn().unwrap().await.unwrap();
     assert_eq!(fin.outcome.unwrap(), "done");
