@@ -53,6 +53,23 @@ async fn entered(rx: &mut EventReceiver, suffix: &str, seen: &mut Vec<Arc<Event>
     panic!("{suffix} never entered");
 }
 
+/// Spawns the run of `exec` and waits until a state whose path ends with `suffix` has
+/// entered: its handle, its events and the events seen so far.
+async fn started(
+    exec: Executor<StateMachine>,
+    suffix: &str,
+) -> (
+    ExecutionHandle<StateMachine>,
+    EventReceiver,
+    Vec<Arc<Event>>,
+) {
+    let mut rx = exec.events();
+    let handle = exec.spawn().unwrap();
+    let mut seen = Vec::new();
+    entered(&mut rx, suffix, &mut seen).await;
+    (handle, rx, seen)
+}
+
 async fn rest(mut rx: EventReceiver, mut seen: Vec<Arc<Event>>) -> Vec<String> {
     while let Some(e) = rx.recv().await {
         seen.push(e);
@@ -98,10 +115,7 @@ async fn stop_nested(
     stop: impl FnOnce(&ExecutionHandle<StateMachine>),
 ) -> (Outcome, Vec<String>) {
     let exec = Executor::new(nested(work(), inner_route));
-    let mut rx = exec.events();
-    let handle = exec.spawn().unwrap();
-    let mut seen = Vec::new();
-    entered(&mut rx, "INNER/LEAF", &mut seen).await;
+    let (handle, rx, seen) = started(exec, "INNER/LEAF").await;
     stop(&handle);
     let finished = handle.await.unwrap();
     (finished.outcome.unwrap(), rest(rx, seen).await)
@@ -144,10 +158,7 @@ async fn a_stubborn_leaf_is_dropped_at_the_deadline_and_the_cancel_is_still_rout
         true,
     ))
     .with_preempt_deadline(Duration::from_secs(2));
-    let mut rx = exec.events();
-    let handle = exec.spawn().unwrap();
-    let mut seen = Vec::new();
-    entered(&mut rx, "INNER/LEAF", &mut seen).await;
+    let (handle, mut rx, mut seen) = started(exec, "INNER/LEAF").await;
     let asked = tokio::time::Instant::now();
     handle.cancel_state();
     let finished = handle.await.unwrap();
@@ -181,10 +192,7 @@ async fn a_soft_cancel_reaches_every_branch_of_a_concurrence() {
         .build()
         .unwrap();
     let exec = Executor::new(machine);
-    let mut rx = exec.events();
-    let handle = exec.spawn().unwrap();
-    let mut seen = Vec::new();
-    entered(&mut rx, "BOTH/RIGHT", &mut seen).await;
+    let (handle, mut rx, _) = started(exec, "BOTH/RIGHT").await;
     // Both branches are awaiting once the right one entered (the left one started first).
     tokio::task::yield_now().await;
     handle.cancel_state();
@@ -221,10 +229,7 @@ async fn a_cancel_between_states_cancels_the_next_state_to_start() {
         .build()
         .unwrap();
     let exec = Executor::new(machine);
-    let mut rx = exec.events();
-    let handle = exec.spawn().unwrap();
-    let mut seen = Vec::new();
-    entered(&mut rx, "M/FIRST", &mut seen).await;
+    let (handle, rx, seen) = started(exec, "M/FIRST").await;
     // Paused, the machine stops at the boundary after FIRST, where no leaf runs.
     handle.pause();
     tokio::time::sleep(Duration::from_secs(20)).await;
