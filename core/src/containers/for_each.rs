@@ -137,7 +137,7 @@ impl ForEachBuilder {
 
     /// Checks and builds.
     pub fn build(self) -> Result<ForEach, BuildError> {
-        let mut this = self.0;
+        let this = self.0;
         let name = this.name.as_ref();
         check_children(name, std::slice::from_ref(&this.body))?;
         for o in &this.continue_on {
@@ -178,10 +178,12 @@ impl ForEachBuilder {
             push_unique(&mut outputs, ix);
         }
         w.into_iter().for_each(|k| push_unique(&mut outputs, k));
-        this.outcomes = outcomes;
-        this.inputs = inputs;
-        this.outputs = outputs;
-        Ok(this)
+        Ok(ForEach {
+            outcomes,
+            inputs,
+            outputs,
+            ..this
+        })
     }
 }
 
@@ -190,8 +192,8 @@ impl State for ForEach {
     container_face!();
 
     fn describe(&self, name: &str) -> StructureNode {
-        let node = super::container_node(self, name, "ForEach");
-        let mut node = super::describe_single(node, &self.body, |o| self.continue_on.contains(o));
+        let next = |o: &Outcome| self.continue_on.contains(o);
+        let mut node = super::describe_single(self, name, "ForEach", &self.body, next);
         node.notes.push(format!(
             "for each {} in {} (exhausted: {})",
             self.item.name(),

@@ -115,14 +115,17 @@ fn describe_chain(
     node
 }
 
-/// The structure of a container of one `child` (Retry, Timeout, ForEach) on top of its `node`:
-/// a child outcome for which `again` holds runs the child once more (a retried outcome, the
-/// next item), any other ends the container with that outcome.
+/// The structure of a container of one `child` (Retry, Timeout, ForEach; `kind`, named
+/// `given` by its parent): a child outcome for which `again` holds runs the child once more (a
+/// retried outcome, the next item), any other ends the container with that outcome.
 fn describe_single(
-    mut node: StructureNode,
+    container: &impl State,
+    given: &str,
+    kind: &str,
     child: &Child,
     again: impl Fn(&Outcome) -> bool,
 ) -> StructureNode {
+    let mut node = container_node(container, given, kind);
     node.initial = Some(child.name().to_string());
     node.children = vec![child.describe()];
     for o in child.outcomes() {

@@ -86,7 +86,7 @@ impl RetryBuilder {
 
     /// Checks and builds.
     pub fn build(self) -> Result<Retry, BuildError> {
-        let mut this = self.0;
+        let this = self.0;
         check_children(&this.name, std::slice::from_ref(&this.child))?;
         if this.attempts == 0 {
             return Err(BuildError::Invalid {
@@ -101,10 +101,12 @@ impl RetryBuilder {
         if let Some(k) = &this.attempt_key {
             push_unique(&mut outputs, k.spec());
         }
-        this.outcomes = this.child.outcomes().to_vec();
-        this.inputs = this.child.input_keys();
-        this.outputs = outputs;
-        Ok(this)
+        Ok(Retry {
+            outcomes: this.child.outcomes().to_vec(),
+            inputs: this.child.input_keys(),
+            outputs,
+            ..this
+        })
     }
 }
 
@@ -113,8 +115,8 @@ impl State for Retry {
     container_face!();
 
     fn describe(&self, name: &str) -> StructureNode {
-        let node = super::container_node(self, name, "Retry");
-        let mut node = super::describe_single(node, &self.child, |o| self.retry_on.contains(o));
+        let again = |o: &Outcome| self.retry_on.contains(o);
+        let mut node = super::describe_single(self, name, "Retry", &self.child, again);
         node.notes.push(format!("attempts: {}", self.attempts));
         if !self.delay.is_zero() {
             node.notes

@@ -75,8 +75,7 @@ impl State for Timeout {
     container_face!();
 
     fn describe(&self, name: &str) -> StructureNode {
-        let node = super::container_node(self, name, "Timeout");
-        let mut node = super::describe_single(node, &self.child, |_| false);
+        let mut node = super::describe_single(self, name, "Timeout", &self.child, |_| false);
         node.notes
             .push(format!("limit: {:.3}s", self.limit.as_secs_f64()));
         node
