@@ -18,9 +18,9 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use roomtour_adapters::ros2::{Ros2Config, Ros2Robot};
 use roomtour_behaviors::inflation::{InflatedMap, InflationOptions, SharedInflatedMap};
-use roomtour_core::grid::{Cell, OccupancyGrid};
-use roomtour_core::live_map::{LiveMap, ObstacleLayer};
-use roomtour_core::robot::Pose2D;
+use roomtour_robot::Pose2D;
+use roomtour_robot::grid::{Cell, OccupancyGrid};
+use roomtour_robot::live_map::{LiveMap, ObstacleLayer};
 
 /// Cells per side of the map.
 const SIDE: usize = 2000;

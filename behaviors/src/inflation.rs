@@ -15,12 +15,12 @@
 use std::collections::{BTreeMap, HashMap};
 use std::sync::{Arc, OnceLock, RwLock};
 
-use roomtour_core::grid::distance::{
+use roomtour_robot::grid::distance::{
     SQUARED_EXACT_CELLS, SQUARED_INFINITE, SQUARED_SATURATED, distance_to_cells, squared_distances,
 };
-use roomtour_core::grid::path::{Passable, SearchGrid};
-use roomtour_core::grid::{BitSet, Cell, GridTransform, OccupancyGrid};
-use roomtour_core::live_map::{BlockedGrid, LiveMap, LiveMapError, ObstacleLayer};
+use roomtour_robot::grid::path::{Passable, SearchGrid};
+use roomtour_robot::grid::{BitSet, Cell, GridTransform, OccupancyGrid};
+use roomtour_robot::live_map::{BlockedGrid, LiveMap, LiveMapError, ObstacleLayer};
 use thiserror::Error;
 
 /// Errors building an inflated map or adding an obstacle.
@@ -54,7 +54,7 @@ pub struct InflationOptions {
 impl Default for InflationOptions {
     fn default() -> Self {
         Self {
-            robot_radius: roomtour_core::robot::DEFAULT_ROBOT_RADIUS_M,
+            robot_radius: roomtour_robot::DEFAULT_ROBOT_RADIUS_M,
             unknown_is_obstacle: true,
         }
     }
@@ -653,7 +653,7 @@ mod tests {
 
     use super::*;
     use proptest::prelude::*;
-    use roomtour_core::robot::Pose2D;
+    use roomtour_robot::Pose2D;
 
     /// A 40 × 30 room (0.1 m cells) with a one-cell occupied frame and a pillar at (20, 15).
     fn room() -> OccupancyGrid {
@@ -856,7 +856,7 @@ mod tests {
         m.set_layer("global", &at(x + 1.5)).unwrap();
         assert!(m.is_free(x, y) && !m.is_free(x + 1.5, y));
         assert_eq!(m.blocked(), &m.rebuilt());
-        let fresh = roomtour_core::grid::path::SearchGrid::new(&m);
+        let fresh = roomtour_robot::grid::path::SearchGrid::new(&m);
         assert_eq!(*m.search_grid(), fresh);
         assert_ne!(*grid_before, fresh);
         // The static part leaves layers out.

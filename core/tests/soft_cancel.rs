@@ -6,8 +6,8 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use roomtour_core::{
-    Concurrence, Context, Event, EventKind, EventReceiver, Executor, FnState, Outcome, Rule, State,
-    StateError, StateMachine, async_trait,
+    Concurrence, Context, Event, EventKind, EventReceiver, ExecutionHandle, Executor, FnState,
+    Outcome, Rule, State, StateError, StateMachine, async_trait,
 };
 
 /// Works until preempted (obedient) or for `for_s` seconds regardless (stubborn), then `done`.
@@ -53,6 +53,23 @@ async fn entered(rx: &mut EventReceiver, suffix: &str, seen: &mut Vec<Arc<Event>
     panic!("{suffix} never entered");
 }
 
+/// Spawns the run of `exec` and waits until a state whose path ends with `suffix` has
+/// entered: its handle, its events and the events seen so far.
+async fn started(
+    exec: Executor<StateMachine>,
+    suffix: &str,
+) -> (
+    ExecutionHandle<StateMachine>,
+    EventReceiver,
+    Vec<Arc<Event>>,
+) {
+    let mut rx = exec.events();
+    let handle = exec.spawn().unwrap();
+    let mut seen = Vec::new();
+    entered(&mut rx, suffix, &mut seen).await;
+    (handle, rx, seen)
+}
+
 async fn rest(mut rx: EventReceiver, mut seen: Vec<Arc<Event>>) -> Vec<String> {
     while let Some(e) = rx.recv().await {
         seen.push(e);
@@ -91,17 +108,23 @@ fn nested(leaf: Work, inner_route: bool) -> StateMachine {
         .unwrap()
 }
 
+/// Runs [`nested`] (its leaf obedient) until the leaf has entered, then stops it with `stop`:
+/// the run's outcome and the path of every state that entered.
+async fn stop_nested(
+    inner_route: bool,
+    stop: impl FnOnce(&ExecutionHandle<StateMachine>),
+) -> (Outcome, Vec<String>) {
+    let exec = Executor::new(nested(work(), inner_route));
+    let (handle, rx, seen) = started(exec, "INNER/LEAF").await;
+    stop(&handle);
+    let finished = handle.await.unwrap();
+    (finished.outcome.unwrap(), rest(rx, seen).await)
+}
+
 #[tokio::test(start_paused = true)]
 async fn a_soft_cancel_follows_the_innermost_states_preempted_transition() {
-    let exec = Executor::new(nested(work(), true));
-    let mut rx = exec.events();
-    let handle = exec.spawn().unwrap();
-    let mut seen = Vec::new();
-    entered(&mut rx, "INNER/LEAF", &mut seen).await;
-    handle.cancel_state();
-    let finished = handle.await.unwrap();
-    assert_eq!(finished.outcome.unwrap(), "done");
-    let enters = rest(rx, seen).await;
+    let (outcome, enters) = stop_nested(true, |h| h.cancel_state()).await;
+    assert_eq!(outcome, "done");
     assert!(enters.contains(&"OUTER/INNER/INNER_CLEANUP".to_string()));
     assert!(enters.contains(&"OUTER/NEXT".to_string()));
     assert!(!enters.contains(&"OUTER/OUTER_CLEANUP".to_string()));
@@ -109,30 +132,16 @@ async fn a_soft_cancel_follows_the_innermost_states_preempted_transition() {
 
 #[tokio::test(start_paused = true)]
 async fn without_a_transition_the_nested_machine_ends_preempted_and_its_parent_routes_it() {
-    let exec = Executor::new(nested(work(), false));
-    let mut rx = exec.events();
-    let handle = exec.spawn().unwrap();
-    let mut seen = Vec::new();
-    entered(&mut rx, "INNER/LEAF", &mut seen).await;
-    handle.cancel_state();
-    let finished = handle.await.unwrap();
-    assert_eq!(finished.outcome.unwrap(), "cancelled");
-    let enters = rest(rx, seen).await;
+    let (outcome, enters) = stop_nested(false, |h| h.cancel_state()).await;
+    assert_eq!(outcome, "cancelled");
     assert!(enters.contains(&"OUTER/OUTER_CLEANUP".to_string()));
     assert!(!enters.contains(&"OUTER/INNER/INNER_CLEANUP".to_string()));
 }
 
 #[tokio::test(start_paused = true)]
 async fn a_hard_stop_ends_everything_without_clean_up() {
-    let exec = Executor::new(nested(work(), true));
-    let mut rx = exec.events();
-    let handle = exec.spawn().unwrap();
-    let mut seen = Vec::new();
-    entered(&mut rx, "INNER/LEAF", &mut seen).await;
-    handle.preempt();
-    let finished = handle.await.unwrap();
-    assert_eq!(finished.outcome.unwrap(), Outcome::PREEMPTED);
-    let enters = rest(rx, seen).await;
+    let (outcome, enters) = stop_nested(true, |h| h.preempt()).await;
+    assert_eq!(outcome, Outcome::PREEMPTED);
     assert!(
         !enters
             .iter()
@@ -149,10 +158,7 @@ async fn a_stubborn_leaf_is_dropped_at_the_deadline_and_the_cancel_is_still_rout
         true,
     ))
     .with_preempt_deadline(Duration::from_secs(2));
-    let mut rx = exec.events();
-    let handle = exec.spawn().unwrap();
-    let mut seen = Vec::new();
-    entered(&mut rx, "INNER/LEAF", &mut seen).await;
+    let (handle, mut rx, mut seen) = started(exec, "INNER/LEAF").await;
     let asked = tokio::time::Instant::now();
     handle.cancel_state();
     let finished = handle.await.unwrap();
@@ -186,10 +192,7 @@ async fn a_soft_cancel_reaches_every_branch_of_a_concurrence() {
         .build()
         .unwrap();
     let exec = Executor::new(machine);
-    let mut rx = exec.events();
-    let handle = exec.spawn().unwrap();
-    let mut seen = Vec::new();
-    entered(&mut rx, "BOTH/RIGHT", &mut seen).await;
+    let (handle, mut rx, _) = started(exec, "BOTH/RIGHT").await;
     // Both branches are awaiting once the right one entered (the left one started first).
     tokio::task::yield_now().await;
     handle.cancel_state();
@@ -226,10 +229,7 @@ async fn a_cancel_between_states_cancels_the_next_state_to_start() {
         .build()
         .unwrap();
     let exec = Executor::new(machine);
-    let mut rx = exec.events();
-    let handle = exec.spawn().unwrap();
-    let mut seen = Vec::new();
-    entered(&mut rx, "M/FIRST", &mut seen).await;
+    let (handle, rx, seen) = started(exec, "M/FIRST").await;
     // Paused, the machine stops at the boundary after FIRST, where no leaf runs.
     handle.pause();
     tokio::time::sleep(Duration::from_secs(20)).await;

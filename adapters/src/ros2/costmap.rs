@@ -13,8 +13,8 @@ use std::sync::{Arc, Mutex, PoisonError};
 use std::time::{Duration, Instant};
 
 use nalgebra::{Isometry2, Point2, Vector2};
-use roomtour_core::live_map::{LiveMap, ObstacleLayer};
-use roomtour_core::robot::Pose2D;
+use roomtour_robot::Pose2D;
+use roomtour_robot::live_map::{LiveMap, ObstacleLayer};
 use tracing::{info, warn};
 
 use super::config::CostThresholds;
@@ -328,8 +328,8 @@ mod tests {
     use crate::ros2::geometry::quaternion_of_yaw;
     use crate::ros2::messages::{Header, MapMetaData, Point, Pose};
     use nalgebra::{Isometry3, Translation3, UnitQuaternion};
-    use roomtour_core::grid::BitSet;
-    use roomtour_core::live_map::{BlockedGrid, LiveMapError};
+    use roomtour_robot::grid::BitSet;
+    use roomtour_robot::live_map::{BlockedGrid, LiveMapError};
 
     /// A 4 × 3 costmap of 0.5 m cells at (10, 20) in `frame`, all free.
     fn costmap(frame: &str) -> OccupancyGridMsg {

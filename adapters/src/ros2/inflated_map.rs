@@ -9,7 +9,7 @@ use std::sync::{Arc, Mutex, PoisonError};
 use std::time::{Duration, SystemTime};
 
 use nalgebra::{Isometry2, Point2};
-use roomtour_core::live_map::{BlockedGrid, LiveMap};
+use roomtour_robot::live_map::{BlockedGrid, LiveMap};
 use ros2_client::{Publisher, Server};
 use tokio::runtime::Handle;
 use tokio::task::JoinHandle;
@@ -229,9 +229,9 @@ mod tests {
     use super::*;
     use crate::ros2::messages::Point;
     use nalgebra::{Isometry3, Translation3};
-    use roomtour_core::grid::BitSet;
-    use roomtour_core::live_map::{LiveMapError, ObstacleLayer};
-    use roomtour_core::robot::Pose2D;
+    use roomtour_robot::Pose2D;
+    use roomtour_robot::grid::BitSet;
+    use roomtour_robot::live_map::{LiveMapError, ObstacleLayer};
 
     /// A 3 × 2 map of 1 m cells at the origin, blocked only at image (col 0, row 0) — the top
     /// left, i.e. map point (0.5, 1.5).

@@ -2,6 +2,28 @@
 //! Behaviour-tree style composition ([`Sequence`], [`Fallback`], [`Retry`], [`Timeout`],
 //! [`Concurrence`]) lives inside the same typed machines.
 
+/// The methods of a builder that keeps its children in a `children` list: `$prepared` appends
+/// a prepared [`Child`], `remap` remaps a key of the child added last.
+macro_rules! children_methods {
+    ($prepared:ident) => {
+        /// Appends a prepared child.
+        pub fn $prepared(mut self, child: $crate::Child) -> Self {
+            self.children.push(child);
+            self
+        }
+
+        /// Remaps a key of the child added last.
+        pub fn remap(
+            mut self,
+            from: impl Into<std::sync::Arc<str>>,
+            to: impl Into<std::sync::Arc<str>>,
+        ) -> Self {
+            super::remap_last(&mut self.children, from, to);
+            self
+        }
+    };
+}
+
 mod chain;
 mod concurrence;
 mod for_each;
@@ -21,8 +43,8 @@ use std::sync::Arc;
 
 use crate::error::BuildError;
 use crate::outcome::Outcome;
-use crate::state::{Child, join};
-use crate::structure::{StructureNode, TransitionInfo};
+use crate::state::{Child, State, join};
+use crate::structure::StructureNode;
 use crate::userdata::KeySpec;
 
 /// Adds the outcomes of `more` to `all`, without duplicates and without `preempted` (which
@@ -84,31 +106,48 @@ fn describe_chain(
     node.initial = children.first().map(|c| c.name().to_string());
     for (i, c) in children.iter().enumerate() {
         for o in c.outcomes() {
-            let (to, to_outcome) = match (moves_on(o), children.get(i + 1)) {
-                (true, Some(next)) => (next.name().to_string(), false),
-                _ => (o.to_string(), true),
-            };
-            node.transitions.push(TransitionInfo {
-                from: c.name().to_string(),
-                outcome: o.to_string(),
-                to,
-                to_outcome,
-            });
+            match (moves_on(o), children.get(i + 1)) {
+                (true, Some(next)) => node.add_transition(c.name(), o.as_str(), next.name(), false),
+                _ => node.add_transition(c.name(), o.as_str(), o.as_str(), true),
+            }
         }
     }
     node
 }
 
-/// A container's node: named as its parent calls it (`given`), else by its own name.
-pub(crate) fn container_node(
-    own: &str,
+/// The structure of a container of one `child` (Retry, Timeout, ForEach; `kind`, named
+/// `given` by its parent): a child outcome for which `again` holds runs the child once more (a
+/// retried outcome, the next item), any other ends the container with that outcome.
+fn describe_single(
+    container: &impl State,
     given: &str,
     kind: &str,
-    outcomes: &[Outcome],
-    keys: (&[KeySpec], &[KeySpec]),
+    child: &Child,
+    again: impl Fn(&Outcome) -> bool,
 ) -> StructureNode {
-    let name = if given.is_empty() { own } else { given };
-    StructureNode::leaf(name, kind, outcomes, keys.0, keys.1)
+    let mut node = container_node(container, given, kind);
+    node.initial = Some(child.name().to_string());
+    node.children = vec![child.describe()];
+    for o in child.outcomes() {
+        if again(o) {
+            node.add_transition(child.name(), o.as_str(), child.name(), false);
+        } else {
+            node.add_transition(child.name(), o.as_str(), o.as_str(), true);
+        }
+    }
+    node
+}
+
+/// A container's node, with its outcomes and keys: named as its parent calls it (`given`),
+/// else by its own name.
+pub(crate) fn container_node(container: &impl State, given: &str, kind: &str) -> StructureNode {
+    let name = if given.is_empty() {
+        container.name().unwrap_or_default()
+    } else {
+        given
+    };
+    let (inputs, outputs) = (container.input_keys(), container.output_keys());
+    StructureNode::leaf(name, kind, &container.outcomes(), &inputs, &outputs)
 }
 
 /// Remaps a key of the child added last (the builders' `remap`).

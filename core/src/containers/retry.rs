@@ -11,7 +11,7 @@ use crate::error::{BuildError, StateError};
 use crate::keyflow::push_unique;
 use crate::outcome::Outcome;
 use crate::state::{Child, State};
-use crate::structure::{StructureNode, TransitionInfo};
+use crate::structure::StructureNode;
 use crate::userdata::{Key, KeySpec};
 
 /// Runs its child up to `attempts` times in all: again after each outcome in `retry_on`
@@ -25,6 +25,9 @@ pub struct Retry {
     retry_on: Vec<Outcome>,
     delay: Duration,
     attempt_key: Option<Key<u32>>,
+    outcomes: Vec<Outcome>,
+    inputs: Vec<KeySpec>,
+    outputs: Vec<KeySpec>,
 }
 
 impl Retry {
@@ -39,121 +42,81 @@ impl Retry {
 
     /// Retries a prepared child.
     pub fn with_child(child: Child, attempts: u32) -> RetryBuilder {
-        RetryBuilder {
+        RetryBuilder(Retry {
             name: format!("RETRY_{}", child.name()).into(),
             child,
             attempts,
             retry_on: vec![Outcome::ABORTED],
             delay: Duration::ZERO,
             attempt_key: None,
-        }
+            outcomes: Vec::new(),
+            inputs: Vec::new(),
+            outputs: Vec::new(),
+        })
     }
 }
 
-/// Builds a [`Retry`].
-pub struct RetryBuilder {
-    name: Arc<str>,
-    child: Child,
-    attempts: u32,
-    retry_on: Vec<Outcome>,
-    delay: Duration,
-    attempt_key: Option<Key<u32>>,
-}
+/// Builds a [`Retry`] (the container itself, its outcomes and keys worked out by `build`).
+pub struct RetryBuilder(Retry);
 
 impl RetryBuilder {
     /// The container's own name (default `RETRY_<child>`), used in errors and structure.
     pub fn named(mut self, name: impl Into<Arc<str>>) -> Self {
-        self.name = name.into();
+        self.0.name = name.into();
         self
     }
 
     /// The outcomes that cause another attempt.
-    pub fn retry_on<I, O>(mut self, outcomes: I) -> Self
-    where
-        I: IntoIterator<Item = O>,
-        O: Into<Outcome>,
-    {
-        self.retry_on = crate::outcome::outcomes(outcomes);
+    pub fn retry_on(mut self, outcomes: impl IntoIterator<Item = impl Into<Outcome>>) -> Self {
+        self.0.retry_on = crate::outcome::outcomes(outcomes);
         self
     }
 
     /// Waits this long before each new attempt (preemptable).
     pub fn delay(mut self, delay: Duration) -> Self {
-        self.delay = delay;
+        self.0.delay = delay;
         self
     }
 
     /// Writes the attempt number to `key` before each attempt.
     pub fn attempt_key(mut self, key: Key<u32>) -> Self {
-        self.attempt_key = Some(key);
+        self.0.attempt_key = Some(key);
         self
     }
 
     /// Checks and builds.
     pub fn build(self) -> Result<Retry, BuildError> {
-        check_children(&self.name, std::slice::from_ref(&self.child))?;
-        if self.attempts == 0 {
+        let this = self.0;
+        check_children(&this.name, std::slice::from_ref(&this.child))?;
+        if this.attempts == 0 {
             return Err(BuildError::Invalid {
-                container: self.name.to_string(),
+                container: this.name.to_string(),
                 message: "attempts must be at least 1".into(),
             });
         }
-        for o in &self.retry_on {
-            require_outcome(&self.name, &self.child, o)?;
+        for o in &this.retry_on {
+            require_outcome(&this.name, &this.child, o)?;
+        }
+        let mut outputs = this.child.output_keys();
+        if let Some(k) = &this.attempt_key {
+            push_unique(&mut outputs, k.spec());
         }
         Ok(Retry {
-            name: self.name,
-            child: self.child,
-            attempts: self.attempts,
-            retry_on: self.retry_on,
-            delay: self.delay,
-            attempt_key: self.attempt_key,
+            outcomes: this.child.outcomes().to_vec(),
+            inputs: this.child.input_keys(),
+            outputs,
+            ..this
         })
     }
 }
 
 #[async_trait]
 impl State for Retry {
-    fn outcomes(&self) -> Vec<Outcome> {
-        self.child.outcomes().to_vec()
-    }
-    fn input_keys(&self) -> Vec<KeySpec> {
-        self.child.input_keys()
-    }
-    fn output_keys(&self) -> Vec<KeySpec> {
-        let mut out = self.child.output_keys();
-        if let Some(k) = &self.attempt_key {
-            push_unique(&mut out, k.spec());
-        }
-        out
-    }
-    fn name(&self) -> Option<&str> {
-        Some(&self.name)
-    }
+    container_face!();
 
     fn describe(&self, name: &str) -> StructureNode {
-        let mut node = super::container_node(
-            &self.name,
-            name,
-            "Retry",
-            &self.outcomes(),
-            (&self.input_keys(), &self.output_keys()),
-        );
-        node.initial = Some(self.child.name().to_string());
-        node.children = vec![self.child.describe()];
-        for o in self.child.outcomes() {
-            let again = self.retry_on.contains(o);
-            node.transitions.push(TransitionInfo {
-                from: self.child.name().to_string(),
-                outcome: o.to_string(),
-                to: if again {
-                    self.child.name().to_string()
-                } else {
-                    o.to_string()
-                },
-                to_outcome: !again,
-            });
-        }
+        let again = |o: &Outcome| self.retry_on.contains(o);
+        let mut node = super::describe_single(self, name, "Retry", &self.child, again);
         node.notes.push(format!("attempts: {}", self.attempts));
         if !self.delay.is_zero() {
             node.notes

@@ -16,19 +16,21 @@ use roomtour_adapters::sim::{MAX_WORLD_OBJECTS, SimConfig, SimSpeed, Simulator, 
 use roomtour_behaviors::map::{LoadOptions, load_map, load_map_bytes};
 use roomtour_behaviors::mission::{DirtLedger, RoomLedger};
 use roomtour_behaviors::states::MissionSettings;
-use roomtour_core::grid::OccupancyGrid;
 use roomtour_core::input::excerpt;
 use roomtour_core::limits::{MAX_MISSION_CELLS, PROBABILITY};
-use roomtour_core::robot::CameraModel;
 use roomtour_core::{EventKind, ExecutionHandle, Executor, StateMachine, Userdata};
+use roomtour_robot::CameraModel;
+use roomtour_robot::grid::OccupancyGrid;
 
 use super::CliError;
 use super::common::RunInputs;
-use crate::build::BuiltMission;
-use crate::catalog;
-use crate::journal::{self, Header, Journal, Recovered};
-use crate::load::load_with;
-use crate::report::{DirtStatus, FOUND_RADIUS_M, Report, RoomStatus, SimReport, count_found};
+use crate::mission::build::BuiltMission;
+use crate::mission::catalog;
+use crate::mission::load::load_with;
+use crate::output::journal::{self, Header, Journal, Recovered};
+use crate::output::report::{
+    DirtStatus, FOUND_RADIUS_M, Report, RoomStatus, SimReport, count_found,
+};
 use crate::scenario::Scenario;
 use crate::scenario::script::Scripted;
 
@@ -196,10 +198,10 @@ fn load_world(args: &Args, map: &OccupancyGrid) -> Result<World, CliError> {
 /// that changes tools runs on any map. A mission that does not load gets none: loading it
 /// later reports why.
 fn add_default_wagon(args: &Args, map: &OccupancyGrid, world: &mut World) -> Result<(), CliError> {
-    let Ok(file) = crate::parse::load_file_with(&args.mission, &args.include_path) else {
+    let Ok(file) = crate::mission::parse::load_file_with(&args.mission, &args.include_path) else {
         return Ok(());
     };
-    let needs = crate::wagon::WagonNeeds::of(&file);
+    let needs = crate::mission::wagon::WagonNeeds::of(&file);
     if needs.any() {
         let tools = needs.tools.join(", ");
         let at = world
@@ -757,7 +759,7 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
         _ => None,
     };
     let clock = match &session.backend {
-        Backend::Sim(sim) => Some(sim.clock() as Arc<dyn roomtour_core::robot::Clock>),
+        Backend::Sim(sim) => Some(sim.clock() as Arc<dyn roomtour_robot::Clock>),
         Backend::Mock(..) => None,
         Backend::Ros2(_) => Some(super::run_ros2::clock()),
     };
@@ -818,7 +820,7 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
             Backend::Sim(s) => Some(s),
             Backend::Mock(..) | Backend::Ros2(_) => None,
         };
-        crate::picture::draw(p, &session.map, &finished.userdata, sim)
+        crate::output::picture::draw(p, &session.map, &finished.userdata, sim)
             .map_err(|e| CliError::Failed(format!("picture {}: {e}", p.display())))?;
     }
     if let (Backend::Ros2(b), false) = (&session.backend, outcome == "succeeded") {
@@ -834,7 +836,7 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
     }
 }
 
-pub use crate::report::outcome_reason;
+pub use crate::output::report::outcome_reason;
 
 fn write_json(path: &Path, report: &Report) -> Result<(), CliError> {
     let text = serde_json::to_string_pretty(report)
@@ -904,7 +906,7 @@ fn print_summary(r: &Report, followed: &Followed) {
 async fn follow(
     mut events: roomtour_core::EventReceiver,
     mut writer: Option<crate::viewer::TraceWriter<std::io::BufWriter<std::fs::File>>>,
-    clock: Option<Arc<dyn roomtour_core::robot::Clock>>,
+    clock: Option<Arc<dyn roomtour_robot::Clock>>,
     quiet: bool,
 ) -> std::io::Result<Followed> {
     let mut followed = Followed::default();

@@ -21,19 +21,20 @@ use std::sync::{Arc, Condvar, Mutex};
 use std::time::Duration;
 
 use roomtour_adapters::ros2::{
-    Costmaps, DetectionTopic, LostServer, RobotActivity, Ros2Config, Ros2Robot, StatusPublisher, resolve_name,
+    Costmaps, DetectionTopic, LostServer, RobotActivity, Ros2Config, Ros2Robot, StatusPublisher,
+    resolve_name,
 };
 use roomtour_behaviors::inflation::{InflatedMap, InflationOptions, SharedInflatedMap};
 use roomtour_behaviors::map::{LoadOptions, load_map};
-use roomtour_core::grid::OccupancyGrid;
-use roomtour_core::robot::{
+use roomtour_core::{EventReceiver, State, StructureNode};
+use roomtour_robot::grid::OccupancyGrid;
+use roomtour_robot::{
     CleanError, Clock, MapSource, NavError, Robot, RobotError, ToolError, WallClock,
 };
-use roomtour_core::{EventReceiver, State, StructureNode};
 
 use super::CliError;
 use super::common::RunInputs;
-use crate::build::BuiltMission;
+use crate::mission::build::BuiltMission;
 
 /// The detection topic used when no `--ros-detection` is given.
 pub const DEFAULT_DETECTION: (&str, &str) = ("dirt", "roomtour/detections/dirt");
@@ -399,10 +400,15 @@ impl Needs {
     pub fn of_file(
         path: &std::path::Path,
         include_path: &[std::path::PathBuf],
-    ) -> Result<Self, crate::diagnostic::Diagnostics> {
-        let env = crate::catalog::offline_env();
-        let (_, mission) =
-            crate::load::load_with(path, include_path, &crate::catalog::standard(), &env, None)?;
+    ) -> Result<Self, crate::mission::diagnostic::Diagnostics> {
+        let env = crate::mission::catalog::offline_env();
+        let (_, mission) = crate::mission::load::load_with(
+            path,
+            include_path,
+            &crate::mission::catalog::standard(),
+            &env,
+            None,
+        )?;
         Ok(Self::of(&mission))
     }
 
@@ -669,8 +675,8 @@ mod tests {
 
     fn built(file: &str) -> BuiltMission {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
-        let env = crate::catalog::offline_env();
-        crate::load::load(&path, &crate::catalog::standard(), &env, None)
+        let env = crate::mission::catalog::offline_env();
+        crate::mission::load::load(&path, &crate::mission::catalog::standard(), &env, None)
             .unwrap()
             .1
     }

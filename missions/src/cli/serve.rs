@@ -26,7 +26,7 @@ use roomtour_adapters::ros2::{
 use roomtour_behaviors::map::{LoadOptions, load_map};
 use roomtour_core::Controller;
 use roomtour_core::input::excerpt;
-use roomtour_core::robot::CameraModel;
+use roomtour_robot::CameraModel;
 use tokio::sync::watch;
 use tokio_util::sync::CancellationToken;
 

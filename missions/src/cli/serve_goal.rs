@@ -6,10 +6,10 @@
 use std::path::{Component, Path, PathBuf};
 use std::sync::Arc;
 
-use roomtour_core::robot::CameraModel;
+use roomtour_robot::CameraModel;
 
-use crate::journal;
-use crate::yaml::{self, NodeKind};
+use crate::mission::yaml::{self, NodeKind};
+use crate::output::journal;
 
 /// The file a goal's YAML text is written to inside its journal folder (so that `include:`s
 /// and diagnostics have a file to name).

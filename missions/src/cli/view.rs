@@ -58,8 +58,8 @@ pub async fn start_live(
     options: ViewerOptions,
     handle: &roomtour_core::ExecutionHandle<roomtour_core::StateMachine>,
     events: roomtour_core::EventReceiver,
-    map: &roomtour_core::grid::OccupancyGrid,
-    clock: Option<std::sync::Arc<dyn roomtour_core::robot::Clock>>,
+    map: &roomtour_robot::grid::OccupancyGrid,
+    clock: Option<std::sync::Arc<dyn roomtour_robot::Clock>>,
 ) -> Result<LiveViewer, CliError> {
     let structure = handle.structure();
     let mission = LiveMission {
@@ -80,7 +80,7 @@ pub fn create_trace(
     path: &std::path::Path,
     handle: &roomtour_core::ExecutionHandle<roomtour_core::StateMachine>,
     inputs: &super::common::RunInputs<'_>,
-    map: &roomtour_core::grid::OccupancyGrid,
+    map: &roomtour_robot::grid::OccupancyGrid,
 ) -> Result<TraceWriter<std::io::BufWriter<std::fs::File>>, CliError> {
     let failed = |e: &dyn std::fmt::Display| {
         CliError::Failed(format!("cannot write trace {}: {e}", path.display()))
@@ -177,9 +177,9 @@ pub fn run(args: &Args) -> Result<(), CliError> {
 
 /// The structure of a mission file, as JSON.
 fn mission_structure(path: &std::path::Path) -> Result<serde_json::Value, CliError> {
-    let registry = crate::catalog::standard();
-    let env = crate::catalog::offline_env();
-    let (_, built) = crate::load::load(path, &registry, &env, None)
+    let registry = crate::mission::catalog::standard();
+    let env = crate::mission::catalog::offline_env();
+    let (_, built) = crate::mission::load::load(path, &registry, &env, None)
         .map_err(|d| super::invalid_mission(path, &d))?;
     let structure = roomtour_core::State::describe(&built.root, &built.name);
     serde_json::to_value(&structure)
