@@ -17,7 +17,7 @@ use crate::mission::{
     BoxM, LabelsError, MissionEvent, PlannedRoom, RoomLabels, RoomLedger, RoomPlan,
 };
 use crate::segmentation::{Method, segment};
-use crate::tour::{TourOptions, plan_tour};
+use crate::tour::{TourOptions, plan_tour_in_rooms};
 
 /// Parameters of `AnalyzeMap`.
 #[derive(Debug, Clone, PartialEq, Deserialize, JsonSchema)]
@@ -132,7 +132,13 @@ impl State for AnalyzeMap {
                 .collect();
             let mut options = TourOptions::for_resolution(grid.resolution());
             options.exact_limit = exact_limit;
-            let tour = plan_tour(&snapshot, (start.0, start.1), &centres, options);
+            let tour = plan_tour_in_rooms(
+                &snapshot,
+                labels.as_slice(),
+                (start.0, start.1),
+                &centres,
+                options,
+            );
             Ok::<_, LabelsError>((seg, labels, tour))
         });
         let analysed = tokio::select! {

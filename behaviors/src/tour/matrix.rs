@@ -3,6 +3,7 @@
 use roomtour_core::grid::path::{CoarseGrid, Passable, SearchGrid, dijkstra_to};
 
 use super::TourError;
+use super::room_graph::room_graph_matrix;
 use crate::inflation::InflatedMap;
 use crate::segmentation::bands;
 
@@ -156,7 +157,36 @@ pub fn path_matrix(
     })
 }
 
-/// Whether a node unreachable from node 0 on the coarse grid is reachable at full resolution.
+/// Path lengths between all `points` (map frame) through the graph of the rooms whose id per
+/// map cell is `labels` ([`room_graph_matrix`], at full resolution). Reachability stays exact:
+/// if a node the graph cannot reach from node 0 is reachable on the map, the matrix is
+/// [`path_matrix`]'s instead.
+pub fn path_matrix_in_rooms<L>(
+    map: &InflatedMap,
+    labels: &[L],
+    points: &[(f64, f64)],
+    options: MatrixOptions,
+) -> Result<PathMatrix, TourError>
+where
+    L: Copy + Into<u32> + Sync,
+{
+    let cells: Vec<Option<(usize, usize)>> = points
+        .iter()
+        .map(|&(x, y)| map.nearest_free_cell(x, y, options.snap_m))
+        .collect();
+    let matrix = room_graph_matrix(map, labels, &cells, map.resolution())?;
+    if needs_fine(map, &cells, &matrix)? {
+        return path_matrix(map, points, options);
+    }
+    Ok(PathMatrix {
+        matrix,
+        cells,
+        factor: 1,
+    })
+}
+
+/// Whether a node unreachable from node 0 in `coarse` (a coarse grid's or the room graph's
+/// lengths) is reachable at full resolution.
 fn needs_fine(
     map: &InflatedMap,
     cells: &[Option<(usize, usize)>],

@@ -4,7 +4,9 @@
 //! * [`matrix`]: the distance matrix (one Dijkstra per node, on a downsampled grid where that
 //!   is exact enough);
 //! * [`held_karp`]: the exact tour, used up to [`TourOptions::exact_limit`] rooms (13);
-//! * [`heuristic`]: nearest neighbour + 2-opt + Or-opt above that.
+//! * [`heuristic`]: nearest neighbour + 2-opt + Or-opt above that;
+//! * [`room_graph`]: the distance matrix through a graph of the segmented rooms, used by
+//!   [`plan_tour_in_rooms`] where the tour is heuristic anyway (many rooms).
 //!
 //! Rooms that cannot be reached from the start (or whose centre has no free cell near it on
 //! the inflated map) are listed in [`TourPlan::unreachable`], never dropped silently.
@@ -12,13 +14,14 @@
 pub mod held_karp;
 pub mod heuristic;
 pub mod matrix;
+pub mod room_graph;
 
 use roomtour_core::grid::path::{GridPath, PathError, SearchGrid};
 use thiserror::Error;
 
 use crate::inflation::InflatedMap;
-use crate::segmentation::Room;
-use matrix::{DistanceMatrix, MatrixOptions, path_matrix};
+use crate::segmentation::Segmentation;
+use matrix::{DistanceMatrix, MatrixOptions, PathMatrix, path_matrix, path_matrix_in_rooms};
 
 /// Errors of tour planning.
 #[derive(Debug, Clone, Error, PartialEq)]
@@ -58,6 +61,16 @@ pub enum TourError {
         y: f64,
         /// The snap distance (m).
         snap_m: f64,
+    },
+    /// The room labels do not cover the map one per cell.
+    #[error("room labels: {got} labels for a {width}x{height} map")]
+    LabelsSize {
+        /// Map width, cells.
+        width: usize,
+        /// Map height, cells.
+        height: usize,
+        /// Labels given.
+        got: usize,
     },
     /// A path search failed.
     #[error(transparent)]
@@ -163,10 +176,45 @@ pub fn plan_tour(
     rooms: &[(f64, f64)],
     options: TourOptions,
 ) -> Result<TourPlan, TourError> {
+    let points = with_start(start, rooms);
+    let pm = path_matrix(map, &points, options.matrix)?;
+    finish(pm, start, options)
+}
+
+/// [`plan_tour`] for rooms of a segmentation whose room id per map cell is `labels` (image
+/// order, 0 = no room). Above [`TourOptions::exact_limit`] rooms, where the tour is heuristic,
+/// the distance matrix comes from the room graph ([`room_graph`]: far faster on large
+/// buildings, lengths at most a little longer); up to it, from [`path_matrix`] as in
+/// [`plan_tour`], so small tours stay exact.
+pub fn plan_tour_in_rooms<L>(
+    map: &InflatedMap,
+    labels: &[L],
+    start: (f64, f64),
+    rooms: &[(f64, f64)],
+    options: TourOptions,
+) -> Result<TourPlan, TourError>
+where
+    L: Copy + Into<u32> + Sync,
+{
+    let points = with_start(start, rooms);
+    let pm = if rooms.len() > options.exact_limit {
+        path_matrix_in_rooms(map, labels, &points, options.matrix)?
+    } else {
+        path_matrix(map, &points, options.matrix)?
+    };
+    finish(pm, start, options)
+}
+
+/// The start followed by the room centres: the nodes of the matrix.
+fn with_start(start: (f64, f64), rooms: &[(f64, f64)]) -> Vec<(f64, f64)> {
     let mut points = Vec::with_capacity(rooms.len() + 1);
     points.push(start);
     points.extend_from_slice(rooms);
-    let pm = path_matrix(map, &points, options.matrix)?;
+    points
+}
+
+/// The tour on the matrix `pm` of the start (node 0) and the rooms.
+fn finish(pm: PathMatrix, start: (f64, f64), options: TourOptions) -> Result<TourPlan, TourError> {
     if pm.cells[0].is_none() {
         return Err(TourError::StartBlocked {
             x: start.0,
@@ -175,7 +223,7 @@ pub fn plan_tour(
         });
     }
     let (reachable, unreachable): (Vec<usize>, Vec<usize>) =
-        (1..points.len()).partition(|&j| pm.matrix.get(0, j).is_finite());
+        (1..pm.cells.len()).partition(|&j| pm.matrix.get(0, j).is_finite());
     let mut keep = Vec::with_capacity(reachable.len() + 1);
     keep.push(0);
     keep.extend_from_slice(&reachable);
@@ -192,16 +240,20 @@ pub fn plan_tour(
     })
 }
 
-/// [`plan_tour`] through the centres of segmented `rooms`; indices in the plan are into
-/// `rooms` (room `rooms[i]` has id `rooms[i].id`).
+/// [`plan_tour_in_rooms`] through the centres of the rooms of `seg`, with its labels; indices
+/// in the plan are into `seg.rooms` (room `seg.rooms[i]` has id `seg.rooms[i].id`).
 pub fn plan_rooms(
     map: &InflatedMap,
     start: (f64, f64),
-    rooms: &[Room],
+    seg: &Segmentation,
     options: TourOptions,
 ) -> Result<TourPlan, TourError> {
-    let centres: Vec<(f64, f64)> = rooms.iter().map(|r| (r.centre[0], r.centre[1])).collect();
-    plan_tour(map, start, &centres, options)
+    let centres: Vec<(f64, f64)> = seg
+        .rooms
+        .iter()
+        .map(|r| (r.centre[0], r.centre[1]))
+        .collect();
+    plan_tour_in_rooms(map, &seg.labels, start, &centres, options)
 }
 
 #[cfg(test)]

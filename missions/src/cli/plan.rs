@@ -128,7 +128,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let t = Instant::now();
     let mut opts = TourOptions::for_resolution(grid.resolution());
     opts.exact_limit = usize::from(args.exact_limit);
-    let plan = plan_rooms(&map, (start[0], start[1]), &seg.rooms, opts).map_err(|e| {
+    let plan = plan_rooms(&map, (start[0], start[1]), &seg, opts).map_err(|e| {
         CliError::Input(format!("{}: cannot plan the tour: {e}", args.map.display()))
     })?;
     let plan_ms = ms(t);

@@ -1,0 +1,482 @@
+//! Path lengths between many points through a graph of the rooms, instead of one map-wide
+//! search per point.
+//!
+//! The nodes are the points themselves and *portals*: pairs of 4-adjacent free cells of two
+//! different rooms (a door, or the seam between two parts of a corridor). Along each room
+//! boundary, portals closer than [`PORTAL_SPACING_CELLS`] share one node. Within every room,
+//! searches confined to that room's free cells give the lengths between its nodes (computed once,
+//! on the room's bounding box); a portal's two cells are joined by one step. The length between
+//! two points is then a Dijkstra on this small graph.
+//!
+//! Every edge is a real path on the map, so a graph length is never shorter than the
+//! full-resolution one, and a room unreachable on the map stays unreachable. It can be a little
+//! longer: a path is forced through portal nodes (at most [`PORTAL_SPACING_CELLS`] cells off its
+//! own crossing) and crosses boundaries by straight steps. `examples/room_graph_bench.rs`
+//! measures the difference on the dev maps (docs/benchmarks.md, `room-graph`).
+
+use std::cmp::Ordering;
+use std::collections::{BinaryHeap, HashMap};
+
+use roomtour_core::grid::path::{Passable, SearchGrid};
+
+use super::TourError;
+use super::matrix::DistanceMatrix;
+use crate::segmentation::bands;
+
+/// Portal cells on the same room boundary within this Chebyshev distance (cells) of a chosen
+/// portal are represented by it. Larger: fewer nodes (faster), paths a little longer.
+pub const PORTAL_SPACING_CELLS: usize = 4;
+
+/// The free cells of one room inside its bounding box, as a grid of its own.
+struct RoomWindow<'a, P, L> {
+    map: &'a P,
+    labels: &'a [L],
+    label: u32,
+    /// Top-left cell of the window on the map.
+    origin: (usize, usize),
+    size: (usize, usize),
+}
+
+impl<P: Passable, L: Copy + Into<u32>> Passable for RoomWindow<'_, P, L> {
+    fn width(&self) -> usize {
+        self.size.0
+    }
+    fn height(&self) -> usize {
+        self.size.1
+    }
+    fn is_passable(&self, col: usize, row: usize) -> bool {
+        let (c, r) = (self.origin.0 + col, self.origin.1 + row);
+        self.map.is_passable(c, r) && self.labels[r * self.map.width() + c].into() == self.label
+    }
+}
+
+/// Bounding box of a room's free cells: (min col, min row, max col, max row).
+type Bounds = (usize, usize, usize, usize);
+
+/// A step between two 4-adjacent free cells of different rooms, stored from the room with the
+/// smaller label.
+#[derive(Debug, Clone, Copy)]
+struct Crossing {
+    rooms: (u32, u32),
+    from: usize,
+    to: usize,
+}
+
+/// The graph: a node per distinct cell, undirected weighted edges (lengths in cells).
+#[derive(Default)]
+struct Graph {
+    node_of: HashMap<usize, u32>,
+    cells: Vec<usize>,
+    rooms: Vec<u32>,
+    edges: Vec<Vec<(u32, f64)>>,
+}
+
+impl Graph {
+    fn node(&mut self, cell: usize, room: u32) -> u32 {
+        *self.node_of.entry(cell).or_insert_with(|| {
+            self.cells.push(cell);
+            self.rooms.push(room);
+            self.edges.push(Vec::new());
+            (self.cells.len() - 1) as u32
+        })
+    }
+
+    fn link(&mut self, a: u32, b: u32, length: f64) {
+        self.edges[a as usize].push((b, length));
+        self.edges[b as usize].push((a, length));
+    }
+}
+
+/// The symmetric matrix of path lengths between `cells` on `map`, scaled by `scale` m/cell,
+/// through the graph of the rooms given by `labels` (one per map cell, image order; free cells
+/// labelled 0 form a region of their own). Entries are infinite where the graph has no path.
+pub fn room_graph_matrix<P, L>(
+    map: &P,
+    labels: &[L],
+    cells: &[Option<(usize, usize)>],
+    scale: f64,
+) -> Result<DistanceMatrix, TourError>
+where
+    P: Passable + Sync,
+    L: Copy + Into<u32> + Sync,
+{
+    let (w, h) = (map.width(), map.height());
+    if labels.len() != w * h {
+        return Err(TourError::LabelsSize {
+            width: w,
+            height: h,
+            got: labels.len(),
+        });
+    }
+    let label = |i: usize| labels[i].into();
+    let (bounds, crossings) = scan(map, labels);
+    let mut graph = Graph::default();
+    let points: Vec<Option<u32>> = cells
+        .iter()
+        .map(|c| c.map(|(c, r)| r * w + c))
+        .map(|i| i.filter(|&i| map.is_passable(i % w, i / w)))
+        .map(|i| i.map(|i| graph.node(i, label(i))))
+        .collect();
+    for x in portals(crossings, w) {
+        let a = graph.node(x.from, x.rooms.0);
+        let b = graph.node(x.to, x.rooms.1);
+        graph.link(a, b, 1.0);
+    }
+    for (a, b, d) in within_rooms(map, labels, &graph, &bounds) {
+        graph.link(a, b, d);
+    }
+    let n = cells.len();
+    let threads = bands::threads(w * h).clamp(1, n.max(1));
+    let groups: Vec<Vec<usize>> = (0..threads)
+        .map(|t| (t..n).step_by(threads).collect())
+        .collect();
+    let rows = bands::each(groups, |group| {
+        group
+            .into_iter()
+            .map(|i| (i, graph_row(&graph, &points, i)))
+            .collect::<Vec<_>>()
+    });
+    let mut values = vec![f64::INFINITY; n * n];
+    for (i, row) in rows.into_iter().flatten() {
+        for (j, d) in row {
+            values[i * n + j] = d * scale;
+            values[j * n + i] = d * scale;
+        }
+    }
+    DistanceMatrix::new(n, values)
+}
+
+/// One pass over the map: the bounding box of every room's free cells (indexed by label) and
+/// every step between free cells of two rooms.
+fn scan<P: Passable, L: Copy + Into<u32>>(
+    map: &P,
+    labels: &[L],
+) -> (Vec<Option<Bounds>>, Vec<Crossing>) {
+    let (w, h) = (map.width(), map.height());
+    let mut bounds: Vec<Option<Bounds>> = Vec::new();
+    let mut crossings = Vec::new();
+    for r in 0..h {
+        for c in 0..w {
+            if !map.is_passable(c, r) {
+                continue;
+            }
+            let i = r * w + c;
+            let la: u32 = labels[i].into();
+            let k = la as usize;
+            if bounds.len() <= k {
+                bounds.resize(k + 1, None);
+            }
+            bounds[k] = Some(match bounds[k] {
+                None => (c, r, c, r),
+                Some((c0, r0, c1, r1)) => (c0.min(c), r0.min(r), c1.max(c), r1.max(r)),
+            });
+            // Right and down neighbours: every adjacent pair once.
+            for (nc, nr) in [(c + 1, r), (c, r + 1)] {
+                if nc >= w || nr >= h || !map.is_passable(nc, nr) {
+                    continue;
+                }
+                let j = nr * w + nc;
+                let lb: u32 = labels[j].into();
+                match la.cmp(&lb) {
+                    Ordering::Less => crossings.push(Crossing {
+                        rooms: (la, lb),
+                        from: i,
+                        to: j,
+                    }),
+                    Ordering::Greater => crossings.push(Crossing {
+                        rooms: (lb, la),
+                        from: j,
+                        to: i,
+                    }),
+                    Ordering::Equal => {}
+                }
+            }
+        }
+    }
+    (bounds, crossings)
+}
+
+/// The crossings kept as graph nodes: per pair of rooms, in map order, a crossing unless one
+/// already kept lies within [`PORTAL_SPACING_CELLS`] of it.
+fn portals(mut crossings: Vec<Crossing>, width: usize) -> Vec<Crossing> {
+    crossings.sort_unstable_by_key(|x| (x.rooms, x.from));
+    let near = |a: usize, b: usize| {
+        let (ac, ar, bc, br) = (a % width, a / width, b % width, b / width);
+        ac.abs_diff(bc).max(ar.abs_diff(br)) <= PORTAL_SPACING_CELLS
+    };
+    let mut kept: Vec<Crossing> = Vec::new();
+    let mut pair_start = 0;
+    for x in crossings {
+        if kept.get(pair_start).is_none_or(|k| k.rooms != x.rooms) {
+            pair_start = kept.len();
+        }
+        if !kept[pair_start..].iter().any(|k| near(k.from, x.from)) {
+            kept.push(x);
+        }
+    }
+    kept
+}
+
+/// The lengths (cells) between the nodes of each room, by searches confined to the room's free
+/// cells; rooms are shared out over the cores, the largest first.
+fn within_rooms<P, L>(
+    map: &P,
+    labels: &[L],
+    graph: &Graph,
+    bounds: &[Option<Bounds>],
+) -> Vec<(u32, u32, f64)>
+where
+    P: Passable + Sync,
+    L: Copy + Into<u32> + Sync,
+{
+    let mut by_room: Vec<Vec<u32>> = vec![Vec::new(); bounds.len()];
+    for (node, &room) in graph.rooms.iter().enumerate() {
+        by_room[room as usize].push(node as u32);
+    }
+    let mut work: Vec<(u32, Vec<u32>, Bounds)> = by_room
+        .into_iter()
+        .enumerate()
+        .filter(|(_, nodes)| nodes.len() > 1)
+        .filter_map(|(room, nodes)| Some((room as u32, nodes, bounds[room]?)))
+        .collect();
+    let cost =
+        |(_, nodes, b): &(u32, Vec<u32>, Bounds)| nodes.len() * (b.2 - b.0 + 1) * (b.3 - b.1 + 1);
+    work.sort_by_key(|x| std::cmp::Reverse(cost(x)));
+    let cells: usize = work
+        .iter()
+        .map(|(_, _, b)| (b.2 - b.0 + 1) * (b.3 - b.1 + 1))
+        .sum();
+    let threads = bands::threads(cells).clamp(1, work.len().max(1));
+    let mut groups: Vec<Vec<(u32, Vec<u32>, Bounds)>> = vec![Vec::new(); threads];
+    for (k, item) in work.into_iter().enumerate() {
+        groups[k % threads].push(item);
+    }
+    let width = map.width();
+    bands::each(groups, |group| {
+        let mut edges = Vec::new();
+        for (room, nodes, (c0, r0, c1, r1)) in group {
+            let window = RoomWindow {
+                map,
+                labels,
+                label: room,
+                origin: (c0, r0),
+                size: (c1 - c0 + 1, r1 - r0 + 1),
+            };
+            let grid = SearchGrid::new(&window);
+            let local = |n: u32| {
+                let i = graph.cells[n as usize];
+                (i % width - c0, i / width - r0)
+            };
+            for (k, &a) in nodes.iter().enumerate() {
+                let later: Vec<(usize, usize)> = nodes[k + 1..].iter().map(|&b| local(b)).collect();
+                if later.is_empty() {
+                    break;
+                }
+                // The node's cell is a free cell of this room inside its box, so the search
+                // cannot fail; a failure would only drop this node's edges.
+                let Ok(tree) = grid.dijkstra_to(local(a), &later) else {
+                    continue;
+                };
+                for (&b, &(c, r)) in nodes[k + 1..].iter().zip(&later) {
+                    if let Some(d) = tree.distance(c, r) {
+                        edges.push((a, b, d));
+                    }
+                }
+            }
+        }
+        edges
+    })
+    .into_iter()
+    .flatten()
+    .collect()
+}
+
+/// A heap entry ordered by smallest length first.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Entry(f64, u32);
+
+impl Eq for Entry {}
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Entry {
+    fn cmp(&self, other: &Self) -> Ordering {
+        other
+            .0
+            .total_cmp(&self.0)
+            .then_with(|| other.1.cmp(&self.1))
+    }
+}
+
+/// Lengths (cells) from point `i` to the later points: Dijkstra on the graph that stops once
+/// they are all settled.
+fn graph_row(graph: &Graph, points: &[Option<u32>], i: usize) -> Vec<(usize, f64)> {
+    let Some(source) = points[i] else {
+        return Vec::new();
+    };
+    let mut wanted: HashMap<u32, Vec<usize>> = HashMap::new();
+    for (j, p) in points.iter().enumerate().skip(i + 1) {
+        if let Some(node) = p {
+            wanted.entry(*node).or_default().push(j);
+        }
+    }
+    let mut out = Vec::new();
+    let mut dist = vec![f64::INFINITY; graph.cells.len()];
+    let mut heap = BinaryHeap::new();
+    dist[source as usize] = 0.0;
+    heap.push(Entry(0.0, source));
+    while let Some(Entry(d, u)) = heap.pop() {
+        if wanted.is_empty() {
+            break;
+        }
+        if d > dist[u as usize] {
+            continue;
+        }
+        if let Some(js) = wanted.remove(&u) {
+            out.extend(js.into_iter().map(|j| (j, d)));
+        }
+        for &(v, len) in &graph.edges[u as usize] {
+            let nd = d + len;
+            if nd < dist[v as usize] {
+                dist[v as usize] = nd;
+                heap.push(Entry(nd, v));
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+
+    use super::*;
+    use roomtour_core::grid::path::dijkstra;
+    use roomtour_core::grid::{Cell, OccupancyGrid};
+    use roomtour_core::robot::Pose2D;
+
+    /// A 30 × 16 map: rooms A (columns 1–9), B (11–19) and C (21–28) in rows 1–10, walls
+    /// between them with 1-cell doors at `doors`, and room D (rows 12–14) behind a wall without
+    /// a door. Labels: 1 A, 2 B, 3 C, 4 D; a door cell takes the label `door_label` gives it.
+    fn building(
+        doors: &[(usize, usize)],
+        door_label: impl Fn(usize, usize) -> u32,
+    ) -> (OccupancyGrid, Vec<u32>) {
+        let (w, h) = (30, 16);
+        let mut g = OccupancyGrid::filled(w, h, Cell::Occupied, 0.05, Pose2D::default()).unwrap();
+        let mut labels = vec![0u32; w * h];
+        for r in 1..h - 1 {
+            for c in 1..w - 1 {
+                let room = match (c, r) {
+                    (_, 11) | (10, _) | (20, _) if r <= 11 => None,
+                    (_, 12..) => Some(4),
+                    (..=9, _) => Some(1),
+                    (11..=19, _) => Some(2),
+                    _ => Some(3),
+                };
+                if let Some(room) = room {
+                    g.set(c, r, Cell::Free);
+                    labels[r * w + c] = room;
+                }
+            }
+        }
+        for &(c, r) in doors {
+            g.set(c, r, Cell::Free);
+            labels[r * w + c] = door_label(c, r);
+        }
+        (g, labels)
+    }
+
+    fn exact(g: &OccupancyGrid, cells: &[Option<(usize, usize)>]) -> DistanceMatrix {
+        let n = cells.len();
+        DistanceMatrix::from_fn(n, |i, j| {
+            let tree = dijkstra(g, cells[i].unwrap()).unwrap();
+            let (c, r) = cells[j].unwrap();
+            tree.distance(c, r).unwrap_or(f64::INFINITY)
+        })
+        .unwrap()
+    }
+
+    fn points() -> Vec<Option<(usize, usize)>> {
+        [(5, 5), (15, 5), (25, 5), (2, 9), (18, 9), (5, 13)]
+            .into_iter()
+            .map(Some)
+            .collect()
+    }
+
+    #[test]
+    fn lengths_through_doors_equal_the_full_search() {
+        // Two doors between A and B (the lower one is shorter from (2, 9) to (18, 9)), one
+        // between B and C: B is a room with three doors, A one with two.
+        let doors = [(10, 2), (10, 9), (20, 6)];
+        for door_label in [|c: usize, _| if c == 10 { 1 } else { 2 }, |_, _| 0] {
+            let (g, labels) = building(&doors, door_label);
+            let cells = points();
+            let graph = room_graph_matrix(&g, &labels, &cells, 1.0).unwrap();
+            let full = exact(&g, &cells);
+            for i in 0..cells.len() {
+                for j in 0..cells.len() {
+                    let (a, b) = (graph.get(i, j), full.get(i, j));
+                    assert!(
+                        a == b || (a - b).abs() < 1e-9,
+                        "({i}, {j}): graph {a}, full search {b}"
+                    );
+                }
+            }
+            assert!(full.get(3, 4).is_finite());
+        }
+    }
+
+    #[test]
+    fn a_room_without_a_door_stays_unreachable() {
+        let (g, labels) = building(&[(10, 2), (20, 6)], |c, _| if c == 10 { 1 } else { 2 });
+        let cells = points();
+        let m = room_graph_matrix(&g, &labels, &cells, 0.05).unwrap();
+        for i in 0..5 {
+            assert!(m.get(i, 5).is_infinite() && m.get(5, i).is_infinite());
+        }
+        assert!((m.get(0, 2) - exact(&g, &cells).get(0, 2) * 0.05).abs() < 1e-9);
+    }
+
+    #[test]
+    fn an_open_boundary_costs_at_most_a_short_detour_per_crossing() {
+        // One free hall split into three rooms by labels only: every column is a crossing.
+        let (w, h) = (60, 30);
+        let mut g = OccupancyGrid::filled(w, h, Cell::Free, 0.05, Pose2D::default()).unwrap();
+        let mut labels = vec![0u32; w * h];
+        for r in 0..h {
+            for c in 0..w {
+                if r == 0 || c == 0 || r == h - 1 || c == w - 1 {
+                    g.set(c, r, Cell::Occupied);
+                }
+                labels[r * w + c] = 1 + (c / 20) as u32 + 3 * (r / 15) as u32;
+            }
+        }
+        let cells: Vec<Option<(usize, usize)>> = [(3, 3), (57, 26), (30, 2), (10, 27), (45, 14)]
+            .into_iter()
+            .map(Some)
+            .collect();
+        let graph = room_graph_matrix(&g, &labels, &cells, 1.0).unwrap();
+        let full = exact(&g, &cells);
+        let detour = 2.0 * std::f64::consts::SQRT_2 * PORTAL_SPACING_CELLS as f64;
+        for i in 0..cells.len() {
+            for j in 0..cells.len() {
+                let (a, b) = (graph.get(i, j), full.get(i, j));
+                // At most four crossings on these routes.
+                assert!(
+                    a >= b - 1e-9 && a <= b + 4.0 * detour,
+                    "({i}, {j}): {a} vs {b}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn labels_of_the_wrong_size_are_refused() {
+        let (g, _) = building(&[], |_, _| 0);
+        let err = room_graph_matrix(&g, &[0u16; 3], &points(), 1.0).unwrap_err();
+        assert!(matches!(err, TourError::LabelsSize { got: 3, .. }));
+    }
+}
