@@ -217,7 +217,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     fs::write(&world, w)?;
     let offices = b.rooms.len() - 1;
     println!(
-        "{offices} offices + corridors ({} × {}), {} m × {} m, {:.0} m² free, {} dirt spots: {} {} {}",
+        "{offices} offices + corridors ({} × {}), {:.2} m × {:.2} m, {:.0} m² free, {} dirt spots: {} {} {}",
         o.corridors,
         o.offices_per_side,
         grid.width() as f64 * res,

@@ -267,21 +267,43 @@ where
                 let i = graph.cells[n as usize];
                 (i % width - c0, i / width - r0)
             };
-            for (k, &a) in nodes.iter().enumerate() {
-                let later: Vec<(usize, usize)> = nodes[k + 1..].iter().map(|&b| local(b)).collect();
-                if later.is_empty() {
-                    break;
-                }
-                // The node's cell is a free cell of this room inside its box, so the search
-                // cannot fail; a failure would only drop this node's edges.
-                let Ok(tree) = grid.dijkstra_to(local(a), &later) else {
+            // A room's free cells may fall apart into pieces (two door sides labelled 0, say):
+            // one search from a node settles its piece and tells which nodes share it, so
+            // the searches after it only target nodes they can reach and stop early.
+            let mut pending = nodes;
+            while let Some((&a, rest)) = pending.split_first() {
+                let Ok(piece) = grid.dijkstra(local(a)) else {
+                    // The node's cell is a free cell of this room inside its box, so the search
+                    // cannot fail; a failure would only drop this node's edges.
+                    pending = rest.to_vec();
                     continue;
                 };
-                for (&b, &(c, r)) in nodes[k + 1..].iter().zip(&later) {
-                    if let Some(d) = tree.distance(c, r) {
+                let (mut same, others): (Vec<u32>, Vec<u32>) = rest.iter().partition(|&&b| {
+                    let (c, r) = local(b);
+                    piece.distance(c, r).is_some()
+                });
+                for &b in &same {
+                    let (c, r) = local(b);
+                    if let Some(d) = piece.distance(c, r) {
                         edges.push((a, b, d));
                     }
                 }
+                drop(piece);
+                while let Some((&b, later)) = same.split_first() {
+                    let targets: Vec<(usize, usize)> = later.iter().map(|&n| local(n)).collect();
+                    if targets.is_empty() {
+                        break;
+                    }
+                    if let Ok(tree) = grid.dijkstra_to(local(b), &targets) {
+                        for (&n, &(c, r)) in later.iter().zip(&targets) {
+                            if let Some(d) = tree.distance(c, r) {
+                                edges.push((b, n, d));
+                            }
+                        }
+                    }
+                    same = later.to_vec();
+                }
+                pending = others;
             }
         }
         edges
