@@ -1,11 +1,13 @@
 //! Path lengths between many points through a graph of the rooms, instead of one map-wide
 //! search per point.
 //!
-//! The nodes are the points themselves and *portals*: pairs of 4-adjacent free cells of two
-//! different rooms (a door, or the seam between two parts of a corridor). Along each room
-//! boundary, portals closer than [`PORTAL_SPACING_CELLS`] share one node. Within every room,
-//! searches confined to that room's free cells give the lengths between its nodes (computed once,
-//! on the room's bounding box); a portal's two cells are joined by one step. The length between
+//! The map is cut into *regions*: the free cells of one room within one square tile of
+//! [`TILE_CELLS`] (so a corridor system that the segmentation made one room, with hundreds of
+//! doors, costs what its tiles cost). The nodes are the points themselves and *portals*: pairs
+//! of 4-adjacent free cells of two regions (a door, the seam between two rooms of a corridor, a
+//! tile edge). Along each region boundary, portals closer than [`PORTAL_SPACING_CELLS`] share
+//! one node. Within every region, searches confined to its free cells give the lengths between
+//! its nodes (computed once); a portal's two cells are joined by one step. The length between
 //! two points is then a Dijkstra on this small graph.
 //!
 //! Every edge is a real path on the map, so a graph length is never shorter than the
@@ -26,6 +28,18 @@ use crate::segmentation::bands;
 /// Portal cells on the same room boundary within this Chebyshev distance (cells) of a chosen
 /// portal are represented by it. Larger: fewer nodes (faster), paths a little longer.
 pub const PORTAL_SPACING_CELLS: usize = 4;
+
+/// Side of the tiles (cells) that cut rooms into regions: large enough that few paths cross
+/// many tile edges, small enough that a region's searches stay cheap.
+pub const TILE_CELLS: usize = 128;
+
+/// A region: room label in the high half, tile index (row-major) in the low half.
+type Region = u64;
+
+/// The region of cell (`col`, `row`) with room `label` on a map `tiles_x` tiles wide.
+fn region(label: u32, col: usize, row: usize, tiles_x: usize) -> Region {
+    (u64::from(label) << 32) | (row / TILE_CELLS * tiles_x + col / TILE_CELLS) as u64
+}
 
 /// The free cells of one room inside its bounding box, as a grid of its own.
 struct RoomWindow<'a, P, L> {
@@ -50,14 +64,11 @@ impl<P: Passable, L: Copy + Into<u32>> Passable for RoomWindow<'_, P, L> {
     }
 }
 
-/// Bounding box of a room's free cells: (min col, min row, max col, max row).
-type Bounds = (usize, usize, usize, usize);
-
-/// A step between two 4-adjacent free cells of different rooms, stored from the room with the
-/// smaller label.
+/// A step between two 4-adjacent free cells of different regions, stored from the smaller
+/// region.
 #[derive(Debug, Clone, Copy)]
 struct Crossing {
-    rooms: (u32, u32),
+    rooms: (Region, Region),
     from: usize,
     to: usize,
 }
@@ -67,12 +78,12 @@ struct Crossing {
 struct Graph {
     node_of: HashMap<usize, u32>,
     cells: Vec<usize>,
-    rooms: Vec<u32>,
+    rooms: Vec<Region>,
     edges: Vec<Vec<(u32, f64)>>,
 }
 
 impl Graph {
-    fn node(&mut self, cell: usize, room: u32) -> u32 {
+    fn node(&mut self, cell: usize, room: Region) -> u32 {
         *self.node_of.entry(cell).or_insert_with(|| {
             self.cells.push(cell);
             self.rooms.push(room);
@@ -108,21 +119,22 @@ where
             got: labels.len(),
         });
     }
-    let label = |i: usize| labels[i].into();
-    let (bounds, crossings) = scan(map, labels);
+    let tiles_x = w.div_ceil(TILE_CELLS);
+    let region_of = |i: usize| region(labels[i].into(), i % w, i / w, tiles_x);
+    let crossings = scan(map, labels);
     let mut graph = Graph::default();
     let points: Vec<Option<u32>> = cells
         .iter()
         .map(|c| c.map(|(c, r)| r * w + c))
         .map(|i| i.filter(|&i| map.is_passable(i % w, i / w)))
-        .map(|i| i.map(|i| graph.node(i, label(i))))
+        .map(|i| i.map(|i| graph.node(i, region_of(i))))
         .collect();
     for x in portals(crossings, w) {
         let a = graph.node(x.from, x.rooms.0);
         let b = graph.node(x.to, x.rooms.1);
         graph.link(a, b, 1.0);
     }
-    for (a, b, d) in within_rooms(map, labels, &graph, &bounds) {
+    for (a, b, d) in within_rooms(map, labels, &graph) {
         graph.link(a, b, d);
     }
     let n = cells.len();
@@ -146,14 +158,10 @@ where
     DistanceMatrix::new(n, values)
 }
 
-/// One pass over the map: the bounding box of every room's free cells (indexed by label) and
-/// every step between free cells of two rooms.
-fn scan<P: Passable, L: Copy + Into<u32>>(
-    map: &P,
-    labels: &[L],
-) -> (Vec<Option<Bounds>>, Vec<Crossing>) {
+/// One pass over the map: every step between free cells of two regions.
+fn scan<P: Passable, L: Copy + Into<u32>>(map: &P, labels: &[L]) -> Vec<Crossing> {
     let (w, h) = (map.width(), map.height());
-    let mut bounds: Vec<Option<Bounds>> = Vec::new();
+    let tiles_x = w.div_ceil(TILE_CELLS);
     let mut crossings = Vec::new();
     for r in 0..h {
         for c in 0..w {
@@ -161,30 +169,22 @@ fn scan<P: Passable, L: Copy + Into<u32>>(
                 continue;
             }
             let i = r * w + c;
-            let la: u32 = labels[i].into();
-            let k = la as usize;
-            if bounds.len() <= k {
-                bounds.resize(k + 1, None);
-            }
-            bounds[k] = Some(match bounds[k] {
-                None => (c, r, c, r),
-                Some((c0, r0, c1, r1)) => (c0.min(c), r0.min(r), c1.max(c), r1.max(r)),
-            });
+            let ra = region(labels[i].into(), c, r, tiles_x);
             // Right and down neighbours: every adjacent pair once.
             for (nc, nr) in [(c + 1, r), (c, r + 1)] {
                 if nc >= w || nr >= h || !map.is_passable(nc, nr) {
                     continue;
                 }
                 let j = nr * w + nc;
-                let lb: u32 = labels[j].into();
-                match la.cmp(&lb) {
+                let rb = region(labels[j].into(), nc, nr, tiles_x);
+                match ra.cmp(&rb) {
                     Ordering::Less => crossings.push(Crossing {
-                        rooms: (la, lb),
+                        rooms: (ra, rb),
                         from: i,
                         to: j,
                     }),
                     Ordering::Greater => crossings.push(Crossing {
-                        rooms: (lb, la),
+                        rooms: (rb, ra),
                         from: j,
                         to: i,
                     }),
@@ -193,10 +193,10 @@ fn scan<P: Passable, L: Copy + Into<u32>>(
             }
         }
     }
-    (bounds, crossings)
+    crossings
 }
 
-/// The crossings kept as graph nodes: per pair of rooms, in map order, a crossing unless one
+/// The crossings kept as graph nodes: per pair of regions, in map order, a crossing unless one
 /// already kept lies within [`PORTAL_SPACING_CELLS`] of it.
 fn portals(mut crossings: Vec<Crossing>, width: usize) -> Vec<Crossing> {
     crossings.sort_unstable_by_key(|x| (x.rooms, x.from));
@@ -217,55 +217,43 @@ fn portals(mut crossings: Vec<Crossing>, width: usize) -> Vec<Crossing> {
     kept
 }
 
-/// The lengths (cells) between the nodes of each room, by searches confined to the room's free
-/// cells; rooms are shared out over the cores, the largest first.
-fn within_rooms<P, L>(
-    map: &P,
-    labels: &[L],
-    graph: &Graph,
-    bounds: &[Option<Bounds>],
-) -> Vec<(u32, u32, f64)>
+/// The lengths (cells) between the nodes of each region, by searches confined to the region's
+/// free cells; regions are shared out over the cores.
+fn within_rooms<P, L>(map: &P, labels: &[L], graph: &Graph) -> Vec<(u32, u32, f64)>
 where
     P: Passable + Sync,
     L: Copy + Into<u32> + Sync,
 {
-    let mut by_room: Vec<Vec<u32>> = vec![Vec::new(); bounds.len()];
-    for (node, &room) in graph.rooms.iter().enumerate() {
-        by_room[room as usize].push(node as u32);
-    }
-    let mut work: Vec<(u32, Vec<u32>, Bounds)> = by_room
-        .into_iter()
-        .enumerate()
-        .filter(|(_, nodes)| nodes.len() > 1)
-        .filter_map(|(room, nodes)| Some((room as u32, nodes, bounds[room]?)))
+    let (w, h) = (map.width(), map.height());
+    let tiles_x = w.div_ceil(TILE_CELLS);
+    let mut order: Vec<u32> = (0..graph.rooms.len() as u32).collect();
+    order.sort_by_key(|&n| graph.rooms[n as usize]);
+    let work: Vec<(Region, Vec<u32>)> = order
+        .chunk_by(|&a, &b| graph.rooms[a as usize] == graph.rooms[b as usize])
+        .filter(|nodes| nodes.len() > 1)
+        .map(|nodes| (graph.rooms[nodes[0] as usize], nodes.to_vec()))
         .collect();
-    let cost =
-        |(_, nodes, b): &(u32, Vec<u32>, Bounds)| nodes.len() * (b.2 - b.0 + 1) * (b.3 - b.1 + 1);
-    work.sort_by_key(|x| std::cmp::Reverse(cost(x)));
-    let cells: usize = work
-        .iter()
-        .map(|(_, _, b)| (b.2 - b.0 + 1) * (b.3 - b.1 + 1))
-        .sum();
-    let threads = bands::threads(cells).clamp(1, work.len().max(1));
-    let mut groups: Vec<Vec<(u32, Vec<u32>, Bounds)>> = vec![Vec::new(); threads];
+    let threads = bands::threads(w * h).clamp(1, work.len().max(1));
+    let mut groups: Vec<Vec<(Region, Vec<u32>)>> = vec![Vec::new(); threads];
     for (k, item) in work.into_iter().enumerate() {
         groups[k % threads].push(item);
     }
-    let width = map.width();
     bands::each(groups, |group| {
         let mut edges = Vec::new();
-        for (room, nodes, (c0, r0, c1, r1)) in group {
+        for (key, nodes) in group {
+            let tile = (key & u64::from(u32::MAX)) as usize;
+            let (c0, r0) = (tile % tiles_x * TILE_CELLS, tile / tiles_x * TILE_CELLS);
             let window = RoomWindow {
                 map,
                 labels,
-                label: room,
+                label: (key >> 32) as u32,
                 origin: (c0, r0),
-                size: (c1 - c0 + 1, r1 - r0 + 1),
+                size: (TILE_CELLS.min(w - c0), TILE_CELLS.min(h - r0)),
             };
             let grid = SearchGrid::new(&window);
             let local = |n: u32| {
                 let i = graph.cells[n as usize];
-                (i % width - c0, i / width - r0)
+                (i % w - c0, i / w - r0)
             };
             // A room's free cells may fall apart into pieces (two door sides labelled 0, say):
             // one search from a node settles its piece and tells which nodes share it, so
@@ -489,6 +477,37 @@ mod tests {
                 // At most four crossings on these routes.
                 assert!(
                     a >= b - 1e-9 && a <= b + 4.0 * detour,
+                    "({i}, {j}): {a} vs {b}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_room_longer_than_a_tile_is_searched_tile_by_tile() {
+        // One corridor room of 2.5 tiles: paths along it cross two tile edges.
+        let (w, h) = (TILE_CELLS * 5 / 2, 12);
+        let mut g = OccupancyGrid::filled(w, h, Cell::Free, 0.05, Pose2D::default()).unwrap();
+        for r in 0..h {
+            for c in 0..w {
+                if r == 0 || c == 0 || r == h - 1 || c == w - 1 {
+                    g.set(c, r, Cell::Occupied);
+                }
+            }
+        }
+        let labels = vec![1u16; w * h];
+        let cells: Vec<Option<(usize, usize)>> =
+            [(2, 5), (w - 3, 5), (w / 2, 2), (TILE_CELLS - 1, 9)]
+                .into_iter()
+                .map(Some)
+                .collect();
+        let graph = room_graph_matrix(&g, &labels, &cells, 1.0).unwrap();
+        let full = exact(&g, &cells);
+        for i in 0..cells.len() {
+            for j in 0..cells.len() {
+                let (a, b) = (graph.get(i, j), full.get(i, j));
+                assert!(
+                    a >= b - 1e-9 && a <= b * 1.01 + 1e-9,
                     "({i}, {j}): {a} vs {b}"
                 );
             }
