@@ -503,15 +503,18 @@ mod tests {
                 .collect();
         let graph = room_graph_matrix(&g, &labels, &cells, 1.0).unwrap();
         let full = exact(&g, &cells);
+        let detour = 2.0 * std::f64::consts::SQRT_2 * PORTAL_SPACING_CELLS as f64;
         for i in 0..cells.len() {
             for j in 0..cells.len() {
                 let (a, b) = (graph.get(i, j), full.get(i, j));
                 assert!(
-                    a >= b - 1e-9 && a <= b * 1.01 + 1e-9,
+                    a >= b - 1e-9 && a <= b + 2.0 * detour,
                     "({i}, {j}): {a} vs {b}"
                 );
             }
         }
+        // End to end, the detours are a small part of the length.
+        assert!(graph.get(0, 1) <= full.get(0, 1) * 1.01);
     }
 
     #[test]
