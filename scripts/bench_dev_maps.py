@@ -32,6 +32,29 @@ def measured(binary, mission, map_png, report):
     return float(user) + float(sys_s), int(rss_kb) / 1024, rep
 
 
+def meaning(rep):
+    """What a report says: rooms inspected, dirt cleaned / total, floor coverage."""
+    sim = rep.get("sim") or {}
+    inspected = sum(r["status"] == "inspected" for r in rep.get("rooms", []))
+    return (rep.get("outcome"), inspected, sim.get("dirt_cleaned"), sim.get("dirt_total"),
+            round(sim.get("coverage") or 0.0, 3))
+
+
+def difference(before, after):
+    """'same', or how the reports differ: in meaning (rooms, dirt, coverage) or only in the
+    path the robot took (path length change)."""
+    if before == after:
+        return "same"
+    b, a = meaning(before), meaning(after)
+    bl = (before.get("sim") or {}).get("path_length_m") or 0.0
+    al = (after.get("sim") or {}).get("path_length_m") or 0.0
+    path = f"path {100 * (al - bl) / bl:+.1f} %" if bl else "path ?"
+    if a == b:
+        return f"same rooms/dirt/coverage, {path}"
+    return (f"DIFFERENT: {b[1]}→{a[1]} rooms, dirt {b[2]}→{a[2]}/{a[3]}, "
+            f"coverage {b[4]}→{a[4]}, {path}")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--before", required=True)
@@ -58,15 +81,15 @@ def main():
                 b_sim = b_rep.get("sim", {}).get("sim_time_s", 0.0)
                 ratio = sim / cpu if cpu > 0 else 0.0
                 b_ratio = b_sim / b_cpu if b_cpu > 0 else 0.0
-                identical = rep == b_rep
+                identical = meaning(rep) == meaning(b_rep)
                 same += identical
                 slow += ratio < MIN_SIM_PER_CPU
                 big += rss > MAX_RSS_MB
                 print(f"| {m} | {mission} | {b_cpu:.2f} | {cpu:.2f} | {b_ratio:.0f} | "
                       f"{ratio:.0f} | {b_rss:.0f} | {rss:.0f} | "
-                      f"{'same' if identical else 'DIFFERENT'} |", flush=True)
+                      f"{difference(b_rep, rep)} |", flush=True)
     n = len(maps) * len(MISSIONS)
-    print(f"\nidentical reports: {same}/{n}; below {MIN_SIM_PER_CPU}x per CPU s after: "
+    print(f"\nsame rooms, dirt and coverage: {same}/{n}; below {MIN_SIM_PER_CPU}x per CPU s after: "
           f"{slow}/{n}; above {MAX_RSS_MB} MB after: {big}/{n}")
     return 0
 

@@ -77,6 +77,12 @@ pub enum TourError {
     Path(#[from] PathError),
 }
 
+/// From this many rooms on, [`plan_tour_in_rooms`] takes the distance matrix from the room
+/// graph: below it the coarse-grid searches of [`path_matrix`] cost less (measured:
+/// `examples/room_graph_bench.rs`, office_g's 34 rooms 0.3 CPU s against 1.1; the 130-office
+/// building's 131 rooms 1.2 against 0.6).
+pub const ROOM_GRAPH_MIN_ROOMS: usize = 64;
+
 /// A closed tour: node 0 (the start), then `order`, then back to 0.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Tour {
@@ -182,10 +188,10 @@ pub fn plan_tour(
 }
 
 /// [`plan_tour`] for rooms of a segmentation whose room id per map cell is `labels` (image
-/// order, 0 = no room). Above [`TourOptions::exact_limit`] rooms, where the tour is heuristic,
-/// the distance matrix comes from the room graph ([`room_graph`]: far faster on large
-/// buildings, lengths at most a little longer); up to it, from [`path_matrix`] as in
-/// [`plan_tour`], so small tours stay exact.
+/// order, 0 = no room). From [`ROOM_GRAPH_MIN_ROOMS`] rooms on (and above
+/// [`TourOptions::exact_limit`], so exact tours keep their matrix), the distance matrix comes
+/// from the room graph ([`room_graph`]: far faster on large buildings, lengths a little
+/// longer); otherwise from [`path_matrix`] as in [`plan_tour`].
 pub fn plan_tour_in_rooms<L>(
     map: &InflatedMap,
     labels: &[L],
@@ -197,7 +203,7 @@ where
     L: Copy + Into<u32> + Sync,
 {
     let points = with_start(start, rooms);
-    let pm = if rooms.len() > options.exact_limit {
+    let pm = if rooms.len() > options.exact_limit && rooms.len() >= ROOM_GRAPH_MIN_ROOMS {
         path_matrix_in_rooms(map, labels, &points, options.matrix)?
     } else {
         path_matrix(map, &points, options.matrix)?
