@@ -72,6 +72,29 @@ wall time, so **sim/CPU** (simulated seconds per CPU second, user + sys) is the 
 compares between runs; on a quiet machine sim/wall approaches it. The growth column divides
 wall time, CPU time and peak RSS by office_g's.
 
+Where the CPU goes (before this change, 4afa797, release, \`perf record\` flat profile; the
+call stacks do not unwind here, so functions are grouped by what they serve). office_g
+clean-building, 3.6 CPU s:
+
+| phase | share of CPU |
+| --- | --- |
+| coverage planning (ray casting \`cast_wedge_codes\`/\`cast_fov\`, \`RoomArea::new\`, seen-cell bitsets) | 27 % |
+| path search (tour matrix, navigation plans, nearest-by-path; \`search_core\`, heap, A*) | 25 % |
+| simulated camera (\`Camera::frame\`) | 8 % |
+| distance transforms (inflation, clearance) | 6 % |
+| simulator floor set-up (start, reachable floor, dirt, wagon spot) | 6 % |
+| allocation, page faults, copies | 6 % |
+
+Of office_g's 25 % path search, the tour's distance matrix (35 nodes, coarse grid) is 0.3 CPU s
+(\`roomtour plan\`). On the synthetic buildings the matrix is what grows: one search per room over
+the whole map, so its cost is rooms × cells, quadratic in the floor area — \`roomtour plan\` on the
+3× building took 15 CPU s of the mission's 27.7 (the 10× plan alone was not timed before). From
+\`ROOM_GRAPH_MIN_ROOMS\` (64) rooms on, the matrix now comes from the room graph
+(\`behaviors/src/tour/room_graph.rs\`; its accuracy: the room-graph table at the end of
+the building-scale section): \`roomtour plan\` 1.0 / 5.4 / 67 CPU s on the 1× / 3× / 10× buildings (before 1.7 /
+15.3 / not timed). What is left of the 10× plan (perf on the 3× plan): the tour heuristic's 2-opt/Or-opt
+32 %, the Dijkstra rows on the room graph 30 %, the searches within the regions 25 %.
+
 | building | cells | rooms inspected | wall s | CPU s | sim s | sim/wall | sim/CPU | peak RSS MB | wall / CPU / RSS vs office_g | dirt cleaned | coverage | outcome |
 | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |
 $(cat "$work/table.md")"
