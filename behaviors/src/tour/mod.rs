@@ -79,8 +79,8 @@ pub enum TourError {
 
 /// From this many rooms on, [`plan_tour_in_rooms`] takes the distance matrix from the room
 /// graph: below it the coarse-grid searches of [`path_matrix`] cost less (measured:
-/// `examples/room_graph_bench.rs`, office_g's 34 rooms 0.3 CPU s against 1.1; the 130-office
-/// building's 131 rooms 1.2 against 0.6).
+/// `examples/room_graph_bench.rs`: office_g's 34 rooms 0.30 CPU s against 1.65; the
+/// 130-office building's 131 rooms 1.07 against 0.55).
 pub const ROOM_GRAPH_MIN_ROOMS: usize = 64;
 
 /// A closed tour: node 0 (the start), then `order`, then back to 0.
