@@ -5,7 +5,7 @@
 # building is visible. Writes a Markdown table (cells, rooms, wall and CPU time, simulated
 # time, sim/wall, sim/CPU, peak RSS, growth against office_g, what the mission achieved) into
 # the `scale` section of docs/benchmarks.md and prints it.
-# Usage: scripts/bench-scale.sh [TIMES...]   (default: 1 3 10; needs /work/shared or
+# Usage: [ROOMTOUR_SKIP_BUILD=1] scripts/bench-scale.sh [TIMES...]   (default: 1 3 10; needs /work/shared or
 #        ROOMTOUR_MAPS pointing at the ipa dev maps for office_g)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -14,8 +14,11 @@ office_g="$maps/office_g.png"
 [[ -f $office_g ]] || { echo "no $office_g (set ROOMTOUR_MAPS)" >&2; exit 2; }
 times=("$@")
 [[ ${#times[@]} -gt 0 ]] || times=(1 3 10)
-cargo build --release -q -p roomtour-missions
-cargo build --release -q -p roomtour-behaviors --example make_office_building
+# ROOMTOUR_SKIP_BUILD=1: measure the binaries already in target/release.
+if [[ -z ${ROOMTOUR_SKIP_BUILD:-} ]]; then
+  cargo build --release -q -p roomtour-missions
+  cargo build --release -q -p roomtour-behaviors --example make_office_building
+fi
 work=$(mktemp -d /tmp/roomtour-scale.XXXXXX)
 trap 'rm -rf "$work"' EXIT
 : > "$work/table.md"
