@@ -62,18 +62,31 @@ pub struct CellBox {
 }
 
 /// The bounding box of the cells labelled `room` in a `width`-wide label grid.
+///
+/// Called once or more per room on the whole label grid, so it must be cheap per cell: a row
+/// is first tested without branches (the compiler vectorises it), and only the rows holding
+/// the room are searched for their first and last cell.
 pub fn room_bbox<L: Copy + PartialEq>(labels: &[L], width: usize, room: L) -> Option<CellBox> {
     let mut b: Option<CellBox> = None;
-    for (i, _) in labels.iter().enumerate().filter(|(_, l)| **l == room) {
-        let (c, r) = (i % width, i / width);
+    for (r, row) in labels.chunks(width.max(1)).enumerate() {
+        if !row.iter().fold(false, |any, &l| any | (l == room)) {
+            continue;
+        }
+        // The row holds the room, so both searches find a cell.
+        let (Some(first), Some(last)) = (
+            row.iter().position(|&l| l == room),
+            row.iter().rposition(|&l| l == room),
+        ) else {
+            continue;
+        };
         let bb = b.get_or_insert(CellBox {
-            min_col: c,
+            min_col: first,
             min_row: r,
-            max_col: c,
+            max_col: last,
             max_row: r,
         });
-        bb.min_col = bb.min_col.min(c);
-        bb.max_col = bb.max_col.max(c);
+        bb.min_col = bb.min_col.min(first);
+        bb.max_col = bb.max_col.max(last);
         bb.max_row = r;
     }
     b
