@@ -1,0 +1,526 @@
+//! Path lengths between many points through a graph of the rooms, instead of one map-wide
+//! search per point.
+//!
+//! The map is cut into *regions*: the free cells of one room within one square tile of
+//! [`TILE_CELLS`] (so a corridor system that the segmentation made one room, with hundreds of
+//! doors, costs what its tiles cost). The nodes are the points themselves and *portals*: pairs
+//! of 4-adjacent free cells of two regions (a door, the seam between two rooms of a corridor, a
+//! tile edge). Along each region boundary, portals closer than [`PORTAL_SPACING_CELLS`] share
+//! one node. Within every region, searches confined to its free cells give the lengths between
+//! its nodes (computed once); a portal's two cells are joined by one step. The length between
+//! two points is then a Dijkstra on this small graph.
+//!
+//! Every edge is a real path on the map, so a graph length is never shorter than the
+//! full-resolution one, and a room unreachable on the map stays unreachable. It can be a little
+//! longer: a path is forced through portal nodes (at most [`PORTAL_SPACING_CELLS`] cells off its
+//! own crossing) and crosses boundaries by straight steps. `examples/room_graph_bench.rs`
+//! measures the difference on the dev maps (docs/benchmarks.md, `room-graph`).
+
+use std::cmp::Ordering;
+use std::collections::{BinaryHeap, HashMap};
+
+use roomtour_core::grid::path::{Passable, SearchGrid};
+
+use super::TourError;
+use super::matrix::DistanceMatrix;
+use crate::segmentation::bands;
+
+/// Portal cells on the same room boundary within this Chebyshev distance (cells) of a chosen
+/// portal are represented by it. Larger: fewer nodes (faster), paths a little longer.
+pub const PORTAL_SPACING_CELLS: usize = 4;
+
+/// Side of the tiles (cells) that cut rooms into regions: large enough that few paths cross
+/// many tile edges, small enough that a region's searches stay cheap.
+pub const TILE_CELLS: usize = 128;
+
+/// A region: room label in the high half, tile index (row-major) in the low half.
+type Region = u64;
+
+/// The region of cell (`col`, `row`) with room `label` on a map `tiles_x` tiles wide.
+fn region(label: u32, col: usize, row: usize, tiles_x: usize) -> Region {
+    (u64::from(label) << 32) | (row / TILE_CELLS * tiles_x + col / TILE_CELLS) as u64
+}
+
+/// The free cells of one room inside its bounding box, as a grid of its own.
+struct RoomWindow<'a, P, L> {
+    map: &'a P,
+    labels: &'a [L],
+    label: u32,
+    /// Top-left cell of the window on the map.
+    origin: (usize, usize),
+    size: (usize, usize),
+}
+
+impl<P: Passable, L: Copy + Into<u32>> Passable for RoomWindow<'_, P, L> {
+    fn width(&self) -> usize {
+        self.size.0
+    }
+    fn height(&self) -> usize {
+        self.size.1
+    }
+    fn is_passable(&self, col: usize, row: usize) -> bool {
+        let (c, r) = (self.origin.0 + col, self.origin.1 + row);
+        self.map.is_passable(c, r) && self.labels[r * self.map.width() + c].into() == self.label
+    }
+}
+
+/// A step between two 4-adjacent free cells of different regions, stored from the smaller
+/// region.
+#[derive(Debug, Clone, Copy)]
+struct Crossing {
+    rooms: (Region, Region),
+    from: usize,
+    to: usize,
+}
+
+/// The graph: a node per distinct cell, undirected weighted edges (lengths in cells).
+#[derive(Default)]
+struct Graph {
+    node_of: HashMap<usize, u32>,
+    cells: Vec<usize>,
+    rooms: Vec<Region>,
+    edges: Vec<Vec<(u32, f64)>>,
+}
+
+impl Graph {
+    fn node(&mut self, cell: usize, room: Region) -> u32 {
+        *self.node_of.entry(cell).or_insert_with(|| {
+            self.cells.push(cell);
+            self.rooms.push(room);
+            self.edges.push(Vec::new());
+            (self.cells.len() - 1) as u32
+        })
+    }
+
+    fn link(&mut self, a: u32, b: u32, length: f64) {
+        self.edges[a as usize].push((b, length));
+        self.edges[b as usize].push((a, length));
+    }
+}
+
+/// The symmetric matrix of path lengths between `cells` on `map`, scaled by `scale` m/cell,
+/// through the graph of the rooms given by `labels` (one per map cell, image order; free cells
+/// labelled 0 form a region of their own). Entries are infinite where the graph has no path.
+pub fn room_graph_matrix<P, L>(
+    map: &P,
+    labels: &[L],
+    cells: &[Option<(usize, usize)>],
+    scale: f64,
+) -> Result<DistanceMatrix, TourError>
+where
+    P: Passable + Sync,
+    L: Copy + Into<u32> + Sync,
+{
+    let (w, h) = (map.width(), map.height());
+    if labels.len() != w * h {
+        return Err(TourError::LabelsSize {
+            width: w,
+            height: h,
+            got: labels.len(),
+        });
+    }
+    let tiles_x = w.div_ceil(TILE_CELLS);
+    let region_of = |i: usize| region(labels[i].into(), i % w, i / w, tiles_x);
+    let crossings = scan(map, labels);
+    let mut graph = Graph::default();
+    let points: Vec<Option<u32>> = cells
+        .iter()
+        .map(|c| c.map(|(c, r)| r * w + c))
+        .map(|i| i.filter(|&i| map.is_passable(i % w, i / w)))
+        .map(|i| i.map(|i| graph.node(i, region_of(i))))
+        .collect();
+    for x in portals(crossings, w) {
+        let a = graph.node(x.from, x.rooms.0);
+        let b = graph.node(x.to, x.rooms.1);
+        graph.link(a, b, 1.0);
+    }
+    for (a, b, d) in within_rooms(map, labels, &graph) {
+        graph.link(a, b, d);
+    }
+    let n = cells.len();
+    let threads = bands::threads(w * h).clamp(1, n.max(1));
+    let groups: Vec<Vec<usize>> = (0..threads)
+        .map(|t| (t..n).step_by(threads).collect())
+        .collect();
+    let rows = bands::each(groups, |group| {
+        group
+            .into_iter()
+            .map(|i| (i, graph_row(&graph, &points, i)))
+            .collect::<Vec<_>>()
+    });
+    let mut values = vec![f64::INFINITY; n * n];
+    for (i, row) in rows.into_iter().flatten() {
+        for (j, d) in row {
+            values[i * n + j] = d * scale;
+            values[j * n + i] = d * scale;
+        }
+    }
+    DistanceMatrix::new(n, values)
+}
+
+/// One pass over the map: every step between free cells of two regions.
+fn scan<P: Passable, L: Copy + Into<u32>>(map: &P, labels: &[L]) -> Vec<Crossing> {
+    let (w, h) = (map.width(), map.height());
+    let tiles_x = w.div_ceil(TILE_CELLS);
+    let mut crossings = Vec::new();
+    for r in 0..h {
+        for c in 0..w {
+            if !map.is_passable(c, r) {
+                continue;
+            }
+            let i = r * w + c;
+            let ra = region(labels[i].into(), c, r, tiles_x);
+            // Right and down neighbours: every adjacent pair once.
+            for (nc, nr) in [(c + 1, r), (c, r + 1)] {
+                if nc >= w || nr >= h || !map.is_passable(nc, nr) {
+                    continue;
+                }
+                let j = nr * w + nc;
+                let rb = region(labels[j].into(), nc, nr, tiles_x);
+                match ra.cmp(&rb) {
+                    Ordering::Less => crossings.push(Crossing {
+                        rooms: (ra, rb),
+                        from: i,
+                        to: j,
+                    }),
+                    Ordering::Greater => crossings.push(Crossing {
+                        rooms: (rb, ra),
+                        from: j,
+                        to: i,
+                    }),
+                    Ordering::Equal => {}
+                }
+            }
+        }
+    }
+    crossings
+}
+
+/// The crossings kept as graph nodes: per pair of regions, in map order, a crossing unless one
+/// already kept lies within [`PORTAL_SPACING_CELLS`] of it.
+fn portals(mut crossings: Vec<Crossing>, width: usize) -> Vec<Crossing> {
+    crossings.sort_unstable_by_key(|x| (x.rooms, x.from));
+    let near = |a: usize, b: usize| {
+        let (ac, ar, bc, br) = (a % width, a / width, b % width, b / width);
+        ac.abs_diff(bc).max(ar.abs_diff(br)) <= PORTAL_SPACING_CELLS
+    };
+    let mut kept: Vec<Crossing> = Vec::new();
+    let mut pair_start = 0;
+    for x in crossings {
+        if kept.get(pair_start).is_none_or(|k| k.rooms != x.rooms) {
+            pair_start = kept.len();
+        }
+        if !kept[pair_start..].iter().any(|k| near(k.from, x.from)) {
+            kept.push(x);
+        }
+    }
+    kept
+}
+
+/// The lengths (cells) between the nodes of each region, by searches confined to the region's
+/// free cells; regions are shared out over the cores.
+fn within_rooms<P, L>(map: &P, labels: &[L], graph: &Graph) -> Vec<(u32, u32, f64)>
+where
+    P: Passable + Sync,
+    L: Copy + Into<u32> + Sync,
+{
+    let (w, h) = (map.width(), map.height());
+    let tiles_x = w.div_ceil(TILE_CELLS);
+    let mut order: Vec<u32> = (0..graph.rooms.len() as u32).collect();
+    order.sort_by_key(|&n| graph.rooms[n as usize]);
+    let work: Vec<(Region, Vec<u32>)> = order
+        .chunk_by(|&a, &b| graph.rooms[a as usize] == graph.rooms[b as usize])
+        .filter(|nodes| nodes.len() > 1)
+        .map(|nodes| (graph.rooms[nodes[0] as usize], nodes.to_vec()))
+        .collect();
+    let threads = bands::threads(w * h).clamp(1, work.len().max(1));
+    let mut groups: Vec<Vec<(Region, Vec<u32>)>> = vec![Vec::new(); threads];
+    for (k, item) in work.into_iter().enumerate() {
+        groups[k % threads].push(item);
+    }
+    bands::each(groups, |group| {
+        let mut edges = Vec::new();
+        for (key, nodes) in group {
+            let tile = (key & u64::from(u32::MAX)) as usize;
+            let (c0, r0) = (tile % tiles_x * TILE_CELLS, tile / tiles_x * TILE_CELLS);
+            let window = RoomWindow {
+                map,
+                labels,
+                label: (key >> 32) as u32,
+                origin: (c0, r0),
+                size: (TILE_CELLS.min(w - c0), TILE_CELLS.min(h - r0)),
+            };
+            let grid = SearchGrid::new(&window);
+            let local = |n: u32| {
+                let i = graph.cells[n as usize];
+                (i % w - c0, i / w - r0)
+            };
+            // A room's free cells may fall apart into pieces (two door sides labelled 0, say):
+            // one search from a node settles its piece and tells which nodes share it, so
+            // the searches after it only target nodes they can reach and stop early.
+            let mut pending = nodes;
+            while let Some((&a, rest)) = pending.split_first() {
+                let Ok(piece) = grid.dijkstra(local(a)) else {
+                    // The node's cell is a free cell of this room inside its box, so the search
+                    // cannot fail; a failure would only drop this node's edges.
+                    pending = rest.to_vec();
+                    continue;
+                };
+                let (mut same, others): (Vec<u32>, Vec<u32>) = rest.iter().partition(|&&b| {
+                    let (c, r) = local(b);
+                    piece.distance(c, r).is_some()
+                });
+                for &b in &same {
+                    let (c, r) = local(b);
+                    if let Some(d) = piece.distance(c, r) {
+                        edges.push((a, b, d));
+                    }
+                }
+                drop(piece);
+                while let Some((&b, later)) = same.split_first() {
+                    let targets: Vec<(usize, usize)> = later.iter().map(|&n| local(n)).collect();
+                    if targets.is_empty() {
+                        break;
+                    }
+                    if let Ok(tree) = grid.dijkstra_to(local(b), &targets) {
+                        for (&n, &(c, r)) in later.iter().zip(&targets) {
+                            if let Some(d) = tree.distance(c, r) {
+                                edges.push((b, n, d));
+                            }
+                        }
+                    }
+                    same = later.to_vec();
+                }
+                pending = others;
+            }
+        }
+        edges
+    })
+    .into_iter()
+    .flatten()
+    .collect()
+}
+
+/// A heap entry ordered by smallest length first.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Entry(f64, u32);
+
+impl Eq for Entry {}
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Entry {
+    fn cmp(&self, other: &Self) -> Ordering {
+        other
+            .0
+            .total_cmp(&self.0)
+            .then_with(|| other.1.cmp(&self.1))
+    }
+}
+
+/// Lengths (cells) from point `i` to the later points: Dijkstra on the graph that stops once
+/// they are all settled.
+fn graph_row(graph: &Graph, points: &[Option<u32>], i: usize) -> Vec<(usize, f64)> {
+    let Some(source) = points[i] else {
+        return Vec::new();
+    };
+    let mut wanted: HashMap<u32, Vec<usize>> = HashMap::new();
+    for (j, p) in points.iter().enumerate().skip(i + 1) {
+        if let Some(node) = p {
+            wanted.entry(*node).or_default().push(j);
+        }
+    }
+    let mut out = Vec::new();
+    let mut dist = vec![f64::INFINITY; graph.cells.len()];
+    let mut heap = BinaryHeap::new();
+    dist[source as usize] = 0.0;
+    heap.push(Entry(0.0, source));
+    while let Some(Entry(d, u)) = heap.pop() {
+        if wanted.is_empty() {
+            break;
+        }
+        if d > dist[u as usize] {
+            continue;
+        }
+        if let Some(js) = wanted.remove(&u) {
+            out.extend(js.into_iter().map(|j| (j, d)));
+        }
+        for &(v, len) in &graph.edges[u as usize] {
+            let nd = d + len;
+            if nd < dist[v as usize] {
+                dist[v as usize] = nd;
+                heap.push(Entry(nd, v));
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+
+    use super::*;
+    use roomtour_core::grid::path::dijkstra;
+    use roomtour_core::grid::{Cell, OccupancyGrid};
+    use roomtour_core::robot::Pose2D;
+
+    /// A 30 × 16 map: rooms A (columns 1–9), B (11–19) and C (21–28) in rows 1–10, walls
+    /// between them with 1-cell doors at `doors`, and room D (rows 12–14) behind a wall without
+    /// a door. Labels: 1 A, 2 B, 3 C, 4 D; a door cell takes the label `door_label` gives it.
+    fn building(
+        doors: &[(usize, usize)],
+        door_label: impl Fn(usize, usize) -> u32,
+    ) -> (OccupancyGrid, Vec<u32>) {
+        let (w, h) = (30, 16);
+        let mut g = OccupancyGrid::filled(w, h, Cell::Occupied, 0.05, Pose2D::default()).unwrap();
+        let mut labels = vec![0u32; w * h];
+        for r in 1..h - 1 {
+            for c in 1..w - 1 {
+                let room = match (c, r) {
+                    (_, 11) | (10, _) | (20, _) if r <= 11 => None,
+                    (_, 12..) => Some(4),
+                    (..=9, _) => Some(1),
+                    (11..=19, _) => Some(2),
+                    _ => Some(3),
+                };
+                if let Some(room) = room {
+                    g.set(c, r, Cell::Free);
+                    labels[r * w + c] = room;
+                }
+            }
+        }
+        for &(c, r) in doors {
+            g.set(c, r, Cell::Free);
+            labels[r * w + c] = door_label(c, r);
+        }
+        (g, labels)
+    }
+
+    fn exact(g: &OccupancyGrid, cells: &[Option<(usize, usize)>]) -> DistanceMatrix {
+        let n = cells.len();
+        DistanceMatrix::from_fn(n, |i, j| {
+            let tree = dijkstra(g, cells[i].unwrap()).unwrap();
+            let (c, r) = cells[j].unwrap();
+            tree.distance(c, r).unwrap_or(f64::INFINITY)
+        })
+        .unwrap()
+    }
+
+    fn points() -> Vec<Option<(usize, usize)>> {
+        [(5, 5), (15, 5), (25, 5), (2, 9), (18, 9), (5, 13)]
+            .into_iter()
+            .map(Some)
+            .collect()
+    }
+
+    #[test]
+    fn lengths_through_doors_equal_the_full_search() {
+        // Two doors between A and B (the lower one is shorter from (2, 9) to (18, 9)), one
+        // between B and C: B is a room with three doors, A one with two.
+        let doors = [(10, 2), (10, 9), (20, 6)];
+        for door_label in [|c: usize, _| if c == 10 { 1 } else { 2 }, |_, _| 0] {
+            let (g, labels) = building(&doors, door_label);
+            let cells = points();
+            let graph = room_graph_matrix(&g, &labels, &cells, 1.0).unwrap();
+            let full = exact(&g, &cells);
+            for i in 0..cells.len() {
+                for j in 0..cells.len() {
+                    let (a, b) = (graph.get(i, j), full.get(i, j));
+                    assert!(
+                        a == b || (a - b).abs() < 1e-9,
+                        "({i}, {j}): graph {a}, full search {b}"
+                    );
+                }
+            }
+            assert!(full.get(3, 4).is_finite());
+        }
+    }
+
+    #[test]
+    fn a_room_without_a_door_stays_unreachable() {
+        let (g, labels) = building(&[(10, 2), (20, 6)], |c, _| if c == 10 { 1 } else { 2 });
+        let cells = points();
+        let m = room_graph_matrix(&g, &labels, &cells, 0.05).unwrap();
+        for i in 0..5 {
+            assert!(m.get(i, 5).is_infinite() && m.get(5, i).is_infinite());
+        }
+        assert!((m.get(0, 2) - exact(&g, &cells).get(0, 2) * 0.05).abs() < 1e-9);
+    }
+
+    #[test]
+    fn an_open_boundary_costs_at_most_a_short_detour_per_crossing() {
+        // One free hall split into three rooms by labels only: every column is a crossing.
+        let (w, h) = (60, 30);
+        let mut g = OccupancyGrid::filled(w, h, Cell::Free, 0.05, Pose2D::default()).unwrap();
+        let mut labels = vec![0u32; w * h];
+        for r in 0..h {
+            for c in 0..w {
+                if r == 0 || c == 0 || r == h - 1 || c == w - 1 {
+                    g.set(c, r, Cell::Occupied);
+                }
+                labels[r * w + c] = 1 + (c / 20) as u32 + 3 * (r / 15) as u32;
+            }
+        }
+        let cells: Vec<Option<(usize, usize)>> = [(3, 3), (57, 26), (30, 2), (10, 27), (45, 14)]
+            .into_iter()
+            .map(Some)
+            .collect();
+        let graph = room_graph_matrix(&g, &labels, &cells, 1.0).unwrap();
+        let full = exact(&g, &cells);
+        let detour = 2.0 * std::f64::consts::SQRT_2 * PORTAL_SPACING_CELLS as f64;
+        for i in 0..cells.len() {
+            for j in 0..cells.len() {
+                let (a, b) = (graph.get(i, j), full.get(i, j));
+                // At most four crossings on these routes.
+                assert!(
+                    a >= b - 1e-9 && a <= b + 4.0 * detour,
+                    "({i}, {j}): {a} vs {b}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_room_longer_than_a_tile_is_searched_tile_by_tile() {
+        // One corridor room of 2.5 tiles: paths along it cross two tile edges.
+        let (w, h) = (TILE_CELLS * 5 / 2, 12);
+        let mut g = OccupancyGrid::filled(w, h, Cell::Free, 0.05, Pose2D::default()).unwrap();
+        for r in 0..h {
+            for c in 0..w {
+                if r == 0 || c == 0 || r == h - 1 || c == w - 1 {
+                    g.set(c, r, Cell::Occupied);
+                }
+            }
+        }
+        let labels = vec![1u16; w * h];
+        let cells: Vec<Option<(usize, usize)>> =
+            [(2, 5), (w - 3, 5), (w / 2, 2), (TILE_CELLS - 1, 9)]
+                .into_iter()
+                .map(Some)
+                .collect();
+        let graph = room_graph_matrix(&g, &labels, &cells, 1.0).unwrap();
+        let full = exact(&g, &cells);
+        let detour = 2.0 * std::f64::consts::SQRT_2 * PORTAL_SPACING_CELLS as f64;
+        for i in 0..cells.len() {
+            for j in 0..cells.len() {
+                let (a, b) = (graph.get(i, j), full.get(i, j));
+                assert!(
+                    a >= b - 1e-9 && a <= b + 2.0 * detour,
+                    "({i}, {j}): {a} vs {b}"
+                );
+            }
+        }
+        // End to end, the detours are a small part of the length.
+        assert!(graph.get(0, 1) <= full.get(0, 1) * 1.01);
+    }
+
+    #[test]
+    fn labels_of_the_wrong_size_are_refused() {
+        let (g, _) = building(&[], |_, _| 0);
+        let err = room_graph_matrix(&g, &[0u16; 3], &points(), 1.0).unwrap_err();
+        assert!(matches!(err, TourError::LabelsSize { got: 3, .. }));
+    }
+}
