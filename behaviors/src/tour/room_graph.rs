@@ -19,7 +19,7 @@
 use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashMap};
 
-use roomtour_core::grid::path::{Passable, SearchGrid};
+use roomtour_robot::grid::path::{Passable, SearchGrid};
 
 use super::TourError;
 use super::matrix::DistanceMatrix;
@@ -363,9 +363,9 @@ mod tests {
     #![allow(clippy::unwrap_used)]
 
     use super::*;
-    use roomtour_core::grid::path::dijkstra;
-    use roomtour_core::grid::{Cell, OccupancyGrid};
-    use roomtour_core::robot::Pose2D;
+    use roomtour_robot::Pose2D;
+    use roomtour_robot::grid::path::dijkstra;
+    use roomtour_robot::grid::{Cell, OccupancyGrid};
 
     /// A 30 × 16 map: rooms A (columns 1–9), B (11–19) and C (21–28) in rows 1–10, walls
     /// between them with 1-cell doors at `doors`, and room D (rows 12–14) behind a wall without
