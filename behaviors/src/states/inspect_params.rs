@@ -31,7 +31,9 @@ pub struct InspectRoomParams {
     pub clearance_m: f64,
     /// How often a pose whose navigation failed is tried again before it is skipped.
     pub retries: u32,
-    /// Most poses planned in one room (the rest is left out).
+    /// Most poses planned in one room (the rest is left out): a guard against runaway plans,
+    /// set well above what real rooms need (a 4000 m² corridor system takes about 930 poses;
+    /// 400 left 46 % of it unseen).
     pub max_poses: u32,
     /// Coverage planner: side of the blocks of the room that each hold one candidate
     /// viewpoint, metres.
@@ -51,7 +53,7 @@ impl Default for InspectRoomParams {
             step_m: grid.step_m,
             clearance_m: grid.clearance_m,
             retries: 1,
-            max_poses: 400,
+            max_poses: 4000,
             candidate_step_m: 0.4,
             min_patch_m2: 0.1,
             revisits: 3,
