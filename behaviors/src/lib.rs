@@ -21,4 +21,6 @@ pub mod map;
 pub mod mission;
 pub mod segmentation;
 pub mod states;
+#[cfg(test)]
+mod test_rng;
 pub mod tour;

@@ -1,19 +1,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use super::*;
+use crate::test_rng::Rng;
 use crate::tour;
-
-/// SplitMix64: fixed, deterministic test instances.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
 
 /// Robots at `starts`, rooms at random points of a 40 m square with 0–120 s of work each.
 fn random_problem(seed: u64, starts: &[(f64, f64)], rooms: usize) -> FleetProblem {

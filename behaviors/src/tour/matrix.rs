@@ -3,84 +3,10 @@
 use roomtour_robot::grid::path::{CoarseGrid, Passable, SearchGrid, dijkstra_to};
 
 use super::TourError;
+pub use super::distance_matrix::DistanceMatrix;
 use super::room_graph::room_graph_matrix;
 use crate::inflation::InflatedMap;
 use crate::segmentation::bands;
-
-/// A square matrix of path lengths in metres; `f64::INFINITY` = no path.
-#[derive(Debug, Clone, PartialEq)]
-pub struct DistanceMatrix {
-    size: usize,
-    values: Vec<f64>,
-}
-
-impl DistanceMatrix {
-    /// A matrix from `size × size` values in row-major order. Values must be non-negative
-    /// (`f64::INFINITY` allowed); the diagonal is set to 0.
-    pub fn new(size: usize, mut values: Vec<f64>) -> Result<Self, TourError> {
-        if size.checked_mul(size) != Some(values.len()) {
-            return Err(TourError::MatrixSize {
-                size,
-                got: values.len(),
-            });
-        }
-        if let Some(i) = values.iter().position(|v| v.is_nan() || *v < 0.0) {
-            return Err(TourError::MatrixValue {
-                row: i / size,
-                col: i % size,
-                value: values[i],
-            });
-        }
-        for i in 0..size {
-            values[i * size + i] = 0.0;
-        }
-        Ok(Self { size, values })
-    }
-
-    /// A matrix with entry (i, j) = `f(i, j)` (the diagonal is 0).
-    pub fn from_fn(size: usize, f: impl Fn(usize, usize) -> f64) -> Result<Self, TourError> {
-        let values = (0..size * size).map(|k| f(k / size, k % size)).collect();
-        Self::new(size, values)
-    }
-
-    /// Number of nodes.
-    pub fn size(&self) -> usize {
-        self.size
-    }
-
-    /// Length from node `i` to node `j`.
-    pub fn get(&self, i: usize, j: usize) -> f64 {
-        self.values[i * self.size + j]
-    }
-
-    /// The rows, e.g. for JSON.
-    pub fn rows(&self) -> Vec<Vec<f64>> {
-        self.values
-            .chunks(self.size.max(1))
-            .map(<[f64]>::to_vec)
-            .collect()
-    }
-
-    /// The matrix of the nodes `keep` (in that order).
-    pub fn select(&self, keep: &[usize]) -> DistanceMatrix {
-        let size = keep.len();
-        let values = (0..size * size)
-            .map(|k| self.get(keep[k / size], keep[k % size]))
-            .collect();
-        DistanceMatrix { size, values }
-    }
-
-    /// Length of the closed tour 0 → `order`… → 0 (`order` without node 0).
-    pub fn tour_length(&self, order: &[usize]) -> f64 {
-        let mut len = 0.0;
-        let mut at = 0;
-        for &n in order {
-            len += self.get(at, n);
-            at = n;
-        }
-        len + self.get(at, 0)
-    }
-}
 
 /// How [`path_matrix`] searches.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -129,10 +55,7 @@ pub fn path_matrix(
     points: &[(f64, f64)],
     options: MatrixOptions,
 ) -> Result<PathMatrix, TourError> {
-    let cells: Vec<Option<(usize, usize)>> = points
-        .iter()
-        .map(|&(x, y)| map.nearest_free_cell(x, y, options.snap_m))
-        .collect();
+    let cells = snap_cells(map, points, options.snap_m);
     let factor = options.coarse_factor.max(1);
     if factor > 1 {
         let coarse = CoarseGrid::new(map, factor)?;
@@ -170,10 +93,7 @@ pub fn path_matrix_in_rooms<L>(
 where
     L: Copy + Into<u32> + Sync,
 {
-    let cells: Vec<Option<(usize, usize)>> = points
-        .iter()
-        .map(|&(x, y)| map.nearest_free_cell(x, y, options.snap_m))
-        .collect();
+    let cells = snap_cells(map, points, options.snap_m);
     let matrix = room_graph_matrix(map, labels, &cells, map.resolution())?;
     if needs_fine(map, &cells, &matrix)? {
         return path_matrix(map, points, options);
@@ -183,6 +103,18 @@ where
         cells,
         factor: 1,
     })
+}
+
+/// The free cell of the inflated map nearest to each point, within `snap_m`.
+fn snap_cells(
+    map: &InflatedMap,
+    points: &[(f64, f64)],
+    snap_m: f64,
+) -> Vec<Option<(usize, usize)>> {
+    points
+        .iter()
+        .map(|&(x, y)| map.nearest_free_cell(x, y, snap_m))
+        .collect()
 }
 
 /// Whether a node unreachable from node 0 in `coarse` (a coarse grid's or the room graph's

@@ -11,6 +11,7 @@
 //! Rooms that cannot be reached from the start (or whose centre has no free cell near it on
 //! the inflated map) are listed in [`TourPlan::unreachable`], never dropped silently.
 
+mod distance_matrix;
 pub mod held_karp;
 pub mod heuristic;
 pub mod matrix;

@@ -22,7 +22,7 @@ use std::collections::{BinaryHeap, HashMap};
 use roomtour_robot::grid::path::{Passable, SearchGrid};
 
 use super::TourError;
-use super::matrix::DistanceMatrix;
+use super::distance_matrix::DistanceMatrix;
 use crate::segmentation::bands;
 
 /// Portal cells on the same room boundary within this Chebyshev distance (cells) of a chosen

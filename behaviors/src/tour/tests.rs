@@ -3,21 +3,10 @@
 use super::matrix::{DistanceMatrix, MatrixOptions};
 use super::*;
 use crate::inflation::{InflatedMap, InflationOptions};
+use crate::test_rng::Rng;
 use proptest::prelude::*;
 use roomtour_robot::Pose2D;
 use roomtour_robot::grid::{Cell, OccupancyGrid};
-
-/// SplitMix64: a tiny deterministic generator for fixed test instances.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
 
 fn euclidean(points: &[(f64, f64)]) -> DistanceMatrix {
     DistanceMatrix::from_fn(points.len(), |i, j| {
