@@ -416,6 +416,34 @@ mod tests {
             .collect()
     }
 
+    /// A free `w` × `h` hall with a one-cell wall around it.
+    fn walled_hall(w: usize, h: usize) -> OccupancyGrid {
+        let mut g = OccupancyGrid::filled(w, h, Cell::Free, 0.05, Pose2D::default()).unwrap();
+        for r in 0..h {
+            for c in 0..w {
+                if r == 0 || c == 0 || r == h - 1 || c == w - 1 {
+                    g.set(c, r, Cell::Occupied);
+                }
+            }
+        }
+        g
+    }
+
+    /// Every graph length is at least the full search's and at most `crossings` short
+    /// detours (one per region boundary crossed) longer.
+    fn assert_within_detours(graph: &DistanceMatrix, full: &DistanceMatrix, crossings: f64) {
+        let detour = 2.0 * std::f64::consts::SQRT_2 * PORTAL_SPACING_CELLS as f64;
+        for i in 0..full.size() {
+            for j in 0..full.size() {
+                let (a, b) = (graph.get(i, j), full.get(i, j));
+                assert!(
+                    a >= b - 1e-9 && a <= b + crossings * detour,
+                    "({i}, {j}): {a} vs {b}"
+                );
+            }
+        }
+    }
+
     #[test]
     fn lengths_through_doors_equal_the_full_search() {
         // Two doors between A and B (the lower one is shorter from (2, 9) to (18, 9)), one
@@ -454,13 +482,10 @@ mod tests {
     fn an_open_boundary_costs_at_most_a_short_detour_per_crossing() {
         // One free hall split into three rooms by labels only: every column is a crossing.
         let (w, h) = (60, 30);
-        let mut g = OccupancyGrid::filled(w, h, Cell::Free, 0.05, Pose2D::default()).unwrap();
+        let g = walled_hall(w, h);
         let mut labels = vec![0u32; w * h];
         for r in 0..h {
             for c in 0..w {
-                if r == 0 || c == 0 || r == h - 1 || c == w - 1 {
-                    g.set(c, r, Cell::Occupied);
-                }
                 labels[r * w + c] = 1 + (c / 20) as u32 + 3 * (r / 15) as u32;
             }
         }
@@ -469,32 +494,15 @@ mod tests {
             .map(Some)
             .collect();
         let graph = room_graph_matrix(&g, &labels, &cells, 1.0).unwrap();
-        let full = exact(&g, &cells);
-        let detour = 2.0 * std::f64::consts::SQRT_2 * PORTAL_SPACING_CELLS as f64;
-        for i in 0..cells.len() {
-            for j in 0..cells.len() {
-                let (a, b) = (graph.get(i, j), full.get(i, j));
-                // At most four crossings on these routes.
-                assert!(
-                    a >= b - 1e-9 && a <= b + 4.0 * detour,
-                    "({i}, {j}): {a} vs {b}"
-                );
-            }
-        }
+        // At most four crossings on these routes.
+        assert_within_detours(&graph, &exact(&g, &cells), 4.0);
     }
 
     #[test]
     fn a_room_longer_than_a_tile_is_searched_tile_by_tile() {
         // One corridor room of 2.5 tiles: paths along it cross two tile edges.
         let (w, h) = (TILE_CELLS * 5 / 2, 12);
-        let mut g = OccupancyGrid::filled(w, h, Cell::Free, 0.05, Pose2D::default()).unwrap();
-        for r in 0..h {
-            for c in 0..w {
-                if r == 0 || c == 0 || r == h - 1 || c == w - 1 {
-                    g.set(c, r, Cell::Occupied);
-                }
-            }
-        }
+        let g = walled_hall(w, h);
         let labels = vec![1u16; w * h];
         let cells: Vec<Option<(usize, usize)>> =
             [(2, 5), (w - 3, 5), (w / 2, 2), (TILE_CELLS - 1, 9)]
@@ -503,16 +511,7 @@ mod tests {
                 .collect();
         let graph = room_graph_matrix(&g, &labels, &cells, 1.0).unwrap();
         let full = exact(&g, &cells);
-        let detour = 2.0 * std::f64::consts::SQRT_2 * PORTAL_SPACING_CELLS as f64;
-        for i in 0..cells.len() {
-            for j in 0..cells.len() {
-                let (a, b) = (graph.get(i, j), full.get(i, j));
-                assert!(
-                    a >= b - 1e-9 && a <= b + 2.0 * detour,
-                    "({i}, {j}): {a} vs {b}"
-                );
-            }
-        }
+        assert_within_detours(&graph, &full, 2.0);
         // End to end, the detours are a small part of the length.
         assert!(graph.get(0, 1) <= full.get(0, 1) * 1.01);
     }
