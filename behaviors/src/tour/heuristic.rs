@@ -3,9 +3,20 @@
 //! finds a shorter tour; then the best is kicked up to [`KICKS`] times (a random double bridge,
 //! which 2-opt and Or-opt cannot undo in one move) and improved again, keeping any better
 //! tour (iterated local search, deterministic). Assumes a symmetric matrix (path lengths are).
+//!
+//! Up to [`NEIGHBOUR_SEARCH_MIN_NODES`] nodes the local search tries every pair in sweeps;
+//! from there on it is [`super::neighbour_search`] (moves towards each node's nearest nodes,
+//! only around the nodes a kick or a move touched), whose cost per kick does not grow with
+//! the square of the rooms.
 
 use super::Tour;
 use super::matrix::DistanceMatrix;
+use super::neighbour_search::{self, Neighbours};
+
+/// From this many nodes (start included) on, the local search is
+/// [`neighbour_search::improve`]: below it the full sweeps cost little (the 131-room
+/// building's tour well under a second) and keep the tours they always gave.
+pub const NEIGHBOUR_SEARCH_MIN_NODES: usize = 200;
 
 /// How many different first rooms the nearest-neighbour construction is started from (all of
 /// them when there are fewer rooms).
@@ -26,10 +37,11 @@ pub fn solve(m: &DistanceMatrix) -> Tour {
     let mut firsts: Vec<usize> = (1..n).collect();
     firsts.sort_by(|&a, &b| m.get(0, a).total_cmp(&m.get(0, b)));
     firsts.truncate(STARTS);
+    let search = LocalSearch::for_matrix(m);
     let mut best: Option<(Vec<usize>, f64)> = None;
     for first in firsts {
         let mut tour = nearest_neighbour(m, first);
-        improve(m, &mut tour);
+        search.improve(m, &mut tour, None);
         let length = m.tour_length(&tour[1..]);
         if best.as_ref().is_none_or(|b| length < b.1 - EPS) {
             best = Some((tour, length));
@@ -46,8 +58,8 @@ pub fn solve(m: &DistanceMatrix) -> Tour {
         let mut rng = SplitMix(0x5EED ^ tour.len() as u64);
         let mut stall = 0;
         for _ in 0..KICKS {
-            let mut t = double_bridge(&tour, &mut rng);
-            improve(m, &mut t);
+            let (mut t, ends) = double_bridge(&tour, &mut rng);
+            search.improve(m, &mut t, Some(&ends));
             let l = m.tour_length(&t[1..]);
             if l < length - EPS {
                 (tour, length) = (t, l);
@@ -66,6 +78,43 @@ pub fn solve(m: &DistanceMatrix) -> Tour {
     }
 }
 
+/// The local search of a tour on one matrix.
+enum LocalSearch {
+    /// Sweeps over all pairs ([`improve`]).
+    Full,
+    /// Moves towards the nearest nodes ([`neighbour_search::improve`]).
+    Neighbours(Neighbours),
+}
+
+impl LocalSearch {
+    fn for_matrix(m: &DistanceMatrix) -> Self {
+        if m.size() >= NEIGHBOUR_SEARCH_MIN_NODES {
+            Self::Neighbours(Neighbours::new(m))
+        } else {
+            Self::Full
+        }
+    }
+
+    /// Improves `tour`; `touched`: the only nodes whose edges changed since it was last
+    /// improved (`None`: a new tour).
+    fn improve(&self, m: &DistanceMatrix, tour: &mut Vec<usize>, touched: Option<&[usize]>) {
+        match self {
+            Self::Full => improve(m, tour),
+            Self::Neighbours(near) => {
+                let all: Vec<usize>;
+                let active = match touched {
+                    Some(t) => t,
+                    None => {
+                        all = tour.clone();
+                        &all
+                    }
+                };
+                neighbour_search::improve(m, near, tour, active);
+            }
+        }
+    }
+}
+
 /// A small deterministic generator for the kicks (SplitMix64).
 struct SplitMix(u64);
 
@@ -81,8 +130,9 @@ impl SplitMix {
 }
 
 /// `tour` cut at three random places with the two middle segments swapped:
-/// `[..a] [b..c] [a..b] [c..]`; node 0 stays first. Needs at least 4 nodes.
-fn double_bridge(tour: &[usize], rng: &mut SplitMix) -> Vec<usize> {
+/// `[..a] [b..c] [a..b] [c..]`; node 0 stays first. Needs at least 4 nodes. Also the nodes
+/// on either side of the cuts (whose edges changed).
+fn double_bridge(tour: &[usize], rng: &mut SplitMix) -> (Vec<usize>, [usize; 6]) {
     let n = tour.len();
     let mut cuts = [
         1 + rng.below(n - 1),
@@ -96,7 +146,15 @@ fn double_bridge(tour: &[usize], rng: &mut SplitMix) -> Vec<usize> {
     out.extend_from_slice(&tour[b..c]);
     out.extend_from_slice(&tour[a..b]);
     out.extend_from_slice(&tour[c..]);
-    out
+    let ends = [
+        tour[a - 1],
+        tour[a],
+        tour[b - 1],
+        tour[b],
+        tour[c - 1],
+        tour[c],
+    ];
+    (out, ends)
 }
 
 /// The nearest-neighbour tour `[0, first, …]`.

@@ -5,6 +5,8 @@
 //!   is exact enough);
 //! * [`held_karp`]: the exact tour, used up to [`TourOptions::exact_limit`] rooms (13);
 //! * [`heuristic`]: nearest neighbour + 2-opt + Or-opt above that;
+//! * [`neighbour_search`]: the heuristic's 2-opt and Or-opt for many rooms (moves towards each
+//!   room's nearest rooms only);
 //! * [`room_graph`]: the distance matrix through a graph of the segmented rooms, used by
 //!   [`plan_tour_in_rooms`] where the tour is heuristic anyway (many rooms).
 //!
@@ -15,6 +17,7 @@ mod distance_matrix;
 pub mod held_karp;
 pub mod heuristic;
 pub mod matrix;
+pub mod neighbour_search;
 pub mod room_graph;
 
 use roomtour_robot::grid::path::{GridPath, PathError, SearchGrid};

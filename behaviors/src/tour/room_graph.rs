@@ -142,10 +142,12 @@ where
     let groups: Vec<Vec<usize>> = (0..threads)
         .map(|t| (t..n).step_by(threads).collect())
         .collect();
+    let at = points_at(&graph, &points);
     let rows = bands::each(groups, |group| {
+        let mut search = RowSearch::new(graph.cells.len());
         group
             .into_iter()
-            .map(|i| (i, graph_row(&graph, &points, i)))
+            .map(|i| (i, search.row(&graph, &points, &at, i)))
             .collect::<Vec<_>>()
     });
     let mut values = vec![f64::INFINITY; n * n];
@@ -320,42 +322,93 @@ impl Ord for Entry {
     }
 }
 
-/// Lengths (cells) from point `i` to the later points: Dijkstra on the graph that stops once
-/// they are all settled.
-fn graph_row(graph: &Graph, points: &[Option<u32>], i: usize) -> Vec<(usize, f64)> {
-    let Some(source) = points[i] else {
-        return Vec::new();
-    };
-    let mut wanted: HashMap<u32, Vec<usize>> = HashMap::new();
-    for (j, p) in points.iter().enumerate().skip(i + 1) {
+/// The points at each graph node, in point order (several points may share a node's cell).
+fn points_at(graph: &Graph, points: &[Option<u32>]) -> Vec<Vec<usize>> {
+    let mut at = vec![Vec::new(); graph.cells.len()];
+    for (j, p) in points.iter().enumerate() {
         if let Some(node) = p {
-            wanted.entry(*node).or_default().push(j);
+            at[*node as usize].push(j);
         }
     }
-    let mut out = Vec::new();
-    let mut dist = vec![f64::INFINITY; graph.cells.len()];
-    let mut heap = BinaryHeap::new();
-    dist[source as usize] = 0.0;
-    heap.push(Entry(0.0, source));
-    while let Some(Entry(d, u)) = heap.pop() {
-        if wanted.is_empty() {
-            break;
+    at
+}
+
+/// Dijkstra state kept from one row to the next: a node's length counts only when its stamp
+/// is the current row's, so a row neither allocates nor clears a graph-sized array.
+struct RowSearch {
+    dist: Vec<f64>,
+    stamp: Vec<u32>,
+    row: u32,
+    heap: BinaryHeap<Entry>,
+}
+
+impl RowSearch {
+    fn new(nodes: usize) -> Self {
+        Self {
+            dist: vec![f64::INFINITY; nodes],
+            stamp: vec![0; nodes],
+            row: 0,
+            heap: BinaryHeap::new(),
         }
-        if d > dist[u as usize] {
-            continue;
+    }
+
+    fn dist(&self, u: u32) -> f64 {
+        if self.stamp[u as usize] == self.row {
+            self.dist[u as usize]
+        } else {
+            f64::INFINITY
         }
-        if let Some(js) = wanted.remove(&u) {
-            out.extend(js.into_iter().map(|j| (j, d)));
+    }
+
+    fn set(&mut self, u: u32, d: f64) {
+        self.stamp[u as usize] = self.row;
+        self.dist[u as usize] = d;
+    }
+
+    /// Lengths (cells) from point `i` to the later points: Dijkstra on the graph that stops
+    /// once they are all settled.
+    fn row(
+        &mut self,
+        graph: &Graph,
+        points: &[Option<u32>],
+        at: &[Vec<usize>],
+        i: usize,
+    ) -> Vec<(usize, f64)> {
+        let Some(source) = points[i] else {
+            return Vec::new();
+        };
+        let mut wanted = points[i + 1..].iter().flatten().count();
+        let mut out = Vec::with_capacity(wanted);
+        self.row = self.row.wrapping_add(1);
+        if self.row == 0 {
+            // The stamps wrapped round: old ones could look current.
+            self.stamp.fill(0);
+            self.row = 1;
         }
-        for &(v, len) in &graph.edges[u as usize] {
-            let nd = d + len;
-            if nd < dist[v as usize] {
-                dist[v as usize] = nd;
-                heap.push(Entry(nd, v));
+        self.heap.clear();
+        self.set(source, 0.0);
+        self.heap.push(Entry(0.0, source));
+        while let Some(Entry(d, u)) = self.heap.pop() {
+            if wanted == 0 {
+                break;
+            }
+            if d > self.dist(u) {
+                continue;
+            }
+            for &j in at[u as usize].iter().filter(|&&j| j > i) {
+                out.push((j, d));
+                wanted -= 1;
+            }
+            for &(v, len) in &graph.edges[u as usize] {
+                let nd = d + len;
+                if nd < self.dist(v) {
+                    self.set(v, nd);
+                    self.heap.push(Entry(nd, v));
+                }
             }
         }
+        out
     }
-    out
 }
 
 #[cfg(test)]
