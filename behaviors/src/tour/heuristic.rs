@@ -33,11 +33,15 @@ const EPS: f64 = 1e-9;
 
 /// A short closed tour from node 0 through every other node of `m` and back.
 pub fn solve(m: &DistanceMatrix) -> Tour {
+    solve_with(m, &LocalSearch::for_matrix(m))
+}
+
+/// [`solve`] with the local search `search`.
+fn solve_with(m: &DistanceMatrix, search: &LocalSearch) -> Tour {
     let n = m.size();
     let mut firsts: Vec<usize> = (1..n).collect();
     firsts.sort_by(|&a, &b| m.get(0, a).total_cmp(&m.get(0, b)));
     firsts.truncate(STARTS);
-    let search = LocalSearch::for_matrix(m);
     let mut best: Option<(Vec<usize>, f64)> = None;
     for first in firsts {
         let mut tour = nearest_neighbour(m, first);
@@ -256,4 +260,42 @@ fn best_move(m: &DistanceMatrix, tour: &[usize], i: usize, len: usize) -> Option
     out.extend(seg);
     out.extend_from_slice(&rest[k + 1..]);
     Some(out)
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+
+    use super::*;
+    use crate::test_rng::Rng;
+
+    #[test]
+    fn the_neighbour_search_is_about_as_short_as_the_full_sweeps() {
+        // Uniform points and points in rows of offices along corridors.
+        for layout in 0..2 {
+            let mut rng = Rng(40 + layout);
+            let pts: Vec<(f64, f64)> = (0..NEIGHBOUR_SEARCH_MIN_NODES)
+                .map(|k| match layout {
+                    0 => (rng.next() * 100.0, rng.next() * 100.0),
+                    _ => ((k % 40) as f64 * 3.0, (k / 40) as f64 * 12.0 + rng.next()),
+                })
+                .collect();
+            let m = DistanceMatrix::from_fn(pts.len(), |i, j| {
+                (pts[i].0 - pts[j].0).hypot(pts[i].1 - pts[j].1)
+            })
+            .unwrap();
+            let full = solve_with(&m, &LocalSearch::Full);
+            let near = solve(&m);
+            let mut order = near.order.clone();
+            order.sort_unstable();
+            assert_eq!(order, (1..pts.len()).collect::<Vec<_>>());
+            assert!((m.tour_length(&near.order) - near.length).abs() < 1e-6);
+            assert!(
+                near.length <= full.length * 1.02,
+                "layout {layout}: neighbour search {} against full sweeps {}",
+                near.length,
+                full.length
+            );
+        }
+    }
 }

@@ -17,7 +17,7 @@
 //! measures the difference on the dev maps (docs/benchmarks.md, `room-graph`).
 
 use std::cmp::Ordering;
-use std::collections::{BinaryHeap, HashMap};
+use std::collections::HashMap;
 
 use roomtour_robot::grid::path::{Passable, SearchGrid};
 
@@ -144,7 +144,7 @@ where
         .collect();
     let at = points_at(&graph, &points);
     let rows = bands::each(groups, |group| {
-        let mut search = RowSearch::new(graph.cells.len());
+        let mut search = RowSearch::new(&graph);
         group
             .into_iter()
             .map(|i| (i, search.row(&graph, &points, &at, i)))
@@ -303,25 +303,6 @@ where
     .collect()
 }
 
-/// A heap entry ordered by smallest length first.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Entry(f64, u32);
-
-impl Eq for Entry {}
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-impl Ord for Entry {
-    fn cmp(&self, other: &Self) -> Ordering {
-        other
-            .0
-            .total_cmp(&self.0)
-            .then_with(|| other.1.cmp(&self.1))
-    }
-}
-
 /// The points at each graph node, in point order (several points may share a node's cell).
 fn points_at(graph: &Graph, points: &[Option<u32>]) -> Vec<Vec<usize>> {
     let mut at = vec![Vec::new(); graph.cells.len()];
@@ -335,20 +316,37 @@ fn points_at(graph: &Graph, points: &[Option<u32>]) -> Vec<Vec<usize>> {
 
 /// Dijkstra state kept from one row to the next: a node's length counts only when its stamp
 /// is the current row's, so a row neither allocates nor clears a graph-sized array.
+///
+/// The queue is a ring of buckets one cell of length wide (Dial's algorithm): every edge is at
+/// least 1 long (a crossing is one step; the other edges join distinct cells of a region), so
+/// once the search reaches bucket k no node in it can still improve another node of it, and
+/// all of them are final — each queue step is O(1) instead of a heap's O(log n), with the
+/// same lengths.
 struct RowSearch {
     dist: Vec<f64>,
     stamp: Vec<u32>,
+    done: Vec<u32>,
     row: u32,
-    heap: BinaryHeap<Entry>,
+    buckets: Vec<Vec<u32>>,
 }
 
 impl RowSearch {
-    fn new(nodes: usize) -> Self {
+    fn new(graph: &Graph) -> Self {
+        let nodes = graph.cells.len();
+        let longest = graph
+            .edges
+            .iter()
+            .flatten()
+            .map(|&(_, len)| len)
+            .fold(1.0, f64::max);
+        // An edge leads at most ceil(longest) buckets ahead of the current one.
+        let ring = longest.ceil() as usize + 2;
         Self {
             dist: vec![f64::INFINITY; nodes],
             stamp: vec![0; nodes],
+            done: vec![0; nodes],
             row: 0,
-            heap: BinaryHeap::new(),
+            buckets: vec![Vec::new(); ring],
         }
     }
 
@@ -360,9 +358,11 @@ impl RowSearch {
         }
     }
 
-    fn set(&mut self, u: u32, d: f64) {
+    fn reach(&mut self, u: u32, d: f64) {
         self.stamp[u as usize] = self.row;
         self.dist[u as usize] = d;
+        let ring = self.buckets.len();
+        self.buckets[d as usize % ring].push(u);
     }
 
     /// Lengths (cells) from point `i` to the later points: Dijkstra on the graph that stops
@@ -383,29 +383,40 @@ impl RowSearch {
         if self.row == 0 {
             // The stamps wrapped round: old ones could look current.
             self.stamp.fill(0);
+            self.done.fill(0);
             self.row = 1;
         }
-        self.heap.clear();
-        self.set(source, 0.0);
-        self.heap.push(Entry(0.0, source));
-        while let Some(Entry(d, u)) = self.heap.pop() {
-            if wanted == 0 {
-                break;
-            }
-            if d > self.dist(u) {
-                continue;
-            }
-            for &j in at[u as usize].iter().filter(|&&j| j > i) {
-                out.push((j, d));
-                wanted -= 1;
-            }
-            for &(v, len) in &graph.edges[u as usize] {
-                let nd = d + len;
-                if nd < self.dist(v) {
-                    self.set(v, nd);
-                    self.heap.push(Entry(nd, v));
+        for b in &mut self.buckets {
+            b.clear();
+        }
+        self.reach(source, 0.0);
+        let mut queued = 1usize;
+        let mut current = Vec::new();
+        let mut k = 0usize;
+        while queued > 0 && wanted > 0 {
+            let ring = self.buckets.len();
+            std::mem::swap(&mut current, &mut self.buckets[k % ring]);
+            queued -= current.len();
+            for &u in &current {
+                if self.done[u as usize] == self.row {
+                    continue;
+                }
+                self.done[u as usize] = self.row;
+                let d = self.dist[u as usize];
+                for &j in at[u as usize].iter().filter(|&&j| j > i) {
+                    out.push((j, d));
+                    wanted -= 1;
+                }
+                for &(v, len) in &graph.edges[u as usize] {
+                    let nd = d + len;
+                    if nd < self.dist(v) {
+                        self.reach(v, nd);
+                        queued += 1;
+                    }
                 }
             }
+            current.clear();
+            k += 1;
         }
         out
     }
