@@ -243,6 +243,7 @@ where
     bands::each(groups, |group| {
         let mut edges = Vec::new();
         for (key, nodes) in group {
+            let from = edges.len();
             let tile = (key & u64::from(u32::MAX)) as usize;
             let (c0, r0) = (tile % tiles_x * TILE_CELLS, tile / tiles_x * TILE_CELLS);
             let window = RoomWindow {
@@ -295,12 +296,51 @@ where
                 }
                 pending = others;
             }
+            drop_implied(&mut edges, from);
         }
         edges
     })
     .into_iter()
     .flatten()
     .collect()
+}
+
+/// Slack (cells) within which a path through a third node counts as long as a direct edge
+/// (the sums of 1 and √2 steps may differ in their last bits).
+const IMPLIED_SLACK: f64 = 1e-9;
+
+/// Drops the edges of one region (`edges[from..]`, all pairs of its nodes) that a path
+/// through another of its nodes is as short as. Lengths through the graph stay the same (to
+/// [`IMPLIED_SLACK`] per dropped edge): the path of a dropped edge runs over two shorter
+/// edges, each kept or dropped for the same reason. In an open room many nodes lie on a
+/// shortest path between two others, so the rows relax far fewer edges.
+fn drop_implied(edges: &mut Vec<(u32, u32, f64)>, from: usize) {
+    let region = &edges[from..];
+    if region.len() < 3 {
+        return;
+    }
+    let mut nodes: Vec<u32> = region.iter().flat_map(|&(a, b, _)| [a, b]).collect();
+    nodes.sort_unstable();
+    nodes.dedup();
+    let k = nodes.len();
+    // Every end of an edge is in `nodes`, so the search always finds it.
+    let index = |n: u32| nodes.binary_search(&n).unwrap_or_else(|i| i);
+    let mut d = vec![f64::INFINITY; k * k];
+    for &(a, b, len) in region {
+        let (i, j) = (index(a), index(b));
+        d[i * k + j] = len;
+        d[j * k + i] = len;
+    }
+    let kept: Vec<(u32, u32, f64)> = region
+        .iter()
+        .filter(|&&(a, b, len)| {
+            let (i, j) = (index(a), index(b));
+            !(0..k).any(|c| c != i && c != j && d[i * k + c] + d[c * k + j] <= len + IMPLIED_SLACK)
+        })
+        .copied()
+        .collect();
+    edges.truncate(from);
+    edges.extend(kept);
 }
 
 /// The points at each graph node, in point order (several points may share a node's cell).
