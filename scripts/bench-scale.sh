@@ -90,13 +90,43 @@ clean-building, 3.6 CPU s:
 
 Of office_g's 25 % path search, the tour's distance matrix (35 nodes, coarse grid) is 0.3 CPU s
 (\`roomtour plan\`). On the synthetic buildings the matrix is what grows: one search per room over
-the whole map, so its cost is rooms × cells, quadratic in the floor area — \`roomtour plan\` on the
-3× building took 15 CPU s of the mission's 27.7 (the 10× plan alone was not timed before). From
-\`ROOM_GRAPH_MIN_ROOMS\` (64) rooms on, the matrix now comes from the room graph
+the whole map, so its cost is rooms × cells, quadratic in the floor area. From
+\`ROOM_GRAPH_MIN_ROOMS\` (64) rooms on, the matrix comes from the room graph
 (\`behaviors/src/tour/room_graph.rs\`; its accuracy: the room-graph table at the end of
-the building-scale section): \`roomtour plan\` 1.0 / 5.4 / 67 CPU s on the 1× / 3× / 10× buildings (before 1.7 /
-15.3 / not timed). What is left of the 10× plan (perf on the 3× plan): the tour heuristic's 2-opt/Or-opt
-32 %, the Dijkstra rows on the room graph 30 %, the searches within the regions 25 %.
+the building-scale section).
+
+Round 4 (branch scale4, after main a1a83e3 with InspectRoom max_poses 4000). Where the 10×
+mission's CPU went before (\`perf record\`, flat): the tour heuristic's 2-opt/Or-opt 27.5 %
+(every kick swept all pairs, O(rooms²) per sweep), the room-graph rows 12 % plus their heap
+~5 %, malloc/free 17 %, serde JSON of userdata writes ~6 %, navigation and nearest-by-path
+searches ~7 %, coverage planning and the camera ~10 %. Changes: from
+\`NEIGHBOUR_SEARCH_MIN_NODES\` (200) nodes the heuristic's 2-opt and Or-opt try only each
+room's 12 nearest rooms and only around the nodes a kick or move touched
+(\`tour/neighbour_search.rs\`; below 200 nodes the full sweeps and their tours are kept); the
+room-graph rows reuse stamped Dijkstra state and a bucket queue (Dial: every edge is at least
+one cell, so the lengths are the same), and a region drops the edges that a path through
+another of its nodes is as short as (lengths unchanged to 1e-13 m). \`roomtour plan\` on the
+10× building: 91.1 CPU s before → 42.5 (heuristic) → 26.2 (bucket rows) → 17.2 (edges dropped);
+the same tour length (12524.3 m, the tour now runs the other way round); 3×: 5.35 → 3.1 CPU s,
+same length (3742.7 m).
+
+Whole mission by hand, one binary after the other (before a1a83e3 / after this branch),
+load average 7–11 (other engineers' builds), so wall time is inflated up to 3×; CPU s =
+user + sys:
+
+| building | CPU s before | after | wall s before | after | peak RSS MB before | after | report |
+| --- | --- | --- | --- | --- | --- | --- | --- |
+| office_g | 5.24 | 4.57 | 14.2 | 12.1 | 74 | 75 | same |
+| 1× | 4.05 | 4.14 | 10.0 | 10.7 | 51 | 53 | same |
+| 3× | 20.3 | 16.6 | 31.3 | 45.6 | 97 | 97 | same rooms/dirt/coverage, path −0.9 % |
+| 10× | 166.2 | 99.4 | 300 | 217 | 267 | 257 | same rooms/dirt/coverage (1291/1291, 1293/1293, 0.989), path +0.4 % |
+
+10× / office_g: CPU 31.7 → 21.8, RSS 3.6 → 3.4. What the 10× mission spends its CPU on now:
+malloc/free 29 % and serde JSON of userdata writes ~9 % (every write of the \`rooms\` and
+\`dirt\` ledgers is turned into JSON for the event listeners, even with \`--quiet\`:
+O(rooms) per write, O(rooms²) per mission — core \`Context::set_value\` and the follower of
+\`roomtour run\`), navigation and nearest-by-path searches ~19 %, coverage planning and the
+camera ~16 %, the room-graph rows 9.6 %.
 
 | building | cells | rooms inspected | wall s | CPU s | sim s | sim/wall | sim/CPU | peak RSS MB | wall / CPU / RSS vs office_g | dirt cleaned | coverage | outcome |
 | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |
