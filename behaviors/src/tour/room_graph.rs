@@ -621,6 +621,26 @@ mod tests {
     }
 
     #[test]
+    fn only_edges_a_third_node_makes_as_short_are_dropped() {
+        // Region nodes 7–10 (edges from index 1; the edge before belongs to another region):
+        // 7–9 (7) is as long as 7–8–9 (3 + 4) and 9–10 (5) as 9–8–10 (4 + 1), so both go;
+        // every other edge is shorter than any way round through a third node.
+        let mut edges = vec![(1, 2, 5.0), (7, 8, 3.0), (8, 9, 4.0), (7, 9, 7.0)];
+        edges.extend([(7, 10, 3.0), (8, 10, 1.0), (9, 10, 5.0)]);
+        drop_implied(&mut edges, 1);
+        assert_eq!(
+            edges,
+            vec![
+                (1, 2, 5.0),
+                (7, 8, 3.0),
+                (8, 9, 4.0),
+                (7, 10, 3.0),
+                (8, 10, 1.0)
+            ]
+        );
+    }
+
+    #[test]
     fn labels_of_the_wrong_size_are_refused() {
         let (g, _) = building(&[], |_, _| 0);
         let err = room_graph_matrix(&g, &[0u16; 3], &points(), 1.0).unwrap_err();
