@@ -107,7 +107,7 @@ room-graph rows reuse stamped Dijkstra state and a bucket queue (Dial: every edg
 one cell, so the lengths are the same), and a region drops the edges that a path through
 another of its nodes is as short as (lengths unchanged to 1e-13 m). \`roomtour plan\` on the
 10× building: 91.1 CPU s before → 42.5 (heuristic) → 26.2 (bucket rows) → 17.2 (edges dropped);
-the same tour length (12524.3 m, the tour now runs the other way round); 3×: 5.35 → 3.1 CPU s,
+the same tour length (12524.3 m, the tour now runs the other way round); 3×: 5.35 → 2.6 CPU s,
 same length (3742.7 m).
 
 Whole mission by hand, one binary after the other (before a1a83e3 / after this branch),
