@@ -1,7 +1,6 @@
 //! The lifecycle of one action goal (accepted → executing → canceling → succeeded / aborted /
-//! canceled), as a statig state machine. The synchronous statig API is used on purpose: its
-//! machines are `Send`, so the [`ActionState`](crate::ActionState) that drives one can run on
-//! any tokio runtime (statig's async handlers are not `Send`).
+//! canceled): a transition function over [`GoalStatus`], small enough that a state-machine
+//! library (and its proc macro in every embedder's build) is not worth it.
 
 use serde::{Deserialize, Serialize};
 
@@ -60,122 +59,54 @@ pub enum GoalEvent {
     Canceled,
 }
 
-mod machine {
-    #![allow(missing_docs)]
-    use super::GoalEvent;
-    use statig::prelude::*;
-
-    #[derive(Default)]
-    pub(super) struct Lifecycle;
-
-    #[state_machine(initial = "State::accepted()", state(derive(Debug, Clone, PartialEq)))]
-    impl Lifecycle {
-        #[state]
-        fn accepted(event: &GoalEvent) -> Outcome<State> {
-            match event {
-                GoalEvent::Execute => Transition(State::executing()),
-                GoalEvent::CancelRequested => Transition(State::canceling()),
-                GoalEvent::Succeed => Transition(State::succeeded()),
-                GoalEvent::Abort => Transition(State::aborted()),
-                GoalEvent::Canceled => Transition(State::canceled()),
-            }
-        }
-
-        #[state]
-        fn executing(event: &GoalEvent) -> Outcome<State> {
-            match event {
-                GoalEvent::Execute => Handled,
-                GoalEvent::CancelRequested => Transition(State::canceling()),
-                GoalEvent::Succeed => Transition(State::succeeded()),
-                GoalEvent::Abort => Transition(State::aborted()),
-                GoalEvent::Canceled => Transition(State::canceled()),
-            }
-        }
-
-        #[state]
-        fn canceling(event: &GoalEvent) -> Outcome<State> {
-            match event {
-                GoalEvent::Execute | GoalEvent::CancelRequested => Handled,
-                // The action may still finish (or fail) before the cancel takes effect.
-                GoalEvent::Succeed => Transition(State::succeeded()),
-                GoalEvent::Abort => Transition(State::aborted()),
-                GoalEvent::Canceled => Transition(State::canceled()),
-            }
-        }
-
-        #[state]
-        fn succeeded(event: &GoalEvent) -> Outcome<State> {
-            let _ = event;
-            Handled
-        }
-
-        #[state]
-        fn aborted(event: &GoalEvent) -> Outcome<State> {
-            let _ = event;
-            Handled
-        }
-
-        #[state]
-        fn canceled(event: &GoalEvent) -> Outcome<State> {
-            let _ = event;
-            Handled
-        }
-    }
-
-    pub(super) type Machine = statig::blocking::StateMachine<Lifecycle>;
-
-    pub(super) fn status(state: &State) -> super::GoalStatus {
-        use super::GoalStatus as S;
-        match state {
-            State::Accepted {} => S::Accepted,
-            State::Executing {} => S::Executing,
-            State::Canceling {} => S::Canceling,
-            State::Succeeded {} => S::Succeeded,
-            State::Aborted {} => S::Aborted,
-            State::Canceled {} => S::Canceled,
+impl GoalStatus {
+    /// Where `event` takes a goal in this status. Terminal statuses are final; a goal being
+    /// canceled may still finish (or fail) before the cancel takes effect.
+    fn after(self, event: GoalEvent) -> GoalStatus {
+        use GoalEvent as E;
+        use GoalStatus as S;
+        match (self, event) {
+            (S::Succeeded | S::Aborted | S::Canceled, _) => self,
+            (_, E::Succeed) => S::Succeeded,
+            (_, E::Abort) => S::Aborted,
+            (_, E::Canceled) => S::Canceled,
+            (S::Accepted, E::Execute) => S::Executing,
+            (S::Executing | S::Canceling, E::Execute) => self,
+            (S::Accepted | S::Executing | S::Canceling, E::CancelRequested) => S::Canceling,
         }
     }
 }
 
 /// One goal's lifecycle. Terminal statuses are final: later events are ignored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct GoalLifecycle {
-    machine: machine::Machine,
+    status: GoalStatus,
 }
 
 impl GoalLifecycle {
     /// A goal that was just accepted.
     pub fn new() -> Self {
-        use statig::blocking::IntoStateMachineExt as _;
         GoalLifecycle {
-            machine: machine::Lifecycle.state_machine(),
+            status: GoalStatus::Accepted,
         }
     }
 
     /// The current status.
     pub fn status(&self) -> GoalStatus {
-        machine::status(self.machine.state())
+        self.status
     }
 
     /// Feeds an event; returns the new status if it changed.
     pub fn handle(&mut self, event: GoalEvent) -> Option<GoalStatus> {
-        let before = self.status();
-        self.machine.handle(&event);
-        let after = self.status();
-        (after != before).then_some(after)
+        let before = self.status;
+        self.status = before.after(event);
+        (self.status != before).then_some(self.status)
     }
 }
 
 impl Default for GoalLifecycle {
     fn default() -> Self {
         Self::new()
-    }
-}
-
-impl std::fmt::Debug for GoalLifecycle {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("GoalLifecycle")
-            .field("status", &self.status())
-            .finish()
     }
 }
 
@@ -197,6 +128,34 @@ mod tests {
         // Terminal: nothing moves it any more.
         assert_eq!(g.handle(GoalEvent::Succeed), None);
         assert!(g.status().is_terminal());
+    }
+
+    #[test]
+    fn every_status_and_event() {
+        use GoalEvent as E;
+        use GoalStatus as S;
+        let events = [
+            E::Execute,
+            E::CancelRequested,
+            E::Succeed,
+            E::Abort,
+            E::Canceled,
+        ];
+        // One row a status: where each event of `events` takes it (kept one row a line).
+        #[rustfmt::skip]
+        let table = [
+            (S::Accepted, [S::Executing, S::Canceling, S::Succeeded, S::Aborted, S::Canceled]),
+            (S::Executing, [S::Executing, S::Canceling, S::Succeeded, S::Aborted, S::Canceled]),
+            (S::Canceling, [S::Canceling, S::Canceling, S::Succeeded, S::Aborted, S::Canceled]),
+            (S::Succeeded, [S::Succeeded; 5]),
+            (S::Aborted, [S::Aborted; 5]),
+            (S::Canceled, [S::Canceled; 5]),
+        ];
+        for (from, row) in table {
+            for (event, to) in events.into_iter().zip(row) {
+                assert_eq!(from.after(event), to, "{from:?} on {event:?}");
+            }
+        }
     }
 
     #[test]

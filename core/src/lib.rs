@@ -28,8 +28,7 @@
 //!   machine can run again and behaves as new. Pause/resume act at every state boundary and
 //!   at [`Context::pause_point`].
 //! * [`ActionState`] turns any [`action::Action`] into a state (succeeded / aborted / preempted /
-//!   timed_out, goal/feedback/result in userdata keys); its goal follows the [`GoalLifecycle`]
-//!   statig machine.
+//!   timed_out, goal/feedback/result in userdata keys); its goal follows the [`GoalLifecycle`].
 //! * Introspection: every enter, outcome, exit, userdata write, preempt and pause is an
 //!   [`Event`] (serde) on a bounded broadcast channel ([`EventReceiver`]) and a `tracing`
 //!   event; [`JsonLinesWriter`] writes them as JSON lines. [`State::describe`] gives the
