@@ -7,7 +7,7 @@ use std::future::Future;
 use std::sync::Arc;
 use std::task::Poll;
 
-use futures::FutureExt as _;
+use futures_util::FutureExt as _;
 use tokio_util::sync::CancellationToken;
 use tracing::Instrument;
 

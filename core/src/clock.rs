@@ -4,7 +4,7 @@
 
 use std::time::{Duration, Instant};
 
-use futures::future::BoxFuture;
+use futures_util::future::BoxFuture;
 
 /// The longest single sleep of [`Clock::sleep_until`]'s default (then it reads the clock again).
 const MAX_SLEEP: Duration = Duration::from_secs(3600);

@@ -174,7 +174,7 @@ impl roomtour_core::Clock for JumpClock {
     fn now(&self) -> f64 {
         self.ticks.load(std::sync::atomic::Ordering::SeqCst) as f64
     }
-    fn sleep_until(&self, t: f64) -> futures::future::BoxFuture<'_, ()> {
+    fn sleep_until(&self, t: f64) -> futures_util::future::BoxFuture<'_, ()> {
         Box::pin(async move {
             loop {
                 let moved = self.moved.notified();
