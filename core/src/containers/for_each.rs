@@ -192,15 +192,20 @@ impl State for ForEach {
     container_face!();
 
     fn describe(&self, name: &str) -> StructureNode {
-        let next = |o: &Outcome| self.continue_on.contains(o);
-        let mut node = super::describe_single(self, name, "ForEach", &self.body, next);
-        node.notes.push(format!(
+        let each = format!(
             "for each {} in {} (exhausted: {})",
             self.item.name(),
             self.list.name(),
             self.exhausted
-        ));
-        node
+        );
+        super::describe_single(
+            self,
+            name,
+            "ForEach",
+            &self.body,
+            &self.continue_on,
+            vec![each],
+        )
     }
     async fn execute(&mut self, ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
         let list = ctx.value(self.list.name())?.clone();

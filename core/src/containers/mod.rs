@@ -116,20 +116,23 @@ fn describe_chain(
 }
 
 /// The structure of a container of one `child` (Retry, Timeout, ForEach; `kind`, named
-/// `given` by its parent): a child outcome for which `again` holds runs the child once more (a
-/// retried outcome, the next item), any other ends the container with that outcome.
+/// `given` by its parent, with `notes` on its settings): a child outcome in `again` runs the
+/// child once more (a retried outcome, the next item), any other ends the container with that
+/// outcome.
 fn describe_single(
     container: &impl State,
     given: &str,
     kind: &str,
     child: &Child,
-    again: impl Fn(&Outcome) -> bool,
+    again: &[Outcome],
+    notes: Vec<String>,
 ) -> StructureNode {
     let mut node = container_node(container, given, kind);
     node.initial = Some(child.name().to_string());
     node.children = vec![child.describe()];
+    node.notes = notes;
     for o in child.outcomes() {
-        if again(o) {
+        if again.contains(o) {
             node.add_transition(child.name(), o.as_str(), child.name(), false);
         } else {
             node.add_transition(child.name(), o.as_str(), o.as_str(), true);

@@ -115,14 +115,11 @@ impl State for Retry {
     container_face!();
 
     fn describe(&self, name: &str) -> StructureNode {
-        let again = |o: &Outcome| self.retry_on.contains(o);
-        let mut node = super::describe_single(self, name, "Retry", &self.child, again);
-        node.notes.push(format!("attempts: {}", self.attempts));
+        let mut notes = vec![format!("attempts: {}", self.attempts)];
         if !self.delay.is_zero() {
-            node.notes
-                .push(format!("delay: {:.3}s", self.delay.as_secs_f64()));
+            notes.push(format!("delay: {:.3}s", self.delay.as_secs_f64()));
         }
-        node
+        super::describe_single(self, name, "Retry", &self.child, &self.retry_on, notes)
     }
     async fn execute(&mut self, ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
         let mut attempt = 1;

@@ -21,13 +21,15 @@ use crate::userdata::KeySpec;
 /// with the robot's clock, a simulator running faster than real time times out after the
 /// same simulated time as a real robot would.
 pub struct Timeout {
+    // What its parent sees.
     name: Arc<str>,
-    child: Child,
-    limit: Duration,
-    clock: Option<Arc<dyn Clock>>,
     outcomes: Vec<Outcome>,
     inputs: Vec<KeySpec>,
     outputs: Vec<KeySpec>,
+    // What it runs, and for how long.
+    child: Child,
+    limit: Duration,
+    clock: Option<Arc<dyn Clock>>,
 }
 
 impl Timeout {
@@ -75,10 +77,8 @@ impl State for Timeout {
     container_face!();
 
     fn describe(&self, name: &str) -> StructureNode {
-        let mut node = super::describe_single(self, name, "Timeout", &self.child, |_| false);
-        node.notes
-            .push(format!("limit: {:.3}s", self.limit.as_secs_f64()));
-        node
+        let limit = format!("limit: {:.3}s", self.limit.as_secs_f64());
+        super::describe_single(self, name, "Timeout", &self.child, &[], vec![limit])
     }
     async fn execute(&mut self, ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
         let handle = ctx.preempt_handle();
