@@ -9,7 +9,7 @@ use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use common::{LiveGuard, Scripted, Tally};
+use common::{LiveGuard, Tally, in_turn};
 use roomtour_core::action::{Action, ActionEnd, FeedbackSender};
 use roomtour_core::{
     ActionState, CancellationToken, Concurrence, Context, EventKind, Executor, Outcome, Rule,
@@ -310,14 +310,7 @@ async fn preempt_and_rerun_on_multi_thread_runtime() {
 #[tokio::test(start_paused = true)]
 async fn pause_holds_at_the_next_boundary_and_resume_continues() {
     let tally = Tally::new();
-    let step = || Scripted::new(&["done"], &["done"], &tally).delay(Duration::from_millis(10));
-    let m = StateMachine::builder("M")
-        .outcomes(["done"])
-        .add("A", step(), [("done", "B")])
-        .add("B", step(), [("done", "C")])
-        .add("C", step(), [("done", "done")])
-        .build()
-        .unwrap();
+    let m = in_turn(&["A", "B", "C"], Duration::from_millis(10), &tally);
     let exec = Executor::new(m);
     let events = exec.events();
     let handle = exec.spawn().unwrap();
@@ -347,13 +340,7 @@ async fn pause_holds_at_the_next_boundary_and_resume_continues() {
 #[tokio::test(start_paused = true)]
 async fn preempt_while_paused_ends_preempted() {
     let tally = Tally::new();
-    let step = || Scripted::new(&["done"], &["done"], &tally).delay(Duration::from_millis(10));
-    let m = StateMachine::builder("M")
-        .outcomes(["done"])
-        .add("A", step(), [("done", "B")])
-        .add("B", step(), [("done", "done")])
-        .build()
-        .unwrap();
+    let m = in_turn(&["A", "B"], Duration::from_millis(10), &tally);
     let handle = Executor::new(m).spawn().unwrap();
     handle.pause();
     tokio::time::sleep(Duration::from_millis(50)).await;
@@ -399,13 +386,7 @@ async fn the_same_machine_can_be_preempted_again_and_again() {
 #[tokio::test(start_paused = true)]
 async fn late_subscribers_see_the_rest_of_the_run() {
     let tally = Tally::new();
-    let step = || Scripted::new(&["done"], &["done"], &tally).delay(Duration::from_millis(10));
-    let m = StateMachine::builder("M")
-        .outcomes(["done"])
-        .add("A", step(), [("done", "B")])
-        .add("B", step(), [("done", "done")])
-        .build()
-        .unwrap();
+    let m = in_turn(&["A", "B"], Duration::from_millis(10), &tally);
     let handle = Executor::new(m).spawn().unwrap();
     tokio::time::sleep(Duration::from_millis(15)).await;
     let late = handle.events();

@@ -168,43 +168,33 @@ async fn an_endless_instant_loop_yields_pauses_and_preempts_multi_thread() {
 
 #[tokio::test]
 async fn instant_errors_and_undeclared_outcomes_name_the_state() {
-    let failing = StateMachine::builder("M")
-        .outcomes(["done"])
-        .add(
-            "BAD",
-            FnState::new(["ok"], |_| Err(StateError::failed("boom"))),
-            [("ok", "done")],
-        )
-        .build()
-        .unwrap();
-    let err = Executor::new(failing)
-        .run()
-        .await
-        .unwrap()
-        .outcome
-        .unwrap_err();
+    let err = error_of(
+        "BAD",
+        FnState::new(["ok"], |_| Err(StateError::failed("boom"))),
+    )
+    .await;
     assert_eq!(err.path(), Some("M/BAD"));
     assert_eq!(err.to_string(), "state M/BAD: boom");
 
-    let undeclared = StateMachine::builder("M")
-        .outcomes(["done"])
-        .add(
-            "ODD",
-            FnState::new(["ok"], |_| Ok(Outcome::from("surprise"))),
-            [("ok", "done")],
-        )
-        .build()
-        .unwrap();
-    let err = Executor::new(undeclared)
-        .run()
-        .await
-        .unwrap()
-        .outcome
-        .unwrap_err();
+    let err = error_of(
+        "ODD",
+        FnState::new(["ok"], |_| Ok(Outcome::from("surprise"))),
+    )
+    .await;
     assert_eq!(err.path(), Some("M/ODD"));
     assert!(
         matches!(err.root_cause(), StateError::UndeclaredOutcome(e) if e.outcome == "surprise" && e.declared == "ok")
     );
+}
+
+/// The error of a machine `M` whose only state, `name` (outcome `ok`), is `state`.
+async fn error_of(name: &str, state: impl State + 'static) -> StateError {
+    let m = StateMachine::builder("M")
+        .outcomes(["done"])
+        .add(name, state, [("ok", "done")])
+        .build()
+        .unwrap();
+    Executor::new(m).run().await.unwrap().outcome.unwrap_err()
 }
 
 #[tokio::test]

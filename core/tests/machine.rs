@@ -2,7 +2,7 @@
 //! StateMachine: transitions, remapping, build-time checks, events.
 
 mod common;
-use common::finish;
+use common::{finish, key_names};
 
 use roomtour_core::{
     BuildError, EventKind, Executor, FnState, Key, KeySpec, Outcome, State, StateMachine, Userdata,
@@ -281,12 +281,7 @@ fn find_then_use(declare_partial: bool) -> StateMachine {
 async fn keys_written_on_some_outcomes_only_must_come_from_elsewhere() {
     // By default every output counts as written on every outcome: no input needed...
     let optimistic = find_then_use(false);
-    let names: Vec<String> = optimistic
-        .input_keys()
-        .iter()
-        .map(|k| k.name().to_string())
-        .collect();
-    assert_eq!(names, ["count"]);
+    assert_eq!(key_names(&optimistic.input_keys()), ["count"]);
     // ...and the missing path fails only when it runs.
     let fin = Executor::new(optimistic)
         .with_userdata(Userdata::new().with(&COUNT, 0))
@@ -297,12 +292,7 @@ async fn keys_written_on_some_outcomes_only_must_come_from_elsewhere() {
 
     // Declared per outcome, the check sees that USE may read `found` unwritten.
     let precise = find_then_use(true);
-    let names: Vec<String> = precise
-        .input_keys()
-        .iter()
-        .map(|k| k.name().to_string())
-        .collect();
-    assert_eq!(names, ["count", "found"]);
+    assert_eq!(key_names(&precise.input_keys()), ["count", "found"]);
     let err = Executor::new(precise)
         .with_userdata(Userdata::new().with(&COUNT, 0))
         .check()
@@ -332,12 +322,7 @@ fn nested_machines_report_what_each_outcome_wrote() {
         .unwrap();
     // Both outputs on `with_b`: `None`, i.e. all of them.
     assert_eq!(inner.written_on(&Outcome::from("with_b")), None);
-    let on_without: Vec<String> = inner
-        .written_on(&Outcome::from("without_b"))
-        .unwrap()
-        .iter()
-        .map(|k| k.to_string())
-        .collect();
+    let on_without = declared(inner.written_on(&Outcome::from("without_b")));
     assert_eq!(on_without, ["a"]);
 }
 
@@ -385,11 +370,11 @@ fn written_keys_follow_remapping() {
         ),
     )
     .remap("found", "hit");
-    let names: Vec<String> = child
-        .written_on(&Outcome::from("found"))
-        .unwrap()
-        .iter()
-        .map(|k| k.to_string())
-        .collect();
+    let names = declared(child.written_on(&Outcome::from("found")));
     assert_eq!(names, ["hit"]);
+}
+
+/// The keys a `written_on` declaration names (the declaration must exist).
+fn declared(written: Option<Vec<std::sync::Arc<str>>>) -> Vec<String> {
+    written.unwrap().iter().map(|k| k.to_string()).collect()
 }

@@ -7,7 +7,7 @@ use std::collections::BTreeSet;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use common::{Scripted, Tally};
+use common::{Scripted, Tally, key_names};
 use proptest::prelude::*;
 use roomtour_core::{
     BuildError, Child, Concurrence, Context, Executor, Fallback, FnState, Key, KeySpec, Outcome,
@@ -355,11 +355,6 @@ fn branches_that_may_skip_a_write_make_the_key_an_input() {
         .add("D", d, [("ok", "done")])
         .build()
         .unwrap();
-    let inputs: Vec<String> = m
-        .input_keys()
-        .iter()
-        .map(|k| k.name().to_string())
-        .collect();
-    assert_eq!(inputs, ["k"]);
+    assert_eq!(key_names(&m.input_keys()), ["k"]);
     assert_eq!(m.input_keys()[0].origin(), Some("D"));
 }

@@ -6,7 +6,8 @@ use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::Duration;
 
 use roomtour_core::{
-    Context, Executor, Finished, Outcome, State, StateError, Userdata, async_trait, outcomes,
+    Context, Executor, Finished, KeySpec, Outcome, State, StateError, StateMachine, Userdata,
+    async_trait, outcomes,
 };
 
 /// Runs `root` from `userdata` to its end (the run itself must not fail to start or join).
@@ -17,6 +18,11 @@ pub async fn finish<S: State + Send + 'static>(root: S, userdata: Userdata) -> F
         .unwrap()
         .await
         .unwrap()
+}
+
+/// The names of `keys`, in order.
+pub fn key_names(keys: &[KeySpec]) -> Vec<&str> {
+    keys.iter().map(KeySpec::name).collect()
 }
 
 /// Counts how many states are running now and how many activations happened.
@@ -90,6 +96,18 @@ impl Scripted {
 /// A child that may succeed or abort and ends with `outcome` (one of the two) every time.
 pub fn either(outcome: &'static str, tally: &Arc<Tally>) -> Scripted {
     Scripted::new(&["succeeded", "aborted"], &[outcome], tally)
+}
+
+/// A machine `M` that runs `names` in turn (each state sleeps `step`, then ends `done`) and ends
+/// `done` after the last.
+pub fn in_turn(names: &[&str], step: Duration, tally: &Arc<Tally>) -> StateMachine {
+    let mut m = StateMachine::builder("M").outcomes(["done"]);
+    for (i, name) in names.iter().enumerate() {
+        let next = names.get(i + 1).copied().unwrap_or("done");
+        let state = Scripted::new(&["done"], &["done"], tally).delay(step);
+        m = m.add(*name, state, [("done", next)]);
+    }
+    m.build().unwrap()
 }
 
 #[async_trait]
