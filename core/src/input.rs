@@ -162,9 +162,14 @@ pub fn read_text(path: &Path, limit: u64, what: &'static str) -> Result<String, 
 /// characters escaped (so that NUL, ESC or a newline never reach a terminal raw) and `…`
 /// when it was cut.
 pub fn excerpt(text: &str) -> String {
+    excerpt_of(text, EXCERPT_CHARS)
+}
+
+/// [`excerpt`] cut after `max_chars` characters instead.
+pub fn excerpt_of(text: &str, max_chars: usize) -> String {
     let mut out = String::new();
     for (n, c) in text.chars().enumerate() {
-        if n == EXCERPT_CHARS {
+        if n == max_chars {
             out.push('…');
             break;
         }

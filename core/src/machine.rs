@@ -431,10 +431,7 @@ impl State for StateMachine {
     container_face!();
 
     fn written_on(&self, outcome: &Outcome) -> Option<Vec<Arc<str>>> {
-        self.written_on
-            .iter()
-            .find(|(o, _)| o == outcome)
-            .map(|(_, keys)| keys.clone())
+        crate::state::written_on(&self.written_on, outcome)
     }
 
     fn describe(&self, name: &str) -> StructureNode {

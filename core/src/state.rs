@@ -295,6 +295,18 @@ pub(crate) fn join(outcomes: &[Outcome]) -> String {
         .join(", ")
 }
 
+/// The keys declared written on `outcome` in a list of per-outcome declarations (`None`: no
+/// declaration, all outputs), as [`State::written_on`] answers.
+pub(crate) fn written_on(
+    declared: &[(Outcome, Vec<Arc<str>>)],
+    outcome: &Outcome,
+) -> Option<Vec<Arc<str>>> {
+    declared
+        .iter()
+        .find(|(o, _)| o == outcome)
+        .map(|(_, keys)| keys.clone())
+}
+
 /// A state made of a synchronous closure: handy for decisions, bookkeeping and tests.
 ///
 /// It runs through [`State::execute_now`], so an activation costs no allocation.
@@ -382,10 +394,7 @@ where
         self.outputs.clone()
     }
     fn written_on(&self, outcome: &Outcome) -> Option<Vec<Arc<str>>> {
-        self.written_on
-            .iter()
-            .find(|(o, _)| o == outcome)
-            .map(|(_, keys)| keys.clone())
+        written_on(&self.written_on, outcome)
     }
     fn describe(&self, name: &str) -> StructureNode {
         StructureNode::leaf(name, "FnState", &self.outcomes, &self.inputs, &self.outputs)

@@ -141,13 +141,7 @@ pub struct Ros2Detector {
     pub(crate) _node: Arc<NodeHandle>,
 }
 
-impl std::fmt::Debug for Ros2Detector {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Ros2Detector")
-            .field("labels", &self.labels)
-            .finish_non_exhaustive()
-    }
-}
+debug_by_name!(Ros2Detector, "labels" => labels);
 
 impl Ros2Detector {
     /// The labels with a topic.

@@ -108,13 +108,7 @@ pub struct Ros2MapSource {
     pub(crate) _node: Arc<NodeHandle>,
 }
 
-impl std::fmt::Debug for Ros2MapSource {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Ros2MapSource")
-            .field("topic", &self.topic)
-            .finish_non_exhaustive()
-    }
-}
+debug_by_name!(Ros2MapSource, "topic" => topic);
 
 #[async_trait]
 impl MapSource for Ros2MapSource {

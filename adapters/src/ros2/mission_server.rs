@@ -70,13 +70,7 @@ pub struct MissionServer {
     pub(crate) _node: Arc<NodeHandle>,
 }
 
-impl std::fmt::Debug for MissionServer {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("MissionServer")
-            .field("action", &self.name)
-            .finish_non_exhaustive()
-    }
-}
+debug_by_name!(MissionServer, "action" => name);
 
 fn goal_error<T>(what: &str, name: &str, e: GoalError<T>) -> Ros2Error {
     let reason = match e {

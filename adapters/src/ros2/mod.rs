@@ -22,6 +22,21 @@
 //!
 //! Start with [`Ros2Robot::connect`] and a [`Ros2Config`].
 
+/// `Debug` for a ROS 2 handle: its type and the one field that tells handles apart (the topic
+/// or action it talks to, or its labels: `$label`, read from `self.$field`); the node and
+/// channels inside are left out.
+macro_rules! debug_by_name {
+    ($ty:ident, $label:literal => $($field:tt)+) => {
+        impl std::fmt::Debug for $ty {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.debug_struct(stringify!($ty))
+                    .field($label, &self.$($field)+)
+                    .finish_non_exhaustive()
+            }
+        }
+    };
+}
+
 mod activity;
 mod config;
 pub mod costmap;

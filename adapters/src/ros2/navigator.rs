@@ -28,13 +28,7 @@ pub struct Ros2Navigator {
     pub(crate) behavior_tree: String,
 }
 
-impl std::fmt::Debug for Ros2Navigator {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Ros2Navigator")
-            .field("action", &self.goals.name)
-            .finish_non_exhaustive()
-    }
-}
+debug_by_name!(Ros2Navigator, "action" => goals.name);
 
 impl GoalResult for NavigateToPoseResult {
     /// Nav2 says success by the final status alone.

@@ -52,13 +52,7 @@ pub struct Ros2PoseSource {
     pub(crate) _node: Arc<NodeHandle>,
 }
 
-impl std::fmt::Debug for Ros2PoseSource {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Ros2PoseSource")
-            .field("topic", &self.topic)
-            .finish_non_exhaustive()
-    }
-}
+debug_by_name!(Ros2PoseSource, "topic" => topic);
 
 impl Ros2PoseSource {
     /// The latest pose with its stamp; waits up to the pose deadline for the first one.

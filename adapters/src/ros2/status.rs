@@ -17,13 +17,7 @@ pub struct StatusPublisher {
     pub(crate) node: Arc<NodeHandle>,
 }
 
-impl std::fmt::Debug for StatusPublisher {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("StatusPublisher")
-            .field("topic", &self.topic)
-            .finish_non_exhaustive()
-    }
-}
+debug_by_name!(StatusPublisher, "topic" => topic);
 
 impl StatusPublisher {
     /// Publishes one status document (the caller makes the JSON).

@@ -56,21 +56,9 @@ pub struct Ros2Cleaner {
     pub(crate) activity: ActivityBoard,
 }
 
-impl std::fmt::Debug for Ros2ToolChanger {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Ros2ToolChanger")
-            .field("action", &self.goals.name)
-            .finish_non_exhaustive()
-    }
-}
+debug_by_name!(Ros2ToolChanger, "action" => goals.name);
 
-impl std::fmt::Debug for Ros2Cleaner {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Ros2Cleaner")
-            .field("action", &self.goals.name)
-            .finish_non_exhaustive()
-    }
-}
+debug_by_name!(Ros2Cleaner, "action" => goals.name);
 
 impl Ros2ToolChanger {
     /// The action's name as configured.

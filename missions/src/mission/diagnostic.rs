@@ -77,19 +77,7 @@ fn printable(text: &str) -> std::borrow::Cow<'_, str> {
     if !text.chars().any(char::is_control) && text.len() <= MAX_MESSAGE_CHARS {
         return text.into();
     }
-    let mut out = String::new();
-    for (n, c) in text.chars().enumerate() {
-        if n == MAX_MESSAGE_CHARS {
-            out.push('…');
-            break;
-        }
-        if c.is_control() {
-            out.extend(c.escape_default());
-        } else {
-            out.push(c);
-        }
-    }
-    out.into()
+    roomtour_core::input::excerpt_of(text, MAX_MESSAGE_CHARS).into()
 }
 
 /// Longest message or hint printed, characters (messages quote only short excerpts; this
