@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use super::{exits, repo, roomtour, scratch};
+use super::{exits, quiet_run, repo, scratch};
 
 /// Wall-time bound of one case.
 const CASE_SECONDS: u64 = 20;
@@ -146,14 +146,8 @@ fn the_hostile_corpus_is_refused_cleanly() {
     // A real journal that no refused run may touch.
     let journal = s.join("journal");
     exits(
-        roomtour()
-            .args([
-                "run",
-                "missions/inspect-rooms.yaml",
-                "--nav",
-                "mock",
-                "--quiet",
-            ])
+        quiet_run("missions/inspect-rooms.yaml")
+            .args(["--nav", "mock"])
             .arg("--journal")
             .arg(&journal),
         0,

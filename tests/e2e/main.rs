@@ -24,6 +24,13 @@ pub fn roomtour() -> Command {
     c
 }
 
+/// `roomtour run MISSION --quiet`, for more arguments to follow.
+pub fn quiet_run(mission: &str) -> Command {
+    let mut c = roomtour();
+    c.args(["run", mission, "--quiet"]);
+    c
+}
+
 /// The repository root.
 pub fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")

@@ -8,7 +8,7 @@ use roomtour_behaviors::mission::{DirtLedger, RoomLedger};
 use roomtour_missions::output::journal;
 use roomtour_missions::output::report::{DirtStatus, FOUND_RADIUS_M, Report, RoomStatus};
 
-use super::{assert_says, exits, roomtour, scratch, text};
+use super::{assert_says, exits, quiet_run, roomtour, scratch, text};
 
 fn read_report(path: &std::path::Path) -> Report {
     let text = std::fs::read_to_string(path).unwrap();
@@ -21,8 +21,8 @@ fn the_default_building_is_inspected_and_cleaned() {
     let report = dir.join("report.json");
     let picture = dir.join("picture.png");
     let out = exits(
-        roomtour()
-            .args(["run", "missions/clean-building.yaml", "--quiet", "--report"])
+        quiet_run("missions/clean-building.yaml")
+            .args(["--report"])
             .arg(&report)
             .arg("--picture")
             .arg(&picture),
@@ -75,17 +75,8 @@ fn navigation_failures_do_not_stop_the_mission() {
     let dir = scratch("failures");
     let report = dir.join("report.json");
     let trace = dir.join("trace.jsonl");
-    let out = roomtour()
-        .args([
-            "run",
-            "missions/inspect-rooms.yaml",
-            "--quiet",
-            "--nav-failure-rate",
-            "0.2",
-            "--seed",
-            "3",
-            "--report",
-        ])
+    let out = quiet_run("missions/inspect-rooms.yaml")
+        .args(["--nav-failure-rate", "0.2", "--seed", "3", "--report"])
         .arg(&report)
         .arg("--trace")
         .arg(&trace)
@@ -182,14 +173,8 @@ fn run_until_killed(
     until: impl Fn(&RoomLedger, &DirtLedger) -> bool,
 ) -> (RoomLedger, DirtLedger) {
     use std::os::unix::process::ExitStatusExt;
-    let mut cmd = roomtour();
-    cmd.args([
-        "run",
-        "missions/clean-building.yaml",
-        "--quiet",
-        "--speed",
-        "500",
-    ]);
+    let mut cmd = quiet_run("missions/clean-building.yaml");
+    cmd.args(["--speed", "500"]);
     if resume {
         cmd.arg("--resume");
     }
@@ -262,14 +247,8 @@ fn a_killed_mission_resumes_without_redoing_or_losing_anything() {
     let trace = dir.join("trace.jsonl");
     let report = dir.join("report.json");
     exits(
-        roomtour()
-            .args([
-                "run",
-                "missions/clean-building.yaml",
-                "--quiet",
-                "--resume",
-                "--journal",
-            ])
+        quiet_run("missions/clean-building.yaml")
+            .args(["--resume", "--journal"])
             .arg(&journal_dir)
             .arg("--trace")
             .arg(&trace)
@@ -357,15 +336,8 @@ fn a_timeout_counts_simulated_seconds_at_any_speed() {
     for speed in ["max", "50"] {
         let report = dir.join(format!("report-{speed}.json"));
         let out = exits(
-            roomtour()
-                .args([
-                    "run",
-                    "tests/data/missions/rooms-for-a-minute.yaml",
-                    "--quiet",
-                    "--speed",
-                    speed,
-                    "--report",
-                ])
+            quiet_run("tests/data/missions/rooms-for-a-minute.yaml")
+                .args(["--speed", speed, "--report"])
                 .arg(&report),
             1,
         );
@@ -388,15 +360,8 @@ fn a_timeout_counts_simulated_seconds_at_any_speed() {
 fn the_mock_backend_runs_a_mission() {
     let dir = scratch("mock");
     let report = dir.join("report.json");
-    let out = roomtour()
-        .args([
-            "run",
-            "missions/clean-building.yaml",
-            "--nav",
-            "mock",
-            "--quiet",
-            "--report",
-        ])
+    let out = quiet_run("missions/clean-building.yaml")
+        .args(["--nav", "mock", "--report"])
         .arg(&report)
         .output()
         .unwrap();
@@ -414,16 +379,8 @@ fn the_mock_plans_with_the_camera_given_on_the_command_line() {
     let dir = scratch("camera");
     let planned = |camera: Option<&str>| {
         let report = dir.join("report.json");
-        let mut c = roomtour();
-        c.args([
-            "run",
-            "missions/inspect-rooms.yaml",
-            "--nav",
-            "mock",
-            "--quiet",
-        ])
-        .arg("--report")
-        .arg(&report);
+        let mut c = quiet_run("missions/inspect-rooms.yaml");
+        c.args(["--nav", "mock"]).arg("--report").arg(&report);
         if let Some(spec) = camera {
             c.args(["--camera", spec]);
         }
@@ -506,13 +463,10 @@ fn a_failed_return_to_the_start_fails_the_mission() {
     let report = dir.join("report.json");
     let trace = dir.join("trace.jsonl");
     let out = exits(
-        roomtour()
+        quiet_run("missions/inspect-rooms.yaml")
             .args([
-                "run",
-                "missions/inspect-rooms.yaml",
                 "--world",
                 "tests/data/missions/start-blocked-world.yaml",
-                "--quiet",
                 "--report",
             ])
             .arg(&report)
@@ -542,17 +496,14 @@ fn the_cleaning_mission_runs_on_a_map_without_a_world_file() {
     let dir = scratch("no-world");
     let report = dir.join("report.json");
     let out = exits(
-        roomtour()
+        quiet_run("missions/clean-building.yaml")
             .args([
-                "run",
-                "missions/clean-building.yaml",
                 "--map",
                 SMALL_FURNISHED_MAP,
                 "--dirt",
                 "10",
                 "--seed",
                 "5",
-                "--quiet",
                 "--report",
             ])
             .arg(&report),

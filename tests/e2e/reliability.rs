@@ -5,7 +5,7 @@
 use std::path::Path;
 use std::process::Output;
 
-use super::{exits, roomtour, scratch, text};
+use super::{exits, quiet_run, roomtour, scratch, text};
 
 /// `roomtour run MISSION --nav mock --quiet ARGS --journal JOURNAL`.
 fn mock_run(mission: &str, journal: &Path, args: &[&str]) -> Output {
@@ -74,8 +74,8 @@ fn resume_refuses_a_journal_of_another_map_or_world() {
     let before = std::fs::read(journal.join("journal.jsonl")).unwrap();
     // The default building instead of the two rooms: refused, nothing reported as done.
     let out = exits(
-        roomtour()
-            .args(["run", "missions/inspect-rooms.yaml", "--quiet", "--resume"])
+        quiet_run("missions/inspect-rooms.yaml")
+            .args(["--resume"])
             .arg("--journal")
             .arg(&journal),
         2,

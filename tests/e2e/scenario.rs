@@ -6,7 +6,7 @@
 use std::path::Path;
 use std::process::Output;
 
-use super::{assert_says, exits, roomtour, scratch, text};
+use super::{assert_says, exits, quiet_run, roomtour, scratch, text};
 
 /// The shipped test files, one per shipped mission.
 fn shipped() -> Vec<String> {
@@ -300,15 +300,8 @@ fn broken_scenario_and_test_files_exit_2_with_a_located_field() {
 
     // `run --scenario` refuses the same broken scenario before anything runs.
     let out = exits(
-        roomtour()
-            .args([
-                "run",
-                "missions/inspect-rooms.yaml",
-                "--nav",
-                "mock",
-                "--quiet",
-                "--scenario",
-            ])
+        quiet_run("missions/inspect-rooms.yaml")
+            .args(["--nav", "mock", "--scenario"])
             .arg(&scenario),
         2,
     );
@@ -338,15 +331,8 @@ fn run_with_a_scenario_ends_as_the_scenario_makes_it() {
     )
     .unwrap();
     let out = exits(
-        roomtour()
-            .args([
-                "run",
-                "missions/clean-building.yaml",
-                "--nav",
-                "mock",
-                "--quiet",
-                "--scenario",
-            ])
+        quiet_run("missions/clean-building.yaml")
+            .args(["--nav", "mock", "--scenario"])
             .arg(&scenario)
             .arg("--report")
             .arg(&report),
@@ -366,13 +352,8 @@ fn run_with_a_scenario_ends_as_the_scenario_makes_it() {
 
     // The scenario's own map is used, and --scenario needs --nav mock.
     exits(
-        roomtour()
-            .args([
-                "run",
-                "missions/clean-building.yaml",
-                "--quiet",
-                "--scenario",
-            ])
+        quiet_run("missions/clean-building.yaml")
+            .args(["--scenario"])
             .arg(&scenario),
         2,
     );
@@ -466,15 +447,8 @@ fn a_preempt_during_cleaning_leaves_the_journal_right() {
     .unwrap();
     let journal = dir.join("journal");
     let out = exits(
-        roomtour()
-            .args([
-                "run",
-                "missions/clean-building.yaml",
-                "--nav",
-                "mock",
-                "--quiet",
-                "--scenario",
-            ])
+        quiet_run("missions/clean-building.yaml")
+            .args(["--nav", "mock", "--scenario"])
             .arg(&preempt)
             .arg("--journal")
             .arg(&journal),
@@ -511,17 +485,8 @@ fn a_preempt_during_cleaning_leaves_the_journal_right() {
     // Resumed without the preempt, it visits no room again and cleans both spots.
     let trace = dir.join("trace.jsonl");
     let out = exits(
-        roomtour()
-            .args([
-                "run",
-                "missions/clean-building.yaml",
-                "--nav",
-                "mock",
-                "--quiet",
-                "--resume",
-                "--scenario",
-                &base,
-            ])
+        quiet_run("missions/clean-building.yaml")
+            .args(["--nav", "mock", "--resume", "--scenario", &base])
             .arg("--journal")
             .arg(&journal)
             .arg("--trace")

@@ -17,7 +17,7 @@ use roomtour_behaviors::mission::{DirtLedger, DirtStatus, RoomLedger, RoomStatus
 use roomtour_missions::output::journal;
 use roomtour_missions::output::report::{Report, RoomStatus as ReportStatus};
 
-use super::{repo, roomtour, scratch, text};
+use super::{quiet_run, repo, scratch, text};
 
 /// Missions per `cargo test`.
 const DEFAULT_RUNS: u64 = 2;
@@ -101,8 +101,7 @@ fn soak_one(run: u64, rng: &mut StdRng) {
     let seed = rng.gen_range(0..1000u64).to_string();
     let rate = format!("{:.2}", rng.gen_range(0.0..0.3));
     let args = |resume: bool| {
-        let mut cmd = roomtour();
-        cmd.args(["run", "missions/clean-building.yaml", "--quiet"])
+        let mut cmd = quiet_run("missions/clean-building.yaml")
             .arg("--world")
             .arg(&world)
             .args(["--seed", &seed, "--nav-failure-rate", &rate, "--journal"])

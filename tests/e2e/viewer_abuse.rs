@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 
 use serde_json::Value;
 
-use super::{roomtour, scratch};
+use super::{quiet_run, roomtour, scratch};
 
 /// The viewer's limits this test holds it to (see `roomtour_missions::viewer::listen`).
 use roomtour_missions::viewer::listen::{HEADER_TIMEOUT, MAX_CONNECTIONS};
@@ -237,14 +237,8 @@ fn hostile_clients_neither_exhaust_the_viewer_nor_change_the_mission() {
 #[test]
 fn a_live_viewer_off_loopback_without_a_strong_token_is_refused() {
     for token in [None, Some("too-short")] {
-        let mut cmd = roomtour();
-        cmd.args([
-            "run",
-            "missions/inspect-rooms.yaml",
-            "--quiet",
-            "--viewer",
-            "0.0.0.0:0",
-        ]);
+        let mut cmd = quiet_run("missions/inspect-rooms.yaml");
+        cmd.args(["--viewer", "0.0.0.0:0"]);
         if let Some(t) = token {
             cmd.args(["--viewer-token", t]);
         }
