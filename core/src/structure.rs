@@ -127,6 +127,25 @@ pub struct Exercised<'a> {
     pub entered: &'a dyn Fn(&str) -> bool,
 }
 
+/// What a drawing of the structure needs on its way down: where it writes, and what tests
+/// exercised (`None`: draw everything as exercised).
+struct Drawing<'a> {
+    out: String,
+    exercised: Option<&'a Exercised<'a>>,
+}
+
+impl Drawing<'_> {
+    /// Whether the state at `path` is drawn as never entered.
+    fn unentered(&self, path: &str) -> bool {
+        self.exercised.is_some_and(|e| !(e.entered)(path))
+    }
+
+    /// Whether the transition from the child at `from` on `outcome` is drawn as never taken.
+    fn untaken(&self, from: &str, outcome: &str) -> bool {
+        self.exercised.is_some_and(|e| !(e.taken)(from, outcome))
+    }
+}
+
 /// Graphviz DOT for the structure (containers drawn as nested clusters).
 pub fn to_dot(root: &StructureNode) -> String {
     dot_with(root, None)
@@ -139,11 +158,12 @@ pub fn to_dot_exercised(root: &StructureNode, exercised: &Exercised<'_>) -> Stri
 }
 
 fn dot_with(root: &StructureNode, exercised: Option<&Exercised<'_>>) -> String {
-    let mut out =
+    let out =
         String::from("digraph roomtour {\n  compound=true;\n  node [shape=box, style=rounded];\n");
-    dot_node(root, "", &mut out, 1, exercised);
-    out.push_str("}\n");
-    out
+    let mut d = Drawing { out, exercised };
+    d.dot_node(root, "", 1);
+    d.out.push_str("}\n");
+    d.out
 }
 
 /// The DOT attributes that mark what was never exercised.
@@ -153,67 +173,64 @@ fn dot_id(path: &str) -> String {
     format!("\"{}\"", path.replace('"', "'"))
 }
 
-fn dot_node(
-    node: &StructureNode,
-    parent: &str,
-    out: &mut String,
-    depth: usize,
-    exercised: Option<&Exercised<'_>>,
-) {
-    let path = join(parent, &node.name);
-    let pad = "  ".repeat(depth);
-    if !node.is_container() {
-        let style = match exercised {
-            Some(e) if !(e.entered)(&path) => ", style=\"rounded,dashed\", color=gray50",
-            _ => "",
-        };
+impl Drawing<'_> {
+    /// Draws `node` (below `parent`, at `depth`) as DOT.
+    fn dot_node(&mut self, node: &StructureNode, parent: &str, depth: usize) {
+        let path = join(parent, &node.name);
+        let pad = "  ".repeat(depth);
+        if !node.is_container() {
+            let style = match self.unentered(&path) {
+                true => ", style=\"rounded,dashed\", color=gray50",
+                false => "",
+            };
+            let _ = writeln!(
+                self.out,
+                "{pad}{} [label={}{style}];",
+                dot_id(&path),
+                dot_id(&node.name)
+            );
+            return;
+        }
         let _ = writeln!(
-            out,
-            "{pad}{} [label={}{style}];",
-            dot_id(&path),
-            dot_id(&node.name)
+            self.out,
+            "{pad}subgraph {} {{",
+            dot_id(&format!("cluster_{path}"))
         );
-        return;
-    }
-    let _ = writeln!(
-        out,
-        "{pad}subgraph {} {{",
-        dot_id(&format!("cluster_{path}"))
-    );
-    let _ = writeln!(
-        out,
-        "{pad}  label={};",
-        dot_id(&format!("{} ({})", node.name, node.kind))
-    );
-    for outcome in &node.outcomes {
         let _ = writeln!(
-            out,
-            "{pad}  {} [label={}, shape=doublecircle];",
-            dot_id(&format!("{path}:{outcome}")),
-            dot_id(outcome)
+            self.out,
+            "{pad}  label={};",
+            dot_id(&format!("{} ({})", node.name, node.kind))
         );
+        for outcome in &node.outcomes {
+            let _ = writeln!(
+                self.out,
+                "{pad}  {} [label={}, shape=doublecircle];",
+                dot_id(&format!("{path}:{outcome}")),
+                dot_id(outcome)
+            );
+        }
+        for child in &node.children {
+            self.dot_node(child, &path, depth + 1);
+        }
+        for t in &node.transitions {
+            let from = dot_anchor(node, &path, &t.from);
+            let to = if t.to_outcome {
+                dot_id(&format!("{path}:{}", t.to))
+            } else {
+                dot_anchor(node, &path, &t.to)
+            };
+            let style = match self.untaken(&join(&path, &t.from), &t.outcome) {
+                true => DOT_UNEXERCISED,
+                false => "",
+            };
+            let _ = writeln!(
+                self.out,
+                "{pad}  {from} -> {to} [label={}{style}];",
+                dot_id(&t.outcome)
+            );
+        }
+        let _ = writeln!(self.out, "{pad}}}");
     }
-    for child in &node.children {
-        dot_node(child, &path, out, depth + 1, exercised);
-    }
-    for t in &node.transitions {
-        let from = dot_anchor(node, &path, &t.from);
-        let to = if t.to_outcome {
-            dot_id(&format!("{path}:{}", t.to))
-        } else {
-            dot_anchor(node, &path, &t.to)
-        };
-        let style = match exercised {
-            Some(e) if !(e.taken)(&join(&path, &t.from), &t.outcome) => DOT_UNEXERCISED,
-            _ => "",
-        };
-        let _ = writeln!(
-            out,
-            "{pad}  {from} -> {to} [label={}{style}];",
-            dot_id(&t.outcome)
-        );
-    }
-    let _ = writeln!(out, "{pad}}}");
 }
 
 /// The node an edge attaches to: a leaf itself, or a container's first outcome node.
@@ -230,19 +247,23 @@ fn dot_anchor(container: &StructureNode, path: &str, child: &str) -> String {
 
 /// Mermaid `stateDiagram-v2` for the structure (containers drawn as composite states).
 pub fn to_mermaid(root: &StructureNode) -> String {
-    let mut out = String::from("stateDiagram-v2\n");
-    mermaid_node(root, "", &mut out, 1, None);
-    out
+    mermaid_with(root, None)
 }
 
 /// [`to_mermaid`] with what tests never exercised marked: Mermaid's state diagrams have no
 /// dashed arrows, so never-taken transitions are labelled `(never taken)`, and states never
 /// entered get the dashed class `unexercised`.
 pub fn to_mermaid_exercised(root: &StructureNode, exercised: &Exercised<'_>) -> String {
-    let mut out = String::from("stateDiagram-v2\n");
-    mermaid_node(root, "", &mut out, 1, Some(exercised));
+    let mut out = mermaid_with(root, Some(exercised));
     out.push_str("    classDef unexercised stroke-dasharray: 5 5, color: gray\n");
     out
+}
+
+fn mermaid_with(root: &StructureNode, exercised: Option<&Exercised<'_>>) -> String {
+    let out = String::from("stateDiagram-v2\n");
+    let mut d = Drawing { out, exercised };
+    d.mermaid_node(root, "", 1);
+    d.out
 }
 
 fn mermaid_id(path: &str) -> String {
@@ -251,65 +272,60 @@ fn mermaid_id(path: &str) -> String {
         .collect()
 }
 
-fn mermaid_node(
-    node: &StructureNode,
-    parent: &str,
-    out: &mut String,
-    depth: usize,
-    exercised: Option<&Exercised<'_>>,
-) {
-    let path = join(parent, &node.name);
-    let id = mermaid_id(&path);
-    let pad = "    ".repeat(depth);
-    if !node.is_container() {
-        let _ = writeln!(out, "{pad}state \"{}\" as {id}", node.name);
-        if let Some(e) = exercised
-            && !(e.entered)(&path)
-        {
-            let _ = writeln!(out, "{pad}class {id} unexercised");
+impl Drawing<'_> {
+    /// Draws `node` (below `parent`, at `depth`) as Mermaid.
+    fn mermaid_node(&mut self, node: &StructureNode, parent: &str, depth: usize) {
+        let path = join(parent, &node.name);
+        let id = mermaid_id(&path);
+        let pad = "    ".repeat(depth);
+        if !node.is_container() {
+            let _ = writeln!(self.out, "{pad}state \"{}\" as {id}", node.name);
+            if self.unentered(&path) {
+                let _ = writeln!(self.out, "{pad}class {id} unexercised");
+            }
+            return;
         }
-        return;
-    }
-    let _ = writeln!(
-        out,
-        "{pad}state \"{} ({})\" as {id} {{",
-        node.name, node.kind
-    );
-    for child in &node.children {
-        mermaid_node(child, &path, out, depth + 1, exercised);
-    }
-    for outcome in &node.outcomes {
         let _ = writeln!(
-            out,
-            "{pad}    state \"{outcome}\" as {}",
-            mermaid_id(&format!("{path}__out__{outcome}"))
+            self.out,
+            "{pad}state \"{} ({})\" as {id} {{",
+            node.name, node.kind
         );
+        for child in &node.children {
+            self.mermaid_node(child, &path, depth + 1);
+        }
+        for outcome in &node.outcomes {
+            let _ = writeln!(
+                self.out,
+                "{pad}    state \"{outcome}\" as {}",
+                mermaid_id(&format!("{path}__out__{outcome}"))
+            );
+        }
+        if let Some(initial) = &node.initial {
+            let _ = writeln!(
+                self.out,
+                "{pad}    [*] --> {}",
+                mermaid_id(&join(&path, initial))
+            );
+        }
+        for t in &node.transitions {
+            let to = if t.to_outcome {
+                mermaid_id(&format!("{path}__out__{}", t.to))
+            } else {
+                mermaid_id(&join(&path, &t.to))
+            };
+            let note = match self.untaken(&join(&path, &t.from), &t.outcome) {
+                true => " (never taken)",
+                false => "",
+            };
+            let _ = writeln!(
+                self.out,
+                "{pad}    {} --> {to} : {}{note}",
+                mermaid_id(&join(&path, &t.from)),
+                t.outcome
+            );
+        }
+        let _ = writeln!(self.out, "{pad}}}");
     }
-    if let Some(initial) = &node.initial {
-        let _ = writeln!(
-            out,
-            "{pad}    [*] --> {}",
-            mermaid_id(&join(&path, initial))
-        );
-    }
-    for t in &node.transitions {
-        let to = if t.to_outcome {
-            mermaid_id(&format!("{path}__out__{}", t.to))
-        } else {
-            mermaid_id(&join(&path, &t.to))
-        };
-        let note = match exercised {
-            Some(e) if !(e.taken)(&join(&path, &t.from), &t.outcome) => " (never taken)",
-            _ => "",
-        };
-        let _ = writeln!(
-            out,
-            "{pad}    {} --> {to} : {}{note}",
-            mermaid_id(&join(&path, &t.from)),
-            t.outcome
-        );
-    }
-    let _ = writeln!(out, "{pad}}}");
 }
 
 fn join(parent: &str, name: &str) -> String {

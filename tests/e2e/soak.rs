@@ -101,8 +101,8 @@ fn soak_one(run: u64, rng: &mut StdRng) {
     let seed = rng.gen_range(0..1000u64).to_string();
     let rate = format!("{:.2}", rng.gen_range(0.0..0.3));
     let args = |resume: bool| {
-        let mut cmd = quiet_run("missions/clean-building.yaml")
-            .arg("--world")
+        let mut cmd = quiet_run("missions/clean-building.yaml");
+        cmd.arg("--world")
             .arg(&world)
             .args(["--seed", &seed, "--nav-failure-rate", &rate, "--journal"])
             .arg(&journal_dir);

@@ -8,8 +8,8 @@ use std::collections::BTreeMap;
 use std::time::Duration;
 
 use roomtour_core::{
-    BuildError, Child, Concurrence, Fallback, ForEach, KeySpec, Outcome, Retry, Rule, Sequence,
-    State, StateMachine, Timeout, Userdata, ValueType,
+    BuildError, Child, Concurrence, Fallback, ForEach, KeySpec, KeyTypeConflict, Outcome, Retry,
+    Rule, Sequence, State, StateMachine, Timeout, Userdata, ValueType,
 };
 
 use crate::mission::diagnostic::{Diagnostic, Diagnostics, Loc, did_you_mean};
@@ -177,6 +177,18 @@ fn initial_userdata(
     ud
 }
 
+/// A key's two types, in the words of the mission file (short type names).
+fn key_type_message(c: &KeyTypeConflict) -> String {
+    format!(
+        "key `{}` is a {} for `{}` but a {} for `{}`",
+        c.key,
+        short_type(c.first_type),
+        c.first,
+        short_type(c.second_type),
+        c.second
+    )
+}
+
 /// `alloc::vec::Vec<roomtour_behaviors::Room>` → `Vec<Room>`.
 pub fn short_type(name: &str) -> String {
     let mut out = String::new();
@@ -287,14 +299,7 @@ impl Builder<'_> {
                 .collect();
             b = b.add_child(child, transitions);
         }
-        match b.build() {
-            Ok(m) => Some(m),
-            Err(e) => {
-                let d = self.locate(&e, spec, path);
-                self.diags.push(d);
-                None
-            }
-        }
+        self.kept(b.build(), |me, e| me.locate(e, spec, path))
     }
 
     fn check_transitions(
@@ -360,6 +365,23 @@ impl Builder<'_> {
     }
 
     /// Maps a core build error of the machine at `path` to the place in the file.
+    /// What was built, or `None` with the build error recorded as the diagnostic `diagnose`
+    /// makes of it.
+    fn kept<T>(
+        &mut self,
+        built: Result<T, BuildError>,
+        diagnose: impl FnOnce(&Self, &BuildError) -> Diagnostic,
+    ) -> Option<T> {
+        match built {
+            Ok(t) => Some(t),
+            Err(e) => {
+                let d = diagnose(self, &e);
+                self.diags.push(d);
+                None
+            }
+        }
+    }
+
     fn locate(&self, e: &BuildError, spec: &MachineSpec, path: &str) -> Diagnostic {
         let state_loc = |state: &str| {
             spec.states
@@ -392,17 +414,10 @@ impl Builder<'_> {
             }
             _ => spec.initial.loc.clone(),
         };
-        let mut message = e.to_string();
-        if let BuildError::KeyTypeMismatch(c) = e {
-            message = format!(
-                "key `{}` is a {} for `{}` but a {} for `{}`",
-                c.key,
-                short_type(c.first_type),
-                c.first,
-                short_type(c.second_type),
-                c.second
-            );
-        }
+        let message = match e {
+            BuildError::KeyTypeMismatch(c) => key_type_message(c),
+            _ => e.to_string(),
+        };
         Diagnostic::new(loc, message)
     }
 
@@ -571,14 +586,7 @@ impl Builder<'_> {
             }
             StateKind::Behavior(..) | StateKind::Machine(_) => return None,
         };
-        match built {
-            Ok(s) => Some(s),
-            Err(e) => {
-                let d = self.locate_in_container(&e, path, loc);
-                self.diags.push(d);
-                None
-            }
-        }
+        self.kept(built, |me, e| me.locate_in_container(e, path, loc))
     }
 
     /// Makes the child `name` of the container at `path` (a body or a concurrent child),
@@ -620,14 +628,7 @@ impl Builder<'_> {
             .and_then(|c| self.locations.get(&join_path(path, c)).cloned())
             .unwrap_or(loc);
         let message = match e {
-            BuildError::KeyTypeMismatch(c) => format!(
-                "key `{}` is a {} for `{}` but a {} for `{}`",
-                c.key,
-                short_type(c.first_type),
-                c.first,
-                short_type(c.second_type),
-                c.second
-            ),
+            BuildError::KeyTypeMismatch(c) => key_type_message(c),
             BuildError::UndeclaredOutcome {
                 state,
                 outcome,

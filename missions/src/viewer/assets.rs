@@ -10,42 +10,25 @@ pub struct Asset {
     pub body: &'static [u8],
 }
 
+/// One entry of [`ASSETS`]: the file `assets/$name`, served as `$content_type`.
+macro_rules! asset {
+    ($name:literal, $content_type:literal) => {
+        (
+            $name,
+            Asset {
+                content_type: $content_type,
+                body: include_bytes!(concat!("assets/", $name)),
+            },
+        )
+    };
+}
+
 const ASSETS: &[(&str, Asset)] = &[
-    (
-        "index.html",
-        Asset {
-            content_type: "text/html; charset=utf-8",
-            body: include_bytes!("assets/index.html"),
-        },
-    ),
-    (
-        "style.css",
-        Asset {
-            content_type: "text/css; charset=utf-8",
-            body: include_bytes!("assets/style.css"),
-        },
-    ),
-    (
-        "app.js",
-        Asset {
-            content_type: "text/javascript; charset=utf-8",
-            body: include_bytes!("assets/app.js"),
-        },
-    ),
-    (
-        "graph.js",
-        Asset {
-            content_type: "text/javascript; charset=utf-8",
-            body: include_bytes!("assets/graph.js"),
-        },
-    ),
-    (
-        "map.js",
-        Asset {
-            content_type: "text/javascript; charset=utf-8",
-            body: include_bytes!("assets/map.js"),
-        },
-    ),
+    asset!("index.html", "text/html; charset=utf-8"),
+    asset!("style.css", "text/css; charset=utf-8"),
+    asset!("app.js", "text/javascript; charset=utf-8"),
+    asset!("graph.js", "text/javascript; charset=utf-8"),
+    asset!("map.js", "text/javascript; charset=utf-8"),
 ];
 
 /// The built-in file called `name` (a bare file name, exactly as listed).
