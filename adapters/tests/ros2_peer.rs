@@ -5,6 +5,8 @@
 #![cfg(feature = "ros2")]
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
 use std::time::{Duration, Instant};
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
@@ -527,21 +529,11 @@ fn tools_config(test: &str, prefix: &str) -> Ros2Config {
 }
 
 async fn change_tool(robot: &Ros2Robot, tool: &str) -> ActionEnd<String, ToolError> {
-    robot
-        .tools
-        .run(
-            tool.into(),
-            FeedbackSender::discard(),
-            CancellationToken::new(),
-        )
-        .await
+    common::run_to_end(&*robot.tools, tool.into()).await
 }
 
 async fn clean(robot: &Ros2Robot, at: Pose2D) -> ActionEnd<f64, CleanError> {
-    robot
-        .cleaner
-        .run(at, FeedbackSender::discard(), CancellationToken::new())
-        .await
+    common::run_to_end(&*robot.cleaner, at).await
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

@@ -463,25 +463,11 @@ fn tool_world() -> World {
 }
 
 async fn change(robot: &Robot, tool: &str) -> ActionEnd<String, ToolError> {
-    robot
-        .tools
-        .run(
-            tool.into(),
-            FeedbackSender::discard(),
-            CancellationToken::new(),
-        )
-        .await
+    common::run_to_end(&*robot.tools, tool.into()).await
 }
 
 async fn clean(robot: &Robot, x: f64, y: f64) -> ActionEnd<f64, CleanError> {
-    robot
-        .cleaner
-        .run(
-            Pose2D::new(x, y, 0.0),
-            FeedbackSender::discard(),
-            CancellationToken::new(),
-        )
-        .await
+    common::run_to_end(&*robot.cleaner, Pose2D::new(x, y, 0.0)).await
 }
 
 #[tokio::test]

@@ -139,15 +139,8 @@ mod go_to_next_room {
         mock.navigator.set_default(Reply::hang());
         let exec = Executor::new(machine(state(&ctx))).with_userdata(planned_userdata());
         let handle = exec.spawn().unwrap();
-        while mock.navigator.call_count() == 0 {
-            tokio::time::sleep(Duration::from_millis(1)).await;
-        }
-        handle.preempt();
-        let finished = tokio::time::timeout(Duration::from_secs(2), handle)
-            .await
-            .unwrap()
-            .unwrap();
-        assert_eq!(finished.outcome.unwrap(), Outcome::PREEMPTED);
+        until_called(1, || mock.navigator.call_count()).await;
+        preempted(handle).await;
         let calls = mock.navigator.calls();
         assert_eq!(calls.len(), 1);
         assert!(matches!(
@@ -167,15 +160,6 @@ mod inspect_room {
             ..InspectRoomParams::default()
         };
         InspectRoom::new(params, ctx.clone()).unwrap()
-    }
-
-    fn in_room(room: u32) -> Userdata {
-        let mut ud = planned_userdata();
-        let mut l: RoomLedger = ud.get(&keys::ROOMS).unwrap();
-        l.get_mut(room).unwrap().status = RoomStatus::Visiting;
-        ud.insert(&keys::ROOMS, l);
-        ud.insert(&keys::CURRENT_ROOM, room);
-        ud
     }
 
     #[tokio::test]
@@ -297,15 +281,8 @@ mod inspect_room {
         mock.navigator.push(Reply::hang());
         let exec = Executor::new(machine(state(&ctx))).with_userdata(in_room(1));
         let handle = exec.spawn().unwrap();
-        while mock.navigator.call_count() < 4 {
-            tokio::time::sleep(Duration::from_millis(1)).await;
-        }
-        handle.preempt();
-        let finished = tokio::time::timeout(Duration::from_secs(2), handle)
-            .await
-            .unwrap()
-            .unwrap();
-        assert_eq!(finished.outcome.unwrap(), Outcome::PREEMPTED);
+        until_called(4, || mock.navigator.call_count()).await;
+        let finished = preempted(handle).await;
         let l: RoomLedger = finished.userdata.get(&keys::ROOMS).unwrap();
         let rec = l.get(1).unwrap();
         assert_eq!(rec.poses_reached(), 3);
@@ -578,15 +555,8 @@ mod dirt {
             .with_userdata(ud)
             .spawn()
             .unwrap();
-        while mock.cleaner.call_count() == 0 {
-            tokio::time::sleep(Duration::from_millis(1)).await;
-        }
-        handle.preempt();
-        let finished = tokio::time::timeout(Duration::from_secs(2), handle)
-            .await
-            .unwrap()
-            .unwrap();
-        assert_eq!(finished.outcome.unwrap(), Outcome::PREEMPTED);
+        until_called(1, || mock.cleaner.call_count()).await;
+        preempted(handle).await;
         assert!(matches!(
             mock.cleaner.calls()[0].end,
             Some(roomtour_core::action::ActionEnd::Canceled)

@@ -13,15 +13,6 @@ use roomtour_behaviors::states::*;
 use roomtour_core::Userdata;
 use roomtour_robot::{NavError, Pose2D};
 
-fn in_room(room: u32) -> Userdata {
-    let mut ud = planned_userdata();
-    let mut l: RoomLedger = ud.get(&keys::ROOMS).unwrap();
-    l.get_mut(room).unwrap().status = RoomStatus::Visiting;
-    ud.insert(&keys::ROOMS, l);
-    ud.insert(&keys::CURRENT_ROOM, room);
-    ud
-}
-
 /// Switches detection on (the live coverage grid marks only while it runs), then inspects
 /// room 1 with `params`.
 async fn inspect(mock: &MockRobot, ctx: &Arc<MissionContext>, params: InspectRoomParams) -> Ran {

@@ -1,8 +1,19 @@
-//! Maps for the simulator tests and the bench.
+//! Maps for the simulator tests and the bench, and running one action goal.
 #![allow(dead_code, clippy::unwrap_used, missing_docs)]
 
+use roomtour_core::CancellationToken;
+use roomtour_core::action::{Action, ActionEnd, FeedbackSender};
 use roomtour_robot::Pose2D;
 use roomtour_robot::grid::{Cell, OccupancyGrid};
+
+/// Runs `goal` on `action` to its end, with no one listening to its feedback or cancelling it.
+pub async fn run_to_end<A>(action: &A, goal: A::Goal) -> ActionEnd<A::Output, A::Error>
+where
+    A: Action + ?Sized,
+{
+    let feedback = FeedbackSender::discard();
+    action.run(goal, feedback, CancellationToken::new()).await
+}
 
 /// A map from rows of text (`#` occupied, `.` free, `?` unknown), top row first, at `res` m.
 pub fn ascii(rows: &[&str], res: f64) -> OccupancyGrid {

@@ -6,9 +6,13 @@ use std::sync::Arc;
 
 use nalgebra::Isometry3;
 use roomtour_adapters::mock::MockRobot;
-use roomtour_behaviors::mission::{BoxM, PlannedRoom, RoomLabels, RoomLedger, RoomPlan};
+use roomtour_behaviors::mission::{
+    BoxM, PlannedRoom, RoomLabels, RoomLedger, RoomPlan, RoomStatus,
+};
 use roomtour_behaviors::states::{MissionContext, MissionSettings, keys};
-use roomtour_core::{Event, EventKind, Executor, Outcome, State, StateMachine, Userdata};
+use roomtour_core::{
+    Event, EventKind, ExecutionHandle, Executor, Finished, Outcome, State, StateMachine, Userdata,
+};
 use roomtour_robot::grid::{Cell, OccupancyGrid};
 use roomtour_robot::{Detection, Pose2D};
 
@@ -87,6 +91,35 @@ pub fn planned_userdata() -> Userdata {
     Userdata::new()
         .with(&keys::ROOM_PLAN, plan)
         .with(&keys::ROOMS, ledger)
+}
+
+/// [`planned_userdata`] with the robot visiting `room` (its status `Visiting`, the current
+/// room), as the states inside a room expect.
+pub fn in_room(room: u32) -> Userdata {
+    let mut ud = planned_userdata();
+    let mut l: RoomLedger = ud.get(&keys::ROOMS).unwrap();
+    l.get_mut(room).unwrap().status = RoomStatus::Visiting;
+    ud.insert(&keys::ROOMS, l);
+    ud.insert(&keys::CURRENT_ROOM, room);
+    ud
+}
+
+/// Waits until `calls()` (how often the action under test was asked) reaches `n`.
+pub async fn until_called(n: usize, calls: impl Fn() -> usize) {
+    while calls() < n {
+        tokio::time::sleep(std::time::Duration::from_millis(1)).await;
+    }
+}
+
+/// Preempts the run and waits (2 s at most) for it to end `preempted`.
+pub async fn preempted<S>(handle: ExecutionHandle<S>) -> Finished<S> {
+    handle.preempt();
+    let finished = tokio::time::timeout(std::time::Duration::from_secs(2), handle)
+        .await
+        .unwrap()
+        .unwrap();
+    assert_eq!(finished.outcome.as_ref().unwrap(), &Outcome::PREEMPTED);
+    finished
 }
 
 /// What one run of a single state gave.
