@@ -10,7 +10,6 @@ use common::*;
 use roomtour_adapters::mock::{MockRobot, Reply};
 use roomtour_behaviors::mission::{PoseStatus, RoomLedger, RoomStatus};
 use roomtour_behaviors::states::*;
-use roomtour_core::Userdata;
 use roomtour_robot::{NavError, Pose2D};
 
 /// Switches detection on (the live coverage grid marks only while it runs), then inspects
