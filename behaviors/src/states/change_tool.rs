@@ -130,11 +130,7 @@ impl State for ChangeTool {
             };
             return Ok(abort(ctx, reason));
         };
-        let map = self
-            .mission
-            .inflated()
-            .await
-            .map_err(|e| StateError::failed(e.to_string()))?;
+        let map = self.mission.inflated().await?;
         let snapshot = map.snapshot();
         let end = approach(
             &self.mission,

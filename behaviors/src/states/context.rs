@@ -47,6 +47,14 @@ pub enum ContextError {
     Inflation(#[from] InflationError),
 }
 
+/// A state that cannot get its map fails with the reason (so `?` on [`MissionContext::map`]
+/// and [`MissionContext::inflated`] ends the state as `StateError::Failed`).
+impl From<ContextError> for roomtour_core::StateError {
+    fn from(e: ContextError) -> Self {
+        roomtour_core::StateError::failed(e.to_string())
+    }
+}
+
 /// What all behaviours of one mission share. Build one per mission run and hand it (in an
 /// [`Arc`]) to every behaviour's constructor.
 pub struct MissionContext {

@@ -138,11 +138,7 @@ impl State for GoToInspectLocation {
                 "current dirt spot {id} is not in the `dirt` ledger"
             )));
         };
-        let map = self
-            .mission
-            .inflated()
-            .await
-            .map_err(|e| StateError::failed(e.to_string()))?;
+        let map = self.mission.inflated().await?;
         let detector = &self.mission.robot().detector;
         let session_on = self.mission.detection().is_running();
         let mut rx = detector.subscribe();

@@ -145,11 +145,7 @@ impl State for GoToNextUnprocessedDirt {
 
     async fn execute(&mut self, ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
         let mut dirt: DirtLedger = read_or_default(ctx, &keys::DIRT)?;
-        let map = self
-            .mission
-            .inflated()
-            .await
-            .map_err(|e| StateError::failed(e.to_string()))?;
+        let map = self.mission.inflated().await?;
         loop {
             ctx.pause_point().await;
             if ctx.preempt_requested() {

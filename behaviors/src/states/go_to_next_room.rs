@@ -134,11 +134,7 @@ impl State for GoToNextUnprocessedRoom {
             ledger = RoomLedger::from_plan(&plan);
         }
         self.mission.detection().set_labels(plan.labels.clone());
-        let map = self
-            .mission
-            .inflated()
-            .await
-            .map_err(|e| StateError::failed(e.to_string()))?;
+        let map = self.mission.inflated().await?;
         loop {
             ctx.pause_point().await;
             if ctx.preempt_requested() {

@@ -113,11 +113,7 @@ impl State for GoToStart {
         };
         let mut goals = vec![start];
         if self.params.attempts > 0 {
-            let map = self
-                .mission
-                .inflated()
-                .await
-                .map_err(|e| StateError::failed(e.to_string()))?;
+            let map = self.mission.inflated().await?;
             let snapshot = map.snapshot();
             let from = robot_pose(&self.mission).await;
             let approach = Approach {

@@ -223,11 +223,7 @@ impl InspectRoom {
     async fn inspect_grid(&mut self, ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
         let room = ctx.get(&keys::CURRENT_ROOM)?;
         let mut ledger: RoomLedger = ctx.get(&keys::ROOMS)?;
-        let map = self
-            .mission
-            .inflated()
-            .await
-            .map_err(|e| StateError::failed(e.to_string()))?;
+        let map = self.mission.inflated().await?;
         let mut at = match robot_pose(&self.mission).await {
             Some(p) => p,
             None => ledger
