@@ -161,33 +161,25 @@ async fn disobedient_action_is_dropped_at_the_deadline() {
 #[tokio::test(start_paused = true)]
 async fn timeout_cancels_and_reports_timed_out() {
     let running = Arc::new(AtomicU32::new(0));
+    // The goal takes 100 steps of 10 ms; the timeout is 35 ms.
+    let late = |obedient| {
+        let limit = Some(Duration::from_millis(35));
+        Executor::new(machine(obedient, running.clone(), limit))
+            .with_userdata(Userdata::new().with(&GOAL, 100))
+    };
     let start = tokio::time::Instant::now();
-    let fin = Executor::new(machine(
-        true,
-        running.clone(),
-        Some(Duration::from_millis(35)),
-    ))
-    .with_userdata(Userdata::new().with(&GOAL, 100))
-    .spawn()
-    .unwrap()
-    .await
-    .unwrap();
+    let fin = late(true).spawn().unwrap().await.unwrap();
     assert_eq!(fin.outcome.unwrap(), "late");
     assert_eq!(start.elapsed(), Duration::from_millis(35));
     assert_eq!(fin.userdata.get(&PROGRESS).unwrap(), 3);
     // Disobedient: dropped one preempt deadline after the timeout.
     let start = tokio::time::Instant::now();
-    let fin = Executor::new(machine(
-        false,
-        running.clone(),
-        Some(Duration::from_millis(35)),
-    ))
-    .with_userdata(Userdata::new().with(&GOAL, 100))
-    .with_preempt_deadline(Duration::from_millis(50))
-    .spawn()
-    .unwrap()
-    .await
-    .unwrap();
+    let fin = late(false)
+        .with_preempt_deadline(Duration::from_millis(50))
+        .spawn()
+        .unwrap()
+        .await
+        .unwrap();
     assert_eq!(fin.outcome.unwrap(), "late");
     assert_eq!(start.elapsed(), Duration::from_millis(85));
     assert_eq!(running.load(Ordering::SeqCst), 0);
