@@ -25,17 +25,22 @@ fn counter(
     .output(&COUNT)
 }
 
-#[tokio::test]
-async fn loops_until_outcome_and_returns_userdata() {
-    let m = StateMachine::builder("M")
+/// A machine `M` whose state `COUNT` counts up to `limit`, then ends `done`.
+fn counting(limit: u32) -> StateMachine {
+    StateMachine::builder("M")
         .outcomes(["done"])
         .add(
             "COUNT",
-            counter(5),
+            counter(limit),
             [("again", "COUNT"), ("enough", "done")],
         )
         .build()
-        .unwrap();
+        .unwrap()
+}
+
+#[tokio::test]
+async fn loops_until_outcome_and_returns_userdata() {
+    let m = counting(5);
     let fin = finish(m, Userdata::new().with(&COUNT, 0)).await;
     assert_eq!(fin.outcome.unwrap(), "done");
     assert_eq!(fin.userdata.get(&COUNT).unwrap(), 5);
@@ -94,14 +99,19 @@ async fn inputs_are_read_only() {
     ));
 }
 
+/// The build error of a machine `M` (outcome `done`) of `ok()` states with these transitions.
+fn refused(states: &[(&str, &[(&'static str, &str)])]) -> BuildError {
+    let ok = || FnState::new(["ok", "fail"], |_| Ok(Outcome::from("ok")));
+    let mut m = StateMachine::builder("M").outcomes(["done"]);
+    for (name, transitions) in states {
+        m = m.add(*name, ok(), transitions.iter().copied());
+    }
+    m.build().unwrap_err()
+}
+
 #[test]
 fn build_errors_name_container_state_outcome() {
-    let ok = || FnState::new(["ok", "fail"], |_| Ok(Outcome::from("ok")));
-    let e = StateMachine::builder("M")
-        .outcomes(["done"])
-        .add("A", ok(), [("ok", "done")])
-        .build()
-        .unwrap_err();
+    let e = refused(&[("A", &[("ok", "done")])]);
     assert_eq!(
         e,
         BuildError::MissingTransition {
@@ -110,28 +120,14 @@ fn build_errors_name_container_state_outcome() {
             outcome: "fail".into()
         }
     );
-    let e = StateMachine::builder("M")
-        .outcomes(["done"])
-        .add("A", ok(), [("ok", "done"), ("fail", "NOWHERE")])
-        .build()
-        .unwrap_err();
+    let e = refused(&[("A", &[("ok", "done"), ("fail", "NOWHERE")])]);
     assert!(matches!(e, BuildError::UnknownTarget { ref target, .. } if target == "NOWHERE"));
-    let e = StateMachine::builder("M")
-        .outcomes(["done"])
-        .add("A", ok(), [("ok", "done"), ("fail", "done")])
-        .add("B", ok(), [("ok", "done"), ("fail", "done")])
-        .build()
-        .unwrap_err();
+    let e = refused(&[
+        ("A", &[("ok", "done"), ("fail", "done")]),
+        ("B", &[("ok", "done"), ("fail", "done")]),
+    ]);
     assert!(matches!(e, BuildError::Unreachable { ref state, .. } if state == "B"));
-    let e = StateMachine::builder("M")
-        .outcomes(["done"])
-        .add(
-            "A",
-            ok(),
-            [("ok", "done"), ("fail", "done"), ("oops", "done")],
-        )
-        .build()
-        .unwrap_err();
+    let e = refused(&[("A", &[("ok", "done"), ("fail", "done"), ("oops", "done")])]);
     assert!(matches!(e, BuildError::UndeclaredOutcome { ref outcome, .. } if outcome == "oops"));
     assert!(e.to_string().contains("'M'"), "{e}");
 }
@@ -188,15 +184,7 @@ fn read_before_write_needs_initial_userdata() {
 
 #[tokio::test]
 async fn events_cover_enter_outcome_exit_write() {
-    let m = StateMachine::builder("M")
-        .outcomes(["done"])
-        .add(
-            "COUNT",
-            counter(2),
-            [("again", "COUNT"), ("enough", "done")],
-        )
-        .build()
-        .unwrap();
+    let m = counting(2);
     let exec = Executor::new(m).with_userdata(Userdata::new().with(&COUNT, 0));
     let rx = exec.events();
     let structure = exec.structure();
