@@ -7,11 +7,11 @@
 //! them. States run inside `state` spans (field `path`) under the same condition.
 
 use std::fmt;
+#[cfg(feature = "serde")]
 use std::io::Write;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, OnceLock};
 
-use serde::{Deserialize, Serialize};
 use tokio::sync::broadcast;
 use tokio::time::Instant;
 
@@ -19,7 +19,8 @@ use crate::clock::Clock;
 use crate::outcome::Outcome;
 
 /// One thing that happened during a run.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Event {
     /// Sequence number within the run, from 0, without gaps (a receiver that sees a gap lost
     /// events).
@@ -33,18 +34,22 @@ pub struct Event {
     /// when the run has the robot's clock ([`crate::Executor::with_clock`]). Unlike `t` and
     /// `wall_ms` it does not depend on the host's speed: two runs of a deterministic robot
     /// stamp the same events with the same times.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
     pub sim_time: Option<f64>,
     /// The full path of the state it concerns, e.g. `CLEAN_BUILDING/INSPECT_ROOM`.
     pub path: String,
     /// What happened.
-    #[serde(flatten)]
+    #[cfg_attr(feature = "serde", serde(flatten))]
     pub kind: EventKind,
 }
 
 /// What happened, as the `event` field of the JSON form.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "event", rename_all = "snake_case")]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(tag = "event", rename_all = "snake_case"))]
 pub enum EventKind {
     /// The run started (path: the root).
     Started,
@@ -55,7 +60,10 @@ pub enum EventKind {
         /// The outcome.
         outcome: Outcome,
         /// Why, when the state said ([`crate::Context::explain`]).
-        #[serde(default, skip_serializing_if = "Option::is_none")]
+        #[cfg_attr(
+            feature = "serde",
+            serde(default, skip_serializing_if = "Option::is_none")
+        )]
         reason: Option<String>,
     },
     /// A state is no longer active (after its outcome or error, or after being dropped).
@@ -365,13 +373,15 @@ impl fmt::Debug for EventReceiver {
     }
 }
 
-/// Writes events as JSON lines (one JSON object per line).
+/// Writes events as JSON lines (one JSON object per line). With the `serde` feature.
+#[cfg(feature = "serde")]
 #[derive(Debug)]
 pub struct JsonLinesWriter<W: Write> {
     out: W,
     written: u64,
 }
 
+#[cfg(feature = "serde")]
 impl<W: Write> JsonLinesWriter<W> {
     /// A writer into `out`.
     pub fn new(out: W) -> Self {
@@ -413,6 +423,7 @@ mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
     use super::*;
 
+    #[cfg(feature = "serde")]
     #[test]
     fn json_shape_is_flat_and_round_trips() {
         let event = Event {

@@ -2,11 +2,10 @@
 //! canceled): a transition function over [`GoalStatus`], small enough that a state-machine
 //! library (and its proc macro in every embedder's build) is not worth it.
 
-use serde::{Deserialize, Serialize};
-
 /// Where a goal is in its lifecycle.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum GoalStatus {
     /// Handed to the action, not yet running.
     Accepted,

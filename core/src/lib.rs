@@ -143,7 +143,9 @@ pub use containers::{
 };
 pub use context::{Context, Failure, PreemptHandle};
 pub use error::{BuildError, ExecError, KeyTypeConflict, StateError, UndeclaredOutcome};
-pub use event::{Event, EventKind, EventReceiver, JsonLinesWriter};
+#[cfg(feature = "serde")]
+pub use event::JsonLinesWriter;
+pub use event::{Event, EventKind, EventReceiver};
 pub use executor::{
     Controller, DEFAULT_EVENT_CAPACITY, DEFAULT_PREEMPT_DEADLINE, ExecutionHandle, Executor,
     Finished,

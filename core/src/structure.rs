@@ -4,12 +4,11 @@
 
 use std::fmt::Write as _;
 
-use serde::{Deserialize, Serialize};
-
 use crate::userdata::KeySpec;
 
 /// One state or container in the structure tree.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct StructureNode {
     /// The name its container gives it (the root: the machine's name).
     pub name: String,
@@ -22,20 +21,35 @@ pub struct StructureNode {
     /// Keys it writes (in its own names).
     pub output_keys: Vec<KeyInfo>,
     /// Its key remapping in its container: (its name, the container's name).
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Vec::is_empty")
+    )]
     pub remapping: Vec<(String, String)>,
     /// For containers: the child that runs first.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
     pub initial: Option<String>,
     /// For containers: the children.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Vec::is_empty")
+    )]
     pub children: Vec<StructureNode>,
     /// For containers: edges from a child's outcome to a sibling or to one of the container's
     /// outcomes.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Vec::is_empty")
+    )]
     pub transitions: Vec<TransitionInfo>,
     /// Container-specific settings in words (e.g. `attempts: 3`, outcome-map rules).
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Vec::is_empty")
+    )]
     pub notes: Vec<String>,
 }
 
@@ -89,7 +103,8 @@ impl StructureNode {
 }
 
 /// A key as shown in the structure.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct KeyInfo {
     /// The key name.
     pub name: String,
@@ -107,7 +122,8 @@ impl From<&KeySpec> for KeyInfo {
 }
 
 /// An edge of a container.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct TransitionInfo {
     /// The child.
     pub from: String,

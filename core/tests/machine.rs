@@ -5,9 +5,11 @@ mod common;
 use common::{finish, key_names};
 
 use roomtour_core::{
-    BuildError, EventKind, Executor, FnState, Key, KeySpec, Outcome, State, StateMachine, Userdata,
-    UserdataError, to_dot, to_mermaid,
+    BuildError, Executor, FnState, Key, KeySpec, Outcome, State, StateMachine, Userdata,
+    UserdataError,
 };
+#[cfg(feature = "serde")]
+use roomtour_core::{EventKind, to_dot, to_mermaid};
 
 const COUNT: Key<u32> = Key::new("count");
 const NAME: Key<String> = Key::new("name");
@@ -182,6 +184,8 @@ fn read_before_write_needs_initial_userdata() {
     );
 }
 
+// Names the events by their JSON tag.
+#[cfg(feature = "serde")]
 #[tokio::test]
 async fn events_cover_enter_outcome_exit_write() {
     let m = counting(2);

@@ -52,6 +52,11 @@ const FOR_EACH_KEYS: &[&str] = &["items", "item", "continue_on", "body"];
 const RETRY_KEYS: &[&str] = &["attempts", "retry_on", "body"];
 const TIMEOUT_KEYS: &[&str] = &["seconds", "body"];
 
+/// The entry of a mapping whose key is `key`.
+fn entry<'n>(entries: &'n [(Node, Node)], key: &str) -> Option<&'n (Node, Node)> {
+    entries.iter().find(|(k, _)| k.as_str() == Some(key))
+}
+
 /// Reads and parses the mission file at `path`, with its includes (which must lie inside
 /// the mission's directory tree).
 pub fn load_file(path: &Path) -> Result<MissionFile, Diagnostics> {
@@ -481,10 +486,7 @@ impl Context<'_> {
         key: &str,
         what: &str,
     ) -> Option<&'n Node> {
-        let found = entries
-            .iter()
-            .find(|(k, _)| k.as_str() == Some(key))
-            .map(|(_, v)| v);
+        let found = entry(entries, key).map(|(_, v)| v);
         if found.is_none() {
             self.err(at, format!("{what} has no `{key}`"));
         }
@@ -570,7 +572,7 @@ impl Context<'_> {
             .map(|n| self.states(n, "`states`"));
         if let Some(o) = &outcomes
             && o.is_empty()
-            && let Some(n) = entries.iter().find(|(k, _)| k.as_str() == Some("outcomes"))
+            && let Some(n) = entry(entries, "outcomes")
         {
             self.err(&n.1.loc, "a machine needs at least one outcome");
         }
@@ -713,9 +715,7 @@ impl Context<'_> {
             }
         }
         if s.params.is_some() && s.behavior.is_none() {
-            let at = entries
-                .iter()
-                .find(|(k, _)| k.as_str() == Some("params"))
+            let at = entry(entries, "params")
                 .map(|(k, _)| k.loc.clone())
                 .unwrap_or(node.loc.clone());
             self.err_hint(
@@ -811,10 +811,7 @@ impl Context<'_> {
         let item = self
             .required(entries, &node.loc, "item", what)
             .and_then(|n| self.name(n, "`item`"));
-        let continue_on = entries
-            .iter()
-            .find(|(k, _)| k.as_str() == Some("continue_on"))
-            .and_then(|(_, v)| self.names(v, "outcome"));
+        let continue_on = entry(entries, "continue_on").and_then(|(_, v)| self.names(v, "outcome"));
         let body = self.body(entries, &node.loc, what);
         Some(ForEachSpec {
             items: items?,
@@ -836,10 +833,7 @@ impl Context<'_> {
         {
             self.err(&a.loc, "`attempts` must be at least 1");
         }
-        let retry_on = entries
-            .iter()
-            .find(|(k, _)| k.as_str() == Some("retry_on"))
-            .and_then(|(_, v)| self.names(v, "outcome"));
+        let retry_on = entry(entries, "retry_on").and_then(|(_, v)| self.names(v, "outcome"));
         let body = self.body(entries, &node.loc, what);
         Some(RetrySpec {
             attempts: attempts?,
