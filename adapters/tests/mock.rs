@@ -1,6 +1,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 //! The mock robot: scripts, recording, fed sources.
 
+mod common;
+
 use std::time::Duration;
 
 use nalgebra::Isometry3;
@@ -114,12 +116,7 @@ async fn hang_ends_only_when_canceled() {
     tokio::time::sleep(Duration::from_secs(3600)).await;
     assert!(!task.is_finished());
     assert!(mock.navigator.calls()[0].end.is_none());
-    cancel.cancel();
-    let end = tokio::time::timeout(Duration::from_millis(10), task)
-        .await
-        .expect("cancel is prompt")
-        .unwrap();
-    assert_eq!(end, ActionEnd::Canceled);
+    common::canceled_within(&cancel, task, Duration::from_millis(10)).await;
     assert_eq!(mock.navigator.calls()[0].end, Some(ActionEnd::Canceled));
 }
 

@@ -166,12 +166,7 @@ async fn cancel_stops_the_robot_promptly_at_max_speed() {
     });
     // The first feedback: it is driving.
     rx.recv().await.unwrap();
-    cancel.cancel();
-    let end = tokio::time::timeout(Duration::from_secs(1), task)
-        .await
-        .expect("cancel is prompt")
-        .unwrap();
-    assert_eq!(end, ActionEnd::Canceled);
+    common::canceled_within(&cancel, task, Duration::from_secs(1)).await;
     let x = s.pose().x;
     assert!(x < 28.0, "stopped at x = {x}");
     assert_eq!(s.report().navigation.canceled, 1);
@@ -197,12 +192,7 @@ async fn cancel_stops_the_robot_promptly_in_real_time() {
         .await
     });
     tokio::time::sleep(Duration::from_secs(10)).await;
-    cancel.cancel();
-    let end = tokio::time::timeout(Duration::from_millis(1), task)
-        .await
-        .expect("cancel is prompt")
-        .unwrap();
-    assert_eq!(end, ActionEnd::Canceled);
+    common::canceled_within(&cancel, task, Duration::from_millis(1)).await;
     // Ten seconds at 0.5 m/s, on the simulated clock paced at real time.
     let x = s.pose().x;
     assert!((x - 6.0).abs() <= 0.3, "x = {x}");

@@ -15,6 +15,23 @@ where
     action.run(goal, feedback, CancellationToken::new()).await
 }
 
+/// Cancels `cancel` and checks that the goal running in `task` ends `Canceled` within `within`.
+pub async fn canceled_within<R, E>(
+    cancel: &CancellationToken,
+    task: tokio::task::JoinHandle<ActionEnd<R, E>>,
+    within: std::time::Duration,
+) where
+    R: PartialEq + std::fmt::Debug,
+    E: PartialEq + std::fmt::Debug,
+{
+    cancel.cancel();
+    let end = tokio::time::timeout(within, task)
+        .await
+        .expect("cancel is prompt")
+        .unwrap();
+    assert_eq!(end, ActionEnd::Canceled);
+}
+
 /// A map from rows of text (`#` occupied, `.` free, `?` unknown), top row first, at `res` m.
 pub fn ascii(rows: &[&str], res: f64) -> OccupancyGrid {
     let h = rows.len();
