@@ -10,17 +10,7 @@ use common::*;
 use roomtour_adapters::mock::{MockRobot, Reply};
 use roomtour_behaviors::mission::{PoseStatus, RoomLedger, RoomStatus};
 use roomtour_behaviors::states::*;
-use roomtour_core::Userdata;
 use roomtour_robot::{NavError, Pose2D};
-
-fn in_room(room: u32) -> Userdata {
-    let mut ud = planned_userdata();
-    let mut l: RoomLedger = ud.get(&keys::ROOMS).unwrap();
-    l.get_mut(room).unwrap().status = RoomStatus::Visiting;
-    ud.insert(&keys::ROOMS, l);
-    ud.insert(&keys::CURRENT_ROOM, room);
-    ud
-}
 
 /// Switches detection on (the live coverage grid marks only while it runs), then inspects
 /// room 1 with `params`.

@@ -2,12 +2,14 @@
 //! StateMachine: transitions, remapping, build-time checks, events.
 
 mod common;
-use common::finish;
+use common::{finish, key_names};
 
 use roomtour_core::{
-    BuildError, EventKind, Executor, FnState, Key, KeySpec, Outcome, State, StateMachine, Userdata,
-    UserdataError, to_dot, to_mermaid,
+    BuildError, Executor, FnState, Key, KeySpec, Outcome, State, StateMachine, Userdata,
+    UserdataError,
 };
+#[cfg(feature = "serde")]
+use roomtour_core::{EventKind, to_dot, to_mermaid};
 
 const COUNT: Key<u32> = Key::new("count");
 const NAME: Key<String> = Key::new("name");
@@ -25,17 +27,22 @@ fn counter(
     .output(&COUNT)
 }
 
-#[tokio::test]
-async fn loops_until_outcome_and_returns_userdata() {
-    let m = StateMachine::builder("M")
+/// A machine `M` whose state `COUNT` counts up to `limit`, then ends `done`.
+fn counting(limit: u32) -> StateMachine {
+    StateMachine::builder("M")
         .outcomes(["done"])
         .add(
             "COUNT",
-            counter(5),
+            counter(limit),
             [("again", "COUNT"), ("enough", "done")],
         )
         .build()
-        .unwrap();
+        .unwrap()
+}
+
+#[tokio::test]
+async fn loops_until_outcome_and_returns_userdata() {
+    let m = counting(5);
     let fin = finish(m, Userdata::new().with(&COUNT, 0)).await;
     assert_eq!(fin.outcome.unwrap(), "done");
     assert_eq!(fin.userdata.get(&COUNT).unwrap(), 5);
@@ -94,14 +101,19 @@ async fn inputs_are_read_only() {
     ));
 }
 
+/// The build error of a machine `M` (outcome `done`) of `ok()` states with these transitions.
+fn refused(states: &[(&str, &[(&'static str, &str)])]) -> BuildError {
+    let ok = || FnState::new(["ok", "fail"], |_| Ok(Outcome::from("ok")));
+    let mut m = StateMachine::builder("M").outcomes(["done"]);
+    for (name, transitions) in states {
+        m = m.add(*name, ok(), transitions.iter().copied());
+    }
+    m.build().unwrap_err()
+}
+
 #[test]
 fn build_errors_name_container_state_outcome() {
-    let ok = || FnState::new(["ok", "fail"], |_| Ok(Outcome::from("ok")));
-    let e = StateMachine::builder("M")
-        .outcomes(["done"])
-        .add("A", ok(), [("ok", "done")])
-        .build()
-        .unwrap_err();
+    let e = refused(&[("A", &[("ok", "done")])]);
     assert_eq!(
         e,
         BuildError::MissingTransition {
@@ -110,28 +122,14 @@ fn build_errors_name_container_state_outcome() {
             outcome: "fail".into()
         }
     );
-    let e = StateMachine::builder("M")
-        .outcomes(["done"])
-        .add("A", ok(), [("ok", "done"), ("fail", "NOWHERE")])
-        .build()
-        .unwrap_err();
+    let e = refused(&[("A", &[("ok", "done"), ("fail", "NOWHERE")])]);
     assert!(matches!(e, BuildError::UnknownTarget { ref target, .. } if target == "NOWHERE"));
-    let e = StateMachine::builder("M")
-        .outcomes(["done"])
-        .add("A", ok(), [("ok", "done"), ("fail", "done")])
-        .add("B", ok(), [("ok", "done"), ("fail", "done")])
-        .build()
-        .unwrap_err();
+    let e = refused(&[
+        ("A", &[("ok", "done"), ("fail", "done")]),
+        ("B", &[("ok", "done"), ("fail", "done")]),
+    ]);
     assert!(matches!(e, BuildError::Unreachable { ref state, .. } if state == "B"));
-    let e = StateMachine::builder("M")
-        .outcomes(["done"])
-        .add(
-            "A",
-            ok(),
-            [("ok", "done"), ("fail", "done"), ("oops", "done")],
-        )
-        .build()
-        .unwrap_err();
+    let e = refused(&[("A", &[("ok", "done"), ("fail", "done"), ("oops", "done")])]);
     assert!(matches!(e, BuildError::UndeclaredOutcome { ref outcome, .. } if outcome == "oops"));
     assert!(e.to_string().contains("'M'"), "{e}");
 }
@@ -186,17 +184,11 @@ fn read_before_write_needs_initial_userdata() {
     );
 }
 
+// Names the events by their JSON tag.
+#[cfg(feature = "serde")]
 #[tokio::test]
 async fn events_cover_enter_outcome_exit_write() {
-    let m = StateMachine::builder("M")
-        .outcomes(["done"])
-        .add(
-            "COUNT",
-            counter(2),
-            [("again", "COUNT"), ("enough", "done")],
-        )
-        .build()
-        .unwrap();
+    let m = counting(2);
     let exec = Executor::new(m).with_userdata(Userdata::new().with(&COUNT, 0));
     let rx = exec.events();
     let structure = exec.structure();
@@ -281,12 +273,7 @@ fn find_then_use(declare_partial: bool) -> StateMachine {
 async fn keys_written_on_some_outcomes_only_must_come_from_elsewhere() {
     // By default every output counts as written on every outcome: no input needed...
     let optimistic = find_then_use(false);
-    let names: Vec<String> = optimistic
-        .input_keys()
-        .iter()
-        .map(|k| k.name().to_string())
-        .collect();
-    assert_eq!(names, ["count"]);
+    assert_eq!(key_names(&optimistic.input_keys()), ["count"]);
     // ...and the missing path fails only when it runs.
     let fin = Executor::new(optimistic)
         .with_userdata(Userdata::new().with(&COUNT, 0))
@@ -297,12 +284,7 @@ async fn keys_written_on_some_outcomes_only_must_come_from_elsewhere() {
 
     // Declared per outcome, the check sees that USE may read `found` unwritten.
     let precise = find_then_use(true);
-    let names: Vec<String> = precise
-        .input_keys()
-        .iter()
-        .map(|k| k.name().to_string())
-        .collect();
-    assert_eq!(names, ["count", "found"]);
+    assert_eq!(key_names(&precise.input_keys()), ["count", "found"]);
     let err = Executor::new(precise)
         .with_userdata(Userdata::new().with(&COUNT, 0))
         .check()
@@ -332,12 +314,7 @@ fn nested_machines_report_what_each_outcome_wrote() {
         .unwrap();
     // Both outputs on `with_b`: `None`, i.e. all of them.
     assert_eq!(inner.written_on(&Outcome::from("with_b")), None);
-    let on_without: Vec<String> = inner
-        .written_on(&Outcome::from("without_b"))
-        .unwrap()
-        .iter()
-        .map(|k| k.to_string())
-        .collect();
+    let on_without = declared(inner.written_on(&Outcome::from("without_b")));
     assert_eq!(on_without, ["a"]);
 }
 
@@ -385,11 +362,11 @@ fn written_keys_follow_remapping() {
         ),
     )
     .remap("found", "hit");
-    let names: Vec<String> = child
-        .written_on(&Outcome::from("found"))
-        .unwrap()
-        .iter()
-        .map(|k| k.to_string())
-        .collect();
+    let names = declared(child.written_on(&Outcome::from("found")));
     assert_eq!(names, ["hit"]);
+}
+
+/// The keys a `written_on` declaration names (the declaration must exist).
+fn declared(written: Option<Vec<std::sync::Arc<str>>>) -> Vec<String> {
+    written.unwrap().iter().map(|k| k.to_string()).collect()
 }
