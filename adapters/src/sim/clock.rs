@@ -71,6 +71,17 @@ impl SimClock {
         self.speed
     }
 
+    /// Simulated nanoseconds now.
+    pub(crate) fn now_ns(&self) -> u64 {
+        self.nanos.load(Ordering::SeqCst)
+    }
+
+    /// Moves the time forward to `ns` (never back), for the fleet's event scheduler.
+    pub(crate) fn set_ns(&self, ns: u64) {
+        let _ = self.nanos.fetch_max(ns, Ordering::SeqCst);
+        self.moved.notify_waiters();
+    }
+
     fn add(&self, seconds: f64) {
         // Saturates (the cast and the sum): 2^64 ns is 584 years of simulated time.
         let ns = (seconds.max(0.0) * 1e9).round() as u64;
@@ -125,7 +136,7 @@ impl SimClock {
 /// The wall time `seconds` of simulated time take at `k` × real time: a checked conversion
 /// (a huge or non-finite quotient waits "forever", [`Duration::MAX`], instead of panicking;
 /// the input ranges keep real runs far from it).
-fn wall_time(seconds: f64, k: f64) -> Duration {
+pub(crate) fn wall_time(seconds: f64, k: f64) -> Duration {
     let s = seconds / k;
     if s.is_nan() || s <= 0.0 {
         return Duration::ZERO;

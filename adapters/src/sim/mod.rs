@@ -44,6 +44,7 @@
 mod camera;
 mod clock;
 mod detector;
+mod fleet;
 mod floor;
 mod layout;
 mod locate;
@@ -56,13 +57,15 @@ mod world;
 pub use camera::{CAMERA_FRAME, DIRT_LABEL};
 pub use clock::{Interrupted, SimClock, SimSpeed, SpeedParseError};
 pub use detector::SimDetector;
+pub use fleet::{Fleet, FleetLink, LossHandler, ROBOT_CLEARANCE_M, START_GAP_M};
 pub use navigation::SimNavigator;
 pub use report::{ActionCounts, DirtTruth, GroundTruth, SimReport, TrajectoryPoint};
 pub use sources::{SimMapSource, SimPoseSource};
 pub use tools::{SimCleaner, SimToolChanger};
 pub use world::{
-    BlockedArea, CameraConfig, DEFAULT_MARKER_Z_M, DirtSpot, Failures, MAX_WORLD_FILE_BYTES,
-    MAX_WORLD_OBJECTS, Marker, RobotConfig, StartPose, Wagon, World, WorldError, default_marker_z,
+    BlockedArea, CameraConfig, DEFAULT_MARKER_Z_M, DirtSpot, Failures, FleetRobotSpec,
+    MAX_FLEET_ROBOTS, MAX_WORLD_FILE_BYTES, MAX_WORLD_OBJECTS, Marker, RobotConfig, RobotLoss,
+    StartPose, Wagon, World, WorldError, default_marker_z, default_robot_name,
 };
 
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
@@ -139,6 +142,8 @@ pub(crate) struct SimState {
     detections_sent: u64,
     /// Paced readers ([`Detector::subscribe_paced`](roomtour_robot::Detector::subscribe_paced)) with the count sent before they came.
     paced: Vec<(ProgressWatch, u64)>,
+    /// The fleet's cleanings applied to this robot's dirt so far.
+    fleet_cleaned: usize,
 }
 
 /// What every part of the simulated robot shares.
@@ -151,6 +156,8 @@ pub(crate) struct Shared {
     robot: RobotConfig,
     failures: Failures,
     wagon: Option<Wagon>,
+    /// The robot's fleet, when it has one.
+    member: Option<fleet::Member>,
 }
 
 impl Shared {
@@ -181,12 +188,26 @@ impl Shared {
         pose: Pose2D,
         cancel: &CancellationToken,
     ) -> Result<bool, Interrupted> {
-        self.clock.advance(dt, cancel).await?;
+        match &self.member {
+            Some(m) => m.link.advance(m.index, dt, cancel).await?,
+            None => self.clock.advance(dt, cancel).await?,
+        }
         let t = self.clock.now();
+        if let Some(m) = &self.member {
+            m.link.moved(m.index, pose);
+        }
         let (changed, found) = {
             let mut state = self.lock();
             state.pose = pose;
             state.recorder.record(t, pose);
+            if let Some(m) = &self.member {
+                let (spots, upto) = m.link.cleaned_since(state.fleet_cleaned);
+                state.fleet_cleaned = upto;
+                let radius = self.robot.clean_radius_m;
+                for (x, y) in spots {
+                    mark_cleaned(&mut state.dirt, x, y, radius, t);
+                }
+            }
             let changed = state.layout.update(t);
             let found = if state.detector_on {
                 self.take_frame(&mut state, t)
@@ -311,6 +332,16 @@ impl std::fmt::Debug for Simulator {
 impl Simulator {
     /// A simulator of `world` on `map`, at simulated time zero.
     pub fn new(map: OccupancyGrid, world: World, config: SimConfig) -> Result<Self, SimError> {
+        Self::build(map, world, config, None)
+    }
+
+    /// A simulator, alone or as `member` of a fleet (then on the fleet's clock).
+    fn build(
+        map: OccupancyGrid,
+        world: World,
+        config: SimConfig,
+        member: Option<fleet::Member>,
+    ) -> Result<Self, SimError> {
         let (w, h) = (map.width(), map.height());
         if w.saturating_mul(h) > MAX_SIM_CELLS {
             return Err(SimError::MapTooLarge {
@@ -358,15 +389,21 @@ impl Simulator {
             recorder,
             detections_sent: 0,
             paced: Vec::new(),
+            fleet_cleaned: 0,
+        };
+        let clock = match &member {
+            Some(m) => m.link.clock.clone(),
+            None => Arc::new(SimClock::new(config.speed)),
         };
         let shared = Shared {
             state: Mutex::new(state),
-            clock: Arc::new(SimClock::new(config.speed)),
+            clock,
             body: tokio::sync::Mutex::new(()),
             detections: broadcast::channel(DETECTION_CHANNEL_CAPACITY).0,
             robot,
-            failures: world.failures,
+            failures: world.failures.clone(),
             wagon: world.wagon.clone(),
+            member,
         };
         Ok(Self {
             shared: Arc::new(shared),
@@ -470,14 +507,7 @@ impl Simulator {
         let now = self.shared.clock.now();
         let radius = self.shared.robot.clean_radius_m;
         let mut state = self.shared.lock();
-        let mut marked = 0;
-        for spot in state.dirt.iter_mut().filter(|d| d.cleaned_at_s.is_none()) {
-            if (spot.x - x).hypot(spot.y - y) <= radius {
-                spot.cleaned_at_s = Some(now);
-                marked += 1;
-            }
-        }
-        marked
+        mark_cleaned(&mut state.dirt, x, y, radius, now)
     }
 
     /// What happened so far.
@@ -506,6 +536,18 @@ impl Simulator {
             trajectory: r.trajectory.clone(),
         }
     }
+}
+
+/// Marks the dirt within `radius` of (`x`, `y`) cleaned at `now`; returns how many spots.
+fn mark_cleaned(dirt: &mut [DirtTruth], x: f64, y: f64, radius: f64, now: f64) -> usize {
+    let mut marked = 0;
+    for spot in dirt.iter_mut().filter(|d| d.cleaned_at_s.is_none()) {
+        if (spot.x - x).hypot(spot.y - y) <= radius {
+            spot.cleaned_at_s = Some(now);
+            marked += 1;
+        }
+    }
+    marked
 }
 
 /// Checks that the camera's range spans a bounded number of the map's cells (its rays are

@@ -50,11 +50,17 @@ impl SimToolChanger {
         if distance_m > shared.robot.wagon_reach_m {
             return ActionEnd::Aborted(ToolError::NotAtWagon { distance_m });
         }
-        if shared
-            .stand(shared.robot.tool_change_s, cancel)
-            .await
-            .is_err()
+        // In a fleet the wagon serves one robot at a time: the others wait their turn.
+        if let Some(m) = &shared.member
+            && m.link.take_wagon(m.index, cancel).await.is_err()
         {
+            return ActionEnd::Canceled;
+        }
+        let stood = shared.stand(shared.robot.tool_change_s, cancel).await;
+        if let Some(m) = &shared.member {
+            m.link.release_wagon(m.index);
+        }
+        if stood.is_err() {
             return ActionEnd::Canceled;
         }
         let mut state = shared.lock();
@@ -136,10 +142,9 @@ impl SimCleaner {
                 "simulated failure: brush jammed".to_string(),
             ));
         }
-        for spot in state.dirt.iter_mut().filter(|d| d.cleaned_at_s.is_none()) {
-            if (spot.x - goal.x).hypot(spot.y - goal.y) <= cfg.clean_radius_m {
-                spot.cleaned_at_s = Some(now);
-            }
+        super::mark_cleaned(&mut state.dirt, goal.x, goal.y, cfg.clean_radius_m, now);
+        if let Some(m) = &shared.member {
+            m.link.cleaned_at(goal.x, goal.y);
         }
         ActionEnd::Succeeded(PI * cfg.clean_radius_m * cfg.clean_radius_m)
     }

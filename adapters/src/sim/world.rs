@@ -20,6 +20,8 @@ use super::floor::Floor;
 pub const MAX_WORLD_FILE_BYTES: u64 = 16 * 1024 * 1024;
 /// Most dirt spots, markers or blocked areas a world may hold (bounds memory and per-step work).
 pub const MAX_WORLD_OBJECTS: usize = 100_000;
+/// Most robots a simulated fleet may have.
+pub const MAX_FLEET_ROBOTS: usize = 16;
 /// Longest marker label or tool name, characters.
 pub const MAX_NAME_CHARS: usize = 128;
 
@@ -56,6 +58,12 @@ pub enum WorldError {
         /// What is wrong and what was expected.
         message: String,
     },
+}
+
+/// The index of a default robot name (`r1` is 0), `None` for other names.
+pub fn robot_number(name: &str) -> Option<usize> {
+    let n: usize = name.strip_prefix('r')?.parse().ok()?;
+    (1..=MAX_FLEET_ROBOTS).contains(&n).then(|| n - 1)
 }
 
 /// `:LINE:COLUMN` when known.
@@ -166,8 +174,9 @@ impl BlockedArea {
     }
 }
 
-/// Probabilities (0–1) that an action fails, drawn once per goal from the seeded generator.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+/// Probabilities (0–1) that an action fails, drawn once per goal from the seeded generator,
+/// and the loss of a fleet's robot.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Failures {
     /// A navigation goal is aborted part-way (`NavError::Failed`).
@@ -182,6 +191,40 @@ pub struct Failures {
     /// A dirt spot or marker in view is missed in one camera frame.
     #[serde(default)]
     pub detection_miss: f64,
+    /// A robot of a simulated fleet drops out (taken out of the building) at a given time.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot_loss: Option<RobotLoss>,
+}
+
+/// `failures.robot_loss`: which robot of the fleet drops out, and when.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotLoss {
+    /// The robot's name (`robots[].name`, or `r1`, `r2`... for `--robots N`).
+    pub robot: String,
+    /// Simulated time of the loss, s.
+    pub at_s: f64,
+}
+
+/// One robot of a simulated fleet (`robots:` in a world file); the rest of its build is
+/// `robot:`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FleetRobotSpec {
+    /// The robot's name in reports and logs.
+    pub name: String,
+    /// Where it starts; when absent, a free spot near the world's start (see
+    /// [`super::Fleet::new`]).
+    #[serde(default)]
+    pub start: Option<StartPose>,
+    /// Its camera, when it differs from `robot.camera`.
+    #[serde(default)]
+    pub camera: Option<CameraConfig>,
+}
+
+/// The names of the robots a fleet of `count` robots gets when the world names none.
+pub fn default_robot_name(index: usize) -> String {
+    format!("r{}", index + 1)
 }
 
 /// The simulated camera: the robot's [`CameraModel`] (range, field of view, mount, height) plus
@@ -356,6 +399,9 @@ pub struct World {
     /// The robot's build, speeds, timings and camera.
     #[serde(default)]
     pub robot: RobotConfig,
+    /// The robots of a simulated fleet (`roomtour run --robots N` without this: `r1`..`rN`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub robots: Vec<FleetRobotSpec>,
 }
 
 impl World {
@@ -467,7 +513,68 @@ impl World {
                 }
             }
         }
+        if self.robots.len() > MAX_FLEET_ROBOTS {
+            return Err((
+                "robots".to_string(),
+                format!(
+                    "{} robots, at most {MAX_FLEET_ROBOTS} allowed",
+                    self.robots.len()
+                ),
+            ));
+        }
+        for (i, r) in self.robots.iter().enumerate() {
+            check.name(&format!("robots[{i}].name"), &r.name);
+            if self.robots[..i].iter().any(|o| o.name == r.name) {
+                check.fail(
+                    &format!("robots[{i}].name"),
+                    &format!("\"{}\" names two robots; names must be unique", r.name),
+                );
+            }
+            if let Some(s) = &r.start {
+                check.range(&format!("robots[{i}].start.x"), s.x, &COORDINATE_M);
+                check.range(&format!("robots[{i}].start.y"), s.y, &COORDINATE_M);
+                check.range(&format!("robots[{i}].start.yaw"), s.yaw, &ANGLE_RAD);
+            }
+            if let Some(c) = &r.camera {
+                for (field, message) in c.model.problems() {
+                    check.fail(&format!("robots[{i}].camera.{field}"), &message);
+                }
+                check.range(&format!("robots[{i}].camera.noise_m"), c.noise_m, &NOISE_M);
+                check.range(
+                    &format!("robots[{i}].camera.frame_rate_hz"),
+                    c.frame_rate_hz,
+                    &FRAME_RATE_HZ,
+                );
+            }
+        }
         let f = &self.failures;
+        if let Some(loss) = &f.robot_loss {
+            check.range("failures.robot_loss.at_s", loss.at_s, &SIM_TIME_S);
+            check.name("failures.robot_loss.robot", &loss.robot);
+            let known = if self.robots.is_empty() {
+                robot_number(&loss.robot).is_some()
+            } else {
+                self.robots.iter().any(|r| r.name == loss.robot)
+            };
+            if !known {
+                let names: Vec<&str> = self.robots.iter().map(|r| r.name.as_str()).collect();
+                check.fail(
+                    "failures.robot_loss.robot",
+                    &if names.is_empty() {
+                        format!(
+                            "\"{}\" is not a robot: without `robots:` the fleet's robots are r1, r2, ...",
+                            input::excerpt(&loss.robot)
+                        )
+                    } else {
+                        format!(
+                            "\"{}\" is not a robot of `robots:` ({})",
+                            input::excerpt(&loss.robot),
+                            names.join(", ")
+                        )
+                    },
+                );
+            }
+        }
         check.range("failures.navigation", f.navigation, &PROBABILITY);
         check.range("failures.tool_change", f.tool_change, &PROBABILITY);
         check.range("failures.cleaning", f.cleaning, &PROBABILITY);
