@@ -46,6 +46,7 @@ mod clock;
 mod detector;
 mod fleet;
 mod floor;
+mod give_way;
 mod layout;
 mod locate;
 mod navigation;

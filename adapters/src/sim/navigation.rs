@@ -39,7 +39,7 @@ impl SimNavigator {
 }
 
 /// The straight legs to a goal: the points to drive to, in order (the goal position last).
-type Route = VecDeque<(f64, f64)>;
+pub(crate) type Route = VecDeque<(f64, f64)>;
 
 #[async_trait]
 impl Action for SimNavigator {
@@ -101,6 +101,10 @@ impl SimNavigator {
     ) -> ActionEnd<Pose2D, NavError> {
         let cfg = &self.shared.robot;
         let mut travelled = 0.0;
+        let mut way = super::give_way::GiveWay::default();
+        if let Some(m) = &self.shared.member {
+            m.link.set_route(m.index, route.iter().copied().collect());
+        }
         loop {
             if let Some(at) = fail_at
                 && travelled >= at
@@ -134,16 +138,58 @@ impl SimNavigator {
                     }
                 }
                 None => {
+                    if let Some(m) = &self.shared.member
+                        && let Some(w) = way.at_route_end(&self.shared, m, pose, goal, &mut route)
+                    {
+                        match w {
+                            super::give_way::Way::Wait(dt) => {
+                                if self.shared.step(dt, pose, cancel).await.is_err() {
+                                    m.link.set_route(m.index, Vec::new());
+                                    return ActionEnd::Canceled;
+                                }
+                            }
+                            super::give_way::Way::GiveUp(reason) => {
+                                m.link.set_route(m.index, Vec::new());
+                                return ActionEnd::Aborted(reason);
+                            }
+                            super::give_way::Way::Go | super::give_way::Way::Replanned => {}
+                        }
+                        continue;
+                    }
                     let turn = wrap(goal.yaw - pose.yaw);
                     if turn.abs() <= ANGLE_EPS {
+                        if let Some(m) = &self.shared.member {
+                            m.link.set_route(m.index, Vec::new());
+                        }
                         return ActionEnd::Succeeded(pose);
                     }
                     (turned(pose, turn, cfg.step_rad), 0.0, false)
                 }
             };
+            if let Some(m) = &self.shared.member {
+                // Another robot's disc in the way: wait, plan around it, or give up.
+                match way.check(&self.shared, m, pose, next, goal, &mut route) {
+                    super::give_way::Way::Go => {}
+                    super::give_way::Way::Wait(dt) => {
+                        if self.shared.step(dt, pose, cancel).await.is_err() {
+                            m.link.set_route(m.index, Vec::new());
+                            return ActionEnd::Canceled;
+                        }
+                        continue;
+                    }
+                    super::give_way::Way::Replanned => continue,
+                    super::give_way::Way::GiveUp(reason) => {
+                        m.link.set_route(m.index, Vec::new());
+                        return ActionEnd::Aborted(reason);
+                    }
+                }
+            }
             let dt = moved / cfg.max_linear_m_s
                 + wrap(next.yaw - pose.yaw).abs() / cfg.max_angular_rad_s;
             let Ok(changed) = self.shared.step(dt, next, cancel).await else {
+                if let Some(m) = &self.shared.member {
+                    m.link.set_route(m.index, Vec::new());
+                }
                 return ActionEnd::Canceled;
             };
             travelled += moved;
@@ -190,17 +236,27 @@ fn route_length(from: Pose2D, route: &Route) -> f64 {
     total
 }
 
+/// Plans from the robot's pose to `goal` on the map as it is now (locks the state).
+pub(crate) fn plan_now(shared: &Shared, goal: Pose2D) -> Result<Route, NavError> {
+    plan(&mut shared.lock(), goal)
+}
+
 /// Plans from the robot's pose to `goal` on the map as it is now.
 fn plan(state: &mut SimState, goal: Pose2D) -> Result<Route, NavError> {
-    let (goal_cell, escape, entry) = first_cells(&state.layout, state.pose, goal)?;
+    plan_on(&mut state.layout, state.pose, goal)
+}
+
+/// Plans from `pose` to `goal` on `layout`.
+pub(crate) fn plan_on(layout: &mut Layout, pose: Pose2D, goal: Pose2D) -> Result<Route, NavError> {
+    let (goal_cell, escape, entry) = first_cells(layout, pose, goal)?;
     let unreachable = NavError::Unreachable {
         x: goal.x,
         y: goal.y,
     };
-    if !state.layout.connected(entry, goal_cell) {
+    if !layout.connected(entry, goal_cell) {
         return Err(unreachable);
     }
-    let layout = &state.layout;
+    let layout = &*layout;
     let path = match layout.search().astar(entry, goal_cell) {
         Ok(path) => path,
         Err(PathError::NoPath(..)) => return Err(unreachable),
