@@ -10,6 +10,7 @@ use tokio::sync::OnceCell;
 
 use super::detection_session::DetectionSession;
 use crate::coverage::{SeenGrid, ViewRays};
+use crate::fleet::ledger::FleetLedger;
 use crate::inflation::{InflatedMap, InflationError, InflationOptions, SharedInflatedMap};
 
 /// Mission-wide settings shared by the behaviours.
@@ -56,6 +57,17 @@ pub struct MissionContext {
     inflated: OnceCell<SharedInflatedMap>,
     detection: DetectionSession,
     seen: Mutex<Option<SeenGrid>>,
+    fleet: Option<FleetSeat>,
+}
+
+/// A robot's seat in a fleet: the ledger the fleet's robots share and the robot's index in
+/// it. With one, `GoToNextUnprocessedRoom` takes the rooms of this robot's share.
+#[derive(Debug, Clone)]
+pub struct FleetSeat {
+    /// The fleet's ledger.
+    pub ledger: Arc<FleetLedger>,
+    /// This robot's index in the fleet.
+    pub robot: usize,
 }
 
 impl MissionContext {
@@ -68,7 +80,26 @@ impl MissionContext {
             inflated: OnceCell::new(),
             detection: DetectionSession::default(),
             seen: Mutex::new(None),
+            fleet: None,
         })
+    }
+
+    /// A context for `robot` as one robot of a fleet (see [`FleetSeat`]).
+    pub fn in_fleet(robot: Robot, settings: MissionSettings, seat: FleetSeat) -> Arc<Self> {
+        Arc::new(Self {
+            robot,
+            settings,
+            map: OnceCell::new(),
+            inflated: OnceCell::new(),
+            detection: DetectionSession::default(),
+            seen: Mutex::new(None),
+            fleet: Some(seat),
+        })
+    }
+
+    /// The robot's seat in its fleet, if it is one of a fleet.
+    pub fn fleet(&self) -> Option<&FleetSeat> {
+        self.fleet.as_ref()
     }
 
     /// A context whose live inflated map is `inflated` (shared with whoever adds live obstacles
@@ -86,6 +117,7 @@ impl MissionContext {
             inflated: OnceCell::new_with(Some(inflated)),
             detection: DetectionSession::default(),
             seen: Mutex::new(None),
+            fleet: None,
         })
     }
 

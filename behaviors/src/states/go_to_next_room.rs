@@ -145,7 +145,12 @@ impl State for GoToNextUnprocessedRoom {
                 ctx.set(&keys::ROOMS, ledger)?;
                 return Ok(Outcome::PREEMPTED);
             }
-            let Some(id) = ledger.next_unprocessed().map(|r| r.id) else {
+            // In a fleet the next room of this robot's share (claimed for it), else the plan's.
+            let next = match self.mission.fleet() {
+                Some(seat) => seat.ledger.next_room(seat.robot, &plan, &map.snapshot()),
+                None => ledger.next_unprocessed().map(|r| r.id),
+            };
+            let Some(id) = next else {
                 ctx.set(&keys::ROOMS, ledger)?;
                 return Ok(NO_ROOMS_LEFT);
             };

@@ -39,7 +39,7 @@ pub mod keys;
 pub use analyze_map::{AnalyzeMap, AnalyzeMapParams};
 pub use change_tool::{ChangeTool, ChangeToolParams};
 pub use clean::{Clean, CleanParams};
-pub use context::{ContextError, MissionContext, MissionSettings};
+pub use context::{ContextError, FleetSeat, MissionContext, MissionSettings};
 pub use detection::{DetectionOff, DetectionOffParams, DetectionOn};
 pub use detection_session::{Collected, DetectionOnParams, DetectionSession};
 pub use go_to_inspect_location::{GoToInspectLocation, GoToInspectLocationParams};

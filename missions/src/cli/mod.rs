@@ -6,6 +6,7 @@ pub mod graph;
 pub mod interrupt;
 pub mod plan;
 pub mod run;
+pub mod run_fleet;
 pub mod run_ros2;
 pub mod schema;
 pub mod segment;

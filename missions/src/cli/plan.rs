@@ -428,8 +428,8 @@ fn picture(
     Ok(img)
 }
 
-/// Colours of the robots' tours (then repeating).
-const ROBOT_COLOURS: [Rgb<u8>; 8] = [
+/// Each robot's colour in fleet pictures (plan and run), by robot index.
+pub(crate) const ROBOT_COLOURS: [Rgb<u8>; 8] = [
     Rgb([20, 20, 20]),
     Rgb([200, 30, 30]),
     Rgb([20, 80, 220]),

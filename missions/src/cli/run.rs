@@ -115,6 +115,10 @@ pub struct Args {
     /// Print only the summary (no progress, no log lines).
     #[arg(long, short)]
     pub quiet: bool,
+    /// Run N simulated robots in one world, each with its own instance of the mission, the
+    /// rooms split among them (the world's `robots:` names them instead).
+    #[arg(long, value_name = "N")]
+    pub robots: Option<usize>,
     /// The live viewer (`--viewer [ADDR]`, `--viewer-token TOKEN`).
     #[command(flatten)]
     pub viewer: super::view::RunViewerArgs,
@@ -164,7 +168,7 @@ fn input(e: impl std::fmt::Display) -> CliError {
     CliError::Input(e.to_string())
 }
 
-fn load_world(args: &Args, map: &OccupancyGrid) -> Result<World, CliError> {
+pub(super) fn load_world(args: &Args, map: &OccupancyGrid) -> Result<World, CliError> {
     let builtin = args.world.is_none() && args.map.is_none();
     let path = args.world.clone();
     let mut world = match &path {
@@ -423,7 +427,7 @@ pub fn prepare_with(
 }
 
 /// Checks the options that need no file: ranges the parser cannot express.
-fn check_options(args: &Args) -> Result<(), CliError> {
+pub(super) fn check_options(args: &Args) -> Result<(), CliError> {
     if let Some(rate) = args.nav_failure_rate
         && !PROBABILITY.contains(rate)
     {
@@ -443,7 +447,7 @@ fn check_options(args: &Args) -> Result<(), CliError> {
 
 /// Checks that `--report`, `--picture` and `--trace` can be written, before the mission
 /// runs: the folder exists and takes a new file, the path is not a folder.
-fn check_outputs(args: &Args) -> Result<(), CliError> {
+pub(super) fn check_outputs(args: &Args) -> Result<(), CliError> {
     for (flag, path) in [
         ("--report", &args.report),
         ("--picture", &args.picture),
@@ -679,6 +683,9 @@ fn placeholder_machine() -> Result<StateMachine, CliError> {
 
 /// Runs `roomtour run`.
 pub fn run(args: &Args) -> Result<(), CliError> {
+    if super::run_fleet::wanted(args)? {
+        return super::run_fleet::run(args);
+    }
     // The mock runs on paused tokio time: scripted delays are simulated, not waited for (the
     // live viewer needs real time).
     let runtime = if args.nav == Nav::Mock && args.viewer.options().is_none() {
@@ -838,7 +845,7 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
 
 pub use crate::output::report::outcome_reason;
 
-fn write_json(path: &Path, report: &Report) -> Result<(), CliError> {
+pub(super) fn write_json(path: &Path, report: &Report) -> Result<(), CliError> {
     let text = serde_json::to_string_pretty(report)
         .map_err(|e| CliError::Failed(format!("report: {e}")))?;
     std::fs::write(path, text + "\n")

@@ -373,6 +373,7 @@ async fn execute(
         journal: Some(dir.clone()),
         resume: request.resume,
         quiet: true,
+        robots: None,
         viewer: super::view::RunViewerArgs::default(),
         ros2: st.args.ros2.clone(),
     };

@@ -3,6 +3,7 @@
 //! [`picture`] (`--picture OUT.png`); [`fleet_report`] is the report's section for several
 //! robots.
 
+pub mod fleet_picture;
 pub mod fleet_report;
 pub mod journal;
 pub mod journaled;

@@ -362,7 +362,7 @@ fn put(img: &mut RgbImage, x: f64, y: f64, c: Rgb<u8>) {
     }
 }
 
-fn line(img: &mut RgbImage, a: (f64, f64), b: (f64, f64), c: Rgb<u8>) {
+pub(crate) fn line(img: &mut RgbImage, a: (f64, f64), b: (f64, f64), c: Rgb<u8>) {
     let steps = ((b.0 - a.0).abs().max((b.1 - a.1).abs()).ceil() as usize).clamp(1, 100_000);
     for i in 0..=steps {
         let f = i as f64 / steps as f64;
@@ -370,7 +370,7 @@ fn line(img: &mut RgbImage, a: (f64, f64), b: (f64, f64), c: Rgb<u8>) {
     }
 }
 
-fn disc(img: &mut RgbImage, (cx, cy): (f64, f64), r: f64, c: Rgb<u8>) {
+pub(crate) fn disc(img: &mut RgbImage, (cx, cy): (f64, f64), r: f64, c: Rgb<u8>) {
     let ri = r.ceil() as i64;
     for dy in -ri..=ri {
         for dx in -ri..=ri {

@@ -30,6 +30,10 @@ pub struct Report {
     pub sim: Option<SimReport>,
     /// Wall-clock seconds the mission ran.
     pub wall_time_s: f64,
+    /// What each robot of a fleet did (`roomtour run --robots N`, `roomtour fleet`); absent
+    /// for one robot.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fleet: Option<super::fleet_report::FleetReport>,
 }
 
 /// What became of one room.
@@ -136,6 +140,7 @@ impl Report {
                 .collect(),
             sim,
             wall_time_s,
+            fleet: None,
         }
     }
 }
