@@ -2,7 +2,8 @@
 //! pose, body, camera and recorder) joined by a [`FleetLink`] that holds what they share — one
 //! simulated clock run as a discrete-event scheduler, the robots' discs (each robot is an
 //! obstacle for the others), the tool wagon (one robot at a time), the dirt cleaned so far and
-//! the robot-loss fault.
+//! the robot-loss fault. A robot whose mission ended is docked at its start, out of the
+//! others' way; a lost robot is taken out of the world.
 //!
 //! **Time.** A robot's action asks for `dt` simulated seconds ([`FleetLink::advance`]) and
 //! waits; the clock moves only when no robot is running, to the earliest pending wake-up, and
@@ -20,7 +21,7 @@ use tokio::sync::Notify;
 use tokio_util::sync::CancellationToken;
 
 use super::clock::{Interrupted, SimClock, SimSpeed, wall_time};
-use super::floor::Floor;
+use super::floor::{Floor, passable_mask};
 use super::world::{MAX_FLEET_ROBOTS, World, default_robot_name, robot_number};
 use super::{SimConfig, SimError, SimReport, Simulator};
 
@@ -28,6 +29,9 @@ use super::{SimConfig, SimError, SimReport, Simulator};
 pub const ROBOT_CLEARANCE_M: f64 = 0.05;
 /// Gap between the discs of two default start positions, m.
 pub const START_GAP_M: f64 = 0.3;
+/// A default start is on open floor: no obstacle within this many robot radii (plus twice
+/// the clearance), so a robot standing there leaves another room to pass.
+const OPEN_RADII: f64 = 3.0;
 
 /// Called when a robot is lost: its index, the simulated time, and every robot's pose
 /// (`None` for robots out of the world).
@@ -142,7 +146,8 @@ impl FleetLink {
         self.lock().lost_at_s.get(robot).copied().flatten()
     }
 
-    /// Robot `robot`'s mission ended: it no longer holds the clock.
+    /// Robot `robot`'s mission ended: it no longer holds the clock, and it is docked (no
+    /// longer an obstacle for the others).
     pub fn finish(&self, robot: usize) {
         let effects = {
             let mut s = self.lock();
@@ -151,6 +156,9 @@ impl FleetLink {
             };
             *phase = Phase::Done;
             s.finished_s[robot] = Some(self.clock.now());
+            // Docked at its start: out of the others' way (a parked robot would block a
+            // door or an inspection pose for the rest of the run).
+            s.poses[robot] = None;
             s.blocked_by[robot] = None;
             s.routes[robot].clear();
             if s.wagon == Some(robot) {
@@ -460,9 +468,10 @@ impl std::fmt::Debug for Fleet {
 impl Fleet {
     /// A fleet in `world` on `map`: the world's `robots:` when it names some (then `count`
     /// must be `None` or their number), else `count` robots named `r1`, `r2`... Robots without
-    /// a start stand on free cells near the world's start: robot 1 at the start, each next one
-    /// on the passable cell nearest to it (breadth first) whose disc keeps [`START_GAP_M`]
-    /// from every robot placed before.
+    /// a start stand near the world's start, in robot order, each on the open floor cell (no
+    /// obstacle within three robot radii, so that a robot standing there leaves room to pass)
+    /// nearest to it along the floor, whose disc keeps [`START_GAP_M`] from every robot placed
+    /// before; on any floor cell when no open one is left.
     pub fn new(
         map: OccupancyGrid,
         world: World,
@@ -678,24 +687,27 @@ fn starts(map: &OccupancyGrid, world: &World, n: usize) -> Result<Vec<Pose2D>, S
     let mut out = Vec::with_capacity(n);
     let (w, h) = (map.width(), map.height());
     let mut order: Option<Vec<usize>> = None;
+    let mut open = None;
     for (i, o) in own.iter().enumerate() {
         if let Some(p) = o {
             out.push(*p);
             continue;
         }
-        if i == 0 && !placed.iter().any(|p| p.distance(&floor.start) < gap) {
-            placed.push(floor.start);
-            out.push(floor.start);
-            continue;
-        }
         // The passable cells in breadth-first order from the start, made once.
         let cells = order.get_or_insert_with(|| bfs_order(map, &floor, w, h));
+        let open = open.get_or_insert_with(|| passable_mask(map, OPEN_RADII * radius + 2.0 * ROBOT_CLEARANCE_M));
         let yaw = floor.start.yaw;
-        let spot = cells.iter().find_map(|&k| {
+        let free_of_others = |k: usize| {
             let (x, y) = map.cell_center(k % w, k / w);
             let p = Pose2D::new(x, y, yaw);
             placed.iter().all(|q| q.distance(&p) >= gap).then_some(p)
-        });
+        };
+        // Open floor first (a robot standing there leaves room to pass), any floor else.
+        let spot = cells
+            .iter()
+            .filter(|&&k| open.get(k))
+            .find_map(|&k| free_of_others(k))
+            .or_else(|| cells.iter().find_map(|&k| free_of_others(k)));
         let Some(p) = spot else {
             return Err(SimError::World {
                 field: "robots".into(),

@@ -22,8 +22,11 @@ const WAIT_S: f64 = 0.5;
 pub const REPLAN_AFTER_S: f64 = 2.0;
 /// Longest a yielding robot waits at its side spot, s.
 pub const YIELD_MAX_S: f64 = 30.0;
-/// Seconds blocked after which the goal is aborted.
+/// Seconds blocked by a driving robot after which the goal is aborted.
 pub const GIVE_UP_S: f64 = 120.0;
+/// Seconds blocked by a standing robot (working, or parked at the end of its mission) with no
+/// way around it after which the goal is aborted.
+pub const GIVE_UP_STANDING_S: f64 = 10.0;
 /// How far from the other robot's route a side spot must be, beyond touching discs, m.
 const SIDE_MARGIN_M: f64 = 0.15;
 /// How far a side spot may be from the robot, m.
@@ -71,20 +74,33 @@ impl GiveWay {
         };
         m.link.set_blocked(m.index, Some(other));
         self.blocked_s += WAIT_S;
-        if self.blocked_s > GIVE_UP_S {
+        let (other_pose, other_route) = m.link.route_of(other);
+        let other_driving = !other_route.is_empty();
+        let keep = 2.0 * shared.robot.radius_m + ROBOT_CLEARANCE_M;
+        // A goal under a robot that stands there cannot be reached while it stays.
+        let goal_taken = !other_driving && other_pose.is_some_and(|p| p.distance(&goal) < keep);
+        let limit = if other_driving {
+            GIVE_UP_S
+        } else {
+            GIVE_UP_STANDING_S
+        };
+        if goal_taken || self.blocked_s > limit {
             m.link.set_blocked(m.index, None);
             return Way::GiveUp(NavError::Failed {
                 code: SIM_FAILURE_CODE,
-                message: format!(
-                    "blocked by robot {} for {GIVE_UP_S} s",
-                    m.link.names()[other]
-                ),
+                message: if goal_taken {
+                    format!("the goal is taken: robot {} stands there", m.link.names()[other])
+                } else {
+                    format!(
+                        "blocked by robot {} for {:.0} s",
+                        m.link.names()[other],
+                        self.blocked_s
+                    )
+                },
             });
         }
         if self.blocked_s >= REPLAN_AFTER_S.max(self.next_replan_s) {
             self.next_replan_s = self.blocked_s + REPLAN_AFTER_S;
-            let (_, other_route) = m.link.route_of(other);
-            let other_driving = !other_route.is_empty();
             // The lower index has the right of way over a robot that is driving.
             if m.index > other || !other_driving || !m.link.blocks(other, m.index) {
                 let mut layout = around_others(shared, m);
