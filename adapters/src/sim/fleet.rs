@@ -329,13 +329,13 @@ impl FleetLink {
                     s.lost[r] = true;
                     s.poses[r] = None;
                     s.routes[r].clear();
-                    s.lost_at_s[r] = Some(at as f64 * 1e-9);
+                    s.lost_at_s[r] = Some(at as f64 / 1e9);
                     s.wagon_queue.retain(|&q| q != r);
                     if s.wagon == Some(r) {
                         self.pass_wagon(s);
                     }
                     s.phase[r] = Phase::Running;
-                    effects.push(Effect::Lost(r, at as f64 * 1e-9, s.poses.clone()));
+                    effects.push(Effect::Lost(r, at as f64 / 1e9, s.poses.clone()));
                     effects.push(Effect::Wake(r));
                 }
                 (Some((t, r)), _) => {
