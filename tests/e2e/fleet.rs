@@ -21,7 +21,9 @@ fn run(dir: &std::path::Path, name: &str, extra: &[&str], code: i32) -> Report {
     let report = dir.join(format!("{name}.json"));
     exits(
         roomtour()
-            .args(["run", MISSION, "--map", MAP, "--seed", "1", "--quiet", "--report"])
+            .args([
+                "run", MISSION, "--map", MAP, "--seed", "1", "--quiet", "--report",
+            ])
             .arg(&report)
             .args(extra),
         code,
@@ -55,9 +57,19 @@ fn fleet_of_three_inspects_every_room_once_without_overlaps() {
     assert_eq!(seen, all);
     // Faster than one robot, and seeing as much
     let (s1, s3) = (one.sim.unwrap(), three.sim.unwrap());
-    assert!(fleet.makespan_s < 0.75 * s1.sim_time_s, "{} vs {}", fleet.makespan_s, s1.sim_time_s);
+    assert!(
+        fleet.makespan_s < 0.75 * s1.sim_time_s,
+        "{} vs {}",
+        fleet.makespan_s,
+        s1.sim_time_s
+    );
     // (within half a percent of the floor: the robots start elsewhere, and see from there).
-    assert!(s3.coverage >= s1.coverage - 0.005, "{} vs {}", s3.coverage, s1.coverage);
+    assert!(
+        s3.coverage >= s1.coverage - 0.005,
+        "{} vs {}",
+        s3.coverage,
+        s1.coverage
+    );
     // One robot has no fleet section (the report stays as it was).
     assert!(one.fleet.is_none());
 }
@@ -66,8 +78,17 @@ fn fleet_of_three_inspects_every_room_once_without_overlaps() {
 fn fleet_robot_loss_hands_its_rooms_to_the_others() {
     let dir = scratch("fleet-loss");
     let world = dir.join("world.yaml");
-    std::fs::write(&world, "seed: 1\nfailures:\n  robot_loss: {robot: r2, at_s: 30}\n").unwrap();
-    let r = run(&dir, "loss", &["--robots", "3", "--world", world.to_str().unwrap()], 0);
+    std::fs::write(
+        &world,
+        "seed: 1\nfailures:\n  robot_loss: {robot: r2, at_s: 30}\n",
+    )
+    .unwrap();
+    let r = run(
+        &dir,
+        "loss",
+        &["--robots", "3", "--world", world.to_str().unwrap()],
+        0,
+    );
     assert_eq!(r.outcome, "succeeded", "{:?}", r.outcome_reason);
     for room in &r.rooms {
         assert_eq!(room.status, RoomStatus::Inspected, "room {}", room.id);
@@ -80,7 +101,12 @@ fn fleet_robot_loss_hands_its_rooms_to_the_others() {
     for m in &fleet.reallocations {
         assert_eq!(m.from, "r2");
         assert_ne!(m.to, "r2");
-        assert!(fleet.robots.iter().any(|x| x.name == m.to && x.rooms.contains(&m.room)));
+        assert!(
+            fleet
+                .robots
+                .iter()
+                .any(|x| x.name == m.to && x.rooms.contains(&m.room))
+        );
     }
     assert_eq!(fleet.overlaps, Some(0));
 }
@@ -92,7 +118,12 @@ fn fleet_same_seed_replays_exactly() {
     let mut pictures = Vec::new();
     for i in 0..2 {
         let picture = dir.join(format!("p{i}.png"));
-        let mut r = run(&dir, &format!("r{i}"), &["--robots", "3", "--picture", picture.to_str().unwrap()], 0);
+        let mut r = run(
+            &dir,
+            &format!("r{i}"),
+            &["--robots", "3", "--picture", picture.to_str().unwrap()],
+            0,
+        );
         r.wall_time_s = 0.0;
         reports.push(serde_json::to_string(&r).unwrap());
         pictures.push(std::fs::read(&picture).unwrap());
@@ -121,11 +152,7 @@ fn fleet_bad_robots_and_robot_loss_are_located() {
             "robots: [{name: a}, {name: b}]\nfailures:\n  robot_loss: {robot: b, at_s: -1}\n",
             "world.yaml:3:32: failures.robot_loss.at_s",
         ),
-        (
-            "field",
-            "robots:\n  - {name: a, speed: 3}\n",
-            "world.yaml",
-        ),
+        ("field", "robots:\n  - {name: a, speed: 3}\n", "world.yaml"),
     ] {
         let path = dir.join("world.yaml");
         std::fs::write(&path, world).unwrap();
@@ -149,7 +176,12 @@ fn fleet_bad_robots_and_robot_loss_are_located() {
             .args(["--robots", "3"]),
         2,
     );
-    assert!(String::from_utf8_lossy(&out.stderr).contains("the world names 2 robots but --robots asks for 3"), "{}", text(&out));
+    assert!(
+        String::from_utf8_lossy(&out.stderr)
+            .contains("the world names 2 robots but --robots asks for 3"),
+        "{}",
+        text(&out)
+    );
     std::fs::write(&path, "failures:\n  robot_loss: {robot: r4, at_s: 5}\n").unwrap();
     let out = exits(
         roomtour()
@@ -158,5 +190,11 @@ fn fleet_bad_robots_and_robot_loss_are_located() {
             .args(["--robots", "3"]),
         2,
     );
-    assert!(String::from_utf8_lossy(&out.stderr).contains("failures.robot_loss.robot: \"r4\" is not a robot of this fleet (r1, r2, r3)"), "{}", text(&out));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains(
+            "failures.robot_loss.robot: \"r4\" is not a robot of this fleet (r1, r2, r3)"
+        ),
+        "{}",
+        text(&out)
+    );
 }

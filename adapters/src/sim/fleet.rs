@@ -56,6 +56,8 @@ struct FleetState {
     lost: Vec<bool>,
     /// Every robot's pose; `None` once lost.
     poses: Vec<Option<Pose2D>>,
+    /// Where each robot is stepping to now (it holds both discs until it arrives).
+    targets: Vec<Option<Pose2D>>,
     /// The robot a robot's navigation is blocked by now, if any.
     blocked_by: Vec<Option<usize>>,
     /// The route each robot drives now (empty when standing).
@@ -159,6 +161,7 @@ impl FleetLink {
             // Docked at its start: out of the others' way (a parked robot would block a
             // door or an inspection pose for the rest of the run).
             s.poses[robot] = None;
+            s.targets[robot] = None;
             s.blocked_by[robot] = None;
             s.routes[robot].clear();
             if s.wagon == Some(robot) {
@@ -328,6 +331,7 @@ impl FleetLink {
                     self.clock.set_ns(at);
                     s.lost[r] = true;
                     s.poses[r] = None;
+                    s.targets[r] = None;
                     s.routes[r].clear();
                     s.lost_at_s[r] = Some(at as f64 / 1e9);
                     s.wagon_queue.retain(|&q| q != r);
@@ -369,6 +373,7 @@ impl FleetLink {
             return;
         }
         s.poses[robot] = Some(pose);
+        s.targets[robot] = None;
         let touch = 2.0 * self.radius_m - 1e-6;
         for other in 0..s.poses.len() {
             if other == robot {
@@ -387,17 +392,38 @@ impl FleetLink {
     }
 
     /// The robot whose disc robot `robot` would come too close to by driving from `from` to
-    /// `to` (closer than two radii plus [`ROBOT_CLEARANCE_M`] and getting closer), if any.
-    pub(crate) fn blocker(&self, robot: usize, from: Pose2D, to: Pose2D) -> Option<usize> {
-        let s = self.lock();
-        let keep = 2.0 * self.radius_m + ROBOT_CLEARANCE_M;
-        (0..s.poses.len()).find(|&other| {
+    /// `to` (closer than two radii plus `clearance` and getting closer, to where it stands or
+    /// to where it is stepping), if any. When there is none, `to` is held for the robot until
+    /// it gets there.
+    pub(crate) fn blocker(
+        &self,
+        robot: usize,
+        from: Pose2D,
+        to: Pose2D,
+        clearance: f64,
+    ) -> Option<usize> {
+        let mut s = self.lock();
+        let keep = 2.0 * self.radius_m + clearance;
+        let near = |p: &Pose2D| {
+            let d = p.distance(&to);
+            d < keep && d < p.distance(&from) - 1e-9
+        };
+        let blocker = (0..s.poses.len()).find(|&other| {
             other != robot
-                && s.poses[other].is_some_and(|p| {
-                    let d = p.distance(&to);
-                    d < keep && d < p.distance(&from) - 1e-9
-                })
-        })
+                && s.poses[other].is_some()
+                && (s.poses[other].as_ref().is_some_and(near)
+                    || s.targets[other].as_ref().is_some_and(near))
+        });
+        if blocker.is_none() {
+            // The step is taken: its end is held until the robot gets there.
+            s.targets[robot] = Some(to);
+        }
+        blocker
+    }
+
+    /// Robot `robot`'s step was cut short: it no longer holds its end.
+    pub(crate) fn step_cut(&self, robot: usize) {
+        self.lock().targets[robot] = None;
     }
 
     /// Notes whom robot `robot` is blocked by (or `None`).
@@ -440,7 +466,10 @@ impl FleetLink {
     /// Cleanings since `seen` (and the new count).
     pub(crate) fn cleaned_since(&self, seen: usize) -> (Vec<(f64, f64)>, usize) {
         let s = self.lock();
-        (s.cleaned.get(seen..).unwrap_or(&[]).to_vec(), s.cleaned.len())
+        (
+            s.cleaned.get(seen..).unwrap_or(&[]).to_vec(),
+            s.cleaned.len(),
+        )
     }
 }
 
@@ -538,6 +567,7 @@ impl Fleet {
                 phase: vec![Phase::Running; n],
                 lost: vec![false; n],
                 poses: starts.iter().copied().map(Some).collect(),
+                targets: vec![None; n],
                 blocked_by: vec![None; n],
                 routes: vec![Vec::new(); n],
                 wagon: None,
@@ -575,7 +605,12 @@ impl Fleet {
                 link: link.clone(),
                 index: i,
             };
-            robots.push(Simulator::build(map.clone(), own, own_config, Some(member))?);
+            robots.push(Simulator::build(
+                map.clone(),
+                own,
+                own_config,
+                Some(member),
+            )?);
         }
         Ok(Self { link, robots })
     }
@@ -600,7 +635,8 @@ impl Fleet {
     /// robot 1's (each robot's own is in its [`Simulator::report`]).
     pub fn report(&self) -> SimReport {
         let reports: Vec<SimReport> = self.robots.iter().map(Simulator::report).collect();
-        let mut total = reports.first().cloned().unwrap_or_else(|| self.robots[0].report());
+        // A fleet has at least one robot (Fleet::new refuses none).
+        let mut total = reports[0].clone();
         total.sim_time_s = self.link.clock.now();
         for r in reports.iter().skip(1) {
             total.path_length_m += r.path_length_m;
@@ -639,6 +675,7 @@ impl Fleet {
     /// The union of the cells the robots' cameras saw, and the floor coverage counts (robot
     /// 1's reachable floor), in image order.
     pub fn seen_cells(&self) -> (Vec<bool>, Vec<bool>) {
+        // A fleet has at least one robot (Fleet::new refuses none).
         let (mut seen, floor) = self.robots[0].seen_cells();
         for r in self.robots.iter().skip(1) {
             for (s, o) in seen.iter_mut().zip(r.seen_cells().0) {
@@ -655,18 +692,15 @@ fn starts(map: &OccupancyGrid, world: &World, n: usize) -> Result<Vec<Pose2D>, S
     let floor = Floor::compute(map, world.start.map(|s| s.pose()), radius)
         .ok_or(SimError::NoFreeSpace { radius_m: radius })?;
     let own: Vec<Option<Pose2D>> = (0..n)
-        .map(|i| {
-            world
-                .robots
-                .get(i)
-                .and_then(|r| r.start)
-                .map(|s| s.pose())
-        })
+        .map(|i| world.robots.get(i).and_then(|r| r.start).map(|s| s.pose()))
         .collect();
     let gap = 2.0 * radius + START_GAP_M;
     for (i, a) in own.iter().enumerate() {
         let Some(a) = a else { continue };
-        if map.cell_at(a.x, a.y).is_none_or(|(c, r)| !map.is_free(c, r)) {
+        if map
+            .cell_at(a.x, a.y)
+            .is_none_or(|(c, r)| !map.is_free(c, r))
+        {
             return Err(SimError::World {
                 field: format!("robots[{i}].start"),
                 message: format!("({:.2}, {:.2}) is not on a free cell of the map", a.x, a.y),
@@ -695,7 +729,9 @@ fn starts(map: &OccupancyGrid, world: &World, n: usize) -> Result<Vec<Pose2D>, S
         }
         // The passable cells in breadth-first order from the start, made once.
         let cells = order.get_or_insert_with(|| bfs_order(map, &floor, w, h));
-        let open = open.get_or_insert_with(|| passable_mask(map, OPEN_RADII * radius + 2.0 * ROBOT_CLEARANCE_M));
+        let open = open.get_or_insert_with(|| {
+            passable_mask(map, OPEN_RADII * radius + 2.0 * ROBOT_CLEARANCE_M)
+        });
         let yaw = floor.start.yaw;
         let free_of_others = |k: usize| {
             let (x, y) = map.cell_center(k % w, k / w);

@@ -2,8 +2,11 @@
 //! [`REPLAN_AFTER_S`] it plans around the other robots' discs; when there is no way around a
 //! robot that is itself driving, the robot with the higher index yields — it steps aside to the
 //! nearest spot clear of the other's route, waits there until the other has passed (at most
-//! [`YIELD_MAX_S`]) and plans to its goal again — while the lower index waits. So two robots
-//! meeting in a narrow door never both wait. After [`GIVE_UP_S`] blocked the goal is aborted.
+//! [`YIELD_MAX_S`]) and plans to its goal again — while the lower index waits, and steps aside
+//! itself when the other found no side spot within [`STALEMATE_S`]. So two robots meeting in a
+//! narrow door never both wait. After [`GIVE_UP_S`] blocked (behind a standing robot with no
+//! way around: [`GIVE_UP_STANDING_S`]; at once when that robot stands on the goal) the goal is
+//! aborted.
 
 use std::collections::VecDeque;
 
@@ -20,6 +23,9 @@ use super::{Shared, navigation};
 const WAIT_S: f64 = 0.5;
 /// Seconds blocked before the robot plans around the others (and again every this long).
 pub const REPLAN_AFTER_S: f64 = 2.0;
+/// Seconds a robot with the right of way waits for the other to step aside before it looks
+/// for a side spot itself (the other may have none, e.g. with the only bay behind this robot).
+pub const STALEMATE_S: f64 = 3.0 * REPLAN_AFTER_S;
 /// Longest a yielding robot waits at its side spot, s.
 pub const YIELD_MAX_S: f64 = 30.0;
 /// Seconds blocked by a driving robot after which the goal is aborted.
@@ -29,6 +35,8 @@ pub const GIVE_UP_S: f64 = 120.0;
 pub const GIVE_UP_STANDING_S: f64 = 10.0;
 /// How far from the other robot's route a side spot must be, beyond touching discs, m.
 const SIDE_MARGIN_M: f64 = 0.15;
+/// Clearance a robot stepping aside keeps from the robot it yields to, m.
+const SIDE_STEP_CLEARANCE_M: f64 = 0.005;
 /// How far a side spot may be from the robot, m.
 const SIDE_SEARCH_M: f64 = 6.0;
 
@@ -51,6 +59,8 @@ pub(crate) struct GiveWay {
     next_replan_s: f64,
     /// Stepped aside for this robot; how long it has waited there.
     yielding: Option<(usize, f64)>,
+    /// Driving a route planned around the others' discs.
+    around: bool,
 }
 
 impl GiveWay {
@@ -64,7 +74,14 @@ impl GiveWay {
         goal: Pose2D,
         route: &mut Route,
     ) -> Way {
-        let Some(other) = m.link.blocker(m.index, pose, next) else {
+        // On a route planned around the others, or stepping aside, the robot may pass closer
+        // than the clearance (never touching): the plan keeps it off their discs.
+        let clearance = if self.yielding.is_some() || self.around {
+            SIDE_STEP_CLEARANCE_M
+        } else {
+            ROBOT_CLEARANCE_M
+        };
+        let Some(other) = m.link.blocker(m.index, pose, next, clearance) else {
             if self.blocked_s > 0.0 {
                 m.link.set_blocked(m.index, None);
                 self.blocked_s = 0.0;
@@ -72,6 +89,8 @@ impl GiveWay {
             }
             return Way::Go;
         };
+        // Blocked even on the way around: back to the full clearance until it plans again.
+        self.around = false;
         m.link.set_blocked(m.index, Some(other));
         self.blocked_s += WAIT_S;
         let (other_pose, other_route) = m.link.route_of(other);
@@ -89,7 +108,10 @@ impl GiveWay {
             return Way::GiveUp(NavError::Failed {
                 code: SIM_FAILURE_CODE,
                 message: if goal_taken {
-                    format!("the goal is taken: robot {} stands there", m.link.names()[other])
+                    format!(
+                        "the goal is taken: robot {} stands there",
+                        m.link.names()[other]
+                    )
                 } else {
                     format!(
                         "blocked by robot {} for {:.0} s",
@@ -101,14 +123,22 @@ impl GiveWay {
         }
         if self.blocked_s >= REPLAN_AFTER_S.max(self.next_replan_s) {
             self.next_replan_s = self.blocked_s + REPLAN_AFTER_S;
-            // The lower index has the right of way over a robot that is driving.
-            if m.index > other || !other_driving || !m.link.blocks(other, m.index) {
+            // The lower index has the right of way over a robot that is driving, unless that
+            // robot found no side spot.
+            if m.index > other
+                || !other_driving
+                || !m.link.blocks(other, m.index)
+                || self.blocked_s >= STALEMATE_S
+            {
                 let mut layout = around_others(shared, m);
                 if let Ok(r) = plan_on(&mut layout, pose, goal) {
+                    self.around = true;
                     self.publish(m, r, route);
                     return Way::Replanned;
                 }
-                if m.index > other
+                // The higher index steps aside; the lower too when the other could not.
+                let my_turn = m.index > other || self.blocked_s >= STALEMATE_S;
+                if my_turn
                     && other_driving
                     && let Some(r) = side_step(&mut layout, m, pose, other)
                 {
@@ -163,8 +193,11 @@ impl GiveWay {
 /// The map now with every other robot's disc (plus the clearance) occupied.
 fn around_others(shared: &Shared, m: &Member) -> Layout {
     let mut grid: OccupancyGrid = shared.lock().layout.grid().clone();
+    // Two cells more than the clearance: the route's cell centres and straight legs then
+    // keep the clearance from every disc.
+    let margin = ROBOT_CLEARANCE_M + 2.0 * grid.resolution();
     for (x, y, r) in m.link.other_discs(m.index) {
-        paint_disc(&mut grid, x, y, r + ROBOT_CLEARANCE_M);
+        paint_disc(&mut grid, x, y, r + margin);
     }
     let radius = shared.robot.radius_m;
     let passable = passable_mask(&grid, radius);

@@ -190,7 +190,12 @@ impl Shared {
         cancel: &CancellationToken,
     ) -> Result<bool, Interrupted> {
         match &self.member {
-            Some(m) => m.link.advance(m.index, dt, cancel).await?,
+            Some(m) => {
+                if let Err(e) = m.link.advance(m.index, dt, cancel).await {
+                    m.link.step_cut(m.index);
+                    return Err(e);
+                }
+            }
             None => self.clock.advance(dt, cancel).await?,
         }
         let t = self.clock.now();

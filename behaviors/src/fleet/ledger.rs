@@ -103,7 +103,12 @@ impl FleetLedger {
     /// Robot `robot` is done with its current room (inspected or found unreachable) and asks
     /// for the next one of its share, which it then holds; `None` when its share is empty or it
     /// is lost. The first call allocates every room of `plan` on `map`.
-    pub fn next_room(&self, robot: usize, plan: &RoomPlan, map: &std::sync::Arc<InflatedMap>) -> Option<u32> {
+    pub fn next_room(
+        &self,
+        robot: usize,
+        plan: &RoomPlan,
+        map: &std::sync::Arc<InflatedMap>,
+    ) -> Option<u32> {
         let mut s = self.lock();
         if s.rooms.is_none() {
             self.allocate_all(&mut s, plan, map);
@@ -129,7 +134,12 @@ impl FleetLedger {
         None
     }
 
-    fn allocate_all(&self, s: &mut LedgerState, plan: &RoomPlan, map: &std::sync::Arc<InflatedMap>) {
+    fn allocate_all(
+        &self,
+        s: &mut LedgerState,
+        plan: &RoomPlan,
+        map: &std::sync::Arc<InflatedMap>,
+    ) {
         let rooms: Vec<_> = plan
             .rooms
             .iter()
@@ -188,7 +198,13 @@ impl FleetLedger {
     /// Robot `robot` is lost at `at_s`: the room it was in and the rest of its share go back
     /// to auction among the robots still working, from `poses` (every robot's pose; `None`
     /// for robots out of the world). Returns the moves.
-    pub fn robot_lost(&self, robot: usize, at_s: f64, poses: &[Option<Pose2D>], reason: &str) -> Vec<RoomMove> {
+    pub fn robot_lost(
+        &self,
+        robot: usize,
+        at_s: f64,
+        poses: &[Option<Pose2D>],
+        reason: &str,
+    ) -> Vec<RoomMove> {
         let mut s = self.lock();
         if robot >= s.out.len() {
             return Vec::new();
@@ -256,6 +272,10 @@ impl FleetLedger {
 
     /// Each robot's share as allocated now (rooms not yet taken).
     pub fn shares(&self) -> Vec<Vec<u32>> {
-        self.lock().queues.iter().map(|q| q.iter().copied().collect()).collect()
+        self.lock()
+            .queues
+            .iter()
+            .map(|q| q.iter().copied().collect())
+            .collect()
     }
 }

@@ -41,7 +41,9 @@ pub fn wanted(args: &Args) -> Result<bool, CliError> {
         return Ok(false);
     }
     if args.robots == Some(0) {
-        return Err(CliError::Input("--robots 0: a fleet needs at least one robot".into()));
+        return Err(CliError::Input(
+            "--robots 0: a fleet needs at least one robot".into(),
+        ));
     }
     for (flag, given) in [
         ("--nav mock/ros2", args.nav != Nav::Sim),
@@ -224,7 +226,9 @@ pub async fn run_fleet(
         let finished = task
             .await
             .map_err(|e| CliError::Failed(format!("robot {}: {e}", link.names()[i])))?
-            .map_err(|e| CliError::Failed(format!("robot {}: mission aborted: {e}", link.names()[i])))?;
+            .map_err(|e| {
+                CliError::Failed(format!("robot {}: mission aborted: {e}", link.names()[i]))
+            })?;
         let outcome = match &finished.outcome {
             Ok(o) => o.to_string(),
             Err(e) => {
@@ -239,7 +243,13 @@ pub async fn run_fleet(
         });
     }
     let moves = moves.lock().unwrap_or_else(PoisonError::into_inner).clone();
-    Ok(merge(fleet, &ledger, runs, moves, started.elapsed().as_secs_f64()))
+    Ok(merge(
+        fleet,
+        &ledger,
+        runs,
+        moves,
+        started.elapsed().as_secs_f64(),
+    ))
 }
 
 /// Rank of a room's status when robots' ledgers are merged: the furthest any robot got.
@@ -434,4 +444,3 @@ fn print_summary(r: &Report) {
     }
     println!("wall time: {:.2} s", r.wall_time_s);
 }
-

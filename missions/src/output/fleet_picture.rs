@@ -9,6 +9,7 @@ use std::path::Path;
 use image::{Rgb, RgbImage};
 use roomtour_adapters::sim::Fleet;
 use roomtour_behaviors::drawing::font::{draw_text, fill_rect, text_height, text_width};
+use roomtour_behaviors::drawing::label_scale;
 use roomtour_behaviors::mission::RoomPlan;
 use roomtour_core::Userdata;
 use roomtour_robot::grid::OccupancyGrid;
@@ -33,16 +34,28 @@ pub fn draw(
     Ok(())
 }
 
-fn overlay(img: &mut RgbImage, map: &OccupancyGrid, userdata: &Userdata, fleet: &Fleet, report: &Report) {
+fn overlay(
+    img: &mut RgbImage,
+    map: &OccupancyGrid,
+    userdata: &Userdata,
+    fleet: &Fleet,
+    report: &Report,
+) {
     let t = map.transform();
     let to_px = |x: f64, y: f64| t.world_to_image(x, y);
     let plan = userdata.get_ref::<RoomPlan>("room_plan").ok();
     let dot_r = (0.2 / map.resolution()).max(2.0);
+    let label = label_scale(map.width(), map.height());
     for (i, sim) in fleet.robots().iter().enumerate() {
         let colour = ROBOT_COLOURS[i % ROBOT_COLOURS.len()];
         let traj = sim.report().trajectory;
         for pair in traj.windows(2) {
-            line(img, to_px(pair[0].x, pair[0].y), to_px(pair[1].x, pair[1].y), colour);
+            line(
+                img,
+                to_px(pair[0].x, pair[0].y),
+                to_px(pair[1].x, pair[1].y),
+                colour,
+            );
         }
         if let Some(first) = traj.first() {
             let c = to_px(first.x, first.y);
@@ -56,7 +69,8 @@ fn overlay(img: &mut RgbImage, map: &OccupancyGrid, userdata: &Userdata, fleet: 
             if let Some(room) = plan.and_then(|p| p.room(*id)) {
                 // Beside the room's label, which sits on the centre.
                 let (x, y) = to_px(room.centre.0, room.centre.1);
-                let at = (x + 4.0 * dot_r, y);
+                let half_label = text_width(&id.to_string(), label) as f64 / 2.0 + 4.0;
+                let at = (x + half_label + 2.0 * dot_r, y);
                 disc(img, at, dot_r * 1.2, WHITE);
                 disc(img, at, dot_r, colour);
             }
