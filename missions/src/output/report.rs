@@ -259,6 +259,7 @@ mod tests {
                 sim_time_s: 10.0,
             }),
             wall_time_s: 0.1,
+            fleet: None,
         };
         let v = serde_json::to_value(&r).unwrap();
         assert_eq!(v["rooms"][0]["status"], "inspected");
