@@ -127,6 +127,11 @@ Mean makespan ratio: {means}. Footprint overlaps in all runs: {overlaps_total}. 
 coverage drop against one robot: {max(cover_drops):.4f}. Loss runs inspecting every room one
 robot inspected: {loss_ok} of {len(loss_rows)}.
 
+Rooms are never split between robots, so a map whose one large room (a long corridor room)
+takes a good part of one robot's time keeps every fleet's makespan near that room's time
+(lab_intel, lab_f, lab_c about 0.52–0.54 with 3 and 4 robots); the simulated ratios follow the
+planned ones of the `fleet-plan` section.
+
 """ + "\n".join(table)
     print(body)
     if args.out:
