@@ -279,3 +279,107 @@ impl FleetLedger {
             .collect()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+
+    use std::sync::Arc;
+
+    use roomtour_robot::Pose2D;
+    use roomtour_robot::grid::{Cell, OccupancyGrid};
+
+    use super::{FleetLedger, Pricing};
+    use crate::inflation::{InflatedMap, InflationOptions};
+    use crate::mission::{BoxM, PlannedRoom, RoomLabels, RoomPlan};
+
+    /// An open 20 m × 4 m hall with six "rooms" along it (centres 1.5, 4.5, ... 16.5 m).
+    fn hall() -> (RoomPlan, Arc<InflatedMap>) {
+        let mut map = OccupancyGrid::filled(200, 40, Cell::Free, 0.1, Pose2D::default()).unwrap();
+        for (c, r) in (0..200).flat_map(|c| (0..40).map(move |r| (c, r))) {
+            if c == 0 || r == 0 || c == 199 || r == 39 {
+                map.set(c, r, Cell::Occupied);
+            }
+        }
+        let rooms = (0..6)
+            .map(|i| PlannedRoom {
+                id: i + 1,
+                centre: (1.5 + 3.0 * f64::from(i), 2.0),
+                area_m2: 12.0,
+                bbox: BoxM {
+                    min_x: 3.0 * f64::from(i),
+                    min_y: 0.0,
+                    max_x: 3.0 * f64::from(i) + 3.0,
+                    max_y: 4.0,
+                },
+                neighbours: Vec::new(),
+            })
+            .collect();
+        let labels = RoomLabels::new(200, 40, *map.transform(), vec![0; 200 * 40]).unwrap();
+        let plan = RoomPlan {
+            rooms,
+            unreachable: Vec::new(),
+            tour_length_m: 0.0,
+            start: Pose2D::default(),
+            method: "test".into(),
+            labels,
+        };
+        let inflated = InflatedMap::new(&map, InflationOptions::default()).unwrap();
+        (plan, Arc::new(inflated))
+    }
+
+    const PRICING: Pricing = Pricing {
+        speed_mps: 0.5,
+        work_s_per_m2: 1.0,
+    };
+
+    #[test]
+    fn each_room_goes_to_one_robot_once() {
+        let (plan, map) = hall();
+        // One robot at each end of the hall: each takes the rooms on its side.
+        let ledger = FleetLedger::new(vec![(1.0, 2.0), (19.0, 2.0)], PRICING);
+        let mut got = vec![Vec::new(), Vec::new()];
+        loop {
+            let a = ledger.next_room(0, &plan, &map);
+            let b = ledger.next_room(1, &plan, &map);
+            got[0].extend(a);
+            got[1].extend(b);
+            if a.is_none() && b.is_none() {
+                break;
+            }
+        }
+        let mut all: Vec<u32> = got.concat();
+        all.sort_unstable();
+        assert_eq!(all, vec![1, 2, 3, 4, 5, 6], "{got:?}");
+        assert!(got[0].iter().all(|&id| id <= 3), "{got:?}");
+        assert!(got[1].iter().all(|&id| id >= 4), "{got:?}");
+        assert_eq!(ledger.finished(), got);
+        assert!(ledger.moves().is_empty());
+    }
+
+    #[test]
+    fn a_lost_robot_s_rooms_are_auctioned_again() {
+        let (plan, map) = hall();
+        let ledger = FleetLedger::new(vec![(1.0, 2.0), (19.0, 2.0)], PRICING);
+        let first = ledger.next_room(1, &plan, &map).unwrap();
+        let poses = [Some(Pose2D::new(5.0, 2.0, 0.0)), None];
+        let moves = ledger.robot_lost(1, 30.0, &poses, "r2 lost");
+        // Robot 2's room in hand and the rest of its share went to robot 1.
+        assert_eq!(moves.len(), 3, "{moves:?}");
+        assert!(moves.iter().any(|m| m.room == first));
+        assert!(
+            moves
+                .iter()
+                .all(|m| m.from == 1 && m.to == 0 && m.at_s == 30.0)
+        );
+        assert_eq!(ledger.next_room(1, &plan, &map), None);
+        let mut rest = Vec::new();
+        while let Some(id) = ledger.next_room(0, &plan, &map) {
+            rest.push(id);
+        }
+        rest.sort_unstable();
+        assert_eq!(rest, vec![1, 2, 3, 4, 5, 6]);
+        // The lost robot finished nothing.
+        assert!(ledger.finished()[1].is_empty());
+    }
+}
