@@ -67,10 +67,11 @@ fn overlay(
         };
         for id in &robot.rooms {
             if let Some(room) = plan.and_then(|p| p.room(*id)) {
-                // Beside the room's label, which sits on the centre.
+                // Right of the room's label (on the centre), clear of it.
                 let (x, y) = to_px(room.centre.0, room.centre.1);
-                let half_label = text_width(&id.to_string(), label) as f64 / 2.0 + 4.0;
-                let at = (x + half_label + 2.0 * dot_r, y);
+                // The label: a marker of `label + 1` px half-width, a gap, then the id.
+                let label_px = (3 * label + 1 + text_width(&id.to_string(), label)) as f64;
+                let at = (x + label_px + 3.0 + 1.2 * dot_r, y);
                 disc(img, at, dot_r * 1.2, WHITE);
                 disc(img, at, dot_r, colour);
             }
