@@ -30,6 +30,10 @@ pub struct Report {
     pub sim: Option<SimReport>,
     /// Wall-clock seconds the mission ran.
     pub wall_time_s: f64,
+    /// What each robot of a fleet did (`roomtour run --robots N`, `roomtour fleet`); absent
+    /// for one robot.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fleet: Option<super::fleet_report::FleetReport>,
 }
 
 /// What became of one room.
@@ -136,6 +140,7 @@ impl Report {
                 .collect(),
             sim,
             wall_time_s,
+            fleet: None,
         }
     }
 }
@@ -254,6 +259,7 @@ mod tests {
                 sim_time_s: 10.0,
             }),
             wall_time_s: 0.1,
+            fleet: None,
         };
         let v = serde_json::to_value(&r).unwrap();
         assert_eq!(v["rooms"][0]["status"], "inspected");
