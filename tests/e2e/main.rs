@@ -5,6 +5,7 @@
 
 mod broken;
 mod determinism;
+mod fleet;
 mod hostile;
 mod missions;
 mod reliability;

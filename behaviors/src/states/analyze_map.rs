@@ -44,12 +44,15 @@ impl Default for AnalyzeMapParams {
 /// Segments the robot's static map into rooms and plans the closed tour from the start through
 /// every room centre on the inflated map. Rooms no path reaches stay in the plan, after the
 /// others, and are listed as unreachable. An existing `rooms` ledger (a resumed mission) is
-/// reconciled with the plan: finished rooms stay finished.
+/// reconciled with the plan: finished rooms stay finished. With a room selection
+/// ([`MissionContext::select_rooms`], a fleet robot's share) only the selected rooms are
+/// planned, and the map's rooms checksum must be the selection's.
 ///
 /// Writes `room_plan` and `rooms`.
 ///
-/// Outcomes: `succeeded`, `aborted` (no map from the robot, the start is blocked, or the map
-/// holds no room).
+/// Outcomes: `succeeded`, `aborted` (no map from the robot, the start is blocked, the map
+/// holds no room, or the selection names rooms the map does not have or another map's
+/// checksum).
 pub struct AnalyzeMap {
     method: Method,
     params: AnalyzeMapParams,
@@ -118,28 +121,41 @@ impl State for AnalyzeMap {
         let exact_limit = self.params.exact_limit as usize;
         // Segmentation and the distance matrix are CPU work: keep them off the async workers.
         let snapshot = inflated.snapshot();
+        let selection = self.mission.room_selection();
         let analysis = tokio::task::spawn_blocking(move || {
             let mut seg = segment(&grid, method);
+            // A fleet robot plans only its share, on the map the dispatcher segmented.
+            let ids: Vec<u32> = seg.rooms.iter().map(|r| r.id).collect();
+            let picked = selection
+                .pick(&grid, method, &ids)
+                .map_err(|e| e.to_string())?;
             // The labels narrow to the plan's two bytes a cell before the distance matrix's
             // searches run (the analysis' peak), and move rather than copy.
             let labels = std::mem::take(&mut seg.labels);
             // More rooms than the labels hold: no tour to plan (its matrix is rooms²).
-            let labels = RoomLabels::new(seg.width, seg.height, *grid.transform(), labels)?;
-            let centres: Vec<(f64, f64)> = seg
-                .rooms
+            let labels = RoomLabels::new(seg.width, seg.height, *grid.transform(), labels)
+                .map_err(|e: LabelsError| format!("map analysis: {e}"))?;
+            let centres: Vec<(f64, f64)> = picked
                 .iter()
-                .map(|r| (r.centre[0], r.centre[1]))
+                .map(|&i| (seg.rooms[i].centre[0], seg.rooms[i].centre[1]))
                 .collect();
             let mut options = TourOptions::for_resolution(grid.resolution());
             options.exact_limit = exact_limit;
+            // The tour's indices are into `picked`; they become indices into `seg.rooms`.
             let tour = plan_tour_in_rooms(
                 &snapshot,
                 labels.as_slice(),
                 (start.0, start.1),
                 &centres,
                 options,
-            );
-            Ok::<_, LabelsError>((seg, labels, tour))
+            )
+            .map(|mut t| {
+                for i in t.order.iter_mut().chain(t.unreachable.iter_mut()) {
+                    *i = picked[*i];
+                }
+                t
+            });
+            Ok::<_, String>((seg, labels, tour))
         });
         let analysed = tokio::select! {
             r = analysis => r.map_err(|e| StateError::failed(format!("map analysis failed: {e}")))?,
@@ -147,7 +163,7 @@ impl State for AnalyzeMap {
         };
         let (seg, labels, tour) = match analysed {
             Ok(a) => a,
-            Err(e) => return Ok(abort(ctx, format!("map analysis: {e}"))),
+            Err(e) => return Ok(abort(ctx, e)),
         };
         if seg.rooms.is_empty() {
             return Ok(abort(ctx, "the map holds no room".to_string()));

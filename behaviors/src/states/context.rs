@@ -10,6 +10,7 @@ use tokio::sync::OnceCell;
 
 use super::detection_session::DetectionSession;
 use crate::coverage::{SeenGrid, ViewRays};
+use crate::fleet::selection::RoomSelection;
 use crate::inflation::{InflatedMap, InflationError, InflationOptions, SharedInflatedMap};
 
 /// Mission-wide settings shared by the behaviours.
@@ -56,6 +57,8 @@ pub struct MissionContext {
     inflated: OnceCell<SharedInflatedMap>,
     detection: DetectionSession,
     seen: Mutex<Option<SeenGrid>>,
+    /// The rooms this mission visits (a fleet robot's share); every room by default.
+    selection: Mutex<Arc<RoomSelection>>,
 }
 
 impl MissionContext {
@@ -68,6 +71,7 @@ impl MissionContext {
             inflated: OnceCell::new(),
             detection: DetectionSession::default(),
             seen: Mutex::new(None),
+            selection: Mutex::new(Arc::new(RoomSelection::all())),
         })
     }
 
@@ -86,6 +90,7 @@ impl MissionContext {
             inflated: OnceCell::new_with(Some(inflated)),
             detection: DetectionSession::default(),
             seen: Mutex::new(None),
+            selection: Mutex::new(Arc::new(RoomSelection::all())),
         })
     }
 
@@ -123,6 +128,20 @@ impl MissionContext {
             .await
             .cloned()
             .map_err(ContextError::from)
+    }
+
+    /// Limits the mission to some rooms of the map and/or checks the map's rooms checksum:
+    /// `AnalyzeMap` plans only these rooms (set before the mission runs).
+    pub fn select_rooms(&self, selection: RoomSelection) {
+        *self.selection.lock().unwrap_or_else(|e| e.into_inner()) = Arc::new(selection);
+    }
+
+    /// The rooms this mission visits ([`MissionContext::select_rooms`]).
+    pub fn room_selection(&self) -> Arc<RoomSelection> {
+        self.selection
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .clone()
     }
 
     /// The detection session (switched by `DetectionOn` / `DetectionOff`).

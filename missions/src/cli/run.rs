@@ -15,6 +15,7 @@ use roomtour_adapters::mock::MockRobot;
 use roomtour_adapters::sim::{MAX_WORLD_OBJECTS, SimConfig, SimSpeed, Simulator, World};
 use roomtour_behaviors::map::{LoadOptions, load_map, load_map_bytes};
 use roomtour_behaviors::mission::{DirtLedger, RoomLedger};
+use roomtour_behaviors::fleet::selection::RoomSelection;
 use roomtour_behaviors::states::MissionSettings;
 use roomtour_core::input::excerpt;
 use roomtour_core::limits::{MAX_MISSION_CELLS, PROBABILITY};
@@ -115,6 +116,14 @@ pub struct Args {
     /// Print only the summary (no progress, no log lines).
     #[arg(long, short)]
     pub quiet: bool,
+    /// Visit only these rooms: ids of the map's segmentation (as `roomtour segment` numbers
+    /// them), comma-separated, e.g. `3,7,9`; the others are left alone.
+    #[arg(long, value_name = "ID,...", value_delimiter = ',')]
+    pub rooms: Option<Vec<u32>>,
+    /// Refuse to run unless the map's rooms checksum (grid and segmentation method, as
+    /// `roomtour fleet --check` prints it) is this one: the rooms are the ones meant.
+    #[arg(long, value_name = "SUM")]
+    pub map_checksum: Option<String>,
     /// The live viewer (`--viewer [ADDR]`, `--viewer-token TOKEN`).
     #[command(flatten)]
     pub viewer: super::view::RunViewerArgs,
@@ -385,6 +394,10 @@ pub fn prepare_with(
         Some(inflated) => catalog::env_with_maps(robot, settings, Arc::new(map.clone()), inflated),
         None => catalog::env_for(robot, settings),
     };
+    env.mission.select_rooms(RoomSelection {
+        rooms: args.rooms.clone(),
+        map_checksum: args.map_checksum.clone(),
+    });
     let sink = journal.map(|j| Arc::new(Mutex::new(j)));
     let registry = catalog::standard();
     let (_, mut mission) = load_with(

@@ -373,6 +373,8 @@ async fn execute(
         journal: Some(dir.clone()),
         resume: request.resume,
         quiet: true,
+        rooms: parameters.rooms,
+        map_checksum: parameters.map_checksum,
         viewer: super::view::RunViewerArgs::default(),
         ros2: st.args.ros2.clone(),
     };

@@ -133,10 +133,15 @@ pub struct Parameters {
     pub seed: Option<u64>,
     /// The robot's camera (`camera`: `FIELD=VALUE,...` as `--camera`, or a mapping of fields).
     pub camera: Option<CameraModel>,
+    /// Visit only these rooms (`rooms`: a list of room ids), as `roomtour run --rooms`.
+    pub rooms: Option<Vec<u32>>,
+    /// The rooms checksum the robot's map must have (`map_checksum`), as `roomtour run
+    /// --map-checksum`.
+    pub map_checksum: Option<String>,
 }
 
 /// The keys `parameters` may hold.
-const PARAMETER_KEYS: [&str; 2] = ["seed", "camera"];
+const PARAMETER_KEYS: [&str; 4] = ["seed", "camera", "rooms", "map_checksum"];
 
 impl Parameters {
     /// Parses `text`, a YAML (or JSON) mapping; empty is no parameters.
@@ -189,6 +194,43 @@ impl Parameters {
                         .map_err(|e| problem(&format!("{field}.{}", e.field), e.message))?;
                     p.camera = Some(camera);
                 }
+                "rooms" => {
+                    let ids = value.as_seq().and_then(|items| {
+                        items
+                            .iter()
+                            .map(|i| match i.kind {
+                                NodeKind::Int(n) => u32::try_from(n).ok(),
+                                _ => None,
+                            })
+                            .collect::<Option<Vec<u32>>>()
+                    });
+                    match ids {
+                        Some(ids) => p.rooms = Some(ids),
+                        None => {
+                            return Err(problem(
+                                &field,
+                                format!(
+                                    "{}; expected a list of room ids such as [3, 7, 9]",
+                                    value.kind.describe()
+                                ),
+                            ));
+                        }
+                    }
+                }
+                "map_checksum" => match value.as_str() {
+                    Some(sum) if !sum.trim().is_empty() => {
+                        p.map_checksum = Some(sum.trim().to_string());
+                    }
+                    _ => {
+                        return Err(problem(
+                            &field,
+                            format!(
+                                "{}; expected the rooms checksum as a string of hex digits",
+                                value.kind.describe()
+                            ),
+                        ));
+                    }
+                },
                 _ => {
                     return Err(problem(
                         &field,
@@ -331,11 +373,17 @@ mod tests {
         assert_eq!(p.camera.unwrap().range_m, 4.0);
         let p = Parameters::parse("camera: range_m=3,fov_deg=60\n").unwrap();
         assert_eq!(p.camera.unwrap().fov_deg, 60.0);
+        let p = Parameters::parse("{rooms: [3, 7], map_checksum: \"00ab\"}").unwrap();
+        assert_eq!(p.rooms, Some(vec![3, 7]));
+        assert_eq!(p.map_checksum.as_deref(), Some("00ab"));
         for (bad, field) in [
             ("speed: 3", "parameters.speed"),
             ("seed: -1", "parameters.seed"),
             ("seed: [1]", "parameters.seed"),
             ("camera: {range_m: -4}", "parameters.camera.range_m"),
+            ("rooms: 3", "parameters.rooms"),
+            ("rooms: [1, -2]", "parameters.rooms"),
+            ("map_checksum: 12", "parameters.map_checksum"),
             ("[1, 2]", "parameters"),
             ("{seed: ", "parameters"),
         ] {

@@ -162,12 +162,7 @@ impl Header {
 /// A 64-bit FNV-1a checksum of `bytes`, as 16 hex digits (stable across builds and
 /// platforms; it tells inputs apart, it is no protection against forgery).
 pub fn checksum(bytes: impl IntoIterator<Item = u8>) -> String {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in bytes {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    format!("{h:016x}")
+    roomtour_behaviors::fleet::selection::fnv1a_hex(bytes)
 }
 
 /// One journal line.
