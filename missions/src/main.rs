@@ -22,6 +22,9 @@ struct Cli {
 enum Commands {
     /// Load a mission file and report every problem, without running it.
     Check(cli::check::Args),
+    /// Share one map's rooms among robots running `roomtour serve` (ROS 2), re-dispatching a
+    /// lost robot's rooms.
+    Fleet(cli::fleet::Args),
     /// Print a mission's structure as a DOT or Mermaid graph.
     Graph(cli::graph::Args),
     /// Segment a map and plan the closed tour through its rooms.
@@ -53,6 +56,7 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         Commands::Check(args) => cli::check::run(&args),
+        Commands::Fleet(args) => cli::fleet::run(&args),
         Commands::Graph(args) => cli::graph::run(&args),
         Commands::Plan(args) => cli::plan::run(&args),
         Commands::Run(args) => cli::run::run(&args),

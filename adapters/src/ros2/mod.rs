@@ -14,6 +14,7 @@
 //! | [`tf::TfBuffer`] | `/tf_static` | `tf2_msgs/TFMessage` | reliable, transient local ([`qos::tf_static`]) |
 //! | [`StatusPublisher`] | `roomtour/status` | `std_msgs/String` (JSON) | reliable, transient local |
 //! | [`MissionServer`] (with [`Ros2Config::serve_missions`]) | action server `roomtour/run_mission` | `roomtour_interfaces/action/RunMission` | rclcpp action defaults ([`qos::action_server`]) |
+//! | [`MissionClient`] (`roomtour fleet`) | action client of each robot's `roomtour/run_mission` | `roomtour_interfaces/action/RunMission` | rclcpp action defaults |
 //! | [`Costmaps`] | `global_costmap/costmap` ([`Ros2Config::costmaps`]) | `nav_msgs/OccupancyGrid` | reliable, transient local |
 //! | [`Costmaps`] | `global_costmap/costmap_updates` | `map_msgs/OccupancyGridUpdate` | reliable, volatile ([`qos::costmap_updates`]) |
 //! | [`inflated_map`] | service `roomtour/get_inflated_map` | `nav_msgs/srv/GetMap` | rmw services default ([`qos::services`]) |
@@ -33,6 +34,7 @@ mod goal_client;
 pub mod inflated_map;
 mod map;
 pub mod messages;
+mod mission_client;
 mod mission_robot;
 mod mission_server;
 mod navigator;
@@ -53,6 +55,7 @@ pub use costmap::Costmaps;
 pub use detector::{KnownFrames, Ros2Detector, detections_from_msg};
 pub use error::Ros2Error;
 pub use map::{FREE_MAX, MAX_MAP_CELLS, OCCUPIED_MIN, Ros2MapSource, grid_from_msg};
+pub use mission_client::{MissionClient, MissionEnd, RobotEndpoints};
 pub use mission_robot::LostServer;
 pub use mission_server::{CancelRequest, GoalEnd, MissionServer, NewGoal, RunningGoal};
 pub use navigator::{Ros2Navigator, feedback_from_msg, goal_msg};

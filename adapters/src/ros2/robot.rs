@@ -140,7 +140,7 @@ fn parse_name(namespace: &str, field: &str, name: &str) -> Result<Name, Ros2Erro
     })
 }
 
-fn subscribe<M: Message + 'static>(
+pub(super) fn subscribe<M: Message + 'static>(
     node: &mut Node,
     namespace: &str,
     field: &str,
@@ -155,8 +155,39 @@ fn subscribe<M: Message + 'static>(
         .map_err(|e| Ros2Error::create(format!("subscription to {name}"), e))
 }
 
+/// The node `config` names, on a DDS participant of its domain, with the task spinning its
+/// discovery (on `rt`).
+pub(super) fn start_node(
+    config: &Ros2Config,
+    rt: &Handle,
+) -> Result<(Node, JoinHandle<()>), Ros2Error> {
+    let context = Context::with_options(ContextOptions::new().domain_id(config.domain_id))
+        .map_err(|e| Ros2Error::create("the DDS participant", e))?;
+    let node_name =
+        NodeName::new(&config.namespace, &config.node_name).map_err(|e| Ros2Error::BadName {
+            field: "namespace/node_name".into(),
+            name: format!("{}/{}", config.namespace, config.node_name),
+            reason: e.to_string(),
+        })?;
+    let mut node = context
+        .new_node(
+            node_name,
+            NodeOptions::new().start_parameter_services(false),
+        )
+        .map_err(|e| Ros2Error::create("the ROS node", e))?;
+    let spinner = node
+        .spinner()
+        .map_err(|e| Ros2Error::create("the node's spinner", e))?;
+    let task = rt.spawn(async move {
+        if let Err(e) = spinner.spin().await {
+            warn!(error = %e, "ROS 2 discovery spinner stopped");
+        }
+    });
+    Ok((node, task))
+}
+
 /// An action client of `name` (config field `field`), typed `type_name`.
-fn action_client<G, R, F>(
+pub(super) fn action_client<G, R, F>(
     node: &mut Node,
     config: &Ros2Config,
     field: &str,
@@ -178,7 +209,7 @@ where
 }
 
 /// Runs `on_message` for every message of `sub` until the task is aborted.
-fn spawn_reader<M, F>(
+pub(super) fn spawn_reader<M, F>(
     rt: &Handle,
     sub: Subscription<M>,
     topic: String,
@@ -211,29 +242,8 @@ impl Ros2Robot {
                 reason: format!("{window}: expected seconds in (0, {MAX_TF_WINDOW_S}]"),
             });
         }
-        let context = Context::with_options(ContextOptions::new().domain_id(config.domain_id))
-            .map_err(|e| Ros2Error::create("the DDS participant", e))?;
-        let node_name = NodeName::new(&config.namespace, &config.node_name).map_err(|e| {
-            Ros2Error::BadName {
-                field: "namespace/node_name".into(),
-                name: format!("{}/{}", config.namespace, config.node_name),
-                reason: e.to_string(),
-            }
-        })?;
-        let mut node = context
-            .new_node(
-                node_name,
-                NodeOptions::new().start_parameter_services(false),
-            )
-            .map_err(|e| Ros2Error::create("the ROS node", e))?;
-        let spinner = node
-            .spinner()
-            .map_err(|e| Ros2Error::create("the node's spinner", e))?;
-        let mut tasks = vec![rt.spawn(async move {
-            if let Err(e) = spinner.spin().await {
-                warn!(error = %e, "ROS 2 discovery spinner stopped");
-            }
-        })];
+        let (mut node, spinner) = start_node(config, &rt)?;
+        let mut tasks = vec![spinner];
 
         let topics = &config.topics;
         let nav_client = action_client(

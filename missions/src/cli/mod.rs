@@ -2,6 +2,8 @@
 
 pub mod check;
 pub mod common;
+pub mod fleet;
+pub mod fleet_file;
 pub mod graph;
 pub mod interrupt;
 pub mod plan;

@@ -123,7 +123,7 @@ class Robot(Node):
         self.dirt_pub = self.create_publisher(PoseArray, "roomtour/detections/dirt",
                                               QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
         self.lock = threading.Lock()
-        self.pose = START
+        self.pose = tuple(args.start) if args.start else START
         self.goals = 0
         self.dirt = list(DIRT)
         self.mounted = None
@@ -357,6 +357,7 @@ def main():
     p.add_argument("--clean-s", type=float, default=0.2)
     p.add_argument("--obstacle", type=float, nargs=4, default=None, metavar=("X0", "Y0", "X1", "Y1"))
     p.add_argument("--clear-beyond-x", type=float, default=None)
+    p.add_argument("--start", type=float, nargs=3, default=None, metavar=("X", "Y", "YAW"))
     p.add_argument("--lasting-obstacle", type=float, nargs=4, default=None, metavar=("X0", "Y0", "X1", "Y1"))
     args = p.parse_args(argv)
     node = Robot(args)

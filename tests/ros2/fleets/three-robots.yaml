@@ -1,0 +1,8 @@
+# Three fake Nav2 robots on the three-room map (tests/ros2/run.sh's fleet test).
+version: 1
+map: ../maps/three-rooms.yaml
+mission: ../../../missions/inspect-rooms.yaml
+robots:
+  - {name: r1, start: [0.5, 2.0], parameters: {seed: 1}}
+  - {name: r2, start: [3.5, 2.0], parameters: {seed: 2}}
+  - {name: r3, start: [6.5, 2.0], parameters: {seed: 3}}
