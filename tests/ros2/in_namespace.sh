@@ -3,7 +3,11 @@
 # rclpy peers, runs the ignored Rust peer tests, the ros2_navigate example and the
 # `roomtour run --nav ros2` and `roomtour serve --nav ros2` tests (which start their own
 # peers), prints a summary.
-# Expects DOMAIN, LOGS, TEST_BIN, EXAMPLE_BIN, RUN_BIN and SERVE_BIN in the environment.
+# Expects DOMAIN, LOGS, TEST_BIN, EXAMPLE_BIN, RUN_BIN, SERVE_BIN and FLEET_BIN in the
+# environment. ROOMTOUR_ROS_STAGES (default "peer run serve fleet") picks the stages to run while
+# developing; a stage left out counts as failed, so a full run is the only green one.
+STAGES=" ${ROOMTOUR_ROS_STAGES:-peer run serve fleet} "
+stage() { [[ "$STAGES" == *" $1 "* ]]; }
 set -euo pipefail
 HERE=$(cd "$(dirname "$0")" && pwd)
 PY="$HERE/.venv/bin/python"
@@ -95,16 +99,19 @@ echo "ros2: ${#NAMES[@]} rclpy peers up on domain $DOMAIN (loopback-only namespa
 # then never matches one of them (seen with ros2-client 0.12.1 / RustDDS 0.15.1 against
 # Fast DDS 2.14); joined one by one they always matched.
 tests_ok=0
+example_ok=0
+feedbacks=0
+if stage peer; then
 ROOMTOUR_ROS_DOMAIN="$DOMAIN" ROOMTOUR_CRASH_PID="$CRASH_PID" ROOMTOUR_STOP_PID="$STOP_PID" \
 ROOMTOUR_NAV2_LOG="$LOGS/nav2.log" ROOMTOUR_TOOLS_LOG="$LOGS/tools.log" ROOMTOUR_STATUS_FILE="$LOGS/status.txt" \
   limited "$LOGS/tests.log" "$TEST_BIN" --ignored --test-threads="${ROOMTOUR_TEST_THREADS:-1}"
 grep -q '^test result: ok' "$LOGS/tests.log" && tests_ok=1
 
-example_ok=0
 timeout -k 10 60 "$EXAMPLE_BIN" 1.0 0.5 0.0 --domain "$DOMAIN" > "$LOGS/example.log" 2>&1 || true
 cat "$LOGS/example.log"
 feedbacks=$(grep -c '^feedback:' "$LOGS/example.log" || true)
 grep -q '^succeeded at (' "$LOGS/example.log" && [ "$feedbacks" -ge 1 ] && example_ok=1
+fi
 
 # The binary tests start their own robot and status peers, each test in its own ROS namespace;
 # the adapter tests' peers are stopped first, so fewer participants share discovery.
@@ -112,22 +119,34 @@ cleanup
 PIDS=()
 NAMES=()
 run_ok=0
+if stage run; then
 ROOMTOUR_ROS_DOMAIN="$DOMAIN" ROOMTOUR_ROS_PY="$PY" ROOMTOUR_ROS_PEERS="$HERE/peers" \
   limited "$LOGS/run-tests.log" "$RUN_BIN" --ignored --test-threads=1
 grep -q '^test result: ok' "$LOGS/run-tests.log" && run_ok=1
+fi
 
 serve_ok=0
+if stage serve; then
 ROOMTOUR_ROS_DOMAIN="$DOMAIN" ROOMTOUR_ROS_PY="$PY" ROOMTOUR_ROS_PEERS="$HERE/peers" \
   limited "$LOGS/serve-tests.log" "$SERVE_BIN" --ignored --test-threads=1
 grep -q '^test result: ok' "$LOGS/serve-tests.log" && serve_ok=1
+fi
+
+fleet_ok=0
+if stage fleet; then
+ROOMTOUR_ROS_DOMAIN="$DOMAIN" ROOMTOUR_ROS_PY="$PY" ROOMTOUR_ROS_PEERS="$HERE/peers" \
+  limited "$LOGS/fleet-tests.log" "$FLEET_BIN" --ignored --test-threads=1
+grep -q '^test result: ok' "$LOGS/fleet-tests.log" && fleet_ok=1
+fi
 
 count() { # count N LOG DEFAULT: field N (1 passed, 2 failed) of LOG's test result line
   local v
   v=$(sed -n 's/^test result: .* \([0-9]*\) passed; \([0-9]*\) failed.*/\'"$1"'/p' "$2" | tail -1)
   echo "${v:-$3}"
 }
-passed=$(( $(count 1 "$LOGS/tests.log" 0) + $(count 1 "$LOGS/run-tests.log" 0) + $(count 1 "$LOGS/serve-tests.log" 0) + example_ok ))
-failed=$(( $(count 2 "$LOGS/tests.log" 1) + $(count 2 "$LOGS/run-tests.log" 1) + $(count 2 "$LOGS/serve-tests.log" 1) + 1 - example_ok ))
-echo "ros2: Rust peer tests $([ $tests_ok = 1 ] && echo ok || echo FAILED), ros2_navigate example $([ $example_ok = 1 ] && echo "ok ($feedbacks feedback)" || echo FAILED), roomtour run --nav ros2 tests $([ $run_ok = 1 ] && echo ok || echo FAILED), roomtour serve tests $([ $serve_ok = 1 ] && echo ok || echo FAILED)"
+passed=$(( $(count 1 "$LOGS/tests.log" 0) + $(count 1 "$LOGS/run-tests.log" 0) + $(count 1 "$LOGS/serve-tests.log" 0) + $(count 1 "$LOGS/fleet-tests.log" 0) + example_ok ))
+failed=$(( $(count 2 "$LOGS/tests.log" 1) + $(count 2 "$LOGS/run-tests.log" 1) + $(count 2 "$LOGS/serve-tests.log" 1) + $(count 2 "$LOGS/fleet-tests.log" 1) + 1 - example_ok ))
+ok() { [ "$1" = 1 ] && echo ok || echo FAILED; }
+echo "ros2: Rust peer tests $(ok $tests_ok), ros2_navigate example $([ $example_ok = 1 ] && echo "ok ($feedbacks feedback)" || echo FAILED), roomtour run --nav ros2 tests $(ok $run_ok), roomtour serve tests $(ok $serve_ok), roomtour fleet tests $(ok $fleet_ok)"
 echo "ros2: $passed passed, $failed failed"
-[ $tests_ok = 1 ] && [ $example_ok = 1 ] && [ $run_ok = 1 ] && [ $serve_ok = 1 ]
+[ $tests_ok = 1 ] && [ $example_ok = 1 ] && [ $run_ok = 1 ] && [ $serve_ok = 1 ] && [ $fleet_ok = 1 ]

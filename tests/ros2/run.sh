@@ -33,7 +33,9 @@ EXAMPLE_BIN=$(cargo build -q --workspace --example ros2_navigate --message-forma
 RUN_BIN=$(cargo test -q --workspace --test ros2_run --no-run --message-format=json | artifact ros2_run)
 # `roomtour serve --nav ros2` (RunMission goals from an rclpy client) through the binary.
 SERVE_BIN=$(cargo test -q --workspace --test ros2_serve --no-run --message-format=json | artifact ros2_serve)
-[ -x "$TEST_BIN" ] && [ -x "$EXAMPLE_BIN" ] && [ -x "$RUN_BIN" ] && [ -x "$SERVE_BIN" ] || { echo "ros2: build produced no binaries" >&2; exit 1; }
+# `roomtour fleet` with three `roomtour serve` robots (three fake Nav2 robots in /r1 /r2 /r3).
+FLEET_BIN=$(cargo test -q --workspace --test ros2_fleet --no-run --message-format=json | artifact ros2_fleet)
+[ -x "$TEST_BIN" ] && [ -x "$EXAMPLE_BIN" ] && [ -x "$RUN_BIN" ] && [ -x "$SERVE_BIN" ] && [ -x "$FLEET_BIN" ] || { echo "ros2: build produced no binaries" >&2; exit 1; }
 T2=$(now)
 
 # A fresh domain per run on top of the private namespace, so nothing can cross between runs.
@@ -41,7 +43,7 @@ DOMAIN=$(( 10 + RANDOM % 200 ))
 LOGS=$(mktemp -d /tmp/roomtour-ros2.XXXXXX)
 if [ "$(id -u)" = 0 ]; then UNSHARE=(unshare -n); else UNSHARE=(unshare -r -n); fi
 status=0
-"${UNSHARE[@]}" env DOMAIN="$DOMAIN" LOGS="$LOGS" TEST_BIN="$TEST_BIN" EXAMPLE_BIN="$EXAMPLE_BIN" RUN_BIN="$RUN_BIN" SERVE_BIN="$SERVE_BIN" \
+"${UNSHARE[@]}" env DOMAIN="$DOMAIN" LOGS="$LOGS" TEST_BIN="$TEST_BIN" EXAMPLE_BIN="$EXAMPLE_BIN" RUN_BIN="$RUN_BIN" SERVE_BIN="$SERVE_BIN" FLEET_BIN="$FLEET_BIN" \
   bash "$HERE/in_namespace.sh" || status=$?
 T3=$(now)
 

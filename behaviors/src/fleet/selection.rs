@@ -21,15 +21,27 @@ pub fn fnv1a_hex(bytes: impl IntoIterator<Item = u8>) -> String {
     format!("{h:016x}")
 }
 
+/// Origin coordinates are compared to this many parts of a metre (or radian).
+const ORIGIN_STEPS_PER_M: f64 = 1e6;
+
 /// The checksum of the rooms `method` makes of `grid`: width, height, resolution, origin
-/// (x, y, yaw), every cell, and the method's name.
+/// (x, y, yaw), every cell, and the method's name. The resolution counts as a 32-bit float
+/// and the origin to the micrometre: a map sent over ROS 2 (`nav_msgs/OccupancyGrid` carries
+/// the resolution as a float32) has the checksum of the file it was loaded from.
 pub fn rooms_checksum(grid: &OccupancyGrid, method: Method) -> String {
     let o = grid.origin();
-    let head: Vec<u8> = [grid.width() as u64, grid.height() as u64]
-        .into_iter()
-        .chain([grid.resolution(), o.x, o.y, o.yaw].map(f64::to_bits))
-        .flat_map(u64::to_le_bytes)
-        .collect();
+    let micro = |v: f64| (v * ORIGIN_STEPS_PER_M).round() as i64 as u64;
+    let head: Vec<u8> = [
+        grid.width() as u64,
+        grid.height() as u64,
+        u64::from((grid.resolution() as f32).to_bits()),
+        micro(o.x),
+        micro(o.y),
+        micro(o.yaw),
+    ]
+    .into_iter()
+    .flat_map(u64::to_le_bytes)
+    .collect();
     fnv1a_hex(
         head.into_iter()
             .chain(grid.cells().iter().map(|&c| c as u8))
@@ -136,6 +148,15 @@ mod tests {
         assert_ne!(a, rooms_checksum(&grid(Cell::Free), Method::Morphological));
         let moved = OccupancyGrid::filled(4, 3, Cell::Free, 0.1, Pose2D::new(1.5, 2.0, 0.0));
         assert_ne!(a, rooms_checksum(&moved.unwrap(), Method::Voronoi));
+        // The same map as a ROS message brings it: resolution in float32.
+        let sent = OccupancyGrid::filled(
+            4,
+            3,
+            Cell::Free,
+            f64::from(0.1f32),
+            Pose2D::new(1.0, 2.0, 0.0),
+        );
+        assert_eq!(a, rooms_checksum(&sent.unwrap(), Method::Voronoi));
     }
 
     #[test]

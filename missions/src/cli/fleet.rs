@@ -4,7 +4,7 @@
 //! The fleet file is checked first ([`fleet_file`]); then the map is segmented once, its
 //! rooms checksum computed ([`rooms_checksum`]), and the rooms split among the robots from
 //! their starts (least makespan, [`fleet::allocate`]). Each robot gets one `RunMission` goal
-//! over DDS with the mission's text and its rooms and the checksum as `parameters`; its
+//! over DDS naming the mission file, with its rooms and the checksum as `parameters`; its
 //! feedback (the status document) gives progress lines and the robot's pose. When a robot's
 //! goal ends without success (aborted, rejected, or its server silent or gone from the ROS
 //! graph), its unfinished rooms are split again among the robots still working, from where
@@ -326,7 +326,7 @@ fn goal_for(fleet: &Fleet, robot: usize, rooms: &[u32], checksum: &str) -> RunMi
     parameters.insert("rooms".into(), serde_json::json!(rooms));
     parameters.insert("map_checksum".into(), serde_json::json!(checksum));
     RunMissionGoal {
-        mission: fleet.mission_text.clone(),
+        mission: fleet.mission.clone(),
         map: String::new(),
         parameters: serde_json::Value::Object(parameters).to_string(),
         resume: false,
@@ -450,11 +450,11 @@ async fn dispatch(
                 let m = &mut members[i];
                 m.busy_s += took.as_secs_f64();
                 m.finish_s = now;
-                let rooms = std::mem::take(&mut m.current);
                 let (outcome, reason, report) = settle(m, &end, all.len());
+                let orphans = m.unfinished();
                 records.push(MissionRecord {
                     robot: m.name.clone(),
-                    rooms,
+                    rooms: std::mem::take(&mut m.current),
                     outcome: outcome.clone(),
                     outcome_reason: reason.clone(),
                     report,
@@ -472,8 +472,6 @@ async fn dispatch(
                 // The robot let its rooms down: they go to the others.
                 let why = format!("{} lost: {reason}", m.name);
                 println!("fleet: {why}");
-                let orphans = m.unfinished();
-                m.current.clear();
                 m.queue.clear();
                 m.lost = Some((now, reason));
                 m.outcome = LOST.into();

@@ -6,7 +6,8 @@
 //! ```yaml
 //! version: 1
 //! map: maps/office.yaml          # relative to this file
-//! mission: ../missions/inspect-rooms.yaml
+//! mission: inspect-rooms.yaml    # a file of each robot's `roomtour serve --missions` folder
+//! missions: ../missions          # the same folder here, where the mission is checked
 //! robots:
 //!   - name: r1                   # namespace /r1 unless given
 //!     start: [0.5, 2.0]          # else the robot's amcl_pose
@@ -23,7 +24,7 @@ use roomtour_core::limits;
 use roomtour_robot::grid::OccupancyGrid;
 use serde::Deserialize;
 
-use super::serve_goal::Parameters;
+use super::serve_goal::{MissionSource, Parameters};
 use crate::mission::catalog;
 use crate::mission::diagnostic::{Diagnostic, Diagnostics, Loc};
 use crate::mission::load::load_with;
@@ -45,6 +46,8 @@ struct FleetSpec {
     version: u32,
     map: String,
     mission: String,
+    #[serde(default)]
+    missions: Option<String>,
     #[serde(default)]
     method: Option<String>,
     #[serde(default)]
@@ -73,10 +76,10 @@ pub struct Fleet {
     pub map: OccupancyGrid,
     /// Its path.
     pub map_path: PathBuf,
-    /// The mission file (checked here; its text goes to each robot).
+    /// The mission as goals name it: a file of each robot's missions folder.
+    pub mission: String,
+    /// The same file here (checked before anything is sent).
     pub mission_path: PathBuf,
-    /// The mission's YAML text.
-    pub mission_text: String,
     /// The segmentation method (the one the mission's `AnalyzeMap` uses; the rooms checksum
     /// tells a mismatch).
     pub method: Method,
@@ -275,23 +278,28 @@ pub fn load(path: &Path) -> Result<Fleet, Diagnostics> {
             None
         }
     };
-    let mission_path = beside(path, &spec.mission);
-    let mission_text = match std::fs::read_to_string(&mission_path) {
-        Ok(t) => Some(t),
-        Err(e) => {
+    let missions_dir = beside(path, spec.missions.as_deref().unwrap_or("."));
+    // Named as serve names it, so what passes here passes there.
+    let mission_path = match MissionSource::of(&spec.mission, &missions_dir) {
+        Ok(MissionSource::File(p)) => Some(p),
+        Ok(MissionSource::Text(_)) => {
             bad(
                 &["mission"],
-                format!("mission {}: cannot read it: {e}", mission_path.display()),
+                "mission: expected a mission file name, not YAML text".into(),
             );
             None
         }
+        Err(e) => {
+            bad(&["mission"], e.to_string());
+            None
+        }
     };
-    if mission_text.is_some() {
+    if let Some(file) = &mission_path {
         // The mission is checked here, offline, as `roomtour check` does; its own problems
         // point into the mission file.
         let registry = catalog::standard();
         let env = catalog::offline_env();
-        if let Err(d) = load_with(&mission_path, &[], &registry, &env, None) {
+        if let Err(d) = load_with(file, &[], &registry, &env, None) {
             problems.0.extend(d.0);
         }
     }
@@ -299,12 +307,12 @@ pub fn load(path: &Path) -> Result<Fleet, Diagnostics> {
         problems.sort();
         return Err(problems);
     }
-    match (map, mission_text) {
-        (Some(map), Some(mission_text)) => Ok(Fleet {
+    match (map, mission_path) {
+        (Some(map), Some(mission_path)) => Ok(Fleet {
             map,
             map_path,
+            mission: spec.mission.trim().to_string(),
             mission_path,
-            mission_text,
             method,
             speed_mps,
             work_s_per_m2,
