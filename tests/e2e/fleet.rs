@@ -27,7 +27,12 @@ fn run_visits_only_the_rooms_given() {
         .as_array()
         .unwrap()
         .iter()
-        .map(|x| (x["id"].as_u64().unwrap(), x["status"].as_str().unwrap().into()))
+        .map(|x| {
+            (
+                x["id"].as_u64().unwrap(),
+                x["status"].as_str().unwrap().into(),
+            )
+        })
         .collect();
     rooms.sort();
     assert_eq!(
@@ -63,5 +68,112 @@ fn rooms_the_map_lacks_and_another_maps_checksum_are_refused_before_motion() {
         "{all}"
     );
     assert!(all.contains("path 0.0 m"), "the robot moved: {all}");
-    let _ = repo();
+}
+
+/// Writes a fleet file into `dir` whose map and missions folder are the repository's.
+fn fleet_file(dir: &std::path::Path, robots: &str, extra: &str) -> std::path::PathBuf {
+    let root = repo().canonicalize().unwrap();
+    let text = format!(
+        "version: 1\nmap: {}/{MAP}\nmission: inspect-rooms.yaml\nmissions: {}/missions\n{extra}robots:\n{robots}",
+        root.display(),
+        root.display()
+    );
+    let path = dir.join("fleet.yaml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn a_good_fleet_file_checks_and_its_checksum_is_the_one_run_accepts() {
+    let dir = scratch("fleet-good");
+    let file = fleet_file(
+        &dir,
+        "  - {name: r1, start: [0.5, 2.0]}\n  - {name: r2}\n",
+        "",
+    );
+    // --check: nothing is sent, no DDS socket opens.
+    let out = exits(roomtour().args(["fleet", "--check"]).arg(&file), 0);
+    let stdout = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(stdout.contains("3 rooms [1, 2, 3] (voronoi)"), "{stdout}");
+    let sum = stdout
+        .split("rooms checksum ")
+        .nth(1)
+        .and_then(|s| s.split_whitespace().next())
+        .unwrap()
+        .to_string();
+    assert_eq!(sum.len(), 16, "{stdout}");
+    exits(
+        roomtour()
+            .args(["run", "missions/inspect-rooms.yaml", "--map", MAP, "-q"])
+            .args(["--rooms", "2", "--map-checksum", &sum]),
+        0,
+    );
+}
+
+#[test]
+fn every_problem_of_a_fleet_file_is_located_before_anything_is_sent() {
+    let dir = scratch("fleet-bad");
+    let robots = "  - {name: r1, start: [0.5, 2.0]}\n\
+                  \x20 - {name: r1, namespace: robots}\n\
+                  \x20 - {name: 2x, start: [1e9, 0]}\n\
+                  \x20 - {name: r4, namespace: /r1, parameters: {rooms: [1]}}\n\
+                  \x20 - {name: r5, parameters: {seed: -3}}\n";
+    let file = fleet_file(&dir, robots, "method: watershed\nspeed_mps: 0\n");
+    let out = exits(roomtour().args(["fleet", "--check"]).arg(&file), 2);
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    let f = file.display().to_string();
+    for (line, needle) in [
+        (5, "method: unknown method `watershed`"),
+        (6, "speed_mps 0; expected a speed > 0 m/s"),
+        (9, "robots[1].name \"r1\": another robot has this name"),
+        (
+            9,
+            "robots[1].namespace \"robots\": expected an absolute ROS namespace",
+        ),
+        (10, "robots[2].name \"2x\": expected letters, digits and _"),
+        (
+            10,
+            "robots[2].start [1000000000, 0]: expected finite map coordinates",
+        ),
+        (11, "robots[3].namespace \"/r1\": another robot uses it"),
+        (
+            11,
+            "robots[3].parameters.rooms: the fleet sets rooms and map_checksum itself",
+        ),
+        (
+            12,
+            "robots[4].parameters.seed: an integer; expected an integer >= 0",
+        ),
+    ] {
+        let at = format!("{f}:{line}:");
+        assert!(
+            err.lines()
+                .any(|l| l.starts_with(&at) && l.contains(needle)),
+            "no `{needle}` at line {line}:\n{err}"
+        );
+    }
+    assert!(err.contains("9 errors found; nothing was sent"), "{err}");
+    // An unknown field and a mission outside the missions folder.
+    let file = fleet_file(&dir, "  - {name: r1, colour: red}\n", "");
+    let out = exits(roomtour().args(["fleet", "--check"]).arg(&file), 2);
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(
+        err.contains(&format!(
+            "{}:6:16: error: fleet: unknown field `colour`",
+            file.display()
+        )),
+        "{err}"
+    );
+    let text = std::fs::read_to_string(&file)
+        .unwrap()
+        .replace("mission: inspect-rooms.yaml", "mission: ../Cargo.toml")
+        .replace(", colour: red", "");
+    std::fs::write(&file, text).unwrap();
+    let out = exits(roomtour().args(["fleet", "--check"]).arg(&file), 2);
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(
+        err.contains(&format!("{}:3:", file.display()))
+            && err.contains("leaves the missions folder"),
+        "{err}"
+    );
 }

@@ -31,7 +31,13 @@ fn robot(dir: &Path, name: &str, start: [f64; 2], extra: &[&str]) -> Peer {
     let (x, y) = (start[0].to_string(), start[1].to_string());
     let mut args = vec![map.to_str().unwrap(), "--start", &x, &y, "0"];
     args.extend_from_slice(extra);
-    Peer::start(dir, &format!("robot-{name}"), "nav2_robot.py", &args, &format!("/{name}"))
+    Peer::start(
+        dir,
+        &format!("robot-{name}"),
+        "nav2_robot.py",
+        &args,
+        &format!("/{name}"),
+    )
 }
 
 /// `roomtour serve --nav ros2 --ros-namespace /name`, output in `dir/serve-name.log`.
@@ -97,7 +103,10 @@ fn log(dir: &Path, name: &str) -> String {
 fn logs(dir: &Path) -> String {
     let mut all = log(dir, "fleet.log");
     for (name, _) in ROBOTS {
-        all += &format!("\n--- serve {name}\n{}", log(dir, &format!("serve-{name}.log")));
+        all += &format!(
+            "\n--- serve {name}\n{}",
+            log(dir, &format!("serve-{name}.log"))
+        );
     }
     all
 }
@@ -111,7 +120,10 @@ fn finish(fleet: &mut Child, dir: &Path) -> i32 {
         }
         if start.elapsed() > FLEET_LIMIT {
             let _ = fleet.kill();
-            panic!("the fleet did not finish within {FLEET_LIMIT:?}:\n{}", logs(dir));
+            panic!(
+                "the fleet did not finish within {FLEET_LIMIT:?}:\n{}",
+                logs(dir)
+            );
         }
         std::thread::sleep(Duration::from_millis(100));
     }
@@ -122,7 +134,12 @@ fn statuses(report: &Value) -> Vec<(u64, String)> {
         .as_array()
         .unwrap()
         .iter()
-        .map(|r| (r["id"].as_u64().unwrap(), r["status"].as_str().unwrap().to_string()))
+        .map(|r| {
+            (
+                r["id"].as_u64().unwrap(),
+                r["status"].as_str().unwrap().to_string(),
+            )
+        })
         .collect()
 }
 
@@ -172,8 +189,16 @@ fn a_killed_serve_s_rooms_go_to_the_others() {
     let mut f = fleet(&dir);
     let start = Instant::now();
     while !robots[1].text().contains("GOAL 2 ") {
-        assert!(start.elapsed() < FLEET_LIMIT, "r2 never moved: {}", logs(&dir));
-        assert!(f.try_wait().unwrap().is_none(), "the fleet ended early: {}", logs(&dir));
+        assert!(
+            start.elapsed() < FLEET_LIMIT,
+            "r2 never moved: {}",
+            logs(&dir)
+        );
+        assert!(
+            f.try_wait().unwrap().is_none(),
+            "the fleet ended early: {}",
+            logs(&dir)
+        );
         std::thread::sleep(Duration::from_millis(100));
     }
     // SIGKILL: serve cannot say goodbye; the fleet notices its silence or its absence.

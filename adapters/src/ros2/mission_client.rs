@@ -111,13 +111,22 @@ impl MissionClient {
             )?;
             let (tx, rx) = watch::channel(None);
             let frame = config.map_frame.clone();
-            tasks.push(spawn_reader(&rt, sub, robot.amcl_pose.clone(), move |msg| {
-                // A pose in another frame is not where the robot stands on the map: skipped.
-                if let Ok(p) = pose_from_msg(&msg, &frame) {
-                    tx.send_replace(Some(p.pose));
-                }
-            }));
-            parts.push((client, resolve_name(&config.namespace, &robot.run_mission), rx));
+            tasks.push(spawn_reader(
+                &rt,
+                sub,
+                robot.amcl_pose.clone(),
+                move |msg| {
+                    // A pose in another frame is not where the robot stands on the map: skipped.
+                    if let Ok(p) = pose_from_msg(&msg, &frame) {
+                        tx.send_replace(Some(p.pose));
+                    }
+                },
+            ));
+            parts.push((
+                client,
+                resolve_name(&config.namespace, &robot.run_mission),
+                rx,
+            ));
         }
         let handle = Arc::new(NodeHandle { node, tasks });
         Ok(parts

@@ -17,7 +17,9 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use roomtour_adapters::ros2::messages::RunMissionGoal;
-use roomtour_adapters::ros2::{MissionClient, MissionEnd, RobotEndpoints, Ros2Config, resolve_name};
+use roomtour_adapters::ros2::{
+    MissionClient, MissionEnd, RobotEndpoints, Ros2Config, resolve_name,
+};
 use roomtour_behaviors::fleet::selection::rooms_checksum;
 use roomtour_behaviors::fleet::{self, FleetProblem};
 use roomtour_behaviors::inflation::{InflatedMap, InflationOptions};
@@ -178,7 +180,8 @@ impl Building {
         let picked: Vec<&Room> = rooms.iter().filter_map(|&id| self.room(id)).collect();
         let mut points = starts.to_vec();
         points.extend(picked.iter().map(|r| (r.centre[0], r.centre[1])));
-        let pm = path_matrix(&self.inflated, &points, self.tour.matrix).map_err(|e| e.to_string())?;
+        let pm =
+            path_matrix(&self.inflated, &points, self.tour.matrix).map_err(|e| e.to_string())?;
         let work = picked
             .iter()
             .map(|r| r.area_m2 * self.work_s_per_m2)
@@ -425,8 +428,8 @@ async fn dispatch(
             members[i].queue.push_back(rooms);
         }
     }
-    for i in 0..members.len() {
-        running += usize::from(send_next(fleet, &mut members[i], i, checksum, &tx, &stop));
+    for (i, m) in members.iter_mut().enumerate() {
+        running += usize::from(send_next(fleet, m, i, checksum, &tx, &stop));
     }
     let ctrl_c = tokio::signal::ctrl_c();
     tokio::pin!(ctrl_c);
@@ -512,14 +515,8 @@ async fn dispatch(
                     }
                     members[j].queue.push_back(rooms);
                     if members[j].current.is_empty() {
-                        running += usize::from(send_next(
-                            fleet,
-                            &mut members[j],
-                            j,
-                            checksum,
-                            &tx,
-                            &stop,
-                        ));
+                        running +=
+                            usize::from(send_next(fleet, &mut members[j], j, checksum, &tx, &stop));
                     }
                 }
             }
@@ -671,7 +668,8 @@ fn settle(
         MissionEnd::Failed { result, .. } => result.as_ref(),
         _ => None,
     };
-    let report: Option<serde_json::Value> = result.and_then(|r| serde_json::from_str(&r.report).ok());
+    let report: Option<serde_json::Value> =
+        result.and_then(|r| serde_json::from_str(&r.report).ok());
     if let Some(rooms) = report.as_ref().and_then(|r| r["rooms"].as_array()) {
         let statuses: BTreeMap<u32, String> = rooms
             .iter()
@@ -692,7 +690,10 @@ fn settle(
         ),
         MissionEnd::Rejected => (
             "rejected".into(),
-            format!("{} rejected the goal (a mission is running there)", m.client.action_name()),
+            format!(
+                "{} rejected the goal (a mission is running there)",
+                m.client.action_name()
+            ),
         ),
         MissionEnd::Lost(why) => (LOST.into(), why.clone()),
         MissionEnd::Canceled => ("preempted".into(), "canceled by the fleet".into()),

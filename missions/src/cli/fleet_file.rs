@@ -195,7 +195,10 @@ pub fn load(path: &Path) -> Result<Fleet, Diagnostics> {
         );
     }
     if spec.robots.is_empty() {
-        bad(&["robots"], "robots: empty; expected at least one robot".into());
+        bad(
+            &["robots"],
+            "robots: empty; expected at least one robot".into(),
+        );
     }
     if spec.robots.len() > MAX_ROBOTS {
         bad(
@@ -224,8 +227,11 @@ pub fn load(path: &Path) -> Result<Fleet, Diagnostics> {
                 format!("robots[{i}].name {:?}: another robot has this name", r.name),
             );
         }
+        // A namespace made of a bad name is that name's problem, said once.
+        let derived = r.namespace.is_none();
         let namespace = r.namespace.unwrap_or_else(|| format!("/{}", r.name));
-        if !is_namespace(&namespace) {
+        if derived && !is_token(&r.name) {
+        } else if !is_namespace(&namespace) {
             bad(
                 &here("namespace"),
                 format!(
@@ -261,7 +267,10 @@ pub fn load(path: &Path) -> Result<Fleet, Diagnostics> {
         } else if let Err(e) =
             Parameters::parse(&serde_json::Value::Object(parameters.clone()).to_string())
         {
-            bad(&here("parameters"), format!("robots[{i}].{e}"));
+            bad(
+                &here("parameters"),
+                format!("robots[{i}].{}: {}", e.field, e.message),
+            );
         }
         robots.push(FleetRobot {
             name: r.name,

@@ -13,9 +13,9 @@ use std::time::Instant;
 
 use roomtour_adapters::mock::MockRobot;
 use roomtour_adapters::sim::{MAX_WORLD_OBJECTS, SimConfig, SimSpeed, Simulator, World};
+use roomtour_behaviors::fleet::selection::RoomSelection;
 use roomtour_behaviors::map::{LoadOptions, load_map, load_map_bytes};
 use roomtour_behaviors::mission::{DirtLedger, RoomLedger};
-use roomtour_behaviors::fleet::selection::RoomSelection;
 use roomtour_behaviors::states::MissionSettings;
 use roomtour_core::input::excerpt;
 use roomtour_core::limits::{MAX_MISSION_CELLS, PROBABILITY};
