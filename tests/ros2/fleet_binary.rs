@@ -259,3 +259,56 @@ fn serve_refuses_rooms_chosen_on_another_map() {
         robot.text()
     );
 }
+
+#[test]
+#[ignore = "needs the rclpy peers: run tests/ros2/run.sh"]
+fn ctrl_c_cancels_every_goal() {
+    let dir = scratch("fleet-ctrl-c");
+    let (robots, _serves) = robots_and_serves(&dir, &["--step-s", "0.4"]);
+    let mut f = fleet(&dir);
+    let start = Instant::now();
+    while !robots
+        .iter()
+        .all(|r| r.text().lines().any(|l| l.starts_with("GOAL")))
+    {
+        assert!(
+            start.elapsed() < FLEET_LIMIT,
+            "not every robot moved: {}",
+            logs(&dir)
+        );
+        assert!(
+            f.try_wait().unwrap().is_none(),
+            "the fleet ended early: {}",
+            logs(&dir)
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let pid = f.id().to_string();
+    assert!(
+        Command::new("kill")
+            .args(["-INT", &pid])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let code = finish(&mut f, &dir);
+    assert_eq!(code, 1, "{}", logs(&dir));
+    let report = json(&dir.join("fleet.json"));
+    assert_eq!(report["outcome"], "preempted", "{report}");
+    assert_eq!(
+        report["fleet"]["reallocations"],
+        serde_json::json!([]),
+        "{report}"
+    );
+    for (name, _) in ROBOTS {
+        let serve = log(&dir, &format!("serve-{name}.log"));
+        assert!(
+            serve.contains("goal canceled by its client"),
+            "{name} was not canceled: {}",
+            logs(&dir)
+        );
+    }
+    for r in report["fleet"]["robots"].as_array().unwrap() {
+        assert_eq!(r["outcome"], "preempted", "{report}");
+    }
+}
