@@ -22,7 +22,7 @@ const FLEET_LIMIT: Duration = Duration::from_secs(120);
 const SETTLE: Duration = Duration::from_millis(1500);
 /// The fleet file of the three robots.
 const FLEET: &str = "tests/ros2/fleets/three-robots.yaml";
-/// The robots: namespace and start (as in the fleet file).
+/// The robots: namespace and start (as in the fleet file, which leaves r3's to its amcl_pose).
 const ROBOTS: [(&str, [f64; 2]); 3] = [("r1", [0.5, 2.0]), ("r2", [3.5, 2.0]), ("r3", [6.5, 2.0])];
 
 /// The fake Nav2 robot `name` on the three-room map at `start`, in namespace `/name`.

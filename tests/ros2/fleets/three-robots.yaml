@@ -8,4 +8,4 @@ missions: ../../../missions        # that folder's copy here: the mission is che
 robots:
   - {name: r1, start: [0.5, 2.0], parameters: {seed: 1}}   # namespace /r1 (the name) unless
   - {name: r2, start: [3.5, 2.0], parameters: {seed: 2}}   #   `namespace: /fleet/r2` is given;
-  - {name: r3, start: [6.5, 2.0], parameters: {seed: 3}}   #   without `start`, its amcl_pose
+  - {name: r3, parameters: {seed: 3}}                      #   without `start`: its amcl_pose
