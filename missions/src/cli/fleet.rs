@@ -106,10 +106,9 @@ struct FleetRunReport {
     missions: Vec<MissionRecord>,
 }
 
-/// A robot as the dispatcher follows it.
-struct Member {
-    name: String,
-    client: Arc<MissionClient>,
+/// A robot's share of the rooms as its feedback tells it.
+#[derive(Debug, Default)]
+struct Share {
     /// The rooms of the goal it runs now (empty when idle).
     current: Vec<u32>,
     /// Goals to send after the current one.
@@ -120,17 +119,9 @@ struct Member {
     unreachable: BTreeSet<u32>,
     pose: Option<Pose2D>,
     path_m: f64,
-    busy_s: f64,
-    finish_s: f64,
-    lost: Option<(f64, String)>,
-    outcome: String,
 }
 
-impl Member {
-    fn working(&self) -> bool {
-        self.lost.is_none()
-    }
-
+impl Share {
     /// Moves to `pose`, adding the step to the driven distance.
     fn moved_to(&mut self, pose: Pose2D) {
         if let Some(p) = self.pose {
@@ -147,6 +138,41 @@ impl Member {
             .copied()
             .filter(|r| !self.inspected.contains(r) && !self.unreachable.contains(r))
             .collect()
+    }
+
+    /// Records rooms of its current goal newly inspected or found unreachable; the room ids
+    /// and what happened, for progress lines.
+    fn take_statuses(&mut self, statuses: &BTreeMap<u32, String>) -> Vec<(u32, &'static str)> {
+        let mut news = Vec::new();
+        for (&id, status) in statuses {
+            if !self.current.contains(&id) {
+                continue;
+            }
+            if status == INSPECTED && !self.inspected.contains(&id) {
+                self.inspected.push(id);
+                news.push((id, INSPECTED));
+            } else if status == UNREACHABLE && self.unreachable.insert(id) {
+                news.push((id, UNREACHABLE));
+            }
+        }
+        news
+    }
+}
+
+/// A robot as the dispatcher follows it.
+struct Member {
+    name: String,
+    client: Arc<MissionClient>,
+    share: Share,
+    busy_s: f64,
+    finish_s: f64,
+    lost: Option<(f64, String)>,
+    outcome: String,
+}
+
+impl Member {
+    fn working(&self) -> bool {
+        self.lost.is_none()
     }
 }
 
@@ -362,12 +388,10 @@ async fn dispatch(
         .map(|(r, client)| Member {
             name: r.name.clone(),
             client: Arc::new(client),
-            current: Vec::new(),
-            queue: VecDeque::new(),
-            inspected: Vec::new(),
-            unreachable: BTreeSet::new(),
-            pose: r.start.map(|[x, y]| Pose2D::new(x, y, 0.0)),
-            path_m: 0.0,
+            share: Share {
+                pose: r.start.map(|[x, y]| Pose2D::new(x, y, 0.0)),
+                ..Share::default()
+            },
             busy_s: 0.0,
             finish_s: 0.0,
             lost: None,
@@ -377,7 +401,7 @@ async fn dispatch(
     // Every robot's server and start, at the same time.
     let found = futures::future::join_all(members.iter().map(|m| {
         let client = m.client.clone();
-        let known = m.pose;
+        let known = m.share.pose;
         async move {
             client.wait_for_server().await?;
             match known {
@@ -394,7 +418,7 @@ async fn dispatch(
     .await;
     for (m, f) in members.iter_mut().zip(found) {
         match f {
-            Ok(p) => m.pose = Some(p),
+            Ok(p) => m.share.pose = Some(p),
             Err(why) => {
                 println!("fleet: {}: not available: {why}", m.name);
                 m.lost = Some((0.0, why));
@@ -425,7 +449,7 @@ async fn dispatch(
     for (&i, rooms) in working.iter().zip(tours) {
         println!("fleet: {}: rooms {:?}", members[i].name, rooms);
         if !rooms.is_empty() {
-            members[i].queue.push_back(rooms);
+            members[i].share.queue.push_back(rooms);
         }
     }
     for (i, m) in members.iter_mut().enumerate() {
@@ -454,17 +478,17 @@ async fn dispatch(
                 m.busy_s += took.as_secs_f64();
                 m.finish_s = now;
                 let (outcome, reason, report) = settle(m, &end, all.len());
-                let orphans = m.unfinished();
+                let orphans = m.share.unfinished();
                 records.push(MissionRecord {
                     robot: m.name.clone(),
-                    rooms: std::mem::take(&mut m.current),
+                    rooms: std::mem::take(&mut m.share.current),
                     outcome: outcome.clone(),
                     outcome_reason: reason.clone(),
                     report,
                 });
                 if stopped {
                     m.outcome = outcome;
-                    m.queue.clear();
+                    m.share.queue.clear();
                     continue;
                 }
                 if matches!(end, MissionEnd::Succeeded(_)) {
@@ -475,7 +499,7 @@ async fn dispatch(
                 // The robot let its rooms down: they go to the others.
                 let why = format!("{} lost: {reason}", m.name);
                 println!("fleet: {why}");
-                m.queue.clear();
+                m.share.queue.clear();
                 m.lost = Some((now, reason));
                 m.outcome = LOST.into();
                 if orphans.is_empty() {
@@ -513,8 +537,8 @@ async fn dispatch(
                             reason: why.clone(),
                         });
                     }
-                    members[j].queue.push_back(rooms);
-                    if members[j].current.is_empty() {
+                    members[j].share.queue.push_back(rooms);
+                    if members[j].share.current.is_empty() {
                         running +=
                             usize::from(send_next(fleet, &mut members[j], j, checksum, &tx, &stop));
                     }
@@ -524,11 +548,11 @@ async fn dispatch(
     }
     let mut rooms = Vec::with_capacity(all.len());
     for &id in &all {
-        let by = members.iter().find(|m| m.inspected.contains(&id));
+        let by = members.iter().find(|m| m.share.inspected.contains(&id));
         let (status, robot) = match by {
             Some(m) => (INSPECTED, Some(m.name.clone())),
             None => {
-                let tried = members.iter().find(|m| m.unreachable.contains(&id));
+                let tried = members.iter().find(|m| m.share.unreachable.contains(&id));
                 if tried.is_some() || never_reached.contains(&id) {
                     (UNREACHABLE, tried.map(|m| m.name.clone()))
                 } else {
@@ -554,8 +578,8 @@ async fn dispatch(
         .map(|m| FleetRobotReport {
             name: m.name.clone(),
             outcome: m.outcome.clone(),
-            rooms: m.inspected.clone(),
-            path_length_m: m.path_m,
+            rooms: m.share.inspected.clone(),
+            path_length_m: m.share.path_m,
             busy_s: m.busy_s,
             finish_s: m.finish_s,
             lost_at_s: m.lost.as_ref().map(|(t, _)| *t),
@@ -579,7 +603,7 @@ async fn dispatch(
 
 /// Where a robot stands for allocation: its last pose (every working robot has one).
 fn at(m: &Member) -> (f64, f64) {
-    m.pose.map_or((0.0, 0.0), |p| (p.x, p.y))
+    m.share.pose.map_or((0.0, 0.0), |p| (p.x, p.y))
 }
 
 /// Sends the robot's next queued goal, if it has one; whether it did.
@@ -594,11 +618,11 @@ fn send_next(
     if !m.working() {
         return false;
     }
-    let Some(rooms) = m.queue.pop_front() else {
+    let Some(rooms) = m.share.queue.pop_front() else {
         return false;
     };
     let goal = goal_for(fleet, i, &rooms, checksum);
-    m.current = rooms;
+    m.share.current = rooms;
     let (client, tx, cancel) = (m.client.clone(), tx.clone(), stop.child_token());
     tokio::spawn(async move {
         let t = Instant::now();
@@ -620,7 +644,7 @@ fn on_feedback(m: &mut Member, doc: &str, total: usize) {
     };
     if let (Some(x), Some(y)) = (v["robot"]["x"].as_f64(), v["robot"]["y"].as_f64()) {
         let yaw = v["robot"]["yaw"].as_f64().unwrap_or(0.0);
-        m.moved_to(Pose2D::new(x, y, yaw));
+        m.share.moved_to(Pose2D::new(x, y, yaw));
     }
     let statuses: BTreeMap<u32, String> = v["rooms"]
         .as_array()
@@ -637,21 +661,17 @@ fn on_feedback(m: &mut Member, doc: &str, total: usize) {
     take_statuses(m, &statuses, total);
 }
 
-/// Records rooms newly inspected or found unreachable by `m` (only rooms it was given).
+/// Takes in room statuses of `m`'s mission, printing a line per room it finished.
 fn take_statuses(m: &mut Member, statuses: &BTreeMap<u32, String>, total: usize) {
-    for (&id, status) in statuses {
-        if !m.current.contains(&id) {
-            continue;
-        }
-        if status == INSPECTED && !m.inspected.contains(&id) {
-            m.inspected.push(id);
+    for (id, what) in m.share.take_statuses(statuses) {
+        if what == INSPECTED {
             println!(
                 "fleet: {}: room {id} inspected ({} of its rooms, {total} in the building)",
                 m.name,
-                m.inspected.len()
+                m.share.inspected.len()
             );
-        } else if status == UNREACHABLE && m.unreachable.insert(id) {
-            println!("fleet: {}: room {id} unreachable", m.name);
+        } else {
+            println!("fleet: {}: room {id} {what}", m.name);
         }
     }
 }
@@ -699,4 +719,70 @@ fn settle(
         MissionEnd::Canceled => ("preempted".into(), "canceled by the fleet".into()),
     };
     (outcome, reason, report)
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+    use roomtour_behaviors::map::{LoadOptions, load_map};
+    use roomtour_behaviors::segmentation::Method;
+
+    /// The three-room map of the ROS 2 fleet test: rooms 1, 2, 3 from left to right.
+    fn building() -> Building {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../tests/ros2/maps/three-rooms.yaml");
+        let map = load_map(&path, &LoadOptions::default()).unwrap();
+        let seg = segmentation::segment(&map, Method::default());
+        Building {
+            rooms: seg.rooms,
+            inflated: InflatedMap::new(&map, InflationOptions::default()).unwrap(),
+            tour: TourOptions::for_resolution(map.resolution()),
+            speed_mps: fleet_file::DEFAULT_SPEED_MPS,
+            work_s_per_m2: fleet::DEFAULT_WORK_S_PER_M2,
+        }
+    }
+
+    #[test]
+    fn rooms_go_to_the_robots_nearest_them_and_none_is_dropped() {
+        let b = building();
+        let (tours, unreachable) = b.split(&[(0.5, 2.0), (6.5, 2.0)], &[1, 3]).unwrap();
+        assert_eq!(tours, vec![vec![1], vec![3]]);
+        assert!(unreachable.is_empty());
+        // A lost robot's room, split again among two survivors: one of them takes it.
+        let (tours, _) = b.split(&[(0.5, 2.0), (6.5, 2.0)], &[2]).unwrap();
+        assert_eq!(tours.iter().flatten().copied().collect::<Vec<_>>(), vec![2]);
+        // A survivor walled in (its start on no free cell) gets nothing it cannot reach.
+        let (tours, unreachable) = b.split(&[(-0.95, -0.45)], &[1, 2]).unwrap();
+        assert_eq!(tours, vec![Vec::<u32>::new()]);
+        assert_eq!(unreachable, vec![1, 2]);
+    }
+
+    #[test]
+    fn a_robot_s_unfinished_rooms_are_its_goals_minus_what_it_did() {
+        let statuses: BTreeMap<u32, String> = [
+            (1, INSPECTED.to_string()),
+            (2, UNREACHABLE.to_string()),
+            (3, "visiting".into()),
+            (9, INSPECTED.to_string()),
+        ]
+        .into_iter()
+        .collect();
+        let mut share = Share {
+            current: vec![1, 2, 3],
+            ..Share::default()
+        };
+        share.queue.push_back(vec![4]);
+        // Room 9 is not its: not taken.
+        assert_eq!(
+            share.take_statuses(&statuses),
+            vec![(1, INSPECTED), (2, UNREACHABLE)]
+        );
+        assert!(share.take_statuses(&statuses).is_empty(), "said twice");
+        assert_eq!(share.inspected, vec![1]);
+        assert_eq!(share.unfinished(), vec![3, 4]);
+        share.moved_to(Pose2D::new(0.0, 0.0, 0.0));
+        share.moved_to(Pose2D::new(3.0, 4.0, 0.0));
+        assert_eq!(share.path_m, 5.0);
+    }
 }
