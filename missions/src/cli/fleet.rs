@@ -427,8 +427,7 @@ async fn dispatch(
         }
     }
     let all: Vec<u32> = building.rooms.iter().map(|r| r.id).collect();
-    let mut never_reached: BTreeSet<u32> = BTreeSet::new();
-    let mut reallocations = Vec::new();
+    let mut moves = Moves::default();
     let mut records = Vec::new();
     let (tx, mut rx) = mpsc::unbounded_channel();
     let stop = CancellationToken::new();
@@ -445,7 +444,7 @@ async fn dispatch(
     let (tours, unreachable) = building
         .split(&starts, &all)
         .map_err(|e| CliError::Failed(format!("cannot split the rooms: {e}")))?;
-    never_reached.extend(unreachable);
+    moves.never_reached.extend(unreachable);
     for (&i, rooms) in working.iter().zip(tours) {
         println!("fleet: {}: rooms {:?}", members[i].name, rooms);
         if !rooms.is_empty() {
@@ -505,39 +504,9 @@ async fn dispatch(
                 if orphans.is_empty() {
                     continue;
                 }
-                let survivors: Vec<usize> = (0..members.len())
-                    .filter(|&j| members[j].working())
-                    .collect();
-                if survivors.is_empty() {
-                    println!("fleet: no robot left for rooms {orphans:?}");
-                    continue;
-                }
-                let starts: Vec<(f64, f64)> = survivors.iter().map(|&j| at(&members[j])).collect();
-                let (tours, unreachable) = match building.split(&starts, &orphans) {
-                    Ok(s) => s,
-                    Err(e) => {
-                        println!("fleet: cannot split rooms {orphans:?} again: {e}");
-                        continue;
-                    }
-                };
-                never_reached.extend(unreachable);
-                for (&j, rooms) in survivors.iter().zip(tours) {
-                    if rooms.is_empty() {
-                        continue;
-                    }
-                    let from = members[i].name.clone();
-                    let to = members[j].name.clone();
-                    println!("fleet: rooms {rooms:?} of {from} go to {to}");
-                    for &room in &rooms {
-                        reallocations.push(Reallocation {
-                            room,
-                            from: from.clone(),
-                            to: to.clone(),
-                            at_s: now,
-                            reason: why.clone(),
-                        });
-                    }
-                    members[j].share.queue.push_back(rooms);
+                let receivers =
+                    reauction(&mut members, i, &orphans, building, now, &why, &mut moves);
+                for j in receivers {
                     if members[j].share.current.is_empty() {
                         running +=
                             usize::from(send_next(fleet, &mut members[j], j, checksum, &tx, &stop));
@@ -553,7 +522,7 @@ async fn dispatch(
             Some(m) => (INSPECTED, Some(m.name.clone())),
             None => {
                 let tried = members.iter().find(|m| m.share.unreachable.contains(&id));
-                if tried.is_some() || never_reached.contains(&id) {
+                if tried.is_some() || moves.never_reached.contains(&id) {
                     (UNREACHABLE, tried.map(|m| m.name.clone()))
                 } else {
                     ("not_inspected", None)
@@ -594,11 +563,68 @@ async fn dispatch(
         fleet: FleetReport {
             robots,
             makespan_s,
-            reallocations,
+            reallocations: moves.reallocations,
             overlaps: None,
         },
         missions: records,
     })
+}
+
+/// Rooms moved between robots, and rooms no robot reaches.
+#[derive(Debug, Default)]
+struct Moves {
+    reallocations: Vec<Reallocation>,
+    never_reached: BTreeSet<u32>,
+}
+
+/// Splits `orphans`, the unfinished rooms of lost robot `from`, among the robots still
+/// working, from where they are now: each one's share is queued and the moves recorded.
+/// The robots that got rooms.
+fn reauction(
+    members: &mut [Member],
+    from: usize,
+    orphans: &[u32],
+    building: &Building,
+    now: f64,
+    why: &str,
+    moves: &mut Moves,
+) -> Vec<usize> {
+    let survivors: Vec<usize> = (0..members.len())
+        .filter(|&j| members[j].working())
+        .collect();
+    if survivors.is_empty() {
+        println!("fleet: no robot left for rooms {orphans:?}");
+        return Vec::new();
+    }
+    let starts: Vec<(f64, f64)> = survivors.iter().map(|&j| at(&members[j])).collect();
+    let (tours, unreachable) = match building.split(&starts, orphans) {
+        Ok(s) => s,
+        Err(e) => {
+            println!("fleet: cannot split rooms {orphans:?} again: {e}");
+            return Vec::new();
+        }
+    };
+    moves.never_reached.extend(unreachable);
+    let mut receivers = Vec::new();
+    for (&j, rooms) in survivors.iter().zip(tours) {
+        if rooms.is_empty() {
+            continue;
+        }
+        let (from, to) = (members[from].name.clone(), members[j].name.clone());
+        println!("fleet: rooms {rooms:?} of {from} go to {to}");
+        moves
+            .reallocations
+            .extend(rooms.iter().map(|&room| Reallocation {
+                room,
+                from: from.clone(),
+                to: to.clone(),
+                at_s: now,
+                reason: why.to_string(),
+            }));
+        members[j].share.queue.push_back(rooms);
+        receivers.push(j);
+    }
+    receivers
 }
 
 /// Where a robot stands for allocation: its last pose (every working robot has one).
