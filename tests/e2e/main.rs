@@ -6,6 +6,7 @@
 mod broken;
 mod determinism;
 mod fleet;
+mod fleet_file;
 mod hostile;
 mod missions;
 mod reliability;

@@ -18,6 +18,7 @@
 pub mod auction;
 pub mod exact;
 pub mod ledger;
+pub mod selection;
 
 use thiserror::Error;
 

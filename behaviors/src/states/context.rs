@@ -11,6 +11,7 @@ use tokio::sync::OnceCell;
 use super::detection_session::DetectionSession;
 use crate::coverage::{SeenGrid, ViewRays};
 use crate::fleet::ledger::FleetLedger;
+use crate::fleet::selection::RoomSelection;
 use crate::inflation::{InflatedMap, InflationError, InflationOptions, SharedInflatedMap};
 
 /// Mission-wide settings shared by the behaviours.
@@ -66,6 +67,8 @@ pub struct MissionContext {
     detection: DetectionSession,
     seen: Mutex<Option<SeenGrid>>,
     fleet: Option<FleetSeat>,
+    /// The rooms this mission visits (a fleet robot's share); every room by default.
+    selection: Mutex<Arc<RoomSelection>>,
 }
 
 /// A robot's seat in a fleet: the ledger the fleet's robots share and the robot's index in
@@ -81,28 +84,18 @@ pub struct FleetSeat {
 impl MissionContext {
     /// A context for `robot`.
     pub fn new(robot: Robot, settings: MissionSettings) -> Arc<Self> {
-        Arc::new(Self {
-            robot,
-            settings,
-            map: OnceCell::new(),
-            inflated: OnceCell::new(),
-            detection: DetectionSession::default(),
-            seen: Mutex::new(None),
-            fleet: None,
-        })
+        Self::build(robot, settings, OnceCell::new(), OnceCell::new(), None)
     }
 
     /// A context for `robot` as one robot of a fleet (see [`FleetSeat`]).
     pub fn in_fleet(robot: Robot, settings: MissionSettings, seat: FleetSeat) -> Arc<Self> {
-        Arc::new(Self {
+        Self::build(
             robot,
             settings,
-            map: OnceCell::new(),
-            inflated: OnceCell::new(),
-            detection: DetectionSession::default(),
-            seen: Mutex::new(None),
-            fleet: Some(seat),
-        })
+            OnceCell::new(),
+            OnceCell::new(),
+            Some(seat),
+        )
     }
 
     /// The robot's seat in its fleet, if it is one of a fleet.
@@ -118,14 +111,31 @@ impl MissionContext {
         map: Arc<OccupancyGrid>,
         inflated: SharedInflatedMap,
     ) -> Arc<Self> {
+        Self::build(
+            robot,
+            settings,
+            OnceCell::new_with(Some(map)),
+            OnceCell::new_with(Some(inflated)),
+            None,
+        )
+    }
+
+    fn build(
+        robot: Robot,
+        settings: MissionSettings,
+        map: OnceCell<Arc<OccupancyGrid>>,
+        inflated: OnceCell<SharedInflatedMap>,
+        fleet: Option<FleetSeat>,
+    ) -> Arc<Self> {
         Arc::new(Self {
             robot,
             settings,
-            map: OnceCell::new_with(Some(map)),
-            inflated: OnceCell::new_with(Some(inflated)),
+            map,
+            inflated,
             detection: DetectionSession::default(),
             seen: Mutex::new(None),
-            fleet: None,
+            fleet,
+            selection: Mutex::new(Arc::new(RoomSelection::all())),
         })
     }
 
@@ -163,6 +173,20 @@ impl MissionContext {
             .await
             .cloned()
             .map_err(ContextError::from)
+    }
+
+    /// Limits the mission to some rooms of the map and/or checks the map's rooms checksum:
+    /// `AnalyzeMap` plans only these rooms (set before the mission runs).
+    pub fn select_rooms(&self, selection: RoomSelection) {
+        *self.selection.lock().unwrap_or_else(|e| e.into_inner()) = Arc::new(selection);
+    }
+
+    /// The rooms this mission visits ([`MissionContext::select_rooms`]).
+    pub fn room_selection(&self) -> Arc<RoomSelection> {
+        self.selection
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .clone()
     }
 
     /// The detection session (switched by `DetectionOn` / `DetectionOff`).

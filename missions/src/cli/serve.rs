@@ -374,6 +374,8 @@ async fn execute(
         resume: request.resume,
         quiet: true,
         robots: None,
+        rooms: parameters.rooms,
+        map_checksum: parameters.map_checksum,
         viewer: super::view::RunViewerArgs::default(),
         ros2: st.args.ros2.clone(),
     };
