@@ -38,6 +38,22 @@ impl BitSet {
         self.words.iter().map(|w| w.count_ones() as usize).sum()
     }
 
+    /// How many indices in `lo..hi` are not in the set (indices past its end count as absent).
+    pub fn count_absent(&self, lo: usize, hi: usize) -> usize {
+        let mut n = 0;
+        let mut i = lo;
+        while i < hi {
+            // The bits of word i / 64 from bit i % 64 up to (not including) hi.
+            let (word, bit) = (i / 64, i % 64);
+            let end = (hi - word * 64).min(64);
+            let mask = if end == 64 { !0u64 } else { (1u64 << end) - 1 } & (!0u64 << bit);
+            let w = self.words.get(word).copied().unwrap_or(0);
+            n += (!w & mask).count_ones() as usize;
+            i = (word + 1) * 64;
+        }
+        n
+    }
+
     /// Takes the indices out of the set into a sparse set (this one is left empty); `lo` and
     /// `hi` bound them (inclusive; when `lo > hi` the set must be empty). Costs the words
     /// between them only.
@@ -136,5 +152,18 @@ mod tests {
         assert_eq!(taken.indices(), [64, 70, 299]);
         assert_eq!(scratch.count(), 0);
         assert_eq!(scratch.take_between(1, 0), SparseBits::default());
+        // Absent counts over ranges that start, end and span words anywhere.
+        for (lo, hi) in [
+            (0, 300),
+            (129, 131),
+            (60, 140),
+            (128, 192),
+            (250, 251),
+            (5, 5),
+            (290, 320),
+        ] {
+            let want = (lo..hi).filter(|&i| !covered.contains(i)).count();
+            assert_eq!(covered.count_absent(lo, hi), want, "{lo}..{hi}");
+        }
     }
 }

@@ -8,7 +8,7 @@
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 use std::f64::consts::{PI, TAU};
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use roomtour_robot::grid::OccupancyGrid;
 use roomtour_robot::{CameraModel, Pose2D};
@@ -125,12 +125,19 @@ pub struct CoveragePlan {
     pub floor_cells: usize,
     /// Floor cells seen already or planned to be seen.
     pub predicted_cells: usize,
-    /// Floor cells no candidate sees.
-    pub invisible_cells: usize,
+    /// Candidates whose view has been cast so far (views are cast only for candidates that
+    /// might be chosen: see [`RoomViews`]).
+    pub views_cast: usize,
 }
 
 /// A room's candidates and what each sees: plans the viewpoints, and later finds where to look
 /// at floor left unseen.
+///
+/// What a candidate sees is cast the first time it is needed and kept: the set cover first
+/// ranks every candidate by an upper bound (the unseen floor within the camera's reach of it,
+/// counted row by row), and casts only those whose bound beats the best view found so far, so
+/// most candidates of a room are never cast. The plan is the same as with every view cast
+/// first (a lazy greedy only needs upper bounds).
 pub struct RoomViews {
     grid: Arc<OccupancyGrid>,
     rays: Arc<ViewRays>,
@@ -138,8 +145,14 @@ pub struct RoomViews {
     options: CoverageOptions,
     /// Map-frame position of each candidate.
     positions: Vec<(f64, f64)>,
-    /// Floor cells each candidate sees over a full turn.
-    views: Vec<SparseBits>,
+    /// Window cell of each candidate.
+    spots: Vec<u32>,
+    /// Floor cells each candidate sees over a full turn, once cast.
+    views: Vec<OnceLock<SparseBits>>,
+    /// [`ViewRays::offsets_for`] the window's width.
+    offsets: Vec<isize>,
+    /// How far (cells, centre to centre) from a candidate any cell it sees can be.
+    reach_cells: f64,
     /// Neighbouring candidates in straight sight of each other, with the distance (m).
     edges: Vec<Vec<(usize, f64)>>,
     /// Path length (m) from the entry to each candidate.
@@ -206,20 +219,12 @@ impl RoomViews {
             .iter()
             .map(|&i| grid.cell_center(area.col0 + i % w, area.row0 + i / w))
             .collect();
-        let mut views = Vec::with_capacity(cells.len());
-        // One room-sized bitset (a bit per floor cell: small enough to stay in cache) that
-        // every candidate marks and hands on.
-        let mut scratch = BitSet::new(area.len());
-        for &(x, y) in &positions {
-            views.push(full_turn(
-                &grid,
-                &rays,
-                &area,
-                (x, y),
-                options.sectors,
-                &mut scratch,
-            ));
-        }
+        let views = (0..cells.len()).map(|_| OnceLock::new()).collect();
+        let offsets = rays.offsets_for(w);
+        // The camera cell's centre is within the mount's offset plus half a cell's diagonal
+        // of the candidate's centre; a whole cell keeps the bound safe from rounding.
+        let mount = rays.camera().mount;
+        let reach_cells = rays.reach_cells() + mount.x.hypot(mount.y) / res + 1.0;
         // Candidates of neighbouring blocks with a straight passable line between them.
         let mut edges: Vec<Vec<(usize, f64)>> = vec![Vec::new(); cells.len()];
         for (b, &node) in block_node.iter().enumerate() {
@@ -245,7 +250,10 @@ impl RoomViews {
             area,
             options,
             positions,
+            spots: cells.iter().map(|&i| i as u32).collect(),
             views,
+            offsets,
+            reach_cells,
             edges,
             from_entry: Vec::new(),
         };
@@ -273,37 +281,66 @@ impl RoomViews {
                 covered.insert(t as usize);
             }
         }
-        let mut reachable = covered.clone();
-        for v in &self.views {
-            reachable.union_with(v);
-        }
-        let invisible_cells = n - reachable.count();
+        let initial = covered.clone();
         let min_gain = self.min_gain_cells();
         let cost = |k: usize| {
             let d = self.from_entry[k];
             self.options.stop_cost_m
                 + self.options.travel_weight * if d.is_finite() { d } else { 0.0 }
         };
-        let mut heap: BinaryHeap<Entry> = (0..self.views.len())
-            .map(|k| Entry {
-                ratio: self.views[k].count_new(&covered) as f64 / cost(k),
-                candidate: k,
-                round: 0,
+        let mut scratch = BitSet::new(n);
+        // Every candidate enters with an upper bound of its gain; a candidate's view is cast
+        // when its bound reaches the top. Stale keys (an earlier round's) are upper bounds too.
+        let mut heap: BinaryHeap<Entry> = (0..self.positions.len())
+            .filter_map(|k| {
+                let bound = self.bound(k, &covered);
+                (bound >= min_gain).then(|| Entry {
+                    ratio: bound as f64 / cost(k),
+                    candidate: k,
+                    round: 0,
+                    exact: false,
+                })
             })
-            .filter(|e| e.ratio * cost(e.candidate) >= min_gain as f64)
             .collect();
         let mut chosen: Vec<Viewpoint> = Vec::new();
-        let mut scratch = BitSet::new(n);
         while chosen.len() < self.options.max_viewpoints {
             let Some(top) = heap.pop() else { break };
             let round = chosen.len();
-            if top.round != round {
-                let gain = self.views[top.candidate].count_new(&covered);
+            let k = top.candidate;
+            if !top.exact || top.round != round {
+                let cached = self.views[k].get();
+                if !top.exact && cached.is_none() && top.round != round {
+                    // A stale bound: bound again against what is covered now.
+                    let bound = self.bound(k, &covered);
+                    if bound >= min_gain {
+                        heap.push(Entry {
+                            ratio: bound as f64 / cost(k),
+                            candidate: k,
+                            round,
+                            exact: false,
+                        });
+                    }
+                    continue;
+                }
+                let view = match cached {
+                    Some(v) => v,
+                    None => self.view(k, &mut scratch),
+                };
+                // A candidate's first exact key passes the test its key at the start would
+                // have had, as when every view was cast up front.
+                if !top.exact {
+                    let first = view.count_new(&initial) as f64 / cost(k);
+                    if first * cost(k) < min_gain as f64 {
+                        continue;
+                    }
+                }
+                let gain = view.count_new(&covered);
                 if gain >= min_gain {
                     heap.push(Entry {
-                        ratio: gain as f64 / cost(top.candidate),
-                        candidate: top.candidate,
+                        ratio: gain as f64 / cost(k),
+                        candidate: k,
                         round,
+                        exact: true,
                     });
                 }
                 continue;
@@ -349,8 +386,45 @@ impl RoomViews {
             viewpoints,
             floor_cells: n,
             predicted_cells,
-            invisible_cells,
+            views_cast: self.views.iter().filter(|v| v.get().is_some()).count(),
         }
+    }
+
+    /// What candidate `k` sees over a full turn, cast on first use. `scratch` is an empty set
+    /// of the room's floor cells, left empty.
+    fn view(&self, k: usize, scratch: &mut BitSet) -> &SparseBits {
+        self.views[k].get_or_init(|| self.full_turn(self.positions[k], scratch))
+    }
+
+    /// An upper bound of how many floor cells not in `covered` candidate `k` sees: those
+    /// within [`RoomViews::reach_cells`] of it.
+    fn bound(&self, k: usize, covered: &BitSet) -> usize {
+        let (w, h) = (self.area.width, self.area.height);
+        let spot = self.spots[k] as usize;
+        let (c, r) = (spot % w, spot / w);
+        let reach = self.reach_cells;
+        let rows = reach.floor() as usize;
+        (r.saturating_sub(rows)..=(r + rows).min(h - 1))
+            .map(|row| {
+                let dy = row.abs_diff(r) as f64;
+                let half = (reach * reach - dy * dy).max(0.0).sqrt().floor() as usize;
+                let (lo, hi) =
+                    self.area
+                        .targets_in_row(row, c.saturating_sub(half), (c + half).min(w - 1));
+                covered.count_absent(lo, hi)
+            })
+            .sum()
+    }
+
+    /// Whether candidate `k` is too far from every cell of window box `(c0, r0, c1, r1)`
+    /// (inclusive) to see any of them.
+    fn out_of_reach(&self, k: usize, (c0, r0, c1, r1): (usize, usize, usize, usize)) -> bool {
+        let w = self.area.width;
+        let spot = self.spots[k] as usize;
+        let (c, r) = (spot % w, spot / w);
+        let gap = |v: usize, lo: usize, hi: usize| lo.saturating_sub(v).max(v.saturating_sub(hi));
+        let (dx, dy) = (gap(c, c0, c1) as f64, gap(r, r0, r1) as f64);
+        dx.hypot(dy) > self.reach_cells
     }
 
     /// Where to look at the floor cells `patch` (target numbers) from: the candidate, not in
@@ -358,20 +432,26 @@ impl RoomViews {
     /// through the headings that see some. `None` when no such candidate sees any.
     pub fn view_of(&self, patch: &[u32], from: Pose2D, excluded: &[usize]) -> Option<Viewpoint> {
         let mut set = BitSet::new(self.area.len());
+        // The patch's box in window cells: candidates out of reach of it see none of it.
+        let mut bbox = (usize::MAX, usize::MAX, 0, 0);
         for &t in patch {
             set.insert(t as usize);
+            let (c, r) = self.area.target_cell(t);
+            let (c, r) = (c - self.area.col0, r - self.area.row0);
+            bbox = (bbox.0.min(c), bbox.1.min(r), bbox.2.max(c), bbox.3.max(r));
         }
         let dist = |k: usize| {
             let (x, y) = self.positions[k];
             (x - from.x).hypot(y - from.y)
         };
+        let mut scratch = BitSet::new(self.area.len());
         let (k, common) = (0..self.views.len())
-            .filter(|k| !excluded.contains(k))
-            .map(|k| (k, self.views[k].count_common(&set)))
+            .filter(|&k| !patch.is_empty() && !excluded.contains(&k) && !self.out_of_reach(k, bbox))
+            .map(|k| (k, self.view(k, &mut scratch).count_common(&set)))
             .filter(|&(_, c)| c > 0)
             .max_by(|a, b| a.1.cmp(&b.1).then(dist(b.0).total_cmp(&dist(a.0))))?;
         let _ = common;
-        let sectors = self.sector_cells(k, &mut BitSet::new(self.area.len()));
+        let sectors = self.sector_cells(k, &mut scratch);
         let mut yaws = Vec::new();
         let mut cells = Vec::new();
         for (s, sector) in sectors.iter().enumerate() {
@@ -413,18 +493,10 @@ impl RoomViews {
         (0..self.options.sectors)
             .map(|s| {
                 let (mut lo, mut hi) = (u32::MAX, 0);
-                cast_sector(
-                    &self.grid,
-                    &self.rays,
-                    &self.area,
-                    self.positions[k],
-                    s,
-                    self.options.sectors,
-                    |t| {
-                        scratch.insert(t as usize);
-                        (lo, hi) = (lo.min(t), hi.max(t));
-                    },
-                );
+                self.cast_sector(self.positions[k], s, |t| {
+                    scratch.insert(t as usize);
+                    (lo, hi) = (lo.min(t), hi.max(t));
+                });
                 scratch.take_between(lo, hi).indices()
             })
             .collect()
@@ -578,6 +650,7 @@ impl RoomViews {
             ratio: 0.0,
             candidate: k,
             round: 0,
+            exact: true,
         });
         while let Some(Entry {
             ratio, candidate, ..
@@ -594,6 +667,7 @@ impl RoomViews {
                         ratio: -(d + w),
                         candidate: o,
                         round: 0,
+                        exact: true,
                     });
                 }
             }
@@ -632,65 +706,55 @@ fn sector_half(camera: &CameraModel, sectors: usize) -> f64 {
     (SECTOR_OVERLAP * PI / sectors as f64).min(camera.fov_rad() / 2.0)
 }
 
-/// Casts sector `s` of `sectors` for a robot at `at` turned to that sector's heading: the rays
-/// within [`sector_half`] of the camera's heading. Calls `visit` with the target number of every
-/// floor cell of `area` reached (a cell may come more than once).
-fn cast_sector(
-    grid: &OccupancyGrid,
-    rays: &ViewRays,
-    area: &RoomArea,
-    at: (f64, f64),
-    s: usize,
-    sectors: usize,
-    mut visit: impl FnMut(u32),
-) {
-    let yaw = TAU * s as f64 / sectors as f64;
-    let cam = rays.camera().pose_in_map(Pose2D::new(at.0, at.1, yaw));
-    let half = sector_half(rays.camera(), sectors);
-    let Some((c, r)) = grid.cell_at(cam.x, cam.y) else {
-        return;
-    };
-    let inside = (c.checked_sub(area.col0), r.checked_sub(area.row0));
-    if let (Some(wc), Some(wr)) = inside
-        && wc < area.width
-        && wr < area.height
-    {
-        // On the window's own sight codes: what stops a ray and which cell is which target
-        // in one read per cell.
-        let heading = cam.yaw - grid.origin().yaw;
-        rays.cast_wedge_codes(area.sight(), area.width, (wc, wr), heading, half, |t| {
-            if t < OPEN {
+impl RoomViews {
+    /// Casts sector `s` for a robot at `at` turned to that sector's heading: the rays within
+    /// [`sector_half`] of the camera's heading. Calls `visit` with the target number of every
+    /// floor cell of the room reached (a cell may come more than once).
+    fn cast_sector(&self, at: (f64, f64), s: usize, mut visit: impl FnMut(u32)) {
+        let (grid, rays, area) = (&self.grid, &self.rays, &self.area);
+        let sectors = self.options.sectors;
+        let yaw = TAU * s as f64 / sectors as f64;
+        let cam = rays.camera().pose_in_map(Pose2D::new(at.0, at.1, yaw));
+        let half = sector_half(rays.camera(), sectors);
+        let Some((c, r)) = grid.cell_at(cam.x, cam.y) else {
+            return;
+        };
+        let inside = (c.checked_sub(area.col0), r.checked_sub(area.row0));
+        if let (Some(wc), Some(wr)) = inside
+            && wc < area.width
+            && wr < area.height
+        {
+            // On the window's own sight codes: what stops a ray and which cell is which target
+            // in one read per cell.
+            let heading = cam.yaw - grid.origin().yaw;
+            let (codes, w) = (area.sight(), area.width);
+            rays.cast_wedge_codes(codes, w, &self.offsets, (wc, wr), heading, half, |t| {
+                if t < OPEN {
+                    visit(t);
+                }
+            });
+            return;
+        }
+        // A camera mounted outside the window looks in from the map.
+        rays.cast_wedge(grid, cam, half, |c, r, _| {
+            if let Some(t) = area.target_at_cell(c, r) {
                 visit(t);
             }
         });
-        return;
     }
-    // A camera mounted outside the window looks in from the map.
-    rays.cast_wedge(grid, cam, half, |c, r, _| {
-        if let Some(t) = area.target_at_cell(c, r) {
-            visit(t);
-        }
-    });
-}
 
-/// The floor cells a robot at `at` sees turning on the spot: the union of its `sectors`.
-/// `scratch` is an empty set of the room's floor cells, left empty.
-fn full_turn(
-    grid: &OccupancyGrid,
-    rays: &ViewRays,
-    area: &RoomArea,
-    at: (f64, f64),
-    sectors: usize,
-    scratch: &mut BitSet,
-) -> SparseBits {
-    let (mut lo, mut hi) = (u32::MAX, 0);
-    for s in 0..sectors {
-        cast_sector(grid, rays, area, at, s, sectors, |t| {
-            scratch.insert(t as usize);
-            (lo, hi) = (lo.min(t), hi.max(t));
-        });
+    /// The floor cells a robot at `at` sees turning on the spot: the union of its sectors.
+    /// `scratch` is an empty set of the room's floor cells, left empty.
+    fn full_turn(&self, at: (f64, f64), scratch: &mut BitSet) -> SparseBits {
+        let (mut lo, mut hi) = (u32::MAX, 0);
+        for s in 0..self.options.sectors {
+            self.cast_sector(at, s, |t| {
+                scratch.insert(t as usize);
+                (lo, hi) = (lo.min(t), hi.max(t));
+            });
+        }
+        scratch.take_between(lo, hi)
     }
-    scratch.take_between(lo, hi)
 }
 
 /// Whether the straight line between window cells `a` and `b` stays on reachable cells.
@@ -718,6 +782,8 @@ struct Entry {
     ratio: f64,
     candidate: usize,
     round: usize,
+    /// Whether `ratio` comes from the candidate's view (else from its bound).
+    exact: bool,
 }
 
 impl PartialEq for Entry {
@@ -917,5 +983,129 @@ mod tests {
         assert!(!v.cells.is_empty() && !v.yaws.is_empty());
         let again = views.view_of(&patch, from, &[v.candidate]).unwrap();
         assert_ne!(again.candidate, v.candidate);
+    }
+
+    /// The set cover with every candidate's view cast first and exact keys from the start
+    /// (the planner before views were cast lazily): the chosen candidates and the cells each
+    /// was planned to see, in choice order.
+    fn eager_choices(views: &RoomViews, seen: &dyn Fn(usize) -> bool) -> Vec<(usize, Vec<u32>)> {
+        let n = views.area.len();
+        let mut covered = BitSet::new(n);
+        for t in 0..n as u32 {
+            if seen(views.area.target_index(t)) {
+                covered.insert(t as usize);
+            }
+        }
+        let mut scratch = BitSet::new(n);
+        let all: Vec<SparseBits> = (0..views.candidates())
+            .map(|k| views.full_turn(views.positions[k], &mut scratch))
+            .collect();
+        let min_gain = views.min_gain_cells();
+        let cost = |k: usize| {
+            let d = views.from_entry[k];
+            views.options.stop_cost_m
+                + views.options.travel_weight * if d.is_finite() { d } else { 0.0 }
+        };
+        let mut heap: BinaryHeap<Entry> = (0..all.len())
+            .map(|k| Entry {
+                ratio: all[k].count_new(&covered) as f64 / cost(k),
+                candidate: k,
+                round: 0,
+                exact: true,
+            })
+            .filter(|e| e.ratio * cost(e.candidate) >= min_gain as f64)
+            .collect();
+        let mut out = Vec::new();
+        while out.len() < views.options.max_viewpoints {
+            let Some(top) = heap.pop() else { break };
+            let round = out.len();
+            if top.round != round {
+                let gain = all[top.candidate].count_new(&covered);
+                if gain >= min_gain {
+                    heap.push(Entry {
+                        ratio: gain as f64 / cost(top.candidate),
+                        candidate: top.candidate,
+                        round,
+                        exact: true,
+                    });
+                }
+                continue;
+            }
+            let k = top.candidate;
+            let sectors = views.sector_cells(k, &mut scratch);
+            let mut order: Vec<usize> = (0..sectors.len()).collect();
+            let new_in = |s: &[u32], covered: &BitSet| {
+                s.iter().filter(|&&t| !covered.contains(t as usize)).count()
+            };
+            order.sort_by_cached_key(|&s| std::cmp::Reverse(new_in(&sectors[s], &covered)));
+            let mut kept = 0;
+            let mut cells = Vec::new();
+            for s in order {
+                if new_in(&sectors[s], &covered) >= (min_gain / 2).max(1) || kept == 0 {
+                    kept += 1;
+                    for &t in &sectors[s] {
+                        if covered.insert(t as usize) {
+                            cells.push(t);
+                        }
+                    }
+                }
+            }
+            let (x, y) = views.positions[k];
+            let (c, r) = views.grid.cell_at(x, y).unwrap();
+            let radius = (APPROACH_SEEN_M / views.grid.resolution()).round() as usize;
+            for t in views.area.targets_near(c, r, radius) {
+                covered.insert(t as usize);
+            }
+            out.push((k, cells));
+        }
+        out
+    }
+
+    #[test]
+    fn lazy_views_plan_what_casting_every_view_first_plans() {
+        // Rooms with random furniture, from nothing seen and from a seen strip.
+        let mut x: u64 = 77;
+        let mut next = move |m: usize| {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (x >> 33) as usize % m
+        };
+        for _ in 0..6 {
+            let (w, h) = (100 + next(120), 80 + next(100));
+            let blocks: Vec<(usize, usize, usize, usize)> = (0..next(7))
+                .map(|_| {
+                    let (c, r) = (4 + next(w - 30), 4 + next(h - 30));
+                    (c, r, c + 3 + next(20), r + 3 + next(20))
+                })
+                .collect();
+            let (g, labels) = room(w, h, &blocks);
+            let Some(from) = (0..w * h)
+                .find(|&i| labels[i] == 1 && i % w > 10 && i / w > 10)
+                .map(|i| g.cell_center(i % w, i / w))
+            else {
+                continue;
+            };
+            let from = Pose2D::new(from.0, from.1, 0.0);
+            let strip = w / 3;
+            for seen in [&(|_: usize| false) as &dyn Fn(usize) -> bool, &|i| {
+                i % w < strip
+            }] {
+                let views = views_of(&g, &labels, from);
+                let plan = views.plan(from, seen);
+                let mut lazy: Vec<(usize, Vec<u32>)> = plan
+                    .viewpoints
+                    .iter()
+                    .map(|v| (v.candidate, v.cells.clone()))
+                    .collect();
+                let mut eager = eager_choices(&views, seen);
+                assert!(plan.views_cast <= views.candidates());
+                lazy.sort();
+                eager.sort();
+                assert_eq!(lazy, eager, "{w}x{h} with {blocks:?}");
+                // A second plan (views now partly cast) is the same plan.
+                assert_eq!(views.plan(from, seen), plan);
+            }
+        }
     }
 }

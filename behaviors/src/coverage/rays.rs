@@ -28,6 +28,8 @@ pub struct ViewRays {
     shared: Vec<usize>,
     /// The largest |dcol| or |drow| of any ray cell.
     extent: i64,
+    /// The largest distance of a ray cell from the camera cell (centre to centre), cells.
+    reach: f64,
     camera: CameraModel,
 }
 
@@ -47,6 +49,10 @@ impl ViewRays {
             .map(|&(dc, dr)| i64::from(dc.abs().max(dr.abs())))
             .max()
             .unwrap_or(0);
+        let reach = cells
+            .iter()
+            .map(|&(dc, dr)| f64::from(dc).hypot(f64::from(dr)))
+            .fold(0.0, f64::max);
         let of = |k: usize| &cells[starts[k]..starts[k + 1]];
         let shared = (0..n)
             .map(|k| {
@@ -59,6 +65,7 @@ impl ViewRays {
             starts,
             shared,
             extent,
+            reach,
             camera,
         }
     }
@@ -67,35 +74,51 @@ impl ViewRays {
         self.starts.len() - 1
     }
 
-    /// Walks the `count` rays from ray `first` on: calls `pass` with each cell's offset
-    /// (dcol, drow) until it returns `false` (the cell stops the ray). A cell a ray shares with
-    /// the ray before it is not walked again: where that one went on past the shared cells they
-    /// were all passed, and where it stopped among them this one stops there too.
+    /// Walks the `count` rays from ray `first` on: calls `pass` with the index (into the ray
+    /// cells, see [`ViewRays::offsets_for`]) of each cell until it returns `false` (the cell
+    /// stops the ray). A cell a ray shares with the ray before it is not walked again: where
+    /// that one went on past the shared cells they were all passed, and where it stopped among
+    /// them this one stops there too.
     #[inline]
-    fn walk(&self, first: i64, count: i64, mut pass: impl FnMut(i32, i32) -> bool) {
+    fn walk(&self, first: i64, count: i64, mut pass: impl FnMut(usize) -> bool) {
         let n = self.rays() as i64;
         let mut previous_stop: Option<usize> = None;
         for k in first..first + count {
             let k = k.rem_euclid(n) as usize;
-            let ray = &self.cells[self.starts[k]..self.starts[k + 1]];
-            let mut i = 0;
+            let (start, end) = (self.starts[k], self.starts[k + 1]);
+            let mut i = start;
             if let Some(stop) = previous_stop {
                 if stop < self.shared[k] {
                     continue;
                 }
-                i = self.shared[k];
+                i += self.shared[k];
             }
-            let mut stop = ray.len();
-            while i < ray.len() {
-                let (dc, dr) = ray[i];
-                if !pass(dc, dr) {
-                    stop = i;
+            let mut stop = end - start;
+            while i < end {
+                if !pass(i) {
+                    stop = i - start;
                     break;
                 }
                 i += 1;
             }
             previous_stop = Some(stop);
         }
+    }
+
+    /// The offset of every ray cell (in the order [`ViewRays::walk`] indexes them) in a row-order
+    /// array `width` cells wide: made once per window, so that casting there reads one offset
+    /// per cell instead of computing it.
+    pub(crate) fn offsets_for(&self, width: usize) -> Vec<isize> {
+        let w = width as isize;
+        self.cells
+            .iter()
+            .map(|&(dc, dr)| dr as isize * w + dc as isize)
+            .collect()
+    }
+
+    /// The farthest any ray cell's centre lies from the camera cell's centre, in cells.
+    pub(crate) fn reach_cells(&self) -> f64 {
+        self.reach
     }
 
     /// The rays within `half` radians either side of grid angle `heading`: the first (may be
@@ -143,7 +166,8 @@ impl ViewRays {
         let (first, count) = self.span(heading, half);
         let (w, h) = (grid.width() as i64, grid.height() as i64);
         let cells = grid.cells();
-        self.walk(first, count, |dc, dr| {
+        self.walk(first, count, |j| {
+            let (dc, dr) = self.cells[j];
             let (c, r) = (cc as i64 + i64::from(dc), cr as i64 + i64::from(dr));
             if c < 0 || r < 0 || c >= w || r >= h {
                 return false;
@@ -161,25 +185,29 @@ impl ViewRays {
     /// of a grid: the rays within `half` radians of grid angle `heading` from window cell
     /// `(col, row)`, each stopped by the first [`WALL`] or the window's edge (a straight ray
     /// that leaves a rectangle does not come back). Calls `visit` with the code of every other
-    /// cell reached (a cell may come more than once).
+    /// cell reached (a cell may come more than once). `offsets` is
+    /// [`ViewRays::offsets_for`]`(w)`.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn cast_wedge_codes(
         &self,
         codes: &[u32],
         w: usize,
+        offsets: &[isize],
         (col, row): (usize, usize),
         heading: f64,
         half: f64,
         mut visit: impl FnMut(u32),
     ) {
+        debug_assert_eq!(offsets.len(), self.cells.len());
         let h = codes.len() / w.max(1);
         let (first, count) = self.span(heading.rem_euclid(TAU), half);
         let (c0, r0, wi, hi) = (col as i64, row as i64, w as i64, h as i64);
         let e = self.extent;
         if c0 >= e && r0 >= e && c0 + e < wi && r0 + e < hi {
-            // Every ray stays inside: no edge to test.
-            let base = r0 * wi + c0;
-            self.walk(first, count, |dc, dr| {
-                let code = codes[(base + i64::from(dr) * wi + i64::from(dc)) as usize];
+            // Every ray stays inside: no edge to test, one offset read per cell.
+            let base = (r0 * wi + c0) as isize;
+            self.walk(first, count, |j| {
+                let code = codes[(base + offsets[j]) as usize];
                 code != WALL && {
                     visit(code);
                     true
@@ -187,7 +215,8 @@ impl ViewRays {
             });
             return;
         }
-        self.walk(first, count, |dc, dr| {
+        self.walk(first, count, |j| {
+            let (dc, dr) = self.cells[j];
             let (c, r) = (c0 + i64::from(dc), r0 + i64::from(dr));
             if c < 0 || r < 0 || c >= wi || r >= hi {
                 return false;
@@ -247,5 +276,67 @@ mod tests {
         // Within the 45° half angle: (29, 22) is seen, (22, 20) (63° off axis) is not.
         assert!(seen[22 * 60 + 29]);
         assert!(!seen[20 * 60 + 22]);
+    }
+
+    /// Random grids (walls and clutter), random camera cells and headings: the cast over the
+    /// window's codes with the offset table reaches exactly the cells that walking every ray
+    /// of the wedge on its own, cell by cell to its first wall or the edge, reaches.
+    #[test]
+    fn the_offset_table_casts_what_each_ray_reaches() {
+        let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        let cam = CameraModel {
+            range_m: 1.2,
+            fov_deg: 90.0,
+            mount: Pose2D::default(),
+            height_m: 0.4,
+        };
+        let rays = ViewRays::new(cam, 0.05);
+        for (w, h, clutter) in [(70usize, 60usize, 3u64), (90, 90, 8), (40, 75, 15)] {
+            let codes: Vec<u32> = (0..w * h)
+                .map(|i| {
+                    if next() % 100 < clutter {
+                        WALL
+                    } else {
+                        i as u32
+                    }
+                })
+                .collect();
+            let offsets = rays.offsets_for(w);
+            for _ in 0..60 {
+                let (col, row) = ((next() % w as u64) as usize, (next() % h as u64) as usize);
+                let heading = (next() % 10_000) as f64 / 10_000.0 * TAU;
+                let half = [0.3, 0.79, PI][(next() % 3) as usize];
+                let mut got = vec![false; w * h];
+                rays.cast_wedge_codes(&codes, w, &offsets, (col, row), heading, half, |c| {
+                    got[c as usize] = true;
+                });
+                let mut want = vec![false; w * h];
+                let (first, count) = rays.span(heading, half);
+                for k in first..first + count {
+                    let k = k.rem_euclid(rays.rays() as i64) as usize;
+                    for &(dc, dr) in &rays.cells[rays.starts[k]..rays.starts[k + 1]] {
+                        let (c, r) = (col as i64 + i64::from(dc), row as i64 + i64::from(dr));
+                        if c < 0 || r < 0 || c >= w as i64 || r >= h as i64 {
+                            break;
+                        }
+                        let code = codes[r as usize * w + c as usize];
+                        if code == WALL {
+                            break;
+                        }
+                        want[code as usize] = true;
+                    }
+                }
+                assert_eq!(
+                    got, want,
+                    "{w}x{h} at ({col}, {row}) heading {heading} half {half}"
+                );
+            }
+        }
     }
 }

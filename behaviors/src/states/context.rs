@@ -56,6 +56,8 @@ pub struct MissionContext {
     inflated: OnceCell<SharedInflatedMap>,
     detection: DetectionSession,
     seen: Mutex<Option<SeenGrid>>,
+    /// The camera's rays on the map's grid, made once per mission.
+    rays: std::sync::OnceLock<Arc<ViewRays>>,
 }
 
 impl MissionContext {
@@ -68,6 +70,7 @@ impl MissionContext {
             inflated: OnceCell::new(),
             detection: DetectionSession::default(),
             seen: Mutex::new(None),
+            rays: std::sync::OnceLock::new(),
         })
     }
 
@@ -86,6 +89,7 @@ impl MissionContext {
             inflated: OnceCell::new_with(Some(inflated)),
             detection: DetectionSession::default(),
             seen: Mutex::new(None),
+            rays: std::sync::OnceLock::new(),
         })
     }
 
@@ -141,10 +145,18 @@ impl MissionContext {
         };
         let mut seen = self.seen.lock().unwrap_or_else(|e| e.into_inner());
         seen.get_or_insert_with(|| {
-            let rays = ViewRays::new(self.settings.camera, map.resolution());
-            SeenGrid::new(map, Arc::new(rays))
+            let rays = self.rays(&map);
+            SeenGrid::new(map, rays)
         })
         .observe(robot);
+    }
+
+    /// The camera's rays on `map`'s grid (the mission's map: one resolution), made on first
+    /// use and shared by the live coverage grid and every room's coverage plan.
+    pub fn rays(&self, map: &OccupancyGrid) -> Arc<ViewRays> {
+        self.rays
+            .get_or_init(|| Arc::new(ViewRays::new(self.settings.camera, map.resolution())))
+            .clone()
     }
 
     /// Runs `f` on the live coverage grid (`None` until the camera saw something).

@@ -11,7 +11,7 @@ use super::context::MissionContext;
 use super::drive::{DriveEnd, drive, robot_pose};
 use super::inspect_params::InspectRoomParams;
 use super::{abort, announce_finds, emit, keys};
-use crate::coverage::{CoverageOptions, RoomArea, RoomViews, ViewRays, Viewpoint, window_margin_m};
+use crate::coverage::{CoverageOptions, RoomArea, RoomViews, Viewpoint, window_margin_m};
 use crate::mission::{
     GoalPurpose, InspectionPose, MAX_UNSEEN_RUNS, MissionEvent, PoseStatus, RoomCoverage,
     RoomLedger, RoomPlan, RoomStatus,
@@ -127,7 +127,7 @@ pub(super) async fn inspect(
                 grid.height()
             )));
         }
-        let rays = Arc::new(ViewRays::new(mission.settings().camera, grid.resolution()));
+        let rays = mission.rays(&grid);
         RoomViews::new(
             grid.clone(),
             &live.static_snapshot(),
@@ -158,7 +158,7 @@ pub(super) async fn inspect(
                 viewpoints = plan.viewpoints.len(),
                 floor = plan.floor_cells,
                 predicted = plan.predicted_cells,
-                invisible = plan.invisible_cells,
+                views_cast = plan.views_cast,
                 "coverage plan"
             );
             for v in &plan.viewpoints {
