@@ -21,10 +21,47 @@ pub const DIRT_LABEL: &str = "dirt";
 /// The frame id of detections.
 pub const CAMERA_FRAME: &str = "camera";
 
-/// One precomputed ray: the cell offsets (dcol, drow) it passes, nearest first.
-struct Ray {
+/// The precomputed rays, evenly around the full circle: the cell offsets (dcol, drow) each
+/// passes, nearest first.
+struct Rays {
+    /// The cells of every ray, one after the other.
     cells: Vec<(i32, i32)>,
+    /// Where each ray starts in `cells` (one more entry than rays: the end).
+    starts: Vec<usize>,
+    /// How many first cells each ray has in common with the ray before it (the last ray for
+    /// the first).
+    shared: Vec<usize>,
 }
+
+impl Rays {
+    fn new(n: usize, range_cells: f64) -> Self {
+        let mut cells = Vec::new();
+        let mut starts = vec![0];
+        for i in 0..n {
+            cells.extend(ray(TAU * i as f64 / n as f64, range_cells));
+            starts.push(cells.len());
+        }
+        let of = |k: usize| &cells[starts[k]..starts[k + 1]];
+        let shared = (0..n)
+            .map(|k| {
+                let (a, b) = (of(k), of((k + n - 1) % n));
+                a.iter().zip(b).take_while(|(x, y)| x == y).count()
+            })
+            .collect();
+        Self {
+            cells,
+            starts,
+            shared,
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.starts.len() - 1
+    }
+}
+
+/// What a cast depends on besides the map: the camera's cell and its rays (first, count).
+type CastKey = (usize, usize, usize, usize);
 
 /// What can be seen, indexed by square buckets one camera range wide.
 enum Thing {
@@ -37,7 +74,10 @@ pub(crate) struct Camera {
     fov: f64,
     /// Map-frame angle of the grid's +col axis (the map origin's yaw).
     grid_yaw: f64,
-    rays: Vec<Ray>,
+    rays: Rays,
+    /// The last cast, while the map has not changed since: a frame with the same key reaches
+    /// the same cells (the robot standing still, or moving within one cell).
+    last_cast: Option<CastKey>,
     /// Cells the current frame reached, to test objects against, and their indices (to clear
     /// them at the next frame without touching the rest of the map).
     reached: BitSet,
@@ -63,9 +103,7 @@ impl Camera {
         let range_cells = config.model.range_m / res;
         // About one ray per cell on the outer rim, so every cell in range is crossed by a ray.
         let n_rays = ((TAU * range_cells * 1.25).ceil() as usize).clamp(8, 1 << 16);
-        let rays = (0..n_rays)
-            .map(|i| ray(TAU * i as f64 / n_rays as f64, range_cells))
-            .collect();
+        let rays = Rays::new(n_rays, range_cells);
         let bucket_m = config.model.range_m.max(res);
         let mut buckets: HashMap<(i64, i64), Vec<Thing>> = HashMap::new();
         let key = |x: f64, y: f64| ((x / bucket_m).floor() as i64, (y / bucket_m).floor() as i64);
@@ -87,6 +125,7 @@ impl Camera {
             config,
             grid_yaw: grid.origin().yaw,
             rays,
+            last_cast: None,
             reached: BitSet::new(grid.cells().len()),
             reached_cells: Vec::new(),
             seen: BitSet::new(grid.cells().len()),
@@ -96,6 +135,11 @@ impl Camera {
             buckets,
             bucket_m,
         }
+    }
+
+    /// Forgets the last cast: the map changed (a blocked area appeared or cleared).
+    pub(crate) fn map_changed(&mut self) {
+        self.last_cast = None;
     }
 
     /// The camera's pose in the map frame for robot pose `robot`.
@@ -184,7 +228,10 @@ impl Camera {
     }
 
     /// Casts the rays of the field of view from cell (`cc`, `cr`), stamping every cell they
-    /// reach (up to and including the first obstacle) and counting newly seen floor.
+    /// reach (up to and including the first obstacle) and counting newly seen floor. A cell a
+    /// ray shares with the ray before it is not walked again: where that one went on past the
+    /// shared cells they were all passed, and where it stopped among them this one stops there
+    /// too. A cast like the last one (same cell and rays, map unchanged) is not repeated.
     fn cast(&mut self, grid: &OccupancyGrid, cam: Pose2D, cc: usize, cr: usize) {
         let n = self.rays.len();
         let heading = (cam.yaw - self.grid_yaw).rem_euclid(TAU);
@@ -192,30 +239,51 @@ impl Camera {
         let first = ((heading - half) / TAU * n as f64).floor() as i64;
         let last = ((heading + half) / TAU * n as f64).ceil() as i64;
         let count = ((last - first) as usize).min(n);
+        let key = (cc, cr, first.rem_euclid(n as i64) as usize, count);
+        if self.last_cast == Some(key) {
+            return;
+        }
+        self.last_cast = Some(key);
         let (w, h) = (grid.width() as i64, grid.height() as i64);
         let cells = grid.cells();
         for &i in &self.reached_cells {
             self.reached.set(i, false);
         }
         self.reached_cells.clear();
-        for k in 0..count as i64 {
-            let ray = &self.rays[(first + k).rem_euclid(n as i64) as usize];
-            for &(dc, dr) in &ray.cells {
+        let rays = &self.rays;
+        let mut previous_stop: Option<usize> = None;
+        for k in 0..count {
+            let k = (key.2 + k) % n;
+            let ray = &rays.cells[rays.starts[k]..rays.starts[k + 1]];
+            let mut i = 0;
+            if let Some(stop) = previous_stop {
+                if stop < rays.shared[k] {
+                    continue;
+                }
+                i = rays.shared[k];
+            }
+            let mut stop = ray.len();
+            while i < ray.len() {
+                let (dc, dr) = ray[i];
                 let (c, r) = (cc as i64 + i64::from(dc), cr as i64 + i64::from(dr));
                 if c < 0 || r < 0 || c >= w || r >= h {
+                    stop = i;
                     break;
                 }
-                let i = (r * w + c) as usize;
-                if self.reached.insert(i) {
-                    self.reached_cells.push(i);
+                let idx = (r * w + c) as usize;
+                if self.reached.insert(idx) {
+                    self.reached_cells.push(idx);
                 }
-                if !cells[i].is_free() {
+                if !cells[idx].is_free() {
+                    stop = i;
                     break;
                 }
-                if self.seen.insert(i) && self.floor.get(i) {
+                if self.seen.insert(idx) && self.floor.get(idx) {
                     self.floor_seen += 1;
                 }
+                i += 1;
             }
+            previous_stop = Some(stop);
         }
     }
 
@@ -282,7 +350,7 @@ impl Camera {
 /// The cells a ray at grid angle `angle` (radians from +col, counter-clockwise as seen on the
 /// map, i.e. with rows growing downwards) crosses out to `range` cells, from the centre of the
 /// camera's cell, without repeats; the camera's own cell comes first.
-fn ray(angle: f64, range: f64) -> Ray {
+fn ray(angle: f64, range: f64) -> Vec<(i32, i32)> {
     let (s, c) = angle.sin_cos();
     let mut cells: Vec<(i32, i32)> = vec![(0, 0)];
     let step = 0.25;
@@ -294,7 +362,7 @@ fn ray(angle: f64, range: f64) -> Ray {
         }
         t += step;
     }
-    Ray { cells }
+    cells
 }
 
 /// A standard normal draw (Box–Muller).
@@ -302,4 +370,77 @@ fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
     let u: f64 = rng.gen_range(f64::EPSILON..1.0);
     let v: f64 = rng.gen_range(0.0..1.0);
     (-2.0 * u.ln()).sqrt() * (TAU * v).cos()
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+
+    use super::*;
+    use rand::SeedableRng;
+    use roomtour_robot::grid::Cell;
+
+    /// Random cluttered grids, random poses: the cast (shared ray starts walked once, repeats
+    /// not cast again) reaches and sees exactly what walking every ray of the field of view
+    /// on its own does, frame after frame.
+    #[test]
+    fn the_cast_reaches_what_each_ray_reaches() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for (w, h, clutter) in [(80usize, 70usize, 0.03), (120, 90, 0.1), (60, 60, 0.25)] {
+            let mut grid =
+                OccupancyGrid::filled(w, h, Cell::Free, 0.05, Pose2D::default()).unwrap();
+            for r in 0..h {
+                for c in 0..w {
+                    if rng.gen_bool(clutter) {
+                        grid.set(c, r, Cell::Occupied);
+                    }
+                }
+            }
+            let floor = BitSet::new(w * h);
+            let mut camera = Camera::new(CameraConfig::default(), &grid, floor, &[], &[]);
+            let mut seen = vec![false; w * h];
+            let mut last = Pose2D::default();
+            for frame in 0..80 {
+                // Every fourth frame from the same pose again: nothing new is cast.
+                if frame % 4 != 3 {
+                    last = Pose2D::new(
+                        rng.gen_range(0.0..w as f64 * 0.05),
+                        rng.gen_range(0.0..h as f64 * 0.05),
+                        rng.gen_range(-PI..PI),
+                    );
+                }
+                let robot = last;
+                let cam = camera.pose_in_map(robot);
+                let Some((cc, cr)) = grid.cell_at(cam.x, cam.y) else {
+                    continue;
+                };
+                camera.cast(&grid, cam, cc, cr);
+                // Every ray of the field of view on its own.
+                let n = camera.rays.len();
+                let heading = (cam.yaw - grid.origin().yaw).rem_euclid(TAU);
+                let half = camera.fov / 2.0;
+                let first = ((heading - half) / TAU * n as f64).floor() as i64;
+                let last = ((heading + half) / TAU * n as f64).ceil() as i64;
+                let mut reached = vec![false; w * h];
+                for k in first..last {
+                    let k = k.rem_euclid(n as i64) as usize;
+                    let rays = &camera.rays;
+                    for &(dc, dr) in &rays.cells[rays.starts[k]..rays.starts[k + 1]] {
+                        let (c, r) = (cc as i64 + i64::from(dc), cr as i64 + i64::from(dr));
+                        if c < 0 || r < 0 || c >= w as i64 || r >= h as i64 {
+                            break;
+                        }
+                        let i = r as usize * w + c as usize;
+                        reached[i] = true;
+                        if !grid.cells()[i].is_free() {
+                            break;
+                        }
+                        seen[i] = true;
+                    }
+                }
+                assert_eq!(camera.reached.to_bools(), reached, "{w}x{h} frame {frame}");
+                assert_eq!(camera.seen(), seen, "{w}x{h} frame {frame}");
+            }
+        }
+    }
 }

@@ -188,6 +188,9 @@ impl Shared {
             state.pose = pose;
             state.recorder.record(t, pose);
             let changed = state.layout.update(t);
+            if changed {
+                state.camera.map_changed();
+            }
             let found = if state.detector_on {
                 self.take_frame(&mut state, t)
             } else {

@@ -15,7 +15,8 @@ pub struct SeenGrid {
     grid: Arc<OccupancyGrid>,
     rays: Arc<ViewRays>,
     seen: BitSet,
-    last: Option<Pose2D>,
+    /// [`ViewRays::fov_key`] of the last pose: a pose with the same key sees the same cells.
+    last: Option<(usize, usize, i64, i64)>,
 }
 
 impl SeenGrid {
@@ -30,13 +31,16 @@ impl SeenGrid {
         }
     }
 
-    /// Marks what the camera sees with the robot at `robot` (a repeat of the last pose is
-    /// free).
+    /// Marks what the camera sees with the robot at `robot` (a pose with the camera in the
+    /// same cell looking along the same rays as the last one is free).
     pub fn observe(&mut self, robot: Pose2D) {
-        if self.last == Some(robot) {
+        let Some(key) = self.rays.fov_key(&self.grid, robot) else {
+            return;
+        };
+        if self.last == Some(key) {
             return;
         }
-        self.last = Some(robot);
+        self.last = Some(key);
         let seen = &mut self.seen;
         self.rays.cast_fov(&self.grid, robot, |_, _, i| {
             seen.insert(i);

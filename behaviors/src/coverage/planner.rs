@@ -153,6 +153,11 @@ pub struct RoomViews {
     offsets: Vec<isize>,
     /// How far (cells, centre to centre) from a candidate any cell it sees can be.
     reach_cells: f64,
+    /// The targets within `reach_cells` of each candidate, as ranges of target numbers (one
+    /// per window row: targets are numbered in row order); candidate `k`'s are
+    /// `disks[disk_starts[k]..disk_starts[k + 1]]`.
+    disks: Vec<(u32, u32)>,
+    disk_starts: Vec<usize>,
     /// Neighbouring candidates in straight sight of each other, with the distance (m).
     edges: Vec<Vec<(usize, f64)>>,
     /// Path length (m) from the entry to each candidate.
@@ -254,9 +259,16 @@ impl RoomViews {
             views,
             offsets,
             reach_cells,
+            disks: Vec::new(),
+            disk_starts: vec![0],
             edges,
             from_entry: Vec::new(),
         };
+        for k in 0..views.spots.len() {
+            let disk = views.disk(k);
+            views.disks.extend(disk);
+            views.disk_starts.push(views.disks.len());
+        }
         views.from_entry = views.distances_from_point(from.x, from.y);
         Ok(Some(views))
     }
@@ -399,21 +411,30 @@ impl RoomViews {
     /// An upper bound of how many floor cells not in `covered` candidate `k` sees: those
     /// within [`RoomViews::reach_cells`] of it.
     fn bound(&self, k: usize, covered: &BitSet) -> usize {
+        self.disks[self.disk_starts[k]..self.disk_starts[k + 1]]
+            .iter()
+            .map(|&(lo, hi)| covered.count_absent(lo as usize, hi as usize))
+            .sum()
+    }
+
+    /// The targets within [`RoomViews::reach_cells`] of candidate `k`: a range of target
+    /// numbers per window row (empty ones left out).
+    fn disk(&self, k: usize) -> Vec<(u32, u32)> {
         let (w, h) = (self.area.width, self.area.height);
         let spot = self.spots[k] as usize;
         let (c, r) = (spot % w, spot / w);
         let reach = self.reach_cells;
         let rows = reach.floor() as usize;
         (r.saturating_sub(rows)..=(r + rows).min(h - 1))
-            .map(|row| {
+            .filter_map(|row| {
                 let dy = row.abs_diff(r) as f64;
                 let half = (reach * reach - dy * dy).max(0.0).sqrt().floor() as usize;
                 let (lo, hi) =
                     self.area
                         .targets_in_row(row, c.saturating_sub(half), (c + half).min(w - 1));
-                covered.count_absent(lo, hi)
+                (lo < hi).then_some((lo as u32, hi as u32))
             })
-            .sum()
+            .collect()
     }
 
     /// Whether candidate `k` is too far from every cell of window box `(c0, r0, c1, r1)`

@@ -135,6 +135,18 @@ impl ViewRays {
         &self.camera
     }
 
+    /// What [`ViewRays::cast_fov`] from `robot` on `grid` depends on besides the grid: the
+    /// camera's cell and the rays of its field of view (first, count). `None` when the camera
+    /// is off the grid (it sees nothing).
+    pub fn fov_key(&self, grid: &OccupancyGrid, robot: Pose2D) -> Option<(usize, usize, i64, i64)> {
+        let cam = self.camera.pose_in_map(robot);
+        let (cc, cr) = grid.cell_at(cam.x, cam.y)?;
+        let heading = (cam.yaw - grid.origin().yaw).rem_euclid(TAU);
+        let half = (self.camera.fov_rad() / 2.0).min(PI);
+        let (first, count) = self.span(heading, half);
+        Some((cc, cr, first.rem_euclid(self.rays() as i64), count))
+    }
+
     /// Casts the camera's field of view for the robot at `robot` on `grid`: calls `visit` with
     /// the column, row and image index of every free cell a ray reaches (a cell may come more
     /// than once).
