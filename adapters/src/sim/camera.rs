@@ -31,10 +31,15 @@ struct Rays {
     /// How many first cells each ray has in common with the ray before it (the last ray for
     /// the first).
     shared: Vec<usize>,
+    /// The offset of each of `cells` in the map's cells (row order), and the largest |dcol|
+    /// or |drow|: from a camera cell at least that far from the edges no ray leaves the map.
+    offsets: Vec<isize>,
+    extent: usize,
 }
 
 impl Rays {
-    fn new(n: usize, range_cells: f64) -> Self {
+    /// `n` rays out to `range_cells` on a map `width` cells wide.
+    fn new(n: usize, range_cells: f64, width: usize) -> Self {
         let mut cells = Vec::new();
         let mut starts = vec![0];
         for i in 0..n {
@@ -48,10 +53,21 @@ impl Rays {
                 a.iter().zip(b).take_while(|(x, y)| x == y).count()
             })
             .collect();
+        let offsets = cells
+            .iter()
+            .map(|&(dc, dr)| dr as isize * width as isize + dc as isize)
+            .collect();
+        let extent = cells
+            .iter()
+            .map(|&(dc, dr)| dc.unsigned_abs().max(dr.unsigned_abs()) as usize)
+            .max()
+            .unwrap_or(0);
         Self {
             cells,
             starts,
             shared,
+            offsets,
+            extent,
         }
     }
 
@@ -62,6 +78,9 @@ impl Rays {
 
 /// What a cast depends on besides the map: the camera's cell and its rays (first, count).
 type CastKey = (usize, usize, usize, usize);
+
+/// The last cast: its key, and whether it marked the cells it reached.
+type LastCast = (CastKey, bool);
 
 /// What can be seen, indexed by square buckets one camera range wide.
 enum Thing {
@@ -77,7 +96,7 @@ pub(crate) struct Camera {
     rays: Rays,
     /// The last cast, while the map has not changed since: a frame with the same key reaches
     /// the same cells (the robot standing still, or moving within one cell).
-    last_cast: Option<CastKey>,
+    last_cast: Option<LastCast>,
     /// Cells the current frame reached, to test objects against, and their indices (to clear
     /// them at the next frame without touching the rest of the map).
     reached: BitSet,
@@ -103,7 +122,7 @@ impl Camera {
         let range_cells = config.model.range_m / res;
         // About one ray per cell on the outer rim, so every cell in range is crossed by a ray.
         let n_rays = ((TAU * range_cells * 1.25).ceil() as usize).clamp(8, 1 << 16);
-        let rays = Rays::new(n_rays, range_cells);
+        let rays = Rays::new(n_rays, range_cells, grid.width());
         let bucket_m = config.model.range_m.max(res);
         let mut buckets: HashMap<(i64, i64), Vec<Thing>> = HashMap::new();
         let key = |x: f64, y: f64| ((x / bucket_m).floor() as i64, (y / bucket_m).floor() as i64);
@@ -173,15 +192,33 @@ impl Camera {
         let Some((cc, cr)) = grid.cell_at(cam.x, cam.y) else {
             return Vec::new();
         };
-        self.cast(grid, cam, cc, cr);
-
-        let to_map = vec![robot.to_isometry3(), self.mount_iso()];
-        let camera_from_map = (to_map[0] * to_map[1]).inverse();
-        let mut out = Vec::new();
+        // Which cells the rays reached matters only for an object within range and field of
+        // view: most frames have none.
         let (bx, by) = (
             (cam.x / self.bucket_m).floor() as i64,
             (cam.y / self.bucket_m).floor() as i64,
         );
+        let mut near = false;
+        for dy in -1..=1 {
+            for dx in -1..=1 {
+                for thing in self.buckets.get(&(bx + dx, by + dy)).into_iter().flatten() {
+                    let (x, y) = match *thing {
+                        Thing::Dirt(i) if dirt[i].cleaned_at_s.is_none() => (dirt[i].x, dirt[i].y),
+                        Thing::Dirt(_) => continue,
+                        Thing::Marker(i) => (markers[i].x, markers[i].y),
+                    };
+                    near |= self.in_range_and_view(cam, x, y);
+                }
+            }
+        }
+        self.cast(grid, cam, cc, cr, near);
+        if !near {
+            return Vec::new();
+        }
+
+        let to_map = vec![robot.to_isometry3(), self.mount_iso()];
+        let camera_from_map = (to_map[0] * to_map[1]).inverse();
+        let mut out = Vec::new();
         for dy in -1..=1 {
             for dx in -1..=1 {
                 let Some(things) = self.buckets.get(&(bx + dx, by + dy)) else {
@@ -227,12 +264,13 @@ impl Camera {
         out
     }
 
-    /// Casts the rays of the field of view from cell (`cc`, `cr`), stamping every cell they
-    /// reach (up to and including the first obstacle) and counting newly seen floor. A cell a
-    /// ray shares with the ray before it is not walked again: where that one went on past the
-    /// shared cells they were all passed, and where it stopped among them this one stops there
-    /// too. A cast like the last one (same cell and rays, map unchanged) is not repeated.
-    fn cast(&mut self, grid: &OccupancyGrid, cam: Pose2D, cc: usize, cr: usize) {
+    /// Casts the rays of the field of view from cell (`cc`, `cr`), counting newly seen floor
+    /// and, with `mark`, stamping every cell they reach (up to and including the first
+    /// obstacle). A cell a ray shares with the ray before it is not walked again: where that
+    /// one went on past the shared cells they were all passed, and where it stopped among them
+    /// this one stops there too. A cast like the last one (same cell and rays, map unchanged,
+    /// marked if `mark`) is not repeated.
+    fn cast(&mut self, grid: &OccupancyGrid, cam: Pose2D, cc: usize, cr: usize, mark: bool) {
         let n = self.rays.len();
         let heading = (cam.yaw - self.grid_yaw).rem_euclid(TAU);
         let half = (self.fov / 2.0).min(PI);
@@ -240,42 +278,55 @@ impl Camera {
         let last = ((heading + half) / TAU * n as f64).ceil() as i64;
         let count = ((last - first) as usize).min(n);
         let key = (cc, cr, first.rem_euclid(n as i64) as usize, count);
-        if self.last_cast == Some(key) {
+        if let Some((k, marked)) = self.last_cast
+            && k == key
+            && (marked || !mark)
+        {
             return;
         }
-        self.last_cast = Some(key);
-        let (w, h) = (grid.width() as i64, grid.height() as i64);
+        self.last_cast = Some((key, mark));
+        let (w, h) = (grid.width(), grid.height());
         let cells = grid.cells();
-        for &i in &self.reached_cells {
-            self.reached.set(i, false);
+        if mark {
+            for &i in &self.reached_cells {
+                self.reached.set(i, false);
+            }
+            self.reached_cells.clear();
         }
-        self.reached_cells.clear();
+        let e = self.rays.extent;
+        // Far enough from the edges, a ray cell's index is the camera cell's plus its offset.
+        let inside = cc >= e && cr >= e && cc + e < w && cr + e < h;
+        let base = (cr * w + cc) as isize;
         let rays = &self.rays;
         let mut previous_stop: Option<usize> = None;
         for k in 0..count {
             let k = (key.2 + k) % n;
-            let ray = &rays.cells[rays.starts[k]..rays.starts[k + 1]];
-            let mut i = 0;
+            let (start, end) = (rays.starts[k], rays.starts[k + 1]);
+            let mut i = start;
             if let Some(stop) = previous_stop {
                 if stop < rays.shared[k] {
                     continue;
                 }
-                i = rays.shared[k];
+                i += rays.shared[k];
             }
-            let mut stop = ray.len();
-            while i < ray.len() {
-                let (dc, dr) = ray[i];
-                let (c, r) = (cc as i64 + i64::from(dc), cr as i64 + i64::from(dr));
-                if c < 0 || r < 0 || c >= w || r >= h {
-                    stop = i;
-                    break;
-                }
-                let idx = (r * w + c) as usize;
-                if self.reached.insert(idx) {
+            let mut stop = end - start;
+            while i < end {
+                let idx = if inside {
+                    (base + rays.offsets[i]) as usize
+                } else {
+                    let (dc, dr) = rays.cells[i];
+                    let (c, r) = (cc as i64 + i64::from(dc), cr as i64 + i64::from(dr));
+                    if c < 0 || r < 0 || c >= w as i64 || r >= h as i64 {
+                        stop = i - start;
+                        break;
+                    }
+                    r as usize * w + c as usize
+                };
+                if mark && self.reached.insert(idx) {
                     self.reached_cells.push(idx);
                 }
                 if !cells[idx].is_free() {
-                    stop = i;
+                    stop = i - start;
                     break;
                 }
                 if self.seen.insert(idx) && self.floor.get(idx) {
@@ -285,6 +336,17 @@ impl Camera {
             }
             previous_stop = Some(stop);
         }
+    }
+
+    /// Whether map point (`x`, `y`) is within the camera's range and field of view from
+    /// camera pose `cam` (whether a ray reaches it aside).
+    fn in_range_and_view(&self, cam: Pose2D, x: f64, y: f64) -> bool {
+        let (dx, dy) = (x - cam.x, y - cam.y);
+        if dx.hypot(dy) > self.config.model.range_m {
+            return false;
+        }
+        let bearing = (dy.atan2(dx) - cam.yaw + PI).rem_euclid(TAU) - PI;
+        bearing.abs() <= self.fov / 2.0
     }
 
     /// Whether map point (`x`, `y`) is in range, in the field of view and on a cell this frame
@@ -297,12 +359,7 @@ impl Camera {
         y: f64,
         own_cell_only: bool,
     ) -> bool {
-        let (dx, dy) = (x - cam.x, y - cam.y);
-        if dx.hypot(dy) > self.config.model.range_m {
-            return false;
-        }
-        let bearing = (dy.atan2(dx) - cam.yaw + PI).rem_euclid(TAU) - PI;
-        if bearing.abs() > self.fov / 2.0 {
+        if !self.in_range_and_view(cam, x, y) {
             return false;
         }
         let Some((c, r)) = grid.cell_at(x, y) else {
@@ -414,7 +471,12 @@ mod tests {
                 let Some((cc, cr)) = grid.cell_at(cam.x, cam.y) else {
                     continue;
                 };
-                camera.cast(&grid, cam, cc, cr);
+                // An unmarked cast first (as for a frame with nothing in view) must not keep the
+                // marked one from happening.
+                if frame % 2 == 0 {
+                    camera.cast(&grid, cam, cc, cr, false);
+                }
+                camera.cast(&grid, cam, cc, cr, true);
                 // Every ray of the field of view on its own.
                 let n = camera.rays.len();
                 let heading = (cam.yaw - grid.origin().yaw).rem_euclid(TAU);

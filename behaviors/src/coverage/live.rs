@@ -15,6 +15,8 @@ pub struct SeenGrid {
     grid: Arc<OccupancyGrid>,
     rays: Arc<ViewRays>,
     seen: BitSet,
+    /// [`ViewRays::offsets_for`] the grid's width.
+    offsets: Vec<isize>,
     /// [`ViewRays::fov_key`] of the last pose: a pose with the same key sees the same cells.
     last: Option<(usize, usize, i64, i64)>,
 }
@@ -23,10 +25,12 @@ impl SeenGrid {
     /// Nothing seen yet on `grid`, with a camera cast by `rays`.
     pub fn new(grid: Arc<OccupancyGrid>, rays: Arc<ViewRays>) -> Self {
         let seen = BitSet::new(grid.cells().len());
+        let offsets = rays.offsets_for(grid.width());
         Self {
             grid,
             rays,
             seen,
+            offsets,
             last: None,
         }
     }
@@ -42,9 +46,10 @@ impl SeenGrid {
         }
         self.last = Some(key);
         let seen = &mut self.seen;
-        self.rays.cast_fov(&self.grid, robot, |_, _, i| {
-            seen.insert(i);
-        });
+        self.rays
+            .cast_fov(&self.grid, Some(&self.offsets), robot, |_, _, i| {
+                seen.insert(i);
+            });
     }
 
     /// Whether map cell index `i` (image order) was seen.

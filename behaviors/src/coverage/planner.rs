@@ -757,7 +757,7 @@ impl RoomViews {
             return;
         }
         // A camera mounted outside the window looks in from the map.
-        rays.cast_wedge(grid, cam, half, |c, r, _| {
+        rays.cast_wedge(grid, None, cam, half, |c, r, _| {
             if let Some(t) = area.target_at_cell(c, r) {
                 visit(t);
             }

@@ -149,16 +149,17 @@ impl ViewRays {
 
     /// Casts the camera's field of view for the robot at `robot` on `grid`: calls `visit` with
     /// the column, row and image index of every free cell a ray reaches (a cell may come more
-    /// than once).
+    /// than once). `offsets`, if given, is [`ViewRays::offsets_for`] the grid's width.
     pub fn cast_fov(
         &self,
         grid: &OccupancyGrid,
+        offsets: Option<&[isize]>,
         robot: Pose2D,
         visit: impl FnMut(usize, usize, usize),
     ) {
         let cam = self.camera.pose_in_map(robot);
         let half = (self.camera.fov_rad() / 2.0).min(PI);
-        self.cast_wedge(grid, cam, half, visit);
+        self.cast_wedge(grid, offsets, cam, half, visit);
     }
 
     /// Casts the rays within `half` radians either side of the heading of camera pose `cam`
@@ -166,6 +167,7 @@ impl ViewRays {
     pub fn cast_wedge(
         &self,
         grid: &OccupancyGrid,
+        offsets: Option<&[isize]>,
         cam: Pose2D,
         half: f64,
         mut visit: impl FnMut(usize, usize, usize),
@@ -178,9 +180,29 @@ impl ViewRays {
         let (first, count) = self.span(heading, half);
         let (w, h) = (grid.width() as i64, grid.height() as i64);
         let cells = grid.cells();
+        let (c0, r0, e) = (cc as i64, cr as i64, self.extent);
+        if let Some(offsets) = offsets
+            && c0 >= e
+            && r0 >= e
+            && c0 + e < w
+            && r0 + e < h
+        {
+            // Every ray stays on the grid: one offset read per cell.
+            debug_assert_eq!(offsets.len(), self.cells.len());
+            let base = (r0 * w + c0) as isize;
+            let wu = w as usize;
+            self.walk(first, count, |j| {
+                let i = (base + offsets[j]) as usize;
+                cells[i].is_free() && {
+                    visit(i % wu, i / wu, i);
+                    true
+                }
+            });
+            return;
+        }
         self.walk(first, count, |j| {
             let (dc, dr) = self.cells[j];
-            let (c, r) = (cc as i64 + i64::from(dc), cr as i64 + i64::from(dr));
+            let (c, r) = (c0 + i64::from(dc), r0 + i64::from(dr));
             if c < 0 || r < 0 || c >= w || r >= h {
                 return false;
             }
@@ -280,7 +302,7 @@ mod tests {
         let rays = ViewRays::new(cam, 0.1);
         let (x, y) = g.cell_center(20, 30);
         let mut seen = vec![false; 3600];
-        rays.cast_fov(&g, Pose2D::new(x, y, 0.0), |_, _, i| seen[i] = true);
+        rays.cast_fov(&g, None, Pose2D::new(x, y, 0.0), |_, _, i| seen[i] = true);
         // Ahead up to the wall, nothing behind it, nothing behind the camera.
         assert!(seen[30 * 60 + 29]);
         assert!(!seen[30 * 60 + 31]);
@@ -349,6 +371,40 @@ mod tests {
                     "{w}x{h} at ({col}, {row}) heading {heading} half {half}"
                 );
             }
+        }
+    }
+
+    /// On a grid, the cast with the offset table reaches what the bounds-checked one does.
+    #[test]
+    fn the_grid_cast_with_offsets_matches_the_checked_one() {
+        let mut x: u64 = 0x1234_5678;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        let (w, h) = (150, 130);
+        let mut g = OccupancyGrid::filled(w, h, Cell::Free, 0.05, Pose2D::default()).unwrap();
+        for r in 0..h {
+            for c in 0..w {
+                if next() % 100 < 4 {
+                    g.set(c, r, Cell::Occupied);
+                }
+            }
+        }
+        let rays = ViewRays::new(CameraModel::default(), 0.05);
+        let offsets = rays.offsets_for(w);
+        for _ in 0..200 {
+            let robot = Pose2D::new(
+                (next() % 7500) as f64 / 1000.0,
+                (next() % 6500) as f64 / 1000.0,
+                (next() % 6283) as f64 / 1000.0,
+            );
+            let (mut a, mut b) = (vec![false; w * h], vec![false; w * h]);
+            rays.cast_fov(&g, Some(&offsets), robot, |_, _, i| a[i] = true);
+            rays.cast_fov(&g, None, robot, |_, _, i| b[i] = true);
+            assert_eq!(a, b, "robot at {robot:?}");
         }
     }
 }
