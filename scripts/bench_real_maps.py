@@ -49,12 +49,13 @@ def grid_missions(src: Path, dst: Path) -> Path:
 def run_one(binary, mission, map_png, seed, dirt, work):
     report = Path(tempfile.mktemp(suffix=".json", dir=work))
     timing = Path(tempfile.mktemp(suffix=".time", dir=work))
-    cmd = ["/usr/bin/time", "-f", "%e %M", "-o", str(timing), str(binary), "run", str(mission),
+    cmd = ["/usr/bin/time", "-f", "%e %M %U %S", "-o", str(timing), str(binary), "run", str(mission),
            "--map", str(map_png), "--dirt", str(dirt), "--seed", str(seed), "--quiet",
            "--report", str(report)]
     proc = subprocess.run(cmd, capture_output=True, text=True)
-    wall, rss_kb = timing.read_text().split()[-2:]
-    result = {"wall": float(wall), "rss_mb": int(rss_kb) / 1024.0, "exit": proc.returncode}
+    wall, rss_kb, user, system = timing.read_text().split()[-4:]
+    result = {"wall": float(wall), "rss_mb": int(rss_kb) / 1024.0, "exit": proc.returncode,
+              "cpu": float(user) + float(system)}
     if report.exists():
         r = json.loads(report.read_text())
         s = r.get("sim") or {}
@@ -116,14 +117,17 @@ def main():
              f"{load_start[0]:.1f} at the start and {load_end[0]:.1f} at the end.", "",
              "Per map: coverage is the simulator's (reachable floor the camera saw), mean and "
              "minimum over the seeds; dirt found/cleaned/total, path and simulated time are sums "
-             "over the seeds; wall time is the mean; RSS the largest; `ok` counts runs that "
-             "ended `succeeded`.", ""]
+             "over the seeds; wall time and CPU time (user + system) are means; sim/wall and "
+             "sim/CPU the smallest over the seeds; RSS the largest; `ok` counts runs that ended "
+             "`succeeded`. On a machine shared with other work wall time grows with the load "
+             "while CPU time does not: sim/CPU is what sim/wall would be on an idle machine (the "
+             "process waits for little besides the CPU).", ""]
     totals = {}
     for m in missions:
         lines += [f"### `{m}.yaml`", "",
                   "| map | planner | coverage mean | coverage min | dirt found/cleaned/total | "
-                  "path m | sim s | wall s | sim/wall | peak RSS MB | ok |",
-                  "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+                  "path m | sim s | wall s | sim/wall | CPU s | sim/CPU | peak RSS MB | ok |",
+                  "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
         agg = defaultdict(lambda: defaultdict(float))
         for mp in maps:
             for p in planners:
@@ -135,20 +139,24 @@ def main():
                 rss = max(r["rss_mb"] for r in rs)
                 ok = sum(r["outcome"] == "succeeded" for r in rs)
                 ratio = min(r["sim"] / r["wall"] if r["wall"] > 0 else 0 for r in rs)
+                cpu = sum(r["cpu"] for r in rs)
+                cpu_ratio = min(r["sim"] / r["cpu"] if r["cpu"] > 0 else 0 for r in rs)
                 lines.append(
                     f"| {mp.stem} | {p} | {sum(cov) / len(cov):.3f} | {min(cov):.3f} | "
                     f"{found}/{cleaned}/{total} | {path:.0f} | {sim:.0f} | {wall / len(rs):.2f} | "
-                    f"{ratio:.0f} | {rss:.0f} | {ok}/{len(rs)} |")
+                    f"{ratio:.0f} | {cpu / len(rs):.2f} | {cpu_ratio:.0f} | {rss:.0f} | {ok}/{len(rs)} |")
                 a = agg[p]
                 a["cov_sum"] += sum(cov)
                 a["runs"] += len(rs)
                 a["cov_min"] = min(a.get("cov_min", 1.0), min(cov))
                 a["map_cov_min"] = min(a.get("map_cov_min", 1.0), min(cov))
                 for k, v in (("found", found), ("cleaned", cleaned), ("total", total),
-                             ("path", path), ("sim", sim), ("wall", wall), ("ok", ok)):
+                             ("path", path), ("sim", sim), ("wall", wall), ("ok", ok),
+                             ("cpu", cpu)):
                     a[k] += v
                 a["rss"] = max(a.get("rss", 0.0), rss)
                 a["ratio_min"] = min(a.get("ratio_min", 1e18), ratio)
+                a["cpu_ratio_min"] = min(a.get("cpu_ratio_min", 1e18), cpu_ratio)
                 for r in rs:
                     if r["outcome"] != "succeeded":
                         a.setdefault("failures", []).append(f"{mp.stem}: {r['outcome']} ({r['reason']})")
@@ -158,6 +166,7 @@ def main():
                 f"| **total** | **{p}** | **{a['cov_sum'] / a['runs']:.3f}** | **{a['cov_min']:.3f}** | "
                 f"**{a['found']:.0f}/{a['cleaned']:.0f}/{a['total']:.0f}** | **{a['path']:.0f}** | "
                 f"**{a['sim']:.0f}** | **{a['wall'] / a['runs']:.2f}** | **{a['ratio_min']:.0f}** (min) | "
+                f"**{a['cpu'] / a['runs']:.2f}** | **{a['cpu_ratio_min']:.0f}** (min) | "
                 f"**{a['rss']:.0f}** | **{a['ok']:.0f}/{a['runs']:.0f}** |")
         lines.append("")
         for p in planners:
@@ -194,6 +203,8 @@ def main():
                        a["path"] <= g["path"])
             target(f"`{m}`: every map >= 2000x real time", f"slowest {a['ratio_min']:.0f}x",
                    a["ratio_min"] >= 2000)
+            target(f"`{m}`: every map >= 2000x per CPU second (idle-machine equivalent)",
+                   f"slowest {a['cpu_ratio_min']:.0f}x", a["cpu_ratio_min"] >= 2000)
             target(f"`{m}`: peak RSS <= 80 MB on every map", f"{a['rss']:.0f} MB", a["rss"] <= 80)
     lines.append("")
     replace_section(args.out, "real-maps", "\n".join(lines))

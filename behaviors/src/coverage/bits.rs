@@ -38,6 +38,12 @@ impl BitSet {
         self.words.iter().map(|w| w.count_ones() as usize).sum()
     }
 
+    /// Adds `i`, which must be below the length (a hot path: no test of the word's old bit).
+    #[inline]
+    pub fn set(&mut self, i: usize) {
+        self.words[i / 64] |= 1u64 << (i % 64);
+    }
+
     /// How many indices in `lo..hi` are not in the set (indices past its end count as absent).
     pub fn count_absent(&self, lo: usize, hi: usize) -> usize {
         let mut n = 0;
@@ -56,12 +62,22 @@ impl BitSet {
 
     /// Takes the indices out of the set into a sparse set (this one is left empty); `lo` and
     /// `hi` bound them (inclusive; when `lo > hi` the set must be empty). Costs the words
-    /// between them only.
+    /// between them only; the sparse set keeps the words from its first index to its last.
     pub fn take_between(&mut self, lo: u32, hi: u32) -> SparseBits {
         if lo > hi {
             return SparseBits::default();
         }
-        let (first, last) = (lo as usize / 64, hi as usize / 64);
+        let (mut first, mut last) = (lo as usize / 64, hi as usize / 64);
+        // Only the words that hold some index are kept.
+        while first < last && self.words[first] == 0 {
+            first += 1;
+        }
+        while last > first && self.words[last] == 0 {
+            last -= 1;
+        }
+        if self.words[first] == 0 {
+            return SparseBits::default();
+        }
         let words = self.words[first..=last].to_vec();
         self.words[first..=last].fill(0);
         SparseBits { first, words }

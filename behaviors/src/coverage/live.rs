@@ -15,6 +15,8 @@ pub struct SeenGrid {
     grid: Arc<OccupancyGrid>,
     rays: Arc<ViewRays>,
     seen: BitSet,
+    /// How many cells are marked seen.
+    marked: usize,
     /// [`ViewRays::offsets_for`] the grid's width.
     offsets: Vec<isize>,
     /// [`ViewRays::fov_key`] of the last pose: a pose with the same key sees the same cells.
@@ -30,6 +32,7 @@ impl SeenGrid {
             grid,
             rays,
             seen,
+            marked: 0,
             offsets,
             last: None,
         }
@@ -45,11 +48,19 @@ impl SeenGrid {
             return;
         }
         self.last = Some(key);
-        let seen = &mut self.seen;
+        let (seen, marked) = (&mut self.seen, &mut self.marked);
         self.rays
             .cast_fov(&self.grid, Some(&self.offsets), robot, |_, _, i| {
-                seen.insert(i);
+                if seen.insert(i) {
+                *marked += 1;
+            }
             });
+    }
+
+    /// How many cells were seen so far: a count of some cells can change by at most as much
+    /// as this did.
+    pub fn marked(&self) -> usize {
+        self.marked
     }
 
     /// Whether map cell index `i` (image order) was seen.

@@ -405,7 +405,7 @@ impl RoomViews {
     /// What candidate `k` sees over a full turn, cast on first use. `scratch` is an empty set
     /// of the room's floor cells, left empty.
     fn view(&self, k: usize, scratch: &mut BitSet) -> &SparseBits {
-        self.views[k].get_or_init(|| self.full_turn(self.positions[k], scratch))
+        self.views[k].get_or_init(|| self.full_turn(k, scratch))
     }
 
     /// An upper bound of how many floor cells not in `covered` candidate `k` sees: those
@@ -764,17 +764,20 @@ impl RoomViews {
         });
     }
 
-    /// The floor cells a robot at `at` sees turning on the spot: the union of its sectors.
+    /// The floor cells candidate `k` sees turning on the spot: the union of its sectors.
     /// `scratch` is an empty set of the room's floor cells, left empty.
-    fn full_turn(&self, at: (f64, f64), scratch: &mut BitSet) -> SparseBits {
-        let (mut lo, mut hi) = (u32::MAX, 0);
+    fn full_turn(&self, k: usize, scratch: &mut BitSet) -> SparseBits {
         for s in 0..self.options.sectors {
-            self.cast_sector(at, s, |t| {
-                scratch.insert(t as usize);
-                (lo, hi) = (lo.min(t), hi.max(t));
+            self.cast_sector(self.positions[k], s, |t| {
+                scratch.set(t as usize);
             });
         }
-        scratch.take_between(lo, hi)
+        // Every target it sees lies in its reach disk.
+        let disk = &self.disks[self.disk_starts[k]..self.disk_starts[k + 1]];
+        match (disk.first(), disk.last()) {
+            (Some(&(lo, _)), Some(&(_, hi))) => scratch.take_between(lo, hi - 1),
+            _ => SparseBits::default(),
+        }
     }
 }
 
@@ -1019,7 +1022,7 @@ mod tests {
         }
         let mut scratch = BitSet::new(n);
         let all: Vec<SparseBits> = (0..views.candidates())
-            .map(|k| views.full_turn(views.positions[k], &mut scratch))
+            .map(|k| views.full_turn(k, &mut scratch))
             .collect();
         let min_gain = views.min_gain_cells();
         let cost = |k: usize| {

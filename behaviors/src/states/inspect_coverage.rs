@@ -382,23 +382,30 @@ pub(super) async fn inspect(
 }
 
 /// Sends [`MissionEvent::RoomUnseen`] for `area` when the live coverage grid shows at least
-/// `min_change` cells more (or fewer) of its floor unseen than `sent` says was last sent.
+/// `min_change` cells more (or fewer) of its floor unseen than `sent` says was last sent
+/// (with the grid's [`SeenGrid::marked`](crate::coverage::SeenGrid::marked) then: while fewer
+/// cells than `min_change` were marked since, the room's count cannot have moved that much,
+/// and is not counted again).
 fn send_unseen(
     ctx: &Context<'_>,
     mission: &MissionContext,
     room: u32,
     area: &RoomArea,
-    sent: &mut Option<usize>,
+    sent: &mut Option<(usize, usize)>,
     min_change: usize,
 ) {
     let event = mission.with_seen(|g| {
         let g = g?;
-        let seen = |i: usize| g.is_seen(i);
-        let unseen = area.len() - area.count_seen(seen);
-        if sent.is_some_and(|s: usize| s.abs_diff(unseen) < min_change.max(1)) {
+        let min_change = min_change.max(1);
+        if sent.is_some_and(|(_, marked)| g.marked() - marked < min_change) {
             return None;
         }
-        *sent = Some(unseen);
+        let seen = |i: usize| g.is_seen(i);
+        let unseen = area.len() - area.count_seen(seen);
+        if sent.is_some_and(|(s, _)| s.abs_diff(unseen) < min_change) {
+            return None;
+        }
+        *sent = Some((unseen, g.marked()));
         let (scale, runs) = area.unseen_blocks(seen, MAX_UNSEEN_RUNS);
         Some(MissionEvent::RoomUnseen {
             room,
