@@ -37,9 +37,12 @@ pub struct RoomArea {
     targets: Vec<u32>,
     /// Window cells of the room where the robot's centre can be, in row order.
     room_reach: Vec<u32>,
-    /// The first target of each window row (targets are numbered in row order), and one
-    /// more entry: the number of targets.
-    row_first: Vec<u32>,
+    /// Which window cells are targets (a bit per cell), and how many targets come before
+    /// each 64-cell word of them: targets are numbered in row order, so the number of a
+    /// window cell's first target at or after it is its rank here (a fifth of a byte per
+    /// cell instead of four).
+    target_bits: BitSet,
+    targets_before: Vec<u32>,
 }
 
 impl RoomArea {
@@ -119,19 +122,16 @@ impl RoomArea {
         // Floor: free room cells within the robot radius of a reachable cell.
         let near = NearReach::new(w, h, &reach, radius_cells);
         let mut targets = Vec::new();
-        let mut row_first = Vec::with_capacity(h + 1);
+        let mut target_bits = BitSet::new(w * h);
         for i in room_free {
             if reach.contains(i as usize) || near.within(i as usize) {
-                let row = i as usize / w;
-                while row_first.len() <= row {
-                    row_first.push(targets.len() as u32);
-                }
                 sight[i as usize] = targets.len() as u32;
-                let (c, r) = (c0 + i as usize % w, r0 + row);
+                target_bits.set(i as usize);
+                let (c, r) = (c0 + i as usize % w, r0 + i as usize / w);
                 targets.push((r * mw + c) as u32);
             }
         }
-        row_first.resize(h + 1, targets.len() as u32);
+        let targets_before = target_bits.prefix_counts();
         Ok(Some(Self {
             col0: c0,
             row0: r0,
@@ -142,22 +142,25 @@ impl RoomArea {
             sight,
             targets,
             room_reach,
-            row_first,
+            target_bits,
+            targets_before,
         }))
     }
 
     /// The targets in window row `row` whose window column lies in `first..=last`: a range of
     /// target numbers (targets are numbered in row order).
     pub(crate) fn targets_in_row(&self, row: usize, first: usize, last: usize) -> (usize, usize) {
-        let (lo, hi) = (
-            self.row_first[row] as usize,
-            self.row_first[row + 1] as usize,
-        );
-        let col = |t: &u32| *t as usize % self.map_width - self.col0;
-        let in_row = &self.targets[lo..hi];
-        let a = lo + in_row.partition_point(|t| col(t) < first);
-        let b = lo + in_row.partition_point(|t| col(t) <= last);
-        (a, b)
+        let start = row * self.width;
+        (self.rank(start + first), self.rank(start + last + 1))
+    }
+
+    /// How many targets lie at window cells before `i`.
+    fn rank(&self, i: usize) -> usize {
+        let (word, bit) = (i / 64, i % 64);
+        let Some(&before) = self.targets_before.get(word) else {
+            return self.targets.len();
+        };
+        before as usize + self.target_bits.count_below(word, bit)
     }
 
     /// Number of floor cells to be seen.

@@ -44,6 +44,26 @@ impl BitSet {
         self.words[i / 64] |= 1u64 << (i % 64);
     }
 
+    /// How many indices lie in the words before each word: a rank table, with
+    /// [`BitSet::count_below`].
+    pub fn prefix_counts(&self) -> Vec<u32> {
+        let mut total = 0u32;
+        self.words
+            .iter()
+            .map(|w| {
+                let before = total;
+                total += w.count_ones();
+                before
+            })
+            .collect()
+    }
+
+    /// How many indices of word `word` lie below its bit `bit` (below 64).
+    pub fn count_below(&self, word: usize, bit: usize) -> usize {
+        let mask = (1u64 << bit) - 1;
+        (self.words[word] & mask).count_ones() as usize
+    }
+
     /// How many indices in `lo..hi` are not in the set (indices past its end count as absent).
     pub fn count_absent(&self, lo: usize, hi: usize) -> usize {
         let mut n = 0;
@@ -168,6 +188,16 @@ mod tests {
         assert_eq!(taken.indices(), [64, 70, 299]);
         assert_eq!(scratch.count(), 0);
         assert_eq!(scratch.take_between(1, 0), SparseBits::default());
+        // Ranks: indices below each position.
+        let before = covered.prefix_counts();
+        for i in [0, 1, 64, 129, 130, 131, 200, 251, 299] {
+            let rank = before[i / 64] as usize + covered.count_below(i / 64, i % 64);
+            assert_eq!(
+                rank,
+                (0..i).filter(|&j| covered.contains(j)).count(),
+                "rank {i}"
+            );
+        }
         // Absent counts over ranges that start, end and span words anywhere.
         for (lo, hi) in [
             (0, 300),

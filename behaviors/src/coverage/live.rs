@@ -52,8 +52,8 @@ impl SeenGrid {
         self.rays
             .cast_fov(&self.grid, Some(&self.offsets), robot, |_, _, i| {
                 if seen.insert(i) {
-                *marked += 1;
-            }
+                    *marked += 1;
+                }
             });
     }
 

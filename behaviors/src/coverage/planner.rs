@@ -1123,12 +1123,21 @@ mod tests {
                     .map(|v| (v.candidate, v.cells.clone()))
                     .collect();
                 let mut eager = eager_choices(&views, seen);
+                // Each bound is at least what the candidate sees.
+                let (none, mut scratch) =
+                    (BitSet::new(views.area.len()), BitSet::new(views.area.len()));
+                for k in 0..views.candidates() {
+                    let sees = views.view(k, &mut scratch).count_new(&none);
+                    assert!(views.bound(k, &none) >= sees, "candidate {k}");
+                }
                 assert!(plan.views_cast <= views.candidates());
                 lazy.sort();
                 eager.sort();
                 assert_eq!(lazy, eager, "{w}x{h} with {blocks:?}");
-                // A second plan (views now partly cast) is the same plan.
-                assert_eq!(views.plan(from, seen), plan);
+                // A second plan (views now cast) is the same plan.
+                let again = views.plan(from, seen);
+                assert_eq!(again.viewpoints, plan.viewpoints);
+                assert_eq!(again.predicted_cells, plan.predicted_cells);
             }
         }
     }
