@@ -82,6 +82,37 @@ def shares(cmd, hz, work):
     return {n: counts[n] / max(total, 1) for n, _ in PHASES + [(OTHER, None)]}, total
 
 
+def sim_seconds(cmd, work):
+    """Simulated seconds of one run (its report's `sim.sim_time_s`)."""
+    import json
+    report = Path(tempfile.mktemp(suffix=".json", dir=work))
+    subprocess.run(cmd + ["--report", str(report)], check=True, capture_output=True)
+    sim = json.loads(report.read_text())["sim"]["sim_time_s"]
+    report.unlink()
+    return sim
+
+
+def cpu_table(args, repo, work):
+    """CPU s and sim/CPU of both builds on every ipa-dev map, one run each."""
+    maps = sorted(p for p in (args.shared / "maps" / "ipa-dev").glob("*.png") if "_gt_" not in p.name)
+    out = ["### CPU time on every map", "",
+           f"One run each, seed {args.seed}; the runs of both builds alternate, so both see the same "
+           "load.", "",
+           "| mission | map | sim s | CPU s before | CPU s after | sim/CPU before | sim/CPU after | ratio |",
+           "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    for mission in args.missions.split(","):
+        mission_file = repo / "missions" / f"{mission}.yaml"
+        for map_png in maps:
+            before = run_cmd(args.base, mission_file, map_png, args.seed)
+            after = run_cmd(args.new, mission_file, map_png, args.seed)
+            sim = sim_seconds(after, work)
+            cb, ca = cpu_seconds(before, 1), cpu_seconds(after, 1)
+            out.append(f"| {mission} | {map_png.stem} | {sim:.0f} | {cb:.2f} | {ca:.2f} | "
+                       f"{sim / cb:.0f} | {sim / ca:.0f} | {cb / ca:.2f}x |")
+            print(f"{mission} {map_png.stem}: {cb:.2f} -> {ca:.2f} s CPU", file=sys.stderr, flush=True)
+    return out + [""]
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--base", required=True, type=Path)
@@ -93,6 +124,8 @@ def main():
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--hz", type=int, default=0, help="perf sampling rate (0: ~600 samples a run)")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--all-maps", action="store_true",
+                    help="also CPU s and sim/CPU of both builds on every ipa-dev map (one run each)")
     args = ap.parse_args()
     repo = Path(__file__).resolve().parent.parent
     work = Path(tempfile.mkdtemp(prefix="roomtour-profile."))
@@ -129,6 +162,8 @@ def main():
                 lines.append(f"| {phase} | {100 * sb[phase]:.1f} | {sb[phase] * cb:.3f} | "
                              f"{100 * sa[phase]:.1f} | {sa[phase] * ca:.3f} |")
             lines.append("")
+    if args.all_maps:
+        lines += cpu_table(args, repo, work)
     lines.append(f"Load average at the end: {os.getloadavg()[0]:.1f}.")
     body = "\n".join(lines)
     if args.out == "-":
