@@ -124,6 +124,8 @@ def main():
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--hz", type=int, default=0, help="perf sampling rate (0: ~600 samples a run)")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--base-label", default="", help="what the base build is (default: its file name)")
+    ap.add_argument("--new-label", default="", help="what the new build is (default: its file name)")
     ap.add_argument("--all-maps", action="store_true",
                     help="also CPU s and sim/CPU of both builds on every ipa-dev map (one run each)")
     args = ap.parse_args()
@@ -133,7 +135,8 @@ def main():
     lines = ["## Per-map profile", "",
              "Made by `scripts/bench_per_map_profile.py` (do not edit by hand): where the CPU time "
              f"of `roomtour run MISSION --map MAP --dirt 25 --seed {args.seed} --speed max` goes, "
-             f"before (`{args.base.name}`) and after (`{args.new.name}`), release builds. CPU s: "
+             f"before ({args.base_label or args.base.name}) and after ({args.new_label or args.new.name}), "
+             "release builds. CPU s: "
              f"user + system time, best of {args.repeat} runs without perf. Phase shares: samples "
              "of `perf record -e cpu-clock --call-graph dwarf`, each counted in the first phase "
              "(in the order below) whose functions are on its call stack; phase seconds are share "
