@@ -215,6 +215,9 @@ impl Shared {
                 }
             }
             let changed = state.layout.update(t);
+            if changed {
+                state.camera.map_changed();
+            }
             let found = if state.detector_on {
                 self.take_frame(&mut state, t)
             } else {

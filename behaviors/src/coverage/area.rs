@@ -37,6 +37,12 @@ pub struct RoomArea {
     targets: Vec<u32>,
     /// Window cells of the room where the robot's centre can be, in row order.
     room_reach: Vec<u32>,
+    /// Which window cells are targets (a bit per cell), and how many targets come before
+    /// each 64-cell word of them: targets are numbered in row order, so the number of a
+    /// window cell's first target at or after it is its rank here (a fifth of a byte per
+    /// cell instead of four).
+    target_bits: BitSet,
+    targets_before: Vec<u32>,
 }
 
 impl RoomArea {
@@ -116,13 +122,16 @@ impl RoomArea {
         // Floor: free room cells within the robot radius of a reachable cell.
         let near = NearReach::new(w, h, &reach, radius_cells);
         let mut targets = Vec::new();
+        let mut target_bits = BitSet::new(w * h);
         for i in room_free {
             if reach.contains(i as usize) || near.within(i as usize) {
                 sight[i as usize] = targets.len() as u32;
+                target_bits.set(i as usize);
                 let (c, r) = (c0 + i as usize % w, r0 + i as usize / w);
                 targets.push((r * mw + c) as u32);
             }
         }
+        let targets_before = target_bits.prefix_counts();
         Ok(Some(Self {
             col0: c0,
             row0: r0,
@@ -133,7 +142,25 @@ impl RoomArea {
             sight,
             targets,
             room_reach,
+            target_bits,
+            targets_before,
         }))
+    }
+
+    /// The targets in window row `row` whose window column lies in `first..=last`: a range of
+    /// target numbers (targets are numbered in row order).
+    pub(crate) fn targets_in_row(&self, row: usize, first: usize, last: usize) -> (usize, usize) {
+        let start = row * self.width;
+        (self.rank(start + first), self.rank(start + last + 1))
+    }
+
+    /// How many targets lie at window cells before `i`.
+    fn rank(&self, i: usize) -> usize {
+        let (word, bit) = (i / 64, i % 64);
+        let Some(&before) = self.targets_before.get(word) else {
+            return self.targets.len();
+        };
+        before as usize + self.target_bits.count_below(word, bit)
     }
 
     /// Number of floor cells to be seen.

@@ -38,14 +38,66 @@ impl BitSet {
         self.words.iter().map(|w| w.count_ones() as usize).sum()
     }
 
+    /// Adds `i`, which must be below the length (a hot path: no test of the word's old bit).
+    #[inline]
+    pub fn set(&mut self, i: usize) {
+        self.words[i / 64] |= 1u64 << (i % 64);
+    }
+
+    /// How many indices lie in the words before each word: a rank table, with
+    /// [`BitSet::count_below`].
+    pub fn prefix_counts(&self) -> Vec<u32> {
+        let mut total = 0u32;
+        self.words
+            .iter()
+            .map(|w| {
+                let before = total;
+                total += w.count_ones();
+                before
+            })
+            .collect()
+    }
+
+    /// How many indices of word `word` lie below its bit `bit` (below 64).
+    pub fn count_below(&self, word: usize, bit: usize) -> usize {
+        let mask = (1u64 << bit) - 1;
+        (self.words[word] & mask).count_ones() as usize
+    }
+
+    /// How many indices in `lo..hi` are not in the set (indices past its end count as absent).
+    pub fn count_absent(&self, lo: usize, hi: usize) -> usize {
+        let mut n = 0;
+        let mut i = lo;
+        while i < hi {
+            // The bits of word i / 64 from bit i % 64 up to (not including) hi.
+            let (word, bit) = (i / 64, i % 64);
+            let end = (hi - word * 64).min(64);
+            let mask = if end == 64 { !0u64 } else { (1u64 << end) - 1 } & (!0u64 << bit);
+            let w = self.words.get(word).copied().unwrap_or(0);
+            n += (!w & mask).count_ones() as usize;
+            i = (word + 1) * 64;
+        }
+        n
+    }
+
     /// Takes the indices out of the set into a sparse set (this one is left empty); `lo` and
     /// `hi` bound them (inclusive; when `lo > hi` the set must be empty). Costs the words
-    /// between them only.
+    /// between them only; the sparse set keeps the words from its first index to its last.
     pub fn take_between(&mut self, lo: u32, hi: u32) -> SparseBits {
         if lo > hi {
             return SparseBits::default();
         }
-        let (first, last) = (lo as usize / 64, hi as usize / 64);
+        let (mut first, mut last) = (lo as usize / 64, hi as usize / 64);
+        // Only the words that hold some index are kept.
+        while first < last && self.words[first] == 0 {
+            first += 1;
+        }
+        while last > first && self.words[last] == 0 {
+            last -= 1;
+        }
+        if self.words[first] == 0 {
+            return SparseBits::default();
+        }
         let words = self.words[first..=last].to_vec();
         self.words[first..=last].fill(0);
         SparseBits { first, words }
@@ -136,5 +188,28 @@ mod tests {
         assert_eq!(taken.indices(), [64, 70, 299]);
         assert_eq!(scratch.count(), 0);
         assert_eq!(scratch.take_between(1, 0), SparseBits::default());
+        // Ranks: indices below each position.
+        let before = covered.prefix_counts();
+        for i in [0, 1, 64, 129, 130, 131, 200, 251, 299] {
+            let rank = before[i / 64] as usize + covered.count_below(i / 64, i % 64);
+            assert_eq!(
+                rank,
+                (0..i).filter(|&j| covered.contains(j)).count(),
+                "rank {i}"
+            );
+        }
+        // Absent counts over ranges that start, end and span words anywhere.
+        for (lo, hi) in [
+            (0, 300),
+            (129, 131),
+            (60, 140),
+            (128, 192),
+            (250, 251),
+            (5, 5),
+            (290, 320),
+        ] {
+            let want = (lo..hi).filter(|&i| !covered.contains(i)).count();
+            assert_eq!(covered.count_absent(lo, hi), want, "{lo}..{hi}");
+        }
     }
 }

@@ -15,32 +15,52 @@ pub struct SeenGrid {
     grid: Arc<OccupancyGrid>,
     rays: Arc<ViewRays>,
     seen: BitSet,
-    last: Option<Pose2D>,
+    /// How many cells are marked seen.
+    marked: usize,
+    /// [`ViewRays::offsets_for`] the grid's width.
+    offsets: Vec<isize>,
+    /// [`ViewRays::fov_key`] of the last pose: a pose with the same key sees the same cells.
+    last: Option<(usize, usize, i64, i64)>,
 }
 
 impl SeenGrid {
     /// Nothing seen yet on `grid`, with a camera cast by `rays`.
     pub fn new(grid: Arc<OccupancyGrid>, rays: Arc<ViewRays>) -> Self {
         let seen = BitSet::new(grid.cells().len());
+        let offsets = rays.offsets_for(grid.width());
         Self {
             grid,
             rays,
             seen,
+            marked: 0,
+            offsets,
             last: None,
         }
     }
 
-    /// Marks what the camera sees with the robot at `robot` (a repeat of the last pose is
-    /// free).
+    /// Marks what the camera sees with the robot at `robot` (a pose with the camera in the
+    /// same cell looking along the same rays as the last one is free).
     pub fn observe(&mut self, robot: Pose2D) {
-        if self.last == Some(robot) {
+        let Some(key) = self.rays.fov_key(&self.grid, robot) else {
+            return;
+        };
+        if self.last == Some(key) {
             return;
         }
-        self.last = Some(robot);
-        let seen = &mut self.seen;
-        self.rays.cast_fov(&self.grid, robot, |_, _, i| {
-            seen.insert(i);
-        });
+        self.last = Some(key);
+        let (seen, marked) = (&mut self.seen, &mut self.marked);
+        self.rays
+            .cast_fov(&self.grid, Some(&self.offsets), robot, |_, _, i| {
+                if seen.insert(i) {
+                    *marked += 1;
+                }
+            });
+    }
+
+    /// How many cells were seen so far: a count of some cells can change by at most as much
+    /// as this did.
+    pub fn marked(&self) -> usize {
+        self.marked
     }
 
     /// Whether map cell index `i` (image order) was seen.

@@ -69,6 +69,8 @@ pub struct MissionContext {
     fleet: Option<FleetSeat>,
     /// The rooms this mission visits (a fleet robot's share); every room by default.
     selection: Mutex<Arc<RoomSelection>>,
+    /// The camera's rays on the map's grid, made once per mission.
+    rays: std::sync::OnceLock<Arc<ViewRays>>,
 }
 
 /// A robot's seat in a fleet: the ledger the fleet's robots share and the robot's index in
@@ -136,6 +138,7 @@ impl MissionContext {
             seen: Mutex::new(None),
             fleet,
             selection: Mutex::new(Arc::new(RoomSelection::all())),
+            rays: std::sync::OnceLock::new(),
         })
     }
 
@@ -205,10 +208,18 @@ impl MissionContext {
         };
         let mut seen = self.seen.lock().unwrap_or_else(|e| e.into_inner());
         seen.get_or_insert_with(|| {
-            let rays = ViewRays::new(self.settings.camera, map.resolution());
-            SeenGrid::new(map, Arc::new(rays))
+            let rays = self.rays(&map);
+            SeenGrid::new(map, rays)
         })
         .observe(robot);
+    }
+
+    /// The camera's rays on `map`'s grid (the mission's map: one resolution), made on first
+    /// use and shared by the live coverage grid and every room's coverage plan.
+    pub fn rays(&self, map: &OccupancyGrid) -> Arc<ViewRays> {
+        self.rays
+            .get_or_init(|| Arc::new(ViewRays::new(self.settings.camera, map.resolution())))
+            .clone()
     }
 
     /// Runs `f` on the live coverage grid (`None` until the camera saw something).
