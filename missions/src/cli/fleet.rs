@@ -18,7 +18,7 @@ use std::time::{Duration, Instant};
 
 use roomtour_adapters::ros2::messages::RunMissionGoal;
 use roomtour_adapters::ros2::{
-    MissionClient, MissionEnd, RobotEndpoints, Ros2Config, resolve_name,
+    MissionClient, MissionEnd, RobotEndpoints, Ros2Config, Topics, resolve_name,
 };
 use roomtour_behaviors::fleet::selection::rooms_checksum;
 use roomtour_behaviors::fleet::{self, FleetProblem};
@@ -34,21 +34,18 @@ use tokio_util::sync::CancellationToken;
 use super::CliError;
 use super::fleet_file::{self, Fleet};
 use crate::output::fleet_report::{FleetReport, FleetRobotReport, Reallocation};
+use crate::output::report::RoomStatus;
 
 /// The name of the dispatcher's ROS 2 node.
 const NODE_NAME: &str = "roomtour_fleet";
-/// Each robot's `RunMission` action, relative to its namespace (what `roomtour serve` offers).
-const RUN_MISSION: &str = "roomtour/run_mission";
-/// Each robot's localised pose, relative to its namespace.
-const AMCL_POSE: &str = "amcl_pose";
 /// The outcome of a mission, or a fleet, that did all it was given.
 const SUCCEEDED: &str = "succeeded";
 /// A robot that dropped out.
 const LOST: &str = "lost";
 /// A room status: inspected by some robot.
-const INSPECTED: &str = "inspected";
+const INSPECTED: &str = RoomStatus::Inspected.as_str();
 /// A room status: no robot could get into it.
-const UNREACHABLE: &str = "unreachable";
+const UNREACHABLE: &str = RoomStatus::Unreachable.as_str();
 
 /// Arguments of `roomtour fleet`.
 #[derive(Debug, Clone, clap::Args)]
@@ -370,12 +367,14 @@ async fn dispatch(
     checksum: &str,
     timeout: Duration,
 ) -> Result<FleetRunReport, CliError> {
+    // The names `roomtour serve` offers by default, in each robot's namespace.
+    let names = Topics::default();
     let endpoints: Vec<RobotEndpoints> = fleet
         .robots
         .iter()
         .map(|r| RobotEndpoints {
-            run_mission: resolve_name(&r.namespace, RUN_MISSION),
-            amcl_pose: resolve_name(&r.namespace, AMCL_POSE),
+            run_mission: resolve_name(&r.namespace, &names.run_mission),
+            amcl_pose: resolve_name(&r.namespace, &names.amcl_pose),
         })
         .collect();
     let clients = MissionClient::connect_all(config, &endpoints)

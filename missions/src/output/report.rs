@@ -82,7 +82,7 @@ impl RoomStatus {
     }
 
     /// The status as written in the report.
-    pub fn as_str(self) -> &'static str {
+    pub const fn as_str(self) -> &'static str {
         match self {
             RoomStatus::Inspected => "inspected",
             RoomStatus::Unreachable => "unreachable",
