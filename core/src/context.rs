@@ -13,6 +13,7 @@ use tokio_util::sync::CancellationToken;
 use crate::cancel::{CancelCount, Node, SoftCancel};
 use crate::event::{EventBus, EventKind};
 use crate::userdata::{AnyValue, Key, KeySpec, Userdata, UserdataError, Value};
+use crate::written::WrittenValue;
 
 /// What every activation of one run shares. The run's task owns it (and with it the event
 /// sender, so the stream ends with the run); controllers share only [`Control`].
@@ -357,7 +358,7 @@ impl<'a> Context<'a> {
             let kind = EventKind::Write {
                 key: resolved.to_string(),
                 type_name: value.value_type().name().to_string(),
-                value: value.to_json().unwrap_or(serde_json::Value::Null),
+                value: WrittenValue::live(value.clone()),
             };
             self.run.events.emit_now(self.path(), kind);
         }

@@ -17,6 +17,7 @@ use tokio::time::Instant;
 
 use crate::clock::Clock;
 use crate::outcome::Outcome;
+use crate::written::WrittenValue;
 
 /// One thing that happened during a run.
 #[derive(Debug, Clone, PartialEq)]
@@ -77,8 +78,9 @@ pub enum EventKind {
         key: String,
         /// The Rust type name of the value.
         type_name: String,
-        /// The value as JSON (`null` when it cannot be serialised).
-        value: serde_json::Value,
+        /// The value written (shared with userdata: nothing is copied or serialised until a
+        /// consumer asks for JSON). Its JSON form is `null` when it cannot be serialised.
+        value: WrittenValue,
     },
     /// Preemption was requested for this state (and everything below it).
     PreemptRequested,

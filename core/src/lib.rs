@@ -133,6 +133,7 @@ mod outcome;
 mod state;
 mod structure;
 mod userdata;
+mod written;
 
 pub use action_state::{ActionState, GoalSource};
 pub use clock::{Clock, WallClock};
@@ -159,6 +160,7 @@ pub use structure::{
     to_mermaid_exercised,
 };
 pub use userdata::{AnyValue, Key, KeySpec, Userdata, UserdataError, Value, ValueType};
+pub use written::WrittenValue;
 
 /// The README's code blocks, compiled and run as doc tests.
 #[cfg(doctest)]

@@ -935,7 +935,7 @@ async fn follow(
         if let EventKind::Write { key, value, .. } = &ev.kind {
             match key.as_str() {
                 "rooms" => {
-                    if let Ok(l) = serde_json::from_value::<RoomLedger>(value.clone()) {
+                    if let Some(l) = value.read::<RoomLedger>() {
                         let done = l.done_count();
                         if done != rooms_done && !tty {
                             eprintln!("rooms done: {done}/{}", l.rooms.len());
@@ -945,7 +945,7 @@ async fn follow(
                     }
                 }
                 "dirt" => {
-                    if let Ok(l) = serde_json::from_value::<DirtLedger>(value.clone()) {
+                    if let Some(l) = value.read::<DirtLedger>() {
                         let cleaned = l.count(roomtour_behaviors::mission::DirtStatus::Cleaned);
                         if cleaned != dirt_cleaned && !tty {
                             eprintln!("dirt cleaned: {cleaned}/{}", l.spots.len());

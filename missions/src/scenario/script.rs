@@ -51,8 +51,8 @@ impl Tracker {
                     self.purpose = serde_json::from_value(data["purpose"].clone()).ok();
                 }
                 EventKind::Write { key, value, .. } if key == "room_plan" => {
-                    if let Ok(plan) = serde_json::from_value::<RoomPlan>(value.clone()) {
-                        self.labels = Some(plan.labels);
+                    if let Some(plan) = value.read::<RoomPlan>() {
+                        self.labels = Some(plan.labels.clone());
                     }
                 }
                 _ => {}

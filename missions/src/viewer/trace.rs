@@ -15,7 +15,7 @@ use std::collections::BTreeMap;
 use std::io::Write;
 use std::sync::Arc;
 
-use roomtour_core::{Event, EventKind};
+use roomtour_core::{Event, EventKind, WrittenValue};
 use roomtour_robot::grid::OccupancyGrid;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -122,13 +122,23 @@ impl<W: Write> TraceWriter<W> {
     /// clock) gets `sim_time` when known (the clock read now, a little after the event).
     pub fn write(&mut self, event: &Arc<Event>, sim_time: Option<f64>) -> std::io::Result<()> {
         let fill = sim_time.filter(|s| event.sim_time.is_none() && s.is_finite());
-        let event = match fill {
-            Some(sim) => {
-                let mut e = Event::clone(event);
-                e.sim_time = Some(sim);
-                Arc::new(e)
+        // A live written value becomes JSON once, here: measured by `shortened`, then written
+        // or kept for the end.
+        let json = match &event.kind {
+            EventKind::Write { value, .. } if value.value().is_some() => Some(value.to_json()),
+            _ => None,
+        };
+        let event = if fill.is_some() || json.is_some() {
+            let mut e = Event::clone(event);
+            if fill.is_some() {
+                e.sim_time = fill;
             }
-            None => Arc::clone(event),
+            if let (Some(json), EventKind::Write { value, .. }) = (json, &mut e.kind) {
+                *value = WrittenValue::json(json);
+            }
+            Arc::new(e)
+        } else {
+            Arc::clone(event)
         };
         if matches!(event.kind, EventKind::Finished { .. }) {
             self.write_pending()?;
@@ -150,7 +160,7 @@ impl<W: Write> TraceWriter<W> {
         else {
             return None;
         };
-        let bytes = json_len(value);
+        let bytes = json_len(&value.as_json());
         if bytes <= BIG_VALUE_BYTES {
             self.big_pending.remove(key);
             return None;
@@ -178,7 +188,7 @@ impl<W: Write> TraceWriter<W> {
             kind: EventKind::Write {
                 key: key.clone(),
                 type_name: type_name.clone(),
-                value: serde_json::json!({ "omitted_bytes": bytes }),
+                value: WrittenValue::json(serde_json::json!({ "omitted_bytes": bytes })),
             },
         })
     }
@@ -279,7 +289,12 @@ mod tests {
             - 1
     }
 
-    fn write_event(seq: u64, sim_time: f64, key: &str, value: Value) -> Arc<Event> {
+    fn write_event(
+        seq: u64,
+        sim_time: f64,
+        key: &str,
+        value: impl Into<WrittenValue>,
+    ) -> Arc<Event> {
         Arc::new(Event {
             seq,
             t: seq as f64,
@@ -289,7 +304,7 @@ mod tests {
             kind: EventKind::Write {
                 key: key.into(),
                 type_name: "T".into(),
-                value,
+                value: value.into(),
             },
         })
     }
@@ -357,5 +372,39 @@ mod tests {
         assert_eq!(lines[lines.len() - 2]["seq"], 4);
         let small = lines.iter().find(|l| l["key"] == "small").unwrap();
         assert_eq!(small["value"], serde_json::json!([1, 2]));
+    }
+
+    /// Written values carried live (as the executor sends them) give the same trace bytes as
+    /// their JSON forms, shortened and pending ones included.
+    #[test]
+    fn live_written_values_trace_as_their_json() {
+        let spots = |n: u32| {
+            std::collections::BTreeMap::from([
+                ("spots".to_string(), vec![n; BIG_VALUE_BYTES / 2]),
+                ("a".to_string(), vec![n]),
+            ])
+        };
+        let trace = |live: bool| {
+            let header = TraceHeader::new("M", serde_json::json!({}), None);
+            let mut writer = TraceWriter::new(Vec::new(), &header).unwrap();
+            for (seq, t) in [0.0, 1.0, 2.0].into_iter().enumerate() {
+                let value = spots(seq as u32);
+                let value: WrittenValue = if live {
+                    roomtour_core::AnyValue::new(value).into()
+                } else {
+                    serde_json::to_value(value).unwrap().into()
+                };
+                writer
+                    .write(&write_event(seq as u64, t, "dirt", value), None)
+                    .unwrap();
+            }
+            writer.finish().unwrap()
+        };
+        let live = trace(true);
+        assert_eq!(live, trace(false));
+        let text = String::from_utf8(live).unwrap();
+        // The first whole, the next two shortened and the last written whole at the end.
+        assert_eq!(text.matches("omitted_bytes").count(), 2);
+        assert_eq!(text.matches(r#"{"a":[2],"spots":[2,"#).count(), 1);
     }
 }
