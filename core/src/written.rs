@@ -205,7 +205,12 @@ mod tests {
             panic!("not a write: {back:?}");
         };
         assert!(value.value().is_none());
-        assert_eq!(value.read::<Ledger>().unwrap().zeta, vec![3, 1]);
+        // Read back as JSON: the NaN became `null`, which is no `f64`, as with any trace.
+        assert!(value.read::<Ledger>().is_none());
+        assert_eq!(
+            value.read::<serde_json::Value>().unwrap()["zeta"],
+            serde_json::json!([3, 1])
+        );
     }
 
     #[cfg(feature = "serde")]
