@@ -14,7 +14,9 @@ use crate::userdata::{AnyValue, Value};
 ///
 /// Serialised (with the `serde` feature), both forms give the JSON the value serialises to
 /// through `serde_json::Value`, `null` when it cannot be serialised. Two written values are
-/// equal when their JSON forms are.
+/// equal when their JSON forms are. Userdata values are immutable once written, so the live
+/// form shows the value as written (a value sharing mutable state, e.g. an `Arc<Mutex<_>>`,
+/// shows that state as it is when serialised).
 #[derive(Clone)]
 pub struct WrittenValue(Form);
 
