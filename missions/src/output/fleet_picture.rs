@@ -1,7 +1,7 @@
 //! The picture of a fleet run (`roomtour run --robots N --picture OUT.png`): the mission
 //! picture of the merged rooms and dirt ([`super::picture::render`]), with each robot's path in
-//! its own colour (the palette of `roomtour plan --robots`), a dot of that colour on the centre
-//! of every room it inspected, a ring at its start, a cross where a lost robot dropped out, and
+//! its own colour (the palette of `roomtour plan --robots`), a square of that colour beside the
+//! label of every room it inspected (square, so it does not read as a dirt dot), a ring at its start, a cross where a lost robot dropped out, and
 //! the robots' names in their colours in the top-left corner.
 
 use std::path::Path;
@@ -71,9 +71,11 @@ fn overlay(
                 let (x, y) = to_px(room.centre.0, room.centre.1);
                 // The label: a marker of `label + 1` px half-width, a gap, then the id.
                 let label_px = (3 * label + 1 + text_width(&id.to_string(), label)) as f64;
-                let at = (x + label_px + 3.0 + 1.2 * dot_r, y);
-                disc(img, at, dot_r * 1.2, WHITE);
-                disc(img, at, dot_r, colour);
+                let half = (1.2 * dot_r).round() as i64;
+                let (sx, sy) = ((x + label_px + 3.0) as i64, y as i64 - half);
+                let side = (2 * half) as usize;
+                fill_rect(img, sx, sy, side, side, [255, 255, 255]);
+                fill_rect(img, sx + 1, sy + 1, side - 2, side - 2, colour.0);
             }
         }
         if robot.lost_at_s.is_some()
