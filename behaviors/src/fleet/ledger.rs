@@ -4,13 +4,15 @@
 //! estimate per room); each robot then takes the next room of *its* share, and a room is
 //! claimed by one robot at a time. When a robot is lost ([`FleetLedger::robot_lost`]) the rooms
 //! it had not finished are auctioned again among the robots still working, from where they
-//! stand, and each move is recorded.
+//! stand, and each move is recorded. What the robots find (markers, dirt) is shared in
+//! [`FleetFinds`].
 
 use std::collections::{BTreeMap, VecDeque};
 use std::sync::{Mutex, MutexGuard, PoisonError};
 
 use roomtour_robot::Pose2D;
 
+use super::finds::FleetFinds;
 use super::{FleetProblem, allocate, exact};
 use crate::inflation::InflatedMap;
 use crate::mission::RoomPlan;
@@ -68,6 +70,7 @@ pub struct FleetLedger {
     starts: Vec<(f64, f64)>,
     pricing: Pricing,
     state: Mutex<LedgerState>,
+    finds: FleetFinds,
 }
 
 impl std::fmt::Debug for FleetLedger {
@@ -92,7 +95,13 @@ impl FleetLedger {
                 out: vec![false; n],
                 ..LedgerState::default()
             }),
+            finds: FleetFinds::default(),
         }
+    }
+
+    /// The markers and dirt the fleet's robots found.
+    pub fn finds(&self) -> &FleetFinds {
+        &self.finds
     }
 
     fn lock(&self) -> MutexGuard<'_, LedgerState> {
@@ -197,7 +206,7 @@ impl FleetLedger {
 
     /// Robot `robot` is lost at `at_s`: the room it was in and the rest of its share go back
     /// to auction among the robots still working, from `poses` (every robot's pose; `None`
-    /// for robots out of the world). Returns the moves.
+    /// for robots out of the world); the dirt spots it held are free again. Returns the moves.
     pub fn robot_lost(
         &self,
         robot: usize,
@@ -205,6 +214,7 @@ impl FleetLedger {
         poses: &[Option<Pose2D>],
         reason: &str,
     ) -> Vec<RoomMove> {
+        self.finds.release(robot);
         let mut s = self.lock();
         if robot >= s.out.len() {
             return Vec::new();

@@ -17,6 +17,7 @@
 
 pub mod auction;
 pub mod exact;
+pub mod finds;
 pub mod ledger;
 pub mod selection;
 

@@ -121,6 +121,13 @@ impl State for ChangeTool {
             Some(_) => None,
             None => None,
         };
+        // A robot of a fleet also knows the markers the others saw since its last merge.
+        let from_marker = from_marker.or_else(|| {
+            let label = self.params.wagon_marker.as_ref()?;
+            let seat = self.mission.fleet()?;
+            let m = seat.ledger.finds().markers();
+            m.find(label).map(|m| [m.pose.x, m.pose.y])
+        });
         let Some([x, y]) = from_marker.or(self.params.wagon) else {
             let reason = match &self.params.wagon_marker {
                 Some(label) => format!(

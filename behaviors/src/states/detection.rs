@@ -21,7 +21,7 @@ use schemars::JsonSchema;
 use serde::Deserialize;
 
 use super::context::MissionContext;
-use super::detection_session::{Collected, DetectionOnParams, DetectionSession};
+use super::detection_session::{Collected, DetectionOnParams};
 use super::{ParamError, abort, emit, keys};
 use crate::mission::{DirtLedger, MarkerList, MissionEvent};
 
@@ -116,7 +116,7 @@ impl State for DetectionOff {
             });
         };
         let (collected, params) = stopped?;
-        let new = merge_collected(ctx, session, &collected, &params)?;
+        let new = merge_collected(ctx, &self.mission, &collected, &params)?;
         emit(
             ctx,
             MissionEvent::DetectionStopped {
@@ -132,25 +132,44 @@ impl State for DetectionOff {
     }
 }
 
-/// The value of an output key, or the default when nothing has written it yet.
 /// Merges what a collector gathered into the `dirt` and `markers` userdata; the number of
-/// new dirt spots.
+/// new dirt spots. A robot of a fleet merges into the fleet's finds instead, and its userdata
+/// then mirrors them (every marker and spot any robot found, with the fleet's ids).
 pub(crate) fn merge_collected(
     ctx: &mut Context<'_>,
-    session: &DetectionSession,
+    mission: &MissionContext,
     collected: &Collected,
     params: &DetectionOnParams,
 ) -> Result<usize, StateError> {
+    let session = mission.detection();
     for e in session.take_announcements() {
         emit(ctx, e);
     }
     let mut dirt: DirtLedger = read_or_default(ctx, &keys::DIRT)?;
     let session_dirt = collected.dirt_ledger(session.labels().as_ref());
-    let new = dirt.absorb(&session_dirt, params.dirt_merge_m);
-    let mut markers: MarkerList = read_or_default(ctx, &keys::MARKERS)?;
-    markers.absorb(&collected.marker_list(), params.marker_merge_m);
+    let session_markers = collected.marker_list();
+    let new = match mission.fleet() {
+        Some(seat) => {
+            let finds = seat.ledger.finds();
+            let new = finds.absorb(
+                &session_dirt,
+                params.dirt_merge_m,
+                &session_markers,
+                params.marker_merge_m,
+            );
+            dirt = finds.mirror(seat.robot, &dirt);
+            ctx.set(&keys::MARKERS, finds.markers())?;
+            new
+        }
+        None => {
+            let new = dirt.absorb(&session_dirt, params.dirt_merge_m);
+            let mut markers: MarkerList = read_or_default(ctx, &keys::MARKERS)?;
+            markers.absorb(&session_markers, params.marker_merge_m);
+            ctx.set(&keys::MARKERS, markers)?;
+            new
+        }
+    };
     ctx.set(&keys::DIRT, dirt)?;
-    ctx.set(&keys::MARKERS, markers)?;
     if collected.lost > 0 {
         tracing::warn!(
             path = %ctx.path(),
@@ -161,6 +180,7 @@ pub(crate) fn merge_collected(
     Ok(new.len())
 }
 
+/// The value of an output key, or the default when nothing has written it yet.
 pub(crate) fn read_or_default<T>(ctx: &Context<'_>, key: &Key<T>) -> Result<T, StateError>
 where
     T: roomtour_core::Value + Default,

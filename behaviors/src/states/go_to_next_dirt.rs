@@ -72,7 +72,9 @@ pub(crate) fn check_approach(
 /// Approaches the unprocessed dirt spot nearest to the robot (by path on the inflated map;
 /// straight-line distance for spots no path reaches) on a pose facing it at
 /// `approach_radius_m`. A spot no candidate pose can be reached for is marked `unreached` and
-/// the next one is tried.
+/// the next one is tried. A robot of a fleet first settles the spot it went for last in the
+/// fleet's finds, then picks among every spot the fleet found that no other robot holds, and
+/// holds the one it goes for (see [`crate::fleet::finds`]).
 ///
 /// Reads and writes `dirt`; writes `current_dirt`.
 ///
@@ -95,14 +97,18 @@ impl GoToNextUnprocessedDirt {
     }
 }
 
-/// The id of the unprocessed spot nearest to `from`.
+/// The id of the unprocessed spot nearest to `from`, except the spots in `skip`.
 fn nearest_spot(
     map: &InflatedMap,
     from: Option<Pose2D>,
     dirt: &DirtLedger,
+    skip: &[u32],
     reach: f64,
 ) -> Option<u32> {
-    let spots: Vec<_> = dirt.unprocessed().collect();
+    let spots: Vec<_> = dirt
+        .unprocessed()
+        .filter(|s| !skip.contains(&s.id))
+        .collect();
     let from = from?;
     // Spots lie on the floor, often closer to furniture than the robot may come: search for the
     // free cell nearest each within the approach radius.
@@ -145,8 +151,16 @@ impl State for GoToNextUnprocessedDirt {
 
     async fn execute(&mut self, ctx: &mut Context<'_>) -> Result<Outcome, StateError> {
         let mut dirt: DirtLedger = read_or_default(ctx, &keys::DIRT)?;
+        let seat = self.mission.fleet();
         let map = self.mission.inflated().await?;
         loop {
+            let mut skip = Vec::new();
+            if let Some(seat) = seat {
+                let finds = seat.ledger.finds();
+                finds.settle(seat.robot, &dirt);
+                dirt = finds.mirror(seat.robot, &dirt);
+                skip = finds.held_by_others(seat.robot);
+            }
             ctx.pause_point().await;
             if ctx.preempt_requested() {
                 return Ok(Outcome::PREEMPTED);
@@ -154,12 +168,21 @@ impl State for GoToNextUnprocessedDirt {
             let from = robot_pose(&self.mission).await;
             let snapshot = map.snapshot();
             let reach = self.approach.radius_m;
-            let next = nearest_spot(&snapshot, from, &dirt, reach)
-                .or_else(|| dirt.unprocessed().next().map(|s| s.id));
+            let next = nearest_spot(&snapshot, from, &dirt, &skip, reach).or_else(|| {
+                dirt.unprocessed()
+                    .find(|s| !skip.contains(&s.id))
+                    .map(|s| s.id)
+            });
             let Some(id) = next else {
                 ctx.set(&keys::DIRT, dirt)?;
                 return Ok(NO_DIRT_LEFT);
             };
+            if let Some(seat) = seat
+                && !seat.ledger.finds().claim(seat.robot, id)
+            {
+                // Taken or settled by another robot since the mirror: look again.
+                continue;
+            }
             let Some(spot) = dirt.get(id).cloned() else {
                 continue;
             };
@@ -188,6 +211,9 @@ impl State for GoToNextUnprocessedDirt {
                     ctx.set(&keys::DIRT, dirt.clone())?;
                 }
                 ApproachEnd::Stopped(end) => {
+                    if let Some(seat) = seat {
+                        seat.ledger.finds().release(seat.robot);
+                    }
                     ctx.set(&keys::DIRT, dirt)?;
                     if end == super::drive::DriveEnd::Preempted {
                         return Ok(Outcome::PREEMPTED);

@@ -206,7 +206,7 @@ impl State for InspectRoom {
         // (a journal synced in between would lose those detections on a crash).
         let session = self.mission.detection();
         if let Some((collected, params)) = session.checkpoint().await {
-            merge_collected(ctx, session, &collected, &params)?;
+            merge_collected(ctx, &self.mission, &collected, &params)?;
         }
         result
     }

@@ -262,8 +262,8 @@ fn rank(s: RoomStatus) -> u8 {
     }
 }
 
-/// The fleet's report: rooms at the furthest status any robot got them to, the dirt every
-/// robot found, the simulator's fleet ground truth, the outcome of the robots that were not
+/// The fleet's report: rooms at the furthest status any robot got them to, the fleet's dirt
+/// (every spot any robot found, once), the simulator's fleet ground truth, the outcome of the robots that were not
 /// lost (`succeeded` only when all of them succeeded), and the `fleet` section.
 fn merge(
     fleet: &Fleet,
@@ -287,10 +287,18 @@ fn merge(
             }
         }
     }
-    let mut dirt = Vec::new();
-    for r in &reports {
-        dirt.extend(r.dirt.iter().cloned());
+    // The fleet's dirt: every spot any robot found, once, as the robot that last held it
+    // left it (a robot whose mission ended while it held a spot settles it here).
+    let finds = ledger.finds();
+    for (i, run) in runs.iter().enumerate() {
+        if let Ok(own) = run.userdata.get_ref::<DirtLedger>("dirt") {
+            finds.settle(i, own);
+        }
     }
+    let fleet_dirt = finds.dirt();
+    let mut dirt_userdata = Userdata::new();
+    dirt_userdata.insert(&keys::DIRT, fleet_dirt.clone());
+    let dirt = Report::from_userdata("", None, &dirt_userdata, None, 0.0).dirt;
     let truth = fleet.report();
     let true_spots: Vec<(f64, f64)> = fleet.robots()[0]
         .ground_truth()
@@ -391,13 +399,7 @@ fn merge(
         }
     }
     userdata.insert(&keys::ROOMS, merged);
-    let mut dirt_all = DirtLedger::default();
-    for run in &runs {
-        if let Ok(l) = run.userdata.get_ref::<DirtLedger>("dirt") {
-            dirt_all.spots.extend(l.spots.iter().cloned());
-        }
-    }
-    userdata.insert(&keys::DIRT, dirt_all);
+    userdata.insert(&keys::DIRT, fleet_dirt);
     (report, userdata)
 }
 
