@@ -198,3 +198,62 @@ fn fleet_bad_robots_and_robot_loss_are_located() {
         text(&out)
     );
 }
+
+const CLEAN: &str = "missions/clean-building.yaml";
+
+/// Runs the cleaning mission on the small office with 3 robots; returns the report.
+fn clean_three(dir: &std::path::Path, name: &str) -> Report {
+    let report = dir.join(format!("{name}.json"));
+    exits(
+        roomtour()
+            .args([
+                "run", CLEAN, "--map", MAP, "--seed", "1", "--quiet", "--robots", "3", "--report",
+            ])
+            .arg(&report),
+        0,
+    );
+    read(&report)
+}
+
+#[test]
+fn fleet_of_three_cleans_every_spot_once() {
+    use roomtour_missions::output::report::DirtStatus;
+    let dir = scratch("fleet-clean");
+    let r = clean_three(&dir, "clean");
+    // Every robot changes tool at the wagon whichever robot saw its marker.
+    assert_eq!(r.outcome, "succeeded", "{:?}", r.outcome_reason);
+    let fleet = r.fleet.as_ref().expect("a fleet section");
+    assert_eq!(fleet.overlaps, Some(0));
+    for robot in &fleet.robots {
+        assert_eq!(robot.outcome, "succeeded", "{}", robot.name);
+    }
+    let sim = r.sim.as_ref().unwrap();
+    assert_eq!(sim.dirt_found, sim.dirt_total);
+    assert_eq!(sim.dirt_cleaned, sim.dirt_total);
+    // The report's dirt is the fleet's: each spot once (no two within the merge distance, as
+    // two robots' own ledgers would list it), and every one cleaned.
+    assert!(!r.dirt.is_empty());
+    for (i, a) in r.dirt.iter().enumerate() {
+        assert_eq!(a.status, DirtStatus::Cleaned, "spot at ({}, {})", a.x, a.y);
+        for b in &r.dirt[i + 1..] {
+            assert!(
+                (a.x - b.x).hypot(a.y - b.y) >= 0.4,
+                "spot ({}, {}) listed twice",
+                a.x,
+                a.y
+            );
+        }
+    }
+}
+
+#[test]
+fn fleet_cleaning_replays_exactly() {
+    let dir = scratch("fleet-clean-replay");
+    let mut reports = Vec::new();
+    for i in 0..2 {
+        let mut r = clean_three(&dir, &format!("r{i}"));
+        r.wall_time_s = 0.0;
+        reports.push(serde_json::to_string(&r).unwrap());
+    }
+    assert_eq!(reports[0], reports[1]);
+}
