@@ -122,7 +122,7 @@ impl State for AnalyzeMap {
         // Segmentation and the distance matrix are CPU work: keep them off the async workers.
         let snapshot = inflated.snapshot();
         let selection = self.mission.room_selection();
-        let analysis = tokio::task::spawn_blocking(move || {
+        let work = move || {
             let mut seg = segment(&grid, method);
             // A fleet robot plans only its share, on the map the dispatcher segmented.
             let ids: Vec<u32> = seg.rooms.iter().map(|r| r.id).collect();
@@ -156,10 +156,17 @@ impl State for AnalyzeMap {
                 t
             });
             Ok::<_, String>((seg, labels, tour))
-        });
-        let analysed = tokio::select! {
-            r = analysis => r.map_err(|e| StateError::failed(format!("map analysis failed: {e}")))?,
-            _ = ctx.preempted() => return Ok(Outcome::PREEMPTED),
+        };
+        let analysed = if self.mission.fleet().is_some() {
+            // The robots of a simulated fleet share one thread and one clock: analysing in
+            // place, in robot order, keeps their first steps (and so the run) independent of
+            // which analysis a worker thread would finish first.
+            work()
+        } else {
+            tokio::select! {
+                r = tokio::task::spawn_blocking(work) => r.map_err(|e| StateError::failed(format!("map analysis failed: {e}")))?,
+                _ = ctx.preempted() => return Ok(Outcome::PREEMPTED),
+            }
         };
         let (seg, labels, tour) = match analysed {
             Ok(a) => a,

@@ -74,7 +74,9 @@ pub struct MissionContext {
 }
 
 /// A robot's seat in a fleet: the ledger the fleet's robots share and the robot's index in
-/// it. With one, `GoToNextUnprocessedRoom` takes the rooms of this robot's share.
+/// it. With one, `GoToNextUnprocessedRoom` takes the rooms of this robot's share, detection
+/// merges into the fleet's markers and dirt, and `GoToNextUnprocessedDirt` holds the spot it
+/// goes for; the robots share one thread (`AnalyzeMap` runs in place).
 #[derive(Debug, Clone)]
 pub struct FleetSeat {
     /// The fleet's ledger.
