@@ -59,7 +59,12 @@ fn main() -> ExitCode {
         Commands::Fleet(args) => cli::fleet::run(&args),
         Commands::Graph(args) => cli::graph::run(&args),
         Commands::Plan(args) => cli::plan::run(&args),
-        Commands::Run(args) => cli::run::run(&args),
+        // Several robots (`--robots`, a world's `robots:`) run as a fleet.
+        Commands::Run(args) => match cli::run_fleet::wanted(&args) {
+            Ok(true) => cli::run_fleet::run(&args),
+            Ok(false) => cli::run::run(&args),
+            Err(e) => Err(e),
+        },
         Commands::Schema(args) => cli::schema::run(&args),
         Commands::Segment(args) => cli::segment::run(&args),
         Commands::Serve(args) => cli::serve::run(&args),

@@ -13,11 +13,11 @@ use std::collections::VecDeque;
 use roomtour_robot::grid::{Cell, OccupancyGrid};
 use roomtour_robot::{NavError, Pose2D};
 
+use super::Shared;
 use super::fleet::{Member, ROBOT_CLEARANCE_M};
 use super::floor::passable_mask;
 use super::layout::Layout;
-use super::navigation::{Route, SIM_FAILURE_CODE, plan_on};
-use super::{Shared, navigation};
+use super::route::{self, Route, SIM_FAILURE_CODE, plan_on};
 
 /// Simulated seconds a blocked robot stands before it looks again.
 const WAIT_S: f64 = 0.5;
@@ -173,7 +173,7 @@ impl GiveWay {
             return Some(Way::Wait(WAIT_S));
         }
         self.yielding = None;
-        let planned = navigation::plan_now(shared, goal)
+        let planned = route::plan_now(shared, goal)
             .or_else(|_| plan_on(&mut around_others(shared, m), pose, goal));
         Some(match planned {
             Ok(r) => {

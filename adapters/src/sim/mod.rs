@@ -51,6 +51,7 @@ mod layout;
 mod locate;
 mod navigation;
 mod report;
+mod route;
 mod sources;
 mod tools;
 mod world;

@@ -694,11 +694,8 @@ fn placeholder_machine() -> Result<StateMachine, CliError> {
         .map_err(|e| CliError::Failed(e.to_string()))
 }
 
-/// Runs `roomtour run`.
+/// Runs `roomtour run` with one robot (several: [`super::run_fleet`]; `main` picks).
 pub fn run(args: &Args) -> Result<(), CliError> {
-    if super::run_fleet::wanted(args)? {
-        return super::run_fleet::run(args);
-    }
     // The mock runs on paused tokio time: scripted delays are simulated, not waited for (the
     // live viewer needs real time).
     let runtime = if args.nav == Nav::Mock && args.viewer.options().is_none() {
@@ -831,7 +828,7 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
         }
         Err(_) => Followed::default(),
     };
-    print_summary(&report, &followed);
+    print_summary(&report, followed.returned.as_ref());
     if let Some(p) = &args.report {
         write_json(p, &report)?;
     }
@@ -865,7 +862,9 @@ pub(super) fn write_json(path: &Path, report: &Report) -> Result<(), CliError> {
         .map_err(|e| CliError::Failed(format!("cannot write report {}: {e}", path.display())))
 }
 
-fn print_summary(r: &Report, followed: &Followed) {
+/// Prints what a run did: outcome, rooms, dirt, each fleet robot (with several robots), the
+/// simulator's ground truth, the return to the start (`returned`, when the mission returns).
+pub(super) fn print_summary(r: &Report, returned: Option<&Result<(), String>>) {
     let inspected = r
         .rooms
         .iter()
@@ -902,9 +901,33 @@ fn print_summary(r: &Report, followed: &Followed) {
     }
     println!("rooms: {inspected} of {} inspected{others}", r.rooms.len());
     println!("dirt: {} spots found, {cleaned} cleaned", r.dirt.len());
-    if let Some(s) = &r.sim {
+    if let Some(f) = &r.fleet {
+        for robot in &f.robots {
+            println!(
+                "  {}: {} rooms, path {:.1} m, busy {:.0} s, finished at {:.0} s ({})",
+                robot.name,
+                robot.rooms.len(),
+                robot.path_length_m,
+                robot.busy_s,
+                robot.finish_s,
+                robot.outcome
+            );
+        }
         println!(
-            "simulator: {}/{} dirt found, {} cleaned, coverage {:.0} %, path {:.1} m, {:.0} s simulated",
+            "fleet: makespan {:.0} s, {} reallocations, {} footprint overlaps",
+            f.makespan_s,
+            f.reallocations.len(),
+            f.overlaps.unwrap_or(0)
+        );
+    }
+    if let Some(s) = &r.sim {
+        let whose = if r.fleet.is_some() {
+            " (all robots)"
+        } else {
+            ""
+        };
+        println!(
+            "simulator: {}/{} dirt found, {} cleaned, coverage {:.0} %, path {:.1} m{whose}, {:.0} s simulated",
             s.dirt_found,
             s.dirt_total,
             s.dirt_cleaned,
@@ -913,7 +936,7 @@ fn print_summary(r: &Report, followed: &Followed) {
             s.sim_time_s
         );
     }
-    match &followed.returned {
+    match returned {
         Some(Ok(())) => println!("return to the start: done"),
         Some(Err(reason)) => println!("return to the start: FAILED ({reason})"),
         None => {}

@@ -18,7 +18,8 @@ use roomtour_core::{Controller, Executor, Userdata};
 
 use super::CliError;
 use super::run::{
-    Args, DEFAULT_MAP, Nav, check_options, check_outputs, load_world, outcome_reason, write_json,
+    Args, DEFAULT_MAP, Nav, check_options, check_outputs, load_world, outcome_reason,
+    print_summary, write_json,
 };
 use crate::mission::catalog;
 use crate::mission::load::load_with;
@@ -115,7 +116,7 @@ async fn run_async(args: &Args) -> Result<(), CliError> {
         None => input(e),
     })?;
     let (report, userdata) = run_fleet(args, &fleet, &world, started).await?;
-    print_summary(&report);
+    print_summary(&report, None);
     if let Some(p) = &args.report {
         write_json(p, &report)?;
     }
@@ -401,48 +402,4 @@ fn merge(
     userdata.insert(&keys::ROOMS, merged);
     userdata.insert(&keys::DIRT, fleet_dirt);
     (report, userdata)
-}
-
-fn print_summary(r: &Report) {
-    let inspected = r
-        .rooms
-        .iter()
-        .filter(|x| x.status == RoomStatus::Inspected)
-        .count();
-    match &r.outcome_reason {
-        Some(reason) => println!("mission outcome: {} ({reason})", r.outcome),
-        None => println!("mission outcome: {}", r.outcome),
-    }
-    println!("rooms: {inspected} of {} inspected", r.rooms.len());
-    if let Some(f) = &r.fleet {
-        for robot in &f.robots {
-            println!(
-                "  {}: {} rooms, path {:.1} m, busy {:.0} s, finished at {:.0} s ({})",
-                robot.name,
-                robot.rooms.len(),
-                robot.path_length_m,
-                robot.busy_s,
-                robot.finish_s,
-                robot.outcome
-            );
-        }
-        println!(
-            "fleet: makespan {:.0} s, {} reallocations, {} footprint overlaps",
-            f.makespan_s,
-            f.reallocations.len(),
-            f.overlaps.unwrap_or(0)
-        );
-    }
-    if let Some(s) = &r.sim {
-        println!(
-            "simulator: {}/{} dirt found, {} cleaned, coverage {:.0} %, path {:.1} m (all robots), {:.0} s simulated",
-            s.dirt_found,
-            s.dirt_total,
-            s.dirt_cleaned,
-            s.coverage * 100.0,
-            s.path_length_m,
-            s.sim_time_s
-        );
-    }
-    println!("wall time: {:.2} s", r.wall_time_s);
 }
