@@ -19,6 +19,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from devmaps import dev_maps  # noqa: E402
 from docsection import replace_section  # noqa: E402
 
 ROBOTS = [1, 2, 3, 4]
@@ -43,10 +44,7 @@ def main():
     ap.add_argument("--shared", default="../shared")
     ap.add_argument("--out", help="write the fleet-plan section of this Markdown file")
     args = ap.parse_args()
-    maps = sorted(Path(args.shared, "maps", "ipa-dev").glob("*.png"))
-    maps = [m for m in maps if not m.name.endswith("_gt_segmentation.png")]
-    if not maps:
-        raise SystemExit(f"no maps under {args.shared}/maps/ipa-dev")
+    maps = dev_maps(args.shared)
     load0 = os.getloadavg()[0]
     rows, ratios = [], {k: [] for k in ROBOTS}
     with tempfile.TemporaryDirectory() as tmp:
